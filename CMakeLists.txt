@@ -25,6 +25,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(mujoco 2.2 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d aruco)
+find_package(apriltag REQUIRED)
 
 # --- warnings / sanitizers ------------------------------------------------------------------------
 add_library(cellmate_warnings INTERFACE)
@@ -68,7 +70,7 @@ if(CELLMATE_IO_SOURCES)
   cellmate_layer(io SOURCES ${CELLMATE_IO_SOURCES} DEPS cellmate::robot yaml-cpp)
 endif()
 if(CELLMATE_SIM_SOURCES)
-  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::robot mujoco::mujoco)
+  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::robot mujoco::mujoco ${OpenCV_LIBS})
 endif()
 
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----

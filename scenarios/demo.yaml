@@ -68,6 +68,14 @@ objects:
     height: 0.06
     mass: 0.08
 
+  - id: conveyor_marker            # ArUco marker that localizes the conveyor (seed 000, §3.1)
+    kind: marker
+    parent: conveyor
+    pose: {xyz: [0.6, 0.1, 0.4005]}  # on the belt frame's top face, beside the items' lane
+    size: [0.06, 0.06, 0.001]
+    dictionary: aruco_4x4_50
+    marker_id: 7
+
 zones:
   - id: shared_workspace           # in front of the table, where the human and the robot meet
     center: [0.4, 0.8, 1.0]
@@ -106,6 +114,19 @@ sensors:
     height: 480
     fov_y: 0.9                                     # rad
     noise: {type: gaussian, stddev: 2.0}           # grey levels
+  - id: wrist_ft
+    kind: ft_sensor
+    robot: arm
+    rate: 1000
+    noise: {type: gaussian, stddev: 0.05}          # N, N·m
+  - id: thermal
+    kind: thermal_camera
+    rate: 9                                        # typical uncooled microbolometer frame rate
+    pose: {xyz: [1.2, 0.0, 1.8], rpy: [3.14159265, -0.6, 0]}   # above the table, looking back and down
+    width: 80
+    height: 60
+    fov_y: 0.8
+    noise: {type: gaussian, stddev: 0.1}           # K
 
 human:
   id: worker

@@ -11,6 +11,8 @@ PACKAGES=(
   # libraries (see ARCHITECTURE.md, Dependencies)
   libeigen3-dev liborocos-kdl-dev liburdfdom-dev libtinyxml2-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libmujoco-dev
+  # vision: OpenCV with contrib (ArUco) and AprilTag (simulated-camera marker tests, perception)
+  libopencv-dev libopencv-contrib-dev libapriltag-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

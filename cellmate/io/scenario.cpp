@@ -279,7 +279,9 @@ class Reader {
 // --- names ----------------------------------------------------------------------------------------
 const std::vector<std::string_view> kCellNames = {"box_filling", "occlusion_pick", "rzeppa_assembly", "labor_fuselage",
                                                   "demo"};
-const std::vector<std::string_view> kObjectNames = {"table", "box", "conveyor", "item", "fixture", "panel"};
+const std::vector<std::string_view> kObjectNames = {"table", "box", "conveyor", "item", "fixture", "panel", "marker"};
+const std::vector<std::string_view> kDictionaryNames = {"aruco_4x4_50", "aruco_5x5_100", "aruco_6x6_250",
+                                                        "apriltag_36h11"};
 const std::vector<std::string_view> kSensorNames = {"joint_state",  "wrench",           "ft_sensor",
                                                     "depth_camera", "intensity_camera", "thermal_camera"};
 const std::vector<std::string_view> kActionNames = {"walk_to",    "reach",      "pick_place",  "remove_item",
@@ -470,9 +472,10 @@ class ScenarioReader {
 
   void object(const YAML::Node& n) {
     ObjectSpec o;
-    const auto es = r_.map(n, "an object",
-                           {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "shape", "radius",
-                            "height", "jig_speed", "mesh", "mass", "fixed", "friction", "temperature_C"});
+    const auto es =
+        r_.map(n, "an object",
+               {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "shape", "radius", "height",
+                "jig_speed", "mesh", "mass", "fixed", "friction", "temperature_C", "dictionary", "marker_id"});
     r_.require(n, es, "an object", {"id", "kind"});
     bool kind_ok = false;
     std::vector<std::string_view> given;
@@ -502,7 +505,17 @@ class ScenarioReader {
       if (e.key == "friction") r_.non_negative(e.value, "friction", o.friction);
       if (e.key == "temperature_C")
         if (auto t = r_.number_in(e.value, "temperature_C", -273.15, 1000.0)) o.temperature_C = *t;
+      if (e.key == "dictionary")
+        if (auto d = r_.choice(e.value, "dictionary", kDictionaryNames)) o.dictionary = MarkerDictionary(*d);
     }
+    for (const Entry& e : es)  // after the dictionary, which bounds the id
+      if (e.key == "marker_id")
+        if (auto i = r_.number_in(e.value, "marker_id", 0, dictionary_size(o.dictionary) - 1)) {
+          if (*i != std::floor(*i))
+            r_.error(e.value, "marker_id must be an integer");
+          else
+            o.marker_id = int(*i);
+        }
     if (kind_ok) kind_rules(n, o, given);
     if (!o.id.empty() && unique(object_ids_, o.id, n, "object")) s_.objects.push_back(o);
   }
@@ -531,6 +544,12 @@ class ScenarioReader {
     if (o.kind != ObjectKind::kPanel) refuse("jig_speed");
     if (o.kind != ObjectKind::kFixture) refuse("mesh");
     if (o.kind == ObjectKind::kPanel) need("radius");
+    if (o.kind != ObjectKind::kMarker) refuse("dictionary"), refuse("marker_id");
+    if (o.kind == ObjectKind::kMarker) {
+      need("dictionary"), need("marker_id");
+      if (has("size") && std::abs(o.size.x() - o.size.y()) > 1e-9)
+        r_.error(n, "a marker is square: size must be [side, side, thickness]");
+    }
     if (o.kind == ObjectKind::kBox && has("size") && has("wall_thickness") &&
         2 * o.wall_thickness >= std::min(o.size.x(), o.size.y()))
       r_.error(n, "wall_thickness leaves no room inside the box (2 × wall >= smaller side)");
@@ -1009,6 +1028,10 @@ void emit_object(YAML::Emitter& out, const ObjectSpec& o) {
   emit(out, "fixed", o.fixed);
   emit(out, "friction", o.friction);
   emit(out, "temperature_C", o.temperature_C);
+  if (o.kind == ObjectKind::kMarker) {
+    emit(out, "dictionary", to_string(o.dictionary));
+    emit(out, "marker_id", o.marker_id);
+  }
   out << YAML::EndMap;
 }
 
@@ -1187,6 +1210,20 @@ ScenarioResult load_scenario_file(const std::string& path) noexcept {
 
 const char* to_string(CellType c) noexcept { return kCellNames[static_cast<size_t>(c)].data(); }
 const char* to_string(ObjectKind k) noexcept { return kObjectNames[static_cast<size_t>(k)].data(); }
+const char* to_string(MarkerDictionary d) noexcept { return kDictionaryNames[static_cast<size_t>(d)].data(); }
+int dictionary_size(MarkerDictionary d) noexcept {
+  switch (d) {
+    case MarkerDictionary::kAruco4x4_50:
+      return 50;
+    case MarkerDictionary::kAruco5x5_100:
+      return 100;
+    case MarkerDictionary::kAruco6x6_250:
+      return 250;
+    case MarkerDictionary::kAprilTag36h11:
+      return 587;  // libapriltag's tag36h11 has 587 codes
+  }
+  return 0;
+}
 const char* to_string(SensorKind k) noexcept { return kSensorNames[static_cast<size_t>(k)].data(); }
 const char* to_string(ActionType a) noexcept { return kActionNames[static_cast<size_t>(a)].data(); }
 const char* to_string(FaultKind f) noexcept { return kFaultNames[static_cast<size_t>(f)].data(); }

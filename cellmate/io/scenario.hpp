@@ -44,7 +44,9 @@ struct RobotSpec {
   int dof = 0;           ///< filled in by the loader from the model
 };
 
-enum class ObjectKind { kTable, kBox, kConveyor, kItem, kFixture, kPanel };
+enum class ObjectKind { kTable, kBox, kConveyor, kItem, kFixture, kPanel, kMarker };
+/// Fiducial dictionaries a `marker` object can carry (OpenCV ArUco predefined dictionaries, AprilTag 36h11).
+enum class MarkerDictionary { kAruco4x4_50, kAruco5x5_100, kAruco6x6_250, kAprilTag36h11 };
 enum class ItemShape { kBox, kCylinder };
 
 struct ObjectSpec {
@@ -64,6 +66,10 @@ struct ObjectSpec {
   bool fixed = true;                  ///< static (welded to the world or parent) or free body
   double friction = 1.0;              ///< sliding friction coefficient (>= 0)
   double temperature_C = 22.0;  ///< surface temperature seen by thermal cameras, °C (not SI: what datasheets use)
+  /// Markers only: a square fiducial printed on the +z face of a thin plate of `size` [side, side, thickness]
+  /// (side = the marker's outer black border, as OpenCV and AprilTag measure it), centred at `pose`.
+  MarkerDictionary dictionary = MarkerDictionary::kAruco4x4_50;
+  int marker_id = 0;  ///< index in the dictionary
 };
 
 enum class SensorKind { kJointState, kWrench, kFtSensor, kDepthCamera, kIntensityCamera, kThermalCamera };
@@ -235,6 +241,9 @@ std::string to_yaml(const Scenario& s);
 
 const char* to_string(CellType c) noexcept;
 const char* to_string(ObjectKind k) noexcept;
+const char* to_string(MarkerDictionary d) noexcept;
+/// Number of markers in a dictionary (valid marker_id values are 0 … size−1).
+int dictionary_size(MarkerDictionary d) noexcept;
 const char* to_string(SensorKind k) noexcept;
 const char* to_string(ActionType a) noexcept;
 const char* to_string(FaultKind f) noexcept;

@@ -55,7 +55,7 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   EXPECT_DOUBLE_EQ(s.robots[0].base.xyz.z(), 0.75);
   EXPECT_TRUE(s.robots[0].gripper);
   EXPECT_EQ(s.robots[0].control_mode, ControlMode::kTorque);
-  ASSERT_EQ(s.objects.size(), 6u);
+  ASSERT_EQ(s.objects.size(), 7u);
   EXPECT_EQ(s.objects[1].kind, ObjectKind::kBox);
   EXPECT_EQ(s.objects[1].parent, "table");
   EXPECT_FALSE(s.objects[1].fixed);  // boxes are free by default
@@ -64,10 +64,14 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   EXPECT_TRUE(s.objects[2].fixed);
   EXPECT_DOUBLE_EQ(s.objects[3].temperature_C, 30.0);
   EXPECT_DOUBLE_EQ(s.objects[4].temperature_C, 22.0);  // ambient by default
+  EXPECT_EQ(s.objects[6].kind, ObjectKind::kMarker);
+  EXPECT_EQ(s.objects[6].dictionary, MarkerDictionary::kAruco4x4_50);
+  EXPECT_EQ(s.objects[6].marker_id, 7);
+  EXPECT_TRUE(s.objects[6].fixed);
   int cylinders = 0;
   for (const ObjectSpec& o : s.objects) cylinders += o.kind == ObjectKind::kItem && o.shape == ItemShape::kCylinder;
   EXPECT_EQ(cylinders, 3);
-  ASSERT_EQ(s.sensors.size(), 4u);
+  ASSERT_EQ(s.sensors.size(), 6u);
   EXPECT_EQ(s.sensors[1].kind, SensorKind::kWrench);
   EXPECT_DOUBLE_EQ(s.sensors[1].wrench_bias[2], 1.0);
   EXPECT_EQ(s.sensors[2].kind, SensorKind::kDepthCamera);
@@ -339,6 +343,28 @@ TEST(Scenario, KeysThatDoNotApplyToAKind) {
       "  - {id: j, kind: joint_state, robot: x, width: 3}\n");
   EXPECT_TRUE(has(r, 5, 5, "key 'belt_speed' does not apply to a table")) << all(r);
   EXPECT_TRUE(has(r, 7, 5, "key 'width' does not apply to a joint_state sensor"));
+}
+
+TEST(Scenario, MarkerObjects) {
+  const ScenarioResult ok = load(
+      "objects:\n"
+      "  - {id: m, kind: marker, size: [0.05, 0.05, 0.001], dictionary: apriltag_36h11, marker_id: 586}\n");
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  EXPECT_EQ(ok->objects[0].dictionary, MarkerDictionary::kAprilTag36h11);
+  EXPECT_EQ(ok->objects[0].marker_id, 586);
+  const ScenarioResult r = load(
+      "objects:\n"
+      "  - {id: a, kind: marker, size: [0.05, 0.05, 0.001], dictionary: aruco_4x4_50, marker_id: 50}\n"
+      "  - {id: b, kind: marker, size: [0.05, 0.04, 0.001], dictionary: aruco_4x4_50, marker_id: 1.5}\n"
+      "  - {id: c, kind: marker, size: [0.05, 0.05, 0.001], dictionary: qr, marker_id: 1}\n"
+      "  - {id: d, kind: table, size: [1, 1, 1], marker_id: 1}\n"
+      "  - {id: e, kind: marker, size: [0.05, 0.05, 0.001]}\n");
+  EXPECT_TRUE(has(r, 5, 91, "must be in [0, 49]")) << all(r);
+  EXPECT_TRUE(has(r, 6, 5, "a marker is square")) << all(r);
+  EXPECT_TRUE(has(r, 6, 91, "marker_id must be an integer")) << all(r);
+  EXPECT_TRUE(has(r, 7, 66, "unknown dictionary 'qr'")) << all(r);
+  EXPECT_TRUE(has(r, 8, 5, "key 'marker_id' does not apply to a table")) << all(r);
+  EXPECT_TRUE(has(r, 9, 5, "missing required key 'dictionary' for a marker")) << all(r);
 }
 
 TEST(Scenario, MissingFileIsOneProblemWithoutPosition) {
