@@ -51,7 +51,7 @@ endfunction()
 
 cellmate_layer(core
   SOURCES cellmate/core/result.cpp cellmate/core/se3.cpp cellmate/core/polynomial.cpp cellmate/core/rng.cpp
-          cellmate/core/text.cpp
+          cellmate/core/text.cpp cellmate/core/geometry.cpp
   DEPS Eigen3::Eigen)
 
 cellmate_layer(robot
@@ -62,6 +62,14 @@ cellmate_layer(robot
           cellmate/robot/builtin/sia5f.cpp
   DEPS cellmate::core cellmate_deps::orocos_kdl cellmate_deps::urdfdom)
 
+# hal: the types a cell and its world (simulator or driver) exchange; header-only.
+add_library(cellmate_hal INTERFACE)
+add_library(cellmate::hal ALIAS cellmate_hal)
+set_target_properties(cellmate_hal PROPERTIES EXPORT_NAME hal)
+target_include_directories(cellmate_hal INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(cellmate_hal INTERFACE cellmate::core)
+
 # io: scenario files (YAML), later episode logs and reports. sim: the MuJoCo world (only sim includes MuJoCo).
 # Their sources are globbed so that new modules need no CMake edit.
 file(GLOB CELLMATE_IO_SOURCES CONFIGURE_DEPENDS cellmate/io/*.cpp)
@@ -69,8 +77,12 @@ file(GLOB CELLMATE_SIM_SOURCES CONFIGURE_DEPENDS cellmate/sim/*.cpp)
 if(CELLMATE_IO_SOURCES)
   cellmate_layer(io SOURCES ${CELLMATE_IO_SOURCES} DEPS cellmate::robot yaml-cpp)
 endif()
+file(GLOB CELLMATE_CELLS_SOURCES CONFIGURE_DEPENDS cellmate/cells/*.cpp)
+if(CELLMATE_CELLS_SOURCES)
+  cellmate_layer(cells SOURCES ${CELLMATE_CELLS_SOURCES} DEPS cellmate::hal cellmate::robot)
+endif()
 if(CELLMATE_SIM_SOURCES)
-  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::robot mujoco::mujoco ${OpenCV_LIBS})
+  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::hal cellmate::robot mujoco::mujoco ${OpenCV_LIBS})
 endif()
 
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----

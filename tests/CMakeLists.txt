@@ -10,7 +10,7 @@ function(cellmate_test name)
 endfunction()
 
 cellmate_test(test_core
-  SOURCES core/test_se3.cpp core/test_polynomial.cpp core/test_misc.cpp
+  SOURCES core/test_se3.cpp core/test_polynomial.cpp core/test_misc.cpp core/test_geometry.cpp
   DEPS cellmate::core)
 cellmate_test(test_robot
   SOURCES robot/test_model.cpp robot/test_kinematics.cpp robot/test_dynamics.cpp robot/test_builtin_data.cpp
@@ -30,7 +30,12 @@ if(CELLMATE_SIM_TESTS AND TARGET cellmate_sim)
 endif()
 
 # Its own binary: it replaces the global operator new to count allocations.
-cellmate_test(test_robot_noalloc SOURCES robot/test_noalloc.cpp DEPS cellmate::robot)
+cellmate_test(test_robot_noalloc SOURCES robot/test_noalloc.cpp support/alloc_counter.cpp DEPS cellmate::robot)
+# Cells' step() under the same allocation counter.
+file(GLOB CELLMATE_CELLS_TESTS CONFIGURE_DEPENDS cells/*.cpp)
+if(CELLMATE_CELLS_TESTS AND TARGET cellmate_cells)
+  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells)
+endif()
 
 # The CLI contract: outputs and exit codes of the real executable.
 add_test(NAME cli.contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:cellmate>)

@@ -1,40 +1,18 @@
 // Kinematics and dynamics run inside 1 kHz control steps: they must not touch the heap.
-// This binary replaces the global operator new/delete to count allocations.
+// This binary links tests/support/alloc_counter.cpp, which counts allocations.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "../support/alloc_counter.hpp"
 #include "cellmate/core/polynomial.hpp"
 #include "cellmate/core/rng.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/dynamics.hpp"
 #include "cellmate/robot/kinematics.hpp"
 
-// The replacements below pair malloc with free on purpose; GCC cannot see that through the replaced operators.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using cellmate::test::allocation_count;
 
 using namespace cellmate;
 using namespace cellmate::robot;
@@ -46,7 +24,7 @@ TEST(RealTime, KinematicsAndDynamicsDoNotAllocate) {
     JointVector qd = JointVector::Constant(m.dof(), 0.2);
     KinematicsData d;
     double sink = 0.0;
-    const long before = g_allocations.load();
+    const long before = allocation_count();
     for (int i = 0; i < 1000; ++i) {
       q[0] += 1e-4;
       forward_kinematics(m, q, d);
@@ -61,7 +39,7 @@ TEST(RealTime, KinematicsAndDynamicsDoNotAllocate) {
       const ForceEllipsoid e = force_ellipsoid(j.topRows<3>());
       sink += j(0, 0) + jp(1, 0) + a[0] + mm(0, 0) + g[0] + c[0] + f[0] + e.semi_axes[0];
     }
-    EXPECT_EQ(g_allocations.load() - before, 0) << name;
+    EXPECT_EQ(allocation_count() - before, 0) << name;
     EXPECT_TRUE(std::isfinite(sink));
   }
 }
@@ -70,10 +48,10 @@ TEST(RealTime, CoriolisMatrixDoesNotAllocate) {
   const RobotModel m = *builtin_robot("panda");
   const JointVector q = JointVector::Constant(m.dof(), 0.3);
   const JointVector qd = JointVector::Constant(m.dof(), -0.4);
-  const long before = g_allocations.load();
+  const long before = allocation_count();
   double sink = 0.0;
   for (int i = 0; i < 20; ++i) sink += coriolis_matrix(m, q, qd)(1, 2) + mass_matrix_derivative(m, q, 2)(0, 0);
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(allocation_count() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
 
@@ -83,9 +61,9 @@ TEST(RealTime, PolynomialRootsAllocateOnlyTheResult) {
   std::vector<double> c(17);
   for (int t = 0; t < 200; ++t) {
     for (double& ci : c) ci = rng.normal();
-    const long before = g_allocations.load();
+    const long before = allocation_count();
     const auto r = find_real_roots(c);
     ASSERT_TRUE(r.ok());
-    EXPECT_LE(g_allocations.load() - before, r->roots.empty() ? 0 : 1);
+    EXPECT_LE(allocation_count() - before, r->roots.empty() ? 0 : 1);
   }
 }

@@ -1,0 +1,140 @@
+// cellmate/hal/cell_interface.hpp — what a cell's logic sees of the world and what it commands, nothing more.
+//
+// A cell (cellmate/cells) is a controller called at a fixed rate: `step(inputs, outputs)`. Its inputs are
+// measurements as a real cell would have them — noisy, late, sometimes stale or NaN — and its outputs are
+// robot and gripper commands. The simulator (cellmate/sim) fills the inputs from MuJoCo; a hardware driver
+// (libfranka, Kortex, FRI) would fill the same structs. Neither side includes the other (ARCHITECTURE.md).
+//
+// Frames and units: world frame O (z up, floor z = 0), SI units, radians; wrenches are [f; m].
+// Every measurement carries the simulated time it was taken at (`stamp_s`) and a `valid` flag that the
+// producer clears for a missing reading; consumers must still check values (a fault can inject NaN).
+//
+// Not a certified safety function: what a cell does with these inputs serves design, simulation and
+// validation, and an extra software layer beside — never instead of — a certified safety controller
+// (ISO 13849 / IEC 62061).
+#pragma once
+
+#include <array>
+#include <cstdarg>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "cellmate/core/types.hpp"
+
+namespace cellmate::hal {
+
+/// One robot's measured state (libfranka's RobotState, reduced to what the cells use).
+struct RobotState {
+  double stamp_s = -1.0;                     ///< s, when q/dq/tau_J were sampled; < 0: never
+  bool joints_valid = false;                 ///< a reading arrived (it may still hold NaN under a fault)
+  JointVector q = JointVector::Zero(0);      ///< rad (m for prismatic joints), measured
+  JointVector dq = JointVector::Zero(0);     ///< rad/s (m/s), measured
+  JointVector tau_J = JointVector::Zero(0);  ///< N·m (N), measured joint torques (actuator side)
+
+  double wrench_stamp_s = -1.0;  ///< s
+  bool wrench_valid = false;
+  Vec6 O_F_ext = Vec6::Zero();  ///< N, N·m: estimated external wrench on the end effector, world frame, at the EE
+
+  double ft_stamp_s = -1.0;  ///< s
+  bool ft_valid = false;
+  Vec6 S_F_ft = Vec6::Zero();  ///< N, N·m: wrist force/torque sensor reading in its own frame S
+
+  double gripper_width_m = 0.0;  ///< current finger opening (0 without a gripper)
+};
+
+enum class CommandMode : std::uint8_t {
+  kTorque,    ///< tau is applied (plus the robot's own friction, none in simulation)
+  kPosition,  ///< q_d is tracked by the joint servos
+};
+
+/// One robot's command for the next control period.
+struct RobotCommand {
+  CommandMode mode = CommandMode::kTorque;
+  JointVector tau = JointVector::Zero(0);  ///< N·m (N), kTorque
+  JointVector q_d = JointVector::Zero(0);  ///< rad (m), kPosition
+  double gripper_width_m = -1.0;           ///< target opening; < 0 leaves the gripper as it is
+};
+
+enum class ImageEncoding : std::uint8_t { kDepth32F, kMono8, kTemperature32F };
+
+/// A camera frame, as a view into memory the producer owns until the next step.
+struct ImageView {
+  std::string_view sensor_id;
+  ImageEncoding encoding = ImageEncoding::kMono8;
+  double stamp_s = -1.0;  ///< s, when it was rendered; < 0: no frame yet
+  bool valid = false;
+  int width = 0, height = 0;
+  const void* data = nullptr;             ///< row-major: float metres (0 = invalid), uint8 grey, or float °C
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< pixel intrinsics
+  Iso3 O_T_C = Iso3::Identity();          ///< camera pose at the stamp, OpenCV optical frame (x right, y down, z fwd)
+};
+
+/// The co-worker as a tracking system reports them (keypoints in the world frame).
+struct TrackedHuman {
+  double stamp_s = -1.0;
+  bool valid = false;
+  Vec3 head = Vec3::Zero(), pelvis = Vec3::Zero();
+  Vec3 shoulder[2] = {Vec3::Zero(), Vec3::Zero()};  ///< [left, right]
+  Vec3 elbow[2] = {Vec3::Zero(), Vec3::Zero()};
+  Vec3 wrist[2] = {Vec3::Zero(), Vec3::Zero()};
+};
+
+/// Everything a cell's step() reads. Sizes are fixed after the first call (no allocation per step).
+struct CellInputs {
+  double time_s = 0.0;    ///< simulated (or wall-clock) time of this step
+  double period_s = 0.0;  ///< time since the previous step
+  std::vector<RobotState> robots;
+  std::vector<ImageView> images;
+  TrackedHuman human;
+};
+
+/// A cell-level event the runner records (task state changes, safety reactions, fault reactions).
+enum class EventKind : std::uint8_t { kTaskState, kSafety, kFaultReaction, kInfo };
+
+struct CellEvent {
+  EventKind kind = EventKind::kInfo;
+  std::array<char, 120> text{};  ///< NUL-terminated, one line
+};
+
+/// Everything a cell's step() writes.
+struct CellOutputs {
+  std::vector<RobotCommand> commands;  ///< one per robot, sized by the runner
+  std::string_view task_state;         ///< short label for progress displays and logs (static storage)
+  std::array<CellEvent, 8> events{};   ///< events of this step; the runner stamps and collects them
+  int event_count = 0;
+
+  /// Records an event (printf-style, truncated to one line); allocation-free, drops beyond 8 per step.
+  [[gnu::format(printf, 3, 4)]] void emit(EventKind kind, const char* format, ...) noexcept {
+    if (event_count >= int(events.size())) return;
+    CellEvent& e = events[std::size_t(event_count++)];
+    e.kind = kind;
+    std::va_list args;
+    va_start(args, format);
+    std::vsnprintf(e.text.data(), e.text.size(), format, args);
+    va_end(args);
+  }
+};
+
+/// A cell's logic: called at its control rate by the runner (simulation) or a driver loop (hardware).
+/// step() must not allocate, throw, lock or do I/O; bad inputs (NaN, stale) must give a safe command.
+class Cell {
+ public:
+  virtual ~Cell() = default;
+  /// Called once before the first step with the inputs' final sizes.
+  virtual void start(const CellInputs& inputs, CellOutputs& outputs) = 0;
+  virtual void step(const CellInputs& inputs, CellOutputs& outputs) noexcept = 0;
+  /// Outcome metrics for the run's summary (name, value, unit), read once at the end.
+  struct Metric {
+    std::string name;
+    double value = 0.0;
+    std::string unit;
+  };
+  virtual std::vector<Metric> metrics() const = 0;
+  /// Whether the task is finished (the runner may end the run early).
+  virtual bool done() const noexcept { return false; }
+};
+
+}  // namespace cellmate::hal
