@@ -1,0 +1,207 @@
+// `cellmate run SCENARIO [--out DIR] [--seed N] [--realtime] [--quiet]`: runs a cell in simulation.
+//
+// Progress (a terminal on stderr, not --quiet): one self-overwriting line with simulated time, real-time factor
+// and the cell's task state. Results: DIR/summary.json (cell, scenario, seed, simulated and wall time, the cell's
+// outcome metrics, safety events, faults injected and what the cell did, sensors' actual rates and costs).
+// Exit codes: 0 when the run completed — a failed task is an outcome in summary.json, not an error; 2 for bad
+// input (the scenario's problems as file:line:column, an unknown cell, an unwritable DIR); 1 for an internal
+// error (e.g. a world MuJoCo refuses to compile).
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/simulation.hpp"
+#include "cli_common.hpp"
+
+namespace cellmate::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct RunArgs {
+  std::string scenario;
+  std::string out;
+  long long seed = -1;
+  bool realtime = false;
+  bool quiet = false;
+};
+
+const char* kind_name(hal::EventKind k) {
+  switch (k) {
+    case hal::EventKind::kTaskState: return "task_state";
+    case hal::EventKind::kSafety: return "safety";
+    case hal::EventKind::kFaultReaction: return "fault_reaction";
+    case hal::EventKind::kInfo: return "info";
+  }
+  return "info";
+}
+
+std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
+  if (s.cell == io::CellType::kDemo) {
+    cells::DemoCellParams p;
+    const auto num = [&](const char* key, double& dst) {
+      if (auto it = s.params.find(key); it != s.params.end())
+        if (const double* v = std::get_if<double>(&it->second)) dst = *v;
+    };
+    num("segment_time", p.segment_time_s);
+    num("swing", p.swing_rad);
+    num("slow_distance", p.slow_distance_m);
+    num("stop_distance", p.stop_distance_m);
+    num("contact_force", p.contact_force_N);
+    return std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p);
+  }
+  throw BadInput{s.source + ": cell '" + io::to_string(s.cell) +
+                 "' has no implementation yet (implemented: demo); see the issue tracker"};
+}
+
+void progress(const sim::Simulation& sim, double wall, bool final_line) {
+  const double t = sim.time_s(), T = sim.duration_s();
+  const int width = 24, filled = int(std::lround(width * std::min(1.0, t / T)));
+  std::string bar(std::size_t(filled), '#');
+  bar.resize(std::size_t(width), '.');
+  std::fprintf(stderr, "\r[%s] %7.2f / %.2f s  %6.1fx real time  %-22.22s", bar.c_str(), t, T,
+               wall > 0 ? t / wall : 0.0, std::string(sim.task_state()).c_str());
+  if (final_line) std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall, bool completed) {
+  const io::Scenario& s = sim.scenario();
+  json j;
+  j["cell"] = io::to_string(s.cell);
+  j["scenario"] = s.name;
+  j["scenario_file"] = s.source;
+  j["seed"] = sim.seed();
+  j["simulated_time_s"] = sim.time_s();
+  j["duration_s"] = s.duration_s;
+  j["wall_time_s"] = wall;
+  j["real_time_factor"] = wall > 0 ? sim.time_s() / wall : 0.0;
+  j["timestep_s"] = sim.timestep_s();
+  json metrics = json::object();
+  for (const hal::Cell::Metric& m : cell.metrics()) metrics[m.name] = {{"value", m.value}, {"unit", m.unit}};
+  const double dmin = sim.min_human_robot_distance();
+  j["outcome"] = {{"completed", completed},
+                  {"final_task_state", std::string(sim.task_state())},
+                  {"metrics", metrics},
+                  {"min_human_robot_distance_m", std::isfinite(dmin) ? json(dmin) : json(nullptr)},
+                  {"refused_commands", sim.refused_commands()}};
+  json safety = json::array(), events = json::array();
+  for (const sim::RunEvent& e : sim.events()) {
+    json je = {{"t", e.time_s}, {"kind", kind_name(e.kind)}, {"source", e.source}, {"text", e.text}};
+    if (e.kind == hal::EventKind::kSafety) safety.push_back(je);
+    events.push_back(std::move(je));
+  }
+  j["safety_events"] = safety;
+  json faults = json::array();
+  for (const sim::FaultReport& f : sim.fault_reports())
+    faults.push_back({{"kind", io::to_string(f.spec.kind)},
+                      {"target", f.spec.target},
+                      {"start_s", f.spec.start_s},
+                      {"duration_s", f.spec.duration_s},
+                      {"magnitude", f.spec.magnitude},
+                      {"channel", f.spec.channel},
+                      {"triggered", f.triggered},
+                      {"reactions", f.reactions}});
+  j["faults"] = faults;
+  json sensors = json::array();
+  for (const sim::SensorStats& x : sim.sensor_stats())
+    sensors.push_back({{"id", x.id},
+                       {"kind", io::to_string(x.kind)},
+                       {"period_s", x.period_s},
+                       {"samples", x.samples},
+                       {"wall_time_s", x.cost_s}});
+  j["sensors"] = sensors;
+  j["events"] = events;
+  j["not_a_safety_certification"] =
+      "cellmate's safety functions serve design, simulation and validation; they are not certified (ISO 13849)";
+  return j;
+}
+
+void write_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw BadInput{"cannot write " + tmp.string()};
+    f << text;
+    if (!f.flush()) throw BadInput{"cannot write " + tmp.string()};
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw BadInput{"cannot write " + path.string() + ": " + ec.message()};
+}
+
+void run(const RunArgs& a) {
+  const io::ScenarioResult r = io::load_scenario_file(a.scenario);
+  if (!r) {
+    for (const io::Diagnostic& d : r.problems()) std::fprintf(stderr, "%s\n", d.to_string().c_str());
+    throw ExitCode{kExitBadInput};
+  }
+  const io::Scenario& scenario = *r;
+  sim::SimulationOptions opt;
+  if (a.seed >= 0) opt.seed = std::uint64_t(a.seed);
+  const fs::path out = a.out.empty() ? fs::path("runs") / scenario.name : fs::path(a.out);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec || !fs::is_directory(out)) throw BadInput{"cannot create output directory " + out.string()};
+
+  auto created = sim::Simulation::create(scenario, opt);
+  if (!created) {
+    std::fprintf(stderr, "cellmate: cannot build the simulated cell: %s\n", created.error().message.c_str());
+    throw ExitCode{kExitInternal};
+  }
+  sim::Simulation& sim = **created;
+  std::unique_ptr<hal::Cell> cell = make_cell(scenario, sim);
+  sim.attach(cell.get());
+
+  const bool tty = !a.quiet && isatty(STDERR_FILENO);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  double next_draw = 0.0;
+  while (sim.step()) {
+    if (a.realtime && (sim.time_s() - wall()) > 0.002)
+      std::this_thread::sleep_for(std::chrono::duration<double>(sim.time_s() - wall()));
+    if (tty && wall() >= next_draw) {
+      progress(sim, wall(), false);
+      next_draw = wall() + 0.2;
+    }
+  }
+  const double w = wall();
+  if (tty) progress(sim, w, true);
+  const bool completed = sim.time_s() + 0.5 * sim.timestep_s() >= sim.duration_s() || cell->done();
+  write_atomically(out / "summary.json", summary_json(sim, *cell, w, completed).dump(2) + "\n");
+  if (!a.quiet)
+    std::printf("%s: %s cell, seed %llu, %.2f s simulated in %.2f s (%.1fx real time), %zu safety events, "
+                "%zu faults; %s\n",
+                scenario.name.c_str(), io::to_string(scenario.cell), static_cast<unsigned long long>(sim.seed()),
+                sim.time_s(), w, w > 0 ? sim.time_s() / w : 0.0,
+                std::size_t(std::count_if(sim.events().begin(), sim.events().end(),
+                                          [](const sim::RunEvent& e) { return e.kind == hal::EventKind::kSafety; })),
+                scenario.faults.size(), (out / "summary.json").string().c_str());
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("run", "Run a scenario's cell in simulation; results in DIR/summary.json");
+  auto a = std::make_shared<RunArgs>();
+  cmd->add_option("SCENARIO", a->scenario, "Scenario YAML file")->required();
+  cmd->add_option("--out", a->out, "Output directory (default runs/<scenario name>)");
+  cmd->add_option("--seed", a->seed, "Seed overriding the scenario's (>= 0)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--realtime", a->realtime, "Pace the simulation to wall-clock time");
+  cmd->add_flag("--quiet", a->quiet, "No progress and no final line");
+  cmd->callback([a] { run(*a); });
+}
+
+}  // namespace cellmate::cli

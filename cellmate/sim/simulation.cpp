@@ -1,0 +1,585 @@
+// cellmate/sim/simulation.cpp — see simulation.hpp.
+#include "cellmate/sim/simulation.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "cellmate/core/geometry.hpp"
+#include "cellmate/core/rng.hpp"
+#include "cellmate/core/se3.hpp"
+#include "cellmate/sim/camera.hpp"
+#include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/faults.hpp"
+#include "cellmate/sim/human.hpp"
+
+namespace cellmate::sim {
+namespace {
+
+using io::SensorKind;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double noise_sample(const io::NoiseModel& n, Rng& rng) {
+  switch (n.type) {
+    case io::NoiseType::kGaussian: return n.bias + rng.normal(0.0, n.stddev);
+    case io::NoiseType::kUniform: return n.bias + rng.uniform(-n.half_width, n.half_width);
+    case io::NoiseType::kNone: return n.bias;
+  }
+  return 0.0;
+}
+
+Iso3 iso_from_pose(const io::PoseSpec& p) {
+  Iso3 T = Iso3::Identity();
+  T.linear() = rpy_to_rotation(p.rpy);
+  T.translation() = p.xyz;
+  return T;
+}
+
+Iso3 body_pose(const mjData* d, int body) {
+  Iso3 T = Iso3::Identity();
+  for (int i = 0; i < 3; ++i) {
+    T.translation()[i] = d->xpos[3 * body + i];
+    for (int j = 0; j < 3; ++j) T.linear()(i, j) = d->xmat[9 * body + 3 * i + j];
+  }
+  return T;
+}
+
+int steps_for(double rate_Hz, double dt) { return std::max(1, int(std::lround(1.0 / (rate_Hz * dt)))); }
+
+/// Robot-state readings of one sample, kept in a short history for latency faults.
+struct Sample {
+  double stamp = -1.0;
+  Vec6 v6 = Vec6::Zero();
+  JointVector q, dq, tau;
+};
+
+struct SensorRt {
+  io::SensorSpec spec;
+  int index = 0;
+  int robot = -1;  // robot index, −1 when not attached to one
+  int body = -1;   // MuJoCo body a camera rides on (−1: world)
+  int period_steps = 1;
+  Rng rng{0};
+  std::int64_t samples = 0;
+  double cost_s = 0.0;
+  // robot-state sensors
+  std::vector<Sample> history;  // ring
+  int head = -1;
+  Sample published;
+  bool have_published = false;
+  // cameras
+  std::unique_ptr<RayCaster> caster;
+  CameraNoise noise;
+  DepthImage depth;
+  GreyImage grey;
+  ThermalImage thermal;
+  int image_slot = -1;
+};
+
+}  // namespace
+
+struct Simulation::Impl {
+  io::Scenario scenario;
+  std::uint64_t seed = 0;
+  std::unique_ptr<CellWorld> world;
+  std::unique_ptr<HumanBehaviour> human;
+  std::vector<robot::RobotModel> models;
+  std::vector<hal::CommandMode> modes;
+  FaultSchedule faults;
+  std::vector<SensorRt> sensors;
+  hal::Cell* cell = nullptr;
+  hal::CellInputs in;
+  hal::CellOutputs out;
+  std::vector<hal::RobotCommand> latched;
+  std::vector<char> refused_now;  // per robot: the latched command was refused
+  int control_period = 1;
+  std::int64_t k = 0;  // physics steps done
+  std::int64_t total_steps = 0;
+  double dt = 1e-3;
+  std::vector<RunEvent> events;
+  std::string_view task_state = "idle";
+  std::int64_t refused = 0;
+  double min_distance = std::numeric_limits<double>::infinity();
+  Rng tracker_rng{0};
+  int tracker_period = 33;
+  // For the wrench estimate: robot index whose end-effector subtree a body belongs to, −1 for none.
+  std::vector<int> ee_owner;
+  std::vector<int> robot_of_body;  // any link of robot r (for the separation metric)
+  bool done = false;
+
+  mjModel* m() { return world->world().model(); }
+  mjData* d() { return world->world().data(); }
+
+  void event(hal::EventKind kind, std::string source, std::string text) {
+    events.push_back(RunEvent{k * dt, kind, std::move(source), std::move(text)});
+  }
+
+  Status setup(const SimulationOptions& options);
+  void sample_robot_sensor(SensorRt& s, double t);
+  void sample_camera(SensorRt& s, double t);
+  void sample_tracker(double t);
+  Vec6 external_wrench(int r) const;
+  void apply_commands(double t);
+  void separation();
+};
+
+Status Simulation::Impl::setup(const SimulationOptions& options) {
+  seed = options.seed.value_or(scenario.seed);
+  dt = scenario.timestep_s;
+  total_steps = std::int64_t(std::llround(scenario.duration_s / dt));
+
+  CellMjcfExtras extras;
+  if (scenario.human) extras.bodies.push_back(human_mjcf(*scenario.human));
+  auto built = CellWorld::build(scenario, extras);
+  if (!built) return built.error();
+  world = std::make_unique<CellWorld>(std::move(*built));
+  const int nrob = int(scenario.robots.size());
+  for (int r = 0; r < nrob; ++r) models.push_back(world->robot(r).model);
+  for (const io::RobotSpec& rs : scenario.robots)
+    modes.push_back(rs.control_mode == io::ControlMode::kPosition ? hal::CommandMode::kPosition
+                                                                   : hal::CommandMode::kTorque);
+  const Rng root(seed);
+  if (scenario.human) {
+    auto hb = HumanBehaviour::create(*scenario.human, scenario, m(), root.fork(1000).seed());
+    if (!hb) return hb.error();
+    human = std::make_unique<HumanBehaviour>(std::move(*hb));
+    tracker_rng = root.fork(1001);
+  }
+
+  // Ownership of bodies: the end-effector subtree (last link and below) and any link of each robot.
+  ee_owner.assign(std::size_t(m()->nbody), -1);
+  robot_of_body.assign(std::size_t(m()->nbody), -1);
+  for (int r = 0; r < nrob; ++r) {
+    const RobotBinding& b = world->robot(r).binding;
+    const int last = b.body_id.back();
+    for (int body = 1; body < m()->nbody; ++body) {
+      for (int a = body; a > 0; a = m()->body_parentid[a]) {
+        if (a == last) ee_owner[std::size_t(body)] = r;
+        if (std::find(b.body_id.begin(), b.body_id.end(), a) != b.body_id.end()) robot_of_body[std::size_t(body)] = r;
+      }
+    }
+  }
+
+  std::vector<std::string> sensor_ids, robot_ids;
+  for (const io::SensorSpec& s : scenario.sensors) sensor_ids.push_back(s.id);
+  for (const io::RobotSpec& r : scenario.robots) robot_ids.push_back(r.id);
+  faults = FaultSchedule(scenario.faults, sensor_ids, robot_ids, scenario.human ? scenario.human->id : "");
+
+  in.robots.resize(std::size_t(nrob));
+  for (int r = 0; r < nrob; ++r) {
+    hal::RobotState& st = in.robots[std::size_t(r)];
+    const int n = models[std::size_t(r)].dof();
+    st.q = st.dq = st.tau_J = JointVector::Zero(n);
+  }
+  control_period = nrob > 0 ? steps_for(scenario.robots[0].control_rate_Hz, dt) : steps_for(100.0, dt);
+  tracker_period = steps_for(30.0, dt);
+
+  sensors.resize(scenario.sensors.size());
+  for (std::size_t i = 0; i < scenario.sensors.size(); ++i) {
+    SensorRt& s = sensors[i];
+    s.spec = scenario.sensors[i];
+    s.index = int(i);
+    s.period_steps = steps_for(s.spec.rate_Hz, dt);
+    s.rng = root.fork(100 + i);
+    for (int r = 0; r < nrob; ++r)
+      if (scenario.robots[std::size_t(r)].id == s.spec.robot) s.robot = r;
+    const bool camera = s.spec.kind == SensorKind::kDepthCamera || s.spec.kind == SensorKind::kIntensityCamera ||
+                        s.spec.kind == SensorKind::kThermalCamera;
+    if (!camera) {
+      const int n = models[std::size_t(s.robot)].dof();
+      Sample blank;
+      blank.q = blank.dq = blank.tau = JointVector::Zero(n);
+      s.history.assign(512, blank);  // 0.5 s of latency at 1 kHz
+      s.published = blank;
+      continue;
+    }
+    if (s.robot >= 0) {
+      const RobotBinding& b = world->robot(s.robot).binding;
+      const robot::RobotModel& model = models[std::size_t(s.robot)];
+      s.body = b.body_id.back();
+      for (std::size_t l = 0; l < model.links().size(); ++l)
+        if (model.links()[l].name == s.spec.link) s.body = b.body_id[l];
+    }
+    auto k = intrinsics_from_spec(s.spec.camera);
+    if (!k) return make_error(k.error().code, "sensor " + s.spec.id + ": " + k.error().message);
+    RenderOptions ro;
+    ro.exclude_body = s.body;
+    auto caster = RayCaster::create(m(), &world->appearance(), *k, ro);
+    if (!caster) return make_error(caster.error().code, "sensor " + s.spec.id + ": " + caster.error().message);
+    s.caster = std::make_unique<RayCaster>(std::move(*caster));
+    if (s.spec.kind == SensorKind::kDepthCamera) s.noise.depth = s.spec.noise;
+    if (s.spec.kind == SensorKind::kIntensityCamera) s.noise.grey = s.spec.noise;
+    if (s.spec.kind == SensorKind::kThermalCamera) s.noise.thermal = s.spec.noise;
+    s.noise.invalid_pixel_fraction = s.spec.camera.invalid_pixel_fraction;
+    s.image_slot = int(in.images.size());
+    hal::ImageView v;
+    v.sensor_id = scenario.sensors[i].id;  // the scenario copy outlives the inputs
+    v.encoding = s.spec.kind == SensorKind::kDepthCamera       ? hal::ImageEncoding::kDepth32F
+                 : s.spec.kind == SensorKind::kIntensityCamera ? hal::ImageEncoding::kMono8
+                                                               : hal::ImageEncoding::kTemperature32F;
+    v.width = k->width, v.height = k->height, v.fx = k->fx, v.fy = k->fy, v.cx = k->cx, v.cy = k->cy;
+    in.images.push_back(v);
+  }
+
+  out.commands.resize(std::size_t(nrob));
+  latched.resize(std::size_t(nrob));
+  refused_now.assign(std::size_t(nrob), 0);
+  for (int r = 0; r < nrob; ++r) {
+    hal::RobotCommand& c = latched[std::size_t(r)];
+    c.mode = modes[std::size_t(r)];
+    const int n = models[std::size_t(r)].dof();
+    c.tau = JointVector::Zero(n);
+    c.q_d = JointVector::Zero(n);
+    for (int j = 0; j < n; ++j) c.q_d[j] = d()->qpos[world->robot(r).binding.qpos_adr[std::size_t(j)]];
+    out.commands[std::size_t(r)] = c;
+  }
+  mj_forward(m(), d());
+  return {};
+}
+
+Vec6 Simulation::Impl::external_wrench(int r) const {
+  const mjModel* mm = world->world().model();
+  const mjData* dd = world->world().data();
+  const RobotBinding& b = world->robot(r).binding;
+  Vec3 p_ee(dd->site_xpos[3 * b.tool_site], dd->site_xpos[3 * b.tool_site + 1], dd->site_xpos[3 * b.tool_site + 2]);
+  Vec3 f = Vec3::Zero(), tau = Vec3::Zero();
+  for (int i = 0; i < dd->ncon; ++i) {
+    const mjContact& c = dd->contact[i];
+    if (c.exclude) continue;
+    const int b1 = mm->geom_bodyid[c.geom1], b2 = mm->geom_bodyid[c.geom2];
+    const bool in1 = ee_owner[std::size_t(b1)] == r, in2 = ee_owner[std::size_t(b2)] == r;
+    if (in1 == in2) continue;  // internal to the end effector, or not touching it
+    mjtNum local[6];
+    mj_contactForce(mm, dd, i, local);
+    // The contact frame's rows are its axes in world; its force acts on geom2 (equal and opposite on geom1).
+    Vec3 fw = Vec3::Zero(), tw = Vec3::Zero();
+    for (int a = 0; a < 3; ++a)
+      for (int j = 0; j < 3; ++j) {
+        fw[j] += c.frame[3 * a + j] * local[a];
+        tw[j] += c.frame[3 * a + j] * local[3 + a];
+      }
+    if (in1) fw = -fw, tw = -tw;
+    const Vec3 pc(c.pos[0], c.pos[1], c.pos[2]);
+    f += fw;
+    tau += tw + (pc - p_ee).cross(fw);
+  }
+  Vec6 w;
+  w << f, tau;
+  return w;
+}
+
+void Simulation::Impl::sample_robot_sensor(SensorRt& s, double t) {
+  const SensorFaultEffect fx = faults.sensor_effect(s.index, t);
+  const RobotBinding& b = world->robot(s.robot).binding;
+  hal::RobotState& st = in.robots[std::size_t(s.robot)];
+  // Sample the truth into the history ring.
+  s.head = (s.head + 1) % int(s.history.size());
+  Sample& smp = s.history[std::size_t(s.head)];
+  smp.stamp = t;
+  const double extra = fx.extra_noise;
+  const auto noisy = [&](double v) {
+    double x = v + noise_sample(s.spec.noise, s.rng);
+    if (extra > 0) x += s.rng.normal(0.0, extra);
+    return x;
+  };
+  if (s.spec.kind == SensorKind::kJointState) {
+    for (int j = 0; j < b.dof; ++j) {
+      smp.q[j] = noisy(d()->qpos[b.qpos_adr[std::size_t(j)]]);
+      smp.dq[j] = noisy(d()->qvel[b.dof_adr[std::size_t(j)]]);
+      smp.tau[j] = noisy(d()->qfrc_actuator[b.dof_adr[std::size_t(j)]]);
+    }
+    if (fx.nan)
+      for (int j = 0; j < b.dof; ++j)
+        if (fx.nan_channel < 0 || fx.nan_channel == j) smp.q[j] = kNaN;
+  } else {
+    Vec6 w = s.spec.kind == SensorKind::kWrench ? external_wrench(s.robot) : world->ft_reading(s.spec.id, d());
+    for (int c = 0; c < 6; ++c) w[c] = noisy(w[c]) + s.spec.wrench_bias[c];
+    if (fx.spike != 0) w[fx.spike_channel >= 0 ? fx.spike_channel % 6 : 2] += fx.spike;
+    if (fx.nan)
+      for (int c = 0; c < 6; ++c)
+        if (fx.nan_channel < 0 || fx.nan_channel == c) w[c] = kNaN;
+    smp.v6 = w;
+  }
+  ++s.samples;
+  // Publish: a stale or dropped-out sensor publishes nothing new; latency publishes an older sample.
+  if (fx.dropout) {
+    if (s.spec.kind == SensorKind::kJointState) st.joints_valid = false;
+    if (s.spec.kind == SensorKind::kWrench) st.wrench_valid = false;
+    if (s.spec.kind == SensorKind::kFtSensor) st.ft_valid = false;
+    return;
+  }
+  if (fx.stale) return;
+  const Sample* pub = &smp;
+  if (fx.latency_s > 0) {
+    pub = nullptr;
+    for (int back = 0; back < int(s.history.size()); ++back) {
+      const Sample& h = s.history[std::size_t((s.head - back + int(s.history.size())) % int(s.history.size()))];
+      if (h.stamp < 0) break;
+      if (h.stamp <= t - fx.latency_s + 1e-12) {
+        pub = &h;
+        break;
+      }
+    }
+    if (!pub) return;
+  }
+  if (s.spec.kind == SensorKind::kJointState) {
+    st.q = pub->q, st.dq = pub->dq, st.tau_J = pub->tau;
+    st.stamp_s = pub->stamp;
+    st.joints_valid = true;
+  } else if (s.spec.kind == SensorKind::kWrench) {
+    st.O_F_ext = pub->v6;
+    st.wrench_stamp_s = pub->stamp;
+    st.wrench_valid = true;
+  } else {
+    st.S_F_ft = pub->v6;
+    st.ft_stamp_s = pub->stamp;
+    st.ft_valid = true;
+  }
+}
+
+void Simulation::Impl::sample_camera(SensorRt& s, double t) {
+  const SensorFaultEffect fx = faults.sensor_effect(s.index, t);
+  if (fx.frame_drop || fx.dropout || fx.stale) return;  // the previous frame stays, with its stamp
+  const auto t0 = std::chrono::steady_clock::now();
+  const Iso3 world_T_parent = s.body >= 0 ? body_pose(d(), s.body) : Iso3::Identity();
+  const Iso3 world_T_camera = world_T_parent * iso_from_pose(s.spec.pose);
+  FrameOutputs fo;
+  hal::ImageView& v = in.images[std::size_t(s.image_slot)];
+  if (s.spec.kind == SensorKind::kDepthCamera) fo.depth = &s.depth;
+  if (s.spec.kind == SensorKind::kIntensityCamera) fo.grey = &s.grey;
+  if (s.spec.kind == SensorKind::kThermalCamera) fo.thermal = &s.thermal;
+  mj_kinematics(m(), d());  // geom poses at t (mj_step left them at the previous step's state)
+  CameraNoise noise = s.noise;
+  if (fx.extra_noise > 0) {
+    io::NoiseModel& n = s.spec.kind == SensorKind::kDepthCamera       ? noise.depth
+                        : s.spec.kind == SensorKind::kIntensityCamera ? noise.grey
+                                                                      : noise.thermal;
+    n.type = io::NoiseType::kGaussian;
+    n.stddev = std::hypot(n.stddev, fx.extra_noise);
+  }
+  const Status st = s.caster->render(d(), world_T_camera, fo, &noise, &s.rng);
+  v.valid = st.ok();
+  if (fx.blackout) {
+    std::fill(s.depth.pixels.begin(), s.depth.pixels.end(), 0.0f);
+    std::fill(s.grey.pixels.begin(), s.grey.pixels.end(), std::uint8_t(0));
+    std::fill(s.thermal.pixels.begin(), s.thermal.pixels.end(), world->appearance().ambient_temperature_C);
+  }
+  v.stamp_s = t;
+  v.O_T_C = world_T_camera;
+  v.data = s.spec.kind == SensorKind::kDepthCamera       ? static_cast<const void*>(s.depth.pixels.data())
+           : s.spec.kind == SensorKind::kIntensityCamera ? static_cast<const void*>(s.grey.pixels.data())
+                                                         : static_cast<const void*>(s.thermal.pixels.data());
+  ++s.samples;
+  s.cost_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void Simulation::Impl::sample_tracker(double t) {
+  if (!human) return;
+  const Skeleton& sk = human->skeleton();
+  hal::TrackedHuman& h = in.human;
+  const auto n = [&](const Vec3& p) {
+    return Vec3(p.x() + tracker_rng.normal(0, 0.01), p.y() + tracker_rng.normal(0, 0.01),
+                p.z() + tracker_rng.normal(0, 0.01));
+  };
+  h.stamp_s = t;
+  h.valid = true;
+  h.head = n(sk.head);
+  h.pelvis = n(sk.pelvis);
+  for (int s = 0; s < 2; ++s) {
+    h.shoulder[s] = n(sk.shoulder[s]);
+    h.elbow[s] = n(sk.elbow[s]);
+    h.wrist[s] = n(sk.wrist[s]);
+  }
+}
+
+void Simulation::Impl::apply_commands(double t) {
+  for (std::size_t r = 0; r < latched.size(); ++r) {
+    const hal::RobotCommand& c = latched[r];
+    const RobotBinding& b = world->robot(int(r)).binding;
+    const JointVector& v = c.mode == hal::CommandMode::kTorque ? c.tau : c.q_d;
+    const bool ok = v.size() == b.dof && v.allFinite() && c.mode == modes[r];
+    if (!ok) {
+      if (!refused_now[r])
+        event(hal::EventKind::kSafety, "runner",
+              "robot " + scenario.robots[r].id + ": command refused (" +
+                  (v.size() != b.dof ? "wrong size" : c.mode != modes[r] ? "wrong mode" : "non-finite") +
+                  "); joints braked");
+      refused_now[r] = 1;
+      ++refused;
+    } else {
+      refused_now[r] = 0;
+    }
+    for (int j = 0; j < b.dof; ++j) {
+      const int act = b.actuator_id[std::size_t(j)];
+      if (act < 0) continue;
+      const int dof = b.dof_adr[std::size_t(j)];
+      if (!ok) {
+        // Reflex: hold where it is. Torque mode: the true bias forces plus strong damping (the driver's brake).
+        if (modes[r] == hal::CommandMode::kTorque)
+          d()->ctrl[act] = d()->qfrc_bias[dof] - 50.0 * d()->qvel[dof];
+        else
+          d()->ctrl[act] = d()->qpos[b.qpos_adr[std::size_t(j)]];
+        continue;
+      }
+      d()->ctrl[act] = v[j] + (modes[r] == hal::CommandMode::kTorque ? faults.torque_bias(int(r), j, t) : 0.0);
+    }
+    if (c.gripper_width_m >= 0 && std::isfinite(c.gripper_width_m) && world->has_gripper(int(r)))
+      world->set_gripper(int(r), c.gripper_width_m);
+  }
+}
+
+void Simulation::Impl::separation() {
+  if (!human) return;
+  // Capsule–capsule distance between the avatar's segments and the robots' link capsules, from MuJoCo's geoms.
+  const mjModel* mm = m();
+  const mjData* dd = d();
+  const HumanBinding& hb = human->binding();
+  for (int hg : hb.geom_ids) {
+    if (mm->geom_type[hg] != mjGEOM_CAPSULE && mm->geom_type[hg] != mjGEOM_SPHERE) continue;
+    const auto seg = [&](int g, Vec3& a, Vec3& b, double& rad) {
+      const Vec3 c(dd->geom_xpos[3 * g], dd->geom_xpos[3 * g + 1], dd->geom_xpos[3 * g + 2]);
+      const Vec3 z(dd->geom_xmat[9 * g + 2], dd->geom_xmat[9 * g + 5], dd->geom_xmat[9 * g + 8]);
+      const double half = mm->geom_type[g] == mjGEOM_CAPSULE ? mm->geom_size[3 * g + 1] : 0.0;
+      a = c - half * z, b = c + half * z, rad = mm->geom_size[3 * g];
+    };
+    Vec3 h0, h1;
+    double hr;
+    seg(hg, h0, h1, hr);
+    for (int g = 0; g < mm->ngeom; ++g) {
+      if (robot_of_body[std::size_t(mm->geom_bodyid[g])] < 0) continue;
+      if (mm->geom_type[g] != mjGEOM_CAPSULE && mm->geom_type[g] != mjGEOM_SPHERE) continue;
+      Vec3 r0, r1;
+      double rr;
+      seg(g, r0, r1, rr);
+      min_distance = std::min(min_distance, capsule_distance(h0, h1, hr, r0, r1, rr));
+    }
+  }
+}
+
+Simulation::Simulation() : impl_(std::make_unique<Impl>()) {}
+Simulation::~Simulation() = default;
+
+Result<std::unique_ptr<Simulation>> Simulation::create(const io::Scenario& scenario, const SimulationOptions& options) {
+  std::unique_ptr<Simulation> sim(new Simulation());
+  sim->impl_->scenario = scenario;
+  const Status st = sim->impl_->setup(options);
+  if (!st) return st.error();
+  return sim;
+}
+
+const std::vector<robot::RobotModel>& Simulation::robot_models() const noexcept { return impl_->models; }
+std::vector<hal::CommandMode> Simulation::command_modes() const { return impl_->modes; }
+
+void Simulation::attach(hal::Cell* cell) {
+  Impl& x = *impl_;
+  x.cell = cell;
+  // Inputs at t = 0 so that start() sees sizes and the initial state.
+  for (SensorRt& s : x.sensors)
+    if (!s.caster) x.sample_robot_sensor(s, 0.0);
+  x.sample_tracker(0.0);
+  if (cell) {
+    cell->start(x.in, x.out);
+    x.latched = x.out.commands;
+  }
+}
+
+bool Simulation::step() {
+  Impl& x = *impl_;
+  if (x.done || x.k >= x.total_steps) return false;
+  const double t = double(x.k) * x.dt;
+  if (x.human) {
+    x.human->set_speed_cap(x.faults.human_speed_cap(t));
+    x.human->update(t, x.m(), x.d());
+  }
+  x.world->pre_step();
+  for (SensorRt& s : x.sensors) {
+    if (x.k % s.period_steps != 0) continue;
+    if (s.caster)
+      x.sample_camera(s, t);
+    else
+      x.sample_robot_sensor(s, t);
+  }
+  if (x.k % x.tracker_period == 0) x.sample_tracker(t);
+  if (x.k % x.control_period == 0) {
+    x.in.time_s = t;
+    x.in.period_s = x.control_period * x.dt;
+    if (x.cell) {
+      x.out.event_count = 0;
+      x.cell->step(x.in, x.out);
+      for (std::size_t r = 0; r < x.latched.size(); ++r) {
+        hal::RobotCommand& dst = x.latched[r];
+        const hal::RobotCommand& src = x.out.commands[r];
+        dst.mode = src.mode;
+        dst.tau = src.tau;  // fixed-capacity vectors: no allocation
+        dst.q_d = src.q_d;
+        dst.gripper_width_m = src.gripper_width_m;
+      }
+      x.task_state = x.out.task_state;
+      for (int i = 0; i < x.out.event_count; ++i)
+        x.event(x.out.events[std::size_t(i)].kind, "cell", x.out.events[std::size_t(i)].text.data());
+      if (x.cell->done()) x.done = true;
+    } else {
+      // No cell: hold with the true gravity compensation (torque) or the current posture (position).
+      for (std::size_t r = 0; r < x.latched.size(); ++r) {
+        const RobotBinding& b = x.world->robot(int(r)).binding;
+        for (int j = 0; j < b.dof; ++j) {
+          x.latched[r].tau[j] = x.d()->qfrc_bias[b.dof_adr[std::size_t(j)]];
+        }
+      }
+    }
+  }
+  x.apply_commands(t);
+  if (x.human && x.k % 10 == 0) x.separation();
+  mj_step(x.m(), x.d());
+  ++x.k;
+  if (x.d()->warning[mjWARN_BADQACC].number > 0 && !x.done) {
+    x.event(hal::EventKind::kInfo, "runner", "physics became unstable (bad qacc); run stopped");
+    x.done = true;
+  }
+  return !x.done && x.k < x.total_steps;
+}
+
+void Simulation::run(std::int64_t max_steps) {
+  for (std::int64_t i = 0; max_steps < 0 || i < max_steps; ++i)
+    if (!step()) break;
+}
+
+double Simulation::time_s() const noexcept { return double(impl_->k) * impl_->dt; }
+double Simulation::duration_s() const noexcept { return impl_->scenario.duration_s; }
+double Simulation::timestep_s() const noexcept { return impl_->dt; }
+std::uint64_t Simulation::seed() const noexcept { return impl_->seed; }
+std::string_view Simulation::task_state() const noexcept { return impl_->task_state; }
+const hal::CellInputs& Simulation::inputs() const noexcept { return impl_->in; }
+const std::vector<RunEvent>& Simulation::events() const noexcept { return impl_->events; }
+double Simulation::min_human_robot_distance() const noexcept { return impl_->min_distance; }
+std::int64_t Simulation::refused_commands() const noexcept { return impl_->refused; }
+const io::Scenario& Simulation::scenario() const noexcept { return impl_->scenario; }
+CellWorld& Simulation::world() noexcept { return *impl_->world; }
+HumanBehaviour* Simulation::human() noexcept { return impl_->human.get(); }
+
+std::vector<FaultReport> Simulation::fault_reports() const {
+  std::vector<FaultReport> out;
+  const auto& fs = impl_->faults.faults();
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    FaultReport r;
+    r.spec = fs[i];
+    r.triggered = impl_->faults.triggered(i);
+    const double t0 = fs[i].start_s, t1 = fs[i].start_s + fs[i].duration_s + 0.5;
+    for (const RunEvent& e : impl_->events)
+      if (e.time_s >= t0 && e.time_s <= t1 && e.source != "human") r.reactions.push_back(e.text);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<SensorStats> Simulation::sensor_stats() const {
+  std::vector<SensorStats> out;
+  for (const SensorRt& s : impl_->sensors)
+    out.push_back({s.spec.id, s.spec.kind, s.period_steps * impl_->dt, s.samples, s.cost_s});
+  return out;
+}
+
+}  // namespace cellmate::sim

@@ -1,0 +1,122 @@
+// cellmate/sim/simulation.hpp — runs a scenario: fixed-step MuJoCo physics, sensors and the cell's control at
+// their own rates on simulated time, the scripted co-worker, and the scenario's faults.
+//
+// One physics step (timestep_s, 1 kHz by default) at simulated time t = k · timestep:
+//   1. faults active at t are looked up (speed cap on the co-worker, torque bias, sensor effects);
+//   2. the co-worker's avatar is posed for t (mocap bodies; items they carry follow their hand);
+//   3. the world's kinematic parts advance (conveyor belt, panel jig);
+//   4. every sensor whose period has elapsed samples the state at t, adds its noise and the faults, and
+//      publishes into the cell's inputs (a latency fault publishes an older sample);
+//   5. if the control period has elapsed, the cell's step() runs and its commands are latched (zero-order hold);
+//   6. the latched commands go to the actuators: a non-finite command is refused like a real robot's driver
+//      would (a "reflex": the joints are braked by a damped gravity-compensating hold) and recorded;
+//   7. mj_step.
+// Rates are integer numbers of physics steps (a sensor at 30 Hz on a 1 kHz physics runs every 33 steps, i.e.
+// 30.3 Hz; the actual period is reported). Everything random is drawn from Rng streams forked from the seed, one
+// per sensor and one for the co-worker, and MuJoCo runs single-threaded: the same scenario and seed give the
+// same episode bit for bit (tested).
+//
+// Sensors (what each publishes into hal::CellInputs):
+//   joint_state    robots[r].q, dq (noise in rad, rad/s), tau_J (actuator torque, noise in N·m)
+//   wrench         robots[r].O_F_ext: the sum of the contact forces the environment exerts on the robot's last
+//                  link and everything it carries (gripper, grasped part), as a wrench at the end effector (tool
+//                  frame origin), world frame — what a torque-sensing arm's estimate reports, from contacts
+//                  instead of joint torques; plus bias and noise
+//   ft_sensor      robots[r].S_F_ft: MuJoCo's force/torque sensor at the wrist site (tool-side wrench) + bias/noise
+//   *_camera       images[i]: ray-cast frames (camera.hpp) at the camera's pose at t
+//   (implicit)     human: the co-worker's keypoints at 30 Hz with 1 cm gaussian noise, as a skeleton tracker gives
+// Not a certified safety function: the simulator serves design, simulation and validation.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "cellmate/core/result.hpp"
+#include "cellmate/hal/cell_interface.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/robot/robot_model.hpp"
+
+namespace cellmate::sim {
+
+class CellWorld;
+class HumanBehaviour;
+
+struct SimulationOptions {
+  std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed
+};
+
+/// A stamped event of the run (from the cell, the runner or a fault).
+struct RunEvent {
+  double time_s = 0.0;
+  hal::EventKind kind = hal::EventKind::kInfo;
+  std::string source;  ///< "cell", "runner", "human", "fault"
+  std::string text;
+};
+
+/// One injected fault and what happened while it was active.
+struct FaultReport {
+  io::FaultSpec spec;
+  bool triggered = false;              ///< it was active during the run (the run reached its start)
+  std::vector<std::string> reactions;  ///< cell and runner events in [start, end + 0.5 s]
+};
+
+struct SensorStats {
+  std::string id;
+  io::SensorKind kind = io::SensorKind::kJointState;
+  double period_s = 0.0;  ///< actual sampling period (integer number of physics steps)
+  std::int64_t samples = 0;
+  double cost_s = 0.0;  ///< wall time spent sampling/rendering it
+};
+
+class Simulation {
+ public:
+  /// Builds the world (robots, objects, human, sensors) for the scenario. Errors: a world that does not compile,
+  /// a sensor that cannot be set up (bad intrinsics), an unknown link.
+  static Result<std::unique_ptr<Simulation>> create(const io::Scenario& scenario, const SimulationOptions& options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// The robots as the algorithms must model them (with their base poses), in scenario order.
+  const std::vector<robot::RobotModel>& robot_models() const noexcept;
+  /// Their control modes (torque or position) from the scenario.
+  std::vector<hal::CommandMode> command_modes() const;
+  /// Sets the cell that controls the robots (not owned; may be null: the robots then hold with gravity
+  /// compensation) and calls its start().
+  void attach(hal::Cell* cell);
+
+  /// Advances one physics step; false once the run is over (duration reached, or the cell is done).
+  bool step();
+  /// Steps until the end (or `max_steps`).
+  void run(std::int64_t max_steps = -1);
+
+  double time_s() const noexcept;
+  double duration_s() const noexcept;
+  double timestep_s() const noexcept;
+  std::uint64_t seed() const noexcept;
+  std::string_view task_state() const noexcept;
+  const hal::CellInputs& inputs() const noexcept;
+  const std::vector<RunEvent>& events() const noexcept;
+  std::vector<FaultReport> fault_reports() const;
+  std::vector<SensorStats> sensor_stats() const;
+  /// Smallest distance between the co-worker's capsules and any robot link capsule seen so far (m); +inf
+  /// without a co-worker.
+  double min_human_robot_distance() const noexcept;
+  /// Commands the runner refused (non-finite values).
+  std::int64_t refused_commands() const noexcept;
+  const io::Scenario& scenario() const noexcept;
+
+  CellWorld& world() noexcept;
+  HumanBehaviour* human() noexcept;
+
+ private:
+  Simulation();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cellmate::sim
