@@ -88,8 +88,9 @@ endif()
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----
 if(CELLMATE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_library(cellmate_bench_suite OBJECT bench/bench_robot.cpp bench/bench_polynomial.cpp)
-  target_link_libraries(cellmate_bench_suite PUBLIC cellmate::robot benchmark::benchmark PRIVATE cellmate_warnings)
+  add_library(cellmate_bench_suite OBJECT bench/bench_robot.cpp bench/bench_polynomial.cpp bench/bench_sim.cpp)
+  target_link_libraries(cellmate_bench_suite PUBLIC cellmate::robot cellmate::sim cellmate::cells benchmark::benchmark
+                                             PRIVATE cellmate_warnings)
   add_executable(cellmate_benchmarks bench/bench_main.cpp)
   target_link_libraries(cellmate_benchmarks PRIVATE cellmate_bench_suite cellmate_warnings)
 endif()

@@ -4,6 +4,7 @@
 // Benchmarks are named "<Operation>/<robot>/<implementation>", e.g. "FK/panda/cellmate" and
 // "FK/panda/KDL"; each table row is one operation on one robot, with a column per implementation.
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -50,8 +51,23 @@ class CollectingReporter final : public benchmark::BenchmarkReporter {
   std::vector<Entry> entries;
 };
 
+/// A plain lower-case word ("sim", "fk") matches case-insensitively ("Sim/…", "FK/…"); anything else is a regex.
+std::string case_insensitive(const std::string& filter) {
+  for (char c : filter)
+    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_'))
+      return filter;
+  std::string out;
+  for (char c : filter) {
+    if (std::islower(static_cast<unsigned char>(c)))
+      out += std::string("[") + c + char(std::toupper(static_cast<unsigned char>(c))) + "]";
+    else
+      out += c;
+  }
+  return out;
+}
+
 void run_bench(const BenchArgs& a) {
-  std::vector<std::string> args{"cellmate-bench", "--benchmark_filter=" + a.filter,
+  std::vector<std::string> args{"cellmate-bench", "--benchmark_filter=" + case_insensitive(a.filter),
                                 "--benchmark_min_time=" + std::to_string(a.min_time)};
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
@@ -102,6 +118,9 @@ void run_bench(const BenchArgs& a) {
       std::printf(" %12s  %-12s", "-", "");
     if (mine != cols.end() && peer != cols.end() && mine->second > 0)
       std::printf(" %.2fx", peer->second / mine->second);
+    // Simulation rows time one 1 ms physics step (sensors and control included): say the real-time factor.
+    if (r.rfind("Sim/", 0) == 0 && mine != cols.end() && mine->second > 0)
+      std::printf(" %.1fx real time at 1 kHz", 1e6 / mine->second);
     std::printf("\n");
   }
 }
