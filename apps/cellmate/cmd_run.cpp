@@ -34,6 +34,7 @@ struct RunArgs {
   std::string scenario;
   std::string out;
   long long seed = -1;
+  double duration = -1.0;
   bool realtime = false;
   bool quiet = false;
 };
@@ -148,7 +149,8 @@ void run(const RunArgs& a) {
     for (const io::Diagnostic& d : r.problems()) std::fprintf(stderr, "%s\n", d.to_string().c_str());
     throw ExitCode{kExitBadInput};
   }
-  const io::Scenario& scenario = *r;
+  io::Scenario scenario = *r;
+  if (a.duration > 0) scenario.duration_s = a.duration;
   sim::SimulationOptions opt;
   if (a.seed >= 0) opt.seed = std::uint64_t(a.seed);
   const fs::path out = a.out.empty() ? fs::path("runs") / scenario.name : fs::path(a.out);
@@ -199,6 +201,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("SCENARIO", a->scenario, "Scenario YAML file")->required();
   cmd->add_option("--out", a->out, "Output directory (default runs/<scenario name>)");
   cmd->add_option("--seed", a->seed, "Seed overriding the scenario's (>= 0)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--duration", a->duration, "Simulated seconds, overriding the scenario's (> 0)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--realtime", a->realtime, "Pace the simulation to wall-clock time");
   cmd->add_flag("--quiet", a->quiet, "No progress and no final line");
   cmd->callback([a] { run(*a); });

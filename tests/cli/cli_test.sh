@@ -81,7 +81,7 @@ fi
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 scen="$root/tests/data/scenarios"
 check check-demo 0 "$bin" check "$root/scenarios/demo.yaml"
-expect_in check-demo-ok "demo.yaml: ok (cell demo, 1 robots, 6 objects, 4 sensors, duration 20 s)"
+expect_in check-demo-ok "demo.yaml: ok (cell demo, 1 robots, 7 objects, 6 sensors, duration 20 s)"
 check check-two-good 0 "$bin" check "$scen/minimal.yaml" "$scen/urdf_robot.yaml"
 expect_in check-two-good-ok "minimal.yaml: ok (cell box_filling, 0 robots"
 expect_in check-two-good-ok "urdf_robot.yaml: ok (cell demo, 1 robots"
@@ -114,6 +114,34 @@ else
   echo "FAIL check-mixed: exit $rc; stdout: $out; stderr: $(cat /tmp/cellmate_cli_err.$$)"
   fails=$((fails + 1))
 fi
+
+# `cellmate run`: a short demo run writes summary.json; bad input exits 2 with one line, before any simulation.
+runs=$(mktemp -d)
+check run-demo 0 "$bin" run "$root/scenarios/demo.yaml" --duration 1.5 --seed 7 --out "$runs/demo"
+expect_in run-demo-line "seed 7, 1.50 s simulated"
+if python3 - "$runs/demo/summary.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["cell"] == "demo" and j["seed"] == 7, j
+assert abs(j["simulated_time_s"] - 1.5) < 1e-9 and j["wall_time_s"] > 0
+assert j["outcome"]["completed"] is True
+assert "robot0.ee_path_length" in j["outcome"]["metrics"]
+assert len(j["faults"]) == 1 and j["faults"][0]["kind"] == "sensor_stale"
+assert {s["kind"] for s in j["sensors"]} == {"joint_state", "wrench", "depth_camera", "intensity_camera",
+                                             "ft_sensor", "thermal_camera"}
+PY
+then pass=$((pass + 1)); else echo "FAIL run-demo-summary"; fails=$((fails + 1)); fi
+check run-quiet 0 "$bin" run "$root/scenarios/demo.yaml" --duration 0.2 --quiet --out "$runs/quiet"
+[ -z "$LAST_OUT" ] && [ -f "$runs/quiet/summary.json" ] && pass=$((pass + 1)) || { echo "FAIL run-quiet"; fails=$((fails + 1)); }
+check run-bad-scenario 2 "$bin" run "$scen/bad_syntax.yaml" --out "$runs/bad"
+[ ! -e "$runs/bad/summary.json" ] && pass=$((pass + 1)) || { echo "FAIL run-bad-wrote"; fails=$((fails + 1)); }
+check run-missing 2 "$bin" run "$scen/no_such_file.yaml"
+check run-unimplemented-cell 2 "$bin" run "$scen/minimal.yaml" --out "$runs/min"
+check run-bad-seed 2 "$bin" run "$root/scenarios/demo.yaml" --seed -3
+check run-bad-duration 2 "$bin" run "$root/scenarios/demo.yaml" --duration 0
+touch "$runs/file"
+check run-out-is-file 2 "$bin" run "$root/scenarios/demo.yaml" --duration 0.1 --out "$runs/file"
+rm -rf "$runs"
 
 rm -f /tmp/cellmate_cli_err.$$
 echo "cli: $pass passed, $fails failed"

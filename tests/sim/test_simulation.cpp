@@ -1,0 +1,206 @@
+// The runner: determinism, sensor rates, every fault kind's effect on the readings, the refusal of non-finite
+// commands, and the contact-based wrench estimate against a known push.
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/robot/dynamics.hpp"
+#include "cellmate/robot/kinematics.hpp"
+#include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/simulation.hpp"
+
+namespace cellmate::sim {
+namespace {
+
+const std::string kRobot =
+    "robots:\n"
+    "  - {id: arm, model: panda, base: {xyz: [0, 0, 0.0]}, initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}\n";
+const std::string kSensors =
+    "sensors:\n"
+    "  - {id: joints, kind: joint_state, robot: arm, rate: 1000, noise: {type: gaussian, stddev: 1.0e-3}}\n"
+    "  - {id: wrench, kind: wrench, robot: arm, rate: 500}\n"
+    "  - {id: depth, kind: depth_camera, rate: 30, pose: {xyz: [0.3, 0, 1.5], rpy: [3.14159265, 0, 0]},"
+    " width: 32, height: 24, fov_y: 1.0, noise: {type: gaussian, stddev: 0.001}}\n";
+
+std::unique_ptr<Simulation> make(const std::string& body, double duration = 1.0, std::uint64_t seed = 3) {
+  const std::string text = "name: t\ncell: demo\nduration: " + std::to_string(duration) +
+                           "\nseed: " + std::to_string(seed) + "\n" + body;
+  const io::ScenarioResult s = io::load_scenario_string(text, "t.yaml");
+  EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.problems().front().to_string());
+  if (!s) return nullptr;
+  auto sim = Simulation::create(*s);
+  EXPECT_TRUE(sim.ok()) << (sim.ok() ? "" : sim.error().message);
+  return sim ? std::move(*sim) : nullptr;
+}
+
+/// A cell that commands gravity compensation from the measured q plus a constant wrench at the tool.
+class PushCell final : public hal::Cell {
+ public:
+  PushCell(robot::RobotModel m, Vec6 wrench) : m_(std::move(m)), w_(wrench) {}
+  void start(const hal::CellInputs&, hal::CellOutputs& out) override {
+    out.commands.resize(1);
+    out.commands[0].tau = JointVector::Zero(m_.dof());
+  }
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override {
+    const JointVector& q = in.robots[0].q;
+    robot::forward_kinematics(m_, q, kd_);
+    out.commands[0].tau = robot::gravity_torques(m_, q) + robot::tool_jacobian(m_, kd_).transpose() * w_ -
+                          5.0 * in.robots[0].dq;
+    if (nan_) out.commands[0].tau[2] = std::numeric_limits<double>::quiet_NaN();
+  }
+  std::vector<Metric> metrics() const override { return {}; }
+  bool nan_ = false;
+
+ private:
+  robot::RobotModel m_;
+  Vec6 w_;
+  robot::KinematicsData kd_;
+};
+
+std::vector<double> trajectory(Simulation& sim, int steps) {
+  std::vector<double> out;
+  for (int i = 0; i < steps && sim.step(); ++i)
+    if (i % 50 == 0)
+      for (int j = 0; j < 7; ++j) out.push_back(sim.inputs().robots[0].q[j]);
+  return out;
+}
+
+TEST(Simulation, SameSeedSameEpisodeOtherSeedOtherNoise) {
+  const std::string body = kRobot + kSensors;
+  auto a = make(body), b = make(body), c = make(body, 1.0, 4);
+  ASSERT_TRUE(a && b && c);
+  cells::DemoCell ca(a->robot_models(), a->command_modes()), cb(b->robot_models(), b->command_modes()),
+      cc(c->robot_models(), c->command_modes());
+  a->attach(&ca), b->attach(&cb), c->attach(&cc);
+  const auto ta = trajectory(*a, 1000), tb = trajectory(*b, 1000), tc = trajectory(*c, 1000);
+  ASSERT_EQ(ta.size(), tb.size());
+  for (std::size_t i = 0; i < ta.size(); ++i) ASSERT_EQ(ta[i], tb[i]) << i;  // bit for bit
+  bool differs = false;
+  for (std::size_t i = 0; i < ta.size(); ++i) differs |= ta[i] != tc[i];
+  EXPECT_TRUE(differs);
+  // The depth images are identical too.
+  const hal::ImageView& ia = a->inputs().images[0];
+  const hal::ImageView& ib = b->inputs().images[0];
+  ASSERT_TRUE(ia.valid && ib.valid);
+  EXPECT_EQ(std::memcmp(ia.data, ib.data, sizeof(float) * std::size_t(ia.width * ia.height)), 0);
+}
+
+TEST(Simulation, SensorsRunAtTheirRates) {
+  auto sim = make(kRobot + kSensors);
+  ASSERT_TRUE(sim);
+  sim->attach(nullptr);
+  sim->run();
+  EXPECT_NEAR(sim->time_s(), 1.0, 1e-9);
+  const auto stats = sim->sensor_stats();
+  ASSERT_EQ(stats.size(), 3u);
+  EXPECT_EQ(stats[0].samples, 1000 + 1);  // + the t = 0 sample taken at attach()
+  EXPECT_EQ(stats[1].samples, 500 + 1);
+  EXPECT_NEAR(stats[2].period_s, 0.033, 1e-12);  // 30 Hz on a 1 kHz physics: every 33 steps
+  EXPECT_EQ(stats[2].samples, 31);               // t = 0, 0.033, …, 0.990
+  EXPECT_NEAR(sim->inputs().images[0].stamp_s, 0.990, 1e-9);
+}
+
+TEST(Simulation, WithoutACellTheRobotHolds) {
+  auto sim = make(kRobot + kSensors);
+  ASSERT_TRUE(sim);
+  sim->attach(nullptr);
+  const JointVector q0 = sim->robot_models().empty() ? JointVector() : sim->inputs().robots[0].q;
+  sim->run();
+  EXPECT_LT((sim->inputs().robots[0].q - q0).cwiseAbs().maxCoeff(), 0.02);  // noise 1e-3 rad, drift ≪
+}
+
+TEST(Simulation, FaultsShapeTheReadings) {
+  const std::string faults =
+      "faults:\n"
+      "  - {kind: sensor_stale, target: joints, start: 0.1, duration: 0.05}\n"
+      "  - {kind: sensor_nan, target: joints, start: 0.2, duration: 0.01, channel: 3}\n"
+      "  - {kind: sensor_dropout, target: wrench, start: 0.3, duration: 0.02}\n"
+      "  - {kind: wrench_spike, target: wrench, start: 0.4, duration: 0.01, magnitude: 80}\n"
+      "  - {kind: latency, target: joints, start: 0.5, duration: 0.1, magnitude: 0.02}\n"
+      "  - {kind: frame_drop, target: depth, start: 0.6, duration: 0.1}\n"
+      "  - {kind: camera_blackout, target: depth, start: 0.8, duration: 0.1}\n";
+  auto sim = make(kRobot + kSensors + faults);
+  ASSERT_TRUE(sim);
+  sim->attach(nullptr);
+  const auto until = [&](double t) {
+    while (sim->time_s() < t - 1e-9) ASSERT_TRUE(sim->step());
+  };
+  const hal::RobotState& st = sim->inputs().robots[0];
+  until(0.13);
+  EXPECT_NEAR(st.stamp_s, 0.099, 1e-9);  // frozen at the last reading before the fault
+  until(0.16);
+  EXPECT_NEAR(st.stamp_s, 0.159, 1e-9);
+  until(0.205);
+  EXPECT_TRUE(std::isnan(st.q[3]));
+  EXPECT_TRUE(std::isfinite(st.q[2]));
+  until(0.22);
+  EXPECT_TRUE(st.q.allFinite());
+  until(0.31);
+  EXPECT_FALSE(st.wrench_valid);
+  until(0.33);
+  EXPECT_TRUE(st.wrench_valid);
+  until(0.405);
+  EXPECT_GT(st.O_F_ext[2], 60.0);
+  until(0.55);
+  EXPECT_NEAR(sim->time_s() - 0.001 - st.stamp_s, 0.02, 1e-9);  // 20 ms late
+  until(0.65);
+  const double frame_stamp = sim->inputs().images[0].stamp_s;
+  EXPECT_LT(frame_stamp, 0.6);  // no new frame during the drop
+  until(0.85);
+  const hal::ImageView& img = sim->inputs().images[0];
+  const float* px = static_cast<const float*>(img.data);
+  double sum = 0;
+  for (int i = 0; i < img.width * img.height; ++i) sum += px[i];
+  EXPECT_EQ(sum, 0.0);  // blacked out: every depth pixel invalid
+  sim->run();
+  for (const FaultReport& f : sim->fault_reports()) EXPECT_TRUE(f.triggered) << io::to_string(f.spec.kind);
+}
+
+TEST(Simulation, NonFiniteCommandsAreRefusedAndTheArmIsBraked) {
+  auto sim = make(kRobot + kSensors);
+  ASSERT_TRUE(sim);
+  PushCell cell(sim->robot_models()[0], Vec6::Zero());
+  cell.nan_ = true;
+  sim->attach(&cell);
+  const JointVector q0 = sim->inputs().robots[0].q;
+  sim->run();
+  EXPECT_GT(sim->refused_commands(), 900);
+  EXPECT_LT((sim->inputs().robots[0].q - q0).cwiseAbs().maxCoeff(), 0.02);
+  ASSERT_FALSE(sim->events().empty());
+  EXPECT_NE(sim->events()[0].text.find("command refused (non-finite)"), std::string::npos) << sim->events()[0].text;
+}
+
+TEST(Simulation, WrenchEstimateReadsAPushAgainstAFixture) {
+  // The flange points down at the start posture; a fixed block sits just below the end effector and the cell
+  // pushes down with 15 N: the environment pushes back with +15 N along z.
+  auto probe = make(kRobot);
+  ASSERT_TRUE(probe);
+  robot::KinematicsData kd;
+  const robot::RobotModel& m = probe->robot_models()[0];
+  robot::forward_kinematics(m, probe->inputs().robots[0].q, kd);
+  const Vec3 ee = kd.world_T_tool.translation();
+  const std::string fixture = "objects:\n  - {id: block, kind: fixture, size: [0.3, 0.3, 0.1], pose: {xyz: [" +
+                              std::to_string(ee.x()) + ", " + std::to_string(ee.y()) + ", " +
+                              std::to_string(ee.z() - 0.05 - 0.02) + "]}}\n";
+  auto sim = make(kRobot + kSensors + fixture, 2.0);
+  ASSERT_TRUE(sim);
+  Vec6 push = Vec6::Zero();
+  push[2] = -15.0;
+  PushCell cell(m, push);
+  sim->attach(&cell);
+  sim->run();
+  const Vec6 f = sim->inputs().robots[0].O_F_ext;
+  EXPECT_NEAR(f[2], 15.0, 1.0) << f.transpose();
+  EXPECT_NEAR(f[0], 0.0, 1.0);
+  EXPECT_NEAR(f[1], 0.0, 1.0);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
