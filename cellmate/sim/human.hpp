@@ -1,0 +1,323 @@
+// cellmate/sim/human.hpp — a simulated human co-worker: a kinematic avatar of capsules (MuJoCo mocap bodies),
+// its ground-truth skeleton and ergonomic posture, and the executor of the scenario's human script.
+//
+// Frames and units: world frame, z up, floor at z = 0; SI units (m, s, m/s) and radians. The avatar's body
+// frame ("heading frame") sits on the floor below the pelvis with x forward, y to the avatar's left, z up; its
+// yaw is the heading (0 faces world +x).
+//
+// Avatar: one mocap body per segment, each holding one capsule (the head a sphere) with contype/conaffinity 1.
+// Mocap bodies are kinematic: MuJoCo moves them where update() puts them and never integrates them, so a hand
+// pushes a free box or knocks an item over through ordinary contacts but is itself never pushed. MuJoCo skips
+// contacts between two bodies welded to the world (mocap and static bodies alike), so the avatar neither
+// collides with itself nor with the floor or fixed tables.
+//
+// Behaviour: HumanBehaviour turns the script into a timeline once (randomization drawn from Rng(seed)), then
+// update(t) poses the avatar for simulated time t and performs the interactions (grasp/carry/release, pushes).
+// update() never allocates after create() + bind(): all storage (phase queue, events, labels) is reserved up
+// front (checked in tests/sim/test_human.cpp with mallinfo2).
+//
+// Speed limit: the pelvis and both hands never move faster than max_speed() (2 m/s, the human approach speed
+// ISO 13855 / ISO/TS 15066 assume), by construction of every motion phase (see human.cpp); a
+// human_speed_override fault replaces the limit and the speeds through set_speed_override().
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "cellmate/core/result.hpp"
+#include "cellmate/core/types.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/appearance.hpp"
+
+struct mjModel_;
+struct mjData_;
+
+namespace cellmate::sim {
+
+enum Side : int { kLeft = 0, kRight = 1 };
+
+/// Skeleton joints (ground truth for perception and ergonomics). Left/right are the avatar's own.
+enum class HumanJoint : int {
+  kPelvis,  ///< mid-pelvis (lumbo-sacral region), the trunk's pivot
+  kSpine,   ///< mid-chest on the trunk line (≈ T8)
+  kNeck,    ///< base of the neck (≈ C7)
+  kHead,    ///< head centre (≈ eye level)
+  kShoulderL,
+  kShoulderR,
+  kElbowL,
+  kElbowR,
+  kWristL,
+  kWristR,
+  kHandL,  ///< hand point: centre of the hand capsule's distal cap (≈ knuckles); what reaches and grasps
+  kHandR,
+  kHipL,
+  kHipR,
+  kKneeL,
+  kKneeR,
+  kAnkleL,
+  kAnkleR,
+  kToeL,
+  kToeR,
+  kCount
+};
+inline constexpr int kHumanJointCount = static_cast<int>(HumanJoint::kCount);
+const char* to_string(HumanJoint j) noexcept;
+
+/// Joint positions in the world frame (m).
+struct Skeleton {
+  std::array<Vec3, kHumanJointCount> p{};
+  Vec3& operator[](HumanJoint j) noexcept { return p[static_cast<std::size_t>(j)]; }
+  const Vec3& operator[](HumanJoint j) const noexcept { return p[static_cast<std::size_t>(j)]; }
+};
+
+/// Body segments, one mocap body + one geom each.
+enum class HumanSegment : int {
+  kTorso,      ///< pelvis → neck
+  kShoulders,  ///< shoulder girdle, shoulder L → R
+  kHips,       ///< pelvic girdle, hip L → R
+  kHead,       ///< sphere at the head centre
+  kUpperArmL,
+  kUpperArmR,
+  kForearmL,
+  kForearmR,
+  kHandL,  ///< wrist → hand point
+  kHandR,
+  kThighL,
+  kThighR,
+  kShankL,
+  kShankR,
+  kFootL,  ///< ankle → toe
+  kFootR,
+  kCount
+};
+inline constexpr int kHumanSegmentCount = static_cast<int>(HumanSegment::kCount);
+const char* to_string(HumanSegment s) noexcept;
+
+/// Ergonomic angles (rad) derived from a skeleton (see posture()). The trunk frame has z from pelvis to neck,
+/// y from the right hip to the left hip (made orthogonal), x = y × z forward.
+struct ArmPosture {
+  double shoulder_flexion = 0;    ///< upper arm projected on the trunk's sagittal plane, from hanging down (0) to
+                                  ///< forward (+π/2) / backward (−, extension)
+  double shoulder_abduction = 0;  ///< upper arm projected on the frontal plane, from down (0) to outward (+π/2)
+  double elbow_flexion = 0;       ///< angle between upper arm and forearm; 0 straight
+};
+struct Posture {
+  double trunk_flexion = 0;              ///< trunk vs world vertical in the sagittal plane; + forward bend
+  double trunk_lateral_bend = 0;         ///< trunk vs vertical in the frontal plane; + towards the avatar's left
+  std::array<ArmPosture, 2> arm{};       ///< [kLeft], [kRight]
+  std::array<double, 2> hip_flexion{};   ///< thigh vs trunk in the sagittal plane, + thigh forward
+  std::array<double, 2> knee_flexion{};  ///< angle between thigh and shank; 0 straight
+};
+Posture posture(const Skeleton& s) noexcept;
+
+/// Segment lengths and radii (m) derived from AvatarDims (see human.cpp for the anthropometric ratios).
+struct AvatarGeometry {
+  double height = 0;
+  double pelvis_z = 0, hip_z = 0, shoulder_above_pelvis = 0, neck_above_pelvis = 0, head_above_pelvis = 0,
+         spine_above_pelvis = 0;
+  double hip_half_width = 0, shoulder_half_width = 0;
+  double upper_arm = 0, forearm = 0, hand = 0;  ///< shoulder→elbow, elbow→wrist, wrist→hand point
+  double thigh = 0, shank = 0, foot = 0, ankle_z = 0, foot_pitch = 0;
+  std::array<double, kHumanSegmentCount> radius{};
+  double arm_reach() const noexcept { return upper_arm + forearm + hand; }  ///< shoulder → hand point, straight
+};
+AvatarGeometry avatar_geometry(const io::AvatarDims& dims) noexcept;
+
+/// The avatar's <body mocap="true"> elements (children of <worldbody>), standing at spec.start. Body names are
+/// prefix + segment name ("human_forearm_r"), geom names the body name + "_geom".
+std::string human_mjcf(const io::HumanSpec& spec, const std::string& prefix = "human_");
+
+/// Where the avatar lives in a compiled model.
+struct HumanBinding {
+  std::array<int, kHumanSegmentCount> body{};
+  std::array<int, kHumanSegmentCount> mocap{};
+  std::array<int, kHumanSegmentCount> geom{};
+};
+Result<HumanBinding> bind_human(const mjModel_* model, const std::string& prefix = "human_");
+
+/// Skin (head, forearms, hands: 34 °C, albedo 0.45) and clothing (30 °C, albedo 0.25; shoes 28 °C, 0.1):
+/// forearms are bare because sleeves are rolled up at assembly work; clothing reads ~4 K below skin on
+/// thermal imagers. Resizes appearance.geoms to model->ngeom if it is smaller.
+void human_appearance(const mjModel_* model, const HumanBinding& binding, SceneAppearance& appearance);
+
+/// One resolved script action: randomization applied (drawn once, in script order, 5 numbers per action).
+struct TimelineEntry {
+  io::ActionType type = io::ActionType::kStand;
+  /// ≥ 0: absolute earliest start (start_s + jitter, ≥ 0); the action waits for the previous one if that is
+  /// still running. < 0: starts when the previous action ends, plus delay_s.
+  double start_s = -1.0;
+  double delay_s = 0.0;        ///< relative starts only: max(0, jitter) — jitter never makes actions overlap
+  double speed = 1.0;          ///< m/s, uniform in [speed_min, speed_max] when given, clamped to (0, 2]
+  std::optional<Vec3> target;  ///< jittered target (or zone centre) in a cube of ±position_jitter_m
+};
+
+struct HumanEvent {
+  double t = 0;      ///< s, simulated time
+  std::string what;  ///< "started reach", "picked item1", "released item1", "entered zone z", "left zone z", …
+};
+
+class HumanBehaviour {
+ public:
+  /// Validates the script against the scenario (objects and zones exist, targets finite, required fields
+  /// present, hands "left"/"right", avatar dimensions plausible) and resolves the timeline.
+  static Result<HumanBehaviour> create(const io::HumanSpec& spec, const io::Scenario& scenario, std::uint64_t seed);
+
+  /// Finds the avatar (prefix) and every object the script uses in the compiled model; objects that are
+  /// carried or pushed must be free bodies. Call once before update().
+  Status bind(const mjModel_* model, const std::string& prefix = "human_");
+
+  /// Poses the avatar for simulated time t (s; a t below the last one is treated as the last one) and acts on
+  /// the world: writes mocap_pos/mocap_quat, and while carrying the item's free-joint qpos (hand + grasp
+  /// offset, orientation frozen at grasp) with its qvel zeroed. Call before each mj_step. No allocation.
+  /// Returns false (and does nothing) when not bound or model is not the bound one.
+  bool update(double t, const mjModel_* model, mjData_* data);
+
+  /// Fault injection (human_speed_override): v > 0 replaces the 2 m/s cap and makes every motion started from
+  /// now on run at v (walks at v, hand moves at peak speed v). v ≤ 0 or NaN restores normal behaviour.
+  void set_speed_override(double v) noexcept;
+  /// Current speed cap of pelvis and hands (m/s): 2, or the override.
+  double max_speed() const noexcept;
+
+  const std::vector<TimelineEntry>& timeline() const noexcept { return timeline_; }
+  /// Index of the running action; −1 before the first, script size when all are done.
+  int current_action() const noexcept { return current_; }
+  std::optional<io::ActionType> current_action_type() const noexcept;
+  bool finished() const noexcept { return current_ >= static_cast<int>(timeline_.size()); }
+  /// Actual start time of action i (s), NaN until it starts.
+  double action_start(int i) const noexcept { return actual_start_[static_cast<std::size_t>(i)]; }
+  double action_end(int i) const noexcept { return actual_end_[static_cast<std::size_t>(i)]; }
+  /// Human-readable state, e.g. "3 reach: moving hand"; valid until the next update().
+  std::string_view state() const noexcept { return std::string_view(state_.data()); }
+  /// Pelvis xy inside zone i (scenario order) — the floor-plan footprint of the zone box.
+  bool in_zone(std::size_t i) const noexcept { return in_zone_[i] != 0; }
+  bool in_zone(std::string_view zone_id) const noexcept;
+  std::span<const HumanEvent> events() const noexcept { return {events_.data(), n_events_}; }
+  std::size_t events_dropped() const noexcept { return events_dropped_; }
+  /// Reaches whose target was out of the avatar's reach (hand went to the nearest reachable point).
+  int clamped_reaches() const noexcept { return clamped_reaches_; }
+  bool carrying() const noexcept { return carry_object_ >= 0; }
+
+  const Skeleton& skeleton() const noexcept { return skel_; }
+  Posture posture() const noexcept { return sim::posture(skel_); }
+  double heading() const noexcept { return st_.heading; }
+  const AvatarGeometry& geometry() const noexcept { return geo_; }
+
+  enum class ArmMode : std::uint8_t { kRest, kWorld, kBody };
+  struct ArmState {
+    ArmMode mode = ArmMode::kRest;
+    Vec3 p = Vec3::Zero();  ///< hand point target: world (kWorld) or heading frame (kBody)
+  };
+  /// The whole kinematic state; the skeleton is a function of it.
+  struct BodyState {
+    Vec2 base = Vec2::Zero();  ///< floor point below the pelvis
+    double heading = 0, lean = 0, gait_phase = 0, gait_k = 0;
+    std::array<ArmState, 2> arm{};
+  };
+
+  // Public for the implementation's helper types; not meant for callers.
+  enum class PhaseKind : std::uint8_t { kHold, kTurn, kWalk, kHand };
+  enum class PhaseEnd : std::uint8_t { kNone, kGrasp, kRelease };
+  struct ArmMove {
+    bool active = false;
+    Vec3 from = Vec3::Zero(), to = Vec3::Zero();
+    int track_object = -1;  ///< object index whose current position + `to` is the target
+    ArmMode end_mode = ArmMode::kWorld;
+    Vec3 end_local = Vec3::Zero();  ///< kBody end mode: heading-frame hand point
+  };
+  struct Phase {
+    PhaseKind kind = PhaseKind::kHold;
+    double t0 = 0, dur = 0;
+    Vec2 p0 = Vec2::Zero(), p1 = Vec2::Zero();
+    double speed = 0, gait_k = 0, phase0 = 0;
+    double psi0 = 0, psi1 = 0, lean0 = 0, lean1 = 0;
+    std::array<ArmMove, 2> arm{};
+    PhaseEnd end = PhaseEnd::kNone;
+    int end_arm = kRight;
+    int end_object = -1;
+    const char* label = "";
+  };
+  struct ObjectRef {
+    std::string id;
+    io::ObjectKind kind = io::ObjectKind::kItem;
+    Vec3 half = Vec3::Zero();  ///< half extents (items: radius/half height)
+    int body = -1, qpos = -1, dof = -1;
+    bool needs_free = false;
+  };
+
+ private:
+  HumanBehaviour() = default;
+  // Planning (at phase boundaries only).
+  void start_action(int i, double t);
+  bool plan_stage();
+  void finish_phase(mjData_* d);
+  void activate(double t0);
+  bool next_phase(double t0);
+  void end_action(double te);
+  void push(const Phase& ph);
+  void push_hold(double dur, const char* label);
+  void push_stow(const char* label);
+  void push_turn(double psi, const char* label);
+  void push_walk(const Vec2& to, double speed, const char* label);
+  void push_walk_to(const Vec2& to, double speed);
+  bool push_go_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track_object,
+                    const Vec3* approach_dir, PhaseEnd end, int end_object);
+  void push_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track, PhaseEnd end,
+                 int end_object, const char* label, double lean1);
+  void evaluate(const Phase& ph, double t, const mjData_* d, BodyState& out) const;
+  void compute_skeleton(const BodyState& s, Skeleton& out) const;
+  Vec3 object_pos(int obj, const mjData_* d) const;
+  Mat3 object_rot(int obj, const mjData_* d) const;
+  Vec3 rest_hand(const BodyState& s, int arm) const;
+  Vec3 carry_local(int arm) const;
+  double speed_of(double requested) const noexcept;
+  void add_event(double t, const char* a, const char* b);
+  void set_state_text(const char* phase_label);
+
+  io::HumanSpec spec_;
+  AvatarGeometry geo_;
+  std::vector<TimelineEntry> timeline_;
+  std::vector<int> action_object_;  ///< per action: index into objects_, or −1
+  std::vector<int> action_zone_;    ///< per action: index into zones_, or −1
+  std::vector<std::string> labels_;
+  std::vector<double> actual_start_, actual_end_;
+  std::vector<ObjectRef> objects_;
+  std::vector<int> boxes_;  ///< objects_ indices of open boxes (containers, for lift heights)
+  std::vector<io::ZoneSpec> zones_;
+  std::vector<char> in_zone_;
+  std::vector<HumanEvent> events_;
+  std::size_t n_events_ = 0, events_dropped_ = 0;
+  std::array<char, 160> state_{};
+
+  const mjModel_* model_ = nullptr;
+  HumanBinding binding_{};
+  bool bound_ = false;
+
+  static constexpr int kQueue = 16;
+  std::array<Phase, kQueue> queue_{};
+  int q_head_ = 0, q_size_ = 0;
+  bool phase_active_ = false;
+  Phase cur_{};
+  BodyState st_;                   ///< state at the last update (or at the end of the last finished phase)
+  BodyState plan_;                 ///< state at the end of the queued phases (planning cursor)
+  BodyState ph_start_;             ///< state when the current phase began
+  const mjData_* data_ = nullptr;  ///< the data of the running update() (for planning reads)
+  Skeleton skel_;
+  double t_ = 0;
+  int current_ = -1, stage_ = 0;
+  bool action_running_ = false;
+  double prev_end_ = 0;
+  int carry_object_ = -1, carry_arm_ = kRight;
+  Vec3 grasp_offset_ = Vec3::Zero();
+  std::array<double, 4> grasp_quat_{1, 0, 0, 0};
+  Vec3 scratch_ = Vec3::Zero();  ///< per-action planning value (place offset, push direction, …)
+  Vec3 scratch2_ = Vec3::Zero();
+  double override_ = 0;
+  int clamped_reaches_ = 0;
+};
+
+}  // namespace cellmate::sim
