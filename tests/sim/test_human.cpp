@@ -1,0 +1,675 @@
+// The simulated human: avatar dimensions, walking timing and heading, reaching accuracy, the 2 m/s speed cap
+// over whole scripts, constant segment lengths, seeded randomization, physical interactions in MuJoCo
+// (push_box, rotate_box, remove_item from an open box), zones, posture angles, bad input and update() cost.
+#include "cellmate/sim/human.hpp"
+
+#include <malloc.h>
+#include <mujoco/mujoco.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "cellmate/sim/mjcf.hpp"
+
+namespace cellmate::sim {
+namespace {
+
+using io::ActionType;
+constexpr double kPi = 3.14159265358979323846;
+
+io::HumanSpec make_spec(const Vec3& start = Vec3::Zero(), double yaw = 0.0) {
+  io::HumanSpec s;
+  s.id = "worker";
+  s.start.xyz = start;
+  s.start.rpy = Vec3(0, 0, yaw);
+  return s;
+}
+
+io::HumanAction act(ActionType type) {
+  io::HumanAction a;
+  a.type = type;
+  return a;
+}
+
+World make_world(const io::HumanSpec& spec, std::vector<std::string> bodies = {}) {
+  WorldMjcfOptions o;
+  o.extra_bodies = std::move(bodies);
+  o.extra_bodies.push_back(human_mjcf(spec));
+  auto xml = world_mjcf({}, o);
+  EXPECT_TRUE(xml.ok()) << (xml.ok() ? "" : xml.error().message);
+  auto w = World::from_xml(*xml);
+  EXPECT_TRUE(w.ok()) << (w.ok() ? "" : w.error().message) << "\n" << *xml;
+  return std::move(*w);
+}
+
+HumanBehaviour make_human(const io::HumanSpec& spec, const io::Scenario& sc, World& w, std::uint64_t seed = 1) {
+  auto h = HumanBehaviour::create(spec, sc, seed);
+  EXPECT_TRUE(h.ok()) << (h.ok() ? "" : h.error().message);
+  HumanBehaviour hb = std::move(*h);
+  const Status st = hb.bind(w.model());
+  EXPECT_TRUE(st.ok()) << (st.ok() ? "" : st.error().message);
+  return hb;
+}
+
+// Steps time at dt until the script is done (plus `tail`) or t_max; physics only when asked (kinematic tests
+// need just the mocap writes). `each` sees every step.
+void run(World& w, HumanBehaviour& h, double t_max, bool physics, const std::function<void(double)>& each = nullptr,
+         double tail = 0.0) {
+  const double dt = w.model()->opt.timestep;
+  double done_at = -1;
+  for (int i = 0;; ++i) {
+    const double t = i * dt;
+    if (t > t_max) break;
+    ASSERT_TRUE(h.update(t, w.model(), w.data()));
+    if (each) each(t);
+    if (physics) mj_step(w.model(), w.data());
+    if (h.finished() && done_at < 0) done_at = t;
+    if (done_at >= 0 && t >= done_at + tail) break;
+  }
+}
+
+std::string free_box_body(const std::string& name, const Vec3& c, const Vec3& half, double mass, double friction) {
+  char b[512];
+  std::snprintf(b, sizeof b,
+                "<body name=\"%s\" pos=\"%g %g %g\"><freejoint/><geom type=\"box\" size=\"%g %g %g\" mass=\"%g\" "
+                "friction=\"%g 0.005 0.0001\"/></body>",
+                name.c_str(), c.x(), c.y(), c.z(), half.x(), half.y(), half.z(), mass, friction);
+  return b;
+}
+std::string table_body(const Vec3& c, const Vec3& half) {
+  char b[256];
+  std::snprintf(b, sizeof b, "<body name=\"table\" pos=\"%g %g %g\"><geom type=\"box\" size=\"%g %g %g\"/></body>",
+                c.x(), c.y(), c.z(), half.x(), half.y(), half.z());
+  return b;
+}
+io::ObjectSpec object(const std::string& id, io::ObjectKind kind, const Vec3& pos, const Vec3& size, double mass,
+                      bool fixed) {
+  io::ObjectSpec o;
+  o.id = id;
+  o.kind = kind;
+  o.pose.xyz = pos;
+  o.size = size;
+  o.mass = mass;
+  o.fixed = fixed;
+  return o;
+}
+
+double yaw_of(const mjData* d, int body) {
+  const mjtNum* q = d->xquat + 4 * body;
+  return std::atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] * q[2] + q[3] * q[3]));
+}
+
+bool has_event(const HumanBehaviour& h, const std::string& what) {
+  for (const HumanEvent& e : h.events())
+    if (e.what == what) return true;
+  return false;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+
+TEST(Human, AvatarDimensions) {
+  for (double height : {1.60, 1.75, 1.90}) {
+    io::HumanSpec spec = make_spec(Vec3(1, 2, 0), 0.7);
+    spec.avatar.height = height;
+    spec.avatar.shoulder_width = 0.24 * height;
+    spec.avatar.arm_length = 0.4 * height;
+    World w = make_world(spec);
+    io::Scenario sc;
+    HumanBehaviour h = make_human(spec, sc, w);
+    ASSERT_TRUE(h.update(0.0, w.model(), w.data()));
+    mj_forward(w.model(), w.data());
+    auto hb = bind_human(w.model());
+    ASSERT_TRUE(hb.ok());
+    double top = -1e9, bottom = 1e9;
+    for (int g : hb->geom) {
+      const mjtNum* p = w.data()->geom_xpos + 3 * g;
+      const mjtNum* R = w.data()->geom_xmat + 9 * g;
+      const double r = w.model()->geom_size[3 * g];
+      const double half = w.model()->geom_type[g] == mjGEOM_CAPSULE ? w.model()->geom_size[3 * g + 1] : 0.0;
+      for (double s : {-1.0, 1.0}) {
+        const double z = p[2] + s * half * R[8];  // R[8]: z component of the geom's z axis
+        top = std::max(top, z + r);
+        bottom = std::min(bottom, z - r);
+      }
+    }
+    EXPECT_NEAR(top, height, 0.02) << "standing height";
+    EXPECT_NEAR(bottom, 0.0, 0.01) << "feet on the floor";
+    const Skeleton& s = h.skeleton();
+    EXPECT_NEAR((s[HumanJoint::kShoulderL] - s[HumanJoint::kShoulderR]).norm(), spec.avatar.shoulder_width, 1e-9);
+    EXPECT_NEAR((s[HumanJoint::kShoulderL] - s[HumanJoint::kWristL]).norm(), spec.avatar.arm_length, 1e-9);
+    EXPECT_NEAR(s[HumanJoint::kPelvis].x(), 1.0, 1e-12);
+    EXPECT_NEAR(s[HumanJoint::kPelvis].y(), 2.0, 1e-12);
+    // Left is the avatar's left: heading 0.7 rad → left is at heading + 90°.
+    const Vec3 left = s[HumanJoint::kShoulderL] - s[HumanJoint::kShoulderR];
+    EXPECT_NEAR(std::atan2(left.y(), left.x()), 0.7 + kPi / 2, 1e-9);
+  }
+}
+
+TEST(Human, WalkToArrivesOnTimeAndFacesDirection) {
+  io::HumanSpec spec = make_spec();
+  auto w1 = act(ActionType::kWalkTo);
+  w1.start_s = 0.5;
+  w1.target = Vec3(3, 0, 0);
+  w1.speed = 1.2;
+  auto w2 = act(ActionType::kWalkTo);
+  w2.target = Vec3(3, 2, 0);
+  w2.speed = 0.8;
+  spec.script = {w1, w2};
+  World w = make_world(spec);
+  io::Scenario sc;
+  HumanBehaviour h = make_human(spec, sc, w);
+  double moved_at = -1, arrived_at = -1, move2 = -1, arrived2 = -1;
+  Vec2 last(0, 0);
+  run(w, h, 20.0, false, [&](double t) {
+    const Vec2 p = h.skeleton()[HumanJoint::kPelvis].head<2>();
+    if (moved_at < 0 && p.norm() > 1e-9) moved_at = t;
+    if (arrived_at < 0 && (p - Vec2(3, 0)).norm() < 1e-9) arrived_at = t;
+    if (arrived_at >= 0 && move2 < 0 && (p - Vec2(3, 0)).norm() > 1e-9) move2 = t;
+    if (move2 >= 0 && arrived2 < 0 && (p - Vec2(3, 2)).norm() < 1e-9) arrived2 = t;
+    // Straight line: y stays 0 on the first leg.
+    if (arrived_at < 0) {
+      EXPECT_NEAR(p.y(), 0.0, 1e-12);
+    }
+    last = p;
+  });
+  EXPECT_NEAR(moved_at, 0.5, 2e-3);
+  EXPECT_NEAR(arrived_at - moved_at, 3.0 / 1.2, 2e-3);  // distance / speed (facing +x already: no turn)
+  EXPECT_NEAR(arrived2 - move2, 2.0 / 0.8, 2e-3);       // after turning in place
+  EXPECT_NEAR(h.heading(), kPi / 2, 1e-9) << "faces the direction of travel";
+  EXPECT_TRUE(h.finished());
+  EXPECT_NEAR(h.action_start(0), 0.5, 1e-12);
+  EXPECT_NEAR(h.action_start(1), h.action_end(0), 1e-12);
+}
+
+// A long script without objects: fast walks with turns, reaches high, low, far (stepping) and behind.
+io::HumanSpec busy_script() {
+  io::HumanSpec spec = make_spec(Vec3(0, 0, 0), 0.3);
+  auto walk = [](Vec3 t, double v) {
+    auto a = act(ActionType::kWalkTo);
+    a.target = t;
+    a.speed = v;
+    a.randomize.speed_min = 0.8 * v;
+    a.randomize.speed_max = std::min(2.0, 1.3 * v);
+    a.randomize.start_jitter_s = 0.3;
+    return a;
+  };
+  auto reach = [](Vec3 t, const char* hand, double dur, double v = 1.0) {
+    auto a = act(ActionType::kReach);
+    a.target = t;
+    a.hand = hand;
+    a.duration_s = dur;
+    a.speed = v;
+    a.randomize.position_jitter_m = 0.05;
+    return a;
+  };
+  spec.script = {walk(Vec3(3, 1, 0), 2.0),
+                 reach(Vec3(3.5, 1.2, 1.0), "right", 0.0, 2.0),
+                 reach(Vec3(2.6, 1.0, 1.9), "left", 0.5),
+                 walk(Vec3(0, -1, 0), 1.5),
+                 reach(Vec3(0.3, -2.0, 0.5), "right", 0.0, 1.8),
+                 reach(Vec3(-1.5, -1.0, 1.2), "left", 0.0, 2.0),
+                 walk(Vec3(1, 1, 0), 1.0),
+                 act(ActionType::kStand)};
+  spec.script.back().duration_s = 0.5;
+  return spec;
+}
+
+TEST(Human, SpeedNeverExceedsTwoMetresPerSecond) {
+  const io::HumanSpec spec = busy_script();
+  World w = make_world(spec);
+  io::Scenario sc;
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    HumanBehaviour h = make_human(spec, sc, w, seed);
+    const double dt = w.model()->opt.timestep;
+    Skeleton prev = h.skeleton();
+    double worst[3] = {0, 0, 0};
+    run(w, h, 60.0, false, [&](double) {
+      const Skeleton& s = h.skeleton();
+      const HumanJoint js[3] = {HumanJoint::kPelvis, HumanJoint::kHandL, HumanJoint::kHandR};
+      for (int k = 0; k < 3; ++k) worst[k] = std::max(worst[k], (s[js[k]] - prev[js[k]]).norm() / dt);
+      prev = s;
+    });
+    EXPECT_TRUE(h.finished());
+    std::printf("seed %llu: peak speeds pelvis %.3f, left hand %.3f, right hand %.3f m/s\n",
+                static_cast<unsigned long long>(seed), worst[0], worst[1], worst[2]);
+    for (double v : worst) EXPECT_LE(v, 2.0 + 1e-9);
+  }
+}
+
+TEST(Human, ReachPutsHandAtTarget) {
+  struct Case {
+    Vec3 target;
+    const char* hand;
+  };
+  // In front, to the side, low (leaning), far (stepping), behind (turning).
+  const Case cases[] = {{Vec3(0.5, -0.2, 1.2), "right"},
+                        {Vec3(0.3, 0.5, 1.0), "left"},
+                        {Vec3(0.45, -0.2, 0.55), "right"},
+                        {Vec3(2.0, 1.0, 1.0), "right"},
+                        {Vec3(-0.6, 0.1, 1.3), "left"}};
+  for (const Case& c : cases) {
+    io::HumanSpec spec = make_spec();
+    auto a = act(ActionType::kReach);
+    a.target = c.target;
+    a.hand = c.hand;
+    a.duration_s = 1.0;
+    spec.script = {a};
+    World w = make_world(spec);
+    io::Scenario sc;
+    HumanBehaviour h = make_human(spec, sc, w);
+    run(w, h, 20.0, false);
+    const HumanJoint hj = std::string(c.hand) == "left" ? HumanJoint::kHandL : HumanJoint::kHandR;
+    EXPECT_LT((h.skeleton()[hj] - c.target).norm(), 0.01) << c.target.transpose();
+    EXPECT_EQ(h.clamped_reaches(), 0);
+    if (c.target.z() < 0.7) {
+      EXPECT_GT(h.posture().trunk_flexion, 0.2) << "leans for a low target";
+    }
+  }
+  // Out of reach (3 m up): the hand goes as close as it can, and says so.
+  io::HumanSpec spec = make_spec();
+  auto a = act(ActionType::kReach);
+  a.target = Vec3(0.3, 0, 3.0);
+  spec.script = {a};
+  World w = make_world(spec);
+  io::Scenario sc;
+  HumanBehaviour h = make_human(spec, sc, w);
+  run(w, h, 20.0, false);
+  EXPECT_EQ(h.clamped_reaches(), 1);
+  EXPECT_GT(h.skeleton()[HumanJoint::kHandR].z(), 2.0);
+}
+
+TEST(Human, SegmentLengthsStayConstant) {
+  const io::HumanSpec spec = busy_script();
+  World w = make_world(spec);
+  io::Scenario sc;
+  HumanBehaviour h = make_human(spec, sc, w);
+  auto hb = bind_human(w.model());
+  ASSERT_TRUE(hb.ok());
+  const Skeleton s0 = h.skeleton();
+  const std::pair<HumanJoint, HumanJoint> bones[] = {
+      {HumanJoint::kPelvis, HumanJoint::kNeck},      {HumanJoint::kNeck, HumanJoint::kHead},
+      {HumanJoint::kPelvis, HumanJoint::kShoulderL}, {HumanJoint::kShoulderL, HumanJoint::kShoulderR},
+      {HumanJoint::kShoulderL, HumanJoint::kElbowL}, {HumanJoint::kShoulderR, HumanJoint::kElbowR},
+      {HumanJoint::kElbowL, HumanJoint::kWristL},    {HumanJoint::kElbowR, HumanJoint::kWristR},
+      {HumanJoint::kWristL, HumanJoint::kHandL},     {HumanJoint::kWristR, HumanJoint::kHandR},
+      {HumanJoint::kHipL, HumanJoint::kKneeL},       {HumanJoint::kHipR, HumanJoint::kKneeR},
+      {HumanJoint::kKneeL, HumanJoint::kAnkleL},     {HumanJoint::kKneeR, HumanJoint::kAnkleR},
+      {HumanJoint::kAnkleL, HumanJoint::kToeL},      {HumanJoint::kHipL, HumanJoint::kHipR},
+      {HumanJoint::kPelvis, HumanJoint::kHipR}};
+  double worst = 0, worst_mocap = 0;
+  int step = 0;
+  run(w, h, 60.0, false, [&](double) {
+    const Skeleton& s = h.skeleton();
+    for (auto [a, b] : bones) worst = std::max(worst, std::abs((s[a] - s[b]).norm() - (s0[a] - s0[b]).norm()));
+    // The capsules follow the skeleton: each mocap body sits at its segment's midpoint.
+    if (++step % 97 == 0) {
+      const int up = hb->mocap[static_cast<std::size_t>(HumanSegment::kForearmR)];
+      const Vec3 mid = 0.5 * (s[HumanJoint::kElbowR] + s[HumanJoint::kWristR]);
+      worst_mocap = std::max(
+          worst_mocap,
+          (Vec3(w.data()->mocap_pos[3 * up], w.data()->mocap_pos[3 * up + 1], w.data()->mocap_pos[3 * up + 2]) - mid)
+              .norm());
+    }
+  });
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(worst_mocap, 1e-12);
+}
+
+TEST(Human, SeedDeterminesTimelineAndTrajectory) {
+  io::HumanSpec spec = make_spec(Vec3(2, 1.5, 0), kPi);
+  auto a = act(ActionType::kWalkTo);
+  a.start_s = 1.0;
+  a.target = Vec3(0.75, 0.75, 0);
+  a.randomize = {0.5, 0.05, 1.0, 1.5};
+  auto b = act(ActionType::kReach);
+  b.target = Vec3(0.5, 0.4, 1.0);
+  b.randomize.start_jitter_s = 0.4;
+  spec.script = {a, b};
+  World w = make_world(spec);
+  io::Scenario sc;
+  auto trajectory = [&](std::uint64_t seed, std::vector<TimelineEntry>& tl) {
+    HumanBehaviour h = make_human(spec, sc, w, seed);
+    tl = h.timeline();
+    std::vector<Vec3> out;
+    run(w, h, 10.0, false, [&](double) { out.push_back(h.skeleton()[HumanJoint::kHandR]); });
+    return out;
+  };
+  std::vector<TimelineEntry> t1, t2;
+  const auto p1 = trajectory(7, t1), p2 = trajectory(7, t2);
+  ASSERT_EQ(p1.size(), p2.size());
+  for (std::size_t i = 0; i < p1.size(); ++i) ASSERT_EQ(p1[i], p2[i]) << i;
+  ASSERT_EQ(t1.size(), t2.size());
+  for (std::size_t i = 0; i < t1.size(); ++i) {
+    EXPECT_EQ(t1[i].start_s, t2[i].start_s);
+    EXPECT_EQ(t1[i].delay_s, t2[i].delay_s);
+    EXPECT_EQ(t1[i].speed, t2[i].speed);
+    EXPECT_EQ(*t1[i].target, *t2[i].target);
+  }
+  std::vector<double> starts;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    auto h = HumanBehaviour::create(spec, sc, seed);
+    ASSERT_TRUE(h.ok());
+    const TimelineEntry& e = h->timeline()[0];
+    EXPECT_GE(e.start_s, 0.5);
+    EXPECT_LE(e.start_s, 1.5);
+    EXPECT_GE(e.speed, 1.0);
+    EXPECT_LE(e.speed, 1.5);
+    EXPECT_LE((e.target->head<2>() - Vec2(0.75, 0.75)).cwiseAbs().maxCoeff(), 0.05);
+    EXPECT_EQ(e.target->z(), 0.0);
+    const TimelineEntry& r = h->timeline()[1];
+    EXPECT_LT(r.start_s, 0.0);  // relative: after the walk, delayed by at most the jitter
+    EXPECT_GE(r.delay_s, 0.0);
+    EXPECT_LE(r.delay_s, 0.4);
+    starts.push_back(e.start_s);
+  }
+  std::sort(starts.begin(), starts.end());
+  EXPECT_GT(starts.back() - starts.front(), 0.3) << "different seeds give different start times";
+}
+
+// A free 0.4 kg box on a table, the human behind it.
+struct TableScene {
+  io::Scenario sc;
+  std::vector<std::string> bodies;
+  TableScene() {
+    bodies.push_back(table_body(Vec3(0.8, 0, 0.375), Vec3(0.3, 0.4, 0.375)));
+    bodies.push_back(free_box_body("box", Vec3(0.8, 0, 0.85), Vec3(0.1, 0.1, 0.1), 0.4, 0.6));
+    sc.objects.push_back(object("box", io::ObjectKind::kBox, Vec3(0.8, 0, 0.85), Vec3(0.2, 0.2, 0.2), 0.4, false));
+  }
+};
+
+TEST(Human, PushBoxMovesItByTheDisplacement) {
+  for (const Vec3& disp : {Vec3(0.10, 0, 0), Vec3(0.06, 0.06, 0)}) {
+    TableScene scene;
+    io::HumanSpec spec = make_spec(Vec3(-0.4, 0.3, 0), 0.0);
+    auto a = act(ActionType::kPushBox);
+    a.object = "box";
+    a.displacement = disp;
+    a.duration_s = 1.0;
+    spec.script = {a};
+    World w = make_world(spec, scene.bodies);
+    HumanBehaviour h = make_human(spec, scene.sc, w);
+    const int box = mj_name2id(w.model(), mjOBJ_BODY, "box");
+    const Vec3 p0(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
+    run(w, h, 20.0, true, nullptr, 1.0);
+    ASSERT_TRUE(h.finished());
+    const Vec3 moved = Vec3(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]) - p0;
+    const double along = moved.dot(disp.normalized()), across = (moved - along * disp.normalized()).norm();
+    std::printf("push %.3f %.3f: box moved %.4f along, %.4f across, yaw %.3f rad\n", disp.x(), disp.y(), along, across,
+                yaw_of(w.data(), box));
+    EXPECT_GT(along, 0.5 * disp.norm());
+    EXPECT_LT(along, 1.5 * disp.norm());
+    EXPECT_LT(across, 0.3 * disp.norm());
+    EXPECT_NEAR(moved.z(), 0.0, 0.005) << "still on the table";
+  }
+}
+
+TEST(Human, RotateBoxTurnsItTheRightWay) {
+  for (double angle : {0.5, -0.5}) {
+    TableScene scene;
+    io::HumanSpec spec = make_spec(Vec3(-0.4, 0, 0), 0.0);
+    auto a = act(ActionType::kRotateBox);
+    a.object = "box";
+    a.angle = angle;
+    a.duration_s = 1.0;
+    spec.script = {a};
+    World w = make_world(spec, scene.bodies);
+    HumanBehaviour h = make_human(spec, scene.sc, w);
+    const int box = mj_name2id(w.model(), mjOBJ_BODY, "box");
+    run(w, h, 20.0, true, nullptr, 1.0);
+    ASSERT_TRUE(h.finished());
+    const double yaw = yaw_of(w.data(), box);
+    std::printf("rotate %.2f: box yaw %.3f rad\n", angle, yaw);
+    EXPECT_GT(yaw * angle, 0.0) << "right direction";
+    EXPECT_GT(std::abs(yaw), 0.25 * std::abs(angle)) << "by a clear amount";
+  }
+}
+
+TEST(Human, RemoveItemCarriesItOutOfAnOpenBoxAndDropsIt) {
+  // An open bin on a table: floor + 4 walls, 0.3 × 0.2 × 0.12 m, walls 5 mm; a 4 × 4 × 6 cm item inside.
+  const Vec3 c(0.7, -0.1, 0.81);
+  char bin[1024];
+  std::snprintf(bin, sizeof bin,
+                "<body name=\"bin\" pos=\"%g %g %g\">"
+                "<geom type=\"box\" size=\"0.15 0.1 0.0025\" pos=\"0 0 -0.0575\"/>"
+                "<geom type=\"box\" size=\"0.0025 0.1 0.06\" pos=\"0.1475 0 0\"/>"
+                "<geom type=\"box\" size=\"0.0025 0.1 0.06\" pos=\"-0.1475 0 0\"/>"
+                "<geom type=\"box\" size=\"0.15 0.0025 0.06\" pos=\"0 0.0975 0\"/>"
+                "<geom type=\"box\" size=\"0.15 0.0025 0.06\" pos=\"0 -0.0975 0\"/></body>",
+                c.x(), c.y(), c.z());
+  const Vec3 item0(0.72, -0.08, 0.755 + 0.03 + 0.001);
+  std::vector<std::string> bodies = {table_body(Vec3(0.8, 0, 0.375), Vec3(0.3, 0.4, 0.375)), bin,
+                                     free_box_body("item1", item0, Vec3(0.02, 0.02, 0.03), 0.08, 0.8)};
+  io::Scenario sc;
+  sc.objects.push_back(object("bin", io::ObjectKind::kBox, c, Vec3(0.3, 0.2, 0.12), 0.4, true));
+  io::ObjectSpec item = object("item1", io::ObjectKind::kItem, item0, Vec3(0.04, 0.04, 0.06), 0.08, false);
+  sc.objects.push_back(item);
+  io::HumanSpec spec = make_spec(Vec3(-0.3, -0.1, 0), 0.0);
+  auto a = act(ActionType::kRemoveItem);
+  a.object = "item1";
+  a.target = Vec3(-0.4, 0.9, 0.9);
+  a.duration_s = 2.0;
+  spec.script = {a};
+  World w = make_world(spec, bodies);
+  HumanBehaviour h = make_human(spec, sc, w);
+  const int ib = mj_name2id(w.model(), mjOBJ_BODY, "item1");
+  for (int i = 0; i < 200; ++i) mj_step(w.model(), w.data());  // let the item settle in the bin
+  double max_z = 0;
+  bool was_carried = false;
+  const double t_settle = 200 * w.model()->opt.timestep;
+  const double dt = w.model()->opt.timestep;
+  double done = -1;
+  for (int i = 0; i < 30000; ++i) {
+    const double t = t_settle + i * dt;
+    ASSERT_TRUE(h.update(t, w.model(), w.data()));
+    mj_step(w.model(), w.data());
+    max_z = std::max(max_z, w.data()->xpos[3 * ib + 2]);
+    was_carried = was_carried || h.carrying();
+    if (h.finished() && done < 0) done = t;
+    if (done > 0 && t > done + 1.5) break;
+  }
+  ASSERT_TRUE(h.finished());
+  EXPECT_TRUE(was_carried);
+  EXPECT_FALSE(h.carrying());
+  EXPECT_TRUE(has_event(h, "picked item1"));
+  EXPECT_TRUE(has_event(h, "released item1"));
+  EXPECT_GT(max_z, 0.81 + 0.06 + 0.03) << "lifted over the bin's rim";
+  const Vec3 p(w.data()->xpos[3 * ib], w.data()->xpos[3 * ib + 1], w.data()->xpos[3 * ib + 2]);
+  std::printf("item dropped at %.3f %.3f %.3f (target %.2f %.2f)\n", p.x(), p.y(), p.z(), a.target->x(), a.target->y());
+  EXPECT_LT((p.head<2>() - a.target->head<2>()).norm(), 0.15) << "near the target";
+  EXPECT_LT(p.z(), 0.05) << "dropped to the floor";
+}
+
+TEST(Human, ZonesAndEvents) {
+  io::Scenario sc;
+  io::ZoneSpec z;
+  z.id = "shared_workspace";
+  z.center = Vec3(2, 0, 1);
+  z.size = Vec3(1, 1, 2);
+  sc.zones.push_back(z);
+  io::HumanSpec spec = make_spec();
+  auto e = act(ActionType::kEnterZone);
+  e.zone = "shared_workspace";
+  auto s = act(ActionType::kStand);
+  s.duration_s = 0.5;
+  auto l = act(ActionType::kLeaveZone);
+  l.zone = "shared_workspace";
+  spec.script = {e, s, l};
+  World w = make_world(spec);
+  HumanBehaviour h = make_human(spec, sc, w);
+  bool inside_during_stand = false;
+  run(w, h, 20.0, false, [&](double) {
+    if (h.current_action_type() == ActionType::kStand) {
+      inside_during_stand = h.in_zone("shared_workspace") && h.in_zone(0);
+      EXPECT_NE(h.state().find("stand"), std::string_view::npos) << h.state();
+    }
+  });
+  EXPECT_TRUE(inside_during_stand);
+  EXPECT_FALSE(h.in_zone("shared_workspace"));
+  EXPECT_TRUE(has_event(h, "entered zone shared_workspace"));
+  EXPECT_TRUE(has_event(h, "left zone shared_workspace"));
+  // Entered at the centre, left to the nearest side + 0.3 m (from x = 2 the sides are equally near: +x wins).
+  const Vec2 p = h.skeleton()[HumanJoint::kPelvis].head<2>();
+  EXPECT_NEAR((p - Vec2(2, 0)).cwiseAbs().maxCoeff(), 0.8, 1e-9);
+  EXPECT_EQ(h.events_dropped(), 0u);
+  EXPECT_EQ(h.state(), "done");
+}
+
+TEST(Human, PostureOfKnownPoses) {
+  // Standing: everything 0.
+  io::HumanSpec spec = make_spec();
+  io::Scenario sc;
+  auto h = HumanBehaviour::create(spec, sc, 0);
+  ASSERT_TRUE(h.ok());
+  const Posture p0 = h->posture();
+  EXPECT_NEAR(p0.trunk_flexion, 0, 1e-12);
+  EXPECT_NEAR(p0.trunk_lateral_bend, 0, 1e-12);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(p0.arm[k].shoulder_flexion, 0, 1e-12);
+    EXPECT_NEAR(p0.arm[k].shoulder_abduction, 0, 1e-12);
+    EXPECT_NEAR(p0.arm[k].elbow_flexion, 0, 1e-12);
+    EXPECT_NEAR(p0.knee_flexion[k], 0, 1e-12);
+    EXPECT_NEAR(p0.hip_flexion[k], 0, 1e-12);
+  }
+  // Hand-built poses: right arm straight forward, left arm straight out with the elbow at 90° upward;
+  // the trunk bent 30° forward.
+  Skeleton s = h->skeleton();
+  const double b = 30 * kPi / 180;
+  const Vec3 pel = s[HumanJoint::kPelvis];
+  const Vec3 z(std::sin(b), 0, std::cos(b)), x(std::cos(b), 0, -std::sin(b)), y(0, 1, 0);
+  s[HumanJoint::kNeck] = pel + 0.5 * z;
+  s[HumanJoint::kShoulderR] = pel + 0.45 * z - 0.2 * y;
+  s[HumanJoint::kElbowR] = s[HumanJoint::kShoulderR] + 0.3 * x;
+  s[HumanJoint::kWristR] = s[HumanJoint::kElbowR] + 0.25 * x;
+  s[HumanJoint::kShoulderL] = pel + 0.45 * z + 0.2 * y;
+  s[HumanJoint::kElbowL] = s[HumanJoint::kShoulderL] + 0.3 * y;
+  s[HumanJoint::kWristL] = s[HumanJoint::kElbowL] + 0.25 * z;
+  const Posture p = posture(s);
+  EXPECT_NEAR(p.trunk_flexion, b, 1e-9);
+  EXPECT_NEAR(p.arm[kRight].shoulder_flexion, kPi / 2, 1e-9);
+  EXPECT_NEAR(p.arm[kRight].elbow_flexion, 0, 1e-9);
+  EXPECT_NEAR(p.arm[kLeft].shoulder_abduction, kPi / 2, 1e-9);
+  EXPECT_NEAR(p.arm[kLeft].elbow_flexion, kPi / 2, 1e-9);
+  EXPECT_NEAR(p.hip_flexion[kLeft], b, 1e-9) << "thigh vertical, trunk bent: hip flexed by the bend";
+}
+
+TEST(Human, BadInputIsReportedNotCrashed) {
+  io::Scenario sc;
+  sc.objects.push_back(object("box", io::ObjectKind::kBox, Vec3(1, 0, 0.5), Vec3(0.2, 0.2, 0.2), 0.4, false));
+  auto expect_error = [&](io::HumanAction a, const std::string& needle) {
+    io::HumanSpec spec = make_spec();
+    spec.script = {a};
+    auto h = HumanBehaviour::create(spec, sc, 0);
+    ASSERT_FALSE(h.ok()) << needle;
+    EXPECT_NE(h.error().message.find(needle), std::string::npos) << h.error().message;
+  };
+  auto r = act(ActionType::kReach);
+  r.target = Vec3(std::nan(""), 0, 1);
+  expect_error(r, "target must be finite");
+  auto p = act(ActionType::kPickPlace);
+  p.object = "nothing_here";
+  p.target = Vec3(1, 1, 1);
+  expect_error(p, "object 'nothing_here' is not in the scenario");
+  auto z = act(ActionType::kEnterZone);
+  z.zone = "nowhere";
+  expect_error(z, "zone 'nowhere'");
+  auto hand = act(ActionType::kReach);
+  hand.target = Vec3(1, 0, 1);
+  hand.hand = "middle";
+  expect_error(hand, "hand must be");
+  auto nt = act(ActionType::kWalkTo);
+  expect_error(nt, "needs a target");
+  io::HumanSpec tall = make_spec();
+  tall.avatar.height = 4.0;
+  EXPECT_FALSE(HumanBehaviour::create(tall, sc, 0).ok());
+
+  // In the scenario but not in the MuJoCo world, or not free: bind() says so.
+  io::HumanSpec spec = make_spec();
+  auto push = act(ActionType::kPushBox);
+  push.object = "box";
+  push.displacement = Vec3(0.1, 0, 0);
+  spec.script = {push};
+  auto h = HumanBehaviour::create(spec, sc, 0);
+  ASSERT_TRUE(h.ok());
+  World w = make_world(spec);
+  const Status st = h->bind(w.model());
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("'box'"), std::string::npos) << st.error().message;
+  EXPECT_FALSE(h->update(0.0, w.model(), w.data())) << "unbound: does nothing";
+  World fixed = make_world(spec, {table_body(Vec3(1, 0, 0.5), Vec3(0.1, 0.1, 0.1))});
+  (void)fixed;
+  World wf = make_world(spec, {"<body name=\"box\" pos=\"1 0 0.5\"><geom type=\"box\" size=\"0.1 0.1 0.1\"/></body>"});
+  const Status st2 = h->bind(wf.model());
+  ASSERT_FALSE(st2.ok());
+  EXPECT_NE(st2.error().message.find("free body"), std::string::npos) << st2.error().message;
+  // No avatar in the model.
+  auto xml = world_mjcf({}, {});
+  ASSERT_TRUE(xml.ok());
+  auto empty = World::from_xml(*xml);
+  ASSERT_TRUE(empty.ok());
+  EXPECT_FALSE(bind_human(empty->model()).ok());
+}
+
+TEST(Human, SpeedOverrideFault) {
+  io::HumanSpec spec = make_spec();
+  auto a = act(ActionType::kWalkTo);
+  a.target = Vec3(6, 0, 0);
+  a.speed = 1.0;
+  spec.script = {a};
+  World w = make_world(spec);
+  io::Scenario sc;
+  HumanBehaviour h = make_human(spec, sc, w);
+  EXPECT_EQ(h.max_speed(), 2.0);
+  h.set_speed_override(3.0);
+  EXPECT_EQ(h.max_speed(), 3.0);
+  run(w, h, 10.0, false);
+  EXPECT_NEAR(h.action_end(0), 2.0, 2e-3) << "6 m at 3 m/s";
+  h.set_speed_override(0.0);
+  EXPECT_EQ(h.max_speed(), 2.0);
+}
+
+TEST(Human, AppearanceSkinAndClothing) {
+  io::HumanSpec spec = make_spec();
+  World w = make_world(spec);
+  auto hb = bind_human(w.model());
+  ASSERT_TRUE(hb.ok());
+  SceneAppearance app;
+  human_appearance(w.model(), *hb, app);
+  ASSERT_EQ(app.geoms.size(), static_cast<std::size_t>(w.model()->ngeom));
+  auto temp = [&](HumanSegment s) {
+    return app.geoms[static_cast<std::size_t>(hb->geom[static_cast<std::size_t>(s)])].temperature_C;
+  };
+  EXPECT_NEAR(temp(HumanSegment::kHead), 34.0f, 1e-6);
+  EXPECT_NEAR(temp(HumanSegment::kHandR), 34.0f, 1e-6);
+  EXPECT_NEAR(temp(HumanSegment::kForearmL), 34.0f, 1e-6);
+  EXPECT_NEAR(temp(HumanSegment::kTorso), 30.0f, 1e-6);
+}
+
+// update() must not touch the heap once created and bound; also reports its cost.
+TEST(Human, UpdateIsAllocationFreeAndCheap) {
+  const io::HumanSpec spec = busy_script();
+  World w = make_world(spec);
+  io::Scenario sc;
+  HumanBehaviour h = make_human(spec, sc, w);
+  ASSERT_TRUE(h.update(0.0, w.model(), w.data()));
+  const double dt = 1e-3;
+  const struct mallinfo2 before = mallinfo2();
+  const auto t0 = std::chrono::steady_clock::now();
+  int n = 0;
+  for (; n < 40000 && !h.finished(); ++n) h.update(n * dt, w.model(), w.data());
+  const auto t1 = std::chrono::steady_clock::now();
+  const struct mallinfo2 after = mallinfo2();
+  EXPECT_EQ(before.uordblks, after.uordblks) << "bytes in use changed during update()";
+  EXPECT_EQ(before.hblkhd, after.hblkhd);
+  const double us = std::chrono::duration<double, std::micro>(t1 - t0).count() / n;
+  std::printf("update(): %.3f us per call over %d calls\n", us, n);
+  EXPECT_LT(us, 50.0);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
