@@ -818,6 +818,7 @@ void HumanBehaviour::start_action(int i, double t) {
   current_ = i;
   stage_ = 0;
   action_running_ = true;
+  rot_round_ = 0;
   actual_start_[static_cast<std::size_t>(i)] = t;
   add_event(t, "started ", labels_[static_cast<std::size_t>(i)].c_str());
 }
@@ -952,9 +953,15 @@ bool HumanBehaviour::plan_stage() {
           for (int k = 0; k < 3; ++k) ext += std::abs(dir.dot(R.col(k))) * o.half[k];
           contact = c - dir * (ext + r_hand + kGap);
         } else {
-          if (std::abs(a.angle) < 1e-6) return false;
+          // Closed loop over up to 4 pushes: each aims at what is still missing of the turn.
+          const double yaw = std::atan2(R(1, 0), R(0, 0));
+          if (rot_round_ == 0) rot_goal_yaw_ = yaw + a.angle;
+          const double remaining = wrap(rot_goal_yaw_ - yaw);
+          if (std::abs(a.angle) < 1e-6 || remaining * a.angle <= 0 || std::abs(remaining) < 0.15 * std::abs(a.angle))
+            return false;
           // The face towards the human, pushed inwards near one end: torque (n h + σ ℓ t) × (−n) = σ ℓ ẑ with
-          // t = ẑ × n, so σ = sign(angle) turns the box the right way. Depth ≈ 1.5 ℓ |angle| (the box also slides).
+          // t = ẑ × n, so σ = sign(angle) turns the box the right way. Depth 3 ℓ |missing angle|: the box
+          // slides as well as turns.
           const Vec2 to_h = plan_.base - c.head<2>();
           int best = 0;
           double best_dot = -1e9, sign = 1;
@@ -967,10 +974,10 @@ bool HumanBehaviour::plan_stage() {
           const Vec3 n = Vec3(sign * R(0, best), sign * R(1, best), 0).normalized();
           const Vec3 t = Vec3::UnitZ().cross(n);
           const double hn = o.half[best], w = o.half[1 - best], lever = 0.7 * w;
-          const double sigma = a.angle > 0 ? 1.0 : -1.0;
+          const double sigma = remaining > 0 ? 1.0 : -1.0;
           contact = c + n * (hn + r_hand + kGap) + t * (sigma * lever);
           dir = -n;
-          depth = kGap + 1.5 * lever * std::abs(a.angle);
+          depth = kGap + 3.0 * lever * std::min(std::abs(remaining), 0.6);
         }
         scratch_ = dir;
         scratch2_ = contact + dir * depth;  // push end point
@@ -986,6 +993,11 @@ bool HumanBehaviour::plan_stage() {
         push_hand(arm, hand_now() - 0.06 * scratch_, 0.0, std::min(e.speed, 0.5), -1, PhaseEnd::kNone, -1, "retreating",
                   plan_.lean);
         return true;
+      }
+      if (a.type == ActionType::kRotateBox && rot_round_ < 3) {  // measure and push again if short
+        ++rot_round_;
+        stage_ = 0;
+        return plan_stage();
       }
       return false;
     }

@@ -317,6 +317,8 @@ class HumanBehaviour {
   Vec3 scratch_ = Vec3::Zero();  ///< per-action planning value (place offset, push direction, …)
   Vec3 scratch2_ = Vec3::Zero();
   double override_ = 0;
+  double rot_goal_yaw_ = 0;  ///< rotate_box: box yaw to reach
+  int rot_round_ = 0;        ///< rotate_box: pushes done
   int clamped_reaches_ = 0;
 };
 

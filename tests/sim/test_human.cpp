@@ -426,7 +426,8 @@ TEST(Human, RotateBoxTurnsItTheRightWay) {
     const double yaw = yaw_of(w.data(), box);
     std::printf("rotate %.2f: box yaw %.3f rad\n", angle, yaw);
     EXPECT_GT(yaw * angle, 0.0) << "right direction";
-    EXPECT_GT(std::abs(yaw), 0.25 * std::abs(angle)) << "by a clear amount";
+    EXPECT_GT(std::abs(yaw), 0.5 * std::abs(angle)) << "by a clear amount";
+    EXPECT_LT(std::abs(yaw), 1.5 * std::abs(angle));
   }
 }
 
