@@ -1,0 +1,686 @@
+#include "cellmate/sim/cell_world.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "cellmate/core/se3.hpp"
+#include "cellmate/robot/builtin.hpp"
+#include "cellmate/robot/urdf.hpp"
+
+namespace cellmate::sim {
+namespace {
+
+using io::ObjectKind;
+using io::ObjectSpec;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Gripper (Franka Hand-like: 0.73 kg, 80 mm stroke, 70 N continuous grasp force).
+constexpr double kPalmMass = 0.70;     // kg
+constexpr double kFingerMass = 0.015;  // kg each
+constexpr double kPalmHalf[3] = {0.02, 0.09, 0.025};
+constexpr double kFingerBaseZ = 0.05;                 // finger bodies start at the palm's top face
+constexpr double kPadHalf[3] = {0.01, 0.006, 0.027};  // x (depth), y (thickness), z (length)
+// Finger servo: saturates at kGripperForceLimit 7 mm short of its target, so a closed grasp squeezes with the
+// full limit. Damping is the joint's (integrated implicitly by MuJoCo's Euler), not the actuator's kv (explicit,
+// would need a smaller step); armature stands for the finger drive's reflected inertia and keeps
+// kp·dt²/(m + armature) small.
+constexpr double kFingerKp = 10000.0;     // N/m
+constexpr double kFingerDamping = 200.0;  // N·s/m
+constexpr double kFingerArmature = 0.05;  // kg
+
+// Conveyor belt.
+constexpr double kBeltThickness = 0.02;  // m
+constexpr double kBeltMass = 1000.0;     // kg
+// Panel jig armature: contacts cannot stall the jig within a step.
+constexpr double kJigArmature = 100.0;  // kg·m²
+
+// Appearance (albedo 0…1; temperatures °C).
+constexpr float kRobotTemperature = 30.0f;
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
+std::string vec(double x, double y, double z) { return vec(Vec3(x, y, z)); }
+std::string quat(const Mat3& r) {
+  Quat q(r);
+  q.normalize();
+  return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());
+}
+std::string pose_attrs(const Iso3& t) {
+  return "pos=\"" + vec(t.translation()) + "\" quat=\"" + quat(t.linear()) + "\"";
+}
+std::string esc(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
+  }
+  return out;
+}
+std::string friction_attr(double mu) { return "friction=\"" + num(mu) + " 0.005 0.0001\""; }
+
+Iso3 pose_of(const io::PoseSpec& p) { return pose_from_xyz_rpy(p.xyz, p.rpy); }
+
+GeomAppearance app(float albedo, float temperature) {
+  GeomAppearance a;
+  a.albedo = albedo;
+  a.temperature_C = temperature;
+  return a;
+}
+
+struct RobotPlan {
+  std::string id;
+  std::string prefix;
+  robot::RobotModel model;
+  RobotMjcfOptions options;
+  bool gripper = false;
+  std::string ft_id;  // empty: no F/T sensor
+  Iso3 flange_T_mount = Iso3::Identity();
+};
+
+// Everything generated, plus what binding needs.
+struct Generated {
+  std::string xml;
+  std::vector<RobotPlan> robots;
+  std::map<std::string, GeomAppearance> by_body;  // every geom of the body
+  std::map<std::string, GeomAppearance> by_geom;  // overrides
+};
+
+// The gripper tree (and the F/T sensor body above it), as MJCF inserted into the last link's body.
+std::string mount_mjcf(const RobotPlan& r) {
+  const std::string p = esc(r.prefix);
+  std::ostringstream o;
+  int open = 0;
+  if (!r.ft_id.empty()) {
+    // No geoms and no mass: the sensor's reading is exactly what the tool side transmits.
+    o << "<body name=\"" << p << esc(r.ft_id) << "\" " << pose_attrs(r.flange_T_mount) << ">\n";
+    o << "<site name=\"" << p << esc(r.ft_id) << "\" size=\"0.01\"/>\n";
+    ++open;
+  }
+  if (r.gripper) {
+    o << "<body name=\"" << p << "gripper\" " << pose_attrs(r.ft_id.empty() ? r.flange_T_mount : Iso3::Identity())
+      << ">\n";
+    o << "<geom name=\"" << p << "palm\" type=\"box\" size=\"" << vec(kPalmHalf[0], kPalmHalf[1], kPalmHalf[2])
+      << "\" pos=\"" << vec(0, 0, kPalmHalf[2]) << "\" mass=\"" << num(kPalmMass) << "\"/>\n";
+    o << "<site name=\"" << p << "gripper_tcp\" pos=\"" << vec(0, 0, kGripperTcpZ) << "\" size=\"0.005\"/>\n";
+    for (int s = 0; s < 2; ++s) {
+      const char* side = s == 0 ? "left" : "right";
+      const double sign = s == 0 ? 1.0 : -1.0;
+      o << "<body name=\"" << p << "finger_" << side << "\" pos=\"" << vec(0, 0, kFingerBaseZ) << "\">\n";
+      o << "<joint name=\"" << p << "finger_" << side << "\" type=\"slide\" axis=\"" << vec(0, sign, 0)
+        << "\" limited=\"true\" range=\"0 " << num(kGripperMaxWidth / 2) << "\" damping=\"" << num(kFingerDamping)
+        << "\" armature=\"" << num(kFingerArmature) << "\"/>\n";
+      // The pad's inner face is at y = ±q: the opening is q_left + q_right. Pads: condim 4 adds torsional
+      // friction, so a two-point grasp resists turning about the line between the pads; a stiffer-than-default
+      // solref/solimp keeps the 70 N squeeze from sinking the pads in, and a 0.5 mm margin lets the contact
+      // build up before the surfaces meet (less chatter when closing).
+      o << "<geom name=\"" << p << "pad_" << side << "\" type=\"box\" size=\""
+        << vec(kPadHalf[0], kPadHalf[1], kPadHalf[2]) << "\" pos=\"" << vec(0, sign * kPadHalf[1], kPadHalf[2])
+        << "\" mass=\"" << num(kFingerMass)
+        << "\" friction=\"1.2 0.01 0.0001\" condim=\"4\" solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\" "
+           "margin=\"0.0005\"/>\n";
+      o << "</body>\n";
+    }
+    ++open;
+  }
+  for (int i = 0; i < open; ++i) o << "</body>\n";
+  return o.str();
+}
+
+std::string gripper_actuators(const RobotPlan& r) {
+  const std::string p = esc(r.prefix);
+  std::ostringstream o;
+  for (const char* side : {"left", "right"})
+    o << "<general name=\"" << p << "finger_" << side << "\" joint=\"" << p << "finger_" << side
+      << "\" gaintype=\"fixed\" biastype=\"affine\" gainprm=\"" << num(kFingerKp) << "\" biasprm=\"0 "
+      << num(-kFingerKp) << " 0\" ctrllimited=\"true\" ctrlrange=\"0 " << num(kGripperMaxWidth / 2)
+      << "\" forcelimited=\"true\" forcerange=\"" << num(-kGripperForceLimit) << " " << num(kGripperForceLimit)
+      << "\"/>\n";
+  return o.str();
+}
+
+// ---- objects ------------------------------------------------------------------------------------------------
+
+struct ObjectGen {
+  ObjectGen(const io::Scenario& s, std::map<std::string, GeomAppearance>& bb, std::map<std::string, GeomAppearance>& bg)
+      : sc(s), by_body(bb), by_geom(bg) {}
+  const io::Scenario& sc;
+  std::map<std::string, size_t> index;
+  std::vector<Iso3> world_T;                // per object, at build time
+  std::vector<std::vector<size_t>> nested;  // static children nested in each object's body
+  std::ostringstream bodies, contact, assets;
+  std::map<std::string, GeomAppearance>& by_body;
+  std::map<std::string, GeomAppearance>& by_geom;
+
+  bool is_free(const ObjectSpec& o) const {
+    return !o.fixed && (o.kind == ObjectKind::kBox || o.kind == ObjectKind::kItem);
+  }
+
+  Status resolve() {
+    for (size_t i = 0; i < sc.objects.size(); ++i) {
+      if (!index.emplace(sc.objects[i].id, i).second)
+        return make_error(ErrorCode::kInvalidModel, "cell: object id '" + sc.objects[i].id + "' used twice");
+    }
+    world_T.assign(sc.objects.size(), Iso3::Identity());
+    nested.assign(sc.objects.size(), {});
+    for (size_t i = 0; i < sc.objects.size(); ++i) {
+      // Walk up the parent chain; a chain longer than the number of objects has a cycle.
+      Iso3 t = pose_of(sc.objects[i].pose);
+      std::string chain = sc.objects[i].id;
+      size_t cur = i;
+      for (size_t steps = 0; !sc.objects[cur].parent.empty(); ++steps) {
+        const std::string& parent = sc.objects[cur].parent;
+        auto it = index.find(parent);
+        if (it == index.end())
+          return make_error(ErrorCode::kInvalidModel,
+                            "cell: object '" + sc.objects[cur].id + "': parent '" + parent + "' is not an object");
+        chain += " -> " + parent;
+        if (steps >= sc.objects.size())
+          return make_error(ErrorCode::kInvalidModel,
+                            "cell: object '" + sc.objects[i].id + "': its parent chain has a cycle (" + chain + ")");
+        cur = it->second;
+        t = pose_of(sc.objects[cur].pose) * t;
+      }
+      world_T[i] = t;
+      const ObjectSpec& o = sc.objects[i];
+      if (!o.parent.empty() && !is_free(o)) nested[index.at(o.parent)].push_back(i);
+    }
+    return {};
+  }
+
+  void geom(const std::string& name, const std::string& attrs, const GeomAppearance& a) {
+    bodies << "<geom name=\"" << esc(name) << "\" " << attrs << "/>\n";
+    by_geom[name] = a;
+  }
+
+  std::string box_geom(const Vec3& half, const Vec3& pos, double mass, double mu) {
+    std::string s = "type=\"box\" size=\"" + vec(half) + "\" pos=\"" + vec(pos) + "\" " + friction_attr(mu);
+    if (mass > 0) s += " mass=\"" + num(mass) + "\"";
+    return s;
+  }
+
+  Status emit(size_t i, const Iso3& local) {
+    const ObjectSpec& o = sc.objects[i];
+    const std::string id = esc(o.id);
+    const float temp = static_cast<float>(o.temperature_C);
+    const Vec3 h = 0.5 * o.size;
+    switch (o.kind) {
+      case ObjectKind::kTable:
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        geom(o.id + "_top", box_geom(h, Vec3::Zero(), 0, o.friction), app(0.8f, temp));
+        break;
+      case ObjectKind::kBox: {
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        if (is_free(o)) bodies << "<freejoint name=\"" << id << "\"/>\n";
+        const double t = o.wall_thickness;
+        if (!(t > 0) || 2 * t >= o.size.x() || 2 * t >= o.size.y() || t >= o.size.z())
+          return make_error(ErrorCode::kInvalidModel,
+                            "cell: box '" + o.id + "': wall_thickness " + num(t) + " does not fit its size");
+        const double wall_h = 0.5 * (o.size.z() - t);
+        struct Part {
+          const char* name;
+          Vec3 half, pos;
+        };
+        const Part parts[5] = {
+            {"_floor", {h.x(), h.y(), 0.5 * t}, {0, 0, -h.z() + 0.5 * t}},
+            {"_wall_px", {0.5 * t, h.y(), wall_h}, {h.x() - 0.5 * t, 0, 0.5 * t}},
+            {"_wall_nx", {0.5 * t, h.y(), wall_h}, {-h.x() + 0.5 * t, 0, 0.5 * t}},
+            {"_wall_py", {h.x() - t, 0.5 * t, wall_h}, {0, h.y() - 0.5 * t, 0.5 * t}},
+            {"_wall_ny", {h.x() - t, 0.5 * t, wall_h}, {0, -h.y() + 0.5 * t, 0.5 * t}},
+        };
+        double volume = 0;
+        for (const Part& p : parts) volume += 8 * p.half.prod();
+        for (const Part& p : parts)
+          geom(o.id + p.name, box_geom(p.half, p.pos, o.mass * 8 * p.half.prod() / volume, o.friction),
+               app(0.5f, temp));
+        break;
+      }
+      case ObjectKind::kConveyor: {
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        const double frame_h = o.size.z() - kBeltThickness;
+        if (!(frame_h > 0))
+          return make_error(
+              ErrorCode::kInvalidModel,
+              "cell: conveyor '" + o.id + "': height must exceed the belt thickness " + num(kBeltThickness) + " m");
+        geom(o.id + "_frame", box_geom({h.x(), h.y(), 0.5 * frame_h}, {0, 0, -h.z() + 0.5 * frame_h}, 0, o.friction),
+             app(0.3f, temp));
+        // The belt: a 1000 kg body sliding along x (see the header for why a body and not a velocity trick).
+        bodies << "<body name=\"" << id << "_belt\" pos=\"" << vec(0, 0, h.z() - 0.5 * kBeltThickness) << "\">\n";
+        bodies << "<joint name=\"" << id << "_belt\" type=\"slide\" axis=\"1 0 0\" limited=\"false\"/>\n";
+        bodies << "<inertial pos=\"0 0 0\" mass=\"" << num(kBeltMass) << "\" diaginertia=\"1 1 1\"/>\n";
+        geom(o.id + "_belt",
+             box_geom({h.x() + 0.5 * kBeltWrap, h.y(), 0.5 * kBeltThickness}, Vec3::Zero(), 0, o.friction),
+             app(0.1f, temp));
+        bodies << "</body>\n";
+        contact << "<exclude body1=\"" << id << "\" body2=\"" << id << "_belt\"/>\n";
+        break;
+      }
+      case ObjectKind::kItem: {
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        if (is_free(o)) bodies << "<freejoint name=\"" << id << "\"/>\n";
+        std::string attrs;
+        if (o.shape == io::ItemShape::kCylinder)
+          attrs = "type=\"cylinder\" size=\"" + num(o.radius) + " " + num(0.5 * o.height) + "\" ";
+        else
+          attrs = "type=\"box\" size=\"" + vec(h) + "\" ";
+        attrs += friction_attr(o.friction) + " mass=\"" + num(o.mass) + "\"";
+        geom(o.id + "_geom", attrs, app(0.7f, temp));
+        break;
+      }
+      case ObjectKind::kFixture:
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        if (!o.mesh.empty()) {
+          assets << "<mesh name=\"" << id << "_mesh\" file=\"" << esc(o.mesh) << "\"/>\n";
+          geom(o.id + "_geom", "type=\"mesh\" mesh=\"" + id + "_mesh\" " + friction_attr(o.friction), app(0.45f, temp));
+        } else {
+          geom(o.id + "_geom", box_geom(h, Vec3::Zero(), 0, o.friction), app(0.45f, temp));
+        }
+        break;
+      case ObjectKind::kPanel: {
+        if (!(o.radius > 0) || !(o.size.x() > 0) || o.size.x() / o.radius > 2 * kPi)
+          return make_error(ErrorCode::kInvalidModel, "cell: panel '" + o.id + "': arc length " + num(o.size.x()) +
+                                                          " m does not fit radius " + num(o.radius) + " m");
+        bodies << "<body name=\"" << id << "_jig\" " << pose_attrs(local) << ">\n";
+        bodies << "<body name=\"" << id << "\">\n";
+        bodies << "<joint name=\"" << id << "_hinge\" type=\"hinge\" axis=\"0 0 1\" limited=\"false\" armature=\""
+               << num(kJigArmature) << "\"/>\n";
+        const double phi = o.size.x() / o.radius;
+        const int n = std::clamp(static_cast<int>(std::ceil(phi / 0.05)), 4, 64);
+        const double seg = o.size.x() / n;  // arc length ≥ chord: neighbours overlap a little, no gaps
+        const double sagitta = o.radius * (1 - std::cos(0.5 * phi));
+        for (int k = 0; k < n; ++k) {
+          const double a = -0.5 * phi + (k + 0.5) * phi / n;
+          const Vec3 pos(o.radius * std::sin(a), o.radius * std::cos(a) - o.radius + 0.5 * sagitta, 0);
+          const Mat3 r = AngleAxis(-a, Vec3::UnitZ()).toRotationMatrix();
+          geom(o.id + "_seg" + std::to_string(k),
+               "type=\"box\" size=\"" + vec(0.5 * seg, h.y(), h.z()) + "\" pos=\"" + vec(pos) + "\" quat=\"" + quat(r) +
+                   "\" " + friction_attr(o.friction) + " mass=\"" + num(o.mass / n) + "\"",
+               app(0.6f, temp));
+        }
+        break;
+      }
+      case ObjectKind::kMarker: {
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        // TODO(markers): plate side and texture from marker_texture(o.dictionary, o.marker_id, o.size.x())
+        // (cellmate/sim/markers.hpp): plate_side_m and a SceneAppearance texture index for this geom.
+        const double plate_side = o.size.x() * 1.25;
+        GeomAppearance a = app(1.0f, temp);
+        a.texture = -1;
+        geom(o.id + "_plate",
+             "type=\"box\" size=\"" + vec(0.5 * plate_side, 0.5 * plate_side, h.z()) +
+                 "\" contype=\"0\" conaffinity=\"0\" mass=\"0.001\"",
+             a);
+        break;
+      }
+    }
+    for (size_t c : nested[i]) {
+      const Status s = emit(c, pose_of(sc.objects[c].pose));
+      if (!s) return s;
+    }
+    if (o.kind == ObjectKind::kPanel) bodies << "</body>\n";  // the jig
+    bodies << "</body>\n";
+    return {};
+  }
+
+  Status generate() {
+    if (Status s = resolve(); !s) return s;
+    for (size_t i = 0; i < sc.objects.size(); ++i) {
+      const ObjectSpec& o = sc.objects[i];
+      if (!o.parent.empty() && !is_free(o)) continue;  // nested in its parent
+      if (Status s = emit(i, world_T[i]); !s) return s;
+    }
+    return {};
+  }
+};
+
+Result<robot::RobotModel> load_robot(const io::RobotSpec& spec) {
+  if (!spec.urdf.empty()) {
+    auto m = robot::robot_from_urdf_file(spec.urdf);
+    if (!m) return make_error(m.error().code, "cell: robot '" + spec.id + "': URDF: " + m.error().message);
+    return m;
+  }
+  auto m = robot::builtin_robot(spec.model);
+  if (!m) return make_error(m.error().code, "cell: robot '" + spec.id + "': " + m.error().message);
+  return m;
+}
+
+Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
+  Generated g;
+  std::ostringstream robot_bodies, contact, actuators, sensors;
+  std::set<std::string> ids;
+  for (const io::RobotSpec& spec : sc.robots) {
+    if (!ids.insert(spec.id).second)
+      return make_error(ErrorCode::kInvalidModel, "cell: robot id '" + spec.id + "' used twice");
+    auto loaded = load_robot(spec);
+    if (!loaded) return loaded.error();
+    robot::RobotModel model = loaded->with_base(pose_of(spec.base));
+    if (!spec.initial_q.empty() && static_cast<int>(spec.initial_q.size()) != model.dof())
+      return make_error(ErrorCode::kInvalidModel, "cell: robot '" + spec.id + "': initial_q has " +
+                                                      std::to_string(spec.initial_q.size()) + " values, the model " +
+                                                      std::to_string(model.dof()) + " joints");
+    RobotMjcfOptions opt;
+    opt.prefix = spec.id + "/";
+    opt.actuation = spec.control_mode == io::ControlMode::kTorque ? Actuation::kMotor : Actuation::kPosition;
+    opt.kp = ex.position_kp;
+    opt.kv = ex.position_kv;
+    for (const auto* gains : {&opt.kp, &opt.kv})
+      if (gains->size() != 1 && gains->size() != static_cast<size_t>(model.dof()))
+        return make_error(ErrorCode::kInvalidArgument, "cell: robot '" + spec.id + "': servo gains need 1 or " +
+                                                           std::to_string(model.dof()) + " values");
+    RobotPlan plan{spec.id, opt.prefix, model, opt, spec.gripper, {}, Iso3::Identity()};
+    const std::string last = model.link(model.dof()).name;
+    for (const io::SensorSpec& s : sc.sensors) {
+      if (s.kind != io::SensorKind::kFtSensor || s.robot != spec.id) continue;
+      if (!plan.ft_id.empty())
+        return make_error(ErrorCode::kInvalidModel, "cell: robot '" + spec.id + "': more than one ft_sensor ('" +
+                                                        plan.ft_id + "', '" + s.id + "')");
+      if (!s.link.empty() && s.link != last)
+        return make_error(ErrorCode::kInvalidModel, "cell: ft_sensor '" + s.id + "': only the flange (link '" + last +
+                                                        "') can carry an F/T sensor, not '" + s.link + "'");
+      plan.ft_id = s.id;
+      plan.flange_T_mount = s.link.empty() ? Iso3(pose_of(s.pose)) : Iso3(model.tool().inverse() * pose_of(s.pose));
+    }
+    // The MJCF of the robot, with the mount tree spliced in right after the tool site of the last link.
+    std::string body = robot_mjcf(model, opt);
+    const std::string site = "<site name=\"" + esc(opt.prefix) + "tool\"";
+    const size_t at = body.find(site);
+    const size_t eol = at == std::string::npos ? std::string::npos : body.find('\n', at);
+    if (eol == std::string::npos)
+      return make_error(ErrorCode::kInternal, "cell: robot '" + spec.id + "': no tool site in the generated MJCF");
+    // The mount is given relative to the flange; the last link's body frame is the link frame.
+    RobotPlan mount = plan;
+    mount.flange_T_mount = model.tool() * plan.flange_T_mount;
+    body.insert(eol + 1, mount_mjcf(mount));
+    robot_bodies << body;
+    contact << robot_contact_mjcf(model, opt);
+    actuators << robot_actuators_mjcf(model, opt);
+    if (plan.gripper) {
+      actuators << gripper_actuators(plan);
+      // Self-collision of the arm is off, so the gripper skips the arm's links as well (it would otherwise
+      // touch the last links it is bolted to); finger-to-finger contact is skipped (they meet when closed).
+      const std::string p = esc(opt.prefix);
+      for (const char* part : {"gripper", "finger_left", "finger_right"})
+        for (const robot::Link& l : model.links())
+          contact << "<exclude body1=\"" << p << part << "\" body2=\"" << p << esc(l.name) << "\"/>\n";
+      contact << "<exclude body1=\"" << p << "finger_left\" body2=\"" << p << "finger_right\"/>\n";
+      GeomAppearance palm = app(0.85f, kRobotTemperature), pad = app(0.15f, kRobotTemperature);
+      g.by_geom[opt.prefix + "palm"] = palm;
+      g.by_geom[opt.prefix + "pad_left"] = pad;
+      g.by_geom[opt.prefix + "pad_right"] = pad;
+    }
+    if (!plan.ft_id.empty()) {
+      const std::string site_name = esc(opt.prefix + plan.ft_id);
+      sensors << "<force name=\"" << esc(plan.ft_id) << "_force\" site=\"" << site_name << "\"/>\n";
+      sensors << "<torque name=\"" << esc(plan.ft_id) << "_torque\" site=\"" << site_name << "\"/>\n";
+    }
+    for (const robot::Link& l : model.links()) g.by_body[opt.prefix + l.name] = app(0.85f, kRobotTemperature);
+    g.robots.push_back(std::move(plan));
+  }
+
+  ObjectGen og(sc, g.by_body, g.by_geom);
+  if (Status s = og.generate(); !s) return s.error();
+  // Robot links standing on static objects (a table top): the links the mount carries skip them like they
+  // skip the floor (their collision envelopes reach into what the base stands on).
+  for (const RobotPlan& r : g.robots)
+    for (int j = 0; j < r.model.dof(); ++j) {
+      for (const ObjectSpec& o : sc.objects)
+        if (!og.is_free(o) && o.kind != ObjectKind::kMarker && o.kind != ObjectKind::kPanel)
+          contact << "<exclude body1=\"" << esc(o.id) << "\" body2=\"" << esc(r.prefix + r.model.link(j + 1).name)
+                  << "\"/>\n";
+      if (r.model.joint(j).type != robot::JointType::kPrismatic) break;
+    }
+
+  WorldMjcfOptions wo;
+  wo.name = sc.name.empty() ? "cell" : sc.name;
+  wo.timestep = sc.timestep_s;
+  wo.integrator = ex.integrator;
+  wo.gravity = g.robots.empty() ? Vec3(0, 0, -9.81) : g.robots.front().model.gravity();
+  wo.extra_bodies.push_back(robot_bodies.str());
+  wo.extra_bodies.push_back(og.bodies.str());
+  for (const std::string& b : ex.bodies) wo.extra_bodies.push_back(b);
+  wo.extra_assets = og.assets.str() + ex.assets;
+  wo.extra_contact = contact.str() + og.contact.str() + ex.contact;
+  wo.extra_actuators = actuators.str() + ex.actuators;
+  wo.extra_sensors = sensors.str() + ex.sensors;
+  auto xml = world_mjcf({}, wo);
+  if (!xml) return xml.error();
+  g.xml = std::move(*xml);
+  return g;
+}
+
+int id_of(const mjModel* m, mjtObj type, const std::string& name) { return mj_name2id(m, type, name.c_str()); }
+
+}  // namespace
+
+Result<std::string> cell_mjcf(const io::Scenario& scenario, const CellMjcfExtras& extras) {
+  auto g = generate(scenario, extras);
+  if (!g) return g.error();
+  return std::move(g->xml);
+}
+
+Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras& extras) {
+  auto gen = generate(sc, extras);
+  if (!gen) return gen.error();
+  auto compiled = World::from_xml(gen->xml);
+  if (!compiled) return compiled.error();
+  CellWorld cw(std::move(*compiled));
+  cw.mjcf_ = std::move(gen->xml);
+  const mjModel* m = cw.world_.model();
+  mjData* d = cw.world_.data();
+
+  for (size_t r = 0; r < gen->robots.size(); ++r) {
+    const RobotPlan& plan = gen->robots[r];
+    auto bound = bind_robot(m, plan.model, plan.prefix);
+    if (!bound) return bound.error();
+    CellRobot cr{plan.id, plan.prefix,         plan.model,
+                 *bound,  plan.gripper,        {},
+                 {},      plan.flange_T_mount, plan.flange_T_mount * Iso3(Eigen::Translation3d(0, 0, kGripperTcpZ))};
+    if (plan.gripper) {
+      GripperBinding& gb = cr.gripper;
+      gb.palm_body = id_of(m, mjOBJ_BODY, plan.prefix + "gripper");
+      gb.tcp_site = id_of(m, mjOBJ_SITE, plan.prefix + "gripper_tcp");
+      for (int s = 0; s < 2; ++s) {
+        const std::string name = plan.prefix + (s == 0 ? "finger_left" : "finger_right");
+        gb.finger_body[s] = id_of(m, mjOBJ_BODY, name);
+        gb.finger_joint[s] = id_of(m, mjOBJ_JOINT, name);
+        gb.actuator[s] = id_of(m, mjOBJ_ACTUATOR, name);
+        if (gb.finger_body[s] < 0 || gb.finger_joint[s] < 0 || gb.actuator[s] < 0)
+          return make_error(ErrorCode::kInternal, "cell: gripper '" + name + "' not found in the compiled model");
+        gb.qpos_adr[s] = m->jnt_qposadr[gb.finger_joint[s]];
+        gb.dof_adr[s] = m->jnt_dofadr[gb.finger_joint[s]];
+        // Open.
+        d->qpos[gb.qpos_adr[s]] = kGripperMaxWidth / 2;
+        d->ctrl[gb.actuator[s]] = kGripperMaxWidth / 2;
+      }
+    }
+    if (!plan.ft_id.empty()) {
+      FtBinding fb;
+      fb.sensor_id = plan.ft_id;
+      fb.body = id_of(m, mjOBJ_BODY, plan.prefix + plan.ft_id);
+      fb.site = id_of(m, mjOBJ_SITE, plan.prefix + plan.ft_id);
+      const int fs = id_of(m, mjOBJ_SENSOR, plan.ft_id + "_force");
+      const int ts = id_of(m, mjOBJ_SENSOR, plan.ft_id + "_torque");
+      if (fb.body < 0 || fb.site < 0 || fs < 0 || ts < 0)
+        return make_error(ErrorCode::kInternal, "cell: F/T sensor '" + plan.ft_id + "' not found in the model");
+      fb.force_adr = m->sensor_adr[fs];
+      fb.torque_adr = m->sensor_adr[ts];
+      cr.ft = fb;
+    }
+    const io::RobotSpec& spec = sc.robots[r];
+    for (int j = 0; j < cr.binding.dof; ++j) {
+      const double q = spec.initial_q.empty() ? 0.0 : spec.initial_q[static_cast<size_t>(j)];
+      d->qpos[cr.binding.qpos_adr[static_cast<size_t>(j)]] = q;
+      if (spec.control_mode == io::ControlMode::kPosition && cr.binding.actuator_id[static_cast<size_t>(j)] >= 0)
+        d->ctrl[cr.binding.actuator_id[static_cast<size_t>(j)]] = q;
+    }
+    cw.robots_.push_back(std::move(cr));
+  }
+
+  for (const ObjectSpec& o : sc.objects) {
+    CellObject co{o.id, o.kind, id_of(m, mjOBJ_BODY, o.id), -1, -1};
+    if (co.body_id < 0) return make_error(ErrorCode::kInternal, "cell: object body '" + o.id + "' not found");
+    const int jnt = m->body_jntnum[co.body_id] > 0 ? m->body_jntadr[co.body_id] : -1;
+    if (jnt >= 0 && m->jnt_type[jnt] == mjJNT_FREE) {
+      co.qpos_adr = m->jnt_qposadr[jnt];
+      co.dof_adr = m->jnt_dofadr[jnt];
+    }
+    if (o.kind == ObjectKind::kConveyor) {
+      ConveyorBinding cb{
+          o.id, id_of(m, mjOBJ_BODY, o.id + "_belt"), id_of(m, mjOBJ_JOINT, o.id + "_belt"), -1, -1, o.belt_speed};
+      if (cb.belt_body < 0 || cb.joint < 0)
+        return make_error(ErrorCode::kInternal, "cell: conveyor belt of '" + o.id + "' not found");
+      cb.qpos_adr = m->jnt_qposadr[cb.joint];
+      cb.dof_adr = m->jnt_dofadr[cb.joint];
+      cw.conveyors_.push_back(cb);
+    }
+    if (o.kind == ObjectKind::kPanel) {
+      JigBinding jb{o.id, id_of(m, mjOBJ_JOINT, o.id + "_hinge"), -1, -1, o.jig_speed};
+      if (jb.joint < 0) return make_error(ErrorCode::kInternal, "cell: jig of panel '" + o.id + "' not found");
+      jb.qpos_adr = m->jnt_qposadr[jb.joint];
+      jb.dof_adr = m->jnt_dofadr[jb.joint];
+      cw.jigs_.push_back(jb);
+    }
+    cw.objects_.push_back(std::move(co));
+  }
+
+  // Appearance: by geom name, else by body name, else by the extras' body prefixes, else neutral.
+  SceneAppearance& sa = cw.appearance_;
+  sa.geoms.assign(static_cast<size_t>(m->ngeom), GeomAppearance{});
+  for (int gi = 0; gi < m->ngeom; ++gi) {
+    GeomAppearance& a = sa.geoms[static_cast<size_t>(gi)];
+    a.temperature_C = sa.ambient_temperature_C;
+    const char* gname = mj_id2name(m, mjOBJ_GEOM, gi);
+    const char* bname = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[gi]);
+    const std::string gn = gname ? gname : "", bn = bname ? bname : "";
+    if (auto it = gen->by_geom.find(gn); !gn.empty() && it != gen->by_geom.end()) {
+      a = it->second;
+    } else if (auto ib = gen->by_body.find(bn); !bn.empty() && ib != gen->by_body.end()) {
+      a = ib->second;
+    } else if (gn == "ground") {
+      a = app(0.4f, sa.ambient_temperature_C);
+    } else {
+      for (const auto& [prefix, pa] : extras.appearance_by_body_prefix)
+        if (bn.rfind(prefix, 0) == 0) {
+          a = pa;
+          break;
+        }
+    }
+  }
+
+  cw.pre_step();
+  mj_forward(m, d);
+  return cw;
+}
+
+const CellObject* CellWorld::object(std::string_view id) const noexcept {
+  for (const CellObject& o : objects_)
+    if (o.id == id) return &o;
+  return nullptr;
+}
+
+void CellWorld::pre_step() noexcept {
+  mjData* d = world_.data();
+  for (const ConveyorBinding& c : conveyors_) {
+    d->qvel[c.dof_adr] = c.speed;
+    // Belt travel kept within ±kBeltWrap/2 of its centre (the geom overhangs the frame by that much each end).
+    double& x = d->qpos[c.qpos_adr];
+    if (x > 0.5 * kBeltWrap)
+      x -= kBeltWrap;
+    else if (x < -0.5 * kBeltWrap)
+      x += kBeltWrap;
+  }
+  for (const JigBinding& j : jigs_) {
+    d->qvel[j.dof_adr] = j.speed;
+    double& a = d->qpos[j.qpos_adr];
+    if (a > kPi)
+      a -= 2 * kPi;  // exact for a hinge, keeps qpos small
+    else if (a < -kPi)
+      a += 2 * kPi;
+  }
+}
+
+void CellWorld::step() noexcept {
+  pre_step();
+  mj_step(world_.model(), world_.data());
+}
+
+bool CellWorld::set_gripper(int robot, double width_m) noexcept {
+  if (robot < 0 || robot >= static_cast<int>(robots_.size()) || !robots_[static_cast<size_t>(robot)].has_gripper)
+    return false;
+  const GripperBinding& g = robots_[static_cast<size_t>(robot)].gripper;
+  const double half = 0.5 * std::clamp(width_m, 0.0, kGripperMaxWidth);
+  world_.data()->ctrl[g.actuator[0]] = half;
+  world_.data()->ctrl[g.actuator[1]] = half;
+  return true;
+}
+
+double CellWorld::gripper_width(int robot) const noexcept {
+  if (robot < 0 || robot >= static_cast<int>(robots_.size()) || !robots_[static_cast<size_t>(robot)].has_gripper)
+    return 0.0;
+  const GripperBinding& g = robots_[static_cast<size_t>(robot)].gripper;
+  return world_.data()->qpos[g.qpos_adr[0]] + world_.data()->qpos[g.qpos_adr[1]];
+}
+
+Payload CellWorld::gripper_payload(int robot) const {
+  Payload p;
+  if (robot < 0 || robot >= static_cast<int>(robots_.size())) return p;
+  const CellRobot& r = robots_[static_cast<size_t>(robot)];
+  const mjModel* m = world_.model();
+  const mjData* d = world_.data();
+  const int flange_body = r.binding.body_id.back();
+  const int mount = r.ft ? r.ft->body : r.gripper.palm_body;
+  if (mount < 0) return p;
+  // Bodies of the mount's subtree (bodies are numbered so that a parent precedes its children).
+  std::vector<bool> below(static_cast<size_t>(m->nbody), false);
+  below[static_cast<size_t>(mount)] = true;
+  for (int b = mount + 1; b < m->nbody; ++b)
+    below[static_cast<size_t>(b)] = below[static_cast<size_t>(m->body_parentid[b])];
+  double mass = 0;
+  Vec3 com = Vec3::Zero();
+  for (int b = mount; b < m->nbody; ++b)
+    if (below[static_cast<size_t>(b)]) {
+      mass += m->body_mass[b];
+      com += m->body_mass[b] * Vec3(d->xipos[3 * b], d->xipos[3 * b + 1], d->xipos[3 * b + 2]);
+    }
+  if (mass <= 0) return p;
+  com /= mass;
+  Mat3 inertia = Mat3::Zero();
+  for (int b = mount; b < m->nbody; ++b)
+    if (below[static_cast<size_t>(b)]) {
+      const Mat3 rot = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->ximat + 9 * b);
+      const Vec3 diag(m->body_inertia[3 * b], m->body_inertia[3 * b + 1], m->body_inertia[3 * b + 2]);
+      const Vec3 off = Vec3(d->xipos[3 * b], d->xipos[3 * b + 1], d->xipos[3 * b + 2]) - com;
+      inertia += rot * diag.asDiagonal() * rot.transpose() +
+                 m->body_mass[b] * (off.squaredNorm() * Mat3::Identity() - off * off.transpose());
+    }
+  Iso3 world_T_link = Iso3::Identity();
+  world_T_link.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * flange_body);
+  world_T_link.translation() =
+      Vec3(d->xpos[3 * flange_body], d->xpos[3 * flange_body + 1], d->xpos[3 * flange_body + 2]);
+  const Iso3 world_T_flange = world_T_link * r.model.tool();
+  const Mat3 rt = world_T_flange.linear().transpose();
+  p.mass = mass;
+  p.com = world_T_flange.inverse() * com;
+  p.inertia = rt * inertia * rt.transpose();
+  return p;
+}
+
+}  // namespace cellmate::sim

@@ -1,0 +1,198 @@
+// cellmate/sim/cell_world.hpp — the whole cell of a Scenario as one MuJoCo world: robots (with grippers and
+// wrist F/T sensors), tables, open-top boxes, conveyors, items, fixtures, curved panels on turning jigs and
+// fiducial marker plates, plus the per-geom appearance the simulated cameras need.
+//
+// Units SI (m, kg, s, N, N·m) and radians. World frame: z up, the floor plane at z = 0.
+//
+// Frames and names:
+//  - Robots: built from robot::builtin_robot(spec.model) or, when spec.urdf is set, from the URDF; placed with
+//    RobotModel::with_base(spec.base) so the model exposed in CellRobot::model (base included) is exactly the one
+//    the simulator integrates (see mjcf.hpp: body frame == link frame, qpos == q). Every MuJoCo name of a robot
+//    is prefixed by "<robot id>/" (always, also with one robot): bodies "<id>/<link>", joints and arm actuators
+//    "<id>/<joint>", tool site "<id>/tool".
+//  - Gripper (spec.gripper): mounted at the flange (last link · tool()), or below the F/T sensor site when the
+//    robot has one. Gripper frame: z out of the flange, fingers slide along ±y. Bodies "<id>/gripper" (palm),
+//    "<id>/finger_left" (+y), "<id>/finger_right" (−y); slide joints and position actuators with the finger
+//    names; site "<id>/gripper_tcp" between the pads (CellRobot::flange_T_tcp).
+//  - F/T sensor (an ft_sensor SensorSpec of the robot): body and site "<id>/<sensor id>" welded to the flange at
+//    sensor.pose (in the flange frame; in the last link's frame when sensor.link names the last link), MuJoCo
+//    sensors "<sensor id>_force" and "<sensor id>_torque" at that site, expressed in the site frame.
+//  - Objects: every object is a MuJoCo body named exactly its id, whose frame is the object's pose (its
+//    bounding box centre, in the world or, with `parent`, in the parent object's frame). Static objects with a
+//    parent are nested in the parent's body (welded to it, moving with it if it moves); free objects (boxes,
+//    items with fixed = false) are top-level bodies with a free joint, placed at the world pose their parent
+//    chain gives at build time. Helper names: "<id>_belt" (conveyor belt body and its slide joint),
+//    "<id>_jig" (a panel's static jig body; its hinge joint is "<id>_hinge" on the panel body "<id>").
+//
+// Object geometry (size = full extents x y z):
+//  - table: a solid static box, top at pose.z + size.z/2.
+//  - box: open top; floor and four walls of wall_thickness inside the bounding box; `mass` split by volume.
+//  - conveyor: a static frame body "<id>" (size.z − belt thickness high) and a belt body "<id>_belt" on a slide
+//    along the conveyor's x whose top face is the bounding box top. pre_step() enforces the belt's qvel =
+//    belt_speed and moves it back by kBeltWrap once it has travelled kBeltWrap/2 from its centre; the belt
+//    geom is kBeltWrap longer than the frame, so the surface under the items is continuous through the jump
+//    and items are carried by real friction (a sliding body, not a velocity hack on the items: contact,
+//    slip and stopping against an obstacle stay physical). The belt is 1000 kg so items cannot slow it down
+//    within a step.
+//  - item: a free cylinder (radius, height; axis = local z) or box (size).
+//  - fixture: a static box of `size`, or the mesh file when `mesh` is set.
+//  - panel: an arc of thin box segments: arc length size.x along local x, thickness size.y, height size.z,
+//    radius of curvature `radius`; its convex side faces +y and the mid-surface's bounding box is centred at
+//    the pose. It sits on a static jig body and turns about its local z axis at jig_speed (qvel enforced by
+//    pre_step(), with a large armature so contacts cannot stall it within a step).
+//  - marker: a visual-only plate (contype = conaffinity = 0) on its parent's body (or the world) whose +z face
+//    carries the fiducial.
+//
+// Objects with a pose relative to a robot link are not supported (parents are objects).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "cellmate/core/result.hpp"
+#include "cellmate/core/types.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/robot/robot_model.hpp"
+#include "cellmate/sim/appearance.hpp"
+#include "cellmate/sim/mjcf.hpp"
+
+namespace cellmate::sim {
+
+/// Gripper geometry and limits (Franka Hand-like).
+inline constexpr double kGripperMaxWidth = 0.08;    ///< m, total opening (0.04 per finger)
+inline constexpr double kGripperForceLimit = 70.0;  ///< N, grasp (squeeze) force limit of each finger's servo
+inline constexpr double kGripperTcpZ = 0.084;       ///< m, pad centre along the gripper's z from its mount
+/// How far the conveyor belt body travels before it is moved back (m); the belt geom is this much longer than
+/// the frame.
+inline constexpr double kBeltWrap = 0.1;
+
+/// Raw MJCF added to the generated document (e.g. the human avatar), and simulation options.
+struct CellMjcfExtras {
+  std::vector<std::string> bodies;  ///< children of <worldbody>
+  std::string assets;               ///< children of <asset>
+  std::string contact;              ///< children of <contact>
+  std::string actuators;            ///< children of <actuator>
+  std::string sensors;              ///< children of <sensor>
+  /// Appearance of geoms of the extra bodies: the first entry whose prefix starts the geom's body name wins.
+  std::vector<std::pair<std::string, GeomAppearance>> appearance_by_body_prefix;
+  /// Position-servo gains of robots in control_mode position (one value, or one per joint).
+  std::vector<double> position_kp{100.0};
+  std::vector<double> position_kv{10.0};
+  std::string integrator = "Euler";
+};
+
+/// Mass properties of what hangs below the flange (F/T sensor body + gripper), which the algorithms'
+/// RobotModel does not contain. Flange frame (last link · tool()).
+struct Payload {
+  double mass = 0.0;            ///< kg
+  Vec3 com = Vec3::Zero();      ///< m, in the flange frame
+  Mat3 inertia = Mat3::Zero();  ///< kg·m², about the centre of mass, flange-frame axes
+};
+
+struct GripperBinding {
+  int palm_body = -1;
+  int finger_body[2] = {-1, -1};  ///< left (+y), right (−y)
+  int finger_joint[2] = {-1, -1};
+  int qpos_adr[2] = {-1, -1};
+  int dof_adr[2] = {-1, -1};
+  /// Position servos, one per finger (independent, not coupled: each closes until its own pad stalls, so an
+  /// off-centre item is held where it is instead of being dragged to the centre). ctrl = finger opening, m.
+  int actuator[2] = {-1, -1};
+  int tcp_site = -1;
+};
+
+struct FtBinding {
+  std::string sensor_id;
+  int body = -1;
+  int site = -1;
+  int force_adr = -1;   ///< index into sensordata of fx fy fz (N, site frame)
+  int torque_adr = -1;  ///< index into sensordata of mx my mz (N·m, site frame)
+};
+
+struct CellRobot {
+  std::string id;
+  std::string prefix;       ///< "<id>/"
+  robot::RobotModel model;  ///< with the scenario's base: world_T_link0 matches the simulator
+  RobotBinding binding;
+  bool has_gripper = false;
+  GripperBinding gripper;
+  std::optional<FtBinding> ft;
+  Iso3 flange_T_mount = Iso3::Identity();  ///< where the gripper (or F/T sensor) is mounted
+  Iso3 flange_T_tcp = Iso3::Identity();    ///< the gripper's grasp point (pad centre), gripper frame axes
+};
+
+struct CellObject {
+  std::string id;
+  io::ObjectKind kind = io::ObjectKind::kTable;
+  int body_id = -1;
+  int qpos_adr = -1;  ///< free joint: 7 qpos (x y z, qw qx qy qz); −1 when static
+  int dof_adr = -1;   ///< free joint: 6 dofs (linear world, angular body); −1 when static
+};
+
+struct ConveyorBinding {
+  std::string object_id;
+  int belt_body = -1;
+  int joint = -1;
+  int qpos_adr = -1;
+  int dof_adr = -1;
+  double speed = 0.0;  ///< m/s along the conveyor's x
+};
+
+struct JigBinding {
+  std::string object_id;
+  int joint = -1;
+  int qpos_adr = -1;
+  int dof_adr = -1;
+  double speed = 0.0;  ///< rad/s about the panel's z
+};
+
+/// The MJCF document of a scenario's cell (see the header comment), with `extras` spliced in.
+Result<std::string> cell_mjcf(const io::Scenario& scenario, const CellMjcfExtras& extras = {});
+
+class CellWorld {
+ public:
+  /// Generates, compiles and binds the cell; writes initial_q (and the position servos' ctrl), opens the
+  /// grippers, sets belts and jigs moving and runs mj_forward.
+  static Result<CellWorld> build(const io::Scenario& scenario, const CellMjcfExtras& extras = {});
+
+  World& world() noexcept { return world_; }
+  const World& world() const noexcept { return world_; }
+  const std::string& mjcf() const noexcept { return mjcf_; }
+  /// One entry per mjModel geom.
+  const SceneAppearance& appearance() const noexcept { return appearance_; }
+
+  const std::vector<CellRobot>& robots() const noexcept { return robots_; }
+  const std::vector<CellObject>& objects() const noexcept { return objects_; }
+  /// nullptr when no object has that id.
+  const CellObject* object(std::string_view id) const noexcept;
+  const std::vector<ConveyorBinding>& conveyors() const noexcept { return conveyors_; }
+  const std::vector<JigBinding>& jigs() const noexcept { return jigs_; }
+
+  /// Enforces belt and jig velocities and wraps the belts; call before every mj_step. Allocation-free.
+  void pre_step() noexcept;
+  /// pre_step() then mj_step.
+  void step() noexcept;
+
+  /// Target opening of robot `robot`'s gripper (m, clamped to [0, kGripperMaxWidth]); false without a gripper.
+  bool set_gripper(int robot, double width_m) noexcept;
+  /// Current opening (distance between the pads, m); 0 without a gripper.
+  double gripper_width(int robot) const noexcept;
+  /// Mass properties of everything mounted below robot `robot`'s flange, at the current finger positions
+  /// (uses the last mj_forward/mj_step's kinematics).
+  Payload gripper_payload(int robot) const;
+
+ private:
+  World world_;
+  std::string mjcf_;
+  SceneAppearance appearance_;
+  std::vector<CellRobot> robots_;
+  std::vector<CellObject> objects_;
+  std::vector<ConveyorBinding> conveyors_;
+  std::vector<JigBinding> jigs_;
+  CellWorld(World w) : world_(std::move(w)) {}
+};
+
+}  // namespace cellmate::sim
