@@ -75,6 +75,14 @@ std::string esc(std::string_view s) {
   }
   return out;
 }
+// Items (free, small, fast when dropped) carry their own contact parameters, and priority 1 makes MuJoCo use
+// them (instead of averaging with the other geom's) for every contact of an item. MuJoCo's default solref
+// (0.02 s time constant) lets an item that falls 0.25 m (2.2 m/s) sink ~17 mm into what it hits: straight
+// through a 5 mm box floor or wall. A 2 ms time constant (MuJoCo's floor is 2 timesteps) and a stiffer
+// impedance keep that to ~1.5 mm. condim 6 adds rolling friction (1 mm lever) so a cylinder lying on its side
+// comes to rest instead of rolling on for ever. Everything else keeps MuJoCo's softer defaults: a box pushed
+// over a table with 2 ms contacts chatters and hops.
+const char* const kItemSurface = "condim=\"6\" priority=\"1\" solref=\"0.002 1\" solimp=\"0.95 0.99 0.001\"";
 std::string friction_attr(double mu) { return "friction=\"" + num(mu) + " 0.005 0.0001\""; }
 
 Iso3 pose_of(const io::PoseSpec& p) { return pose_from_xyz_rpy(p.xyz, p.rpy); }
@@ -135,7 +143,7 @@ std::string mount_mjcf(const RobotPlan& r) {
       o << "<geom name=\"" << p << "pad_" << side << "\" type=\"box\" size=\""
         << vec(kPadHalf[0], kPadHalf[1], kPadHalf[2]) << "\" pos=\"" << vec(0, sign * kPadHalf[1], kPadHalf[2])
         << "\" mass=\"" << num(kFingerMass)
-        << "\" friction=\"1.2 0.01 0.0001\" condim=\"4\" solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\" "
+        << "\" friction=\"1.2 0.01 0.0001\" condim=\"4\" priority=\"2\" solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\" "
            "margin=\"0.0005\"/>\n";
       o << "</body>\n";
     }
@@ -281,7 +289,8 @@ struct ObjectGen {
           attrs = "type=\"cylinder\" size=\"" + num(o.radius) + " " + num(0.5 * o.height) + "\" ";
         else
           attrs = "type=\"box\" size=\"" + vec(h) + "\" ";
-        attrs += friction_attr(o.friction) + " mass=\"" + num(o.mass) + "\"";
+        attrs += "friction=\"" + num(o.friction) + " 0.005 0.001\" " + std::string(kItemSurface) + " mass=\"" +
+                 num(o.mass) + "\"";
         geom(o.id + "_geom", attrs, app(0.7f, temp));
         break;
       }
@@ -463,6 +472,15 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
   auto xml = world_mjcf({}, wo);
   if (!xml) return xml.error();
   g.xml = std::move(*xml);
+  // Options world_mjcf does not write, added to its <option> element:
+  //  - multiccd: MuJoCo's convex-convex collision (cylinder against box: items on belts, in boxes, between pads)
+  //    returns a single contact point without it, on which a standing cylinder rocks and a grasp pivots.
+  //  - elliptic cones with impratio 10: friction constraints stiffer than normal ones, as MuJoCo recommends for
+  //    grasping; with pyramidal cones a held item creeps out of the pads.
+  const size_t opt = g.xml.find("<option ");
+  const size_t end = opt == std::string::npos ? opt : g.xml.find("/>", opt);
+  if (end == std::string::npos) return make_error(ErrorCode::kInternal, "cell: no <option> in the generated MJCF");
+  g.xml.replace(end, 2, " cone=\"elliptic\" impratio=\"10\"><flag multiccd=\"enable\"/></option>");
   return g;
 }
 

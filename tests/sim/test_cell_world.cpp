@@ -140,27 +140,34 @@ TEST(CellWorld, DemoScenarioBuildsAndRuns) {
   EXPECT_NEAR(dx, 0.1 * 1.0, 0.02);
 }
 
-// Item released over the open box, at the centre, off-centre and next to a wall: after 2 s it rests on the
-// box's floor inside the inner volume.
+// Item released over the open box (its bottom 0.16 m above the rim), at the centre, off-centre and onto a wall's
+// top edge: after 3 s it rests on the box's floor inside the inner volume.
 TEST(CellWorld, ItemDroppedIntoBoxComesToRestInside) {
   const Vec3 box_at(0.5, 0.0, 0.06);
-  const Vec3 offsets[] = {{0, 0, 0}, {0.06, 0.04, 0}, {-0.09, -0.05, 0}, {0.12, 0.0, 0}, {0.0, 0.073, 0}};
+  // The last three land with their rim on a wall's top edge (inner faces at x = ±0.145, y = ±0.095) and tip in.
+  const Vec3 offsets[] = {{0, 0, 0},       {0.06, 0.04, 0},   {-0.09, -0.05, 0},
+                          {0.125, 0.0, 0}, {-0.125, 0.03, 0}, {0.0, 0.075, 0}};
   for (const Vec3& off : offsets) {
     io::Scenario s = empty_scenario();
     s.objects.push_back(open_box(box_at));
     s.objects.push_back(cylinder_item("item", box_at + off + Vec3(0, 0, 0.25)));
     CellWorld w = build(s);
-    for (int i = 0; i < 2000; ++i) w.step();
+    // 3 s: an item whose rim hits the wall top spins down on its rim like a coin for ~2.5 s.
+    for (int i = 0; i < 3000; ++i) w.step();
     const mjData* d = w.world().data();
     const CellObject& item = *w.object("item");
     const CellObject& box = *w.object("box");
-    // Item position in the box frame.
-    const Vec3 p = m3(d->xmat + 9 * box.body_id).transpose() * (body_pos(w, item.body_id) - body_pos(w, box.body_id));
-    const double t = 0.005, r = 0.025;
+    // Item position and axis in the box frame; the cylinder may rest upright or on its side.
+    const Mat3 box_R = m3(d->xmat + 9 * box.body_id);
+    const Vec3 p = box_R.transpose() * (body_pos(w, item.body_id) - body_pos(w, box.body_id));
+    const Vec3 axis = box_R.transpose() * m3(d->xmat + 9 * item.body_id).col(2);
+    const double t = 0.005, r = 0.025, hh = 0.03;
+    // Half-extent of the cylinder along box axis k.
+    auto extent = [&](int k) { return hh * std::abs(axis[k]) + r * std::sqrt(std::max(0.0, 1 - axis[k] * axis[k])); };
     SCOPED_TRACE("offset " + std::to_string(off.x()) + ", " + std::to_string(off.y()));
-    EXPECT_LE(std::abs(p.x()), 0.15 - t - r + 1e-3);
-    EXPECT_LE(std::abs(p.y()), 0.10 - t - r + 1e-3);
-    EXPECT_NEAR(p.z(), -0.06 + t + 0.03, 1.5e-3);  // on the floor, upright
+    EXPECT_LE(std::abs(p.x()) + extent(0), 0.15 - t + 1e-3);
+    EXPECT_LE(std::abs(p.y()) + extent(1), 0.10 - t + 1e-3);
+    EXPECT_NEAR(p.z() - extent(2), -0.06 + t, 1.5e-3);  // its lowest point on the box's floor
     EXPECT_LT(body_speed(w, item), 1e-3);
     std::printf("[ cell ] drop at (%+.3f, %+.3f): rests at (%+.4f, %+.4f, %+.4f) in the box, speed %.1e m/s\n", off.x(),
                 off.y(), p.x(), p.y(), p.z(), body_speed(w, item));
@@ -300,11 +307,12 @@ TEST(CellWorld, FreeBoxSlidesAndTurnsFixedTableStays) {
   for (int i = 0; i < 200; ++i) w.step();
   const Vec3 p0 = body_pos(w, b.body_id);
   EXPECT_NEAR(p0.z(), 0.81, 2e-3);  // resting on the table top
-  // A pusher's force (5 N > μ m g = 2.4 N) and a twist about z for 0.5 s.
-  for (int i = 0; i < 500; ++i) {
+  // A pusher's force (5 N > μ m g = 3.9 N: MuJoCo takes the larger friction of box and table, 1.0) and a twist
+  // about z for 0.3 s.
+  for (int i = 0; i < 300; ++i) {
     mjtNum* f = d->xfrc_applied + 6 * b.body_id;
     f[0] = 5.0;
-    f[5] = 0.5;
+    f[5] = 0.15;
     w.step();
   }
   for (int k = 0; k < 6; ++k) d->xfrc_applied[6 * b.body_id + k] = 0;
@@ -346,6 +354,7 @@ TEST(CellWorld, PanelJigTurnsAtJigSpeed) {
     prev = a;
   }
   EXPECT_NEAR(unwrapped, 0.3 * 3.0, 1e-6);
+  mj_forward(w.world().model(), w.world().data());  // body poses of the current qpos
   const Mat3 r = m3(d->xmat + 9 * body);
   EXPECT_NEAR(std::atan2(r(1, 0), r(0, 0)), 0.9, 1e-6);
   // The marker is welded to the panel and turns with it.
