@@ -70,7 +70,8 @@ if(CELLMATE_IO_SOURCES)
   cellmate_layer(io SOURCES ${CELLMATE_IO_SOURCES} DEPS cellmate::robot yaml-cpp)
 endif()
 if(CELLMATE_SIM_SOURCES)
-  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::robot mujoco::mujoco ${OpenCV_LIBS})
+  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::robot mujoco::mujoco ${OpenCV_LIBS}
+                apriltag::apriltag)
 endif()
 
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----

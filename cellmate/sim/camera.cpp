@@ -1,0 +1,444 @@
+#include "cellmate/sim/camera.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cellmate::sim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool finite(double v) { return std::isfinite(v); }
+
+Status invalid(std::string msg) { return make_error(ErrorCode::kInvalidArgument, std::move(msg)); }
+
+// One draw of additive noise (bias included); rng is non-null whenever type != kNone (checked in render()).
+double draw(const io::NoiseModel& n, Rng* rng) {
+  switch (n.type) {
+    case io::NoiseType::kGaussian:
+      return n.bias + rng->normal(0.0, n.stddev);
+    case io::NoiseType::kUniform:
+      return n.bias + rng->uniform(-n.half_width, n.half_width);
+    case io::NoiseType::kNone:
+      break;
+  }
+  return n.bias;
+}
+
+Status validate_noise(const io::NoiseModel& n, const char* what) {
+  if (!finite(n.bias) || !finite(n.stddev) || !finite(n.half_width) || n.stddev < 0 || n.half_width < 0)
+    return invalid(std::string("camera noise (") + what + "): stddev and half_width must be finite and >= 0");
+  return {};
+}
+
+// The same filter as MuJoCo's mj_ray (body exclusion, alpha 0, geom group clamped to 0…mjNGROUP−1).
+bool mj_filter(const mjModel* m, int g, std::uint32_t groups, int exclude_body) {
+  if (m->geom_bodyid[g] == exclude_body) return false;
+  const int mat = m->geom_matid[g];
+  if (mat < 0 ? m->geom_rgba[4 * g + 3] == 0 : m->mat_rgba[4 * mat + 3] == 0) return false;
+  const int group = std::clamp(m->geom_group[g], 0, mjNGROUP - 1);
+  return (groups >> group) & 1u;
+}
+
+double ray_one(const mjModel* m, const mjData* d, int g, const mjtNum p[3], const mjtNum v[3]) {
+  switch (m->geom_type[g]) {
+    case mjGEOM_MESH:
+      return mj_rayMesh(m, d, g, p, v);
+    case mjGEOM_HFIELD:
+      return mj_rayHfield(m, d, g, p, v);
+    default:
+      return mju_rayGeom(d->geom_xpos + 3 * g, d->geom_xmat + 9 * g, m->geom_size + 3 * g, p, v, m->geom_type[g]);
+  }
+}
+
+// Pixel index range [lo, hi] whose ray slopes (i + 0.5 − c) / f can fall in [smin, smax], clamped to [0, n−1].
+void slope_range(double smin, double smax, double f, double c, int n, int& lo, int& hi) {
+  // ±1 pixel of margin: the rectangle only has to contain every ray that can hit, rounding included.
+  const double a = std::floor(f * smin + c - 0.5) - 1.0;
+  const double b = std::ceil(f * smax + c - 0.5) + 1.0;
+  lo = a < 0.0 ? 0 : (a > n ? n : int(a));
+  hi = b > n - 1 ? n - 1 : (b < -1.0 ? -1 : int(b));
+}
+
+// Slopes x/z of the two planes through the origin tangent to a circle at (x, z), radius r, with z > r.
+void tangent_slopes(double x, double z, double r, double& smin, double& smax) {
+  const double den = z * z - r * r;
+  const double root = r * std::sqrt(std::max(0.0, x * x + den));
+  smin = (x * z - root) / den;
+  smax = (x * z + root) / den;
+}
+
+}  // namespace
+
+Status validate(const CameraIntrinsics& k) {
+  if (k.width <= 0 || k.height <= 0) return invalid("camera intrinsics: width and height must be > 0");
+  if (k.width > 16384 || k.height > 16384) return invalid("camera intrinsics: width and height must be <= 16384");
+  if (!finite(k.fx) || !finite(k.fy) || k.fx <= 0 || k.fy <= 0)
+    return invalid("camera intrinsics: fx and fy must be finite and > 0");
+  if (!finite(k.cx) || !finite(k.cy)) return invalid("camera intrinsics: cx and cy must be finite");
+  if (!finite(k.near_m) || !finite(k.far_m) || k.near_m < 0 || k.far_m <= k.near_m)
+    return invalid("camera intrinsics: need 0 <= near < far, finite");
+  return {};
+}
+
+Result<CameraIntrinsics> intrinsics_from_spec(const io::CameraSpec& s) {
+  CameraIntrinsics k{s.width, s.height, s.fx, s.fy, s.cx, s.cy, s.near, s.far};
+  if (Status st = validate(k); !st) return st.error();
+  return k;
+}
+
+Result<CameraIntrinsics> intrinsics_from_fov(int width, int height, double fov_y_rad, double near_m, double far_m) {
+  if (!finite(fov_y_rad) || fov_y_rad <= 0 || fov_y_rad >= M_PI)
+    return make_error(ErrorCode::kInvalidArgument, "camera intrinsics: fov_y must be in (0, pi)");
+  const double f = 0.5 * height / std::tan(0.5 * fov_y_rad);
+  CameraIntrinsics k{width, height, f, f, 0.5 * width, 0.5 * height, near_m, far_m};
+  if (Status st = validate(k); !st) return st.error();
+  return k;
+}
+
+Result<RayCaster> RayCaster::create(const mjModel* model, const SceneAppearance* appearance,
+                                    const CameraIntrinsics& intrinsics, const RenderOptions& options) {
+  if (model == nullptr) return make_error(ErrorCode::kInvalidArgument, "RayCaster: null model");
+  if (Status st = validate(intrinsics); !st) return st.error();
+  if (options.grey_supersample < 1 || options.grey_supersample > 8)
+    return make_error(ErrorCode::kInvalidArgument, "RayCaster: grey_supersample must be in [1, 8]");
+  if (!finite(options.grazing_cos) || options.grazing_cos < 0 || options.grazing_cos >= 1)
+    return make_error(ErrorCode::kInvalidArgument, "RayCaster: grazing_cos must be in [0, 1)");
+  if (!finite(options.background_grey) || !options.light.towards_light.allFinite() ||
+      options.light.towards_light.norm() == 0 || !finite(options.light.ambient) || !finite(options.light.diffuse))
+    return make_error(ErrorCode::kInvalidArgument, "RayCaster: light and background must be finite, light dir != 0");
+  if (appearance != nullptr) {
+    if (appearance->geoms.size() != std::size_t(model->ngeom))
+      return make_error(ErrorCode::kInvalidArgument, "RayCaster: appearance has " +
+                                                         std::to_string(appearance->geoms.size()) +
+                                                         " geoms, the model " + std::to_string(model->ngeom));
+    for (const auto& tex : appearance->textures) {
+      if (tex.width <= 0 || tex.height <= 0 || tex.pixels.size() != std::size_t(tex.width) * std::size_t(tex.height))
+        return make_error(ErrorCode::kInvalidArgument, "RayCaster: a texture's pixels do not match its size");
+    }
+    for (const auto& g : appearance->geoms) {
+      if (g.texture >= int(appearance->textures.size()) || g.texture < -1)
+        return make_error(ErrorCode::kInvalidArgument, "RayCaster: a geom's texture index is out of range");
+    }
+  }
+  RayCaster c;
+  c.m_ = model;
+  c.app_ = appearance;
+  c.k_ = intrinsics;
+  c.opt_ = options;
+  c.cand_.reserve(std::size_t(model->ngeom));
+  return c;
+}
+
+bool RayCaster::seen(int g) const {
+  if (!mj_filter(m_, g, opt_.geom_groups, opt_.exclude_body)) return false;
+  return app_ == nullptr || app_->geoms[std::size_t(g)].visible;
+}
+
+void RayCaster::cast(const mjData* d, const CameraIntrinsics& k, bool depth_only, std::vector<double>& t,
+                     std::vector<int>& id) {
+  const mjModel* m = m_;
+  const std::size_t n = std::size_t(k.width) * std::size_t(k.height);
+  t.resize(n);
+  id.resize(n);
+  std::fill(t.begin(), t.end(), kInf);
+  std::fill(id.begin(), id.end(), -1);
+
+  // Candidates: the geoms that can be seen and the pixel rectangle each can cover.
+  cand_.clear();
+  const Mat3 rt = cam_r_.transpose();
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (!seen(g)) continue;
+    Candidate c{g, -kInf, 0, k.width - 1, 0, k.height - 1};
+    const double r = m->geom_rbound[g];
+    if (opt_.cull && m->geom_type[g] != mjGEOM_PLANE && r > 0) {
+      const Vec3 q = rt * (Vec3(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]) - cam_p_);
+      if (q.z() + r <= 0) continue;                     // wholly behind the camera
+      if (depth_only && q.z() - r > k.far_m) continue;  // its depth could only read "invalid"
+      // Margin: hits on the sphere's front may round a hair below q.z − r.
+      c.zmin = q.z() - r - 1e-9 * (1.0 + std::abs(q.z()) + r);
+      if (q.z() > r * (1.0 + 1e-9) + 1e-12) {  // else the sphere reaches the lens plane: whole image
+        double smin, smax;
+        tangent_slopes(q.x(), q.z(), r, smin, smax);
+        slope_range(smin, smax, k.fx, k.cx, k.width, c.u0, c.u1);
+        tangent_slopes(q.y(), q.z(), r, smin, smax);
+        slope_range(smin, smax, k.fy, k.cy, k.height, c.v0, c.v1);
+        if (c.u0 > c.u1 || c.v0 > c.v1) continue;  // outside the frustum
+      }
+    }
+    cand_.push_back(c);
+  }
+  // Near to far, so that "a nearer hit is already there" skips most rays of occluded geoms.
+  if (opt_.cull)
+    std::sort(cand_.begin(), cand_.end(), [](const Candidate& a, const Candidate& b) { return a.zmin < b.zmin; });
+
+  const mjtNum p[3] = {cam_p_.x(), cam_p_.y(), cam_p_.z()};
+  const Vec3 c0 = cam_r_.col(0), c1 = cam_r_.col(1), c2 = cam_r_.col(2);
+  std::int64_t tests = 0;
+  for (const Candidate& c : cand_) {
+    const int g = c.geom;
+    const double r = m->geom_rbound[g];
+    const bool sphere_test = opt_.cull && m->geom_type[g] != mjGEOM_PLANE && r > 0;
+    const Vec3 oc = Vec3(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]) - cam_p_;
+    const double r2 = (r * (1.0 + 1e-9) + 1e-12) * (r * (1.0 + 1e-9) + 1e-12);
+    for (int v = c.v0; v <= c.v1; ++v) {
+      const double b = (v + 0.5 - k.cy) / k.fy;
+      const Vec3 row = c1 * b + c2;
+      const std::size_t base = std::size_t(v) * std::size_t(k.width);
+      for (int u = c.u0; u <= c.u1; ++u) {
+        const std::size_t i = base + std::size_t(u);
+        if (t[i] <= c.zmin) continue;  // something nearer than any point of this geom
+        const double a = (u + 0.5 - k.cx) / k.fx;
+        const Vec3 dir = c0 * a + row;
+        if (sphere_test && oc.cross(dir).squaredNorm() > r2 * dir.squaredNorm()) continue;
+        const mjtNum vec[3] = {dir.x(), dir.y(), dir.z()};
+        ++tests;
+        const double x = ray_one(m, d, g, p, vec);
+        // The ray's camera-frame z component is 1, so the ray parameter is the depth along optical z.
+        if (x >= 0 && x < t[i]) {
+          t[i] = x;
+          id[i] = g;
+        }
+      }
+    }
+  }
+  ray_tests_ += tests;
+}
+
+void RayCaster::surface(const mjData* d, int g, const Vec3& dir, double t, Vec3& normal, double& rho) const {
+  const mjModel* m = m_;
+  const mjtNum* pos = d->geom_xpos + 3 * g;
+  const mjtNum* mat = d->geom_xmat + 9 * g;  // row-major world_R_geom
+  const mjtNum* s = m->geom_size + 3 * g;
+  const Vec3 w = cam_p_ + t * dir - Vec3(pos[0], pos[1], pos[2]);
+  Vec3 q;  // hit in geom coordinates
+  for (int j = 0; j < 3; ++j) q[j] = mat[j] * w[0] + mat[3 + j] * w[1] + mat[6 + j] * w[2];
+  Vec3 nl;
+  bool local = true;
+  int box_face = -1;
+  switch (m->geom_type[g]) {
+    case mjGEOM_PLANE:
+      nl = Vec3::UnitZ();
+      break;
+    case mjGEOM_SPHERE:
+      nl = q;
+      break;
+    case mjGEOM_CAPSULE:
+      nl = q - Vec3(0, 0, std::clamp(q.z(), -s[1], s[1]));
+      break;
+    case mjGEOM_ELLIPSOID:
+      nl = Vec3(q.x() / (s[0] * s[0]), q.y() / (s[1] * s[1]), q.z() / (s[2] * s[2]));
+      break;
+    case mjGEOM_CYLINDER: {
+      const double radial = std::hypot(q.x(), q.y());
+      if (std::abs(radial - s[0]) < std::abs(std::abs(q.z()) - s[1]))
+        nl = Vec3(q.x(), q.y(), 0);
+      else
+        nl = Vec3(0, 0, q.z() >= 0 ? 1.0 : -1.0);
+      break;
+    }
+    case mjGEOM_BOX: {
+      // The face is the axis on which the hit is relatively farthest out.
+      int best = 0;
+      double best_ratio = -1;
+      for (int j = 0; j < 3; ++j) {
+        const double ratio = std::abs(q[j]) / s[j];
+        if (ratio > best_ratio) best_ratio = ratio, best = j;
+      }
+      nl = Vec3::Zero();
+      nl[best] = q[best] >= 0 ? 1.0 : -1.0;
+      box_face = q[best] >= 0 ? best : -1;
+      break;
+    }
+    default:  // mesh, height field: the face hit is not reported, so face the ray
+      normal = -dir;
+      local = false;
+      break;
+  }
+  if (local) {
+    for (int i = 0; i < 3; ++i) normal[i] = mat[3 * i] * nl[0] + mat[3 * i + 1] * nl[1] + mat[3 * i + 2] * nl[2];
+  }
+  const double len = normal.norm();
+  normal = len > 0 ? Vec3(normal / len) : Vec3(-dir.normalized());
+  if (normal.dot(dir) > 0) normal = -normal;  // seen from inside or from behind: shade the side facing us
+
+  rho = 0.5;
+  if (app_ == nullptr) return;
+  const GeomAppearance& ga = app_->geoms[std::size_t(g)];
+  rho = ga.albedo;
+  if (ga.texture >= 0 && box_face == 2) {
+    // appearance.hpp: u along +x from −sx, rows along −y from +sy; nearest texel.
+    const Texture& tex = app_->textures[std::size_t(ga.texture)];
+    const int col = std::clamp(int(std::floor((q.x() + s[0]) / (2 * s[0]) * tex.width)), 0, tex.width - 1);
+    const int row = std::clamp(int(std::floor((s[1] - q.y()) / (2 * s[1]) * tex.height)), 0, tex.height - 1);
+    rho = tex.at(col, row) / 255.0;
+  }
+}
+
+Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const FrameOutputs& out, const CameraNoise* noise,
+                         Rng* rng) {
+  if (d == nullptr) return invalid("RayCaster::render: null data");
+  if (!world_T_camera.matrix().allFinite()) return invalid("RayCaster::render: non-finite camera pose");
+  if (noise != nullptr) {
+    for (auto [n, what] : {std::pair{&noise->depth, "depth"}, {&noise->grey, "grey"}, {&noise->thermal, "thermal"}}) {
+      if (Status st = validate_noise(*n, what); !st) return st;
+      if (n->type != io::NoiseType::kNone && rng == nullptr) return invalid("RayCaster::render: noise needs an Rng");
+    }
+    if (!(noise->invalid_pixel_fraction >= 0 && noise->invalid_pixel_fraction < 1))
+      return invalid("RayCaster::render: invalid_pixel_fraction must be in [0, 1)");
+    if (noise->invalid_pixel_fraction > 0 && rng == nullptr)
+      return invalid("RayCaster::render: invalid_pixel_fraction needs an Rng");
+  }
+  cam_p_ = world_T_camera.translation();
+  cam_r_ = world_T_camera.linear();
+  ray_tests_ = 0;
+  const CameraIntrinsics& k = k_;
+  const int W = k.width, H = k.height;
+  const std::size_t n = std::size_t(W) * std::size_t(H);
+  const bool depth_only =
+      out.depth != nullptr && out.grey == nullptr && out.thermal == nullptr && out.geom_id == nullptr;
+  cast(d, k, depth_only, best_t_, best_id_);
+
+  auto ray_dir = [&](const CameraIntrinsics& kk, double u, double v) {
+    return Vec3(cam_r_ * Vec3((u + 0.5 - kk.cx) / kk.fx, (v + 0.5 - kk.cy) / kk.fy, 1.0));
+  };
+
+  if (out.geom_id != nullptr) {
+    out.geom_id->width = W, out.geom_id->height = H;
+    out.geom_id->pixels.assign(best_id_.begin(), best_id_.end());
+  }
+
+  if (out.depth != nullptr) {
+    DepthImage& img = *out.depth;
+    img.width = W, img.height = H;
+    img.pixels.resize(n);
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+        const double t = best_t_[i];
+        float z = 0.0f;
+        if (best_id_[i] >= 0 && t >= k.near_m && t <= k.far_m) {
+          z = float(t);
+          if (opt_.grazing_cos > 0) {
+            const Vec3 dir = ray_dir(k, u, v);
+            Vec3 nrm;
+            double rho;
+            surface(d, best_id_[i], dir, t, nrm, rho);
+            if (std::abs(nrm.dot(dir)) < opt_.grazing_cos * dir.norm()) z = 0.0f;
+          }
+        }
+        img.pixels[i] = z;
+      }
+    }
+    if (noise != nullptr) {
+      const bool additive = noise->depth.type != io::NoiseType::kNone || noise->depth.bias != 0;
+      for (float& z : img.pixels) {
+        if (additive && z > 0) {
+          const double noisy = z + draw(noise->depth, rng);
+          z = noisy > 0 ? float(noisy) : 0.0f;
+        }
+      }
+      if (noise->invalid_pixel_fraction > 0) {
+        for (float& z : img.pixels) {
+          if (rng->uniform() < noise->invalid_pixel_fraction) z = 0.0f;
+        }
+      }
+    }
+  }
+
+  if (out.grey != nullptr) {
+    GreyImage& img = *out.grey;
+    img.width = W, img.height = H;
+    img.pixels.resize(n);
+    Vec3 l = opt_.light.towards_light.normalized();
+    if (opt_.light.in_camera_frame) l = cam_r_ * l;
+    auto shade = [&](int g, const Vec3& dir, double t) {
+      if (g < 0) return opt_.background_grey / 255.0;
+      Vec3 nrm;
+      double rho;
+      surface(d, g, dir, t, nrm, rho);
+      return rho * (opt_.light.ambient + opt_.light.diffuse * std::max(0.0, nrm.dot(l)));
+    };
+    const bool grey_noise = noise != nullptr && (noise->grey.type != io::NoiseType::kNone || noise->grey.bias != 0);
+    const int ss = opt_.grey_supersample;
+    if (ss > 1) {
+      CameraIntrinsics ks = k;
+      ks.width = W * ss, ks.height = H * ss;
+      ks.fx = k.fx * ss, ks.fy = k.fy * ss, ks.cx = k.cx * ss, ks.cy = k.cy * ss;
+      cast(d, ks, false, ss_t_, ss_id_);
+      for (int v = 0; v < H; ++v) {
+        for (int u = 0; u < W; ++u) {
+          double sum = 0;
+          for (int j = 0; j < ss; ++j) {
+            for (int i = 0; i < ss; ++i) {
+              const int su = u * ss + i, sv = v * ss + j;
+              const std::size_t si = std::size_t(sv) * std::size_t(ks.width) + std::size_t(su);
+              sum += shade(ss_id_[si], ray_dir(ks, su, sv), ss_t_[si]);
+            }
+          }
+          double g = 255.0 * sum / (ss * ss);
+          if (grey_noise) g += draw(noise->grey, rng);
+          img.pixels[std::size_t(v) * std::size_t(W) + std::size_t(u)] =
+              std::uint8_t(std::lround(std::clamp(g, 0.0, 255.0)));
+        }
+      }
+    } else {
+      for (int v = 0; v < H; ++v) {
+        for (int u = 0; u < W; ++u) {
+          const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+          double g = 255.0 * shade(best_id_[i], ray_dir(k, u, v), best_t_[i]);
+          if (grey_noise) g += draw(noise->grey, rng);
+          img.pixels[i] = std::uint8_t(std::lround(std::clamp(g, 0.0, 255.0)));
+        }
+      }
+    }
+  }
+
+  if (out.thermal != nullptr) {
+    ThermalImage& img = *out.thermal;
+    img.width = W, img.height = H;
+    img.pixels.resize(n);
+    const float ambient = app_ != nullptr ? app_->ambient_temperature_C : 22.0f;
+    const bool th_noise = noise != nullptr && (noise->thermal.type != io::NoiseType::kNone || noise->thermal.bias != 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int g = best_id_[i];
+      double c = g < 0 ? ambient : (app_ != nullptr ? app_->geoms[std::size_t(g)].temperature_C : 22.0);
+      if (th_noise) c += draw(noise->thermal, rng);
+      img.pixels[i] = float(c);
+    }
+  }
+  return {};
+}
+
+Status depth_by_mj_ray(const mjModel* m, const mjData* d, const CameraIntrinsics& k, const Iso3& world_T_camera,
+                       const RenderOptions& options, DepthImage& depth, std::vector<double>* raw) {
+  if (m == nullptr || d == nullptr) return invalid("depth_by_mj_ray: null model or data");
+  if (Status st = validate(k); !st) return st;
+  mjtByte groups[mjNGROUP];
+  for (int g = 0; g < mjNGROUP; ++g) groups[g] = mjtByte((options.geom_groups >> g) & 1u);
+  const Vec3 p = world_T_camera.translation();
+  const Mat3 r = world_T_camera.linear();
+  const mjtNum pnt[3] = {p.x(), p.y(), p.z()};
+  depth.width = k.width, depth.height = k.height;
+  depth.pixels.resize(std::size_t(k.width) * std::size_t(k.height));
+  if (raw != nullptr) raw->resize(depth.pixels.size());
+  for (int v = 0; v < k.height; ++v) {
+    const double b = (v + 0.5 - k.cy) / k.fy;
+    const Vec3 row = r.col(1) * b + r.col(2);
+    for (int u = 0; u < k.width; ++u) {
+      const Vec3 dir = r.col(0) * ((u + 0.5 - k.cx) / k.fx) + row;
+      const mjtNum vec[3] = {dir.x(), dir.y(), dir.z()};
+      int id = -1;
+      const double x = mj_ray(m, d, pnt, vec, groups, 1, options.exclude_body, &id);
+      const std::size_t i = std::size_t(v) * std::size_t(k.width) + std::size_t(u);
+      depth.pixels[i] = (id >= 0 && x >= k.near_m && x <= k.far_m) ? float(x) : 0.0f;
+      if (raw != nullptr) (*raw)[i] = id >= 0 ? x : kInf;
+    }
+  }
+  return {};
+}
+
+}  // namespace cellmate::sim

@@ -1,0 +1,176 @@
+// cellmate/sim/camera.hpp — depth, intensity (grey) and thermal cameras ray-cast over a compiled MuJoCo world.
+//
+// Frames and units:
+//   - The camera frame is OpenCV's optical frame: x right, y down, z forward (out of the lens). A camera's pose
+//     is world_T_camera. Pixel (u, v) (column, row; (0, 0) top-left) looks along the camera-frame direction
+//     ((u + 0.5 − cx) / fx, (v + 0.5 − cy) / fy, 1), i.e. through the pixel's centre.
+//   - Depth is metres along the optical z axis (not along the ray), 0 = invalid: no return, outside
+//     [near_m, far_m], grazing incidence, or dropped at random (invalid_pixel_fraction).
+//   - Grey is 0…255; thermal is °C. Every image is row-major, index = v · width + u.
+//
+// Why a hand-written caster instead of mj_ray per pixel: mj_ray tests every geom for every ray, measured at
+// 0.16–0.40 µs per ray, i.e. 12–30 ms for one 320×240 frame (shared/notes/simulation-costs.md), while a cell
+// must run ≥ 10× real time with cameras in it. RayCaster culls once per frame instead: each candidate geom's
+// bounding sphere (geom_rbound around geom_xpos) is dropped when behind the camera (or, for depth-only frames,
+// beyond far), otherwise projected to the pixel rectangle it can cover; only the rays of that rectangle are
+// tested against the geom, after a cheap ray–sphere rejection and a "already something nearer" check (geoms are
+// visited near to far). The geometry itself is MuJoCo's: mju_rayGeom for primitives and planes, mj_rayMesh and
+// mj_rayHfield for meshes and height fields, so a hit is exactly what mj_ray reports (tested to 1e-9).
+//
+// What a pixel sees: the nearest surface along its ray among the geoms that pass the same filter as mj_ray
+// (geom group in the mask, not on the excluded body, alpha of rgba/material > 0) and, with a SceneAppearance,
+// whose appearance is visible. Every channel sees that surface: an object closer than near_m gives invalid depth
+// (a real depth camera does not see through it) and is still seen by the grey and thermal channels.
+//
+// Shading (grey): Lambert with one directional light plus ambient,
+//   grey = 255 · clamp(ρ · (ambient + diffuse · max(0, n·l)), 0, 1),
+// ρ = the geom's albedo, or texel / 255 on the +z face of a textured box (see appearance.hpp for the texture
+// convention; nearest texel, optionally n×n supersampled). n is the surface normal turned towards the camera,
+// computed per geom type; meshes and height fields use −ray (mj_rayMesh does not say which face was hit).
+//
+// The geoms' poses are read from mjData (geom_xpos, geom_xmat): run mj_kinematics or mj_forward first.
+// No heap allocation per frame once the first frame of a given size has been rendered.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "cellmate/core/result.hpp"
+#include "cellmate/core/rng.hpp"
+#include "cellmate/core/types.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/appearance.hpp"
+
+struct mjModel_;
+struct mjData_;
+
+namespace cellmate::sim {
+
+/// Pinhole intrinsics, no distortion.
+struct CameraIntrinsics {
+  int width = 0, height = 0;              ///< pixels (> 0)
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< pixels (fx, fy > 0)
+  double near_m = 0.05, far_m = 10.0;     ///< depth range, 0 ≤ near < far
+};
+
+/// Checks sizes, focal lengths and range (finite, > 0 where needed).
+Status validate(const CameraIntrinsics& k);
+/// The intrinsics of a scenario camera (validated).
+Result<CameraIntrinsics> intrinsics_from_spec(const io::CameraSpec& spec);
+/// Square pixels and the principal point at the image centre, from the vertical field of view (rad).
+Result<CameraIntrinsics> intrinsics_from_fov(int width, int height, double fov_y_rad, double near_m = 0.05,
+                                             double far_m = 10.0);
+
+template <typename T>
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<T> pixels;  ///< row-major
+  T at(int u, int v) const noexcept { return pixels[std::size_t(v) * std::size_t(width) + std::size_t(u)]; }
+};
+using DepthImage = Image<float>;        ///< m along optical z, 0 = invalid
+using GreyImage = Image<std::uint8_t>;  ///< 0…255
+using ThermalImage = Image<float>;      ///< °C
+using GeomIdImage = Image<int>;         ///< MuJoCo geom id of the nearest hit, −1 for none
+
+/// Directional light for the grey channel.
+struct Light {
+  /// Unit-free direction pointing from the surface towards the light. Default: from behind the camera and
+  /// slightly above it (camera frame: −z is behind, −y is up).
+  Vec3 towards_light{0.0, -0.5, -1.0};
+  bool in_camera_frame = true;  ///< false: towards_light is in the world frame
+  double ambient = 0.3;         ///< ambient term (fraction of full scale)
+  double diffuse = 0.7;         ///< diffuse term weight
+};
+
+struct RenderOptions {
+  int exclude_body = -1;             ///< MuJoCo body id whose geoms are not seen (e.g. the camera's own link)
+  std::uint32_t geom_groups = 0x3F;  ///< bit g set: geoms of group g (0…5) are seen
+  bool cull = true;                  ///< false: every ray against every geom (the reference for tests)
+  Light light;
+  double background_grey = 40.0;  ///< grey level of rays that hit nothing (0…255)
+  /// Depth pixels whose ray meets the surface at |cos(incidence)| below this read 0 (real sensors lose the
+  /// return at grazing angles); 0 disables.
+  double grazing_cos = 0.05;
+  /// Grey channel rays per pixel along each axis (1 = one ray through the centre; 2–4 anti-alias edges, which
+  /// helps sub-pixel corner refinement of markers). Depth, thermal and geom ids always use one centre ray.
+  int grey_supersample = 1;
+};
+
+/// Additive noise per channel (in the channel's unit: m, grey levels, °C) and depth dropout.
+struct CameraNoise {
+  io::NoiseModel depth;
+  io::NoiseModel grey;
+  io::NoiseModel thermal;
+  double invalid_pixel_fraction = 0.0;  ///< [0, 1): depth pixels set to 0 at random
+};
+
+/// Which images one render() fills; null members are not computed. Images are resized to the intrinsics.
+struct FrameOutputs {
+  DepthImage* depth = nullptr;
+  GreyImage* grey = nullptr;
+  ThermalImage* thermal = nullptr;
+  GeomIdImage* geom_id = nullptr;
+};
+
+/// One camera over one compiled model. Holds the per-frame scratch buffers (not thread-safe; one per camera).
+/// The model and the appearance must outlive it.
+class RayCaster {
+ public:
+  /// `appearance` may be null (every geom albedo 0.5, 22 °C, untextured); otherwise it must have one entry per
+  /// geom and valid texture indices. Fails on bad intrinsics or options.
+  static Result<RayCaster> create(const mjModel_* model, const SceneAppearance* appearance,
+                                  const CameraIntrinsics& intrinsics, const RenderOptions& options = {});
+
+  /// Renders one frame from one ray pass. `noise` and `rng` may be null (no noise); with both, noise is drawn
+  /// from `rng` in a fixed order, so the same seed gives the same images. Fails on a non-finite pose.
+  Status render(const mjData_* data, const Iso3& world_T_camera, const FrameOutputs& out,
+                const CameraNoise* noise = nullptr, Rng* rng = nullptr);
+
+  const CameraIntrinsics& intrinsics() const noexcept { return k_; }
+  const RenderOptions& options() const noexcept { return opt_; }
+  RenderOptions& options() noexcept { return opt_; }
+
+  /// The last frame's noise-free nearest-hit depth per pixel (m along optical z, before range, grazing and noise
+  /// filters; +inf where nothing was hit). For tests and for consumers that need double precision.
+  std::span<const double> raw_depth() const noexcept { return best_t_; }
+  /// How many ray–geom tests the last frame ran (culling statistics).
+  std::int64_t last_ray_tests() const noexcept { return ray_tests_; }
+
+ private:
+  RayCaster() = default;
+  struct Candidate {
+    int geom;
+    double zmin;  // lower bound of the geom's depth along z (m)
+    int u0, u1, v0, v1;
+  };
+  // Nearest hit per pixel of a (possibly supersampled) grid into t / id.
+  void cast(const mjData_* data, const CameraIntrinsics& k, bool depth_only, std::vector<double>& t,
+            std::vector<int>& id);
+  // Normal (world, towards the camera) and reflectance of geom `g` hit at camera-relative ray `dir` · t.
+  void surface(const mjData_* data, int g, const Vec3& dir, double t, Vec3& normal, double& rho) const;
+  bool seen(int g) const;
+
+  const mjModel_* m_ = nullptr;
+  const SceneAppearance* app_ = nullptr;
+  CameraIntrinsics k_;
+  RenderOptions opt_;
+  // Per-frame state and scratch (sized on first use).
+  Vec3 cam_p_ = Vec3::Zero();
+  Mat3 cam_r_ = Mat3::Identity();
+  std::vector<double> best_t_;
+  std::vector<int> best_id_;
+  std::vector<double> ss_t_;  // supersampled grey pass
+  std::vector<int> ss_id_;
+  std::vector<Candidate> cand_;
+  std::int64_t ray_tests_ = 0;
+};
+
+/// The peer: depth by one mj_ray call per pixel (same filter, same ray directions, no culling), for the
+/// benchmark and the culling tests. `depth` is resized; `raw` (optional) gets the hit depth, +inf for none.
+Status depth_by_mj_ray(const mjModel_* model, const mjData_* data, const CameraIntrinsics& k,
+                       const Iso3& world_T_camera, const RenderOptions& options, DepthImage& depth,
+                       std::vector<double>* raw = nullptr);
+
+}  // namespace cellmate::sim
