@@ -180,6 +180,10 @@ void RayCaster::cast(const mjData* d, const CameraIntrinsics& k, bool depth_only
   std::int64_t tests = 0;
   for (const Candidate& c : cand_) {
     const int g = c.geom;
+    if (opt_.cull && m->geom_type[g] == mjGEOM_PLANE) {
+      tests += plane(d, g, k, t, id);
+      continue;
+    }
     const double r = m->geom_rbound[g];
     const bool sphere_test = opt_.cull && m->geom_type[g] != mjGEOM_PLANE && r > 0;
     const Vec3 oc = Vec3(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]) - cam_p_;
@@ -208,7 +212,42 @@ void RayCaster::cast(const mjData* d, const CameraIntrinsics& k, bool depth_only
   ray_tests_ += tests;
 }
 
-void RayCaster::surface(const mjData* d, int g, const Vec3& dir, double t, Vec3& normal, double& rho) const {
+// The same test as MuJoCo's plane ray (front face only, within ±size where size > 0), with the ray mapped into
+// the plane's frame once per frame instead of once per pixel: planes cover the whole image, so this is the
+// single largest cost otherwise.
+std::int64_t RayCaster::plane(const mjData* d, int g, const CameraIntrinsics& k, std::vector<double>& t,
+                              std::vector<int>& id) const {
+  const mjtNum* pos = d->geom_xpos + 3 * g;
+  const mjtNum* mat = d->geom_xmat + 9 * g;
+  const mjtNum* size = m_->geom_size + 3 * g;
+  Mat3 world_R_plane;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) world_R_plane(i, j) = mat[3 * i + j];
+  const Mat3 plane_R_cam = world_R_plane.transpose() * cam_r_;
+  const Vec3 lp = world_R_plane.transpose() * (cam_p_ - Vec3(pos[0], pos[1], pos[2]));
+  if (lp.z() <= 0) return 0;  // behind the plane: no ray reaches its front face
+  const Vec3 l0 = plane_R_cam.col(0), l1 = plane_R_cam.col(1), l2 = plane_R_cam.col(2);
+  for (int v = 0; v < k.height; ++v) {
+    const double b = (v + 0.5 - k.cy) / k.fy;
+    const Vec3 row = l1 * b + l2;
+    const std::size_t base = std::size_t(v) * std::size_t(k.width);
+    for (int u = 0; u < k.width; ++u) {
+      const Vec3 ld = l0 * ((u + 0.5 - k.cx) / k.fx) + row;
+      if (ld.z() > -mjMINVAL) continue;
+      const double x = -lp.z() / ld.z();
+      if (size[0] > 0 && std::abs(lp.x() + x * ld.x()) > size[0]) continue;
+      if (size[1] > 0 && std::abs(lp.y() + x * ld.y()) > size[1]) continue;
+      const std::size_t i = base + std::size_t(u);
+      if (x < t[i]) {
+        t[i] = x;
+        id[i] = g;
+      }
+    }
+  }
+  return std::int64_t(k.width) * k.height;
+}
+
+void RayCaster::surface(const mjData* d, int g, const Vec3& dir, double t, Vec3& normal, double* rho) const {
   const mjModel* m = m_;
   const mjtNum* pos = d->geom_xpos + 3 * g;
   const mjtNum* mat = d->geom_xmat + 9 * g;  // row-major world_R_geom
@@ -233,7 +272,7 @@ void RayCaster::surface(const mjData* d, int g, const Vec3& dir, double t, Vec3&
       nl = Vec3(q.x() / (s[0] * s[0]), q.y() / (s[1] * s[1]), q.z() / (s[2] * s[2]));
       break;
     case mjGEOM_CYLINDER: {
-      const double radial = std::hypot(q.x(), q.y());
+      const double radial = std::sqrt(q.x() * q.x() + q.y() * q.y());
       if (std::abs(radial - s[0]) < std::abs(std::abs(q.z()) - s[1]))
         nl = Vec3(q.x(), q.y(), 0);
       else
@@ -265,16 +304,17 @@ void RayCaster::surface(const mjData* d, int g, const Vec3& dir, double t, Vec3&
   normal = len > 0 ? Vec3(normal / len) : Vec3(-dir.normalized());
   if (normal.dot(dir) > 0) normal = -normal;  // seen from inside or from behind: shade the side facing us
 
-  rho = 0.5;
+  if (rho == nullptr) return;
+  *rho = 0.5;
   if (app_ == nullptr) return;
   const GeomAppearance& ga = app_->geoms[std::size_t(g)];
-  rho = ga.albedo;
+  *rho = ga.albedo;
   if (ga.texture >= 0 && box_face == 2) {
     // appearance.hpp: u along +x from −sx, rows along −y from +sy; nearest texel.
     const Texture& tex = app_->textures[std::size_t(ga.texture)];
     const int col = std::clamp(int(std::floor((q.x() + s[0]) / (2 * s[0]) * tex.width)), 0, tex.width - 1);
     const int row = std::clamp(int(std::floor((s[1] - q.y()) / (2 * s[1]) * tex.height)), 0, tex.height - 1);
-    rho = tex.at(col, row) / 255.0;
+    *rho = tex.at(col, row) / 255.0;
   }
 }
 
@@ -325,8 +365,7 @@ Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const Fram
           if (opt_.grazing_cos > 0) {
             const Vec3 dir = ray_dir(k, u, v);
             Vec3 nrm;
-            double rho;
-            surface(d, best_id_[i], dir, t, nrm, rho);
+            surface(d, best_id_[i], dir, t, nrm, nullptr);
             if (std::abs(nrm.dot(dir)) < opt_.grazing_cos * dir.norm()) z = 0.0f;
           }
         }
@@ -359,7 +398,7 @@ Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const Fram
       if (g < 0) return opt_.background_grey / 255.0;
       Vec3 nrm;
       double rho;
-      surface(d, g, dir, t, nrm, rho);
+      surface(d, g, dir, t, nrm, &rho);
       return rho * (opt_.light.ambient + opt_.light.diffuse * std::max(0.0, nrm.dot(l)));
     };
     const bool grey_noise = noise != nullptr && (noise->grey.type != io::NoiseType::kNone || noise->grey.bias != 0);

@@ -14,8 +14,9 @@
 // bounding sphere (geom_rbound around geom_xpos) is dropped when behind the camera (or, for depth-only frames,
 // beyond far), otherwise projected to the pixel rectangle it can cover; only the rays of that rectangle are
 // tested against the geom, after a cheap ray–sphere rejection and a "already something nearer" check (geoms are
-// visited near to far). The geometry itself is MuJoCo's: mju_rayGeom for primitives and planes, mj_rayMesh and
-// mj_rayHfield for meshes and height fields, so a hit is exactly what mj_ray reports (tested to 1e-9).
+// visited near to far). The geometry itself is MuJoCo's: mju_rayGeom for primitives, mj_rayMesh and mj_rayHfield
+// for meshes and height fields, so a hit is exactly what mj_ray reports (tested to 1e-9). Planes, which cover the
+// whole image, are intersected analytically with MuJoCo's rule (front face only, within ±size where size > 0).
 //
 // What a pixel sees: the nearest surface along its ray among the geoms that pass the same filter as mj_ray
 // (geom group in the mask, not on the excluded body, alpha of rgba/material > 0) and, with a SceneAppearance,
@@ -148,8 +149,11 @@ class RayCaster {
   // Nearest hit per pixel of a (possibly supersampled) grid into t / id.
   void cast(const mjData_* data, const CameraIntrinsics& k, bool depth_only, std::vector<double>& t,
             std::vector<int>& id);
-  // Normal (world, towards the camera) and reflectance of geom `g` hit at camera-relative ray `dir` · t.
-  void surface(const mjData_* data, int g, const Vec3& dir, double t, Vec3& normal, double& rho) const;
+  // Analytic plane test over the whole image; returns the number of rays tested.
+  std::int64_t plane(const mjData_* data, int g, const CameraIntrinsics& k, std::vector<double>& t,
+                     std::vector<int>& id) const;
+  // Normal (world, towards the camera) and, if rho is not null, reflectance of geom `g` hit at ray `dir` · t.
+  void surface(const mjData_* data, int g, const Vec3& dir, double t, Vec3& normal, double* rho) const;
   bool seen(int g) const;
 
   const mjModel_* m_ = nullptr;

@@ -1,9 +1,9 @@
 #include "cellmate/sim/markers.hpp"
 
-#include <apriltag/common/image_u8.h>
 #include <apriltag/tag36h11.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <opencv2/aruco.hpp>
 #include <string>
 
@@ -39,7 +39,10 @@ Result<MarkerTexture> marker_texture(io::MarkerDictionary dict, int id, double s
     image_u8_t* im = apriltag_to_image(fam, id);
     const int total = int(fam->total_width), black = int(fam->width_at_border);
     Texture t = upscale(total, pixels_per_bit, [&](int c, int r) { return im->buf[r * im->stride + c]; });
-    image_u8_destroy(im);
+    // Debian's libapriltag.so exports the detector API but not image_u8_destroy; the image comes from
+    // image_u8_create, which callocs the buffer and the header separately.
+    std::free(im->buf);
+    std::free(im);
     tag36h11_destroy(fam);
     return MarkerTexture{std::move(t), side_m * total / black};
   }
