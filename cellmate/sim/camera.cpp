@@ -156,6 +156,7 @@ void RayCaster::cast(const mjData* d, const CameraIntrinsics& k, bool depth_only
     const double r = m->geom_rbound[g];
     if (opt_.cull && m->geom_type[g] != mjGEOM_PLANE && r > 0) {
       const Vec3 q = rt * (Vec3(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]) - cam_p_);
+      if (!q.allFinite()) continue;                     // a diverged simulation: nothing sensible to see
       if (q.z() + r <= 0) continue;                     // wholly behind the camera
       if (depth_only && q.z() - r > k.far_m) continue;  // its depth could only read "invalid"
       // Margin: hits on the sphere's front may round a hair below q.z − r.

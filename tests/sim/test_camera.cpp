@@ -229,8 +229,8 @@ TEST(CameraNoise, GreyNoiseIsClampedAndThermalNoisy) {
   EXPECT_NEAR(s / double(t.pixels.size()), 22.0, 0.1);
 }
 
-// ~30 random primitives (every primitive type) over a floor, seen from several poses: culled rendering must give
-// the same nearest hit as testing every geom for every ray, and as mj_ray.
+// ~30 random primitives (every primitive type) and 4 meshes over a floor, seen from several poses: culled rendering
+// must give the same nearest hit as testing every geom for every ray, and as mj_ray.
 TEST(CameraCulling, MatchesBruteForceAndMjRay) {
   Rng rng(2024);
   std::string body = kPlane;
@@ -246,8 +246,17 @@ TEST(CameraCulling, MatchesBruteForceAndMjRay) {
                   q.y(), q.z());
     body += buf;
   }
-  World w = load(body);
-  ASSERT_EQ(w.model()->ngeom, 31);
+  // Meshes go through mj_rayMesh: a tetrahedron and a wedge, scattered like the primitives.
+  for (int i = 0; i < 4; ++i) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, R"(<geom type="mesh" mesh="%s" pos="%.6f %.6f %.6f" euler="%.3f %.3f %.3f"/>)",
+                  i % 2 ? "tet" : "wedge", rng.uniform(-0.6, 0.6), rng.uniform(-0.5, 0.5), rng.uniform(0.0, 0.4),
+                  rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3));
+    body += buf;
+  }
+  World w = load(body, R"(<mesh name="tet" vertex="0 0 0  0.12 0 0  0 0.1 0  0 0 0.15"/>
+      <mesh name="wedge" vertex="0 0 0  0.2 0 0  0 0.1 0  0.2 0.1 0  0 0 0.08  0.2 0 0.08"/>)");
+  ASSERT_EQ(w.model()->ngeom, 35);
   const CameraIntrinsics k = intr(160, 120, 130.0);
   RayCaster culled = caster(w, k);
   RenderOptions brute_opt;
@@ -256,6 +265,7 @@ TEST(CameraCulling, MatchesBruteForceAndMjRay) {
   const Iso3 poses[] = {down_from(1.5), look_at(Vec3(1.2, -0.8, 0.9), Vec3(0, 0, 0.1), Vec3(0, 0, 1)),
                         look_at(Vec3(-0.3, 0.2, 0.35), Vec3(0.5, -0.1, 0.1), Vec3(0, 0, 1)),  // inside the clutter
                         look_at(Vec3(0, -2, 0.3), Vec3(0, 0, 0.2), Vec3(0, 0, 1))};
+  int mesh_hits = 0;
   for (const Iso3& pose : poses) {
     GeomIdImage ia, ib;
     ASSERT_TRUE(culled.render(w.data(), pose, FrameOutputs{nullptr, nullptr, nullptr, &ia}).ok());
@@ -275,12 +285,44 @@ TEST(CameraCulling, MatchesBruteForceAndMjRay) {
       EXPECT_NEAR(ta[i], tb[i], 1e-9) << i;
       EXPECT_NEAR(ta[i], tm[i], 1e-9) << i;
       differ += ia.pixels[i] != ib.pixels[i];
+      mesh_hits += w.model()->geom_type[ib.pixels[i]] == mjGEOM_MESH;
     }
     EXPECT_EQ(differ, 0);
     EXPECT_GT(hits, 0);
     std::printf("culling: %d hit pixels, ray tests culled %lld vs brute %lld\n", hits,
                 static_cast<long long>(culled.last_ray_tests()), static_cast<long long>(brute.last_ray_tests()));
   }
+  EXPECT_GT(mesh_hits, 0);
+}
+
+TEST(CameraFilter, ExcludedBodyGroupsAndInvisibleGeomsAreSeenThrough) {
+  World w = load(std::string(kPlane) +
+                 R"(<body name="cam_link" pos="0 0 1"><geom name="lens" type="sphere" size="0.05"/></body>
+      <geom name="helper" type="box" size="0.3 0.3 0.01" pos="0 0 0.5" group="3"/>
+      <geom name="ghost" type="box" size="0.3 0.3 0.01" pos="0 0 0.3"/>
+      <geom name="clear" type="box" size="0.3 0.3 0.01" pos="0 0 0.2" rgba="1 1 1 0"/>)");
+  SceneAppearance app;
+  app.geoms.resize(std::size_t(w.model()->ngeom));
+  app.geoms[std::size_t(geom(w, "ghost"))].visible = false;
+  const CameraIntrinsics k = intr(21, 21, 20.0);
+  const Iso3 pose = down_from(1.0);  // inside the camera link's sphere
+  RenderOptions opt;
+  opt.exclude_body = mj_name2id(w.model(), mjOBJ_BODY, "cam_link");
+  GeomIdImage ids;
+  RayCaster all = caster(w, k, nullptr, opt);
+  ASSERT_TRUE(all.render(w.data(), pose, FrameOutputs{nullptr, nullptr, nullptr, &ids}).ok());
+  EXPECT_EQ(ids.at(10, 10), geom(w, "helper"));
+  opt.geom_groups = 0x3F & ~(1u << 3);
+  RayCaster no_helper = caster(w, k, nullptr, opt);
+  ASSERT_TRUE(no_helper.render(w.data(), pose, FrameOutputs{nullptr, nullptr, nullptr, &ids}).ok());
+  EXPECT_EQ(ids.at(10, 10), geom(w, "ghost"));
+  RayCaster with_app = caster(w, k, &app, opt);
+  ASSERT_TRUE(with_app.render(w.data(), pose, FrameOutputs{nullptr, nullptr, nullptr, &ids}).ok());
+  EXPECT_EQ(ids.at(10, 10), geom(w, "floor"));  // ghost invisible by appearance, clear by alpha 0
+  opt.exclude_body = -1;
+  RayCaster own = caster(w, k, &app, opt);
+  ASSERT_TRUE(own.render(w.data(), pose, FrameOutputs{nullptr, nullptr, nullptr, &ids}).ok());
+  EXPECT_EQ(ids.at(10, 10), geom(w, "lens"));  // seen from inside when not excluded
 }
 
 // --- markers ---------------------------------------------------------------------------------------------------
