@@ -352,26 +352,46 @@ Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const Fram
     out.geom_id->pixels.assign(best_id_.begin(), best_id_.end());
   }
 
+  Vec3 l = opt_.light.towards_light.normalized();
+  if (opt_.light.in_camera_frame) l = cam_r_ * l;
+  const double background = opt_.background_grey / 255.0;
+  auto lit = [&](double rho, const Vec3& nrm) {
+    return rho * (opt_.light.ambient + opt_.light.diffuse * std::max(0.0, nrm.dot(l)));
+  };
+  const int ss = opt_.grey_supersample;
+  const bool grey1 = out.grey != nullptr && ss == 1;
+  const bool grazing = out.depth != nullptr && opt_.grazing_cos > 0;
+
+  // One surface evaluation per pixel serves both the grazing test and single-ray shading.
+  if (grey1 || grazing) {
+    cos_.resize(n);
+    lit_.resize(n);
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+        const int g = best_id_[i];
+        const double t = best_t_[i];
+        cos_[i] = 1.0f;
+        lit_[i] = float(background);
+        if (g < 0 || (!grey1 && (t < k.near_m || t > k.far_m))) continue;
+        const Vec3 dir = ray_dir(k, u, v);
+        Vec3 nrm;
+        double rho = 0;
+        surface(d, g, dir, t, nrm, grey1 ? &rho : nullptr);
+        cos_[i] = float(std::abs(nrm.dot(dir)) / dir.norm());
+        if (grey1) lit_[i] = float(lit(rho, nrm));
+      }
+    }
+  }
+
   if (out.depth != nullptr) {
     DepthImage& img = *out.depth;
     img.width = W, img.height = H;
     img.pixels.resize(n);
-    for (int v = 0; v < H; ++v) {
-      for (int u = 0; u < W; ++u) {
-        const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-        const double t = best_t_[i];
-        float z = 0.0f;
-        if (best_id_[i] >= 0 && t >= k.near_m && t <= k.far_m) {
-          z = float(t);
-          if (opt_.grazing_cos > 0) {
-            const Vec3 dir = ray_dir(k, u, v);
-            Vec3 nrm;
-            surface(d, best_id_[i], dir, t, nrm, nullptr);
-            if (std::abs(nrm.dot(dir)) < opt_.grazing_cos * dir.norm()) z = 0.0f;
-          }
-        }
-        img.pixels[i] = z;
-      }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = best_t_[i];
+      const bool valid = best_id_[i] >= 0 && t >= k.near_m && t <= k.far_m && (!grazing || cos_[i] >= opt_.grazing_cos);
+      img.pixels[i] = valid ? float(t) : 0.0f;
     }
     if (noise != nullptr) {
       const bool additive = noise->depth.type != io::NoiseType::kNone || noise->depth.bias != 0;
@@ -393,17 +413,11 @@ Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const Fram
     GreyImage& img = *out.grey;
     img.width = W, img.height = H;
     img.pixels.resize(n);
-    Vec3 l = opt_.light.towards_light.normalized();
-    if (opt_.light.in_camera_frame) l = cam_r_ * l;
-    auto shade = [&](int g, const Vec3& dir, double t) {
-      if (g < 0) return opt_.background_grey / 255.0;
-      Vec3 nrm;
-      double rho;
-      surface(d, g, dir, t, nrm, &rho);
-      return rho * (opt_.light.ambient + opt_.light.diffuse * std::max(0.0, nrm.dot(l)));
-    };
     const bool grey_noise = noise != nullptr && (noise->grey.type != io::NoiseType::kNone || noise->grey.bias != 0);
-    const int ss = opt_.grey_supersample;
+    auto store = [&](std::size_t i, double g) {
+      if (grey_noise) g += draw(noise->grey, rng);
+      img.pixels[i] = std::uint8_t(std::lround(std::clamp(g, 0.0, 255.0)));
+    };
     if (ss > 1) {
       CameraIntrinsics ks = k;
       ks.width = W * ss, ks.height = H * ss;
@@ -416,24 +430,21 @@ Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const Fram
             for (int i = 0; i < ss; ++i) {
               const int su = u * ss + i, sv = v * ss + j;
               const std::size_t si = std::size_t(sv) * std::size_t(ks.width) + std::size_t(su);
-              sum += shade(ss_id_[si], ray_dir(ks, su, sv), ss_t_[si]);
+              if (ss_id_[si] < 0) {
+                sum += background;
+                continue;
+              }
+              Vec3 nrm;
+              double rho = 0;
+              surface(d, ss_id_[si], ray_dir(ks, su, sv), ss_t_[si], nrm, &rho);
+              sum += lit(rho, nrm);
             }
           }
-          double g = 255.0 * sum / (ss * ss);
-          if (grey_noise) g += draw(noise->grey, rng);
-          img.pixels[std::size_t(v) * std::size_t(W) + std::size_t(u)] =
-              std::uint8_t(std::lround(std::clamp(g, 0.0, 255.0)));
+          store(std::size_t(v) * std::size_t(W) + std::size_t(u), 255.0 * sum / (ss * ss));
         }
       }
     } else {
-      for (int v = 0; v < H; ++v) {
-        for (int u = 0; u < W; ++u) {
-          const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-          double g = 255.0 * shade(best_id_[i], ray_dir(k, u, v), best_t_[i]);
-          if (grey_noise) g += draw(noise->grey, rng);
-          img.pixels[i] = std::uint8_t(std::lround(std::clamp(g, 0.0, 255.0)));
-        }
-      }
+      for (std::size_t i = 0; i < n; ++i) store(i, 255.0 * lit_[i]);
     }
   }
 

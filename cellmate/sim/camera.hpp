@@ -165,6 +165,8 @@ class RayCaster {
   Mat3 cam_r_ = Mat3::Identity();
   std::vector<double> best_t_;
   std::vector<int> best_id_;
+  std::vector<float> cos_;    // |cos incidence| per pixel (grazing test)
+  std::vector<float> lit_;    // noise-free single-ray shading, 0…1
   std::vector<double> ss_t_;  // supersampled grey pass
   std::vector<int> ss_id_;
   std::vector<Candidate> cand_;
