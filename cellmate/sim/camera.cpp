@@ -99,6 +99,25 @@ Result<CameraIntrinsics> intrinsics_from_fov(int width, int height, double fov_y
   return k;
 }
 
+CameraNoise camera_noise_from_spec(const io::SensorSpec& sensor) {
+  CameraNoise n;
+  switch (sensor.kind) {
+    case io::SensorKind::kDepthCamera:
+      n.depth = sensor.noise;
+      break;
+    case io::SensorKind::kIntensityCamera:
+      n.grey = sensor.noise;
+      break;
+    case io::SensorKind::kThermalCamera:
+      n.thermal = sensor.noise;
+      break;
+    default:
+      break;
+  }
+  n.invalid_pixel_fraction = sensor.camera.invalid_pixel_fraction;
+  return n;
+}
+
 Result<RayCaster> RayCaster::create(const mjModel* model, const SceneAppearance* appearance,
                                     const CameraIntrinsics& intrinsics, const RenderOptions& options) {
   if (model == nullptr) return make_error(ErrorCode::kInvalidArgument, "RayCaster: null model");

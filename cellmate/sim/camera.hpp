@@ -29,6 +29,10 @@
 // convention; nearest texel, optionally n×n supersampled). n is the surface normal turned towards the camera,
 // computed per geom type; meshes and height fields use −ray (mj_rayMesh does not say which face was hit).
 //
+// Measured (bench/bench_camera.cpp, this project's 2-core build machine, shared, -O2): a 320×240 depth frame of a
+// 30-geom table-top cell costs 4.5–5 ms culled (≈ 2.2 ray–geom tests per pixel, the floor plane included) against
+// 21–33 ms for mj_ray per pixel; depth + grey + thermal together 5.4–6.5 ms.
+//
 // The geoms' poses are read from mjData (geom_xpos, geom_xmat): run mj_kinematics or mj_forward first.
 // No heap allocation per frame once the first frame of a given size has been rendered.
 #pragma once
@@ -107,6 +111,9 @@ struct CameraNoise {
   double invalid_pixel_fraction = 0.0;  ///< [0, 1): depth pixels set to 0 at random
 };
 
+/// A scenario sensor's noise for its channel (depth, intensity → grey, thermal) and the camera's dropout fraction.
+CameraNoise camera_noise_from_spec(const io::SensorSpec& sensor);
+
 /// Which images one render() fills; null members are not computed. Images are resized to the intrinsics.
 struct FrameOutputs {
   DepthImage* depth = nullptr;
@@ -134,7 +141,8 @@ class RayCaster {
   RenderOptions& options() noexcept { return opt_; }
 
   /// The last frame's noise-free nearest-hit depth per pixel (m along optical z, before range, grazing and noise
-  /// filters; +inf where nothing was hit). For tests and for consumers that need double precision.
+  /// filters; +inf where nothing was hit). For tests and for consumers that need double precision. In depth-only
+  /// frames, geoms wholly beyond far_m are not tested (+inf where only they would be hit).
   std::span<const double> raw_depth() const noexcept { return best_t_; }
   /// How many ray–geom tests the last frame ran (culling statistics).
   std::int64_t last_ray_tests() const noexcept { return ray_tests_; }

@@ -601,6 +601,15 @@ TEST(CameraApi, RejectsBadInput) {
   EXPECT_EQ(k->near_m, spec.near);
   spec.width = 0;
   EXPECT_FALSE(intrinsics_from_spec(spec).ok());
+  io::SensorSpec sensor;
+  sensor.kind = io::SensorKind::kThermalCamera;
+  sensor.noise.type = io::NoiseType::kGaussian;
+  sensor.noise.stddev = 0.3;
+  sensor.camera.invalid_pixel_fraction = 0.01;
+  const CameraNoise cn = camera_noise_from_spec(sensor);
+  EXPECT_EQ(cn.thermal.stddev, 0.3);
+  EXPECT_EQ(cn.depth.type, io::NoiseType::kNone);
+  EXPECT_EQ(cn.invalid_pixel_fraction, 0.01);
   auto f = intrinsics_from_fov(640, 480, M_PI / 2);
   ASSERT_TRUE(f.ok());
   EXPECT_NEAR(f->fy, 240.0, 1e-12);
