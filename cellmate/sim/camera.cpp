@@ -1,3 +1,7 @@
+// cellmate/sim/camera.cpp — the culled ray caster (see camera.hpp for frames, units and why it exists).
+// A frame is two passes: cast() finds the nearest hit (ray parameter = depth, geom id) per pixel, visiting only
+// the pixel rectangles of the geoms' bounding spheres; render() then evaluates each hit surface once (normal,
+// texel) for the grazing test and shading, and adds noise in a fixed order (depth, dropout, grey, thermal).
 #include "cellmate/sim/camera.hpp"
 
 #include <mujoco/mujoco.h>

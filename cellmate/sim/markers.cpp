@@ -1,3 +1,5 @@
+// cellmate/sim/markers.cpp — marker bit patterns from the detectors' own libraries (OpenCV ArUco, libapriltag),
+// scaled to textures by whole pixels per bit so that every bit edge falls on a texel edge.
 #include "cellmate/sim/markers.hpp"
 
 #include <apriltag/tag36h11.h>
