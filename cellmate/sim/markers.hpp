@@ -7,6 +7,11 @@
 // plate_side_m = side_m · total_bits / black_bits (ArUco 4x4: 8/6, 5x5: 9/7, 6x6: 10/8; AprilTag 36h11: 10/8).
 // Marker frames as the detectors report them, relative to the plate geom's frame (origin at the +z face centre):
 // OpenCV ArUco: x = +x, y = +y, z = +z (out of the face); AprilTag (estimate_tag_pose): x = +x, y = −y, z = −z.
+//
+// Detection from RayCaster grey images (tests/sim/test_camera.cpp, 640×480, f = 600 px, marker 0.5 m away,
+// tilted 25°): ArUco 4x4_50 (6 cm) pose within 0.85 mm / 0.37° with RenderOptions::grey_supersample = 2 but
+// 3.9 mm / 0.5° with one ray per pixel (hard, pixel-quantized edges bias the sub-pixel corners); AprilTag 36h11
+// (8 cm) within 0.2 mm / 0.1° either way. Use grey_supersample = 2 for cameras that estimate marker poses.
 #pragma once
 
 #include "cellmate/core/result.hpp"
