@@ -82,13 +82,15 @@ if(CELLMATE_CELLS_SOURCES)
   cellmate_layer(cells SOURCES ${CELLMATE_CELLS_SOURCES} DEPS cellmate::hal cellmate::robot)
 endif()
 if(CELLMATE_SIM_SOURCES)
-  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::hal cellmate::robot mujoco::mujoco ${OpenCV_LIBS})
+  cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::hal cellmate::robot mujoco::mujoco
+                ${OpenCV_LIBS} apriltag::apriltag)
 endif()
 
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----
 if(CELLMATE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_library(cellmate_bench_suite OBJECT bench/bench_robot.cpp bench/bench_polynomial.cpp bench/bench_sim.cpp)
+  add_library(cellmate_bench_suite OBJECT bench/bench_robot.cpp bench/bench_polynomial.cpp bench/bench_sim.cpp
+                                         bench/bench_camera.cpp)
   target_link_libraries(cellmate_bench_suite PUBLIC cellmate::robot cellmate::sim cellmate::cells benchmark::benchmark
                                              PRIVATE cellmate_warnings)
   add_executable(cellmate_benchmarks bench/bench_main.cpp)
