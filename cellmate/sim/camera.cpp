@@ -167,6 +167,11 @@ void RayCaster::cast(const mjData* d, const CameraIntrinsics& k, bool depth_only
   const std::size_t n = std::size_t(k.width) * std::size_t(k.height);
   t.resize(n);
   id.resize(n);
+  // Ray slopes per column and row, so that no pixel test divides (also read by render() after the first cast).
+  ax_.resize(std::size_t(k.width));
+  by_.resize(std::size_t(k.height));
+  for (int u = 0; u < k.width; ++u) ax_[std::size_t(u)] = (u + 0.5 - k.cx) / k.fx;
+  for (int v = 0; v < k.height; ++v) by_[std::size_t(v)] = (v + 0.5 - k.cy) / k.fy;
   std::fill(t.begin(), t.end(), kInf);
   std::fill(id.begin(), id.end(), -1);
 
@@ -213,14 +218,12 @@ void RayCaster::cast(const mjData* d, const CameraIntrinsics& k, bool depth_only
     const Vec3 oc = Vec3(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]) - cam_p_;
     const double r2 = (r * (1.0 + 1e-9) + 1e-12) * (r * (1.0 + 1e-9) + 1e-12);
     for (int v = c.v0; v <= c.v1; ++v) {
-      const double b = (v + 0.5 - k.cy) / k.fy;
-      const Vec3 row = c1 * b + c2;
+      const Vec3 row = c1 * by_[std::size_t(v)] + c2;
       const std::size_t base = std::size_t(v) * std::size_t(k.width);
       for (int u = c.u0; u <= c.u1; ++u) {
         const std::size_t i = base + std::size_t(u);
         if (t[i] <= c.zmin) continue;  // something nearer than any point of this geom
-        const double a = (u + 0.5 - k.cx) / k.fx;
-        const Vec3 dir = c0 * a + row;
+        const Vec3 dir = c0 * ax_[std::size_t(u)] + row;
         if (sphere_test && oc.cross(dir).squaredNorm() > r2 * dir.squaredNorm()) continue;
         const mjtNum vec[3] = {dir.x(), dir.y(), dir.z()};
         ++tests;
@@ -252,11 +255,10 @@ std::int64_t RayCaster::plane(const mjData* d, int g, const CameraIntrinsics& k,
   if (lp.z() <= 0) return 0;  // behind the plane: no ray reaches its front face
   const Vec3 l0 = plane_R_cam.col(0), l1 = plane_R_cam.col(1), l2 = plane_R_cam.col(2);
   for (int v = 0; v < k.height; ++v) {
-    const double b = (v + 0.5 - k.cy) / k.fy;
-    const Vec3 row = l1 * b + l2;
+    const Vec3 row = l1 * by_[std::size_t(v)] + l2;
     const std::size_t base = std::size_t(v) * std::size_t(k.width);
     for (int u = 0; u < k.width; ++u) {
-      const Vec3 ld = l0 * ((u + 0.5 - k.cx) / k.fx) + row;
+      const Vec3 ld = l0 * ax_[std::size_t(u)] + row;
       if (ld.z() > -mjMINVAL) continue;
       const double x = -lp.z() / ld.z();
       if (size[0] > 0 && std::abs(lp.x() + x * ld.x()) > size[0]) continue;
@@ -397,7 +399,7 @@ Status RayCaster::render(const mjData* d, const Iso3& world_T_camera, const Fram
         cos_[i] = 1.0f;
         lit_[i] = float(background);
         if (g < 0 || (!grey1 && (t < k.near_m || t > k.far_m))) continue;
-        const Vec3 dir = ray_dir(k, u, v);
+        const Vec3 dir = cam_r_.col(0) * ax_[std::size_t(u)] + cam_r_.col(1) * by_[std::size_t(v)] + cam_r_.col(2);
         Vec3 nrm;
         double rho = 0;
         surface(d, g, dir, t, nrm, grey1 ? &rho : nullptr);

@@ -173,9 +173,10 @@ class RayCaster {
   Mat3 cam_r_ = Mat3::Identity();
   std::vector<double> best_t_;
   std::vector<int> best_id_;
-  std::vector<float> cos_;    // |cos incidence| per pixel (grazing test)
-  std::vector<float> lit_;    // noise-free single-ray shading, 0…1
-  std::vector<double> ss_t_;  // supersampled grey pass
+  std::vector<double> ax_, by_;  // ray slopes of the last cast's columns and rows
+  std::vector<float> cos_;       // |cos incidence| per pixel (grazing test)
+  std::vector<float> lit_;       // noise-free single-ray shading, 0…1
+  std::vector<double> ss_t_;     // supersampled grey pass
   std::vector<int> ss_id_;
   std::vector<Candidate> cand_;
   std::int64_t ray_tests_ = 0;
