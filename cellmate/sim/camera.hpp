@@ -3,12 +3,14 @@
 // Frames and units:
 //   - The camera frame is OpenCV's optical frame: x right, y down, z forward (out of the lens). A camera's pose
 //     is world_T_camera. Pixel (u, v) (column, row; (0, 0) top-left) looks along the camera-frame direction
-//     ((u + 0.5 − cx) / fx, (v + 0.5 − cy) / fy, 1), i.e. through the pixel's centre.
+//     ((u + 0.5 − cx) / fx, (v + 0.5 − cy) / fy, 1), i.e. through the pixel's centre. So pixel edges sit at
+//     integer coordinates, as in libapriltag (pass cx, cy as they are); OpenCV puts pixel centres at integers, so
+//     its camera matrix for the same camera has cx − 0.5, cy − 0.5 (tests/sim/test_camera.cpp does both).
 //   - Depth is metres along the optical z axis (not along the ray), 0 = invalid: no return, outside
 //     [near_m, far_m], grazing incidence, or dropped at random (invalid_pixel_fraction).
 //   - Grey is 0…255; thermal is °C. Every image is row-major, index = v · width + u.
 //
-// Why a hand-written caster instead of mj_ray per pixel: mj_ray tests every geom for every ray, measured at
+// Why a hand-written caster instead of mj_ray per pixel: mj_ray visits every geom for every ray, measured at
 // 0.16–0.40 µs per ray, i.e. 12–30 ms for one 320×240 frame (shared/notes/simulation-costs.md), while a cell
 // must run ≥ 10× real time with cameras in it. RayCaster culls once per frame instead: each candidate geom's
 // bounding sphere (geom_rbound around geom_xpos) is dropped when behind the camera (or, for depth-only frames,
@@ -29,7 +31,7 @@
 // convention; nearest texel, optionally n×n supersampled). n is the surface normal turned towards the camera,
 // computed per geom type; meshes and height fields use −ray (mj_rayMesh does not say which face was hit).
 //
-// Measured (bench/bench_camera.cpp, this project's 2-core build machine, shared, -O2): a 320×240 depth frame of a
+// Measured (bench/bench_camera.cpp, this project's 2-core build machine, shared, Release): a 320×240 depth frame of a
 // 30-geom table-top cell costs 4.5–5 ms culled (≈ 2.2 ray–geom tests per pixel, the floor plane included) against
 // 21–33 ms for mj_ray per pixel; depth + grey + thermal together 5.4–6.5 ms.
 //
