@@ -21,12 +21,16 @@ namespace {
 
 using io::SensorKind;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const std::string kHumanPrefix = "human_";
 
 double noise_sample(const io::NoiseModel& n, Rng& rng) {
   switch (n.type) {
-    case io::NoiseType::kGaussian: return n.bias + rng.normal(0.0, n.stddev);
-    case io::NoiseType::kUniform: return n.bias + rng.uniform(-n.half_width, n.half_width);
-    case io::NoiseType::kNone: return n.bias;
+    case io::NoiseType::kGaussian:
+      return n.bias + rng.normal(0.0, n.stddev);
+    case io::NoiseType::kUniform:
+      return n.bias + rng.uniform(-n.half_width, n.half_width);
+    case io::NoiseType::kNone:
+      return n.bias;
   }
   return 0.0;
 }
@@ -109,6 +113,20 @@ struct Simulation::Impl {
   std::vector<int> ee_owner;
   std::vector<int> robot_of_body;  // any link of robot r (for the separation metric)
   bool done = false;
+  SceneAppearance appearance;  // the world's, plus the co-worker's skin and clothes
+  HumanBinding human_binding;
+  double speed_cap = -1.0;
+  std::size_t human_events_seen = 0;
+
+  Vec6 ft_reading(const SensorRt& s) const {
+    const CellRobot& cr = world->robots()[std::size_t(s.robot)];
+    Vec6 w = Vec6::Zero();
+    if (!cr.ft) return w;
+    const mjData* dd = world->world().data();
+    for (int i = 0; i < 3; ++i)
+      w[i] = dd->sensordata[cr.ft->force_adr + i], w[3 + i] = dd->sensordata[cr.ft->torque_adr + i];
+    return w;
+  }
 
   mjModel* m() { return world->world().model(); }
   mjData* d() { return world->world().data(); }
@@ -132,20 +150,28 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   total_steps = std::int64_t(std::llround(scenario.duration_s / dt));
 
   CellMjcfExtras extras;
-  if (scenario.human) extras.bodies.push_back(human_mjcf(*scenario.human));
+  if (scenario.human) extras.bodies.push_back(human_mjcf(*scenario.human, kHumanPrefix));
   auto built = CellWorld::build(scenario, extras);
   if (!built) return built.error();
   world = std::make_unique<CellWorld>(std::move(*built));
   const int nrob = int(scenario.robots.size());
-  for (int r = 0; r < nrob; ++r) models.push_back(world->robot(r).model);
+  for (int r = 0; r < nrob; ++r) models.push_back(world->robots()[std::size_t(r)].model);
   for (const io::RobotSpec& rs : scenario.robots)
     modes.push_back(rs.control_mode == io::ControlMode::kPosition ? hal::CommandMode::kPosition
-                                                                   : hal::CommandMode::kTorque);
+                                                                  : hal::CommandMode::kTorque);
   const Rng root(seed);
+  appearance = world->appearance();
   if (scenario.human) {
-    auto hb = HumanBehaviour::create(*scenario.human, scenario, m(), root.fork(1000).seed());
-    if (!hb) return hb.error();
+    Rng human_seed = root.fork(1000);
+    auto hb = HumanBehaviour::create(*scenario.human, scenario, human_seed.next_u64());
+    if (!hb) return make_error(hb.error().code, "human: " + hb.error().message);
     human = std::make_unique<HumanBehaviour>(std::move(*hb));
+    if (const Status st = human->bind(m(), kHumanPrefix); !st)
+      return make_error(st.error().code, "human: " + st.error().message);
+    auto hbind = bind_human(m(), kHumanPrefix);
+    if (!hbind) return hbind.error();
+    human_binding = *hbind;
+    human_appearance(m(), human_binding, appearance);
     tracker_rng = root.fork(1001);
   }
 
@@ -153,7 +179,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   ee_owner.assign(std::size_t(m()->nbody), -1);
   robot_of_body.assign(std::size_t(m()->nbody), -1);
   for (int r = 0; r < nrob; ++r) {
-    const RobotBinding& b = world->robot(r).binding;
+    const RobotBinding& b = world->robots()[std::size_t(r)].binding;
     const int last = b.body_id.back();
     for (int body = 1; body < m()->nbody; ++body) {
       for (int a = body; a > 0; a = m()->body_parentid[a]) {
@@ -197,7 +223,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
       continue;
     }
     if (s.robot >= 0) {
-      const RobotBinding& b = world->robot(s.robot).binding;
+      const RobotBinding& b = world->robots()[std::size_t(s.robot)].binding;
       const robot::RobotModel& model = models[std::size_t(s.robot)];
       s.body = b.body_id.back();
       for (std::size_t l = 0; l < model.links().size(); ++l)
@@ -207,7 +233,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     if (!k) return make_error(k.error().code, "sensor " + s.spec.id + ": " + k.error().message);
     RenderOptions ro;
     ro.exclude_body = s.body;
-    auto caster = RayCaster::create(m(), &world->appearance(), *k, ro);
+    auto caster = RayCaster::create(m(), &appearance, *k, ro);
     if (!caster) return make_error(caster.error().code, "sensor " + s.spec.id + ": " + caster.error().message);
     s.caster = std::make_unique<RayCaster>(std::move(*caster));
     if (s.spec.kind == SensorKind::kDepthCamera) s.noise.depth = s.spec.noise;
@@ -233,7 +259,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     const int n = models[std::size_t(r)].dof();
     c.tau = JointVector::Zero(n);
     c.q_d = JointVector::Zero(n);
-    for (int j = 0; j < n; ++j) c.q_d[j] = d()->qpos[world->robot(r).binding.qpos_adr[std::size_t(j)]];
+    for (int j = 0; j < n; ++j) c.q_d[j] = d()->qpos[world->robots()[std::size_t(r)].binding.qpos_adr[std::size_t(j)]];
     out.commands[std::size_t(r)] = c;
   }
   mj_forward(m(), d());
@@ -243,7 +269,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
 Vec6 Simulation::Impl::external_wrench(int r) const {
   const mjModel* mm = world->world().model();
   const mjData* dd = world->world().data();
-  const RobotBinding& b = world->robot(r).binding;
+  const RobotBinding& b = world->robots()[std::size_t(r)].binding;
   Vec3 p_ee(dd->site_xpos[3 * b.tool_site], dd->site_xpos[3 * b.tool_site + 1], dd->site_xpos[3 * b.tool_site + 2]);
   Vec3 f = Vec3::Zero(), tau = Vec3::Zero();
   for (int i = 0; i < dd->ncon; ++i) {
@@ -273,7 +299,7 @@ Vec6 Simulation::Impl::external_wrench(int r) const {
 
 void Simulation::Impl::sample_robot_sensor(SensorRt& s, double t) {
   const SensorFaultEffect fx = faults.sensor_effect(s.index, t);
-  const RobotBinding& b = world->robot(s.robot).binding;
+  const RobotBinding& b = world->robots()[std::size_t(s.robot)].binding;
   hal::RobotState& st = in.robots[std::size_t(s.robot)];
   // Sample the truth into the history ring.
   s.head = (s.head + 1) % int(s.history.size());
@@ -295,7 +321,7 @@ void Simulation::Impl::sample_robot_sensor(SensorRt& s, double t) {
       for (int j = 0; j < b.dof; ++j)
         if (fx.nan_channel < 0 || fx.nan_channel == j) smp.q[j] = kNaN;
   } else {
-    Vec6 w = s.spec.kind == SensorKind::kWrench ? external_wrench(s.robot) : world->ft_reading(s.spec.id, d());
+    Vec6 w = s.spec.kind == SensorKind::kWrench ? external_wrench(s.robot) : ft_reading(s);
     for (int c = 0; c < 6; ++c) w[c] = noisy(w[c]) + s.spec.wrench_bias[c];
     if (fx.spike != 0) w[fx.spike_channel >= 0 ? fx.spike_channel % 6 : 2] += fx.spike;
     if (fx.nan)
@@ -365,7 +391,7 @@ void Simulation::Impl::sample_camera(SensorRt& s, double t) {
   if (fx.blackout) {
     std::fill(s.depth.pixels.begin(), s.depth.pixels.end(), 0.0f);
     std::fill(s.grey.pixels.begin(), s.grey.pixels.end(), std::uint8_t(0));
-    std::fill(s.thermal.pixels.begin(), s.thermal.pixels.end(), world->appearance().ambient_temperature_C);
+    std::fill(s.thermal.pixels.begin(), s.thermal.pixels.end(), appearance.ambient_temperature_C);
   }
   v.stamp_s = t;
   v.O_T_C = world_T_camera;
@@ -380,32 +406,33 @@ void Simulation::Impl::sample_tracker(double t) {
   if (!human) return;
   const Skeleton& sk = human->skeleton();
   hal::TrackedHuman& h = in.human;
+  using J = HumanJoint;
   const auto n = [&](const Vec3& p) {
     return Vec3(p.x() + tracker_rng.normal(0, 0.01), p.y() + tracker_rng.normal(0, 0.01),
                 p.z() + tracker_rng.normal(0, 0.01));
   };
   h.stamp_s = t;
   h.valid = true;
-  h.head = n(sk.head);
-  h.pelvis = n(sk.pelvis);
-  for (int s = 0; s < 2; ++s) {
-    h.shoulder[s] = n(sk.shoulder[s]);
-    h.elbow[s] = n(sk.elbow[s]);
-    h.wrist[s] = n(sk.wrist[s]);
-  }
+  h.head = n(sk[J::kHead]);
+  h.pelvis = n(sk[J::kPelvis]);
+  h.shoulder[0] = n(sk[J::kShoulderL]), h.shoulder[1] = n(sk[J::kShoulderR]);
+  h.elbow[0] = n(sk[J::kElbowL]), h.elbow[1] = n(sk[J::kElbowR]);
+  h.wrist[0] = n(sk[J::kWristL]), h.wrist[1] = n(sk[J::kWristR]);
 }
 
 void Simulation::Impl::apply_commands(double t) {
   for (std::size_t r = 0; r < latched.size(); ++r) {
     const hal::RobotCommand& c = latched[r];
-    const RobotBinding& b = world->robot(int(r)).binding;
+    const RobotBinding& b = world->robots()[r].binding;
     const JointVector& v = c.mode == hal::CommandMode::kTorque ? c.tau : c.q_d;
     const bool ok = v.size() == b.dof && v.allFinite() && c.mode == modes[r];
     if (!ok) {
       if (!refused_now[r])
         event(hal::EventKind::kSafety, "runner",
               "robot " + scenario.robots[r].id + ": command refused (" +
-                  (v.size() != b.dof ? "wrong size" : c.mode != modes[r] ? "wrong mode" : "non-finite") +
+                  (v.size() != b.dof    ? "wrong size"
+                   : c.mode != modes[r] ? "wrong mode"
+                                        : "non-finite") +
                   "); joints braked");
       refused_now[r] = 1;
       ++refused;
@@ -426,7 +453,7 @@ void Simulation::Impl::apply_commands(double t) {
       }
       d()->ctrl[act] = v[j] + (modes[r] == hal::CommandMode::kTorque ? faults.torque_bias(int(r), j, t) : 0.0);
     }
-    if (c.gripper_width_m >= 0 && std::isfinite(c.gripper_width_m) && world->has_gripper(int(r)))
+    if (c.gripper_width_m >= 0 && std::isfinite(c.gripper_width_m) && world->robots()[r].has_gripper)
       world->set_gripper(int(r), c.gripper_width_m);
   }
 }
@@ -436,8 +463,8 @@ void Simulation::Impl::separation() {
   // Capsule–capsule distance between the avatar's segments and the robots' link capsules, from MuJoCo's geoms.
   const mjModel* mm = m();
   const mjData* dd = d();
-  const HumanBinding& hb = human->binding();
-  for (int hg : hb.geom_ids) {
+  for (int hg : human_binding.geom) {
+    if (hg < 0) continue;
     if (mm->geom_type[hg] != mjGEOM_CAPSULE && mm->geom_type[hg] != mjGEOM_SPHERE) continue;
     const auto seg = [&](int g, Vec3& a, Vec3& b, double& rad) {
       const Vec3 c(dd->geom_xpos[3 * g], dd->geom_xpos[3 * g + 1], dd->geom_xpos[3 * g + 2]);
@@ -491,8 +518,13 @@ bool Simulation::step() {
   if (x.done || x.k >= x.total_steps) return false;
   const double t = double(x.k) * x.dt;
   if (x.human) {
-    x.human->set_speed_cap(x.faults.human_speed_cap(t));
+    const double cap = x.faults.human_speed_cap(t);
+    if (cap != x.speed_cap) x.human->set_speed_override(cap), x.speed_cap = cap;
     x.human->update(t, x.m(), x.d());
+    const auto hev = x.human->events();
+    for (; x.human_events_seen < hev.size(); ++x.human_events_seen)
+      x.events.push_back(
+          RunEvent{hev[x.human_events_seen].t, hal::EventKind::kInfo, "human", hev[x.human_events_seen].what});
   }
   x.world->pre_step();
   for (SensorRt& s : x.sensors) {
@@ -524,7 +556,7 @@ bool Simulation::step() {
     } else {
       // No cell: hold with the true gravity compensation (torque) or the current posture (position).
       for (std::size_t r = 0; r < x.latched.size(); ++r) {
-        const RobotBinding& b = x.world->robot(int(r)).binding;
+        const RobotBinding& b = x.world->robots()[r].binding;
         for (int j = 0; j < b.dof; ++j) {
           x.latched[r].tau[j] = x.d()->qfrc_bias[b.dof_adr[std::size_t(j)]];
         }

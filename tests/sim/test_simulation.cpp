@@ -180,8 +180,9 @@ TEST(Simulation, NonFiniteCommandsAreRefusedAndTheArmIsBraked) {
 TEST(Simulation, WrenchEstimateReadsAPushAgainstAFixture) {
   // The flange points down at the start posture; a fixed block sits just below the end effector and the cell
   // pushes down with 15 N: the environment pushes back with +15 N along z.
-  auto probe = make(kRobot);
+  auto probe = make(kRobot + kSensors);
   ASSERT_TRUE(probe);
+  probe->attach(nullptr);  // samples the sensors at t = 0
   robot::KinematicsData kd;
   const robot::RobotModel& m = probe->robot_models()[0];
   robot::forward_kinematics(m, probe->inputs().robots[0].q, kd);
