@@ -117,7 +117,10 @@ void DemoCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
     const double d = nearest_keypoint(in.human, ee);
     a.min_separation = std::min(a.min_separation, d);
     double scale = std::clamp((d - p_.stop_distance_m) / (p_.slow_distance_m - p_.stop_distance_m), 0.0, 1.0);
-    const bool stop = scale <= 0.0;
+    // Hysteresis: once stopped, resume only beyond stop + resume_margin, so tracking noise around the stop
+    // distance does not toggle the robot every cycle.
+    const bool stop = a.stopped ? d < p_.stop_distance_m + p_.resume_margin_m : scale <= 0.0;
+    if (stop) scale = 0.0;
     if (stop != a.stopped)
       out.emit(hal::EventKind::kSafety, "robot %zu: co-worker at %.2f m; %s", r, d, stop ? "stopped" : "resuming");
     a.stopped = stop;

@@ -32,6 +32,7 @@ struct DemoCellParams {
   double swing_rad = 0.5;        ///< amplitude of the waypoints around the start posture
   double slow_distance_m = 1.0;  ///< full speed beyond this separation
   double stop_distance_m = 0.4;  ///< stop below it
+  double resume_margin_m = 0.1;  ///< resume only beyond stop_distance + this (hysteresis)
   double contact_force_N = 30.0;
   double contact_pause_s = 1.0;
   double stale_joint_s = 0.005;   ///< a joint reading older than this is stale

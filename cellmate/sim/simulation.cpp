@@ -85,6 +85,17 @@ struct SensorRt {
 
 }  // namespace
 
+namespace {
+// MuJoCo reports warnings (instability, contact buffer full) through a global hook that prints to stderr and
+// appends to MUJOCO_LOG.TXT; route them into the running simulation's events instead.
+thread_local std::vector<RunEvent>* g_events = nullptr;
+thread_local double g_time = 0.0;
+void record_warning(const char* message) {
+  if (g_events)
+    g_events->push_back(RunEvent{g_time, hal::EventKind::kInfo, "physics", std::string("MuJoCo: ") + message});
+}
+}  // namespace
+
 struct Simulation::Impl {
   io::Scenario scenario;
   std::uint64_t seed = 0;
@@ -565,7 +576,11 @@ bool Simulation::step() {
   }
   x.apply_commands(t);
   if (x.human && x.k % 10 == 0) x.separation();
+  g_events = &x.events;
+  g_time = t;
+  mju_user_warning = record_warning;
   mj_step(x.m(), x.d());
+  g_events = nullptr;
   ++x.k;
   if (x.d()->warning[mjWARN_BADQACC].number > 0 && !x.done) {
     x.event(hal::EventKind::kInfo, "runner", "physics became unstable (bad qacc); run stopped");

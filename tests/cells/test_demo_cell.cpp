@@ -118,7 +118,11 @@ TEST(DemoCell, StopsForACloseCoWorkerAndResumes) {
   rig.tick();
   EXPECT_TRUE(rig.event_contains("stopped"));
   EXPECT_EQ(std::string(rig.out.task_state), "paused");
-  place(3.0);
+  place(0.45);  // beyond the stop distance but inside the hysteresis band: stays stopped
+  rig.tick();
+  EXPECT_EQ(rig.out.event_count, 0);
+  EXPECT_EQ(std::string(rig.out.task_state), "paused");
+  place(0.55);
   rig.tick();
   EXPECT_TRUE(rig.event_contains("resuming"));
 }
