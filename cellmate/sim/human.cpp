@@ -50,6 +50,25 @@ constexpr double kMinHandTime = 0.2;     // s
 constexpr double kMinJerkPeak = 1.875;   // peak of ds/dτ for the quintic min-jerk profile
 
 double clamp01(double x) { return std::clamp(x, 0.0, 1.0); }
+double min_jerk(double tau);
+
+// Hand paths go over, not through: a vertical bump 4·arc·m(1−m) on the straight min-jerk path puts its middle
+// 10 cm above the higher end, so the hand comes down onto a target (into a box, onto an item) and leaves a box
+// upwards instead of sweeping through its walls.
+double arc_for(const Vec3& from, const Vec3& to) {
+  return std::max(0.0, std::max(from.z(), to.z()) + 0.10 - 0.5 * (from.z() + to.z()));
+}
+// Peak of |d/dτ path| = |Δ + 4·arc·(1 − 2m) ẑ| · ṁ(τ) with ṁ = 30τ²(1 − τ)² (1.875 |Δ| without a bump),
+// sampled, plus 2 % for the sampling.
+double path_peak(const Vec3& delta, double arc) {
+  if (arc <= 0) return 1.875 * delta.norm();
+  double peak = 0;
+  for (int i = 1; i < 64; ++i) {
+    const double tau = i / 64.0, m = min_jerk(tau), md = 30 * tau * tau * (1 - tau) * (1 - tau);
+    peak = std::max(peak, (delta + Vec3(0, 0, 4 * arc * (1 - 2 * m))).norm() * md);
+  }
+  return 1.02 * peak;
+}
 double min_jerk(double tau) {
   tau = clamp01(tau);
   return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
@@ -648,11 +667,12 @@ void HumanBehaviour::push_stow(const char* label) {
       mv.to = rest_hand(upright, k);
       a.mode = ArmMode::kRest;
     }
-    dist = std::max(dist, (mv.to - sk[kHand[k]]).norm());
+    mv.arc = arc_for(sk[kHand[k]], mv.to);
+    dist = std::max(dist, path_peak(mv.to - sk[kHand[k]], mv.arc));
   }
   const double v = speed_of(kStepSpeed);
-  ph.dur = std::max({kMinHandTime, kMinJerkPeak * dist / v,
-                     kMinJerkPeak * std::abs(plan_.lean) * geo_.shoulder_above_pelvis / (0.9 * max_speed())});
+  ph.dur = std::max(
+      {kMinHandTime, dist / v, kMinJerkPeak * std::abs(plan_.lean) * geo_.shoulder_above_pelvis / (0.9 * max_speed())});
   ph.lean1 = 0.0;
   plan_.lean = 0.0;
   push(ph);
@@ -700,10 +720,12 @@ void HumanBehaviour::push_walk_to(const Vec2& to, double v) {
 }
 
 void HumanBehaviour::push_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track, PhaseEnd end,
-                               int end_object, const char* label, double lean1) {
+                               int end_object, const char* label, double lean1, bool from_above) {
   Skeleton sk;
   compute_skeleton(plan_, sk);
-  const double dist = (target - sk[kHand[arm]]).norm();
+  const Vec3 delta = target - sk[kHand[arm]];
+  const double arc = from_above ? arc_for(sk[kHand[arm]], target) : 0.0;
+  const double peak = path_peak(delta, arc);
   const double v = speed_of(hand_speed);
   Phase ph;
   ph.kind = PhaseKind::kHand;
@@ -720,7 +742,8 @@ void HumanBehaviour::push_hand(int arm, const Vec3& target, double min_dur, doub
   if (track >= 0 && model_ != nullptr) mv.to = target - scratch2_;  // scratch2_: tracked object's position now
   const double lean_time =
       kMinJerkPeak * std::abs(lean1 - plan_.lean) * geo_.shoulder_above_pelvis / (0.9 * max_speed());
-  ph.dur = std::max({override_ > 0 ? 0.0 : min_dur, kMinJerkPeak * dist / v, lean_time, kMinHandTime});
+  mv.arc = arc;
+  ph.dur = std::max({override_ > 0 ? 0.0 : min_dur, peak / v, lean_time, kMinHandTime});
   plan_.arm[static_cast<std::size_t>(arm)].mode = ArmMode::kWorld;
   plan_.arm[static_cast<std::size_t>(arm)].p = target;
   plan_.lean = lean1;
@@ -810,7 +833,7 @@ bool HumanBehaviour::push_go_hand(int arm, const Vec3& target, double min_dur, d
     push_stow("stowing arms");
     push_turn(psi, "turning to target");
   }
-  push_hand(arm, goal, min_dur, hand_speed, track, end, end_object, "moving hand", beta);
+  push_hand(arm, goal, min_dur, hand_speed, track, end, end_object, "moving hand", beta, true);
   return clamped;
 }
 
@@ -1034,7 +1057,7 @@ void HumanBehaviour::evaluate(const Phase& ph, double t, const mjData* d, BodySt
         Vec3 to = mv.to;
         if (mv.track_object >= 0) to += object_pos(mv.track_object, d);
         s.arm[static_cast<std::size_t>(k)].mode = ArmMode::kWorld;
-        s.arm[static_cast<std::size_t>(k)].p = mv.from + (to - mv.from) * m;
+        s.arm[static_cast<std::size_t>(k)].p = mv.from + (to - mv.from) * m + Vec3(0, 0, 4 * mv.arc * m * (1 - m));
       }
       break;
     }

@@ -226,6 +226,7 @@ class HumanBehaviour {
     bool active = false;
     Vec3 from = Vec3::Zero(), to = Vec3::Zero();
     int track_object = -1;  ///< object index whose current position + `to` is the target
+    double arc = 0;         ///< m, vertical bump of the path (approach from above)
     ArmMode end_mode = ArmMode::kWorld;
     Vec3 end_local = Vec3::Zero();  ///< kBody end mode: heading-frame hand point
   };
@@ -267,7 +268,7 @@ class HumanBehaviour {
   bool push_go_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track_object,
                     const Vec3* approach_dir, PhaseEnd end, int end_object);
   void push_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track, PhaseEnd end,
-                 int end_object, const char* label, double lean1);
+                 int end_object, const char* label, double lean1, bool from_above = false);
   void evaluate(const Phase& ph, double t, const mjData_* d, BodyState& out) const;
   void compute_skeleton(const BodyState& s, Skeleton& out) const;
   Vec3 object_pos(int obj, const mjData_* d) const;

@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cellmate/core/se3.hpp"
 #include "cellmate/sim/mjcf.hpp"
 
 namespace cellmate::sim {
@@ -670,6 +671,123 @@ TEST(Human, UpdateIsAllocationFreeAndCheap) {
   const double us = std::chrono::duration<double, std::micro>(t1 - t0).count() / n;
   std::printf("update(): %.3f us per call over %d calls\n", us, n);
   EXPECT_LT(us, 50.0);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
+
+namespace cellmate::sim {
+namespace {
+
+// Body MJCF for the scenario objects the demo uses (tables, conveyors: static boxes; open boxes: 5 geoms; items
+// free), placed through their parent chain. A stand-in for the world builder, enough to run the demo script.
+std::string scenario_body(const io::Scenario& sc, const io::ObjectSpec& o) {
+  std::function<Iso3(const io::ObjectSpec&)> world_T = [&](const io::ObjectSpec& x) -> Iso3 {
+    const Iso3 local = pose_from_xyz_rpy(x.pose.xyz, x.pose.rpy);
+    for (const io::ObjectSpec& p : sc.objects)
+      if (!x.parent.empty() && p.id == x.parent) return world_T(p) * local;
+    return local;
+  };
+  const Iso3 T = world_T(o);
+  const Vec3 c = T.translation();
+  const Quat q(T.linear());
+  char head[256];
+  std::snprintf(head, sizeof head, "<body name=\"%s\" pos=\"%g %g %g\" quat=\"%g %g %g %g\">", o.id.c_str(), c.x(),
+                c.y(), c.z(), q.w(), q.x(), q.y(), q.z());
+  std::string b = head;
+  char g[2048];
+  const Vec3 h = 0.5 * o.size;
+  if (!o.fixed) b += "<freejoint/>";
+  if (o.kind == io::ObjectKind::kBox) {
+    const double t = o.wall_thickness, m = o.mass / 5;
+    std::snprintf(g, sizeof g,
+                  "<geom type=\"box\" size=\"%g %g %g\" pos=\"0 0 %g\" mass=\"%g\" friction=\"%g 0.005 0.0001\"/>"
+                  "<geom type=\"box\" size=\"%g %g %g\" pos=\"%g 0 0\" mass=\"%g\"/>"
+                  "<geom type=\"box\" size=\"%g %g %g\" pos=\"%g 0 0\" mass=\"%g\"/>"
+                  "<geom type=\"box\" size=\"%g %g %g\" pos=\"0 %g 0\" mass=\"%g\"/>"
+                  "<geom type=\"box\" size=\"%g %g %g\" pos=\"0 %g 0\" mass=\"%g\"/>",
+                  h.x(), h.y(), t / 2, -h.z() + t / 2, m, o.friction, t / 2, h.y(), h.z(), h.x() - t / 2, m, t / 2,
+                  h.y(), h.z(), -h.x() + t / 2, m, h.x(), t / 2, h.z(), h.y() - t / 2, m, h.x(), t / 2, h.z(),
+                  -h.y() + t / 2, m);
+  } else if (o.kind == io::ObjectKind::kItem && o.shape == io::ItemShape::kCylinder) {
+    std::snprintf(g, sizeof g, "<geom type=\"cylinder\" size=\"%g %g\" mass=\"%g\" friction=\"%g 0.005 0.0001\"/>",
+                  o.radius, o.height / 2, o.mass, o.friction);
+  } else {
+    std::snprintf(g, sizeof g, "<geom type=\"box\" size=\"%g %g %g\" mass=\"%g\" friction=\"%g 0.005 0.0001\"/>", h.x(),
+                  h.y(), h.z(), o.mass, o.friction);
+  }
+  return b + g + "</body>";
+}
+
+// The demo scenario's whole human script in a physical world (no robot): it completes, stays under 2 m/s,
+// removes item1 from the conveyor to the floor near its target, pushes the box, and crosses the zone.
+TEST(Human, DemoScenarioScriptRunsEndToEnd) {
+  std::string dir = __FILE__;
+  dir = dir.substr(0, dir.rfind('/'));
+  auto loaded = io::load_scenario_file(dir + "/../../scenarios/demo.yaml");
+  ASSERT_TRUE(loaded.ok()) << loaded.problems().front().to_string();
+  const io::Scenario& sc = *loaded;
+  ASSERT_TRUE(sc.human.has_value());
+  std::vector<std::string> bodies;
+  for (const io::ObjectSpec& o : sc.objects)
+    if (o.kind != io::ObjectKind::kMarker) bodies.push_back(scenario_body(sc, o));
+  World w = make_world(*sc.human, bodies);
+  HumanBehaviour h = make_human(*sc.human, sc, w, sc.seed);
+  const int item = mj_name2id(w.model(), mjOBJ_BODY, "item1");
+  const int box = mj_name2id(w.model(), mjOBJ_BODY, "box");
+  const Vec3 box0(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
+  const double dt = w.model()->opt.timestep;
+  Skeleton prev = h.skeleton();
+  double worst = 0;
+  bool first = true;
+  double box_moved_at = -1;
+  Vec3 item_at_push(0, 0, -2), box_before_push(0, 0, -2),
+      box_after_push(0, 0, -2);  // item1 where it was dropped (before the human walks off, maybe kicking it)
+  run(
+      w, h, 60.0, true,
+      [&](double t) {
+        const Skeleton& s = h.skeleton();
+        if (box_moved_at < 0 && std::abs(w.data()->xpos[3 * box + 1] - box0.y()) > 0.002) {
+          box_moved_at = t;
+          std::printf("box first moved at %.3f: %s, pelvis %.2f %.2f\n", t, std::string(h.state()).c_str(),
+                      s[HumanJoint::kPelvis].x(), s[HumanJoint::kPelvis].y());
+        }
+        if (!first)
+          for (HumanJoint j : {HumanJoint::kPelvis, HumanJoint::kHandL, HumanJoint::kHandR})
+            worst = std::max(worst, (s[j] - prev[j]).norm() / dt);
+        first = false;
+        prev = s;
+        const auto type = h.current_action_type();
+        const Vec3 ipos(w.data()->xpos[3 * item], w.data()->xpos[3 * item + 1], w.data()->xpos[3 * item + 2]);
+        const Vec3 bpos(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
+        if (type == io::ActionType::kPushBox) {
+          if (box_before_push.z() < -1) box_before_push = bpos;
+          if (item_at_push.z() < -1 && t > h.action_start(h.current_action()) + 1.0) item_at_push = ipos;
+          box_after_push = bpos;
+        }
+      },
+      1.0);
+  for (const HumanEvent& e : h.events()) std::printf("  %7.3f  %s\n", e.t, e.what.c_str());
+  const Vec3 ip(w.data()->xpos[3 * item], w.data()->xpos[3 * item + 1], w.data()->xpos[3 * item + 2]);
+  const Vec3 bp(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
+  std::printf("peak speed %.3f m/s; item1 at %.3f %.3f %.3f; box moved %.4f %.4f\n", worst, ip.x(), ip.y(), ip.z(),
+              bp.x() - box0.x(), bp.y() - box0.y());
+  EXPECT_TRUE(h.finished());
+  EXPECT_LE(worst, 2.0 + 1e-9);
+  EXPECT_TRUE(has_event(h, "entered zone shared_workspace"));
+  EXPECT_TRUE(has_event(h, "left zone shared_workspace"));
+  EXPECT_TRUE(has_event(h, "picked item1"));
+  EXPECT_TRUE(has_event(h, "released item1"));
+  EXPECT_LT((item_at_push.head<2>() - Vec2(1.0, 0.9)).norm(), 0.2);
+  EXPECT_LT(item_at_push.z(), 0.05);
+  // Walks are straight lines without obstacle avoidance: on the way to the conveyor and back the avatar passes
+  // the box's table and may knock the box; the push itself must still move it about 5 cm along +x.
+  const Vec3 pushed = box_after_push - box_before_push;
+  std::printf("during push_box the box moved %.4f %.4f\n", pushed.x(), pushed.y());
+  EXPECT_GT(pushed.x(), 0.025) << "pushed about 5 cm along +x";
+  EXPECT_LT(pushed.x(), 0.075);
+  EXPECT_LT(std::abs(pushed.y()), 0.02);
+  EXPECT_EQ(h.clamped_reaches(), 0);
 }
 
 }  // namespace
