@@ -792,3 +792,65 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
 
 }  // namespace
 }  // namespace cellmate::sim
+
+namespace cellmate::sim {
+namespace {
+
+// pick_place puts an item where asked on the table; hand_near holds the hand at the distance; insert_ball carries
+// a ball like pick_place.
+TEST(Human, PickPlaceHandNearInsertBall) {
+  const Vec3 item0(0.6, -0.2, 0.78);
+  const std::string ball =
+      "<body name=\"ball\" pos=\"0.6 0.25 0.78\"><freejoint/><geom type=\"sphere\" size=\"0.03\" "
+      "mass=\"0.05\"/></body>";
+  std::vector<std::string> bodies = {table_body(Vec3(0.8, 0, 0.375), Vec3(0.3, 0.4, 0.375)),
+                                     free_box_body("item1", item0, Vec3(0.02, 0.02, 0.03), 0.08, 0.8), ball};
+  io::Scenario sc;
+  sc.objects.push_back(object("item1", io::ObjectKind::kItem, item0, Vec3(0.04, 0.04, 0.06), 0.08, false));
+  io::ObjectSpec b = object("ball", io::ObjectKind::kItem, Vec3(0.6, 0.25, 0.78), Vec3::Zero(), 0.05, false);
+  b.radius = 0.03;
+  sc.objects.push_back(b);
+  io::HumanSpec spec = make_spec(Vec3(0.1, 0, 0), 0.0);
+  auto pp = act(ActionType::kPickPlace);
+  pp.object = "item1";
+  pp.target = Vec3(0.75, 0.0, 0.79);  // 1 cm above the table: a gentle drop
+  auto near = act(ActionType::kHandNear);
+  near.object = "item1";
+  near.distance = 0.15;
+  near.duration_s = 1.0;
+  near.hand = "left";
+  auto ins = act(ActionType::kInsertBall);
+  ins.object = "ball";
+  ins.target = Vec3(0.9, 0.25, 0.8);
+  spec.script = {pp, near, ins};
+  World w = make_world(spec, bodies);
+  HumanBehaviour h = make_human(spec, sc, w);
+  const int ib = mj_name2id(w.model(), mjOBJ_BODY, "item1"), bb = mj_name2id(w.model(), mjOBJ_BODY, "ball");
+  double near_min = 1e9, near_max = 0;
+  run(
+      w, h, 40.0, true,
+      [&](double) {
+        if (h.current_action() == 1 && h.state().find("holding") != std::string_view::npos) {
+          const Vec3 ip(w.data()->xpos[3 * ib], w.data()->xpos[3 * ib + 1], w.data()->xpos[3 * ib + 2]);
+          const double dist = (h.skeleton()[HumanJoint::kHandL] - ip).norm();
+          near_min = std::min(near_min, dist);
+          near_max = std::max(near_max, dist);
+        }
+      },
+      1.0);
+  ASSERT_TRUE(h.finished());
+  const Vec3 ip(w.data()->xpos[3 * ib], w.data()->xpos[3 * ib + 1], w.data()->xpos[3 * ib + 2]);
+  const Vec3 bp(w.data()->xpos[3 * bb], w.data()->xpos[3 * bb + 1], w.data()->xpos[3 * bb + 2]);
+  std::printf("item1 placed at %.3f %.3f %.3f, ball at %.3f %.3f %.3f, hand_near %.4f..%.4f m\n", ip.x(), ip.y(),
+              ip.z(), bp.x(), bp.y(), bp.z(), near_min, near_max);
+  EXPECT_LT((ip.head<2>() - pp.target->head<2>()).norm(), 0.03);
+  EXPECT_NEAR(ip.z(), 0.78, 0.01) << "standing on the table";
+  EXPECT_NEAR(near_min, 0.15, 0.005);
+  EXPECT_NEAR(near_max, 0.15, 0.005);
+  EXPECT_TRUE(has_event(h, "picked ball"));
+  EXPECT_TRUE(has_event(h, "released ball"));
+  EXPECT_LT((bp.head<2>() - ins.target->head<2>()).norm(), 0.1) << "ball released over its target (it may roll)";
+}
+
+}  // namespace
+}  // namespace cellmate::sim
