@@ -18,7 +18,35 @@
 //
 // Speed limit: the pelvis and both hands never move faster than max_speed() (2 m/s, the human approach speed
 // ISO 13855 / ISO/TS 15066 assume), by construction of every motion phase (see human.cpp); a
-// human_speed_override fault replaces the limit and the speeds through set_speed_override().
+// human_speed_override fault replaces the limit and the speeds through set_speed_override(). (A hand following
+// a moving item, e.g. on a conveyor, adds the item's speed.)
+//
+// Timing: an action with start_s ≥ 0 starts at start_s (+ jitter) or when the previous action ends, whichever
+// is later; start_s < 0 starts when the previous one ends (+ a non-negative jitter delay). Durations of the
+// motions are fixed when each stage begins, from the avatar's exact state and the objects' positions then, so
+// relative start times are known only at run time (action_start()); the randomized parts are fixed in
+// timeline() at create().
+//
+// Actions (hand: "left"/"right"; "hand point" = HumanJoint::kHandL/R):
+//  walk_to / enter_zone: arms stowed (hanging, or the carry pose when holding an item) and trunk upright, turn
+//    in place (min-jerk, ≤ 2 rad/s) to face the target, walk a straight line at `speed` (or distance/duration
+//    when duration > 0), ending facing the direction of travel. Gait: step 0.7 m, pelvis bob, arm swing, with
+//    amplitudes reduced as the speed nears the cap. No obstacle avoidance. enter_zone goes to the zone centre
+//    (xy); leave_zone walks to the nearest side of the zone's footprint + 0.3 m (nothing if already outside).
+//  reach: stand (turn, and step at 1 m/s only if needed) so the target is ahead of that shoulder, lean the
+//    trunk up to 1 rad if needed, and move the hand point to the target over max(duration, speed-limited time)
+//    on a min-jerk path that arcs over the higher end (hands go over box walls, not through them). Analytic
+//    two-link IK, elbow pole down/out/back. Targets out of reach (e.g. the floor, 3 m up) are clamped to the
+//    reachable sphere and counted (clamped_reaches(), event "reach clamped…").
+//  pick_place / remove_item / insert_ball: hand above the item's top (tracking it), grasp, lift clear of any
+//    open box the item is in (≥ 10 cm), carry (walking in the carry pose if the target is out of reach), release
+//    with the item's centre at the target (remove_item without target: 0.5 m beside the avatar at hip height),
+//    retreat 8 cm up. duration > 0 is split evenly between reaching the item and placing it.
+//  push_box: stand behind the box along the displacement, hand to its side, push by |displacement| + 1 cm
+//    (the stand-off) over `duration` through contact, retreat. rotate_box: push the face towards the human near
+//    one end (lever 0.7 of the half width), re-measuring and pushing again up to 4 times.
+//  hand_near: hand point to `distance` from the object's origin, towards the shoulder; hold for duration.
+//  stand: hold the current pose for duration.
 #pragma once
 
 #include <array>
@@ -193,7 +221,7 @@ class HumanBehaviour {
   double action_end(int i) const noexcept { return actual_end_[static_cast<std::size_t>(i)]; }
   /// Human-readable state, e.g. "3 reach: moving hand"; valid until the next update().
   std::string_view state() const noexcept { return std::string_view(state_.data()); }
-  /// Pelvis xy inside zone i (scenario order) — the floor-plan footprint of the zone box.
+  /// Pelvis xy inside zone i (scenario order, i < scenario.zones.size()) — the floor-plan footprint of the zone.
   bool in_zone(std::size_t i) const noexcept { return in_zone_[i] != 0; }
   bool in_zone(std::string_view zone_id) const noexcept;
   std::span<const HumanEvent> events() const noexcept { return {events_.data(), n_events_}; }
