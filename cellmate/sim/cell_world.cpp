@@ -481,6 +481,19 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
   const size_t end = opt == std::string::npos ? opt : g.xml.find("/>", opt);
   if (end == std::string::npos) return make_error(ErrorCode::kInternal, "cell: no <option> in the generated MJCF");
   g.xml.replace(end, 2, " cone=\"elliptic\" impratio=\"10\"><flag multiccd=\"enable\"/></option>");
+  // MuJoCo 2.2.2 preallocates 100 contacts and 500 constraint rows and drops the rest (with a warning): a cell
+  // with a dozen items resting on multi-point contacts needs more. Its default stack grows with njmax² (a
+  // 2000-row njmax costs ~150 MB and half a second in mj_makeData), while the Newton solver needs far less, so
+  // the stack is sized explicitly (~linear in njmax).
+  const size_t nitems =
+      static_cast<size_t>(std::count_if(sc.objects.begin(), sc.objects.end(), [](const ObjectSpec& o) {
+        return o.kind == ObjectKind::kItem || o.kind == ObjectKind::kBox;
+      }));
+  const size_t ncon = 100 + 20 * nitems + ex.nconmax_extra;
+  const size_t njmax = 4 * ncon;
+  g.xml.insert(g.xml.find("<option "), "<size nconmax=\"" + std::to_string(ncon) + "\" njmax=\"" +
+                                           std::to_string(njmax) + "\" nstack=\"" +
+                                           std::to_string(1000000 + 500 * njmax) + "\"/>\n");
   return g;
 }
 

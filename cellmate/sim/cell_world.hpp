@@ -82,6 +82,8 @@ struct CellMjcfExtras {
   std::vector<double> position_kp{100.0};
   std::vector<double> position_kv{10.0};
   std::string integrator = "Euler";
+  /// Contacts reserved beyond the cell's own estimate (100 + 20 per box or item), e.g. for the avatar's geoms.
+  std::size_t nconmax_extra = 50;
 };
 
 /// Mass properties of what hangs below the flange (F/T sensor body + gripper), which the algorithms'
