@@ -129,6 +129,23 @@ TEST(CellWorld, DemoScenarioBuildsAndRuns) {
   // Items start on the belt: the conveyor's top (0.4 + 0.4 in the world) under them.
   for (const char* id : {"item1", "item2", "item3"}) EXPECT_NEAR(body_pos(w, w.object(id)->body_id).z(), 0.83, 1e-9);
 
+  // Appearance: one entry per geom, by kind; the warm item and the robot read warmer than the ambient floor.
+  auto geom_app = [&](const char* geom) {
+    const int id = mj_name2id(m, mjOBJ_GEOM, geom);
+    EXPECT_GE(id, 0) << geom;
+    return w.appearance().geoms[static_cast<size_t>(std::max(id, 0))];
+  };
+  EXPECT_GT(geom_app("table_top").albedo, geom_app("conveyor_belt").albedo);
+  EXPECT_FLOAT_EQ(geom_app("item1_geom").temperature_C, 30.0f);
+  EXPECT_FLOAT_EQ(geom_app("item2_geom").temperature_C, 22.0f);
+  EXPECT_FLOAT_EQ(geom_app("arm/panda_link3_geom0").temperature_C, 30.0f);
+  EXPECT_FLOAT_EQ(geom_app("ground").temperature_C, w.appearance().ambient_temperature_C);
+  EXPECT_EQ(geom_app("conveyor_marker_plate").texture, -1);  // until markers.hpp lands
+  const int plate = mj_name2id(m, mjOBJ_GEOM, "conveyor_marker_plate");
+  EXPECT_EQ(m->geom_contype[plate], 0);
+  EXPECT_EQ(m->geom_conaffinity[plate], 0);
+  EXPECT_NEAR(m->geom_size[3 * plate], 0.5 * 0.06 * 1.25, 1e-12);
+
   for (int i = 0; i < 1000; ++i) {
     hold(w, 0, q0);
     w.step();
@@ -395,6 +412,57 @@ TEST(CellWorld, FtSensorWeighsTheGripper) {
               f_world.z() / f_world.norm());
   EXPECT_LT(err, 0.02);
   EXPECT_GT(std::abs(f_world.z()), 0.99 * f_world.norm());  // along gravity
+}
+
+// Two robots (a built-in one and a URDF one) in position mode: names prefixed by the robot id, servo targets
+// start at initial_q, the exposed models carry the scenario's base, the gripper hangs below the URDF's flange.
+TEST(CellWorld, RobotsFromBuiltinAndUrdfWithPositionServos) {
+  io::Scenario s = empty_scenario();
+  io::RobotSpec a = panda(false);
+  a.id = "left";
+  a.control_mode = io::ControlMode::kPosition;
+  a.base.xyz = Vec3(0, 0.6, 0);
+  io::RobotSpec b;
+  b.id = "right";
+  b.urdf = (std::filesystem::path(__FILE__).parent_path() / "../data/rrp_arm.urdf").string();
+  b.base.xyz = Vec3(0, -0.6, 0);
+  b.base.rpy = Vec3(0, 0, 0.5);
+  b.control_mode = io::ControlMode::kPosition;
+  b.initial_q = {0.3, -0.2, 0.05};
+  b.gripper = true;
+  s.robots = {a, b};
+  CellMjcfExtras ex;
+  ex.position_kp = {2000.0};
+  ex.position_kv = {5.0};
+  auto built = CellWorld::build(s, ex);
+  ASSERT_TRUE(built.ok()) << built.error().message;
+  CellWorld& w = *built;
+  const mjModel* m = w.world().model();
+  const mjData* d = w.world().data();
+  ASSERT_EQ(w.robots().size(), 2u);
+  EXPECT_GE(mj_name2id(m, mjOBJ_BODY, "left/panda_link0"), 0);
+  EXPECT_GE(mj_name2id(m, mjOBJ_BODY, "right/base"), 0);
+  for (size_t r = 0; r < 2; ++r) {
+    const CellRobot& cr = w.robots()[r];
+    EXPECT_EQ(cr.prefix, s.robots[r].id + "/");
+    EXPECT_LT((cr.model.base().translation() - s.robots[r].base.xyz).norm(), 1e-12);
+    EXPECT_LT((body_pos(w, cr.binding.body_id[0]) - s.robots[r].base.xyz).norm(), 1e-12);
+    for (int j = 0; j < cr.binding.dof; ++j) {
+      const size_t k = static_cast<size_t>(j);
+      const double q0 = s.robots[r].initial_q.empty() ? 0.0 : s.robots[r].initial_q[k];
+      EXPECT_EQ(d->qpos[cr.binding.qpos_adr[k]], q0);
+      EXPECT_EQ(d->ctrl[cr.binding.actuator_id[k]], q0);
+    }
+  }
+  const CellRobot& right = w.robots()[1];
+  ASSERT_TRUE(right.has_gripper);
+  EXPECT_EQ(m->body_parentid[right.gripper.palm_body], right.binding.body_id.back());
+  EXPECT_FALSE(w.robots()[0].has_gripper);
+  EXPECT_FALSE(w.set_gripper(0, 0.02));
+  EXPECT_TRUE(w.set_gripper(1, 0.02));
+  for (int i = 0; i < 500; ++i) w.step();
+  EXPECT_NEAR(w.gripper_width(1), 0.02, 1e-3);
+  for (int i = 0; i < m->nq; ++i) ASSERT_TRUE(std::isfinite(d->qpos[i]));
 }
 
 TEST(CellWorld, BadInputIsAnError) {
