@@ -43,7 +43,21 @@
 //  - marker: a visual-only plate (contype = conaffinity = 0) on its parent's body (or the world) whose +z face
 //    carries the fiducial.
 //
-// Objects with a pose relative to a robot link are not supported (parents are objects).
+// Gripper: palm 0.70 kg + two 0.015 kg fingers (0.73 kg, like the Franka Hand), 0–0.08 m opening, one position
+// servo per finger (uncoupled; ctrl = that finger's opening) saturating at kGripperForceLimit = 70 N, so a
+// closed grasp squeezes with 70 N. Pads: friction 1.2, condim 4 (torsional friction), priority 2 (their
+// parameters win in pad contacts), solref 0.01 s, small margin. The gripper does not collide with its robot's
+// links (the arm's self-collision is off too). Its mass properties are not in CellRobot::model: gripper_payload().
+//
+// Contact and solver choices (all in the generated MJCF): elliptic friction cones with impratio 10 (friction
+// stiffer than the normal direction: grasps and belt transport do not creep); multiccd (multi-point convex
+// collision: without it a cylinder on a box surface has one contact point and rocks); items with condim 6
+// (rolling friction stops a lying cylinder), priority 1 and a stiff 2 ms solref so a dropped item does not sink
+// through a 5 mm box wall; nconmax/njmax/nstack sized from the number of items and boxes
+// (CellMjcfExtras::nconmax_extra reserves more, e.g. for the avatar).
+//
+// Objects with a pose relative to a robot link are not supported (parents are objects). Only one ft_sensor per
+// robot, on the flange (it carries the gripper).
 #pragma once
 
 #include <optional>

@@ -261,6 +261,11 @@ TEST(CellWorld, GripperHoldsItemByFriction) {
   s.objects.push_back(
       object("stand", ObjectKind::kTable, {tcp.x(), tcp.y(), 0.5 * (tcp.z() - 0.03)}, {0.15, 0.15, tcp.z() - 0.03}));
   s.objects.push_back(cylinder_item("item", tcp + Vec3(0, 0, 0.0005), 0.2, 0.6));
+  io::SensorSpec ft;
+  ft.id = "wrist_ft";
+  ft.kind = io::SensorKind::kFtSensor;
+  ft.robot = "arm";
+  s.sensors.push_back(ft);
   CellWorld w = build(s);
   const CellRobot& arm = w.robots()[0];
   const mjData* d = w.world().data();
@@ -280,6 +285,8 @@ TEST(CellWorld, GripperHoldsItemByFriction) {
   ASSERT_TRUE(w.set_gripper(0, 0.0));
   run(0.7, q0);
   EXPECT_NEAR(w.gripper_width(0), 0.05, 2e-3);  // stalled on the cylinder (2 × 25 mm)
+  for (int f : arm.gripper.actuator)            // squeezing at the force limit
+    EXPECT_NEAR(std::abs(d->actuator_force[f]), kGripperForceLimit, 1e-6);
   const Vec3 grasped = item_in_palm();
   const double z_table = body_pos(w, item).z();
   // Lift: shoulder and elbow move for 1 s.
@@ -299,6 +306,12 @@ TEST(CellWorld, GripperHoldsItemByFriction) {
       "[ cell ] grasp: item rose %.3f m; slip in the palm frame %.2g m while lifting, %.2g m over the 2 s "
       "hold\n",
       rise, (lifted - grasped).norm(), slip_hold);
+  // The wrist F/T sensor weighs gripper + held item while the arm is still.
+  const Vec3 f = m3(d->site_xmat + 9 * arm.ft->site) * v3(d->sensordata + arm.ft->force_adr);
+  const double mg = (w.gripper_payload(0).mass + 0.2) * 9.81;
+  std::printf("[ cell ] F/T holding the item: |f| = %.4f N for (gripper + item) g = %.4f N (error %.3f%%)\n", f.norm(),
+              mg, 100 * std::abs(f.norm() / mg - 1));
+  EXPECT_NEAR(f.norm(), mg, 0.02 * mg);
   EXPECT_GT(rise, 0.05);
   EXPECT_LT(slip_hold, 2e-3);
   EXPECT_LT(slip_total, 4e-3);
