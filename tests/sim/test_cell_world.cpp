@@ -129,6 +129,23 @@ TEST(CellWorld, DemoScenarioBuildsAndRuns) {
   // Items start on the belt: the conveyor's top (0.4 + 0.4 in the world) under them.
   for (const char* id : {"item1", "item2", "item3"}) EXPECT_NEAR(body_pos(w, w.object(id)->body_id).z(), 0.83, 1e-9);
 
+  // Appearance: one entry per geom, by kind; the warm item and the robot read warmer than the ambient floor.
+  auto geom_app = [&](const char* geom) {
+    const int id = mj_name2id(m, mjOBJ_GEOM, geom);
+    EXPECT_GE(id, 0) << geom;
+    return w.appearance().geoms[static_cast<size_t>(std::max(id, 0))];
+  };
+  EXPECT_GT(geom_app("table_top").albedo, geom_app("conveyor_belt").albedo);
+  EXPECT_FLOAT_EQ(geom_app("item1_geom").temperature_C, 30.0f);
+  EXPECT_FLOAT_EQ(geom_app("item2_geom").temperature_C, 22.0f);
+  EXPECT_FLOAT_EQ(geom_app("arm/panda_link3_geom0").temperature_C, 30.0f);
+  EXPECT_FLOAT_EQ(geom_app("ground").temperature_C, w.appearance().ambient_temperature_C);
+  EXPECT_EQ(geom_app("conveyor_marker_plate").texture, -1);  // until markers.hpp lands
+  const int plate = mj_name2id(m, mjOBJ_GEOM, "conveyor_marker_plate");
+  EXPECT_EQ(m->geom_contype[plate], 0);
+  EXPECT_EQ(m->geom_conaffinity[plate], 0);
+  EXPECT_NEAR(m->geom_size[3 * plate], 0.5 * 0.06 * 1.25, 1e-12);
+
   for (int i = 0; i < 1000; ++i) {
     hold(w, 0, q0);
     w.step();
@@ -244,6 +261,11 @@ TEST(CellWorld, GripperHoldsItemByFriction) {
   s.objects.push_back(
       object("stand", ObjectKind::kTable, {tcp.x(), tcp.y(), 0.5 * (tcp.z() - 0.03)}, {0.15, 0.15, tcp.z() - 0.03}));
   s.objects.push_back(cylinder_item("item", tcp + Vec3(0, 0, 0.0005), 0.2, 0.6));
+  io::SensorSpec ft;
+  ft.id = "wrist_ft";
+  ft.kind = io::SensorKind::kFtSensor;
+  ft.robot = "arm";
+  s.sensors.push_back(ft);
   CellWorld w = build(s);
   const CellRobot& arm = w.robots()[0];
   const mjData* d = w.world().data();
@@ -263,6 +285,8 @@ TEST(CellWorld, GripperHoldsItemByFriction) {
   ASSERT_TRUE(w.set_gripper(0, 0.0));
   run(0.7, q0);
   EXPECT_NEAR(w.gripper_width(0), 0.05, 2e-3);  // stalled on the cylinder (2 × 25 mm)
+  for (int f : arm.gripper.actuator)            // squeezing at the force limit
+    EXPECT_NEAR(std::abs(d->actuator_force[f]), kGripperForceLimit, 1e-6);
   const Vec3 grasped = item_in_palm();
   const double z_table = body_pos(w, item).z();
   // Lift: shoulder and elbow move for 1 s.
@@ -282,6 +306,12 @@ TEST(CellWorld, GripperHoldsItemByFriction) {
       "[ cell ] grasp: item rose %.3f m; slip in the palm frame %.2g m while lifting, %.2g m over the 2 s "
       "hold\n",
       rise, (lifted - grasped).norm(), slip_hold);
+  // The wrist F/T sensor weighs gripper + held item while the arm is still.
+  const Vec3 f = m3(d->site_xmat + 9 * arm.ft->site) * v3(d->sensordata + arm.ft->force_adr);
+  const double mg = (w.gripper_payload(0).mass + 0.2) * 9.81;
+  std::printf("[ cell ] F/T holding the item: |f| = %.4f N for (gripper + item) g = %.4f N (error %.3f%%)\n", f.norm(),
+              mg, 100 * std::abs(f.norm() / mg - 1));
+  EXPECT_NEAR(f.norm(), mg, 0.02 * mg);
   EXPECT_GT(rise, 0.05);
   EXPECT_LT(slip_hold, 2e-3);
   EXPECT_LT(slip_total, 4e-3);
@@ -395,6 +425,57 @@ TEST(CellWorld, FtSensorWeighsTheGripper) {
               f_world.z() / f_world.norm());
   EXPECT_LT(err, 0.02);
   EXPECT_GT(std::abs(f_world.z()), 0.99 * f_world.norm());  // along gravity
+}
+
+// Two robots (a built-in one and a URDF one) in position mode: names prefixed by the robot id, servo targets
+// start at initial_q, the exposed models carry the scenario's base, the gripper hangs below the URDF's flange.
+TEST(CellWorld, RobotsFromBuiltinAndUrdfWithPositionServos) {
+  io::Scenario s = empty_scenario();
+  io::RobotSpec a = panda(false);
+  a.id = "left";
+  a.control_mode = io::ControlMode::kPosition;
+  a.base.xyz = Vec3(0, 0.6, 0);
+  io::RobotSpec b;
+  b.id = "right";
+  b.urdf = (std::filesystem::path(__FILE__).parent_path() / "../data/rrp_arm.urdf").string();
+  b.base.xyz = Vec3(0, -0.6, 0);
+  b.base.rpy = Vec3(0, 0, 0.5);
+  b.control_mode = io::ControlMode::kPosition;
+  b.initial_q = {0.3, -0.2, 0.05};
+  b.gripper = true;
+  s.robots = {a, b};
+  CellMjcfExtras ex;
+  ex.position_kp = {2000.0};
+  ex.position_kv = {5.0};
+  auto built = CellWorld::build(s, ex);
+  ASSERT_TRUE(built.ok()) << built.error().message;
+  CellWorld& w = *built;
+  const mjModel* m = w.world().model();
+  const mjData* d = w.world().data();
+  ASSERT_EQ(w.robots().size(), 2u);
+  EXPECT_GE(mj_name2id(m, mjOBJ_BODY, "left/panda_link0"), 0);
+  EXPECT_GE(mj_name2id(m, mjOBJ_BODY, "right/base"), 0);
+  for (size_t r = 0; r < 2; ++r) {
+    const CellRobot& cr = w.robots()[r];
+    EXPECT_EQ(cr.prefix, s.robots[r].id + "/");
+    EXPECT_LT((cr.model.base().translation() - s.robots[r].base.xyz).norm(), 1e-12);
+    EXPECT_LT((body_pos(w, cr.binding.body_id[0]) - s.robots[r].base.xyz).norm(), 1e-12);
+    for (int j = 0; j < cr.binding.dof; ++j) {
+      const size_t k = static_cast<size_t>(j);
+      const double q0 = s.robots[r].initial_q.empty() ? 0.0 : s.robots[r].initial_q[k];
+      EXPECT_EQ(d->qpos[cr.binding.qpos_adr[k]], q0);
+      EXPECT_EQ(d->ctrl[cr.binding.actuator_id[k]], q0);
+    }
+  }
+  const CellRobot& right = w.robots()[1];
+  ASSERT_TRUE(right.has_gripper);
+  EXPECT_EQ(m->body_parentid[right.gripper.palm_body], right.binding.body_id.back());
+  EXPECT_FALSE(w.robots()[0].has_gripper);
+  EXPECT_FALSE(w.set_gripper(0, 0.02));
+  EXPECT_TRUE(w.set_gripper(1, 0.02));
+  for (int i = 0; i < 500; ++i) w.step();
+  EXPECT_NEAR(w.gripper_width(1), 0.02, 1e-3);
+  for (int i = 0; i < m->nq; ++i) ASSERT_TRUE(std::isfinite(d->qpos[i]));
 }
 
 TEST(CellWorld, BadInputIsAnError) {
