@@ -10,7 +10,7 @@
 # Validate with: cellmate check scenarios/demo.yaml
 name: demo
 cell: demo
-duration: 20.0        # s of simulated time
+duration: 30.0        # s of simulated time
 seed: 42              # drives sensor noise and the human's randomization
 timestep: 0.001       # s, 1 kHz physics
 
@@ -97,21 +97,21 @@ sensors:
     kind: depth_camera
     rate: 30
     pose: {xyz: [0.4, 0.0, 1.9], rpy: [3.14159265, 0, 0]}   # looking down
-    width: 320
-    height: 240
-    intrinsics: {fx: 300.0, fy: 300.0, cx: 160.0, cy: 120.0}
+    width: 160                                     # enough for a 1 cm grid over the box (ray casting costs
+    height: 120                                    # ~0.1-0.4 µs per pixel; see shared notes)
+    intrinsics: {fx: 150.0, fy: 150.0, cx: 80.0, cy: 60.0}
     near: 0.2
     far: 4.0
     noise: {type: gaussian, stddev: 0.002}         # m
     invalid_pixel_fraction: 0.01
   - id: mono
     kind: intensity_camera
-    rate: 30
+    rate: 10
     robot: arm
     link: panda_link7                              # wrist camera
     pose: {xyz: [0.05, 0.0, 0.1]}
-    width: 640
-    height: 480
+    width: 320
+    height: 240
     fov_y: 0.9                                     # rad
     noise: {type: gaussian, stddev: 2.0}           # grey levels
   - id: wrist_ft

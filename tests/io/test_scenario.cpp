@@ -44,7 +44,7 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   const Scenario& s = *r;
   EXPECT_EQ(s.name, "demo");
   EXPECT_EQ(s.cell, CellType::kDemo);
-  EXPECT_DOUBLE_EQ(s.duration_s, 20.0);
+  EXPECT_DOUBLE_EQ(s.duration_s, 30.0);
   EXPECT_EQ(s.seed, 42u);
   EXPECT_DOUBLE_EQ(s.timestep_s, 0.001);
   ASSERT_EQ(s.robots.size(), 1u);
@@ -75,13 +75,13 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   EXPECT_EQ(s.sensors[1].kind, SensorKind::kWrench);
   EXPECT_DOUBLE_EQ(s.sensors[1].wrench_bias[2], 1.0);
   EXPECT_EQ(s.sensors[2].kind, SensorKind::kDepthCamera);
-  EXPECT_EQ(s.sensors[2].camera.width, 320);
-  EXPECT_DOUBLE_EQ(s.sensors[2].camera.fx, 300.0);
+  EXPECT_EQ(s.sensors[2].camera.width, 160);
+  EXPECT_DOUBLE_EQ(s.sensors[2].camera.fx, 150.0);
   EXPECT_DOUBLE_EQ(s.sensors[2].camera.invalid_pixel_fraction, 0.01);
   EXPECT_EQ(s.sensors[2].noise.type, NoiseType::kGaussian);
-  // fov_y = 0.9 rad over 480 rows: fy = 240 / tan(0.45), principal point in the centre.
-  EXPECT_NEAR(s.sensors[3].camera.fy, 240.0 / std::tan(0.45), 1e-9);
-  EXPECT_DOUBLE_EQ(s.sensors[3].camera.cx, 320.0);
+  // fov_y = 0.9 rad over 240 rows: fy = 120 / tan(0.45), principal point in the centre.
+  EXPECT_NEAR(s.sensors[3].camera.fy, 120.0 / std::tan(0.45), 1e-9);
+  EXPECT_DOUBLE_EQ(s.sensors[3].camera.cx, 160.0);
   EXPECT_EQ(s.sensors[3].link, "panda_link7");
   ASSERT_TRUE(s.human.has_value());
   EXPECT_EQ(s.human->id, "worker");
