@@ -5,9 +5,9 @@
 
 #include <mujoco/mujoco.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -525,33 +525,54 @@ TEST(CellWorld, BadInputIsAnError) {
 
 // Not an assertion: mj_step cost of the demo cell and of a Panda + box + 12 items cell.
 TEST(CellWorld, StepCost) {
-  auto time_world = [](CellWorld& w, const std::vector<double>& q, int steps) {
-    const auto t0 = std::chrono::steady_clock::now();
+  // Thread CPU time, not wall-clock: the machine running the tests may be shared.
+  auto cpu_us = [] {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return 1e6 * static_cast<double>(t.tv_sec) + 1e-3 * static_cast<double>(t.tv_nsec);
+  };
+  auto time_world = [&](CellWorld& w, const std::vector<double>& q, int steps) {
+    const double t0 = cpu_us();
     for (int i = 0; i < steps; ++i) {
       hold(w, 0, q);
       w.step();
     }
-    return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / steps;
+    return (cpu_us() - t0) / steps;
   };
   auto sc = io::load_scenario_file(kDemo);
   ASSERT_TRUE(sc.ok());
   CellWorld demo = build(*sc);
   const double us_demo = time_world(demo, sc->robots[0].initial_q, 3000);
 
-  io::Scenario s = empty_scenario();
-  s.robots.push_back(panda(true));
-  s.objects.push_back(object("table", ObjectKind::kTable, {0.4, 0.0, -0.01}, {1.2, 0.8, 0.02}));
-  s.robots[0].base.xyz = Vec3(0, 0, 0);
-  s.objects.push_back(open_box({0.5, 0.25, 0.06}));
-  for (int i = 0; i < 12; ++i)
-    s.objects.push_back(
-        cylinder_item("item" + std::to_string(i), {0.35 + 0.07 * (i % 4), -0.2 + 0.07 * (i / 4), 0.031}));
-  CellWorld many = build(s);
-  const double us_many = time_world(many, s.robots[0].initial_q, 3000);
+  // A Panda with gripper on a table, an open box and 12 items standing on the table (cylinders, then boxes).
+  double us_many[2] = {0, 0};
+  int ncon_many[2] = {0, 0};
+  for (int kind = 0; kind < 2; ++kind) {
+    io::Scenario s = empty_scenario();
+    s.robots.push_back(panda(true));
+    s.robots[0].base.xyz = Vec3(0, 0, 0.75);
+    s.objects.push_back(object("table", ObjectKind::kTable, {0.4, 0.0, 0.375}, {1.2, 0.8, 0.75}));
+    s.objects.push_back(open_box({0.5, 0.25, 0.81}));
+    for (int i = 0; i < 12; ++i) {
+      const Vec3 at(0.35 + 0.07 * (i % 4), -0.2 + 0.07 * (i / 4), 0.781);
+      ObjectSpec item = cylinder_item("item" + std::to_string(i), at);
+      if (kind == 1) {
+        item.shape = io::ItemShape::kBox;
+        item.size = Vec3(0.05, 0.05, 0.06);
+      }
+      s.objects.push_back(item);
+    }
+    CellWorld many = build(s);
+    time_world(many, s.robots[0].initial_q, 300);  // settle
+    us_many[kind] = time_world(many, s.robots[0].initial_q, 3000);
+    ncon_many[kind] = many.world().data()->ncon;
+  }
   std::printf(
-      "[ cell ] mj_step (+ pre_step, PD): demo %.1f us (%.0fx real time at 1 kHz), panda + box + 12 items "
-      "%.1f us (%.0fx); contacts %d / %d\n",
-      us_demo, 1000.0 / us_demo, us_many, 1000.0 / us_many, demo.world().data()->ncon, many.world().data()->ncon);
+      "[ cell ] mj_step (+ pre_step, PD; thread CPU time): demo %.1f us (%.0fx real time at 1 kHz, %d contacts); panda "
+      "+ box + 12 "
+      "cylinder items %.1f us (%.0fx, %d contacts); with 12 box items %.1f us (%.0fx, %d contacts)\n",
+      us_demo, 1000.0 / us_demo, demo.world().data()->ncon, us_many[0], 1000.0 / us_many[0], ncon_many[0], us_many[1],
+      1000.0 / us_many[1], ncon_many[1]);
 }
 
 }  // namespace
