@@ -6,9 +6,11 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -476,6 +478,41 @@ TEST(CellWorld, RobotsFromBuiltinAndUrdfWithPositionServos) {
   for (int i = 0; i < 500; ++i) w.step();
   EXPECT_NEAR(w.gripper_width(1), 0.02, 1e-3);
   for (int i = 0; i < m->nq; ++i) ASSERT_TRUE(std::isfinite(d->qpos[i]));
+}
+
+// A fixture given as a mesh file (binary STL written here): a static mesh geom; a missing file is an error.
+TEST(CellWorld, FixtureFromMeshFile) {
+  const std::string path = (std::filesystem::temp_directory_path() / "cellmate_test_tetra.stl").string();
+  {
+    const float v[4][3] = {{0, 0, 0}, {0.1f, 0, 0}, {0, 0.1f, 0}, {0, 0, 0.1f}};
+    const int f[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    std::ofstream out(path, std::ios::binary);
+    const char header[80] = {};
+    out.write(header, sizeof header);
+    const std::uint32_t n = 4;
+    out.write(reinterpret_cast<const char*>(&n), 4);
+    for (const auto& t : f) {
+      const float normal[3] = {0, 0, 0};
+      out.write(reinterpret_cast<const char*>(normal), sizeof normal);
+      for (int k : t) out.write(reinterpret_cast<const char*>(v[k]), sizeof v[k]);
+      const std::uint16_t attr = 0;
+      out.write(reinterpret_cast<const char*>(&attr), 2);
+    }
+  }
+  io::Scenario s = empty_scenario();
+  ObjectSpec fixture = object("jig", ObjectKind::kFixture, {0.5, 0, 0.2});
+  fixture.mesh = path;
+  s.objects = {fixture};
+  CellWorld w = build(s);
+  const int g = mj_name2id(w.world().model(), mjOBJ_GEOM, "jig_geom");
+  ASSERT_GE(g, 0);
+  EXPECT_EQ(w.world().model()->geom_type[g], mjGEOM_MESH);
+  EXPECT_LT(w.object("jig")->qpos_adr, 0);
+  s.objects[0].mesh = path + ".missing";
+  auto bad = CellWorld::build(s);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find(".missing"), std::string::npos) << bad.error().message;
+  std::filesystem::remove(path);
 }
 
 TEST(CellWorld, BadInputIsAnError) {
