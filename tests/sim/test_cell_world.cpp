@@ -211,9 +211,6 @@ TEST(CellWorld, ConveyorCarriesItemsAtBeltSpeedAcrossWraps) {
     ASSERT_EQ(w.conveyors().size(), 1u);
     for (int i = 0; i < 300; ++i) w.step();  // settle
     const mjData* d = w.world().data();
-    for (const char* id : {"item", "block"}) {
-      (void)id;
-    }
     const Vec3 a0 = body_pos(w, w.object("item")->body_id), b0 = body_pos(w, w.object("block")->body_id);
     int wraps = 0;
     double prev = d->qpos[w.conveyors()[0].qpos_adr];
