@@ -190,18 +190,18 @@ struct ObjectGen {
     world_T.assign(sc.objects.size(), Iso3::Identity());
     nested.assign(sc.objects.size(), {});
     for (size_t i = 0; i < sc.objects.size(); ++i) {
-      // Walk up the parent chain; a chain longer than the number of objects has a cycle.
+      // Walk up the parent chain; meeting an object twice means a cycle.
       Iso3 t = pose_of(sc.objects[i].pose);
       std::string chain = sc.objects[i].id;
-      size_t cur = i;
-      for (size_t steps = 0; !sc.objects[cur].parent.empty(); ++steps) {
+      std::set<size_t> seen{i};
+      for (size_t cur = i; !sc.objects[cur].parent.empty();) {
         const std::string& parent = sc.objects[cur].parent;
         auto it = index.find(parent);
         if (it == index.end())
           return make_error(ErrorCode::kInvalidModel,
                             "cell: object '" + sc.objects[cur].id + "': parent '" + parent + "' is not an object");
         chain += " -> " + parent;
-        if (steps >= sc.objects.size())
+        if (!seen.insert(it->second).second)
           return make_error(ErrorCode::kInvalidModel,
                             "cell: object '" + sc.objects[i].id + "': its parent chain has a cycle (" + chain + ")");
         cur = it->second;
