@@ -71,7 +71,7 @@ objects:
   - id: conveyor_marker            # ArUco marker that localizes the conveyor (seed 000, §3.1)
     kind: marker
     parent: conveyor
-    pose: {xyz: [0.6, 0.1, 0.4005]}  # on the belt frame's top face, beside the items' lane
+    pose: {xyz: [-0.70, 0.0, 0.4005]}  # on the upstream end of the belt, before the first item
     size: [0.06, 0.06, 0.001]
     dictionary: aruco_4x4_50
     marker_id: 7

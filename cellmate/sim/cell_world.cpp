@@ -1,4 +1,5 @@
 #include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/markers.hpp"
 
 #include <mujoco/mujoco.h>
 
@@ -110,6 +111,7 @@ struct Generated {
   std::vector<RobotPlan> robots;
   std::map<std::string, GeomAppearance> by_body;  // every geom of the body
   std::map<std::string, GeomAppearance> by_geom;  // overrides
+  std::vector<Texture> textures;                  // marker textures, indexed by GeomAppearance::texture
 };
 
 // The gripper tree (and the F/T sensor body above it), as MJCF inserted into the last link's body.
@@ -213,6 +215,8 @@ struct ObjectGen {
     }
     return {};
   }
+
+  std::vector<Texture> textures;  // marker textures, indexed by GeomAppearance::texture
 
   void geom(const std::string& name, const std::string& attrs, const GeomAppearance& a) {
     bodies << "<geom name=\"" << esc(name) << "\" " << attrs << "/>\n";
@@ -328,11 +332,13 @@ struct ObjectGen {
       }
       case ObjectKind::kMarker: {
         bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
-        // TODO(markers): plate side and texture from marker_texture(o.dictionary, o.marker_id, o.size.x())
-        // (cellmate/sim/markers.hpp): plate_side_m and a SceneAppearance texture index for this geom.
-        const double plate_side = o.size.x() * 1.25;
+        // The printed marker (black square of side size.x) plus its white quiet zone on the plate's +z face.
+        auto tex = marker_texture(o.dictionary, o.marker_id, o.size.x());
+        if (!tex) return make_error(tex.error().code, "cell: marker '" + o.id + "': " + tex.error().message);
+        const double plate_side = tex->plate_side_m;
         GeomAppearance a = app(1.0f, temp);
-        a.texture = -1;
+        a.texture = int(textures.size());
+        textures.push_back(std::move(tex->texture));
         geom(o.id + "_plate",
              "type=\"box\" size=\"" + vec(0.5 * plate_side, 0.5 * plate_side, h.z()) +
                  "\" contype=\"0\" conaffinity=\"0\" mass=\"0.001\"",
@@ -446,6 +452,7 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
 
   ObjectGen og(sc, g.by_body, g.by_geom);
   if (Status s = og.generate(); !s) return s.error();
+  g.textures = std::move(og.textures);
   // Robot links standing on static objects (a table top): the links the mount carries skip them like they
   // skip the floor (their collision envelopes reach into what the base stands on).
   for (const RobotPlan& r : g.robots)
@@ -594,6 +601,7 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
 
   // Appearance: by geom name, else by body name, else by the extras' body prefixes, else neutral.
   SceneAppearance& sa = cw.appearance_;
+  sa.textures = gen->textures;
   sa.geoms.assign(static_cast<size_t>(m->ngeom), GeomAppearance{});
   for (int gi = 0; gi < m->ngeom; ++gi) {
     GeomAppearance& a = sa.geoms[static_cast<size_t>(gi)];
