@@ -11,10 +11,11 @@
 //    v·k·C (bound derived at gait_gain()), so the gait amplitude k is chosen to keep v(1 + kC) ≤ 0.97 cap.
 //  - turn in place: peak yaw rate ω (min-jerk, 1.875·Δψ/T) is chosen so that ω · (hand distance from the
 //    pelvis axis) ≤ 0.9 cap; the pelvis does not move.
-//  - hand phase: the hand follows a straight min-jerk path whose peak speed 1.875·D/T is ≤ the action's speed
-//    ≤ cap; the trunk lean changes over the same profile, slow enough that a hanging arm's hand (carried by the
-//    shoulder, hs·β̇) stays below 0.9 cap. Arms are stowed (hanging or in the carry pose) before any turn or walk,
-//    so a hand never follows a world point while the body moves under it.
+//  - hand phase: the hand follows a min-jerk path (straight, plus a vertical arc over the higher end) whose
+//    peak speed (1.875·D/T when straight, sampled with the arc) is ≤ the action's speed ≤ cap; the trunk lean changes
+//    over the same profile, slow enough that a hanging arm's hand (carried by the shoulder, hs·β̇) stays below 0.9 cap.
+//    Arms are stowed (hanging or in the carry pose) before any turn or walk, so a hand never follows a world point
+//    while the body moves under it.
 #include "cellmate/sim/human.hpp"
 
 #include <mujoco/mujoco.h>

@@ -603,8 +603,6 @@ TEST(Human, BadInputIsReportedNotCrashed) {
   ASSERT_FALSE(st.ok());
   EXPECT_NE(st.error().message.find("'box'"), std::string::npos) << st.error().message;
   EXPECT_FALSE(h->update(0.0, w.model(), w.data())) << "unbound: does nothing";
-  World fixed = make_world(spec, {table_body(Vec3(1, 0, 0.5), Vec3(0.1, 0.1, 0.1))});
-  (void)fixed;
   World wf = make_world(spec, {"<body name=\"box\" pos=\"1 0 0.5\"><geom type=\"box\" size=\"0.1 0.1 0.1\"/></body>"});
   const Status st2 = h->bind(wf.model());
   ASSERT_FALSE(st2.ok());
