@@ -11,8 +11,8 @@
 //    v·k·C (bound derived at gait_gain()), so the gait amplitude k is chosen to keep v(1 + kC) ≤ 0.97 cap.
 //  - turn in place: peak yaw rate ω (min-jerk, 1.875·Δψ/T) is chosen so that ω · (hand distance from the
 //    pelvis axis) ≤ 0.9 cap; the pelvis does not move.
-//  - hand phase: the hand follows a min-jerk path (straight, plus a vertical arc over the higher end) whose
-//    peak speed (1.875·D/T when straight, sampled with the arc) is ≤ the action's speed ≤ cap; the trunk lean changes
+//  - hand phase: the hand follows a straight min-jerk path whose peak speed 1.875·D/T is ≤ the action's speed
+//    ≤ cap; the trunk lean changes
 //    over the same profile, slow enough that a hanging arm's hand (carried by the shoulder, hs·β̇) stays below 0.9 cap.
 //    Arms are stowed (hanging or in the carry pose) before any turn or walk, so a hand never follows a world point
 //    while the body moves under it.
@@ -48,28 +48,10 @@ constexpr double kTurnRate = 2.0;        // rad/s, peak yaw rate
 constexpr double kStepSpeed = 1.0;       // m/s, steps a hand action takes to get within reach
 constexpr double kGap = 0.01;            // m, hand stand-off before a push
 constexpr double kMinHandTime = 0.2;     // s
+constexpr double kApproachHeight = 0.1;  // m, hands arrive from above and leave upwards by this
 constexpr double kMinJerkPeak = 1.875;   // peak of ds/dτ for the quintic min-jerk profile
 
 double clamp01(double x) { return std::clamp(x, 0.0, 1.0); }
-double min_jerk(double tau);
-
-// Hand paths go over, not through: a vertical bump 4·arc·m(1−m) on the straight min-jerk path puts its middle
-// 10 cm above the higher end, so the hand comes down onto a target (into a box, onto an item) and leaves a box
-// upwards instead of sweeping through its walls.
-double arc_for(const Vec3& from, const Vec3& to) {
-  return std::max(0.0, std::max(from.z(), to.z()) + 0.10 - 0.5 * (from.z() + to.z()));
-}
-// Peak of |d/dτ path| = |Δ + 4·arc·(1 − 2m) ẑ| · ṁ(τ) with ṁ = 30τ²(1 − τ)² (1.875 |Δ| without a bump),
-// sampled, plus 2 % for the sampling.
-double path_peak(const Vec3& delta, double arc) {
-  if (arc <= 0) return 1.875 * delta.norm();
-  double peak = 0;
-  for (int i = 1; i < 64; ++i) {
-    const double tau = i / 64.0, m = min_jerk(tau), md = 30 * tau * tau * (1 - tau) * (1 - tau);
-    peak = std::max(peak, (delta + Vec3(0, 0, 4 * arc * (1 - 2 * m))).norm() * md);
-  }
-  return 1.02 * peak;
-}
 double min_jerk(double tau) {
   tau = clamp01(tau);
   return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
@@ -644,6 +626,24 @@ void HumanBehaviour::push_stow(const char* label) {
   if (!any_world && std::abs(plan_.lean) < 1e-9) return;
   Skeleton sk;
   compute_skeleton(plan_, sk);
+  if (any_world) {
+    // Hands leave upwards first, so they come out of a box instead of sweeping through its walls.
+    Phase up;
+    up.kind = PhaseKind::kHand;
+    up.label = label;
+    up.lean1 = plan_.lean;
+    for (int k = 0; k < 2; ++k) {
+      if (plan_.arm[static_cast<std::size_t>(k)].mode != ArmMode::kWorld) continue;
+      ArmMove& mv = up.arm[static_cast<std::size_t>(k)];
+      mv.active = true;
+      mv.end_mode = ArmMode::kWorld;
+      mv.to = sk[kHand[k]] + Vec3(0, 0, kApproachHeight);
+      plan_.arm[static_cast<std::size_t>(k)].p = mv.to;
+    }
+    up.dur = std::max(kMinHandTime, kMinJerkPeak * kApproachHeight / speed_of(kStepSpeed));
+    push(up);
+    compute_skeleton(plan_, sk);
+  }
   BodyState upright = plan_;
   upright.lean = 0.0;
   upright.gait_k = 0.0;
@@ -668,8 +668,7 @@ void HumanBehaviour::push_stow(const char* label) {
       mv.to = rest_hand(upright, k);
       a.mode = ArmMode::kRest;
     }
-    mv.arc = arc_for(sk[kHand[k]], mv.to);
-    dist = std::max(dist, path_peak(mv.to - sk[kHand[k]], mv.arc));
+    dist = std::max(dist, kMinJerkPeak * (mv.to - sk[kHand[k]]).norm());
   }
   const double v = speed_of(kStepSpeed);
   ph.dur = std::max(
@@ -721,12 +720,11 @@ void HumanBehaviour::push_walk_to(const Vec2& to, double v) {
 }
 
 void HumanBehaviour::push_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track, PhaseEnd end,
-                               int end_object, const char* label, double lean1, bool from_above) {
+                               int end_object, const char* label, double lean1) {
   Skeleton sk;
   compute_skeleton(plan_, sk);
   const Vec3 delta = target - sk[kHand[arm]];
-  const double arc = from_above ? arc_for(sk[kHand[arm]], target) : 0.0;
-  const double peak = path_peak(delta, arc);
+  const double peak = kMinJerkPeak * delta.norm();
   const double v = speed_of(hand_speed);
   Phase ph;
   ph.kind = PhaseKind::kHand;
@@ -743,7 +741,6 @@ void HumanBehaviour::push_hand(int arm, const Vec3& target, double min_dur, doub
   if (track >= 0 && model_ != nullptr) mv.to = target - scratch2_;  // scratch2_: tracked object's position now
   const double lean_time =
       kMinJerkPeak * std::abs(lean1 - plan_.lean) * geo_.shoulder_above_pelvis / (0.9 * max_speed());
-  mv.arc = arc;
   ph.dur = std::max({override_ > 0 ? 0.0 : min_dur, peak / v, lean_time, kMinHandTime});
   plan_.arm[static_cast<std::size_t>(arm)].mode = ArmMode::kWorld;
   plan_.arm[static_cast<std::size_t>(arm)].p = target;
@@ -834,7 +831,16 @@ bool HumanBehaviour::push_go_hand(int arm, const Vec3& target, double min_dur, d
     push_stow("stowing arms");
     push_turn(psi, "turning to target");
   }
-  push_hand(arm, goal, min_dur, hand_speed, track, end, end_object, "moving hand", beta, true);
+  // Via a point 10 cm above: the hand comes down onto the target (into a box, onto an item) instead of sweeping
+  // through walls. (Not a curved path: a vertical bump on the straight path can run it through the shoulder,
+  // where the IK's minimum reach makes the hand whip round.)
+  const Vec3 above = goal + Vec3(0, 0, kApproachHeight);
+  if ((above - sh).norm() <= reach) {
+    push_hand(arm, above, min_dur, hand_speed, track, PhaseEnd::kNone, -1, "moving hand", beta);
+    push_hand(arm, goal, 0.0, std::min(hand_speed, 0.5), track, end, end_object, "lowering hand", beta);
+  } else {
+    push_hand(arm, goal, min_dur, hand_speed, track, end, end_object, "moving hand", beta);
+  }
   return clamped;
 }
 
@@ -1058,7 +1064,7 @@ void HumanBehaviour::evaluate(const Phase& ph, double t, const mjData* d, BodySt
         Vec3 to = mv.to;
         if (mv.track_object >= 0) to += object_pos(mv.track_object, d);
         s.arm[static_cast<std::size_t>(k)].mode = ArmMode::kWorld;
-        s.arm[static_cast<std::size_t>(k)].p = mv.from + (to - mv.from) * m + Vec3(0, 0, 4 * mv.arc * m * (1 - m));
+        s.arm[static_cast<std::size_t>(k)].p = mv.from + (to - mv.from) * m;
       }
       break;
     }

@@ -35,7 +35,8 @@
 //    (xy); leave_zone walks to the nearest side of the zone's footprint + 0.3 m (nothing if already outside).
 //  reach: stand (turn, and step at 1 m/s only if needed) so the target is ahead of that shoulder, lean the
 //    trunk up to 1 rad if needed, and move the hand point to the target over max(duration, speed-limited time)
-//    on a min-jerk path that arcs over the higher end (hands go over box walls, not through them). Analytic
+//    on straight min-jerk paths via a point 10 cm above it, then down (arms stowed before walking lift 10 cm
+//    first): hands go into and out of boxes over their walls, not through them. Analytic
 //    two-link IK, elbow pole down/out/back. Targets out of reach (e.g. the floor, 3 m up) are clamped to the
 //    reachable sphere and counted (clamped_reaches(), event "reach clamped…").
 //  pick_place / remove_item / insert_ball: hand above the item's top (tracking it), grasp, lift clear of any
@@ -254,7 +255,6 @@ class HumanBehaviour {
     bool active = false;
     Vec3 from = Vec3::Zero(), to = Vec3::Zero();
     int track_object = -1;  ///< object index whose current position + `to` is the target
-    double arc = 0;         ///< m, vertical bump of the path (approach from above)
     ArmMode end_mode = ArmMode::kWorld;
     Vec3 end_local = Vec3::Zero();  ///< kBody end mode: heading-frame hand point
   };
@@ -296,7 +296,7 @@ class HumanBehaviour {
   bool push_go_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track_object,
                     const Vec3* approach_dir, PhaseEnd end, int end_object);
   void push_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track, PhaseEnd end,
-                 int end_object, const char* label, double lean1, bool from_above = false);
+                 int end_object, const char* label, double lean1);
   void evaluate(const Phase& ph, double t, const mjData_* d, BodyState& out) const;
   void compute_skeleton(const BodyState& s, Skeleton& out) const;
   Vec3 object_pos(int obj, const mjData_* d) const;

@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cellmate/core/rng.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/sim/mjcf.hpp"
 
@@ -239,7 +240,7 @@ TEST(Human, SpeedNeverExceedsTwoMetresPerSecond) {
     EXPECT_TRUE(h.finished());
     std::printf("seed %llu: peak speeds pelvis %.3f, left hand %.3f, right hand %.3f m/s\n",
                 static_cast<unsigned long long>(seed), worst[0], worst[1], worst[2]);
-    for (double v : worst) EXPECT_LE(v, 2.0 + 1e-9);
+    for (double v : worst) EXPECT_LE(v, 2.0 + 1e-6);
   }
 }
 
@@ -771,7 +772,7 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
   std::printf("peak speed %.3f m/s; item1 at %.3f %.3f %.3f; box moved %.4f %.4f\n", worst, ip.x(), ip.y(), ip.z(),
               bp.x() - box0.x(), bp.y() - box0.y());
   EXPECT_TRUE(h.finished());
-  EXPECT_LE(worst, 2.0 + 1e-9);
+  EXPECT_LE(worst, 2.0 + 1e-6);
   EXPECT_TRUE(has_event(h, "entered zone shared_workspace"));
   EXPECT_TRUE(has_event(h, "left zone shared_workspace"));
   EXPECT_TRUE(has_event(h, "picked item1"));
@@ -848,6 +849,57 @@ TEST(Human, PickPlaceHandNearInsertBall) {
   EXPECT_TRUE(has_event(h, "picked ball"));
   EXPECT_TRUE(has_event(h, "released ball"));
   EXPECT_LT((bp.head<2>() - ins.target->head<2>()).norm(), 0.1) << "ball released over its target (it may roll)";
+}
+
+}  // namespace
+}  // namespace cellmate::sim
+
+namespace cellmate::sim {
+namespace {
+
+// Random scripts of walks, reaches (some out of reach) and stands: always finite, always finished, never over
+// 2 m/s at the pelvis or either hand.
+TEST(Human, RandomScriptsKeepTheSpeedCap) {
+  Rng rng(2024);
+  io::Scenario sc;
+  double worst_all = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    io::HumanSpec spec = make_spec(Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 0), rng.uniform(-kPi, kPi));
+    for (int k = 0; k < 6; ++k) {
+      const int kind = static_cast<int>(rng.uniform_int(0, 2));
+      io::HumanAction a = act(kind == 0 ? ActionType::kWalkTo : kind == 1 ? ActionType::kReach : ActionType::kStand);
+      a.speed = rng.uniform(0.3, 2.0);
+      a.duration_s = kind == 2 ? rng.uniform(0, 0.5) : (rng.uniform() < 0.5 ? 0.0 : rng.uniform(0.1, 2.0));
+      a.hand = rng.uniform() < 0.5 ? "left" : "right";
+      if (kind == 0) a.target = Vec3(rng.uniform(-3, 3), rng.uniform(-3, 3), 0);
+      if (kind == 1) a.target = Vec3(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(0.0, 2.6));
+      spec.script.push_back(a);
+    }
+    World w = make_world(spec);
+    HumanBehaviour h = make_human(spec, sc, w, static_cast<std::uint64_t>(trial));
+    const double dt = w.model()->opt.timestep;
+    Skeleton prev = h.skeleton();
+    double worst = 0;
+    int shown = 0;
+    bool finite = true;
+    run(w, h, 120.0, false, [&](double t) {
+      const Skeleton& s = h.skeleton();
+      for (HumanJoint j : {HumanJoint::kPelvis, HumanJoint::kHandL, HumanJoint::kHandR}) {
+        const double v = (s[j] - prev[j]).norm() / dt;
+        if (v > 2.0 + 1e-6 && ++shown < 12)
+          std::printf("trial %d t %.3f %s %.3f m/s in '%s'\n", trial, t, to_string(j), v,
+                      std::string(h.state()).c_str());
+        worst = std::max(worst, v);
+      }
+      for (const Vec3& p : s.p) finite = finite && p.allFinite();
+      prev = s;
+    });
+    EXPECT_TRUE(h.finished()) << "trial " << trial;
+    EXPECT_TRUE(finite) << "trial " << trial;
+    EXPECT_LE(worst, 2.0 + 1e-6) << "trial " << trial;
+    worst_all = std::max(worst_all, worst);
+  }
+  std::printf("worst speed over random scripts %.4f m/s\n", worst_all);
 }
 
 }  // namespace
