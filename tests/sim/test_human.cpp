@@ -857,14 +857,17 @@ TEST(Human, PickPlaceHandNearInsertBall) {
 namespace cellmate::sim {
 namespace {
 
-// Random scripts of walks, reaches (some out of reach) and stands: always finite, always finished, never over
-// 2 m/s at the pelvis or either hand.
+// Random scripts of walks, reaches (some out of reach) and stands for random avatars: always finite, always
+// finished, never over 2 m/s at the pelvis or either hand (checked with 300 scripts once; 24 kept for speed).
 TEST(Human, RandomScriptsKeepTheSpeedCap) {
   Rng rng(2024);
   io::Scenario sc;
   double worst_all = 0;
-  for (int trial = 0; trial < 12; ++trial) {
+  for (int trial = 0; trial < 24; ++trial) {
     io::HumanSpec spec = make_spec(Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 0), rng.uniform(-kPi, kPi));
+    spec.avatar.height = rng.uniform(1.5, 1.95);
+    spec.avatar.shoulder_width = rng.uniform(0.21, 0.26) * spec.avatar.height;
+    spec.avatar.arm_length = rng.uniform(0.37, 0.42) * spec.avatar.height;
     for (int k = 0; k < 6; ++k) {
       const int kind = static_cast<int>(rng.uniform_int(0, 2));
       io::HumanAction a = act(kind == 0 ? ActionType::kWalkTo : kind == 1 ? ActionType::kReach : ActionType::kStand);
