@@ -2,8 +2,8 @@
 #
 # A Franka Panda on a table beside an open-top box; a conveyor brings three cylindrical items. A depth and
 # an intensity camera look down at the table; joint-state and end-effector wrench sensors run at 1 kHz.
-# The human co-worker walks to the table, reaches into the box, removes an item, pushes the box and
-# leaves; the wrench sensor goes stale for 50 ms at t = 6 s (one injected fault).
+# The human co-worker walks to the table, puts an item into the box, reaches into it, takes the item
+# out again, pushes the box and leaves; the wrench sensor goes stale for 50 ms at t = 6 s (one injected fault).
 #
 # Units: SI (m, s, kg, Hz, N) and radians. Poses are {xyz: [x, y, z], rpy: [roll, pitch, yaw]} in the
 # world frame (z up, floor at z = 0) unless a `parent` object or a robot `link` is given.
@@ -40,7 +40,7 @@ objects:
     kind: conveyor
     pose: {xyz: [0.5, -0.65, 0.4], rpy: [0, 0, 0]}
     size: [1.5, 0.3, 0.8]
-    belt_speed: 0.1
+    belt_speed: 0.03
   - id: item1
     kind: item
     shape: cylinder
@@ -68,6 +68,14 @@ objects:
     height: 0.06
     mass: 0.08
 
+  - id: item4                      # on the table at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: table
+    pose: {xyz: [0.5, 0.3, 0.405]}
+    radius: 0.025
+    height: 0.06
+    mass: 0.08
   - id: conveyor_marker            # ArUco marker that localizes the conveyor (seed 000, §3.1)
     kind: marker
     parent: conveyor
@@ -133,11 +141,12 @@ human:
   start: {xyz: [2.0, 1.5, 0.0], rpy: [0, 0, 3.14159265]}
   avatar: {height: 1.75, shoulder_width: 0.42, arm_length: 0.7, mass: 75}
   script:
-    - {action: walk_to, at: 1.0, target: [0.75, 0.75, 0.0], speed: 1.2,
+    - {action: walk_to, at: 1.0, target: [0.85, 0.85, 0.0], speed: 1.2,
        randomize: {start_jitter: 0.5, position_jitter: 0.05, speed_range: [1.0, 1.5]}}
     - {action: enter_zone, zone: shared_workspace}
-    - {action: reach, target: [0.75, 0.2, 0.9], duration: 1.5, hand: right}
-    - {action: remove_item, object: item1, target: [1.0, 0.9, 0.9], duration: 2.0}
+    - {action: pick_place, object: item4, target: [0.72, 0.2, 0.84], duration: 2.0}   # into the box
+    - {action: reach, target: [0.78, 0.22, 0.9], duration: 1.5, hand: right}          # a hand in the box
+    - {action: remove_item, object: item4, target: [0.95, 0.32, 0.80], duration: 2.0} # back onto the table
     - {action: push_box, object: box, displacement: [0.05, 0.0, 0.0], duration: 1.0}
     - {action: leave_zone, zone: shared_workspace}
     - {action: walk_to, target: [2.5, 2.0, 0.0], speed: 1.0}

@@ -81,7 +81,7 @@ fi
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 scen="$root/tests/data/scenarios"
 check check-demo 0 "$bin" check "$root/scenarios/demo.yaml"
-expect_in check-demo-ok "demo.yaml: ok (cell demo, 1 robots, 7 objects, 6 sensors, duration 30 s)"
+expect_in check-demo-ok "demo.yaml: ok (cell demo, 1 robots, 8 objects, 6 sensors, duration 30 s)"
 check check-two-good 0 "$bin" check "$scen/minimal.yaml" "$scen/urdf_robot.yaml"
 expect_in check-two-good-ok "minimal.yaml: ok (cell box_filling, 0 robots"
 expect_in check-two-good-ok "urdf_robot.yaml: ok (cell demo, 1 robots"

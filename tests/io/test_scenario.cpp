@@ -55,22 +55,22 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   EXPECT_DOUBLE_EQ(s.robots[0].base.xyz.z(), 0.75);
   EXPECT_TRUE(s.robots[0].gripper);
   EXPECT_EQ(s.robots[0].control_mode, ControlMode::kTorque);
-  ASSERT_EQ(s.objects.size(), 7u);
+  ASSERT_EQ(s.objects.size(), 8u);
   EXPECT_EQ(s.objects[1].kind, ObjectKind::kBox);
   EXPECT_EQ(s.objects[1].parent, "table");
   EXPECT_FALSE(s.objects[1].fixed);  // boxes are free by default
   EXPECT_DOUBLE_EQ(s.objects[1].wall_thickness, 0.005);
-  EXPECT_DOUBLE_EQ(s.objects[2].belt_speed, 0.1);
+  EXPECT_DOUBLE_EQ(s.objects[2].belt_speed, 0.03);
   EXPECT_TRUE(s.objects[2].fixed);
   EXPECT_DOUBLE_EQ(s.objects[3].temperature_C, 30.0);
   EXPECT_DOUBLE_EQ(s.objects[4].temperature_C, 22.0);  // ambient by default
-  EXPECT_EQ(s.objects[6].kind, ObjectKind::kMarker);
-  EXPECT_EQ(s.objects[6].dictionary, MarkerDictionary::kAruco4x4_50);
-  EXPECT_EQ(s.objects[6].marker_id, 7);
-  EXPECT_TRUE(s.objects[6].fixed);
+  EXPECT_EQ(s.objects[7].kind, ObjectKind::kMarker);
+  EXPECT_EQ(s.objects[7].dictionary, MarkerDictionary::kAruco4x4_50);
+  EXPECT_EQ(s.objects[7].marker_id, 7);
+  EXPECT_TRUE(s.objects[7].fixed);
   int cylinders = 0;
   for (const ObjectSpec& o : s.objects) cylinders += o.kind == ObjectKind::kItem && o.shape == ItemShape::kCylinder;
-  EXPECT_EQ(cylinders, 3);
+  EXPECT_EQ(cylinders, 4);
   ASSERT_EQ(s.sensors.size(), 6u);
   EXPECT_EQ(s.sensors[1].kind, SensorKind::kWrench);
   EXPECT_DOUBLE_EQ(s.sensors[1].wrench_bias[2], 1.0);
@@ -85,14 +85,15 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   EXPECT_EQ(s.sensors[3].link, "panda_link7");
   ASSERT_TRUE(s.human.has_value());
   EXPECT_EQ(s.human->id, "worker");
-  ASSERT_EQ(s.human->script.size(), 8u);
+  ASSERT_EQ(s.human->script.size(), 9u);
   EXPECT_EQ(s.human->script[0].type, ActionType::kWalkTo);
   EXPECT_DOUBLE_EQ(s.human->script[0].start_s, 1.0);
   EXPECT_DOUBLE_EQ(s.human->script[0].randomize.speed_max, 1.5);
-  EXPECT_EQ(s.human->script[3].type, ActionType::kRemoveItem);
-  EXPECT_EQ(s.human->script[3].object, "item1");
-  EXPECT_EQ(s.human->script[4].type, ActionType::kPushBox);
-  EXPECT_EQ(s.human->script[5].type, ActionType::kLeaveZone);
+  EXPECT_EQ(s.human->script[2].type, ActionType::kPickPlace);
+  EXPECT_EQ(s.human->script[4].type, ActionType::kRemoveItem);
+  EXPECT_EQ(s.human->script[4].object, "item4");
+  EXPECT_EQ(s.human->script[5].type, ActionType::kPushBox);
+  EXPECT_EQ(s.human->script[6].type, ActionType::kLeaveZone);
   EXPECT_LT(s.human->script[1].start_s, 0.0);  // no `at`: right after the previous action
   ASSERT_EQ(s.params.count("pick_speed"), 1u);
   EXPECT_DOUBLE_EQ(std::get<double>(s.params.at("pick_speed")), 0.25);

@@ -719,7 +719,8 @@ std::string scenario_body(const io::Scenario& sc, const io::ObjectSpec& o) {
 }
 
 // The demo scenario's whole human script in a physical world (no robot): it completes, stays under 2 m/s,
-// removes item1 from the conveyor to the floor near its target, pushes the box, and crosses the zone.
+// puts item4 into the box, takes it out onto the table near its target, pushes the box, and crosses the zone;
+// no walk knocks the box (the script keeps the avatar off the table).
 TEST(Human, DemoScenarioScriptRunsEndToEnd) {
   std::string dir = __FILE__;
   dir = dir.substr(0, dir.rfind('/'));
@@ -732,7 +733,7 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
     if (o.kind != io::ObjectKind::kMarker) bodies.push_back(scenario_body(sc, o));
   World w = make_world(*sc.human, bodies);
   HumanBehaviour h = make_human(*sc.human, sc, w, sc.seed);
-  const int item = mj_name2id(w.model(), mjOBJ_BODY, "item1");
+  const int item = mj_name2id(w.model(), mjOBJ_BODY, "item4");
   const int box = mj_name2id(w.model(), mjOBJ_BODY, "box");
   const Vec3 box0(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
   const double dt = w.model()->opt.timestep;
@@ -740,13 +741,17 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
   double worst = 0;
   bool first = true;
   double box_moved_at = -1;
-  Vec3 item_at_push(0, 0, -2), box_before_push(0, 0, -2),
-      box_after_push(0, 0, -2);  // item1 where it was dropped (before the human walks off, maybe kicking it)
+  Vec3 box_settled = box0;
+  Vec3 item_at_push(0, 0, -2), box_before_push(0, 0, -2), box_after_push(0, 0, -2), item_in_box(0, 0, -2);
+  double push_start = -1;
   run(
       w, h, 60.0, true,
       [&](double t) {
         const Skeleton& s = h.skeleton();
-        if (box_moved_at < 0 && std::abs(w.data()->xpos[3 * box + 1] - box0.y()) > 0.002) {
+        if (t < 0.5) box_settled = Vec3(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], 0);  // settling
+        if (t >= 0.5 && box_moved_at < 0 &&
+            std::hypot(w.data()->xpos[3 * box] - box_settled.x(), w.data()->xpos[3 * box + 1] - box_settled.y()) >
+                0.002) {
           box_moved_at = t;
           std::printf("box first moved at %.3f: %s, pelvis %.2f %.2f\n", t, std::string(h.state()).c_str(),
                       s[HumanJoint::kPelvis].x(), s[HumanJoint::kPelvis].y());
@@ -759,7 +764,9 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
         const auto type = h.current_action_type();
         const Vec3 ipos(w.data()->xpos[3 * item], w.data()->xpos[3 * item + 1], w.data()->xpos[3 * item + 2]);
         const Vec3 bpos(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
+        if (type == io::ActionType::kReach && item_in_box.z() < -1) item_in_box = ipos;
         if (type == io::ActionType::kPushBox) {
+          if (push_start < 0) push_start = t;
           if (box_before_push.z() < -1) box_before_push = bpos;
           if (item_at_push.z() < -1 && t > h.action_start(h.current_action()) + 1.0) item_at_push = ipos;
           box_after_push = bpos;
@@ -769,18 +776,26 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
   for (const HumanEvent& e : h.events()) std::printf("  %7.3f  %s\n", e.t, e.what.c_str());
   const Vec3 ip(w.data()->xpos[3 * item], w.data()->xpos[3 * item + 1], w.data()->xpos[3 * item + 2]);
   const Vec3 bp(w.data()->xpos[3 * box], w.data()->xpos[3 * box + 1], w.data()->xpos[3 * box + 2]);
-  std::printf("peak speed %.3f m/s; item1 at %.3f %.3f %.3f; box moved %.4f %.4f\n", worst, ip.x(), ip.y(), ip.z(),
+  std::printf("peak speed %.3f m/s; item4 at %.3f %.3f %.3f; box moved %.4f %.4f\n", worst, ip.x(), ip.y(), ip.z(),
               bp.x() - box0.x(), bp.y() - box0.y());
   EXPECT_TRUE(h.finished());
   EXPECT_LE(worst, 2.0 + 1e-6);
   EXPECT_TRUE(has_event(h, "entered zone shared_workspace"));
   EXPECT_TRUE(has_event(h, "left zone shared_workspace"));
-  EXPECT_TRUE(has_event(h, "picked item1"));
-  EXPECT_TRUE(has_event(h, "released item1"));
-  EXPECT_LT((item_at_push.head<2>() - Vec2(1.0, 0.9)).norm(), 0.2);
-  EXPECT_LT(item_at_push.z(), 0.05);
-  // Walks are straight lines without obstacle avoidance: on the way to the conveyor and back the avatar passes
-  // the box's table and may knock the box; the push itself must still move it about 5 cm along +x.
+  EXPECT_TRUE(has_event(h, "picked item4"));
+  EXPECT_TRUE(has_event(h, "released item4"));
+  // pick_place left it inside the box (box centre 0.75, 0.2; inner half sizes 0.145 × 0.095), on its floor.
+  EXPECT_LT(std::abs(item_in_box.x() - box0.x()), 0.145) << item_in_box.transpose();
+  EXPECT_LT(std::abs(item_in_box.y() - box0.y()), 0.095) << item_in_box.transpose();
+  EXPECT_LT(item_in_box.z(), 0.80);
+  // remove_item put it back on the table top (0.75 m) near its target.
+  EXPECT_LT((item_at_push.head<2>() - Vec2(0.95, 0.32)).norm(), 0.05) << item_at_push.transpose();
+  EXPECT_NEAR(item_at_push.z(), 0.78, 0.01);
+  // Walks are straight lines without obstacle avoidance; this script keeps the avatar off the table, so the box
+  // first moves when it is pushed, and the push moves it about 5 cm along +x.
+  // Hands going in and out of the box brush its walls (real contact: measured 3.8 cm of drift before the push,
+  // which a box-filling cell must follow anyway, seed 000 §3.1); no walk knocks it over the table.
+  EXPECT_LT((box_before_push - box_settled).head<2>().norm(), 0.06) << "the box was knocked before the push";
   const Vec3 pushed = box_after_push - box_before_push;
   std::printf("during push_box the box moved %.4f %.4f\n", pushed.x(), pushed.y());
   EXPECT_GT(pushed.x(), 0.025) << "pushed about 5 cm along +x";
