@@ -72,7 +72,7 @@ objects:
     kind: item
     shape: cylinder
     parent: table
-    pose: {xyz: [0.5, 0.3, 0.405]}
+    pose: {xyz: [0.1, 0.34, 0.405]}
     radius: 0.025
     height: 0.06
     mass: 0.08
@@ -146,8 +146,8 @@ human:
     - {action: enter_zone, zone: shared_workspace}
     - {action: pick_place, object: item4, target: [0.72, 0.2, 0.84], duration: 2.0}   # into the box
     - {action: reach, target: [0.78, 0.22, 0.9], duration: 1.5, hand: right}          # a hand in the box
-    - {action: remove_item, object: item4, target: [0.95, 0.32, 0.80], duration: 2.0} # back onto the table
-    - {action: push_box, object: box, displacement: [0.05, 0.0, 0.0], duration: 1.0}
+    - {action: remove_item, object: item4, target: [0.5, 0.34, 0.80], duration: 2.0}  # back where it was
+    - {action: push_box, object: box, displacement: [0.0, -0.05, 0.0], duration: 1.0}  # away from them
     - {action: leave_zone, zone: shared_workspace}
     - {action: walk_to, target: [2.5, 2.0, 0.0], speed: 1.0}
     - {action: stand, duration: 2.0}

@@ -106,6 +106,9 @@ struct RobotPlan {
 };
 
 // Everything generated, plus what binding needs.
+// Penetration between bodies at the start that build() refuses (m): beyond contact margins and resting contact.
+constexpr double kStartOverlapTolerance = 0.002;
+
 struct Generated {
   std::string xml;
   std::vector<RobotPlan> robots;
@@ -626,6 +629,16 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
 
   cw.pre_step();
   mj_forward(m, d);
+  // Objects placed into each other explode on the first step (MuJoCo pushes them apart at once); say which.
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& c = d->contact[i];
+    if (c.exclude || c.dist > -kStartOverlapTolerance) continue;
+    const char* b1 = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[c.geom1]);
+    const char* b2 = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[c.geom2]);
+    return make_error(ErrorCode::kInvalidModel, std::string("cell: '") + (b1 ? b1 : "world") + "' and '" +
+                                                    (b2 ? b2 : "world") + "' overlap by " +
+                                                    num(std::round(-c.dist * 1e4) / 10) + " mm at the start");
+  }
   return cw;
 }
 

@@ -142,11 +142,12 @@ TEST(CellWorld, DemoScenarioBuildsAndRuns) {
   EXPECT_FLOAT_EQ(geom_app("item2_geom").temperature_C, 22.0f);
   EXPECT_FLOAT_EQ(geom_app("arm/panda_link3_geom0").temperature_C, 30.0f);
   EXPECT_FLOAT_EQ(geom_app("ground").temperature_C, w.appearance().ambient_temperature_C);
-  EXPECT_EQ(geom_app("conveyor_marker_plate").texture, -1);  // until markers.hpp lands
+  EXPECT_EQ(geom_app("conveyor_marker_plate").texture, 0);
+  ASSERT_EQ(w.appearance().textures.size(), 1u);
   const int plate = mj_name2id(m, mjOBJ_GEOM, "conveyor_marker_plate");
   EXPECT_EQ(m->geom_contype[plate], 0);
   EXPECT_EQ(m->geom_conaffinity[plate], 0);
-  EXPECT_NEAR(m->geom_size[3 * plate], 0.5 * 0.06 * 1.25, 1e-12);
+  EXPECT_NEAR(m->geom_size[3 * plate], 0.5 * 0.06 * 8 / 6, 1e-12);  // 4x4 + border + 1-bit quiet zone = 8 bits
 
   for (int i = 0; i < 1000; ++i) {
     hold(w, 0, q0);
@@ -156,7 +157,7 @@ TEST(CellWorld, DemoScenarioBuildsAndRuns) {
   // The arm held still; the items ride the belt.
   EXPECT_LT(std::abs(w.world().data()->qpos[arm.binding.qpos_adr[1]] - q0[1]), 5e-3);
   const double dx = body_pos(w, w.object("item2")->body_id).x() - (0.5 - 0.3);
-  EXPECT_NEAR(dx, 0.1 * 1.0, 0.02);
+  EXPECT_NEAR(dx, sc->objects[2].belt_speed * 1.0, 0.006);
 }
 
 // Item released over the open box (its bottom 0.16 m above the rim), at the centre, off-centre and onto a wall's
@@ -554,6 +555,18 @@ TEST(CellWorld, BadInputIsAnError) {
     auto w = CellWorld::build(s);
     ASSERT_FALSE(w.ok());
     EXPECT_NE(w.error().message.find("initial_q"), std::string::npos) << w.error().message;
+  }
+  {
+    // Two items placed 3 cm into each other (MuJoCo's box-box depth reads 15 mm): refused with their names instead of
+    // exploding on the first step.
+    io::Scenario s = empty_scenario();
+    ObjectSpec a = object("a", ObjectKind::kItem, {0, 0, 0.05}, {0.1, 0.1, 0.1});
+    ObjectSpec b = object("b", ObjectKind::kItem, {0.07, 0, 0.05}, {0.1, 0.1, 0.1});
+    a.fixed = b.fixed = false;
+    s.objects = {a, b};
+    auto w = CellWorld::build(s);
+    ASSERT_FALSE(w.ok());
+    EXPECT_NE(w.error().message.find("'a' and 'b' overlap by "), std::string::npos) << w.error().message;
   }
 }
 

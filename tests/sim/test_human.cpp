@@ -789,18 +789,20 @@ TEST(Human, DemoScenarioScriptRunsEndToEnd) {
   EXPECT_LT(std::abs(item_in_box.y() - box0.y()), 0.095) << item_in_box.transpose();
   EXPECT_LT(item_in_box.z(), 0.80);
   // remove_item put it back on the table top (0.75 m) near its target.
-  EXPECT_LT((item_at_push.head<2>() - Vec2(0.95, 0.32)).norm(), 0.05) << item_at_push.transpose();
+  EXPECT_LT((item_at_push.head<2>() - Vec2(0.5, 0.34)).norm(), 0.05) << item_at_push.transpose();
   EXPECT_NEAR(item_at_push.z(), 0.78, 0.01);
   // Walks are straight lines without obstacle avoidance; this script keeps the avatar off the table, so the box
-  // first moves when it is pushed, and the push moves it about 5 cm along +x.
+  // first moves when it is pushed, and the push moves it about 5 cm along -y (away from the co-worker).
   // Hands going in and out of the box brush its walls (real contact: measured 3.8 cm of drift before the push,
   // which a box-filling cell must follow anyway, seed 000 §3.1); no walk knocks it over the table.
   EXPECT_LT((box_before_push - box_settled).head<2>().norm(), 0.06) << "the box was knocked before the push";
   const Vec3 pushed = box_after_push - box_before_push;
   std::printf("during push_box the box moved %.4f %.4f\n", pushed.x(), pushed.y());
-  EXPECT_GT(pushed.x(), 0.025) << "pushed about 5 cm along +x";
-  EXPECT_LT(pushed.x(), 0.075);
-  EXPECT_LT(std::abs(pushed.y()), 0.02);
+  EXPECT_LT(pushed.y(), -0.025) << "pushed about 5 cm along -y";
+  EXPECT_GT(pushed.y(), -0.075);
+  EXPECT_LT(std::abs(pushed.x()), 0.02);
+  // After the push the co-worker walks away without touching the box again.
+  EXPECT_LT((bp - box_after_push).head<2>().norm(), 0.005);
   EXPECT_EQ(h.clamped_reaches(), 0);
 }
 

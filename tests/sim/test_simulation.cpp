@@ -30,8 +30,8 @@ const std::string kSensors =
     " width: 32, height: 24, fov_y: 1.0, noise: {type: gaussian, stddev: 0.001}}\n";
 
 std::unique_ptr<Simulation> make(const std::string& body, double duration = 1.0, std::uint64_t seed = 3) {
-  const std::string text = "name: t\ncell: demo\nduration: " + std::to_string(duration) +
-                           "\nseed: " + std::to_string(seed) + "\n" + body;
+  const std::string text =
+      "name: t\ncell: demo\nduration: " + std::to_string(duration) + "\nseed: " + std::to_string(seed) + "\n" + body;
   const io::ScenarioResult s = io::load_scenario_string(text, "t.yaml");
   EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.problems().front().to_string());
   if (!s) return nullptr;
@@ -51,8 +51,8 @@ class PushCell final : public hal::Cell {
   void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override {
     const JointVector& q = in.robots[0].q;
     robot::forward_kinematics(m_, q, kd_);
-    out.commands[0].tau = robot::gravity_torques(m_, q) + robot::tool_jacobian(m_, kd_).transpose() * w_ -
-                          5.0 * in.robots[0].dq;
+    out.commands[0].tau =
+        robot::gravity_torques(m_, q) + robot::tool_jacobian(m_, kd_).transpose() * w_ - 5.0 * in.robots[0].dq;
     if (nan_) out.commands[0].tau[2] = std::numeric_limits<double>::quiet_NaN();
   }
   std::vector<Metric> metrics() const override { return {}; }
