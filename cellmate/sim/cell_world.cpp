@@ -627,6 +627,10 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
     }
   }
 
+  std::vector<int> free_bodies;
+  for (const CellObject& o : cw.objects_)
+    if (o.qpos_adr >= 0) free_bodies.push_back(o.body_id);
+  cw.sleep_ = SleepManager(m, free_bodies, extras.sleep);
   cw.pre_step();
   mj_forward(m, d);
   // Objects placed into each other explode on the first step (MuJoCo pushes them apart at once); say which.
@@ -667,6 +671,7 @@ void CellWorld::pre_step() noexcept {
     else if (a < -kPi)
       a += 2 * kPi;
   }
+  sleep_.update(world_.model(), d);
 }
 
 void CellWorld::step() noexcept {

@@ -72,6 +72,7 @@
 #include "cellmate/robot/robot_model.hpp"
 #include "cellmate/sim/appearance.hpp"
 #include "cellmate/sim/mjcf.hpp"
+#include "cellmate/sim/sleep.hpp"
 
 namespace cellmate::sim {
 
@@ -96,6 +97,8 @@ struct CellMjcfExtras {
   std::vector<double> position_kp{100.0};
   std::vector<double> position_kv{10.0};
   std::string integrator = "Euler";
+  /// Free objects at rest sleep until something moving comes near (sleep.hpp); enabled by default.
+  SleepOptions sleep;
   /// Contacts reserved beyond the cell's own estimate (100 + 20 per box or item), e.g. for the avatar's geoms.
   std::size_t nconmax_extra = 50;
 };
@@ -199,6 +202,9 @@ class CellWorld {
   /// Mass properties of everything mounted below robot `robot`'s flange, at the current finger positions
   /// (uses the last mj_forward/mj_step's kinematics).
   Payload gripper_payload(int robot) const;
+  /// Which free objects sleep (updated by pre_step()).
+  SleepManager& sleeping() noexcept { return sleep_; }
+  const SleepManager& sleeping() const noexcept { return sleep_; }
 
  private:
   World world_;
@@ -208,6 +214,7 @@ class CellWorld {
   std::vector<CellObject> objects_;
   std::vector<ConveyorBinding> conveyors_;
   std::vector<JigBinding> jigs_;
+  SleepManager sleep_;
   CellWorld(World w) : world_(std::move(w)) {}
 };
 
