@@ -28,8 +28,9 @@ std::string reference_cell(bool with_human) {
     const double x = in_box ? 0.36 + 0.09 * (i % 3) : 0.25 + 0.1 * (i % 6);
     const double y0 = in_box ? 0.21 + 0.08 * (i / 3) : -0.2;
     const double z = in_box ? 0.79 : 0.78;
-    y += "  - {id: item" + std::to_string(i) + ", kind: item, shape: cylinder, radius: 0.025, height: 0.06, mass: 0.08," +
-         " pose: {xyz: [" + std::to_string(x) + ", " + std::to_string(y0) + ", " + std::to_string(z) + "]}}\n";
+    y += "  - {id: item" + std::to_string(i) +
+         ", kind: item, shape: cylinder, radius: 0.025, height: 0.06, mass: 0.08," + " pose: {xyz: [" +
+         std::to_string(x) + ", " + std::to_string(y0) + ", " + std::to_string(z) + "]}}\n";
   }
   y += "sensors:\n"
        "  - {id: joints, kind: joint_state, robot: arm, rate: 1000, noise: {type: gaussian, stddev: 1.0e-4}}\n"

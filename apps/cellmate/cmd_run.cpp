@@ -41,10 +41,14 @@ struct RunArgs {
 
 const char* kind_name(hal::EventKind k) {
   switch (k) {
-    case hal::EventKind::kTaskState: return "task_state";
-    case hal::EventKind::kSafety: return "safety";
-    case hal::EventKind::kFaultReaction: return "fault_reaction";
-    case hal::EventKind::kInfo: return "info";
+    case hal::EventKind::kTaskState:
+      return "task_state";
+    case hal::EventKind::kSafety:
+      return "safety";
+    case hal::EventKind::kFaultReaction:
+      return "fault_reaction";
+    case hal::EventKind::kInfo:
+      return "info";
   }
   return "info";
 }
@@ -184,13 +188,14 @@ void run(const RunArgs& a) {
   const bool completed = sim.time_s() + 0.5 * sim.timestep_s() >= sim.duration_s() || cell->done();
   write_atomically(out / "summary.json", summary_json(sim, *cell, w, completed).dump(2) + "\n");
   if (!a.quiet)
-    std::printf("%s: %s cell, seed %llu, %.2f s simulated in %.2f s (%.1fx real time), %zu safety events, "
-                "%zu faults; %s\n",
-                scenario.name.c_str(), io::to_string(scenario.cell), static_cast<unsigned long long>(sim.seed()),
-                sim.time_s(), w, w > 0 ? sim.time_s() / w : 0.0,
-                std::size_t(std::count_if(sim.events().begin(), sim.events().end(),
-                                          [](const sim::RunEvent& e) { return e.kind == hal::EventKind::kSafety; })),
-                scenario.faults.size(), (out / "summary.json").string().c_str());
+    std::printf(
+        "%s: %s cell, seed %llu, %.2f s simulated in %.2f s (%.1fx real time), %zu safety events, "
+        "%zu faults; %s\n",
+        scenario.name.c_str(), io::to_string(scenario.cell), static_cast<unsigned long long>(sim.seed()), sim.time_s(),
+        w, w > 0 ? sim.time_s() / w : 0.0,
+        std::size_t(std::count_if(sim.events().begin(), sim.events().end(),
+                                  [](const sim::RunEvent& e) { return e.kind == hal::EventKind::kSafety; })),
+        scenario.faults.size(), (out / "summary.json").string().c_str());
 }
 
 }  // namespace

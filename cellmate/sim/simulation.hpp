@@ -76,7 +76,8 @@ class Simulation {
  public:
   /// Builds the world (robots, objects, human, sensors) for the scenario. Errors: a world that does not compile,
   /// a sensor that cannot be set up (bad intrinsics), an unknown link.
-  static Result<std::unique_ptr<Simulation>> create(const io::Scenario& scenario, const SimulationOptions& options = {});
+  static Result<std::unique_ptr<Simulation>> create(const io::Scenario& scenario,
+                                                    const SimulationOptions& options = {});
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
