@@ -1,7 +1,8 @@
 // Simulation speed: one 1 kHz physics step of a whole cell — MuJoCo, the 1 kHz joint-state and wrench sensors,
 // the scripted co-worker and the demo cell's control — for the reference cell: one 7-DOF robot, a box
 // and twelve items (no cameras; they are rendered at their own rate and measured in bench_camera.cpp).
-// "cellmate bench sim" prints it with the real-time factor. There is no peer: MuJoCo is the engine.
+// "cellmate bench sim" prints it with the real-time factor; the peer is the same cell with sleeping off
+// (cellmate/sim/sleep.hpp), i.e. plain MuJoCo stepping every object.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -41,13 +42,15 @@ std::string reference_cell(bool with_human) {
   return y;
 }
 
-void sim_step(benchmark::State& state, bool with_human) {
+void sim_step(benchmark::State& state, bool with_human, bool sleep = true) {
   const auto scenario = cellmate::io::load_scenario_string(reference_cell(with_human), "bench");
   if (!scenario) {
     state.SkipWithError(scenario.problems().front().to_string().c_str());
     return;
   }
-  auto sim = cellmate::sim::Simulation::create(*scenario);
+  cellmate::sim::SimulationOptions options;
+  options.sleep = sleep;
+  auto sim = cellmate::sim::Simulation::create(*scenario, options);
   if (!sim) {
     state.SkipWithError(sim.error().message.c_str());
     return;
@@ -60,8 +63,11 @@ void sim_step(benchmark::State& state, bool with_human) {
 
 void BM_SimStep(benchmark::State& state) { sim_step(state, false); }
 void BM_SimStepHuman(benchmark::State& state) { sim_step(state, true); }
+void BM_SimStepNoSleep(benchmark::State& state) { sim_step(state, false, false); }
 
 }  // namespace
 
 BENCHMARK(BM_SimStep)->Name("Sim/panda_box_12items/cellmate");
+// The peer column: the same cell with every object simulated at every step (sleeping off).
+BENCHMARK(BM_SimStepNoSleep)->Name("Sim/panda_box_12items/no_sleep");
 BENCHMARK(BM_SimStepHuman)->Name("Sim/panda_box_12items_human/cellmate");

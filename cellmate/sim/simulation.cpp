@@ -161,6 +161,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   total_steps = std::int64_t(std::llround(scenario.duration_s / dt));
 
   CellMjcfExtras extras;
+  extras.sleep.enabled = options.sleep;
   if (scenario.human) extras.bodies.push_back(human_mjcf(*scenario.human, kHumanPrefix));
   auto built = CellWorld::build(scenario, extras);
   if (!built) return built.error();

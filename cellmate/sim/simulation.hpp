@@ -47,6 +47,9 @@ class HumanBehaviour;
 
 struct SimulationOptions {
   std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed
+  /// Free objects at rest sleep until something moving comes near (cellmate/sim/sleep.hpp): several times
+  /// faster for cells with many resting items. Off: every object is simulated at every step.
+  bool sleep = true;
 };
 
 /// A stamped event of the run (from the cell, the runner or a fault).

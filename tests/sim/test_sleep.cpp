@@ -65,9 +65,9 @@ TEST(Sleep, AMovingBodyWakesAndPushesAnItem) {
   r.run(2.0);
   ASSERT_TRUE(r.w.sleeping().asleep(r.w.object("c")->body_id));
   const Vec3 c0 = r.pos("c");
-  // The pusher sweeps along −x through c's place at 0.2 m/s.
+  // The pusher sweeps along −x through c's place at 0.2 m/s, stopping short of the box.
   mjData* d = r.w.world().data();
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < 1500; ++i) {
     d->mocap_pos[3 * r.pusher] -= 0.2e-3;
     r.w.step();
   }
@@ -82,12 +82,13 @@ TEST(Sleep, WakingSpreadsFromAPushedBoxToItsItems) {
   ASSERT_EQ(r.w.sleeping().sleeping_count(), 4);
   const Vec3 a0 = r.pos("a"), box0 = r.pos("box");
   mjData* d = r.w.world().data();
-  for (int i = 0; i < 2500; ++i) {  // reaches the box's +x wall, then pushes it along −x
+  for (int i = 0; i < 4000; ++i) {  // reaches the box's +x wall after 0.22 m, then pushes it along −x
     d->mocap_pos[3 * r.pusher] -= 0.1e-3;
     r.w.step();
   }
-  EXPECT_LT(r.pos("box").x(), box0.x() - 0.05);
-  EXPECT_LT(r.pos("a").x(), a0.x() - 0.03) << "the item rides along in the box";
+  EXPECT_FALSE(r.w.sleeping().asleep(r.w.object("a")->body_id));
+  EXPECT_LT(r.pos("box").x(), box0.x() - 0.1);
+  EXPECT_LT(r.pos("a").x(), a0.x() - 0.08) << "the item rides along in the box";
 }
 
 TEST(Sleep, DisabledMeansNobodySleeps) {
