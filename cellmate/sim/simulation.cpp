@@ -171,6 +171,10 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   for (const io::RobotSpec& rs : scenario.robots)
     modes.push_back(rs.control_mode == io::ControlMode::kPosition ? hal::CommandMode::kPosition
                                                                   : hal::CommandMode::kTorque);
+  std::vector<std::string> sensor_ids, robot_ids;
+  for (const io::SensorSpec& s : scenario.sensors) sensor_ids.push_back(s.id);
+  for (const io::RobotSpec& r : scenario.robots) robot_ids.push_back(r.id);
+  faults = FaultSchedule(scenario.faults, sensor_ids, robot_ids, scenario.human ? scenario.human->id : "");
   const Rng root(seed);
   appearance = world->appearance();
   if (scenario.human) {
@@ -178,6 +182,9 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     auto hb = HumanBehaviour::create(*scenario.human, scenario, human_seed.next_u64());
     if (!hb) return make_error(hb.error().code, "human: " + hb.error().message);
     human = std::make_unique<HumanBehaviour>(std::move(*hb));
+    // A speed override active from t = 0 must reach the first motion, which bind() may already plan.
+    speed_cap = faults.human_speed_cap(0.0);
+    human->set_speed_override(speed_cap);
     if (const Status st = human->bind(m(), kHumanPrefix); !st)
       return make_error(st.error().code, "human: " + st.error().message);
     auto hbind = bind_human(m(), kHumanPrefix);
@@ -200,11 +207,6 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
       }
     }
   }
-
-  std::vector<std::string> sensor_ids, robot_ids;
-  for (const io::SensorSpec& s : scenario.sensors) sensor_ids.push_back(s.id);
-  for (const io::RobotSpec& r : scenario.robots) robot_ids.push_back(r.id);
-  faults = FaultSchedule(scenario.faults, sensor_ids, robot_ids, scenario.human ? scenario.human->id : "");
 
   in.robots.resize(std::size_t(nrob));
   for (int r = 0; r < nrob; ++r) {

@@ -14,6 +14,7 @@
 #include "cellmate/robot/dynamics.hpp"
 #include "cellmate/robot/kinematics.hpp"
 #include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/human.hpp"
 #include "cellmate/sim/simulation.hpp"
 
 namespace cellmate::sim {
@@ -201,6 +202,57 @@ TEST(Simulation, WrenchEstimateReadsAPushAgainstAFixture) {
   EXPECT_NEAR(f[2], 15.0, 1.0) << f.transpose();
   EXPECT_NEAR(f[0], 0.0, 1.0);
   EXPECT_NEAR(f[1], 0.0, 1.0);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
+
+namespace cellmate::sim {
+namespace {
+
+TEST(Simulation, NoiseBurstTorqueBiasAndHumanSpeedFaults) {
+  const std::string body =
+      kRobot + kSensors +
+      "human:\n  start: {xyz: [2.0, 0.0, 0]}\n  script:\n"
+      "    - {action: walk_to, target: [2.0, 3.0, 0], speed: 0.5}\n"
+      "faults:\n"
+      "  - {kind: noise_burst, target: joints, start: 0.2, duration: 0.2, magnitude: 0.05}\n"
+      "  - {kind: joint_torque_bias, target: arm, start: 0.5, duration: 0.4, magnitude: 8.0,"
+      " channel: 0}\n"
+      "  - {kind: human_speed_override, target: human, start: 0.0, duration: 2.0, magnitude: 1.5}\n";
+  auto sim = make(body, 2.0);
+  ASSERT_TRUE(sim);
+  PushCell cell(sim->robot_models()[0], Vec6::Zero());  // gravity compensation from the measured q
+  sim->attach(&cell);
+  const JointVector q0 = sim->inputs().robots[0].q;
+  double quiet = 0, burst = 0;
+  int nq = 0, nb = 0;
+  double q0_before_bias = 0;
+  while (sim->step()) {
+    const double t = sim->time_s();
+    const double e = sim->inputs().robots[0].q[6] - q0[6];
+    if (t > 0.05 && t < 0.2) quiet += e * e, ++nq;
+    if (t > 0.21 && t < 0.4) burst += e * e, ++nb;
+    if (std::abs(t - 0.5) < 1e-9) q0_before_bias = sim->inputs().robots[0].q[0];
+  }
+  // 1e-3 rad of sensor noise, then 0.05 rad during the burst.
+  EXPECT_LT(std::sqrt(quiet / nq), 0.003);
+  EXPECT_GT(std::sqrt(burst / nb), 0.03);
+  // 8 N·m on joint 0 for 0.4 s turns it (the cell only compensates gravity plus 5 N·m·s/rad damping).
+  EXPECT_GT(std::abs(sim->inputs().robots[0].q[0] - q0_before_bias), 0.05);
+  // The co-worker walks at the override's 1.5 m/s instead of the script's 0.5 m/s: after the same 2 s (a turn
+  // to face +y first) it is further than without the fault.
+  ASSERT_NE(sim->human(), nullptr);
+  const std::string no_fault = body.substr(0, body.find("  - {kind: human_speed_override"));
+  auto plain = make(no_fault, 2.0);
+  ASSERT_TRUE(plain);
+  PushCell cell2(plain->robot_models()[0], Vec6::Zero());
+  plain->attach(&cell2);
+  plain->run();
+  const double y_fast = sim->human()->skeleton()[HumanJoint::kPelvis].y();
+  const double y_plain = plain->human()->skeleton()[HumanJoint::kPelvis].y();
+  EXPECT_GT(y_fast, y_plain + 0.3) << y_fast << " vs " << y_plain;
+  for (const FaultReport& f : sim->fault_reports()) EXPECT_TRUE(f.triggered) << io::to_string(f.spec.kind);
 }
 
 }  // namespace
