@@ -139,6 +139,16 @@ check run-missing 2 "$bin" run "$scen/no_such_file.yaml"
 check run-unimplemented-cell 2 "$bin" run "$scen/minimal.yaml" --out "$runs/min"
 check run-bad-seed 2 "$bin" run "$root/scenarios/demo.yaml" --seed -3
 check run-bad-duration 2 "$bin" run "$root/scenarios/demo.yaml" --duration 0
+# On a terminal (script(1) gives it one) the progress line shows simulated time, real-time factor and state.
+if command -v script >/dev/null; then
+  tty_out=$(script -qec "$bin run $root/scenarios/demo.yaml --duration 0.3 --out $runs/tty" /dev/null 2>&1 | tr '\r' '\n')
+  if printf '%s' "$tty_out" | grep -qE '\[#+\] +0\.30 / 0\.30 s +[0-9.]+x real time  moving'; then
+    pass=$((pass + 1))
+  else
+    echo "FAIL run-progress: $tty_out"
+    fails=$((fails + 1))
+  fi
+fi
 touch "$runs/file"
 check run-out-is-file 2 "$bin" run "$root/scenarios/demo.yaml" --duration 0.1 --out "$runs/file"
 rm -rf "$runs"
