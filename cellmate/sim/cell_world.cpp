@@ -1,5 +1,5 @@
+// cellmate/sim/cell_world.cpp — see cell_world.hpp.
 #include "cellmate/sim/cell_world.hpp"
-#include "cellmate/sim/markers.hpp"
 
 #include <mujoco/mujoco.h>
 
@@ -13,6 +13,8 @@
 #include "cellmate/core/se3.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/urdf.hpp"
+#include "cellmate/sim/markers.hpp"
+#include "cellmate/sim/mjcf_text.hpp"
 
 namespace cellmate::sim {
 namespace {
@@ -45,37 +47,12 @@ constexpr double kJigArmature = 100.0;  // kg·m²
 // Appearance (albedo 0…1; temperatures °C).
 constexpr float kRobotTemperature = 30.0f;
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
-std::string vec(double x, double y, double z) { return vec(Vec3(x, y, z)); }
-std::string quat(const Mat3& r) {
-  Quat q(r);
-  q.normalize();
-  return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());
-}
-std::string pose_attrs(const Iso3& t) {
-  return "pos=\"" + vec(t.translation()) + "\" quat=\"" + quat(t.linear()) + "\"";
-}
-std::string esc(std::string_view s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '&')
-      out += "&amp;";
-    else if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
-}
+using mjcf_text::num;
+using mjcf_text::pose_attrs;
+using mjcf_text::quat;
+using mjcf_text::vec;
+inline std::string esc(std::string_view s) { return mjcf_text::xml_escape(s); }
+
 // Items (free, small, fast when dropped) carry their own contact parameters, and priority 1 makes MuJoCo use
 // them (instead of averaging with the other geom's) for every contact of an item. MuJoCo's default solref
 // (0.02 s time constant) lets an item that falls 0.25 m (2.2 m/s) sink ~17 mm into what it hits: straight

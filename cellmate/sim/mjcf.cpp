@@ -1,5 +1,7 @@
 #include "cellmate/sim/mjcf.hpp"
 
+#include "cellmate/sim/mjcf_text.hpp"
+
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Eigenvalues>
@@ -21,50 +23,11 @@ using robot::RobotModel;
 // Limits at or beyond this are cellmate's "unbounded" defaults (1e9): no MuJoCo range for them.
 constexpr double kUnbounded = 1e8;
 
-// %.17g: the generated model must reproduce the RobotModel to the last bit that matters (poses are
-// compared at 1e-9), and MJCF is read back with strtod.
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
-
-// MuJoCo quaternions are w x y z.
-std::string quat(const Mat3& r) {
-  Quat q(r);
-  q.normalize();
-  return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());
-}
-
-std::string pose_attrs(const Iso3& t) {
-  return "pos=\"" + vec(t.translation()) + "\" quat=\"" + quat(t.linear()) + "\"";
-}
-
-std::string xml_escape(std::string_view s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+using mjcf_text::num;
+using mjcf_text::pose_attrs;
+using mjcf_text::quat;
+using mjcf_text::vec;
+using mjcf_text::xml_escape;
 
 std::string name_attr(const RobotMjcfOptions& o, std::string_view name) {
   return "name=\"" + xml_escape(o.prefix) + xml_escape(name) + "\"";
