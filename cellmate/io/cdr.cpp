@@ -1,0 +1,473 @@
+// cellmate/io/cdr.cpp — CDR (XCDR1, little endian) encoding of the ROS 2 messages in cdr.hpp.
+//
+// Alignment and string/sequence layout: OMG CDR (CORBA 3.x §9.3) as used by ROS 2 rmw; the 4-byte
+// encapsulation header (00 01 00 00 = CDR_LE) is DDS-XTypes 1.3 §7.6.3.1.2. Offsets for alignment are
+// counted from the first byte after that header. Schema text layout: https://mcap.dev/spec/registry
+// (ros2msg). Written by hand from those descriptions.
+#include "cellmate/io/cdr.hpp"
+
+#include <bit>
+#include <cstring>
+#include <map>
+#include <set>
+
+static_assert(std::endian::native == std::endian::little, "CdrWriter writes host order; add byte swaps for BE");
+
+namespace cellmate::io {
+
+// --- CdrWriter ----------------------------------------------------------------------------------------
+
+CdrWriter::CdrWriter() {
+  buf_.reserve(256);
+  buf_.insert(buf_.end(), {0x00, 0x01, 0x00, 0x00});  // CDR_LE, options 0
+}
+
+void CdrWriter::put(const void* p, std::size_t n) {
+  const std::size_t rel = buf_.size() - 4;
+  const std::size_t pad = (n - rel % n) % n;
+  buf_.insert(buf_.end(), pad, uint8_t{0});
+  const auto* b = static_cast<const uint8_t*>(p);
+  buf_.insert(buf_.end(), b, b + n);
+}
+
+void CdrWriter::str(std::string_view s) {
+  u32(static_cast<uint32_t>(s.size() + 1));
+  buf_.insert(buf_.end(), s.begin(), s.end());
+  buf_.push_back(0);
+}
+
+void CdrWriter::bytes(std::span<const uint8_t> b) {
+  u32(static_cast<uint32_t>(b.size()));
+  buf_.insert(buf_.end(), b.begin(), b.end());
+}
+
+void CdrWriter::f64_seq(std::span<const double> v) {
+  u32(static_cast<uint32_t>(v.size()));
+  for (double x : v) f64(x);
+}
+
+void CdrWriter::str_seq(std::span<const std::string> v) {
+  u32(static_cast<uint32_t>(v.size()));
+  for (const std::string& s : v) str(s);
+}
+
+// --- CdrReader ----------------------------------------------------------------------------------------
+
+CdrReader::CdrReader(std::span<const uint8_t> data) : d_(data) {
+  if (d_.size() < 4) {
+    fail("shorter than the encapsulation header");
+  } else if (d_[0] != 0x00 || d_[1] != 0x01) {
+    fail("encapsulation is not CDR_LE (00 01)");
+  }
+}
+
+void CdrReader::fail(std::string msg) {
+  if (ok_) error_ = std::move(msg);
+  ok_ = false;
+}
+
+bool CdrReader::get(void* p, std::size_t n) {
+  if (!ok_) {
+    std::memset(p, 0, n);
+    return false;
+  }
+  const std::size_t rel = pos_ - 4;
+  const std::size_t at = pos_ + (n - rel % n) % n;
+  if (at + n > d_.size()) {
+    fail("truncated at byte " + std::to_string(pos_));
+    std::memset(p, 0, n);
+    return false;
+  }
+  std::memcpy(p, d_.data() + at, n);
+  pos_ = at + n;
+  return true;
+}
+
+uint8_t CdrReader::u8() {
+  uint8_t v = 0;
+  get(&v, 1);
+  return v;
+}
+uint16_t CdrReader::u16() {
+  uint16_t v = 0;
+  get(&v, 2);
+  return v;
+}
+uint32_t CdrReader::u32() {
+  uint32_t v = 0;
+  get(&v, 4);
+  return v;
+}
+int32_t CdrReader::i32() {
+  int32_t v = 0;
+  get(&v, 4);
+  return v;
+}
+uint64_t CdrReader::u64() {
+  uint64_t v = 0;
+  get(&v, 8);
+  return v;
+}
+float CdrReader::f32() {
+  float v = 0;
+  get(&v, 4);
+  return v;
+}
+double CdrReader::f64() {
+  double v = 0;
+  get(&v, 8);
+  return v;
+}
+
+uint32_t CdrReader::seq_len(std::size_t min_elem_size) {
+  const uint32_t n = u32();
+  if (ok_ && min_elem_size > 0 && (d_.size() - pos_) / min_elem_size < n) {
+    fail("sequence of " + std::to_string(n) + " elements does not fit");
+    return 0;
+  }
+  return ok_ ? n : 0;
+}
+
+std::string CdrReader::str() {
+  const uint32_t n = seq_len(1);
+  if (!ok_) return {};
+  if (n == 0) return {};  // tolerated (some writers emit 0 for ""), though ROS writes 1 + NUL
+  if (d_[pos_ + n - 1] != 0) {
+    fail("string is not NUL-terminated");
+    return {};
+  }
+  std::string s(reinterpret_cast<const char*>(d_.data() + pos_), n - 1);
+  pos_ += n;
+  return s;
+}
+
+std::vector<uint8_t> CdrReader::bytes() {
+  const uint32_t n = seq_len(1);
+  if (!ok_) return {};
+  std::vector<uint8_t> v(d_.begin() + static_cast<std::ptrdiff_t>(pos_),
+                         d_.begin() + static_cast<std::ptrdiff_t>(pos_ + n));
+  pos_ += n;
+  return v;
+}
+
+std::vector<double> CdrReader::f64_seq() {
+  const uint32_t n = seq_len(8);
+  std::vector<double> v(n);
+  for (double& x : v) x = f64();
+  return v;
+}
+
+std::vector<std::string> CdrReader::str_seq() {
+  const uint32_t n = seq_len(5);  // a string is at least a uint32 length and a NUL
+  std::vector<std::string> v(n);
+  for (std::string& s : v) s = str();
+  return v;
+}
+
+// --- schema text -------------------------------------------------------------------------------------
+namespace {
+
+struct Def {
+  const char* text;
+  std::vector<std::string> deps;  // direct dependencies, "pkg/Type"
+};
+
+// The .msg definitions (field lines only; comments of the upstream files left out). Nested types are
+// written fully qualified so that a parser needs no package-relative lookup.
+const std::map<std::string, Def>& defs() {
+  static const std::map<std::string, Def> d = {
+      {"builtin_interfaces/Time", {"int32 sec\nuint32 nanosec\n", {}}},
+      {"std_msgs/Header", {"builtin_interfaces/Time stamp\nstring frame_id\n", {"builtin_interfaces/Time"}}},
+      {"std_msgs/String", {"string data\n", {}}},
+      {"geometry_msgs/Vector3", {"float64 x\nfloat64 y\nfloat64 z\n", {}}},
+      {"geometry_msgs/Point", {"float64 x\nfloat64 y\nfloat64 z\n", {}}},
+      {"geometry_msgs/Quaternion", {"float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n", {}}},
+      {"geometry_msgs/Pose",
+       {"geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
+        {"geometry_msgs/Point", "geometry_msgs/Quaternion"}}},
+      {"geometry_msgs/Wrench",
+       {"geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n", {"geometry_msgs/Vector3"}}},
+      {"geometry_msgs/Transform",
+       {"geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n",
+        {"geometry_msgs/Vector3", "geometry_msgs/Quaternion"}}},
+      {"geometry_msgs/WrenchStamped",
+       {"std_msgs/Header header\ngeometry_msgs/Wrench wrench\n", {"std_msgs/Header", "geometry_msgs/Wrench"}}},
+      {"geometry_msgs/PoseStamped",
+       {"std_msgs/Header header\ngeometry_msgs/Pose pose\n", {"std_msgs/Header", "geometry_msgs/Pose"}}},
+      {"geometry_msgs/TransformStamped",
+       {"std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n",
+        {"std_msgs/Header", "geometry_msgs/Transform"}}},
+      {"tf2_msgs/TFMessage", {"geometry_msgs/TransformStamped[] transforms\n", {"geometry_msgs/TransformStamped"}}},
+      {"sensor_msgs/JointState",
+       {"std_msgs/Header header\n\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
+        {"std_msgs/Header"}}},
+      {"sensor_msgs/Image",
+       {"std_msgs/Header header\n\nuint32 height\nuint32 width\n\nstring encoding\n\nuint8 is_bigendian\nuint32 "
+        "step\n\nuint8[] data\n",
+        {"std_msgs/Header"}}},
+      {"nav_msgs/MapMetaData",
+       {"builtin_interfaces/Time map_load_time\nfloat32 resolution\nuint32 width\nuint32 height\ngeometry_msgs/Pose "
+        "origin\n",
+        {"builtin_interfaces/Time", "geometry_msgs/Pose"}}},
+      {"nav_msgs/OccupancyGrid",
+       {"std_msgs/Header header\nnav_msgs/MapMetaData info\nint8[] data\n",
+        {"std_msgs/Header", "nav_msgs/MapMetaData"}}},
+      {"cellmate_msgs/TaskState",
+       {"builtin_interfaces/Time stamp\nstring state\nstring previous\n", {"builtin_interfaces/Time"}}},
+      {"cellmate_msgs/SafetyEvent",
+       {"builtin_interfaces/Time stamp\nstring kind\nstring text\n", {"builtin_interfaces/Time"}}},
+      {"cellmate_msgs/Metric",
+       {"builtin_interfaces/Time stamp\nstring name\nfloat64 value\nstring unit\n", {"builtin_interfaces/Time"}}},
+  };
+  return d;
+}
+
+void collect(const std::string& type, std::vector<std::string>& order, std::set<std::string>& seen) {
+  for (const std::string& dep : defs().at(type).deps) {
+    if (!seen.insert(dep).second) continue;
+    order.push_back(dep);
+    collect(dep, order, seen);
+  }
+}
+
+// "pkg/Type" -> {"pkg/msg/Type", text + "====...\nMSG: dep\n" + dep text for every transitive dependency}.
+Ros2Schema make_schema(const std::string& type) {
+  std::vector<std::string> order;
+  std::set<std::string> seen{type};
+  collect(type, order, seen);
+  std::string text = defs().at(type).text;
+  for (const std::string& dep : order) {
+    text += std::string(80, '=') + "\nMSG: " + dep + "\n" + defs().at(dep).text;
+  }
+  const auto slash = type.find('/');
+  return {type.substr(0, slash) + "/msg" + type.substr(slash), text};
+}
+
+}  // namespace
+
+msg::Time msg::Time::from_ns(int64_t ns) {
+  int64_t s = ns / 1'000'000'000;
+  int64_t r = ns % 1'000'000'000;
+  if (r < 0) {
+    r += 1'000'000'000;
+    --s;
+  }
+  return {static_cast<int32_t>(s), static_cast<uint32_t>(r)};
+}
+
+// --- per-type encode / decode -------------------------------------------------------------------------
+namespace {
+
+void wr(CdrWriter& w, const msg::Vector3& v) {
+  w.f64(v.x);
+  w.f64(v.y);
+  w.f64(v.z);
+}
+void rd(CdrReader& r, msg::Vector3& v) {
+  v.x = r.f64();
+  v.y = r.f64();
+  v.z = r.f64();
+}
+void wr(CdrWriter& w, const msg::Point& v) {
+  w.f64(v.x);
+  w.f64(v.y);
+  w.f64(v.z);
+}
+void rd(CdrReader& r, msg::Point& v) {
+  v.x = r.f64();
+  v.y = r.f64();
+  v.z = r.f64();
+}
+void wr(CdrWriter& w, const msg::Quaternion& q) {
+  w.f64(q.x);
+  w.f64(q.y);
+  w.f64(q.z);
+  w.f64(q.w);
+}
+void rd(CdrReader& r, msg::Quaternion& q) {
+  q.x = r.f64();
+  q.y = r.f64();
+  q.z = r.f64();
+  q.w = r.f64();
+}
+void wr(CdrWriter& w, const msg::Pose& p) {
+  wr(w, p.position);
+  wr(w, p.orientation);
+}
+void rd(CdrReader& r, msg::Pose& p) {
+  rd(r, p.position);
+  rd(r, p.orientation);
+}
+
+}  // namespace
+
+#define CELLMATE_CDR_COMMON(T, ROSNAME)               \
+  const Ros2Schema& ros2_schema(const msg::T*) {      \
+    static const Ros2Schema s = make_schema(ROSNAME); \
+    return s;                                         \
+  }                                                   \
+  std::vector<uint8_t> serialize(const msg::T& m) {   \
+    CdrWriter w;                                      \
+    write_cdr(w, m);                                  \
+    return std::move(w).data();                       \
+  }
+
+CELLMATE_CDR_COMMON(Time, "builtin_interfaces/Time")
+CELLMATE_CDR_COMMON(Header, "std_msgs/Header")
+CELLMATE_CDR_COMMON(JointState, "sensor_msgs/JointState")
+CELLMATE_CDR_COMMON(WrenchStamped, "geometry_msgs/WrenchStamped")
+CELLMATE_CDR_COMMON(PoseStamped, "geometry_msgs/PoseStamped")
+CELLMATE_CDR_COMMON(TransformStamped, "geometry_msgs/TransformStamped")
+CELLMATE_CDR_COMMON(TFMessage, "tf2_msgs/TFMessage")
+CELLMATE_CDR_COMMON(Image, "sensor_msgs/Image")
+CELLMATE_CDR_COMMON(OccupancyGrid, "nav_msgs/OccupancyGrid")
+CELLMATE_CDR_COMMON(String, "std_msgs/String")
+CELLMATE_CDR_COMMON(TaskState, "cellmate_msgs/TaskState")
+CELLMATE_CDR_COMMON(SafetyEvent, "cellmate_msgs/SafetyEvent")
+CELLMATE_CDR_COMMON(Metric, "cellmate_msgs/Metric")
+#undef CELLMATE_CDR_COMMON
+
+void write_cdr(CdrWriter& w, const msg::Time& m) {
+  w.i32(m.sec);
+  w.u32(m.nanosec);
+}
+void read_cdr(CdrReader& r, msg::Time& m) {
+  m.sec = r.i32();
+  m.nanosec = r.u32();
+}
+void write_cdr(CdrWriter& w, const msg::Header& m) {
+  write_cdr(w, m.stamp);
+  w.str(m.frame_id);
+}
+void read_cdr(CdrReader& r, msg::Header& m) {
+  read_cdr(r, m.stamp);
+  m.frame_id = r.str();
+}
+void write_cdr(CdrWriter& w, const msg::JointState& m) {
+  write_cdr(w, m.header);
+  w.str_seq(m.name);
+  w.f64_seq(m.position);
+  w.f64_seq(m.velocity);
+  w.f64_seq(m.effort);
+}
+void read_cdr(CdrReader& r, msg::JointState& m) {
+  read_cdr(r, m.header);
+  m.name = r.str_seq();
+  m.position = r.f64_seq();
+  m.velocity = r.f64_seq();
+  m.effort = r.f64_seq();
+}
+void write_cdr(CdrWriter& w, const msg::WrenchStamped& m) {
+  write_cdr(w, m.header);
+  wr(w, m.wrench.force);
+  wr(w, m.wrench.torque);
+}
+void read_cdr(CdrReader& r, msg::WrenchStamped& m) {
+  read_cdr(r, m.header);
+  rd(r, m.wrench.force);
+  rd(r, m.wrench.torque);
+}
+void write_cdr(CdrWriter& w, const msg::PoseStamped& m) {
+  write_cdr(w, m.header);
+  wr(w, m.pose);
+}
+void read_cdr(CdrReader& r, msg::PoseStamped& m) {
+  read_cdr(r, m.header);
+  rd(r, m.pose);
+}
+void write_cdr(CdrWriter& w, const msg::TransformStamped& m) {
+  write_cdr(w, m.header);
+  w.str(m.child_frame_id);
+  wr(w, m.transform.translation);
+  wr(w, m.transform.rotation);
+}
+void read_cdr(CdrReader& r, msg::TransformStamped& m) {
+  read_cdr(r, m.header);
+  m.child_frame_id = r.str();
+  rd(r, m.transform.translation);
+  rd(r, m.transform.rotation);
+}
+void write_cdr(CdrWriter& w, const msg::TFMessage& m) {
+  w.u32(static_cast<uint32_t>(m.transforms.size()));
+  for (const msg::TransformStamped& t : m.transforms) write_cdr(w, t);
+}
+void read_cdr(CdrReader& r, msg::TFMessage& m) {
+  const uint32_t n = r.seq_len(8 + 5 + 5 + 7 * 8);
+  m.transforms.resize(n);
+  for (msg::TransformStamped& t : m.transforms) read_cdr(r, t);
+}
+void write_cdr(CdrWriter& w, const msg::Image& m) {
+  write_cdr(w, m.header);
+  w.u32(m.height);
+  w.u32(m.width);
+  w.str(m.encoding);
+  w.u8(m.is_bigendian);
+  w.u32(m.step);
+  w.bytes(m.data);
+}
+void read_cdr(CdrReader& r, msg::Image& m) {
+  read_cdr(r, m.header);
+  m.height = r.u32();
+  m.width = r.u32();
+  m.encoding = r.str();
+  m.is_bigendian = r.u8();
+  m.step = r.u32();
+  m.data = r.bytes();
+}
+void write_cdr(CdrWriter& w, const msg::OccupancyGrid& m) {
+  write_cdr(w, m.header);
+  write_cdr(w, m.info.map_load_time);
+  w.f32(m.info.resolution);
+  w.u32(m.info.width);
+  w.u32(m.info.height);
+  wr(w, m.info.origin);
+  w.u32(static_cast<uint32_t>(m.data.size()));
+  for (int8_t v : m.data) w.i8(v);
+}
+void read_cdr(CdrReader& r, msg::OccupancyGrid& m) {
+  read_cdr(r, m.header);
+  read_cdr(r, m.info.map_load_time);
+  m.info.resolution = r.f32();
+  m.info.width = r.u32();
+  m.info.height = r.u32();
+  rd(r, m.info.origin);
+  const uint32_t n = r.seq_len(1);
+  m.data.resize(n);
+  for (int8_t& v : m.data) v = r.i8();
+}
+void write_cdr(CdrWriter& w, const msg::String& m) { w.str(m.data); }
+void read_cdr(CdrReader& r, msg::String& m) { m.data = r.str(); }
+void write_cdr(CdrWriter& w, const msg::TaskState& m) {
+  write_cdr(w, m.stamp);
+  w.str(m.state);
+  w.str(m.previous);
+}
+void read_cdr(CdrReader& r, msg::TaskState& m) {
+  read_cdr(r, m.stamp);
+  m.state = r.str();
+  m.previous = r.str();
+}
+void write_cdr(CdrWriter& w, const msg::SafetyEvent& m) {
+  write_cdr(w, m.stamp);
+  w.str(m.kind);
+  w.str(m.text);
+}
+void read_cdr(CdrReader& r, msg::SafetyEvent& m) {
+  read_cdr(r, m.stamp);
+  m.kind = r.str();
+  m.text = r.str();
+}
+void write_cdr(CdrWriter& w, const msg::Metric& m) {
+  write_cdr(w, m.stamp);
+  w.str(m.name);
+  w.f64(m.value);
+  w.str(m.unit);
+}
+void read_cdr(CdrReader& r, msg::Metric& m) {
+  read_cdr(r, m.stamp);
+  m.name = r.str();
+  m.value = r.f64();
+  m.unit = r.str();
+}
+
+}  // namespace cellmate::io
