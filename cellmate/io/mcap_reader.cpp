@@ -73,14 +73,14 @@ Result<McapReader> McapReader::open(const std::string& path) {
 Result<McapReader> McapReader::parse(std::span<const uint8_t> b) {
   McapReader r;
   const std::size_t n_magic = std::min(b.size(), kMagic.size());
-  if (!std::equal(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n_magic), kMagic.begin()) || b.empty()) {
+  if (!std::equal(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n_magic), kMagic.begin())) {
     return make_error(ErrorCode::kParseError, "mcap: not an MCAP file (bad magic)");
   }
   auto stop = [&r](uint64_t at, const std::string& why) {
     r.truncated_ = true;
     r.truncation_ = "truncated at byte " + std::to_string(at) + ": " + why;
   };
-  if (b.size() < kMagic.size()) {
+  if (b.size() < kMagic.size()) {  // includes the empty file a crash right after creating it leaves
     stop(b.size(), "inside the leading magic");
     return r;
   }

@@ -1,0 +1,446 @@
+// MCAP writer/reader and CDR messages: exact CDR bytes for alignment, a round trip of every message
+// type through a file, a log cut at every byte offset reads back exactly the complete records before
+// the cut, the summary and footer exist after close(), and bad files are errors rather than crashes.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cellmate/io/cdr.hpp"
+#include "cellmate/io/mcap_reader.hpp"
+#include "cellmate/io/mcap_writer.hpp"
+
+namespace cellmate::io {
+namespace {
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("cellmate_test_mcap_" + name + ".mcap")).string();
+}
+
+std::vector<uint8_t> slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+msg::Header header(int32_t sec, const std::string& frame) { return {{sec, 250'000'000U}, frame}; }
+
+msg::JointState joint_state(int i) {
+  msg::JointState m;
+  m.header = header(i, "base");
+  for (int k = 0; k < 7; ++k) {
+    m.name.push_back("joint" + std::to_string(k + 1));
+    m.position.push_back(0.1 * k + i);
+    m.velocity.push_back(-0.01 * k);
+    m.effort.push_back(1.5 * k);
+  }
+  return m;
+}
+
+msg::TransformStamped transform(const std::string& child) {
+  msg::TransformStamped t;
+  t.header = header(3, "world");
+  t.child_frame_id = child;
+  t.transform.translation = {1, 2, 3};
+  t.transform.rotation = {0, 0, 0.7071067811865476, 0.7071067811865476};
+  return t;
+}
+
+// --- CDR -----------------------------------------------------------------------------------------------
+
+TEST(Cdr, MetricBytesFollowAlignmentRules) {
+  msg::Metric m{{1, 2}, "a", 1.5, ""};
+  const std::vector<uint8_t> got = serialize(m);
+  std::vector<uint8_t> want = {0x00, 0x01, 0x00, 0x00,          // encapsulation CDR_LE
+                               1,    0,    0,    0,             // sec
+                               2,    0,    0,    0,             // nanosec
+                               2,    0,    0,    0,    'a', 0,  // "a": length 2 incl. NUL
+                               0,    0};                        // pad to 8 (offset 14 -> 16)
+  const double v = 1.5;
+  const auto* vb = reinterpret_cast<const uint8_t*>(&v);
+  want.insert(want.end(), vb, vb + 8);
+  want.insert(want.end(), {1, 0, 0, 0, 0});  // "": length 1, NUL
+  EXPECT_EQ(got, want);
+}
+
+TEST(Cdr, SchemaTextHasDependenciesWithSeparators) {
+  const Ros2Schema& s = schema_of<msg::JointState>();
+  EXPECT_EQ(s.name, "sensor_msgs/msg/JointState");
+  const std::string sep = std::string(80, '=') + "\nMSG: ";
+  EXPECT_EQ(s.text.find("std_msgs/Header header\n"), 0U);
+  EXPECT_NE(s.text.find(sep + "std_msgs/Header\n"), std::string::npos);
+  EXPECT_NE(s.text.find(sep + "builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"), std::string::npos);
+  const Ros2Schema& tf = schema_of<msg::TFMessage>();
+  EXPECT_EQ(tf.name, "tf2_msgs/msg/TFMessage");
+  for (const char* dep : {"geometry_msgs/TransformStamped", "geometry_msgs/Transform", "geometry_msgs/Vector3",
+                          "geometry_msgs/Quaternion", "std_msgs/Header", "builtin_interfaces/Time"}) {
+    EXPECT_NE(tf.text.find(sep + dep + "\n"), std::string::npos) << dep;
+  }
+  EXPECT_EQ(schema_of<msg::Metric>().name, "cellmate_msgs/msg/Metric");
+}
+
+TEST(Cdr, TruncatedOrForeignBytesAreErrorsNotCrashes) {
+  const std::vector<uint8_t> full = serialize(joint_state(1));
+  ASSERT_TRUE(deserialize<msg::JointState>(full).ok());
+  for (std::size_t n = 0; n < full.size(); ++n) {
+    EXPECT_FALSE(deserialize<msg::JointState>(std::span(full).first(n)).ok()) << n;
+  }
+  std::vector<uint8_t> be = full;
+  be[1] = 0x00;  // CDR_BE
+  EXPECT_FALSE(deserialize<msg::JointState>(be).ok());
+  std::vector<uint8_t> huge = {0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0xFF, 0xFF, 0xFF, 0x7F};
+  EXPECT_FALSE(deserialize<msg::JointState>(huge).ok());  // a 2^31-byte frame_id: no allocation, an error
+}
+
+TEST(Cdr, TimeFromNanoseconds) {
+  EXPECT_EQ(msg::Time::from_ns(1'500'000'000).sec, 1);
+  EXPECT_EQ(msg::Time::from_ns(1'500'000'000).nanosec, 500'000'000U);
+  EXPECT_EQ(msg::Time::from_ns(-1).sec, -1);
+  EXPECT_EQ(msg::Time::from_ns(-1).nanosec, 999'999'999U);
+  EXPECT_EQ(msg::Time::from_ns(-1).to_ns(), -1);
+}
+
+// --- MCAP round trip -----------------------------------------------------------------------------------
+
+template <typename T>
+uint16_t channel_for(McapWriter& w, const std::string& topic) {
+  const Ros2Schema& s = schema_of<T>();
+  const uint16_t sid = w.add_schema(s.name, "ros2msg", s.text);
+  EXPECT_NE(sid, 0);
+  return w.add_channel(topic, sid, "cdr", {{"offered_qos_profiles", ""}});
+}
+
+template <typename T>
+T read_back(const McapReader& r, const std::string& topic) {
+  for (const McapMessage& m : r.messages()) {
+    if (r.channel(m.channel_id)->topic == topic) {
+      Result<T> v = deserialize<T>(m.data);
+      EXPECT_TRUE(v.ok()) << topic << ": " << (v ? "" : v.error().message);
+      return v ? *v : T{};
+    }
+  }
+  ADD_FAILURE() << "no message on " << topic;
+  return T{};
+}
+
+TEST(Mcap, RoundTripOfEveryMessageType) {
+  const std::string path = temp_path("roundtrip");
+  msg::JointState js = joint_state(4);
+  msg::WrenchStamped ws{header(5, "tool0"), {{1, -2, 3.25}, {0.1, 0.2, -0.3}}};
+  msg::PoseStamped ps{header(6, "world"), {{0.5, 0.25, 1}, {0, 0.6, 0, 0.8}}};
+  msg::TransformStamped ts = transform("tool0");
+  msg::TFMessage tf{{transform("a"), transform("bb"), transform("ccc")}};
+  msg::Image img{header(7, "camera"), 2, 3, "rgb8", 0, 9, {}};
+  for (int k = 0; k < 18; ++k) img.data.push_back(static_cast<uint8_t>(k * 13));
+  msg::OccupancyGrid grid;
+  grid.header = header(8, "map");
+  grid.info = {{8, 1}, 0.05F, 3, 2, {{-1, -2, 0}, {0, 0, 0, 1}}};
+  grid.data = {0, 100, -1, 50, 0, 0};
+  msg::String str{"hello, cell"};
+  msg::TaskState task{{9, 0}, "grasp", "approach"};
+  msg::SafetyEvent ev{{10, 5}, "protective_stop", "person in zone A"};
+  msg::Metric met{{11, 7}, "cycle_time", 12.5, "s"};
+  msg::Header hdr = header(12, "h");
+  msg::Time tm{13, 14};
+  {
+    Result<McapWriter> w = McapWriter::open(path);
+    ASSERT_TRUE(w.ok()) << w.error().message;
+    auto put = [&](uint16_t ch, const std::vector<uint8_t>& d, uint64_t t) {
+      ASSERT_TRUE(w->write(ch, static_cast<uint32_t>(t), t, t + 1, d).ok());
+    };
+    put(channel_for<msg::JointState>(*w, "/joint_states"), serialize(js), 100);
+    put(channel_for<msg::WrenchStamped>(*w, "/wrench"), serialize(ws), 200);
+    put(channel_for<msg::PoseStamped>(*w, "/pose"), serialize(ps), 300);
+    put(channel_for<msg::TransformStamped>(*w, "/ts"), serialize(ts), 400);
+    put(channel_for<msg::TFMessage>(*w, "/tf"), serialize(tf), 500);
+    put(channel_for<msg::Image>(*w, "/image"), serialize(img), 600);
+    put(channel_for<msg::OccupancyGrid>(*w, "/map"), serialize(grid), 700);
+    put(channel_for<msg::String>(*w, "/log"), serialize(str), 800);
+    put(channel_for<msg::TaskState>(*w, "/task"), serialize(task), 900);
+    put(channel_for<msg::SafetyEvent>(*w, "/safety"), serialize(ev), 1000);
+    put(channel_for<msg::Metric>(*w, "/metric"), serialize(met), 1100);
+    put(channel_for<msg::Header>(*w, "/header"), serialize(hdr), 1200);
+    put(channel_for<msg::Time>(*w, "/time"), serialize(tm), 1300);
+    ASSERT_TRUE(w->close().ok());
+  }
+  Result<McapReader> r = McapReader::open(path);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->truncated()) << r->truncation();
+  EXPECT_EQ(r->profile(), "ros2");
+  EXPECT_EQ(r->library(), "cellmate");
+  EXPECT_EQ(r->schemas().size(), 13U);
+  EXPECT_EQ(r->channels().size(), 13U);
+  ASSERT_EQ(r->messages().size(), 13U);
+  EXPECT_EQ(r->messages()[2].log_time_ns, 300U);
+  EXPECT_EQ(r->messages()[2].publish_time_ns, 301U);
+  EXPECT_EQ(r->messages()[2].sequence, 300U);
+  EXPECT_EQ(r->channels()[0].metadata.at("offered_qos_profiles"), "");
+  EXPECT_EQ(r->schema(r->channels()[0].schema_id)->data.size(), schema_of<msg::JointState>().text.size());
+
+  const auto js2 = read_back<msg::JointState>(*r, "/joint_states");
+  EXPECT_EQ(js2.header.frame_id, "base");
+  EXPECT_EQ(js2.header.stamp.sec, 4);
+  EXPECT_EQ(js2.header.stamp.nanosec, 250'000'000U);
+  EXPECT_EQ(js2.name, js.name);
+  EXPECT_EQ(js2.position, js.position);
+  EXPECT_EQ(js2.velocity, js.velocity);
+  EXPECT_EQ(js2.effort, js.effort);
+  const auto ws2 = read_back<msg::WrenchStamped>(*r, "/wrench");
+  EXPECT_EQ(ws2.wrench.force.z, 3.25);
+  EXPECT_EQ(ws2.wrench.torque.z, -0.3);
+  const auto ps2 = read_back<msg::PoseStamped>(*r, "/pose");
+  EXPECT_EQ(ps2.pose.position.y, 0.25);
+  EXPECT_EQ(ps2.pose.orientation.w, 0.8);
+  const auto ts2 = read_back<msg::TransformStamped>(*r, "/ts");
+  EXPECT_EQ(ts2.child_frame_id, "tool0");
+  EXPECT_EQ(ts2.transform.translation.z, 3);
+  EXPECT_EQ(ts2.transform.rotation.w, ts.transform.rotation.w);
+  const auto tf2 = read_back<msg::TFMessage>(*r, "/tf");
+  ASSERT_EQ(tf2.transforms.size(), 3U);
+  EXPECT_EQ(tf2.transforms[2].child_frame_id, "ccc");
+  EXPECT_EQ(tf2.transforms[1].transform.rotation.z, ts.transform.rotation.z);
+  const auto img2 = read_back<msg::Image>(*r, "/image");
+  EXPECT_EQ(img2.height, 2U);
+  EXPECT_EQ(img2.width, 3U);
+  EXPECT_EQ(img2.encoding, "rgb8");
+  EXPECT_EQ(img2.step, 9U);
+  EXPECT_EQ(img2.data, img.data);
+  const auto grid2 = read_back<msg::OccupancyGrid>(*r, "/map");
+  EXPECT_EQ(grid2.info.resolution, 0.05F);
+  EXPECT_EQ(grid2.info.width, 3U);
+  EXPECT_EQ(grid2.info.map_load_time.sec, 8);
+  EXPECT_EQ(grid2.info.origin.position.y, -2);
+  EXPECT_EQ(grid2.data, grid.data);
+  EXPECT_EQ(read_back<msg::String>(*r, "/log").data, "hello, cell");
+  const auto task2 = read_back<msg::TaskState>(*r, "/task");
+  EXPECT_EQ(task2.state, "grasp");
+  EXPECT_EQ(task2.previous, "approach");
+  const auto ev2 = read_back<msg::SafetyEvent>(*r, "/safety");
+  EXPECT_EQ(ev2.kind, "protective_stop");
+  EXPECT_EQ(ev2.text, "person in zone A");
+  EXPECT_EQ(ev2.stamp.nanosec, 5U);
+  const auto met2 = read_back<msg::Metric>(*r, "/metric");
+  EXPECT_EQ(met2.name, "cycle_time");
+  EXPECT_EQ(met2.value, 12.5);
+  EXPECT_EQ(met2.unit, "s");
+  EXPECT_EQ(read_back<msg::Header>(*r, "/header").frame_id, "h");
+  EXPECT_EQ(read_back<msg::Time>(*r, "/time").nanosec, 14U);
+  std::remove(path.c_str());
+}
+
+TEST(Mcap, SummaryAndFooterArePresentAfterClose) {
+  const std::string path = temp_path("summary");
+  {
+    Result<McapWriter> w = McapWriter::open(path);
+    ASSERT_TRUE(w.ok());
+    const uint16_t a = channel_for<msg::JointState>(*w, "/a");
+    const uint16_t b = channel_for<msg::Metric>(*w, "/b");
+    for (int i = 0; i < 5; ++i) ASSERT_TRUE(w->write(a, i, 1000 + i, 1000 + i, serialize(joint_state(i))).ok());
+    ASSERT_TRUE(w->write(b, 0, 500, 500, serialize(msg::Metric{{0, 500}, "x", 1, "m"})).ok());
+    ASSERT_TRUE(w->close().ok());
+    ASSERT_TRUE(w->close().ok());  // idempotent
+    EXPECT_FALSE(w->write(a, 9, 9, 9, {}).ok());
+  }
+  const std::vector<uint8_t> bytes = slurp(path);
+  ASSERT_GT(bytes.size(), 16U);
+  const std::vector<uint8_t> magic = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
+  EXPECT_TRUE(std::equal(magic.begin(), magic.end(), bytes.end() - 8));
+  EXPECT_EQ(bytes[bytes.size() - 8 - 29], 0x02);  // Footer opcode: 1 + 8 + 20 bytes before the magic
+  Result<McapReader> r = McapReader::parse(bytes);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->has_data_end());
+  EXPECT_TRUE(r->has_footer());
+  EXPECT_FALSE(r->truncated());
+  EXPECT_GT(r->summary_start(), 0U);
+  ASSERT_TRUE(r->statistics().has_value());
+  EXPECT_EQ(r->statistics()->message_count, 6U);
+  EXPECT_EQ(r->statistics()->schema_count, 2U);
+  EXPECT_EQ(r->statistics()->channel_count, 2U);
+  EXPECT_EQ(r->statistics()->message_start_time, 500U);
+  EXPECT_EQ(r->statistics()->message_end_time, 1004U);
+  EXPECT_EQ(r->statistics()->channel_message_counts.at(0), 5U);
+  EXPECT_EQ(r->statistics()->channel_message_counts.at(1), 1U);
+  EXPECT_EQ(r->schemas().size(), 2U);  // the summary's copies are merged, not duplicated
+  EXPECT_EQ(r->channels().size(), 2U);
+  EXPECT_EQ(r->skipped_records(), 0U);
+  const auto stats = r->topic_stats();
+  ASSERT_EQ(stats.size(), 2U);
+  EXPECT_EQ(stats[0].topic, "/a");
+  EXPECT_EQ(stats[0].schema_name, "sensor_msgs/msg/JointState");
+  EXPECT_EQ(stats[0].count, 5U);
+  EXPECT_EQ(stats[0].first_log_time_ns, 1000U);
+  EXPECT_EQ(stats[0].last_log_time_ns, 1004U);
+  EXPECT_EQ(stats[1].count, 1U);
+
+  // The CRCs: DataEnd's covers bytes [0, DataEnd); the Footer's covers [summary_start, footer CRC field).
+  const std::size_t footer_crc_at = bytes.size() - 8 - 4;
+  uint32_t summary_crc = 0;
+  std::memcpy(&summary_crc, bytes.data() + footer_crc_at, 4);
+  EXPECT_EQ(summary_crc,
+            crc32_update(0, std::span(bytes).subspan(r->summary_start(), footer_crc_at - r->summary_start())));
+  const std::size_t data_end_at = r->summary_start() - 13;
+  ASSERT_EQ(bytes[data_end_at], 0x0F);
+  uint32_t data_crc = 0;
+  std::memcpy(&data_crc, bytes.data() + data_end_at + 9, 4);
+  EXPECT_EQ(data_crc, crc32_update(0, std::span(bytes).first(data_end_at)));
+  const std::string check = "123456789";
+  EXPECT_EQ(crc32_update(0, std::span(reinterpret_cast<const uint8_t*>(check.data()), check.size())),
+            0xCBF43926U);  // the CRC-32/ISO-HDLC check value
+  std::remove(path.c_str());
+}
+
+// --- truncation ------------------------------------------------------------------------------------------
+
+TEST(Mcap, FileCutAtEveryByteReadsExactlyTheCompleteRecords) {
+  const std::string path = temp_path("cut");
+  {
+    Result<McapWriter> w = McapWriter::open(path);
+    ASSERT_TRUE(w.ok());
+    const uint16_t js = channel_for<msg::JointState>(*w, "/joint_states");
+    const uint16_t ev = channel_for<msg::SafetyEvent>(*w, "/safety");
+    for (int i = 0; i < 6; ++i) {
+      ASSERT_TRUE(w->write(js, i, 10 * i, 10 * i, serialize(joint_state(i))).ok());
+      if (i % 2 == 0) {
+        ASSERT_TRUE(w->write(ev, i, 10 * i + 1, 10 * i, serialize(msg::SafetyEvent{{i, 0}, "k", "t"})).ok());
+      }
+    }
+    ASSERT_TRUE(w->close().ok());
+  }
+  const std::vector<uint8_t> bytes = slurp(path);
+  Result<McapReader> full = McapReader::parse(bytes);
+  ASSERT_TRUE(full.ok());
+  ASSERT_EQ(full->messages().size(), 9U);
+  for (std::size_t cut = 0; cut <= bytes.size(); ++cut) {
+    Result<McapReader> r = McapReader::parse(std::span(bytes).first(cut));
+    ASSERT_TRUE(r.ok()) << "cut at " << cut << ": " << r.error().message;
+    EXPECT_EQ(r->truncated(), cut < bytes.size()) << cut;
+    std::size_t expected = 0;
+    for (const McapMessage& m : full->messages()) expected += m.end_offset <= cut ? 1 : 0;
+    ASSERT_EQ(r->messages().size(), expected) << "cut at " << cut;
+    for (std::size_t k = 0; k < expected; ++k) {
+      EXPECT_EQ(r->messages()[k].data, full->messages()[k].data);
+      EXPECT_EQ(r->messages()[k].log_time_ns, full->messages()[k].log_time_ns);
+    }
+    if (expected > 0) {
+      EXPECT_EQ(r->channels().size(), 2U);  // declared before their first message
+    }
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Mcap, UnclosedWriterLeavesAReadablePrefix) {
+  // What a crash leaves: the writer never reaches close(); with flush-per-record every message is there.
+  const std::string path = temp_path("crash");
+  std::FILE* copy = nullptr;
+  {
+    Result<McapWriter> w = McapWriter::open(path);
+    ASSERT_TRUE(w.ok());
+    const uint16_t ch = channel_for<msg::TaskState>(*w, "/task");
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(w->write(ch, i, i, i, serialize(msg::TaskState{{i, 0}, "s", "p"})).ok());
+    // Snapshot the bytes before the destructor closes the file (as if the process died here).
+    const std::vector<uint8_t> mid = slurp(path);
+    copy = std::fopen(temp_path("crash_copy").c_str(), "wb");
+    ASSERT_NE(copy, nullptr);
+    std::fwrite(mid.data(), 1, mid.size(), copy);
+    std::fclose(copy);
+  }
+  Result<McapReader> r = McapReader::open(temp_path("crash_copy"));
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->truncated());
+  EXPECT_FALSE(r->has_data_end());
+  EXPECT_EQ(r->messages().size(), 3U);
+  Result<std::string> line = r->to_json_line(r->messages()[2]);
+  ASSERT_TRUE(line.ok()) << line.error().message;
+  const auto j = nlohmann::json::parse(*line);
+  EXPECT_EQ(j["topic"], "/task");
+  EXPECT_EQ(j["type"], "cellmate_msgs/msg/TaskState");
+  EXPECT_EQ(j["msg"]["stamp"]["sec"], 2);
+  EXPECT_EQ(j["msg"]["state"], "s");
+  std::remove(path.c_str());
+  std::remove(temp_path("crash_copy").c_str());
+}
+
+TEST(Mcap, JsonLinesForJointStateAndWrench) {
+  const std::vector<uint8_t> js = serialize(joint_state(2));
+  Result<std::string> a = cdr_to_json("sensor_msgs/msg/JointState", js);
+  ASSERT_TRUE(a.ok());
+  const auto ja = nlohmann::json::parse(*a);
+  EXPECT_EQ(ja["name"].size(), 7U);
+  EXPECT_EQ(ja["position"][1], 2.1);
+  EXPECT_EQ(ja["header"]["frame_id"], "base");
+  msg::WrenchStamped w{header(1, "ft"), {{1, 2, 3}, {4, 5, 6}}};
+  Result<std::string> b = cdr_to_json("geometry_msgs/msg/WrenchStamped", serialize(w));
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(nlohmann::json::parse(*b)["wrench"]["torque"]["y"], 5.0);
+  Result<std::string> c = cdr_to_json("cellmate_msgs/msg/Metric", serialize(msg::Metric{{1, 0}, "f", 2.5, "N"}));
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(nlohmann::json::parse(*c)["unit"], "N");
+  EXPECT_FALSE(cdr_to_json("sensor_msgs/msg/Image", js).ok());                    // no JSON decoder for it
+  EXPECT_FALSE(cdr_to_json("sensor_msgs/msg/JointState", {js.data(), 10}).ok());  // short
+}
+
+// --- bad input ---------------------------------------------------------------------------------------
+
+TEST(Mcap, BadFilesAreErrorsNotCrashes) {
+  EXPECT_EQ(McapReader::open("/nonexistent/x.mcap").error().code, ErrorCode::kNotFound);
+  const std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 0};
+  Result<McapReader> a = McapReader::parse(png);
+  ASSERT_FALSE(a.ok());
+  EXPECT_EQ(a.error().code, ErrorCode::kParseError);
+  const std::string text = "hello world, not an mcap";
+  EXPECT_FALSE(McapReader::parse(std::span(reinterpret_cast<const uint8_t*>(text.data()), text.size())).ok());
+  // Right magic, then a record that is not a Header.
+  std::vector<uint8_t> no_header = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n', 0x05, 0, 0, 0, 0, 0, 0, 0, 0};
+  EXPECT_FALSE(McapReader::parse(no_header).ok());
+  // A Header whose string length overruns the record.
+  std::vector<uint8_t> bad_header = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n', 0x01, 4, 0,
+                                     0,    0,   0,   0,   0,   0,    0xFF, 0,    0,    0};
+  EXPECT_FALSE(McapReader::parse(bad_header).ok());
+  // Random garbage after a valid header: an error or a truncated file, never a crash.
+  const std::string path = temp_path("garbage");
+  {
+    Result<McapWriter> w = McapWriter::open(path);
+    ASSERT_TRUE(w.ok());
+    ASSERT_TRUE(w->close().ok());
+  }
+  const std::vector<uint8_t> good = slurp(path);
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::vector<uint8_t> b(good.begin(), good.begin() + 8 + 9 + 4 + 4 + 4 + 8);  // magic + "ros2"/"cellmate" header
+    const int n = static_cast<int>(rng() % 64);
+    for (int k = 0; k < n; ++k) b.push_back(static_cast<uint8_t>(rng()));
+    if (trial % 3 == 0 && b.size() > 30) b[26] = static_cast<uint8_t>(1 + rng() % 15);  // plausible opcodes
+    Result<McapReader> r = McapReader::parse(b);
+    if (r.ok()) {
+      EXPECT_TRUE(r->truncated() || r->has_footer());
+    }
+  }
+  // Flipped bytes in a real file: never a crash.
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::vector<uint8_t> b = good;
+    b[8 + rng() % (b.size() - 8)] ^= static_cast<uint8_t>(1U << (rng() % 8));
+    (void)McapReader::parse(b);
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Mcap, WriterRejectsUnknownIds) {
+  const std::string path = temp_path("ids");
+  Result<McapWriter> w = McapWriter::open(path);
+  ASSERT_TRUE(w.ok());
+  EXPECT_EQ(w->add_channel("/x", 5), 0xFFFF);       // no such schema
+  EXPECT_EQ(w->add_channel("/raw", 0, "json"), 0);  // schema 0 = schemaless is allowed
+  EXPECT_FALSE(w->write(1, 0, 0, 0, {}).ok());      // no channel 1
+  EXPECT_TRUE(w->write(0, 0, 0, 0, {}).ok());
+  EXPECT_FALSE(McapWriter::open("/nonexistent/dir/x.mcap").ok());
+  ASSERT_TRUE(w->close().ok());
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace cellmate::io
