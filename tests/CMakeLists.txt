@@ -55,3 +55,13 @@ if(TARGET cellmate_io)
   set_tests_properties(fuzz.scenario_corpus PROPERTIES ENVIRONMENT
                        "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp")
 endif()
+
+# MCAP interop: a file written by cellmate::io decoded by the Foxglove npm libraries (@mcap/core,
+# @foxglove/rosmsg2-serialization); run.sh installs them with `npm ci` into the build directory.
+if(TARGET cellmate_io)
+  add_executable(mcap_write_sample io/mcap_interop/write_sample.cpp)
+  target_link_libraries(mcap_write_sample PRIVATE cellmate::io nlohmann_json::nlohmann_json cellmate_warnings)
+  add_test(NAME io.mcap_interop
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/io/mcap_interop/run.sh $<TARGET_FILE:mcap_write_sample>
+                   ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop)
+endif()

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# run.sh — the io.mcap_interop test: write a sample with cellmate, check it with the Foxglove npm libraries.
+#   bash run.sh <path/to/mcap_write_sample> <workdir>
+# The npm packages are installed with `npm ci` (from package-lock.json) into <workdir>, never into the
+# source tree; they are reinstalled when package-lock.json changes.
+set -euo pipefail
+writer=$1
+work=$2
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+
+for tool in node npm; do
+  if ! command -v "$tool" >/dev/null 2>&1; then
+    echo "io.mcap_interop: FAIL: '$tool' not found on PATH (Node.js 20 + npm are needed for this test)" >&2
+    exit 1
+  fi
+done
+
+mkdir -p "$work"
+if [ ! -d "$work/node_modules" ] || ! cmp -s "$here/package-lock.json" "$work/package-lock.json"; then
+  cp "$here/package.json" "$here/package-lock.json" "$work/"
+  rm -rf "$work/node_modules"
+  (cd "$work" && npm ci --no-audit --no-fund)
+fi
+cp "$here/check_mcap.mjs" "$work/"  # ESM resolves packages next to the script, i.e. in $work/node_modules
+
+"$writer" "$work/sample.mcap" "$work/expected.json"
+node "$work/check_mcap.mjs" "$work/sample.mcap" "$work/expected.json"
