@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -363,6 +364,31 @@ TEST(Mcap, UnclosedWriterLeavesAReadablePrefix) {
   EXPECT_EQ(j["msg"]["state"], "s");
   std::remove(path.c_str());
   std::remove(temp_path("crash_copy").c_str());
+}
+
+TEST(Mcap, BufferedFlushingStillGivesAValidPrefixAndAFullFileOnClose) {
+  const std::string path = temp_path("buffered");
+  McapWriterOptions opt;
+  opt.flush_interval_ms = 60'000;  // effectively "only when the stdio buffer fills"
+  opt.compute_crcs = false;
+  Result<McapWriter> w = McapWriter::open(path, opt);
+  ASSERT_TRUE(w.ok());
+  const uint16_t ch = channel_for<msg::JointState>(*w, "/js");
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(w->write(ch, i, i, i, serialize(joint_state(i))).ok());
+  Result<McapReader> mid = McapReader::open(path);  // whatever reached the kernel: a clean prefix
+  ASSERT_TRUE(mid.ok()) << mid.error().message;
+  EXPECT_TRUE(mid->truncated());
+  EXPECT_LT(mid->messages().size(), 100U);
+  ASSERT_TRUE(w->close().ok());
+  Result<McapReader> done = McapReader::open(path);
+  ASSERT_TRUE(done.ok());
+  EXPECT_FALSE(done->truncated());
+  EXPECT_EQ(done->messages().size(), 100U);
+  const std::vector<uint8_t> bytes = slurp(path);
+  uint32_t summary_crc = 1;
+  std::memcpy(&summary_crc, bytes.data() + bytes.size() - 12, 4);
+  EXPECT_EQ(summary_crc, 0U);  // 0 = not available
+  std::remove(path.c_str());
 }
 
 TEST(Mcap, JsonLinesForJointStateAndWrench) {

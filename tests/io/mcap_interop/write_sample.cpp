@@ -2,7 +2,7 @@
 // as JSON, so that check_mcap.mjs can decode the file with the Foxglove libraries and compare.
 //
 //   mcap_write_sample <out.mcap> <expected.json>
-//   mcap_write_sample --bench <out.mcap> [flush_interval_ms]   (1 kHz JointState + WrenchStamped, 60 s)
+//   mcap_write_sample --bench <out.mcap> [flush_interval_ms [nocrc]]  (1 kHz JointState + WrenchStamped, 60 s)
 //
 // The expected JSON is built here from the structs (not through McapReader's JSON), with the field names
 // of the .msg files, so the comparison is independent of cellmate's decoder. Times are nanoseconds.
@@ -15,6 +15,7 @@
 #include <string>
 
 #include "cellmate/io/cdr.hpp"
+#include "cellmate/io/mcap_reader.hpp"
 #include "cellmate/io/mcap_writer.hpp"
 
 namespace {
@@ -162,26 +163,43 @@ int sample(const std::string& out, const std::string& expected_path) {
   return 0;
 }
 
-int bench(const std::string& out, uint32_t flush_ms) {
+int bench(const std::string& out, uint32_t flush_ms, bool crcs) {
+  using Clock = std::chrono::steady_clock;
+  const int n = 60'000;  // 60 s at 1 kHz
+  // 1. Building + serializing the messages alone (what any logger pays).
+  std::size_t sink = 0;
+  auto t0 = Clock::now();
+  for (int i = 0; i < n; ++i) {
+    const int64_t t = int64_t{i} * 1'000'000;
+    sink += serialize(joint_state(t)).size() + serialize(wrench(t)).size();
+  }
+  const double us_ser = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  // 2. The same plus McapWriter::write (record framing, CRC, stdio, flush policy).
   McapWriterOptions opt;
   opt.flush_interval_ms = flush_ms;
+  opt.compute_crcs = crcs;
   auto w = McapWriter::open(out, opt);
   if (!w) return 1;
   const Ros2Schema& js = schema_of<msg::JointState>();
   const Ros2Schema& ws = schema_of<msg::WrenchStamped>();
   const uint16_t cj = w->add_channel("/joint_states", w->add_schema(js.name, "ros2msg", js.text));
   const uint16_t cw = w->add_channel("/wrench", w->add_schema(ws.name, "ros2msg", ws.text));
-  const auto start = std::chrono::steady_clock::now();
-  const int n = 60'000;  // 60 s at 1 kHz
+  t0 = Clock::now();
   for (int i = 0; i < n; ++i) {
     const int64_t t = int64_t{i} * 1'000'000;
     if (!w->write(cj, i, t, t, serialize(joint_state(t))) || !w->write(cw, i, t, t, serialize(wrench(t)))) return 1;
   }
-  const auto end = std::chrono::steady_clock::now();
+  const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
   if (!w->close()) return 1;
-  const double us = std::chrono::duration<double, std::micro>(end - start).count();
-  std::printf("flush_interval_ms=%u: %d messages, %.3f s, %.3f us/message (serialize + write), %llu bytes\n", flush_ms,
-              2 * n, us * 1e-6, us / (2 * n), static_cast<unsigned long long>(w->bytes_written()));
+  t0 = Clock::now();
+  auto r = McapReader::open(out);
+  const double us_read = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  if (!r || r->messages().size() != 2U * n || r->truncated()) return 1;
+  std::printf(
+      "flush_interval_ms=%u crcs=%d: %d messages (%zu payload bytes), %.3f us/message total, of which %.3f "
+      "build+serialize, %.3f write; file %llu bytes, read back in %.3f us/message\n",
+      flush_ms, crcs ? 1 : 0, 2 * n, sink, us / (2 * n), us_ser / (2 * n), (us - us_ser) / (2 * n),
+      static_cast<unsigned long long>(w->bytes_written()), us_read / (2 * n));
   return 0;
 }
 
@@ -189,10 +207,12 @@ int bench(const std::string& out, uint32_t flush_ms) {
 
 int main(int argc, char** argv) {
   if (argc >= 3 && std::string(argv[1]) == "--bench") {
-    return bench(argv[2], argc >= 4 ? static_cast<uint32_t>(std::atoi(argv[3])) : 0);
+    return bench(argv[2], argc >= 4 ? static_cast<uint32_t>(std::atoi(argv[3])) : 0,
+                 argc < 5 || std::string(argv[4]) != "nocrc");
   }
   if (argc != 3) {
-    std::fprintf(stderr, "usage: mcap_write_sample <out.mcap> <expected.json> | --bench <out.mcap> [flush_ms]\n");
+    std::fprintf(stderr,
+                 "usage: mcap_write_sample <out.mcap> <expected.json> | --bench <out.mcap> [flush_ms [nocrc]]\n");
     return 2;
   }
   return sample(argv[1], argv[2]);
