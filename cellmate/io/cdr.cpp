@@ -1,9 +1,9 @@
 // cellmate/io/cdr.cpp — CDR (XCDR1, little endian) encoding of the ROS 2 messages in cdr.hpp.
 //
-// Alignment and string/sequence layout: OMG CDR (CORBA 3.x §9.3) as used by ROS 2 rmw; the 4-byte
-// encapsulation header (00 01 00 00 = CDR_LE) is DDS-XTypes 1.3 §7.6.3.1.2. Offsets for alignment are
-// counted from the first byte after that header. Schema text layout: https://mcap.dev/spec/registry
-// (ros2msg). Written by hand from those descriptions.
+// Layout rules as summarised in cdr.hpp (XCDR1 per DDS-XTypes 1.3 §7.4, CDR_LE encapsulation per
+// DDSI-RTPS ch. 10, as the MCAP registry's "cdr" encoding refers to them). Offsets for alignment are
+// counted from the first byte after the encapsulation header. Schema text layout: the MCAP registry,
+// "Schema encodings: ros2msg". Written by hand from those descriptions.
 #include "cellmate/io/cdr.hpp"
 
 #include <bit>

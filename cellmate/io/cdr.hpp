@@ -1,13 +1,14 @@
 // cellmate/io/cdr.hpp — ROS 2 messages as CDR bytes (XCDR1, little endian) and their ros2msg schema text.
 //
 // Why: episode logs are MCAP files with the "ros2" profile, so that Foxglove / ros2 bag tools read them
-// without any cellmate code. Each message is the plain CDR encoding that rmw (Fast-DDS, Cyclone) puts
-// on the wire:
-//   * a 4-byte encapsulation header 00 01 00 00 (representation id CDR_LE, options 0) — OMG DDS-XTypes
-//     1.3 §7.6.3.1.2 "Encapsulation identifier"; this is what ROS 2 bags store;
+// without any cellmate code. The MCAP registry (https://mcap.dev/spec/registry, "Message encodings: cdr")
+// defines a ROS 2 message as an XCDR1 or XCDR2 stream with the RTPS SerializedPayload framing, pointing to
+// DDS-XTypes 1.3 §7.4 "Data Representation" and DDSI-RTPS chapter 10 "Serialized Payload Representation".
+// We write plain XCDR1, little endian, which is what rmw (Fast-DDS, Cyclone) puts on the wire by default:
+//   * a 4-byte encapsulation header 00 01 00 00 (representation identifier CDR_LE = 0x0001, options 0);
 //   * then the fields in declaration order; a primitive of size n (1, 2, 4, 8) starts at an offset that
-//     is a multiple of n counted from the byte after the encapsulation header (OMG CDR, CORBA 3.x
-//     §9.3.1.1 "Alignment"; XCDR1 keeps 8-byte alignment for 64-bit types);
+//     is a multiple of n counted from the byte after the encapsulation header (XCDR1 keeps 8-byte
+//     alignment for 64-bit types, unlike XCDR2's 4);
 //   * string: uint32 length including the trailing NUL, the bytes, the NUL;
 //   * sequence<T> (T[] in .msg): uint32 element count, then the elements; T[N]: just the N elements;
 //   * nested messages: their fields inline, no padding of their own beyond the primitives' alignment.

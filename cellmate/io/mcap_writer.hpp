@@ -16,15 +16,21 @@
 // MessageIndex or ChunkIndex records (the spec makes all three optional).
 //
 // Crash safety: every record is written whole and in order, with no index that must be patched later,
-// so a file cut at any byte (kill -9, power loss after the kernel wrote a prefix) is a valid MCAP prefix:
-// McapReader returns every complete record before the cut and reports the file as truncated.
+// so a file cut at any byte (kill -9, a full disk) is a valid MCAP prefix: McapReader returns every
+// complete record before the cut and reports the file as truncated.
 // How much is lost on a crash depends on flushing (McapWriterOptions::flush_interval_ms):
 //   0   -> fflush() after every record: a killed process loses nothing that write() returned from, at
-//          the price of one write(2) syscall per message (see the measured cost in the report / tests);
-//   N>0 -> flush when N ms (steady clock) have passed since the last flush: at most N ms of messages
-//          (plus the stdio buffer) are lost, at far fewer syscalls.
-// fflush() hands bytes to the kernel only; it survives a process crash, not a power cut (fsync on
-// close() does that for the finished file).
+//          the price of one write(2) syscall per message;
+//   N>0 -> fflush() in write() when N ms (steady clock) have passed since the last flush: at most the
+//          last N ms of messages (plus whatever the stdio buffer holds) are lost, with far fewer
+//          syscalls. The check runs only in write(): after the last message the tail stays buffered
+//          until close() (there is no timer thread).
+// Measured (1 kHz JointState(7) + WrenchStamped, 120k messages, `mcap_write_sample --bench`, Release,
+// shared 2-core machine): ~4 µs/message with a flush per record, ~1.2–1.8 µs with 10–100 ms, of which
+// ~0.5 µs is building + CDR-serializing the message and ~0.3–0.6 µs the CRC.
+// fflush() hands bytes to the kernel only: that survives a process crash, not a power cut (close()
+// fsyncs the finished file; after a power cut a file system may also leave zeros at the end, which the
+// reader skips as unknown records before reporting the truncation).
 //
 // Times are nanoseconds (log_time: when cellmate logged it; publish_time: when it was produced), on
 // whatever clock the caller uses consistently (cellmate: simulation time since the episode start).

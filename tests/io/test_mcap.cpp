@@ -362,6 +362,13 @@ TEST(Mcap, UnclosedWriterLeavesAReadablePrefix) {
   EXPECT_EQ(j["type"], "cellmate_msgs/msg/TaskState");
   EXPECT_EQ(j["msg"]["stamp"]["sec"], 2);
   EXPECT_EQ(j["msg"]["state"], "s");
+  // A power cut can leave zeros after the last written block: still the same messages, still truncated.
+  std::vector<uint8_t> zeros = slurp(temp_path("crash_copy"));
+  zeros.resize(zeros.size() + 100, 0);
+  Result<McapReader> z = McapReader::parse(zeros);
+  ASSERT_TRUE(z.ok()) << z.error().message;
+  EXPECT_TRUE(z->truncated());
+  EXPECT_EQ(z->messages().size(), 3U);
   std::remove(path.c_str());
   std::remove(temp_path("crash_copy").c_str());
 }
