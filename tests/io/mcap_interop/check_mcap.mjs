@@ -7,7 +7,8 @@
 // bytes; the indexed reader (McapIndexedReader) finds the summary (and validates the summary CRC), whose
 // Statistics match; the data-section CRC in DataEnd equals zlib.crc32 of bytes [0, DataEnd); every schema
 // is ros2msg and parses with @foxglove/rosmsg (ros2 mode); every message decodes with
-// @foxglove/rosmsg2-serialization and deep-equals the expected values. Exit code 0 = all good.
+// @foxglove/rosmsg2-serialization and deep-equals the expected values; every prefix of the file (a crash
+// at any byte) stream-reads as a prefix of the messages. Exit code 0 = all good.
 import {parse} from '@foxglove/rosmsg';
 import {MessageReader} from '@foxglove/rosmsg2-serialization';
 import {McapIndexedReader, McapStreamReader, TempBuffer} from '@mcap/core';
@@ -117,4 +118,23 @@ for (const [topic, want] of Object.entries(expected.topics)) {
   });
 }
 assert.equal(channels.size, Object.keys(expected.topics).length, 'unexpected extra channels');
-console.log(`mcap interop OK: ${schemas.size} schemas, ${channels.size} channels, ${messages.length} messages`);
+// --- crash safety as another reader sees it: every prefix of the file stream-reads without error,
+// yields a prefix of the messages (byte-identical), and is never "done" before the end.
+let lastCount = 0;
+for (let cut = 0; cut < bytes.length; ++cut) {
+  const r = new McapStreamReader({validateCrcs: true});
+  r.append(bytes.subarray(0, cut));
+  const got = [];
+  for (let rec; (rec = r.nextRecord());) {
+    if (rec.type === 'Message') got.push(rec);
+  }
+  assert.ok(!r.done(), `cut at ${cut}: reported done`);
+  assert.ok(got.length >= lastCount && got.length <= messages.length, `cut at ${cut}: message count`);
+  got.forEach((m, i) => assert.deepEqual(m.data, messages[i].data, `cut at ${cut}: message ${i}`));
+  lastCount = got.length;
+}
+assert.equal(lastCount, messages.length, 'all messages are complete before the summary');
+
+console.log(
+    `mcap interop OK: ${schemas.size} schemas, ${channels.size} channels, ${messages.length} messages, ` +
+    `${bytes.length} prefixes stream-read`);
