@@ -100,7 +100,7 @@ endif()
 # --- the command-line tool ------------------------------------------------------------------------
 add_executable(cellmate apps/cellmate/main.cpp apps/cellmate/cli_common.cpp apps/cellmate/cmd_robots.cpp
                         apps/cellmate/cmd_fk.cpp apps/cellmate/cmd_bench.cpp apps/cellmate/cmd_check.cpp
-                        apps/cellmate/cmd_run.cpp)
+                        apps/cellmate/cmd_run.cpp apps/cellmate/cmd_log.cpp)
 target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
 target_compile_definitions(cellmate PRIVATE CELLMATE_VERSION="${PROJECT_VERSION}"
                                             CELLMATE_HAVE_BENCH=$<BOOL:${CELLMATE_BUILD_BENCH}>)

@@ -44,5 +44,6 @@ void add_fk_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_check_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_log_command(CLI::App& app);
 
 }  // namespace cellmate::cli

@@ -2,7 +2,8 @@
 //
 // Progress (a terminal on stderr, not --quiet): one self-overwriting line with simulated time, real-time factor
 // and the cell's task state. Results: DIR/summary.json (cell, scenario, seed, simulated and wall time, the cell's
-// outcome metrics, safety events, faults injected and what the cell did, sensors' actual rates and costs).
+// outcome metrics, safety events, faults injected and what the cell did, sensors' actual rates and costs) and
+// DIR/episode.mcap (ROS 2 messages, topics in cellmate/sim/episode_recorder.hpp; `cellmate log` reads it).
 // Exit codes: 0 when the run completed — a failed task is an outcome in summary.json, not an error; 2 for bad
 // input (the scenario's problems as file:line:column, an unknown cell, an unwritable DIR); 1 for an internal
 // error (e.g. a world MuJoCo refuses to compile).
@@ -21,6 +22,7 @@
 
 #include "cellmate/cells/demo_cell.hpp"
 #include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/episode_recorder.hpp"
 #include "cellmate/sim/simulation.hpp"
 #include "cli_common.hpp"
 
@@ -37,6 +39,8 @@ struct RunArgs {
   double duration = -1.0;
   bool realtime = false;
   bool quiet = false;
+  bool no_log = false;
+  int image_every = 10;
 };
 
 const char* kind_name(hal::EventKind k) {
@@ -170,12 +174,29 @@ void run(const RunArgs& a) {
   sim::Simulation& sim = **created;
   std::unique_ptr<hal::Cell> cell = make_cell(scenario, sim);
   sim.attach(cell.get());
+  std::unique_ptr<sim::EpisodeRecorder> log;
+  if (!a.no_log) {
+    sim::EpisodeRecorderOptions lo;
+    lo.image_decimation = a.image_every;
+    auto opened = sim::EpisodeRecorder::open((out / "episode.mcap").string(), sim, lo);
+    if (!opened) throw BadInput{"cannot write " + (out / "episode.mcap").string() + ": " + opened.error().message};
+    log = std::move(*opened);
+  }
+  const auto record = [&] {
+    if (!log) return;
+    if (const Status st = log->record(sim); !st) {
+      std::fprintf(stderr, "cellmate: episode log: %s\n", st.error().message.c_str());
+      throw ExitCode{kExitInternal};
+    }
+  };
+  record();
 
   const bool tty = !a.quiet && isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   const auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   double next_draw = 0.0;
   while (sim.step()) {
+    record();
     if (a.realtime && (sim.time_s() - wall()) > 0.002)
       std::this_thread::sleep_for(std::chrono::duration<double>(sim.time_s() - wall()));
     if (tty && wall() >= next_draw) {
@@ -183,10 +204,23 @@ void run(const RunArgs& a) {
       next_draw = wall() + 0.2;
     }
   }
+  record();  // the last step's readings
+  if (log)
+    if (const Status st = log->close(cell->metrics(), sim.time_s()); !st) {
+      std::fprintf(stderr, "cellmate: episode log: %s\n", st.error().message.c_str());
+      throw ExitCode{kExitInternal};
+    }
   const double w = wall();
   if (tty) progress(sim, w, true);
   const bool completed = sim.time_s() + 0.5 * sim.timestep_s() >= sim.duration_s() || cell->done();
-  write_atomically(out / "summary.json", summary_json(sim, *cell, w, completed).dump(2) + "\n");
+  json summary = summary_json(sim, *cell, w, completed);
+  if (log)
+    summary["episode_log"] = {{"file", (out / "episode.mcap").string()},
+                              {"messages", log->messages()},
+                              {"bytes", log->bytes()},
+                              {"wall_time_s", log->wall_time_s()},
+                              {"share_of_wall_time", w > 0 ? log->wall_time_s() / w : 0.0}};
+  write_atomically(out / "summary.json", summary.dump(2) + "\n");
   if (!a.quiet)
     std::printf(
         "%s: %s cell, seed %llu, %.2f s simulated in %.2f s (%.1fx real time), %zu safety events, "
@@ -210,6 +244,9 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--realtime", a->realtime, "Pace the simulation to wall-clock time");
   cmd->add_flag("--quiet", a->quiet, "No progress and no final line");
+  cmd->add_flag("--no-log", a->no_log, "Do not write DIR/episode.mcap");
+  cmd->add_option("--image-every", a->image_every, "Log every n-th camera frame (0: none; default 10)")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([a] { run(*a); });
 }
 

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add_bench_command(app);
   add_check_command(app);
   add_run_command(app);
+  add_log_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

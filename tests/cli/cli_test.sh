@@ -127,10 +127,25 @@ assert abs(j["simulated_time_s"] - 1.5) < 1e-9 and j["wall_time_s"] > 0
 assert j["outcome"]["completed"] is True
 assert "robot0.ee_path_length" in j["outcome"]["metrics"]
 assert len(j["faults"]) == 1 and j["faults"][0]["kind"] == "sensor_stale"
+assert j["episode_log"]["messages"] > 4000 and j["episode_log"]["file"].endswith("episode.mcap")
 assert {s["kind"] for s in j["sensors"]} == {"joint_state", "wrench", "depth_camera", "intensity_camera",
                                              "ft_sensor", "thermal_camera"}
 PY
 then pass=$((pass + 1)); else echo "FAIL run-demo-summary"; fails=$((fails + 1)); fi
+# The episode log of that run: `cellmate log` lists its topics and prints one as JSON lines; a copy cut in the
+# middle (as kill -9 leaves it) still reads, with a note; bad files and topics are bad input.
+check log-list 0 "$bin" log "$runs/demo/episode.mcap" && expect_in log-list-joints "/arm/joint_states"
+expect_in log-list-schema "sensor_msgs/msg/JointState"
+check log-topic 0 "$bin" log "$runs/demo/episode.mcap" --topic /arm/wrench --limit 3
+[ "$(printf '%s\n' "$LAST_OUT" | grep -c '"geometry_msgs/msg/WrenchStamped"')" = 3 ] && pass=$((pass + 1)) ||
+  { echo "FAIL log-topic-lines: $LAST_OUT"; fails=$((fails + 1)); }
+size=$(stat -c %s "$runs/demo/episode.mcap")
+head -c $((size / 2)) "$runs/demo/episode.mcap" >"$runs/cut.mcap"
+if "$bin" log "$runs/cut.mcap" >"$runs/cut.out" 2>"$runs/cut.err" && grep -q "truncated" "$runs/cut.err" &&
+  grep -q "/arm/joint_states" "$runs/cut.out"; then pass=$((pass + 1)); else echo "FAIL log-truncated"; fails=$((fails + 1)); fi
+check log-missing 2 "$bin" log "$runs/none.mcap"
+check log-not-mcap 2 "$bin" log "$root/scenarios/demo.yaml"
+check log-unknown-topic 2 "$bin" log "$runs/demo/episode.mcap" --topic /nope
 check run-quiet 0 "$bin" run "$root/scenarios/demo.yaml" --duration 0.2 --quiet --out "$runs/quiet"
 [ -z "$LAST_OUT" ] && [ -f "$runs/quiet/summary.json" ] && pass=$((pass + 1)) || { echo "FAIL run-quiet"; fails=$((fails + 1)); }
 check run-bad-scenario 2 "$bin" run "$scen/bad_syntax.yaml" --out "$runs/bad"

@@ -1,0 +1,195 @@
+// cellmate/sim/episode_recorder.cpp — see episode_recorder.hpp.
+#include "cellmate/sim/episode_recorder.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "cellmate/io/cdr.hpp"
+#include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/simulation.hpp"
+
+namespace cellmate::sim {
+namespace {
+
+namespace m = io::msg;
+
+m::Time stamp(double t) { return m::Time::from_ns(std::int64_t(std::llround(t * 1e9))); }
+
+template <typename T>
+std::uint16_t channel(io::McapWriter& w, const std::string& topic) {
+  const io::Ros2Schema& s = io::schema_of<T>();
+  const std::uint16_t schema = w.add_schema(s.name, "ros2msg", s.text);
+  return w.add_channel(topic, schema, "cdr", {});
+}
+
+m::Pose pose_of(const mjData* d, int body) {
+  m::Pose p;
+  p.position = {d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]};
+  p.orientation = {d->xquat[4 * body + 1], d->xquat[4 * body + 2], d->xquat[4 * body + 3], d->xquat[4 * body]};
+  return p;
+}
+
+const char* kind_name(hal::EventKind k) {
+  switch (k) {
+    case hal::EventKind::kTaskState:
+      return "task_state";
+    case hal::EventKind::kSafety:
+      return "safety";
+    case hal::EventKind::kFaultReaction:
+      return "fault_reaction";
+    case hal::EventKind::kInfo:
+      return "info";
+  }
+  return "info";
+}
+
+}  // namespace
+
+Result<std::unique_ptr<EpisodeRecorder>> EpisodeRecorder::open(const std::string& path, Simulation& sim,
+                                                               const EpisodeRecorderOptions& options) {
+  io::McapWriterOptions wo;
+  wo.flush_interval_ms = options.flush_interval_ms;
+  auto w = io::McapWriter::open(path, wo);
+  if (!w) return w.error();
+  std::unique_ptr<EpisodeRecorder> r(new EpisodeRecorder(std::move(*w)));
+  r->opt_ = options;
+  io::McapWriter& mw = r->writer_;
+  const io::Scenario& sc = sim.scenario();
+  for (const io::RobotSpec& rs : sc.robots) {
+    RobotChannels c;
+    c.joints = channel<m::JointState>(mw, "/" + rs.id + "/joint_states");
+    c.wrench = channel<m::WrenchStamped>(mw, "/" + rs.id + "/wrench");
+    c.ft = channel<m::WrenchStamped>(mw, "/" + rs.id + "/ft");
+    c.pose = channel<m::PoseStamped>(mw, "/" + rs.id + "/ee_pose");
+    r->robots_.push_back(c);
+  }
+  r->tf_ = channel<m::TFMessage>(mw, "/tf");
+  r->task_ = channel<m::TaskState>(mw, "/cellmate/task_state");
+  r->events_ = channel<m::SafetyEvent>(mw, "/cellmate/events");
+  r->metrics_ = channel<m::Metric>(mw, "/cellmate/metrics");
+  for (const hal::ImageView& v : sim.inputs().images) {
+    r->images_.push_back(options.image_decimation > 0
+                             ? channel<m::Image>(mw, "/camera/" + std::string(v.sensor_id) + "/image")
+                             : std::uint16_t(0));
+    r->image_stamp_.push_back(-1.0);
+    r->image_count_.push_back(0);
+  }
+  return r;
+}
+
+Status EpisodeRecorder::write(std::uint16_t ch, double t, const std::vector<std::uint8_t>& data) {
+  const std::uint64_t ns = std::uint64_t(std::llround(std::max(0.0, t) * 1e9));
+  return writer_.write(ch, seq_[ch]++, ns, ns, data);
+}
+
+Status EpisodeRecorder::record(Simulation& sim) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const hal::CellInputs& in = sim.inputs();
+  const double t = sim.time_s();
+  CellWorld& world = sim.world();
+  const mjModel* mm = world.world().model();
+  const mjData* d = world.world().data();
+  Status st;
+  for (std::size_t r = 0; r < robots_.size() && r < in.robots.size(); ++r) {
+    RobotChannels& c = robots_[r];
+    const hal::RobotState& rs = in.robots[r];
+    const std::string& id = sim.scenario().robots[r].id;
+    if (rs.joints_valid && rs.stamp_s != c.joints_stamp) {
+      c.joints_stamp = rs.stamp_s;
+      m::JointState js;
+      js.header = {stamp(rs.stamp_s), id + "/base"};
+      for (const auto& j : sim.robot_models()[r].joints()) js.name.push_back(j.name);
+      for (int k = 0; k < rs.q.size(); ++k) {
+        js.position.push_back(rs.q[k]);
+        js.velocity.push_back(rs.dq[k]);
+        js.effort.push_back(rs.tau_J[k]);
+      }
+      if (st = write(c.joints, rs.stamp_s, io::serialize(js)); !st) return st;
+    }
+    const auto wrench = [&](std::uint16_t ch, double s, const Vec6& w, const std::string& frame) {
+      m::WrenchStamped ws;
+      ws.header = {stamp(s), frame};
+      ws.wrench.force = {w[0], w[1], w[2]};
+      ws.wrench.torque = {w[3], w[4], w[5]};
+      return write(ch, s, io::serialize(ws));
+    };
+    if (rs.wrench_valid && rs.wrench_stamp_s != c.wrench_stamp) {
+      c.wrench_stamp = rs.wrench_stamp_s;
+      if (st = wrench(c.wrench, rs.wrench_stamp_s, rs.O_F_ext, "world"); !st) return st;
+    }
+    if (rs.ft_valid && rs.ft_stamp_s != c.ft_stamp) {
+      c.ft_stamp = rs.ft_stamp_s;
+      if (st = wrench(c.ft, rs.ft_stamp_s, rs.S_F_ft, id + "/ft"); !st) return st;
+    }
+  }
+  if (t >= next_tf_) {
+    next_tf_ = t + 1.0 / opt_.tf_rate_Hz - 1e-12;
+    m::TFMessage tf;
+    for (int b = 1; b < mm->nbody; ++b) {
+      const char* name = mj_id2name(mm, mjOBJ_BODY, b);
+      if (!name) continue;
+      m::TransformStamped ts;
+      ts.header = {stamp(t), "world"};
+      ts.child_frame_id = name;
+      const m::Pose p = pose_of(d, b);
+      ts.transform.translation = {p.position.x, p.position.y, p.position.z};
+      ts.transform.rotation = p.orientation;
+      tf.transforms.push_back(std::move(ts));
+    }
+    if (st = write(tf_, t, io::serialize(tf)); !st) return st;
+    for (std::size_t r = 0; r < robots_.size(); ++r) {
+      const RobotBinding& b = world.robots()[r].binding;
+      m::PoseStamped ps;
+      ps.header = {stamp(t), "world"};
+      ps.pose.position = {d->site_xpos[3 * b.tool_site], d->site_xpos[3 * b.tool_site + 1],
+                          d->site_xpos[3 * b.tool_site + 2]};
+      mjtNum q[4];
+      mju_mat2Quat(q, d->site_xmat + 9 * b.tool_site);
+      ps.pose.orientation = {q[1], q[2], q[3], q[0]};
+      if (st = write(robots_[r].pose, t, io::serialize(ps)); !st) return st;
+    }
+  }
+  for (std::size_t i = 0; i < images_.size() && i < in.images.size(); ++i) {
+    const hal::ImageView& v = in.images[i];
+    if (opt_.image_decimation <= 0 || !v.valid || v.stamp_s == image_stamp_[i]) continue;
+    image_stamp_[i] = v.stamp_s;
+    if (image_count_[i]++ % opt_.image_decimation != 0) continue;
+    m::Image img;
+    img.header = {stamp(v.stamp_s), std::string(v.sensor_id)};
+    img.width = std::uint32_t(v.width);
+    img.height = std::uint32_t(v.height);
+    const bool mono = v.encoding == hal::ImageEncoding::kMono8;
+    img.encoding = mono ? "mono8" : "32FC1";
+    const std::size_t bpp = mono ? 1 : 4;
+    img.step = std::uint32_t(std::size_t(v.width) * bpp);
+    const auto* bytes = static_cast<const std::uint8_t*>(v.data);
+    img.data.assign(bytes, bytes + std::size_t(v.width) * std::size_t(v.height) * bpp);
+    if (st = write(images_[i], v.stamp_s, io::serialize(img)); !st) return st;
+  }
+  const std::string state(sim.task_state());
+  if (state != last_state_) {
+    m::TaskState ts{stamp(t), state, last_state_};
+    last_state_ = state;
+    if (st = write(task_, t, io::serialize(ts)); !st) return st;
+  }
+  const auto& ev = sim.events();
+  for (; events_written_ < ev.size(); ++events_written_) {
+    const RunEvent& e = ev[events_written_];
+    m::SafetyEvent se{stamp(e.time_s), kind_name(e.kind), e.source + ": " + e.text};
+    if (st = write(events_, e.time_s, io::serialize(se)); !st) return st;
+  }
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {};
+}
+
+Status EpisodeRecorder::close(const std::vector<hal::Cell::Metric>& metrics, double time_s) {
+  for (const hal::Cell::Metric& mt : metrics) {
+    m::Metric msg{stamp(time_s), mt.name, mt.value, mt.unit};
+    if (Status st = write(metrics_, time_s, io::serialize(msg)); !st) return st;
+  }
+  return writer_.close();
+}
+
+}  // namespace cellmate::sim
