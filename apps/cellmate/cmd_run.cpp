@@ -43,20 +43,6 @@ struct RunArgs {
   int image_every = 10;
 };
 
-const char* kind_name(hal::EventKind k) {
-  switch (k) {
-    case hal::EventKind::kTaskState:
-      return "task_state";
-    case hal::EventKind::kSafety:
-      return "safety";
-    case hal::EventKind::kFaultReaction:
-      return "fault_reaction";
-    case hal::EventKind::kInfo:
-      return "info";
-  }
-  return "info";
-}
-
 std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
   if (s.cell == io::CellType::kDemo) {
     cells::DemoCellParams p;
@@ -108,7 +94,7 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
                   {"refused_commands", sim.refused_commands()}};
   json safety = json::array(), events = json::array();
   for (const sim::RunEvent& e : sim.events()) {
-    json je = {{"t", e.time_s}, {"kind", kind_name(e.kind)}, {"source", e.source}, {"text", e.text}};
+    json je = {{"t", e.time_s}, {"kind", hal::to_string(e.kind)}, {"source", e.source}, {"text", e.text}};
     if (e.kind == hal::EventKind::kSafety) safety.push_back(je);
     events.push_back(std::move(je));
   }

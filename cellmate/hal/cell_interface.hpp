@@ -94,6 +94,21 @@ struct CellInputs {
 /// A cell-level event the runner records (task state changes, safety reactions, fault reactions).
 enum class EventKind : std::uint8_t { kTaskState, kSafety, kFaultReaction, kInfo };
 
+/// "task_state", "safety", "fault_reaction", "info": the kind as summaries and logs spell it.
+inline const char* to_string(EventKind k) noexcept {
+  switch (k) {
+    case EventKind::kTaskState:
+      return "task_state";
+    case EventKind::kSafety:
+      return "safety";
+    case EventKind::kFaultReaction:
+      return "fault_reaction";
+    case EventKind::kInfo:
+      return "info";
+  }
+  return "info";
+}
+
 struct CellEvent {
   EventKind kind = EventKind::kInfo;
   std::array<char, 120> text{};  ///< NUL-terminated, one line

@@ -31,20 +31,6 @@ m::Pose pose_of(const mjData* d, int body) {
   return p;
 }
 
-const char* kind_name(hal::EventKind k) {
-  switch (k) {
-    case hal::EventKind::kTaskState:
-      return "task_state";
-    case hal::EventKind::kSafety:
-      return "safety";
-    case hal::EventKind::kFaultReaction:
-      return "fault_reaction";
-    case hal::EventKind::kInfo:
-      return "info";
-  }
-  return "info";
-}
-
 }  // namespace
 
 Result<std::unique_ptr<EpisodeRecorder>> EpisodeRecorder::open(const std::string& path, Simulation& sim,
@@ -177,7 +163,7 @@ Status EpisodeRecorder::record(Simulation& sim) {
   const auto& ev = sim.events();
   for (; events_written_ < ev.size(); ++events_written_) {
     const RunEvent& e = ev[events_written_];
-    m::SafetyEvent se{stamp(e.time_s), kind_name(e.kind), e.source + ": " + e.text};
+    m::SafetyEvent se{stamp(e.time_s), hal::to_string(e.kind), e.source + ": " + e.text};
     if (st = write(events_, e.time_s, io::serialize(se)); !st) return st;
   }
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
