@@ -56,7 +56,7 @@ struct SimulationOptions {
 struct RunEvent {
   double time_s = 0.0;
   hal::EventKind kind = hal::EventKind::kInfo;
-  std::string source;  ///< "cell", "runner", "human", "fault"
+  std::string source;  ///< "cell", "runner", "human" or "physics" (MuJoCo warnings)
   std::string text;
 };
 
