@@ -77,9 +77,35 @@ file(GLOB CELLMATE_SIM_SOURCES CONFIGURE_DEPENDS cellmate/sim/*.cpp)
 if(CELLMATE_IO_SOURCES)
   cellmate_layer(io SOURCES ${CELLMATE_IO_SOURCES} DEPS cellmate::robot yaml-cpp nlohmann_json::nlohmann_json)
 endif()
+# Algorithm layers (seed modules), globbed like io/sim. Each depends only on what it names:
+#   perception: depth/grey images -> box pose, occupancy grid, items, markers (OpenCV)
+#   placing:    where to put an item in a box (seed 000 Alg. 1-2), over a plain grid
+#   control:    real-time controllers (impedance, ...) over a RobotModel
+#   planning:   trajectories and motion primitives (point-to-point, contact detection)
+set(CELLMATE_ALGORITHM_LAYERS)
+foreach(layer IN ITEMS perception placing control planning)
+  file(GLOB CELLMATE_${layer}_SOURCES CONFIGURE_DEPENDS cellmate/${layer}/*.cpp)
+endforeach()
+if(CELLMATE_perception_SOURCES)
+  cellmate_layer(perception SOURCES ${CELLMATE_perception_SOURCES} DEPS cellmate::core ${OpenCV_LIBS})
+  list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::perception)
+endif()
+if(CELLMATE_placing_SOURCES)
+  cellmate_layer(placing SOURCES ${CELLMATE_placing_SOURCES} DEPS cellmate::core)
+  list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::placing)
+endif()
+if(CELLMATE_control_SOURCES)
+  cellmate_layer(control SOURCES ${CELLMATE_control_SOURCES} DEPS cellmate::robot)
+  list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::control)
+endif()
+if(CELLMATE_planning_SOURCES)
+  cellmate_layer(planning SOURCES ${CELLMATE_planning_SOURCES} DEPS cellmate::robot)
+  list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::planning)
+endif()
+
 file(GLOB CELLMATE_CELLS_SOURCES CONFIGURE_DEPENDS cellmate/cells/*.cpp)
 if(CELLMATE_CELLS_SOURCES)
-  cellmate_layer(cells SOURCES ${CELLMATE_CELLS_SOURCES} DEPS cellmate::hal cellmate::robot)
+  cellmate_layer(cells SOURCES ${CELLMATE_CELLS_SOURCES} DEPS cellmate::hal cellmate::robot ${CELLMATE_ALGORITHM_LAYERS})
 endif()
 if(CELLMATE_SIM_SOURCES)
   cellmate_layer(sim SOURCES ${CELLMATE_SIM_SOURCES} DEPS cellmate::io cellmate::hal cellmate::robot mujoco::mujoco
@@ -89,9 +115,11 @@ endif()
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----
 if(CELLMATE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_library(cellmate_bench_suite OBJECT bench/bench_robot.cpp bench/bench_polynomial.cpp bench/bench_sim.cpp
-                                         bench/bench_camera.cpp)
-  target_link_libraries(cellmate_bench_suite PUBLIC cellmate::robot cellmate::sim cellmate::cells benchmark::benchmark
+  file(GLOB CELLMATE_BENCH_SOURCES CONFIGURE_DEPENDS bench/bench_*.cpp)
+  list(REMOVE_ITEM CELLMATE_BENCH_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_main.cpp)
+  add_library(cellmate_bench_suite OBJECT ${CELLMATE_BENCH_SOURCES})
+  target_link_libraries(cellmate_bench_suite PUBLIC cellmate::robot cellmate::sim cellmate::cells
+                                             ${CELLMATE_ALGORITHM_LAYERS} benchmark::benchmark
                                              PRIVATE cellmate_warnings)
   add_executable(cellmate_benchmarks bench/bench_main.cpp)
   target_link_libraries(cellmate_benchmarks PRIVATE cellmate_bench_suite cellmate_warnings)

@@ -37,6 +37,16 @@ if(CELLMATE_CELLS_TESTS AND TARGET cellmate_cells)
   cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells)
 endif()
 
+# Algorithm layers: one test binary each, under the allocation counter (their step()/update() paths are
+# tested to make no heap allocation).
+foreach(layer IN ITEMS perception placing control planning)
+  file(GLOB CELLMATE_${layer}_TESTS CONFIGURE_DEPENDS ${layer}/*.cpp)
+  if(CELLMATE_${layer}_TESTS AND TARGET cellmate_${layer})
+    cellmate_test(test_${layer} SOURCES ${CELLMATE_${layer}_TESTS} support/alloc_counter.cpp DEPS cellmate::${layer})
+    target_compile_definitions(test_${layer} PRIVATE CELLMATE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  endif()
+endforeach()
+
 # The CLI contract: outputs and exit codes of the real executable.
 add_test(NAME cli.contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:cellmate>)
 
