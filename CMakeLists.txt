@@ -103,6 +103,47 @@ if(CELLMATE_planning_SOURCES)
   list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::planning)
 endif()
 
+# --- report front end: cellmate/io/report_web bundled once per build and compiled into cellmate::io -----
+# npm installs the packages pinned in package-lock.json (three, uplot, esbuild) into the build tree — never the
+# source tree; esbuild bundles src/report.js with them; cmake/embed.cpp turns the bundle, the template and the
+# style sheet into a C++ source. Without npm (CELLMATE_REPORT_FRONTEND=OFF) the accessors return empty text and
+# `cellmate report` says the front end is missing.
+option(CELLMATE_REPORT_FRONTEND "Bundle the HTML report's front end with npm at build time" ON)
+if(CELLMATE_IO_SOURCES)
+  set(CELLMATE_WEB ${CMAKE_CURRENT_SOURCE_DIR}/cellmate/io/report_web)
+  set(CELLMATE_WEB_BUILD ${CMAKE_CURRENT_BINARY_DIR}/report_web)
+  file(GLOB CELLMATE_WEB_SOURCES CONFIGURE_DEPENDS ${CELLMATE_WEB}/src/*.js)
+  file(MAKE_DIRECTORY ${CELLMATE_WEB_BUILD})
+  add_executable(cellmate_embed cmake/embed.cpp)
+  set(CELLMATE_WEB_BUNDLE "")
+  set(CELLMATE_WEB_CSS ${CELLMATE_WEB}/report.css)
+  if(CELLMATE_REPORT_FRONTEND)
+    find_program(CELLMATE_NPM npm REQUIRED)
+    add_custom_command(OUTPUT ${CELLMATE_WEB_BUILD}/npm.stamp
+      COMMAND ${CMAKE_COMMAND} -E copy ${CELLMATE_WEB}/package.json ${CELLMATE_WEB}/package-lock.json ${CELLMATE_WEB_BUILD}/
+      COMMAND ${CELLMATE_NPM} ci --no-audit --no-fund --loglevel=error
+      COMMAND ${CMAKE_COMMAND} -E touch ${CELLMATE_WEB_BUILD}/npm.stamp
+      WORKING_DIRECTORY ${CELLMATE_WEB_BUILD}
+      DEPENDS ${CELLMATE_WEB}/package.json ${CELLMATE_WEB}/package-lock.json
+      COMMENT "report front end: npm ci (three, uplot, esbuild)")
+    add_custom_command(OUTPUT ${CELLMATE_WEB_BUILD}/bundle.js
+      COMMAND ${CMAKE_COMMAND} -E copy_directory ${CELLMATE_WEB}/src ${CELLMATE_WEB_BUILD}/src
+      COMMAND ${CELLMATE_WEB_BUILD}/node_modules/.bin/esbuild src/report.js --bundle --minify --format=iife
+              --target=es2020 --legal-comments=eof --log-level=warning --outfile=bundle.js
+      WORKING_DIRECTORY ${CELLMATE_WEB_BUILD}
+      DEPENDS ${CELLMATE_WEB_BUILD}/npm.stamp ${CELLMATE_WEB_SOURCES}
+      COMMENT "report front end: bundling report.js with uPlot and three.js")
+    set(CELLMATE_WEB_BUNDLE ${CELLMATE_WEB_BUILD}/bundle.js)
+    set(CELLMATE_WEB_CSS ${CELLMATE_WEB_BUILD}/node_modules/uplot/dist/uPlot.min.css+${CELLMATE_WEB}/report.css)
+  endif()
+  add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp
+    COMMAND cellmate_embed ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp cellmate::io::report_assets
+            html_template=${CELLMATE_WEB}/template.html style_css=${CELLMATE_WEB_CSS} bundle_js=${CELLMATE_WEB_BUNDLE}
+    DEPENDS cellmate_embed ${CELLMATE_WEB}/template.html ${CELLMATE_WEB}/report.css ${CELLMATE_WEB_BUNDLE}
+    COMMENT "report front end: embedding")
+  target_sources(cellmate_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp)
+endif()
+
 file(GLOB CELLMATE_CELLS_SOURCES CONFIGURE_DEPENDS cellmate/cells/*.cpp)
 if(CELLMATE_CELLS_SOURCES)
   cellmate_layer(cells SOURCES ${CELLMATE_CELLS_SOURCES} DEPS cellmate::hal cellmate::robot ${CELLMATE_ALGORITHM_LAYERS})
@@ -128,7 +169,8 @@ endif()
 # --- the command-line tool ------------------------------------------------------------------------
 add_executable(cellmate apps/cellmate/main.cpp apps/cellmate/cli_common.cpp apps/cellmate/cmd_robots.cpp
                         apps/cellmate/cmd_fk.cpp apps/cellmate/cmd_bench.cpp apps/cellmate/cmd_check.cpp
-                        apps/cellmate/cmd_run.cpp apps/cellmate/cmd_log.cpp)
+                        apps/cellmate/cmd_run.cpp apps/cellmate/cmd_log.cpp
+                        apps/cellmate/cmd_report.cpp)
 target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
 target_compile_definitions(cellmate PRIVATE CELLMATE_VERSION="${PROJECT_VERSION}"
                                             CELLMATE_HAVE_BENCH=$<BOOL:${CELLMATE_BUILD_BENCH}>)

@@ -15,6 +15,8 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev libapriltag-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # report front end (npm packages bundled at build time) and its browser test (headless Chromium)
+  nodejs chromium
 )
 
 missing=()
@@ -23,6 +25,8 @@ for p in "${PACKAGES[@]}"; do
     missing+=("$p")
   fi
 done
+# npm: part of NodeSource's nodejs package; Debian ships it separately (and it conflicts with NodeSource's).
+if ! command -v npm >/dev/null 2>&1; then missing+=(npm); fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages present"

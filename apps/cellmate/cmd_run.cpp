@@ -3,7 +3,8 @@
 // Progress (a terminal on stderr, not --quiet): one self-overwriting line with simulated time, real-time factor
 // and the cell's task state. Results: DIR/summary.json (cell, scenario, seed, simulated and wall time, the cell's
 // outcome metrics, safety events, faults injected and what the cell did, sensors' actual rates and costs) and
-// DIR/episode.mcap (ROS 2 messages, topics in cellmate/sim/episode_recorder.hpp; `cellmate log` reads it).
+// DIR/episode.mcap (ROS 2 messages, topics in cellmate/sim/episode_recorder.hpp; `cellmate log` reads it) and
+// DIR/report.html made from that log (cellmate/io/report.hpp; `cellmate report DIR` remakes it).
 // Exit codes: 0 when the run completed — a failed task is an outcome in summary.json, not an error; 2 for bad
 // input (the scenario's problems as file:line:column, an unknown cell, an unwritable DIR); 1 for an internal
 // error (e.g. a world MuJoCo refuses to compile).
@@ -21,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/io/report.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/episode_recorder.hpp"
 #include "cellmate/sim/simulation.hpp"
@@ -40,6 +42,7 @@ struct RunArgs {
   bool realtime = false;
   bool quiet = false;
   bool no_log = false;
+  bool no_report = false;
   int image_every = 10;
 };
 
@@ -164,6 +167,10 @@ void run(const RunArgs& a) {
   if (!a.no_log) {
     sim::EpisodeRecorderOptions lo;
     lo.image_decimation = a.image_every;
+    lo.run_info_json = json{{"cell", io::to_string(scenario.cell)}, {"scenario", scenario.name},
+                            {"scenario_file", a.scenario},          {"seed", sim.seed()},
+                            {"duration_s", sim.duration_s()},       {"timestep_s", sim.timestep_s()}}
+                           .dump();
     auto opened = sim::EpisodeRecorder::open((out / "episode.mcap").string(), sim, lo);
     if (!opened) throw BadInput{"cannot write " + (out / "episode.mcap").string() + ": " + opened.error().message};
     log = std::move(*opened);
@@ -191,15 +198,15 @@ void run(const RunArgs& a) {
     }
   }
   record();  // the last step's readings
-  if (log)
-    if (const Status st = log->close(cell->metrics(), sim.time_s()); !st) {
-      std::fprintf(stderr, "cellmate: episode log: %s\n", st.error().message.c_str());
-      throw ExitCode{kExitInternal};
-    }
   const double w = wall();
   if (tty) progress(sim, w, true);
   const bool completed = sim.time_s() + 0.5 * sim.timestep_s() >= sim.duration_s() || cell->done();
   json summary = summary_json(sim, *cell, w, completed);
+  if (log)
+    if (const Status st = log->close(cell->metrics(), sim.time_s(), summary.dump()); !st) {
+      std::fprintf(stderr, "cellmate: episode log: %s\n", st.error().message.c_str());
+      throw ExitCode{kExitInternal};
+    }
   if (log)
     summary["episode_log"] = {{"file", (out / "episode.mcap").string()},
                               {"messages", log->messages()},
@@ -207,6 +214,13 @@ void run(const RunArgs& a) {
                               {"wall_time_s", log->wall_time_s()},
                               {"share_of_wall_time", w > 0 ? log->wall_time_s() / w : 0.0}};
   write_atomically(out / "summary.json", summary.dump(2) + "\n");
+  // The report is made from the log alone (as `cellmate report DIR` would); a failure costs only the page.
+  bool report_written = false;
+  if (log && !a.no_report) {
+    const Status st = io::write_report((out / "episode.mcap").string(), (out / "report.html").string());
+    if (!st) std::fprintf(stderr, "cellmate: report: %s\n", st.error().message.c_str());
+    report_written = bool(st);
+  }
   if (!a.quiet)
     std::printf(
         "%s: %s cell, seed %llu, %.2f s simulated in %.2f s (%.1fx real time), %zu safety events, "
@@ -216,6 +230,7 @@ void run(const RunArgs& a) {
         std::size_t(std::count_if(sim.events().begin(), sim.events().end(),
                                   [](const sim::RunEvent& e) { return e.kind == hal::EventKind::kSafety; })),
         scenario.faults.size(), (out / "summary.json").string().c_str());
+  if (!a.quiet && report_written) std::printf("report: %s\n", (out / "report.html").string().c_str());
 }
 
 }  // namespace
@@ -230,7 +245,8 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--realtime", a->realtime, "Pace the simulation to wall-clock time");
   cmd->add_flag("--quiet", a->quiet, "No progress and no final line");
-  cmd->add_flag("--no-log", a->no_log, "Do not write DIR/episode.mcap");
+  cmd->add_flag("--no-log", a->no_log, "Do not write DIR/episode.mcap (nor the report made from it)");
+  cmd->add_flag("--no-report", a->no_report, "Do not write DIR/report.html");
   cmd->add_option("--image-every", a->image_every, "Log every n-th camera frame (0: none; default 10)")
       ->check(CLI::NonNegativeNumber);
   cmd->callback([a] { run(*a); });

@@ -38,6 +38,7 @@ DemoCell::DemoCell(std::vector<robot::RobotModel> models, std::vector<hal::Comma
 void DemoCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
   arms_.assign(models_.size(), Arm{});
   out.commands.resize(models_.size());
+  out.telemetry.robots.resize(models_.size());
   for (std::size_t r = 0; r < models_.size(); ++r) {
     const robot::RobotModel& m = models_[r];
     Arm& a = arms_[r];
@@ -60,6 +61,7 @@ void DemoCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
     }
     a.waypoints.push_back(q0);  // and back, so the cycle closes
     robot::forward_kinematics(m, q0, a.kin);
+    robot::forward_kinematics(m, q0, a.target_kin);  // sizes its buffers here, not in step()
     a.last_ee = a.kin.world_T_tool.translation();
     hal::RobotCommand& c = out.commands[r];
     c.mode = modes_[r];
@@ -149,6 +151,14 @@ void DemoCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
     const JointVector& q_to = a.waypoints[std::size_t(a.segment) + 1];
     const JointVector delta = q_to - q_from;
     const JointVector q_d = q_from + sp * delta;
+    // Telemetry for the log/report: where the end effector should be, and the separation rule's state.
+    hal::RobotTelemetry& tm = out.telemetry.robots[r];
+    robot::forward_kinematics(m, q_d, a.target_kin);
+    tm.has_target = true;
+    tm.O_T_EE_d = a.target_kin.world_T_tool;
+    tm.separation_m = std::isfinite(d) ? d : hal::RobotTelemetry::kNaN;
+    tm.protective_distance_m = p_.stop_distance_m;
+    tm.speed_scale = scale;
     if (modes_[r] == hal::CommandMode::kPosition) {
       c.q_d = q_d;
       continue;

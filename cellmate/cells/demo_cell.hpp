@@ -53,6 +53,7 @@ class DemoCell final : public hal::Cell {
  private:
   struct Arm {
     robot::KinematicsData kin;
+    robot::KinematicsData target_kin;  // FK of the desired posture (telemetry)
     std::vector<JointVector> waypoints;
     int segment = 0;
     double s = 0.0;  // path time within the segment, s

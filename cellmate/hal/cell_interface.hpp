@@ -18,6 +18,7 @@
 #include <cstdarg>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -114,10 +115,43 @@ struct CellEvent {
   std::array<char, 120> text{};  ///< NUL-terminated, one line
 };
 
+/// What a cell reports about one robot's control, for the episode log and the report (the world never reads
+/// it). Unset parts are flagged, not zero-filled, so a plot can tell "not logged" from "zero".
+struct RobotTelemetry {
+  bool has_target = false;
+  Iso3 O_T_EE_d = Iso3::Identity();  ///< desired end-effector pose, world frame
+  bool has_impedance = false;
+  Vec6 K_diag = Vec6::Zero();           ///< N/m, N·m/rad: diagonal of the Cartesian stiffness in world axes
+  Vec6 D_diag = Vec6::Zero();           ///< N·s/m, N·m·s/rad: diagonal of the Cartesian damping in world axes
+  double separation_m = kNaN;           ///< the cell's own measure of the human–robot separation (m)
+  double protective_distance_m = kNaN;  ///< the separation below which it stops (m)
+  double speed_scale = kNaN;            ///< 0…1, the path speed factor it applies
+
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// A 2-D occupancy grid a cell publishes (a view into the cell's own memory, valid until its next step).
+/// Cell (r, c) covers [c·res, (c+1)·res) × [r·res, (r+1)·res) in the grid frame O_T_grid (z up); row 0 first.
+struct GridView {
+  const float* probability = nullptr;  ///< rows·cols occupancy probabilities 0…1 (NaN = unknown)
+  int rows = 0, cols = 0;
+  double resolution_m = 0.0;
+  Iso3 O_T_grid = Iso3::Identity();
+  std::uint64_t version = 0;  ///< bump it when the content changes; the logger writes one message per version
+  double stamp_s = -1.0;
+};
+
+/// Everything a cell reports besides its commands.
+struct CellTelemetry {
+  std::vector<RobotTelemetry> robots;  ///< one per robot, sized by the runner
+  GridView grid;                       ///< e.g. a box's content (seed 000); empty when rows = 0
+};
+
 /// Everything a cell's step() writes.
 struct CellOutputs {
   std::vector<RobotCommand> commands;  ///< one per robot, sized by the runner
   std::string_view task_state;         ///< short label for progress displays and logs (static storage)
+  CellTelemetry telemetry;             ///< optional: what the cell is doing, for logs and reports
   std::array<CellEvent, 8> events{};   ///< events of this step; the runner stamps and collects them
   int event_count = 0;
 

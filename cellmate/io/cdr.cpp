@@ -212,6 +212,28 @@ const std::map<std::string, Def>& defs() {
       {"nav_msgs/OccupancyGrid",
        {"std_msgs/Header header\nnav_msgs/MapMetaData info\nint8[] data\n",
         {"std_msgs/Header", "nav_msgs/MapMetaData"}}},
+      {"builtin_interfaces/Duration", {"int32 sec\nuint32 nanosec\n", {}}},
+      {"std_msgs/ColorRGBA", {"float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n", {}}},
+      {"sensor_msgs/CompressedImage", {"std_msgs/Header header\nstring format\nuint8[] data\n", {"std_msgs/Header"}}},
+      {"visualization_msgs/UVCoordinate", {"float32 u\nfloat32 v\n", {}}},
+      {"visualization_msgs/MeshFile", {"string filename\nuint8[] data\n", {}}},
+      {"visualization_msgs/Marker",
+       {"int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\nint32 LINE_LIST=5\n"
+        "int32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\nint32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\n"
+        "int32 TRIANGLE_LIST=11\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\n"
+        "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\n"
+        "geometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\n"
+        "bool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\nstring texture_resource\n"
+        "sensor_msgs/CompressedImage texture\nvisualization_msgs/UVCoordinate[] uv_coordinates\nstring text\n"
+        "string mesh_resource\nvisualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials\n",
+        {"std_msgs/Header", "geometry_msgs/Pose", "geometry_msgs/Vector3", "std_msgs/ColorRGBA",
+         "builtin_interfaces/Duration", "geometry_msgs/Point", "sensor_msgs/CompressedImage",
+         "visualization_msgs/UVCoordinate", "visualization_msgs/MeshFile"}}},
+      {"visualization_msgs/MarkerArray", {"visualization_msgs/Marker[] markers\n", {"visualization_msgs/Marker"}}},
+      {"cellmate_msgs/ControlState",
+       {"std_msgs/Header header\nfloat64[] stiffness\nfloat64[] damping\nfloat64 separation\n"
+        "float64 protective_distance\nfloat64 speed_scale\nfloat64 separation_true\n",
+        {"std_msgs/Header"}}},
       {"cellmate_msgs/TaskState",
        {"builtin_interfaces/Time stamp\nstring state\nstring previous\n", {"builtin_interfaces/Time"}}},
       {"cellmate_msgs/SafetyEvent",
@@ -325,6 +347,9 @@ CELLMATE_CDR_COMMON(String, "std_msgs/String")
 CELLMATE_CDR_COMMON(TaskState, "cellmate_msgs/TaskState")
 CELLMATE_CDR_COMMON(SafetyEvent, "cellmate_msgs/SafetyEvent")
 CELLMATE_CDR_COMMON(Metric, "cellmate_msgs/Metric")
+CELLMATE_CDR_COMMON(Marker, "visualization_msgs/Marker")
+CELLMATE_CDR_COMMON(MarkerArray, "visualization_msgs/MarkerArray")
+CELLMATE_CDR_COMMON(ControlState, "cellmate_msgs/ControlState")
 #undef CELLMATE_CDR_COMMON
 
 void write_cdr(CdrWriter& w, const msg::Time& m) {
@@ -468,6 +493,111 @@ void read_cdr(CdrReader& r, msg::Metric& m) {
   m.name = r.str();
   m.value = r.f64();
   m.unit = r.str();
+}
+
+namespace {
+void wr(CdrWriter& w, const msg::ColorRGBA& c) {
+  w.f32(c.r);
+  w.f32(c.g);
+  w.f32(c.b);
+  w.f32(c.a);
+}
+void rd(CdrReader& r, msg::ColorRGBA& c) {
+  c.r = r.f32();
+  c.g = r.f32();
+  c.b = r.f32();
+  c.a = r.f32();
+}
+}  // namespace
+
+void write_cdr(CdrWriter& w, const msg::Marker& m) {
+  write_cdr(w, m.header);
+  w.str(m.ns);
+  w.i32(m.id);
+  w.i32(m.type);
+  w.i32(m.action);
+  wr(w, m.pose);
+  wr(w, m.scale);
+  wr(w, m.color);
+  w.i32(m.lifetime.sec);
+  w.u32(m.lifetime.nanosec);
+  w.u8(m.frame_locked ? 1 : 0);
+  w.u32(static_cast<uint32_t>(m.points.size()));
+  for (const msg::Point& p : m.points) wr(w, p);
+  w.u32(static_cast<uint32_t>(m.colors.size()));
+  for (const msg::ColorRGBA& c : m.colors) wr(w, c);
+  w.str(m.texture_resource);
+  write_cdr(w, m.texture.header);
+  w.str(m.texture.format);
+  w.bytes(m.texture.data);
+  w.u32(static_cast<uint32_t>(m.uv_coordinates.size()));
+  for (const msg::UVCoordinate& uv : m.uv_coordinates) {
+    w.f32(uv.u);
+    w.f32(uv.v);
+  }
+  w.str(m.text);
+  w.str(m.mesh_resource);
+  w.str(m.mesh_file.filename);
+  w.bytes(m.mesh_file.data);
+  w.u8(m.mesh_use_embedded_materials ? 1 : 0);
+}
+void read_cdr(CdrReader& r, msg::Marker& m) {
+  read_cdr(r, m.header);
+  m.ns = r.str();
+  m.id = r.i32();
+  m.type = r.i32();
+  m.action = r.i32();
+  rd(r, m.pose);
+  rd(r, m.scale);
+  rd(r, m.color);
+  m.lifetime.sec = r.i32();
+  m.lifetime.nanosec = r.u32();
+  m.frame_locked = r.u8() != 0;
+  m.points.resize(r.seq_len(24));
+  for (msg::Point& p : m.points) rd(r, p);
+  m.colors.resize(r.seq_len(16));
+  for (msg::ColorRGBA& c : m.colors) rd(r, c);
+  m.texture_resource = r.str();
+  read_cdr(r, m.texture.header);
+  m.texture.format = r.str();
+  m.texture.data = r.bytes();
+  m.uv_coordinates.resize(r.seq_len(8));
+  for (msg::UVCoordinate& uv : m.uv_coordinates) {
+    uv.u = r.f32();
+    uv.v = r.f32();
+  }
+  m.text = r.str();
+  m.mesh_resource = r.str();
+  m.mesh_file.filename = r.str();
+  m.mesh_file.data = r.bytes();
+  m.mesh_use_embedded_materials = r.u8() != 0;
+}
+void write_cdr(CdrWriter& w, const msg::MarkerArray& m) {
+  w.u32(static_cast<uint32_t>(m.markers.size()));
+  for (const msg::Marker& k : m.markers) write_cdr(w, k);
+}
+void read_cdr(CdrReader& r, msg::MarkerArray& m) {
+  // A Marker is at least ~190 bytes (header, pose, scale, empty sequences and strings).
+  m.markers.resize(r.seq_len(150));
+  for (msg::Marker& k : m.markers) read_cdr(r, k);
+}
+void write_cdr(CdrWriter& w, const msg::ControlState& m) {
+  write_cdr(w, m.header);
+  w.f64_seq(m.stiffness);
+  w.f64_seq(m.damping);
+  w.f64(m.separation);
+  w.f64(m.protective_distance);
+  w.f64(m.speed_scale);
+  w.f64(m.separation_true);
+}
+void read_cdr(CdrReader& r, msg::ControlState& m) {
+  read_cdr(r, m.header);
+  m.stiffness = r.f64_seq();
+  m.damping = r.f64_seq();
+  m.separation = r.f64();
+  m.protective_distance = r.f64();
+  m.speed_scale = r.f64();
+  m.separation_true = r.f64();
 }
 
 }  // namespace cellmate::io

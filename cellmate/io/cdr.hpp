@@ -178,6 +178,71 @@ struct Metric {  // cellmate_msgs/Metric: one named scalar, unit as text ("s", "
   std::string unit;
 };
 
+struct Duration {  // builtin_interfaces/Duration
+  int32_t sec = 0;
+  uint32_t nanosec = 0;
+};
+struct ColorRGBA {  // std_msgs/ColorRGBA, 0…1
+  float r = 0, g = 0, b = 0, a = 1;
+};
+struct CompressedImage {  // sensor_msgs/CompressedImage
+  Header header;
+  std::string format;
+  std::vector<uint8_t> data;
+};
+struct UVCoordinate {  // visualization_msgs/UVCoordinate
+  float u = 0, v = 0;
+};
+struct MeshFile {  // visualization_msgs/MeshFile
+  std::string filename;
+  std::vector<uint8_t> data;
+};
+struct Marker {  // visualization_msgs/Marker (ROS 2 Humble and later: with texture and mesh_file fields)
+  enum Type : int32_t {
+    kArrow = 0,
+    kCube = 1,
+    kSphere = 2,
+    kCylinder = 3,
+    kLineStrip = 4,
+    kLineList = 5,
+    kCubeList = 6,
+    kSphereList = 7,
+    kPoints = 8,
+    kTextViewFacing = 9,
+    kMeshResource = 10,
+    kTriangleList = 11,
+  };
+  Header header;
+  std::string ns;
+  int32_t id = 0, type = 0, action = 0;  // action 0 = ADD
+  Pose pose;
+  Vector3 scale;
+  ColorRGBA color;
+  Duration lifetime;  // 0 = forever
+  bool frame_locked = false;
+  std::vector<Point> points;
+  std::vector<ColorRGBA> colors;
+  std::string texture_resource;
+  CompressedImage texture;
+  std::vector<UVCoordinate> uv_coordinates;
+  std::string text;
+  std::string mesh_resource;
+  MeshFile mesh_file;
+  bool mesh_use_embedded_materials = false;
+};
+struct MarkerArray {  // visualization_msgs/MarkerArray
+  std::vector<Marker> markers;
+};
+struct ControlState {  // cellmate_msgs/ControlState: what a cell's controller does for one robot
+  Header header;
+  std::vector<double> stiffness;   // 6 (N/m ×3, N·m/rad ×3) diagonal in world axes, or empty
+  std::vector<double> damping;     // 6, or empty
+  double separation = 0;           // m, the cell's own measure (NaN: none)
+  double protective_distance = 0;  // m (NaN: none)
+  double speed_scale = 0;          // 0…1 (NaN: none)
+  double separation_true = 0;      // m, ground truth from the simulator (NaN: no co-worker)
+};
+
 }  // namespace msg
 
 /// A message type's name as stored in MCAP Schema.name ("sensor_msgs/msg/JointState") and its
@@ -206,6 +271,9 @@ CELLMATE_CDR_TYPE(String)
 CELLMATE_CDR_TYPE(TaskState)
 CELLMATE_CDR_TYPE(SafetyEvent)
 CELLMATE_CDR_TYPE(Metric)
+CELLMATE_CDR_TYPE(Marker)
+CELLMATE_CDR_TYPE(MarkerArray)
+CELLMATE_CDR_TYPE(ControlState)
 #undef CELLMATE_CDR_TYPE
 
 /// The schema of message type T: `schema_of<msg::JointState>()`.

@@ -3,8 +3,10 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "cellmate/io/cdr.hpp"
 #include "cellmate/sim/cell_world.hpp"
@@ -31,6 +33,102 @@ m::Pose pose_of(const mjData* d, int body) {
   return p;
 }
 
+m::Pose pose_of(const Iso3& T) {
+  m::Pose p;
+  p.position = {T.translation().x(), T.translation().y(), T.translation().z()};
+  const Eigen::Quaterniond q(T.rotation());
+  p.orientation = {q.x(), q.y(), q.z(), q.w()};
+  return p;
+}
+
+// Every visible geom as a Marker in its body's frame (MuJoCo geom types mapped to the closest Marker type).
+m::MarkerArray scene_markers(const mjModel* mm) {
+  m::MarkerArray arr;
+  for (int g = 0; g < mm->ngeom; ++g) {
+    const float* rgba = mm->geom_rgba + 4 * g;
+    if (mm->geom_matid[g] >= 0) rgba = mm->mat_rgba + 4 * mm->geom_matid[g];
+    if (rgba[3] <= 0.0f) continue;
+    const int b = mm->geom_bodyid[g];
+    const char* body = b == 0 ? "world" : mj_id2name(mm, mjOBJ_BODY, b);
+    m::Marker k;
+    k.header.frame_id = body ? body : "world";
+    k.ns = k.header.frame_id;
+    k.id = g;
+    k.frame_locked = true;
+    k.color = {rgba[0], rgba[1], rgba[2], rgba[3]};
+    k.pose.position = {mm->geom_pos[3 * g], mm->geom_pos[3 * g + 1], mm->geom_pos[3 * g + 2]};
+    k.pose.orientation = {mm->geom_quat[4 * g + 1], mm->geom_quat[4 * g + 2], mm->geom_quat[4 * g + 3],
+                          mm->geom_quat[4 * g]};
+    const mjtNum* sz = mm->geom_size + 3 * g;
+    switch (mm->geom_type[g]) {
+      case mjGEOM_PLANE: {
+        const double hx = sz[0] > 0 ? sz[0] : 5.0, hy = sz[1] > 0 ? sz[1] : 5.0;
+        k.type = m::Marker::kCube;
+        k.scale = {2 * hx, 2 * hy, 0.002};
+        k.pose.position.z -= 0.001;
+        break;
+      }
+      case mjGEOM_SPHERE:
+        k.type = m::Marker::kSphere;
+        k.scale = {2 * sz[0], 2 * sz[0], 2 * sz[0]};
+        break;
+      case mjGEOM_ELLIPSOID:
+        k.type = m::Marker::kSphere;
+        k.scale = {2 * sz[0], 2 * sz[1], 2 * sz[2]};
+        break;
+      case mjGEOM_CYLINDER:
+        k.type = m::Marker::kCylinder;
+        k.scale = {2 * sz[0], 2 * sz[0], 2 * sz[1]};
+        break;
+      case mjGEOM_CAPSULE: {
+        // No capsule Marker: a cylinder and a sphere at each end (ids offset so they stay unique).
+        k.type = m::Marker::kCylinder;
+        k.scale = {2 * sz[0], 2 * sz[0], 2 * sz[1]};
+        const Eigen::Quaterniond q(mm->geom_quat[4 * g], mm->geom_quat[4 * g + 1], mm->geom_quat[4 * g + 2],
+                                   mm->geom_quat[4 * g + 3]);
+        const Vec3 c(mm->geom_pos[3 * g], mm->geom_pos[3 * g + 1], mm->geom_pos[3 * g + 2]);
+        for (int e = 0; e < 2; ++e) {
+          m::Marker cap = k;
+          cap.id = mm->ngeom * (e + 1) + g;
+          cap.type = m::Marker::kSphere;
+          cap.scale = {2 * sz[0], 2 * sz[0], 2 * sz[0]};
+          const Vec3 p = c + q * Vec3(0, 0, e == 0 ? -sz[1] : sz[1]);
+          cap.pose.position = {p.x(), p.y(), p.z()};
+          arr.markers.push_back(std::move(cap));
+        }
+        break;
+      }
+      case mjGEOM_BOX:
+        k.type = m::Marker::kCube;
+        k.scale = {2 * sz[0], 2 * sz[1], 2 * sz[2]};
+        break;
+      case mjGEOM_MESH: {
+        const int mesh = mm->geom_dataid[g];
+        if (mesh < 0) continue;
+        k.type = m::Marker::kTriangleList;
+        k.scale = {1, 1, 1};
+        const float* vert = mm->mesh_vert + 3 * mm->mesh_vertadr[mesh];
+        const int* face = mm->mesh_face + 3 * mm->mesh_faceadr[mesh];
+        for (int f = 0; f < mm->mesh_facenum[mesh]; ++f)
+          for (int v = 0; v < 3; ++v) {
+            const float* p = vert + 3 * face[3 * f + v];
+            k.points.push_back({p[0], p[1], p[2]});
+          }
+        break;
+      }
+      default:
+        continue;  // height fields: not drawn
+    }
+    arr.markers.push_back(std::move(k));
+  }
+  return arr;
+}
+
+std::int8_t grid_value(float p) {
+  if (!std::isfinite(p)) return -1;
+  return std::int8_t(std::lround(std::clamp(double(p), 0.0, 1.0) * 100.0));
+}
+
 }  // namespace
 
 Result<std::unique_ptr<EpisodeRecorder>> EpisodeRecorder::open(const std::string& path, Simulation& sim,
@@ -49,8 +147,20 @@ Result<std::unique_ptr<EpisodeRecorder>> EpisodeRecorder::open(const std::string
     c.wrench = channel<m::WrenchStamped>(mw, "/" + rs.id + "/wrench");
     c.ft = channel<m::WrenchStamped>(mw, "/" + rs.id + "/ft");
     c.pose = channel<m::PoseStamped>(mw, "/" + rs.id + "/ee_pose");
+    c.pose_desired = channel<m::PoseStamped>(mw, "/" + rs.id + "/ee_pose_desired");
+    c.control = channel<m::ControlState>(mw, "/" + rs.id + "/control");
     r->robots_.push_back(c);
   }
+  r->grid_ = channel<m::OccupancyGrid>(mw, "/cellmate/occupancy_grid");
+  r->summary_ = channel<m::String>(mw, "/cellmate/summary");
+  const std::uint16_t info = channel<m::String>(mw, "/cellmate/run_info");
+  const std::uint16_t scene = channel<m::MarkerArray>(mw, "/scene");
+  if (Status st =
+          r->write(info, 0.0, io::serialize(m::String{options.run_info_json.empty() ? "{}" : options.run_info_json}));
+      !st)
+    return st.error();
+  if (Status st = r->write(scene, 0.0, io::serialize(scene_markers(sim.world().world().model()))); !st)
+    return st.error();
   r->tf_ = channel<m::TFMessage>(mw, "/tf");
   r->task_ = channel<m::TaskState>(mw, "/cellmate/task_state");
   r->events_ = channel<m::SafetyEvent>(mw, "/cellmate/events");
@@ -136,6 +246,42 @@ Status EpisodeRecorder::record(Simulation& sim) {
       ps.pose.orientation = {q[1], q[2], q[3], q[0]};
       if (st = write(robots_[r].pose, t, io::serialize(ps)); !st) return st;
     }
+    const hal::CellOutputs& out = sim.outputs();
+    for (std::size_t r = 0; r < robots_.size() && r < out.telemetry.robots.size(); ++r) {
+      const hal::RobotTelemetry& tm = out.telemetry.robots[r];
+      if (tm.has_target) {
+        m::PoseStamped ps;
+        ps.header = {stamp(t), "world"};
+        ps.pose = pose_of(tm.O_T_EE_d);
+        if (st = write(robots_[r].pose_desired, t, io::serialize(ps)); !st) return st;
+      }
+      m::ControlState cs;
+      cs.header = {stamp(t), "world"};
+      if (tm.has_impedance) {
+        cs.stiffness.assign(tm.K_diag.data(), tm.K_diag.data() + 6);
+        cs.damping.assign(tm.D_diag.data(), tm.D_diag.data() + 6);
+      }
+      cs.separation = tm.separation_m;
+      cs.protective_distance = tm.protective_distance_m;
+      cs.speed_scale = tm.speed_scale;
+      const double truth = sim.human_robot_distance();
+      cs.separation_true = std::isfinite(truth) ? truth : std::numeric_limits<double>::quiet_NaN();
+      if (st = write(robots_[r].control, t, io::serialize(cs)); !st) return st;
+    }
+  }
+  if (const hal::GridView& g = sim.outputs().telemetry.grid;
+      g.rows > 0 && g.cols > 0 && g.probability && g.version != grid_version_) {
+    grid_version_ = g.version;
+    m::OccupancyGrid og;
+    og.header = {stamp(g.stamp_s >= 0 ? g.stamp_s : t), "world"};
+    og.info.map_load_time = og.header.stamp;
+    og.info.resolution = float(g.resolution_m);
+    og.info.width = std::uint32_t(g.cols);
+    og.info.height = std::uint32_t(g.rows);
+    og.info.origin = pose_of(g.O_T_grid);
+    og.data.resize(std::size_t(g.rows) * std::size_t(g.cols));
+    for (std::size_t i = 0; i < og.data.size(); ++i) og.data[i] = grid_value(g.probability[i]);
+    if (st = write(grid_, t, io::serialize(og)); !st) return st;
   }
   for (std::size_t i = 0; i < images_.size() && i < in.images.size(); ++i) {
     const hal::ImageView& v = in.images[i];
@@ -170,11 +316,14 @@ Status EpisodeRecorder::record(Simulation& sim) {
   return {};
 }
 
-Status EpisodeRecorder::close(const std::vector<hal::Cell::Metric>& metrics, double time_s) {
+Status EpisodeRecorder::close(const std::vector<hal::Cell::Metric>& metrics, double time_s,
+                              const std::string& summary_json) {
   for (const hal::Cell::Metric& mt : metrics) {
     m::Metric msg{stamp(time_s), mt.name, mt.value, mt.unit};
     if (Status st = write(metrics_, time_s, io::serialize(msg)); !st) return st;
   }
+  if (!summary_json.empty())
+    if (Status st = write(summary_, time_s, io::serialize(m::String{summary_json})); !st) return st;
   return writer_.close();
 }
 

@@ -15,7 +15,20 @@
 //   /cellmate/task_state      cellmate_msgs/TaskState      each change of the cell's task state
 //   /cellmate/events          cellmate_msgs/SafetyEvent    every run event (kind: safety, fault_reaction, info,
 //                                                          task_state; text says what happened)
+//   /<robot>/ee_pose_desired  geometry_msgs/PoseStamped    the cell's desired end-effector pose (world), at
+//                                                          tf_rate_Hz, when the cell reports one
+//   /<robot>/control          cellmate_msgs/ControlState   the cell's Cartesian stiffness/damping diagonal (world
+//                                                          axes; empty when it has none), its separation measure,
+//                                                          protective distance and speed scale, and the true
+//                                                          human–robot capsule distance, at tf_rate_Hz
+//   /scene                    visualization_msgs/MarkerArray  every visible geom once at t = 0, frame-locked to its
+//                                                          body's frame (the /tf child frame; "world" for static
+//                                                          geoms): what a 3-D replay draws
+//   /cellmate/occupancy_grid  nav_msgs/OccupancyGrid       each new version of the grid the cell publishes
+//                                                          (0…100, -1 unknown), frame "world"
+//   /cellmate/run_info        std_msgs/String              JSON: cell, scenario name and file, seed, duration (t = 0)
 //   /cellmate/metrics         cellmate_msgs/Metric         the cell's outcome metrics, once, at the end
+//   /cellmate/summary         std_msgs/String              JSON: the run's summary (as DIR/summary.json), at the end
 // Records are written unchunked and flushed every `flush_interval_ms`, so a run killed mid-way leaves a file
 // whose complete records all read back (cellmate/io/mcap_writer.hpp).
 #pragma once
@@ -38,6 +51,7 @@ struct EpisodeRecorderOptions {
   double tf_rate_Hz = 50.0;
   int image_decimation = 10;  ///< log every n-th camera frame (0: no images)
   std::uint32_t flush_interval_ms = 100;
+  std::string run_info_json;  ///< written to /cellmate/run_info at t = 0 ("{}" when empty)
 };
 
 class EpisodeRecorder {
@@ -46,8 +60,8 @@ class EpisodeRecorder {
                                                        const EpisodeRecorderOptions& options = {});
   /// Call after every Simulation::step(): writes what changed since the previous call.
   Status record(Simulation& sim);
-  /// Writes the cell's metrics and closes the file (summary, footer).
-  Status close(const std::vector<hal::Cell::Metric>& metrics, double time_s);
+  /// Writes the cell's metrics and the run summary (JSON text; skipped when empty) and closes the file.
+  Status close(const std::vector<hal::Cell::Metric>& metrics, double time_s, const std::string& summary_json = {});
 
   std::uint64_t messages() const noexcept { return writer_.message_count(); }
   std::uint64_t bytes() const noexcept { return writer_.bytes_written(); }
@@ -61,11 +75,12 @@ class EpisodeRecorder {
   EpisodeRecorderOptions opt_;
   std::map<std::uint16_t, std::uint32_t> seq_;
   struct RobotChannels {
-    std::uint16_t joints = 0, wrench = 0, ft = 0, pose = 0;
+    std::uint16_t joints = 0, wrench = 0, ft = 0, pose = 0, pose_desired = 0, control = 0;
     double joints_stamp = -1, wrench_stamp = -1, ft_stamp = -1;
   };
   std::vector<RobotChannels> robots_;
-  std::uint16_t tf_ = 0, task_ = 0, events_ = 0, metrics_ = 0;
+  std::uint16_t tf_ = 0, task_ = 0, events_ = 0, metrics_ = 0, grid_ = 0, summary_ = 0;
+  std::uint64_t grid_version_ = 0;
   std::vector<std::uint16_t> images_;
   std::vector<double> image_stamp_;
   std::vector<int> image_count_;

@@ -118,6 +118,7 @@ struct Simulation::Impl {
   std::string_view task_state = "idle";
   std::int64_t refused = 0;
   double min_distance = std::numeric_limits<double>::infinity();
+  double distance_now = std::numeric_limits<double>::infinity();
   Rng tracker_rng{0};
   int tracker_period = 33;
   // For the wrench estimate: robot index whose end-effector subtree a body belongs to, −1 for none.
@@ -265,6 +266,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   }
 
   out.commands.resize(std::size_t(nrob));
+  out.telemetry.robots.resize(std::size_t(nrob));
   latched.resize(std::size_t(nrob));
   refused_now.assign(std::size_t(nrob), 0);
   for (int r = 0; r < nrob; ++r) {
@@ -474,6 +476,7 @@ void Simulation::Impl::apply_commands(double t) {
 
 void Simulation::Impl::separation() {
   if (!human) return;
+  distance_now = std::numeric_limits<double>::infinity();
   // Capsule–capsule distance between the avatar's segments and the robots' link capsules, from MuJoCo's geoms.
   const mjModel* mm = m();
   const mjData* dd = d();
@@ -495,9 +498,10 @@ void Simulation::Impl::separation() {
       Vec3 r0, r1;
       double rr;
       seg(g, r0, r1, rr);
-      min_distance = std::min(min_distance, capsule_distance(h0, h1, hr, r0, r1, rr));
+      distance_now = std::min(distance_now, capsule_distance(h0, h1, hr, r0, r1, rr));
     }
   }
+  min_distance = std::min(min_distance, distance_now);
 }
 
 Simulation::Simulation() : impl_(std::make_unique<Impl>()) {}
@@ -605,6 +609,8 @@ std::string_view Simulation::task_state() const noexcept { return impl_->task_st
 const hal::CellInputs& Simulation::inputs() const noexcept { return impl_->in; }
 const std::vector<RunEvent>& Simulation::events() const noexcept { return impl_->events; }
 double Simulation::min_human_robot_distance() const noexcept { return impl_->min_distance; }
+double Simulation::human_robot_distance() const noexcept { return impl_->distance_now; }
+const hal::CellOutputs& Simulation::outputs() const noexcept { return impl_->out; }
 std::int64_t Simulation::refused_commands() const noexcept { return impl_->refused; }
 const io::Scenario& Simulation::scenario() const noexcept { return impl_->scenario; }
 CellWorld& Simulation::world() noexcept { return *impl_->world; }

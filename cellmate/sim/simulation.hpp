@@ -110,6 +110,10 @@ class Simulation {
   /// Smallest distance between the co-worker's capsules and any robot link capsule seen so far (m); +inf
   /// without a co-worker.
   double min_human_robot_distance() const noexcept;
+  /// The same distance at the current step (ground truth, m); +inf without a co-worker.
+  double human_robot_distance() const noexcept;
+  /// The cell's outputs of its last step (commands, task state, telemetry).
+  const hal::CellOutputs& outputs() const noexcept;
   /// Commands the runner refused (non-finite values).
   std::int64_t refused_commands() const noexcept;
   const io::Scenario& scenario() const noexcept;

@@ -1,0 +1,429 @@
+// cellmate/io/report.cpp — see report.hpp.
+//
+// The data document (JSON) that report.js reads:
+//   run        /cellmate/run_info (cell, scenario, scenario_file, seed, duration_s, timestep_s) or {}
+//   summary    /cellmate/summary (DIR/summary.json's content) or null for a cut log
+//   log        {messages, truncated, truncation}
+//   t_end      s, the last message's time
+//   plots      [{id, title, unit, group, tables: [{t: [s], series: [{label, axis, dash, y: [...]}]}]}] — a plot's
+//              tables have their own time bases; the page joins them. y may hold null (NaN in the log).
+//   bands      [{t0, t1, state}] task-state intervals from /cellmate/task_state
+//   events     [{t, kind, text}] from /cellmate/events
+//   metrics    [{name, value, unit}] from /cellmate/metrics
+//   scene      [{frame, type, pose: [x y z qx qy qz qw], scale: [3], color: [4], points: [x y z ...]}] /scene
+//   replay     {frames: [name], t: [s], poses: [[x y z qx qy qz qw per frame] per t]} from /tf, only frames
+//              that carry geometry; a frame missing in a sample keeps its previous pose
+//   grids      [{t, rows, cols, resolution, origin: [7], data: [0…100 | -1]}] from /cellmate/occupancy_grid
+#include "cellmate/io/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "cellmate/io/cdr.hpp"
+#include "cellmate/io/report_assets.hpp"
+
+namespace cellmate::io {
+namespace {
+
+using nlohmann::json;
+namespace m = msg;
+
+double secs(const m::Time& t) { return double(t.sec) + 1e-9 * double(t.nanosec); }
+
+// Rounded so that the page stays small: 0.1 mm, 1e-4 of a quaternion, 1 mN.
+double round_to(double v, double q) { return std::round(v / q) * q; }
+json num(double v, double q = 1e-4) {
+  if (!std::isfinite(v)) return nullptr;
+  return round_to(v, q);
+}
+
+// A table of series that share a time base, decimated by min/max per bucket.
+struct Table {
+  std::vector<double> t;
+  struct Series {
+    std::string label;
+    int axis = -1;  // 0, 1, 2 for x, y, z (colours), -1 otherwise
+    bool dash = false;
+    std::vector<double> y;
+  };
+  std::vector<Series> series;
+
+  Series& add(std::string label, int axis = -1, bool dash = false) {
+    series.push_back({std::move(label), axis, dash, {}});
+    return series.back();
+  }
+  bool empty() const { return t.empty(); }
+
+  json to_json(int max_points, double q) const {
+    std::vector<std::size_t> pick;  // per output point, per series: the source index
+    const std::size_t n = t.size();
+    json jt = json::array();
+    std::vector<json> ys(series.size(), json::array());
+    const auto emit = [&](std::size_t ti, const std::vector<std::size_t>& idx) {
+      jt.push_back(round_to(t[ti], 1e-4));
+      for (std::size_t s = 0; s < series.size(); ++s) ys[s].push_back(num(series[s].y[idx[s]], q));
+    };
+    if (n <= std::size_t(std::max(2, max_points))) {
+      for (std::size_t i = 0; i < n; ++i) emit(i, std::vector<std::size_t>(series.size(), i));
+    } else {
+      const std::size_t buckets = std::size_t(std::max(1, max_points / 2));
+      for (std::size_t b = 0; b < buckets; ++b) {
+        const std::size_t i0 = b * n / buckets, i1 = std::max(i0 + 1, (b + 1) * n / buckets);
+        std::vector<std::size_t> first(series.size()), second(series.size());
+        for (std::size_t s = 0; s < series.size(); ++s) {
+          std::size_t lo = i0, hi = i0;
+          for (std::size_t i = i0; i < i1; ++i) {
+            const double v = series[s].y[i];
+            if (!std::isfinite(v)) continue;
+            if (!std::isfinite(series[s].y[lo]) || v < series[s].y[lo]) lo = i;
+            if (!std::isfinite(series[s].y[hi]) || v > series[s].y[hi]) hi = i;
+          }
+          first[s] = std::min(lo, hi);
+          second[s] = std::max(lo, hi);
+        }
+        emit(i0, first);
+        if (i1 - 1 > i0) emit(i1 - 1, second);
+      }
+    }
+    json out = {{"t", jt}, {"series", json::array()}};
+    for (std::size_t s = 0; s < series.size(); ++s)
+      out["series"].push_back(
+          {{"label", series[s].label}, {"axis", series[s].axis}, {"dash", series[s].dash}, {"y", ys[s]}});
+    return out;
+  }
+};
+
+struct Plot {
+  std::string id, title, unit, group;
+  std::vector<const Table*> tables;
+  double q = 1e-4;
+};
+
+const char* kAxis[3] = {"x", "y", "z"};
+
+json pose_json(const m::Pose& p) {
+  return {num(p.position.x),    num(p.position.y),    num(p.position.z),   num(p.orientation.x),
+          num(p.orientation.y), num(p.orientation.z), num(p.orientation.w)};
+}
+
+// Per-robot tables, filled from the robot's topics (/<robot>/...).
+struct RobotTables {
+  Table ee, ee_d, wrench, ft, joints, stiffness, separation, speed;
+  bool joints_named = false;
+};
+
+}  // namespace
+
+Result<std::string> report_data(const McapReader& log, const ReportOptions& opt) {
+  json doc;
+  doc["run"] = json::object();
+  doc["summary"] = nullptr;
+  doc["log"] = {{"messages", log.messages().size()}, {"truncated", log.truncated()}, {"truncation", log.truncation()}};
+  std::map<std::string, RobotTables> robots;  // by robot id, in topic order below
+  std::vector<std::string> robot_order;
+  const auto robot = [&](const std::string& id) -> RobotTables& {
+    if (!robots.count(id)) robot_order.push_back(id);
+    return robots[id];
+  };
+  json bands = json::array(), events = json::array(), metrics = json::array(), scene = json::array(),
+       grids = json::array();
+  std::string state;
+  double state_t0 = 0.0, t_end = 0.0;
+
+  // Replay: frames that carry geometry (known once /scene is read; it is written at t = 0, before /tf).
+  std::vector<std::string> frames;
+  std::map<std::string, std::size_t> frame_index;
+  std::vector<double> replay_t;
+  std::vector<std::vector<double>> replay_pose;
+  std::vector<double> last_pose;
+  double replay_duration_hint = 0.0, next_replay = -1.0;
+
+  for (const McapMessage& msg : log.messages()) {
+    const McapChannel* ch = log.channel(msg.channel_id);
+    const McapSchema* sc = ch ? log.schema(ch->schema_id) : nullptr;
+    if (!ch || !sc) continue;
+    const std::string& topic = ch->topic;
+    const std::string& type = sc->name;
+    const double t = double(msg.log_time_ns) * 1e-9;
+    t_end = std::max(t_end, t);
+    const std::span<const std::uint8_t> data(msg.data);
+    const auto slash = topic.find('/', 1);
+    const std::string head = slash == std::string::npos ? topic : topic.substr(1, slash - 1);
+    const std::string tail = slash == std::string::npos ? "" : topic.substr(slash + 1);
+
+    if (type == "std_msgs/msg/String" && (topic == "/cellmate/run_info" || topic == "/cellmate/summary")) {
+      auto s = deserialize<m::String>(data);
+      if (!s) continue;
+      json j = json::parse(s->data, nullptr, false);
+      if (j.is_discarded()) continue;
+      if (topic == "/cellmate/run_info") {
+        doc["run"] = j;
+        if (j.contains("duration_s") && j["duration_s"].is_number()) replay_duration_hint = j["duration_s"];
+      } else {
+        doc["summary"] = j;
+      }
+    } else if (type == "cellmate_msgs/msg/TaskState") {
+      auto s = deserialize<m::TaskState>(data);
+      if (!s) continue;
+      const double ts = secs(s->stamp);
+      if (!state.empty() && ts > state_t0) bands.push_back({{"t0", num(state_t0)}, {"t1", num(ts)}, {"state", state}});
+      state = s->state;
+      state_t0 = ts;
+    } else if (type == "cellmate_msgs/msg/SafetyEvent") {
+      auto s = deserialize<m::SafetyEvent>(data);
+      if (s) events.push_back({{"t", num(secs(s->stamp))}, {"kind", s->kind}, {"text", s->text}});
+    } else if (type == "cellmate_msgs/msg/Metric") {
+      auto s = deserialize<m::Metric>(data);
+      if (s) metrics.push_back({{"name", s->name}, {"value", num(s->value, 1e-6)}, {"unit", s->unit}});
+    } else if (type == "visualization_msgs/msg/MarkerArray" && topic == "/scene") {
+      auto s = deserialize<m::MarkerArray>(data);
+      if (!s) continue;
+      for (const m::Marker& k : s->markers) {
+        json pts = json::array();
+        for (const m::Point& p : k.points) {
+          pts.push_back(num(p.x));
+          pts.push_back(num(p.y));
+          pts.push_back(num(p.z));
+        }
+        scene.push_back(
+            {{"frame", k.header.frame_id},
+             {"type", k.type},
+             {"pose", pose_json(k.pose)},
+             {"scale", {num(k.scale.x), num(k.scale.y), num(k.scale.z)}},
+             {"color", {num(k.color.r, 1e-3), num(k.color.g, 1e-3), num(k.color.b, 1e-3), num(k.color.a, 1e-3)}},
+             {"points", pts}});
+        if (k.header.frame_id != "world" && !frame_index.count(k.header.frame_id)) {
+          frame_index[k.header.frame_id] = frames.size();
+          frames.push_back(k.header.frame_id);
+        }
+      }
+      last_pose.assign(7 * frames.size(), 0.0);
+      for (std::size_t f = 0; f < frames.size(); ++f) last_pose[7 * f + 6] = 1.0;
+    } else if (type == "tf2_msgs/msg/TFMessage") {
+      if (frames.empty() || t < next_replay) continue;
+      auto s = deserialize<m::TFMessage>(data);
+      if (!s) continue;
+      const double duration = std::max(replay_duration_hint, 1e-3);
+      const double rate = std::min(opt.max_replay_rate_Hz, double(opt.max_replay_frames) / duration);
+      next_replay = t + 1.0 / std::max(rate, 1e-3) - 1e-9;
+      for (const m::TransformStamped& ts : s->transforms) {
+        auto it = frame_index.find(ts.child_frame_id);
+        if (it == frame_index.end()) continue;
+        double* p = last_pose.data() + 7 * it->second;
+        p[0] = ts.transform.translation.x, p[1] = ts.transform.translation.y, p[2] = ts.transform.translation.z;
+        p[3] = ts.transform.rotation.x, p[4] = ts.transform.rotation.y, p[5] = ts.transform.rotation.z;
+        p[6] = ts.transform.rotation.w;
+      }
+      replay_t.push_back(t);
+      replay_pose.push_back(last_pose);
+    } else if (type == "nav_msgs/msg/OccupancyGrid") {
+      auto s = deserialize<m::OccupancyGrid>(data);
+      if (!s) continue;
+      json d = json::array();
+      for (std::int8_t v : s->data) d.push_back(int(v));
+      grids.push_back({{"t", num(t)},
+                       {"rows", s->info.height},
+                       {"cols", s->info.width},
+                       {"resolution", s->info.resolution},
+                       {"origin", pose_json(s->info.origin)},
+                       {"data", d}});
+    } else if (head != "cellmate" && head != "camera" && !tail.empty()) {
+      // A robot's topics.
+      if (type == "geometry_msgs/msg/PoseStamped" && (tail == "ee_pose" || tail == "ee_pose_desired")) {
+        auto s = deserialize<m::PoseStamped>(data);
+        if (!s) continue;
+        RobotTables& r = robot(head);
+        Table& tb = tail == "ee_pose" ? r.ee : r.ee_d;
+        if (tb.series.empty())
+          for (int a = 0; a < 3; ++a)
+            tb.add(std::string(kAxis[a]) + (tail == "ee_pose" ? " measured" : " desired"), a, tail != "ee_pose");
+        tb.t.push_back(secs(s->header.stamp));
+        tb.series[0].y.push_back(s->pose.position.x);
+        tb.series[1].y.push_back(s->pose.position.y);
+        tb.series[2].y.push_back(s->pose.position.z);
+      } else if (type == "geometry_msgs/msg/WrenchStamped" && (tail == "wrench" || tail == "ft")) {
+        auto s = deserialize<m::WrenchStamped>(data);
+        if (!s) continue;
+        RobotTables& r = robot(head);
+        Table& tb = tail == "wrench" ? r.wrench : r.ft;
+        if (tb.series.empty()) {
+          for (int a = 0; a < 3; ++a) tb.add(std::string("F") + kAxis[a], a);
+          tb.add("|F|");
+        }
+        const auto& f = s->wrench.force;
+        tb.t.push_back(secs(s->header.stamp));
+        tb.series[0].y.push_back(f.x);
+        tb.series[1].y.push_back(f.y);
+        tb.series[2].y.push_back(f.z);
+        tb.series[3].y.push_back(std::sqrt(f.x * f.x + f.y * f.y + f.z * f.z));
+      } else if (type == "sensor_msgs/msg/JointState" && tail == "joint_states") {
+        auto s = deserialize<m::JointState>(data);
+        if (!s) continue;
+        RobotTables& r = robot(head);
+        if (r.joints.series.empty())
+          for (std::size_t j = 0; j < s->position.size(); ++j)
+            r.joints.add(j < s->name.size() ? s->name[j] : "q" + std::to_string(j + 1));
+        if (s->position.size() != r.joints.series.size()) continue;
+        r.joints.t.push_back(secs(s->header.stamp));
+        for (std::size_t j = 0; j < s->position.size(); ++j) r.joints.series[j].y.push_back(s->position[j]);
+      } else if (type == "cellmate_msgs/msg/ControlState" && tail == "control") {
+        auto s = deserialize<m::ControlState>(data);
+        if (!s) continue;
+        RobotTables& r = robot(head);
+        const double ts = secs(s->header.stamp);
+        if (s->stiffness.size() == 6) {
+          if (r.stiffness.series.empty())
+            for (int a = 0; a < 3; ++a) r.stiffness.add(std::string("K") + kAxis[a], a);
+          r.stiffness.t.push_back(ts);
+          for (int a = 0; a < 3; ++a) r.stiffness.series[std::size_t(a)].y.push_back(s->stiffness[std::size_t(a)]);
+        }
+        if (r.separation.series.empty()) {
+          r.separation.add("separation (cell)");
+          r.separation.add("separation (true, capsules)");
+          r.separation.add("protective distance", -1, true);
+          r.speed.add("speed scale");
+        }
+        r.separation.t.push_back(ts);
+        r.separation.series[0].y.push_back(s->separation);
+        r.separation.series[1].y.push_back(s->separation_true);
+        r.separation.series[2].y.push_back(s->protective_distance);
+        r.speed.t.push_back(ts);
+        r.speed.series[0].y.push_back(s->speed_scale);
+      }
+    }
+  }
+  if (!state.empty())
+    bands.push_back({{"t0", num(state_t0)}, {"t1", num(std::max(t_end, state_t0))}, {"state", state}});
+
+  // Plots, per robot, in the order of seed 000 Fig. 9 (position, forces, stiffness) then safety and joints.
+  json plots = json::array();
+  const auto all_nan = [](const Table& tb) {
+    for (const auto& s : tb.series)
+      for (double v : s.y)
+        if (std::isfinite(v)) return false;
+    return true;
+  };
+  const auto add_plot = [&](const std::string& id, const std::string& title, const std::string& unit,
+                            const std::string& group, std::vector<const Table*> tables, double q) {
+    json jt = json::array();
+    for (const Table* tb : tables)
+      if (tb && !tb->empty() && !all_nan(*tb)) jt.push_back(tb->to_json(opt.max_points, q));
+    if (jt.empty()) return;  // the page lists what this log does not have instead of drawing empty axes
+    plots.push_back({{"id", id}, {"title", title}, {"unit", unit}, {"group", group}, {"tables", jt}});
+  };
+  for (const std::string& id : robot_order) {
+    const RobotTables& r = robots[id];
+    add_plot(id + "/ee", "End-effector position, desired vs measured (world)", "m", id, {&r.ee_d, &r.ee}, 1e-5);
+    add_plot(id + "/wrench", "External force at the end effector (world)", "N", id, {&r.wrench}, 1e-3);
+    add_plot(id + "/stiffness", "Cartesian stiffness (diagonal, world axes)", "N/m", id, {&r.stiffness}, 1e-2);
+    add_plot(id + "/separation", "Separation vs protective distance", "m", id, {&r.separation}, 1e-4);
+    add_plot(id + "/speed", "Speed scaling factor", "", id, {&r.speed}, 1e-4);
+    add_plot(id + "/ft", "Wrist F/T sensor force (sensor frame)", "N", id, {&r.ft}, 1e-3);
+    add_plot(id + "/joints", "Joint positions", "rad", id, {&r.joints}, 1e-4);
+  }
+
+  json replay = {{"frames", frames}, {"t", json::array()}, {"poses", json::array()}};
+  for (std::size_t i = 0; i < replay_t.size(); ++i) {
+    replay["t"].push_back(round_to(replay_t[i], 1e-4));
+    json p = json::array();
+    for (double v : replay_pose[i]) p.push_back(round_to(v, 1e-4));
+    replay["poses"].push_back(std::move(p));
+  }
+  doc["t_end"] = round_to(t_end, 1e-4);
+  doc["plots"] = std::move(plots);
+  doc["bands"] = std::move(bands);
+  doc["events"] = std::move(events);
+  doc["metrics"] = std::move(metrics);
+  doc["scene"] = std::move(scene);
+  doc["replay"] = std::move(replay);
+  doc["grids"] = std::move(grids);
+  return doc.dump();
+}
+
+namespace {
+
+void replace_all(std::string& s, const std::string& from, const std::string& to) {
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<std::string> report_html(const std::string& data_json) {
+  const std::string_view tpl = report_assets::html_template();
+  const std::string_view js = report_assets::bundle_js();
+  if (tpl.empty() || js.empty())
+    return make_error(ErrorCode::kNotFound,
+                      "this cellmate was built without the report front end (npm was not available at build time)");
+  // Inline <script> content must not contain "</script" (nor "<!--", which changes how HTML scans it). In JSON
+  // '<' can only occur inside strings, where "\u003c" means the same; in the bundle's strings "<\/" does.
+  std::string data = data_json, code(js);
+  replace_all(data, "<", "\\u003c");
+  replace_all(code, "</script", "<\\/script");
+  json parsed = json::parse(data_json, nullptr, false);
+  std::string title = "cellmate report";
+  if (!parsed.is_discarded() && parsed.contains("run") && parsed["run"].is_object()) {
+    const json& run = parsed["run"];
+    if (run.contains("scenario") && run["scenario"].is_string())
+      title = "cellmate · " + run["scenario"].get<std::string>();
+  }
+  std::string page(tpl);
+  // Order matters: the data last, so that placeholders inside it are never expanded.
+  replace_all(page, "{{TITLE}}", html_escape(title));
+  replace_all(page, "{{CSS}}", std::string(report_assets::style_css()));
+  replace_all(page, "{{SCRIPT}}", code);
+  replace_all(page, "{{DATA}}", data);
+  return page;
+}
+
+Status write_report(const std::string& mcap_path, const std::string& html_path, const ReportOptions& options) {
+  auto log = McapReader::open(mcap_path);
+  if (!log) return log.error();
+  auto data = report_data(*log, options);
+  if (!data) return data.error();
+  auto page = report_html(*data);
+  if (!page) return page.error();
+  const std::string tmp = html_path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) return make_error(ErrorCode::kInvalidArgument, "cannot write " + tmp);
+    f.write(page->data(), std::streamsize(page->size()));
+    if (!f) return make_error(ErrorCode::kInvalidArgument, "cannot write " + tmp);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, html_path, ec);
+  if (ec)
+    return make_error(ErrorCode::kInvalidArgument, "cannot rename " + tmp + " to " + html_path + ": " + ec.message());
+  return {};
+}
+
+}  // namespace cellmate::io

@@ -1,0 +1,498 @@
+// cellmate/io/report_web/src/report.js — the run report's page logic.
+//
+// Reads the data document that cellmate/io/report.cpp inlines (<script id="cellmate-data">, fields documented
+// there) and builds: the header, one uPlot chart per plot with the task-state bands shaded behind the lines
+// (seed 000 Fig. 9 / seed 004 Fig. 10), a three.js replay of /scene posed by /tf, a time slider that drives the
+// replay, a cursor line in every chart and the occupancy-grid panel, and the events/faults/metrics tables.
+// Everything the browser test needs is on window.cellmateReport (plots, setTime, sceneSignature).
+import uPlot from 'uplot';
+import {
+  AmbientLight,
+  BoxGeometry,
+  BufferGeometry,
+  Color,
+  CylinderGeometry,
+  DirectionalLight,
+  DoubleSide,
+  Float32BufferAttribute,
+  Group,
+  Mesh,
+  MeshStandardMaterial,
+  PerspectiveCamera,
+  Quaternion,
+  Scene,
+  SphereGeometry,
+  Vector3,
+  WebGLRenderer,
+  Box3,
+} from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+
+const data = JSON.parse(document.getElementById('cellmate-data').textContent);
+const R = {
+  data,
+  plots: [],
+  time: 0,
+  webgl: false,
+  setTime: () => {},
+  sceneSignature: () => 0,
+};
+window.cellmateReport = R;
+
+const $ = (id) => document.getElementById(id);
+const el = (tag, attrs = {}, text) => {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  return e;
+};
+const fmt = (v, digits = 3) => (v === null || v === undefined || !Number.isFinite(v) ? '—' : v.toFixed(digits));
+const tEnd = Math.max(data.t_end || 0, 1e-3);
+
+// --- header -----------------------------------------------------------------------------------------------
+function header() {
+  const run = data.run || {};
+  const s = data.summary;
+  const h = $('header');
+  h.appendChild(el('h1', {}, `${run.scenario || 'cellmate run'} — ${run.cell || '?'} cell`));
+  const facts = el('div', { class: 'facts' });
+  const fact = (label, value, cls) => {
+    const span = el('span');
+    span.appendChild(document.createTextNode(label + ' '));
+    const b = el(cls ? 'span' : 'b', cls ? { class: 'badge ' + cls } : {}, value);
+    span.appendChild(b);
+    facts.appendChild(span);
+  };
+  if (run.scenario_file) fact('scenario', run.scenario_file);
+  if (run.seed !== undefined) fact('seed', String(run.seed));
+  if (s) {
+    fact('simulated', `${fmt(s.simulated_time_s, 2)} s`);
+    fact('wall', `${fmt(s.wall_time_s, 2)} s`);
+    const o = s.outcome || {};
+    fact('outcome', o.completed ? 'completed' : 'ended early', o.completed ? 'ok' : 'warn');
+    if (o.final_task_state) fact('final state', o.final_task_state);
+    const safety = (s.safety_events || []).length;
+    fact('safety events', String(safety), safety ? 'warn' : 'ok');
+    if (o.min_human_robot_distance_m !== undefined && o.min_human_robot_distance_m !== null)
+      fact('min human–robot distance', `${fmt(o.min_human_robot_distance_m, 3)} m`);
+    if (o.refused_commands !== undefined)
+      fact('refused commands', String(o.refused_commands), o.refused_commands ? 'bad' : 'ok');
+  } else {
+    fact('outcome', 'log ends before the run did (no summary)', 'bad');
+  }
+  if (data.log && data.log.truncated) fact('log', 'truncated: ' + (data.log.truncation || ''), 'bad');
+  fact('messages', String(data.log ? data.log.messages : 0));
+  h.appendChild(facts);
+}
+
+// --- task-state bands -------------------------------------------------------------------------------------
+const bandPalette = ['#e57373', '#81c784', '#64b5f6', '#ffb74d', '#ba68c8', '#4db6ac', '#f06292', '#a1887f', '#90a4ae'];
+const stateColor = new Map();
+for (const b of data.bands || [])
+  if (!stateColor.has(b.state)) stateColor.set(b.state, bandPalette[stateColor.size % bandPalette.length]);
+
+function bandsLegend() {
+  const box = $('bands-legend');
+  if (!stateColor.size) return;
+  box.appendChild(document.createTextNode('Task states: '));
+  for (const [state, color] of stateColor) {
+    const item = el('span');
+    const sw = el('span', { class: 'sw' });
+    sw.style.background = color + '40';
+    item.appendChild(sw);
+    item.appendChild(document.createTextNode(state));
+    box.appendChild(item);
+  }
+}
+
+function stateAt(t) {
+  for (const b of data.bands || []) if (t >= b.t0 && t < b.t1) return b.state;
+  const last = (data.bands || []).at(-1);
+  return last && t >= last.t1 ? last.state : '';
+}
+
+// --- plots ------------------------------------------------------------------------------------------------
+const axisColor = ['#d32f2f', '#388e3c', '#1976d2'];
+const otherColors = ['#6d4c41', '#7b1fa2', '#00838f', '#f9a825', '#5d4037', '#c2185b', '#455a64', '#827717'];
+
+function bandsPlugin() {
+  return {
+    hooks: {
+      drawClear: [
+        (u) => {
+          const ctx = u.ctx;
+          const { top, height } = u.bbox;
+          ctx.save();
+          for (const b of data.bands || []) {
+            const x0 = u.valToPos(b.t0, 'x', true);
+            const x1 = u.valToPos(b.t1, 'x', true);
+            if (x1 < u.bbox.left || x0 > u.bbox.left + u.bbox.width) continue;
+            ctx.fillStyle = stateColor.get(b.state) + '2e';
+            const l = Math.max(x0, u.bbox.left);
+            const r = Math.min(x1, u.bbox.left + u.bbox.width);
+            ctx.fillRect(l, top, r - l, height);
+          }
+          ctx.restore();
+        },
+      ],
+      draw: [
+        (u) => {
+          const x = u.valToPos(R.time, 'x', true);
+          if (x < u.bbox.left || x > u.bbox.left + u.bbox.width) return;
+          const ctx = u.ctx;
+          ctx.save();
+          ctx.strokeStyle = '#111';
+          ctx.lineWidth = 1.5 * devicePixelRatio;
+          ctx.beginPath();
+          ctx.moveTo(x, u.bbox.top);
+          ctx.lineTo(x, u.bbox.top + u.bbox.height);
+          ctx.stroke();
+          ctx.restore();
+        },
+      ],
+    },
+  };
+}
+
+let syncingScale = false;
+function plots() {
+  const box = $('plots');
+  let group = null;
+  for (const p of data.plots || []) {
+    if (p.group !== group) {
+      group = p.group;
+      box.appendChild(el('h2', { class: 'group-title' }, `Robot ${group}`));
+    }
+    const card = el('div', { class: 'plot', 'data-plot': p.id });
+    const h = el('h3', {}, p.title + ' ');
+    if (p.unit) h.appendChild(el('span', { class: 'unit' }, `[${p.unit}]`));
+    card.appendChild(h);
+    box.appendChild(card);
+
+    const tables = p.tables.map((tb) => [tb.t, ...tb.series.map((s) => s.y)]);
+    const aligned = tables.length === 1 ? tables[0] : uPlot.join(tables);
+    const series = [{ label: 't [s]' }];
+    let other = 0;
+    let points = 0;
+    for (const tb of p.tables)
+      for (const s of tb.series) {
+        const color = s.axis >= 0 ? axisColor[s.axis] : otherColors[other++ % otherColors.length];
+        series.push({ label: s.label, stroke: color, width: 1.4, dash: s.dash ? [6, 4] : undefined, spanGaps: false });
+        for (const v of s.y) if (v !== null) points++;
+      }
+    const width = Math.max(320, card.clientWidth - 16);
+    const u = new uPlot(
+      {
+        width,
+        height: 210,
+        series,
+        scales: { x: { time: false } },
+        axes: [{ label: 't [s]' }, { label: p.unit || '', size: 60 }],
+        cursor: { sync: { key: 'cellmate' }, drag: { x: true, y: false } },
+        legend: { live: true },
+        plugins: [bandsPlugin()],
+        hooks: {
+          setScale: [
+            (self, key) => {
+              if (key !== 'x' || syncingScale) return;
+              syncingScale = true;
+              const { min, max } = self.scales.x;
+              for (const q of R.plots) if (q.u !== self) q.u.setScale('x', { min, max });
+              syncingScale = false;
+            },
+          ],
+        },
+      },
+      aligned,
+      card,
+    );
+    u.over.addEventListener('click', () => {
+      if (u.cursor.left === undefined || u.cursor.left < 0) return;
+      R.setTime(u.posToVal(u.cursor.left, 'x'));
+    });
+    R.plots.push({ id: p.id, title: p.title, u, points, series: series.length - 1 });
+  }
+  const have = new Set((data.plots || []).map((p) => p.id.split('/').pop()));
+  const expected = {
+    ee: 'desired vs measured end-effector position',
+    wrench: 'external forces',
+    stiffness: 'Cartesian stiffness (this cell does not report impedance parameters)',
+    separation: 'separation vs protective distance',
+    speed: 'speed scaling',
+  };
+  const missing = Object.entries(expected)
+    .filter(([k]) => !have.has(k))
+    .map(([, v]) => v);
+  if (missing.length) $('absent').textContent = 'Not in this log: ' + missing.join('; ') + '.';
+  window.addEventListener('resize', () => {
+    for (const q of R.plots) q.u.setSize({ width: Math.max(320, q.u.root.parentElement.clientWidth - 16), height: 210 });
+  });
+}
+
+// --- tables -----------------------------------------------------------------------------------------------
+function table(container, head, rows, onRow) {
+  if (!rows.length) {
+    container.textContent = 'none';
+    return;
+  }
+  const t = el('table');
+  const tr = el('tr');
+  for (const h of head) tr.appendChild(el('th', {}, h));
+  t.appendChild(tr);
+  for (const r of rows) {
+    const row = el('tr', r.cls ? { class: r.cls } : {});
+    r.cells.forEach((c, i) => row.appendChild(el('td', typeof c === 'number' ? { class: 'num' } : {}, String(c))));
+    if (onRow) {
+      row.classList.add('clickable');
+      row.addEventListener('click', () => onRow(r));
+    }
+    t.appendChild(row);
+  }
+  container.appendChild(t);
+}
+
+function tables() {
+  table(
+    $('events'),
+    ['t [s]', 'kind', 'what happened'],
+    (data.events || []).map((e) => ({ t: e.t, cls: 'kind-' + e.kind, cells: [fmt(e.t, 3), e.kind, e.text] })),
+    (r) => R.setTime(r.t),
+  );
+  const faults = (data.summary && data.summary.faults) || [];
+  table(
+    $('faults'),
+    ['fault', 'from [s]', 'triggered', 'what the cell did'],
+    faults.map((f) => ({
+      cells: [
+        `${f.kind || '?'}${f.target ? ' ' + f.target : ''}`,
+        f.start_s !== undefined ? fmt(f.start_s, 2) : '',
+        f.triggered ? 'yes' : 'no',
+        (f.reactions || []).join('; '),
+      ],
+    })),
+  );
+  table(
+    $('metrics'),
+    ['metric', 'value', 'unit'],
+    (data.metrics || []).map((m) => ({ cells: [m.name, m.value === null ? '—' : Number(m.value.toPrecision(6)), m.unit] })),
+  );
+}
+
+// --- occupancy grid panel ---------------------------------------------------------------------------------
+const grids = data.grids || [];
+let gridCanvas = null;
+let gridCaption = null;
+function gridPanel() {
+  if (!grids.length) return;
+  const box = $('grid-panel');
+  box.appendChild(el('h3', {}, 'Occupancy grid'));
+  gridCanvas = el('canvas');
+  gridCaption = el('div', { class: 'caption' });
+  box.appendChild(gridCanvas);
+  box.appendChild(gridCaption);
+}
+function drawGrid(t) {
+  if (!gridCanvas) return;
+  let g = grids[0];
+  for (const c of grids) if (c.t <= t) g = c;
+  const px = Math.max(2, Math.floor(480 / Math.max(g.cols, g.rows)));
+  gridCanvas.width = g.cols * px;
+  gridCanvas.height = g.rows * px;
+  const ctx = gridCanvas.getContext('2d');
+  for (let r = 0; r < g.rows; r++)
+    for (let c = 0; c < g.cols; c++) {
+      const v = g.data[r * g.cols + c];
+      ctx.fillStyle = v < 0 ? '#c8d0da' : `rgb(${255 - 2.55 * v | 0},${255 - 2.55 * v | 0},${255 - 2.55 * v | 0})`;
+      // Row 0 at the bottom, as the grid frame's y axis points up.
+      ctx.fillRect(c * px, (g.rows - 1 - r) * px, px, px);
+    }
+  gridCaption.textContent = `t = ${fmt(g.t, 2)} s, ${g.rows}×${g.cols} cells of ${fmt(g.resolution * 100, 1)} cm`;
+}
+
+// --- 3-D replay -------------------------------------------------------------------------------------------
+const replay = data.replay || { frames: [], t: [], poses: [] };
+const frameGroups = [];
+let renderScene = () => {};
+
+function replay3d() {
+  const box = $('viewport');
+  let renderer;
+  try {
+    renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  } catch (e) {
+    box.appendChild(el('div', { class: 'no-webgl' }, '3-D replay needs WebGL, which this browser does not offer.'));
+    return;
+  }
+  R.webgl = true;
+  renderer.setPixelRatio(window.devicePixelRatio || 1);
+  renderer.setSize(box.clientWidth, box.clientHeight);
+  box.appendChild(renderer.domElement);
+  const scene = new Scene();
+  scene.background = new Color(0xe9edf2);
+  scene.add(new AmbientLight(0xffffff, 0.55));
+  const sun = new DirectionalLight(0xffffff, 1.1);
+  sun.position.set(2, -3, 5);
+  scene.add(sun);
+
+  const world = new Group();
+  scene.add(world);
+  const groupOf = new Map();
+  replay.frames.forEach((f, i) => {
+    const g = new Group();
+    g.name = f;
+    world.add(g);
+    groupOf.set(f, g);
+    frameGroups[i] = g;
+  });
+  const sphere = new SphereGeometry(0.5, 20, 14);
+  const cube = new BoxGeometry(1, 1, 1);
+  const cylinder = new CylinderGeometry(0.5, 0.5, 1, 24);
+  cylinder.rotateX(Math.PI / 2);  // three's cylinder axis is y; ROS Marker and MuJoCo use z
+  for (const m of data.scene || []) {
+    let geom;
+    if (m.type === 1) geom = cube;
+    else if (m.type === 2) geom = sphere;
+    else if (m.type === 3) geom = cylinder;
+    else if (m.type === 11 && m.points.length >= 9) {
+      geom = new BufferGeometry();
+      geom.setAttribute('position', new Float32BufferAttribute(m.points, 3));
+      geom.computeVertexNormals();
+    } else continue;
+    const [r, g, b, a] = m.color;
+    const mat = new MeshStandardMaterial({
+      color: new Color(r, g, b),
+      transparent: a < 1,
+      opacity: a,
+      roughness: 0.7,
+      metalness: 0.05,
+      side: m.type === 11 ? DoubleSide : undefined,
+    });
+    const mesh = new Mesh(geom, mat);
+    const [x, y, z, qx, qy, qz, qw] = m.pose;
+    mesh.position.set(x, y, z);
+    mesh.quaternion.set(qx, qy, qz, qw);
+    if (m.type !== 11) mesh.scale.set(m.scale[0] || 1e-3, m.scale[1] || 1e-3, m.scale[2] || 1e-3);
+    (groupOf.get(m.frame) || world).add(mesh);
+  }
+
+  const camera = new PerspectiveCamera(45, box.clientWidth / box.clientHeight, 0.02, 100);
+  camera.up.set(0, 0, 1);
+  const controls = new OrbitControls(camera, renderer.domElement);
+  renderScene = () => renderer.render(scene, camera);
+  controls.addEventListener('change', renderScene);
+
+  applyPoses(0);
+  // Frame the robots and objects (not the floor): the union of the non-world groups' boxes.
+  const bounds = new Box3();
+  for (const g of frameGroups) bounds.expandByObject(g);
+  if (bounds.isEmpty()) bounds.setFromObject(world);
+  const center = bounds.getCenter(new Vector3());
+  const size = Math.min(Math.max(bounds.getSize(new Vector3()).length(), 0.5), 8);
+  camera.position.copy(center).add(new Vector3(0.9 * size, -1.1 * size, 0.75 * size));
+  controls.target.copy(center);
+  controls.update();
+  window.addEventListener('resize', () => {
+    renderer.setSize(box.clientWidth, box.clientHeight);
+    camera.aspect = box.clientWidth / box.clientHeight;
+    camera.updateProjectionMatrix();
+    renderScene();
+  });
+  renderScene();
+}
+
+const qa = new Quaternion();
+const qb = new Quaternion();
+function applyPoses(t) {
+  const ts = replay.t;
+  if (!ts.length) return;
+  // The last sample at or before t, and the fraction to the next one.
+  let lo = 0;
+  let hi = ts.length - 1;
+  if (t <= ts[0]) hi = 0;
+  else if (t >= ts[hi]) lo = hi;
+  else {
+    while (hi - lo > 1) {
+      const mid = (lo + hi) >> 1;
+      if (ts[mid] <= t) lo = mid;
+      else hi = mid;
+    }
+  }
+  const i = Math.min(lo, hi);
+  const j = Math.max(lo, hi);
+  const f = j > i ? (t - ts[i]) / (ts[j] - ts[i]) : 0;
+  const a = replay.poses[i];
+  const b = replay.poses[j];
+  frameGroups.forEach((g, k) => {
+    const o = 7 * k;
+    g.position.set(
+      a[o] + f * (b[o] - a[o]),
+      a[o + 1] + f * (b[o + 1] - a[o + 1]),
+      a[o + 2] + f * (b[o + 2] - a[o + 2]),
+    );
+    qa.set(a[o + 3], a[o + 4], a[o + 5], a[o + 6]);
+    qb.set(b[o + 3], b[o + 4], b[o + 5], b[o + 6]);
+    g.quaternion.slerpQuaternions(qa, qb, f);
+  });
+}
+
+R.sceneSignature = () => {
+  let s = 0;
+  for (const g of frameGroups) s += g.position.x + 2 * g.position.y + 3 * g.position.z + g.quaternion.x;
+  return s;
+};
+
+// --- time: slider, play, cursor ---------------------------------------------------------------------------
+function timeControls() {
+  const slider = $('slider');
+  slider.max = String(tEnd);
+  slider.step = String(Math.max(tEnd / 5000, 0.001));
+  const label = $('time-label');
+  const stateLabel = $('state-label');
+  R.setTime = (t) => {
+    R.time = Math.min(Math.max(Number(t) || 0, 0), tEnd);
+    slider.value = String(R.time);
+    label.textContent = `${R.time.toFixed(3)} s`;
+    const st = stateAt(R.time);
+    stateLabel.textContent = st ? `task state: ${st}` : '';
+    applyPoses(R.time);
+    renderScene();
+    drawGrid(R.time);
+    for (const p of R.plots) p.u.redraw(false, false);
+  };
+  slider.addEventListener('input', () => R.setTime(slider.value));
+  let playing = false;
+  let last = 0;
+  const play = $('play');
+  const tick = (now) => {
+    if (!playing) return;
+    const dt = last ? (now - last) / 1000 : 0;
+    last = now;
+    const next = R.time + dt * Number($('speed').value);
+    R.setTime(next >= tEnd ? tEnd : next);
+    if (next >= tEnd) {
+      playing = false;
+      play.innerHTML = '&#9654;';
+      return;
+    }
+    requestAnimationFrame(tick);
+  };
+  play.addEventListener('click', () => {
+    playing = !playing;
+    play.innerHTML = playing ? '&#10074;&#10074;' : '&#9654;';
+    if (playing) {
+      if (R.time >= tEnd) R.setTime(0);
+      last = 0;
+      requestAnimationFrame(tick);
+    }
+  });
+}
+
+header();
+bandsLegend();
+plots();
+tables();
+gridPanel();
+replay3d();
+timeControls();
+R.setTime(0);
+R.ready = true;

@@ -1,0 +1,83 @@
+// check_report.mjs — the report.browser test: opens a cellmate report.html in Debian's Chromium (headless,
+// driven by playwright-core, never a downloaded browser) and checks what a reader relies on:
+//   - the page loads with no console error and no uncaught exception;
+//   - every plot the page lists has data (non-null points in at least one series) and a drawn canvas;
+//   - the 3-D replay is live (WebGL) and moving the time slider moves the scene;
+//   - moving the slider also moves the plots' time cursor (the page's time);
+// and saves a screenshot next to the report.
+//   node check_report.mjs REPORT.html SCREENSHOT.png [min_plots]
+import { chromium } from 'playwright-core';
+
+const [report, shot, minPlotsArg] = process.argv.slice(2);
+const minPlots = Number(minPlotsArg || 1);
+const fail = (msg) => {
+  console.error(`report.browser: FAIL: ${msg}`);
+  process.exitCode = 1;
+};
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  const errors = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push('console: ' + m.text());
+  });
+  page.on('pageerror', (e) => errors.push('exception: ' + e.message));
+  page.on('request', (r) => {
+    if (!r.url().startsWith('file:') && !r.url().startsWith('data:')) errors.push('network request: ' + r.url());
+  });
+  await page.goto('file://' + report);
+  await page.waitForFunction(() => window.cellmateReport && window.cellmateReport.ready, null, { timeout: 30000 });
+
+  const plots = await page.evaluate(() =>
+    window.cellmateReport.plots.map((p) => ({
+      id: p.id,
+      points: p.points,
+      series: p.series,
+      canvas: !!p.u.root.querySelector('canvas') && p.u.root.querySelector('canvas').width > 0,
+    })),
+  );
+  if (plots.length < minPlots) fail(`${plots.length} plots, expected at least ${minPlots}`);
+  for (const p of plots) {
+    if (!(p.points > 0)) fail(`plot ${p.id} has no data`);
+    if (!p.canvas) fail(`plot ${p.id} has no canvas`);
+  }
+
+  const webgl = await page.evaluate(() => window.cellmateReport.webgl);
+  if (!webgl) fail('the 3-D replay has no WebGL context');
+  const tEnd = await page.evaluate(() => window.cellmateReport.data.t_end);
+  const before = await page.evaluate(() => window.cellmateReport.sceneSignature());
+  // Drag the slider the way a person would: set its value and fire the input event it listens to.
+  const slider = page.locator('#slider');
+  await slider.evaluate((s, v) => {
+    s.value = String(v);
+    s.dispatchEvent(new Event('input', { bubbles: true }));
+  }, tEnd * 0.6);
+  const after = await page.evaluate(() => window.cellmateReport.sceneSignature());
+  const time = await page.evaluate(() => window.cellmateReport.time);
+  if (!(Math.abs(after - before) > 1e-4)) fail(`moving the slider did not move the scene (${before} → ${after})`);
+  if (!(Math.abs(time - tEnd * 0.6) < tEnd * 0.01)) fail(`the page's time is ${time}, expected ${tEnd * 0.6}`);
+  // The replay canvas must show something other than the background.
+  const drawn = await page.evaluate(() => {
+    const c = document.querySelector('#viewport canvas');
+    if (!c) return false;
+    const gl = c.getContext('webgl2') || c.getContext('webgl');
+    if (!gl) return false;
+    const px = new Uint8Array(4 * 64 * 64);
+    gl.readPixels(Math.floor(c.width / 2) - 32, Math.floor(c.height / 2) - 32, 64, 64, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    const first = px.slice(0, 4).join();
+    for (let i = 0; i < px.length; i += 4) if (px.slice(i, i + 4).join() !== first) return true;
+    return false;
+  });
+  if (!drawn) fail('the 3-D replay canvas is blank at its centre');
+
+  await page.screenshot({ path: shot, fullPage: false });
+  for (const e of errors) fail(e);
+  if (!process.exitCode)
+    console.log(`report.browser: ok: ${plots.length} plots with data, replay moves with the slider, screenshot ${shot}`);
+} finally {
+  await browser.close();
+}
