@@ -141,10 +141,22 @@ struct GridView {
   double stamp_s = -1.0;
 };
 
+/// A report panel a cell publishes: one JSON object in the cell's own memory (write it with snprintf into a
+/// fixed buffer: no allocation), logged once per version on /cellmate/panels and shown by the report at the
+/// time it was published. Kinds the report draws (cellmate/io/report_web/src/report.js):
+///   {"id": "...", "kind": "table", "title": "...", "columns": ["...", ...], "rows": [[...], ...]}
+///   {"id": "...", "kind": "grid_overlay", "title": "...", "boxes": [{"x": m, "y": m, "w": m, "h": m,
+///    "color": "#rrggbb", "dash": bool}], "arrows": [{"x": m, "y": m, "dx": m, "dy": m}]}  (grid frame, m)
+struct PanelView {
+  std::string_view json;      ///< empty: none
+  std::uint64_t version = 0;  ///< bump it when the content changes
+};
+
 /// Everything a cell reports besides its commands.
 struct CellTelemetry {
   std::vector<RobotTelemetry> robots;  ///< one per robot, sized by the runner
   GridView grid;                       ///< e.g. a box's content (seed 000); empty when rows = 0
+  std::array<PanelView, 4> panels{};   ///< up to four independently versioned panels
 };
 
 /// Everything a cell's step() writes.

@@ -14,6 +14,7 @@
 //   replay     {frames: [name], t: [s], poses: [[x y z qx qy qz qw per frame] per t]} from /tf, only frames
 //              that carry geometry; a frame missing in a sample keeps its previous pose
 //   grids      [{t, rows, cols, resolution, origin: [7], data: [0…100 | -1]}] from /cellmate/occupancy_grid
+//   panels     [{t, panel: {...}}] from /cellmate/panels (hal::PanelView documents the kinds), in time order
 #include "cellmate/io/report.hpp"
 
 #include <algorithm>
@@ -132,7 +133,7 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
     return robots[id];
   };
   json bands = json::array(), events = json::array(), metrics = json::array(), scene = json::array(),
-       grids = json::array();
+       grids = json::array(), panels = json::array();
   std::string state;
   double state_t0 = 0.0, t_end = 0.0;
 
@@ -157,7 +158,12 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
     const std::string head = slash == std::string::npos ? topic : topic.substr(1, slash - 1);
     const std::string tail = slash == std::string::npos ? "" : topic.substr(slash + 1);
 
-    if (type == "std_msgs/msg/String" && (topic == "/cellmate/run_info" || topic == "/cellmate/summary")) {
+    if (type == "std_msgs/msg/String" && topic == "/cellmate/panels") {
+      auto s = deserialize<m::String>(data);
+      if (!s) continue;
+      json j = json::parse(s->data, nullptr, false);
+      if (j.is_object() && j.contains("id")) panels.push_back({{"t", num(t)}, {"panel", j}});
+    } else if (type == "std_msgs/msg/String" && (topic == "/cellmate/run_info" || topic == "/cellmate/summary")) {
       auto s = deserialize<m::String>(data);
       if (!s) continue;
       json j = json::parse(s->data, nullptr, false);
@@ -343,6 +349,7 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
   doc["scene"] = std::move(scene);
   doc["replay"] = std::move(replay);
   doc["grids"] = std::move(grids);
+  doc["panels"] = std::move(panels);
   return doc.dump();
 }
 

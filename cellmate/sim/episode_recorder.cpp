@@ -153,6 +153,7 @@ Result<std::unique_ptr<EpisodeRecorder>> EpisodeRecorder::open(const std::string
   }
   r->grid_ = channel<m::OccupancyGrid>(mw, "/cellmate/occupancy_grid");
   r->summary_ = channel<m::String>(mw, "/cellmate/summary");
+  r->panels_ = channel<m::String>(mw, "/cellmate/panels");
   const std::uint16_t info = channel<m::String>(mw, "/cellmate/run_info");
   const std::uint16_t scene = channel<m::MarkerArray>(mw, "/scene");
   if (Status st =
@@ -299,6 +300,12 @@ Status EpisodeRecorder::record(Simulation& sim) {
     const auto* bytes = static_cast<const std::uint8_t*>(v.data);
     img.data.assign(bytes, bytes + std::size_t(v.width) * std::size_t(v.height) * bpp);
     if (st = write(images_[i], v.stamp_s, io::serialize(img)); !st) return st;
+  }
+  const auto& panels = sim.outputs().telemetry.panels;
+  for (std::size_t i = 0; i < panels.size() && i < panel_version_.size(); ++i) {
+    if (panels[i].json.empty() || panels[i].version == panel_version_[i]) continue;
+    panel_version_[i] = panels[i].version;
+    if (st = write(panels_, t, io::serialize(m::String{std::string(panels[i].json)})); !st) return st;
   }
   const std::string state(sim.task_state());
   if (state != last_state_) {

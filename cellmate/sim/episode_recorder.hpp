@@ -26,6 +26,8 @@
 //                                                          geoms): what a 3-D replay draws
 //   /cellmate/occupancy_grid  nav_msgs/OccupancyGrid       each new version of the grid the cell publishes
 //                                                          (0…100, -1 unknown), frame "world"
+//   /cellmate/panels          std_msgs/String              each new version of a cell's report panel (JSON, see
+//                                                          hal::PanelView)
 //   /cellmate/run_info        std_msgs/String              JSON: cell, scenario name and file, seed, duration (t = 0)
 //   /cellmate/metrics         cellmate_msgs/Metric         the cell's outcome metrics, once, at the end
 //   /cellmate/summary         std_msgs/String              JSON: the run's summary (as DIR/summary.json), at the end
@@ -33,6 +35,7 @@
 // whose complete records all read back (cellmate/io/mcap_writer.hpp).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -81,6 +84,8 @@ class EpisodeRecorder {
   std::vector<RobotChannels> robots_;
   std::uint16_t tf_ = 0, task_ = 0, events_ = 0, metrics_ = 0, grid_ = 0, summary_ = 0;
   std::uint64_t grid_version_ = 0;
+  std::uint16_t panels_ = 0;
+  std::array<std::uint64_t, 4> panel_version_{};
   std::vector<std::uint16_t> images_;
   std::vector<double> image_stamp_;
   std::vector<int> image_count_;

@@ -50,7 +50,17 @@ std::string write_log(const std::string& name) {
   const auto scene = channel<m::MarkerArray>(log.w, "/scene");
   const auto tf = channel<m::TFMessage>(log.w, "/tf");
   const auto info = channel<m::String>(log.w, "/cellmate/run_info");
+  const auto grid = channel<m::OccupancyGrid>(log.w, "/cellmate/occupancy_grid");
+  const auto panel = channel<m::String>(log.w, "/cellmate/panels");
   log.put(info, 0.0, m::String{R"({"cell":"demo","scenario":"t","seed":3,"duration_s":10})"});
+  m::OccupancyGrid og;
+  og.info.resolution = 0.01f;
+  og.info.width = 3;
+  og.info.height = 2;
+  og.data = {0, 100, -1, 50, 0, 0};
+  log.put(grid, 2.0, og);
+  log.put(panel, 2.0, m::String{R"({"id":"place","kind":"grid_overlay","boxes":[{"x":0,"y":0,"w":0.02,"h":0.02}]})"});
+  log.put(panel, 3.0, m::String{"not json"});  // ignored, not fatal
   m::MarkerArray arr;
   m::Marker k;
   k.header.frame_id = "box";
@@ -115,6 +125,12 @@ TEST(Report, DataHasPlotsBandsReplayAndEvents) {
   EXPECT_NEAR(p[100][0].get<double>(), t[100].get<double>(), 1e-3);  // x = t as logged
   EXPECT_DOUBLE_EQ(p[100][6].get<double>(), 1.0);                    // qw
   EXPECT_EQ(d["scene"].size(), 2u);
+  ASSERT_EQ(d["grids"].size(), 1u);
+  EXPECT_EQ(d["grids"][0]["cols"], 3);
+  EXPECT_EQ(d["grids"][0]["data"][2], -1);
+  ASSERT_EQ(d["panels"].size(), 1u);
+  EXPECT_EQ(d["panels"][0]["panel"]["kind"], "grid_overlay");
+  EXPECT_DOUBLE_EQ(d["panels"][0]["t"].get<double>(), 2.0);
 }
 
 TEST(Report, DecimationKeepsPeaksAndBoundsPoints) {

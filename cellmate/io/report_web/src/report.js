@@ -306,7 +306,89 @@ function drawGrid(t) {
       // Row 0 at the bottom, as the grid frame's y axis points up.
       ctx.fillRect(c * px, (g.rows - 1 - r) * px, px, px);
     }
+  drawOverlays(ctx, g, px, t);
   gridCaption.textContent = `t = ${fmt(g.t, 2)} s, ${g.rows}×${g.cols} cells of ${fmt(g.resolution * 100, 1)} cm`;
+}
+
+// --- cell panels (hal::PanelView): tables, and overlays drawn on the occupancy grid ------------------------
+const panels = data.panels || [];
+const panelIds = [...new Set(panels.map((p) => p.panel.id))];
+const panelBoxes = new Map();
+const panelShown = new Map();
+function panelAt(id, t) {
+  let cur = null;
+  for (const p of panels) if (p.panel.id === id && p.t <= t) cur = p;
+  return cur;
+}
+function cellPanels() {
+  const box = $('cell-panels');
+  for (const id of panelIds) {
+    const first = panels.find((p) => p.panel.id === id).panel;
+    if (first.kind === 'grid_overlay') continue;
+    const div = el('div', { class: 'cell-panel', 'data-panel': id });
+    div.appendChild(el('h3', {}, first.title || id));
+    div.appendChild(el('div', { class: 'body' }));
+    box.appendChild(div);
+    panelBoxes.set(id, div);
+  }
+}
+function drawPanels(t) {
+  for (const [id, div] of panelBoxes) {
+    const p = panelAt(id, t);
+    if (panelShown.get(id) === p) continue;
+    panelShown.set(id, p);
+    const body = div.querySelector('.body');
+    body.textContent = '';
+    if (!p) {
+      body.textContent = 'not published yet at this time';
+      continue;
+    }
+    const q = p.panel;
+    if (q.title) div.querySelector('h3').textContent = `${q.title} (t = ${fmt(p.t, 2)} s)`;
+    if (q.kind === 'table')
+      table(
+        body,
+        q.columns || [],
+        (q.rows || []).map((r) => ({ cells: r.map((c) => (typeof c === 'number' ? Number(c.toPrecision(6)) : c)) })),
+      );
+    else body.textContent = JSON.stringify(q);
+  }
+}
+function drawOverlays(ctx, g, px, t) {
+  const toX = (x) => (x / g.resolution) * px;
+  const toY = (y) => (g.rows - y / g.resolution) * px;
+  for (const id of panelIds) {
+    const p = panelAt(id, t);
+    if (!p || p.panel.kind !== 'grid_overlay') continue;
+    for (const b of p.panel.boxes || []) {
+      ctx.save();
+      ctx.strokeStyle = b.color || '#2e7d32';
+      ctx.lineWidth = 2;
+      if (b.dash) ctx.setLineDash([5, 4]);
+      ctx.strokeRect(toX(b.x), toY(b.y + b.h), toX(b.w), toX(b.h));
+      ctx.restore();
+    }
+    for (const a of p.panel.arrows || []) {
+      const x0 = toX(a.x);
+      const y0 = toY(a.y);
+      const x1 = toX(a.x + a.dx);
+      const y1 = toY(a.y + a.dy);
+      const ang = Math.atan2(y1 - y0, x1 - x0);
+      ctx.save();
+      ctx.strokeStyle = ctx.fillStyle = '#111';
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      ctx.moveTo(x0, y0);
+      ctx.lineTo(x1, y1);
+      ctx.stroke();
+      ctx.beginPath();
+      ctx.moveTo(x1, y1);
+      ctx.lineTo(x1 - 9 * Math.cos(ang - 0.4), y1 - 9 * Math.sin(ang - 0.4));
+      ctx.lineTo(x1 - 9 * Math.cos(ang + 0.4), y1 - 9 * Math.sin(ang + 0.4));
+      ctx.fill();
+      ctx.restore();
+    }
+  }
 }
 
 // --- 3-D replay -------------------------------------------------------------------------------------------
@@ -457,6 +539,7 @@ function timeControls() {
     applyPoses(R.time);
     renderScene();
     drawGrid(R.time);
+    drawPanels(R.time);
     for (const p of R.plots) p.u.redraw(false, false);
   };
   slider.addEventListener('input', () => R.setTime(slider.value));
@@ -492,6 +575,7 @@ bandsLegend();
 plots();
 tables();
 gridPanel();
+cellPanels();
 replay3d();
 timeControls();
 R.setTime(0);
