@@ -14,3 +14,4 @@ echo "\$ cellmate run scenarios/demo.yaml --out runs/demo"
 "$bin" run scenarios/demo.yaml --out runs/demo
 echo
 echo "summary: runs/demo/summary.json"
+echo "report:  runs/demo/report.html (open it in a browser; it needs no network)"
