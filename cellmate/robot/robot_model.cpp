@@ -105,6 +105,24 @@ RobotModel RobotModel::with_tool(const Iso3& flange_T_tool) const {
   return m;
 }
 
+RobotModel RobotModel::with_payload(const Inertial& payload) const {
+  RobotModel m = *this;
+  if (m.links_.empty() || !(payload.mass > 0.0)) return m;
+  Inertial& a = m.links_.back().inertial;
+  const double M = a.mass + payload.mass;
+  const Vec3 c = (a.mass * a.com + payload.mass * payload.com) / M;
+  // Parallel-axis theorem: each body's inertia about the common centre of mass, then summed.
+  const auto shifted = [&](const Inertial& b) {
+    const Vec3 r = b.com - c;
+    return Mat3(b.inertia + b.mass * (r.squaredNorm() * Mat3::Identity() - r * r.transpose()));
+  };
+  const Mat3 I = shifted(a) + shifted(payload);
+  a.mass = M;
+  a.com = c;
+  a.inertia = I;
+  return m;
+}
+
 namespace {
 
 bool finite(const Iso3& t) { return t.matrix().allFinite(); }

@@ -124,6 +124,10 @@ class RobotModel {
   RobotModel with_base(const Iso3& world_T_base) const;
   /// A copy with another tool (flange to TCP).
   RobotModel with_tool(const Iso3& flange_T_tool) const;
+  /// A copy carrying a rigid payload on the last link (a gripper, a held part): `payload` in the last link's
+  /// (flange) frame is merged into that link's inertial (mass, centre of mass, parallel-axis inertia), so that
+  /// gravity and dynamics terms include it. Adding a payload of mass 0 returns an identical model.
+  RobotModel with_payload(const Inertial& payload) const;
 
  private:
   RobotModel() = default;

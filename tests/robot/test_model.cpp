@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "cellmate/robot/builtin.hpp"
+#include "cellmate/robot/dynamics.hpp"
 #include "cellmate/robot/kinematics.hpp"
 #include "cellmate/robot/robot_model.hpp"
 
@@ -184,3 +185,29 @@ TEST(RobotModel, WithBaseMovesTheWholeRobot) {
   q << 0.3, -0.2;
   EXPECT_TRUE(tool_pose(moved, q).isApprox(base * tool_pose(m, q), 1e-14));
 }
+
+namespace cellmate::robot {
+namespace {
+
+// A payload on the flange adds exactly the holding torque of its weight at its centre of mass: −J_p(c)ᵀ m g.
+TEST(RobotModel, PayloadAddsItsWeightAtItsCentreOfMass) {
+  const RobotModel panda = *builtin_robot("panda");
+  Inertial p;
+  p.mass = 0.73;
+  p.com = Vec3(0.01, -0.02, 0.06);
+  p.inertia = Vec3(1e-3, 2e-3, 1.5e-3).asDiagonal();
+  const RobotModel loaded = panda.with_payload(p);
+  EXPECT_NEAR(loaded.links().back().inertial.mass, panda.links().back().inertial.mass + 0.73, 1e-12);
+  JointVector q(7);
+  q << 0.3, -0.6, 0.2, -2.0, 0.4, 1.6, -0.5;
+  KinematicsData d;
+  forward_kinematics(loaded, q, d);
+  const Jacobian Jc = point_jacobian(loaded, d, loaded.num_links() - 1, p.com);
+  const JointVector expected = gravity_torques(panda, q) - Jc.topRows<3>().transpose() * (p.mass * loaded.gravity());
+  EXPECT_LT((gravity_torques(loaded, q) - expected).cwiseAbs().maxCoeff(), 1e-9);
+  // Mass 0: nothing changes.
+  EXPECT_EQ(panda.with_payload(Inertial{}).links().back().inertial.mass, panda.links().back().inertial.mass);
+}
+
+}  // namespace
+}  // namespace cellmate::robot
