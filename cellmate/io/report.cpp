@@ -14,13 +14,18 @@
 //   replay     {frames: [name], t: [s], poses: [[x y z qx qy qz qw per frame] per t]} from /tf, only frames
 //              that carry geometry; a frame missing in a sample keeps its previous pose
 //   grids      [{t, rows, cols, resolution, origin: [7], data: [0…100 | -1]}] from /cellmate/occupancy_grid
+//   cameras    [{topic, encoding, frames: [{t, w, h, lo, hi, b64}]}] from /camera/<id>/image: at most
+//              max_camera_frames per camera, evenly spread, box-filtered to at most camera_width px wide, as
+//              8-bit base64 (mono8 as it is; 32FC1 depth/thermal mapped [lo, hi] → 1…255, 0 = invalid)
 //   panels     [{t, panel: {...}}] from /cellmate/panels (hal::PanelView documents the kinds), in time order
 #include "cellmate/io/report.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -113,6 +118,64 @@ json pose_json(const m::Pose& p) {
           num(p.orientation.y), num(p.orientation.z), num(p.orientation.w)};
 }
 
+std::string base64(const std::vector<std::uint8_t>& in) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < in.size(); i += 3) {
+    const std::uint32_t a = in[i], b = i + 1 < in.size() ? in[i + 1] : 0, c = i + 2 < in.size() ? in[i + 2] : 0;
+    const std::uint32_t v = (a << 16) | (b << 8) | c;
+    out += k[(v >> 18) & 63];
+    out += k[(v >> 12) & 63];
+    out += i + 1 < in.size() ? k[(v >> 6) & 63] : '=';
+    out += i + 2 < in.size() ? k[v & 63] : '=';
+  }
+  return out;
+}
+
+// One camera frame as an 8-bit thumbnail (box filter), or null for an encoding the page does not draw.
+json thumbnail(const m::Image& img, int max_width, double t) {
+  const bool mono = img.encoding == "mono8";
+  const bool f32 = img.encoding == "32FC1";
+  if ((!mono && !f32) || img.width == 0 || img.height == 0) return nullptr;
+  const std::size_t bpp = mono ? 1 : 4;
+  if (img.step < img.width * bpp || img.data.size() < std::size_t(img.step) * img.height) return nullptr;
+  const int f = std::max(1, int((img.width + std::uint32_t(max_width) - 1) / std::uint32_t(max_width)));
+  const int w = int(img.width) / f, h = int(img.height) / f;
+  if (w <= 0 || h <= 0) return nullptr;
+  const auto value = [&](int u, int v) -> double {
+    const std::uint8_t* row = img.data.data() + std::size_t(v) * img.step;
+    if (mono) return row[u];
+    float x;
+    std::memcpy(&x, row + 4 * std::size_t(u), 4);
+    return x;
+  };
+  std::vector<double> avg(std::size_t(w) * std::size_t(h), 0.0);
+  double lo = 1e300, hi = -1e300;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double sum = 0;
+      int n = 0;
+      for (int dy = 0; dy < f; ++dy)
+        for (int dx = 0; dx < f; ++dx) {
+          const double v = value(x * f + dx, y * f + dy);
+          if (!std::isfinite(v) || (f32 && img.encoding == "32FC1" && v == 0.0)) continue;  // 0 = invalid depth
+          sum += v, ++n;
+        }
+      const double a = n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+      avg[std::size_t(y) * std::size_t(w) + std::size_t(x)] = a;
+      if (n) lo = std::min(lo, a), hi = std::max(hi, a);
+    }
+  if (mono) lo = 0, hi = 255;
+  if (!(hi > lo)) hi = lo + 1;
+  std::vector<std::uint8_t> px(avg.size());
+  for (std::size_t i = 0; i < avg.size(); ++i)
+    px[i] = !std::isfinite(avg[i]) ? 0
+            : mono                 ? std::uint8_t(std::clamp(avg[i], 0.0, 255.0))
+                                   : std::uint8_t(1 + std::lround(254.0 * (avg[i] - lo) / (hi - lo)));
+  return {{"t", round_to(t, 1e-4)}, {"w", w}, {"h", h}, {"lo", num(lo)}, {"hi", num(hi)}, {"b64", base64(px)}};
+}
+
 // Per-robot tables, filled from the robot's topics (/<robot>/...).
 struct RobotTables {
   Table ee, ee_d, wrench, ft, joints, stiffness, separation, speed;
@@ -144,6 +207,12 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
   std::vector<std::vector<double>> replay_pose;
   std::vector<double> last_pose;
   double replay_duration_hint = 0.0, next_replay = -1.0;
+
+  // Cameras: every k-th frame so that at most max_camera_frames remain per topic.
+  std::map<std::uint16_t, std::uint64_t> image_total, image_seen;
+  for (const McapTopicStats& ts : log.topic_stats())
+    if (ts.schema_name == "sensor_msgs/msg/Image") image_total[ts.channel_id] = ts.count;
+  std::map<std::uint16_t, json> cameras;
 
   for (const McapMessage& msg : log.messages()) {
     const McapChannel* ch = log.channel(msg.channel_id);
@@ -228,6 +297,18 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
       }
       replay_t.push_back(t);
       replay_pose.push_back(last_pose);
+    } else if (type == "sensor_msgs/msg/Image") {
+      const std::uint64_t total = image_total[msg.channel_id], k = image_seen[msg.channel_id]++;
+      const std::uint64_t keep = std::uint64_t(std::max(1, opt.max_camera_frames));
+      // Frame k is kept when it is the first of one of `keep` equal shares of the topic's frames.
+      if (total > keep && k > 0 && (k * keep) / total == ((k - 1) * keep) / total) continue;
+      auto s = deserialize<m::Image>(data);
+      if (!s) continue;
+      json th = thumbnail(*s, opt.camera_width, t);
+      if (th.is_null()) continue;
+      json& cam = cameras[msg.channel_id];
+      if (cam.is_null()) cam = {{"topic", topic}, {"encoding", s->encoding}, {"frames", json::array()}};
+      cam["frames"].push_back(std::move(th));
     } else if (type == "nav_msgs/msg/OccupancyGrid") {
       auto s = deserialize<m::OccupancyGrid>(data);
       if (!s) continue;
@@ -350,6 +431,8 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
   doc["replay"] = std::move(replay);
   doc["grids"] = std::move(grids);
   doc["panels"] = std::move(panels);
+  doc["cameras"] = json::array();
+  for (auto& [id, cam] : cameras) doc["cameras"].push_back(std::move(cam));
   return doc.dump();
 }
 

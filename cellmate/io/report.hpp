@@ -26,6 +26,8 @@ struct ReportOptions {
   int max_points = 4000;           ///< per plot series (min/max decimation)
   int max_replay_frames = 3000;    ///< 3-D replay samples over the whole run
   double max_replay_rate_Hz = 25;  ///< and at most this rate
+  int max_camera_frames = 40;      ///< per camera topic, evenly spread
+  int camera_width = 160;          ///< px: thumbnails are box-filtered down to at most this width
 };
 
 /// The report's data as JSON text (what report.js reads; its fields are documented in report.cpp).

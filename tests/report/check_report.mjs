@@ -74,6 +74,13 @@ try {
   });
   if (!drawn) fail('the 3-D replay canvas is blank at its centre');
 
+  // Camera thumbnails, when the log has camera images: one drawn canvas per camera topic.
+  const cams = await page.evaluate(() => ({
+    logged: (window.cellmateReport.data.cameras || []).length,
+    drawn: [...document.querySelectorAll('#camera-panel canvas')].filter((c) => c.width > 0).length,
+  }));
+  if (cams.drawn !== cams.logged) fail(`${cams.drawn} of ${cams.logged} camera views drawn`);
+
   await page.screenshot({ path: shot, fullPage: false });
   for (const e of errors) fail(e);
   if (!process.exitCode)

@@ -391,6 +391,57 @@ function drawOverlays(ctx, g, px, t) {
   }
 }
 
+// --- camera frames (thumbnails from /camera/<id>/image) ----------------------------------------------------
+const cameras = data.cameras || [];
+const cameraViews = [];
+function cameraPanel() {
+  if (!cameras.length) return;
+  const box = $('camera-panel');
+  box.appendChild(el('h3', {}, 'What the cameras saw'));
+  for (const cam of cameras) {
+    const fig = el('figure', { class: 'camera', 'data-topic': cam.topic });
+    const canvas = el('canvas');
+    const cap = el('figcaption');
+    fig.appendChild(canvas);
+    fig.appendChild(cap);
+    box.appendChild(fig);
+    // Decode once: base64 → bytes → RGBA (depth and thermal in a blue-to-yellow map, 0 = invalid in grey).
+    const frames = cam.frames.map((f) => {
+      const bin = atob(f.b64);
+      const img = new ImageData(f.w, f.h);
+      for (let i = 0; i < f.w * f.h; i++) {
+        const v = bin.charCodeAt(i);
+        const o = 4 * i;
+        if (cam.encoding === 'mono8') img.data[o] = img.data[o + 1] = img.data[o + 2] = v;
+        else if (v === 0) img.data[o] = img.data[o + 1] = img.data[o + 2] = 128;
+        else {
+          const x = (v - 1) / 254;
+          img.data[o] = 255 * Math.min(1, 1.6 * x);
+          img.data[o + 1] = 255 * x * x;
+          img.data[o + 2] = 255 * (1 - x) * 0.9;
+        }
+        img.data[o + 3] = 255;
+      }
+      return { t: f.t, img, lo: f.lo, hi: f.hi };
+    });
+    cameraViews.push({ cam, canvas, cap, frames, shown: null });
+  }
+}
+function drawCameras(t) {
+  for (const v of cameraViews) {
+    let f = v.frames[0];
+    for (const g of v.frames) if (g.t <= t) f = g;
+    if (!f || f === v.shown) continue;
+    v.shown = f;
+    v.canvas.width = f.img.width;
+    v.canvas.height = f.img.height;
+    v.canvas.getContext('2d').putImageData(f.img, 0, 0);
+    const unit = v.cam.topic.includes('thermal') ? ' °C' : v.cam.encoding === '32FC1' ? ' m' : '';
+    const range = v.cam.encoding === 'mono8' ? '' : `, ${fmt(f.lo, 2)}…${fmt(f.hi, 2)}${unit}`;
+    v.cap.textContent = `${v.cam.topic} at ${fmt(f.t, 2)} s${range}`;
+  }
+}
+
 // --- 3-D replay -------------------------------------------------------------------------------------------
 const replay = data.replay || { frames: [], t: [], poses: [] };
 const frameGroups = [];
@@ -540,6 +591,7 @@ function timeControls() {
     renderScene();
     drawGrid(R.time);
     drawPanels(R.time);
+    drawCameras(R.time);
     for (const p of R.plots) p.u.redraw(false, false);
   };
   slider.addEventListener('input', () => R.setTime(slider.value));
@@ -576,6 +628,7 @@ plots();
 tables();
 gridPanel();
 cellPanels();
+cameraPanel();
 replay3d();
 timeControls();
 R.setTime(0);
