@@ -1,0 +1,247 @@
+# box_filling.yaml — seed 000's box-filling cell, cellmate's main job.
+#
+# A Franka Panda on the bench picks motor shells from a moving conveyor (localized by its ArUco marker) and
+# places them into a box on the bench with the human-inspired strategy (seed 000 §3.2: put down beside the
+# goal, then slide towards it, stiff along the motion and compliant across it). A depth and a grey camera
+# above the bench look down at the box and the conveyor's pick end, as the ASUS Xtion of seed 000 §4.
+# The co-worker adds two items twice and moves and rotates the box once, as in seed 000 Fig. 9, until the
+# box is full.
+#
+# Units: SI and radians; poses in the world frame (z up) unless `parent` is given.
+# Status: the world is complete (`cellmate check` passes); the box_filling cell that runs it is issue 5 work in
+# progress, so `cellmate run` still refuses this cell type.
+name: box_filling
+cell: box_filling
+duration: 240.0
+seed: 7
+timestep: 0.001
+
+robots:
+  - id: arm
+    model: panda
+    base: {xyz: [0.0, 0.0, 0.75], rpy: [0, 0, 0]}
+    initial_q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]
+    control_rate: 1000
+    control_mode: torque
+    gripper: true
+
+objects:
+  - id: bench
+    kind: table
+    pose: {xyz: [0.35, 0.15, 0.375]}
+    size: [1.1, 0.9, 0.75]
+  - id: box
+    kind: box
+    parent: bench
+    pose: {xyz: [0.12, 0.17, 0.415]}     # bench frame: the box's centre, 4 cm above the bench's centre plane top
+    size: [0.26, 0.20, 0.08]             # outer; inner 0.25 × 0.19: four by three 6 cm shells
+    wall_thickness: 0.005
+    mass: 0.5
+    friction: 0.5
+  - id: conveyor
+    kind: conveyor
+    pose: {xyz: [0.0, -0.50, 0.40]}
+    size: [1.2, 0.16, 0.80]              # belt top at z = 0.80
+    belt_speed: 0.04
+  - id: end_stop                         # the shells queue against it at the pick end
+    kind: fixture
+    parent: conveyor
+    pose: {xyz: [0.55, 0.0, 0.428]}
+    size: [0.10, 0.16, 0.05]
+  - id: conveyor_marker                  # seed 000 §3.1: localizes the pick pose; on top of the end stop
+    kind: marker
+    parent: conveyor
+    pose: {xyz: [0.55, 0.0, 0.4535]}
+    size: [0.08, 0.08, 0.001]
+    dictionary: aruco_4x4_50
+    marker_id: 7
+  - id: shell1
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.52, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell2
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.43, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell3
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.34, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell4
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.25, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell5
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.16, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell6
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.07, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell7
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.02, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell8
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.11, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell9
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.20, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell10
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.29, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare1                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.12, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare2                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.20, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare3                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.28, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare4                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.36, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+
+zones:
+  - id: bench_front                      # the co-worker's side of the bench
+    center: [0.4, 0.95, 1.0]
+    size: [1.2, 0.6, 2.0]
+
+sensors:
+  - id: joints
+    kind: joint_state
+    robot: arm
+    rate: 1000
+    noise: {type: gaussian, stddev: 1.0e-4}
+  - id: ee_wrench
+    kind: wrench
+    robot: arm
+    rate: 1000
+    bias: [0.4, -0.3, 0.8, 0.0, 0.0, 0.0]
+    noise: {type: gaussian, stddev: 0.15}
+  - id: top_depth                        # the RGB-D camera above the bench (seed 000 §4), depth part
+    kind: depth_camera
+    rate: 30
+    pose: {xyz: [0.47, -0.08, 1.75], rpy: [3.14159265, 0, 1.57079633]}   # looking down, image width along y
+    width: 320
+    height: 240
+    fov_y: 0.80
+    near: 0.3
+    far: 2.5
+    noise: {type: gaussian, stddev: 0.0015}
+    invalid_pixel_fraction: 0.005
+  - id: top_grey                         # and its image part
+    kind: intensity_camera
+    rate: 10
+    pose: {xyz: [0.47, -0.08, 1.75], rpy: [3.14159265, 0, 1.57079633]}
+    width: 640
+    height: 480
+    fov_y: 0.80
+    noise: {type: gaussian, stddev: 2.0}
+
+human:
+  id: worker
+  start: {xyz: [0.45, 1.6, 0.0], rpy: [0, 0, -1.5707963]}
+  avatar: {height: 1.75, shoulder_width: 0.42, arm_length: 0.7, mass: 75}
+  script:
+    - {action: walk_to, at: 2.0, target: [0.45, 1.0, 0.0], speed: 1.0}
+    - {action: enter_zone, zone: bench_front}
+    - {action: pick_place, object: spare1, at: 40.0, target: [0.555, 0.385, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare2, target: [0.495, 0.385, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare3, at: 80.0, target: [0.555, 0.325, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare4, target: [0.495, 0.325, 0.82], duration: 2.5}
+    - {action: push_box, object: box, at: 120.0, displacement: [0.04, 0.03, 0.0], duration: 1.5}
+    - {action: rotate_box, object: box, angle: 0.30, duration: 2.0}
+    - {action: leave_zone, zone: bench_front}
+    - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}
+    - {action: stand, duration: 1.0}
+
+params:
+  item_diameter: 0.06
+  item_height: 0.05
+  adaptive_impedance: true
+  k_high: 1400                           # N/m along the motion vector (seed 000 §5)
+  k_low: 200                             # N/m across it
+  filter_f: 0.005                        # eq. (9) at 1 kHz
+  contact_force_z: 3.0                   # N (seed 000 §5)
+  place_force: 10.0                      # N, projected on û (seed 000 §5)
