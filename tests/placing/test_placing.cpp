@@ -1,0 +1,307 @@
+// Alg. 1 of seed 000 (items placing): the situations of §5 rebuilt on small grids, brute-force properties over
+// random grids, bad input, no allocation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "../support/alloc_counter.hpp"
+#include "cellmate/core/rng.hpp"
+#include "cellmate/placing/placing.hpp"
+
+namespace {
+
+using namespace cellmate;
+using namespace cellmate::placing;
+
+constexpr double kRes = 0.01;    // seed 000 §5: 1 cm
+constexpr double kItem = 0.035;  // D = 4 cells
+
+struct Grid {
+  int rows, cols;
+  std::vector<float> op;
+  Grid(int r, int c, float fill = 0.0f) : rows(r), cols(c), op(std::size_t(r * c), fill) {}
+  float& at(int r, int c) { return op[std::size_t(r * cols + c)]; }
+  /// An item as its D×D enclosing square at cell (r, c).
+  void item(int r, int c, int D, float p = 1.0f) {
+    for (int i = r; i < r + D; ++i)
+      for (int j = c; j < c + D; ++j) at(i, j) = p;
+  }
+  GridView view() const { return GridView{rows, cols, kRes, op}; }
+};
+
+PlacingOutput run(const Grid& g, double d = kItem, PlacingResult expect = PlacingResult::kOk) {
+  PlacingOutput out;
+  EXPECT_EQ(compute_placing(PlacingInput{g.view(), d, 0.2}, out), expect);
+  return out;
+}
+
+TEST(Placing, SubgridCellsIsCeilOfDiameterOverResolution) {
+  EXPECT_EQ(subgrid_cells(0.035, 0.01), 4);
+  EXPECT_EQ(subgrid_cells(0.04, 0.01), 4);  // 0.04 / 0.01 is 4.000…01 in doubles: still 4, not 5
+  EXPECT_EQ(subgrid_cells(0.041, 0.01), 5);
+  EXPECT_EQ(subgrid_cells(0.003, 0.01), 1);
+  EXPECT_EQ(subgrid_cells(-1, 0.01), 0);
+}
+
+// seed 000, §5 iteration 1: empty box, goal at the (0, 0) corner, 3 candidates; the ones "from the top and from
+// the right" touch the box border (outside cells OP = 1) and weigh D + 2; the chosen one weighs 0.
+TEST(Placing, Iteration1EmptyBoxThreeCandidatesChosenWeightZero) {
+  const Grid g(12, 16);
+  const PlacingOutput o = run(g);
+  EXPECT_EQ(o.subgrid_cells, 4);
+  EXPECT_EQ(o.goal_row, 0);
+  EXPECT_EQ(o.goal_col, 0);
+  EXPECT_NEAR(o.goal.x(), 0.02, 1e-12);  // (c + D/2)·res
+  EXPECT_NEAR(o.goal.y(), 0.02, 1e-12);
+  ASSERT_EQ(o.candidate_count, 3);
+  int high = 0;
+  for (int i = 0; i < o.candidate_count; ++i) {
+    const PlacingCandidate& k = o.candidates[std::size_t(i)];
+    if (k.dr == 1 && k.dc == 1) {
+      EXPECT_EQ(i, o.chosen_candidate);
+      EXPECT_DOUBLE_EQ(k.weight, 0.0);
+    } else {
+      EXPECT_TRUE((k.dr == 0 && k.dc == 1) || (k.dr == 1 && k.dc == 0));  // right, top
+      EXPECT_DOUBLE_EQ(k.weight, 4 + 2);  // the ring's row/column outside the grid: D + 2 cells of OP 1
+      ++high;
+    }
+  }
+  EXPECT_EQ(high, 2);
+  EXPECT_FALSE(o.peg_in_hole);
+  EXPECT_NEAR(o.start.x(), 0.06, 1e-12);
+  EXPECT_NEAR(o.start.y(), 0.06, 1e-12);
+  // Pushed diagonally into the corner: "a contact on x and y", F_th(x) ≈ F_th(y) ≈ 10 N / √2 ≈ 7 N.
+  EXPECT_NEAR(o.u_hat.x(), -std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(o.u_hat.y(), -std::sqrt(0.5), 1e-12);
+}
+
+// The alternative reading of "external outline" (the candidate's own border cells) cannot reproduce §5
+// iteration 1: in an empty grid all three candidates would weigh 0. This pins why outer_outline_weight uses the
+// ring outside the subgrid.
+TEST(Placing, OwnBorderReadingWouldNotMakeTopAndRightHeavy) {
+  const Grid g(12, 16);
+  double own_border_right = 0.0;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 4; c < 8; ++c)
+      if (r == 0 || r == 3 || c == 4 || c == 7) own_border_right += g.op[std::size_t(r * 16 + c)];
+  EXPECT_DOUBLE_EQ(own_border_right, 0.0);
+  EXPECT_DOUBLE_EQ(outer_outline_weight(g.view(), 0, 4, 4), 6.0);
+}
+
+// seed 000, §5 iteration 3: goal in the bottom-right corner, the only feasible candidate is the one above it, so
+// the Place motion runs along one axis only.
+TEST(Placing, Iteration3SingleCandidateMotionAlongOneAxis) {
+  Grid g(12, 16);
+  g.item(0, 0, 4);  // iterations 1–2 and the co-worker's items fill the bottom row up to the corner
+  g.item(0, 4, 4);
+  g.item(0, 8, 4);
+  g.item(4, 8, 4);  // and the place diagonally above-left of the corner
+  const PlacingOutput o = run(g);
+  EXPECT_EQ(o.goal_row, 0);
+  EXPECT_EQ(o.goal_col, 12);  // bottom-right corner
+  ASSERT_EQ(o.candidate_count, 1);
+  EXPECT_EQ(o.candidates[0].dr, 1);
+  EXPECT_EQ(o.candidates[0].dc, 0);
+  EXPECT_EQ(o.start_row, 4);
+  EXPECT_EQ(o.start_col, 12);
+  EXPECT_DOUBLE_EQ(o.u_hat.x(), 0.0);
+  EXPECT_DOUBLE_EQ(o.u_hat.y(), -1.0);
+}
+
+// seed 000, §5 iteration 4: again a single candidate; this time the motion runs along the other axis. In
+// iteration 3 the co-worker put 2 items in the top-left part of the grid.
+TEST(Placing, Iteration4SingleCandidateMotionAlongTheOtherAxis) {
+  Grid g(12, 16);
+  for (int c = 0; c < 16; c += 4) g.item(0, c, 4);  // bottom row full (iteration 3 filled the corner)
+  g.item(4, 8, 4);
+  g.item(8, 0, 4);  // the co-worker's two items, top-left
+  g.item(8, 4, 4);
+  const PlacingOutput o = run(g);
+  EXPECT_EQ(o.goal_row, 4);
+  EXPECT_EQ(o.goal_col, 0);
+  ASSERT_EQ(o.candidate_count, 1);
+  EXPECT_EQ(o.candidates[0].dr, 0);
+  EXPECT_EQ(o.candidates[0].dc, 1);
+  EXPECT_DOUBLE_EQ(o.u_hat.x(), -1.0);
+  EXPECT_DOUBLE_EQ(o.u_hat.y(), 0.0);
+}
+
+// seed 000, §5 iteration 7: only one empty spot left, no candidateStartGrid: start = goal, peg-in-hole.
+TEST(Placing, Iteration7NoCandidateStartEqualsGoal) {
+  Grid g(12, 16, 1.0f);
+  g.item(8, 12, 4, 0.05f);  // the last hole, top-right
+  const PlacingOutput o = run(g);
+  EXPECT_EQ(o.goal_row, 8);
+  EXPECT_EQ(o.goal_col, 12);
+  EXPECT_EQ(o.candidate_count, 0);
+  EXPECT_TRUE(o.peg_in_hole);
+  EXPECT_EQ(o.chosen_candidate, -1);
+  EXPECT_EQ(o.start, o.goal);
+  EXPECT_EQ(o.u_hat, Vec2::Zero());
+}
+
+// seed 000, §6: a full layer means no empty subgrid — the robot holds.
+TEST(Placing, FullGridHasNoFreeSubgrid) {
+  Grid g(12, 16, 0.9f);
+  g.item(0, 0, 3, 0.0f);  // a 3×3 hole is too small for D = 4
+  const PlacingOutput o = run(g, kItem, PlacingResult::kNoFreeSubgrid);
+  EXPECT_EQ(o.candidate_count, 0);
+  run(Grid(3, 16), kItem, PlacingResult::kNoFreeSubgrid);  // box narrower than the item
+}
+
+TEST(Placing, FreeThresholdIsStrictlyBelowPointTwo) {
+  Grid g(4, 4, 0.2f);  // OP = 0.2 is not "less than 0.2"
+  run(g, kItem, PlacingResult::kNoFreeSubgrid);
+  Grid h(4, 4, 0.19f);
+  EXPECT_EQ(run(h).goal_col, 0);
+}
+
+TEST(Placing, OddDGoalIsTheSubgridCentre) {
+  const Grid g(10, 10);
+  const PlacingOutput o = run(g, 0.025);  // D = 3
+  EXPECT_EQ(o.subgrid_cells, 3);
+  EXPECT_NEAR(o.goal.x(), 0.015, 1e-12);  // real D/2: centre of cells 0…2, not the edge of cell 1
+  EXPECT_NEAR(o.start.x(), 0.045, 1e-12);
+}
+
+TEST(Placing, NanCellsAreNotFreeAndWeighOne) {
+  Grid g(8, 8);
+  g.at(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  const PlacingOutput o = run(g, 0.02);  // D = 2
+  EXPECT_EQ(o.goal_row, 0);
+  EXPECT_EQ(o.goal_col, 1);  // the window at (0,0) holds the NaN
+  EXPECT_DOUBLE_EQ(outer_outline_weight(g.view(), 1, 1, 1), 1.0);
+}
+
+TEST(Placing, BadInputGivesResultCode) {
+  Grid g(4, 4);
+  PlacingOutput o;
+  std::vector<float> short_buf(3, 0.0f);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{4, 4, kRes, short_buf}, kItem, 0.2}, o),
+            PlacingResult::kInvalidInput);
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{0, 4, kRes, {}}, kItem, 0.2}, o), PlacingResult::kInvalidInput);
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{4, 4, nan, g.op}, kItem, 0.2}, o), PlacingResult::kInvalidInput);
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{4, 4, kRes, g.op}, -1.0, 0.2}, o), PlacingResult::kInvalidInput);
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{4, 4, kRes, g.op}, nan, 0.2}, o), PlacingResult::kInvalidInput);
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{4, 4, kRes, g.op}, 1e300, 0.2}, o), PlacingResult::kInvalidInput);
+  EXPECT_EQ(compute_placing(PlacingInput{GridView{4, 4, kRes, g.op}, kItem, 0.0}, o), PlacingResult::kInvalidInput);
+  EXPECT_NE(validate_input(PlacingInput{GridView{4, 4, kRes, short_buf}, kItem, 0.2}), nullptr);
+  EXPECT_EQ(validate_input(PlacingInput{g.view(), kItem, 0.2}), nullptr);
+}
+
+TEST(Placing, NoAllocation) {
+  Grid g(100, 100, 1.0f);
+  g.item(90, 90, 7, 0.0f);
+  PlacingOutput o;
+  const PlacingInput in{g.view(), 0.065, 0.2};
+  const long before = cellmate::test::allocation_count();
+  for (int i = 0; i < 100; ++i) (void)compute_placing(in, o);
+  EXPECT_EQ(cellmate::test::allocation_count(), before);
+  EXPECT_EQ(o.goal_row, 90);
+}
+
+// ---- properties over random grids -----------------------------------------------------------------------------
+
+bool brute_empty(const Grid& g, int r, int c, int D) {
+  if (r < 0 || c < 0 || r + D > g.rows || c + D > g.cols) return false;
+  for (int i = r; i < r + D; ++i)
+    for (int j = c; j < c + D; ++j)
+      if (!(g.op[std::size_t(i * g.cols + j)] < 0.2f)) return false;
+  return true;
+}
+
+double brute_ring(const Grid& g, int r, int c, int D) {
+  double w = 0;
+  for (int i = r - 1; i <= r + D; ++i)
+    for (int j = c - 1; j <= c + D; ++j) {
+      if (i >= r && i < r + D && j >= c && j < c + D) continue;
+      w += (i < 0 || j < 0 || i >= g.rows || j >= g.cols) ? 1.0 : double(g.op[std::size_t(i * g.cols + j)]);
+    }
+  return w;
+}
+
+// Tolerance: weights are sums of ≤ 4D+4 floats in double, compared to 1e-9.
+TEST(PlacingProperty, RandomGridsMatchBruteForce) {
+  Rng rng(2024);
+  int found = 0, none = 0, pegs = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int rows = 3 + int(rng.uniform(0, 28)), cols = 3 + int(rng.uniform(0, 28));
+    const int D = 1 + int(rng.uniform(0, 5));
+    Grid g(rows, cols);
+    // Random blobs (items) of random size plus sparse noise; the density varies per trial so that both early,
+    // late and no goals occur.
+    const double density = rng.uniform(0.0, 0.08);
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        g.at(r, c) = float(rng.uniform(0.0, 0.19));
+        if (rng.uniform(0, 1) < density) {
+          const int s = 1 + int(rng.uniform(0, 4));
+          for (int i = r; i < std::min(rows, r + s); ++i)
+            for (int j = c; j < std::min(cols, c + s); ++j) g.at(i, j) = float(rng.uniform(0.2, 1.0));
+        }
+      }
+    const double d = (double(D) - rng.uniform(0.0, 0.9)) * kRes;  // any d with ceil(d / res) = D
+    PlacingOutput o;
+    const PlacingResult res = compute_placing(PlacingInput{g.view(), d, 0.2}, o);
+    // Brute force: the first empty window in r-then-c order.
+    int fr = -1, fc = -1;
+    for (int r = 0; r + D <= rows && fr < 0; ++r)
+      for (int c = 0; c + D <= cols; ++c)
+        if (brute_empty(g, r, c, D)) {
+          fr = r;
+          fc = c;
+          break;
+        }
+    if (fr < 0) {
+      ASSERT_EQ(res, PlacingResult::kNoFreeSubgrid) << trial;
+      ++none;
+      continue;
+    }
+    ASSERT_EQ(res, PlacingResult::kOk) << trial;
+    ++found;
+    ASSERT_EQ(o.subgrid_cells, D);
+    ASSERT_EQ(o.goal_row, fr) << trial;  // scan order: no earlier empty subgrid exists
+    ASSERT_EQ(o.goal_col, fc) << trial;
+    ASSERT_TRUE(brute_empty(g, o.goal_row, o.goal_col, D));
+    // The candidates are exactly the empty shifted tiles, with the ring weights.
+    int expected = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc) {
+        if ((dr == 0 && dc == 0) || !brute_empty(g, fr + dr * D, fc + dc * D, D)) continue;
+        ++expected;
+        best = std::min(best, brute_ring(g, fr + dr * D, fc + dc * D, D));
+      }
+    ASSERT_EQ(o.candidate_count, expected) << trial;
+    for (int i = 0; i < o.candidate_count; ++i) {
+      const PlacingCandidate& k = o.candidates[std::size_t(i)];
+      ASSERT_EQ(k.row, fr + k.dr * D);
+      ASSERT_EQ(k.col, fc + k.dc * D);
+      ASSERT_NEAR(k.weight, brute_ring(g, k.row, k.col, D), 1e-9);
+    }
+    if (expected == 0) {
+      ++pegs;
+      ASSERT_TRUE(o.peg_in_hole);
+      ASSERT_EQ(o.start, o.goal);
+      ASSERT_EQ(o.u_hat, Vec2::Zero());
+      continue;
+    }
+    // Start: empty, adjacent (shift of exactly D in one or both axes), minimal weight, û unit and start → goal.
+    ASSERT_FALSE(o.peg_in_hole);
+    ASSERT_TRUE(brute_empty(g, o.start_row, o.start_col, D));
+    const int sr = o.start_row - fr, sc = o.start_col - fc;
+    ASSERT_TRUE((std::abs(sr) == D || sr == 0) && (std::abs(sc) == D || sc == 0) && (sr != 0 || sc != 0));
+    ASSERT_NEAR(o.candidates[std::size_t(o.chosen_candidate)].weight, best, 1e-9);
+    ASSERT_NEAR(o.u_hat.norm(), 1.0, 1e-12);
+    ASSERT_NEAR((o.start + (o.goal - o.start).norm() * o.u_hat - o.goal).norm(), 0.0, 1e-12);
+  }
+  // The generator must exercise every branch, or the property says little.
+  EXPECT_GT(found, 300);
+  EXPECT_GT(none, 100);
+  EXPECT_GT(pegs, 20);
+}
+
+}  // namespace
