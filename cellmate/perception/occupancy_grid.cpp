@@ -1,0 +1,188 @@
+// cellmate/perception/occupancy_grid.cpp — seed 000, §3.1 "Occupancy grid". Conventions in the header.
+#include "cellmate/perception/occupancy_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cellmate::perception {
+
+namespace {
+
+bool finite_pose(const Iso3& T) noexcept {
+  if (!T.matrix().allFinite()) return false;
+  const Mat3 R = T.linear();
+  // A rotation: orthonormal and right-handed (a mirrored "pose" would put the box floor above the camera).
+  return (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-6 && R.determinant() > 0;
+}
+
+}  // namespace
+
+const char* to_string(OccupancyUpdateResult r) noexcept {
+  switch (r) {
+    case OccupancyUpdateResult::kOk:
+      return "ok";
+    case OccupancyUpdateResult::kInvalidImage:
+      return "invalid depth image";
+    case OccupancyUpdateResult::kInvalidIntrinsics:
+      return "invalid intrinsics";
+    case OccupancyUpdateResult::kInvalidPose:
+      return "invalid pose";
+  }
+  return "?";
+}
+
+const char* validate(const OccupancyGridSpec& s) noexcept {
+  auto pos = [](double v) { return std::isfinite(v) && v > 0; };
+  if (!pos(s.length_m) || !pos(s.width_m) || !pos(s.height_m)) return "box inner size must be finite and > 0";
+  if (!pos(s.resolution_m)) return "resolution must be finite and > 0";
+  const double lc = std::floor(s.length_m / s.resolution_m + 1e-9), wc = std::floor(s.width_m / s.resolution_m + 1e-9);
+  if (lc < 1 || wc < 1) return "box smaller than one cell";
+  if (lc * wc > 4e6) return "grid larger than 4 million cells";
+  if (!std::isfinite(s.bottom_margin_m) || s.bottom_margin_m < 0 || s.bottom_margin_m >= s.height_m)
+    return "bottom margin must be in [0, height)";
+  if (!std::isfinite(s.above_rim_m) || s.above_rim_m < 0) return "above_rim_m must be finite and >= 0";
+  if (!std::isfinite(s.wall_margin_m) || s.wall_margin_m < 0 || s.wall_margin_m >= 0.5 * s.resolution_m)
+    return "wall margin must be in [0, resolution / 2)";
+  if (!(s.p_occ > 0.5 && s.p_occ < 1)) return "p_occ must be in (0.5, 1)";
+  if (!(s.p_free > 0 && s.p_free < 0.5)) return "p_free must be in (0, 0.5)";
+  if (!std::isfinite(s.log_odds_min) || !std::isfinite(s.log_odds_max) || !(s.log_odds_min < 0) ||
+      !(s.log_odds_max > 0))
+    return "log-odds clamp must be finite with min < 0 < max";
+  if (s.min_points_occupied < 1 || s.min_points_occupied > 60000) return "min_points_occupied must be in [1, 60000]";
+  if (s.settle_frames < 0 || s.settle_frames > 250) return "settle_frames must be in [0, 250]";
+  if (s.nonstatic_min_rim_points < 1 || s.nonstatic_min_unsettled_cells < 1) return "nonstatic minima must be >= 1";
+  if (!(s.free_threshold > 0 && s.free_threshold < 1)) return "free_threshold must be in (0, 1)";
+  return nullptr;
+}
+
+double OccupancyGrid::belief_from_log_odds(double l) noexcept {
+  // seed 000, eq. (3) corrected: bel = 1 − 1/(1 + e^l) = e^l / (1 + e^l). Two branches so that exp never
+  // overflows (|l| may be large in other specs).
+  if (std::isnan(l)) return 0.5;
+  if (l >= 0) return 1.0 / (1.0 + std::exp(-l));
+  const double e = std::exp(l);
+  return e / (1.0 + e);
+}
+
+double OccupancyGrid::log_odds_from_probability(double p) noexcept { return std::log(p / (1.0 - p)); }
+
+Result<OccupancyGrid> OccupancyGrid::create(const OccupancyGridSpec& spec) {
+  if (const char* why = validate(spec)) return make_error(ErrorCode::kInvalidArgument, why);
+  return OccupancyGrid(spec);
+}
+
+OccupancyGrid::OccupancyGrid(const OccupancyGridSpec& spec) : spec_(spec) {
+  cols_ = int(std::floor(spec.length_m / spec.resolution_m + 1e-9));
+  rows_ = int(std::floor(spec.width_m / spec.resolution_m + 1e-9));
+  // seed 000, eq. (2): with p(x) = 0.5 the prior term of eq. (1) is log 1 = 0, so only the inverse model adds.
+  inc_occ_ = float(log_odds_from_probability(spec.p_occ));
+  inc_free_ = float(log_odds_from_probability(spec.p_free));
+  const std::size_t n = std::size_t(rows_) * std::size_t(cols_);
+  log_odds_.assign(n, 0.0f);
+  belief_.assign(n, 0.5f);
+  content_hits_.assign(n, 0);
+  floor_hits_.assign(n, 0);
+  settle_.assign(n, 0);
+}
+
+void OccupancyGrid::reset() noexcept {
+  std::fill(log_odds_.begin(), log_odds_.end(), 0.0f);
+  std::fill(belief_.begin(), belief_.end(), 0.5f);
+  std::fill(settle_.begin(), settle_.end(), std::uint8_t{0});
+  stats_ = OccupancyUpdateStats{};
+  frames_ = 0;
+}
+
+OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
+  if (f.width <= 0 || f.height <= 0 || f.width > 100000 || f.height > 100000 ||
+      f.depth.size() != std::size_t(f.width) * std::size_t(f.height))
+    return OccupancyUpdateResult::kInvalidImage;
+  if (!(std::isfinite(f.fx) && f.fx > 0 && std::isfinite(f.fy) && f.fy > 0 && std::isfinite(f.cx) &&
+        std::isfinite(f.cy)))
+    return OccupancyUpdateResult::kInvalidIntrinsics;
+  if (!finite_pose(f.world_T_camera) || !finite_pose(f.world_T_box)) return OccupancyUpdateResult::kInvalidPose;
+
+  // box_T_camera once per frame; then p_B = z · (R·ray) + t with R·ray = a_u·R₀ + (b_v·R₁ + R₂): two FMAs per axis
+  // per pixel.
+  const Iso3 box_T_camera = f.world_T_box.inverse(Eigen::Isometry) * f.world_T_camera;
+  const Mat3 R = box_T_camera.linear();
+  const Vec3 t = box_T_camera.translation();
+  const Vec3 r0 = R.col(0), r1 = R.col(1), r2 = R.col(2);
+  const double L = double(cols_) * spec_.resolution_m, W = double(rows_) * spec_.resolution_m;
+  const double H = spec_.height_m, bm = spec_.bottom_margin_m, top = H + spec_.above_rim_m;
+  const double inv_res = 1.0 / spec_.resolution_m;
+  const double wm = spec_.wall_margin_m;
+  const double x_hi = std::min(L, spec_.length_m - wm), y_hi = std::min(W, spec_.width_m - wm);
+  constexpr std::uint16_t kMaxHits = std::numeric_limits<std::uint16_t>::max();
+
+  std::fill(content_hits_.begin(), content_hits_.end(), std::uint16_t{0});
+  std::fill(floor_hits_.begin(), floor_hits_.end(), std::uint16_t{0});
+  OccupancyUpdateStats st;
+
+  for (int v = 0; v < f.height; ++v) {
+    const double b = (double(v) + 0.5 - f.cy) / f.fy;
+    const Vec3 row_dir = b * r1 + r2;
+    const float* depth_row = f.depth.data() + std::size_t(v) * std::size_t(f.width);
+    for (int u = 0; u < f.width; ++u) {
+      const float zf = depth_row[u];
+      if (!(zf > 0.0f) || !std::isfinite(zf)) continue;  // 0 = invalid; NaN, Inf and negatives skipped
+      ++st.valid_pixels;
+      const double z = double(zf);
+      const double a = (double(u) + 0.5 - f.cx) / f.fx;
+      // Pass-through with the detected box: footprint first (most pixels of a wide view miss the box).
+      const double x = z * (a * r0.x() + row_dir.x()) + t.x();
+      if (!(x >= wm && x < x_hi)) continue;
+      const double y = z * (a * r0.y() + row_dir.y()) + t.y();
+      if (!(y >= wm && y < y_hi)) continue;
+      const double pz = z * (a * r0.z() + row_dir.z()) + t.z();
+      if (pz < -bm || pz > top) continue;
+      if (pz > H) {  // above the rim over the box: an arm, not content
+        ++st.rim_points;
+        continue;
+      }
+      const int c = std::min(int(x * inv_res), cols_ - 1), r = std::min(int(y * inv_res), rows_ - 1);
+      const std::size_t k = index(r, c);
+      if (pz <= bm) {  // the box bottom, removed from the cloud, kept as free evidence for its cell
+        ++st.floor_points;
+        if (floor_hits_[k] < kMaxHits) ++floor_hits_[k];
+      } else {  // projection on the xy plane of the box
+        ++st.content_points;
+        if (content_hits_[k] < kMaxHits) ++content_hits_[k];
+      }
+    }
+  }
+
+  const float lmin = float(spec_.log_odds_min), lmax = float(spec_.log_odds_max);
+  const float thr = float(spec_.free_threshold);
+  const auto settle = std::uint8_t(spec_.settle_frames);
+  for (std::size_t k = 0; k < log_odds_.size(); ++k) {
+    const bool occ = content_hits_[k] >= spec_.min_points_occupied;
+    const bool fr = !occ && floor_hits_[k] > 0;
+    if (!occ && !fr) {  // unobserved: eq. (2) with no measurement leaves l unchanged
+      if (settle_[k] > 0) --settle_[k];
+      continue;
+    }
+    const bool was_free = belief_[k] < thr;
+    if ((occ && was_free) || (fr && !was_free))
+      settle_[k] = settle;  // evidence disagrees with the current state: recent change
+    else if (settle_[k] > 0)
+      --settle_[k];
+    // seed 000, eq. (2): l_t = l_{t−1} + log(p(x|z)/(1 − p(x|z))), clamped.
+    const float l = std::clamp(log_odds_[k] + (occ ? inc_occ_ : inc_free_), lmin, lmax);
+    log_odds_[k] = l;
+    belief_[k] = float(belief_from_log_odds(double(l)));  // seed 000, eq. (3) corrected
+    if (occ)
+      ++st.occupied_measurements;
+    else
+      ++st.free_measurements;
+  }
+  for (std::uint8_t s : settle_) st.unsettled_cells += s > 0 ? 1 : 0;
+  st.nonstatic =
+      st.rim_points >= spec_.nonstatic_min_rim_points || st.unsettled_cells >= spec_.nonstatic_min_unsettled_cells;
+  stats_ = st;
+  ++frames_;
+  return OccupancyUpdateResult::kOk;
+}
+
+}  // namespace cellmate::perception
