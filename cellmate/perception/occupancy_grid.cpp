@@ -120,16 +120,48 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   std::fill(floor_hits_.begin(), floor_hits_.end(), std::uint16_t{0});
   OccupancyUpdateStats st;
 
-  for (int v = 0; v < f.height; ++v) {
-    const double b = (double(v) + 0.5 - f.cy) / f.fy;
+  // Region of interest: a point that passes the pass-through lies in the prism footprint × [−bm, top], so its
+  // pixel lies in the image bounding box of the prism's 8 corners (all in front of the camera; otherwise the
+  // whole image). Pixels outside it cannot contribute, and skipping them is most of the speed (a 40 × 30 cm box
+  // 1 m under a 640×480 camera covers about a quarter of the image).
+  int u0 = 0, u1 = f.width - 1, v0 = 0, v1 = f.height - 1;
+  {
+    const Iso3 camera_T_box = box_T_camera.inverse(Eigen::Isometry);
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    bool in_front = true;
+    for (int k = 0; k < 8 && in_front; ++k) {
+      const Vec3 pc = camera_T_box * Vec3((k & 1) ? L : 0.0, (k & 2) ? W : 0.0, (k & 4) ? top : -bm);
+      if (pc.z() <= 1e-6) {
+        in_front = false;
+        break;
+      }
+      const double uc = f.fx * pc.x() / pc.z() + f.cx - 0.5, vc = f.fy * pc.y() / pc.z() + f.cy - 0.5;
+      umin = std::min(umin, uc);
+      umax = std::max(umax, uc);
+      vmin = std::min(vmin, vc);
+      vmax = std::max(vmax, vc);
+    }
+    if (in_front) {
+      auto clampi = [](double x, int hi) { return int(std::clamp(x, 0.0, double(hi))); };
+      u0 = clampi(std::floor(umin) - 1, f.width - 1);
+      u1 = clampi(std::ceil(umax) + 1, f.width - 1);
+      v0 = clampi(std::floor(vmin) - 1, f.height - 1);
+      v1 = clampi(std::ceil(vmax) + 1, f.height - 1);
+      if (umax < 0 || vmax < 0 || umin > f.width - 1 || vmin > f.height - 1) u1 = u0 - 1;  // box not in view
+    }
+  }
+  const double inv_fx = 1.0 / f.fx, inv_fy = 1.0 / f.fy;
+
+  for (int v = v0; v <= v1; ++v) {
+    const double b = (double(v) + 0.5 - f.cy) * inv_fy;
     const Vec3 row_dir = b * r1 + r2;
     const float* depth_row = f.depth.data() + std::size_t(v) * std::size_t(f.width);
-    for (int u = 0; u < f.width; ++u) {
+    for (int u = u0; u <= u1; ++u) {
       const float zf = depth_row[u];
       if (!(zf > 0.0f) || !std::isfinite(zf)) continue;  // 0 = invalid; NaN, Inf and negatives skipped
       ++st.valid_pixels;
       const double z = double(zf);
-      const double a = (double(u) + 0.5 - f.cx) / f.fx;
+      const double a = (double(u) + 0.5 - f.cx) * inv_fx;
       // Pass-through with the detected box: footprint first (most pixels of a wide view miss the box).
       const double x = z * (a * r0.x() + row_dir.x()) + t.x();
       if (!(x >= wm && x < x_hi)) continue;

@@ -57,19 +57,19 @@
 namespace cellmate::perception {
 
 struct OccupancyGridSpec {
-  double length_m = 0.0;                  ///< inner length L (box x)
-  double width_m = 0.0;                   ///< inner width W (box y)
-  double height_m = 0.0;                  ///< inner height H (floor to rim)
-  double resolution_m = 0.01;             ///< cell side (seed 000 §5: 1 cm)
-  double bottom_margin_m = 0.005;         ///< points within this of the floor are floor (free evidence)
-  double above_rim_m = 0.5;               ///< how far above the rim points still count as "arm over the box"
-  double wall_margin_m = 0.003;           ///< points this close to an inner wall are wall, not content (dropped)
-  double p_occ = 0.62;                    ///< inverse measurement model, occupied evidence
-  double p_free = 0.30;                   ///< inverse measurement model, free evidence
-  double log_odds_min = -2.5;             ///< clamp (OP 0.076)
-  double log_odds_max = 3.0;              ///< clamp (OP 0.953)
-  int min_points_occupied = 2;            ///< content points needed in a cell for an occupied measurement
-  int settle_frames = 3;                  ///< a cell is unsettled for this many frames after a disagreeing measurement
+  double length_m = 0.0;           ///< inner length L (box x)
+  double width_m = 0.0;            ///< inner width W (box y)
+  double height_m = 0.0;           ///< inner height H (floor to rim)
+  double resolution_m = 0.01;      ///< cell side (seed 000 §5: 1 cm)
+  double bottom_margin_m = 0.005;  ///< points within this of the floor are floor (free evidence)
+  double above_rim_m = 0.25;       ///< how far above the rim points still count as "arm over the box" (forearm height)
+  double wall_margin_m = 0.003;    ///< points this close to an inner wall are wall, not content (dropped)
+  double p_occ = 0.62;             ///< inverse measurement model, occupied evidence
+  double p_free = 0.30;            ///< inverse measurement model, free evidence
+  double log_odds_min = -2.5;      ///< clamp (OP 0.076)
+  double log_odds_max = 3.0;       ///< clamp (OP 0.953)
+  int min_points_occupied = 2;     ///< content points needed in a cell for an occupied measurement
+  int settle_frames = 3;           ///< a cell is unsettled for this many frames after a disagreeing measurement
   int nonstatic_min_rim_points = 30;      ///< rim points that make the frame nonstatic
   int nonstatic_min_unsettled_cells = 1;  ///< unsettled cells that make the grid nonstatic
   double free_threshold = 0.2;            ///< OP below this is free (seed 000 §3.2), for the change detector
@@ -97,7 +97,7 @@ const char* to_string(OccupancyUpdateResult r) noexcept;
 
 /// What the last update saw.
 struct OccupancyUpdateStats {
-  int valid_pixels = 0;    ///< finite depth > 0
+  int valid_pixels = 0;    ///< finite depth > 0, within the image region of interest of the box
   int content_points = 0;  ///< above the bottom margin, below the rim, inside the footprint
   int floor_points = 0;    ///< within the bottom margin
   int rim_points = 0;      ///< above the rim over the footprint

@@ -324,6 +324,29 @@ TEST(OccupancyGrid, ArmAboveRimIsNonstaticAndChangesNothing) {
     for (int c = 6; c < 34; ++c) EXPECT_EQ(g.probability(r, c), before[std::size_t(r * 40 + c)]) << r << "," << c;
 }
 
+// A tilted, offset camera: update() restricts itself to the image region of the box; nothing inside is lost.
+TEST(OccupancyGrid, TiltedCameraStillSeesTheItems) {
+  Scene s = base_scene();
+  Iso3 box_T_cam = s.world_T_box.inverse() * s.world_T_camera;
+  box_T_cam.translation() += Vec3(0.05, -0.35, -0.1);
+  box_T_cam.rotate(AngleAxis(0.35, Vec3::UnitX()));  // optical axis tilted back towards the box
+  s.world_T_camera = s.world_T_box * box_T_cam;
+  const std::vector<float> depth = render(s);
+  OccupancyGrid g = make_grid();
+  for (int i = 0; i < 10; ++i) ASSERT_EQ(g.update(view(s, depth)), OccupancyUpdateResult::kOk);
+  int free = 0;
+  for (int r = 0; r < g.rows(); ++r)
+    for (int c = 0; c < g.cols(); ++c) {
+      free += g.probability(r, c) < 0.2f ? 1 : 0;
+      for (const Cylinder& cy : s.cylinders) {
+        if (cell_inside(cy, r, c)) {
+          EXPECT_GT(g.probability(r, c), 0.9f) << r << "," << c;
+        }
+      }
+    }
+  EXPECT_GT(free, 700);  // walls and items hide some floor from an oblique view; those cells stay unknown
+}
+
 TEST(OccupancyGrid, InvalidPixelsAreSkipped) {
   const Scene s = base_scene();
   const std::vector<float> clean = render(s);
@@ -331,10 +354,11 @@ TEST(OccupancyGrid, InvalidPixelsAreSkipped) {
   int spoiled = 0;
   const float bad[] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
                        -std::numeric_limits<float>::infinity(), -1.0f, 0.0f};
-  for (std::size_t i = 0; i < dirty.size(); i += 7) {
-    dirty[i] = bad[(i / 7) % 5];
-    ++spoiled;
-  }
+  for (int v = 180; v < 300; ++v)  // inside the box's image, so inside update()'s region of interest
+    for (int u = 230 + v % 7; u < 410; u += 7) {
+      dirty[std::size_t(v * kWidth + u)] = bad[std::size_t(spoiled % 5)];
+      ++spoiled;
+    }
   OccupancyGrid a = make_grid();
   OccupancyGrid b = make_grid();
   for (int i = 0; i < 10; ++i) {
