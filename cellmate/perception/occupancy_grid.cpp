@@ -81,8 +81,7 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridSpec& spec) : spec_(spec) {
   const std::size_t n = std::size_t(rows_) * std::size_t(cols_);
   log_odds_.assign(n, 0.0f);
   belief_.assign(n, 0.5f);
-  content_hits_.assign(n, 0);
-  floor_hits_.assign(n, 0);
+  hits_.assign(2 * n, 0);
   settle_.assign(n, 0);
 }
 
@@ -95,7 +94,8 @@ void OccupancyGrid::reset() noexcept {
 }
 
 OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
-  if (f.width <= 0 || f.height <= 0 || f.width > 100000 || f.height > 100000 ||
+  // ≤ 2^31 pixels, so that per-cell hit counts (uint32) cannot overflow.
+  if (f.width <= 0 || f.height <= 0 || double(f.width) * double(f.height) > 2147483647.0 ||
       f.depth.size() != std::size_t(f.width) * std::size_t(f.height))
     return OccupancyUpdateResult::kInvalidImage;
   if (!(std::isfinite(f.fx) && f.fx > 0 && std::isfinite(f.fy) && f.fy > 0 && std::isfinite(f.cx) &&
@@ -114,10 +114,8 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   const double inv_res = 1.0 / spec_.resolution_m;
   const double wm = spec_.wall_margin_m;
   const double x_hi = std::min(L, spec_.length_m - wm), y_hi = std::min(W, spec_.width_m - wm);
-  constexpr std::uint16_t kMaxHits = std::numeric_limits<std::uint16_t>::max();
 
-  std::fill(content_hits_.begin(), content_hits_.end(), std::uint16_t{0});
-  std::fill(floor_hits_.begin(), floor_hits_.end(), std::uint16_t{0});
+  std::fill(hits_.begin(), hits_.end(), std::uint32_t{0});
   OccupancyUpdateStats st;
 
   // Region of interest: a point that passes the pass-through lies in the prism footprint × [−bm, top], so its
@@ -152,45 +150,47 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   }
   const double inv_fx = 1.0 / f.fx, inv_fy = 1.0 / f.fy;
 
+  // Single precision in the pixel loop: at ≤ 10 m a float carries ~1 µm, far below a 1 cm cell, and it halves
+  // the work. All tests are written so that NaN fails them (NaN and ±Inf depth are skipped without a branch of
+  // their own).
+  const float r0x = float(r0.x()), r0y = float(r0.y()), r0z = float(r0.z());
+  const float tx = float(t.x()), ty = float(t.y()), tz = float(t.z());
+  const float fwm = float(wm), fx_hi = float(x_hi), fy_hi = float(y_hi), fbm = float(bm), ftop = float(top);
+  const float fH = float(H), finv_res = float(inv_res), finv_fx = float(inv_fx), fcx = float(f.cx);
+  constexpr float kMaxDepth = std::numeric_limits<float>::max();
   for (int v = v0; v <= v1; ++v) {
     const double b = (double(v) + 0.5 - f.cy) * inv_fy;
-    const Vec3 row_dir = b * r1 + r2;
+    const float rdx = float(b * r1.x() + r2.x()), rdy = float(b * r1.y() + r2.y()), rdz = float(b * r1.z() + r2.z());
     const float* depth_row = f.depth.data() + std::size_t(v) * std::size_t(f.width);
     for (int u = u0; u <= u1; ++u) {
-      const float zf = depth_row[u];
-      if (!(zf > 0.0f) || !std::isfinite(zf)) continue;  // 0 = invalid; NaN, Inf and negatives skipped
-      ++st.valid_pixels;
-      const double z = double(zf);
-      const double a = (double(u) + 0.5 - f.cx) * inv_fx;
-      // Pass-through with the detected box: footprint first (most pixels of a wide view miss the box).
-      const double x = z * (a * r0.x() + row_dir.x()) + t.x();
-      if (!(x >= wm && x < x_hi)) continue;
-      const double y = z * (a * r0.y() + row_dir.y()) + t.y();
-      if (!(y >= wm && y < y_hi)) continue;
-      const double pz = z * (a * r0.z() + row_dir.z()) + t.z();
-      if (pz < -bm || pz > top) continue;
-      if (pz > H) {  // above the rim over the box: an arm, not content
+      const float z = depth_row[u];
+      const bool valid = z > 0.0f && z <= kMaxDepth;  // 0 = invalid; NaN, ±Inf and negatives fail
+      st.valid_pixels += valid ? 1 : 0;
+      const float a = (float(u) + 0.5f - fcx) * finv_fx;
+      const float x = z * (a * r0x + rdx) + tx, y = z * (a * r0y + rdy) + ty, pz = z * (a * r0z + rdz) + tz;
+      // Pass-through with the detected box: inside the footprint (clear of the walls) and the height band.
+      const bool inside = valid && x >= fwm && x < fx_hi && y >= fwm && y < fy_hi && pz >= -fbm && pz <= ftop;
+      if (!inside) continue;
+      if (pz > fH) {  // above the rim over the box: an arm, not content
         ++st.rim_points;
         continue;
       }
-      const int c = std::min(int(x * inv_res), cols_ - 1), r = std::min(int(y * inv_res), rows_ - 1);
-      const std::size_t k = index(r, c);
-      if (pz <= bm) {  // the box bottom, removed from the cloud, kept as free evidence for its cell
-        ++st.floor_points;
-        if (floor_hits_[k] < kMaxHits) ++floor_hits_[k];
-      } else {  // projection on the xy plane of the box
-        ++st.content_points;
-        if (content_hits_[k] < kMaxHits) ++content_hits_[k];
-      }
+      const int c = std::min(int(x * finv_res), cols_ - 1), r = std::min(int(y * finv_res), rows_ - 1);
+      // Bottom removal: z ≤ bm is the box floor, kept as free evidence; above it, content projected on xy.
+      const int is_content = pz > fbm ? 1 : 0;
+      ++hits_[2 * index(r, c) + std::size_t(is_content)];
+      st.content_points += is_content;
     }
   }
+  st.floor_points = 0;
+  for (std::size_t k = 0; k < hits_.size(); k += 2) st.floor_points += int(hits_[k]);
 
   const float lmin = float(spec_.log_odds_min), lmax = float(spec_.log_odds_max);
   const float thr = float(spec_.free_threshold);
   const auto settle = std::uint8_t(spec_.settle_frames);
   for (std::size_t k = 0; k < log_odds_.size(); ++k) {
-    const bool occ = content_hits_[k] >= spec_.min_points_occupied;
-    const bool fr = !occ && floor_hits_[k] > 0;
+    const bool occ = hits_[2 * k + 1] >= std::uint32_t(spec_.min_points_occupied);
+    const bool fr = !occ && hits_[2 * k] > 0;
     if (!occ && !fr) {  // unobserved: eq. (2) with no measurement leaves l unchanged
       if (settle_[k] > 0) --settle_[k];
       continue;

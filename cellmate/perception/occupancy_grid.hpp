@@ -145,8 +145,8 @@ class OccupancyGrid {
   int rows_ = 0, cols_ = 0;
   float inc_occ_ = 0, inc_free_ = 0;
   std::vector<float> log_odds_, belief_;
-  std::vector<std::uint16_t> content_hits_, floor_hits_;  // per frame
-  std::vector<std::uint8_t> settle_;                      // frames left unsettled
+  std::vector<std::uint32_t> hits_;   // per frame and cell: [2k] floor points, [2k + 1] content points
+  std::vector<std::uint8_t> settle_;  // frames left unsettled
   OccupancyUpdateStats stats_;
   long frames_ = 0;
 };
