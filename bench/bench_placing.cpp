@@ -30,11 +30,11 @@ struct DepthFixture {
     return s;
   }
 
-  DepthFixture() : grid(std::move(perception::OccupancyGrid::create(spec()).value())) {
+  explicit DepthFixture(double camera_height_m) : grid(std::move(perception::OccupancyGrid::create(spec()).value())) {
     world_T_box.translate(Vec3(0.5, 0.0, 0.8));
     world_T_box.rotate(AngleAxis(0.3, Vec3::UnitZ()));
     Iso3 box_T_cam = Iso3::Identity();
-    box_T_cam.translation() = Vec3(0.2, 0.15, 1.0);
+    box_T_cam.translation() = Vec3(0.2, 0.15, camera_height_m);
     box_T_cam.linear() = Vec3(1, -1, -1).asDiagonal();  // optical z down
     world_T_camera = world_T_box * box_T_cam;
     // Depth by ray casting against the floor, the table around the box and the shells' top discs (side walls
@@ -60,8 +60,8 @@ struct DepthFixture {
   }
 };
 
-void occupancy_update(benchmark::State& st) {
-  static DepthFixture f;
+void occupancy_update(benchmark::State& st, double camera_height_m) {
+  DepthFixture f(camera_height_m);
   const perception::DepthFrameView v = f.view();
   for (auto _ : st) {
     benchmark::DoNotOptimize(f.grid.update(v));
@@ -130,7 +130,14 @@ void alg2(benchmark::State& st) {
   }
 }
 
-BENCHMARK(occupancy_update)->Name("Placing/occupancy_update_640x480/cellmate")->Unit(benchmark::kMicrosecond);
+// 1 m: the seed's top view (the box covers a quarter of the image); 0.45 m: the box region of interest is the
+// whole image, every pixel is projected (the worst case).
+BENCHMARK_CAPTURE(occupancy_update, top_view_1m, 1.0)
+    ->Name("Placing/occupancy_update_640x480_camera_1m/cellmate")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(occupancy_update, close_0_45m, 0.45)
+    ->Name("Placing/occupancy_update_640x480_camera_0.45m/cellmate")
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(alg1_late)->Name("Placing/alg1_100x100_late_goal/cellmate")->Unit(benchmark::kMicrosecond);
 BENCHMARK(alg1_none)->Name("Placing/alg1_100x100_no_goal/cellmate")->Unit(benchmark::kMicrosecond);
 BENCHMARK(alg1_empty)->Name("Placing/alg1_100x100_empty_box/cellmate")->Unit(benchmark::kMicrosecond);

@@ -16,6 +16,55 @@ bool finite_pose(const Iso3& T) noexcept {
   return (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-6 && R.determinant() > 0;
 }
 
+// Single precision in the pixel loop: at ≤ 10 m a float carries ~1 µm, far below a 1 cm cell, and it halves the
+// work against double.
+struct PixelParams {
+  float r0x, r0y, r0z, tx, ty, tz;  // box_T_camera: first rotation column and translation
+  float wm, x_hi, y_hi, bm, top, H, inv_res, inv_fx, cx, rows_m1, cols_m1;
+  int cols;
+};
+
+// GCC keeps float compares in branches under its default -ftrapping-math (a compare may raise an FP flag), which
+// stops this loop from vectorizing; the flags are never read in cellmate, so allow it here (measured 2.4× on a
+// 640×480 frame, bench/bench_placing.cpp). Clang does not trap-model by default.
+#if defined(__GNUC__) && !defined(__clang__)
+#define CELLMATE_NO_TRAPPING_MATH __attribute__((optimize("no-trapping-math")))
+#else
+#define CELLMATE_NO_TRAPPING_MATH
+#endif
+
+/// Pixels u_begin … u_begin+n−1 of one row (ray direction a·R₀ + (rdx, rdy, rdz) with a = (u + 0.5 − cx)/fx) →
+/// slots[i] = 2·cell + is_content, −2 above the rim over the box, −1 dropped. Returns the valid depths. No
+/// control flow, so the compiler vectorizes it.
+CELLMATE_NO_TRAPPING_MATH int classify_chunk(const float* zs, int u_begin, int n, const PixelParams& p, float rdx,
+                                             float rdy, float rdz, std::int32_t* slots) noexcept {
+  constexpr float kMaxDepth = std::numeric_limits<float>::max();
+  int valid_pixels = 0;
+  for (int i = 0; i < n; ++i) {
+    const float z = zs[i];
+    // 0 = invalid; NaN, ±Inf and negatives fail. Integer masks, not && and ?:, keep the loop branch-free.
+    const int valid = int(z > 0.0f) & int(z <= kMaxDepth);
+    valid_pixels += valid;
+    const float a = (float(u_begin + i) + 0.5f - p.cx) * p.inv_fx;
+    const float x = z * (a * p.r0x + rdx) + p.tx, y = z * (a * p.r0y + rdy) + p.ty, pz = z * (a * p.r0z + rdz) + p.tz;
+    // Pass-through with the detected box: inside the footprint (clear of the walls) and the height band.
+    const int inside = valid & int(x >= p.wm) & int(x < p.x_hi) & int(y >= p.wm) & int(y < p.y_hi) & int(pz >= -p.bm) &
+                       int(pz <= p.top);
+    // Clamped before the float → int conversion, which is undefined for NaN and out-of-range values (NaN fails
+    // "> 0" and becomes 0). Plain ?: rather than std::clamp: a call across the optimize attribute is not inlined.
+    const float xr = x * p.inv_res, yr = y * p.inv_res;
+    const float x0 = xr > 0.0f ? xr : 0.0f, y0 = yr > 0.0f ? yr : 0.0f;
+    const float xs = x0 < p.cols_m1 ? x0 : p.cols_m1, ys = y0 < p.rows_m1 ? y0 : p.rows_m1;
+    const int cell = int(ys) * p.cols + int(xs);
+    // Bottom removal: z ≤ bm is the box floor, kept as free evidence; above it, content projected on xy.
+    const int slot = 2 * cell + int(pz > p.bm);
+    const int rim = int(pz > p.H);  // above the rim over the box: an arm, not content
+    const int keep = -inside;       // all ones when inside
+    slots[i] = (keep & (rim ? -2 : slot)) | (~keep & -1);
+  }
+  return valid_pixels;
+}
+
 }  // namespace
 
 const char* to_string(OccupancyUpdateResult r) noexcept {
@@ -150,38 +199,62 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   }
   const double inv_fx = 1.0 / f.fx, inv_fy = 1.0 / f.fy;
 
-  // Single precision in the pixel loop: at ≤ 10 m a float carries ~1 µm, far below a 1 cm cell, and it halves
-  // the work. All tests are written so that NaN fails them (NaN and ±Inf depth are skipped without a branch of
-  // their own).
-  const float r0x = float(r0.x()), r0y = float(r0.y()), r0z = float(r0.z());
-  const float tx = float(t.x()), ty = float(t.y()), tz = float(t.z());
-  const float fwm = float(wm), fx_hi = float(x_hi), fy_hi = float(y_hi), fbm = float(bm), ftop = float(top);
-  const float fH = float(H), finv_res = float(inv_res), finv_fx = float(inv_fx), fcx = float(f.cx);
-  constexpr float kMaxDepth = std::numeric_limits<float>::max();
+  PixelParams px;
+  px.r0x = float(r0.x());
+  px.r0y = float(r0.y());
+  px.r0z = float(r0.z());
+  px.tx = float(t.x());
+  px.ty = float(t.y());
+  px.tz = float(t.z());
+  px.wm = float(wm);
+  px.x_hi = float(x_hi);
+  px.y_hi = float(y_hi);
+  px.bm = float(bm);
+  px.top = float(top);
+  px.H = float(H);
+  px.inv_res = float(inv_res);
+  px.inv_fx = float(inv_fx);
+  px.cx = float(f.cx);
+  px.rows_m1 = float(rows_ - 1);
+  px.cols_m1 = float(cols_ - 1);
+  px.cols = cols_;
+  // Two passes per chunk of a row: (1) branch-free, vectorizable: pixel → slot (2·cell + is_content, −2 above the
+  // rim, −1 dropped); (2) scalar: count runs of equal slots. Neighbouring pixels mostly fall in the same cell
+  // (~30 per 1 cm cell at 1 m, ~100 at 0.5 m), so counting a run in a register avoids chaining every pixel on a
+  // store-to-load dependency through the hit buffer.
+  constexpr int kChunk = 128;
+  std::int32_t slots[kChunk];
+  int valid_pixels = 0, rim_points = 0, content_points = 0;
+  std::size_t run_slot = 0;
+  std::uint32_t run_count = 0;
   for (int v = v0; v <= v1; ++v) {
     const double b = (double(v) + 0.5 - f.cy) * inv_fy;
     const float rdx = float(b * r1.x() + r2.x()), rdy = float(b * r1.y() + r2.y()), rdz = float(b * r1.z() + r2.z());
     const float* depth_row = f.depth.data() + std::size_t(v) * std::size_t(f.width);
-    for (int u = u0; u <= u1; ++u) {
-      const float z = depth_row[u];
-      const bool valid = z > 0.0f && z <= kMaxDepth;  // 0 = invalid; NaN, ±Inf and negatives fail
-      st.valid_pixels += valid ? 1 : 0;
-      const float a = (float(u) + 0.5f - fcx) * finv_fx;
-      const float x = z * (a * r0x + rdx) + tx, y = z * (a * r0y + rdy) + ty, pz = z * (a * r0z + rdz) + tz;
-      // Pass-through with the detected box: inside the footprint (clear of the walls) and the height band.
-      const bool inside = valid && x >= fwm && x < fx_hi && y >= fwm && y < fy_hi && pz >= -fbm && pz <= ftop;
-      if (!inside) continue;
-      if (pz > fH) {  // above the rim over the box: an arm, not content
-        ++st.rim_points;
-        continue;
+    for (int u_begin = u0; u_begin <= u1; u_begin += kChunk) {
+      const int n = std::min(kChunk, u1 - u_begin + 1);
+      const float* zs = depth_row + u_begin;
+      valid_pixels += classify_chunk(zs, u_begin, n, px, rdx, rdy, rdz, slots);
+      for (int i = 0; i < n; ++i) {
+        const std::int32_t slot = slots[i];
+        if (slot < 0) {
+          rim_points += slot == -2 ? 1 : 0;
+          continue;
+        }
+        content_points += slot & 1;
+        if (std::size_t(slot) != run_slot) {
+          if (run_count > 0) hits_[run_slot] += run_count;
+          run_slot = std::size_t(slot);
+          run_count = 0;
+        }
+        ++run_count;
       }
-      const int c = std::min(int(x * finv_res), cols_ - 1), r = std::min(int(y * finv_res), rows_ - 1);
-      // Bottom removal: z ≤ bm is the box floor, kept as free evidence; above it, content projected on xy.
-      const int is_content = pz > fbm ? 1 : 0;
-      ++hits_[2 * index(r, c) + std::size_t(is_content)];
-      st.content_points += is_content;
     }
   }
+  if (run_count > 0) hits_[run_slot] += run_count;
+  st.valid_pixels = valid_pixels;
+  st.rim_points = rim_points;
+  st.content_points = content_points;
   st.floor_points = 0;
   for (std::size_t k = 0; k < hits_.size(); k += 2) st.floor_points += int(hits_[k]);
 
