@@ -43,8 +43,10 @@
 //  3. nonstatic() = rim points ≥ nonstatic_min_rim_points, or unsettled cells ≥ nonstatic_min_unsettled_cells.
 //     The cell pauses placing while it is true (seed 000 §3.5 / issue 5: pause while the co-worker's hand is in
 //     the box); a static new item settles after ~3 frames, a forearm settles once it has left.
-// Real time: all buffers are sized at construction; update() allocates nothing and takes ~0.3–0.5 ms for a
-// 640×480 frame (bench/bench_placing.cpp).
+// Real time: all buffers are sized at construction; update() allocates nothing (tested). Only the pixels inside
+// the image bounding box of the box prism (footprint × [−bottom_margin, H + above_rim]) are visited. Measured
+// (bench/bench_placing.cpp, this project's shared 2-core machine under load ≈ 7, Release, CPU time): 640×480 frame,
+// camera 1 m above a 40 × 30 cm box 0.24 ms; camera 0.45 m above it (every pixel projected) 0.9–1.2 ms.
 #pragma once
 
 #include <cstdint>

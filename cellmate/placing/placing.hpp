@@ -4,7 +4,9 @@
 // Grid convention (shared with cellmate/perception/occupancy_grid.hpp): the occupancy grid OG lies in the box
 // frame, origin at the inner bottom corner of the box, x along the box length, y along its width. Cell (r, c)
 // covers x ∈ [c·res, (c+1)·res), y ∈ [r·res, (r+1)·res); OP values are stored row-major (index r·cols + c).
-// Rows are the seed's OG "height", columns its "width". A point (x, y) in "grid metres" is in this frame.
+// Rows are the seed's OG "height", columns its "width". A point (x, y) in "grid metres" is in this frame; in
+// the world it is world_T_box · (x, y, 0). From the perception layer the view is
+// GridView{grid.rows(), grid.cols(), grid.resolution_m(), grid.probabilities()} (cellmate::perception::OccupancyGrid).
 //
 // Ruckig-style contract: `compute_placing(const PlacingInput&, PlacingOutput&) -> PlacingResult`, a
 // `validate_input()` that names the problem, no heap allocation (the 8 candidates live in the output), no hidden
