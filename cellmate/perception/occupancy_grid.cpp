@@ -25,10 +25,12 @@ struct PixelParams {
 };
 
 // GCC keeps float compares in branches under its default -ftrapping-math (a compare may raise an FP flag), which
-// stops this loop from vectorizing; the flags are never read in cellmate, so allow it here (measured 2.4× on a
-// 640×480 frame, bench/bench_placing.cpp). Clang does not trap-model by default.
+// stops this loop from vectorizing; the flags are never read in cellmate, so allow it here. target_clones adds an
+// AVX2 version picked at load time (ifunc), the portable SSE2 one stays the default. Measured on a 640×480 frame
+// (bench/bench_placing.cpp, box filling the view): 2.1 ms scalar → 0.9 ms vectorized → 0.67 ms with AVX2.
+// Clang does not model FP traps by default and gets neither attribute.
 #if defined(__GNUC__) && !defined(__clang__)
-#define CELLMATE_NO_TRAPPING_MATH __attribute__((optimize("no-trapping-math")))
+#define CELLMATE_NO_TRAPPING_MATH __attribute__((optimize("no-trapping-math"), target_clones("avx2", "default")))
 #else
 #define CELLMATE_NO_TRAPPING_MATH
 #endif

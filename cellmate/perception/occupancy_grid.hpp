@@ -45,8 +45,10 @@
 //     the box); a static new item settles after ~3 frames, a forearm settles once it has left.
 // Real time: all buffers are sized at construction; update() allocates nothing (tested). Only the pixels inside
 // the image bounding box of the box prism (footprint × [−bottom_margin, H + above_rim]) are visited. Measured
-// (bench/bench_placing.cpp, this project's shared 2-core machine under load ≈ 7, Release, CPU time): 640×480 frame,
-// camera 1 m above a 40 × 30 cm box 0.24 ms; camera 0.45 m above it (every pixel projected) 0.9–1.2 ms.
+// (bench/bench_placing.cpp, this project's shared 2-core machine under load 7–10, Release, CPU time): 640×480
+// frame, camera 1 m above a 40 × 30 cm box 0.14–0.17 ms; camera 0.45 m above it (every pixel projected)
+// 0.50–0.67 ms. The pixel pass is branch-free and vectorized (AVX2 clone where available, bit-identical results:
+// no FMA contraction).
 #pragma once
 
 #include <cstdint>
