@@ -47,7 +47,7 @@
 // the image bounding box of the box prism (footprint × [−bottom_margin, H + above_rim]) are visited. Measured
 // (bench/bench_placing.cpp, this project's shared 2-core machine under load 7–10, Release, CPU time): 640×480
 // frame, camera 1 m above a 40 × 30 cm box 0.14–0.17 ms; camera 0.45 m above it (every pixel projected)
-// 0.50–0.67 ms. The pixel pass is branch-free and vectorized (AVX2 clone where available, bit-identical results:
+// 0.50–0.67 ms. The pixel pass is branch-free and vectorized (AVX2 clone where available; the same float operations,
 // no FMA contraction).
 #pragma once
 
