@@ -13,6 +13,9 @@
 // state. Alg. 2 additionally takes the caller's OG* buffer and a fixed-capacity ReorganizeState.
 //
 // Choices the seed leaves open, and why:
+//  - Which corner is (0, 0): §3.2 calls OG element (0, 0) "bottom-right", §5 iteration 1 "bottom-left" — the
+//    same cell drawn in two orientations. Here it is the box-frame origin corner (see above); how it looks in a
+//    picture depends only on how the grid is drawn.
 //  - D = ceil(d / res) (seed 000, §3.2), computed as ceil(d / res − 1e-9) so that d = 0.04, res = 0.01 (4.000…01
 //    in floating point) gives 4 cells, not 5.
 //  - Centre of a D×D subgrid starting at (r, c): ((c + D/2)·res, (r + D/2)·res) with D/2 a REAL division. The
