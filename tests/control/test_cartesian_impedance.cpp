@@ -10,6 +10,7 @@
 
 #include "../support/alloc_counter.hpp"
 #include "cellmate/control/cartesian_impedance.hpp"
+#include "cellmate/control/kdl_terms.hpp"
 #include "cellmate/core/rng.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/robot/builtin.hpp"
@@ -461,4 +462,32 @@ TEST(CartesianImpedance, StepDoesNotAllocate) {
   }
   EXPECT_EQ(allocation_count() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+// The ModelTerms overload with KDL's terms gives the same command as cellmate's own dynamics (the peer of
+// `cellmate bench control` computes the same thing).
+TEST(CartesianImpedance, KdlTermsGiveTheSameCommand) {
+  Rng rng(21);
+  const robot::RobotModel& m = panda();
+  KdlModelTerms kdl(m);
+  for (int t = 0; t < 50; ++t) {
+    JointVector q(7), dq(7);
+    for (int j = 0; j < 7; ++j) {
+      q[j] = rng.uniform(std::max(m.joint(j).limits.lower, -2.5), std::min(m.joint(j).limits.upper, 2.5));
+      dq[j] = rng.uniform(-1.0, 1.0);
+    }
+    CartesianImpedance::Input in;
+    in.q = q;
+    in.dq = dq;
+    in.desired_pose = robot::tool_pose(m, q) * pose_from_xyz_rpy(Vec3(0.01, -0.02, 0.01), Vec3(0.05, 0.0, -0.05));
+    in.motion_vector = random_unit(rng);
+    CartesianImpedance own(m), peer(m);
+    CartesianImpedance::Output a, b;
+    own.step(in, a);
+    ModelTerms terms;
+    ASSERT_TRUE(kdl.compute(q, dq, terms));
+    peer.step(in, terms, b);
+    ASSERT_EQ(b.status, ControlStatus::kOk);
+    EXPECT_LT((a.tau - b.tau).norm(), 1e-8 * (1.0 + a.tau.norm()));
+  }
 }
