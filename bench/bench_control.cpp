@@ -4,6 +4,8 @@
 // Names: "<Operation>/<robot>/<implementation>" (see apps/cellmate/cmd_bench.cpp).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <vector>
 
 #include "cellmate/control/cartesian_impedance.hpp"
@@ -75,7 +77,31 @@ void impedance_kdl(benchmark::State& st) {
   }
 }
 
-BENCHMARK(impedance_cellmate)->Name("ImpedanceStep/panda/cellmate");
-BENCHMARK(impedance_kdl)->Name("ImpedanceStep/panda/KDL");
+/// Per-call wall-clock latency of the cellmate step (each call timed with steady_clock, ~20 ns overhead):
+/// counters median_ns, p99_ns and max_ns, since the target is stated as a median of single calls.
+void impedance_cellmate_latency(benchmark::State& st) {
+  ControlFixture& f = fixture();
+  CartesianImpedance c(f.model);
+  CartesianImpedance::Output out;
+  std::vector<double> ns;
+  ns.reserve(1 << 20);
+  size_t i = 0;
+  for (auto _ : st) {
+    const auto t0 = std::chrono::steady_clock::now();
+    c.step(f.inputs[i++ & 63], out);
+    benchmark::DoNotOptimize(out.tau);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (ns.size() < ns.capacity()) ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  if (ns.empty()) return;
+  std::sort(ns.begin(), ns.end());
+  st.counters["median_ns"] = ns[ns.size() / 2];
+  st.counters["p99_ns"] = ns[std::min(ns.size() - 1, ns.size() * 99 / 100)];
+  st.counters["max_ns"] = ns.back();
+}
+
+BENCHMARK(impedance_cellmate)->Name("ImpedanceControlStep/panda/cellmate");
+BENCHMARK(impedance_kdl)->Name("ImpedanceControlStep/panda/KDL");
+BENCHMARK(impedance_cellmate_latency)->Name("ImpedanceControlStepLatency/panda/cellmate");
 
 }  // namespace

@@ -36,6 +36,8 @@ const char* to_string(ControlReason r) noexcept {
       return "non-finite command";
     case ControlReason::kInvalidParams:
       return "invalid parameters";
+    case ControlReason::kBadModelTerms:
+      return "bad model terms";
   }
   return "?";
 }
@@ -173,8 +175,8 @@ void CartesianImpedance::step(const Input& in, const ModelTerms& t, Output& out)
     return hold(in, ControlReason::kNonFiniteInput, out);
   if (in.motion_vector && in.motion_vector->norm() < 1e-9) return hold(in, ControlReason::kBadMotionVector, out);
   if (!t.world_T_tool.matrix().allFinite() || !t.jacobian.allFinite() || !t.coriolis.allFinite() ||
-      !t.gravity.allFinite() || t.jacobian.cols() != n)
-    return hold(in, ControlReason::kNonFiniteCommand, out);
+      !t.gravity.allFinite() || t.jacobian.cols() != n || t.coriolis.size() != n || t.gravity.size() != n)
+    return hold(in, ControlReason::kBadModelTerms, out);
 
   q_last_valid_ = in.q;
   have_q_last_valid_ = true;

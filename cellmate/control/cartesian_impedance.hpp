@@ -49,7 +49,8 @@
 //    holds itself applies) when compensating gravity, else 0. Then |τ_j| ≤ effort limit of the RobotModel.
 //  - Bad input (valid == false, a NaN/Inf anywhere, a size mismatch, a zero motion vector, dt ≤ 0): a safe
 //    hold command — g(q_last valid) (when compensating gravity) − d_hold q̇ (when q̇ is finite), through the
-//    same saturation — status kHold with the reason. Stale input is the caller's to judge: it sets `valid`.
+//    same saturation (zero torque minus damping if no valid q was ever seen) — status kHold with the reason.
+//    Stale input is the caller's to judge: it sets `valid`. Invalid parameters make every step() hold.
 #pragma once
 
 #include <optional>
@@ -93,6 +94,7 @@ enum class ControlReason {
   kBadPeriod,         ///< dt ≤ 0
   kNonFiniteCommand,  ///< finite input gave a non-finite torque (a bug; held instead)
   kInvalidParams,     ///< the parameters failed validate_params()
+  kBadModelTerms,     ///< ModelTerms of the wrong size or non-finite (from the caller or the model)
 };
 
 const char* to_string(ControlStatus s) noexcept;

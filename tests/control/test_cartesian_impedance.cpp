@@ -6,6 +6,7 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "../support/alloc_counter.hpp"
@@ -309,6 +310,9 @@ TEST(CartesianImpedance, ClosedLoopConvergesToReachableTarget) {
   in.desired_pose = target;
   const auto out = run(c, plant, in, Vec3::Zero(), 5.0);
   const Iso3 X = plant.tool();
+  std::printf("  after 5 s: position error %.3g m, orientation error %.3g rad\n",
+              (X.translation() - target.translation()).norm(),
+              so3_log(target.linear() * X.linear().transpose()).norm());
   EXPECT_LT((X.translation() - target.translation()).norm(), 1e-3);
   EXPECT_LT(so3_log(target.linear() * X.linear().transpose()).norm(), 1e-3);
   EXPECT_LT(plant.dq.norm(), 1e-2);
@@ -317,7 +321,7 @@ TEST(CartesianImpedance, ClosedLoopConvergesToReachableTarget) {
 
 // (c) seed 000 Fig. 6: stiff along the motion vector, compliant across. A constant 10 N at the tool along û
 // deflects it by F/k_high = 7.1 mm, across û by F/k_low = 50 mm. Exact at rest in statics (J†ᵀτ_st = 0, see
-// above); tolerance 2 % of the expected deflection for what is left of the transient after 6 s.
+// above); tolerance 0.5 % of the expected deflection for what is left of the transient after 6 s.
 TEST(CartesianImpedance, SteadyStateDeflectionIsForceOverStiffness) {
   const Vec3 u = Vec3(1.0, 1.0, 0.0).normalized();
   const Vec3 across = Vec3(-1.0, 1.0, 0.0).normalized();
@@ -332,7 +336,9 @@ TEST(CartesianImpedance, SteadyStateDeflectionIsForceOverStiffness) {
     run(c, plant, in, F * dir, 6.0);
     const Vec3 delta = plant.tool().translation() - Xd.translation();
     const Vec3 expected = (F / k) * dir;
-    EXPECT_LT((delta - expected).norm(), 0.02 * expected.norm()) << "k = " << k << ", delta = " << delta.transpose();
+    std::printf("  10 N along (%.3f %.3f %.3f): deflection %.4f mm (F/k = %.4f mm), off-axis %.4f mm\n", dir.x(),
+                dir.y(), dir.z(), 1e3 * delta.dot(dir), 1e3 * F / k, 1e3 * (delta - delta.dot(dir) * dir).norm());
+    EXPECT_LT((delta - expected).norm(), 0.005 * expected.norm()) << "k = " << k << ", delta = " << delta.transpose();
   }
   // The comparison controller (adaptation off) is stiff across û too: 10 N across gives 7.1 mm, not 50.
   Plant plant;
@@ -344,7 +350,7 @@ TEST(CartesianImpedance, SteadyStateDeflectionIsForceOverStiffness) {
   in.mode = ImpedanceMode::kStiff;
   run(c, plant, in, F * across, 6.0);
   const Vec3 delta = plant.tool().translation() - Xd.translation();
-  EXPECT_LT((delta - (F / 1400.0) * across).norm(), 0.02 * F / 1400.0);
+  EXPECT_LT((delta - (F / 1400.0) * across).norm(), 0.005 * F / 1400.0);
 }
 
 // (d) NaN/Inf or flagged input: a safe, finite hold command with the reason.
@@ -404,6 +410,14 @@ TEST(CartesianImpedance, BadInputGivesSafeHoldWithReason) {
   bad.dq[0] = 0.1;
   bad.valid = false;
   expect_hold(bad, ControlReason::kInputNotValid);  // with joint damping −2 q̇
+  // model terms from the caller of the wrong size
+  ModelTerms terms;
+  c.compute_terms(in.q, in.dq, terms);
+  terms.gravity = JointVector::Zero(6);
+  c.step(in, terms, out);
+  EXPECT_EQ(out.status, ControlStatus::kHold);
+  EXPECT_EQ(out.reason, ControlReason::kBadModelTerms);
+  EXPECT_TRUE(out.tau.allFinite());
   // and back to normal
   c.step(in, out);
   EXPECT_EQ(out.status, ControlStatus::kOk);
