@@ -1,6 +1,7 @@
 #include "cellmate/control/cartesian_impedance.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <string>
 

@@ -33,9 +33,10 @@
 //  - Eq. (8): K_t^des = U Σ_k Uᵀ, D_t^des = U Σ_d Uᵀ, U = [û, v, w] from motion_basis() (deterministic).
 //    Damping per principal axis d = 2 ζ √(k m) with ζ = damping_ratio and m = effective_mass_kg (defaults 1
 //    and 1 kg: d = 2√k, franka's rule). Rotation: K_rot = k_rot I₃ (default 30 N·m/rad; the seed does not give
-//    one), D_rot = 2 ζ √(k_rot I_eff) I₃ with I_eff = effective_inertia_kgm2 (default 0.05 kg·m², so that
-//    D_rot·dt stays well below the wrist's inertia: a larger rotational damping makes the 1 kHz loop unstable
-//    on the Panda's last joint, whose inertia is ~5e-3 kg·m²).
+//    one), D_rot = 2 ζ √(k_rot I_eff) I₃ with I_eff = effective_inertia_kgm2 (default 0.05 kg·m²: D_rot = 2.4
+//    N·m·s/rad). Not franka's 2√k_rot (I_eff = 1): on cellmate's Panda without a hand at 1 kHz, measured on the
+//    closed loop of the tests, D_rot = 11 N·m·s/rad leaves a sustained wrist oscillation (|q̇| ≈ 0.09 rad/s)
+//    and 22 diverges — a damping of D per 1 ms step on a wrist link of ~5e-3 kg·m² over-corrects.
 //  - Modes. kAdaptive with û: eq. (8) (k_high along û, k_low across, seed 000 §5: 1400 and 200 N/m).
 //    kAdaptive without û (free-space point-to-point motions): isotropic `k_free` (default k_high, stiff tracking
 //    when nothing is in contact). kStiff is §5's "impedance adaptation off" comparison (Fig. 10): isotropic

@@ -1,5 +1,6 @@
 #include "cellmate/planning/contact_motion.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cellmate::planning {
