@@ -34,7 +34,8 @@ struct MotionReference {
   Vec6 twist = Vec6::Zero();         ///< Ẋ_d = [v; ω], world frame
   Vec6 acceleration = Vec6::Zero();  ///< Ẍ_d (feed-forward, if a controller wants it)
   /// The direction the impedance should be stiff along (seed 000 eq. (8) û), when the motion has one:
-  /// contact-detection motions set it to the direction still moving; none = isotropic.
+  /// contact-detection motions set it to the direction still moving; none = isotropic. Whether the controller
+  /// adapts to it is the FSM's call (seed 000 §3.5 activates the adaptation in "Place" only).
   std::optional<Vec3> motion_vector;
   MotionOutcome outcome = MotionOutcome::kIdle;
   MotionDetail detail = MotionDetail::kNone;
