@@ -1,0 +1,49 @@
+// cellmate/perception/depth.cpp — see depth.hpp.
+#include "cellmate/perception/depth.hpp"
+
+#include <algorithm>
+#include <array>
+
+namespace cellmate::perception {
+
+bool PinholeCamera::valid() const noexcept {
+  if (width <= 0 || height <= 0) return false;
+  if (!(std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0)) return false;
+  if (!(std::isfinite(cx) && std::isfinite(cy))) return false;
+  if (!world_T_camera.matrix().allFinite()) return false;
+  const Mat3 r = world_T_camera.linear();
+  return (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-6;
+}
+
+bool PinholeCamera::project(const Vec3& world_p, double& u, double& v) const noexcept {
+  const Vec3 c = world_T_camera.inverse() * world_p;
+  if (!(c.z() > 0)) return false;
+  u = fx * c.x() / c.z() + cx;
+  v = fy * c.y() / c.z() + cy;
+  return std::isfinite(u) && std::isfinite(v);
+}
+
+PinholeCamera camera_from_view(const hal::ImageView& view) noexcept {
+  PinholeCamera c;
+  c.width = view.width, c.height = view.height;
+  c.fx = view.fx, c.fy = view.fy, c.cx = view.cx, c.cy = view.cy;
+  c.world_T_camera = view.O_T_C;
+  return c;
+}
+
+float window_median_depth(const DepthSpan& depth, int u, int v, int r) noexcept {
+  if (depth.empty()) return 0.0f;
+  r = std::clamp(r, 0, 7);
+  std::array<float, 225> s{};
+  int n = 0;
+  for (int y = std::max(0, v - r); y <= std::min(depth.height - 1, v + r); ++y)
+    for (int x = std::max(0, u - r); x <= std::min(depth.width - 1, u + r); ++x) {
+      const float d = depth.at(x, y);
+      if (valid_depth(d)) s[std::size_t(n++)] = d;
+    }
+  if (n == 0) return 0.0f;
+  std::nth_element(s.begin(), s.begin() + n / 2, s.begin() + n);
+  return s[std::size_t(n / 2)];
+}
+
+}  // namespace cellmate::perception
