@@ -67,7 +67,7 @@ void BoxDetector::fail(BoxStatus s, const char* reason) noexcept {
   out_.reason = reason;
 }
 
-bool BoxDetector::fit_rim(int begin, int end, const Fit* gate, Fit& fit) const noexcept {
+bool BoxDetector::fit_rim(int begin, int end, const Fit* gate, const Vec2* axis, Fit& fit) const noexcept {
   const double h = p_.height_m, band = p_.rim_band_m;
   Vec2 gx = Vec2::UnitX(), gy = Vec2::UnitY(), gc = Vec2::Zero();
   double hx = 0, hy = 0;
@@ -104,8 +104,8 @@ bool BoxDetector::fit_rim(int begin, int end, const Fit* gate, Fit& fit) const n
   cov(0, 0) = s2(0, 0) / n - mean_r.x() * mean_r.x();
   cov(0, 1) = cov(1, 0) = s2(0, 1) / n - mean_r.x() * mean_r.y();
   cov(1, 1) = s2(1, 1) / n - mean_r.y() * mean_r.y();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);  // fixed size: no heap
-  Vec2 ax = es.eigenvectors().col(1).normalized();               // largest eigenvalue last
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);          // fixed size: no heap
+  Vec2 ax = axis ? *axis : Vec2(es.eigenvectors().col(1).normalized());  // largest eigenvalue last
   if (!ax.allFinite()) return false;
   const Vec2 ay(-ax.y(), ax.x());
   const Vec2 mean = ref + mean_r;
@@ -124,6 +124,56 @@ bool BoxDetector::fit_rim(int begin, int end, const Fit* gate, Fit& fit) const n
   fit.width = hi2 - lo2;
   fit.height = sh / n;
   fit.n = n;
+  return true;
+}
+
+bool BoxDetector::wall_direction(int begin, int end, const Fit& fit, Vec2& axis) const noexcept {
+  // Why: PCA of the whole rim weighs every point by its distance from the centre, so an uneven sampling of the
+  // walls (pixel grid against a rotated box, perspective) tilts the axes by up to ~1°. Fitting the four walls as
+  // lines with one shared direction uses only each wall's own scatter: every rim point is assigned to its
+  // nearest wall (points within corner_tolerance_m of a corner are ambiguous and skipped), centred on its wall's
+  // mean, the short walls' points turned by 90°, and the pooled scatter's major axis is the long-side direction.
+  const Vec2 ax = fit.axis, ay(-ax.y(), ax.x());
+  const double hl = 0.5 * fit.length, hw = 0.5 * fit.width, corner = p_.corner_tolerance_m;
+  const double gate = p_.dimension_tolerance_m;
+  Vec2 s1[4] = {Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
+  Eigen::Matrix2d s2[4] = {Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero(),
+                           Eigen::Matrix2d::Zero()};
+  int cnt[4] = {0, 0, 0, 0};
+  for (int k = begin; k < end; ++k) {
+    const std::size_t i = std::size_t(queue_[std::size_t(k)]);
+    if (std::abs(double(z_[i]) - p_.height_m) > p_.rim_band_m) continue;
+    const Vec2 r = Vec2(x_[i], y_[i]) - fit.centre;
+    const double a = r.dot(ax), b = r.dot(ay);
+    const double ea = hl - std::abs(a), eb = hw - std::abs(b);  // distance inside the long / short edge
+    if (ea < -gate || eb < -gate) continue;
+    if (std::abs(ea) < corner && std::abs(eb) < corner) continue;
+    // Side 0/1: the walls at ±y (long, along x); side 2/3: at ±x (short, along y) — turned by 90° so that
+    // their direction, too, reads as x.
+    int side;
+    Vec2 q;
+    if (std::abs(eb) < std::abs(ea)) {
+      side = b > 0 ? 0 : 1, q = r;
+    } else {
+      side = a > 0 ? 2 : 3, q = Vec2(r.y(), -r.x());
+    }
+    s1[side] += q;
+    s2[side] += q * q.transpose();
+    ++cnt[side];
+  }
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  int used = 0;
+  for (int s = 0; s < 4; ++s) {
+    if (cnt[s] < 10) continue;
+    scatter += s2[s] - s1[s] * s1[s].transpose() / cnt[s];
+    used += cnt[s];
+  }
+  if (used < p_.min_rim_points) return false;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(scatter);
+  Vec2 a = es.eigenvectors().col(1).normalized();
+  if (!a.allFinite()) return false;
+  if (a.dot(ax) < 0) a = -a;
+  axis = a;  // world frame: the long walls were not turned
   return true;
 }
 
@@ -212,12 +262,18 @@ const BoxDetection& BoxDetector::detect(const DepthSpan& depth, const PinholeCam
     }
     if (tail - begin < p_.min_cluster_pixels) continue;
     Fit f;
-    if (!fit_rim(begin, tail, nullptr, f)) continue;
-    // Refinement: twice, only the rim points near the expected rectangle of the previous pass.
+    if (!fit_rim(begin, tail, nullptr, nullptr, f)) continue;
+    // Refinement: twice, only the rim points near the expected rectangle of the previous pass; then the axis
+    // from the four walls as lines, and the extents along it.
     for (int pass = 0; pass < 2; ++pass) {
       Fit g;
-      if (!fit_rim(begin, tail, &f, g)) break;
+      if (!fit_rim(begin, tail, &f, nullptr, g)) break;
       f = g;
+    }
+    Vec2 wall_axis;
+    if (wall_direction(begin, tail, f, wall_axis)) {
+      Fit g;
+      if (fit_rim(begin, tail, &f, &wall_axis, g)) f = g;
     }
     const double dl = std::abs(f.length - p_.length_m), dw = std::abs(f.width - p_.width_m);
     if (dl > p_.dimension_tolerance_m || dw > p_.dimension_tolerance_m) continue;

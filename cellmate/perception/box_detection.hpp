@@ -17,7 +17,9 @@
 //      centre and the principal axes by PCA in the table (xy) plane; why the rim only: items inside the box would
 //      pull the centroid and tilt the axes, the rim is the box alone. The extents along the axes give the measured
 //      length and width; two refinement passes drop rim-height points farther than dimension_tolerance_m outside
-//      the expected rectangle (a forearm crossing the rim, a neighbouring object). The component whose extents
+//      the expected rectangle (a forearm crossing the rim, a neighbouring object); then the axis is re-fitted from
+//      the four walls as lines sharing one direction (PCA alone was off by up to 1.1° on a box turned 30°, the
+//      wall fit by 0.01°: tests/perception/test_box_detection.cpp). The component whose extents
 //      match the expected length and width best (each within dimension_tolerance_m) is the box.
 //   4. Candidate corners: centre ± L/2 x ± W/2 y at rim height (expected or measured L, W); each needs a rim point
 //      within corner_tolerance_m (xy distance), otherwise the detection is negative with the corner's index.
@@ -134,7 +136,10 @@ class BoxDetector {
   };
   // PCA + extents of the rim points of queue_[begin, end). With `gate`, only points within the expected
   // rectangle around `gate` grown by dimension_tolerance_m count. False when too few rim points.
-  bool fit_rim(int begin, int end, const Fit* gate, Fit& fit) const noexcept;
+  // With `axis`, PCA is skipped and the extents are taken along it.
+  bool fit_rim(int begin, int end, const Fit* gate, const Vec2* axis, Fit& fit) const noexcept;
+  // The long-side direction from the four walls fitted as lines with one shared direction (see the .cpp).
+  bool wall_direction(int begin, int end, const Fit& fit, Vec2& axis) const noexcept;
   void fail(BoxStatus s, const char* reason) noexcept;
 
   BoxDetectorParams p_;
