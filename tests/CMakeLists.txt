@@ -26,7 +26,8 @@ if(CELLMATE_IO_TESTS AND TARGET cellmate_io)
 endif()
 file(GLOB CELLMATE_SIM_TESTS CONFIGURE_DEPENDS sim/*.cpp)
 if(CELLMATE_SIM_TESTS AND TARGET cellmate_sim)
-  cellmate_test(test_sim SOURCES ${CELLMATE_SIM_TESTS} DEPS cellmate::sim cellmate::cells apriltag::apriltag)
+  cellmate_test(test_sim SOURCES ${CELLMATE_SIM_TESTS} DEPS cellmate::sim cellmate::cells ${CELLMATE_ALGORITHM_LAYERS}
+                                                       apriltag::apriltag)
 endif()
 
 # Its own binary: it replaces the global operator new to count allocations.
