@@ -16,6 +16,7 @@
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/perception/box_detection.hpp"
 #include "cellmate/perception/conveyor.hpp"
+#include "cellmate/perception/items_detection.hpp"
 #include "cellmate/sim/camera.hpp"
 #include "cellmate/sim/cell_world.hpp"
 
@@ -109,6 +110,76 @@ TEST(PerceptionSim, BoxDetectedAndFollowedOnRenderedDepth) {
   }
   std::printf("simulated depth, demo box: worst pose error %.2f mm, %.3f deg\n", worst_p * 1e3, worst_r * 180.0 / M_PI);
   RecordProperty("box_position_error_mm", std::to_string(worst_p * 1e3));
+}
+
+// Two of the demo's cylinders (r 2.5 cm, 6 cm tall, albedo 0.7) put into the box (floor albedo 0.5): the box from
+// depth, then the items by Hough circles on the rendered grey image, mapped to 3-D with the rendered depth.
+TEST(PerceptionSim, ItemsInTheBoxFromRenderedGreyAndDepth) {
+  const io::ScenarioResult s = io::load_scenario_file(kDemo);
+  ASSERT_TRUE(s.ok());
+  auto w = CellWorld::build(*s);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  const mjModel* m = w->world().model();
+  mjData* d = w->world().data();
+  mj_forward(m, d);
+  const CellObject* box = w->object("box");
+  ASSERT_NE(box, nullptr);
+  const Vec3 bc = body_pose(d, box->body_id).translation();
+  const double offsets[2][2] = {{-0.07, -0.03}, {0.06, 0.04}};
+  const char* ids[2] = {"item1", "item2"};
+  for (int i = 0; i < 2; ++i) {
+    const CellObject* it = w->object(ids[i]);
+    ASSERT_NE(it, nullptr);
+    ASSERT_GE(it->qpos_adr, 0);
+    double* q = d->qpos + it->qpos_adr;
+    q[0] = bc.x() + offsets[i][0], q[1] = bc.y() + offsets[i][1], q[2] = 0.75 + 0.005 + 0.03;
+    q[3] = 1, q[4] = q[5] = q[6] = 0;
+  }
+  mj_forward(m, d);
+
+  auto k = intrinsics_from_fov(640, 480, 2 * std::atan(240.0 / 570.0));
+  ASSERT_TRUE(k.ok());
+  RenderOptions opt;
+  opt.grey_supersample = 2;
+  auto caster = RayCaster::create(m, &w->appearance(), *k, opt);
+  ASSERT_TRUE(caster.ok());
+  CameraNoise noise;
+  noise.depth.type = io::NoiseType::kGaussian;
+  noise.depth.stddev = 0.002;
+  noise.grey.type = io::NoiseType::kGaussian;
+  noise.grey.stddev = 3.0;
+  Rng rng(9);
+  const Iso3 cam_pose = down_from(Vec3(bc.x(), bc.y(), 0.75 + 1.0));
+  DepthImage depth;
+  GreyImage grey;
+  ASSERT_TRUE(caster->render(d, cam_pose, FrameOutputs{&depth, &grey, nullptr, nullptr}, &noise, &rng).ok());
+  const perception::PinholeCamera cam = pinhole(*k, cam_pose);
+
+  perception::BoxDetectorParams bp;
+  bp.length_m = 0.30, bp.width_m = 0.20, bp.height_m = 0.12, bp.table_z_m = 0.75;
+  auto bd = perception::BoxDetector::create(bp);
+  ASSERT_TRUE(bd.ok());
+  const perception::BoxDetection& b = bd->detect({depth.pixels.data(), depth.width, depth.height}, cam);
+  ASSERT_TRUE(b.found) << b.reason;
+
+  perception::ItemsDetectorParams ip;
+  ip.min_radius_m = 0.018, ip.max_radius_m = 0.035;
+  auto idet = perception::ItemsDetector::create(ip);
+  ASSERT_TRUE(idet.ok());
+  const perception::ItemsDetection& r =
+      idet->detect({grey.pixels.data(), grey.width, grey.height}, {depth.pixels.data(), depth.width, depth.height}, cam,
+                   {b.world_T_box, b.length_m, b.width_m, 0.12});
+  ASSERT_EQ(r.status, perception::ItemsStatus::kOk) << r.reason;
+  ASSERT_EQ(r.items.size(), 2u) << "candidates " << r.candidates << ", radius-rejected " << r.rejected_radius;
+  double worst = 0;
+  for (int i = 0; i < 2; ++i) {
+    const Vec3 top = body_pose(d, w->object(ids[i])->body_id).translation() + Vec3(0, 0, 0.03);
+    double e = 1e9;
+    for (const perception::DetectedItem& it : r.items) e = std::min(e, (it.world_p - top).norm());
+    worst = std::max(worst, e);
+    EXPECT_LT(e, 0.005) << ids[i];
+  }
+  std::printf("simulated grey + depth, items in the box: worst position error %.2f mm\n", worst * 1e3);
 }
 
 TEST(PerceptionSim, ConveyorMarkerLocalizedOnRenderedGrey) {
