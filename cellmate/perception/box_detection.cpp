@@ -263,17 +263,17 @@ const BoxDetection& BoxDetector::detect(const DepthSpan& depth, const PinholeCam
     if (tail - begin < p_.min_cluster_pixels) continue;
     Fit f;
     if (!fit_rim(begin, tail, nullptr, nullptr, f)) continue;
-    // Refinement: twice, only the rim points near the expected rectangle of the previous pass; then the axis
-    // from the four walls as lines, and the extents along it.
-    for (int pass = 0; pass < 2; ++pass) {
+    // Refinement: the axis from the four walls fitted as lines, then the centre and extents along it from the
+    // rim points near the expected rectangle; repeated until the axis settles (a ring with a hidden corner tilts
+    // the first PCA by ~9°, and the walls need a few passes to be told apart again), at most 6 passes.
+    for (int pass = 0; pass < 6; ++pass) {
+      Vec2 wall_axis;
+      if (!wall_direction(begin, tail, f, wall_axis)) break;
       Fit g;
-      if (!fit_rim(begin, tail, &f, nullptr, g)) break;
+      if (!fit_rim(begin, tail, pass == 0 ? nullptr : &f, &wall_axis, g)) break;
+      const double change = std::abs(std::atan2(f.axis.x() * g.axis.y() - f.axis.y() * g.axis.x(), f.axis.dot(g.axis)));
       f = g;
-    }
-    Vec2 wall_axis;
-    if (wall_direction(begin, tail, f, wall_axis)) {
-      Fit g;
-      if (fit_rim(begin, tail, &f, &wall_axis, g)) f = g;
+      if (change < 1e-5) break;
     }
     const double dl = std::abs(f.length - p_.length_m), dw = std::abs(f.width - p_.width_m);
     if (dl > p_.dimension_tolerance_m || dw > p_.dimension_tolerance_m) continue;

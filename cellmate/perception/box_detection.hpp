@@ -16,11 +16,13 @@
 //   3. For each large component, its *rim* points — world height within rim_band_m of the box height — give the
 //      centre and the principal axes by PCA in the table (xy) plane; why the rim only: items inside the box would
 //      pull the centroid and tilt the axes, the rim is the box alone. The extents along the axes give the measured
-//      length and width; two refinement passes drop rim-height points farther than dimension_tolerance_m outside
-//      the expected rectangle (a forearm crossing the rim, a neighbouring object); then the axis is re-fitted from
-//      the four walls as lines sharing one direction (PCA alone was off by up to 1.1° on a box turned 30°, the
-//      wall fit by 0.01°: tests/perception/test_box_detection.cpp). The component whose extents
-//      match the expected length and width best (each within dimension_tolerance_m) is the box.
+//      length and width. PCA gives the first estimate only: the axis is then re-fitted from the four walls as
+//      lines sharing one direction, and centre and extents re-measured along it from the rim points within
+//      dimension_tolerance_m of the expected rectangle (dropping a forearm crossing the rim, a neighbouring
+//      object), repeated until the axis settles. Why: PCA alone was off by 1.1° on a box turned 30° (uneven
+//      sampling of the walls) and by ~9° with one corner hidden; the wall fit by 0.01° and < 2° respectively
+//      (tests/perception/test_box_detection.cpp). The component whose extents match the expected length and
+//      width best (each within dimension_tolerance_m) is the box.
 //   4. Candidate corners: centre ± L/2 x ± W/2 y at rim height (expected or measured L, W); each needs a rim point
 //      within corner_tolerance_m (xy distance), otherwise the detection is negative with the corner's index.
 //   5. Occlusion: valid points higher than rim + occluder_margin_m whose xy lies inside the footprint (inset by

@@ -57,6 +57,17 @@ struct ImageSpan {
 using DepthSpan = ImageSpan<float>;        ///< m along optical z, 0 / NaN / Inf = invalid
 using GreySpan = ImageSpan<std::uint8_t>;  ///< 0…255
 
+/// The image of a hal frame as a span: empty (and so rejected by every detector with kInvalidInput) unless the
+/// frame is valid, has data and the matching encoding (kDepth32F / kMono8).
+inline DepthSpan depth_span(const hal::ImageView& v) noexcept {
+  if (!v.valid || v.data == nullptr || v.encoding != hal::ImageEncoding::kDepth32F) return {};
+  return {static_cast<const float*>(v.data), v.width, v.height};
+}
+inline GreySpan grey_span(const hal::ImageView& v) noexcept {
+  if (!v.valid || v.data == nullptr || v.encoding != hal::ImageEncoding::kMono8) return {};
+  return {static_cast<const std::uint8_t*>(v.data), v.width, v.height};
+}
+
 /// A depth reading usable as a measurement: finite and > 0.
 inline bool valid_depth(float d) noexcept { return std::isfinite(d) && d > 0.0f; }
 

@@ -140,6 +140,23 @@ TEST(BoxDetection, ForearmAboveTheRimIsReportedAsOccluded) {
   EXPECT_EQ(det.detect({clear.data(), kCam.width, kCam.height}, kCam).status, BoxStatus::kFound);
 }
 
+// An arm that hides a corner: the corner has no support, but something is above the rim inside the footprint,
+// so the result is "occluded" (pause), not "box lost".
+TEST(BoxDetection, ForearmOverACornerIsOccludedNotLost) {
+  const Iso3 truth = planar_pose(0.0, 0.0, kTable, 0.0);
+  Scene s = box_scene(truth);
+  s.boxes.push_back({truth * Eigen::Translation3d(kL / 2 - 0.02, kW / 2 - 0.02, kH + 0.08), Vec3(0.07, 0.07, 0.04)});
+  BoxDetector det = detector();
+  const auto depth = render_depth(s, kCam, kNoise);
+  const BoxDetection& r = det.detect({depth.data(), kCam.width, kCam.height}, kCam);
+  EXPECT_FALSE(r.corner_supported[0]);
+  EXPECT_EQ(r.status, BoxStatus::kOccluded) << r.reason;
+  EXPECT_TRUE(r.pose_valid);
+  // The hidden corner tilts a plain PCA by ~9° (the walls' line fit brings it back).
+  EXPECT_LT(error(r.world_T_box, truth).pos_m, 0.005);
+  EXPECT_LT(error(r.world_T_box, truth).rot_rad, 2 * kDeg);
+}
+
 TEST(BoxDetection, NoBoxWrongBoxOrPartlyOutOfViewIsNotFound) {
   BoxDetector det = detector();
   Scene empty;
@@ -207,6 +224,27 @@ TEST(BoxDetection, BadInputGivesAReason) {
   const BoxDetection& r = det.detect({nans.data(), kCam.width, kCam.height}, kCam);
   EXPECT_EQ(r.status, BoxStatus::kNotFound);
   EXPECT_EQ(r.roi_pixels, 0);
+}
+
+// From a cell's inputs: a hal::ImageView (what sim or a driver produce) gives the span and the camera.
+TEST(BoxDetection, FromAHalImageView) {
+  const Iso3 truth = planar_pose(0.0, 0.02, kTable, -5 * kDeg);
+  const auto depth = render_depth(box_scene(truth), kCam, kNoise);
+  hal::ImageView view;
+  view.encoding = hal::ImageEncoding::kDepth32F;
+  view.valid = true;
+  view.width = kCam.width, view.height = kCam.height, view.data = depth.data();
+  view.fx = kCam.fx, view.fy = kCam.fy, view.cx = kCam.cx, view.cy = kCam.cy;
+  view.O_T_C = kCam.world_T_camera;
+  BoxDetector det = detector();
+  const BoxDetection& r = det.detect(depth_span(view), camera_from_view(view));
+  ASSERT_TRUE(r.found) << r.reason;
+  EXPECT_LT(error(r.world_T_box, truth).pos_m, 0.005);
+  view.encoding = hal::ImageEncoding::kMono8;  // wrong channel
+  EXPECT_EQ(det.detect(depth_span(view), camera_from_view(view)).status, BoxStatus::kInvalidInput);
+  view.encoding = hal::ImageEncoding::kDepth32F;
+  view.valid = false;  // a stale / missing frame
+  EXPECT_EQ(det.detect(depth_span(view), camera_from_view(view)).status, BoxStatus::kInvalidInput);
 }
 
 TEST(BoxDetection, ParametersAreValidated) {
