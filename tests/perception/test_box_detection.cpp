@@ -191,6 +191,17 @@ TEST(BoxDetection, SeedPassThroughByDepthThreshold) {
   EXPECT_LT(error(r.world_T_box, truth).pos_m, 0.005);
 }
 
+// Workspace xy bounds: a box outside them is not seen; inside them it is.
+TEST(BoxDetection, WorkspaceBoundsLimitTheRegionOfInterest) {
+  const auto depth = render_depth(box_scene(planar_pose(0.0, 0.0, kTable, 0.1)), kCam, kNoise);
+  BoxDetectorParams p = params();
+  p.use_workspace = true;
+  p.workspace_min = Vec2(-0.3, -0.25), p.workspace_max = Vec2(0.3, 0.25);
+  EXPECT_EQ(detector(p).detect({depth.data(), kCam.width, kCam.height}, kCam).status, BoxStatus::kFound);
+  p.workspace_min = Vec2(0.3, -0.5), p.workspace_max = Vec2(0.6, 0.5);  // beside the box
+  EXPECT_EQ(detector(p).detect({depth.data(), kCam.width, kCam.height}, kCam).status, BoxStatus::kNotFound);
+}
+
 // A camera tilted by 25° (not straight down): the height pass-through handles it.
 TEST(BoxDetection, TiltedCamera) {
   PinholeCamera cam = kCam;
