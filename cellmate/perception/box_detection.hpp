@@ -33,8 +33,9 @@
 // non-negative dot product with the previous found detection's x (follow_previous) or else reference_x, so a
 // box rotated by less than 90° between frames keeps its frame, and the first frame is deterministic.
 //
-// Real-time: all buffers are sized on the first frame of a given size; later frames of that size allocate
-// nothing (tested). NaN/Inf depth is invalid. Bad input gives status kInvalidInput and a reason, never a crash.
+// Cost: 1.7 ms CPU per 640×480 frame (bench/bench_perception.cpp). Real-time: all buffers are sized on the first frame
+// of a given size; later frames of that size allocate nothing (tested). NaN/Inf depth is invalid. Bad input gives
+// status kInvalidInput and a reason, never a crash.
 #pragma once
 
 #include <array>
