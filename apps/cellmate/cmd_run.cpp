@@ -21,7 +21,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <mujoco/mujoco.h>
+
+#include <opencv2/aruco.hpp>
+
+#include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/sim/cell_world.hpp"
 #include "cellmate/io/report.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/episode_recorder.hpp"
@@ -46,6 +52,80 @@ struct RunArgs {
   int image_every = 10;
 };
 
+// seed 000's cell: parameters from the scenario's params, the box and the conveyor marker from its objects, the
+// tool (TCP, gripper mass) from the simulated world — what an integrator would read from the cell's drawings.
+std::unique_ptr<hal::Cell> make_box_filling(const io::Scenario& s, const sim::Simulation& sim) {
+  cells::BoxFillingParams p;
+  const auto num = [&](const char* key, double& dst) {
+    if (auto it = s.params.find(key); it != s.params.end())
+      if (const double* v = std::get_if<double>(&it->second)) dst = *v;
+  };
+  const auto flag = [&](const char* key, bool& dst) {
+    if (auto it = s.params.find(key); it != s.params.end())
+      if (const bool* v = std::get_if<bool>(&it->second)) dst = *v;
+  };
+  num("item_diameter", p.item_diameter_m);
+  num("item_height", p.item_height_m);
+  num("contact_force_z", p.contact_force_z_N);
+  num("place_force", p.place_force_N);
+  num("k_high", p.impedance.k_high_N_per_m);
+  num("k_low", p.impedance.k_low_N_per_m);
+  num("filter_f", p.impedance.filter_f);
+  flag("adaptive_impedance", p.adaptive_impedance);
+  if (sim.robot_models().size() != 1) throw BadInput{s.source + ": cell box_filling needs exactly one robot"};
+  const io::ObjectSpec* box = nullptr;
+  const io::ObjectSpec* marker = nullptr;
+  for (const io::ObjectSpec& o : s.objects) {
+    if (o.kind == io::ObjectKind::kBox && !box) box = &o;
+    if (o.kind == io::ObjectKind::kMarker && !marker) marker = &o;
+  }
+  if (!box || !marker) throw BadInput{s.source + ": cell box_filling needs a box and a conveyor marker object"};
+  p.box_length_m = std::max(box->size.x(), box->size.y());
+  p.box_width_m = std::min(box->size.x(), box->size.y());
+  p.box_height_m = box->size.z();
+  p.box_wall_m = box->wall_thickness;
+  const sim::CellWorld& world = const_cast<sim::Simulation&>(sim).world();
+  const auto box_object = std::find_if(world.objects().begin(), world.objects().end(),
+                                       [&](const sim::CellObject& o) { return o.id == box->id; });
+  if (box_object != world.objects().end()) {
+    const mjData* d = world.world().data();
+    p.table_z_m = d->xpos[3 * box_object->body_id + 2] - 0.5 * box->size.z();
+  }
+  switch (marker->dictionary) {
+    case io::MarkerDictionary::kAruco4x4_50:
+      p.conveyor.dictionary = cv::aruco::DICT_4X4_50;
+      break;
+    case io::MarkerDictionary::kAruco5x5_100:
+      p.conveyor.dictionary = cv::aruco::DICT_5X5_100;
+      break;
+    case io::MarkerDictionary::kAruco6x6_250:
+      p.conveyor.dictionary = cv::aruco::DICT_6X6_250;
+      break;
+    case io::MarkerDictionary::kAprilTag36h11:
+      p.conveyor.dictionary = cv::aruco::DICT_APRILTAG_36h11;
+      break;
+  }
+  p.conveyor.marker_id = marker->marker_id;
+  p.conveyor.marker_side_m = marker->size.x();
+  // The fixed marker-to-grasp transform (seed 000 §3.1): an offset in the marker frame, tool z pointing down.
+  Vec3 offset(-0.08, 0.0, -0.0285);
+  if (auto it = s.params.find("grasp_offset"); it != s.params.end())
+    if (const auto* v = std::get_if<std::vector<double>>(&it->second); v && v->size() == 3)
+      offset = Vec3((*v)[0], (*v)[1], (*v)[2]);
+  p.conveyor.marker_T_grasp = Iso3::Identity();
+  p.conveyor.marker_T_grasp.translation() = offset;
+  p.conveyor.marker_T_grasp.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();
+  const sim::CellRobot& arm = world.robots().front();
+  p.flange_T_tcp = arm.flange_T_tcp;
+  const sim::Payload pl = world.gripper_payload(0);
+  p.payload.mass = pl.mass;
+  p.payload.com = pl.com;
+  p.payload.inertia = pl.inertia;
+  auto cell = cells::BoxFillingCell::create(sim.robot_models().front(), p);
+  if (!cell) throw BadInput{s.source + ": cell box_filling: " + cell.error().message};
+  return std::move(*cell);
+}
+
 std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
   if (s.cell == io::CellType::kDemo) {
     cells::DemoCellParams p;
@@ -60,6 +140,7 @@ std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulatio
     num("contact_force", p.contact_force_N);
     return std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p);
   }
+  if (s.cell == io::CellType::kBoxFilling) return make_box_filling(s, sim);
   throw BadInput{s.source + ": cell '" + io::to_string(s.cell) +
                  "' has no implementation yet (implemented: demo); see the issue tracker"};
 }

@@ -1,0 +1,517 @@
+// cellmate/cells/box_filling.cpp — see box_filling.hpp.
+#include "cellmate/cells/box_filling.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "cellmate/perception/depth.hpp"
+#include "cellmate/robot/kinematics.hpp"
+
+namespace cellmate::cells {
+namespace {
+
+using Phase = BoxFillingCell::Phase;
+
+int find_image(const hal::CellInputs& in, const std::string& id) {
+  for (std::size_t i = 0; i < in.images.size(); ++i)
+    if (in.images[i].sensor_id == id) return int(i);
+  return -1;
+}
+
+double inner_length(const BoxFillingParams& p) { return p.box_length_m - 2 * p.box_wall_m; }
+double inner_width(const BoxFillingParams& p) { return p.box_width_m - 2 * p.box_wall_m; }
+
+}  // namespace
+
+const char* BoxFillingCell::to_string(Phase p) noexcept {
+  switch (p) {
+    case Phase::kLocateConveyor:
+      return "locate conveyor";
+    case Phase::kApproachPick:
+      return "approach pick";
+    case Phase::kDescendPick:
+      return "descend to the conveyor";
+    case Phase::kGrasp:
+      return "grasp";
+    case Phase::kLift:
+      return "lift";
+    case Phase::kMoveToStart:
+      return "move to start pose";
+    case Phase::kDescendBox:
+      return "descend into the box";
+    case Phase::kRelieve:
+      return "relieve preload";
+    case Phase::kPlace:
+      return "place (slide along u)";
+    case Phase::kRelease:
+      return "release";
+    case Phase::kRetreat:
+      return "retreat";
+    case Phase::kBackOff:
+      return "back off";
+  }
+  return "?";
+}
+
+Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::RobotModel& model,
+                                                               const BoxFillingParams& p) {
+  if (!(p.item_diameter_m > 0) || !(p.item_height_m > 0)) return make_error(ErrorCode::kInvalidArgument, "box_filling: item size must be > 0");
+  if (!(inner_length(p) > p.item_diameter_m) || !(inner_width(p) > p.item_diameter_m))
+    return make_error(ErrorCode::kInvalidArgument, "box_filling: the box's inside is smaller than one item");
+  if (Status st = control::CartesianImpedance::validate_params(p.impedance); !st) return st.error();
+  perception::BoxDetectorParams bp;
+  bp.length_m = p.box_length_m;
+  bp.width_m = p.box_width_m;
+  bp.height_m = p.box_height_m;
+  bp.table_z_m = p.table_z_m;
+  auto box = perception::BoxDetector::create(bp);
+  if (!box) return box.error();
+  perception::OccupancyGridSpec gs;
+  gs.length_m = inner_length(p);
+  gs.width_m = inner_width(p);
+  gs.height_m = p.box_height_m - p.box_wall_m;
+  gs.resolution_m = p.resolution_m;
+  auto grid = perception::OccupancyGrid::create(gs);
+  if (!grid) return grid.error();
+  auto conv = perception::ConveyorLocalizer::create(p.conveyor);
+  if (!conv) return conv.error();
+  const robot::RobotModel m = model.with_tool(p.flange_T_tcp).with_payload(p.payload);
+  return std::unique_ptr<BoxFillingCell>(
+      new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv)));
+}
+
+BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& p, perception::BoxDetector box,
+                               perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor)
+    : model_(model),
+      p_(p),
+      controller_(model_, p.impedance),
+      box_(std::move(box)),
+      grid_(std::move(grid)),
+      conveyor_(std::move(conveyor)) {}
+
+void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
+  out.commands.resize(1);
+  out.telemetry.robots.resize(1);
+  depth_slot_ = find_image(in, p_.depth_sensor);
+  grey_slot_ = find_image(in, p_.grey_sensor);
+  const int n = model_.dof();
+  hal::RobotCommand& c = out.commands[0];
+  c.mode = hal::CommandMode::kTorque;
+  c.tau = JointVector::Zero(n);
+  c.gripper_width_m = p_.gripper_open_m;
+  cin_.q = JointVector::Zero(n);
+  cin_.dq = JointVector::Zero(n);
+  if (!in.robots.empty() && in.robots[0].q.size() == n && in.robots[0].q.allFinite()) {
+    cin_.q = in.robots[0].q;
+    controller_.set_nullspace_reference(cin_.q);
+  }
+  hold_pose_ = robot::tool_pose(model_, cin_.q);
+  ref_.pose = hold_pose_;
+  ref_.twist.setZero();
+  cout_.tau = JointVector::Zero(n);
+  // Sizes buffers of the controller and planner outside step().
+  controller_.step(cin_, cout_);
+  controller_.reset();
+  enter(Phase::kLocateConveyor, in.time_s);
+  out.task_state = task_label();
+}
+
+const char* BoxFillingCell::task_label() const noexcept {
+  // The three FSM states of seed 000 §3.5 (the report shades them like Fig. 9), and the holds beside them.
+  if (done_) return "done: box full";
+  if (paused_) return "paused";
+  if (holding_full_) return "holding: box full";
+  switch (phase_) {
+    case Phase::kLocateConveyor:
+    case Phase::kApproachPick:
+    case Phase::kDescendPick:
+    case Phase::kGrasp:
+    case Phase::kLift:
+      return "pick from conveyor";
+    case Phase::kMoveToStart:
+    case Phase::kDescendBox:
+      return "move to start pose";
+    case Phase::kRelieve:
+    case Phase::kPlace:
+    case Phase::kRelease:
+      return "place";
+    case Phase::kRetreat:
+    case Phase::kBackOff:
+      return "retreat";
+  }
+  return "?";
+}
+
+void BoxFillingCell::enter(Phase ph, double t) noexcept {
+  phase_ = ph;
+  phase_t0_ = t;
+}
+
+bool BoxFillingCell::start_p2p(const Iso3& to, double t) noexcept {
+  return bool(planner_.point_to_point(ref_.pose, to, t, p_.limits));
+}
+
+bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode,
+                                   double travel_m, double t) noexcept {
+  planning::ContactMotionParams cp;
+  cp.direction = direction;
+  cp.speed_m_per_s = p_.contact_speed_m_per_s;
+  cp.force_threshold_N = force_N;
+  cp.mode = mode;
+  cp.max_travel_m = travel_m;
+  cp.timeout_s = travel_m / p_.contact_speed_m_per_s + 5.0;
+  return bool(planner_.contact(ref_.pose, bias_, t, cp));
+}
+
+void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
+  if (depth_slot_ >= 0) {
+    const hal::ImageView& v = in.images[std::size_t(depth_slot_)];
+    if (v.valid && v.stamp_s != depth_stamp_) {
+      depth_stamp_ = v.stamp_s;
+      const perception::PinholeCamera cam = perception::camera_from_view(v);
+      world_T_camera_ = v.O_T_C;
+      const perception::BoxDetection& det = box_.detect(perception::depth_span(v), cam);
+      const bool was_found = box_found_;
+      box_found_ = det.pose_valid;
+      box_static_ = det.found;
+      if (box_found_) {
+        // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner).
+        world_T_grid_ = det.world_T_box * Eigen::Translation3d(-0.5 * inner_length(p_), -0.5 * inner_width(p_), p_.box_wall_m);
+        if (box_static_) {
+          perception::DepthFrameView f;
+          f.depth = std::span<const float>(static_cast<const float*>(v.data), std::size_t(v.width) * std::size_t(v.height));
+          f.width = v.width, f.height = v.height;
+          f.fx = v.fx, f.fy = v.fy, f.cx = v.cx, f.cy = v.cy;
+          f.world_T_camera = v.O_T_C;
+          f.world_T_box = world_T_grid_;
+          if (grid_.update(f) == perception::OccupancyUpdateResult::kOk) ++grid_frames_;
+          if (grid_.nonstatic()) box_static_ = false;
+        }
+      }
+      if (was_found != box_found_)
+        out.emit(hal::EventKind::kInfo, "box %s (%s)", box_found_ ? "found" : "lost", det.reason);
+      if (grid_frames_ % 15 == 1) {  // the grid on the log at 2 Hz
+        hal::GridView& g = out.telemetry.grid;
+        g.probability = grid_.probabilities().data();
+        g.rows = grid_.rows(), g.cols = grid_.cols();
+        g.resolution_m = grid_.resolution_m();
+        g.O_T_grid = world_T_grid_;
+        g.stamp_s = v.stamp_s;
+        g.version = ++grid_version_;
+      }
+    }
+  }
+  if (grey_slot_ >= 0 && (phase_ == Phase::kLocateConveyor)) {
+    const hal::ImageView& v = in.images[std::size_t(grey_slot_)];
+    if (v.valid && v.stamp_s != grey_stamp_) {
+      grey_stamp_ = v.stamp_s;
+      const perception::ConveyorDetection& det =
+          conveyor_.detect(perception::grey_span(v), perception::camera_from_view(v));
+      grasp_found_ = det.found;
+      if (det.found) world_T_grasp_ = det.world_T_grasp, grasp_stamp_ = v.stamp_s;
+    }
+  }
+}
+
+bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noexcept {
+  placing::PlacingInput pin;
+  pin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), grid_.probabilities()};
+  pin.item_diameter_m = p_.item_diameter_m;
+  const placing::PlacingResult r = placing::compute_placing(pin, placing_);
+  if (r == placing::PlacingResult::kNoFreeSubgrid) {
+    if (!holding_full_) out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
+    holding_full_ = true;
+    if (full_since_ < 0) full_since_ = t;
+    return false;
+  }
+  if (r != placing::PlacingResult::kOk) return false;
+  holding_full_ = false;
+  full_since_ = -1;
+  // Eq. (10): T_I^R = T_C^R · T_B^C · T_I^B — the item's start pose in the robot's base frame, from the
+  // camera's calibration (T_C^R), the box detection (T_B^C) and Alg. 1's start (T_I^B, grid frame B).
+  const Iso3 R_T_C = model_.base().inverse() * world_T_camera_;
+  const Iso3 C_T_B = world_T_camera_.inverse() * world_T_grid_;
+  Iso3 B_T_I = Iso3::Identity();
+  B_T_I.translation() = Vec3(placing_.start.x(), placing_.start.y(), 0.0);
+  const Iso3 R_T_I = R_T_C * C_T_B * B_T_I;
+  const Vec3 start_world = model_.base() * R_T_I.translation();
+  const Vec3 u_grid(placing_.u_hat.x(), placing_.u_hat.y(), 0.0);
+  u_world_ = world_T_grid_.linear() * u_grid;
+  place_travel_ = (placing_.goal - placing_.start).norm() + 0.5 * p_.item_diameter_m;
+  Iso3 above = ref_.pose;
+  above.translation() = start_world + Vec3(0, 0, p_.box_height_m + p_.approach_height_m);
+  if (!move) return true;
+  publish_overlay(t);
+  out.emit(hal::EventKind::kInfo, "place: goal (%.3f, %.3f) start (%.3f, %.3f) u (%.2f, %.2f)%s", placing_.goal.x(),
+           placing_.goal.y(), placing_.start.x(), placing_.start.y(), placing_.u_hat.x(), placing_.u_hat.y(),
+           placing_.peg_in_hole ? " peg-in-hole" : "");
+  return start_p2p(above, t);
+}
+
+void BoxFillingCell::publish_overlay(double t) noexcept {
+  const double D = placing_.subgrid_cells * grid_.resolution_m();
+  const double gx = placing_.goal_col * grid_.resolution_m(), gy = placing_.goal_row * grid_.resolution_m();
+  const double sx = placing_.start_col * grid_.resolution_m(), sy = placing_.start_row * grid_.resolution_m();
+  // Seed 000 Fig. 9: goal green, start red dashed, û as an arrow.
+  std::snprintf(overlay_.data(), overlay_.size(),
+                "{\"id\":\"placing\",\"kind\":\"grid_overlay\",\"title\":\"Alg. 1 at t = %.1f s (goal green, start "
+                "red dashed)\",\"boxes\":[{\"x\":%.4f,\"y\":%.4f,\"w\":%.4f,\"h\":%.4f,\"color\":\"#2e7d32\"},"
+                "{\"x\":%.4f,\"y\":%.4f,\"w\":%.4f,\"h\":%.4f,\"color\":\"#c62828\",\"dash\":true}],"
+                "\"arrows\":[{\"x\":%.4f,\"y\":%.4f,\"dx\":%.4f,\"dy\":%.4f}]}",
+                t, gx, gy, D, D, sx, sy, D, D, placing_.start.x(), placing_.start.y(),
+                placing_.goal.x() - placing_.start.x(), placing_.goal.y() - placing_.start.y());
+  ++overlay_version_;
+}
+
+void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
+  const double t = in.time_s;
+  hal::RobotCommand& cmd = out.commands[0];
+  const hal::RobotState& st = in.robots[0];
+  perceive(in, out);
+
+  // Inputs of the controller; a bad joint reading makes it hold (its own reason).
+  const bool joints_ok = st.joints_valid && st.q.size() == model_.dof() && t - st.stamp_s <= 0.005;
+  cin_.valid = joints_ok;
+  if (st.q.size() == model_.dof()) cin_.q = st.q, cin_.dq = st.dq;
+  cin_.dt = in.period_s > 0 ? in.period_s : 1e-3;
+  const bool wrench_ok = st.wrench_valid && st.O_F_ext.allFinite() && t - st.wrench_stamp_s <= 0.02;
+  const Vec6 wrench = wrench_ok ? st.O_F_ext : bias_;
+  const double force = (wrench.head<3>() - bias_.head<3>()).norm();
+  max_force_ = std::max(max_force_, wrench_ok ? wrench.head<3>().norm() : 0.0);
+
+  // Pauses (seed 000 §3.5): non-static box content or no box; stale camera.
+  const bool depth_stale = depth_slot_ < 0 || depth_stamp_ < 0 || t - depth_stamp_ > p_.stale_pause_s;
+  const char* why = !wrench_ok ? "external wrench stale or invalid"
+                    : depth_stale ? "camera frames stale"
+                    : !box_found_ ? "box not found"
+                    : !box_static_ ? "co-worker in the box (non-static scene)"
+                                   : nullptr;
+  // Picking from the conveyor does not need the box; only phases that go to or into the box wait for it.
+  const bool needs_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox ||
+                         phase_ == Phase::kRelieve || phase_ == Phase::kPlace;
+  const bool pause = why && (needs_box || !wrench_ok);
+  if (pause && !paused_) {
+    paused_ = true;
+    pause_reason_ = why;
+    ++pauses_;
+    hold_pose_ = ref_.pose;
+    planner_.abort();
+    out.emit(hal::EventKind::kSafety, "pause in '%s': %s", to_string(phase_), why);
+  } else if (!pause && paused_) {
+    paused_ = false;
+    out.emit(hal::EventKind::kSafety, "resume '%s' (%s cleared)", to_string(phase_), pause_reason_);
+    // The interrupted motion is not continued (the box content may have changed): carrying → up out of the box
+    // and plan again (kLift ends in Alg. 1 on the current grid); empty-handed at the box → retreat; at the
+    // conveyor → locate again.
+    Iso3 up = ref_.pose;
+    if (carrying_) {
+      up.translation().z() = std::max(up.translation().z(), world_T_grid_.translation().z() + p_.box_height_m +
+                                                                 p_.approach_height_m);
+      start_p2p(up, t);
+      enter(Phase::kLift, t);
+    } else if (phase_ == Phase::kRelease || phase_ == Phase::kRetreat || phase_ == Phase::kPlace) {
+      up.translation().z() += p_.box_height_m + p_.approach_height_m;
+      start_p2p(up, t);
+      enter(Phase::kRetreat, t);
+    } else {
+      enter(Phase::kLocateConveyor, t);
+    }
+  }
+  if (paused_) paused_time_ += cin_.dt;
+
+  // Abort on a force far above any expected contact: back off upwards and redo the phase.
+  if (!paused_ && wrench_ok && force > p_.abort_force_N && phase_ != Phase::kBackOff) {
+    ++aborts_;
+    out.emit(hal::EventKind::kSafety, "contact %.1f N in '%s' (limit %.0f N): backing off", force, to_string(phase_),
+             p_.abort_force_N);
+    resume_ = carrying_ ? Phase::kMoveToStart : Phase::kLocateConveyor;
+    Iso3 up = ref_.pose;
+    up.translation().z() += 0.05;
+    start_p2p(up, t);
+    enter(Phase::kBackOff, t);
+  }
+
+  planning::MotionReference r;
+  if (!paused_) {
+    planner_.step(t, wrench, r);
+    if (planner_.primitive() != planning::TrajectoryPlanner::Primitive::kNone) ref_ = r;
+  }
+  const bool ended = planning::ended(planner_.outcome());
+  const double width = st.gripper_width_m;
+
+  if (!paused_) switch (phase_) {
+      case Phase::kLocateConveyor:
+        if (holding_full_) {  // box full: do not pick what cannot be placed; look again on every frame
+          if (box_static_ && grid_frames_ > 5) plan_place(t, out, false);
+          if (holding_full_) break;
+        }
+        if (grasp_found_ && t - grasp_stamp_ < 1.0) {
+          Iso3 above = world_T_grasp_;
+          above.translation().z() += p_.approach_height_m;
+          cmd.gripper_width_m = p_.gripper_open_m;
+          if (start_p2p(above, t)) enter(Phase::kApproachPick, t), cycle_start_ = t;
+        }
+        break;
+      case Phase::kApproachPick:
+        if (ended) {
+          bias_ = wrench;  // seed 000 §5: thresholds are added to the bias sensed at the motion's start
+          if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
+                            p_.approach_height_m + 0.05, t))
+            enter(Phase::kDescendPick, t);
+        }
+        break;
+      case Phase::kDescendPick:
+        if (ended) {
+          cmd.gripper_width_m = 0.0;  // close; each finger stops on the item
+          enter(Phase::kGrasp, t);
+        }
+        break;
+      case Phase::kGrasp:
+        if (t - phase_t0_ >= p_.grasp_settle_s) {
+          Iso3 above = ref_.pose;
+          above.translation().z() += p_.approach_height_m;
+          if (width < p_.grasp_min_width_m) {  // closed on nothing: an empty conveyor spot
+            ++empty_grasps_;
+            out.emit(hal::EventKind::kFaultReaction, "grasp closed to %.1f mm: no item; retrying", 1e3 * width);
+            cmd.gripper_width_m = p_.gripper_open_m;
+            start_p2p(above, t);
+            resume_ = Phase::kLocateConveyor;
+            enter(Phase::kBackOff, t);
+          } else {
+            carrying_ = true;
+            start_p2p(above, t);
+            enter(Phase::kLift, t);
+          }
+        }
+        break;
+      case Phase::kLift:
+        if (ended) {
+          if (box_found_ && box_static_ && grid_frames_ > 5 && plan_place(t, out, true)) enter(Phase::kMoveToStart, t);
+        }
+        break;
+      case Phase::kMoveToStart:
+        if (ended) {
+          bias_ = wrench;
+          if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
+                            p_.box_height_m + p_.approach_height_m + 0.03, t))
+            enter(Phase::kDescendBox, t);
+        }
+        break;
+      case Phase::kDescendBox:
+        if (ended) {
+          if (placing_.peg_in_hole) {
+            cmd.gripper_width_m = p_.gripper_open_m;
+            enter(Phase::kRelease, t);
+          } else {
+            Iso3 up = ref_.pose;
+            up.translation().z() += p_.preload_relief_m;
+            start_p2p(up, t);
+            enter(Phase::kRelieve, t);
+          }
+        }
+        break;
+      case Phase::kRelieve:
+        if (ended) {
+          bias_ = wrench;
+          if (start_contact(u_world_, p_.place_force_N, planning::ThresholdMode::kPerAxis, place_travel_, t))
+            enter(Phase::kPlace, t);
+        }
+        break;
+      case Phase::kPlace:
+        if (ended) {
+          cmd.gripper_width_m = p_.gripper_open_m;
+          enter(Phase::kRelease, t);
+        }
+        break;
+      case Phase::kRelease:
+        if (t - phase_t0_ >= p_.release_s) {
+          carrying_ = false;
+          ++placed_;
+          const double cycle = t - cycle_start_;
+          cycle_sum_ += cycle;
+          cycle_max_ = std::max(cycle_max_, cycle);
+          out.emit(hal::EventKind::kTaskState, "item %d placed, cycle %.1f s", placed_, cycle);
+          Iso3 up = ref_.pose;
+          up.translation().z() += p_.box_height_m + p_.approach_height_m;
+          start_p2p(up, t);
+          enter(Phase::kRetreat, t);
+        }
+        break;
+      case Phase::kRetreat:
+        if (ended) enter(Phase::kLocateConveyor, t);
+        break;
+      case Phase::kBackOff:
+        if (ended) {
+          if (++retries_ > p_.max_retries) {
+            ++failed_;
+            retries_ = 0;
+            out.emit(hal::EventKind::kFaultReaction, "giving up this item after %d retries", p_.max_retries);
+          }
+          enter(resume_ == Phase::kMoveToStart && carrying_ ? Phase::kLift : Phase::kLocateConveyor, t);
+          if (phase_ == Phase::kLift) start_p2p(ref_.pose, t);
+        }
+        break;
+    }
+
+  // Slip: carrying and the fingers close past the item → it fell out (seed issue: detect and re-pick).
+  if (carrying_ && (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox) &&
+      width < p_.grasp_min_width_m) {
+    ++slips_;
+    ++failed_;
+    carrying_ = false;
+    out.emit(hal::EventKind::kFaultReaction, "item slipped out of the gripper (width %.1f mm): re-picking", 1e3 * width);
+    cmd.gripper_width_m = p_.gripper_open_m;
+    Iso3 up = ref_.pose;
+    up.translation().z() += 0.05;
+    start_p2p(up, t);
+    resume_ = Phase::kLocateConveyor;
+    enter(Phase::kBackOff, t);
+  }
+
+  if (holding_full_) full_time_ += cin_.dt;
+  if (holding_full_ && full_since_ >= 0 && t - full_since_ > 10.0 && !carrying_) done_ = true;
+
+  // Control: the adaptive impedance along û in "Place" only (seed 000 §3.5), isotropic elsewhere.
+  cin_.desired_pose = paused_ ? hold_pose_ : ref_.pose;
+  cin_.desired_twist = paused_ ? Vec6::Zero() : ref_.twist;
+  cin_.mode = p_.adaptive_impedance ? control::ImpedanceMode::kAdaptive : control::ImpedanceMode::kStiff;
+  cin_.motion_vector.reset();
+  if (phase_ == Phase::kPlace && !paused_ && ref_.motion_vector) cin_.motion_vector = ref_.motion_vector;
+  controller_.step(cin_, cout_);
+  cmd.mode = hal::CommandMode::kTorque;
+  cmd.tau = cout_.tau;
+
+  hal::RobotTelemetry& tm = out.telemetry.robots[0];
+  tm.has_target = true;
+  tm.O_T_EE_d = cin_.desired_pose;
+  tm.has_impedance = true;
+  tm.K_diag = cout_.stiffness.diagonal();
+  tm.D_diag = cout_.damping.diagonal();
+  out.telemetry.panels[0].json = std::string_view(overlay_.data());
+  out.telemetry.panels[0].version = overlay_version_;
+  out.task_state = task_label();
+}
+
+std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
+  int occupied = 0;
+  for (float v : grid_.probabilities()) occupied += v >= 0.5f;
+  const double cells = double(std::max(1, grid_.rows() * grid_.cols()));
+  return {
+      {"items_placed_by_robot", double(placed_), ""},
+      {"placements_failed", double(failed_), ""},
+      {"empty_grasps", double(empty_grasps_), ""},
+      {"slips", double(slips_), ""},
+      {"force_aborts", double(aborts_), ""},
+      {"cycle_time_mean", placed_ ? cycle_sum_ / placed_ : 0.0, "s"},
+      {"cycle_time_max", cycle_max_, "s"},
+      {"max_contact_force", max_force_, "N"},
+      {"pauses", double(pauses_), ""},
+      {"time_paused", paused_time_, "s"},
+      {"time_holding_box_full", full_time_, "s"},
+      {"fill_ratio_grid", occupied / cells, ""},
+      {"box_full", done_ ? 1.0 : 0.0, ""},
+  };
+}
+
+}  // namespace cellmate::cells

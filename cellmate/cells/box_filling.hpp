@@ -1,0 +1,173 @@
+// cellmate/cells/box_filling.hpp — seed 000's box-filling cell: the five modules of its Fig. 4 composed.
+//
+//   perception (cellmate/perception): conveyor localization (ArUco), box detection (depth), the box's occupancy
+//     grid (log-odds Bayes filter, fused over frames), items detection (Hough) for the reorganizing mode;
+//   items placing strategy (cellmate/placing): Alg. 1 (start, û), Alg. 2 when reorganizing;
+//   adaptive Cartesian impedance (cellmate/control): stiff along û and compliant across it in "Place";
+//   trajectory planner (cellmate/planning): point-to-point quintics and contact-detection motions;
+//   the pick-and-place FSM of §3.5 (this file).
+//
+// FSM (seed 000 §3.5, one item per cycle):
+//   locate_conveyor → approach_pick → descend_pick (contact 3 N along −z) → grasp → lift →
+//   move_to_start (Alg. 1 on the current OG, eq. (10) to the robot frame) → descend_box (contact 3 N) →
+//   place (contact 10 N projected on û, impedance adapted along û) → release → retreat → locate_conveyor …
+// In reorganize mode, pick_from_box (Alg. 2's item) replaces the conveyor pick.
+// Pauses and holds (each logged as an event with its reason):
+//   - box not found, or occluded / non-static content (the co-worker's hand in the box): pause, resume when the
+//     detection is static again (§3.5);
+//   - no free subgrid: hold (at the retreat pose, or with the item above the box) until space appears;
+//   - a stale or missing camera frame: wait; after `stale_pause_s`, pause with an event;
+//   - the gripper closes on nothing (empty conveyor spot): open, back off, retry;
+//   - the item slips out (gripper width collapses while carrying): event, back to the pick;
+//   - a contact force far above the expected one: stop the motion, back off, retry the phase;
+//   - NaN/Inf/stale joint input: the impedance controller's safe hold (cellmate/control).
+// Not a certified safety function (ISO 13849): a design and validation aid beside the robot's own safety.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cellmate/control/cartesian_impedance.hpp"
+#include "cellmate/hal/cell_interface.hpp"
+#include "cellmate/perception/box_detection.hpp"
+#include "cellmate/perception/conveyor.hpp"
+#include "cellmate/perception/occupancy_grid.hpp"
+#include "cellmate/placing/placing.hpp"
+#include "cellmate/planning/trajectory_planner.hpp"
+#include "cellmate/robot/robot_model.hpp"
+
+namespace cellmate::cells {
+
+struct BoxFillingParams {
+  // Items (motor shells, seed 000 §4) and the box (expected dimensions; the detector measures the pose).
+  double item_diameter_m = 0.06;
+  double item_height_m = 0.05;
+  double box_length_m = 0.26, box_width_m = 0.20, box_height_m = 0.08;  ///< outer
+  double box_wall_m = 0.005;
+  double table_z_m = 0.75;  ///< world z of the bench top the box stands on
+  // Cameras (scenario sensor ids): a depth and a grey camera at the same place above the bench.
+  std::string depth_sensor = "top_depth";
+  std::string grey_sensor = "top_grey";
+  double stale_image_s = 0.2;   ///< a frame older than this is stale: wait
+  double stale_pause_s = 1.0;   ///< stale for longer: pause with an event
+  // Conveyor localization (seed 000 §3.1): ArUco marker and the fixed marker-to-grasp transform.
+  perception::ConveyorLocalizerParams conveyor;
+  // Motions (seed 000 §3.4, §5).
+  planning::CartesianLimits limits;           ///< point-to-point
+  double approach_height_m = 0.10;            ///< above the grasp / start point
+  double contact_speed_m_per_s = 0.03;
+  double contact_force_z_N = 3.0;             ///< seed 000 §5: touching the conveyor or the box bottom
+  double place_force_N = 10.0;                ///< seed 000 §5: sliding, projected on û
+  double preload_relief_m = 0.003;            ///< lift after touching the floor, before sliding
+  double abort_force_N = 40.0;                ///< far above any expected contact: stop and back off
+  bool adaptive_impedance = true;             ///< false: the stiff controller of seed 000 Fig. 10
+  control::CartesianImpedanceParams impedance;
+  // Gripper.
+  double gripper_open_m = 0.08;
+  double grasp_settle_s = 0.4;
+  double grasp_min_width_m = 0.045;  ///< narrower after closing: nothing between the fingers
+  double release_s = 0.4;
+  int max_retries = 3;
+  // The tool: the gripper's grasp point and what hangs below the flange (from the world model).
+  Iso3 flange_T_tcp = Iso3::Identity();
+  robot::Inertial payload;
+  double resolution_m = 0.01;  ///< occupancy grid (seed 000 §5: 1 cm)
+};
+
+}  // namespace cellmate::cells
+
+namespace cellmate::cells {
+
+class BoxFillingCell final : public hal::Cell {
+ public:
+  /// `model`: the arm with its base (world_T_base); the TCP and payload from `params` are added here.
+  static Result<std::unique_ptr<BoxFillingCell>> create(const robot::RobotModel& model, const BoxFillingParams& params);
+
+  void start(const hal::CellInputs& in, hal::CellOutputs& out) override;
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override;
+  std::vector<Metric> metrics() const override;
+  /// The box is full (no free subgrid) and has stayed so for `full_done_s`.
+  bool done() const noexcept override { return done_; }
+
+  enum class Phase : std::uint8_t {
+    kLocateConveyor,
+    kApproachPick,
+    kDescendPick,
+    kGrasp,
+    kLift,
+    kMoveToStart,
+    kDescendBox,
+    kRelieve,
+    kPlace,
+    kRelease,
+    kRetreat,
+    kBackOff,
+  };
+  static const char* to_string(Phase p) noexcept;
+  Phase phase() const noexcept { return phase_; }
+
+ private:
+  BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params,
+                 perception::BoxDetector box, perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor);
+  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
+  void enter(Phase p, double t) noexcept;
+  bool start_p2p(const Iso3& to, double t) noexcept;
+  bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m,
+                     double t) noexcept;
+  /// Alg. 1 on the current grid; with `move`, also logs the decision and starts the motion above the start.
+  bool plan_place(double t, hal::CellOutputs& out, bool move) noexcept;
+  void publish_overlay(double t) noexcept;
+  const char* task_label() const noexcept;
+
+  robot::RobotModel model_;  // with TCP and payload
+  BoxFillingParams p_;
+  control::CartesianImpedance controller_;
+  control::CartesianImpedance::Input cin_;
+  control::CartesianImpedance::Output cout_;
+  planning::TrajectoryPlanner planner_;
+  planning::MotionReference ref_;
+  perception::BoxDetector box_;
+  perception::OccupancyGrid grid_;
+  perception::ConveyorLocalizer conveyor_;
+  int depth_slot_ = -1, grey_slot_ = -1;
+  double depth_stamp_ = -1, grey_stamp_ = -1;
+
+  // Perception state.
+  bool box_found_ = false, box_static_ = false;
+  Iso3 world_T_grid_ = Iso3::Identity();
+  Iso3 world_T_camera_ = Iso3::Identity();
+  int grid_frames_ = 0;  // static frames fused since the box was found
+  std::uint64_t grid_version_ = 0;
+  bool grasp_found_ = false;
+  Iso3 world_T_grasp_ = Iso3::Identity();
+  double grasp_stamp_ = -1;
+
+  // FSM.
+  Phase phase_ = Phase::kLocateConveyor;
+  Phase resume_ = Phase::kLocateConveyor;  // after a back-off
+  double phase_t0_ = 0;
+  bool paused_ = false;
+  const char* pause_reason_ = "";
+  bool holding_full_ = false;
+  double full_since_ = -1;
+  bool done_ = false;
+  bool carrying_ = false;
+  int retries_ = 0;
+  Iso3 hold_pose_ = Iso3::Identity();  // the reference while paused
+  Vec6 bias_ = Vec6::Zero();
+  placing::PlacingOutput placing_;
+  Vec3 u_world_ = Vec3::Zero();
+  double place_travel_ = 0;
+  std::array<char, 1024> overlay_{};
+  std::uint64_t overlay_version_ = 0;
+
+  // Metrics.
+  int placed_ = 0, failed_ = 0, empty_grasps_ = 0, slips_ = 0, aborts_ = 0, pauses_ = 0;
+  double cycle_start_ = 0, cycle_sum_ = 0, cycle_max_ = 0;
+  double max_force_ = 0, paused_time_ = 0, full_time_ = 0;
+};
+
+}  // namespace cellmate::cells
