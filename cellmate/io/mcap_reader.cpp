@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cellmate/io/cdr.hpp"
+#include "cellmate/io/mcap_writer.hpp"  // crc32_update
 
 namespace cellmate::io {
 namespace {
@@ -70,6 +71,134 @@ Result<McapReader> McapReader::open(const std::string& path) {
   return parse(bytes);
 }
 
+struct McapReader::Staged {
+  std::vector<McapSchema> schemas;
+  std::vector<McapChannel> channels;
+  std::vector<McapMessage> messages;
+  bool has_channel(uint16_t id) const {
+    return std::any_of(channels.begin(), channels.end(), [id](const McapChannel& c) { return c.id == id; });
+  }
+  bool has_schema(uint16_t id) const {
+    return std::any_of(schemas.begin(), schemas.end(), [id](const McapSchema& s) { return s.id == id; });
+  }
+};
+
+// Schema, Channel and Message records: the ones that may be at the top level and inside a chunk (spec
+// "Chunk"). With `chunk`, they go into its staging area; `end` is then the chunk's end.
+Status McapReader::record(McapReader& r, Staged* chunk, uint8_t op, std::span<const uint8_t> content, uint64_t pos,
+                          uint64_t end) {
+  Fields f(content);
+  switch (op) {
+    case 0x03: {  // Schema: id u16, name, encoding, data (u32 length + bytes)
+      McapSchema s;
+      s.id = f.num<uint16_t>();
+      s.name = f.str();
+      s.encoding = f.str();
+      auto d = f.raw(f.num<uint32_t>());
+      if (!f.ok() || s.id == 0) return malformed(pos, "Schema");
+      s.data.assign(d.begin(), d.end());
+      if (r.schema(s.id) != nullptr || (chunk != nullptr && chunk->has_schema(s.id))) break;
+      (chunk != nullptr ? chunk->schemas : r.schemas_).push_back(std::move(s));
+      break;
+    }
+    case 0x04: {  // Channel: id u16, schema_id u16, topic, message_encoding, metadata Map<string,string>
+      McapChannel c;
+      c.id = f.num<uint16_t>();
+      c.schema_id = f.num<uint16_t>();
+      c.topic = f.str();
+      c.message_encoding = f.str();
+      Fields m(f.raw(f.num<uint32_t>()));
+      while (f.ok() && m.ok() && m.left() > 0) {
+        std::string k = m.str();
+        std::string v = m.str();
+        if (m.ok()) c.metadata[k] = v;
+      }
+      if (!f.ok() || !m.ok()) return malformed(pos, "Channel");
+      if (r.channel(c.id) != nullptr || (chunk != nullptr && chunk->has_channel(c.id))) break;
+      (chunk != nullptr ? chunk->channels : r.channels_).push_back(std::move(c));
+      break;
+    }
+    case 0x05: {  // Message: channel_id u16, sequence u32, log_time u64, publish_time u64, data
+      if (r.data_end_) return malformed(pos, "Message (after DataEnd)");
+      McapMessage m;
+      m.channel_id = f.num<uint16_t>();
+      m.sequence = f.num<uint32_t>();
+      m.log_time_ns = f.num<uint64_t>();
+      m.publish_time_ns = f.num<uint64_t>();
+      auto d = f.rest();
+      if (!f.ok()) return malformed(pos, "Message");
+      if (r.channel(m.channel_id) == nullptr && (chunk == nullptr || !chunk->has_channel(m.channel_id))) {
+        return make_error(ErrorCode::kParseError, "mcap: message at byte " + std::to_string(pos) +
+                                                      " on undeclared channel " + std::to_string(m.channel_id));
+      }
+      m.data.assign(d.begin(), d.end());
+      m.end_offset = end;
+      (chunk != nullptr ? chunk->messages : r.messages_).push_back(std::move(m));
+      break;
+    }
+    default:  // nothing else belongs in a chunk; skip it as an unknown record
+      ++r.skipped_;
+      break;
+  }
+  return {};
+}
+
+// Chunk (op=0x06): message_start_time u64, message_end_time u64, uncompressed_size u64, uncompressed_crc u32,
+// compression string, records (u64 length + bytes). A bad chunk is a problem, not an error: the file's
+// other chunks are still good (and a CRC exists precisely to detect this).
+Status McapReader::chunk(McapReader& r, std::span<const uint8_t> content, uint64_t pos, uint64_t end) {
+  if (r.data_end_) return malformed(pos, "Chunk (after DataEnd)");
+  Fields f(content);
+  McapChunkInfo info;
+  info.offset = pos;
+  info.end_offset = end;
+  info.message_start_time = f.num<uint64_t>();
+  info.message_end_time = f.num<uint64_t>();
+  const auto uncompressed_size = f.num<uint64_t>();
+  const auto crc = f.num<uint32_t>();
+  const std::string compression = f.str();
+  const auto records = f.raw(f.num<uint64_t>());
+  if (!f.ok()) return malformed(pos, "Chunk");
+  const std::string where = "chunk at byte " + std::to_string(pos) + ": ";
+  if (!compression.empty()) {
+    r.problems_.push_back(where + "compression '" + compression + "' is not supported (skipped)");
+    return {};
+  }
+  if (records.size() != uncompressed_size) {
+    r.problems_.push_back(where + "uncompressed_size " + std::to_string(uncompressed_size) + " != records length " +
+                          std::to_string(records.size()) + " (skipped)");
+    return {};
+  }
+  if (crc != 0) {
+    info.crc_checked = true;
+    if (const uint32_t got = crc32_update(0, records); got != crc) {
+      r.problems_.push_back(where + "CRC mismatch (skipped)");
+      return {};
+    }
+  }
+  Staged staged;
+  for (uint64_t p = 0; p < records.size();) {
+    const uint64_t left = records.size() - p;
+    uint64_t len = 0;
+    if (left >= 9) std::memcpy(&len, records.data() + p + 1, 8);
+    if (left < 9 || len > left - 9) {
+      r.problems_.push_back(where + "record at offset " + std::to_string(p) + " overruns the chunk (skipped)");
+      return {};
+    }
+    if (Status s = record(r, &staged, records[p], records.subspan(p + 9, len), pos, end); !s) {
+      r.problems_.push_back(where + s.error().message + " (skipped)");
+      return {};
+    }
+    p += 9 + len;
+  }
+  info.message_count = staged.messages.size();
+  for (McapSchema& s : staged.schemas) r.schemas_.push_back(std::move(s));
+  for (McapChannel& c : staged.channels) r.channels_.push_back(std::move(c));
+  for (McapMessage& m : staged.messages) r.messages_.push_back(std::move(m));
+  r.chunks_.push_back(info);
+  return {};
+}
+
 Result<McapReader> McapReader::parse(std::span<const uint8_t> b) {
   McapReader r;
   const std::size_t n_magic = std::min(b.size(), kMagic.size());
@@ -103,7 +232,8 @@ Result<McapReader> McapReader::parse(std::span<const uint8_t> b) {
       return r;
     }
     const uint64_t end = pos + 9 + len;
-    Fields f(b.subspan(pos + 9, len));
+    const auto content = b.subspan(pos + 9, len);
+    Fields f(content);
     if (first && op != 0x01) return make_error(ErrorCode::kParseError, "mcap: the first record is not a Header");
     first = false;
     switch (op) {
@@ -130,59 +260,22 @@ Result<McapReader> McapReader::parse(std::span<const uint8_t> b) {
         r.footer_ = true;
         return r;
       }
-      case 0x03: {  // Schema: id u16, name, encoding, data (u32 length + bytes)
-        McapSchema s;
-        s.id = f.num<uint16_t>();
-        s.name = f.str();
-        s.encoding = f.str();
-        auto d = f.raw(f.num<uint32_t>());
-        if (!f.ok() || s.id == 0) return malformed(pos, "Schema");
-        s.data.assign(d.begin(), d.end());
-        if (r.schema(s.id) == nullptr) r.schemas_.push_back(std::move(s));
+      case 0x03:
+      case 0x04:
+      case 0x05:
+        if (Status s = record(r, nullptr, op, content, pos, end); !s) return s.error();
         break;
-      }
-      case 0x04: {  // Channel: id u16, schema_id u16, topic, message_encoding, metadata Map<string,string>
-        McapChannel c;
-        c.id = f.num<uint16_t>();
-        c.schema_id = f.num<uint16_t>();
-        c.topic = f.str();
-        c.message_encoding = f.str();
-        Fields m(f.raw(f.num<uint32_t>()));
-        while (f.ok() && m.ok() && m.left() > 0) {
-          std::string k = m.str();
-          std::string v = m.str();
-          if (m.ok()) c.metadata[k] = v;
-        }
-        if (!f.ok() || !m.ok()) return malformed(pos, "Channel");
-        if (r.channel(c.id) == nullptr) r.channels_.push_back(std::move(c));
+      case 0x06:
+        if (Status s = chunk(r, content, pos, end); !s) return s.error();
         break;
-      }
-      case 0x05: {  // Message: channel_id u16, sequence u32, log_time u64, publish_time u64, data
-        if (r.data_end_) return malformed(pos, "Message (after DataEnd)");
-        McapMessage m;
-        m.channel_id = f.num<uint16_t>();
-        m.sequence = f.num<uint32_t>();
-        m.log_time_ns = f.num<uint64_t>();
-        m.publish_time_ns = f.num<uint64_t>();
-        auto d = f.rest();
-        if (!f.ok()) return malformed(pos, "Message");
-        if (r.channel(m.channel_id) == nullptr) {
-          return make_error(ErrorCode::kParseError, "mcap: message at byte " + std::to_string(pos) +
-                                                        " on undeclared channel " + std::to_string(m.channel_id));
-        }
-        m.data.assign(d.begin(), d.end());
-        m.end_offset = end;
-        r.messages_.push_back(std::move(m));
-        break;
-      }
       case 0x0B: {  // Statistics
         McapStatistics s;
         s.message_count = f.num<uint64_t>();
         s.schema_count = f.num<uint16_t>();
         s.channel_count = f.num<uint32_t>();
-        (void)f.num<uint32_t>();  // attachment_count
-        (void)f.num<uint32_t>();  // metadata_count
-        (void)f.num<uint32_t>();  // chunk_count
+        s.attachment_count = f.num<uint32_t>();
+        s.metadata_count = f.num<uint32_t>();
+        s.chunk_count = f.num<uint32_t>();
         s.message_start_time = f.num<uint64_t>();
         s.message_end_time = f.num<uint64_t>();
         Fields m(f.raw(f.num<uint32_t>()));
@@ -198,8 +291,14 @@ Result<McapReader> McapReader::parse(std::span<const uint8_t> b) {
       case 0x0F:  // DataEnd: data_section_crc (not checked here)
         r.data_end_ = true;
         break;
-      default:  // Chunk, indexes, attachments, metadata, SummaryOffset, unknown: skip
-        if (op != 0x0E) ++r.skipped_;
+      case 0x08:  // ChunkIndex: only counted (a front-to-back read does not need it)
+        ++r.chunk_index_count_;
+        break;
+      case 0x07:  // MessageIndex: not needed front to back
+      case 0x0E:  // SummaryOffset: likewise
+        break;
+      default:  // Attachment, Metadata, their indexes, unknown: skip
+        ++r.skipped_;
         break;
     }
     pos = end;

@@ -6,10 +6,16 @@
 // record whose fields overrun it) is an error. It never trusts a length field before checking it against
 // the bytes that are left.
 //
-// Supported: unchunked files as McapWriter writes them (and the summary section, whose Schema/Channel
-// copies are merged by id and whose Statistics record is kept). Chunk, MessageIndex, ChunkIndex,
-// Attachment, Metadata and unknown records are skipped (counted in skipped_records()), as the spec
-// asks readers to do with records they do not use. The whole file is read into memory.
+// Supported: chunked and unchunked files (McapWriterOptions::chunked), and the summary section, whose
+// Schema/Channel copies are merged by id and whose Statistics record is kept. Uncompressed chunks
+// (spec "Chunk (op=0x06)", compression "") are opened and their records read in order; a chunk's
+// messages are kept only when the whole chunk record is in the file (McapMessage::end_offset is the
+// chunk's end) and its uncompressed_crc matches (0 = not available: not checked). A chunk that fails
+// (CRC mismatch, malformed inner record, unsupported compression) is left out and reported in
+// problems() — one bad chunk does not hide the chunks after it. MessageIndex and ChunkIndex records are
+// not needed for a front-to-back read and are passed over (ChunkIndex records are counted); Attachment,
+// Metadata and unknown records are skipped (counted in skipped_records()), as the spec asks readers to
+// do with records they do not use. The whole file is read into memory.
 //
 // Times are nanoseconds as written.
 #pragma once
@@ -54,8 +60,17 @@ struct McapStatistics {
   uint64_t message_count = 0;
   uint16_t schema_count = 0;
   uint32_t channel_count = 0;
+  uint32_t attachment_count = 0, metadata_count = 0, chunk_count = 0;
   uint64_t message_start_time = 0, message_end_time = 0;
   std::map<uint16_t, uint64_t> channel_message_counts;
+};
+
+/// A complete Chunk record whose messages were read.
+struct McapChunkInfo {
+  uint64_t offset = 0, end_offset = 0;  ///< file offsets of the record's opcode and one past its end
+  uint64_t message_start_time = 0, message_end_time = 0;
+  uint64_t message_count = 0;
+  bool crc_checked = false;  ///< false when the writer stored 0 ("not available")
 };
 
 /// Per-channel counts and log-time range, computed from the messages actually read.
@@ -88,6 +103,10 @@ class McapReader {
   uint64_t summary_start() const { return summary_start_; }  ///< from the Footer; 0 = no summary
   const std::optional<McapStatistics>& statistics() const { return stats_; }
   std::size_t skipped_records() const { return skipped_; }
+  const std::vector<McapChunkInfo>& chunks() const { return chunks_; }  ///< complete, good chunks, file order
+  /// Chunks left out (CRC mismatch, malformed content, unsupported compression), one line each.
+  const std::vector<std::string>& problems() const { return problems_; }
+  std::size_t chunk_index_count() const { return chunk_index_count_; }  ///< ChunkIndex records in the summary
 
   std::vector<McapTopicStats> topic_stats() const;
 
@@ -105,6 +124,14 @@ class McapReader {
   uint64_t summary_start_ = 0;
   std::optional<McapStatistics> stats_;
   std::size_t skipped_ = 0;
+  std::vector<McapChunkInfo> chunks_;
+  std::vector<std::string> problems_;
+  std::size_t chunk_index_count_ = 0;
+
+  struct Staged;  // records of one chunk, committed only when the whole chunk is good
+  static Status record(McapReader& r, Staged* chunk, uint8_t op, std::span<const uint8_t> content, uint64_t pos,
+                       uint64_t end);
+  static Status chunk(McapReader& r, std::span<const uint8_t> content, uint64_t pos, uint64_t end);
 };
 
 /// Decodes a CDR message of the given schema name ("sensor_msgs/msg/JointState", ...) to JSON text.

@@ -1,6 +1,7 @@
 // cellmate/io/mcap_writer.cpp — MCAP records, written by hand from https://mcap.dev/spec (section names
 // below are the spec's). All integers are little endian; "string" is uint32 byte length + UTF-8 bytes;
-// "bytes" in Schema is uint32 length + bytes; Map<K,V> is uint32 byte length of the entries + entries.
+// "bytes" in Schema is uint32 length + bytes; Map<K,V> and Array<T> are uint32 byte length + entries;
+// Chunk.records is uint64 byte length + records.
 #include "cellmate/io/mcap_writer.hpp"
 
 #include <unistd.h>
@@ -17,7 +18,8 @@ constexpr std::array<uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r',
 
 // Opcodes, spec "Records".
 constexpr uint8_t kOpHeader = 0x01, kOpFooter = 0x02, kOpSchema = 0x03, kOpChannel = 0x04, kOpMessage = 0x05,
-                  kOpStatistics = 0x0B, kOpSummaryOffset = 0x0E, kOpDataEnd = 0x0F;
+                  kOpChunk = 0x06, kOpMessageIndex = 0x07, kOpChunkIndex = 0x08, kOpStatistics = 0x0B,
+                  kOpSummaryOffset = 0x0E, kOpDataEnd = 0x0F;
 
 void put_u8(std::vector<uint8_t>& b, uint8_t v) { b.push_back(v); }
 void put_u16(std::vector<uint8_t>& b, uint16_t v) {
@@ -33,13 +35,24 @@ void put_str(std::vector<uint8_t>& b, const std::string& s) {
   put_u32(b, static_cast<uint32_t>(s.size()));
   b.insert(b.end(), s.begin(), s.end());
 }
+void put_record_head(std::vector<uint8_t>& b, uint8_t op, uint64_t len) {
+  put_u8(b, op);
+  put_u64(b, len);
+}
 
-std::array<uint32_t, 256> make_crc_table() {
-  std::array<uint32_t, 256> t{};
+// Slicing-by-8 tables: t[0] is the classic byte table; t[k][i] advances t[k-1][i] by one more zero byte.
+// Why: the CRC runs twice over every logged byte (Chunk.uncompressed_crc and data_section_crc); eight
+// bytes per step is ~4x faster than one.
+using CrcTables = std::array<std::array<uint32_t, 256>, 8>;
+CrcTables make_crc_tables() {
+  CrcTables t{};
   for (uint32_t i = 0; i < 256; ++i) {
     uint32_t c = i;
     for (int k = 0; k < 8; ++k) c = (c & 1U) ? (0xEDB88320U ^ (c >> 1)) : (c >> 1);
-    t[i] = c;
+    t[0][i] = c;
+  }
+  for (uint32_t i = 0; i < 256; ++i) {
+    for (int k = 1; k < 8; ++k) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xFFU];
   }
   return t;
 }
@@ -48,12 +61,52 @@ Error io_error(const std::string& what, const std::string& path) {
   return make_error(ErrorCode::kInternal, "mcap: " + what + " '" + path + "': " + std::strerror(errno));
 }
 
+std::vector<uint8_t> schema_content(uint16_t id, const std::string& name, const std::string& encoding,
+                                    const std::vector<uint8_t>& data) {
+  // Schema (op=0x03): id uint16 (0 is reserved for "no schema"), name, encoding, data (uint32 + bytes).
+  std::vector<uint8_t> c;
+  put_u16(c, id);
+  put_str(c, name);
+  put_str(c, encoding);
+  put_u32(c, static_cast<uint32_t>(data.size()));
+  c.insert(c.end(), data.begin(), data.end());
+  return c;
+}
+
+std::vector<uint8_t> channel_content(uint16_t id, uint16_t schema_id, const std::string& topic,
+                                     const std::string& encoding, const std::map<std::string, std::string>& md) {
+  // Channel (op=0x04): id uint16, schema_id uint16, topic, message_encoding, metadata Map<string, string>.
+  std::vector<uint8_t> c;
+  put_u16(c, id);
+  put_u16(c, schema_id);
+  put_str(c, topic);
+  put_str(c, encoding);
+  std::vector<uint8_t> m;
+  for (const auto& [k, v] : md) {
+    put_str(m, k);
+    put_str(m, v);
+  }
+  put_u32(c, static_cast<uint32_t>(m.size()));
+  c.insert(c.end(), m.begin(), m.end());
+  return c;
+}
+
 }  // namespace
 
 uint32_t crc32_update(uint32_t crc, std::span<const uint8_t> data) {
-  static const std::array<uint32_t, 256> table = make_crc_table();
+  static const CrcTables t = make_crc_tables();
   uint32_t c = ~crc;
-  for (uint8_t byte : data) c = table[(c ^ byte) & 0xFFU] ^ (c >> 8);
+  const uint8_t* p = data.data();
+  std::size_t n = data.size();
+  for (; n >= 8; n -= 8, p += 8) {
+    uint32_t lo = 0, hi = 0;
+    std::memcpy(&lo, p, 4);  // little-endian host (static_assert in cdr.cpp)
+    std::memcpy(&hi, p + 4, 4);
+    lo ^= c;
+    c = t[7][lo & 0xFFU] ^ t[6][(lo >> 8) & 0xFFU] ^ t[5][(lo >> 16) & 0xFFU] ^ t[4][lo >> 24] ^ t[3][hi & 0xFFU] ^
+        t[2][(hi >> 8) & 0xFFU] ^ t[1][(hi >> 16) & 0xFFU] ^ t[0][hi >> 24];
+  }
+  for (; n > 0; --n, ++p) c = t[0][(c ^ *p) & 0xFFU] ^ (c >> 8);
   return ~c;
 }
 
@@ -64,9 +117,7 @@ Result<McapWriter> McapWriter::open(const std::string& path, McapWriterOptions o
   w.path_ = path;
   w.opt_ = std::move(options);
   w.last_flush_ = std::chrono::steady_clock::now();
-  if (std::fwrite(kMagic.data(), 1, kMagic.size(), w.file_) != kMagic.size()) return io_error("cannot write", path);
-  w.offset_ = kMagic.size();
-  if (w.opt_.compute_crcs) w.data_crc_ = crc32_update(0, kMagic);
+  if (Status s = w.write_raw(kMagic, true); !s) return s.error();
   // Header (op=0x01): profile, library.
   std::vector<uint8_t> c;
   put_str(c, w.opt_.profile);
@@ -88,7 +139,6 @@ McapWriter& McapWriter::operator=(McapWriter&& o) noexcept {
     offset_ = o.offset_;
     data_crc_ = o.data_crc_;
     summary_crc_ = o.summary_crc_;
-    in_summary_ = o.in_summary_;
     schemas_ = std::move(o.schemas_);
     channels_ = std::move(o.channels_);
     channel_counts_ = std::move(o.channel_counts_);
@@ -97,6 +147,14 @@ McapWriter& McapWriter::operator=(McapWriter&& o) noexcept {
     last_time_ = o.last_time_;
     last_flush_ = o.last_flush_;
     scratch_ = std::move(o.scratch_);
+    chunk_ = std::move(o.chunk_);
+    chunk_crc_ = o.chunk_crc_;
+    chunk_start_ = o.chunk_start_;
+    chunk_end_ = o.chunk_end_;
+    chunk_messages_ = o.chunk_messages_;
+    chunk_msg_index_ = std::move(o.chunk_msg_index_);
+    chunk_channels_ = std::move(o.chunk_channels_);
+    chunk_indexes_ = std::move(o.chunk_indexes_);
   }
   return *this;
 }
@@ -105,24 +163,26 @@ McapWriter::~McapWriter() {
   if (file_ != nullptr) (void)close();
 }
 
-// One record: opcode (uint8), content length (uint64), content — spec "Records". Updates the running
-// CRC of the section it belongs to.
-Status McapWriter::emit(uint8_t opcode, const std::vector<uint8_t>& content, bool data_section) {
+// Bytes straight into the file, counted in offset_ and in the running CRC of their section.
+Status McapWriter::write_raw(std::span<const uint8_t> bytes, bool data_section) {
   if (file_ == nullptr) return make_error(ErrorCode::kInvalidArgument, "mcap: writer is closed");
+  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size()) return io_error("cannot write", path_);
+  offset_ += bytes.size();
+  if (opt_.compute_crcs) {
+    uint32_t& crc = data_section ? data_crc_ : summary_crc_;
+    crc = crc32_update(crc, bytes);
+  }
+  return {};
+}
+
+// One record: opcode (uint8), content length (uint64), content — spec "Records".
+Status McapWriter::emit(uint8_t opcode, const std::vector<uint8_t>& content, bool data_section) {
   std::array<uint8_t, 9> head{};
   head[0] = opcode;
   const uint64_t len = content.size();
   for (int i = 0; i < 8; ++i) head[1 + i] = static_cast<uint8_t>(len >> (8 * i));
-  if (std::fwrite(head.data(), 1, head.size(), file_) != head.size() ||
-      std::fwrite(content.data(), 1, content.size(), file_) != content.size()) {
-    return io_error("cannot write", path_);
-  }
-  offset_ += head.size() + content.size();
-  if (opt_.compute_crcs) {
-    uint32_t& crc = data_section ? data_crc_ : summary_crc_;
-    crc = crc32_update(crc32_update(crc, head), content);
-  }
-  return {};
+  if (Status s = write_raw(head, data_section); !s) return s;
+  return write_raw(content, data_section);
 }
 
 Status McapWriter::maybe_flush() {
@@ -139,50 +199,27 @@ uint16_t McapWriter::add_schema(const std::string& name, const std::string& enco
                     std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
 }
 
+// Schema and Channel records go into the data section outside any chunk, at once and flushed: they are
+// then in the file before every chunk that uses them (spec "Chunk": schema and channel records may be
+// written outside chunks, as long as they precede the messages that reference them), even on a crash.
 uint16_t McapWriter::add_schema(const std::string& name, const std::string& encoding, std::span<const uint8_t> data) {
   if (file_ == nullptr || schemas_.size() >= std::numeric_limits<uint16_t>::max() - 1) return 0;
   SchemaRec s{static_cast<uint16_t>(schemas_.size() + 1), name, encoding, {data.begin(), data.end()}};
-  // Schema (op=0x03): id uint16 (0 is reserved for "no schema"), name, encoding, data (uint32 + bytes).
-  std::vector<uint8_t> c;
-  put_u16(c, s.id);
-  put_str(c, s.name);
-  put_str(c, s.encoding);
-  put_u32(c, static_cast<uint32_t>(s.data.size()));
-  c.insert(c.end(), s.data.begin(), s.data.end());
-  if (!emit(kOpSchema, c) || !maybe_flush()) return 0;
+  if (!emit(kOpSchema, schema_content(s.id, s.name, s.encoding, s.data))) return 0;
+  if (opt_.chunked ? std::fflush(file_) != 0 : !maybe_flush()) return 0;
   schemas_.push_back(std::move(s));
   return schemas_.back().id;
 }
-
-namespace {
-std::vector<uint8_t> channel_content(uint16_t id, uint16_t schema_id, const std::string& topic,
-                                     const std::string& encoding, const std::map<std::string, std::string>& md) {
-  // Channel (op=0x04): id uint16, schema_id uint16, topic, message_encoding, metadata Map<string, string>.
-  std::vector<uint8_t> c;
-  put_u16(c, id);
-  put_u16(c, schema_id);
-  put_str(c, topic);
-  put_str(c, encoding);
-  std::vector<uint8_t> m;
-  for (const auto& [k, v] : md) {
-    put_str(m, k);
-    put_str(m, v);
-  }
-  put_u32(c, static_cast<uint32_t>(m.size()));
-  c.insert(c.end(), m.begin(), m.end());
-  return c;
-}
-}  // namespace
 
 uint16_t McapWriter::add_channel(const std::string& topic, uint16_t schema_id, const std::string& message_encoding,
                                  const std::map<std::string, std::string>& metadata) {
   if (file_ == nullptr || channels_.size() >= 0xFFFE) return 0xFFFF;
   if (schema_id > schemas_.size()) return 0xFFFF;  // 0 (no schema) or an id add_schema returned
   ChannelRec ch{static_cast<uint16_t>(channels_.size()), schema_id, topic, message_encoding, metadata};
-  if (!emit(kOpChannel, channel_content(ch.id, ch.schema_id, ch.topic, ch.encoding, ch.metadata)) || !maybe_flush()) {
-    return 0xFFFF;
-  }
+  if (!emit(kOpChannel, channel_content(ch.id, ch.schema_id, ch.topic, ch.encoding, ch.metadata))) return 0xFFFF;
+  if (opt_.chunked ? std::fflush(file_) != 0 : !maybe_flush()) return 0xFFFF;
   channels_.push_back(std::move(ch));
+  chunk_msg_index_.resize(channels_.size());
   return channels_.back().id;
 }
 
@@ -193,18 +230,92 @@ Status McapWriter::write(uint16_t channel_id, uint32_t sequence, uint64_t log_ti
     return make_error(ErrorCode::kInvalidArgument, "mcap: unknown channel id " + std::to_string(channel_id));
   }
   // Message (op=0x05): channel_id uint16, sequence uint32, log_time uint64, publish_time uint64, data (rest).
-  scratch_.clear();
-  put_u16(scratch_, channel_id);
-  put_u32(scratch_, sequence);
-  put_u64(scratch_, log_time_ns);
-  put_u64(scratch_, publish_time_ns);
-  scratch_.insert(scratch_.end(), data.begin(), data.end());
-  if (Status s = emit(kOpMessage, scratch_); !s) return s;
+  std::vector<uint8_t>& rec = opt_.chunked ? chunk_ : scratch_;
+  if (!opt_.chunked) rec.clear();
+  const std::size_t at = rec.size();  // offset of this record in the chunk's records (MessageIndex)
+  put_record_head(rec, kOpMessage, 2 + 4 + 8 + 8 + data.size());
+  put_u16(rec, channel_id);
+  put_u32(rec, sequence);
+  put_u64(rec, log_time_ns);
+  put_u64(rec, publish_time_ns);
+  rec.insert(rec.end(), data.begin(), data.end());
   if (message_count_ == 0 || log_time_ns < first_time_) first_time_ = log_time_ns;
   if (message_count_ == 0 || log_time_ns > last_time_) last_time_ = log_time_ns;
   ++message_count_;
   ++channel_counts_[channel_id];
-  return maybe_flush();
+  if (!opt_.chunked) {
+    if (Status s = write_raw(rec, true); !s) return s;
+    return maybe_flush();
+  }
+  if (opt_.compute_crcs) chunk_crc_ = crc32_update(chunk_crc_, std::span(rec).subspan(at));
+  if (chunk_messages_ == 0 || log_time_ns < chunk_start_) chunk_start_ = log_time_ns;
+  if (chunk_messages_ == 0 || log_time_ns > chunk_end_) chunk_end_ = log_time_ns;
+  ++chunk_messages_;
+  auto& index = chunk_msg_index_[channel_id];
+  if (index.empty()) chunk_channels_.push_back(channel_id);
+  index.emplace_back(log_time_ns, at);
+  if (chunk_end_ - chunk_start_ >= uint64_t{opt_.flush_interval_ms} * 1'000'000U || chunk_.size() >= opt_.chunk_size) {
+    return close_chunk();
+  }
+  return {};
+}
+
+// Writes the open chunk, then its MessageIndex records, then fflush()es — spec "Chunk (op=0x06)" and
+// "Message Index (op=0x07)". Nothing of a chunk is in the file before this, so a crash loses exactly the
+// open chunk; a crash during it leaves an incomplete last record, which readers treat as the cut.
+Status McapWriter::close_chunk() {
+  if (chunk_messages_ == 0) return {};
+  ChunkIndexRec ci{};
+  ci.start_time = chunk_start_;
+  ci.end_time = chunk_end_;
+  ci.chunk_start = offset_;
+  ci.records_size = chunk_.size();
+  // Chunk: message_start_time u64, message_end_time u64, uncompressed_size u64, uncompressed_crc u32,
+  // compression string (""), records (uint64 length + bytes).
+  scratch_.clear();
+  const uint64_t content_len = 8 + 8 + 8 + 4 + 4 + 8 + chunk_.size();
+  put_record_head(scratch_, kOpChunk, content_len);
+  put_u64(scratch_, chunk_start_);
+  put_u64(scratch_, chunk_end_);
+  put_u64(scratch_, chunk_.size());
+  put_u32(scratch_, opt_.compute_crcs ? chunk_crc_ : 0);
+  put_str(scratch_, "");
+  put_u64(scratch_, chunk_.size());
+  if (Status s = write_raw(scratch_, true); !s) return s;
+  if (Status s = write_raw(chunk_, true); !s) return s;
+  ci.chunk_length = offset_ - ci.chunk_start;
+  // MessageIndex: channel_id u16, records Array<Tuple<log_time u64, offset u64>> (offset into the
+  // chunk's uncompressed records). One per channel that has messages in the chunk.
+  const uint64_t index_start = offset_;
+  for (uint16_t ch : chunk_channels_) {
+    auto& index = chunk_msg_index_[ch];
+    scratch_.clear();
+    put_record_head(scratch_, kOpMessageIndex, 2 + 4 + 16 * index.size());
+    put_u16(scratch_, ch);
+    put_u32(scratch_, static_cast<uint32_t>(16 * index.size()));
+    for (const auto& [t, off] : index) {
+      put_u64(scratch_, t);
+      put_u64(scratch_, off);
+    }
+    ci.message_index_offsets.emplace_back(ch, offset_);
+    if (Status s = write_raw(scratch_, true); !s) return s;
+    index.clear();
+  }
+  ci.message_index_length = offset_ - index_start;
+  chunk_indexes_.push_back(std::move(ci));
+  chunk_.clear();
+  chunk_channels_.clear();
+  chunk_crc_ = 0;
+  chunk_messages_ = 0;
+  if (std::fflush(file_) != 0) return io_error("cannot flush", path_);
+  return {};
+}
+
+Status McapWriter::flush() {
+  if (file_ == nullptr) return {};
+  if (opt_.chunked) return close_chunk();
+  if (std::fflush(file_) != 0) return io_error("cannot flush", path_);
+  return {};
 }
 
 Status McapWriter::close() {
@@ -213,51 +324,65 @@ Status McapWriter::close() {
   auto step = [&](Status s) {
     if (result && !s) result = s;
   };
+  step(close_chunk());
   // DataEnd (op=0x0F): data_section_crc — CRC of every byte from the start of the file (leading magic
   // included) up to this record; 0 = not available.
   std::vector<uint8_t> c;
   put_u32(c, opt_.compute_crcs ? data_crc_ : 0);
   step(emit(kOpDataEnd, c));
 
-  // Summary section ("Summary Section"): groups of records of one opcode each.
+  // Summary section ("Summary Section"): groups of records of one opcode each, in the spec's order.
   const uint64_t summary_start = offset_;
   struct Group {
     uint8_t op;
     uint64_t start, length;
   };
   std::vector<Group> groups;
-  if (!schemas_.empty()) {
-    const uint64_t start = offset_;
-    for (const SchemaRec& s : schemas_) {
-      c.clear();
-      put_u16(c, s.id);
-      put_str(c, s.name);
-      put_str(c, s.encoding);
-      put_u32(c, static_cast<uint32_t>(s.data.size()));
-      c.insert(c.end(), s.data.begin(), s.data.end());
-      step(emit(kOpSchema, c, false));
-    }
-    groups.push_back({kOpSchema, start, offset_ - start});
+  const auto group = [&](uint8_t op, uint64_t start) {
+    if (offset_ > start) groups.push_back({op, start, offset_ - start});
+  };
+  uint64_t start = offset_;
+  for (const SchemaRec& s : schemas_) step(emit(kOpSchema, schema_content(s.id, s.name, s.encoding, s.data), false));
+  group(kOpSchema, start);
+  start = offset_;
+  for (const ChannelRec& ch : channels_) {
+    step(emit(kOpChannel, channel_content(ch.id, ch.schema_id, ch.topic, ch.encoding, ch.metadata), false));
   }
-  if (!channels_.empty()) {
-    const uint64_t start = offset_;
-    for (const ChannelRec& ch : channels_) {
-      step(emit(kOpChannel, channel_content(ch.id, ch.schema_id, ch.topic, ch.encoding, ch.metadata), false));
+  group(kOpChannel, start);
+  start = offset_;
+  for (const ChunkIndexRec& ci : chunk_indexes_) {
+    // Chunk Index (op=0x08): message_start_time u64, message_end_time u64, chunk_start_offset u64,
+    // chunk_length u64, message_index_offsets Map<uint16, uint64>, message_index_length u64,
+    // compression string, compressed_size u64, uncompressed_size u64.
+    c.clear();
+    put_u64(c, ci.start_time);
+    put_u64(c, ci.end_time);
+    put_u64(c, ci.chunk_start);
+    put_u64(c, ci.chunk_length);
+    put_u32(c, static_cast<uint32_t>(ci.message_index_offsets.size() * 10));
+    for (const auto& [ch, off] : ci.message_index_offsets) {
+      put_u16(c, ch);
+      put_u64(c, off);
     }
-    groups.push_back({kOpChannel, start, offset_ - start});
+    put_u64(c, ci.message_index_length);
+    put_str(c, "");
+    put_u64(c, ci.records_size);
+    put_u64(c, ci.records_size);
+    step(emit(kOpChunkIndex, c, false));
   }
+  group(kOpChunkIndex, start);
   {
     // Statistics (op=0x0B): message_count u64, schema_count u16, channel_count u32, attachment_count u32,
     // metadata_count u32, chunk_count u32, message_start_time u64, message_end_time u64,
     // channel_message_counts Map<uint16, uint64>.
-    const uint64_t start = offset_;
+    start = offset_;
     c.clear();
     put_u64(c, message_count_);
     put_u16(c, static_cast<uint16_t>(schemas_.size()));
     put_u32(c, static_cast<uint32_t>(channels_.size()));
     put_u32(c, 0);
     put_u32(c, 0);
-    put_u32(c, 0);
+    put_u32(c, static_cast<uint32_t>(chunk_indexes_.size()));
     put_u64(c, first_time_);
     put_u64(c, last_time_);
     put_u32(c, static_cast<uint32_t>(channel_counts_.size() * 10));
@@ -266,7 +391,7 @@ Status McapWriter::close() {
       put_u64(c, n);
     }
     step(emit(kOpStatistics, c, false));
-    groups.push_back({kOpStatistics, start, offset_ - start});
+    group(kOpStatistics, start);
   }
   // Summary Offset section: SummaryOffset (op=0x0E): group_opcode u8, group_start u64, group_length u64.
   const uint64_t summary_offset_start = offset_;
@@ -291,8 +416,7 @@ Status McapWriter::close() {
   std::vector<uint8_t> tail(footer_head.begin(), footer_head.end());
   put_u32(tail, summary_crc);
   tail.insert(tail.end(), kMagic.begin(), kMagic.end());
-  if (std::fwrite(tail.data(), 1, tail.size(), file_) != tail.size()) step(io_error("cannot write", path_));
-  offset_ += tail.size();
+  step(write_raw(tail, false));
   if (std::fflush(file_) != 0) step(io_error("cannot flush", path_));
   if (opt_.fsync_on_close && ::fsync(::fileno(file_)) != 0) step(io_error("cannot fsync", path_));
   if (std::fclose(file_) != 0) step(io_error("cannot close", path_));

@@ -3,31 +3,33 @@
 // Why by hand: Debian 12 packages no MCAP C++ library (`apt-cache search mcap` lists only unrelated
 // packages), and the subset an episode log needs is small.
 //
-// Layout written (spec "File Structure"):
+// Layout written (spec "File Structure"), chunked (the default, McapWriterOptions::chunked):
 //   Magic, Header(profile "ros2", library "cellmate"),
-//   data section: Schema / Channel records as they are added, unchunked Message records as they are
-//   written, DataEnd(data_section_crc),
-//   summary section (on close()): every Schema, every Channel, one Statistics record,
-//   summary offset section: one SummaryOffset per group (Schema, Channel, Statistics),
+//   data section: Schema / Channel records as they are added (outside chunks, always before the first
+//   chunk that uses them), then per closed chunk: Chunk(compression "", uncompressed_crc, the Message
+//   records) followed by one MessageIndex per channel in that chunk; DataEnd(data_section_crc),
+//   summary section (on close()): every Schema, every Channel, one ChunkIndex per chunk, one Statistics,
+//   summary offset section: one SummaryOffset per group (Schema, Channel, ChunkIndex, Statistics),
 //   Footer(summary_start, summary_offset_start, summary_crc), Magic.
-// CRCs: data_section_crc and summary_crc are computed (CRC-32/ISO-HDLC, as the spec requires), so tools
-// that validate them can; the spec allows 0 for both ("not available"), which `compute_crcs = false`
-// writes instead. Unchunked Message records have no CRC field. No chunks, hence no compression,
-// MessageIndex or ChunkIndex records (the spec makes all three optional).
+// Indexed readers (@mcap/core McapIndexedReader, Foxglove) find messages only through ChunkIndex records,
+// which is why chunking is the default. `chunked = false` writes the Message records straight into the
+// data section (no Chunk, MessageIndex or ChunkIndex records; streaming readers still read everything).
+// CRCs: Chunk.uncompressed_crc, data_section_crc and summary_crc are computed (CRC-32/ISO-HDLC, as the
+// spec requires); the spec allows 0 for all of them ("not available"), which `compute_crcs = false`
+// writes instead. Unchunked Message records have no CRC field. No compression (spec "Chunk":
+// compression "" means uncompressed).
 //
 // Crash safety: every record is written whole and in order, with no index that must be patched later,
 // so a file cut at any byte (kill -9, a full disk) is a valid MCAP prefix: McapReader returns every
-// complete record before the cut and reports the file as truncated.
-// How much is lost on a crash depends on flushing (McapWriterOptions::flush_interval_ms):
-//   0   -> fflush() after every record: a killed process loses nothing that write() returned from, at
-//          the price of one write(2) syscall per message;
-//   N>0 -> fflush() in write() when N ms (steady clock) have passed since the last flush: at most the
-//          last N ms of messages (plus whatever the stdio buffer holds) are lost, with far fewer
-//          syscalls. The check runs only in write(): after the last message the tail stays buffered
-//          until close() (there is no timer thread).
-// Measured (1 kHz JointState(7) + WrenchStamped, 120k messages, `mcap_write_sample --bench`, Release,
-// shared 2-core machine): ~4 µs/message with a flush per record, ~1.2–1.8 µs with 10–100 ms, of which
-// ~0.5 µs is building + CDR-serializing the message and ~0.3–0.6 µs the CRC.
+// message of every complete chunk (and every complete record) before the cut and reports the file as
+// truncated. How much is lost on a crash depends on McapWriterOptions::flush_interval_ms:
+//   chunked:   a chunk is closed, written and fflush()ed when its messages span flush_interval_ms of
+//              log time, or its records reach chunk_size bytes; a killed process loses the open chunk
+//              (at most flush_interval_ms of log time). 0: every message is its own chunk.
+//   unchunked: 0 -> fflush() after every record; N>0 -> fflush() in write() when N ms (steady clock)
+//              have passed since the last flush. There is no timer thread in either mode: after the
+//              last message the tail stays buffered until close().
+// Measured figures: see bench/bench_mcap.cpp (`cellmate bench mcap`).
 // fflush() hands bytes to the kernel only: that survives a process crash, not a power cut (close()
 // fsyncs the finished file; after a power cut a file system may also leave zeros at the end, which the
 // reader skips as unknown records before reporting the truncation).
@@ -51,9 +53,13 @@ namespace cellmate::io {
 struct McapWriterOptions {
   std::string profile = "ros2";      ///< Header.profile (spec "Profiles": ros1, ros2, or custom)
   std::string library = "cellmate";  ///< Header.library: the writer's name
-  uint32_t flush_interval_ms = 0;    ///< 0: fflush after every record; else at most every N ms
-  bool compute_crcs = true;          ///< false: write 0 ("not available") in DataEnd and Footer
-  bool fsync_on_close = true;        ///< fsync(2) the file in close()
+  bool chunked = true;               ///< Chunk + MessageIndex + ChunkIndex records (indexed readers need them)
+  /// chunked: close (write + fflush) the open chunk when its messages span this many ms of log time
+  /// (0: after every message); unchunked: fflush after every record (0) or at most every N ms (steady clock).
+  uint32_t flush_interval_ms = 100;
+  uint64_t chunk_size = 1U << 20;  ///< chunked: also close the chunk when its records reach this many bytes
+  bool compute_crcs = true;        ///< false: write 0 ("not available") in DataEnd and Footer
+  bool fsync_on_close = true;      ///< fsync(2) the file in close()
 };
 
 class McapWriter {
@@ -74,21 +80,28 @@ class McapWriter {
   uint16_t add_channel(const std::string& topic, uint16_t schema_id, const std::string& message_encoding = "cdr",
                        const std::map<std::string, std::string>& metadata = {});
 
-  /// Writes one Message record (spec "Message (op=0x05)").
+  /// One Message record (spec "Message (op=0x05)"): into the open chunk (chunked), or the data section.
   Status write(uint16_t channel_id, uint32_t sequence, uint64_t log_time_ns, uint64_t publish_time_ns,
                std::span<const uint8_t> data);
 
-  /// DataEnd, summary, summary offsets, Footer, Magic; flushes, fsyncs and closes. Idempotent.
+  /// Chunked: writes the open chunk (if any) and its MessageIndex records now, and fflush()es; e.g. before
+  /// a long pause, so that a crash during it loses nothing. Unchunked: fflush(). No-op when closed.
+  Status flush();
+
+  /// The last chunk, DataEnd, summary, summary offsets, Footer, Magic; flushes, fsyncs and closes. Idempotent.
   Status close();
 
   bool is_open() const noexcept { return file_ != nullptr; }
-  uint64_t bytes_written() const noexcept { return offset_; }
+  uint64_t bytes_written() const noexcept { return offset_; }  ///< in the file (the open chunk excluded)
   uint64_t message_count() const noexcept { return message_count_; }
+  uint32_t chunk_count() const noexcept { return static_cast<uint32_t>(chunk_indexes_.size()); }  ///< written
 
  private:
   McapWriter() = default;
   Status emit(uint8_t opcode, const std::vector<uint8_t>& content, bool data_section = true);
+  Status write_raw(std::span<const uint8_t> bytes, bool data_section);
   Status maybe_flush();
+  Status close_chunk();
 
   struct SchemaRec {
     uint16_t id;
@@ -100,6 +113,12 @@ class McapWriter {
     std::string topic, encoding;
     std::map<std::string, std::string> metadata;
   };
+  /// Spec "Chunk Index (op=0x08)", without compression (compressed_size == uncompressed_size).
+  struct ChunkIndexRec {
+    uint64_t start_time, end_time, chunk_start, chunk_length;
+    std::vector<std::pair<uint16_t, uint64_t>> message_index_offsets;
+    uint64_t message_index_length, records_size;
+  };
 
   std::FILE* file_ = nullptr;
   std::string path_;
@@ -107,7 +126,6 @@ class McapWriter {
   uint64_t offset_ = 0;    // bytes written so far == offset of the next record
   uint32_t data_crc_ = 0;  // running CRC of the data section (pre/post-conditioned, see crc32_update)
   uint32_t summary_crc_ = 0;
-  bool in_summary_ = false;
   std::vector<SchemaRec> schemas_;
   std::vector<ChannelRec> channels_;
   std::map<uint16_t, uint64_t> channel_counts_;
@@ -115,6 +133,17 @@ class McapWriter {
   uint64_t first_time_ = 0, last_time_ = 0;
   std::chrono::steady_clock::time_point last_flush_{};
   std::vector<uint8_t> scratch_;  // one record, reused
+
+  // The open chunk: its records, their CRC, log-time range, and per channel (indexed by channel id) the
+  // (log_time, offset in the records) pairs of its MessageIndex. Buffers keep their capacity across chunks,
+  // so write() does not allocate in the steady state.
+  std::vector<uint8_t> chunk_;
+  uint32_t chunk_crc_ = 0;
+  uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  uint64_t chunk_messages_ = 0;
+  std::vector<std::vector<std::pair<uint64_t, uint64_t>>> chunk_msg_index_;
+  std::vector<uint16_t> chunk_channels_;  // channels with messages in the open chunk, in first-use order
+  std::vector<ChunkIndexRec> chunk_indexes_;
 };
 
 /// CRC-32 (ISO-HDLC / zlib: reflected polynomial 0xEDB88320, init and xorout 0xFFFFFFFF) — the CRC the

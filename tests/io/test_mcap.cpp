@@ -297,85 +297,110 @@ TEST(Mcap, SummaryAndFooterArePresentAfterClose) {
 
 // --- truncation ------------------------------------------------------------------------------------------
 
+// Both layouts: unchunked (every record flushed) and chunked with several small chunks. For a chunked
+// file a message is complete when its whole chunk is: McapMessage::end_offset is the chunk's end.
 TEST(Mcap, FileCutAtEveryByteReadsExactlyTheCompleteRecords) {
-  const std::string path = temp_path("cut");
-  {
-    Result<McapWriter> w = McapWriter::open(path);
-    ASSERT_TRUE(w.ok());
-    const uint16_t js = channel_for<msg::JointState>(*w, "/joint_states");
-    const uint16_t ev = channel_for<msg::SafetyEvent>(*w, "/safety");
-    for (int i = 0; i < 6; ++i) {
-      ASSERT_TRUE(w->write(js, i, 10 * i, 10 * i, serialize(joint_state(i))).ok());
-      if (i % 2 == 0) {
-        ASSERT_TRUE(w->write(ev, i, 10 * i + 1, 10 * i, serialize(msg::SafetyEvent{{i, 0}, "k", "t"})).ok());
+  for (const bool chunked : {false, true}) {
+    SCOPED_TRACE(chunked ? "chunked" : "unchunked");
+    const std::string path = temp_path("cut");
+    McapWriterOptions opt;
+    opt.chunked = chunked;
+    opt.flush_interval_ms = chunked ? 15 : 0;  // messages 10 ms apart: 3 chunks
+    {
+      Result<McapWriter> w = McapWriter::open(path, opt);
+      ASSERT_TRUE(w.ok());
+      const uint16_t js = channel_for<msg::JointState>(*w, "/joint_states");
+      const uint16_t ev = channel_for<msg::SafetyEvent>(*w, "/safety");
+      for (int i = 0; i < 6; ++i) {
+        const uint64_t t = 10'000'000ULL * i;  // 10 ms apart: a 15 ms chunk holds two steps
+        ASSERT_TRUE(w->write(js, i, t, t, serialize(joint_state(i))).ok());
+        if (i % 2 == 0) {
+          ASSERT_TRUE(w->write(ev, i, t + 1, t, serialize(msg::SafetyEvent{{i, 0}, "k", "t"})).ok());
+        }
+      }
+      ASSERT_TRUE(w->close().ok());
+      EXPECT_EQ(w->chunk_count(), chunked ? 3U : 0U);
+    }
+    const std::vector<uint8_t> bytes = slurp(path);
+    Result<McapReader> full = McapReader::parse(bytes);
+    ASSERT_TRUE(full.ok());
+    ASSERT_EQ(full->messages().size(), 9U);
+    EXPECT_EQ(full->chunks().size(), chunked ? 3U : 0U);
+    EXPECT_TRUE(full->problems().empty());
+    std::size_t last = 0;
+    for (std::size_t cut = 0; cut <= bytes.size(); ++cut) {
+      Result<McapReader> r = McapReader::parse(std::span(bytes).first(cut));
+      ASSERT_TRUE(r.ok()) << "cut at " << cut << ": " << r.error().message;
+      EXPECT_EQ(r->truncated(), cut < bytes.size()) << cut;
+      EXPECT_TRUE(r->problems().empty()) << cut;  // a cut is a truncation, never a corrupt chunk
+      std::size_t expected = 0;
+      for (const McapMessage& m : full->messages()) expected += m.end_offset <= cut ? 1 : 0;
+      ASSERT_EQ(r->messages().size(), expected) << "cut at " << cut;
+      ASSERT_GE(expected, last) << "cut at " << cut;  // monotone in the cut
+      last = expected;
+      for (std::size_t k = 0; k < expected; ++k) {
+        EXPECT_EQ(r->messages()[k].data, full->messages()[k].data);
+        EXPECT_EQ(r->messages()[k].log_time_ns, full->messages()[k].log_time_ns);
+      }
+      if (expected > 0) {
+        EXPECT_EQ(r->channels().size(), 2U);  // declared before their first message
       }
     }
-    ASSERT_TRUE(w->close().ok());
+    std::remove(path.c_str());
   }
-  const std::vector<uint8_t> bytes = slurp(path);
-  Result<McapReader> full = McapReader::parse(bytes);
-  ASSERT_TRUE(full.ok());
-  ASSERT_EQ(full->messages().size(), 9U);
-  for (std::size_t cut = 0; cut <= bytes.size(); ++cut) {
-    Result<McapReader> r = McapReader::parse(std::span(bytes).first(cut));
-    ASSERT_TRUE(r.ok()) << "cut at " << cut << ": " << r.error().message;
-    EXPECT_EQ(r->truncated(), cut < bytes.size()) << cut;
-    std::size_t expected = 0;
-    for (const McapMessage& m : full->messages()) expected += m.end_offset <= cut ? 1 : 0;
-    ASSERT_EQ(r->messages().size(), expected) << "cut at " << cut;
-    for (std::size_t k = 0; k < expected; ++k) {
-      EXPECT_EQ(r->messages()[k].data, full->messages()[k].data);
-      EXPECT_EQ(r->messages()[k].log_time_ns, full->messages()[k].log_time_ns);
-    }
-    if (expected > 0) {
-      EXPECT_EQ(r->channels().size(), 2U);  // declared before their first message
-    }
-  }
-  std::remove(path.c_str());
 }
 
 TEST(Mcap, UnclosedWriterLeavesAReadablePrefix) {
-  // What a crash leaves: the writer never reaches close(); with flush-per-record every message is there.
-  const std::string path = temp_path("crash");
-  std::FILE* copy = nullptr;
-  {
-    Result<McapWriter> w = McapWriter::open(path);
-    ASSERT_TRUE(w.ok());
-    const uint16_t ch = channel_for<msg::TaskState>(*w, "/task");
-    for (int i = 0; i < 3; ++i) ASSERT_TRUE(w->write(ch, i, i, i, serialize(msg::TaskState{{i, 0}, "s", "p"})).ok());
-    // Snapshot the bytes before the destructor closes the file (as if the process died here).
-    const std::vector<uint8_t> mid = slurp(path);
-    copy = std::fopen(temp_path("crash_copy").c_str(), "wb");
-    ASSERT_NE(copy, nullptr);
-    std::fwrite(mid.data(), 1, mid.size(), copy);
-    std::fclose(copy);
+  // What a crash leaves: the writer never reaches close(); with flush_interval_ms = 0 every message is
+  // there (unchunked: flushed after every record; chunked: a chunk per message).
+  for (const bool chunked : {false, true}) {
+    SCOPED_TRACE(chunked ? "chunked" : "unchunked");
+    const std::string path = temp_path("crash");
+    std::FILE* copy = nullptr;
+    McapWriterOptions opt;
+    opt.chunked = chunked;
+    opt.flush_interval_ms = 0;
+    {
+      Result<McapWriter> w = McapWriter::open(path, opt);
+      ASSERT_TRUE(w.ok());
+      const uint16_t ch = channel_for<msg::TaskState>(*w, "/task");
+      for (int i = 0; i < 3; ++i) ASSERT_TRUE(w->write(ch, i, i, i, serialize(msg::TaskState{{i, 0}, "s", "p"})).ok());
+      // Snapshot the bytes before the destructor closes the file (as if the process died here).
+      const std::vector<uint8_t> mid = slurp(path);
+      copy = std::fopen(temp_path("crash_copy").c_str(), "wb");
+      ASSERT_NE(copy, nullptr);
+      std::fwrite(mid.data(), 1, mid.size(), copy);
+      std::fclose(copy);
+    }
+    Result<McapReader> r = McapReader::open(temp_path("crash_copy"));
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_TRUE(r->truncated());
+    EXPECT_FALSE(r->has_data_end());
+    EXPECT_EQ(r->messages().size(), 3U);
+    Result<std::string> line = r->to_json_line(r->messages()[2]);
+    ASSERT_TRUE(line.ok()) << line.error().message;
+    const auto j = nlohmann::json::parse(*line);
+    EXPECT_EQ(j["topic"], "/task");
+    EXPECT_EQ(j["type"], "cellmate_msgs/msg/TaskState");
+    EXPECT_EQ(j["msg"]["stamp"]["sec"], 2);
+    EXPECT_EQ(j["msg"]["state"], "s");
+    // A power cut can leave zeros after the last written block: still the same messages, still truncated.
+    std::vector<uint8_t> zeros = slurp(temp_path("crash_copy"));
+    zeros.resize(zeros.size() + 100, 0);
+    Result<McapReader> z = McapReader::parse(zeros);
+    ASSERT_TRUE(z.ok()) << z.error().message;
+    EXPECT_TRUE(z->truncated());
+    EXPECT_EQ(z->messages().size(), 3U);
+    EXPECT_EQ(z->chunks().size(), chunked ? 3U : 0U);
+    std::remove(path.c_str());
+    std::remove(temp_path("crash_copy").c_str());
   }
-  Result<McapReader> r = McapReader::open(temp_path("crash_copy"));
-  ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_TRUE(r->truncated());
-  EXPECT_FALSE(r->has_data_end());
-  EXPECT_EQ(r->messages().size(), 3U);
-  Result<std::string> line = r->to_json_line(r->messages()[2]);
-  ASSERT_TRUE(line.ok()) << line.error().message;
-  const auto j = nlohmann::json::parse(*line);
-  EXPECT_EQ(j["topic"], "/task");
-  EXPECT_EQ(j["type"], "cellmate_msgs/msg/TaskState");
-  EXPECT_EQ(j["msg"]["stamp"]["sec"], 2);
-  EXPECT_EQ(j["msg"]["state"], "s");
-  // A power cut can leave zeros after the last written block: still the same messages, still truncated.
-  std::vector<uint8_t> zeros = slurp(temp_path("crash_copy"));
-  zeros.resize(zeros.size() + 100, 0);
-  Result<McapReader> z = McapReader::parse(zeros);
-  ASSERT_TRUE(z.ok()) << z.error().message;
-  EXPECT_TRUE(z->truncated());
-  EXPECT_EQ(z->messages().size(), 3U);
-  std::remove(path.c_str());
-  std::remove(temp_path("crash_copy").c_str());
 }
 
 TEST(Mcap, BufferedFlushingStillGivesAValidPrefixAndAFullFileOnClose) {
   const std::string path = temp_path("buffered");
   McapWriterOptions opt;
+  opt.chunked = false;
   opt.flush_interval_ms = 60'000;  // effectively "only when the stdio buffer fills"
   opt.compute_crcs = false;
   Result<McapWriter> w = McapWriter::open(path, opt);
@@ -472,6 +497,338 @@ TEST(Mcap, WriterRejectsUnknownIds) {
   EXPECT_TRUE(w->write(0, 0, 0, 0, {}).ok());
   EXPECT_FALSE(McapWriter::open("/nonexistent/dir/x.mcap").ok());
   ASSERT_TRUE(w->close().ok());
+  std::remove(path.c_str());
+}
+
+// --- chunked layout, checked record by record --------------------------------------------------------
+
+// An independent record walker (not McapReader): opcode, offset, content.
+struct RawRecord {
+  uint8_t op;
+  uint64_t pos;
+  std::span<const uint8_t> content;
+};
+std::vector<RawRecord> raw_records(std::span<const uint8_t> b, uint64_t from, uint64_t to) {
+  std::vector<RawRecord> out;
+  for (uint64_t p = from; p + 9 <= to;) {
+    uint64_t len = 0;
+    std::memcpy(&len, b.data() + p + 1, 8);
+    if (len > to - p - 9) break;
+    out.push_back({b[p], p, b.subspan(p + 9, len)});
+    p += 9 + len;
+  }
+  return out;
+}
+template <typename T>
+T at(std::span<const uint8_t> c, std::size_t off) {
+  T v{};
+  std::memcpy(&v, c.data() + off, sizeof(T));
+  return v;
+}
+
+TEST(Mcap, ChunkedLayoutHasConsistentIndexes) {
+  const std::string path = temp_path("layout");
+  McapWriterOptions opt;  // the defaults: chunked, 100 ms chunks
+  {
+    Result<McapWriter> w = McapWriter::open(path, opt);
+    ASSERT_TRUE(w.ok());
+    const uint16_t js = channel_for<msg::JointState>(*w, "/js");
+    const uint16_t ws = channel_for<msg::WrenchStamped>(*w, "/ws");
+    for (int i = 0; i < 1000; ++i) {  // 1 s at 1 kHz: 100 ms chunks -> 10 chunks
+      const uint64_t t = 1'000'000ULL * static_cast<uint64_t>(i);
+      ASSERT_TRUE(w->write(js, i, t, t, serialize(joint_state(i))).ok());
+      if (i % 4 == 0) {
+        ASSERT_TRUE(w->write(ws, i, t, t, serialize(msg::WrenchStamped{header(i, "f"), {}})).ok());
+      }
+    }
+    const uint16_t late = channel_for<msg::Metric>(*w, "/late");  // a channel added mid-chunk
+    ASSERT_TRUE(w->write(late, 0, 999'500'000, 0, serialize(msg::Metric{{0, 0}, "m", 1, "s"})).ok());
+    ASSERT_TRUE(w->close().ok());
+    EXPECT_EQ(w->chunk_count(), 10U);
+  }
+  const std::vector<uint8_t> b = slurp(path);
+  const uint64_t summary_start = at<uint64_t>(b, b.size() - 8 - 20);
+  const uint64_t summary_offset_start = at<uint64_t>(b, b.size() - 8 - 12);
+  const auto data = raw_records(b, 8, summary_start);
+  const auto summary = raw_records(b, summary_start, b.size() - 8);
+  ASSERT_FALSE(data.empty());
+  EXPECT_EQ(data.back().op, 0x0F);  // DataEnd ends the data section
+  // Data section: Chunk records, each followed by one MessageIndex per channel in it whose entries point
+  // at Message records of that channel and log time inside the chunk.
+  std::vector<RawRecord> chunks;
+  uint64_t messages = 0;
+  bool schema_or_channel_in_chunk = false;
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    if (data[k].op != 0x06) continue;
+    chunks.push_back(data[k]);
+    const auto c = data[k].content;
+    const uint64_t start = at<uint64_t>(c, 0), end = at<uint64_t>(c, 8), size = at<uint64_t>(c, 16);
+    const uint32_t crc = at<uint32_t>(c, 24);
+    ASSERT_EQ(at<uint32_t>(c, 28), 0U);  // compression ""
+    ASSERT_EQ(at<uint64_t>(c, 32), size);
+    const auto recs = c.subspan(40, size);
+    EXPECT_EQ(crc, crc32_update(0, recs));
+    std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> in_chunk;  // channel -> (time, offset)
+    for (const RawRecord& m : raw_records(recs, 0, recs.size())) {
+      if (m.op != 0x05) {
+        schema_or_channel_in_chunk = true;
+        continue;
+      }
+      const uint64_t t = at<uint64_t>(m.content, 6);
+      EXPECT_GE(t, start);
+      EXPECT_LE(t, end);
+      in_chunk[at<uint16_t>(m.content, 0)].emplace_back(t, m.pos);
+      ++messages;
+    }
+    std::size_t j = k + 1;
+    for (; j < data.size() && data[j].op == 0x07; ++j) {
+      const auto mi = data[j].content;
+      const uint16_t ch = at<uint16_t>(mi, 0);
+      const uint32_t n = at<uint32_t>(mi, 2);
+      std::vector<std::pair<uint64_t, uint64_t>> entries;
+      for (uint32_t e = 0; e < n; e += 16) entries.emplace_back(at<uint64_t>(mi, 6 + e), at<uint64_t>(mi, 14 + e));
+      EXPECT_EQ(entries, in_chunk[ch]) << "chunk at " << data[k].pos << ", channel " << ch;
+      in_chunk.erase(ch);
+    }
+    EXPECT_TRUE(in_chunk.empty()) << "channels without a MessageIndex after the chunk at " << data[k].pos;
+  }
+  EXPECT_FALSE(schema_or_channel_in_chunk);  // they are written outside chunks, before them
+  EXPECT_EQ(chunks.size(), 10U);
+  EXPECT_EQ(messages, 1000U + 250U + 1U);
+  // Summary: ChunkIndex records match the chunks; SummaryOffset groups cover records of their opcode.
+  std::vector<RawRecord> chunk_indexes;
+  for (const RawRecord& r : summary) {
+    if (r.op == 0x08) chunk_indexes.push_back(r);
+  }
+  ASSERT_EQ(chunk_indexes.size(), chunks.size());
+  for (std::size_t k = 0; k < chunks.size(); ++k) {
+    const auto ci = chunk_indexes[k].content;
+    const auto ch = chunks[k].content;
+    EXPECT_EQ(at<uint64_t>(ci, 0), at<uint64_t>(ch, 0));  // message_start_time
+    EXPECT_EQ(at<uint64_t>(ci, 8), at<uint64_t>(ch, 8));  // message_end_time
+    EXPECT_EQ(at<uint64_t>(ci, 16), chunks[k].pos);       // chunk_start_offset
+    EXPECT_EQ(at<uint64_t>(ci, 24), 9 + ch.size());       // chunk_length, opcode and length included
+    const uint32_t map_len = at<uint32_t>(ci, 32);
+    uint64_t index_bytes = 0;
+    for (uint32_t e = 0; e < map_len; e += 10) {
+      const uint16_t channel = at<uint16_t>(ci, 36 + e);
+      const uint64_t off = at<uint64_t>(ci, 38 + e);
+      ASSERT_LT(off + 11, b.size());
+      EXPECT_EQ(b[off], 0x07);
+      EXPECT_EQ(at<uint16_t>(b, off + 9), channel);
+      index_bytes += 9 + at<uint64_t>(b, off + 1);
+    }
+    EXPECT_EQ(at<uint64_t>(ci, 36 + map_len), index_bytes);  // message_index_length
+    EXPECT_EQ(at<uint32_t>(ci, 44 + map_len), 0U);           // compression ""
+    EXPECT_EQ(at<uint64_t>(ci, 48 + map_len), at<uint64_t>(ch, 16));
+    EXPECT_EQ(at<uint64_t>(ci, 56 + map_len), at<uint64_t>(ch, 16));
+  }
+  std::map<uint8_t, int> groups;
+  for (const RawRecord& r : raw_records(b, summary_offset_start, b.size() - 8)) {
+    if (r.op != 0x0E) continue;
+    const uint8_t op = r.content[0];
+    const auto in_group =
+        raw_records(b, at<uint64_t>(r.content, 1), at<uint64_t>(r.content, 1) + at<uint64_t>(r.content, 9));
+    ASSERT_FALSE(in_group.empty());
+    for (const RawRecord& g : in_group) EXPECT_EQ(g.op, op);
+    groups[op] = static_cast<int>(in_group.size());
+  }
+  EXPECT_EQ(groups, (std::map<uint8_t, int>{{0x03, 3}, {0x04, 3}, {0x08, 10}, {0x0B, 1}}));
+  // McapReader agrees.
+  Result<McapReader> r = McapReader::parse(b);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->truncated());
+  EXPECT_EQ(r->messages().size(), 1251U);
+  EXPECT_EQ(r->chunks().size(), 10U);
+  EXPECT_EQ(r->chunk_index_count(), 10U);
+  EXPECT_TRUE(r->chunks()[0].crc_checked);
+  ASSERT_TRUE(r->statistics().has_value());
+  EXPECT_EQ(r->statistics()->chunk_count, 10U);
+  EXPECT_EQ(r->statistics()->channel_message_counts.at(1), 250U);
+  EXPECT_EQ(r->statistics()->message_end_time, 999'500'000U);
+  EXPECT_EQ(r->skipped_records(), 0U);
+  std::remove(path.c_str());
+}
+
+TEST(Mcap, ChunkSizeLimitClosesChunksEarly) {
+  const std::string path = temp_path("chunksize");
+  McapWriterOptions opt;
+  opt.flush_interval_ms = 1'000'000;  // only the size limit applies
+  opt.chunk_size = 4096;
+  Result<McapWriter> w = McapWriter::open(path, opt);
+  ASSERT_TRUE(w.ok());
+  const uint16_t js = channel_for<msg::JointState>(*w, "/js");
+  const std::size_t record = 9 + 22 + serialize(joint_state(0)).size();
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(w->write(js, i, i, i, serialize(joint_state(0))).ok());
+  const std::size_t per_chunk = (4096 + record - 1) / record;  // closed by the write that reaches 4096
+  EXPECT_EQ(w->chunk_count(), 100 / per_chunk);
+  ASSERT_TRUE(w->close().ok());
+  EXPECT_EQ(w->chunk_count(), (100 + per_chunk - 1) / per_chunk);
+  Result<McapReader> r = McapReader::open(path);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->messages().size(), 100U);
+  std::remove(path.c_str());
+}
+
+TEST(Mcap, OpenChunkIsLostOnACrashUntilFlushed) {
+  const std::string path = temp_path("openchunk");
+  McapWriterOptions opt;
+  opt.flush_interval_ms = 60'000;
+  Result<McapWriter> w = McapWriter::open(path, opt);
+  ASSERT_TRUE(w.ok());
+  const uint16_t ch = channel_for<msg::JointState>(*w, "/js");
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(w->write(ch, i, 1'000'000ULL * i, 0, serialize(joint_state(i))).ok());
+  Result<McapReader> mid = McapReader::open(path);  // the schema and channel are there, no message yet
+  ASSERT_TRUE(mid.ok()) << mid.error().message;
+  EXPECT_TRUE(mid->truncated());
+  EXPECT_EQ(mid->channels().size(), 1U);
+  EXPECT_EQ(mid->messages().size(), 0U);
+  ASSERT_TRUE(w->flush().ok());
+  Result<McapReader> flushed = McapReader::open(path);
+  ASSERT_TRUE(flushed.ok());
+  EXPECT_TRUE(flushed->truncated());
+  EXPECT_EQ(flushed->messages().size(), 100U);
+  EXPECT_EQ(flushed->chunks().size(), 1U);
+  // A moved writer keeps its open chunk.
+  ASSERT_TRUE(w->write(ch, 100, 200'000'000, 0, serialize(joint_state(100))).ok());
+  McapWriter moved = std::move(*w);
+  ASSERT_TRUE(moved.close().ok());
+  Result<McapReader> done = McapReader::open(path);
+  ASSERT_TRUE(done.ok());
+  EXPECT_FALSE(done->truncated());
+  EXPECT_EQ(done->messages().size(), 101U);
+  EXPECT_EQ(done->chunks().size(), 2U);
+  std::remove(path.c_str());
+}
+
+std::vector<uint8_t> chunked_sample(const std::string& name, int n, uint32_t flush_ms, bool crcs = true) {
+  const std::string path = temp_path(name);
+  McapWriterOptions opt;
+  opt.flush_interval_ms = flush_ms;
+  opt.compute_crcs = crcs;
+  {
+    Result<McapWriter> w = McapWriter::open(path, opt);
+    EXPECT_TRUE(w.ok());
+    const uint16_t js = channel_for<msg::JointState>(*w, "/js");
+    const uint16_t ev = channel_for<msg::TaskState>(*w, "/task");
+    for (int i = 0; i < n; ++i) {
+      const uint64_t t = 1'000'000ULL * static_cast<uint64_t>(i);
+      EXPECT_TRUE(w->write(js, i, t, t, serialize(joint_state(i))).ok());
+      if (i % 3 == 0) {
+        EXPECT_TRUE(w->write(ev, i, t, t, serialize(msg::TaskState{{i, 0}, "a", "b"})).ok());
+      }
+    }
+    EXPECT_TRUE(w->close().ok());
+  }
+  std::vector<uint8_t> b = slurp(path);
+  std::remove(path.c_str());
+  return b;
+}
+
+TEST(Mcap, CorruptChunkIsReportedAndTheOthersStillRead) {
+  const std::vector<uint8_t> good = chunked_sample("corrupt", 40, 10);  // 10 ms chunks: 4 chunks
+  Result<McapReader> full = McapReader::parse(good);
+  ASSERT_TRUE(full.ok());
+  ASSERT_EQ(full->chunks().size(), 4U);
+  const McapChunkInfo second = full->chunks()[1];
+  std::vector<uint8_t> bad = good;
+  bad[second.end_offset - 5] ^= 0x10;  // inside the last message's data of the second chunk
+  Result<McapReader> r = McapReader::parse(bad);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->problems().size(), 1U);
+  EXPECT_NE(r->problems()[0].find("chunk at byte " + std::to_string(second.offset) + ": CRC mismatch"),
+            std::string::npos)
+      << r->problems()[0];
+  EXPECT_EQ(r->chunks().size(), 3U);
+  EXPECT_EQ(r->messages().size(), full->messages().size() - second.message_count);
+  EXPECT_EQ(r->messages().back().data, full->messages().back().data);  // the chunks after it are read
+  EXPECT_FALSE(r->truncated());
+  // Without CRCs (0 = not available) the same flip goes unnoticed: the reader can only check what exists.
+  const std::vector<uint8_t> nocrc = chunked_sample("corrupt_nocrc", 40, 10, false);
+  Result<McapReader> n = McapReader::parse(nocrc);
+  ASSERT_TRUE(n.ok());
+  EXPECT_FALSE(n->chunks()[0].crc_checked);
+  // A chunk whose uncompressed_size disagrees with its records' length: reported, skipped.
+  std::vector<uint8_t> sized = good;
+  const uint64_t c0 = full->chunks()[0].offset;
+  sized[c0 + 9 + 16] ^= 0x01;  // Chunk content: start u64, end u64, uncompressed_size u64 at 16
+  Result<McapReader> z = McapReader::parse(sized);
+  ASSERT_TRUE(z.ok());
+  ASSERT_EQ(z->problems().size(), 1U);
+  EXPECT_NE(z->problems()[0].find("uncompressed_size"), std::string::npos) << z->problems()[0];
+  EXPECT_EQ(z->chunks().size(), 3U);
+}
+
+// Fuzz-like: every prefix of a small chunked file reads (monotone message counts, never an error), and
+// random byte flips never crash the reader; with CRCs, a flip can hide messages, never invent them.
+TEST(Mcap, ChunkedFilePrefixesAndByteFlipsNeverCrash) {
+  const std::vector<uint8_t> good = chunked_sample("fuzz", 30, 5);
+  Result<McapReader> full = McapReader::parse(good);
+  ASSERT_TRUE(full.ok());
+  ASSERT_GE(full->chunks().size(), 5U);
+  std::size_t last = 0;
+  for (std::size_t cut = 0; cut < good.size(); ++cut) {
+    Result<McapReader> r = McapReader::parse(std::span(good).first(cut));
+    ASSERT_TRUE(r.ok()) << cut << ": " << r.error().message;
+    ASSERT_TRUE(r->truncated());
+    ASSERT_GE(r->messages().size(), last) << cut;
+    last = r->messages().size();
+  }
+  EXPECT_EQ(last, full->messages().size());  // every message is complete before the summary
+  std::mt19937 rng(7);
+  int errors = 0, with_problems = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::vector<uint8_t> b = good;
+    const int flips = 1 + static_cast<int>(rng() % 4);
+    for (int k = 0; k < flips; ++k) b[rng() % b.size()] ^= static_cast<uint8_t>(1U << (rng() % 8));
+    Result<McapReader> r = McapReader::parse(b);
+    if (!r.ok()) {
+      ++errors;
+      EXPECT_FALSE(r.error().message.empty());
+      continue;
+    }
+    with_problems += r->problems().empty() ? 0 : 1;
+    EXPECT_LE(r->messages().size(), full->messages().size()) << trial;
+  }
+  EXPECT_GT(with_problems, 0);  // the flips did hit chunks, and were detected
+  (void)errors;
+}
+
+TEST(Mcap, Crc32SlicingMatchesTheBytewiseDefinition) {
+  std::mt19937 rng(3);
+  std::vector<uint8_t> data(1000);
+  for (uint8_t& v : data) v = static_cast<uint8_t>(rng());
+  const auto bytewise = [](std::span<const uint8_t> d) {
+    uint32_t c = 0xFFFFFFFFU;
+    for (uint8_t byte : d) {
+      c ^= byte;
+      for (int k = 0; k < 8; ++k) c = (c & 1U) ? (0xEDB88320U ^ (c >> 1)) : (c >> 1);
+    }
+    return ~c;
+  };
+  for (std::size_t n : {0UL, 1UL, 7UL, 8UL, 9UL, 63UL, 1000UL}) {
+    const auto d = std::span(data).first(n);
+    EXPECT_EQ(crc32_update(0, d), bytewise(d)) << n;
+    const std::size_t split = n / 3;
+    EXPECT_EQ(crc32_update(crc32_update(0, d.first(split)), d.subspan(split)), bytewise(d)) << n;
+  }
+}
+
+TEST(Mcap, EmptyChunkedFileHasNoChunkIndexes) {
+  const std::string path = temp_path("empty");
+  {
+    Result<McapWriter> w = McapWriter::open(path);
+    ASSERT_TRUE(w.ok());
+    ASSERT_TRUE(w->flush().ok());  // nothing open: no empty chunk
+    ASSERT_TRUE(w->close().ok());
+    EXPECT_EQ(w->chunk_count(), 0U);
+  }
+  Result<McapReader> r = McapReader::open(path);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->truncated());
+  EXPECT_TRUE(r->chunks().empty());
+  ASSERT_TRUE(r->statistics().has_value());
+  EXPECT_EQ(r->statistics()->chunk_count, 0U);
   std::remove(path.c_str());
 }
 
