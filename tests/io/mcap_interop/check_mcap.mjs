@@ -3,12 +3,16 @@
 //
 //   node check_mcap.mjs <sample.mcap> <expected.json>
 //
-// Checks: the stream reader (@mcap/core McapStreamReader) reads magic..footer..magic with no leftover
-// bytes; the indexed reader (McapIndexedReader) finds the summary (and validates the summary CRC), whose
-// Statistics match; the data-section CRC in DataEnd equals zlib.crc32 of bytes [0, DataEnd); every schema
-// is ros2msg and parses with @foxglove/rosmsg (ros2 mode); every message decodes with
-// @foxglove/rosmsg2-serialization and deep-equals the expected values; every prefix of the file (a crash
-// at any byte) stream-reads as a prefix of the messages. Exit code 0 = all good.
+// Checks: the stream reader (@mcap/core McapStreamReader, CRCs validated) reads magic..footer..magic with
+// no leftover bytes; the indexed reader (McapIndexedReader over a file handle: size() + read(offset, n),
+// as Foxglove opens a file) finds the summary (and validates the summary CRC), whose Statistics match;
+// the data-section CRC in DataEnd equals zlib.crc32 of bytes [0, DataEnd); every schema is ros2msg and
+// parses with @foxglove/rosmsg (ros2 mode); every message decodes with @foxglove/rosmsg2-serialization and
+// deep-equals the expected values; every prefix of the file (a crash at any byte) stream-reads as a
+// prefix of the messages. For a chunked file (expected.chunked) also: one ChunkIndex per chunk, and per
+// channel the message count from the index (MessageIndex entries, and readMessages({topics})) equals the
+// stream count and Statistics.channelMessageCounts; readMessages() returns every message in log-time
+// order, each decoding to the expected value. Exit code 0 = all good.
 import {parse} from '@foxglove/rosmsg';
 import {MessageReader} from '@foxglove/rosmsg2-serialization';
 import {McapIndexedReader, McapStreamReader, TempBuffer} from '@mcap/core';
@@ -40,11 +44,12 @@ function plain(v) {
 }
 
 // --- stream reader: every record -------------------------------------------------------------------
-const stream = new McapStreamReader({validateCrcs: true});
+const stream = new McapStreamReader({validateCrcs: true, includeChunks: true});
 stream.append(bytes);
 const schemas = new Map();
 const channels = new Map();
 const messages = [];
+let chunkCount = 0;
 let header;
 let dataEnd;
 let footer;
@@ -62,6 +67,11 @@ for (let rec; (rec = stream.nextRecord());) {
     case 'Message':
       messages.push(rec);
       break;
+    case 'Chunk':
+      ++chunkCount;
+      assert.equal(rec.compression, '', 'cellmate writes uncompressed chunks');
+      assert.notEqual(rec.uncompressedCrc, 0, 'chunk CRC expected to be computed');
+      break;
     case 'DataEnd':
       dataEnd = rec;
       break;
@@ -78,7 +88,21 @@ assert.equal(header.profile, expected.profile);
 assert.equal(header.library, expected.library);
 
 // --- indexed reader: summary section + summary CRC ------------------------------------------------
-const indexed = await McapIndexedReader.Initialize({readable: new TempBuffer(bytes)});
+// A readable over the file itself (not the bytes in memory): what a viewer seeking in a large log does.
+const fh = await fs.promises.open(mcapPath, 'r');
+const fileReadable = {
+  size: async () => BigInt((await fh.stat()).size),
+  read: async (offset, length) => {
+    const buf = new Uint8Array(Number(length));
+    const {bytesRead} = await fh.read(buf, 0, buf.length, Number(offset));
+    assert.equal(bytesRead, buf.length, `short read at ${offset}`);
+    return buf;
+  },
+};
+const indexed = await McapIndexedReader.Initialize({readable: fileReadable});
+// The in-memory readable must agree (TempBuffer is @mcap/core's own).
+const indexedMem = await McapIndexedReader.Initialize({readable: new TempBuffer(bytes)});
+assert.equal(indexedMem.chunkIndexes.length, indexed.chunkIndexes.length);
 assert.ok(indexed.statistics, 'no Statistics record in the summary');
 assert.equal(Number(indexed.statistics.messageCount), messages.length);
 assert.equal(indexed.schemasById.size, schemas.size);
@@ -118,6 +142,71 @@ for (const [topic, want] of Object.entries(expected.topics)) {
   });
 }
 assert.equal(channels.size, Object.keys(expected.topics).length, 'unexpected extra channels');
+// --- the index: ChunkIndex, MessageIndex and readMessages() -------------------------------------------
+assert.equal(Number(indexed.statistics.chunkCount), chunkCount, 'Statistics.chunk_count');
+assert.equal(indexed.chunkIndexes.length, chunkCount, 'one ChunkIndex per chunk');
+const streamCounts = new Map();
+for (const m of messages) streamCounts.set(m.channelId, (streamCounts.get(m.channelId) ?? 0) + 1);
+const statsCounts = indexed.statistics.channelMessageCounts;
+for (const [id, n] of streamCounts) assert.equal(Number(statsCounts.get(id)), n, `channel ${id}: Statistics count`);
+if (expected.chunked) {
+  assert.ok(chunkCount >= 2, `the sample should span several chunks, has ${chunkCount}`);
+  // MessageIndex records (spec "Message Index (op=0x07)": channel_id u16, Array<(log_time u64, offset u64)>)
+  // at the offsets each ChunkIndex gives: their entries per channel must add up to the stream counts.
+  const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const indexCounts = new Map();
+  for (const ci of indexed.chunkIndexes) {
+    let indexBytes = 0n;
+    for (const [ch, off] of ci.messageIndexOffsets) {
+      const o = Number(off);
+      assert.equal(bytes[o], 0x07, `MessageIndex opcode at ${o}`);
+      assert.equal(view.getUint16(o + 9, true), ch, `MessageIndex channel at ${o}`);
+      const entries = view.getUint32(o + 11, true) / 16;
+      indexCounts.set(ch, (indexCounts.get(ch) ?? 0) + entries);
+      indexBytes += view.getBigUint64(o + 1, true) + 9n;
+    }
+    assert.equal(indexBytes, ci.messageIndexLength, 'ChunkIndex.message_index_length');
+    assert.equal(ci.compressedSize, ci.uncompressedSize);
+  }
+  assert.deepEqual(new Map([...indexCounts].sort()), new Map([...streamCounts].sort()), 'MessageIndex counts');
+  for (const [id, ch] of indexed.channelsById) {
+    let n = 0;
+    for await (const m of indexed.readMessages({topics: [ch.topic], validateCrcs: true})) {
+      assert.equal(m.channelId, id);
+      ++n;
+    }
+    assert.equal(n, streamCounts.get(id) ?? 0, `${ch.topic}: readMessages({topics}) count`);
+  }
+  // Every message through the index, decoded and compared with what cellmate wrote.
+  const want = new Map();  // channel id -> expected messages in order
+  for (const [topic, t] of Object.entries(expected.topics)) {
+    want.set([...indexed.channelsById.values()].find((c) => c.topic === topic).id, t.messages);
+  }
+  const seen = new Map();
+  let lastTime = -1n;
+  let total = 0;
+  for await (const m of indexed.readMessages({validateCrcs: true})) {
+    assert.ok(m.logTime >= lastTime, 'readMessages() is in log-time order');
+    lastTime = m.logTime;
+    const k = seen.get(m.channelId) ?? 0;
+    seen.set(m.channelId, k + 1);
+    const w = want.get(m.channelId)[k];
+    assert.equal(m.sequence, w.sequence);
+    assert.equal(m.logTime, BigInt(w.log_time));
+    assert.deepEqual(plain(readers.get(m.channelId).readMessage(m.data)), w.msg, `indexed message ${total}`);
+    ++total;
+  }
+  assert.equal(total, messages.length, 'readMessages() returns every message');
+} else {
+  // Unchunked (McapWriterOptions::chunked = false): indexed readers find the summary but no messages —
+  // the reason chunking is cellmate's default.
+  assert.equal(chunkCount, 0);
+  let n = 0;
+  for await (const m of indexed.readMessages()) n += m ? 1 : 0;
+  assert.equal(n, 0);
+}
+await fh.close();
+
 // --- crash safety as another reader sees it: every prefix of the file stream-reads without error,
 // yields a prefix of the messages (byte-identical), and is never "done" before the end.
 let lastCount = 0;
@@ -136,5 +225,6 @@ for (let cut = 0; cut < bytes.length; ++cut) {
 assert.equal(lastCount, messages.length, 'all messages are complete before the summary');
 
 console.log(
-    `mcap interop OK: ${schemas.size} schemas, ${channels.size} channels, ${messages.length} messages, ` +
+    `mcap interop OK (${expected.chunked ? 'chunked' : 'unchunked'}): ${schemas.size} schemas, ` +
+    `${channels.size} channels, ${messages.length} messages, ${chunkCount} chunks, ` +
     `${bytes.length} prefixes stream-read`);

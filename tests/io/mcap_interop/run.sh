@@ -23,5 +23,8 @@ if [ ! -d "$work/node_modules" ] || ! cmp -s "$here/package-lock.json" "$work/pa
 fi
 cp "$here/check_mcap.mjs" "$work/"  # ESM resolves packages next to the script, i.e. in $work/node_modules
 
+# Both layouts: chunked (the default; indexed readers need it) and unchunked.
 "$writer" "$work/sample.mcap" "$work/expected.json"
 node "$work/check_mcap.mjs" "$work/sample.mcap" "$work/expected.json"
+"$writer" --unchunked "$work/sample_unchunked.mcap" "$work/expected_unchunked.json"
+node "$work/check_mcap.mjs" "$work/sample_unchunked.mcap" "$work/expected_unchunked.json"

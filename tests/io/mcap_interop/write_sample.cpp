@@ -1,7 +1,7 @@
 // mcap_write_sample — writes an MCAP file with every cellmate CDR message type, and the values it wrote
 // as JSON, so that check_mcap.mjs can decode the file with the Foxglove libraries and compare.
 //
-//   mcap_write_sample <out.mcap> <expected.json>
+//   mcap_write_sample [--unchunked] <out.mcap> <expected.json>   (default: chunked, 2 ms chunks -> several)
 //   mcap_write_sample --bench <out.mcap> [flush_interval_ms [nocrc]]  (1 kHz JointState + WrenchStamped, 60 s)
 //
 // The expected JSON is built here from the structs (not through McapReader's JSON), with the field names
@@ -119,8 +119,11 @@ class Sample {
   json expected_ = {{"profile", "ros2"}, {"library", "cellmate"}, {"topics", json::object()}};
 };
 
-int sample(const std::string& out, const std::string& expected_path) {
-  auto w = McapWriter::open(out);
+int sample(const std::string& out, const std::string& expected_path, bool chunked) {
+  McapWriterOptions opt;
+  opt.chunked = chunked;
+  opt.flush_interval_ms = 2;  // the sample spans ~10 ms of log time: several chunks, some with one channel
+  auto w = McapWriter::open(out, opt);
   if (!w) {
     std::fprintf(stderr, "%s\n", w.error().message.c_str());
     return 1;
@@ -159,6 +162,7 @@ int sample(const std::string& out, const std::string& expected_path) {
     std::fprintf(stderr, "mcap_write_sample: writing failed\n");
     return 1;
   }
+  s.expected()["chunked"] = chunked;
   std::ofstream(expected_path) << s.expected().dump(1) << "\n";
   return 0;
 }
@@ -210,10 +214,12 @@ int main(int argc, char** argv) {
     return bench(argv[2], argc >= 4 ? static_cast<uint32_t>(std::atoi(argv[3])) : 0,
                  argc < 5 || std::string(argv[4]) != "nocrc");
   }
-  if (argc != 3) {
+  const bool unchunked = argc == 4 && std::string(argv[1]) == "--unchunked";
+  if (argc != 3 && !unchunked) {
     std::fprintf(stderr,
-                 "usage: mcap_write_sample <out.mcap> <expected.json> | --bench <out.mcap> [flush_ms [nocrc]]\n");
+                 "usage: mcap_write_sample [--unchunked] <out.mcap> <expected.json> | --bench <out.mcap> "
+                 "[flush_ms [nocrc]]\n");
     return 2;
   }
-  return sample(argv[1], argv[2]);
+  return sample(argv[argc - 2], argv[argc - 1], !unchunked);
 }
