@@ -75,3 +75,9 @@ if(TARGET cellmate_io)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/io/mcap_interop/run.sh $<TARGET_FILE:mcap_write_sample>
                    ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop)
 endif()
+
+# Crash safety of a real run's episode log: `cellmate run` killed with SIGKILL, then `cellmate log` must read
+# every message of every complete chunk (counted independently by the script).
+add_test(NAME cli.kill9_mcap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill9_test.sh $<TARGET_FILE:cellmate>
+                                     ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
+set_tests_properties(cli.kill9_mcap PROPERTIES TIMEOUT 400)
