@@ -110,6 +110,39 @@ uint32_t crc32_update(uint32_t crc, std::span<const uint8_t> data) {
   return ~c;
 }
 
+namespace {
+// Polynomials over GF(2) modulo the CRC polynomial, reflected (zlib 1.2.12+ crc32.c): a * b mod p, and
+// x^(2^k) mod p for k = 0..31, so that x^(8n) mod p costs one multiplication per bit of n.
+uint32_t multmodp(uint32_t a, uint32_t b) {
+  uint32_t m = 1U << 31, p = 0;
+  for (;;) {
+    if (a & m) {
+      p ^= b;
+      if ((a & (m - 1)) == 0) break;
+    }
+    m >>= 1;
+    b = (b & 1U) ? (b >> 1) ^ 0xEDB88320U : b >> 1;
+  }
+  return p;
+}
+std::array<uint32_t, 32> make_x2n_table() {
+  std::array<uint32_t, 32> t{};
+  uint32_t p = 1U << 30;  // x^1
+  t[0] = p;
+  for (std::size_t n = 1; n < 32; ++n) t[n] = p = multmodp(p, p);
+  return t;
+}
+}  // namespace
+
+uint32_t crc32_combine(uint32_t crc_a, uint32_t crc_b, uint64_t length_b) {
+  static const std::array<uint32_t, 32> x2n = make_x2n_table();
+  uint32_t op = 1U << 31;  // x^0; becomes x^(8 * length_b) mod p
+  for (unsigned k = 3; length_b != 0; length_b >>= 1, ++k) {
+    if (length_b & 1U) op = multmodp(x2n[k & 31U], op);
+  }
+  return multmodp(op, crc_a) ^ crc_b;
+}
+
 Result<McapWriter> McapWriter::open(const std::string& path, McapWriterOptions options) {
   McapWriter w;
   w.file_ = std::fopen(path.c_str(), "wb");
@@ -220,6 +253,7 @@ uint16_t McapWriter::add_channel(const std::string& topic, uint16_t schema_id, c
   if (opt_.chunked ? std::fflush(file_) != 0 : !maybe_flush()) return 0xFFFF;
   channels_.push_back(std::move(ch));
   chunk_msg_index_.resize(channels_.size());
+  channel_counts_.resize(channels_.size());
   return channels_.back().id;
 }
 
@@ -233,11 +267,16 @@ Status McapWriter::write(uint16_t channel_id, uint32_t sequence, uint64_t log_ti
   std::vector<uint8_t>& rec = opt_.chunked ? chunk_ : scratch_;
   if (!opt_.chunked) rec.clear();
   const std::size_t at = rec.size();  // offset of this record in the chunk's records (MessageIndex)
-  put_record_head(rec, kOpMessage, 2 + 4 + 8 + 8 + data.size());
-  put_u16(rec, channel_id);
-  put_u32(rec, sequence);
-  put_u64(rec, log_time_ns);
-  put_u64(rec, publish_time_ns);
+  // The 31 header bytes in one insert (not field by field): write() is the hot path.
+  std::array<uint8_t, 9 + 22> head{};
+  const uint64_t len = 2 + 4 + 8 + 8 + data.size();
+  head[0] = kOpMessage;
+  std::memcpy(head.data() + 1, &len, 8);  // little-endian host (static_assert in cdr.cpp)
+  std::memcpy(head.data() + 9, &channel_id, 2);
+  std::memcpy(head.data() + 11, &sequence, 4);
+  std::memcpy(head.data() + 15, &log_time_ns, 8);
+  std::memcpy(head.data() + 23, &publish_time_ns, 8);
+  rec.insert(rec.end(), head.begin(), head.end());
   rec.insert(rec.end(), data.begin(), data.end());
   if (message_count_ == 0 || log_time_ns < first_time_) first_time_ = log_time_ns;
   if (message_count_ == 0 || log_time_ns > last_time_) last_time_ = log_time_ns;
@@ -282,7 +321,10 @@ Status McapWriter::close_chunk() {
   put_str(scratch_, "");
   put_u64(scratch_, chunk_.size());
   if (Status s = write_raw(scratch_, true); !s) return s;
-  if (Status s = write_raw(chunk_, true); !s) return s;
+  // The records: their CRC is known (chunk_crc_), so the data-section CRC combines it instead of a second pass.
+  if (std::fwrite(chunk_.data(), 1, chunk_.size(), file_) != chunk_.size()) return io_error("cannot write", path_);
+  offset_ += chunk_.size();
+  if (opt_.compute_crcs) data_crc_ = crc32_combine(data_crc_, chunk_crc_, chunk_.size());
   ci.chunk_length = offset_ - ci.chunk_start;
   // MessageIndex: channel_id u16, records Array<Tuple<log_time u64, offset u64>> (offset into the
   // chunk's uncompressed records). One per channel that has messages in the chunk.
@@ -385,11 +427,14 @@ Status McapWriter::close() {
     put_u32(c, static_cast<uint32_t>(chunk_indexes_.size()));
     put_u64(c, first_time_);
     put_u64(c, last_time_);
-    put_u32(c, static_cast<uint32_t>(channel_counts_.size() * 10));
-    for (const auto& [id, n] : channel_counts_) {
-      put_u16(c, id);
-      put_u64(c, n);
+    std::vector<uint8_t> counts;  // channels with messages only
+    for (std::size_t id = 0; id < channel_counts_.size(); ++id) {
+      if (channel_counts_[id] == 0) continue;
+      put_u16(counts, static_cast<uint16_t>(id));
+      put_u64(counts, channel_counts_[id]);
     }
+    put_u32(c, static_cast<uint32_t>(counts.size()));
+    c.insert(c.end(), counts.begin(), counts.end());
     step(emit(kOpStatistics, c, false));
     group(kOpStatistics, start);
   }

@@ -128,7 +128,7 @@ class McapWriter {
   uint32_t summary_crc_ = 0;
   std::vector<SchemaRec> schemas_;
   std::vector<ChannelRec> channels_;
-  std::map<uint16_t, uint64_t> channel_counts_;
+  std::vector<uint64_t> channel_counts_;  // by channel id (ids are 0, 1, ...)
   uint64_t message_count_ = 0;
   uint64_t first_time_ = 0, last_time_ = 0;
   std::chrono::steady_clock::time_point last_flush_{};
@@ -150,5 +150,10 @@ class McapWriter {
 /// MCAP spec uses. `crc` is the previous result (0 to start); chaining calls equals one call on the
 /// concatenation.
 uint32_t crc32_update(uint32_t crc, std::span<const uint8_t> data);
+
+/// crc32_update(0, A ‖ B) from crc32_update(0, A), crc32_update(0, B) and B's length (zlib's crc32_combine,
+/// O(log length)). Why: a chunk's records are CRC'd once for Chunk.uncompressed_crc; the data-section CRC
+/// then takes them in by combining instead of a second pass over the bytes.
+uint32_t crc32_combine(uint32_t crc_a, uint32_t crc_b, uint64_t length_b);
 
 }  // namespace cellmate::io

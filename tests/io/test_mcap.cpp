@@ -811,6 +811,8 @@ TEST(Mcap, Crc32SlicingMatchesTheBytewiseDefinition) {
     EXPECT_EQ(crc32_update(0, d), bytewise(d)) << n;
     const std::size_t split = n / 3;
     EXPECT_EQ(crc32_update(crc32_update(0, d.first(split)), d.subspan(split)), bytewise(d)) << n;
+    EXPECT_EQ(crc32_combine(crc32_update(0, d.first(split)), crc32_update(0, d.subspan(split)), n - split), bytewise(d))
+        << n;
   }
 }
 
