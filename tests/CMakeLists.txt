@@ -81,3 +81,12 @@ endif()
 add_test(NAME cli.kill9_mcap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill9_test.sh $<TARGET_FILE:cellmate>
                                      ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
 set_tests_properties(cli.kill9_mcap PROPERTIES TIMEOUT 400)
+
+# A real episode log (demo cell, cameras included) through @mcap/core's indexed reader, compared with
+# `cellmate log --topic` output; its own npm workdir so that it can run beside io.mcap_interop.
+if(TARGET cellmate_io)
+  add_test(NAME io.mcap_interop_episode
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/io/mcap_interop/run.sh $<TARGET_FILE:mcap_write_sample>
+                   ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop_episode $<TARGET_FILE:cellmate>
+                   ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
+endif()

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # run.sh — the io.mcap_interop test: write a sample with cellmate, check it with the Foxglove npm libraries.
-#   bash run.sh <path/to/mcap_write_sample> <workdir>
+#   bash run.sh <path/to/mcap_write_sample> <workdir> [<cellmate> <scenario.yaml>]
+# With a cellmate binary and a scenario it checks a real episode log instead (check_episode.mjs; the
+# io.mcap_interop_episode test), so that the two tests can run in parallel in their own workdirs.
 # The npm packages are installed with `npm ci` (from package-lock.json) into <workdir>, never into the
 # source tree; they are reinstalled when package-lock.json changes.
 set -euo pipefail
@@ -21,10 +23,22 @@ if [ ! -d "$work/node_modules" ] || ! cmp -s "$here/package-lock.json" "$work/pa
   rm -rf "$work/node_modules"
   (cd "$work" && npm ci --no-audit --no-fund)
 fi
-cp "$here/check_mcap.mjs" "$work/"  # ESM resolves packages next to the script, i.e. in $work/node_modules
+cp "$here/check_mcap.mjs" "$here/check_episode.mjs" "$work/"  # ESM resolves packages next to the script, i.e. in $work/node_modules
 
-# Both layouts: chunked (the default; indexed readers need it) and unchunked.
-"$writer" "$work/sample.mcap" "$work/expected.json"
-node "$work/check_mcap.mjs" "$work/sample.mcap" "$work/expected.json"
-"$writer" --unchunked "$work/sample_unchunked.mcap" "$work/expected_unchunked.json"
-node "$work/check_mcap.mjs" "$work/sample_unchunked.mcap" "$work/expected_unchunked.json"
+if [ $# -lt 4 ]; then
+  # Both layouts: chunked (the default; indexed readers need it) and unchunked.
+  "$writer" "$work/sample.mcap" "$work/expected.json"
+  node "$work/check_mcap.mjs" "$work/sample.mcap" "$work/expected.json"
+  "$writer" --unchunked "$work/sample_unchunked.mcap" "$work/expected_unchunked.json"
+  node "$work/check_mcap.mjs" "$work/sample_unchunked.mcap" "$work/expected_unchunked.json"
+else
+  cellmate=$3
+  scenario=$4
+  rm -rf "$work/episode"
+  "$cellmate" run "$scenario" --duration 1.5 --quiet --out "$work/episode"
+  "$cellmate" log "$work/episode/episode.mcap" --topic /arm/joint_states --limit 50 >"$work/joint_states.jsonl"
+  "$cellmate" log "$work/episode/episode.mcap" --topic /arm/wrench --limit 50 >"$work/wrench.jsonl"
+  "$cellmate" log "$work/episode/episode.mcap" --topic /cellmate/events >"$work/events.jsonl"
+  node "$work/check_episode.mjs" "$work/episode/episode.mcap" "$work/joint_states.jsonl" "$work/wrench.jsonl" \
+    "$work/events.jsonl"
+fi
