@@ -76,6 +76,15 @@ if(TARGET cellmate_io)
                    ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop)
 endif()
 
+# The run report in a real browser: a short demo run's report.html (and the one `cellmate report` remakes)
+# opened in Debian's headless Chromium by playwright-core (npm ci into the build directory).
+if(TARGET cellmate_io AND CELLMATE_REPORT_FRONTEND)
+  add_test(NAME report.browser
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/run.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR}/scenarios/demo.yaml ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
+  set_tests_properties(report.browser PROPERTIES TIMEOUT 600)
+endif()
+
 # Crash safety of a real run's episode log: `cellmate run` killed with SIGKILL, then `cellmate log` must read
 # every message of every complete chunk (counted independently by the script).
 add_test(NAME cli.kill9_mcap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill9_test.sh $<TARGET_FILE:cellmate>
