@@ -32,9 +32,10 @@
 // Measured (Release, 2-core machine shared with other builds, load 6-10; `cellmate bench mcap`): per
 // message with the defaults, JointState(7) ~0.55 us (a bare fwrite of the same bytes: ~0.37 us), WrenchStamped
 // ~0.25 us (fwrite: ~0.10 us); CDR serialization adds ~0.26 / ~0.07 us. End to end, `cellmate run
-// tests/data/scenarios/demo_no_cameras.yaml --duration 20` (62k messages, 16.9 MB, 14 runs each way): the
-// episode recorder's own time is 2.8-4.6 % (median 3.2 %) of the loop's wall time; process CPU time with
-// the log vs --no-log: median +2.1 %, minimum +3.6 %; wall times vary too much under that load to resolve it.
+// tests/data/scenarios/demo_no_cameras.yaml --duration 20 --no-report` (64k messages, 17.2 MB) vs --no-log,
+// 10 runs each: the episode recorder's own time is 2.7-4.1 % (median 3.1 %) of the loop's wall time; loop
+// wall time minimum +2.8 %, process CPU time minimum +4.2 % / median +2.4 % (close() and its fsync
+// included); medians of wall time vary by more than that under the other builds' load.
 // fflush() hands bytes to the kernel only: that survives a process crash, not a power cut (close()
 // fsyncs the finished file; after a power cut a file system may also leave zeros at the end, which the
 // reader skips as unknown records before reporting the truncation).
