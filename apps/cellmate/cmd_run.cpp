@@ -27,9 +27,9 @@
 
 #include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/demo_cell.hpp"
-#include "cellmate/sim/cell_world.hpp"
 #include "cellmate/io/report.hpp"
 #include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/episode_recorder.hpp"
 #include "cellmate/sim/simulation.hpp"
 #include "cli_common.hpp"

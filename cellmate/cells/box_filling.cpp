@@ -56,7 +56,8 @@ const char* BoxFillingCell::to_string(Phase p) noexcept {
 
 Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::RobotModel& model,
                                                                const BoxFillingParams& p) {
-  if (!(p.item_diameter_m > 0) || !(p.item_height_m > 0)) return make_error(ErrorCode::kInvalidArgument, "box_filling: item size must be > 0");
+  if (!(p.item_diameter_m > 0) || !(p.item_height_m > 0))
+    return make_error(ErrorCode::kInvalidArgument, "box_filling: item size must be > 0");
   if (!(inner_length(p) > p.item_diameter_m) || !(inner_width(p) > p.item_diameter_m))
     return make_error(ErrorCode::kInvalidArgument, "box_filling: the box's inside is smaller than one item");
   if (Status st = control::CartesianImpedance::validate_params(p.impedance); !st) return st.error();
@@ -76,9 +77,13 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   if (!grid) return grid.error();
   auto conv = perception::ConveyorLocalizer::create(p.conveyor);
   if (!conv) return conv.error();
-  const robot::RobotModel m = model.with_tool(p.flange_T_tcp).with_payload(p.payload);
-  return std::unique_ptr<BoxFillingCell>(
-      new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv)));
+  // The TCP is given from the flange (link n · tool()), and so is the payload: both are composed with the
+  // model's own flange offset (the Panda's tool() is the flange, 0.107 m along z7).
+  robot::Inertial payload = p.payload;
+  payload.com = model.tool() * p.payload.com;
+  payload.inertia = model.tool().linear() * p.payload.inertia * model.tool().linear().transpose();
+  const robot::RobotModel m = model.with_tool(model.tool() * p.flange_T_tcp).with_payload(payload);
+  return std::unique_ptr<BoxFillingCell>(new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv)));
 }
 
 BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& p, perception::BoxDetector box,
@@ -152,8 +157,8 @@ bool BoxFillingCell::start_p2p(const Iso3& to, double t) noexcept {
   return bool(planner_.point_to_point(ref_.pose, to, t, p_.limits));
 }
 
-bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode,
-                                   double travel_m, double t) noexcept {
+bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m,
+                                   double t) noexcept {
   planning::ContactMotionParams cp;
   cp.direction = direction;
   cp.speed_m_per_s = p_.contact_speed_m_per_s;
@@ -177,10 +182,12 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
       box_static_ = det.found;
       if (box_found_) {
         // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner).
-        world_T_grid_ = det.world_T_box * Eigen::Translation3d(-0.5 * inner_length(p_), -0.5 * inner_width(p_), p_.box_wall_m);
+        world_T_grid_ =
+            det.world_T_box * Eigen::Translation3d(-0.5 * inner_length(p_), -0.5 * inner_width(p_), p_.box_wall_m);
         if (box_static_) {
           perception::DepthFrameView f;
-          f.depth = std::span<const float>(static_cast<const float*>(v.data), std::size_t(v.width) * std::size_t(v.height));
+          f.depth =
+              std::span<const float>(static_cast<const float*>(v.data), std::size_t(v.width) * std::size_t(v.height));
           f.width = v.width, f.height = v.height;
           f.fx = v.fx, f.fy = v.fy, f.cx = v.cx, f.cy = v.cy;
           f.world_T_camera = v.O_T_C;
@@ -188,6 +195,20 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
           if (grid_.update(f) == perception::OccupancyUpdateResult::kOk) ++grid_frames_;
           if (grid_.nonstatic()) box_static_ = false;
         }
+      }
+      // Is an item waiting at the grasp point? The depth there must show an item top (grasp point + h/2),
+      // in two consecutive frames (an item still riding in is not grasped).
+      if (grasp_found_) {
+        double u = 0, vv = 0;
+        bool present = false;
+        if (cam.project(world_T_grasp_.translation(), u, vv)) {
+          const float z = perception::window_median_depth(perception::depth_span(v), int(u), int(vv), 2);
+          if (perception::valid_depth(z)) {
+            const Vec3 pw = cam.world_point_of_pixel(int(u), int(vv), z);
+            present = pw.z() > world_T_grasp_.translation().z() + 0.5 * p_.item_height_m - 0.01;
+          }
+        }
+        item_frames_ = present ? item_frames_ + 1 : 0;
       }
       if (was_found != box_found_)
         out.emit(hal::EventKind::kInfo, "box %s (%s)", box_found_ ? "found" : "lost", det.reason);
@@ -220,7 +241,8 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   pin.item_diameter_m = p_.item_diameter_m;
   const placing::PlacingResult r = placing::compute_placing(pin, placing_);
   if (r == placing::PlacingResult::kNoFreeSubgrid) {
-    if (!holding_full_) out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
+    if (!holding_full_)
+      out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
     holding_full_ = true;
     if (full_since_ < 0) full_since_ = t;
     return false;
@@ -282,15 +304,17 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
 
   // Pauses (seed 000 §3.5): non-static box content or no box; stale camera.
   const bool depth_stale = depth_slot_ < 0 || depth_stamp_ < 0 || t - depth_stamp_ > p_.stale_pause_s;
-  const char* why = !wrench_ok ? "external wrench stale or invalid"
-                    : depth_stale ? "camera frames stale"
-                    : !box_found_ ? "box not found"
+  const char* why = !wrench_ok     ? "external wrench stale or invalid"
+                    : depth_stale  ? "camera frames stale"
+                    : !box_found_  ? "box not found"
                     : !box_static_ ? "co-worker in the box (non-static scene)"
                                    : nullptr;
-  // Picking from the conveyor does not need the box; only phases that go to or into the box wait for it.
-  const bool needs_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox ||
-                         phase_ == Phase::kRelieve || phase_ == Phase::kPlace;
-  const bool pause = why && (needs_box || !wrench_ok);
+  // The box and its grid are requested when the item is lifted (seed 000 §3.5: "Move to start pose" asks the
+  // Box and items detection; §5: "the box pose is computed at the beginning of every iteration"): the robot
+  // waits there while the view is not static. Once it moves into the box it occludes the box itself, so later
+  // losses of the detection are expected and ignored. A stale wrench pauses any motion.
+  const bool waiting_for_box = phase_ == Phase::kLift && planning::ended(planner_.outcome()) && carrying_;
+  const bool pause = why && (waiting_for_box || !wrench_ok);
   if (pause && !paused_) {
     paused_ = true;
     pause_reason_ = why;
@@ -306,8 +330,8 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     // conveyor → locate again.
     Iso3 up = ref_.pose;
     if (carrying_) {
-      up.translation().z() = std::max(up.translation().z(), world_T_grid_.translation().z() + p_.box_height_m +
-                                                                 p_.approach_height_m);
+      up.translation().z() =
+          std::max(up.translation().z(), world_T_grid_.translation().z() + p_.box_height_m + p_.approach_height_m);
       start_p2p(up, t);
       enter(Phase::kLift, t);
     } else if (phase_ == Phase::kRelease || phase_ == Phase::kRetreat || phase_ == Phase::kPlace) {
@@ -321,7 +345,8 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   if (paused_) paused_time_ += cin_.dt;
 
   // Abort on a force far above any expected contact: back off upwards and redo the phase.
-  if (!paused_ && wrench_ok && force > p_.abort_force_N && phase_ != Phase::kBackOff) {
+  const bool contact_phase = phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kPlace;
+  if (!paused_ && wrench_ok && contact_phase && force > p_.abort_force_N) {
     ++aborts_;
     out.emit(hal::EventKind::kSafety, "contact %.1f N in '%s' (limit %.0f N): backing off", force, to_string(phase_),
              p_.abort_force_N);
@@ -346,7 +371,11 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           if (box_static_ && grid_frames_ > 5) plan_place(t, out, false);
           if (holding_full_) break;
         }
-        if (grasp_found_ && t - grasp_stamp_ < 1.0) {
+        if (grasp_found_ && t - grasp_stamp_ < 1.0 && item_frames_ >= 2) {
+          out.emit(hal::EventKind::kInfo,
+                   "conveyor marker: grasp at (%.3f, %.3f, %.3f), fingers along (%.2f, %.2f, %.2f)",
+                   world_T_grasp_.translation().x(), world_T_grasp_.translation().y(), world_T_grasp_.translation().z(),
+                   world_T_grasp_.linear()(0, 1), world_T_grasp_.linear()(1, 1), world_T_grasp_.linear()(2, 1));
           Iso3 above = world_T_grasp_;
           above.translation().z() += p_.approach_height_m;
           cmd.gripper_width_m = p_.gripper_open_m;
@@ -363,12 +392,22 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         break;
       case Phase::kDescendPick:
         if (ended) {
-          cmd.gripper_width_m = 0.0;  // close; each finger stops on the item
+          // Off the (moving) belt before closing: pads pressed on it would be dragged along.
+          Iso3 up = ref_.pose;
+          up.translation().z() += p_.preload_relief_m + 0.002;
+          start_p2p(up, t);
+          closing_ = false;
           enter(Phase::kGrasp, t);
         }
         break;
       case Phase::kGrasp:
-        if (t - phase_t0_ >= p_.grasp_settle_s) {
+        if (!closing_) {
+          if (ended) {
+            cmd.gripper_width_m = 0.0;  // close; each finger stops on the item
+            closing_ = true;
+            phase_t0_ = t;
+          }
+        } else if (t - phase_t0_ >= p_.grasp_settle_s) {
           Iso3 above = ref_.pose;
           above.translation().z() += p_.approach_height_m;
           if (width < p_.grasp_min_width_m) {  // closed on nothing: an empty conveyor spot
@@ -460,7 +499,8 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     ++slips_;
     ++failed_;
     carrying_ = false;
-    out.emit(hal::EventKind::kFaultReaction, "item slipped out of the gripper (width %.1f mm): re-picking", 1e3 * width);
+    out.emit(hal::EventKind::kFaultReaction, "item slipped out of the gripper (width %.1f mm): re-picking",
+             1e3 * width);
     cmd.gripper_width_m = p_.gripper_open_m;
     Iso3 up = ref_.pose;
     up.translation().z() += 0.05;

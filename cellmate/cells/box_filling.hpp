@@ -51,19 +51,19 @@ struct BoxFillingParams {
   // Cameras (scenario sensor ids): a depth and a grey camera at the same place above the bench.
   std::string depth_sensor = "top_depth";
   std::string grey_sensor = "top_grey";
-  double stale_image_s = 0.2;   ///< a frame older than this is stale: wait
-  double stale_pause_s = 1.0;   ///< stale for longer: pause with an event
+  double stale_image_s = 0.2;  ///< a frame older than this is stale: wait
+  double stale_pause_s = 1.0;  ///< stale for longer: pause with an event
   // Conveyor localization (seed 000 §3.1): ArUco marker and the fixed marker-to-grasp transform.
   perception::ConveyorLocalizerParams conveyor;
   // Motions (seed 000 §3.4, §5).
-  planning::CartesianLimits limits;           ///< point-to-point
-  double approach_height_m = 0.10;            ///< above the grasp / start point
+  planning::CartesianLimits limits;  ///< point-to-point
+  double approach_height_m = 0.10;   ///< above the grasp / start point
   double contact_speed_m_per_s = 0.03;
-  double contact_force_z_N = 3.0;             ///< seed 000 §5: touching the conveyor or the box bottom
-  double place_force_N = 10.0;                ///< seed 000 §5: sliding, projected on û
-  double preload_relief_m = 0.003;            ///< lift after touching the floor, before sliding
-  double abort_force_N = 40.0;                ///< far above any expected contact: stop and back off
-  bool adaptive_impedance = true;             ///< false: the stiff controller of seed 000 Fig. 10
+  double contact_force_z_N = 3.0;   ///< seed 000 §5: touching the conveyor or the box bottom
+  double place_force_N = 10.0;      ///< seed 000 §5: sliding, projected on û
+  double preload_relief_m = 0.003;  ///< lift after touching the floor, before sliding
+  double abort_force_N = 40.0;      ///< far above any expected contact: stop and back off
+  bool adaptive_impedance = true;   ///< false: the stiff controller of seed 000 Fig. 10
   control::CartesianImpedanceParams impedance;
   // Gripper.
   double gripper_open_m = 0.08;
@@ -110,8 +110,8 @@ class BoxFillingCell final : public hal::Cell {
   Phase phase() const noexcept { return phase_; }
 
  private:
-  BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params,
-                 perception::BoxDetector box, perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor);
+  BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params, perception::BoxDetector box,
+                 perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor);
   void perceive(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   void enter(Phase p, double t) noexcept;
   bool start_p2p(const Iso3& to, double t) noexcept;
@@ -144,6 +144,8 @@ class BoxFillingCell final : public hal::Cell {
   bool grasp_found_ = false;
   Iso3 world_T_grasp_ = Iso3::Identity();
   double grasp_stamp_ = -1;
+  int item_frames_ = 0;  // consecutive depth frames showing an item at the grasp point
+  bool closing_ = false;
 
   // FSM.
   Phase phase_ = Phase::kLocateConveyor;

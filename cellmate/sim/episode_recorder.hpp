@@ -31,8 +31,9 @@
 //   /cellmate/run_info        std_msgs/String              JSON: cell, scenario name and file, seed, duration (t = 0)
 //   /cellmate/metrics         cellmate_msgs/Metric         the cell's outcome metrics, once, at the end
 //   /cellmate/summary         std_msgs/String              JSON: the run's summary (as DIR/summary.json), at the end
-// Records are written unchunked and flushed every `flush_interval_ms`, so a run killed mid-way leaves a file
-// whose complete records all read back (cellmate/io/mcap_writer.hpp).
+// Messages go into MCAP chunks closed and flushed every `flush_interval_ms` of log time (with their message
+// indexes, and a chunk index in the summary, so indexed readers such as Foxglove seek), so a run killed mid-way
+// leaves a file whose complete chunks all read back (cellmate/io/mcap_writer.hpp; tests/cli/kill9_test.sh).
 #pragma once
 
 #include <array>

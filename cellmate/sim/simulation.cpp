@@ -371,6 +371,9 @@ void Simulation::Impl::sample_robot_sensor(SensorRt& s, double t) {
     st.q = pub->q, st.dq = pub->dq, st.tau_J = pub->tau;
     st.stamp_s = pub->stamp;
     st.joints_valid = true;
+    // The finger opening comes with the joint state (as libfranka's GripperState would, at its own rate):
+    // the current value, not delayed.
+    st.gripper_width_m = world->robots()[std::size_t(s.robot)].has_gripper ? world->gripper_width(s.robot) : 0.0;
   } else if (s.spec.kind == SensorKind::kWrench) {
     st.O_F_ext = pub->v6;
     st.wrench_stamp_s = pub->stamp;
