@@ -36,18 +36,28 @@ objects:
     pose: {xyz: [0.12, 0.17, 0.415]}     # bench frame: the box's centre, 4 cm above the bench's centre plane top
     size: [0.26, 0.20, 0.08]             # outer; inner 0.25 × 0.19: four by three 6 cm shells
     wall_thickness: 0.005
-    mass: 0.5
-    friction: 0.5
+    mass: 2.0                            # with friction 0.8 it takes ~16 N to slide: more than a place push
+    friction: 0.8
   - id: conveyor
     kind: conveyor
     pose: {xyz: [0.0, -0.50, 0.40]}
     size: [1.2, 0.16, 0.80]              # belt top at z = 0.80
-    belt_speed: 0.04
+    belt_speed: 0.02
   - id: end_stop                         # the shells queue against it at the pick end
     kind: fixture
     parent: conveyor
     pose: {xyz: [0.55, 0.0, 0.428]}
     size: [0.10, 0.16, 0.05]
+  - id: rail_left                        # side guides keep the shells in single file on the belt; they end
+    kind: fixture                        # 14 cm before the end stop, so the open fingers reach the first shell
+    parent: conveyor
+    pose: {xyz: [-0.18, 0.039, 0.425]}
+    size: [0.84, 0.008, 0.04]
+  - id: rail_right
+    kind: fixture
+    parent: conveyor
+    pose: {xyz: [-0.18, -0.039, 0.425]}
+    size: [0.84, 0.008, 0.04]
   - id: conveyor_marker                  # seed 000 §3.1: localizes the pick pose; on top of the end stop
     kind: marker
     parent: conveyor
@@ -59,7 +69,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.52, 0.0, 0.426]}
+    pose: {xyz: [0.44, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -68,7 +78,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.43, 0.0, 0.426]}
+    pose: {xyz: [0.18, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -77,7 +87,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.34, 0.0, 0.426]}
+    pose: {xyz: [-0.08, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -86,7 +96,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.25, 0.0, 0.426]}
+    pose: {xyz: [-0.34, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -95,52 +105,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.16, 0.0, 0.426]}
-    radius: 0.03
-    height: 0.05
-    mass: 0.15
-    friction: 0.6
-  - id: shell6
-    kind: item
-    shape: cylinder
-    parent: conveyor
-    pose: {xyz: [-0.07, 0.0, 0.426]}
-    radius: 0.03
-    height: 0.05
-    mass: 0.15
-    friction: 0.6
-  - id: shell7
-    kind: item
-    shape: cylinder
-    parent: conveyor
-    pose: {xyz: [0.02, 0.0, 0.426]}
-    radius: 0.03
-    height: 0.05
-    mass: 0.15
-    friction: 0.6
-  - id: shell8
-    kind: item
-    shape: cylinder
-    parent: conveyor
-    pose: {xyz: [0.11, 0.0, 0.426]}
-    radius: 0.03
-    height: 0.05
-    mass: 0.15
-    friction: 0.6
-  - id: shell9
-    kind: item
-    shape: cylinder
-    parent: conveyor
-    pose: {xyz: [0.20, 0.0, 0.426]}
-    radius: 0.03
-    height: 0.05
-    mass: 0.15
-    friction: 0.6
-  - id: shell10
-    kind: item
-    shape: cylinder
-    parent: conveyor
-    pose: {xyz: [0.29, 0.0, 0.426]}
+    pose: {xyz: [-0.58, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15

@@ -100,3 +100,12 @@ if(TARGET cellmate_io)
                    ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop_episode $<TARGET_FILE:cellmate>
                    ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
 endif()
+
+# Seed 000's cell, shortened (30 s simulated, ~1 min): items placed, none lost. Release builds only — under the
+# sanitizers the run takes several minutes and the other tests already cover its code.
+if(NOT CELLMATE_SANITIZE)
+  add_test(NAME scenario.box_filling_short
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/box_filling_scenario.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_short)
+  set_tests_properties(scenario.box_filling_short PROPERTIES TIMEOUT 900)
+endif()

@@ -25,6 +25,8 @@ void run_log(const LogArgs& a) {
   if (!r) throw BadInput{a.file + ": " + r.error().message};
   if (r->truncated())
     std::fprintf(stderr, "%s: %s (every complete record before it is read)\n", a.file.c_str(), r->truncation().c_str());
+  for (const std::string& problem : r->problems())  // e.g. a chunk whose CRC does not match: its messages are left out
+    std::fprintf(stderr, "%s: %s\n", a.file.c_str(), problem.c_str());
   if (a.topic.empty()) {
     std::printf("%-34s %9s  %-32s %12s %12s\n", "topic", "messages", "schema", "first (s)", "last (s)");
     for (const io::McapTopicStats& t : r->topic_stats())

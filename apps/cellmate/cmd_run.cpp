@@ -156,6 +156,60 @@ void progress(const sim::Simulation& sim, double wall, bool final_line) {
   std::fflush(stderr);
 }
 
+// Where every item of the scenario is at the end (ground truth from the simulator), so that no item is ever
+// lost silently: "in_box:<id>" (inside a box's footprint, below its rim), "on_conveyor:<id>", "held:<robot>"
+// (between a gripper's pads), "on:<table id>", or "elsewhere" (e.g. on the floor) with its position.
+json item_accounting(const sim::Simulation& simc) {
+  sim::Simulation& sim = const_cast<sim::Simulation&>(simc);
+  const io::Scenario& sc = sim.scenario();
+  const mjData* d = sim.world().world().data();
+  const auto body_of = [&](const std::string& id) {
+    for (const sim::CellObject& o : sim.world().objects())
+      if (o.id == id) return o.body_id;
+    return -1;
+  };
+  const auto pose_of = [&](int b) {
+    Iso3 T = Iso3::Identity();
+    T.translation() = Vec3(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
+    T.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * b);
+    return T;
+  };
+  json counts = json::object(), items = json::array();
+  for (const io::ObjectSpec& it : sc.objects) {
+    if (it.kind != io::ObjectKind::kItem) continue;
+    const int b = body_of(it.id);
+    if (b < 0) continue;
+    const Vec3 p = pose_of(b).translation();
+    std::string where = "elsewhere";
+    for (const sim::CellRobot& r : sim.world().robots()) {
+      if (!r.has_gripper || r.gripper.tcp_site < 0) continue;
+      const Vec3 tcp(d->site_xpos[3 * r.gripper.tcp_site], d->site_xpos[3 * r.gripper.tcp_site + 1],
+                     d->site_xpos[3 * r.gripper.tcp_site + 2]);
+      if ((p - tcp).norm() < 0.04) where = "held:" + r.id;
+    }
+    // Boxes first (a box stands on a table), then conveyors, then tables.
+    for (const io::ObjectKind kind : {io::ObjectKind::kBox, io::ObjectKind::kConveyor, io::ObjectKind::kTable})
+      for (const io::ObjectSpec& o : sc.objects) {
+        if (where != "elsewhere") break;
+        if (o.kind != kind) continue;
+        const int ob = body_of(o.id);
+        if (ob < 0) continue;
+        const Vec3 local = pose_of(ob).inverse() * p;
+        const Vec3 h = 0.5 * o.size;
+        const bool inside_xy = std::abs(local.x()) < h.x() && std::abs(local.y()) < h.y();
+        if (o.kind == io::ObjectKind::kBox && inside_xy && local.z() > -h.z() && local.z() < h.z())
+          where = "in_box:" + o.id;
+        else if (o.kind == io::ObjectKind::kConveyor && inside_xy && local.z() > h.z() && local.z() < h.z() + 0.2)
+          where = "on_conveyor:" + o.id;
+        else if (o.kind == io::ObjectKind::kTable && inside_xy && local.z() > h.z() && local.z() < h.z() + 0.2)
+          where = "on:" + o.id;
+      }
+    counts[where] = counts.value(where, 0) + 1;
+    items.push_back({{"id", it.id}, {"where", where}, {"position", {p.x(), p.y(), p.z()}}});
+  }
+  return {{"counts", counts}, {"items", items}};
+}
+
 json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall, bool completed) {
   const io::Scenario& s = sim.scenario();
   json j;
@@ -183,6 +237,7 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
     events.push_back(std::move(je));
   }
   j["safety_events"] = safety;
+  j["items"] = item_accounting(sim);
   json faults = json::array();
   for (const sim::FaultReport& f : sim.fault_reports())
     faults.push_back({{"kind", io::to_string(f.spec.kind)},

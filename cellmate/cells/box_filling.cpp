@@ -193,11 +193,13 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
           f.world_T_camera = v.O_T_C;
           f.world_T_box = world_T_grid_;
           if (grid_.update(f) == perception::OccupancyUpdateResult::kOk) ++grid_frames_;
-          if (grid_.nonstatic()) box_static_ = false;
+          // The grid's own non-static flag (cells that changed their mind recently) is not a pause reason: with
+          // depth noise, cells on an item's edge flicker for good (measured: a pause that never cleared). Points
+          // above the rim (the box detector's kOccluded) are the reason, as in seed 000 §3.5.
         }
       }
       // Is an item waiting at the grasp point? The depth there must show an item top (grasp point + h/2),
-      // in two consecutive frames (an item still riding in is not grasped).
+      // for 30 consecutive frames (1 s at 30 Hz: an item still riding in has reached the end stop by then).
       if (grasp_found_) {
         double u = 0, vv = 0;
         bool present = false;
@@ -229,8 +231,10 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
       grey_stamp_ = v.stamp_s;
       const perception::ConveyorDetection& det =
           conveyor_.detect(perception::grey_span(v), perception::camera_from_view(v));
-      grasp_found_ = det.found;
-      if (det.found) world_T_grasp_ = det.world_T_grasp, grasp_stamp_ = v.stamp_s;
+      // A grasp whose tool z does not point down is a flipped marker pose (the planar-target ambiguity of PnP
+      // at a grazing view; measured once in simulation: fingers along (−0.09, −0.59, 0.80)): ignore the frame.
+      grasp_found_ = det.found && det.world_T_grasp.linear()(2, 2) < -0.95;
+      if (grasp_found_) world_T_grasp_ = det.world_T_grasp, grasp_stamp_ = v.stamp_s;
     }
   }
 }
@@ -314,7 +318,19 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   // waits there while the view is not static. Once it moves into the box it occludes the box itself, so later
   // losses of the detection are expected and ignored. A stale wrench pauses any motion.
   const bool waiting_for_box = phase_ == Phase::kLift && planning::ended(planner_.outcome()) && carrying_;
-  const bool pause = why && (waiting_for_box || !wrench_ok);
+  // While the robot is in the box it hides the box from the camera; the co-worker's hands then come from the
+  // skeleton tracker: a wrist over the box (footprint + 10 cm, up to 30 cm above the rim) pauses the motion.
+  bool hand_in_box = false;
+  const bool in_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
+                      phase_ == Phase::kPlace || phase_ == Phase::kRelease;
+  if (in_box && in.human.valid && box_found_)
+    for (const Vec3& w : in.human.wrist) {
+      const Vec3 local = world_T_grid_.inverse() * w;
+      hand_in_box = hand_in_box || (local.x() > -0.10 && local.x() < inner_length(p_) + 0.10 && local.y() > -0.10 &&
+                                    local.y() < inner_width(p_) + 0.10 && local.z() < p_.box_height_m + 0.30);
+    }
+  if (!why && hand_in_box) why = "co-worker's hand at the box (tracked skeleton)";
+  const bool pause = why && (waiting_for_box || !wrench_ok || hand_in_box);
   if (pause && !paused_) {
     paused_ = true;
     pause_reason_ = why;
@@ -371,7 +387,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           if (box_static_ && grid_frames_ > 5) plan_place(t, out, false);
           if (holding_full_) break;
         }
-        if (grasp_found_ && t - grasp_stamp_ < 1.0 && item_frames_ >= 2) {
+        if (grasp_found_ && t - grasp_stamp_ < 1.0 && item_frames_ >= 30) {
           out.emit(hal::EventKind::kInfo,
                    "conveyor marker: grasp at (%.3f, %.3f, %.3f), fingers along (%.2f, %.2f, %.2f)",
                    world_T_grasp_.translation().x(), world_T_grasp_.translation().y(), world_T_grasp_.translation().z(),
