@@ -21,6 +21,10 @@
 //   - the item slips out (gripper width collapses while carrying): event, back to the pick;
 //   - a contact force far above the expected one: stop the motion, back off, retry the phase;
 //   - NaN/Inf/stale joint input: the impedance controller's safe hold (cellmate/control).
+// Real time: step() runs the perception on a new camera frame (box detection and the grid allocate nothing after
+// the first frame; OpenCV's ArUco and Hough allocate inside, measured 12 099 and 191 operator new per frame). That
+// breaks hal::Cell's no-allocation rule on frame steps; on hardware the perception belongs in its own thread —
+// a non-real-time perceive() hook in hal::Cell that the runner calls per frame is the planned fix.
 // Not a certified safety function (ISO 13849): a design and validation aid beside the robot's own safety.
 #pragma once
 

@@ -11,4 +11,7 @@ namespace cellmate {
 /// becomes "...". Error messages quote names from files; this keeps every message one clean line.
 std::string printable_line(std::string_view text, std::size_t max_chars = 300);
 
+/// `text` with & < > " escaped, for XML attributes (MJCF) and HTML text (the report).
+std::string xml_escape(std::string_view text);
+
 }  // namespace cellmate

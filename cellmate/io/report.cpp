@@ -31,6 +31,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cellmate/core/text.hpp"
 #include "cellmate/io/cdr.hpp"
 #include "cellmate/io/report_assets.hpp"
 
@@ -67,7 +68,6 @@ struct Table {
   bool empty() const { return t.empty(); }
 
   json to_json(int max_points, double q) const {
-    std::vector<std::size_t> pick;  // per output point, per series: the source index
     const std::size_t n = t.size();
     json jt = json::array();
     std::vector<json> ys(series.size(), json::array());
@@ -159,7 +159,7 @@ json thumbnail(const m::Image& img, int max_width, double t) {
       for (int dy = 0; dy < f; ++dy)
         for (int dx = 0; dx < f; ++dx) {
           const double v = value(x * f + dx, y * f + dy);
-          if (!std::isfinite(v) || (f32 && img.encoding == "32FC1" && v == 0.0)) continue;  // 0 = invalid depth
+          if (!std::isfinite(v) || (f32 && v == 0.0)) continue;  // 0 = invalid depth
           sum += v, ++n;
         }
       const double a = n ? sum / n : std::numeric_limits<double>::quiet_NaN();
@@ -443,29 +443,6 @@ void replace_all(std::string& s, const std::string& from, const std::string& to)
     s.replace(at, from.size(), to);
 }
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 }  // namespace
 
 Result<std::string> report_html(const std::string& data_json) {
@@ -488,7 +465,7 @@ Result<std::string> report_html(const std::string& data_json) {
   }
   std::string page(tpl);
   // Order matters: the data last, so that placeholders inside it are never expanded.
-  replace_all(page, "{{TITLE}}", html_escape(title));
+  replace_all(page, "{{TITLE}}", xml_escape(title));
   replace_all(page, "{{CSS}}", std::string(report_assets::style_css()));
   replace_all(page, "{{SCRIPT}}", code);
   replace_all(page, "{{DATA}}", data);

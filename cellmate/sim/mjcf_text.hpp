@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "cellmate/core/text.hpp"
 #include "cellmate/core/types.hpp"
 
 namespace cellmate::sim::mjcf_text {
@@ -28,28 +29,6 @@ inline std::string quat(const Mat3& r) {
 inline std::string pose_attrs(const Iso3& t) {
   return "pos=\"" + vec(t.translation()) + "\" quat=\"" + quat(t.linear()) + "\"";
 }
-inline std::string xml_escape(std::string_view s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+using cellmate::xml_escape;  // cellmate/core/text.hpp
 
 }  // namespace cellmate::sim::mjcf_text
