@@ -27,6 +27,13 @@ find_package(yaml-cpp REQUIRED)
 find_package(mujoco 2.2 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d aruco)
 find_package(apriltag REQUIRED)
+# planning: OMPL (sampling-based planners; config variables only, wrapped as a target) and FCL (collision).
+find_package(ompl 1.5 REQUIRED)
+find_package(fcl 0.7 REQUIRED)
+add_library(cellmate_deps_ompl INTERFACE)
+add_library(cellmate_deps::ompl ALIAS cellmate_deps_ompl)
+target_include_directories(cellmate_deps_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(cellmate_deps_ompl INTERFACE ${OMPL_LIBRARIES})
 
 # --- warnings / sanitizers ------------------------------------------------------------------------
 add_library(cellmate_warnings INTERFACE)
@@ -104,7 +111,7 @@ if(CELLMATE_ik_SOURCES)
   list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::ik)
 endif()
 if(CELLMATE_planning_SOURCES)
-  cellmate_layer(planning SOURCES ${CELLMATE_planning_SOURCES} DEPS cellmate::robot)
+  cellmate_layer(planning SOURCES ${CELLMATE_planning_SOURCES} DEPS cellmate::robot cellmate_deps::ompl fcl)
   list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::planning)
 endif()
 
@@ -172,10 +179,8 @@ if(CELLMATE_BUILD_BENCH)
 endif()
 
 # --- the command-line tool ------------------------------------------------------------------------
-add_executable(cellmate apps/cellmate/main.cpp apps/cellmate/cli_common.cpp apps/cellmate/cmd_robots.cpp
-                        apps/cellmate/cmd_fk.cpp apps/cellmate/cmd_bench.cpp apps/cellmate/cmd_check.cpp
-                        apps/cellmate/cmd_run.cpp apps/cellmate/cmd_log.cpp
-                        apps/cellmate/cmd_report.cpp)
+file(GLOB CELLMATE_CLI_SOURCES CONFIGURE_DEPENDS apps/cellmate/*.cpp)
+add_executable(cellmate ${CELLMATE_CLI_SOURCES})
 target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
 target_compile_definitions(cellmate PRIVATE CELLMATE_VERSION="${PROJECT_VERSION}"
                                             CELLMATE_HAVE_BENCH=$<BOOL:${CELLMATE_BUILD_BENCH}>)

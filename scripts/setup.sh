@@ -13,6 +13,8 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libmujoco-dev
   # vision: OpenCV with contrib (ArUco) and AprilTag (simulated-camera marker tests, perception)
   libopencv-dev libopencv-contrib-dev libapriltag-dev
+  # planning: sampling-based planners and collision checking
+  libompl-dev libfcl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # report front end (npm packages bundled at build time) and its browser test (headless Chromium)
