@@ -165,6 +165,12 @@ if(CELLMATE_SIM_SOURCES)
                 ${OpenCV_LIBS} apriltag::apriltag)
 endif()
 
+# app: from a scenario to its cell (io + sim + cells); the CLI and the scenario tests build cells here.
+file(GLOB CELLMATE_APP_SOURCES CONFIGURE_DEPENDS cellmate/app/*.cpp)
+if(CELLMATE_APP_SOURCES AND CELLMATE_SIM_SOURCES)
+  cellmate_layer(app SOURCES ${CELLMATE_APP_SOURCES} DEPS cellmate::io cellmate::sim cellmate::cells)
+endif()
+
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----
 if(CELLMATE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
@@ -181,7 +187,7 @@ endif()
 # --- the command-line tool ------------------------------------------------------------------------
 file(GLOB CELLMATE_CLI_SOURCES CONFIGURE_DEPENDS apps/cellmate/*.cpp)
 add_executable(cellmate ${CELLMATE_CLI_SOURCES})
-target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
+target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells cellmate::app CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
 target_compile_definitions(cellmate PRIVATE CELLMATE_VERSION="${PROJECT_VERSION}"
                                             CELLMATE_HAVE_BENCH=$<BOOL:${CELLMATE_BUILD_BENCH}>)
 if(CELLMATE_BUILD_BENCH)

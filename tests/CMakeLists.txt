@@ -109,3 +109,11 @@ if(NOT CELLMATE_SANITIZE)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_short)
   set_tests_properties(scenario.box_filling_short PROPERTIES TIMEOUT 900)
 endif()
+
+# app: cells built from scenario files exactly as `cellmate run` builds them, run in the simulator; under the
+# allocation counter (a cell's step() must make no heap allocation over a real run).
+file(GLOB CELLMATE_APP_TESTS CONFIGURE_DEPENDS app/*.cpp)
+if(CELLMATE_APP_TESTS AND TARGET cellmate_app)
+  cellmate_test(test_app SOURCES ${CELLMATE_APP_TESTS} support/alloc_counter.cpp DEPS cellmate::app)
+  target_compile_definitions(test_app PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

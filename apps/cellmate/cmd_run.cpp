@@ -23,10 +23,7 @@
 
 #include <mujoco/mujoco.h>
 
-#include <opencv2/aruco.hpp>
-
-#include "cellmate/cells/box_filling.hpp"
-#include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/report.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/cell_world.hpp"
@@ -52,99 +49,6 @@ struct RunArgs {
   int image_every = 10;
 };
 
-// seed 000's cell: parameters from the scenario's params, the box and the conveyor marker from its objects, the
-// tool (TCP, gripper mass) from the simulated world — what an integrator would read from the cell's drawings.
-std::unique_ptr<hal::Cell> make_box_filling(const io::Scenario& s, const sim::Simulation& sim) {
-  cells::BoxFillingParams p;
-  const auto num = [&](const char* key, double& dst) {
-    if (auto it = s.params.find(key); it != s.params.end())
-      if (const double* v = std::get_if<double>(&it->second)) dst = *v;
-  };
-  const auto flag = [&](const char* key, bool& dst) {
-    if (auto it = s.params.find(key); it != s.params.end())
-      if (const bool* v = std::get_if<bool>(&it->second)) dst = *v;
-  };
-  num("item_diameter", p.item_diameter_m);
-  num("item_height", p.item_height_m);
-  num("contact_force_z", p.contact_force_z_N);
-  num("place_force", p.place_force_N);
-  num("k_high", p.impedance.k_high_N_per_m);
-  num("k_low", p.impedance.k_low_N_per_m);
-  num("filter_f", p.impedance.filter_f);
-  flag("adaptive_impedance", p.adaptive_impedance);
-  if (sim.robot_models().size() != 1) throw BadInput{s.source + ": cell box_filling needs exactly one robot"};
-  const io::ObjectSpec* box = nullptr;
-  const io::ObjectSpec* marker = nullptr;
-  for (const io::ObjectSpec& o : s.objects) {
-    if (o.kind == io::ObjectKind::kBox && !box) box = &o;
-    if (o.kind == io::ObjectKind::kMarker && !marker) marker = &o;
-  }
-  if (!box || !marker) throw BadInput{s.source + ": cell box_filling needs a box and a conveyor marker object"};
-  p.box_length_m = std::max(box->size.x(), box->size.y());
-  p.box_width_m = std::min(box->size.x(), box->size.y());
-  p.box_height_m = box->size.z();
-  p.box_wall_m = box->wall_thickness;
-  const sim::CellWorld& world = const_cast<sim::Simulation&>(sim).world();
-  const auto box_object = std::find_if(world.objects().begin(), world.objects().end(),
-                                       [&](const sim::CellObject& o) { return o.id == box->id; });
-  if (box_object != world.objects().end()) {
-    const mjData* d = world.world().data();
-    p.table_z_m = d->xpos[3 * box_object->body_id + 2] - 0.5 * box->size.z();
-  }
-  switch (marker->dictionary) {
-    case io::MarkerDictionary::kAruco4x4_50:
-      p.conveyor.dictionary = cv::aruco::DICT_4X4_50;
-      break;
-    case io::MarkerDictionary::kAruco5x5_100:
-      p.conveyor.dictionary = cv::aruco::DICT_5X5_100;
-      break;
-    case io::MarkerDictionary::kAruco6x6_250:
-      p.conveyor.dictionary = cv::aruco::DICT_6X6_250;
-      break;
-    case io::MarkerDictionary::kAprilTag36h11:
-      p.conveyor.dictionary = cv::aruco::DICT_APRILTAG_36h11;
-      break;
-  }
-  p.conveyor.marker_id = marker->marker_id;
-  p.conveyor.marker_side_m = marker->size.x();
-  // The fixed marker-to-grasp transform (seed 000 §3.1): an offset in the marker frame, tool z pointing down.
-  Vec3 offset(-0.08, 0.0, -0.0285);
-  if (auto it = s.params.find("grasp_offset"); it != s.params.end())
-    if (const auto* v = std::get_if<std::vector<double>>(&it->second); v && v->size() == 3)
-      offset = Vec3((*v)[0], (*v)[1], (*v)[2]);
-  p.conveyor.marker_T_grasp = Iso3::Identity();
-  p.conveyor.marker_T_grasp.translation() = offset;
-  p.conveyor.marker_T_grasp.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();
-  const sim::CellRobot& arm = world.robots().front();
-  p.flange_T_tcp = arm.flange_T_tcp;
-  const sim::Payload pl = world.gripper_payload(0);
-  p.payload.mass = pl.mass;
-  p.payload.com = pl.com;
-  p.payload.inertia = pl.inertia;
-  auto cell = cells::BoxFillingCell::create(sim.robot_models().front(), p);
-  if (!cell) throw BadInput{s.source + ": cell box_filling: " + cell.error().message};
-  return std::move(*cell);
-}
-
-std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
-  if (s.cell == io::CellType::kDemo) {
-    cells::DemoCellParams p;
-    const auto num = [&](const char* key, double& dst) {
-      if (auto it = s.params.find(key); it != s.params.end())
-        if (const double* v = std::get_if<double>(&it->second)) dst = *v;
-    };
-    num("segment_time", p.segment_time_s);
-    num("swing", p.swing_rad);
-    num("slow_distance", p.slow_distance_m);
-    num("stop_distance", p.stop_distance_m);
-    num("contact_force", p.contact_force_N);
-    return std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p);
-  }
-  if (s.cell == io::CellType::kBoxFilling) return make_box_filling(s, sim);
-  throw BadInput{s.source + ": cell '" + io::to_string(s.cell) +
-                 "' has no implementation yet (implemented: demo); see the issue tracker"};
-}
-
 void progress(const sim::Simulation& sim, double wall, bool final_line) {
   const double t = sim.time_s(), T = sim.duration_s();
   const int width = 24, filled = int(std::lround(width * std::min(1.0, t / T)));
@@ -154,60 +58,6 @@ void progress(const sim::Simulation& sim, double wall, bool final_line) {
                wall > 0 ? t / wall : 0.0, std::string(sim.task_state()).c_str());
   if (final_line) std::fputc('\n', stderr);
   std::fflush(stderr);
-}
-
-// Where every item of the scenario is at the end (ground truth from the simulator), so that no item is ever
-// lost silently: "in_box:<id>" (inside a box's footprint, below its rim), "on_conveyor:<id>", "held:<robot>"
-// (between a gripper's pads), "on:<table id>", or "elsewhere" (e.g. on the floor) with its position.
-json item_accounting(const sim::Simulation& simc) {
-  sim::Simulation& sim = const_cast<sim::Simulation&>(simc);
-  const io::Scenario& sc = sim.scenario();
-  const mjData* d = sim.world().world().data();
-  const auto body_of = [&](const std::string& id) {
-    for (const sim::CellObject& o : sim.world().objects())
-      if (o.id == id) return o.body_id;
-    return -1;
-  };
-  const auto pose_of = [&](int b) {
-    Iso3 T = Iso3::Identity();
-    T.translation() = Vec3(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
-    T.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * b);
-    return T;
-  };
-  json counts = json::object(), items = json::array();
-  for (const io::ObjectSpec& it : sc.objects) {
-    if (it.kind != io::ObjectKind::kItem) continue;
-    const int b = body_of(it.id);
-    if (b < 0) continue;
-    const Vec3 p = pose_of(b).translation();
-    std::string where = "elsewhere";
-    for (const sim::CellRobot& r : sim.world().robots()) {
-      if (!r.has_gripper || r.gripper.tcp_site < 0) continue;
-      const Vec3 tcp(d->site_xpos[3 * r.gripper.tcp_site], d->site_xpos[3 * r.gripper.tcp_site + 1],
-                     d->site_xpos[3 * r.gripper.tcp_site + 2]);
-      if ((p - tcp).norm() < 0.04) where = "held:" + r.id;
-    }
-    // Boxes first (a box stands on a table), then conveyors, then tables.
-    for (const io::ObjectKind kind : {io::ObjectKind::kBox, io::ObjectKind::kConveyor, io::ObjectKind::kTable})
-      for (const io::ObjectSpec& o : sc.objects) {
-        if (where != "elsewhere") break;
-        if (o.kind != kind) continue;
-        const int ob = body_of(o.id);
-        if (ob < 0) continue;
-        const Vec3 local = pose_of(ob).inverse() * p;
-        const Vec3 h = 0.5 * o.size;
-        const bool inside_xy = std::abs(local.x()) < h.x() && std::abs(local.y()) < h.y();
-        if (o.kind == io::ObjectKind::kBox && inside_xy && local.z() > -h.z() && local.z() < h.z())
-          where = "in_box:" + o.id;
-        else if (o.kind == io::ObjectKind::kConveyor && inside_xy && local.z() > h.z() && local.z() < h.z() + 0.2)
-          where = "on_conveyor:" + o.id;
-        else if (o.kind == io::ObjectKind::kTable && inside_xy && local.z() > h.z() && local.z() < h.z() + 0.2)
-          where = "on:" + o.id;
-      }
-    counts[where] = counts.value(where, 0) + 1;
-    items.push_back({{"id", it.id}, {"where", where}, {"position", {p.x(), p.y(), p.z()}}});
-  }
-  return {{"counts", counts}, {"items", items}};
 }
 
 json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall, bool completed) {
@@ -237,7 +87,7 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
     events.push_back(std::move(je));
   }
   j["safety_events"] = safety;
-  j["items"] = item_accounting(sim);
+  j["items"] = app::item_accounting(sim);
   json faults = json::array();
   for (const sim::FaultReport& f : sim.fault_reports())
     faults.push_back({{"kind", io::to_string(f.spec.kind)},
@@ -297,7 +147,9 @@ void run(const RunArgs& a) {
     throw ExitCode{kExitInternal};
   }
   sim::Simulation& sim = **created;
-  std::unique_ptr<hal::Cell> cell = make_cell(scenario, sim);
+  auto made = app::make_cell(scenario, sim);
+  if (!made) throw BadInput{made.error().message};
+  std::unique_ptr<hal::Cell> cell = std::move(*made);
   sim.attach(cell.get());
   std::unique_ptr<sim::EpisodeRecorder> log;
   if (!a.no_log) {

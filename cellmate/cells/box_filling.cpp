@@ -169,7 +169,7 @@ bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planni
   return bool(planner_.contact(ref_.pose, bias_, t, cp));
 }
 
-void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
+void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) {
   if (depth_slot_ >= 0) {
     const hal::ImageView& v = in.images[std::size_t(depth_slot_)];
     if (v.valid && v.stamp_s != depth_stamp_) {
@@ -294,7 +294,6 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   const double t = in.time_s;
   hal::RobotCommand& cmd = out.commands[0];
   const hal::RobotState& st = in.robots[0];
-  perceive(in, out);
 
   // Inputs of the controller; a bad joint reading makes it hold (its own reason).
   const bool joints_ok = st.joints_valid && st.q.size() == model_.dof() && t - st.stamp_s <= 0.005;

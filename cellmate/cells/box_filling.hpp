@@ -21,10 +21,9 @@
 //   - the item slips out (gripper width collapses while carrying): event, back to the pick;
 //   - a contact force far above the expected one: stop the motion, back off, retry the phase;
 //   - NaN/Inf/stale joint input: the impedance controller's safe hold (cellmate/control).
-// Real time: step() runs the perception on a new camera frame (box detection and the grid allocate nothing after
-// the first frame; OpenCV's ArUco and Hough allocate inside, measured 12 099 and 191 operator new per frame). That
-// breaks hal::Cell's no-allocation rule on frame steps; on hardware the perception belongs in its own thread —
-// a non-real-time perceive() hook in hal::Cell that the runner calls per frame is the planned fix.
+// Real time: the perception runs in perceive() (hal::Cell's non-real-time hook, called on new camera frames):
+// OpenCV's ArUco and Hough allocate inside (measured 12 099 and 191 operator new per frame). step() — FSM,
+// planner, impedance controller — allocates nothing (tests/cells: counted over a simulated run).
 // Not a certified safety function (ISO 13849): a design and validation aid beside the robot's own safety.
 #pragma once
 
@@ -92,6 +91,8 @@ class BoxFillingCell final : public hal::Cell {
 
   void start(const hal::CellInputs& in, hal::CellOutputs& out) override;
   void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override;
+  /// Box detection, the occupancy grid, the conveyor marker and the item-at-grasp check on new frames.
+  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override;
   std::vector<Metric> metrics() const override;
   /// The box is full (no free subgrid) and has stayed so for `full_done_s`.
   bool done() const noexcept override { return done_; }
@@ -116,7 +117,6 @@ class BoxFillingCell final : public hal::Cell {
  private:
   BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params, perception::BoxDetector box,
                  perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor);
-  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   void enter(Phase p, double t) noexcept;
   bool start_p2p(const Iso3& to, double t) noexcept;
   bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m,

@@ -181,12 +181,19 @@ struct CellOutputs {
 
 /// A cell's logic: called at its control rate by the runner (simulation) or a driver loop (hardware).
 /// step() must not allocate, throw, lock or do I/O; bad inputs (NaN, stale) must give a safe command.
+/// Image processing belongs in perceive(), which has no such rules.
 class Cell {
  public:
   virtual ~Cell() = default;
   /// Called once before the first step with the inputs' final sizes.
   virtual void start(const CellInputs& inputs, CellOutputs& outputs) = 0;
   virtual void step(const CellInputs& inputs, CellOutputs& outputs) noexcept = 0;
+  /// Perception, outside the real-time rules: called by the runner before step() whenever a camera image in
+  /// `inputs` is new (its stamp changed since the last call). It may allocate (OpenCV does) and may take a few
+  /// milliseconds; it must not block. What it finds reaches step() through the cell's own state. The simulator
+  /// calls it synchronously (deterministic); a hardware driver runs it on a perception thread and must hand its
+  /// results to step() through a lock-free double buffer. Default: nothing.
+  virtual void perceive(const CellInputs& inputs, CellOutputs& outputs) { (void)inputs, (void)outputs; }
   /// Outcome metrics for the run's summary (name, value, unit), read once at the end.
   struct Metric {
     std::string name;

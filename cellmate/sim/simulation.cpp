@@ -125,6 +125,7 @@ struct Simulation::Impl {
   std::vector<int> ee_owner;
   std::vector<int> robot_of_body;  // any link of robot r (for the separation metric)
   bool done = false;
+  bool new_image = false;  // a camera frame arrived since the cell's last perceive()
   SceneAppearance appearance;  // the world's, plus the co-worker's skin and clothes
   HumanBinding human_binding;
   double speed_cap = -1.0;
@@ -413,6 +414,7 @@ void Simulation::Impl::sample_camera(SensorRt& s, double t) {
     std::fill(s.thermal.pixels.begin(), s.thermal.pixels.end(), appearance.ambient_temperature_C);
   }
   v.stamp_s = t;
+  new_image = true;
   v.O_T_C = world_T_camera;
   v.data = s.spec.kind == SensorKind::kDepthCamera       ? static_cast<const void*>(s.depth.pixels.data())
            : s.spec.kind == SensorKind::kIntensityCamera ? static_cast<const void*>(s.grey.pixels.data())
@@ -561,6 +563,10 @@ bool Simulation::step() {
     x.in.period_s = x.control_period * x.dt;
     if (x.cell) {
       x.out.event_count = 0;
+      if (x.new_image) {  // perception first, outside step()'s real-time rules (hal::Cell::perceive)
+        x.new_image = false;
+        x.cell->perceive(x.in, x.out);
+      }
       x.cell->step(x.in, x.out);
       for (std::size_t r = 0; r < x.latched.size(); ++r) {
         hal::RobotCommand& dst = x.latched[r];

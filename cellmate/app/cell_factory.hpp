@@ -1,0 +1,31 @@
+// cellmate/app/cell_factory.hpp — from a scenario to the cell that runs it: the top layer, which may include
+// io (the scenario), sim (the world it describes) and cells (the logic). The CLI (`cellmate run`) and the tests
+// build their cells here, so a test runs exactly the cell the command runs.
+//
+// What the factory reads: the scenario's `cell` type, its `params` (per cell; see the cell's Params struct), its
+// objects (e.g. seed 000's box and conveyor marker) and, from the simulated world, what an integrator would read
+// from the cell's drawings: the gripper's TCP and mass.
+#pragma once
+
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "cellmate/core/result.hpp"
+#include "cellmate/hal/cell_interface.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/simulation.hpp"
+
+namespace cellmate::app {
+
+/// The cell for `scenario` (as built into `sim`). Errors (kInvalidArgument, message prefixed with the scenario
+/// file): a cell type without an implementation, a world the cell cannot work in (e.g. no box), bad params.
+Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& scenario, const sim::Simulation& sim);
+
+/// Where every item of the scenario is now (ground truth from the simulator), so that no item is ever lost
+/// silently: {"counts": {where: n}, "items": [{"id", "where", "position"}]} with where = "in_box:<id>" (inside a
+/// box's footprint, below its rim), "on_conveyor:<id>", "held:<robot>" (at a gripper's TCP), "on:<table id>", or
+/// "elsewhere" (e.g. on the floor).
+nlohmann::json item_accounting(const sim::Simulation& sim);
+
+}  // namespace cellmate::app

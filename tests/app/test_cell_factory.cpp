@@ -1,0 +1,92 @@
+// tests/app/test_cell_factory.cpp — cells built from the shipped scenarios by app::make_cell (what `cellmate run`
+// does), run in the simulator: step() makes no heap allocation over a real run (perceive() may), every item stays
+// accounted for, and bad scenarios get an error instead of a cell.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "../support/alloc_counter.hpp"
+#include "cellmate/app/cell_factory.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/simulation.hpp"
+
+namespace cellmate {
+namespace {
+
+const std::string kScenarios = std::string(CELLMATE_SOURCE_DIR) + "/scenarios/";
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kBoxFillingSeconds = 6.0;  // sanitizers: ~20× slower; the first pick's approach and descent
+#else
+constexpr double kBoxFillingSeconds = 26.0;  // a whole first cycle: pick, lift, Alg. 1, place, release
+#endif
+
+/// Counts operator new calls inside step() only (perceive() and start() are outside the real-time rules).
+class CountingCell final : public hal::Cell {
+ public:
+  explicit CountingCell(hal::Cell& inner) : inner_(inner) {}
+  void start(const hal::CellInputs& in, hal::CellOutputs& out) override { inner_.start(in, out); }
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override {
+    const long before = test::allocation_count();
+    inner_.step(in, out);
+    const long n = test::allocation_count() - before;
+    if (n > 0 && first_alloc_t < 0) first_alloc_t = in.time_s;
+    step_allocations += n;
+    ++steps;
+  }
+  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override {
+    inner_.perceive(in, out);
+    ++perceives;
+  }
+  std::vector<Metric> metrics() const override { return inner_.metrics(); }
+  bool done() const noexcept override { return inner_.done(); }
+
+  long step_allocations = 0, steps = 0, perceives = 0;
+  double first_alloc_t = -1;
+
+ private:
+  hal::Cell& inner_;
+};
+
+TEST(CellFactory, BoxFillingStepAllocatesNothingOverARun) {
+  io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "box_filling.yaml");
+  ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
+  io::Scenario sc = *loaded;
+  sc.duration_s = kBoxFillingSeconds;
+  sim::SimulationOptions opt;
+  auto sim = sim::Simulation::create(sc, opt);
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto cell = app::make_cell(sc, **sim);
+  ASSERT_TRUE(cell) << cell.error().message;
+  CountingCell counting(**cell);
+  (*sim)->attach(&counting);
+  (*sim)->run();
+  EXPECT_GT(counting.steps, long(kBoxFillingSeconds * 900));
+  EXPECT_GT(counting.perceives, long(kBoxFillingSeconds * 25));  // 30 Hz depth + 10 Hz grey frames
+  EXPECT_EQ(counting.step_allocations, 0) << "first allocating step at t = " << counting.first_alloc_t << " s";
+  // The cell got past locating the conveyor (perceive() fed it), so the test covered the motion phases.
+  EXPECT_NE((*sim)->task_state(), "paused");
+  const nlohmann::json items = app::item_accounting(**sim);
+  EXPECT_EQ(items["counts"].value("elsewhere", 0), 0) << items.dump();
+}
+
+TEST(CellFactory, RefusesACellWithoutImplementationOrWorld) {
+  io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "demo.yaml");
+  ASSERT_TRUE(loaded.ok());
+  io::Scenario sc = *loaded;
+  sc.duration_s = 0.1;
+  auto sim = sim::Simulation::create(sc, sim::SimulationOptions{});
+  ASSERT_TRUE(sim);
+  sc.cell = io::CellType::kRzeppaAssembly;
+  auto none = app::make_cell(sc, **sim);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().message.find("no implementation"), std::string::npos) << none.error().message;
+  sc.cell = io::CellType::kBoxFilling;  // without a box object the factory says what is missing
+  std::erase_if(sc.objects, [](const io::ObjectSpec& o) { return o.kind == io::ObjectKind::kBox; });
+  auto nobox = app::make_cell(sc, **sim);
+  ASSERT_FALSE(nobox);
+  EXPECT_NE(nobox.error().message.find("box"), std::string::npos) << nobox.error().message;
+}
+
+}  // namespace
+}  // namespace cellmate
