@@ -8,8 +8,7 @@
 # box is full.
 #
 # Units: SI and radians; poses in the world frame (z up) unless `parent` is given.
-# Status: the world is complete (`cellmate check` passes); the box_filling cell that runs it is issue 5 work in
-# progress, so `cellmate run` still refuses this cell type.
+# The box holds twelve shells (4 × 3); eight come on the conveyor, four from the co-worker.
 name: box_filling
 cell: box_filling
 duration: 240.0
@@ -42,22 +41,25 @@ objects:
     kind: conveyor
     pose: {xyz: [0.0, -0.50, 0.40]}
     size: [1.2, 0.16, 0.80]              # belt top at z = 0.80
-    belt_speed: 0.02
+    belt_speed: 0.04
+    hold_zone: 0.133                     # indexing: a presence sensor at the end stop halts the belt while a
+                                         # shell waits there (its centre within 3 mm of the stop), so the next
+                                         # ones queue apart inside the rails instead of pushing it sideways
   - id: end_stop                         # the shells queue against it at the pick end
     kind: fixture
     parent: conveyor
     pose: {xyz: [0.55, 0.0, 0.428]}
     size: [0.10, 0.16, 0.05]
   - id: rail_left                        # side guides keep the shells in single file on the belt; they end
-    kind: fixture                        # 14 cm before the end stop, so the open fingers reach the first shell
+    kind: fixture                        # 10 cm before the end stop, so the open fingers reach the first shell
     parent: conveyor
-    pose: {xyz: [-0.18, 0.039, 0.425]}
-    size: [0.84, 0.008, 0.04]
+    pose: {xyz: [-0.10, 0.039, 0.425]}
+    size: [1.0, 0.008, 0.04]
   - id: rail_right
     kind: fixture
     parent: conveyor
-    pose: {xyz: [-0.18, -0.039, 0.425]}
-    size: [0.84, 0.008, 0.04]
+    pose: {xyz: [-0.10, -0.039, 0.425]}
+    size: [1.0, 0.008, 0.04]
   - id: conveyor_marker                  # seed 000 §3.1: localizes the pick pose; on top of the end stop
     kind: marker
     parent: conveyor
@@ -78,7 +80,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [0.18, 0.0, 0.426]}
+    pose: {xyz: [0.31, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -87,7 +89,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.08, 0.0, 0.426]}
+    pose: {xyz: [0.18, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -96,7 +98,7 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.34, 0.0, 0.426]}
+    pose: {xyz: [0.05, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15
@@ -105,7 +107,34 @@ objects:
     kind: item
     shape: cylinder
     parent: conveyor
-    pose: {xyz: [-0.58, 0.0, 0.426]}
+    pose: {xyz: [-0.08, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell6
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.21, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell7
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.34, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell8
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.47, 0.0, 0.426]}
     radius: 0.03
     height: 0.05
     mass: 0.15

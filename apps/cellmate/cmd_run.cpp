@@ -79,6 +79,8 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
                   {"final_task_state", std::string(sim.task_state())},
                   {"metrics", metrics},
                   {"min_human_robot_distance_m", std::isfinite(dmin) ? json(dmin) : json(nullptr)},
+                  {"human_robot_contacts", sim.human_robot_contacts().episodes},
+                  {"human_robot_contact_time_s", sim.human_robot_contacts().time_s},
                   {"refused_commands", sim.refused_commands()}};
   json safety = json::array(), events = json::array();
   for (const sim::RunEvent& e : sim.events()) {

@@ -164,7 +164,37 @@ nlohmann::json item_accounting(const sim::Simulation& simc) {
     counts[where] = counts.value(where, 0) + 1;
     items.push_back({{"id", it.id}, {"where", where}, {"position", {p.x(), p.y(), p.z()}}});
   }
-  return {{"counts", counts}, {"items", items}};
+  // Who put what into a box: items the co-worker's script carries (pick_place) vs the rest; and the fill ratio
+  // of each box as seed 000 states it: occupied area (the items' footprints) over the box's inner area.
+  std::vector<std::string> carried;
+  if (sc.human)
+    for (const io::HumanAction& a : sc.human->script)
+      if (a.type == io::ActionType::kPickPlace && !a.object.empty()) carried.push_back(a.object);
+  int by_human = 0, others = 0;
+  json fill = json::object();
+  for (const json& e : items) {
+    const std::string where = e["where"];
+    if (where.rfind("in_box:", 0) != 0) continue;
+    const std::string id = e["id"];
+    const bool human = std::find(carried.begin(), carried.end(), id) != carried.end();
+    (human ? by_human : others) += 1;
+    for (const io::ObjectSpec& it : sc.objects)
+      if (it.id == id) {
+        const double area = it.shape == io::ItemShape::kCylinder ? M_PI * it.radius * it.radius : it.size.x() * it.size.y();
+        const std::string box = where.substr(7);
+        fill[box] = fill.value(box, 0.0) + area;
+      }
+  }
+  for (const io::ObjectSpec& o : sc.objects)
+    if (o.kind == io::ObjectKind::kBox && fill.contains(o.id)) {
+      const double inner = (o.size.x() - 2 * o.wall_thickness) * (o.size.y() - 2 * o.wall_thickness);
+      fill[o.id] = double(fill[o.id]) / inner;
+    }
+  return {{"counts", counts},
+          {"in_box_from_coworker", by_human},
+          {"in_box_other", others},
+          {"fill_ratio_area", fill},
+          {"items", items}};
 }
 
 

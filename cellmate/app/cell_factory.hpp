@@ -25,7 +25,9 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& scenario, const
 /// Where every item of the scenario is now (ground truth from the simulator), so that no item is ever lost
 /// silently: {"counts": {where: n}, "items": [{"id", "where", "position"}]} with where = "in_box:<id>" (inside a
 /// box's footprint, below its rim), "on_conveyor:<id>", "held:<robot>" (at a gripper's TCP), "on:<table id>", or
-/// "elsewhere" (e.g. on the floor).
+/// "elsewhere" (e.g. on the floor). Also "in_box_from_coworker" (items the co-worker's script carries that are in a
+/// box), "in_box_other" (the rest in boxes: the robot's placements and items that started there) and
+/// "fill_ratio_area" {box id: items' footprint area / the box's inner area}.
 nlohmann::json item_accounting(const sim::Simulation& sim);
 
 }  // namespace cellmate::app

@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
+#include "cellmate/core/geometry.hpp"
 #include "cellmate/perception/depth.hpp"
 #include "cellmate/robot/kinematics.hpp"
 
@@ -153,12 +155,12 @@ void BoxFillingCell::enter(Phase ph, double t) noexcept {
   phase_t0_ = t;
 }
 
-bool BoxFillingCell::start_p2p(const Iso3& to, double t) noexcept {
-  return bool(planner_.point_to_point(ref_.pose, to, t, p_.limits));
+bool BoxFillingCell::start_p2p(const Iso3& to) noexcept {
+  return bool(planner_.point_to_point(ref_.pose, to, tau_, p_.limits));
 }
 
-bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m,
-                                   double t) noexcept {
+bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode,
+                                   double travel_m) noexcept {
   planning::ContactMotionParams cp;
   cp.direction = direction;
   cp.speed_m_per_s = p_.contact_speed_m_per_s;
@@ -166,7 +168,7 @@ bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planni
   cp.mode = mode;
   cp.max_travel_m = travel_m;
   cp.timeout_s = travel_m / p_.contact_speed_m_per_s + 5.0;
-  return bool(planner_.contact(ref_.pose, bias_, t, cp));
+  return bool(planner_.contact(ref_.pose, bias_, tau_, cp));
 }
 
 void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) {
@@ -212,8 +214,20 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
         }
         item_frames_ = present ? item_frames_ + 1 : 0;
       }
-      if (was_found != box_found_)
-        out.emit(hal::EventKind::kInfo, "box %s (%s)", box_found_ ? "found" : "lost", det.reason);
+      (void)was_found;
+      box_seen_ = box_seen_ || box_found_;
+      // The log says "lost" only after the box stayed lost for box_event_debounce_s (the arm above the box
+      // hides it every cycle), and "found" again only after a "lost".
+      if (box_found_) {
+        box_lost_since_ = -1;
+        if (!box_reported_) out.emit(hal::EventKind::kInfo, "box found (%s)", det.reason), box_reported_ = true;
+      } else {
+        if (box_lost_since_ < 0) box_lost_since_ = v.stamp_s;
+        if (box_reported_ && v.stamp_s - box_lost_since_ >= p_.box_event_debounce_s) {
+          out.emit(hal::EventKind::kInfo, "box lost for %.1f s (%s)", v.stamp_s - box_lost_since_, det.reason);
+          box_reported_ = false;
+        }
+      }
       if (grid_frames_ % 15 == 1) {  // the grid on the log at 2 Hz
         hal::GridView& g = out.telemetry.grid;
         g.probability = grid_.probabilities().data();
@@ -233,8 +247,44 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
           conveyor_.detect(perception::grey_span(v), perception::camera_from_view(v));
       // A grasp whose tool z does not point down is a flipped marker pose (the planar-target ambiguity of PnP
       // at a grazing view; measured once in simulation: fingers along (−0.09, −0.59, 0.80)): ignore the frame.
-      grasp_found_ = det.found && det.world_T_grasp.linear()(2, 2) < -0.95;
-      if (grasp_found_) world_T_grasp_ = det.world_T_grasp, grasp_stamp_ = v.stamp_s;
+      const bool plausible = det.found && det.world_T_grasp.linear()(2, 2) < -0.95;
+      // The conveyor does not move by itself: lock the pick pose once `marker_lock_frames` detections agree
+      // (averaged), then ignore outliers — the arm hiding part of the marker gave poses 3–5 cm low (measured:
+      // descents into the end stop at 280–690 N). A new pose is taken only when as many detections agree on it.
+      if (plausible) {
+        const Vec3 p = det.world_T_grasp.translation();
+        const Vec3 ref = (marker_locked_ ? world_T_grasp_ : marker_candidate_).translation();
+        const bool agrees = (p - ref).norm() <= p_.marker_tolerance_m;
+        if (!marker_locked_) {
+          if (marker_agree_ > 0 && agrees) {
+            ++marker_agree_;
+            marker_candidate_.translation() += (p - ref) / double(marker_agree_);
+          } else {
+            marker_agree_ = 1;
+            marker_candidate_ = det.world_T_grasp;
+          }
+          if (marker_agree_ >= p_.marker_lock_frames) {
+            marker_locked_ = true;
+            world_T_grasp_ = marker_candidate_;
+            marker_outliers_ = 0;
+          }
+        } else if (agrees) {
+          marker_outliers_ = 0;
+        } else {
+          const bool same_outlier = marker_outliers_ > 0 &&
+                                    (p - marker_candidate_.translation()).norm() <= p_.marker_tolerance_m;
+          if (!same_outlier) marker_candidate_ = det.world_T_grasp;
+          marker_outliers_ = same_outlier ? marker_outliers_ + 1 : 1;
+          if (marker_outliers_ >= p_.marker_lock_frames) {
+            out.emit(hal::EventKind::kInfo, "conveyor marker moved by %.0f mm: new pick pose",
+                     1e3 * (marker_candidate_.translation() - world_T_grasp_.translation()).norm());
+            world_T_grasp_ = marker_candidate_;
+            marker_outliers_ = 0;
+          }
+        }
+      }
+      grasp_found_ = marker_locked_;
+      if (plausible && marker_locked_) grasp_stamp_ = v.stamp_s;
     }
   }
 }
@@ -272,7 +322,7 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   out.emit(hal::EventKind::kInfo, "place: goal (%.3f, %.3f) start (%.3f, %.3f) u (%.2f, %.2f)%s", placing_.goal.x(),
            placing_.goal.y(), placing_.start.x(), placing_.start.y(), placing_.u_hat.x(), placing_.u_hat.y(),
            placing_.peg_in_hole ? " peg-in-hole" : "");
-  return start_p2p(above, t);
+  return start_p2p(above);
 }
 
 void BoxFillingCell::publish_overlay(double t) noexcept {
@@ -288,6 +338,74 @@ void BoxFillingCell::publish_overlay(double t) noexcept {
                 t, gx, gy, D, D, sx, sy, D, D, placing_.start.x(), placing_.start.y(),
                 placing_.goal.x() - placing_.start.x(), placing_.goal.y() - placing_.start.y());
   ++overlay_version_;
+}
+
+void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
+  const hal::TrackedHuman& h = in.human;
+  if (!p_.separation_monitoring || !h.valid || !cin_.valid) {
+    separation_m_ = 1e9;
+    speed_scale_ = 1.0;
+    if (ssm_stopped_) out.emit(hal::EventKind::kSafety, "separation: no co-worker tracked; resuming");
+    ssm_stopped_ = false;
+    return;
+  }
+  // v_h from the tracker frames (a new frame when the stamp changes).
+  if (track_count_ == 0 || h.stamp_s != track_[std::size_t((track_count_ - 1) % int(track_.size()))].t) {
+    TrackSample& ts = track_[std::size_t(track_count_ % int(track_.size()))];
+    ts.t = h.stamp_s;
+    ts.p = {h.head, h.wrist[0], h.wrist[1], h.elbow[0], h.elbow[1]};
+    ++track_count_;
+    const int w = std::clamp(p_.speed_window, 1, int(track_.size()) - 1);
+    if (track_count_ > w) {
+      const TrackSample& old = track_[std::size_t((track_count_ - 1 - w) % int(track_.size()))];
+      double v = 0;
+      if (ts.t > old.t)
+        for (std::size_t i = 0; i < ts.p.size(); ++i) v = std::max(v, (ts.p[i] - old.p[i]).norm() / (ts.t - old.t));
+      human_speed_ = std::min(v, 3.0);
+    }
+  }
+  const double v_h = std::max(human_speed_, p_.human_speed_floor_m_per_s);
+  robot::forward_kinematics(model_, cin_.q, kin_);
+  // The co-worker as capsules around the tracked points (radii of an adult's limbs, seed-independent):
+  // upper arms, forearms with the hand (the wrist point + 8 cm along the forearm), torso, head.
+  struct Capsule {
+    Vec3 a, b;
+    double r;
+  };
+  std::array<Capsule, 6> body;
+  for (int s = 0; s < 2; ++s) {
+    const Vec3 fore = h.wrist[s] - h.elbow[s];
+    const Vec3 hand = fore.norm() > 1e-6 ? Vec3(h.wrist[s] + 0.08 * fore.normalized()) : h.wrist[s];
+    body[std::size_t(2 * s)] = {h.shoulder[s], h.elbow[s], 0.06};
+    body[std::size_t(2 * s + 1)] = {h.elbow[s], hand, 0.05};
+  }
+  body[4] = {h.pelvis, 0.5 * (h.shoulder[0] + h.shoulder[1]), 0.15};
+  body[5] = {h.head, h.head, 0.12};
+  double d = 1e9;
+  for (int k = 1; k < model_.num_links(); ++k)
+    for (const robot::CollisionShape& c : model_.link(k).collision) {
+      const Iso3& T = kin_.world_T_link[std::size_t(k)];
+      const Vec3 a = T * c.p0, b = T * c.p1;
+      for (const Capsule& q : body) d = std::min(d, capsule_distance(a, b, c.radius, q.a, q.b, q.r));
+    }
+  const Vec3 tcp = kin_.world_T_tool.translation();  // the gripper and what it holds: a 6 cm sphere
+  for (const Capsule& q : body) d = std::min(d, capsule_distance(tcp, tcp, 0.06, q.a, q.b, q.r));
+  const double v_r = ref_.twist.head<3>().norm();
+  protective_m_ = v_h * (p_.reaction_time_s + p_.stopping_time_s) + v_r * p_.reaction_time_s +
+                  0.5 * v_r * p_.stopping_time_s + p_.tracking_error_m + p_.robot_error_m;
+  separation_m_ = d;
+  min_separation_ = std::min(min_separation_, d);
+  const bool stop = ssm_stopped_ ? d < protective_m_ + p_.resume_margin_m : d < protective_m_;
+  if (stop && !ssm_stopped_) {
+    ++ssm_stops_;
+    out.emit(hal::EventKind::kSafety, "separation %.2f m < protective distance %.2f m (co-worker at %.2f m/s) in '%s': stop",
+             d, protective_m_, v_h, to_string(phase_));
+  } else if (!stop && ssm_stopped_) {
+    out.emit(hal::EventKind::kSafety, "separation %.2f m: resuming '%s'", d, to_string(phase_));
+  }
+  ssm_stopped_ = stop;
+  speed_scale_ = stop ? 0.0 : std::clamp((d - protective_m_) / p_.slow_band_m, 0.0, 1.0);
+  if (stop) ssm_stopped_time_ += cin_.dt;
 }
 
 void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
@@ -322,7 +440,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   bool hand_in_box = false;
   const bool in_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
                       phase_ == Phase::kPlace || phase_ == Phase::kRelease;
-  if (in_box && in.human.valid && box_found_)
+  if (in_box && in.human.valid && box_seen_)  // the box's last pose: the arm in it hides it from the camera
     for (const Vec3& w : in.human.wrist) {
       const Vec3 local = world_T_grid_.inverse() * w;
       hand_in_box = hand_in_box || (local.x() > -0.10 && local.x() < inner_length(p_) + 0.10 && local.y() > -0.10 &&
@@ -347,11 +465,11 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     if (carrying_) {
       up.translation().z() =
           std::max(up.translation().z(), world_T_grid_.translation().z() + p_.box_height_m + p_.approach_height_m);
-      start_p2p(up, t);
+      start_p2p(up);
       enter(Phase::kLift, t);
     } else if (phase_ == Phase::kRelease || phase_ == Phase::kRetreat || phase_ == Phase::kPlace) {
       up.translation().z() += p_.box_height_m + p_.approach_height_m;
-      start_p2p(up, t);
+      start_p2p(up);
       enter(Phase::kRetreat, t);
     } else {
       enter(Phase::kLocateConveyor, t);
@@ -368,14 +486,18 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     resume_ = carrying_ ? Phase::kMoveToStart : Phase::kLocateConveyor;
     Iso3 up = ref_.pose;
     up.translation().z() += 0.05;
-    start_p2p(up, t);
+    start_p2p(up);
     enter(Phase::kBackOff, t);
   }
 
+  // Speed and separation: the planner runs on its own clock, slowed or stopped by the separation to the
+  // co-worker (a stop keeps the path: it resumes where it stopped).
+  separation(in, out);
   planning::MotionReference r;
   if (!paused_) {
-    planner_.step(t, wrench, r);
-    if (planner_.primitive() != planning::TrajectoryPlanner::Primitive::kNone) ref_ = r;
+    tau_ += speed_scale_ * cin_.dt;
+    planner_.step(tau_, wrench, r);
+    if (planner_.primitive() != planning::TrajectoryPlanner::Primitive::kNone) ref_ = r, ref_.twist *= speed_scale_;
   }
   const bool ended = planning::ended(planner_.outcome());
   const double width = st.gripper_width_m;
@@ -386,7 +508,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           if (box_static_ && grid_frames_ > 5) plan_place(t, out, false);
           if (holding_full_) break;
         }
-        if (grasp_found_ && t - grasp_stamp_ < 1.0 && item_frames_ >= 30) {
+        if (grasp_found_ && item_frames_ >= 30) {
           out.emit(hal::EventKind::kInfo,
                    "conveyor marker: grasp at (%.3f, %.3f, %.3f), fingers along (%.2f, %.2f, %.2f)",
                    world_T_grasp_.translation().x(), world_T_grasp_.translation().y(), world_T_grasp_.translation().z(),
@@ -394,14 +516,14 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           Iso3 above = world_T_grasp_;
           above.translation().z() += p_.approach_height_m;
           cmd.gripper_width_m = p_.gripper_open_m;
-          if (start_p2p(above, t)) enter(Phase::kApproachPick, t), cycle_start_ = t;
+          if (start_p2p(above)) enter(Phase::kApproachPick, t), cycle_start_ = t;
         }
         break;
       case Phase::kApproachPick:
         if (ended) {
           bias_ = wrench;  // seed 000 §5: thresholds are added to the bias sensed at the motion's start
           if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
-                            p_.approach_height_m + 0.05, t))
+                            p_.approach_height_m + 0.05))
             enter(Phase::kDescendPick, t);
         }
         break;
@@ -410,7 +532,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           // Off the (moving) belt before closing: pads pressed on it would be dragged along.
           Iso3 up = ref_.pose;
           up.translation().z() += p_.preload_relief_m + 0.002;
-          start_p2p(up, t);
+          start_p2p(up);
           closing_ = false;
           enter(Phase::kGrasp, t);
         }
@@ -429,12 +551,12 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
             ++empty_grasps_;
             out.emit(hal::EventKind::kFaultReaction, "grasp closed to %.1f mm: no item; retrying", 1e3 * width);
             cmd.gripper_width_m = p_.gripper_open_m;
-            start_p2p(above, t);
+            start_p2p(above);
             resume_ = Phase::kLocateConveyor;
             enter(Phase::kBackOff, t);
           } else {
             carrying_ = true;
-            start_p2p(above, t);
+            start_p2p(above);
             enter(Phase::kLift, t);
           }
         }
@@ -448,7 +570,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         if (ended) {
           bias_ = wrench;
           if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
-                            p_.box_height_m + p_.approach_height_m + 0.03, t))
+                            p_.box_height_m + p_.approach_height_m + 0.03))
             enter(Phase::kDescendBox, t);
         }
         break;
@@ -460,7 +582,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           } else {
             Iso3 up = ref_.pose;
             up.translation().z() += p_.preload_relief_m;
-            start_p2p(up, t);
+            start_p2p(up);
             enter(Phase::kRelieve, t);
           }
         }
@@ -468,7 +590,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
       case Phase::kRelieve:
         if (ended) {
           bias_ = wrench;
-          if (start_contact(u_world_, p_.place_force_N, planning::ThresholdMode::kPerAxis, place_travel_, t))
+          if (start_contact(u_world_, p_.place_force_N, planning::ThresholdMode::kPerAxis, place_travel_))
             enter(Phase::kPlace, t);
         }
         break;
@@ -485,10 +607,11 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           const double cycle = t - cycle_start_;
           cycle_sum_ += cycle;
           cycle_max_ = std::max(cycle_max_, cycle);
+          if (placed_ <= int(cycles_.size())) cycles_[std::size_t(placed_ - 1)] = cycle;
           out.emit(hal::EventKind::kTaskState, "item %d placed, cycle %.1f s", placed_, cycle);
           Iso3 up = ref_.pose;
           up.translation().z() += p_.box_height_m + p_.approach_height_m;
-          start_p2p(up, t);
+          start_p2p(up);
           enter(Phase::kRetreat, t);
         }
         break;
@@ -503,14 +626,17 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
             out.emit(hal::EventKind::kFaultReaction, "giving up this item after %d retries", p_.max_retries);
           }
           enter(resume_ == Phase::kMoveToStart && carrying_ ? Phase::kLift : Phase::kLocateConveyor, t);
-          if (phase_ == Phase::kLift) start_p2p(ref_.pose, t);
+          if (phase_ == Phase::kLift) start_p2p(ref_.pose);
         }
         break;
     }
 
   // Slip: carrying and the fingers close past the item → it fell out (seed issue: detect and re-pick).
-  if (carrying_ && (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox) &&
-      width < p_.grasp_min_width_m) {
+  const bool narrow = carrying_ && (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart ||
+                                    phase_ == Phase::kDescendBox) && width < p_.grasp_min_width_m;
+  narrow_since_ = narrow ? (narrow_since_ < 0 ? t : narrow_since_) : -1;
+  if (narrow && t - narrow_since_ >= p_.slip_debounce_s) {
+    narrow_since_ = -1;
     ++slips_;
     ++failed_;
     carrying_ = false;
@@ -519,7 +645,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     cmd.gripper_width_m = p_.gripper_open_m;
     Iso3 up = ref_.pose;
     up.translation().z() += 0.05;
-    start_p2p(up, t);
+    start_p2p(up);
     resume_ = Phase::kLocateConveyor;
     enter(Phase::kBackOff, t);
   }
@@ -541,6 +667,9 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   tm.has_target = true;
   tm.O_T_EE_d = cin_.desired_pose;
   tm.has_impedance = true;
+  tm.separation_m = separation_m_ < 1e8 ? separation_m_ : hal::RobotTelemetry::kNaN;
+  tm.protective_distance_m = separation_m_ < 1e8 ? protective_m_ : hal::RobotTelemetry::kNaN;
+  tm.speed_scale = speed_scale_;
   tm.K_diag = cout_.stiffness.diagonal();
   tm.D_diag = cout_.damping.diagonal();
   out.telemetry.panels[0].json = std::string_view(overlay_.data());
@@ -552,7 +681,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
   int occupied = 0;
   for (float v : grid_.probabilities()) occupied += v >= 0.5f;
   const double cells = double(std::max(1, grid_.rows() * grid_.cols()));
-  return {
+  std::vector<Metric> m{
       {"items_placed_by_robot", double(placed_), ""},
       {"placements_failed", double(failed_), ""},
       {"empty_grasps", double(empty_grasps_), ""},
@@ -565,8 +694,14 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"time_paused", paused_time_, "s"},
       {"time_holding_box_full", full_time_, "s"},
       {"fill_ratio_grid", occupied / cells, ""},
+      {"separation_stops", double(ssm_stops_), ""},
+      {"time_stopped_separation", ssm_stopped_time_, "s"},
+      {"min_separation_tracked", min_separation_ < 1e8 ? min_separation_ : -1.0, "m"},
       {"box_full", done_ ? 1.0 : 0.0, ""},
   };
+  for (int i = 0; i < std::min(placed_, int(cycles_.size())); ++i)
+    m.push_back({"cycle_time_item_" + std::to_string(i + 1), cycles_[std::size_t(i)], "s"});
+  return m;
 }
 
 }  // namespace cellmate::cells

@@ -40,6 +40,7 @@
 #include "cellmate/perception/occupancy_grid.hpp"
 #include "cellmate/placing/placing.hpp"
 #include "cellmate/planning/trajectory_planner.hpp"
+#include "cellmate/robot/kinematics.hpp"
 #include "cellmate/robot/robot_model.hpp"
 
 namespace cellmate::cells {
@@ -71,13 +72,37 @@ struct BoxFillingParams {
   // Gripper.
   double gripper_open_m = 0.08;
   double grasp_settle_s = 0.4;
-  double grasp_min_width_m = 0.045;  ///< narrower after closing: nothing between the fingers
+  double grasp_min_width_m = 0.03;  ///< narrower after closing, or while carrying for `slip_debounce_s`: no item
+  double slip_debounce_s = 0.03;
   double release_s = 0.4;
   int max_retries = 3;
   // The tool: the gripper's grasp point and what hangs below the flange (from the world model).
   Iso3 flange_T_tcp = Iso3::Identity();
   robot::Inertial payload;
   double resolution_m = 0.01;  ///< occupancy grid (seed 000 §5: 1 cm)
+  // Conveyor marker: the pick pose is locked after `marker_lock_frames` agreeing detections; later detections
+  // that disagree by more than marker_tolerance_m (the arm hiding part of the marker gives poses off by
+  // centimetres) are ignored unless `marker_lock_frames` of them agree with each other (the conveyor moved).
+  int marker_lock_frames = 5;
+  double marker_tolerance_m = 0.01;
+  double box_event_debounce_s = 0.5;  ///< "box lost" is logged only after it stays lost this long
+  // Speed and separation (after ISO/TS 15066 §5.5.4, simplified; NOT a certified safety function): the
+  // separation d is the smallest distance between the tracked co-worker's body capsules and the arm's capsules.
+  // Protective distance S_p = v_h (T_r + T_s) + v_r T_r + v_r T_s / 2 + Z_d + Z_r; the path speed scales
+  // linearly from 0 at S_p to 1 at S_p + slow_band_m, and stops below S_p (resumes above S_p + resume_margin_m).
+  bool separation_monitoring = true;
+  // v_h: the tracked co-worker's speed (ISO/TS 15066 allows the measured one): the fastest of the tracked points
+  // over the last `speed_window` tracker frames (10 frames at 30 Hz: 1 cm point noise gives ~0.05 m/s), at
+  // least human_speed_floor. A constant 1.6 m/s (ISO 13855) gives S_p ≈ 0.4 m, which stops the arm whenever the
+  // co-worker stands at the bench beside the box (measured: stopped 124 of 150 s).
+  double human_speed_floor_m_per_s = 0.2;
+  int speed_window = 10;
+  double reaction_time_s = 0.07;     ///< T_r: 30 Hz tracker + one frame of latency
+  double stopping_time_s = 0.15;     ///< T_s: impedance hold from the path speed
+  double tracking_error_m = 0.03;    ///< Z_d: tracker noise (1 cm) × 3
+  double robot_error_m = 0.01;       ///< Z_r
+  double slow_band_m = 0.25;
+  double resume_margin_m = 0.05;
 };
 
 }  // namespace cellmate::cells
@@ -118,9 +143,10 @@ class BoxFillingCell final : public hal::Cell {
   BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params, perception::BoxDetector box,
                  perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor);
   void enter(Phase p, double t) noexcept;
-  bool start_p2p(const Iso3& to, double t) noexcept;
-  bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m,
-                     double t) noexcept;
+  bool start_p2p(const Iso3& to) noexcept;
+  bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m) noexcept;
+  /// Separation to the tracked co-worker (m, +inf without a track) and the speed factor it allows.
+  void separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   /// Alg. 1 on the current grid; with `move`, also logs the decision and starts the motion above the start.
   bool plan_place(double t, hal::CellOutputs& out, bool move) noexcept;
   void publish_overlay(double t) noexcept;
@@ -148,6 +174,25 @@ class BoxFillingCell final : public hal::Cell {
   bool grasp_found_ = false;
   Iso3 world_T_grasp_ = Iso3::Identity();
   double grasp_stamp_ = -1;
+  bool marker_locked_ = false;
+  int marker_agree_ = 0, marker_outliers_ = 0;
+  Iso3 marker_candidate_ = Iso3::Identity();
+  bool box_seen_ = false;       // the box was found at least once (world_T_grid_ holds its last pose)
+  bool box_reported_ = false;   // what the event log last said (found / lost)
+  double box_lost_since_ = -1;
+  double narrow_since_ = -1;    // carrying with the fingers narrower than grasp_min_width_m since
+  // Speed and separation.
+  robot::KinematicsData kin_;
+  double tau_ = 0;              // task clock of the planner: advances by speed_scale_ · dt
+  double separation_m_ = 1e9, protective_m_ = 0, speed_scale_ = 1;
+  bool ssm_stopped_ = false;
+  struct TrackSample {
+    double t = -1;
+    std::array<Vec3, 5> p{};  // head, wrists, elbows
+  };
+  std::array<TrackSample, 16> track_{};  // ring of tracker frames
+  int track_count_ = 0;
+  double human_speed_ = 0;
   int item_frames_ = 0;  // consecutive depth frames showing an item at the grasp point
   bool closing_ = false;
 
@@ -174,6 +219,9 @@ class BoxFillingCell final : public hal::Cell {
   int placed_ = 0, failed_ = 0, empty_grasps_ = 0, slips_ = 0, aborts_ = 0, pauses_ = 0;
   double cycle_start_ = 0, cycle_sum_ = 0, cycle_max_ = 0;
   double max_force_ = 0, paused_time_ = 0, full_time_ = 0;
+  int ssm_stops_ = 0;
+  double ssm_stopped_time_ = 0, min_separation_ = 1e9;
+  std::array<double, 32> cycles_{};  // the first 32 cycle times, s
 };
 
 }  // namespace cellmate::cells

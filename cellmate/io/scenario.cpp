@@ -474,7 +474,7 @@ class ScenarioReader {
     ObjectSpec o;
     const auto es =
         r_.map(n, "an object",
-               {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "shape", "radius", "height",
+               {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "hold_zone", "shape", "radius", "height",
                 "jig_speed", "mesh", "mass", "fixed", "friction", "temperature_C", "dictionary", "marker_id"});
     r_.require(n, es, "an object", {"id", "kind"});
     bool kind_ok = false;
@@ -493,6 +493,7 @@ class ScenarioReader {
       if (e.key == "size") r_.vec3(e.value, "size", o.size, true);
       if (e.key == "wall_thickness") r_.positive(e.value, "wall_thickness", o.wall_thickness);
       if (e.key == "belt_speed") r_.any_number(e.value, "belt_speed", o.belt_speed);
+      if (e.key == "hold_zone") r_.non_negative(e.value, "hold_zone", o.hold_zone);
       if (e.key == "shape")
         if (auto c = r_.choice(e.value, "shape", {"box", "cylinder"})) o.shape = ItemShape(*c);
       if (e.key == "radius") r_.positive(e.value, "radius", o.radius);
@@ -537,7 +538,7 @@ class ScenarioReader {
       need("size");
     }
     if (o.kind != ObjectKind::kBox) refuse("wall_thickness");
-    if (o.kind != ObjectKind::kConveyor) refuse("belt_speed");
+    if (o.kind != ObjectKind::kConveyor) refuse("belt_speed"), refuse("hold_zone");
     if (o.kind != ObjectKind::kItem) refuse("shape");
     if (o.kind != ObjectKind::kPanel && !cylinder) refuse("radius");
     if (!cylinder) refuse("height");
@@ -1019,6 +1020,7 @@ void emit_object(YAML::Emitter& out, const ObjectSpec& o) {
   if (!cylinder) emit_vec3(out, "size", o.size);
   if (o.kind == ObjectKind::kBox) emit(out, "wall_thickness", o.wall_thickness);
   if (o.kind == ObjectKind::kConveyor) emit(out, "belt_speed", o.belt_speed);
+  if (o.kind == ObjectKind::kConveyor && o.hold_zone > 0) emit(out, "hold_zone", o.hold_zone);
   if (o.kind == ObjectKind::kItem) emit(out, "shape", cylinder ? "cylinder" : "box");
   if (cylinder || o.kind == ObjectKind::kPanel) emit(out, "radius", o.radius);
   if (cylinder) emit(out, "height", o.height);

@@ -561,12 +561,21 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
       co.dof_adr = m->jnt_dofadr[jnt];
     }
     if (o.kind == ObjectKind::kConveyor) {
-      ConveyorBinding cb{
-          o.id, id_of(m, mjOBJ_BODY, o.id + "_belt"), id_of(m, mjOBJ_JOINT, o.id + "_belt"), -1, -1, o.belt_speed};
+      ConveyorBinding cb;
+      cb.object_id = o.id;
+      cb.belt_body = id_of(m, mjOBJ_BODY, o.id + "_belt");
+      cb.joint = id_of(m, mjOBJ_JOINT, o.id + "_belt");
+      cb.speed = o.belt_speed;
       if (cb.belt_body < 0 || cb.joint < 0)
         return make_error(ErrorCode::kInternal, "cell: conveyor belt of '" + o.id + "' not found");
       cb.qpos_adr = m->jnt_qposadr[cb.joint];
       cb.dof_adr = m->jnt_dofadr[cb.joint];
+      cb.hold_zone = o.hold_zone;
+      cb.frame_body = co.body_id;
+      cb.half_size = 0.5 * o.size;
+      for (const io::ObjectSpec& it : sc.objects)
+        if (it.kind == io::ObjectKind::kItem)
+          if (const int b = id_of(m, mjOBJ_BODY, it.id); b >= 0) cb.item_bodies.push_back(b);
       cw.conveyors_.push_back(cb);
     }
     if (o.kind == ObjectKind::kPanel) {
@@ -631,8 +640,21 @@ const CellObject* CellWorld::object(std::string_view id) const noexcept {
 
 void CellWorld::pre_step() noexcept {
   mjData* d = world_.data();
-  for (const ConveyorBinding& c : conveyors_) {
-    d->qvel[c.dof_adr] = c.speed;
+  for (ConveyorBinding& c : conveyors_) {
+    if (c.hold_zone > 0) {
+      const int f = c.frame_body;
+      const Vec3 o(d->xpos[3 * f], d->xpos[3 * f + 1], d->xpos[3 * f + 2]);
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->xmat + 9 * f);
+      const double end = c.speed >= 0 ? c.half_size.x() : -c.half_size.x();
+      c.holding = false;
+      for (const int b : c.item_bodies) {
+        const Vec3 l = R.transpose() * (Vec3(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]) - o);
+        if (std::abs(l.y()) < c.half_size.y() && l.z() > c.half_size.z() - 0.01 && l.z() < c.half_size.z() + 0.2 &&
+            std::abs(end - l.x()) < c.hold_zone)
+          c.holding = true;
+      }
+    }
+    d->qvel[c.dof_adr] = c.holding ? 0.0 : c.speed;
     // Belt travel kept within ±kBeltWrap/2 of its centre (the geom overhangs the frame by that much each end).
     double& x = d->qpos[c.qpos_adr];
     if (x > 0.5 * kBeltWrap)

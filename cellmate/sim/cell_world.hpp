@@ -158,6 +158,13 @@ struct ConveyorBinding {
   int qpos_adr = -1;
   int dof_adr = -1;
   double speed = 0.0;  ///< m/s along the conveyor's x
+  // Indexing (scenario `hold_zone`): the belt stops while an item's centre is within hold_zone of the
+  // downstream end, on the belt (|y| inside, up to 0.2 m above its top), in the frame body's coordinates.
+  double hold_zone = 0.0;
+  int frame_body = -1;
+  Vec3 half_size = Vec3::Zero();
+  std::vector<int> item_bodies;  ///< the scenario's free items (filled at build; read in pre_step)
+  bool holding = false;          ///< the sensor sees an item: the belt stands still
 };
 
 struct JigBinding {

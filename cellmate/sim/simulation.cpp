@@ -119,6 +119,8 @@ struct Simulation::Impl {
   std::int64_t refused = 0;
   double min_distance = std::numeric_limits<double>::infinity();
   double distance_now = std::numeric_limits<double>::infinity();
+  HumanRobotContacts contacts;
+  bool touching = false;
   Rng tracker_rng{0};
   int tracker_period = 33;
   // For the wrench estimate: robot index whose end-effector subtree a body belongs to, −1 for none.
@@ -507,6 +509,10 @@ void Simulation::Impl::separation() {
     }
   }
   min_distance = std::min(min_distance, distance_now);
+  const bool now = distance_now < 0.0;  // checked every 10 steps (see step())
+  if (now && !touching) ++contacts.episodes;
+  if (now) contacts.time_s += 10 * dt;
+  touching = now;
 }
 
 Simulation::Simulation() : impl_(std::make_unique<Impl>()) {}
@@ -618,6 +624,7 @@ std::string_view Simulation::task_state() const noexcept { return impl_->task_st
 const hal::CellInputs& Simulation::inputs() const noexcept { return impl_->in; }
 const std::vector<RunEvent>& Simulation::events() const noexcept { return impl_->events; }
 double Simulation::min_human_robot_distance() const noexcept { return impl_->min_distance; }
+HumanRobotContacts Simulation::human_robot_contacts() const noexcept { return impl_->contacts; }
 double Simulation::human_robot_distance() const noexcept { return impl_->distance_now; }
 const hal::CellOutputs& Simulation::outputs() const noexcept { return impl_->out; }
 std::int64_t Simulation::refused_commands() const noexcept { return impl_->refused; }

@@ -52,6 +52,13 @@ struct SimulationOptions {
   bool sleep = true;
 };
 
+/// Human–robot contact episodes (a new episode starts when the capsules touch after being apart) and their
+/// total duration, from the simulator's ground truth.
+struct HumanRobotContacts {
+  int episodes = 0;
+  double time_s = 0.0;
+};
+
 /// A stamped event of the run (from the cell, the runner or a fault).
 struct RunEvent {
   double time_s = 0.0;
@@ -110,6 +117,8 @@ class Simulation {
   /// Smallest distance between the co-worker's capsules and any robot link capsule seen so far (m); +inf
   /// without a co-worker.
   double min_human_robot_distance() const noexcept;
+  /// Contacts between the co-worker and a robot (capsules interpenetrating), checked every 10 physics steps.
+  HumanRobotContacts human_robot_contacts() const noexcept;
   /// The same distance at the current step (ground truth, m); +inf without a co-worker.
   double human_robot_distance() const noexcept;
   /// The cell's outputs of its last step (commands, task state, telemetry).

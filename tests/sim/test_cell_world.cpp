@@ -241,6 +241,42 @@ TEST(CellWorld, ConveyorCarriesItemsAtBeltSpeedAcrossWraps) {
   }
 }
 
+// An indexing belt (scenario `hold_zone`): it stops while an item sits within the zone at its downstream end
+// and runs again once the item is taken away; the items behind stay where they were while it stands.
+TEST(CellWorld, IndexingConveyorStopsWhileAnItemIsAtItsEnd) {
+  io::Scenario s = empty_scenario();
+  ObjectSpec conv = object("conveyor", ObjectKind::kConveyor, {0.5, -0.6, 0.4}, {1.0, 0.3, 0.8});
+  conv.belt_speed = 0.2;
+  conv.hold_zone = 0.07;  // the sensor sees an item 5 mm before it touches the stop
+  s.objects.push_back(conv);
+  ObjectSpec stop = object("stop", ObjectKind::kFixture, {0.48, 0.0, 0.43}, {0.04, 0.3, 0.06});
+  stop.parent = "conveyor";
+  s.objects.push_back(stop);
+  ObjectSpec first = cylinder_item("first", {0.2, 0.0, 0.431});
+  first.parent = "conveyor";
+  s.objects.push_back(first);
+  ObjectSpec second = cylinder_item("second", {-0.2, 0.0, 0.431});
+  second.parent = "conveyor";
+  s.objects.push_back(second);
+  CellWorld w = build(s);
+  mjData* d = w.world().data();
+  const int dof = w.conveyors()[0].dof_adr;
+  for (int i = 0; i < 2500; ++i) w.step();  // 0.25 m at 0.2 m/s: the first item reaches the stop
+  const double x_first = body_pos(w, w.object("first")->body_id).x();
+  EXPECT_NEAR(x_first, 0.5 + 0.46 - 0.025, 0.01);  // against the stop's face (0.46 local), radius 0.025
+  EXPECT_TRUE(w.conveyors()[0].holding);
+  EXPECT_NEAR(d->qvel[dof], 0.0, 1e-6);
+  const double x_second = body_pos(w, w.object("second")->body_id).x();
+  for (int i = 0; i < 1000; ++i) w.step();
+  EXPECT_NEAR(body_pos(w, w.object("second")->body_id).x(), x_second, 1e-3);  // the belt stood still
+  // Take the first item away (as a gripper would): the belt runs and brings the second one.
+  const CellObject& f = *w.object("first");
+  d->qpos[f.qpos_adr + 1] += 1.0;  // beside the conveyor
+  for (int i = 0; i < 500; ++i) w.step();
+  EXPECT_FALSE(w.conveyors()[0].holding);
+  EXPECT_GT(body_pos(w, w.object("second")->body_id).x(), x_second + 0.05);
+}
+
 // Robot held still by gravity compensation + PD (torque mode); the item stands on a small table between the
 // open fingers; close, lift, hold 2 s, open.
 TEST(CellWorld, GripperHoldsItemByFriction) {
