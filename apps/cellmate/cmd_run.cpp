@@ -126,6 +126,11 @@ std::unique_ptr<hal::Cell> make_box_filling(const io::Scenario& s, const sim::Si
   return std::move(*cell);
 }
 
+}  // namespace
+// seed 003's cell (apps/cellmate/cell_occlusion_pick.cpp).
+std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s, const sim::Simulation& sim);
+namespace {
+
 std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
   if (s.cell == io::CellType::kDemo) {
     cells::DemoCellParams p;
@@ -141,6 +146,7 @@ std::unique_ptr<hal::Cell> make_cell(const io::Scenario& s, const sim::Simulatio
     return std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p);
   }
   if (s.cell == io::CellType::kBoxFilling) return make_box_filling(s, sim);
+  if (s.cell == io::CellType::kOcclusionPick) return make_occlusion_pick(s, sim);
   throw BadInput{s.source + ": cell '" + io::to_string(s.cell) +
                  "' has no implementation yet (implemented: demo); see the issue tracker"};
 }

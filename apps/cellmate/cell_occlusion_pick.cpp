@@ -1,0 +1,145 @@
+// apps/cellmate/cell_occlusion_pick.cpp — `cellmate run` for seed 003's occlusion_pick cell: its parameters from
+// the scenario's params, the table, the tags and the camera mounting from its objects and sensors, the worker's
+// gripper (pad centre, mass) from the simulated world. Scenario params (all optional except camera_views):
+//   method: all_solutions | baseline          camera_views: [eye x y z, look-at x y z, ...] (6 numbers per view)
+//   worker_robot / camera_robot: robot ids     camera_sensor: the grey camera on the camera arm's last link
+//   target_tag: id   visible_tags: [ids]       d_th, cube_size, drop_point [x y z], speed_scale, approach_height,
+//   operator_arm_radius, servo_kp, servo_kv (must match the simulator's position servo: 100, 10)
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+
+#include "cellmate/cells/occlusion_pick.hpp"
+#include "cellmate/core/se3.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/simulation.hpp"
+#include "cli_common.hpp"
+
+namespace cellmate::cli {
+
+std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s, const sim::Simulation& simc) {
+  sim::Simulation& sim = const_cast<sim::Simulation&>(simc);
+  const std::string where = s.source + ": cell occlusion_pick: ";
+  cells::OcclusionPickParams p;
+  const auto find = [&](const char* key) -> const io::ParamValue* {
+    auto it = s.params.find(key);
+    return it == s.params.end() ? nullptr : &it->second;
+  };
+  const auto num = [&](const char* key, double& dst) {
+    if (const io::ParamValue* v = find(key)) {
+      const double* d = std::get_if<double>(v);
+      if (!d) throw BadInput{where + "param '" + key + "' must be a number"};
+      dst = *d;
+    }
+  };
+  const auto list = [&](const char* key) -> std::vector<double> {
+    const io::ParamValue* v = find(key);
+    if (!v) return {};
+    if (const double* d = std::get_if<double>(v)) return {*d};
+    const auto* l = std::get_if<std::vector<double>>(v);
+    if (!l) throw BadInput{where + "param '" + key + "' must be a list of numbers"};
+    return *l;
+  };
+  const auto text = [&](const char* key, const std::string& dflt) {
+    const io::ParamValue* v = find(key);
+    if (!v) return dflt;
+    const std::string* t = std::get_if<std::string>(v);
+    if (!t) throw BadInput{where + "param '" + key + "' must be a string"};
+    return *t;
+  };
+  const std::string method = text("method", "all_solutions");
+  if (method == "all_solutions")
+    p.method = cells::OcclusionMethod::kAllSolutions;
+  else if (method == "baseline")
+    p.method = cells::OcclusionMethod::kBaseline;
+  else
+    throw BadInput{where + "method must be all_solutions or baseline, not '" + method + "'"};
+  if (s.robots.size() < 2) throw BadInput{where + "needs two robots (worker and camera arm)"};
+  const auto robot_index = [&](const std::string& id) {
+    for (std::size_t i = 0; i < s.robots.size(); ++i)
+      if (s.robots[i].id == id) return int(i);
+    throw BadInput{where + "no robot '" + id + "'"};
+  };
+  p.worker = robot_index(text("worker_robot", s.robots[0].id));
+  p.camera_arm = robot_index(text("camera_robot", s.robots[1].id));
+  if (p.worker == p.camera_arm) throw BadInput{where + "worker_robot and camera_robot must differ"};
+  for (int r : {p.worker, p.camera_arm})
+    if (s.robots[std::size_t(r)].control_mode != io::ControlMode::kPosition)
+      throw BadInput{where + "robot '" + s.robots[std::size_t(r)].id + "' must use control_mode: position"};
+  p.camera_sensor = text("camera_sensor", "camera");
+  const io::SensorSpec* cam = nullptr;
+  for (const io::SensorSpec& x : s.sensors)
+    if (x.id == p.camera_sensor) cam = &x;
+  if (!cam || cam->kind != io::SensorKind::kIntensityCamera)
+    throw BadInput{where + "no intensity_camera sensor '" + p.camera_sensor + "'"};
+  const robot::RobotModel& cam_model = sim.robot_models()[std::size_t(p.camera_arm)];
+  if (cam->robot != s.robots[std::size_t(p.camera_arm)].id ||
+      (!cam->link.empty() && cam->link != cam_model.link(cam_model.dof()).name))
+    throw BadInput{where + "camera '" + p.camera_sensor + "' must ride on the camera arm's last link"};
+  p.link_T_camera = pose_from_xyz_rpy(cam->pose.xyz, cam->pose.rpy);
+  const std::vector<double> views = list("camera_views");
+  if (views.empty() || views.size() % 6 != 0)
+    throw BadInput{where + "camera_views needs 6 numbers per view (eye xyz, look-at xyz)"};
+  for (std::size_t i = 0; i < views.size(); i += 6)
+    p.camera_views.emplace_back(Vec3(views[i], views[i + 1], views[i + 2]), Vec3(views[i + 3], views[i + 4], views[i + 5]));
+  double target = p.target_tag;
+  num("target_tag", target);
+  p.target_tag = int(target);
+  if (find("visible_tags")) {
+    p.visible_tags.clear();
+    for (double v : list("visible_tags")) p.visible_tags.push_back(int(v));
+  }
+  num("d_th", p.d_th_m);
+  num("cube_size", p.cube_size_m);
+  num("speed_scale", p.speed_scale);
+  num("approach_height", p.approach_height_m);
+  num("operator_arm_radius", p.operator_arm_radius_m);
+  num("servo_kp", p.servo_kp);
+  num("servo_kv", p.servo_kv);
+  if (const std::vector<double> d = list("drop_point"); !d.empty()) {
+    if (d.size() != 3) throw BadInput{where + "drop_point needs 3 numbers"};
+    p.drop_point = Vec3(d[0], d[1], d[2]);
+  }
+  // The table (first table object) as the planner's box, and the tags' size from the marker objects.
+  const sim::CellWorld& world = sim.world();
+  const mjData* data = world.world().data();
+  bool have_table = false, have_target = false;
+  for (const io::ObjectSpec& o : s.objects) {
+    if (o.kind == io::ObjectKind::kTable && !have_table) {
+      const sim::CellObject* co = world.object(o.id);
+      if (!co) continue;
+      const int b = co->body_id;
+      p.table_pose = Iso3::Identity();
+      p.table_pose.translation() = Vec3(data->xpos[3 * b], data->xpos[3 * b + 1], data->xpos[3 * b + 2]);
+      p.table_pose.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * b);
+      p.table_size = o.size;
+      p.table_top_z_m = p.table_pose.translation().z() + 0.5 * o.size.z();
+      have_table = true;
+    }
+    if (o.kind == io::ObjectKind::kMarker && o.marker_id == p.target_tag) {
+      if (o.dictionary != io::MarkerDictionary::kAprilTag36h11)
+        throw BadInput{where + "the target marker must be an apriltag_36h11"};
+      p.tag_size_m = o.size.x();
+      p.plate_thickness_m = o.size.z();
+      have_target = true;
+    }
+  }
+  if (!have_table) throw BadInput{where + "needs a table object"};
+  if (!have_target) throw BadInput{where + "no marker object with marker_id " + std::to_string(p.target_tag)};
+  const sim::CellRobot& arm = world.robots()[std::size_t(p.worker)];
+  if (!arm.has_gripper) throw BadInput{where + "the worker robot needs gripper: true"};
+  p.flange_T_tcp = arm.flange_T_tcp;
+  const sim::Payload pl = world.gripper_payload(p.worker);
+  p.payload.mass = pl.mass;
+  p.payload.com = pl.com;
+  p.payload.inertia = pl.inertia;
+  p.seed = sim.seed();
+  auto cell = cells::OcclusionPickCell::create(sim.robot_models()[std::size_t(p.worker)], cam_model, p);
+  if (!cell) throw BadInput{where + cell.error().message};
+  return std::move(*cell);
+}
+
+}  // namespace cellmate::cli

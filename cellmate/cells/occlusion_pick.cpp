@@ -1,0 +1,655 @@
+// cellmate/cells/occlusion_pick.cpp — see occlusion_pick.hpp.
+#include "cellmate/cells/occlusion_pick.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "cellmate/core/geometry.hpp"
+#include "cellmate/ik/numeric_ik.hpp"
+#include "cellmate/robot/dynamics.hpp"
+#include "cellmate/robot/kinematics.hpp"
+
+namespace cellmate::cells {
+namespace {
+
+using Phase = OcclusionPickCell::Phase;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The model as simulated plus capsules around the simulator's gripper (cellmate/sim/cell_world.hpp: palm
+// 0.04 × 0.18 × 0.05 m on the flange, fingers to 0.111 m), so that occlusion and collision checks see it; the
+// tool becomes the pad centre. The kinematics are unchanged (rebuilt joint by joint through the public Builder).
+Result<robot::RobotModel> with_gripper(const robot::RobotModel& m, const Iso3& flange_T_tcp) {
+  robot::RobotModel::Builder b(m.name());
+  b.source(m.source());
+  b.base_link(m.link(0));
+  for (int j = 0; j < m.dof(); ++j) {
+    robot::Link l = m.link(j + 1);
+    if (j + 1 == m.dof()) {
+      const Iso3& T = m.tool();  // the flange (gripper mount) in the last link's frame
+      l.collision.push_back(robot::CollisionShape::capsule(T * Vec3(0, -0.07, 0.025), T * Vec3(0, 0.07, 0.025), 0.03));
+      for (const double y : {-0.035, 0.035})
+        l.collision.push_back(robot::CollisionShape::capsule(T * Vec3(0, y, 0.06), T * Vec3(0, y, 0.10), 0.012));
+    }
+    b.add_joint(m.joint(j), l);
+  }
+  b.base(m.base());
+  b.tool(m.tool() * flange_T_tcp);
+  b.gravity(m.gravity());
+  return b.build();
+}
+
+robot::Inertial in_last_link(const robot::RobotModel& m, const robot::Inertial& flange_payload) {
+  robot::Inertial p = flange_payload;
+  p.com = m.tool() * flange_payload.com;
+  p.inertia = m.tool().linear() * flange_payload.inertia * m.tool().linear().transpose();
+  return p;
+}
+
+// Camera pose looking from `eye` at `at`, optical z along the view, image x turned by `roll` about it.
+Iso3 look_at(const Vec3& eye, const Vec3& at, double roll) {
+  const Vec3 z = (at - eye).normalized();
+  Vec3 x = z.cross(Vec3::UnitZ());
+  if (x.norm() < 1e-6) x = Vec3::UnitX();
+  x.normalize();
+  const Vec3 y = z.cross(x);
+  Mat3 R;
+  R << x, y, z;
+  Iso3 T = Iso3::Identity();
+  T.linear() = R * AngleAxis(roll, Vec3::UnitZ()).toRotationMatrix();
+  T.translation() = eye;
+  return T;
+}
+
+double wrap_pi(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// Smallest clearance (m, capsule surface to segment; < 0: the segment passes through a capsule) between the
+// model's link capsules (links 1…n) at q and the segments. Allocation-free.
+double clearance(const robot::RobotModel& m, const JointVector& q, const occ::Segment* lines, int n_lines,
+                 double* axis_distance) {
+  robot::KinematicsData kd;
+  robot::forward_kinematics(m, q, kd);
+  double c = kInf, a = kInf;
+  for (int k = 1; k < m.num_links(); ++k)
+    for (const robot::CollisionShape& s : m.link(k).collision) {
+      const Vec3 p0 = kd.world_T_link[std::size_t(k)] * s.p0, p1 = kd.world_T_link[std::size_t(k)] * s.p1;
+      for (int l = 0; l < n_lines; ++l) {
+        const double d = segment_distance(p0, p1, lines[l].a, lines[l].b).distance;
+        a = std::min(a, d);
+        c = std::min(c, d - s.radius);
+      }
+    }
+  if (axis_distance) *axis_distance = a;
+  return c;
+}
+
+}  // namespace
+
+const char* OcclusionPickCell::to_string(Phase p) noexcept {
+  switch (p) {
+    case Phase::kCameraMove:
+      return "camera to view";
+    case Phase::kDetect:
+      return "detect target";
+    case Phase::kApproach:
+      return "approach";
+    case Phase::kDescend:
+      return "descend";
+    case Phase::kGrasp:
+      return "grasp";
+    case Phase::kLift:
+      return "lift";
+    case Phase::kToDrop:
+      return "to drop point";
+    case Phase::kRelease:
+      return "release";
+    case Phase::kRetreat:
+      return "retreat";
+    case Phase::kDone:
+      return "done";
+    case Phase::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+// --- trajectory --------------------------------------------------------------------------------------------------
+
+void OcclusionPickCell::JointTrajectory::set(std::vector<JointVector> w, const JointVector& v_max, double scale,
+                                             double t_start) {
+  waypoints = std::move(w);
+  t_end.clear();
+  t0 = t_start;
+  double t = 0;
+  for (std::size_t i = 1; i < waypoints.size(); ++i) {
+    // A rest-to-rest quintic peaks at 15/8 of the mean speed: T = 1.875 |Δq_j| / (scale · v_max_j), at least 0.3 s.
+    double T = 0.3;
+    for (int j = 0; j < v_max.size(); ++j)
+      T = std::max(T, 1.875 * std::abs(waypoints[i][j] - waypoints[i - 1][j]) / (scale * v_max[j]));
+    t += T;
+    t_end.push_back(t);
+  }
+}
+
+bool OcclusionPickCell::JointTrajectory::eval(double t, JointVector& q, JointVector& dq) const noexcept {
+  if (waypoints.empty()) return true;
+  const double tau = t - t0;
+  if (waypoints.size() == 1 || tau >= t_end.back()) {
+    q = waypoints.back();
+    dq.setZero();
+    return true;
+  }
+  std::size_t i = 0;
+  while (tau >= t_end[i]) ++i;
+  const double ts = i == 0 ? 0.0 : t_end[i - 1], T = t_end[i] - ts;
+  const double s = std::clamp((tau - ts) / T, 0.0, 1.0);
+  const double pos = s * s * s * (10 - 15 * s + 6 * s * s);
+  const double vel = 30 * s * s * (1 - s) * (1 - s) / T;
+  q = waypoints[i] + (waypoints[i + 1] - waypoints[i]) * pos;
+  dq = (waypoints[i + 1] - waypoints[i]) * vel;
+  return false;
+}
+
+// --- construction ------------------------------------------------------------------------------------------------
+
+Result<std::unique_ptr<OcclusionPickCell>> OcclusionPickCell::create(const robot::RobotModel& worker,
+                                                                     const robot::RobotModel& camera_arm,
+                                                                     const OcclusionPickParams& p) {
+  if (p.camera_views.empty()) return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: no camera_views");
+  if (!(p.d_th_m > 0)) return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: d_th must be > 0");
+  if (!(p.speed_scale > 0 && p.speed_scale <= 1))
+    return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: speed_scale must be in (0, 1]");
+  if (!(p.cube_size_m > 0) || !(p.servo_kp > 0))
+    return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: cube_size and servo_kp must be > 0");
+  if (!(p.table_size.minCoeff() > 0))
+    return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: the table's size must be > 0");
+  auto g = with_gripper(worker, p.flange_T_tcp);
+  if (!g) return g.error();
+  perception::AprilTagParams tp;
+  tp.tag_size_m = p.tag_size_m;
+  auto det = perception::AprilTagDetector::create(tp);
+  if (!det) return det.error();
+  return std::unique_ptr<OcclusionPickCell>(new OcclusionPickCell(*g, camera_arm, p, std::move(*det)));
+}
+
+OcclusionPickCell::OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm,
+                                     const OcclusionPickParams& p, perception::AprilTagDetector det)
+    : worker_(worker),
+      worker_ik_(worker.with_tool(Iso3::Identity())),
+      worker_dyn_(worker),
+      camera_arm_(camera_arm),
+      p_(p),
+      detector_(std::move(det)) {
+  // The IK's end effector is the model's own flange frame: worker_ (tool = flange · flange_T_tcp) minus the pad
+  // offset. worker_ik_ is that flange model: its tool = the original tool.
+  worker_ik_ = worker.with_tool(worker.tool() * p.flange_T_tcp.inverse());
+  worker_dyn_ = worker.with_payload(in_last_link(worker_ik_, p.payload));
+}
+
+Iso3 OcclusionPickCell::world_T_camera(const JointVector& q_cam) const {
+  robot::KinematicsData kd;
+  robot::forward_kinematics(camera_arm_, q_cam, kd);
+  return kd.world_T_link[std::size_t(camera_arm_.dof())] * p_.link_T_camera;
+}
+
+void OcclusionPickCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
+  out.commands.resize(in.robots.size());
+  out.telemetry.robots.resize(in.robots.size());
+  for (std::size_t r = 0; r < in.robots.size(); ++r) {
+    hal::RobotCommand& c = out.commands[r];
+    c.mode = hal::CommandMode::kPosition;
+    c.q_d = in.robots[r].q;
+    c.tau = JointVector::Zero(in.robots[r].q.size());
+  }
+  out.commands[std::size_t(p_.worker)].gripper_width_m = gripper_cmd_ = p_.gripper_open_m;
+  for (std::size_t i = 0; i < in.images.size(); ++i)
+    if (in.images[i].sensor_id == p_.camera_sensor) camera_slot_ = int(i);
+  q_worker_ref_ = in.robots[std::size_t(p_.worker)].q;
+  q_cam_ref_ = in.robots[std::size_t(p_.camera_arm)].q;
+  dq_worker_ref_ = JointVector::Zero(q_worker_ref_.size());
+  dq_cam_ref_ = JointVector::Zero(q_cam_ref_.size());
+  scratch_dq_ = dq_worker_ref_;
+  // Camera arm postures of the candidate views: IK of the last link's pose for the optical frame looking at the
+  // point, over 8 rolls about the optical axis (the view does not fix it); the posture nearest the previous one.
+  const robot::RobotModel cam_flange = camera_arm_.with_tool(Iso3::Identity());
+  JointVector prev = q_cam_ref_;
+  ik::NumericIkParams ikp;
+  ikp.starts = 16;
+  for (const auto& [eye, at] : p_.camera_views) {
+    JointVector best;
+    double best_d = kInf;
+    for (int r = 0; r < 8; ++r) {
+      const Iso3 target = look_at(eye, at, r * M_PI / 4) * p_.link_T_camera.inverse();
+      std::vector<ik::IkSolution> sols;
+      ik::solve_ik_multistart(cam_flange, target, prev, ikp, sols);
+      for (const ik::IkSolution& s : sols) {
+        if (!s.within_limits) continue;
+        const double d = (s.q - prev).cwiseAbs().maxCoeff();
+        if (d < best_d) best_d = d, best = s.q;
+      }
+    }
+    view_q_.push_back(best);
+    if (best.size() > 0) prev = best;
+  }
+  view_ = -1;
+  if (!start_camera_view(0, in.time_s, out)) enter(Phase::kFailed, in.time_s, out);
+  out.task_state = to_string(phase_);
+}
+
+void OcclusionPickCell::enter(Phase ph, double t, hal::CellOutputs& out) noexcept {
+  phase_ = ph;
+  phase_t0_ = t;
+  if (ph == Phase::kFailed) {
+    measuring_ = false;
+    done_t_ = t;
+    out.emit(hal::EventKind::kTaskState, "occlusion_pick failed: %s", fail_reason_);
+  }
+  if (ph == Phase::kDone) {
+    measuring_ = false;
+    done_t_ = t;
+  }
+}
+
+bool OcclusionPickCell::start_camera_view(int view, double t, hal::CellOutputs& out) {
+  // Block 2: the next candidate view the camera arm can reach.
+  for (int v = view; v < int(view_q_.size()); ++v) {
+    if (view_q_[std::size_t(v)].size() == 0) {
+      out.emit(hal::EventKind::kInfo, "camera view %d unreachable by the camera arm: skipped", v);
+      continue;
+    }
+    view_ = v;
+    ++views_tried_;
+    camera_traj_.set({q_cam_ref_, view_q_[std::size_t(v)]}, camera_arm_.velocity_limits(), p_.speed_scale, t);
+    out.emit(hal::EventKind::kTaskState, "camera arm to view %d (%.1f s)", v, camera_traj_.duration());
+    enter(Phase::kCameraMove, t, out);
+    return true;
+  }
+  fail_reason_ = "no camera view left (block 2)";
+  return false;
+}
+
+// --- planning (blocks 3-6): not real-time ----------------------------------------------------------------------
+
+void OcclusionPickCell::build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const {
+  jplan::Obstacle table;
+  table.kind = jplan::Obstacle::Kind::kBox;
+  table.pose = p_.table_pose;
+  table.size = p_.table_size;
+  table.name = "table";
+  scene.obstacles.push_back(table);
+  scene.robots.push_back({&camera_arm_, in.robots[std::size_t(p_.camera_arm)].q});
+  if (!with_virtual) return;  // the baseline: no virtual obstacles, no operator (§9)
+  // Block 5: the operator's arms from the tracked skeleton as cylinders (shoulder–elbow, elbow–wrist + hand).
+  const hal::TrackedHuman& h = in.human;
+  if (h.valid)
+    for (int s = 0; s < 2; ++s) {
+      const char* side = s == 0 ? "left" : "right";
+      char name[48];
+      std::snprintf(name, sizeof name, "operator_upper_arm_%s", side);
+      scene.add_limb(h.shoulder[s], h.elbow[s], p_.operator_arm_radius_m, name);
+      const Vec3 dir = (h.wrist[s] - h.elbow[s]).normalized();
+      std::snprintf(name, sizeof name, "operator_forearm_%s", side);
+      scene.add_limb(h.elbow[s], h.wrist[s] + p_.hand_length_m * dir, p_.operator_arm_radius_m, name);
+    }
+  // §7: the lines of sight to the other objects as pyramids (apex at the camera).
+  const double h2 = 0.5 * p_.cube_size_m;
+  for (std::size_t i = 0; i < other_centres_.size(); ++i) {
+    const Vec3& c = other_centres_[i];
+    const Vec3 outline[4] = {c + Vec3(-h2, -h2, 0), c + Vec3(h2, -h2, 0), c + Vec3(h2, h2, 0), c + Vec3(-h2, h2, 0)};
+    scene.add_sight_pyramid(camera_eye_, outline, "sight_" + std::to_string(i));
+  }
+}
+
+std::vector<JointVector> OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& out) {
+  // The place motion is planned like the pick's (ours: with the sight pyramids and the operator; the baseline:
+  // table and camera arm only), to the drop posture found at planning time.
+  jplan::PlanningScene scene;
+  build_scene(in, p_.method == OcclusionMethod::kAllSolutions, scene);
+  jplan::PlannerParams pp;
+  pp.seed = p_.seed + 1;
+  pp.margin_m = p_.planning_margin_m;
+  std::vector<jplan::PlannedPath> paths;
+  jplan::PlannedPath best;
+  const JointVector goal[1] = {q_drop_above_};
+  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_pregrasp_, goal, pp, paths, best);
+  std::vector<JointVector> w;
+  if (r == jplan::PlanResult::kOk) {
+    w = best.waypoints;
+  } else {
+    ++place_plan_failures_;
+    out.emit(hal::EventKind::kInfo, "place planning failed (%s, %s): straight joint motion", jplan::to_string(r),
+             best.blocked_by.c_str());
+    w = {q_pregrasp_, q_drop_above_};
+  }
+  w.push_back(q_drop_);
+  return w;
+}
+
+bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& out) {
+  const double t = in.time_s;
+  const bool ours = p_.method == OcclusionMethod::kAllSolutions;
+  const JointVector q_now = in.robots[std::size_t(p_.worker)].q;
+  const Iso3 O_T_C = world_T_camera(in.robots[std::size_t(p_.camera_arm)].q);  // block 1: camera arm FK
+  camera_eye_ = O_T_C.translation();
+  const double down = p_.plate_thickness_m + 0.5 * p_.cube_size_m;  // tag face → cube centre
+  const perception::TagDetection* target = perception::find_tag(dets_, p_.target_tag);
+  const Iso3 world_T_face = O_T_C * target->C_T_face;
+  const Vec3 centre = world_T_face * Vec3(0, 0, -down);
+  other_centres_.clear();
+  lines_.clear();
+  meas_lines_.clear();
+  for (int id : p_.visible_tags) {
+    const perception::TagDetection* d = perception::find_tag(dets_, id);
+    if (!d) {
+      out.emit(hal::EventKind::kInfo, "tag %d not seen at planning: its line of sight is not protected", id);
+      continue;
+    }
+    const Iso3 f = O_T_C * d->C_T_face;
+    other_centres_.push_back(f.translation());  // the tag face: what the camera must keep seeing
+    const double h2 = 0.5 * p_.tag_size_m;
+    const Vec3 outline[4] = {f * Vec3(-h2, -h2, 0), f * Vec3(h2, -h2, 0), f * Vec3(h2, h2, 0), f * Vec3(-h2, h2, 0)};
+    occ::sight_lines(camera_eye_, f.translation(), outline, p_.d_th_m, lines_);
+    // For measuring partial occlusions: the lines to the tag's centre and four corners (its sight pyramid).
+    meas_lines_.push_back({camera_eye_, f.translation()});
+    for (const Vec3& v : outline) meas_lines_.push_back({camera_eye_, v});
+  }
+  // The grasp: tool z down, fingers along the tag's x (or y) axis, whichever is nearest the radial direction.
+  const Vec3 fx = world_T_face.linear().col(0);
+  const double cube_yaw = std::atan2(fx.y(), fx.x());
+  const Vec3 rel = centre - worker_.base().translation();
+  const double radial = std::atan2(rel.y(), rel.x());
+  double yaw = cube_yaw;
+  for (int k = 0; k < 4; ++k)
+    if (std::abs(wrap_pi(cube_yaw + k * M_PI / 2 - radial)) < std::abs(wrap_pi(yaw - radial)))
+      yaw = cube_yaw + k * M_PI / 2;
+  // Pads' axis (tool y) across the radial direction: tool x = radial-ish, z = down.
+  Iso3 grasp = Iso3::Identity();
+  grasp.linear() = AngleAxis(yaw, Vec3::UnitZ()).toRotationMatrix() * AngleAxis(M_PI, Vec3::UnitX()).toRotationMatrix();
+  grasp.translation() = centre + Vec3(0, 0, p_.grasp_above_centre_m);
+  world_T_target_ = grasp;
+  Iso3 pregrasp = grasp;
+  pregrasp.translation().z() += p_.approach_height_m;
+  const Iso3 tcp_T_flange = (worker_ik_.tool().inverse() * worker_.tool()).inverse();
+
+  // Block 3: the grasp postures (all of them, or the baseline's one numeric solution from the current posture).
+  std::vector<JointVector> grasp_q;
+  if (ours) {
+    aik::AllSolutions all;
+    aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
+    for (const ik::IkSolution& s : all.solutions) grasp_q.push_back(s.q);
+  } else {
+    ik::NumericIkParams ikp;
+    ik::IkSolution s;
+    if (ik::solve_ik(worker_ik_, grasp * tcp_T_flange, q_now, ikp, s) == ik::IkResult::kOk && s.within_limits)
+      grasp_q.push_back(s.q);
+  }
+  feasible_ = int(grasp_q.size());
+  // Pre-grasp postures on the same branches (numeric IK seeded by each grasp posture).
+  std::vector<JointVector> goals, grasps;
+  for (const JointVector& qg : grasp_q) {
+    ik::NumericIkParams ikp;
+    ik::IkSolution s;
+    if (ik::solve_ik(worker_ik_, pregrasp * tcp_T_flange, qg, ikp, s) != ik::IkResult::kOk || !s.within_limits) continue;
+    if ((s.q - qg).cwiseAbs().maxCoeff() > 0.6) continue;  // jumped to another branch
+    goals.push_back(s.q);
+    grasps.push_back(qg);
+  }
+  // Block 4: keep the postures (grasp and pre-grasp) whose distance to every line of sight exceeds d_th.
+  std::vector<JointVector> free_goals, free_grasps;
+  for (std::size_t i = 0; i < goals.size(); ++i) {
+    const double dg = occ::occlusion_distance(worker_, grasps[i], lines_).min_distance;
+    const double dp = occ::occlusion_distance(worker_, goals[i], lines_).min_distance;
+    if (dg > p_.d_th_m && dp > p_.d_th_m) free_goals.push_back(goals[i]), free_grasps.push_back(grasps[i]);
+  }
+  occlusion_free_ = int(free_goals.size());
+  if (!ours) free_goals = goals, free_grasps = grasps;  // the baseline does not select
+  out.emit(hal::EventKind::kInfo, "view %d: target at (%.3f, %.3f, %.3f), %d IK solutions, %d with pre-grasp, %d occlusion-free",
+           view_, centre.x(), centre.y(), centre.z(), feasible_, int(goals.size()), occlusion_free_);
+  if (free_goals.empty()) {
+    ++plan_failures_;
+    return false;
+  }
+  // Blocks 5-6: plan to every remaining posture; the shortest path wins.
+  jplan::PlanningScene scene;
+  build_scene(in, ours, scene);
+  jplan::PlannerParams pp;
+  pp.seed = p_.seed;
+  pp.margin_m = p_.planning_margin_m;
+  std::vector<jplan::PlannedPath> paths;
+  jplan::PlannedPath best;
+  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_now, free_goals, pp, paths, best);
+  paths_found_ = int(paths.size());
+  if (r != jplan::PlanResult::kOk) {
+    ++plan_failures_;
+    out.emit(hal::EventKind::kInfo, "view %d: planning failed: %s (%s)", view_, jplan::to_string(r),
+             best.blocked_by.c_str());
+    return false;
+  }
+  q_pregrasp_ = best.waypoints.back();
+  q_grasp_ = free_grasps[std::size_t(best.goal_index)];
+  path_length_ = best.length;
+  // The drop postures, on the branch reached at the pre-grasp.
+  Iso3 drop = grasp;
+  drop.translation() = p_.drop_point + Vec3(0, 0, 0.5 * p_.cube_size_m + p_.grasp_above_centre_m + p_.drop_release_height_m);
+  Iso3 drop_above = drop;
+  drop_above.translation().z() += p_.approach_height_m;
+  ik::NumericIkParams ikp;
+  ik::IkSolution s;
+  if (ik::solve_ik(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, s) != ik::IkResult::kOk || !s.within_limits) {
+    std::vector<ik::IkSolution> sols;
+    ik::solve_ik_multistart(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, sols);
+    s.q.resize(0);
+    for (const ik::IkSolution& c : sols)
+      if (c.within_limits) {
+        s = c;
+        break;
+      }
+    if (s.q.size() == 0) {
+      fail_reason_ = "drop point unreachable";
+      return false;
+    }
+  }
+  q_drop_above_ = s.q;
+  if (ik::solve_ik(worker_ik_, drop * tcp_T_flange, q_drop_above_, ikp, s) != ik::IkResult::kOk) {
+    fail_reason_ = "drop point unreachable";
+    return false;
+  }
+  q_drop_ = s.q;
+  out.emit(hal::EventKind::kInfo, "view %d: %d paths, shortest %.2f rad to posture %d (%s)", view_, paths_found_,
+           path_length_, best.goal_index, ours ? "all solutions" : "baseline");
+  worker_traj_.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, t);
+  measuring_ = true;
+  pick_start_t_ = t;
+  enter(Phase::kApproach, t, out);
+  return true;
+}
+
+// --- measurement during the motion ------------------------------------------------------------------------------
+
+void OcclusionPickCell::measure_frame(const hal::CellInputs& in) {
+  ++frames_measured_;
+  bool lost = false;
+  for (int id : p_.visible_tags) lost = lost || perception::find_tag(dets_, id) == nullptr;
+  frames_tag_lost_ += lost;
+  // Ground-truth geometry: the measured joints, the camera, the other tags' centres and corners as planned.
+  const JointVector& q = in.robots[std::size_t(p_.worker)].q;
+  if (other_centres_.empty() || !q.allFinite()) return;
+  double axis = kInf;
+  double centre_clear = kInf, pyramid_clear = kInf;
+  for (const Vec3& c : other_centres_) {
+    const occ::Segment centre_line{camera_eye_, c};
+    double a = 0;
+    centre_clear = std::min(centre_clear, clearance(worker_, q, &centre_line, 1, &a));
+    axis = std::min(axis, a);
+  }
+  pyramid_clear = std::min(centre_clear, clearance(worker_, q, meas_lines_.data(), int(meas_lines_.size()), nullptr));
+  min_line_distance_ = std::min(min_line_distance_, axis);
+  frames_line_cut_ += centre_clear < 0;
+  frames_pyramid_cut_ += pyramid_clear < 0;
+  frames_below_dth_ += axis < p_.d_th_m;
+}
+
+// --- the control step ----------------------------------------------------------------------------------------------
+
+void OcclusionPickCell::command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
+  const double t = in.time_s;
+  if (worker_traj_.active()) worker_traj_.eval(t, q_worker_ref_, dq_worker_ref_);
+  if (camera_traj_.active()) camera_traj_.eval(t, q_cam_ref_, dq_cam_ref_);
+  // Position servo τ = kp (q_d − q) − kv q̇ with gravity fed forward: q_d = q_ref + (g(q_ref) + kv q̇_ref) / kp.
+  hal::RobotCommand& w = out.commands[std::size_t(p_.worker)];
+  const JointVector gw = robot::gravity_torques(worker_dyn_, q_worker_ref_);
+  w.q_d = q_worker_ref_ + (gw + p_.servo_kv * dq_worker_ref_) / p_.servo_kp;
+  if (holding_) {  // the cube at the pad centre: its weight through the tool Jacobian
+    robot::KinematicsData kd;
+    robot::forward_kinematics(worker_, q_worker_ref_, kd);
+    const Jacobian J = robot::tool_jacobian(worker_, kd);
+    Vec6 f = Vec6::Zero();
+    f.head<3>() = -p_.cube_mass_kg * worker_.gravity();
+    w.q_d += J.transpose() * f / p_.servo_kp;
+  }
+  w.gripper_width_m = gripper_cmd_;
+  hal::RobotCommand& c = out.commands[std::size_t(p_.camera_arm)];
+  c.q_d = q_cam_ref_ + (robot::gravity_torques(camera_arm_, q_cam_ref_) + p_.servo_kv * dq_cam_ref_) / p_.servo_kp;
+}
+
+void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
+  const double t = in.time_s;
+  const hal::RobotState& ws = in.robots[std::size_t(p_.worker)];
+  const hal::RobotState& cs = in.robots[std::size_t(p_.camera_arm)];
+  const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
+  // A new camera frame: detect (libapriltag allocates: this step is not real-time, see the header).
+  bool new_frame = false;
+  if (camera_slot_ >= 0) {
+    const hal::ImageView& v = in.images[std::size_t(camera_slot_)];
+    if (v.valid && v.stamp_s != frame_stamp_ && (phase_ == Phase::kDetect || measuring_)) {
+      frame_stamp_ = v.stamp_s;
+      detector_.detect(v, dets_);
+      new_frame = true;
+      if (measuring_ && joints_ok) measure_frame(in);
+    }
+  }
+  // The tracked operator's arms against the worker's capsules (the cell's own separation estimate).
+  if (in.human.valid && joints_ok) {
+    robot::KinematicsData kd;
+    robot::forward_kinematics(worker_, ws.q, kd);
+    for (int s = 0; s < 2; ++s) {
+      const Vec3 dir = (in.human.wrist[s] - in.human.elbow[s]).normalized();
+      const Vec3 hand = in.human.wrist[s] + p_.hand_length_m * dir;
+      for (int k = 1; k < worker_.num_links(); ++k)
+        for (const robot::CollisionShape& sh : worker_.link(k).collision) {
+          const Vec3 a = kd.world_T_link[std::size_t(k)] * sh.p0, b = kd.world_T_link[std::size_t(k)] * sh.p1;
+          const double r = sh.radius + 0.5 * p_.operator_arm_radius_m;
+          min_tracked_separation_ = std::min({min_tracked_separation_,
+                                              capsule_distance(a, b, r, in.human.shoulder[s], in.human.elbow[s], 0.0),
+                                              capsule_distance(a, b, r, in.human.elbow[s], hand, 0.0)});
+        }
+    }
+  }
+
+  const bool ended_w = !worker_traj_.active() || t - worker_traj_.t0 >= worker_traj_.duration();
+  const bool ended_c = !camera_traj_.active() || t - camera_traj_.t0 >= camera_traj_.duration();
+  const auto go = [&](std::vector<JointVector> w, Phase next) {
+    worker_traj_.set(std::move(w), worker_.velocity_limits(), p_.speed_scale, t);
+    enter(next, t, out);
+  };
+  if (joints_ok) switch (phase_) {
+      case Phase::kCameraMove:
+        if (ended_c && t - (camera_traj_.t0 + camera_traj_.duration()) >= p_.settle_s) enter(Phase::kDetect, t, out);
+        break;
+      case Phase::kDetect:
+        if (new_frame && frame_stamp_ >= phase_t0_) {
+          if (perception::find_tag(dets_, p_.target_tag)) {
+            if (plan_pick(in, out)) break;
+            out.emit(hal::EventKind::kTaskState, "view %d: no occlusion-free path: next camera view (block 2)", view_);
+            if (!start_camera_view(view_ + 1, t, out)) enter(Phase::kFailed, t, out);
+          } else if (t - phase_t0_ > p_.detect_timeout_s) {
+            out.emit(hal::EventKind::kTaskState, "view %d: target tag %d not detected: next camera view (block 2)",
+                     view_, p_.target_tag);
+            if (!start_camera_view(view_ + 1, t, out)) enter(Phase::kFailed, t, out);
+          }
+        }
+        break;
+      case Phase::kApproach:
+        if (ended_w) go({q_pregrasp_, q_grasp_}, Phase::kDescend);
+        break;
+      case Phase::kDescend:
+        if (ended_w) {
+          gripper_cmd_ = 0.0;
+          enter(Phase::kGrasp, t, out);
+        }
+        break;
+      case Phase::kGrasp:
+        if (t - phase_t0_ >= p_.grasp_settle_s) {
+          if (ws.gripper_width_m < p_.grasp_min_width_m) {
+            fail_reason_ = "the gripper closed on nothing";
+            gripper_cmd_ = p_.gripper_open_m;
+            enter(Phase::kFailed, t, out);
+          } else {
+            grasped_ = holding_ = true;
+            out.emit(hal::EventKind::kTaskState, "grasped (width %.1f mm)", 1e3 * ws.gripper_width_m);
+            go({q_grasp_, q_pregrasp_}, Phase::kLift);
+          }
+        }
+        break;
+      case Phase::kLift:
+        if (ended_w) go(plan_place(in, out), Phase::kToDrop);  // not real-time (planning)
+        break;
+      case Phase::kToDrop:
+        if (ended_w) {
+          gripper_cmd_ = p_.gripper_open_m;
+          enter(Phase::kRelease, t, out);
+        }
+        break;
+      case Phase::kRelease:
+        if (t - phase_t0_ >= p_.release_s) {
+          holding_ = false;
+          placed_ = true;
+          out.emit(hal::EventKind::kTaskState, "placed at the drop point");
+          go({q_drop_, q_drop_above_}, Phase::kRetreat);
+        }
+        break;
+      case Phase::kRetreat:
+        if (ended_w) {
+          out.emit(hal::EventKind::kTaskState, "done: %d frames measured, other tag lost in %d, line cut in %d",
+                   frames_measured_, frames_tag_lost_, frames_line_cut_);
+          enter(Phase::kDone, t, out);
+        }
+        break;
+      case Phase::kDone:
+      case Phase::kFailed:
+        break;
+    }
+  command(in, out);
+  out.task_state = to_string(phase_);
+}
+
+std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
+  const bool occluded_tag = frames_tag_lost_ > 0, occluded_geo = frames_line_cut_ > 0;
+  const bool success = placed_ && !occluded_tag && !occluded_geo;
+  return {
+      {"method_baseline", p_.method == OcclusionMethod::kBaseline ? 1.0 : 0.0, ""},
+      {"camera_views_used", double(views_tried_), ""},
+      {"feasible_solutions", double(feasible_), ""},
+      {"occlusion_free_solutions", double(occlusion_free_), ""},
+      {"paths_found", double(paths_found_), ""},
+      {"path_length", path_length_, "rad"},
+      {"plan_failures", double(plan_failures_), ""},
+      {"frames_measured", double(frames_measured_), ""},
+      {"frames_other_tag_lost", double(frames_tag_lost_), ""},
+      {"frames_sight_line_cut", double(frames_line_cut_), ""},
+      {"frames_sight_pyramid_cut", double(frames_pyramid_cut_), ""},
+      {"place_plan_failures", double(place_plan_failures_), ""},
+      {"frames_sight_line_within_d_th", double(frames_below_dth_), ""},
+      {"occlusion_tag_lost", occluded_tag ? 1.0 : 0.0, ""},
+      {"occlusion_sight_line_cut", occluded_geo ? 1.0 : 0.0, ""},
+      {"min_sight_line_distance", frames_measured_ && !other_centres_.empty() ? min_line_distance_ : -1.0, "m"},
+      {"min_tracked_operator_distance", min_tracked_separation_ < 1e8 ? min_tracked_separation_ : -1.0, "m"},
+      {"grasped", grasped_ ? 1.0 : 0.0, ""},
+      {"placed", placed_ ? 1.0 : 0.0, ""},
+      {"success", success ? 1.0 : 0.0, ""},
+      {"task_time", done_t_ >= 0 && pick_start_t_ >= 0 ? done_t_ - pick_start_t_ : -1.0, "s"},
+  };
+}
+
+}  // namespace cellmate::cells

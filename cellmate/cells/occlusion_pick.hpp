@@ -1,0 +1,192 @@
+// cellmate/cells/occlusion_pick.hpp — seed 003's occlusion-free pick and place (Fig. 2), two Gen3 lite arms.
+//
+// The cell (seed 003 §3, §6, Fig. 3/6): a worker arm picks a small cube carrying an AprilTag and places it at a
+// drop point, while a second arm holds the camera that localizes the cube and must keep seeing the other cubes;
+// a tracked operator works across the table. Fig. 2, block by block:
+//   1 detect the target tag in the camera image (cellmate/perception/apriltag_detector.hpp) and bring its pose to
+//     the world (= the worker's base frame up to its fixed base pose) with the camera arm's forward kinematics
+//     and the camera's mounting on its last link;
+//   2 not detected (or no path, block 6): move the camera arm to its next candidate view (a list in params; the
+//     seed records "several manually tuned camera poses") and start again;
+//   3 all IK solutions of the grasp pose (ik solve_all; the seed's analytic solution, §4);
+//   4 keep the postures whose occlusion distance to every line of sight camera → other object exceeds d_th (§5);
+//   5 the operator's arms from the tracked skeleton (shoulder, elbow, wrist) as cylinders (§6);
+//   6 plan to every occlusion-free posture with the sight pyramids, the operator's arms, the table and the camera
+//     arm as obstacles and take the shortest path (§7); none → block 2.
+// Then: execute (position-controlled joint trajectory: rest-to-rest quintic per path segment, durations from the
+// joint velocity limits), descend, grasp, lift, move to the drop point, release, retreat, done.
+// Baseline (`method: baseline`, §9 "bare-bones MoveIt!"): one numeric IK solution from the current posture, a
+// path with only the table and the camera arm as obstacles, execute.
+//
+// Grasp: tool z down, fingers across two opposite cube faces (the tag's x axis, turned by a multiple of π/2 to the
+// one nearest the radial direction from the worker's base), the pad centre `grasp_above_centre_m` above the cube
+// centre so the pads clear the table. The grasp is approached from `approach_height_m` above (the planned posture
+// is the pre-grasp one on the same IK branch; the descent is a short joint-space line).
+//
+// Measuring occlusion during the motion (Table 7, "attempts with an occlusion during the motion"): at every camera
+// frame from the start of the approach to the end of the retreat, (a) whether each other tag is still detected
+// in the image, and (b) the geometric distance between the worker's link capsules (measured joints) and the centre
+// line camera → each other cube (from the detections at planning time; < link radius: the line is cut). Both are
+// metrics. The operator: tracked-limb distance to the worker's capsules (the simulator's ground truth capsule
+// distance is in summary.json as outcome.min_human_robot_distance_m).
+//
+// Real time: hal::Cell has no non-real-time perceive()/plan() hook yet, so detection (libapriltag, allocating)
+// runs in step() on new frames and the planning (blocks 3–6, tens to hundreds of ms) in the step where the FSM
+// leaves "detect" — those steps are not real-time. Trajectory following (every other step) allocates nothing.
+// Not a certified safety function (ISO 13849).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cellmate/cells/occlusion_pick_fallback.hpp"
+#include "cellmate/core/result.hpp"
+#include "cellmate/hal/cell_interface.hpp"
+#include "cellmate/perception/apriltag_detector.hpp"
+#include "cellmate/robot/robot_model.hpp"
+
+namespace cellmate::cells {
+
+// The APIs of issue 6 parts 2–4 (see occlusion_pick_fallback.hpp); one alias each to switch to the real ones.
+namespace occ = fallback;    // -> cellmate::planning (occlusion.hpp)
+namespace jplan = fallback;  // -> cellmate::planning (joint_planner.hpp)
+namespace aik = fallback;    // -> cellmate::ik (solve_all.hpp)
+
+enum class OcclusionMethod : std::uint8_t { kAllSolutions, kBaseline };
+
+struct OcclusionPickParams {
+  OcclusionMethod method = OcclusionMethod::kAllSolutions;
+  int worker = 0, camera_arm = 1;  ///< robot indices in the scenario
+  std::string camera_sensor = "camera";
+  Iso3 link_T_camera = Iso3::Identity();  ///< camera optical frame on the camera arm's last link
+  /// Candidate camera views (block 2), each an eye point and a point looked at (world, m); the camera arm's
+  /// posture for each is found by IK at start().
+  std::vector<std::pair<Vec3, Vec3>> camera_views;
+  int target_tag = 1;
+  std::vector<int> visible_tags{2};  ///< the other cubes' tags: their lines of sight must stay free
+  double tag_size_m = 0.024;         ///< black square
+  double cube_size_m = 0.03;
+  double plate_thickness_m = 0.001;  ///< the tag plate on the cube's top
+  double d_th_m = 0.06;              ///< seed 003 §8.2: occlusion threshold (largest link radius + buffer)
+  double table_top_z_m = 0.75;
+  Iso3 table_pose = Iso3::Identity();  ///< box obstacle, world
+  Vec3 table_size = Vec3::Zero();
+  double operator_arm_radius_m = 0.06;  ///< cylinders around the tracked shoulder–elbow–wrist (+ hand)
+  double hand_length_m = 0.10;          ///< beyond the wrist along the forearm
+  Vec3 drop_point = Vec3(0.15, -0.35, 0.75);  ///< where the cube's bottom centre goes (world, m)
+  double approach_height_m = 0.08;
+  double grasp_above_centre_m = 0.015;
+  double drop_release_height_m = 0.01;
+  double speed_scale = 0.5;  ///< fraction of the joint velocity limits the trajectories use
+  double planning_margin_m = 0.01;
+  double detect_timeout_s = 1.5;  ///< block 1 waits this long for the target tag after the camera settled
+  double settle_s = 0.4;
+  double grasp_settle_s = 0.6;
+  double release_s = 0.5;
+  double gripper_open_m = 0.07;
+  double grasp_min_width_m = 0.02;  ///< narrower after closing: nothing between the fingers
+  // Position servo of the simulator/driver (τ = kp (q_d − q) − kv q̇): gravity is fed forward through q_d.
+  double servo_kp = 100.0, servo_kv = 10.0;
+  robot::Inertial payload;         ///< gripper below the worker's flange (flange frame)
+  double cube_mass_kg = 0.05;
+  Iso3 flange_T_tcp = Iso3::Identity();  ///< worker gripper's pad centre
+  std::uint64_t seed = 1;
+};
+
+class OcclusionPickCell final : public hal::Cell {
+ public:
+  /// `worker` and `camera_arm`: the models as simulated (with bases). Fails on unusable parameters.
+  static Result<std::unique_ptr<OcclusionPickCell>> create(const robot::RobotModel& worker,
+                                                           const robot::RobotModel& camera_arm,
+                                                           const OcclusionPickParams& params);
+
+  void start(const hal::CellInputs& in, hal::CellOutputs& out) override;
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override;
+  std::vector<Metric> metrics() const override;
+  bool done() const noexcept override { return phase_ == Phase::kDone || phase_ == Phase::kFailed; }
+
+  enum class Phase : std::uint8_t {
+    kCameraMove,
+    kDetect,
+    kApproach,
+    kDescend,
+    kGrasp,
+    kLift,
+    kToDrop,
+    kRelease,
+    kRetreat,
+    kDone,
+    kFailed,
+  };
+  static const char* to_string(Phase p) noexcept;
+
+  /// A rest-to-rest quintic per segment through joint waypoints; eval() allocates nothing.
+  struct JointTrajectory {
+    std::vector<JointVector> waypoints;
+    std::vector<double> t_end;  ///< end time of each segment, from t0
+    double t0 = 0;
+    void set(std::vector<JointVector> w, const JointVector& v_max, double scale, double t_start);
+    bool active() const noexcept { return !waypoints.empty(); }
+    double duration() const noexcept { return t_end.empty() ? 0.0 : t_end.back(); }
+    /// q and q̇ at t; returns true once t is past the end (q = the last waypoint).
+    bool eval(double t, JointVector& q, JointVector& dq) const noexcept;
+  };
+
+ private:
+  OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm,
+                    const OcclusionPickParams& p, perception::AprilTagDetector det);
+  void enter(Phase p, double t, hal::CellOutputs& out) noexcept;
+  bool start_camera_view(int view, double t, hal::CellOutputs& out);
+  /// Blocks 3–6 (or the baseline); on success starts the approach.
+  bool plan_pick(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// The place motion's waypoints (pre-grasp → drop above → drop); not real-time.
+  std::vector<JointVector> plan_place(const hal::CellInputs& in, hal::CellOutputs& out);
+  void build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const;
+  void measure_frame(const hal::CellInputs& in);
+  Iso3 world_T_camera(const JointVector& q_cam) const;
+  void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
+
+  robot::RobotModel worker_;      // kinematics as simulated, tool = gripper pad centre, gripper capsules added
+  robot::RobotModel worker_ik_;   // the bare model (frame 7 = the IK's end effector)
+  robot::RobotModel worker_dyn_;  // with the gripper payload (gravity feed-forward)
+  robot::RobotModel camera_arm_;
+  OcclusionPickParams p_;
+  perception::AprilTagDetector detector_;
+  std::vector<perception::TagDetection> dets_;
+  std::vector<JointVector> view_q_;  // camera arm posture per view (empty vector: unreachable)
+  int view_ = -1, views_tried_ = 0;
+  int camera_slot_ = -1;
+  double frame_stamp_ = -1;
+  Phase phase_ = Phase::kCameraMove;
+  double phase_t0_ = 0;
+  const char* fail_reason_ = "";
+  bool closing_ = false;
+
+  JointTrajectory worker_traj_, camera_traj_;
+  JointVector q_worker_ref_, dq_worker_ref_, q_cam_ref_, dq_cam_ref_, scratch_dq_;
+  double gripper_cmd_ = 0.07;
+  bool holding_ = false;
+
+  // The pick as planned.
+  Iso3 world_T_target_ = Iso3::Identity();
+  std::vector<Vec3> other_centres_;
+  Vec3 camera_eye_ = Vec3::Zero();
+  JointVector q_pregrasp_, q_grasp_, q_drop_above_, q_drop_;
+  std::vector<occ::Segment> lines_;       // block 4's lines of sight (§5)
+  std::vector<occ::Segment> meas_lines_;  // camera → each other tag's centre and corners (measurement)
+
+  // Metrics.
+  int feasible_ = 0, occlusion_free_ = 0, paths_found_ = 0;
+  double path_length_ = 0;
+  int plan_failures_ = 0, place_plan_failures_ = 0;
+  bool measuring_ = false;
+  int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0,
+      frames_below_dth_ = 0;
+  double min_line_distance_ = 1e9;
+  double min_tracked_separation_ = 1e9;
+  bool grasped_ = false, placed_ = false;
+  double pick_start_t_ = -1, done_t_ = -1;
+};
+
+}  // namespace cellmate::cells

@@ -1,0 +1,120 @@
+#!/usr/bin/env bash
+# occlusion_table.sh — seed 003 Table 7 in simulation: scenarios/occlusion_pick_{1..6}.yaml, each run with seeds
+# 1..N (operator arm motion and tracker noise vary with the seed) with both methods (all_solutions = the paper's,
+# baseline = §9's bare-bones), then a Table-7-like table with the paper's numbers beside ours.
+#   scripts/occlusion_table.sh [--cellmate PATH] [--out DIR] [--runs N] [--jobs J] [--scenarios "1 2 3 4 5 6"]
+# Writes DIR/table7.md and DIR/table7.json (and each run's summary.json under DIR/runs/).
+# Per run, from summary.json:
+#   occlusion during the motion = the other tag lost in a camera frame (occlusion_tag_lost) or a link capsule
+#     cutting a line camera → the other tag's centre or corners (frames_sight_pyramid_cut > 0);
+#   collision = the simulator's ground-truth capsule distance operator–robots ≤ 0 (min_human_robot_distance_m);
+#   success = the target cube ends within 2 cm of the drop point (simulator's item accounting), no occlusion and
+#     no collision.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cellmate="$root/build/release/cellmate"
+out="$root/runs/occlusion_table"
+runs=10
+jobs=2
+scenarios="1 2 3 4 5 6"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --cellmate) cellmate=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --runs) runs=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
+    --scenarios) scenarios=$2; shift 2 ;;
+    *) echo "occlusion_table.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+[ -x "$cellmate" ] || { echo "occlusion_table.sh: no cellmate executable at $cellmate" >&2; exit 2; }
+mkdir -p "$out/runs" "$out/scenarios"
+jobs_file="$out/jobs.txt"
+: > "$jobs_file"
+for s in $scenarios; do
+  src="$root/scenarios/occlusion_pick_$s.yaml"
+  [ -f "$src" ] || { echo "occlusion_table.sh: no $src" >&2; exit 2; }
+  for m in all_solutions baseline; do
+    sed "s/^  method: all_solutions/  method: $m/" "$src" > "$out/scenarios/occlusion_pick_${s}_$m.yaml"
+    for seed in $(seq 1 "$runs"); do echo "$s $m $seed" >> "$jobs_file"; done
+  done
+done
+export cellmate out
+start=$(date +%s)
+xargs -P "$jobs" -L 1 bash -c '
+  d="$out/runs/$0_$1_$2"
+  "$cellmate" run "$out/scenarios/occlusion_pick_$0_$1.yaml" --seed "$2" --out "$d" --quiet --no-log > "$d.log" 2>&1 ||
+    echo "run $0 $1 $2 failed (see $d.log)" >&2' < "$jobs_file"
+echo "occlusion_table.sh: $(wc -l < "$jobs_file") runs in $(( $(date +%s) - start )) s wall" >&2
+python3 - "$out" "$runs" "$scenarios" <<'PY'
+import json, os, sys, math
+out, runs, scen = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
+# seed 003, Table 7 (10 attempts per scenario a-f).
+paper = {
+    "all_solutions": {"feasible": [8, 8, 8, 8, 8, 8], "occlusion_free": [8, 8, 8, 8, 8, 6],
+                      "occluded": [0, 0, 0, 0, 2, 0], "success_pct": [100, 100, 100, 100, 80, 100]},
+    "baseline": {"occluded": [0, 0, 0, 2, 10, 6], "success_pct": [100, 100, 100, 80, 0, 40]},
+}
+rows, table = [], {}
+for s in scen:
+    for m in ("all_solutions", "baseline"):
+        r = {"runs": 0, "missing": 0, "feasible": [], "occlusion_free": [], "views": [], "occluded": 0,
+             "occluded_tag": 0, "occluded_geometry": 0, "collisions": 0, "placed": 0, "success": 0,
+             "wall_s": [], "sim_s": []}
+        for seed in range(1, runs + 1):
+            f = f"{out}/runs/{s}_{m}_{seed}/summary.json"
+            if not os.path.exists(f):
+                r["missing"] += 1
+                continue
+            j = json.load(open(f))
+            mt = {k: v["value"] for k, v in j["outcome"]["metrics"].items()}
+            r["runs"] += 1
+            r["feasible"].append(mt["feasible_solutions"])
+            r["occlusion_free"].append(mt["occlusion_free_solutions"])
+            r["views"].append(mt["camera_views_used"])
+            tag = mt["occlusion_tag_lost"] > 0
+            geo = mt["frames_sight_pyramid_cut"] > 0
+            occl = tag or geo
+            dmin = j["outcome"]["min_human_robot_distance_m"]
+            coll = dmin is not None and dmin <= 0.0
+            cube = next((i for i in j["items"]["items"] if i["id"] == "target_cube"), None)
+            drop = None
+            sc = open(f"{out}/scenarios/occlusion_pick_{s}_{m}.yaml").read()
+            for line in sc.splitlines():
+                if line.strip().startswith("drop_point:"):
+                    drop = [float(x) for x in line.split("[")[1].split("]")[0].split(",")]
+            placed = cube is not None and drop is not None and math.dist(cube["position"][:2], drop[:2]) < 0.02 \
+                and abs(cube["position"][2] - (drop[2] + 0.015)) < 0.01
+            r["occluded"] += occl
+            r["occluded_tag"] += tag
+            r["occluded_geometry"] += geo
+            r["collisions"] += coll
+            r["placed"] += placed
+            r["success"] += placed and not occl and not coll
+            r["wall_s"].append(j["wall_time_s"])
+            r["sim_s"].append(j["simulated_time_s"])
+        table[f"{s}/{m}"] = r
+def mean(v):
+    return sum(v) / len(v) if v else float("nan")
+lines = ["# seed 003 Table 7 in simulation (cellmate)", "",
+         f"{runs} runs per scenario and method (seeds 1..{runs}). Paper values (seed 003, Table 7) in brackets.",
+         "Occlusion = the other tag lost in a frame or a link cutting its sight pyramid during the motion; "
+         "collision = simulator capsule contact with the operator; success = cube within 2 cm of the drop point, "
+         "no occlusion, no collision.", "",
+         "| scenario | method | runs | feasible solutions | occlusion-free solutions | camera views | attempts with occlusion (tag lost / line cut) | collisions | placed | success rate % | wall s/run |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
+for i, s in enumerate(scen):
+    k = int(s) - 1
+    for m in ("all_solutions", "baseline"):
+        r = table[f"{s}/{m}"]
+        pm = paper[m]
+        n = max(r["runs"], 1)
+        fe = f"{mean(r['feasible']):.1f}" + (f" [{pm['feasible'][k]}]" if "feasible" in pm else "")
+        of = f"{mean(r['occlusion_free']):.1f}" + (f" [{pm['occlusion_free'][k]}]" if "occlusion_free" in pm else "") if m == "all_solutions" else "—"
+        lines.append(f"| {s} ({'abcdef'[k]}) | {m} | {r['runs']} | {fe} | {of} | {mean(r['views']):.1f} | "
+                     f"{r['occluded']} ({r['occluded_tag']} / {r['occluded_geometry']}) [{pm['occluded'][k]}] | {r['collisions']} | "
+                     f"{r['placed']} | {100.0 * r['success'] / n:.0f} [{pm['success_pct'][k]}] | {mean(r['wall_s']):.1f} |")
+open(f"{out}/table7.md", "w").write("\n".join(lines) + "\n")
+json.dump({"runs_per_cell": runs, "paper": paper, "measured": table}, open(f"{out}/table7.json", "w"), indent=1)
+print("\n".join(lines))
+PY
