@@ -109,3 +109,11 @@ if(NOT CELLMATE_SANITIZE)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_short)
   set_tests_properties(scenario.box_filling_short PROPERTIES TIMEOUT 900)
 endif()
+
+# Seed 003's cell, scenario 1 once per method (Release only, like box_filling): the cube placed, metrics present.
+if(NOT CELLMATE_SANITIZE)
+  add_test(NAME scenario.occlusion_pick_short
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/occlusion_pick_scenario.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/occlusion_pick_short)
+  set_tests_properties(scenario.occlusion_pick_short PROPERTIES TIMEOUT 900)
+endif()

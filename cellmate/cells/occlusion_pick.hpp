@@ -77,14 +77,14 @@ struct OcclusionPickParams {
   Vec3 drop_point = Vec3(0.15, -0.35, 0.75);  ///< where the cube's bottom centre goes (world, m)
   double approach_height_m = 0.08;
   double grasp_above_centre_m = 0.015;
-  double drop_release_height_m = 0.01;
+  double drop_release_height_m = 0.003;
   double speed_scale = 0.5;  ///< fraction of the joint velocity limits the trajectories use
   double planning_margin_m = 0.01;
   double detect_timeout_s = 1.5;  ///< block 1 waits this long for the target tag after the camera settled
   double settle_s = 0.4;
   double grasp_settle_s = 0.6;
-  double release_s = 0.5;
-  double gripper_open_m = 0.07;
+  double release_s = 0.2;  // s; see the cell's notes on resting objects (sim sleep)
+  double gripper_open_m = 0.08;
   double grasp_min_width_m = 0.02;  ///< narrower after closing: nothing between the fingers
   // Position servo of the simulator/driver (τ = kp (q_d − q) − kv q̇): gravity is fed forward through q_d.
   double servo_kp = 100.0, servo_kv = 10.0;
