@@ -379,10 +379,16 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
     aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
     for (const ik::IkSolution& s : all.solutions) grasp_q.push_back(s.q);
   } else {
+    // Like MoveIt's KDL plugin: from the current posture, restarting from random seeds until one converges; the
+    // solution nearest the current posture is the one (multi-start results are sorted by that distance).
     ik::NumericIkParams ikp;
-    ik::IkSolution s;
-    if (ik::solve_ik(worker_ik_, grasp * tcp_T_flange, q_now, ikp, s) == ik::IkResult::kOk && s.within_limits)
-      grasp_q.push_back(s.q);
+    std::vector<ik::IkSolution> sols;
+    ik::solve_ik_multistart(worker_ik_, grasp * tcp_T_flange, q_now, ikp, sols);
+    for (const ik::IkSolution& s : sols)
+      if (s.within_limits) {
+        grasp_q.push_back(s.q);
+        break;
+      }
   }
   feasible_ = int(grasp_q.size());
   // Pre-grasp postures on the same branches (numeric IK seeded by each grasp posture).
