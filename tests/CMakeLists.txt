@@ -117,3 +117,11 @@ if(CELLMATE_APP_TESTS AND TARGET cellmate_app)
   cellmate_test(test_app SOURCES ${CELLMATE_APP_TESTS} support/alloc_counter.cpp DEPS cellmate::app)
   target_compile_definitions(test_app PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# Seed 003's cell, scenario 1 once per method (Release only, like box_filling): the cube placed, metrics present.
+if(NOT CELLMATE_SANITIZE)
+  add_test(NAME scenario.occlusion_pick_short
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/occlusion_pick_scenario.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/occlusion_pick_short)
+  set_tests_properties(scenario.occlusion_pick_short PROPERTIES TIMEOUT 900)
+endif()

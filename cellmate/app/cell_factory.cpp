@@ -107,8 +107,15 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
     return std::unique_ptr<hal::Cell>(std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p));
   }
   if (s.cell == io::CellType::kBoxFilling) return make_box_filling(s, sim);
+  if (s.cell == io::CellType::kOcclusionPick) {
+    try {
+      return make_occlusion_pick(s, sim);
+    } catch (const FactoryError& e) {
+      return make_error(ErrorCode::kInvalidArgument, e.message);
+    }
+  }
   return make_error(ErrorCode::kInvalidArgument, s.source + ": cell '" + io::to_string(s.cell) +
-                 "' has no implementation yet (implemented: demo); see the issue tracker");
+                 "' has no implementation yet (implemented: demo, box_filling, occlusion_pick); see the issue tracker");
 }
 
 

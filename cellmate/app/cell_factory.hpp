@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -29,5 +30,12 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& scenario, const
 /// box), "in_box_other" (the rest in boxes: the robot's placements and items that started there) and
 /// "fill_ratio_area" {box id: items' footprint area / the box's inner area}.
 nlohmann::json item_accounting(const sim::Simulation& sim);
+
+/// Internal to the factories: a bad scenario for a cell (make_cell turns it into an error).
+struct FactoryError {
+  std::string message;
+};
+/// Seed 003's cell (occlusion_pick_factory.cpp); throws FactoryError.
+std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s, const sim::Simulation& sim);
 
 }  // namespace cellmate::app
