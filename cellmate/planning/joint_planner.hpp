@@ -93,7 +93,8 @@ struct PlannedPath {
 };
 
 /// FCL collision world of one robot in one scene, built once (shapes, transforms, the self-collision pairs) and
-/// then queried per posture. Not thread-safe (it keeps scratch frames); check() allocates nothing.
+/// then queried per posture. Not thread-safe (it keeps scratch frames). Not for real-time loops: FCL's narrow
+/// phase allocates inside fcl::collide (measured: about 40 operator-new calls per check() in a 4-obstacle cell).
 class CollisionChecker {
  public:
   CollisionChecker(const robot::RobotModel& model, const PlanningScene& scene, double margin_m,

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "../support/alloc_counter.hpp"
 #include "cellmate/core/rng.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/kinematics.hpp"
@@ -328,4 +329,18 @@ TEST(Occlusion, DistanceIsMinimumOverLinksAndLines) {
     ASSERT_NEAR(segment_distance(segs[static_cast<size_t>(r.link)], lines[static_cast<size_t>(r.line)]).distance,
                 best, 1e-15);
   }
+}
+
+TEST(Occlusion, DistanceAllocatesNothing) {
+  const robot::RobotModel m = *robot::builtin_robot("gen3_lite");
+  const std::vector<Segment> lines = example2_lines();
+  double sum = 0;
+  const long before = cellmate::test::allocation_count();
+  for (int n = 0; n < 100; ++n) {
+    sum += occlusion_distance(m, table6()[static_cast<size_t>(n % 4)], lines).min_distance;
+    sum += occlusion_distance(m, table6()[static_cast<size_t>(n % 4)], lines, LinkSegmentSource::kCollisionCapsules)
+               .min_distance;
+  }
+  EXPECT_EQ(cellmate::test::allocation_count() - before, 0);
+  EXPECT_GT(sum, 0);
 }
