@@ -52,6 +52,8 @@ const char* BoxFillingCell::to_string(Phase p) noexcept {
       return "retreat";
     case Phase::kBackOff:
       return "back off";
+    case Phase::kYield:
+      return "yield to the co-worker";
   }
   return "?";
 }
@@ -146,6 +148,8 @@ const char* BoxFillingCell::task_label() const noexcept {
     case Phase::kRetreat:
     case Phase::kBackOff:
       return "retreat";
+    case Phase::kYield:
+      return "yield to the co-worker";
   }
   return "?";
 }
@@ -436,18 +440,36 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   // losses of the detection are expected and ignored. A stale wrench pauses any motion.
   const bool waiting_for_box = phase_ == Phase::kLift && planning::ended(planner_.outcome()) && carrying_;
   // While the robot is in the box it hides the box from the camera; the co-worker's hands then come from the
-  // skeleton tracker: a wrist over the box (footprint + 10 cm, up to 30 cm above the rim) pauses the motion.
+  // skeleton tracker: a wrist over the box (footprint + 10 cm, up to 30 cm above the rim). Then the robot yields:
+  // it leaves the box (up and towards its base) instead of stopping in the co-worker's way, and goes back in
+  // only after the hands have been away for yield_clear_s. It does not enter the box while a hand is there.
   bool hand_in_box = false;
-  const bool in_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
-                      phase_ == Phase::kPlace || phase_ == Phase::kRelease;
-  if (in_box && in.human.valid && box_seen_)  // the box's last pose: the arm in it hides it from the camera
+  if (in.human.valid && box_seen_)  // the box's last pose: the arm in it hides it from the camera
     for (const Vec3& w : in.human.wrist) {
       const Vec3 local = world_T_grid_.inverse() * w;
       hand_in_box = hand_in_box || (local.x() > -0.10 && local.x() < inner_length(p_) + 0.10 && local.y() > -0.10 &&
                                     local.y() < inner_width(p_) + 0.10 && local.z() < p_.box_height_m + 0.30);
     }
-  if (!why && hand_in_box) why = "co-worker's hand at the box (tracked skeleton)";
-  const bool pause = why && (waiting_for_box || !wrench_ok || hand_in_box);
+  if (hand_in_box) hand_clear_since_ = -1;
+  else if (hand_clear_since_ < 0) hand_clear_since_ = t;
+  const bool hand_clear = !hand_in_box && hand_clear_since_ >= 0 && t - hand_clear_since_ >= p_.yield_clear_s;
+  const bool in_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
+                      phase_ == Phase::kPlace;
+  if (in_box && hand_in_box && !paused_) {
+    ++yields_;
+    out.emit(hal::EventKind::kSafety, "co-worker's hand at the box in '%s': yielding", to_string(phase_));
+    const Vec3 centre = world_T_grid_ * Vec3(0.5 * inner_length(p_), 0.5 * inner_width(p_), 0.0);
+    Vec3 away = model_.base().translation() - centre;
+    away.z() = 0;
+    away = away.norm() > 1e-6 ? Vec3(away.normalized()) : Vec3::Zero();
+    Iso3 wait = ref_.pose;
+    wait.translation() = centre + 0.25 * away;
+    wait.translation().z() = centre.z() + p_.box_height_m + p_.approach_height_m + 0.15;
+    planner_.abort();
+    start_p2p(wait);
+    enter(Phase::kYield, t);
+  }
+  const bool pause = why && (waiting_for_box || !wrench_ok);
   if (pause && !paused_) {
     paused_ = true;
     pause_reason_ = why;
@@ -563,7 +585,19 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         break;
       case Phase::kLift:
         if (ended) {
-          if (box_found_ && box_static_ && grid_frames_ > 5 && plan_place(t, out, true)) enter(Phase::kMoveToStart, t);
+          if (box_found_ && box_static_ && grid_frames_ > 5 && !hand_in_box && plan_place(t, out, true))
+            enter(Phase::kMoveToStart, t);
+        }
+        break;
+      case Phase::kYield:
+        if (ended && hand_clear) {
+          out.emit(hal::EventKind::kSafety, "co-worker's hands away from the box: resuming");
+          if (carrying_) {
+            start_p2p(ref_.pose);  // kLift ends at once and plans again on the current grid
+            enter(Phase::kLift, t);
+          } else {
+            enter(Phase::kLocateConveyor, t);
+          }
         }
         break;
       case Phase::kMoveToStart:
@@ -633,7 +667,8 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
 
   // Slip: carrying and the fingers close past the item → it fell out (seed issue: detect and re-pick).
   const bool narrow = carrying_ && (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart ||
-                                    phase_ == Phase::kDescendBox) && width < p_.grasp_min_width_m;
+                                    phase_ == Phase::kDescendBox || phase_ == Phase::kYield) &&
+                      width < p_.grasp_min_width_m;
   narrow_since_ = narrow ? (narrow_since_ < 0 ? t : narrow_since_) : -1;
   if (narrow && t - narrow_since_ >= p_.slip_debounce_s) {
     narrow_since_ = -1;
@@ -695,6 +730,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"time_holding_box_full", full_time_, "s"},
       {"fill_ratio_grid", occupied / cells, ""},
       {"separation_stops", double(ssm_stops_), ""},
+      {"yields_to_coworker", double(yields_), ""},
       {"time_stopped_separation", ssm_stopped_time_, "s"},
       {"min_separation_tracked", min_separation_ < 1e8 ? min_separation_ : -1.0, "m"},
       {"box_full", done_ ? 1.0 : 0.0, ""},

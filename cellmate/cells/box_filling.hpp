@@ -85,7 +85,8 @@ struct BoxFillingParams {
   // centimetres) are ignored unless `marker_lock_frames` of them agree with each other (the conveyor moved).
   int marker_lock_frames = 5;
   double marker_tolerance_m = 0.01;
-  double box_event_debounce_s = 0.5;  ///< "box lost" is logged only after it stays lost this long
+  double box_event_debounce_s = 0.5;
+  double yield_clear_s = 1.0;  ///< the hand must have left the box this long before the robot goes back in  ///< "box lost" is logged only after it stays lost this long
   // Speed and separation (after ISO/TS 15066 §5.5.4, simplified; NOT a certified safety function): the
   // separation d is the smallest distance between the tracked co-worker's body capsules and the arm's capsules.
   // Protective distance S_p = v_h (T_r + T_s) + v_r T_r + v_r T_s / 2 + Z_d + Z_r; the path speed scales
@@ -135,6 +136,7 @@ class BoxFillingCell final : public hal::Cell {
     kRelease,
     kRetreat,
     kBackOff,
+    kYield,  ///< the co-worker's hand came to the box: out of the box, beside it, until the hand has left
   };
   static const char* to_string(Phase p) noexcept;
   Phase phase() const noexcept { return phase_; }
@@ -180,7 +182,9 @@ class BoxFillingCell final : public hal::Cell {
   bool box_seen_ = false;       // the box was found at least once (world_T_grid_ holds its last pose)
   bool box_reported_ = false;   // what the event log last said (found / lost)
   double box_lost_since_ = -1;
-  double narrow_since_ = -1;    // carrying with the fingers narrower than grasp_min_width_m since
+  double narrow_since_ = -1;
+  double hand_clear_since_ = -1;  // the co-worker's hands away from the box since
+  int yields_ = 0;    // carrying with the fingers narrower than grasp_min_width_m since
   // Speed and separation.
   robot::KinematicsData kin_;
   double tau_ = 0;              // task clock of the planner: advances by speed_scale_ · dt

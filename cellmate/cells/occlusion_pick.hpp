@@ -41,6 +41,8 @@
 #include <vector>
 
 #include "cellmate/cells/occlusion_pick_fallback.hpp"
+#include "cellmate/planning/joint_planner.hpp"
+#include "cellmate/planning/occlusion.hpp"
 #include "cellmate/core/result.hpp"
 #include "cellmate/hal/cell_interface.hpp"
 #include "cellmate/perception/apriltag_detector.hpp"
@@ -49,8 +51,8 @@
 namespace cellmate::cells {
 
 // The APIs of issue 6 parts 2–4 (see occlusion_pick_fallback.hpp); one alias each to switch to the real ones.
-namespace occ = fallback;    // -> cellmate::planning (occlusion.hpp)
-namespace jplan = fallback;  // -> cellmate::planning (joint_planner.hpp)
+namespace occ = planning;    // cellmate/planning/occlusion.hpp
+namespace jplan = planning;  // cellmate/planning/joint_planner.hpp (OMPL RRT-Connect + FCL)
 namespace aik = fallback;    // -> cellmate::ik (solve_all.hpp)
 
 enum class OcclusionMethod : std::uint8_t { kAllSolutions, kBaseline };

@@ -1,0 +1,234 @@
+# box_filling_stiff.yaml — seed 000 Fig. 10's comparison: the same cell, world, co-worker and seed as
+# box_filling.yaml, with the impedance adaptation off (isotropic k_high in "Place": stiff across the motion too).
+# `cellmate compare` of the two runs gives the adaptive-vs-stiff table (fill ratio, failed placements, forces).
+# Keep the two files identical except for `name` and `adaptive_impedance`.
+name: box_filling_stiff
+cell: box_filling
+duration: 240.0
+seed: 7
+timestep: 0.001
+
+robots:
+  - id: arm
+    model: panda
+    base: {xyz: [0.0, 0.0, 0.75], rpy: [0, 0, 0]}
+    initial_q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]
+    control_rate: 1000
+    control_mode: torque
+    gripper: true
+
+objects:
+  - id: bench
+    kind: table
+    pose: {xyz: [0.35, 0.15, 0.375]}
+    size: [1.1, 0.9, 0.75]
+  - id: box
+    kind: box
+    parent: bench
+    pose: {xyz: [0.12, 0.17, 0.415]}     # bench frame: the box's centre, 4 cm above the bench's centre plane top
+    size: [0.26, 0.20, 0.08]             # outer; inner 0.25 × 0.19: four by three 6 cm shells
+    wall_thickness: 0.005
+    mass: 2.0                            # with friction 0.8 it takes ~16 N to slide: more than a place push
+    friction: 0.8
+  - id: conveyor
+    kind: conveyor
+    pose: {xyz: [0.0, -0.50, 0.40]}
+    size: [1.2, 0.16, 0.80]              # belt top at z = 0.80
+    belt_speed: 0.04
+    hold_zone: 0.133                     # indexing: a presence sensor at the end stop halts the belt while a
+                                         # shell waits there (its centre within 3 mm of the stop), so the next
+                                         # ones queue apart inside the rails instead of pushing it sideways
+  - id: end_stop                         # the shells queue against it at the pick end
+    kind: fixture
+    parent: conveyor
+    pose: {xyz: [0.55, 0.0, 0.428]}
+    size: [0.10, 0.16, 0.05]
+  - id: rail_left                        # side guides keep the shells in single file on the belt; they end
+    kind: fixture                        # 10 cm before the end stop, so the open fingers reach the first shell
+    parent: conveyor
+    pose: {xyz: [-0.10, 0.039, 0.425]}
+    size: [1.0, 0.008, 0.04]
+  - id: rail_right
+    kind: fixture
+    parent: conveyor
+    pose: {xyz: [-0.10, -0.039, 0.425]}
+    size: [1.0, 0.008, 0.04]
+  - id: conveyor_marker                  # seed 000 §3.1: localizes the pick pose; on top of the end stop
+    kind: marker
+    parent: conveyor
+    pose: {xyz: [0.55, 0.0, 0.4535]}
+    size: [0.08, 0.08, 0.001]
+    dictionary: aruco_4x4_50
+    marker_id: 7
+  - id: shell1
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.44, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell2
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.31, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell3
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.18, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell4
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [0.05, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell5
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.08, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell6
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.21, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell7
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.34, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: shell8
+    kind: item
+    shape: cylinder
+    parent: conveyor
+    pose: {xyz: [-0.47, 0.0, 0.426]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare1                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.12, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare2                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.20, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare3                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.28, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+  - id: spare4                        # on the bench at the co-worker's edge
+    kind: item
+    shape: cylinder
+    parent: bench
+    pose: {xyz: [0.36, 0.40, 0.40]}
+    radius: 0.03
+    height: 0.05
+    mass: 0.15
+    friction: 0.6
+
+zones:
+  - id: bench_front                      # the co-worker's side of the bench
+    center: [0.4, 0.95, 1.0]
+    size: [1.2, 0.6, 2.0]
+
+sensors:
+  - id: joints
+    kind: joint_state
+    robot: arm
+    rate: 1000
+    noise: {type: gaussian, stddev: 1.0e-4}
+  - id: ee_wrench
+    kind: wrench
+    robot: arm
+    rate: 1000
+    bias: [0.4, -0.3, 0.8, 0.0, 0.0, 0.0]
+    noise: {type: gaussian, stddev: 0.15}
+  - id: top_depth                        # the RGB-D camera above the bench (seed 000 §4), depth part
+    kind: depth_camera
+    rate: 30
+    pose: {xyz: [0.47, -0.08, 1.75], rpy: [3.14159265, 0, 1.57079633]}   # looking down, image width along y
+    width: 320
+    height: 240
+    fov_y: 0.80
+    near: 0.3
+    far: 2.5
+    noise: {type: gaussian, stddev: 0.0015}
+    invalid_pixel_fraction: 0.005
+  - id: top_grey                         # and its image part
+    kind: intensity_camera
+    rate: 10
+    pose: {xyz: [0.47, -0.08, 1.75], rpy: [3.14159265, 0, 1.57079633]}
+    width: 640
+    height: 480
+    fov_y: 0.80
+    noise: {type: gaussian, stddev: 2.0}
+
+human:
+  id: worker
+  start: {xyz: [0.45, 1.6, 0.0], rpy: [0, 0, -1.5707963]}
+  avatar: {height: 1.75, shoulder_width: 0.42, arm_length: 0.7, mass: 75}
+  script:
+    - {action: walk_to, at: 2.0, target: [0.45, 1.0, 0.0], speed: 1.0}
+    - {action: enter_zone, zone: bench_front}
+    - {action: pick_place, object: spare1, at: 40.0, target: [0.555, 0.385, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare2, target: [0.495, 0.385, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare3, at: 80.0, target: [0.555, 0.325, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare4, target: [0.495, 0.325, 0.82], duration: 2.5}
+    - {action: push_box, object: box, at: 120.0, displacement: [0.04, 0.03, 0.0], duration: 1.5}
+    - {action: rotate_box, object: box, angle: 0.30, duration: 2.0}
+    - {action: leave_zone, zone: bench_front}
+    - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}
+    - {action: stand, duration: 1.0}
+
+params:
+  item_diameter: 0.06
+  item_height: 0.05
+  adaptive_impedance: false             # seed 000 Fig. 10: the stiff controller
+  k_high: 1400                           # N/m along the motion vector (seed 000 §5)
+  k_low: 200                             # N/m across it
+  filter_f: 0.005                        # eq. (9) at 1 kHz
+  contact_force_z: 3.0                   # N (seed 000 §5)
+  place_force: 10.0                      # N, projected on û (seed 000 §5)
