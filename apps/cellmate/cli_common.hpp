@@ -46,5 +46,6 @@ void add_check_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_log_command(CLI::App& app);
 void add_report_command(CLI::App& app);
+void add_compare_command(CLI::App& app);
 
 }  // namespace cellmate::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   add_run_command(app);
   add_log_command(app);
   add_report_command(app);
+  add_compare_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

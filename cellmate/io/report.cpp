@@ -13,7 +13,11 @@
 //   scene      [{frame, type, pose: [x y z qx qy qz qw], scale: [3], color: [4], points: [x y z ...]}] /scene
 //   replay     {frames: [name], t: [s], poses: [[x y z qx qy qz qw per frame] per t]} from /tf, only frames
 //              that carry geometry; a frame missing in a sample keeps its previous pose
-//   grids      [{t, rows, cols, resolution, origin: [7], data: [0…100 | -1]}] from /cellmate/occupancy_grid
+//   grids      [{t, rows, cols, resolution, origin: [7], data: [0…100 | -1]}] from /cellmate/occupancy_grid:
+//              only grids that changed, at most max_grids (select_grids below says which)
+//   iterations [{n, t, panel, grid}] one per grid_overlay panel (a placing iteration, seed 000 Fig. 9): its
+//              time, its index in panels, and the index in grids of the grid it was computed on
+//   comparison null, or comparison_json(...) (this run beside others) when the caller gave one
 //   cameras    [{topic, encoding, frames: [{t, w, h, lo, hi, b64}]}] from /camera/<id>/image: at most
 //              max_camera_frames per camera, evenly spread, box-filtered to at most camera_width px wide, as
 //              8-bit base64 (mono8 as it is; 32FC1 depth/thermal mapped [lo, hi] → 1…255, 0 = invalid)
@@ -176,6 +180,104 @@ json thumbnail(const m::Image& img, int max_width, double t) {
   return {{"t", round_to(t, 1e-4)}, {"w", w}, {"h", h}, {"lo", num(lo)}, {"hi", num(hi)}, {"b64", base64(px)}};
 }
 
+// --- occupancy grids: de-duplicated, thinned, and the ones the placing overlays were computed on kept ------
+
+struct LoggedGrid {
+  double t = 0;  // s, log time
+  m::OccupancyGrid g;
+};
+struct Overlay {
+  double t = 0;           // s
+  std::size_t panel = 0;  // index in the data's panels
+};
+
+bool same_frame(const m::OccupancyGrid& a, const m::OccupancyGrid& b) {
+  const auto& p = a.info.origin;
+  const auto& q = b.info.origin;
+  return a.info.width == b.info.width && a.info.height == b.info.height && a.info.resolution == b.info.resolution &&
+         std::abs(p.position.x - q.position.x) < 1e-4 && std::abs(p.position.y - q.position.y) < 1e-4 &&
+         std::abs(p.position.z - q.position.z) < 1e-4 && std::abs(p.orientation.x - q.orientation.x) < 1e-4 &&
+         std::abs(p.orientation.y - q.orientation.y) < 1e-4 && std::abs(p.orientation.z - q.orientation.z) < 1e-4 &&
+         std::abs(p.orientation.w - q.orientation.w) < 1e-4;
+}
+
+// True when some cell differs by more than `threshold` (0…100), or turned known/unknown.
+bool content_changed(const m::OccupancyGrid& a, const m::OccupancyGrid& b, int threshold) {
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    const int x = a.data[i], y = b.data[i];
+    if ((x < 0) != (y < 0) || std::abs(x - y) > threshold) return true;
+  }
+  return false;
+}
+
+struct GridSelection {
+  std::vector<std::size_t> kept;  // indices into the logged grids, in time order
+  std::vector<int> overlay_grid;  // per overlay: index into `kept`, -1 when no grid precedes or follows it
+};
+
+// Why not every grid: a cell republishes its grid whenever a probability moves (box_filling: 2 Hz), and each
+// is rows·cols numbers, so a long run's grids outweigh the rest of the page. A grid equal (within the
+// threshold, same frame) to the last one kept adds nothing to see; what remains is thinned evenly to
+// max_grids, except the grids the overlays were drawn on (the placing iterations), which always stay.
+GridSelection select_grids(const std::vector<LoggedGrid>& log, const std::vector<Overlay>& overlays,
+                           const ReportOptions& opt) {
+  GridSelection sel;
+  // 1. De-duplicate: rep[i] is the kept grid that stands for logged grid i.
+  std::vector<std::size_t> distinct, rep(log.size());
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    if (distinct.empty() || !same_frame(log[i].g, log[distinct.back()].g) ||
+        content_changed(log[i].g, log[distinct.back()].g, opt.grid_change_threshold))
+      distinct.push_back(i);
+    rep[i] = distinct.size() - 1;
+  }
+  // 2. Each overlay's grid: the last one logged at or before it (the one the cell had), else the first after.
+  std::vector<int> overlay_distinct(overlays.size(), -1);
+  std::vector<bool> must(distinct.size(), false);
+  for (std::size_t o = 0; o < overlays.size(); ++o) {
+    if (log.empty()) break;
+    const auto after = std::upper_bound(log.begin(), log.end(), overlays[o].t + 1e-9,
+                                        [](double t, const LoggedGrid& g) { return t < g.t; });
+    const std::size_t i = after == log.begin() ? 0 : std::size_t(after - log.begin()) - 1;
+    overlay_distinct[o] = int(rep[i]);
+    must[rep[i]] = true;
+  }
+  // 3. Thin the others evenly so that at most max_grids remain (more only if the overlays alone need more).
+  const std::size_t n_must = std::size_t(std::count(must.begin(), must.end(), true));
+  const std::size_t cap = std::size_t(std::max(1, opt.max_grids));
+  const std::size_t quota = cap > n_must ? cap - n_must : 0;
+  std::vector<std::size_t> others;
+  for (std::size_t d = 0; d < distinct.size(); ++d)
+    if (!must[d]) others.push_back(d);
+  std::vector<bool> keep = must;
+  if (others.size() <= quota) {
+    for (std::size_t d : others) keep[d] = true;
+  } else {
+    for (std::size_t k = 0; k < quota; ++k) keep[others[k * others.size() / quota]] = true;
+  }
+  std::vector<int> out_index(distinct.size(), -1);
+  for (std::size_t d = 0; d < distinct.size(); ++d)
+    if (keep[d]) {
+      out_index[d] = int(sel.kept.size());
+      sel.kept.push_back(distinct[d]);
+    }
+  sel.overlay_grid.resize(overlays.size(), -1);
+  for (std::size_t o = 0; o < overlays.size(); ++o)
+    if (overlay_distinct[o] >= 0) sel.overlay_grid[o] = out_index[std::size_t(overlay_distinct[o])];
+  return sel;
+}
+
+json grid_json(const LoggedGrid& lg) {
+  const m::OccupancyGrid& s = lg.g;
+  json d = json::array();
+  for (std::int8_t v : s.data) d.push_back(int(v));
+  return {{"t", num(lg.t)},
+          {"rows", s.info.height},
+          {"cols", s.info.width},
+          {"resolution", s.info.resolution},
+          {"origin", pose_json(s.info.origin)},
+          {"data", d}};
+}
+
 // Per-robot tables, filled from the robot's topics (/<robot>/...).
 struct RobotTables {
   Table ee, ee_d, wrench, ft, joints, stiffness, separation, speed;
@@ -196,7 +298,9 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
     return robots[id];
   };
   json bands = json::array(), events = json::array(), metrics = json::array(), scene = json::array(),
-       grids = json::array(), panels = json::array();
+       panels = json::array();
+  std::vector<LoggedGrid> grid_log;
+  std::vector<Overlay> overlays;
   std::string state;
   double state_t0 = 0.0, t_end = 0.0;
 
@@ -231,7 +335,9 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
       auto s = deserialize<m::String>(data);
       if (!s) continue;
       json j = json::parse(s->data, nullptr, false);
-      if (j.is_object() && j.contains("id")) panels.push_back({{"t", num(t)}, {"panel", j}});
+      if (!j.is_object() || !j.contains("id")) continue;
+      if (j.value("kind", "") == "grid_overlay") overlays.push_back({t, panels.size()});
+      panels.push_back({{"t", num(t)}, {"panel", j}});
     } else if (type == "std_msgs/msg/String" && (topic == "/cellmate/run_info" || topic == "/cellmate/summary")) {
       auto s = deserialize<m::String>(data);
       if (!s) continue;
@@ -311,15 +417,8 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
       cam["frames"].push_back(std::move(th));
     } else if (type == "nav_msgs/msg/OccupancyGrid") {
       auto s = deserialize<m::OccupancyGrid>(data);
-      if (!s) continue;
-      json d = json::array();
-      for (std::int8_t v : s->data) d.push_back(int(v));
-      grids.push_back({{"t", num(t)},
-                       {"rows", s->info.height},
-                       {"cols", s->info.width},
-                       {"resolution", s->info.resolution},
-                       {"origin", pose_json(s->info.origin)},
-                       {"data", d}});
+      if (!s || s->data.size() != std::size_t(s->info.width) * s->info.height) continue;
+      grid_log.push_back({t, std::move(*s)});
     } else if (head != "cellmate" && head != "camera" && !tail.empty()) {
       // A robot's topics.
       if (type == "geometry_msgs/msg/PoseStamped" && (tail == "ee_pose" || tail == "ee_pose_desired")) {
@@ -429,7 +528,25 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
   doc["metrics"] = std::move(metrics);
   doc["scene"] = std::move(scene);
   doc["replay"] = std::move(replay);
+  GridSelection sel = select_grids(grid_log, overlays, opt);
+  json grids = json::array(), iterations = json::array();
+  for (std::size_t k : sel.kept) grids.push_back(grid_json(grid_log[k]));
+  for (std::size_t i = 0; i < overlays.size(); ++i) {
+    if (sel.overlay_grid[i] < 0) continue;  // an overlay before any grid has nothing to be drawn on
+    iterations.push_back({{"n", iterations.size() + 1},
+                          {"t", num(overlays[i].t)},
+                          {"panel", overlays[i].panel},
+                          {"grid", sel.overlay_grid[i]}});
+  }
   doc["grids"] = std::move(grids);
+  doc["iterations"] = std::move(iterations);
+  doc["comparison"] = nullptr;
+  if (!opt.comparison_json.empty()) {
+    json c = json::parse(opt.comparison_json, nullptr, false);
+    if (c.is_discarded() || !c.is_object())
+      return make_error(ErrorCode::kInvalidArgument, "report: the comparison is not a JSON object");
+    doc["comparison"] = std::move(c);
+  }
   doc["panels"] = std::move(panels);
   doc["cameras"] = json::array();
   for (auto& [id, cam] : cameras) doc["cameras"].push_back(std::move(cam));
@@ -491,6 +608,188 @@ Status write_report(const std::string& mcap_path, const std::string& html_path, 
   if (ec)
     return make_error(ErrorCode::kInvalidArgument, "cannot rename " + tmp + " to " + html_path + ": " + ec.message());
   return {};
+}
+
+}  // namespace cellmate::io
+
+// --- comparison of runs -------------------------------------------------------------------------------------
+
+namespace cellmate::io {
+namespace {
+
+// nlohmann's parse_error gives the byte count read when it failed (1-based: the offending byte); the line and
+// column a person looks at come from counting newlines before it.
+std::string line_column(const std::string& text, std::size_t byte) {
+  const std::size_t end = std::min(text.size(), byte > 0 ? byte - 1 : 0);
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < end; ++i) {
+    if (text[i] == '\n') ++line, column = 1;
+    else ++column;
+  }
+  return std::to_string(line) + ":" + std::to_string(column);
+}
+
+// "[json.exception.parse_error.101] parse error at line 1, column 5: syntax error ..." → "syntax error ...".
+std::string parse_message(const std::string& what) {
+  const auto colon = what.find(": ");
+  return colon == std::string::npos ? what : what.substr(colon + 2);
+}
+
+std::optional<double> number_at(const json& j, std::initializer_list<const char*> path) {
+  const json* p = &j;
+  for (const char* k : path) {
+    if (!p->is_object() || !p->contains(k)) return std::nullopt;
+    p = &(*p)[k];
+  }
+  if (p->is_boolean()) return p->get<bool>() ? 1.0 : 0.0;
+  if (!p->is_number()) return std::nullopt;
+  return p->get<double>();
+}
+
+}  // namespace
+
+Result<RunSummary> read_run_summary(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path file = dir;
+  if (fs::is_directory(file, ec)) file /= "summary.json";
+  RunSummary r{dir, file.string(), "", ""};
+  if (!fs::exists(file, ec))
+    return make_error(ErrorCode::kNotFound,
+                      r.file + ": no such file" + (fs::is_directory(fs::path(dir), ec) ? "" : " (not a run directory)"));
+  std::ifstream f(file, std::ios::binary);
+  if (!f) return make_error(ErrorCode::kNotFound, r.file + ": cannot read");
+  r.json.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  try {
+    const json j = json::parse(r.json);
+    if (!j.is_object() || !j.contains("outcome") || !j["outcome"].is_object())
+      return make_error(ErrorCode::kParseError, r.file + ": not a cellmate run summary (no \"outcome\" object)");
+    r.label = j.contains("scenario") && j["scenario"].is_string() ? j["scenario"].get<std::string>()
+                                                                  : fs::path(dir).filename().string();
+  } catch (const json::parse_error& e) {
+    return make_error(ErrorCode::kParseError, r.file + ":" + line_column(r.json, e.byte) + ": " + parse_message(e.what()));
+  }
+  return r;
+}
+
+Result<Comparison> compare_runs(std::vector<RunSummary> runs) {
+  namespace fs = std::filesystem;
+  Comparison c;
+  std::vector<json> docs;
+  for (const RunSummary& r : runs) {
+    json j = json::parse(r.json, nullptr, false);
+    if (!j.is_object() || !j.contains("outcome") || !j["outcome"].is_object())
+      return make_error(ErrorCode::kParseError, r.file + ": not a cellmate run summary (no \"outcome\" object)");
+    const json& m = j["outcome"].value("metrics", json::object());
+    if (!m.is_object()) return make_error(ErrorCode::kParseError, r.file + ": outcome.metrics is not an object");
+    docs.push_back(std::move(j));
+  }
+  // Labels: the scenario name; the directory's name beside it when two runs share a name (adaptive vs stiff
+  // runs of one scenario).
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::size_t same = 0;
+    for (const RunSummary& o : runs) same += o.label == runs[i].label;
+    std::string label = runs[i].label;
+    if (same > 1) {
+      fs::path d = fs::path(runs[i].file).parent_path();
+      label += " (" + (d.filename().empty() ? d.string() : d.filename().string()) + ")";
+    }
+    c.runs.push_back(label);
+    c.dirs.push_back(runs[i].dir);
+  }
+  const auto row = [&](const std::string& name, const std::string& unit, const std::string& group) -> Comparison::Row& {
+    for (Comparison::Row& r : c.rows)
+      if (r.name == name && r.group == group) return r;
+    c.rows.push_back({name, unit, group, std::vector<std::optional<double>>(runs.size())});
+    return c.rows.back();
+  };
+  // Metrics first (in first-seen order), then where the items are, safety, run facts.
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    const json metrics = docs[i]["outcome"].value("metrics", json::object());
+    for (const auto& [name, m] : metrics.items()) {
+      std::optional<double> v = m.is_number() ? std::optional<double>(m.get<double>()) : number_at(m, {"value"});
+      const std::string unit = m.is_object() && m.contains("unit") && m["unit"].is_string() ? m["unit"].get<std::string>() : "";
+      row(name, unit, "metric").values[i] = v;
+    }
+  }
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    const json* counts = nullptr;
+    if (docs[i].contains("items") && docs[i]["items"].is_object() && docs[i]["items"].contains("counts"))
+      counts = &docs[i]["items"]["counts"];
+    if (counts && counts->is_object())
+      for (const auto& [where, n] : counts->items())
+        if (n.is_number()) row("items " + where, "", "items").values[i] = n.get<double>();
+  }
+  // A place where none of a run's items ended counts 0 for that run, not "—", when the run accounts for items.
+  for (Comparison::Row& r : c.rows)
+    for (std::size_t i = 0; i < docs.size(); ++i)
+      if (r.group == "items" && !r.values[i] && docs[i].contains("items") && docs[i]["items"].is_object() &&
+          docs[i]["items"].contains("counts") && docs[i]["items"]["counts"].is_object())
+        r.values[i] = 0.0;
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    const json& j = docs[i];
+    row("min human–robot distance", "m", "safety").values[i] = number_at(j, {"outcome", "min_human_robot_distance_m"});
+    if (j.contains("safety_events") && j["safety_events"].is_array())
+      row("safety events", "", "safety").values[i] = double(j["safety_events"].size());
+    row("refused commands", "", "safety").values[i] = number_at(j, {"outcome", "refused_commands"});
+    row("completed", "", "run").values[i] = number_at(j, {"outcome", "completed"});
+    row("seed", "", "run").values[i] = number_at(j, {"seed"});
+    row("simulated time", "s", "time").values[i] = number_at(j, {"simulated_time_s"});
+    row("wall time", "s", "time").values[i] = number_at(j, {"wall_time_s"});
+  }
+  // A row nobody has (e.g. no human in any run) says nothing.
+  std::erase_if(c.rows, [](const Comparison::Row& r) {
+    return std::none_of(r.values.begin(), r.values.end(), [](const auto& v) { return v.has_value(); });
+  });
+  return c;
+}
+
+namespace {
+
+std::string format_value(double v, const std::string& name) {
+  if (!std::isfinite(v)) return "—";
+  if (name == "completed") return v != 0 ? "yes" : "no";
+  char buf[64];
+  if (v == std::round(v) && std::abs(v) < 1e15) std::snprintf(buf, sizeof buf, "%.0f", v);
+  else std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+// A Markdown table cell: '|' and newlines would break the row.
+std::string md_cell(std::string s) {
+  replace_all(s, "|", "\\|");
+  replace_all(s, "\n", " ");
+  return s;
+}
+
+}  // namespace
+
+std::string comparison_markdown(const Comparison& c) {
+  // Appended piece by piece (GCC 12 warns, falsely, on the chained operator+ of short literals: -Wrestrict).
+  std::string out = "| |";
+  for (const std::string& r : c.runs) out.append(" ").append(md_cell(r)).append(" |");
+  out += "\n|---|";
+  for (std::size_t i = 0; i < c.runs.size(); ++i) out += "---:|";
+  out += "\n";
+  for (const Comparison::Row& r : c.rows) {
+    out.append("| ").append(md_cell(r.name));
+    if (!r.unit.empty()) out.append(" [").append(md_cell(r.unit)).append("]");
+    out += " |";
+    for (const auto& v : r.values) out.append(" ").append(v ? format_value(*v, r.name) : std::string("—")).append(" |");
+    out += "\n";
+  }
+  return out;
+}
+
+std::string comparison_json(const Comparison& c) {
+  json j = {{"runs", json::array()}, {"rows", json::array()}};
+  for (std::size_t i = 0; i < c.runs.size(); ++i) j["runs"].push_back({{"label", c.runs[i]}, {"dir", c.dirs[i]}});
+  for (const Comparison::Row& r : c.rows) {
+    json v = json::array();
+    for (const auto& x : r.values) v.push_back(x && std::isfinite(*x) ? json(*x) : json(nullptr));
+    j["rows"].push_back({{"name", r.name}, {"unit", r.unit}, {"group", r.group}, {"values", v}});
+  }
+  return j.dump();
 }
 
 }  // namespace cellmate::io

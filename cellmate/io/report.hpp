@@ -10,12 +10,21 @@
 //     positions — with the task-state bands shaded (seed 000 Fig. 9, seed 004 Fig. 10);
 //   - a 3-D replay (three.js) of every geom in /scene posed by /tf, with a time slider that moves the plots'
 //     cursor too; occupancy grids (/cellmate/occupancy_grid) drawn at the slider's time;
-//   - events, faults and the metrics table.
-// Long runs are decimated (per-bucket min and max, so force peaks survive) to `max_points` per plot and
-// `max_replay_frames` replay samples, which keeps a 10-minute run's page at a few MB.
+//   - "Placing iterations" (seed 000 Fig. 9): one small occupancy grid per new grid_overlay panel (a cell's
+//     placement iteration: goal, start, û), at the grid the cell had when it published that overlay;
+//   - events, faults and the metrics table;
+//   - optionally "Comparison": the outcome of this run beside others' (seed 000 Fig. 10, adaptive vs stiff),
+//     from each run's summary.json — the same table `cellmate compare` prints.
+// Size: a page's data is bounded whatever the run's length. Plot tables are decimated (per-bucket min and max,
+// so force peaks survive) to `max_points` per table; the replay to `max_replay_frames`; camera thumbnails to
+// `max_camera_frames`; occupancy grids are kept only when their content changed (more than
+// `grid_change_threshold` in some cell, or a different shape or pose) and then thinned to `max_grids`, always
+// keeping the grid each overlay was computed on. A 10-minute box_filling run stays within a few MB.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "cellmate/core/result.hpp"
 #include "cellmate/io/mcap_reader.hpp"
@@ -28,7 +37,47 @@ struct ReportOptions {
   double max_replay_rate_Hz = 25;  ///< and at most this rate
   int max_camera_frames = 40;      ///< per camera topic, evenly spread
   int camera_width = 160;          ///< px: thumbnails are box-filtered down to at most this width
+  int max_grids = 200;             ///< occupancy grids kept over the whole run (overlay grids always are)
+  int grid_change_threshold = 5;   ///< 0…100: a grid is new when some cell moved by more than this
+  std::string comparison_json;     ///< comparison_json(...) of this run and others, or empty: no such section
 };
+
+// --- comparison of runs (`cellmate compare`, `cellmate report --compare`) -------------------------------
+
+/// One run's DIR/summary.json, as `cellmate run` writes it.
+struct RunSummary {
+  std::string dir;    ///< the run directory as given
+  std::string file;   ///< DIR/summary.json
+  std::string label;  ///< the column header: the scenario name (with the directory's name if two are equal)
+  std::string json;   ///< the file's text
+};
+
+/// Reads DIR/summary.json (DIR may also be the summary file itself). Errors are one line, "FILE: message", a
+/// JSON syntax error as "FILE:LINE:COLUMN: message".
+Result<RunSummary> read_run_summary(const std::string& dir);
+
+/// The outcome of several runs side by side: one column per run, one row per quantity that any run has.
+struct Comparison {
+  struct Row {
+    std::string name;   ///< e.g. "items_placed_by_robot", "items in_box:box", "wall time"
+    std::string unit;   ///< as the summary gives it ("" for counts)
+    std::string group;  ///< "metric", "items", "safety", "time", "run"
+    std::vector<std::optional<double>> values;  ///< per run; empty when that run does not have it
+  };
+  std::vector<std::string> runs;  ///< column labels
+  std::vector<std::string> dirs;  ///< per run, where it came from
+  std::vector<Row> rows;
+};
+
+/// Builds the table from summaries (in column order). Rows: every outcome metric present in any run (by
+/// name, as summary.json lists them), items.counts per place, min human–robot distance, refused commands, safety events,
+/// seed, simulated and wall time. Fails with "FILE: message" for a summary that is not a run summary.
+Result<Comparison> compare_runs(std::vector<RunSummary> runs);
+
+/// The table as Markdown (one column per run, "—" where a run lacks a row) and as JSON
+/// ({runs: [{label, dir}], rows: [{name, unit, group, values: [number | null]}]}).
+std::string comparison_markdown(const Comparison& c);
+std::string comparison_json(const Comparison& c);
 
 /// The report's data as JSON text (what report.js reads; its fields are documented in report.cpp).
 Result<std::string> report_data(const McapReader& log, const ReportOptions& options = {});

@@ -3,8 +3,10 @@
 // Reads the data document that cellmate/io/report.cpp inlines (<script id="cellmate-data">, fields documented
 // there) and builds: the header, one uPlot chart per plot with the task-state bands shaded behind the lines
 // (seed 000 Fig. 9 / seed 004 Fig. 10), a three.js replay of /scene posed by /tf, a time slider that drives the
-// replay, a cursor line in every chart and the occupancy-grid panel, and the events/faults/metrics tables.
-// Everything the browser test needs is on window.cellmateReport (plots, setTime, sceneSignature).
+// replay, a cursor line in every chart and the occupancy-grid panel, the placing iterations (one small grid
+// per overlay, seed 000 Fig. 9; a click moves the page's time), the events/faults/metrics tables and the
+// comparison with other runs. Everything the browser test needs is on window.cellmateReport (plots, setTime,
+// sceneSignature, iterations).
 import uPlot from 'uplot';
 import {
   AmbientLight,
@@ -36,6 +38,7 @@ const R = {
   webgl: false,
   setTime: () => {},
   sceneSignature: () => 0,
+  iterations: [],
 };
 window.cellmateReport = R;
 
@@ -278,6 +281,29 @@ function tables() {
   );
 }
 
+// --- comparison of runs (cellmate compare; seed 000 Fig. 10 adaptive vs stiff) -------------------------------
+function comparison() {
+  const c = data.comparison;
+  if (!c || !(c.runs || []).length) return;
+  $('comparison-section').hidden = false;
+  const t = el('table', { class: 'comparison' });
+  const head = el('tr');
+  head.appendChild(el('th', {}, ''));
+  c.runs.forEach((r, i) => head.appendChild(el('th', i === 0 ? { class: 'this-run', title: r.dir } : { title: r.dir }, r.label)));
+  t.appendChild(head);
+  for (const row of c.rows || []) {
+    const tr = el('tr', { 'data-row': row.name });
+    tr.appendChild(el('td', {}, row.unit ? `${row.name} [${row.unit}]` : row.name));
+    for (const v of row.values) {
+      if (v === null || v === undefined) tr.appendChild(el('td', { class: 'missing' }, '—'));
+      else if (row.name === 'completed') tr.appendChild(el('td', {}, v ? 'yes' : 'no'));
+      else tr.appendChild(el('td', { class: 'num' }, String(Number(v.toPrecision(6)))));
+    }
+    t.appendChild(tr);
+  }
+  $('comparison').appendChild(t);
+}
+
 // --- occupancy grid panel ---------------------------------------------------------------------------------
 const grids = data.grids || [];
 let gridCanvas = null;
@@ -291,14 +317,11 @@ function gridPanel() {
   box.appendChild(gridCanvas);
   box.appendChild(gridCaption);
 }
-function drawGrid(t) {
-  if (!gridCanvas) return;
-  let g = grids[0];
-  for (const c of grids) if (c.t <= t) g = c;
-  const px = Math.max(2, Math.floor(480 / Math.max(g.cols, g.rows)));
-  gridCanvas.width = g.cols * px;
-  gridCanvas.height = g.rows * px;
-  const ctx = gridCanvas.getContext('2d');
+// Grid g into canvas at px pixels per cell, with the overlay panels given drawn on it.
+function paintGrid(canvas, g, px, overlays) {
+  canvas.width = g.cols * px;
+  canvas.height = g.rows * px;
+  const ctx = canvas.getContext('2d');
   for (let r = 0; r < g.rows; r++)
     for (let c = 0; c < g.cols; c++) {
       const v = g.data[r * g.cols + c];
@@ -306,8 +329,47 @@ function drawGrid(t) {
       // Row 0 at the bottom, as the grid frame's y axis points up.
       ctx.fillRect(c * px, (g.rows - 1 - r) * px, px, px);
     }
-  drawOverlays(ctx, g, px, t);
+  for (const o of overlays) drawOverlay(ctx, g, px, o);
+}
+function drawGrid(t) {
+  if (!gridCanvas) return;
+  let g = grids[0];
+  for (const c of grids) if (c.t <= t) g = c;
+  const px = Math.max(2, Math.floor(480 / Math.max(g.cols, g.rows)));
+  const overlays = panelIds
+    .map((id) => panelAt(id, t))
+    .filter((p) => p && p.panel.kind === 'grid_overlay')
+    .map((p) => p.panel);
+  paintGrid(gridCanvas, g, px, overlays);
   gridCaption.textContent = `t = ${fmt(g.t, 2)} s, ${g.rows}×${g.cols} cells of ${fmt(g.resolution * 100, 1)} cm`;
+}
+
+// --- placing iterations (seed 000 Fig. 9): one small grid per new overlay, click → page time --------------
+const iterationViews = [];
+function iterationPanels() {
+  const iterations = (data.iterations || []).filter((it) => grids[it.grid] && panels[it.panel]);
+  if (!iterations.length) return;
+  $('iterations-section').hidden = false;
+  const box = $('iterations');
+  for (const it of iterations) {
+    const g = grids[it.grid];
+    const fig = el('figure', { 'data-iteration': String(it.n), title: `iteration ${it.n}: t = ${fmt(it.t, 2)} s` });
+    const canvas = el('canvas');
+    const px = Math.max(2, Math.floor(150 / Math.max(g.cols, g.rows)));
+    paintGrid(canvas, g, px, [panels[it.panel].panel]);
+    fig.appendChild(canvas);
+    fig.appendChild(el('figcaption', {}, `#${it.n} · t = ${fmt(it.t, 1)} s`));
+    fig.addEventListener('click', () => R.setTime(it.t));
+    box.appendChild(fig);
+    iterationViews.push({ it, fig });
+  }
+  R.iterations = iterationViews.map((v) => ({ n: v.it.n, t: v.it.t, grid: v.it.grid }));
+}
+function markIteration(t) {
+  // The iteration in progress at t: the last one started at or before it.
+  let cur = null;
+  for (const v of iterationViews) if (v.it.t <= t + 1e-9) cur = v;
+  for (const v of iterationViews) v.fig.classList.toggle('current', v === cur);
 }
 
 // --- cell panels (hal::PanelView): tables, and overlays drawn on the occupancy grid ------------------------
@@ -354,13 +416,11 @@ function drawPanels(t) {
     else body.textContent = JSON.stringify(q);
   }
 }
-function drawOverlays(ctx, g, px, t) {
+function drawOverlay(ctx, g, px, panel) {
   const toX = (x) => (x / g.resolution) * px;
   const toY = (y) => (g.rows - y / g.resolution) * px;
-  for (const id of panelIds) {
-    const p = panelAt(id, t);
-    if (!p || p.panel.kind !== 'grid_overlay') continue;
-    for (const b of p.panel.boxes || []) {
+  {
+    for (const b of panel.boxes || []) {
       ctx.save();
       ctx.strokeStyle = b.color || '#2e7d32';
       ctx.lineWidth = 2;
@@ -368,7 +428,7 @@ function drawOverlays(ctx, g, px, t) {
       ctx.strokeRect(toX(b.x), toY(b.y + b.h), toX(b.w), toX(b.h));
       ctx.restore();
     }
-    for (const a of p.panel.arrows || []) {
+    for (const a of panel.arrows || []) {
       const x0 = toX(a.x);
       const y0 = toY(a.y);
       const x1 = toX(a.x + a.dx);
@@ -383,8 +443,9 @@ function drawOverlays(ctx, g, px, t) {
       ctx.stroke();
       ctx.beginPath();
       ctx.moveTo(x1, y1);
-      ctx.lineTo(x1 - 9 * Math.cos(ang - 0.4), y1 - 9 * Math.sin(ang - 0.4));
-      ctx.lineTo(x1 - 9 * Math.cos(ang + 0.4), y1 - 9 * Math.sin(ang + 0.4));
+      const head = Math.min(9, Math.max(4, px * 1.5));
+      ctx.lineTo(x1 - head * Math.cos(ang - 0.4), y1 - head * Math.sin(ang - 0.4));
+      ctx.lineTo(x1 - head * Math.cos(ang + 0.4), y1 - head * Math.sin(ang + 0.4));
       ctx.fill();
       ctx.restore();
     }
@@ -590,6 +651,7 @@ function timeControls() {
     applyPoses(R.time);
     renderScene();
     drawGrid(R.time);
+    markIteration(R.time);
     drawPanels(R.time);
     drawCameras(R.time);
     for (const p of R.plots) p.u.redraw(false, false);
@@ -627,6 +689,8 @@ bandsLegend();
 plots();
 tables();
 gridPanel();
+iterationPanels();
+comparison();
 cellPanels();
 cameraPanel();
 replay3d();
