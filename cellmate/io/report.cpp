@@ -11,8 +11,9 @@
 //   events     [{t, kind, text}] from /cellmate/events
 //   metrics    [{name, value, unit}] from /cellmate/metrics
 //   scene      [{frame, type, pose: [x y z qx qy qz qw], scale: [3], color: [4], points: [x y z ...]}] /scene
-//   replay     {frames: [name], t: [s], poses: [[x y z qx qy qz qw per frame] per t]} from /tf, only frames
-//              that carry geometry; a frame missing in a sample keeps its previous pose
+//   replay     {frames: [name], tracks: [{t: [s], p: [x y z qx qy qz qw per t]} per frame]} from /tf, only
+//              frames that carry geometry, sampled at a bounded rate, then per frame only the samples that
+//              linear interpolation needs (simplify_track); a frame missing in a sample keeps its previous pose
 //   grids      [{t, rows, cols, resolution, origin: [7], data: [0…100 | -1]}] from /cellmate/occupancy_grid:
 //              only grids that changed, at most max_grids (select_grids below says which)
 //   iterations [{n, t, panel, grid}] one per grid_overlay panel (a placing iteration, seed 000 Fig. 9): its
@@ -47,8 +48,13 @@ namespace m = msg;
 
 double secs(const m::Time& t) { return double(t.sec) + 1e-9 * double(t.nanosec); }
 
-// Rounded so that the page stays small: 0.1 mm, 1e-4 of a quaternion, 1 mN.
-double round_to(double v, double q) { return std::round(v / q) * q; }
+// Rounded so that the page stays small: 0.1 mm, 1e-4 of a quaternion, 1 mN. Dividing the rounded integer by
+// 1/q (an exact power of ten for q = 10^-k) gives the double nearest to the decimal, which JSON prints in as
+// few digits as it has; multiplying by q would not (0.1 * 3 prints as 0.30000000000000004: 2.5× the text).
+double round_to(double v, double q) {
+  if (q >= 1.0) return std::round(v / q) * q;
+  return std::round(v / q) / std::round(1.0 / q);
+}
 json num(double v, double q = 1e-4) {
   if (!std::isfinite(v)) return nullptr;
   return round_to(v, q);
@@ -276,6 +282,44 @@ json grid_json(const LoggedGrid& lg) {
           {"resolution", s.info.resolution},
           {"origin", pose_json(s.info.origin)},
           {"data", d}};
+}
+
+// --- replay: one track per frame, simplified ----------------------------------------------------------------
+
+// The samples of frame f's poses (7 per frame per sample in `pose`) that the page must keep so that linear
+// interpolation between them (what report.js does: lerp and slerp) stays within replay_tolerance_m of every
+// sample dropped, and quaternion components within replay_tolerance_q. Why: in a box-filling cell most frames
+// stand still most of the time (items in the box, the human waiting) and a belt or an item on it moves at
+// constant speed, so a fixed-rate replay of every frame is mostly repetition — 8 of a 120 s run's 12 MB.
+// Greedy (Douglas–Peucker would keep fewer, at O(n log n) and more code): the segment from the last kept
+// sample grows while every sample inside it lies on the chord; a segment is at most kMaxSpan samples long,
+// which bounds the work at O(n · kMaxSpan).
+std::vector<std::size_t> simplify_track(const std::vector<double>& t, const std::vector<std::vector<double>>& pose,
+                                        std::size_t f, const ReportOptions& opt) {
+  constexpr std::size_t kMaxSpan = 250;
+  const std::size_t n = t.size();
+  std::vector<std::size_t> keep;
+  if (n == 0) return keep;
+  const auto at = [&](std::size_t i, int k) { return pose[i][7 * f + std::size_t(k)]; };
+  const auto on_chord = [&](std::size_t a, std::size_t b) {
+    for (std::size_t i = a + 1; i < b; ++i) {
+      const double s = t[b] > t[a] ? (t[i] - t[a]) / (t[b] - t[a]) : 0.0;
+      for (int k = 0; k < 7; ++k) {
+        const double v = at(a, k) + s * (at(b, k) - at(a, k));
+        if (std::abs(v - at(i, k)) > (k < 3 ? opt.replay_tolerance_m : opt.replay_tolerance_q)) return false;
+      }
+    }
+    return true;
+  };
+  std::size_t a = 0;
+  keep.push_back(0);
+  while (a + 1 < n) {
+    std::size_t b = a + 1;
+    while (b + 1 < n && b + 1 - a <= kMaxSpan && on_chord(a, b + 1)) ++b;
+    keep.push_back(b);
+    a = b;
+  }
+  return keep;
 }
 
 // Per-robot tables, filled from the robot's topics (/<robot>/...).
@@ -514,12 +558,14 @@ Result<std::string> report_data(const McapReader& log, const ReportOptions& opt)
     add_plot(id + "/joints", "Joint positions", "rad", id, {&r.joints}, 1e-4);
   }
 
-  json replay = {{"frames", frames}, {"t", json::array()}, {"poses", json::array()}};
-  for (std::size_t i = 0; i < replay_t.size(); ++i) {
-    replay["t"].push_back(round_to(replay_t[i], 1e-4));
-    json p = json::array();
-    for (double v : replay_pose[i]) p.push_back(round_to(v, 1e-4));
-    replay["poses"].push_back(std::move(p));
+  json replay = {{"frames", frames}, {"tracks", json::array()}};
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    json jt = json::array(), jp = json::array();
+    for (std::size_t i : simplify_track(replay_t, replay_pose, f, opt)) {
+      jt.push_back(round_to(replay_t[i], 1e-4));
+      for (int k = 0; k < 7; ++k) jp.push_back(round_to(replay_pose[i][7 * f + std::size_t(k)], 1e-4));
+    }
+    replay["tracks"].push_back({{"t", jt}, {"p", jp}});
   }
   doc["t_end"] = round_to(t_end, 1e-4);
   doc["plots"] = std::move(plots);

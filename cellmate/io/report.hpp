@@ -35,7 +35,9 @@ struct ReportOptions {
   int max_points = 4000;           ///< per plot series (min/max decimation)
   int max_replay_frames = 3000;    ///< 3-D replay samples over the whole run
   double max_replay_rate_Hz = 25;  ///< and at most this rate
-  int max_camera_frames = 40;      ///< per camera topic, evenly spread
+  double replay_tolerance_m = 5e-4;   ///< m: replay samples dropped where interpolation is this close
+  double replay_tolerance_q = 1e-3;   ///< quaternion components: the same (≈ 0.1°)
+  int max_camera_frames = 30;      ///< per camera topic, evenly spread (160×120 px: 25 kB each)
   int camera_width = 160;          ///< px: thumbnails are box-filtered down to at most this width
   int max_grids = 200;             ///< occupancy grids kept over the whole run (overlay grids always are)
   int grid_change_threshold = 5;   ///< 0…100: a grid is new when some cell moved by more than this

@@ -116,14 +116,27 @@ TEST(Report, DataHasPlotsBandsReplayAndEvents) {
   ASSERT_EQ(d["plots"].size(), 1u);  // only joints: no pose, wrench or control topics in this log
   EXPECT_EQ(d["plots"][0]["id"], "arm/joints");
   ASSERT_EQ(d["events"].size(), 1u);
-  // Replay: only the frame with geometry ("world" is static), at most 25 Hz over 10 s.
+  // Replay: only the frame with geometry ("world" is static). It moves at constant speed (x = t), so its
+  // track keeps only the samples linear interpolation needs: the first and the last (the segment span caps at
+  // 250 samples of the 25 Hz stream, so a few more), never the 250 it was sampled at.
   ASSERT_EQ(d["replay"]["frames"].size(), 1u);
-  const auto& t = d["replay"]["t"];
-  EXPECT_GE(t.size(), 240u);
-  EXPECT_LE(t.size(), 251u);
-  const auto& p = d["replay"]["poses"];
-  EXPECT_NEAR(p[100][0].get<double>(), t[100].get<double>(), 1e-3);  // x = t as logged
-  EXPECT_DOUBLE_EQ(p[100][6].get<double>(), 1.0);                    // qw
+  ASSERT_EQ(d["replay"]["tracks"].size(), 1u);
+  const auto& t = d["replay"]["tracks"][0]["t"];
+  const auto& p = d["replay"]["tracks"][0]["p"];
+  ASSERT_GE(t.size(), 2u);
+  EXPECT_LE(t.size(), 3u);
+  ASSERT_EQ(p.size(), 7 * t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    EXPECT_NEAR(p[7 * i].get<double>(), t[i].get<double>(), 1e-3);  // x = t as logged
+    EXPECT_DOUBLE_EQ(p[7 * i + 6].get<double>(), 1.0);             // qw
+  }
+  EXPECT_DOUBLE_EQ(t[0].get<double>(), 0.0);
+  EXPECT_NEAR(t[t.size() - 1].get<double>(), 9.98, 0.05);
+  // The overlay at t = 2 s is one placing iteration, drawn on the grid logged with it.
+  ASSERT_EQ(d["iterations"].size(), 1u);
+  EXPECT_EQ(d["iterations"][0]["grid"], 0);
+  EXPECT_EQ(d["iterations"][0]["panel"], 0);
+  EXPECT_TRUE(d["comparison"].is_null());
   EXPECT_EQ(d["scene"].size(), 2u);
   ASSERT_EQ(d["grids"].size(), 1u);
   EXPECT_EQ(d["grids"][0]["cols"], 3);
@@ -180,6 +193,192 @@ TEST(Report, TruncatedLogStillReports) {
   ASSERT_EQ(d["plots"].size(), 1u);
   EXPECT_GT(d["plots"][0]["tables"][0]["t"].size(), 100u);
   EXPECT_LT(d["t_end"].get<double>(), 9.9);
+}
+
+// A 10-minute log, as a long box_filling run writes it: 1 kHz joint states, a 2 Hz occupancy grid in which
+// an item appears every 15 s while one cell jitters by 3 (below the change threshold), a placing overlay 7.5 s
+// after each item, 50 Hz /tf of a still, a linearly moving and an oscillating frame.
+std::string write_long_log(const std::string& name) {
+  const std::string path = (fs::temp_directory_path() / name).string();
+  auto opened = McapWriter::open(path);
+  EXPECT_TRUE(opened);
+  Log log{std::move(*opened), {}};
+  const auto js = channel<m::JointState>(log.w, "/arm/joint_states");
+  const auto scene = channel<m::MarkerArray>(log.w, "/scene");
+  const auto tf = channel<m::TFMessage>(log.w, "/tf");
+  const auto info = channel<m::String>(log.w, "/cellmate/run_info");
+  const auto grid = channel<m::OccupancyGrid>(log.w, "/cellmate/occupancy_grid");
+  const auto panel = channel<m::String>(log.w, "/cellmate/panels");
+  constexpr double kDuration = 600.0;
+  log.put(info, 0.0, m::String{R"({"cell":"box_filling","scenario":"long","seed":1,"duration_s":600})"});
+  m::MarkerArray arr;
+  for (const char* f : {"still", "belt", "arm"}) {
+    m::Marker k;
+    k.header.frame_id = f;
+    k.type = m::Marker::kCube;
+    k.scale = {0.1, 0.1, 0.1};
+    arr.markers.push_back(k);
+  }
+  log.put(scene, 0.0, arr);
+  m::OccupancyGrid og;
+  og.info.resolution = 0.01f;
+  og.info.width = 30;
+  og.info.height = 20;
+  og.data.assign(600, 0);
+  for (int i = 0; i <= int(kDuration * 1000) - 1; ++i) {
+    const double t = i * 1e-3;
+    m::JointState s;
+    s.header = {at(t), "arm/base"};
+    s.name = {"j1"};
+    s.position = {std::sin(t)};
+    log.put(js, t, s);
+    if (i % 20 == 0) {
+      m::TFMessage f;
+      m::TransformStamped a, b, c;
+      a.child_frame_id = "still";
+      b.child_frame_id = "belt";
+      b.transform.translation = {0.01 * t, 0, 0};
+      c.child_frame_id = "arm";
+      c.transform.translation = {0.3 * std::sin(t), 0, 0};
+      f.transforms = {a, b, c};
+      log.put(tf, t, f);
+    }
+    if (i % 500 == 0) {
+      const int k = i / 15000;  // items so far (one every 15 s)
+      og.data[std::size_t(k)] = 100;
+      og.data[599] = std::int8_t((i / 500) % 2 ? 3 : 0);  // jitter, not a change
+      log.put(grid, t, og);
+    }
+    if (i % 15000 == 7500) {
+      const std::string overlay = R"({"id":"placing","kind":"grid_overlay","boxes":[{"x":)" + std::to_string(0.01 * (i / 15000)) +
+                                  R"(,"y":0,"w":0.01,"h":0.01}],"arrows":[{"x":0.1,"y":0.1,"dx":-0.05,"dy":0}]})";
+      log.put(panel, t, m::String{overlay});
+    }
+  }
+  EXPECT_TRUE(log.w.close());
+  return path;
+}
+
+TEST(Report, LongRunStaysBounded) {
+  const std::string path = write_long_log("report_long.mcap");
+  auto r = McapReader::open(path);
+  ASSERT_TRUE(r);
+  auto text = report_data(*r);
+  ASSERT_TRUE(text);
+  const json d = json::parse(*text);
+  // The grid changed 40 times (one item per 15 s); the jitter of 3 in one cell is not a change.
+  const auto& grids = d["grids"];
+  EXPECT_EQ(grids.size(), 40u);
+  // Every overlay is an iteration, on the grid it was computed with: the one with its item, not the next.
+  const auto& its = d["iterations"];
+  ASSERT_EQ(its.size(), 40u);
+  for (std::size_t k = 0; k < its.size(); ++k) {
+    const json& g = grids[its[k]["grid"].get<std::size_t>()];
+    EXPECT_LE(g["t"].get<double>(), its[k]["t"].get<double>());
+    EXPECT_EQ(g["data"][k], 100) << "iteration " << k;
+    EXPECT_EQ(g["data"][k + 1], 0) << "iteration " << k;
+  }
+  // Plot tables: max_points whatever the duration (600 000 samples here).
+  ASSERT_EQ(d["plots"].size(), 1u);
+  EXPECT_LE(d["plots"][0]["tables"][0]["t"].size(), std::size_t(ReportOptions{}.max_points));
+  // Replay: the still frame and the belt (constant speed) need a sample per segment span only, the oscillating
+  // arm at most the sampled stream (≤ max_replay_frames + 1).
+  const auto& tracks = d["replay"]["tracks"];
+  ASSERT_EQ(tracks.size(), 3u);
+  EXPECT_LE(tracks[0]["t"].size(), 20u);  // one per 250 samples at most (the segment span cap)
+  EXPECT_LE(tracks[1]["t"].size(), 20u);
+  EXPECT_GT(tracks[2]["t"].size(), 100u);
+  EXPECT_LE(tracks[2]["t"].size(), std::size_t(ReportOptions{}.max_replay_frames) + 1);
+  // The whole data document of a 10-minute run: well under a MB here (no cameras; a box_filling run adds
+  // about 1.5 MB of thumbnails, capped by max_camera_frames).
+  EXPECT_LT(text->size(), 1000000u);
+
+  // A grid threshold of 0 makes every jittered grid new (1200 of them): thinned to max_grids, keeping the 40
+  // grids the overlays were computed on.
+  ReportOptions o;
+  o.grid_change_threshold = 0;
+  o.max_grids = 100;
+  const json e = json::parse(*report_data(*r, o));
+  EXPECT_EQ(e["grids"].size(), 100u);
+  ASSERT_EQ(e["iterations"].size(), 40u);
+  for (std::size_t k = 0; k < 40; ++k) {
+    const json& g = e["grids"][e["iterations"][k]["grid"].get<std::size_t>()];
+    EXPECT_EQ(g["data"][k], 100);
+    EXPECT_LE(g["t"].get<double>(), e["iterations"][k]["t"].get<double>());
+    EXPECT_GT(g["t"].get<double>(), e["iterations"][k]["t"].get<double>() - 0.5);  // the last one before it
+  }
+  for (std::size_t i = 1; i < e["grids"].size(); ++i) EXPECT_LT(e["grids"][i - 1]["t"], e["grids"][i]["t"]);
+}
+
+// Two run directories with summary.json as `cellmate run` writes them.
+std::string write_summary(const std::string& dir, const std::string& text) {
+  const fs::path d = fs::temp_directory_path() / dir;
+  fs::create_directories(d);
+  std::ofstream(d / "summary.json") << text;
+  return d.string();
+}
+
+TEST(Report, ComparisonOfRuns) {
+  const std::string a = write_summary("cmp_adaptive", R"({"scenario":"box_filling","seed":7,"simulated_time_s":60,
+    "wall_time_s":80.5,"outcome":{"completed":true,"metrics":{"items_placed_by_robot":{"value":5,"unit":""},
+    "max_contact_force":{"value":21.5,"unit":"N"}},"min_human_robot_distance_m":0.31,"refused_commands":0},
+    "safety_events":[{"t":1}],"items":{"counts":{"in_box:box":5,"on_conveyor:conveyor":2}}})");
+  const std::string b = write_summary("cmp_stiff", R"({"scenario":"box_filling","seed":7,"simulated_time_s":60,
+    "wall_time_s":70,"outcome":{"completed":true,"metrics":{"items_placed_by_robot":{"value":3,"unit":""},
+    "placements_failed":{"value":2,"unit":""}},"min_human_robot_distance_m":null,"refused_commands":0},
+    "safety_events":[],"items":{"counts":{"in_box:box":3,"elsewhere":4}}})");
+  auto ra = read_run_summary(a), rb = read_run_summary(b);
+  ASSERT_TRUE(ra) << ra.error().message;
+  ASSERT_TRUE(rb);
+  auto c = compare_runs({*ra, *rb});
+  ASSERT_TRUE(c) << c.error().message;
+  // Same scenario name: the directory tells them apart.
+  ASSERT_EQ(c->runs.size(), 2u);
+  EXPECT_EQ(c->runs[0], "box_filling (cmp_adaptive)");
+  EXPECT_EQ(c->runs[1], "box_filling (cmp_stiff)");
+  const auto row = [&](const std::string& name) -> const Comparison::Row* {
+    for (const auto& r : c->rows)
+      if (r.name == name) return &r;
+    return nullptr;
+  };
+  ASSERT_TRUE(row("items_placed_by_robot"));
+  EXPECT_EQ(row("items_placed_by_robot")->values[0], 5.0);
+  EXPECT_EQ(row("items_placed_by_robot")->values[1], 3.0);
+  ASSERT_TRUE(row("max_contact_force"));
+  EXPECT_EQ(row("max_contact_force")->unit, "N");
+  EXPECT_FALSE(row("max_contact_force")->values[1].has_value());  // the stiff run has no such metric
+  EXPECT_FALSE(row("placements_failed")->values[0].has_value());
+  EXPECT_EQ(row("items elsewhere")->values[0], 0.0);  // accounted for, none there
+  EXPECT_EQ(row("items in_box:box")->values[1], 3.0);
+  EXPECT_EQ(row("min human–robot distance")->values[0], 0.31);
+  EXPECT_FALSE(row("min human–robot distance")->values[1].has_value());
+  EXPECT_EQ(row("safety events")->values[0], 1.0);
+  EXPECT_EQ(row("wall time")->values[0], 80.5);
+  const std::string md = comparison_markdown(*c);
+  EXPECT_NE(md.find("| max_contact_force [N] | 21.5 | — |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| items_placed_by_robot | 5 | 3 |"), std::string::npos) << md;
+  const json j = json::parse(comparison_json(*c));
+  EXPECT_EQ(j["runs"][1]["label"], "box_filling (cmp_stiff)");
+  EXPECT_FALSE(j["rows"].empty());
+
+  // Bad input: one line naming the file; a JSON syntax error with its line and column.
+  const std::string bad = write_summary("cmp_bad", "{\n  \"outcome\": {,\n}");
+  auto e = read_run_summary(bad);
+  ASSERT_FALSE(e);
+  EXPECT_EQ(e.error().message.rfind((fs::path(bad) / "summary.json").string() + ":2:15: ", 0), 0u) << e.error().message;
+  EXPECT_EQ(e.error().message.find('\n'), std::string::npos);
+  auto missing = read_run_summary((fs::temp_directory_path() / "cmp_none_here").string());
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("cmp_none_here"), std::string::npos);
+  auto shape = read_run_summary(write_summary("cmp_shape", R"({"scenario":"x"})"));
+  ASSERT_FALSE(shape);
+  EXPECT_NE(shape.error().message.find("not a cellmate run summary"), std::string::npos);
+
+  // The report's Comparison section carries the same table.
+  ReportOptions o;
+  o.comparison_json = comparison_json(*c);
+  const json d = data_of(write_log("report_cmp.mcap"), o);
+  EXPECT_EQ(d["comparison"], j);
 }
 
 TEST(Report, MissingFileIsAnError) { EXPECT_FALSE(write_report("/nonexistent/episode.mcap", "/tmp/never.html")); }

@@ -504,7 +504,7 @@ function drawCameras(t) {
 }
 
 // --- 3-D replay -------------------------------------------------------------------------------------------
-const replay = data.replay || { frames: [], t: [], poses: [] };
+const replay = data.replay || { frames: [], tracks: [] };
 const frameGroups = [];
 let renderScene = () => {};
 
@@ -596,35 +596,33 @@ function replay3d() {
 
 const qa = new Quaternion();
 const qb = new Quaternion();
+// Each frame has its own track (samples where its motion is not linear, report.cpp simplify_track): the last
+// sample at or before t and the next one, interpolated linearly (position) and by slerp (orientation).
 function applyPoses(t) {
-  const ts = replay.t;
-  if (!ts.length) return;
-  // The last sample at or before t, and the fraction to the next one.
-  let lo = 0;
-  let hi = ts.length - 1;
-  if (t <= ts[0]) hi = 0;
-  else if (t >= ts[hi]) lo = hi;
-  else {
-    while (hi - lo > 1) {
-      const mid = (lo + hi) >> 1;
-      if (ts[mid] <= t) lo = mid;
-      else hi = mid;
+  (replay.tracks || []).forEach((tr, k) => {
+    const g = frameGroups[k];
+    const ts = tr.t;
+    if (!g || !ts.length) return;
+    let lo = 0;
+    let hi = ts.length - 1;
+    if (t <= ts[0]) hi = 0;
+    else if (t >= ts[hi]) lo = hi;
+    else {
+      while (hi - lo > 1) {
+        const mid = (lo + hi) >> 1;
+        if (ts[mid] <= t) lo = mid;
+        else hi = mid;
+      }
     }
-  }
-  const i = Math.min(lo, hi);
-  const j = Math.max(lo, hi);
-  const f = j > i ? (t - ts[i]) / (ts[j] - ts[i]) : 0;
-  const a = replay.poses[i];
-  const b = replay.poses[j];
-  frameGroups.forEach((g, k) => {
-    const o = 7 * k;
-    g.position.set(
-      a[o] + f * (b[o] - a[o]),
-      a[o + 1] + f * (b[o + 1] - a[o + 1]),
-      a[o + 2] + f * (b[o + 2] - a[o + 2]),
-    );
-    qa.set(a[o + 3], a[o + 4], a[o + 5], a[o + 6]);
-    qb.set(b[o + 3], b[o + 4], b[o + 5], b[o + 6]);
+    const i = Math.min(lo, hi);
+    const j = Math.max(lo, hi);
+    const f = j > i ? (t - ts[i]) / (ts[j] - ts[i]) : 0;
+    const a = 7 * i;
+    const b = 7 * j;
+    const p = tr.p;
+    g.position.set(p[a] + f * (p[b] - p[a]), p[a + 1] + f * (p[b + 1] - p[a + 1]), p[a + 2] + f * (p[b + 2] - p[a + 2]));
+    qa.set(p[a + 3], p[a + 4], p[a + 5], p[a + 6]);
+    qb.set(p[b + 3], p[b + 4], p[b + 5], p[b + 6]);
     g.quaternion.slerpQuaternions(qa, qb, f);
   });
 }
