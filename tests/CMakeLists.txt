@@ -86,6 +86,11 @@ if(TARGET cellmate_io AND CELLMATE_REPORT_FRONTEND)
   set_tests_properties(report.browser PROPERTIES TIMEOUT 600)
 endif()
 
+# `cellmate compare` and `cellmate report --compare` (tables of runs' outcomes), bad input included.
+add_test(NAME cli.compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/compare_test.sh $<TARGET_FILE:cellmate>
+                                  ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
+set_tests_properties(cli.compare PROPERTIES TIMEOUT 300)
+
 # Crash safety of a real run's episode log: `cellmate run` killed with SIGKILL, then `cellmate log` must read
 # every message of every complete chunk (counted independently by the script).
 add_test(NAME cli.kill9_mcap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill9_test.sh $<TARGET_FILE:cellmate>

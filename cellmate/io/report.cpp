@@ -700,9 +700,9 @@ Result<RunSummary> read_run_summary(const std::string& dir) {
   fs::path file = dir;
   if (fs::is_directory(file, ec)) file /= "summary.json";
   RunSummary r{dir, file.string(), "", ""};
+  if (!fs::exists(fs::path(dir), ec)) return make_error(ErrorCode::kNotFound, dir + ": no such run directory");
   if (!fs::exists(file, ec))
-    return make_error(ErrorCode::kNotFound,
-                      r.file + ": no such file" + (fs::is_directory(fs::path(dir), ec) ? "" : " (not a run directory)"));
+    return make_error(ErrorCode::kNotFound, r.file + ": no such file (was the run cut short?)");
   std::ifstream f(file, std::ios::binary);
   if (!f) return make_error(ErrorCode::kNotFound, r.file + ": cannot read");
   r.json.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
