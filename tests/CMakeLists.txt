@@ -77,12 +77,14 @@ if(TARGET cellmate_io)
                    ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop)
 endif()
 
-# The run report in a real browser: a short demo run's report.html (and the one `cellmate report` remakes)
-# opened in Debian's headless Chromium by playwright-core (npm ci into the build directory).
+# The run report in a real browser: a short demo run's report.html (and the one `cellmate report` remakes),
+# and an 11 s box_filling run's (placing iterations, --compare with the demo run), opened in Debian's headless
+# Chromium by playwright-core (npm ci into the build directory).
 if(TARGET cellmate_io AND CELLMATE_REPORT_FRONTEND)
   add_test(NAME report.browser
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/run.sh $<TARGET_FILE:cellmate>
-                   ${CMAKE_SOURCE_DIR}/scenarios/demo.yaml ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
+                   ${CMAKE_SOURCE_DIR}/scenarios/demo.yaml ${CMAKE_CURRENT_BINARY_DIR}/report_browser
+                   ${CMAKE_SOURCE_DIR}/scenarios/box_filling.yaml)
   set_tests_properties(report.browser PROPERTIES TIMEOUT 600)
 endif()
 

@@ -4,11 +4,17 @@
 //   - every plot the page lists has data (non-null points in at least one series) and a drawn canvas;
 //   - the 3-D replay is live (WebGL) and moving the time slider moves the scene;
 //   - moving the slider also moves the plots' time cursor (the page's time);
+//   - position, external force and stiffness plots have one series per axis (x, y, z; seed 000 Fig. 9/10)
+//     and the task-state bands exist when the log has task states;
+//   - "Placing iterations": one drawn grid per iteration in the data, the goal's green on it, a click moves the
+//     page's time to the iteration's; "Comparison": one row per row in the data, one column per run;
 // and saves a screenshot next to the report.
-//   node check_report.mjs REPORT.html SCREENSHOT.png [min_plots]
+//   node check_report.mjs REPORT.html SCREENSHOT.png [min_plots] [require]
+// require: comma-separated sections that must be present ("iterations", "comparison").
 import { chromium } from 'playwright-core';
 
-const [report, shot, minPlotsArg] = process.argv.slice(2);
+const [report, shot, minPlotsArg, requireArg] = process.argv.slice(2);
+const required = new Set((requireArg || '').split(',').filter(Boolean));
 const minPlots = Number(minPlotsArg || 1);
 const fail = (msg) => {
   console.error(`report.browser: FAIL: ${msg}`);
@@ -81,10 +87,71 @@ try {
   }));
   if (cams.drawn !== cams.logged) fail(`${cams.drawn} of ${cams.logged} camera views drawn`);
 
+  // Per-axis plots, shaded by task state.
+  const axes = await page.evaluate(() => {
+    const d = window.cellmateReport.data;
+    return {
+      bands: (d.bands || []).length,
+      plots: (d.plots || [])
+        .filter((p) => /\/(ee|wrench|stiffness)$/.test(p.id))
+        .map((p) => ({ id: p.id, axes: [...new Set(p.tables.flatMap((t) => t.series.map((s) => s.axis)))] })),
+    };
+  });
+  for (const p of axes.plots)
+    for (const a of [0, 1, 2]) if (!p.axes.includes(a)) fail(`plot ${p.id} has no series for axis ${'xyz'[a]}`);
+
+  // Placing iterations (seed 000 Fig. 9).
+  const its = await page.evaluate(() => {
+    const d = window.cellmateReport.data;
+    const figs = [...document.querySelectorAll('#iterations figure')];
+    const green = (c) => {
+      const ctx = c.getContext('2d');
+      const px = ctx.getImageData(0, 0, c.width, c.height).data;
+      for (let i = 0; i < px.length; i += 4) if (px[i] === 0x2e && px[i + 1] === 0x7d && px[i + 2] === 0x32) return true;
+      return false;
+    };
+    return {
+      logged: (d.iterations || []).length,
+      shown: figs.length,
+      drawn: figs.filter((f) => f.querySelector('canvas').width > 0).length,
+      green: figs.length ? green(figs[0].querySelector('canvas')) : false,
+      visible: !document.getElementById('iterations-section').hidden,
+      t: (d.iterations || []).map((it) => it.t),
+    };
+  });
+  if (required.has('iterations') && !its.logged) fail('the log has no placing iterations');
+  if (its.logged) {
+    if (its.shown !== its.logged || its.drawn !== its.logged || !its.visible)
+      fail(`${its.drawn} of ${its.logged} iteration grids drawn (${its.shown} shown)`);
+    if (!its.green) fail('the first iteration grid has no goal box (green) drawn');
+    const last = its.t.length - 1;
+    await page.locator(`#iterations figure[data-iteration="${last + 1}"]`).click();
+    const tNow = await page.evaluate(() => window.cellmateReport.time);
+    if (!(Math.abs(tNow - its.t[last]) < 1e-6)) fail(`clicking iteration ${last + 1} set the time to ${tNow}, not ${its.t[last]}`);
+  }
+
+  // Comparison of runs.
+  const cmp = await page.evaluate(() => {
+    const c = window.cellmateReport.data.comparison;
+    const t = document.querySelector('#comparison table');
+    return {
+      rows: c ? c.rows.length : 0,
+      runs: c ? c.runs.length : 0,
+      shownRows: t ? t.querySelectorAll('tr').length - 1 : 0,
+      shownCols: t ? t.querySelectorAll('tr')[0].querySelectorAll('th').length - 1 : 0,
+    };
+  });
+  if (required.has('comparison') && !cmp.runs) fail('the page has no comparison');
+  if (cmp.runs && (cmp.shownRows !== cmp.rows || cmp.shownCols !== cmp.runs))
+    fail(`comparison shows ${cmp.shownRows}×${cmp.shownCols}, data has ${cmp.rows}×${cmp.runs}`);
+
   await page.screenshot({ path: shot, fullPage: false });
   for (const e of errors) fail(e);
   if (!process.exitCode)
-    console.log(`report.browser: ok: ${plots.length} plots with data, replay moves with the slider, screenshot ${shot}`);
+    console.log(
+      `report.browser: ok: ${plots.length} plots with data, replay moves with the slider, ` +
+        `${its.logged} iteration panels, ${cmp.runs ? cmp.rows + '-row comparison' : 'no comparison'}, screenshot ${shot}`,
+    );
 } finally {
   await browser.close();
 }

@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # run.sh — the report.browser test: a short demo run with cellmate, its report.html opened in headless Chromium.
-#   bash run.sh <path/to/cellmate> <scenario.yaml> <workdir>
+#   bash run.sh <path/to/cellmate> <scenario.yaml> <workdir> [<box_filling.yaml>]
+# With the box_filling scenario, also a run long enough for its first placing iteration (the overlay comes at
+# about 10 s), its page remade with --compare against the first run: iteration panels and the comparison.
 # playwright-core is installed with `npm ci` (package-lock.json) into <workdir>, never into the source tree; the
 # browser is Debian's chromium (scripts/setup.sh installs it), never one playwright downloads.
 set -euo pipefail
 cellmate=$1
 scenario=$2
 work=$3
+box_scenario=${4:-}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 for tool in node npm; do
@@ -31,3 +34,10 @@ node "$work/check_report.mjs" "$work/run/report.html" "$work/report_screenshot.p
 mv "$work/run/report.html" "$work/run/report_from_run.html"
 "$cellmate" report "$work/run" >/dev/null
 node "$work/check_report.mjs" "$work/run/report.html" "$work/report_screenshot_remade.png" 5
+
+if [ -n "$box_scenario" ]; then
+  rm -rf "$work/box"
+  "$cellmate" run "$box_scenario" --out "$work/box" --duration 11 --quiet --no-report
+  "$cellmate" report "$work/box" --compare "$work/run" >/dev/null
+  node "$work/check_report.mjs" "$work/box/report.html" "$work/report_screenshot_box.png" 3 iterations,comparison
+fi

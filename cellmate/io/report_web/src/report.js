@@ -91,8 +91,13 @@ function header() {
 // --- task-state bands -------------------------------------------------------------------------------------
 const bandPalette = ['#e57373', '#81c784', '#64b5f6', '#ffb74d', '#ba68c8', '#4db6ac', '#f06292', '#a1887f', '#90a4ae'];
 const stateColor = new Map();
+// Seed 000 Fig. 9's colours for the box-filling FSM's three states; other states take the palette's next.
+const fig9 = { 'pick from conveyor': '#e57373', 'move to start pose': '#81c784', place: '#64b5f6' };
+const seen = new Set((data.bands || []).map((b) => b.state));
+for (const [state, color] of Object.entries(fig9)) if (seen.has(state)) stateColor.set(state, color);
+const rest = bandPalette.filter((c) => ![...stateColor.values()].includes(c));
 for (const b of data.bands || [])
-  if (!stateColor.has(b.state)) stateColor.set(b.state, bandPalette[stateColor.size % bandPalette.length]);
+  if (!stateColor.has(b.state)) stateColor.set(b.state, rest[stateColor.size % rest.length]);
 
 function bandsLegend() {
   const box = $('bands-legend');
