@@ -31,13 +31,7 @@ void write_file(const std::string& path, const std::string& text) {
 }
 
 void run_compare(const CompareArgs& a) {
-  std::vector<io::RunSummary> runs;
-  for (const std::string& d : a.dirs) {
-    auto r = io::read_run_summary(d);
-    if (!r) throw BadInput{r.error().message};
-    runs.push_back(std::move(*r));
-  }
-  auto c = io::compare_runs(std::move(runs));
+  auto c = io::compare_run_dirs(a.dirs);
   if (!c) throw BadInput{c.error().message};
   const std::string md = io::comparison_markdown(*c);
   if (a.out.empty()) std::fputs(md.c_str(), stdout);

@@ -33,15 +33,9 @@ void run_report(const ReportArgs& a) {
   io::ReportOptions options;
   if (!a.compare.empty()) {
     // This run first, then the others in the order given.
-    std::vector<io::RunSummary> runs;
     std::vector<std::string> dirs{mcap.parent_path().empty() ? std::string(".") : mcap.parent_path().string()};
     dirs.insert(dirs.end(), a.compare.begin(), a.compare.end());
-    for (const std::string& d : dirs) {
-      auto r = io::read_run_summary(d);
-      if (!r) throw BadInput{r.error().message};
-      runs.push_back(std::move(*r));
-    }
-    auto c = io::compare_runs(std::move(runs));
+    auto c = io::compare_run_dirs(dirs);
     if (!c) throw BadInput{c.error().message};
     options.comparison_json = io::comparison_json(*c);
   }

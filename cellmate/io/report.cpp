@@ -790,6 +790,16 @@ Result<Comparison> compare_runs(std::vector<RunSummary> runs) {
   return c;
 }
 
+Result<Comparison> compare_run_dirs(const std::vector<std::string>& dirs) {
+  std::vector<RunSummary> runs;
+  for (const std::string& d : dirs) {
+    auto r = read_run_summary(d);
+    if (!r) return r.error();
+    runs.push_back(std::move(*r));
+  }
+  return compare_runs(std::move(runs));
+}
+
 namespace {
 
 std::string format_value(double v, const std::string& name) {

@@ -76,6 +76,9 @@ struct Comparison {
 /// seed, simulated and wall time. Fails with "FILE: message" for a summary that is not a run summary.
 Result<Comparison> compare_runs(std::vector<RunSummary> runs);
 
+/// read_run_summary of each directory, then compare_runs: the first error stops it.
+Result<Comparison> compare_run_dirs(const std::vector<std::string>& dirs);
+
 /// The table as Markdown (one column per run, "—" where a run lacks a row) and as JSON
 /// ({runs: [{label, dir}], rows: [{name, unit, group, values: [number | null]}]}).
 std::string comparison_markdown(const Comparison& c);
