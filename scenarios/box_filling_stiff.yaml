@@ -215,8 +215,10 @@ human:
     - {action: enter_zone, zone: bench_front}
     - {action: pick_place, object: spare1, at: 40.0, target: [0.555, 0.385, 0.82], duration: 2.5}
     - {action: pick_place, object: spare2, target: [0.495, 0.385, 0.82], duration: 2.5}
+    - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}   # the hand back from the box
     - {action: pick_place, object: spare3, at: 80.0, target: [0.555, 0.325, 0.82], duration: 2.5}
     - {action: pick_place, object: spare4, target: [0.495, 0.325, 0.82], duration: 2.5}
+    - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}
     - {action: push_box, object: box, at: 120.0, displacement: [0.04, 0.03, 0.0], duration: 1.5}
     - {action: rotate_box, object: box, angle: 0.30, duration: 2.0}
     - {action: leave_zone, zone: bench_front}

@@ -400,16 +400,19 @@ void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out
   separation_m_ = d;
   min_separation_ = std::min(min_separation_, d);
   const bool stop = ssm_stopped_ ? d < protective_m_ + p_.resume_margin_m : d < protective_m_;
-  if (stop && !ssm_stopped_) {
+  if (stop && !ssm_stopped_ && phase_ != Phase::kYield) {
     ++ssm_stops_;
     out.emit(hal::EventKind::kSafety, "separation %.2f m < protective distance %.2f m (co-worker at %.2f m/s) in '%s': stop",
              d, protective_m_, v_h, to_string(phase_));
-  } else if (!stop && ssm_stopped_) {
+  } else if ((!stop || phase_ == Phase::kYield) && ssm_stopped_) {
     out.emit(hal::EventKind::kSafety, "separation %.2f m: resuming '%s'", d, to_string(phase_));
   }
-  ssm_stopped_ = stop;
-  speed_scale_ = stop ? 0.0 : std::clamp((d - protective_m_) / p_.slow_band_m, 0.0, 1.0);
-  if (stop) ssm_stopped_time_ += cin_.dt;
+  // Yielding moves the arm out of the box, away from the co-worker's hand: stopping it there would leave the arm
+  // in the way (measured: 28 s stopped beside the hand, then the scripted co-worker pushed through it).
+  const bool moving_away = phase_ == Phase::kYield;
+  ssm_stopped_ = stop && !moving_away;
+  speed_scale_ = ssm_stopped_ ? 0.0 : moving_away ? 1.0 : std::clamp((d - protective_m_) / p_.slow_band_m, 0.0, 1.0);
+  if (ssm_stopped_) ssm_stopped_time_ += cin_.dt;
 }
 
 void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {

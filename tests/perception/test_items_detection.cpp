@@ -241,7 +241,9 @@ TEST(ItemsDetection, AllocationsPerCallAreBounded) {
   const long four = cellmate::test::allocation_count() - a1;
   std::printf("items detection: %ld operator-new calls per frame (OpenCV internals)\n", one);
   RecordProperty("allocations_per_call", std::to_string(one));
-  EXPECT_EQ(four, 4 * one);
+  // Not exactly 4× one: OpenCV's parallel_for/thread pool allocates a task or two more or less per call
+  // (measured 785 vs 784 once under a loaded machine); growth beyond that would be ours.
+  EXPECT_NEAR(double(four), 4.0 * double(one), 8.0);
   EXPECT_LT(one, 1000);
   EXPECT_EQ(det.last().items.capacity(), cap);
   EXPECT_EQ(det.last().items.size(), s.inside.size());

@@ -334,6 +334,8 @@ TEST(Occlusion, DistanceIsMinimumOverLinksAndLines) {
 TEST(Occlusion, DistanceAllocatesNothing) {
   const robot::RobotModel m = *robot::builtin_robot("gen3_lite");
   const std::vector<Segment> lines = example2_lines();
+  const auto& postures = table6();  // built on first use: outside the counted region
+  (void)postures;
   double sum = 0;
   const long before = cellmate::test::allocation_count();
   for (int n = 0; n < 100; ++n) {
