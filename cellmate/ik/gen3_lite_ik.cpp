@@ -1,0 +1,447 @@
+// cellmate/ik/gen3_lite_ik.cpp — see gen3_lite_ik.hpp; derivation in docs/ik_gen3_lite.md.
+#include "cellmate/ik/gen3_lite_ik.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <Eigen/LU>
+
+
+#include "cellmate/core/polynomial.hpp"
+#include "cellmate/core/se3.hpp"
+#include "cellmate/robot/kinematics.hpp"
+
+namespace cellmate::ik {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+// seed 003 Table 1: α_i.
+constexpr std::array<double, 6> kAlpha = {kPi / 2, kPi, kPi / 2, kPi / 2, kPi / 2, 0.0};
+constexpr double kStructureTolerance = 1e-9;
+constexpr double kRootResidualTolerance = 1e3;
+constexpr double kClusterRelative = 1e-5;
+
+double wrap(double a) noexcept {
+  a = std::remainder(a, 2.0 * kPi);  // [−π, π]
+  return a <= -kPi ? a + 2.0 * kPi : a;
+}
+
+/// The DH numbers the solver needs, read from the model's joints (standard DH: post = Tz(b) Tx(a) Rx(α)).
+struct Dh {
+  std::array<double, 6> b{};       ///< b_i, m
+  double a2 = 0.0;                 ///< m
+  std::array<double, 6> offset{};  ///< θ_i = q_i + offset_i
+};
+
+const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
+  if (m.dof() != 6) return "the Gen3 lite analytic IK needs 6 joints";
+  for (int j = 0; j < 6; ++j) {
+    const robot::Joint& jt = m.joints()[static_cast<size_t>(j)];
+    if (jt.type != robot::JointType::kRevolute) return "the Gen3 lite analytic IK needs revolute joints";
+    if (!jt.pre.isApprox(Iso3::Identity(), kStructureTolerance) ||
+        (jt.axis - Vec3::UnitZ()).cwiseAbs().maxCoeff() > kStructureTolerance)
+      return "the Gen3 lite analytic IK needs standard DH joints (rotation about z, nothing before it)";
+    const Mat3 rx = AngleAxis(kAlpha[static_cast<size_t>(j)], Vec3::UnitX()).toRotationMatrix();
+    if ((jt.post.linear() - rx).cwiseAbs().maxCoeff() > kStructureTolerance)
+      return "the Gen3 lite analytic IK needs the twist angles of seed 003 Table 1 (90, 180, 90, 90, 90, 0 deg)";
+    const Vec3 t = jt.post.translation();
+    if (std::abs(t.y()) > kStructureTolerance || (j != 1 && std::abs(t.x()) > kStructureTolerance))
+      return "the Gen3 lite analytic IK needs a_i = 0 except a2 (seed 003 Table 1)";
+    if (dh) {
+      dh->b[static_cast<size_t>(j)] = t.z();
+      dh->offset[static_cast<size_t>(j)] = jt.offset;
+      if (j == 1) dh->a2 = t.x();
+    }
+    if (j == 1 && std::abs(t.x()) < 1e-6) return "the Gen3 lite analytic IK needs a2 != 0";
+    if (j == 4 && std::abs(t.z()) < 1e-6) return "the Gen3 lite analytic IK needs b5 != 0 (else use a wrist solver)";
+  }
+  return nullptr;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Trigonometric polynomials of θ1 in the reduced basis {c1^k, s1 c1^k} (s1² = 1 − c1² applied on the fly), of
+// degree ≤ 8 — the ring in which (8)–(16) live. The representation is unique, so "V has degree 3" (15b) means the
+// coefficients above it are rounding noise of the cancellations in (13c) and are dropped (docs/ik_gen3_lite.md).
+constexpr int kTrigDegree = 8;
+struct Trig {
+  std::array<double, kTrigDegree + 1> p{};  ///< coefficients of c1^k
+  std::array<double, kTrigDegree> q{};      ///< coefficients of s1 c1^k
+  int deg = 0;                              ///< trigonometric degree bound: p up to deg, q up to deg − 1
+};
+
+Trig constant(double v) noexcept {
+  Trig t;
+  t.p[0] = v;
+  return t;
+}
+/// k0 + kc c1 + ks s1.
+Trig linear(double k0, double kc, double ks) noexcept {
+  Trig t;
+  t.p[0] = k0, t.p[1] = kc, t.q[0] = ks, t.deg = 1;
+  return t;
+}
+Trig operator+(const Trig& a, const Trig& b) noexcept {
+  Trig r;
+  r.deg = std::max(a.deg, b.deg);
+  for (int k = 0; k <= kTrigDegree; ++k) r.p[size_t(k)] = a.p[size_t(k)] + b.p[size_t(k)];
+  for (int k = 0; k < kTrigDegree; ++k) r.q[size_t(k)] = a.q[size_t(k)] + b.q[size_t(k)];
+  return r;
+}
+Trig operator*(double s, const Trig& a) noexcept {
+  Trig r = a;
+  for (double& v : r.p) v *= s;
+  for (double& v : r.q) v *= s;
+  return r;
+}
+Trig operator-(const Trig& a, const Trig& b) noexcept { return a + (-1.0) * b; }
+/// (P + s1 Q)(R + s1 S) = PR + (1 − c1²) QS + s1 (PS + QR).
+Trig operator*(const Trig& a, const Trig& b) noexcept {
+  Trig r;
+  r.deg = a.deg + b.deg;  // ≤ kTrigDegree by construction (see the degree count in docs/ik_gen3_lite.md)
+  for (int i = 0; i <= a.deg; ++i)
+    for (int j = 0; j <= b.deg; ++j) r.p[size_t(i + j)] += a.p[size_t(i)] * b.p[size_t(j)];
+  for (int i = 0; i < a.deg; ++i)
+    for (int j = 0; j < b.deg; ++j) {
+      const double t = a.q[size_t(i)] * b.q[size_t(j)];
+      r.p[size_t(i + j)] += t;
+      r.p[size_t(i + j + 2)] -= t;
+    }
+  for (int i = 0; i <= a.deg; ++i)
+    for (int j = 0; j < b.deg; ++j) r.q[size_t(i + j)] += a.p[size_t(i)] * b.q[size_t(j)];
+  for (int i = 0; i < a.deg; ++i)
+    for (int j = 0; j <= b.deg; ++j) r.q[size_t(i + j)] += a.q[size_t(i)] * b.p[size_t(j)];
+  return r;
+}
+/// Keeps degree ≤ d (drops the rest, which the derivation proves to be zero).
+Trig truncated(Trig t, int d) noexcept {
+  for (int k = d + 1; k <= kTrigDegree; ++k) t.p[size_t(k)] = 0.0;
+  for (int k = d; k < kTrigDegree; ++k) t.q[size_t(k)] = 0.0;
+  t.deg = d;
+  return t;
+}
+double evaluate(const Trig& t, double c, double s) noexcept {
+  double pv = 0.0, qv = 0.0;
+  for (int k = t.deg; k >= 0; --k) pv = pv * c + t.p[size_t(k)];
+  for (int k = t.deg - 1; k >= 0; --k) qv = qv * c + t.q[size_t(k)];
+  return pv + s * qv;
+}
+double abs_sum(const Trig& t) noexcept {
+  double v = 0.0;
+  for (double x : t.p) v += std::abs(x);
+  for (double x : t.q) v += std::abs(x);
+  return v;
+}
+
+// Weierstrass substitution (17): c1 = (1 − T²)/(1 + T²), s1 = 2T/(1 + T²). Multiplied by (1 + T²)^8,
+//   c1^k → (1 − T²)^k (1 + T²)^(8−k),   s1 c1^k → 2T (1 − T²)^k (1 + T²)^(7−k)   (polynomials in T of degree ≤ 16).
+struct WeierstrassBasis {
+  std::array<std::array<double, 17>, kTrigDegree + 1> p{};
+  std::array<std::array<double, 17>, kTrigDegree> q{};
+};
+constexpr double binomial(int n, int k) {
+  if (k < 0 || k > n) return 0.0;
+  double r = 1.0;
+  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+  return r;
+}
+/// Coefficient of u^m in (1 − u)^k (1 + u)^(n−k).
+constexpr double mixed(int n, int k, int m) {
+  double v = 0.0;
+  for (int j = 0; j <= m; ++j) v += binomial(k, j) * ((j % 2) ? -1.0 : 1.0) * binomial(n - k, m - j);
+  return v;
+}
+constexpr WeierstrassBasis make_weierstrass_basis() {
+  WeierstrassBasis w;
+  for (int k = 0; k <= kTrigDegree; ++k)
+    for (int m = 0; m <= kTrigDegree; ++m) w.p[size_t(k)][size_t(2 * m)] = mixed(kTrigDegree, k, m);
+  for (int k = 0; k < kTrigDegree; ++k)
+    for (int m = 0; m < kTrigDegree; ++m) w.q[size_t(k)][size_t(2 * m + 1)] = 2.0 * mixed(kTrigDegree - 1, k, m);
+  return w;
+}
+constexpr WeierstrassBasis kWeierstrass = make_weierstrass_basis();
+
+/// Everything of §4.2 that depends on the pose only, in DH frame 1 (link 0).
+struct Setup {
+  Dh dh;
+  Mat3 Q;       ///< orientation of DH frame 7 (seed's Q)
+  Vec3 r;       ///< (3): origin of frame 6, r = p − b6 Q e3
+  Trig c4;      ///< (7)
+  Trig V, W;    ///< (15b), (15c)
+  std::array<double, 17> E{};  ///< (17), ascending
+  double discarded = 0.0;      ///< relative size of the coefficients dropped from V and W (test hook)
+};
+
+/// Builds (7)–(17) for the pose. Notation of the seed: s32 = sin(θ3 − θ2), c32 = cos(θ3 − θ2).
+void build_polynomial(Setup& S) noexcept {
+  const auto& b = S.dh.b;
+  const double b1 = b[0], b2 = b[1], b3 = b[2], b4 = b[3], b5 = b[4], a2 = S.dh.a2;
+  const double r1 = S.r.x(), r2 = S.r.y(), r3 = S.r.z();
+  const double q13 = S.Q(0, 2), q23 = S.Q(1, 2), q33 = S.Q(2, 2);
+  // (4): X = r1 c1 + r2 s1 = a2 c2 + b4 s32 + b5 s4 c32;  (5): Y = r3 − b1 = a2 s2 + b4 c32 − b5 s4 s32.
+  const Trig X = linear(0.0, r1, r2);
+  const double Y = r3 - b1;
+  // (6)/(7): c4 = (r1 s1 − r2 c1 + b3 − b2) / b5.
+  S.c4 = linear((b3 - b2) / b5, -r2 / b5, r1 / b5);
+  const Trig one_minus_c4sq = constant(1.0) - S.c4 * S.c4;  // s4²
+  // (11c)–(11e): m13 = u c32 − q33 s32, m23 = w, m33 = u s32 + q33 c32.
+  const Trig u = linear(0.0, q13, q23);
+  const Trig w = linear(0.0, q23, -q13);
+  // (12): det M = s4 m13 − c4 m23 = A1 s32 + A2 c32 + A3 with A1 = α1 s4, A2 = α2 s4, A3 = α3.
+  const Trig alpha1 = constant(-q33), alpha2 = u, alpha3 = (-1.0) * (S.c4 * w);
+  // (8): (4)² + (5)² eliminates θ2: B1 s32 + B2 c32 + B3 = 0 with
+  //   B1 = −2 b4 X + 2 b5 Y s4,  B2 = −2 b4 Y − 2 b5 X s4,  B3 = X² + Y² + b4² − a2² + b5² s4².
+  const Trig beta1a = (-2.0 * b4) * X, beta2b = (-2.0 * b5) * X;
+  const double beta1b = 2.0 * b5 * Y, beta2a = -2.0 * b4 * Y;
+  const Trig beta3 = X * X + constant(Y * Y + b4 * b4 - a2 * a2) + (b5 * b5) * one_minus_c4sq;
+  // (13c) = G1² + G2² − G3², G1 = A2B3 − A3B2, G2 = A3B1 − A1B3, G3 = A1B2 − A2B1, each G = g0 + s4 g1:
+  const Trig g10 = (-beta2a) * alpha3;
+  const Trig g11 = alpha2 * beta3 - alpha3 * beta2b;
+  const Trig g20 = alpha3 * beta1a;
+  const Trig g21 = beta1b * alpha3 - alpha1 * beta3;
+  const Trig g30 = one_minus_c4sq * (alpha1 * beta2b - beta1b * alpha2);
+  const Trig g31 = beta2a * alpha1 - alpha2 * beta1a;
+  // G² = g0² + s4² g1² + 2 s4 g0 g1  →  (13c) = W + s4 V  (14)–(15a) with (7) substituted.
+  const Trig W = g10 * g10 + g20 * g20 - g30 * g30 + one_minus_c4sq * (g11 * g11 + g21 * g21 - g31 * g31);
+  const Trig V = 2.0 * (g10 * g11 + g20 * g21 - g30 * g31);
+  S.V = truncated(V, 3);  // (15b)
+  S.W = truncated(W, 4);  // (15c)
+  const double scale = abs_sum(V) + abs_sum(W);
+  S.discarded = scale > 0 ? (abs_sum(V - S.V) + abs_sum(W - S.W)) / scale : 0.0;
+  // (16): b5² W² + ((b5 c4)² − b5²) V² = 0 (b5² factored out: W² + (c4² − 1) V²).
+  const Trig F = S.W * S.W - one_minus_c4sq * (S.V * S.V);
+  // (17).
+  S.E.fill(0.0);
+  for (int k = 0; k <= kTrigDegree; ++k)
+    for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.p[size_t(k)] * kWeierstrass.p[size_t(k)][size_t(i)];
+  for (int k = 0; k < kTrigDegree; ++k)
+    for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
+}
+
+Mat3 dh_rotation(double theta, double alpha) noexcept {  // (1a)
+  const double ct = std::cos(theta), st = std::sin(theta), ca = std::cos(alpha), sa = std::sin(alpha);
+  Mat3 q;
+  q << ct, -ca * st, sa * st, st, ca * ct, -sa * ct, 0.0, sa, ca;
+  return q;
+}
+
+/// Residual max(|Δp|, |Δrot|) of q against the target, the pose error in `e`, FK in `kin`.
+double residual(const robot::RobotModel& m, const Iso3& target, const JointVector& q, robot::KinematicsData& kin,
+                Vec6& e) noexcept {
+  robot::forward_kinematics(m, q, kin);
+  e = pose_error(target, kin.world_T_tool);
+  const double r = std::max(e.head<3>().norm(), e.tail<3>().norm());
+  return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
+/// Newton's method on the 6×6 tool Jacobian from an analytic candidate. True (and `sol` filled) when the pose is
+/// reproduced to `tol`.
+bool polish(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol, IkSolution& sol) noexcept {
+  constexpr int kMaxIterations = 30;
+  constexpr double kGate = 0.05;  // a candidate further off than this (m or rad) is a wrong branch
+  robot::KinematicsData kin;
+  Vec6 e;
+  double res = residual(m, target, q, kin, e);
+  if (!(res <= kGate)) return false;
+  int it = 0;
+  int worse = 0;
+  // Aim three orders below the tolerance (one more quadratic step, usually): near a singular pose the residual is
+  // flat, and stopping at `tol` would leave two solutions that should be one (or the true one) 1e-5 rad apart.
+  const double aim = 1e-3 * tol;
+  for (; it < kMaxIterations && res > aim; ++it) {
+    const Mat6 J = robot::tool_jacobian(m, kin);
+    const Eigen::PartialPivLU<Mat6> lu(J);
+    Vec6 dq = lu.solve(e);
+    if (!dq.allFinite() || dq.cwiseAbs().maxCoeff() > 0.5) {  // singular J: a damped step instead
+      const Mat6 A = J.transpose() * J + 1e-9 * Mat6::Identity();
+      dq = A.ldlt().solve(J.transpose() * e);
+    }
+    JointVector qn = q + JointVector(dq);
+    robot::KinematicsData kn;
+    Vec6 en;
+    const double rn = residual(m, target, qn, kn, en);
+    if (rn < res) {
+      q = qn, kin = kn, e = en, res = rn;
+      worse = 0;
+    } else if (++worse >= 3) {
+      break;
+    } else {
+      q = qn, kin = kn, e = en, res = rn;  // Newton near a singular solution is not monotone; allow a few
+    }
+  }
+  if (!(res <= tol)) return false;
+  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
+  sol.q = q;
+  sol.position_error_m = e.head<3>().norm();
+  sol.rotation_error_rad = e.tail<3>().norm();
+  sol.iterations = it;
+  sol.within_limits = m.within_limits(q);
+  return true;
+}
+
+double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
+  double d = 0.0;
+  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
+  return d;
+}
+
+struct Context {
+  const robot::RobotModel& model;
+  const Iso3& target;
+  const Gen3LiteIkParams& params;
+  const Setup& S;
+  std::vector<IkSolution>& out;
+};
+
+void add_solution(Context& cx, const JointVector& q_candidate) {
+  IkSolution sol;
+  if (!polish(cx.model, cx.target, q_candidate, cx.params.residual_tolerance, sol)) return;
+  for (IkSolution& o : cx.out) {
+    if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
+      if (std::max(sol.position_error_m, sol.rotation_error_rad) < std::max(o.position_error_m, o.rotation_error_rad))
+        o = sol;
+      return;
+    }
+  }
+  if (cx.out.size() < 16) cx.out.push_back(sol);  // reserved: never reallocates
+}
+
+/// Table 2 from θ3 − θ2 on: θ5 (11a), θ2 (4)/(5), θ3, θ6 (10a)/(10b), then the polish.
+void finish(Context& cx, double theta1, double c1, double s1, double c4, double s4, double th32) {
+  const Setup& S = cx.S;
+  const auto& b = S.dh.b;
+  const double c32 = std::cos(th32), s32 = std::sin(th32);
+  const double u = S.Q(0, 2) * c1 + S.Q(1, 2) * s1, w = S.Q(1, 2) * c1 - S.Q(0, 2) * s1;
+  // (11a): c4 s5 = m13, s4 s5 = m23, c5 = −m33; s5 = c4 m13 + s4 m23 needs no division by c4 or s4.
+  const double m13 = u * c32 - S.Q(2, 2) * s32, m23 = w, m33 = u * s32 + S.Q(2, 2) * c32;
+  const double theta5 = std::atan2(c4 * m13 + s4 * m23, -m33);
+  // (4), (5): a2 c2 = X − b4 s32 − b5 s4 c32, a2 s2 = Y − b4 c32 + b5 s4 s32.
+  const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
+  const double sg = S.dh.a2 > 0 ? 1.0 : -1.0;
+  const double theta2 = std::atan2(sg * (Y - b[3] * c32 + b[4] * s4 * s32), sg * (X - b[3] * s32 - b[4] * s4 * c32));
+  const double theta3 = theta2 + th32;
+  const double theta4 = std::atan2(s4, c4);
+  // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
+  const std::array<double, 5> th = {theta1, theta2, theta3, theta4, theta5};
+  Mat3 Q15 = Mat3::Identity();
+  for (int i = 0; i < 5; ++i) Q15 = Q15 * dh_rotation(th[size_t(i)], kAlpha[size_t(i)]);
+  const Mat3 Q6 = Q15.transpose() * S.Q;
+  const double theta6 = std::atan2(Q6(1, 0), Q6(0, 0));
+  JointVector q(6);
+  const std::array<double, 6> all = {theta1, theta2, theta3, theta4, theta5, theta6};
+  for (int j = 0; j < 6; ++j) q[j] = wrap(all[size_t(j)] - S.dh.offset[size_t(j)]);
+  add_solution(cx, q);
+}
+
+/// θ3 − θ2 from (8) and (12): Cramer (13a)/(13b), or — special case B2A1 − A2B1 = 0 (§4.3) — the two roots of
+/// each equation as a harmonic a sin + b cos + c = 0.
+void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, double s4, bool robust) {
+  const Setup& S = cx.S;
+  const auto& b = S.dh.b;
+  const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
+  const double u = S.Q(0, 2) * c1 + S.Q(1, 2) * s1, w = S.Q(1, 2) * c1 - S.Q(0, 2) * s1;
+  const double A1 = -S.Q(2, 2) * s4, A2 = u * s4, A3 = -c4 * w;
+  const double B1 = -2.0 * b[3] * X + 2.0 * b[4] * Y * s4, B2 = -2.0 * b[3] * Y - 2.0 * b[4] * X * s4;
+  const double B3 = X * X + Y * Y + b[3] * b[3] - S.dh.a2 * S.dh.a2 + b[4] * b[4] * s4 * s4;
+  const double D = B1 * A2 - B2 * A1;
+  const double D_scale = std::abs(B1 * A2) + std::abs(B2 * A1);
+  // Near s4 = 0, (12) degenerates (A1, A2 ∝ s4 and A3 → 0 at the root), so Cramer amplifies the error of θ1 by
+  // ~1/|s4|; (8) alone (the planar elbow of joints 2–3) stays well-conditioned there: try its two roots as well.
+  const bool s4_small = robust || std::abs(s4) < 0.05;
+  if (std::abs(D) > 1e-6 * D_scale) {
+    // Cramer on B1 s + B2 c = −B3, A1 s + A2 c = −A3. (Seed (13b) prints the denominator with the opposite sign;
+    // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
+    const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
+    finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32));
+    if (!s4_small) return;
+  }
+  const auto harmonic = [&](double ks, double kc, double k0) {
+    const double R = std::hypot(ks, kc);
+    if (!(R > 1e-12)) return;
+    const double phi = std::atan2(ks, kc), a = std::acos(std::clamp(-k0 / R, -1.0, 1.0));
+    finish(cx, theta1, c1, s1, c4, s4, phi + a);
+    finish(cx, theta1, c1, s1, c4, s4, phi - a);
+  };
+  harmonic(B1, B2, B3);
+  if (std::abs(D) <= 1e-6 * D_scale) harmonic(A1, A2, A3);
+}
+
+/// Back substitution for one θ1 (Table 2), starting with θ4 from (7) and (15a). `robust` (for an ill-conditioned
+/// root of (17), e.g. near the wrist singularity s5 = 0 where (12) degenerates): every branch is tried.
+void back_substitute(Context& cx, double theta1, bool robust) {
+  const Setup& S = cx.S;
+  const double c1 = std::cos(theta1), s1 = std::sin(theta1);
+  const double c4_raw = evaluate(S.c4, c1, s1);
+  if (std::abs(c4_raw) > 1.0 + 1e-3) return;  // a root of (16) can only come with |c4| ≤ 1; far off: not a root
+  const double c4 = std::clamp(c4_raw, -1.0, 1.0);
+  const double sq = std::sqrt(std::max(0.0, 1.0 - c4 * c4));
+  const double V = evaluate(S.V, c1, s1), W = evaluate(S.W, c1, s1);
+  // (15a) picks the sign of s4 = ±√(1 − c4²). When it cannot (V ≈ 0, §4.3: "arccos must be used, two values of
+  // θ4"), or when the two are nearly the same angle, both are tried.
+  const double fp = std::abs(V * sq + W), fm = std::abs(-V * sq + W);
+  const bool v_zero = std::abs(V) <= 1e-7 * abs_sum(S.V);
+  const bool both = robust || v_zero || sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
+  if (both || fp <= fm) solve_theta32(cx, theta1, c1, s1, c4, sq, robust);
+  if (both || fm < fp) solve_theta32(cx, theta1, c1, s1, c4, -sq, robust);
+}
+
+}  // namespace
+
+const char* validate_gen3_lite_model(const robot::RobotModel& model) noexcept { return read_dh(model, nullptr); }
+
+IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_tool, const Gen3LiteIkParams& params,
+                         std::vector<IkSolution>& out) {
+  out.clear();
+  out.reserve(16);
+  Setup S;
+  if (read_dh(model, &S.dh)) return IkResult::kInvalidInput;
+  if (!world_T_tool.matrix().allFinite()) return IkResult::kInvalidInput;
+  const Mat3 R = world_T_tool.linear();
+  if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() <= 0.0)
+    return IkResult::kInvalidInput;
+  if (!(params.residual_tolerance > 0) || !(params.duplicate_tolerance_rad > 0)) return IkResult::kInvalidInput;
+
+  // DH frame 7 (seed's end effector = link 6) in DH frame 1 (link 0).
+  const Iso3 link0_T_link6 = model.base().inverse() * world_T_tool * model.tool().inverse();
+  S.Q = link0_T_link6.linear();
+  S.r = link0_T_link6.translation() - S.dh.b[5] * S.Q.col(2);  // (3)
+  build_polynomial(S);
+  Context cx{model, world_T_tool, params, S, out};
+  // E carries the rounding of the cancellations in (13c)–(16), far above the Horner bound the root finder assumes
+  // for exact coefficients (measured: |p| ≈ 40× that bound at a true double root). Two solutions about to merge
+  // (a double real root) would then come out as a complex pair with |Im T1| ~ 1e-8 and be lost; a generous
+  // residual test keeps them (a false real root only costs a rejected candidate).
+  PolynomialRootsOptions root_options;
+  root_options.residual_tolerance = kRootResidualTolerance;
+  const Result<RealRoots> roots = find_real_roots(S.E, root_options);
+  if (roots) {
+    const std::vector<RealRoot>& rs = roots->roots;
+    for (size_t i = 0; i < rs.size(); ++i) {
+      const RealRoot& root = rs[i];
+      const double theta1 = 2.0 * std::atan(root.x);
+      // Ill-conditioned roots: a multiple root, a large error estimate (scaled by the noise of E, see above), or a
+      // close neighbour — a double root that the noise of E split into two real roots, both off by ~√noise, whose
+      // midpoint is accurate (the centroid of a cluster is well conditioned). Back substitution is then very
+      // sensitive to θ1 (measured: 1.5e-7 rad of θ1 error → 0.14 m), so every branch is tried, from several θ1.
+      const double err = kRootResidualTolerance * root.error_estimate;
+      const double near = kClusterRelative * (1.0 + std::abs(root.x));
+      const bool next_close = i + 1 < rs.size() && rs[i + 1].x - root.x < near;
+      const bool prev_close = i > 0 && root.x - rs[i - 1].x < near;
+      const bool clustered = root.multiplicity > 1 || err > 1e-9 * (1.0 + std::abs(root.x)) || next_close || prev_close;
+      back_substitute(cx, theta1, clustered);
+      if (root.multiplicity > 1 || err > 1e-9 * (1.0 + std::abs(root.x))) {
+        // Two branches meet near here: start on either side of the cluster's centre too, so that both are found.
+        const double d = std::max(2.0 * err / (1.0 + root.x * root.x), 1e-7);
+        back_substitute(cx, theta1 - d, true);
+        back_substitute(cx, theta1 + d, true);
+      }
+      if (next_close) back_substitute(cx, 2.0 * std::atan(0.5 * (root.x + rs[i + 1].x)), true);
+    }
+    // A dropped leading coefficient is a root T1 = ∞: θ1 = π (see RealRoots::degree_drop).
+    if (roots->degree_drop > 0) back_substitute(cx, kPi, true);
+  }
+  std::sort(out.begin(), out.end(), [](const IkSolution& a, const IkSolution& b) { return a.q[0] < b.q[0]; });
+  return out.empty() ? IkResult::kNoSolution : IkResult::kOk;
+}
+
+}  // namespace cellmate::ik

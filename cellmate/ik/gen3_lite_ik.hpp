@@ -1,0 +1,58 @@
+// cellmate/ik/gen3_lite_ik.hpp — every inverse kinematics solution of the Kinova Gen3 lite, analytically.
+//
+// What: seed 003 §4 (Montazer Zohour, Belzile, St-Onge, Sensors 22 (2022) 6430): the Gen3 lite is a 6R arm that is
+// not wrist-partitioned (b5 ≠ 0), so the closed forms of spherical-wrist arms do not apply; the seed reduces the
+// IK, in the manner of Gosselin and Liu, to one univariate polynomial of degree 16 in T1 = tan(θ1/2) (eq. (17))
+// and recovers the other joints by back substitution (Table 2). Up to 16 real postures per pose.
+//
+// Why analytic: the optimal-posture selection of seed 003 §5–§7 needs *all* postures, which a numeric solver
+// only finds by luck (multi-start); and it is ~100× faster than one numeric solve.
+//
+// Method (equation numbers of seed 003; the derivation, checked with sympy, is in docs/ik_gen3_lite.md):
+//   r = p − b6·Q·e3 (3);  (4)–(6) from Q1ᵀ r;  c4 from (6)/(7);  (8) B1 s32 + B2 c32 + B3 = 0 from (4)²+(5)²;
+//   (12) A1 s32 + A2 c32 + A3 = 0 from det M = 0 (11);  (13c) eliminates θ3 − θ2;  with s4² = 1 − c4² and (7),
+//   (13c) becomes V s4 + W = 0 (15), V and W trigonometric polynomials in θ1 of degree 3 and 4;  (16) eliminates
+//   s4;  the Weierstrass substitution gives the degree-16 polynomial (17). All of (8)–(16) is evaluated as exact
+//   arithmetic on trigonometric polynomials of θ1 (coefficients in {c1^k, s1·c1^k}), so E_i are computed from the
+//   DH parameters and the pose without a page of generated formulas.
+//   Real roots: core/polynomial.hpp (it reports θ1 = π as a degree drop, and clustered roots).
+//   Back substitution (Table 2): θ4 (7)/(15a), θ3 − θ2 (13a)/(13b), θ5 (11a), θ2 (4)/(5), θ6 (10a)/(10b).
+//   Special cases (§4.3) and numerically near-degenerate ones: when (15a) or (13a)/(13b) cannot discriminate
+//   (V ≈ 0, B2A1 − A2B1 ≈ 0), both branches (±arccos, or the two roots of (8)) are tried; a clustered root is
+//   also tried on either side of its centre. Every candidate is then polished by Newton's method on the full
+//   6×6 Jacobian of the model and kept only if it reproduces the pose; duplicates are merged.
+//
+// Frames: the target is world_T_tool; the model's base and tool are honoured (the polynomial is built for the DH
+// frame 7 of the seed, i.e. link 6, in DH frame 1 = link 0). Joint values are in the model's convention (Kinova's
+// for the built-in gen3_lite): θ_i = q_i + offset_i, and every q_i is wrapped to (−π, π].
+// Allocation: only `out` (reserved once to 16); nothing else touches the heap.
+#pragma once
+
+#include <vector>
+
+#include "cellmate/core/types.hpp"
+#include "cellmate/ik/numeric_ik.hpp"
+#include "cellmate/robot/robot_model.hpp"
+
+namespace cellmate::ik {
+
+struct Gen3LiteIkParams {
+  double residual_tolerance = 1e-10;      ///< polish until max(|Δp| m, |Δrot| rad) ≤ this (Newton on the 6×6 Jacobian)
+  double duplicate_tolerance_rad = 1e-6;  ///< solutions closer than this (max |Δq_j| after wrapping) are one
+};
+
+/// Nullptr if `model` is usable by the analytic solver (the gen3_lite builtin, any with_base/with_tool applied), else
+/// a static reason. Checked structurally: six revolute standard-DH joints with the α_i of seed 003 Table 1
+/// (90°, 180°, 90°, 90°, 90°, 0°), a_i = 0 except a2 ≠ 0, and b5 ≠ 0; the lengths and joint offsets may be anything.
+const char* validate_gen3_lite_model(const robot::RobotModel& model) noexcept;
+
+/// Every real solution for the tool pose world_T_tool (the model's base and tool are honoured), in the model's
+/// joint convention, each angle wrapped to (−π, π]; IkSolution::within_limits flags the joint limits;
+/// position/rotation errors filled with the FK residual, `iterations` with the Newton steps of the polish.
+/// Solutions are ordered by θ1 (ascending). kNoSolution + empty `out` when the pose is unreachable;
+/// kInvalidInput (empty `out`) for a model validate_gen3_lite_model() refuses, a non-finite pose or a matrix
+/// that is not a rotation, or non-positive tolerances.
+IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_tool, const Gen3LiteIkParams& params,
+                         std::vector<IkSolution>& out);
+
+}  // namespace cellmate::ik
