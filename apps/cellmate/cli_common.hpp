@@ -41,6 +41,7 @@ std::string format_vector(const Eigen::Ref<const VecX>& v, int precision = 6);
 // Subcommand registration: each adds its CLI11 subcommand and sets the callback that runs it.
 void add_robots_command(CLI::App& app);
 void add_fk_command(CLI::App& app);
+void add_ik_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_check_command(CLI::App& app);
 void add_run_command(CLI::App& app);

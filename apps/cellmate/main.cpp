@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   app.fallthrough(false);
   add_robots_command(app);
   add_fk_command(app);
+  add_ik_command(app);
   add_bench_command(app);
   add_check_command(app);
   add_run_command(app);

@@ -53,17 +53,19 @@ struct DerivativeAt {
   double value;
   double next;
   double magnitude;
+  double unit_magnitude;  // Σ (falling factorial k..j) |x|^(k-j): the same with every |coefficient| = 1
 };
 DerivativeAt derivative_at(const Poly& p, int j, double x) {
-  double v = 0.0, d = 0.0, s = 0.0;
+  double v = 0.0, d = 0.0, s = 0.0, u = 0.0;
   const double ax = std::abs(x);
   for (int k = p.degree; k >= j; --k) {
     const double ck = p.c[static_cast<size_t>(k)] * kFalling.v[k][j];
     d = d * x + v;
     v = v * x + ck;
     s = s * ax + std::abs(ck);
+    u = u * ax + kFalling.v[k][j];
   }
-  return {v, d, s};
+  return {v, d, s, u};
 }
 
 // True when the leading coefficient c[deg] is zero or stands for a root beyond `threshold`: the largest root of a
@@ -137,7 +139,11 @@ struct Found {
 // cannot make q' vanish at nearby roots). Candidates are real eigenvalues and near-real pairs, sorted by real part.
 class RootPolisher {
  public:
-  RootPolisher(const Poly& q, const PolynomialRootsOptions& options) : q_(q), options_(options) {}
+  RootPolisher(const Poly& q, const PolynomialRootsOptions& options) : q_(q), options_(options) {
+    double cmax = 0.0;
+    for (int k = 0; k <= q.degree; ++k) cmax = std::max(cmax, std::abs(q.c[static_cast<size_t>(k)]));
+    absolute_noise_ = options.coefficient_noise * cmax;
+  }
 
   // Real eigenvalues are always candidates. A conjugate pair is one if it is near the axis, or if p is numerically
   // zero at its real part (a high-multiplicity root scatters its eigenvalues on a circle far off the axis).
@@ -174,8 +180,10 @@ class RootPolisher {
  private:
   // Bound on the rounding error of evaluating q at a point (Horner: 2d eps Σ|c_k||x|^k), times residual_tolerance:
   // below it, q(x) is indistinguishable from 0. Used to accept multiple roots, where missing one is the worse error.
+  // Plus, with PolynomialRootsOptions::coefficient_noise, the effect of an absolute error of that size (relative
+  // to max|c|) in every coefficient.
   double noise(const DerivativeAt& e) const {
-    return options_.residual_tolerance * 2.0 * q_.degree * kEps * e.magnitude;
+    return options_.residual_tolerance * 2.0 * q_.degree * kEps * e.magnitude + absolute_noise_ * e.unit_magnitude;
   }
   bool numerically_zero(double x) const {
     const DerivativeAt e = derivative_at(q_, 0, x);
@@ -299,6 +307,7 @@ class RootPolisher {
 
   const Poly& q_;
   const PolynomialRootsOptions& options_;
+  double absolute_noise_ = 0.0;
   std::array<Atom, kN> candidates_{};
   std::array<Atom, kN> others_{};
   int num_candidates_ = 0;
@@ -329,6 +338,7 @@ Status validate(std::span<const double> coeffs, const PolynomialRootsOptions& o)
   if (!(o.merge_tolerance >= 0.0)) return invalid("merge_tolerance must be >= 0");
   if (!(o.dedup_tolerance >= 0.0)) return invalid("dedup_tolerance must be >= 0");
   if (o.newton_iterations < 0) return invalid("newton_iterations must be >= 0");
+  if (!(o.coefficient_noise >= 0.0)) return invalid("coefficient_noise must be >= 0");
   return {};
 }
 

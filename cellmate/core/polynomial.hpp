@@ -68,6 +68,11 @@ struct PolynomialRootsOptions {
   /// first m-1 derivatives are that small (see find_real_roots) is accepted as an m-fold root; generous on purpose,
   /// because losing a double root (two IK branches meeting) is worse than calling a nearly real pair real.
   double residual_tolerance = 2.0;
+  /// Coefficients that are results of a computation (e.g. an elimination with cancellations) are known only to an
+  /// absolute error, not to 1 ulp: coefficient_noise is that error relative to max|c_k|, added to the test above as
+  /// coefficient_noise · max|c| · Σ|x|^k. It matters where Σ|c_k||x|^k is much smaller than max|c| (roots near 0, or
+  /// large): a double root there that the noise split into a complex pair is otherwise lost. 0 = exact coefficients.
+  double coefficient_noise = 0.0;
   /// Two neighbouring eigenvalues are examined as one (multiple) root when |p| at the midpoint of their real parts,
   /// relative to Σ|c_k| |x|^k, is below merge_tolerance · eps or below its value at the eigenvalues themselves: the
   /// midpoint is then as much a root as they are. Tighter than residual_tolerance, so that close but resolvable

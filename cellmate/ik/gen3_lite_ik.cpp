@@ -21,6 +21,7 @@ constexpr std::array<double, 6> kAlpha = {kPi / 2, kPi, kPi / 2, kPi / 2, kPi / 
 constexpr double kStructureTolerance = 1e-9;
 constexpr double kRootResidualTolerance = 1e3;
 constexpr double kClusterRelative = 1e-5;
+constexpr double kCoefficientNoise = 1e-14;
 
 double wrap(double a) noexcept {
   a = std::remainder(a, 2.0 * kPi);  // [−π, π]
@@ -408,11 +409,13 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   build_polynomial(S);
   Context cx{model, world_T_tool, params, S, out};
   // E carries the rounding of the cancellations in (13c)–(16), far above the Horner bound the root finder assumes
-  // for exact coefficients (measured: |p| ≈ 40× that bound at a true double root). Two solutions about to merge
-  // (a double real root) would then come out as a complex pair with |Im T1| ~ 1e-8 and be lost; a generous
-  // residual test keeps them (a false real root only costs a rejected candidate).
+  // for exact coefficients (measured: |p| ≈ 40× that bound at a true double root, and an absolute error of
+  // ~1e-15·max|E| in E_0 when θ1 ≈ 0). Two solutions about to merge (a double real root) would then come out as a
+  // complex pair with |Im T1| ~ 1e-8 and be lost; a generous residual test and the coefficients' absolute noise
+  // keep them (a false real root only costs a rejected candidate).
   PolynomialRootsOptions root_options;
   root_options.residual_tolerance = kRootResidualTolerance;
+  root_options.coefficient_noise = kCoefficientNoise;
   const Result<RealRoots> roots = find_real_roots(S.E, root_options);
   if (roots) {
     const std::vector<RealRoot>& rs = roots->roots;

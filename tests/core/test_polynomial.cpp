@@ -320,6 +320,33 @@ TEST(PolynomialRoots, NearRealComplexPairsAreNotReal) {
   }
 }
 
+TEST(PolynomialRoots, CoefficientNoiseKeepsADoubleRootNearZero) {
+  // A double root at x0 = 7e-4 among roots of size ~1..10 (max|c| ~ 1e6 ≫ |c0| ~ 1e-2), then the coefficients
+  // perturbed by an absolute 1e-14·max|c|, as an elimination leaves them (the Gen3 lite IK): the pair turns
+  // complex. With exact-coefficient noise it is lost; with coefficient_noise it is one double root.
+  const double x0 = 7e-4;
+  std::vector<double> c = expand(1.0, {x0, x0, 1.5, -2.0, 3.0, 4.0, -5.0, 6.0, 7.0, 8.0});
+  double cmax = 0.0;
+  for (double v : c) cmax = std::max(cmax, std::abs(v));
+  c[0] += 1e-14 * cmax;  // pushes the double root off the axis (p(x0) > 0 at a local minimum)
+  const auto near_x0 = [&](const RealRoots& r) {
+    for (const RealRoot& z : r.roots)
+      if (std::abs(z.x - x0) < 1e-5) return true;
+    return false;
+  };
+  auto exact = find_real_roots(c);
+  ASSERT_TRUE(exact.ok());
+  EXPECT_FALSE(near_x0(*exact));
+  PolynomialRootsOptions o;
+  o.coefficient_noise = 1e-13;
+  auto noisy = find_real_roots(c, o);
+  ASSERT_TRUE(noisy.ok());
+  EXPECT_TRUE(near_x0(*noisy));
+  EXPECT_EQ(noisy->roots.size(), exact->roots.size() + 1);  // nothing else changes
+  o.coefficient_noise = -1.0;
+  EXPECT_FALSE(find_real_roots(c, o).ok());
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Seed 003 solves the IK as Σ_{i=0}^{16} E_i T1^i = 0 with T1 = tan(θ1/2) (seed 003, eq. (17)). As θ1 → π,
 // T1 → ∞, so when θ1 = π is a solution the degree-16 coefficient vanishes (exactly, or up to rounding of the

@@ -72,11 +72,19 @@ TEST(Gen3LiteIk, Example1MatchesTable5) {
   EXPECT_EQ(sols.size(), 10u);
   int within = 0;
   for (const IkSolution& s : sols) within += s.within_limits;
-  EXPECT_EQ(within, 6);
   expect_all_reproduce(m, sols, kExample1);
-  // seed 003, Table 5, rows 4–9. Printed to 3 decimals; the tolerance is 1.5e-3 rad (one unit of the last printed
-  // digit plus rounding) because row 4 prints θ2 = 0.979 where our solution, whose FK residual is checked above to
-  // be ≤ 1e-10, has 0.97798: the seed's script evidently rounds differently or uses slightly different numbers.
+  // We find 7 within the limits of Table 3: Table 5 lacks q_extra below. It is a solution — FK reproduces example
+  // 1 to 1e-10 (checked independently here with tool_pose, and above) — and every |q_j| is well inside Table 3's
+  // limits (largest: |q4| = 1.953 < 2.601 rad), so the seed's 6 is one short.
+  EXPECT_EQ(within, 7);
+  const JointVector q_extra = vec({-0.015449, 0.876210, 1.826828, -1.953018, 0.286025, 1.286753});
+  EXPECT_LE(closest(sols, q_extra), 1e-5);
+  EXPECT_TRUE(m.within_limits(q_extra));
+  EXPECT_LE(residual(m, q_extra, kExample1), 1e-5);  // 6-decimal print of q_extra
+  // seed 003, Table 5, rows 4–9, printed to 3 decimals. Tolerance 2.5e-3 rad, not 5e-4: the printed θ3 of rows
+  // 5–7 is 1.7–1.9e-3 rad off ours and θ2 of row 4 1e-3 (0.979 vs 0.97798). Ours reproduce the pose to 1e-10 by
+  // FK (checked above), the printed rows only to millimetres (tests/robot/test_builtin_data.cpp needs 5 mm), so
+  // the seed's script must have used slightly different numbers.
   const std::vector<JointVector> table5 = {
       vec({1.544, 0.979, 1.900, 2.425, -0.982, 2.021}),
       vec({0.993, 1.001, 1.502, 0.005, 0.496, -1.499}),
@@ -88,7 +96,7 @@ TEST(Gen3LiteIk, Example1MatchesTable5) {
       vec({-0.145, -0.735, -1.786, -1.382, -1.718, 1.049}),
   };
   for (size_t i = 0; i < table5.size(); ++i) {
-    EXPECT_LE(closest(sols, table5[i]), 1.5e-3) << "Table 5 row " << i + 4;
+    EXPECT_LE(closest(sols, table5[i]), 2.5e-3) << "Table 5 row " << i + 4;
     EXPECT_TRUE(m.within_limits(table5[i]));
   }
   // The printed θ5 = −1.029 of row 7 is not a solution: nothing returned is near it.

@@ -1,0 +1,188 @@
+// Inverse kinematics of the Gen3 lite: the analytic all-solution IK (seed 003 §4) against KDL's numeric solvers
+// (one solution from a random start) on the same 10 000 poses from FK of random joint vectors, in one run.
+// Names: "<Operation>/<robot>/<implementation>" (apps/cellmate/cmd_bench.cpp); one KDL peer per row.
+//   IK/gen3_lite/cellmate         analytic, all solutions      success = the generating q is among them (1e-6 rad)
+//   IK/gen3_lite/KDL_LMA          ChainIkSolverPos_LMA         success = converged and FK within 1e-5 m / rad
+//   IK_NR_JL/gen3_lite/KDL        ChainIkSolverPos_NR_JL       same
+//   IK_multistart/gen3_lite/cellmate  solve_ik_multistart (33 starts), for reference: success = any solution
+// Counters: success (fraction), median_us (median thread-CPU time of one call), solutions (per call, analytic).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <ctime>
+#include <vector>
+
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainiksolverpos_lma.hpp>
+#include <kdl/chainiksolverpos_nr_jl.hpp>
+#include <kdl/chainiksolvervel_pinv.hpp>
+
+#include "cellmate/core/rng.hpp"
+#include "cellmate/core/se3.hpp"
+#include "cellmate/ik/gen3_lite_ik.hpp"
+#include "cellmate/robot/builtin.hpp"
+#include "cellmate/robot/kdl.hpp"
+#include "cellmate/robot/kinematics.hpp"
+
+namespace {
+
+using namespace cellmate;
+
+constexpr int kPoses = 10000;
+
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+struct Fixture {
+  Fixture() : model(*robot::builtin_robot("gen3_lite")), chain(robot::to_kdl_chain(model)) {
+    Rng rng(2022);
+    for (int i = 0; i < kPoses; ++i) {
+      JointVector q(6), start(6);
+      for (int j = 0; j < 6; ++j) q[j] = rng.uniform(model.joint(j).limits.lower, model.joint(j).limits.upper);
+      for (int j = 0; j < 6; ++j) start[j] = rng.uniform(model.joint(j).limits.lower, model.joint(j).limits.upper);
+      q_true.push_back(q);
+      targets.push_back(robot::tool_pose(model, q));
+      kdl_targets.push_back(robot::to_kdl(targets.back()));
+      kdl_starts.push_back(robot::to_kdl(start));
+      starts.push_back(start);
+    }
+  }
+  robot::RobotModel model;
+  KDL::Chain chain;
+  std::vector<JointVector> q_true, starts;
+  std::vector<Iso3> targets;
+  std::vector<KDL::Frame> kdl_targets;
+  std::vector<KDL::JntArray> kdl_starts;
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+bool reproduces(const robot::RobotModel& m, const JointVector& q, const Iso3& target, double tol) {
+  const Vec6 e = pose_error(target, robot::tool_pose(m, q));
+  return e.head<3>().norm() <= tol && e.tail<3>().norm() <= tol;
+}
+
+double wrapped_distance(const JointVector& a, const JointVector& b) {
+  double d = 0.0;
+  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(std::remainder(a[j] - b[j], 2.0 * M_PI)));
+  return d;
+}
+
+void set_counters(benchmark::State& st, double ok, double calls, std::vector<double>& times) {
+  st.counters["success"] = calls > 0 ? ok / calls : 0.0;
+  st.counters["median_us"] = median(times);
+}
+
+void ik_analytic(benchmark::State& st) {
+  Fixture& f = fixture();
+  std::vector<ik::IkSolution> out;
+  out.reserve(16);
+  std::vector<double> times;
+  times.reserve(kPoses);
+  double ok = 0, calls = 0, sols = 0;
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ % kPoses;
+    const double t0 = thread_cpu_us();
+    ik::solve_gen3_lite(f.model, f.targets[k], {}, out);
+    const double t1 = thread_cpu_us();
+    benchmark::DoNotOptimize(out.data());
+    if (times.size() < kPoses) {  // first pass over the poses: record time and check success
+      times.push_back(t1 - t0);
+      calls += 1;
+      sols += static_cast<double>(out.size());
+      for (const ik::IkSolution& s : out)
+        if (wrapped_distance(s.q, f.q_true[k]) <= 1e-6) {
+          ok += 1;
+          break;
+        }
+    }
+  }
+  set_counters(st, ok, calls, times);
+  st.counters["solutions"] = calls > 0 ? sols / calls : 0.0;
+}
+
+template <class Solver>
+void ik_kdl(benchmark::State& st, Solver& solver) {
+  Fixture& f = fixture();
+  KDL::JntArray q_out(6);
+  std::vector<double> times;
+  times.reserve(kPoses);
+  double ok = 0, calls = 0;
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ % kPoses;
+    const double t0 = thread_cpu_us();
+    const int rc = solver.CartToJnt(f.kdl_starts[k], f.kdl_targets[k], q_out);
+    const double t1 = thread_cpu_us();
+    benchmark::DoNotOptimize(q_out.data);
+    if (times.size() < kPoses) {
+      times.push_back(t1 - t0);
+      calls += 1;
+      JointVector q(6);
+      for (int j = 0; j < 6; ++j) q[j] = q_out(static_cast<unsigned>(j));
+      if (rc >= 0 && reproduces(f.model, q, f.targets[k], 1e-5)) ok += 1;
+    }
+  }
+  set_counters(st, ok, calls, times);
+}
+
+void ik_kdl_lma(benchmark::State& st) {
+  // KDL's defaults (eps 1e-5 on the weighted pose error, 500 iterations), unit weights.
+  KDL::ChainIkSolverPos_LMA solver(fixture().chain);
+  ik_kdl(st, solver);
+}
+
+void ik_kdl_nr_jl(benchmark::State& st) {
+  Fixture& f = fixture();
+  KDL::JntArray lo(6), hi(6);
+  for (int j = 0; j < 6; ++j) {
+    lo(static_cast<unsigned>(j)) = f.model.joint(j).limits.lower;
+    hi(static_cast<unsigned>(j)) = f.model.joint(j).limits.upper;
+  }
+  KDL::ChainFkSolverPos_recursive fk(f.chain);
+  KDL::ChainIkSolverVel_pinv vel(f.chain);
+  KDL::ChainIkSolverPos_NR_JL solver(f.chain, lo, hi, fk, vel, 100, 1e-6);  // KDL's defaults
+  ik_kdl(st, solver);
+}
+
+void ik_multistart(benchmark::State& st) {
+  Fixture& f = fixture();
+  std::vector<ik::IkSolution> out;
+  std::vector<double> times;
+  double ok = 0, calls = 0;
+  const ik::NumericIkParams p;
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ % kPoses;
+    const double t0 = thread_cpu_us();
+    ik::solve_ik_multistart(f.model, f.targets[k], f.starts[k], p, out);
+    const double t1 = thread_cpu_us();
+    benchmark::DoNotOptimize(out.data());
+    if (times.size() < kPoses) {
+      times.push_back(t1 - t0);
+      calls += 1;
+      if (!out.empty()) ok += 1;
+    }
+  }
+  set_counters(st, ok, calls, times);
+}
+
+BENCHMARK(ik_analytic)->Name("IK/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond);
+BENCHMARK(ik_kdl_lma)->Name("IK/gen3_lite/KDL_LMA")->Unit(benchmark::kMicrosecond);
+BENCHMARK(ik_kdl_nr_jl)->Name("IK_NR_JL/gen3_lite/KDL")->Unit(benchmark::kMicrosecond);
+BENCHMARK(ik_multistart)->Name("IK_multistart/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond);
+
+}  // namespace
