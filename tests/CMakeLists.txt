@@ -50,6 +50,7 @@ endforeach()
 
 # The CLI contract: outputs and exit codes of the real executable.
 add_test(NAME cli.contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:cellmate>)
+add_test(NAME cli.ik COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ik_test.sh $<TARGET_FILE:cellmate>)
 
 # The fuzz target's committed corpus, replayed as a regression test (scripts/fuzz.sh does real fuzzing).
 add_executable(fuzz_urdf_replay fuzz/fuzz_urdf.cpp fuzz/replay_main.cpp)

@@ -25,7 +25,8 @@
 // Frames: the target is world_T_tool; the model's base and tool are honoured (the polynomial is built for the DH
 // frame 7 of the seed, i.e. link 6, in DH frame 1 = link 0). Joint values are in the model's convention (Kinova's
 // for the built-in gen3_lite): θ_i = q_i + offset_i, and every q_i is wrapped to (−π, π].
-// Allocation: only `out` (reserved once to 16); nothing else touches the heap.
+// Allocation: `out` (reserved to 16 once) and the root list that core's find_real_roots returns (one small vector
+// per call); everything else is on the stack.
 #pragma once
 
 #include <vector>

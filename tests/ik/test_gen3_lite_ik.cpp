@@ -13,6 +13,7 @@
 #include "cellmate/ik/solve_all.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/kinematics.hpp"
+#include "../support/alloc_counter.hpp"
 
 namespace cellmate::ik {
 namespace {
@@ -261,6 +262,16 @@ TEST(Gen3LiteIk, SolveAllDispatches) {
   ASSERT_FALSE(all.solutions.empty());
   EXPECT_LE(wrapped_distance(all.solutions.front().q, q), 1e-6);  // sorted by distance from the seed
   for (const IkSolution& s : all.solutions) EXPECT_LE(residual(panda, s.q, target), 1e-9);
+}
+
+TEST(Gen3LiteIk, AllocatesOnlyTheRootList) {
+  const robot::RobotModel m = gen3();
+  std::vector<IkSolution> sols;
+  sols.reserve(16);
+  const long before = test::allocation_count();
+  for (int i = 0; i < 10; ++i) solve_gen3_lite(m, i % 2 ? kExample1 : kExample2, {}, sols);
+  // One vector per call: the RealRoots of find_real_roots (core/polynomial.hpp); `out` is never reallocated.
+  EXPECT_LE(test::allocation_count() - before, 10);
 }
 
 }  // namespace
