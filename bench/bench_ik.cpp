@@ -2,7 +2,7 @@
 // (one solution from a random start) on the same 10 000 poses from FK of random joint vectors, in one run.
 // Names: "<Operation>/<robot>/<implementation>" (apps/cellmate/cmd_bench.cpp); one KDL peer per row.
 //   IK/gen3_lite/cellmate         analytic, all solutions      success = the generating q is among them (1e-6 rad)
-//   IK/gen3_lite/KDL_LMA          ChainIkSolverPos_LMA         success = converged and FK within 1e-5 m / rad
+//   IK/gen3_lite/KDL_LMA          ChainIkSolverPos_LMA         success = converged and FK within 1e-6 m / rad
 //   IK_NR_JL/gen3_lite/KDL        ChainIkSolverPos_NR_JL       same
 //   IK_multistart/gen3_lite/cellmate  solve_ik_multistart (33 starts), for reference: success = any solution
 // Counters: success (fraction), median_us (median thread-CPU time of one call), solutions (per call, analytic).
@@ -133,15 +133,17 @@ void ik_kdl(benchmark::State& st, Solver& solver) {
       calls += 1;
       JointVector q(6);
       for (int j = 0; j < 6; ++j) q[j] = q_out(static_cast<unsigned>(j));
-      if (rc >= 0 && reproduces(f.model, q, f.targets[k], 1e-5)) ok += 1;
+      if (rc >= 0 && reproduces(f.model, q, f.targets[k], 1e-6)) ok += 1;
     }
   }
   set_counters(st, ok, calls, times);
 }
 
 void ik_kdl_lma(benchmark::State& st) {
-  // KDL's defaults (eps 1e-5 on the weighted pose error, 500 iterations), unit weights.
-  KDL::ChainIkSolverPos_LMA solver(fixture().chain);
+  // KDL's default weights are (1, 1, 1, 0.01, 0.01, 0.01) with eps 1e-5, which stops ~5e-4 rad off; unit weights
+  // and eps 1e-10 (our residual tolerance) instead, 500 iterations as the default.
+  Eigen::Matrix<double, 6, 1> weights = Eigen::Matrix<double, 6, 1>::Ones();
+  KDL::ChainIkSolverPos_LMA solver(fixture().chain, weights, 1e-10, 500, 1e-15);
   ik_kdl(st, solver);
 }
 
@@ -154,7 +156,7 @@ void ik_kdl_nr_jl(benchmark::State& st) {
   }
   KDL::ChainFkSolverPos_recursive fk(f.chain);
   KDL::ChainIkSolverVel_pinv vel(f.chain);
-  KDL::ChainIkSolverPos_NR_JL solver(f.chain, lo, hi, fk, vel, 100, 1e-6);  // KDL's defaults
+  KDL::ChainIkSolverPos_NR_JL solver(f.chain, lo, hi, fk, vel, 100, 1e-10);  // KDL's 100 iterations, eps 1e-10
   ik_kdl(st, solver);
 }
 
