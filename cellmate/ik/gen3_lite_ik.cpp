@@ -23,9 +23,14 @@ constexpr double kRootResidualTolerance = 1e3;
 constexpr double kClusterRelative = 1e-5;
 constexpr double kCoefficientNoise = 1e-14;
 
+/// To (−π, π]. The angles here are at most a few turns off, so a loop beats std::remainder (measured: remainder
+/// was 10% of the solve, mostly in the duplicate test).
 double wrap(double a) noexcept {
-  a = std::remainder(a, 2.0 * kPi);  // [−π, π]
-  return a <= -kPi ? a + 2.0 * kPi : a;
+  if (!std::isfinite(a)) return a;
+  if (std::abs(a) > 64.0) a = std::remainder(a, 2.0 * kPi);
+  while (a > kPi) a -= 2.0 * kPi;
+  while (a <= -kPi) a += 2.0 * kPi;
+  return a;
 }
 
 /// The DH numbers the solver needs, read from the model's joints (standard DH: post = Tz(b) Tx(a) Rx(α)).
