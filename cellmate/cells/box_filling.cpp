@@ -443,15 +443,16 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   // losses of the detection are expected and ignored. A stale wrench pauses any motion.
   const bool waiting_for_box = phase_ == Phase::kLift && planning::ended(planner_.outcome()) && carrying_;
   // While the robot is in the box it hides the box from the camera; the co-worker's hands then come from the
-  // skeleton tracker: a wrist over the box (footprint + 10 cm, up to 30 cm above the rim). Then the robot yields:
+  // skeleton tracker: a wrist at the box (footprint + hand_margin_m, up to 40 cm above the rim). Then the robot yields:
   // it leaves the box (up and towards its base) instead of stopping in the co-worker's way, and goes back in
   // only after the hands have been away for yield_clear_s. It does not enter the box while a hand is there.
   bool hand_in_box = false;
   if (in.human.valid && box_seen_)  // the box's last pose: the arm in it hides it from the camera
     for (const Vec3& w : in.human.wrist) {
       const Vec3 local = world_T_grid_.inverse() * w;
-      hand_in_box = hand_in_box || (local.x() > -0.10 && local.x() < inner_length(p_) + 0.10 && local.y() > -0.10 &&
-                                    local.y() < inner_width(p_) + 0.10 && local.z() < p_.box_height_m + 0.30);
+      const double m = p_.hand_margin_m;
+      hand_in_box = hand_in_box || (local.x() > -m && local.x() < inner_length(p_) + m && local.y() > -m &&
+                                    local.y() < inner_width(p_) + m && local.z() < p_.box_height_m + 0.40);
     }
   if (hand_in_box) hand_clear_since_ = -1;
   else if (hand_clear_since_ < 0) hand_clear_since_ = t;

@@ -86,6 +86,7 @@ struct BoxFillingParams {
   int marker_lock_frames = 5;
   double marker_tolerance_m = 0.01;
   double box_event_debounce_s = 0.5;
+  double hand_margin_m = 0.20;  ///< a wrist this close to the box's footprint counts as at the box (it reaches fast)
   double yield_clear_s = 1.0;  ///< the hand must have left the box this long before the robot goes back in  ///< "box lost" is logged only after it stays lost this long
   // Speed and separation (after ISO/TS 15066 §5.5.4, simplified; NOT a certified safety function): the
   // separation d is the smallest distance between the tracked co-worker's body capsules and the arm's capsules.

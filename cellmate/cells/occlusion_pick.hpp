@@ -40,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "cellmate/cells/occlusion_pick_fallback.hpp"
+#include "cellmate/ik/solve_all.hpp"
 #include "cellmate/planning/joint_planner.hpp"
 #include "cellmate/planning/occlusion.hpp"
 #include "cellmate/core/result.hpp"
@@ -50,10 +50,10 @@
 
 namespace cellmate::cells {
 
-// The APIs of issue 6 parts 2–4 (see occlusion_pick_fallback.hpp); one alias each to switch to the real ones.
+// The APIs of issue 6 parts 2–4 under short names.
 namespace occ = planning;    // cellmate/planning/occlusion.hpp
 namespace jplan = planning;  // cellmate/planning/joint_planner.hpp (OMPL RRT-Connect + FCL)
-namespace aik = fallback;    // -> cellmate::ik (solve_all.hpp)
+namespace aik = ik;          // cellmate/ik/solve_all.hpp (analytic all-solution IK for the Gen3 lite)
 
 enum class OcclusionMethod : std::uint8_t { kAllSolutions, kBaseline };
 

@@ -510,7 +510,12 @@ void Simulation::Impl::separation() {
   }
   min_distance = std::min(min_distance, distance_now);
   const bool now = distance_now < 0.0;  // checked every 10 steps (see step())
-  if (now && !touching) ++contacts.episodes;
+  if (now && !touching) {
+    ++contacts.episodes;
+    if (contacts.episodes <= 50)  // ground truth for the log; a bounded number (a pinned arm would flood it)
+      event(hal::EventKind::kSafety, "runner", "co-worker touches a robot (capsules overlap by " +
+                                                   std::to_string(int(std::lround(-distance_now * 1e3))) + " mm)");
+  }
   if (now) contacts.time_s += 10 * dt;
   touching = now;
 }
