@@ -34,8 +34,10 @@ void run_compare(const CompareArgs& a) {
   auto c = io::compare_run_dirs(a.dirs);
   if (!c) throw BadInput{c.error().message};
   const std::string md = io::comparison_markdown(*c);
-  if (a.out.empty()) std::fputs(md.c_str(), stdout);
-  else write_file(a.out, md);
+  if (a.out.empty())
+    std::fputs(md.c_str(), stdout);
+  else
+    write_file(a.out, md);
   if (!a.json.empty()) write_file(a.json, io::comparison_json(*c) + "\n");
 }
 

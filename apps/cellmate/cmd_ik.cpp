@@ -116,8 +116,7 @@ void run_poses(const robot::RobotModel& m, const std::string& path) {
     }
     if (n == 0) continue;  // blank or comment
     if (n < 6)
-      line_error(name, line_no, end + 1,
-                 "expected 6 numbers (x y z roll pitch yaw), found " + std::to_string(n));
+      line_error(name, line_no, end + 1, "expected 6 numbers (x y z roll pitch yaw), found " + std::to_string(n));
     const ik::AllSolutions all = solve(m, Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
     std::printf("%s\n", to_json(all).dump().c_str());
   }

@@ -36,14 +36,17 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   num("k_low", p.impedance.k_low_N_per_m);
   num("filter_f", p.impedance.filter_f);
   flag("adaptive_impedance", p.adaptive_impedance);
-  if (sim.robot_models().size() != 1) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell box_filling needs exactly one robot");
+  if (sim.robot_models().size() != 1)
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell box_filling needs exactly one robot");
   const io::ObjectSpec* box = nullptr;
   const io::ObjectSpec* marker = nullptr;
   for (const io::ObjectSpec& o : s.objects) {
     if (o.kind == io::ObjectKind::kBox && !box) box = &o;
     if (o.kind == io::ObjectKind::kMarker && !marker) marker = &o;
   }
-  if (!box || !marker) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell box_filling needs a box and a conveyor marker object");
+  if (!box || !marker)
+    return make_error(ErrorCode::kInvalidArgument,
+                      s.source + ": cell box_filling needs a box and a conveyor marker object");
   p.box_length_m = std::max(box->size.x(), box->size.y());
   p.box_width_m = std::min(box->size.x(), box->size.y());
   p.box_height_m = box->size.z();
@@ -114,10 +117,11 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
       return make_error(ErrorCode::kInvalidArgument, e.message);
     }
   }
-  return make_error(ErrorCode::kInvalidArgument, s.source + ": cell '" + io::to_string(s.cell) +
-                 "' has no implementation yet (implemented: demo, box_filling, occlusion_pick); see the issue tracker");
+  return make_error(
+      ErrorCode::kInvalidArgument,
+      s.source + ": cell '" + io::to_string(s.cell) +
+          "' has no implementation yet (implemented: demo, box_filling, occlusion_pick); see the issue tracker");
 }
-
 
 // Where every item of the scenario is at the end (ground truth from the simulator), so that no item is ever
 // lost silently: "in_box:<id>" (inside a box's footprint, below its rim), "on_conveyor:<id>", "held:<robot>"
@@ -187,7 +191,8 @@ nlohmann::json item_accounting(const sim::Simulation& simc) {
     (human ? by_human : others) += 1;
     for (const io::ObjectSpec& it : sc.objects)
       if (it.id == id) {
-        const double area = it.shape == io::ItemShape::kCylinder ? M_PI * it.radius * it.radius : it.size.x() * it.size.y();
+        const double area =
+            it.shape == io::ItemShape::kCylinder ? M_PI * it.radius * it.radius : it.size.x() * it.size.y();
         const std::string box = where.substr(7);
         fill[box] = fill.value(box, 0.0) + area;
       }
@@ -203,6 +208,5 @@ nlohmann::json item_accounting(const sim::Simulation& simc) {
           {"fill_ratio_area", fill},
           {"items", items}};
 }
-
 
 }  // namespace cellmate::app

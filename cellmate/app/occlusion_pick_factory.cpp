@@ -1,6 +1,6 @@
-// cellmate/app/occlusion_pick_factory.cpp — the factory (app::make_cell) for seed 003's occlusion_pick cell: its parameters from
-// the scenario's params, the table, the tags and the camera mounting from its objects and sensors, the worker's
-// gripper (pad centre, mass) from the simulated world. Scenario params (all optional except camera_views):
+// cellmate/app/occlusion_pick_factory.cpp — the factory (app::make_cell) for seed 003's occlusion_pick cell: its
+// parameters from the scenario's params, the table, the tags and the camera mounting from its objects and sensors, the
+// worker's gripper (pad centre, mass) from the simulated world. Scenario params (all optional except camera_views):
 //   method: all_solutions | baseline          camera_views: [eye x y z, look-at x y z, ...] (6 numbers per view)
 //   worker_robot / camera_robot: robot ids     camera_sensor: the grey camera on the camera arm's last link
 //   target_tag: id   visible_tags: [ids]       d_th, cube_size, drop_point [x y z], speed_scale, approach_height,
@@ -11,16 +11,17 @@
 #include <memory>
 #include <string>
 
+#include "cellmate/app/cell_factory.hpp"
 #include "cellmate/cells/occlusion_pick.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/simulation.hpp"
-#include "cellmate/app/cell_factory.hpp"
 
 namespace cellmate::app {
 
-std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s, const sim::Simulation& simc) {  // throws FactoryError
+std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
+                                               const sim::Simulation& simc) {  // throws FactoryError
   sim::Simulation& sim = const_cast<sim::Simulation&>(simc);
   const std::string where = s.source + ": cell occlusion_pick: ";
   cells::OcclusionPickParams p;
@@ -84,7 +85,8 @@ std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s, const sim:
   if (views.empty() || views.size() % 6 != 0)
     throw FactoryError{where + "camera_views needs 6 numbers per view (eye xyz, look-at xyz)"};
   for (std::size_t i = 0; i < views.size(); i += 6)
-    p.camera_views.emplace_back(Vec3(views[i], views[i + 1], views[i + 2]), Vec3(views[i + 3], views[i + 4], views[i + 5]));
+    p.camera_views.emplace_back(Vec3(views[i], views[i + 1], views[i + 2]),
+                                Vec3(views[i + 3], views[i + 4], views[i + 5]));
   double target = p.target_tag;
   num("target_tag", target);
   p.target_tag = int(target);

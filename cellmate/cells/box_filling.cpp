@@ -275,8 +275,8 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
         } else if (agrees) {
           marker_outliers_ = 0;
         } else {
-          const bool same_outlier = marker_outliers_ > 0 &&
-                                    (p - marker_candidate_.translation()).norm() <= p_.marker_tolerance_m;
+          const bool same_outlier =
+              marker_outliers_ > 0 && (p - marker_candidate_.translation()).norm() <= p_.marker_tolerance_m;
           if (!same_outlier) marker_candidate_ = det.world_T_grasp;
           marker_outliers_ = same_outlier ? marker_outliers_ + 1 : 1;
           if (marker_outliers_ >= p_.marker_lock_frames) {
@@ -402,8 +402,9 @@ void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out
   const bool stop = ssm_stopped_ ? d < protective_m_ + p_.resume_margin_m : d < protective_m_;
   if (stop && !ssm_stopped_ && phase_ != Phase::kYield) {
     ++ssm_stops_;
-    out.emit(hal::EventKind::kSafety, "separation %.2f m < protective distance %.2f m (co-worker at %.2f m/s) in '%s': stop",
-             d, protective_m_, v_h, to_string(phase_));
+    out.emit(hal::EventKind::kSafety,
+             "separation %.2f m < protective distance %.2f m (co-worker at %.2f m/s) in '%s': stop", d, protective_m_,
+             v_h, to_string(phase_));
   } else if ((!stop || phase_ == Phase::kYield) && ssm_stopped_) {
     out.emit(hal::EventKind::kSafety, "separation %.2f m: resuming '%s'", d, to_string(phase_));
   }
@@ -454,8 +455,10 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
       hand_in_box = hand_in_box || (local.x() > -m && local.x() < inner_length(p_) + m && local.y() > -m &&
                                     local.y() < inner_width(p_) + m && local.z() < p_.box_height_m + 0.40);
     }
-  if (hand_in_box) hand_clear_since_ = -1;
-  else if (hand_clear_since_ < 0) hand_clear_since_ = t;
+  if (hand_in_box)
+    hand_clear_since_ = -1;
+  else if (hand_clear_since_ < 0)
+    hand_clear_since_ = t;
   const bool hand_clear = !hand_in_box && hand_clear_since_ >= 0 && t - hand_clear_since_ >= p_.yield_clear_s;
   const bool in_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
                       phase_ == Phase::kPlace;
@@ -670,8 +673,9 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     }
 
   // Slip: carrying and the fingers close past the item → it fell out (seed issue: detect and re-pick).
-  const bool narrow = carrying_ && (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart ||
-                                    phase_ == Phase::kDescendBox || phase_ == Phase::kYield) &&
+  const bool narrow = carrying_ &&
+                      (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox ||
+                       phase_ == Phase::kYield) &&
                       width < p_.grasp_min_width_m;
   narrow_since_ = narrow ? (narrow_since_ < 0 ? t : narrow_since_) : -1;
   if (narrow && t - narrow_since_ >= p_.slip_debounce_s) {

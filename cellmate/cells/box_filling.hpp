@@ -87,7 +87,8 @@ struct BoxFillingParams {
   double marker_tolerance_m = 0.01;
   double box_event_debounce_s = 0.5;
   double hand_margin_m = 0.20;  ///< a wrist this close to the box's footprint counts as at the box (it reaches fast)
-  double yield_clear_s = 1.0;  ///< the hand must have left the box this long before the robot goes back in  ///< "box lost" is logged only after it stays lost this long
+  double yield_clear_s = 1.0;   ///< the hand must have left the box this long before the robot goes back in  ///< "box
+                                ///< lost" is logged only after it stays lost this long
   // Speed and separation (after ISO/TS 15066 §5.5.4, simplified; NOT a certified safety function): the
   // separation d is the smallest distance between the tracked co-worker's body capsules and the arm's capsules.
   // Protective distance S_p = v_h (T_r + T_s) + v_r T_r + v_r T_s / 2 + Z_d + Z_r; the path speed scales
@@ -99,10 +100,10 @@ struct BoxFillingParams {
   // co-worker stands at the bench beside the box (measured: stopped 124 of 150 s).
   double human_speed_floor_m_per_s = 0.2;
   int speed_window = 10;
-  double reaction_time_s = 0.07;     ///< T_r: 30 Hz tracker + one frame of latency
-  double stopping_time_s = 0.15;     ///< T_s: impedance hold from the path speed
-  double tracking_error_m = 0.03;    ///< Z_d: tracker noise (1 cm) × 3
-  double robot_error_m = 0.01;       ///< Z_r
+  double reaction_time_s = 0.07;   ///< T_r: 30 Hz tracker + one frame of latency
+  double stopping_time_s = 0.15;   ///< T_s: impedance hold from the path speed
+  double tracking_error_m = 0.03;  ///< Z_d: tracker noise (1 cm) × 3
+  double robot_error_m = 0.01;     ///< Z_r
   double slow_band_m = 0.25;
   double resume_margin_m = 0.05;
 };
@@ -180,15 +181,15 @@ class BoxFillingCell final : public hal::Cell {
   bool marker_locked_ = false;
   int marker_agree_ = 0, marker_outliers_ = 0;
   Iso3 marker_candidate_ = Iso3::Identity();
-  bool box_seen_ = false;       // the box was found at least once (world_T_grid_ holds its last pose)
-  bool box_reported_ = false;   // what the event log last said (found / lost)
+  bool box_seen_ = false;      // the box was found at least once (world_T_grid_ holds its last pose)
+  bool box_reported_ = false;  // what the event log last said (found / lost)
   double box_lost_since_ = -1;
   double narrow_since_ = -1;
   double hand_clear_since_ = -1;  // the co-worker's hands away from the box since
-  int yields_ = 0;    // carrying with the fingers narrower than grasp_min_width_m since
+  int yields_ = 0;                // carrying with the fingers narrower than grasp_min_width_m since
   // Speed and separation.
   robot::KinematicsData kin_;
-  double tau_ = 0;              // task clock of the planner: advances by speed_scale_ · dt
+  double tau_ = 0;  // task clock of the planner: advances by speed_scale_ · dt
   double separation_m_ = 1e9, protective_m_ = 0, speed_scale_ = 1;
   bool ssm_stopped_ = false;
   struct TrackSample {

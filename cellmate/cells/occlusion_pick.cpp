@@ -396,7 +396,8 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   for (const JointVector& qg : grasp_q) {
     ik::NumericIkParams ikp;
     ik::IkSolution s;
-    if (ik::solve_ik(worker_ik_, pregrasp * tcp_T_flange, qg, ikp, s) != ik::IkResult::kOk || !s.within_limits) continue;
+    if (ik::solve_ik(worker_ik_, pregrasp * tcp_T_flange, qg, ikp, s) != ik::IkResult::kOk || !s.within_limits)
+      continue;
     if ((s.q - qg).cwiseAbs().maxCoeff() > 0.6) continue;  // jumped to another branch
     goals.push_back(s.q);
     grasps.push_back(qg);
@@ -410,8 +411,9 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   }
   occlusion_free_ = int(free_goals.size());
   if (!ours) free_goals = goals, free_grasps = grasps;  // the baseline does not select
-  out.emit(hal::EventKind::kInfo, "view %d: target at (%.3f, %.3f, %.3f), %d IK solutions, %d with pre-grasp, %d occlusion-free",
-           view_, centre.x(), centre.y(), centre.z(), feasible_, int(goals.size()), occlusion_free_);
+  out.emit(hal::EventKind::kInfo,
+           "view %d: target at (%.3f, %.3f, %.3f), %d IK solutions, %d with pre-grasp, %d occlusion-free", view_,
+           centre.x(), centre.y(), centre.z(), feasible_, int(goals.size()), occlusion_free_);
   if (free_goals.empty()) {
     ++plan_failures_;
     return false;
@@ -437,12 +439,14 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   path_length_ = best.length;
   // The drop postures, on the branch reached at the pre-grasp.
   Iso3 drop = grasp;
-  drop.translation() = p_.drop_point + Vec3(0, 0, 0.5 * p_.cube_size_m + p_.grasp_above_centre_m + p_.drop_release_height_m);
+  drop.translation() =
+      p_.drop_point + Vec3(0, 0, 0.5 * p_.cube_size_m + p_.grasp_above_centre_m + p_.drop_release_height_m);
   Iso3 drop_above = drop;
   drop_above.translation().z() += p_.approach_height_m;
   ik::NumericIkParams ikp;
   ik::IkSolution s;
-  if (ik::solve_ik(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, s) != ik::IkResult::kOk || !s.within_limits) {
+  if (ik::solve_ik(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, s) != ik::IkResult::kOk ||
+      !s.within_limits) {
     std::vector<ik::IkSolution> sols;
     ik::solve_ik_multistart(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, sols);
     s.q.resize(0);

@@ -40,12 +40,12 @@
 #include <string>
 #include <vector>
 
-#include "cellmate/ik/solve_all.hpp"
-#include "cellmate/planning/joint_planner.hpp"
-#include "cellmate/planning/occlusion.hpp"
 #include "cellmate/core/result.hpp"
 #include "cellmate/hal/cell_interface.hpp"
+#include "cellmate/ik/solve_all.hpp"
 #include "cellmate/perception/apriltag_detector.hpp"
+#include "cellmate/planning/joint_planner.hpp"
+#include "cellmate/planning/occlusion.hpp"
 #include "cellmate/robot/robot_model.hpp"
 
 namespace cellmate::cells {
@@ -74,8 +74,8 @@ struct OcclusionPickParams {
   double table_top_z_m = 0.75;
   Iso3 table_pose = Iso3::Identity();  ///< box obstacle, world
   Vec3 table_size = Vec3::Zero();
-  double operator_arm_radius_m = 0.06;  ///< cylinders around the tracked shoulder–elbow–wrist (+ hand)
-  double hand_length_m = 0.10;          ///< beyond the wrist along the forearm
+  double operator_arm_radius_m = 0.06;        ///< cylinders around the tracked shoulder–elbow–wrist (+ hand)
+  double hand_length_m = 0.10;                ///< beyond the wrist along the forearm
   Vec3 drop_point = Vec3(0.15, -0.35, 0.75);  ///< where the cube's bottom centre goes (world, m)
   double approach_height_m = 0.08;
   double grasp_above_centre_m = 0.015;
@@ -90,7 +90,7 @@ struct OcclusionPickParams {
   double grasp_min_width_m = 0.02;  ///< narrower after closing: nothing between the fingers
   // Position servo of the simulator/driver (τ = kp (q_d − q) − kv q̇): gravity is fed forward through q_d.
   double servo_kp = 100.0, servo_kv = 10.0;
-  robot::Inertial payload;         ///< gripper below the worker's flange (flange frame)
+  robot::Inertial payload;  ///< gripper below the worker's flange (flange frame)
   double cube_mass_kg = 0.05;
   Iso3 flange_T_tcp = Iso3::Identity();  ///< worker gripper's pad centre
   std::uint64_t seed = 1;
@@ -136,8 +136,8 @@ class OcclusionPickCell final : public hal::Cell {
   };
 
  private:
-  OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm,
-                    const OcclusionPickParams& p, perception::AprilTagDetector det);
+  OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm, const OcclusionPickParams& p,
+                    perception::AprilTagDetector det);
   void enter(Phase p, double t, hal::CellOutputs& out) noexcept;
   bool start_camera_view(int view, double t, hal::CellOutputs& out);
   /// Blocks 3–6 (or the baseline); on success starts the approach.
@@ -183,8 +183,7 @@ class OcclusionPickCell final : public hal::Cell {
   double path_length_ = 0;
   int plan_failures_ = 0, place_plan_failures_ = 0;
   bool measuring_ = false;
-  int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0,
-      frames_below_dth_ = 0;
+  int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0, frames_below_dth_ = 0;
   double min_line_distance_ = 1e9;
   double min_tracked_separation_ = 1e9;
   bool grasped_ = false, placed_ = false;

@@ -7,7 +7,6 @@
 
 #include <Eigen/LU>
 
-
 #include "cellmate/core/polynomial.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/robot/kinematics.hpp"
@@ -170,10 +169,10 @@ constexpr WeierstrassBasis kWeierstrass = make_weierstrass_basis();
 /// Everything of §4.2 that depends on the pose only, in DH frame 1 (link 0).
 struct Setup {
   Dh dh;
-  Mat3 Q;       ///< orientation of DH frame 7 (seed's Q)
-  Vec3 r;       ///< (3): origin of frame 6, r = p − b6 Q e3
-  Trig c4;      ///< (7)
-  Trig V, W;    ///< (15b), (15c)
+  Mat3 Q;                      ///< orientation of DH frame 7 (seed's Q)
+  Vec3 r;                      ///< (3): origin of frame 6, r = p − b6 Q e3
+  Trig c4;                     ///< (7)
+  Trig V, W;                   ///< (15b), (15c)
   std::array<double, 17> E{};  ///< (17), ascending
   double discarded = 0.0;      ///< relative size of the coefficients dropped from V and W (test hook)
 };

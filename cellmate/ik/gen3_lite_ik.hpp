@@ -38,7 +38,7 @@
 namespace cellmate::ik {
 
 struct Gen3LiteIkParams {
-  double residual_tolerance = 1e-10;      ///< polish until max(|Δp| m, |Δrot| rad) ≤ this (Newton on the 6×6 Jacobian)
+  double residual_tolerance = 1e-10;  ///< polish until max(|Δp| m, |Δrot| rad) ≤ this (Newton on the 6×6 Jacobian)
   double duplicate_tolerance_rad = 1e-6;  ///< solutions closer than this (max |Δq_j| after wrapping) are one
 };
 

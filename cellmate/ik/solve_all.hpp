@@ -22,6 +22,7 @@ struct AllSolutions {
 /// gen3_lite (any model validate_gen3_lite_model() accepts) → "gen3_lite_analytic", solutions ordered by q1;
 /// any other model → solve_ik_multistart ("numeric_multistart", default NumericIkParams), sorted by distance from
 /// q_seed. kInvalidInput for a non-finite pose or a q_seed of the wrong size.
-IkResult solve_all(const robot::RobotModel& model, const Iso3& world_T_tool, const JointVector& q_seed, AllSolutions& out);
+IkResult solve_all(const robot::RobotModel& model, const Iso3& world_T_tool, const JointVector& q_seed,
+                   AllSolutions& out);
 
 }  // namespace cellmate::ik

@@ -669,8 +669,10 @@ std::string line_column(const std::string& text, std::size_t byte) {
   const std::size_t end = std::min(text.size(), byte > 0 ? byte - 1 : 0);
   std::size_t line = 1, column = 1;
   for (std::size_t i = 0; i < end; ++i) {
-    if (text[i] == '\n') ++line, column = 1;
-    else ++column;
+    if (text[i] == '\n')
+      ++line, column = 1;
+    else
+      ++column;
   }
   return std::to_string(line) + ":" + std::to_string(column);
 }
@@ -713,7 +715,8 @@ Result<RunSummary> read_run_summary(const std::string& dir) {
     r.label = j.contains("scenario") && j["scenario"].is_string() ? j["scenario"].get<std::string>()
                                                                   : fs::path(dir).filename().string();
   } catch (const json::parse_error& e) {
-    return make_error(ErrorCode::kParseError, r.file + ":" + line_column(r.json, e.byte) + ": " + parse_message(e.what()));
+    return make_error(ErrorCode::kParseError,
+                      r.file + ":" + line_column(r.json, e.byte) + ": " + parse_message(e.what()));
   }
   return r;
 }
@@ -754,7 +757,8 @@ Result<Comparison> compare_runs(std::vector<RunSummary> runs) {
     const json metrics = docs[i]["outcome"].value("metrics", json::object());
     for (const auto& [name, m] : metrics.items()) {
       std::optional<double> v = m.is_number() ? std::optional<double>(m.get<double>()) : number_at(m, {"value"});
-      const std::string unit = m.is_object() && m.contains("unit") && m["unit"].is_string() ? m["unit"].get<std::string>() : "";
+      const std::string unit =
+          m.is_object() && m.contains("unit") && m["unit"].is_string() ? m["unit"].get<std::string>() : "";
       row(name, unit, "metric").values[i] = v;
     }
   }
@@ -806,8 +810,10 @@ std::string format_value(double v, const std::string& name) {
   if (!std::isfinite(v)) return "—";
   if (name == "completed") return v != 0 ? "yes" : "no";
   char buf[64];
-  if (v == std::round(v) && std::abs(v) < 1e15) std::snprintf(buf, sizeof buf, "%.0f", v);
-  else std::snprintf(buf, sizeof buf, "%.4g", v);
+  if (v == std::round(v) && std::abs(v) < 1e15)
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  else
+    std::snprintf(buf, sizeof buf, "%.4g", v);
   return buf;
 }
 

@@ -32,16 +32,16 @@
 namespace cellmate::io {
 
 struct ReportOptions {
-  int max_points = 4000;           ///< per plot series (min/max decimation)
-  int max_replay_frames = 3000;    ///< 3-D replay samples over the whole run
-  double max_replay_rate_Hz = 25;  ///< and at most this rate
-  double replay_tolerance_m = 5e-4;   ///< m: replay samples dropped where interpolation is this close
-  double replay_tolerance_q = 1e-3;   ///< quaternion components: the same (≈ 0.1°)
-  int max_camera_frames = 30;      ///< per camera topic, evenly spread (160×120 px: 25 kB each)
-  int camera_width = 160;          ///< px: thumbnails are box-filtered down to at most this width
-  int max_grids = 200;             ///< occupancy grids kept over the whole run (overlay grids always are)
-  int grid_change_threshold = 5;   ///< 0…100: a grid is new when some cell moved by more than this
-  std::string comparison_json;     ///< comparison_json(...) of this run and others, or empty: no such section
+  int max_points = 4000;             ///< per plot series (min/max decimation)
+  int max_replay_frames = 3000;      ///< 3-D replay samples over the whole run
+  double max_replay_rate_Hz = 25;    ///< and at most this rate
+  double replay_tolerance_m = 5e-4;  ///< m: replay samples dropped where interpolation is this close
+  double replay_tolerance_q = 1e-3;  ///< quaternion components: the same (≈ 0.1°)
+  int max_camera_frames = 30;        ///< per camera topic, evenly spread (160×120 px: 25 kB each)
+  int camera_width = 160;            ///< px: thumbnails are box-filtered down to at most this width
+  int max_grids = 200;               ///< occupancy grids kept over the whole run (overlay grids always are)
+  int grid_change_threshold = 5;     ///< 0…100: a grid is new when some cell moved by more than this
+  std::string comparison_json;       ///< comparison_json(...) of this run and others, or empty: no such section
 };
 
 // --- comparison of runs (`cellmate compare`, `cellmate report --compare`) -------------------------------
@@ -61,9 +61,9 @@ Result<RunSummary> read_run_summary(const std::string& dir);
 /// The outcome of several runs side by side: one column per run, one row per quantity that any run has.
 struct Comparison {
   struct Row {
-    std::string name;   ///< e.g. "items_placed_by_robot", "items in_box:box", "wall time"
-    std::string unit;   ///< as the summary gives it ("" for counts)
-    std::string group;  ///< "metric", "items", "safety", "time", "run"
+    std::string name;                           ///< e.g. "items_placed_by_robot", "items in_box:box", "wall time"
+    std::string unit;                           ///< as the summary gives it ("" for counts)
+    std::string group;                          ///< "metric", "items", "safety", "time", "run"
     std::vector<std::optional<double>> values;  ///< per run; empty when that run does not have it
   };
   std::vector<std::string> runs;  ///< column labels
@@ -72,8 +72,8 @@ struct Comparison {
 };
 
 /// Builds the table from summaries (in column order). Rows: every outcome metric present in any run (by
-/// name, as summary.json lists them), items.counts per place, min human–robot distance, refused commands, safety events,
-/// seed, simulated and wall time. Fails with "FILE: message" for a summary that is not a run summary.
+/// name, as summary.json lists them), items.counts per place, min human–robot distance, refused commands, safety
+/// events, seed, simulated and wall time. Fails with "FILE: message" for a summary that is not a run summary.
 Result<Comparison> compare_runs(std::vector<RunSummary> runs);
 
 /// read_run_summary of each directory, then compare_runs: the first error stops it.

@@ -472,10 +472,10 @@ class ScenarioReader {
 
   void object(const YAML::Node& n) {
     ObjectSpec o;
-    const auto es =
-        r_.map(n, "an object",
-               {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "hold_zone", "shape", "radius", "height",
-                "jig_speed", "mesh", "mass", "fixed", "friction", "temperature_C", "dictionary", "marker_id"});
+    const auto es = r_.map(
+        n, "an object",
+        {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "hold_zone", "shape", "radius",
+         "height", "jig_speed", "mesh", "mass", "fixed", "friction", "temperature_C", "dictionary", "marker_id"});
     r_.require(n, es, "an object", {"id", "kind"});
     bool kind_ok = false;
     std::vector<std::string_view> given;

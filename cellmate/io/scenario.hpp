@@ -52,11 +52,11 @@ enum class ItemShape { kBox, kCylinder };
 struct ObjectSpec {
   std::string id;
   ObjectKind kind = ObjectKind::kTable;
-  PoseSpec pose;                      ///< of the bounding box's centre, in the world or in `parent`'s frame
-  std::string parent;                 ///< optional object id the pose is relative to
-  Vec3 size = Vec3::Zero();           ///< m, full extents x y z (table, box, conveyor, fixture, box item, panel)
-  double wall_thickness = 0.005;      ///< m, open-top box walls and floor
-  double belt_speed = 0.0;            ///< m/s along the conveyor's +x (may be negative)
+  PoseSpec pose;                  ///< of the bounding box's centre, in the world or in `parent`'s frame
+  std::string parent;             ///< optional object id the pose is relative to
+  Vec3 size = Vec3::Zero();       ///< m, full extents x y z (table, box, conveyor, fixture, box item, panel)
+  double wall_thickness = 0.005;  ///< m, open-top box walls and floor
+  double belt_speed = 0.0;        ///< m/s along the conveyor's +x (may be negative)
   /// Conveyor: an indexing belt's presence sensor. The belt stops while the centre of an item on it lies within
   /// `hold_zone` m of its downstream end (the end belt_speed moves towards), and runs again once it is taken
   /// away. 0: a belt that never stops.

@@ -30,7 +30,7 @@
 namespace cellmate::perception {
 
 struct AprilTagParams {
-  double tag_size_m = 0.024;  ///< side of the black square, m (> 0)
+  double tag_size_m = 0.024;   ///< side of the black square, m (> 0)
   float quad_decimate = 1.0f;  ///< libapriltag: 1 = full resolution (small tags need it)
   float quad_sigma = 0.0f;     ///< libapriltag: Gaussian blur before the quad search (0 = none)
   bool refine_edges = true;    ///< libapriltag: snap the quad edges to strong gradients
@@ -45,11 +45,11 @@ const char* validate_params(const AprilTagParams& p) noexcept;
 
 struct TagDetection {
   int id = -1;
-  int hamming = 0;               ///< bit errors corrected
-  double decision_margin = 0.0;  ///< libapriltag's decoding margin
-  double pose_error = 0.0;       ///< estimate_tag_pose's object-space error (m²)
-  std::array<Vec2, 4> corners{};  ///< pixels (edges at integers), libapriltag's order (counter-clockwise)
-  Vec2 centre = Vec2::Zero();     ///< pixels
+  int hamming = 0;                       ///< bit errors corrected
+  double decision_margin = 0.0;          ///< libapriltag's decoding margin
+  double pose_error = 0.0;               ///< estimate_tag_pose's object-space error (m²)
+  std::array<Vec2, 4> corners{};         ///< pixels (edges at integers), libapriltag's order (counter-clockwise)
+  Vec2 centre = Vec2::Zero();            ///< pixels
   Iso3 C_T_face = Iso3::Identity();      ///< face frame (see header) in the camera frame
   Iso3 world_T_face = Iso3::Identity();  ///< camera.world_T_camera · C_T_face
 };

@@ -88,7 +88,8 @@ int convex_hull_faces(std::vector<Vec3>& pts, std::vector<int>& faces) {
       kept.push_back(pts[i]);
     }
   faces.clear();
-  for (size_t f = 0; f < raw.size(); f += 4) faces.insert(faces.end(), {3, map[raw[f + 1]], map[raw[f + 2]], map[raw[f + 3]]});
+  for (size_t f = 0; f < raw.size(); f += 4)
+    faces.insert(faces.end(), {3, map[raw[f + 1]], map[raw[f + 2]], map[raw[f + 3]]});
   pts = std::move(kept);
   return static_cast<int>(raw.size() / 4);
 }
@@ -132,11 +133,16 @@ void PlanningScene::add_sight_pyramid(const Vec3& camera, std::span<const Vec3> 
 
 const char* to_string(PlanResult r) noexcept {
   switch (r) {
-    case PlanResult::kOk: return "ok";
-    case PlanResult::kStartInCollision: return "start in collision";
-    case PlanResult::kGoalsInCollision: return "every goal in collision";
-    case PlanResult::kNoPath: return "no path found within the time limit";
-    case PlanResult::kInvalidInput: return "invalid input";
+    case PlanResult::kOk:
+      return "ok";
+    case PlanResult::kStartInCollision:
+      return "start in collision";
+    case PlanResult::kGoalsInCollision:
+      return "every goal in collision";
+    case PlanResult::kNoPath:
+      return "no path found within the time limit";
+    case PlanResult::kInvalidInput:
+      return "invalid input";
   }
   return "?";
 }
@@ -266,7 +272,8 @@ CollisionChecker::CollisionChecker(const robot::RobotModel& model, const Plannin
 
   // Self-collision pairs: non-adjacent links that are apart at the zero posture (clamped into the limits).
   JointVector q0 = JointVector::Zero(model.dof());
-  for (int j = 0; j < model.dof(); ++j) q0[j] = std::clamp(0.0, model.joint(j).limits.lower, model.joint(j).limits.upper);
+  for (int j = 0; j < model.dof(); ++j)
+    q0[j] = std::clamp(0.0, model.joint(j).limits.lower, model.joint(j).limits.upper);
   m.place(q0);
   for (int a = 0; a < model.num_links(); ++a)
     for (int b = a + 2; b < model.num_links(); ++b) {
@@ -275,7 +282,8 @@ CollisionChecker::CollisionChecker(const robot::RobotModel& model, const Plannin
         for (size_t j = 0; j < m.shapes.size(); ++j)
           if (m.shapes[i].link == a && m.shapes[j].link == b) {
             any = true;
-            touching |= m.collide(m.shapes[i].self.get(), m.world_T_shape[i], m.shapes[j].self.get(), m.world_T_shape[j]);
+            touching |=
+                m.collide(m.shapes[i].self.get(), m.world_T_shape[i], m.shapes[j].self.get(), m.world_T_shape[j]);
           }
       if (!any || touching) continue;
       m.link_pairs.emplace_back(a, b);
@@ -378,12 +386,14 @@ const char* validate_input(const robot::RobotModel& model, const PlanningScene& 
         break;
       case Obstacle::Kind::kCylinder:
       case Obstacle::Kind::kCapsule:
-        if (!(o.size.x() > 0) || !(o.size.y() > 0)) return "a cylinder/capsule obstacle needs radius > 0 and length > 0";
+        if (!(o.size.x() > 0) || !(o.size.y() > 0))
+          return "a cylinder/capsule obstacle needs radius > 0 and length > 0";
         break;
       case Obstacle::Kind::kSphere:
         if (!(o.size.x() > 0)) return "a sphere obstacle needs radius > 0";
         break;
-      case Obstacle::Kind::kConvex: break;
+      case Obstacle::Kind::kConvex:
+        break;
     }
   }
   for (const PlanningScene::OtherRobot& r : scene.robots) {
@@ -463,8 +473,10 @@ bool plan_one(const robot::RobotModel& model, const CollisionChecker& checker, c
 
   ob::ScopedState<ob::RealVectorStateSpace> start(space), target(space);
   for (int j = 0; j < dof; ++j) {
-    start[static_cast<unsigned>(j)] = std::clamp(q_start[j], bounds.low[static_cast<size_t>(j)], bounds.high[static_cast<size_t>(j)]);
-    target[static_cast<unsigned>(j)] = std::clamp(goal[j], bounds.low[static_cast<size_t>(j)], bounds.high[static_cast<size_t>(j)]);
+    start[static_cast<unsigned>(j)] =
+        std::clamp(q_start[j], bounds.low[static_cast<size_t>(j)], bounds.high[static_cast<size_t>(j)]);
+    target[static_cast<unsigned>(j)] =
+        std::clamp(goal[j], bounds.low[static_cast<size_t>(j)], bounds.high[static_cast<size_t>(j)]);
   }
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
   pdef->setStartAndGoalStates(start, target);
@@ -502,8 +514,8 @@ bool plan_one(const robot::RobotModel& model, const CollisionChecker& checker, c
 }  // namespace
 
 PlanResult plan_to_goals(const robot::RobotModel& model, const PlanningScene& scene, const JointVector& q_start,
-                         std::span<const JointVector> goals, const PlannerParams& params,
-                         std::vector<PlannedPath>& all, PlannedPath& best) {
+                         std::span<const JointVector> goals, const PlannerParams& params, std::vector<PlannedPath>& all,
+                         PlannedPath& best) {
   all.clear();
   best = PlannedPath{};
   if (validate_input(model, scene, q_start, goals, params) != nullptr) return PlanResult::kInvalidInput;
@@ -526,8 +538,8 @@ PlanResult plan_to_goals(const robot::RobotModel& model, const PlanningScene& sc
     bool ok = false;
     try {
       const std::lock_guard<std::mutex> lock(ompl_mutex());
-      ok = plan_one(model, checker, q_start, goals[g], params, goal_seed(params.seed, static_cast<int>(g)),
-                    p.waypoints);
+      ok =
+          plan_one(model, checker, q_start, goals[g], params, goal_seed(params.seed, static_cast<int>(g)), p.waypoints);
     } catch (const ompl::Exception&) {
       ok = false;
     }

@@ -74,12 +74,12 @@ struct PlanningScene {
 };
 
 struct PlannerParams {
-  double time_limit_s = 1.0;            ///< RRT-Connect's budget per goal, s, > 0
-  std::uint64_t seed = 1;               ///< same seed → same paths
-  double check_resolution_rad = 0.02;   ///< largest joint-space step (L2, rad) between checked states, > 0
-  double margin_m = 0.0;                ///< clearance added to the robot's capsules against obstacles/robots, ≥ 0
-  bool simplify = true;                 ///< run OMPL's PathSimplifier on each path
-  std::vector<std::string> ignore;      ///< obstacle names ignored (e.g. the target cube near the goal)
+  double time_limit_s = 1.0;           ///< RRT-Connect's budget per goal, s, > 0
+  std::uint64_t seed = 1;              ///< same seed → same paths
+  double check_resolution_rad = 0.02;  ///< largest joint-space step (L2, rad) between checked states, > 0
+  double margin_m = 0.0;               ///< clearance added to the robot's capsules against obstacles/robots, ≥ 0
+  bool simplify = true;                ///< run OMPL's PathSimplifier on each path
+  std::vector<std::string> ignore;     ///< obstacle names ignored (e.g. the target cube near the goal)
 };
 
 enum class PlanResult : std::uint8_t { kOk, kStartInCollision, kGoalsInCollision, kNoPath, kInvalidInput };
@@ -128,8 +128,8 @@ const char* validate_input(const robot::RobotModel& model, const PlanningScene& 
 /// kStartInCollision (best.blocked_by names what), kGoalsInCollision (every goal collides), kNoPath (no goal
 /// reached within time_limit_s each), kOk.
 PlanResult plan_to_goals(const robot::RobotModel& model, const PlanningScene& scene, const JointVector& q_start,
-                         std::span<const JointVector> goals, const PlannerParams& params,
-                         std::vector<PlannedPath>& all, PlannedPath& best);
+                         std::span<const JointVector> goals, const PlannerParams& params, std::vector<PlannedPath>& all,
+                         PlannedPath& best);
 
 /// Σ ‖q_{k+1} − q_k‖₂ (rad).
 double path_length(std::span<const JointVector> waypoints) noexcept;

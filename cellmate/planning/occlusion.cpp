@@ -106,8 +106,8 @@ void link_segments(const robot::RobotModel& model, const JointVector& q, std::ve
   out.resize(static_cast<size_t>(n));
 }
 
-OcclusionResult occlusion_distance(const robot::RobotModel& model, const JointVector& q,
-                                   std::span<const Segment> lines, LinkSegmentSource source) {
+OcclusionResult occlusion_distance(const robot::RobotModel& model, const JointVector& q, std::span<const Segment> lines,
+                                   LinkSegmentSource source) {
   OcclusionResult best;
   if (q.size() != model.dof()) {
     best.min_distance = std::numeric_limits<double>::quiet_NaN();

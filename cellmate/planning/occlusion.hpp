@@ -44,8 +44,8 @@ struct Segment {
 };
 
 struct SegmentDistance {
-  double distance = 0;    ///< m, |on_first − on_second|
-  double s = 0, t = 0;    ///< parameters of the closest points on first / second, in [0, 1]
+  double distance = 0;  ///< m, |on_first − on_second|
+  double s = 0, t = 0;  ///< parameters of the closest points on first / second, in [0, 1]
   Vec3 on_first = Vec3::Zero(), on_second = Vec3::Zero();  ///< the closest points, world frame, m
 };
 
@@ -66,9 +66,9 @@ void sight_lines(const Vec3& camera, const Vec3& centre, std::span<const Vec3> o
 
 /// Where the link segments come from (see the header comment).
 enum class LinkSegmentSource : std::uint8_t {
-  kAuto,                ///< kJointAxisPolyline for the builtin "gen3_lite", kCollisionCapsules otherwise
-  kJointAxisPolyline,   ///< frame origins and the feet of the next origin on each joint axis (the DH corners)
-  kCollisionCapsules,   ///< the axes of the collision capsules of links 1 … n (spheres give a zero-length segment)
+  kAuto,               ///< kJointAxisPolyline for the builtin "gen3_lite", kCollisionCapsules otherwise
+  kJointAxisPolyline,  ///< frame origins and the feet of the next origin on each joint axis (the DH corners)
+  kCollisionCapsules,  ///< the axes of the collision capsules of links 1 … n (spheres give a zero-length segment)
 };
 
 /// Link segments O_i → O_{i+1} of posture q (user joint convention), world frame. Clears and fills `out`.
@@ -77,15 +77,14 @@ void link_segments(const robot::RobotModel& model, const JointVector& q, std::ve
 
 struct OcclusionResult {
   double min_distance = std::numeric_limits<double>::infinity();  ///< m; +inf when there is no line
-  int link = -1;  ///< index into link_segments(model, q) of the closest segment
-  int line = -1;  ///< index into `lines`
+  int link = -1;                                        ///< index into link_segments(model, q) of the closest segment
+  int line = -1;                                        ///< index into `lines`
   Vec3 on_link = Vec3::Zero(), on_line = Vec3::Zero();  ///< the closest points, world frame, m
 };
 
 /// Smallest distance between any link segment of posture q and any sight line (no heap allocation for robots of
 /// up to 4 collision shapes per link).
-OcclusionResult occlusion_distance(const robot::RobotModel& model, const JointVector& q,
-                                   std::span<const Segment> lines,
+OcclusionResult occlusion_distance(const robot::RobotModel& model, const JointVector& q, std::span<const Segment> lines,
                                    LinkSegmentSource source = LinkSegmentSource::kAuto);
 
 /// The §5 filter: indices into `postures` of those whose occlusion distance is > d_th (m), in input order.

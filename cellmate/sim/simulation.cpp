@@ -127,7 +127,7 @@ struct Simulation::Impl {
   std::vector<int> ee_owner;
   std::vector<int> robot_of_body;  // any link of robot r (for the separation metric)
   bool done = false;
-  bool new_image = false;  // a camera frame arrived since the cell's last perceive()
+  bool new_image = false;      // a camera frame arrived since the cell's last perceive()
   SceneAppearance appearance;  // the world's, plus the co-worker's skin and clothes
   HumanBinding human_binding;
   double speed_cap = -1.0;
@@ -513,8 +513,9 @@ void Simulation::Impl::separation() {
   if (now && !touching) {
     ++contacts.episodes;
     if (contacts.episodes <= 50)  // ground truth for the log; a bounded number (a pinned arm would flood it)
-      event(hal::EventKind::kSafety, "runner", "co-worker touches a robot (capsules overlap by " +
-                                                   std::to_string(int(std::lround(-distance_now * 1e3))) + " mm)");
+      event(hal::EventKind::kSafety, "runner",
+            "co-worker touches a robot (capsules overlap by " + std::to_string(int(std::lround(-distance_now * 1e3))) +
+                " mm)");
   }
   if (now) contacts.time_s += 10 * dt;
   touching = now;

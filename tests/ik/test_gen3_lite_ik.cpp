@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "../support/alloc_counter.hpp"
 #include "cellmate/core/rng.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/ik/gen3_lite_ik.hpp"
 #include "cellmate/ik/solve_all.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/kinematics.hpp"
-#include "../support/alloc_counter.hpp"
 
 namespace cellmate::ik {
 namespace {
@@ -171,12 +171,17 @@ TEST(Gen3LiteIk, SpecialPostures) {
   // parallel; θ4 = 0, π: s4 = 0, where (12) degenerates; q3 such that the elbow is stretched), and combinations.
   const double pi = M_PI;
   const std::vector<JointVector> postures = {
-      vec({pi, 0.3, -0.5, 0.4, 0.7, -0.2}),         vec({pi, 0.0, 0.0, 0.0, 0.0, 0.0}),
-      vec({0.3, 0.4, 0.5, 0.6, -pi, 0.8}),          vec({0.3, 0.4, 0.5, 0.6, 0.0, 0.8}),  // θ5 = π, 0
-      vec({0.3, 0.4, 0.5, -pi / 2, 0.7, 0.8}),      vec({0.3, 0.4, 0.5, pi / 2, 0.7, 0.8}),  // θ4 = 0, π
-      vec({0.0, 0.0, 0.0, 0.0, 0.0, 0.0}),          vec({0.0, 0.0, pi / 2, 0.0, 0.0, 0.0}),
+      vec({pi, 0.3, -0.5, 0.4, 0.7, -0.2}),
+      vec({pi, 0.0, 0.0, 0.0, 0.0, 0.0}),
+      vec({0.3, 0.4, 0.5, 0.6, -pi, 0.8}),
+      vec({0.3, 0.4, 0.5, 0.6, 0.0, 0.8}),  // θ5 = π, 0
+      vec({0.3, 0.4, 0.5, -pi / 2, 0.7, 0.8}),
+      vec({0.3, 0.4, 0.5, pi / 2, 0.7, 0.8}),  // θ4 = 0, π
+      vec({0.0, 0.0, 0.0, 0.0, 0.0, 0.0}),
+      vec({0.0, 0.0, pi / 2, 0.0, 0.0, 0.0}),
       vec({1.0, -0.5, -pi / 2 - 0.5, 0.2, 0.3, 0.4}),  // θ3 − θ2 = 0: the elbow stretched out
-      vec({0.0, 0.3, 0.4, -pi / 2, -pi, 0.1}),      vec({pi, 0.3, 0.4, pi / 2, 0.0, 0.1}),
+      vec({0.0, 0.3, 0.4, -pi / 2, -pi, 0.1}),
+      vec({pi, 0.3, 0.4, pi / 2, 0.0, 0.1}),
   };
   std::vector<IkSolution> sols;
   for (size_t i = 0; i < postures.size(); ++i) {

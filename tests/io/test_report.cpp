@@ -128,7 +128,7 @@ TEST(Report, DataHasPlotsBandsReplayAndEvents) {
   ASSERT_EQ(p.size(), 7 * t.size());
   for (std::size_t i = 0; i < t.size(); ++i) {
     EXPECT_NEAR(p[7 * i].get<double>(), t[i].get<double>(), 1e-3);  // x = t as logged
-    EXPECT_DOUBLE_EQ(p[7 * i + 6].get<double>(), 1.0);             // qw
+    EXPECT_DOUBLE_EQ(p[7 * i + 6].get<double>(), 1.0);              // qw
   }
   EXPECT_DOUBLE_EQ(t[0].get<double>(), 0.0);
   EXPECT_NEAR(t[t.size() - 1].get<double>(), 9.98, 0.05);
@@ -250,7 +250,8 @@ std::string write_long_log(const std::string& name) {
       log.put(grid, t, og);
     }
     if (i % 15000 == 7500) {
-      const std::string overlay = R"({"id":"placing","kind":"grid_overlay","boxes":[{"x":)" + std::to_string(0.01 * (i / 15000)) +
+      const std::string overlay = R"({"id":"placing","kind":"grid_overlay","boxes":[{"x":)" +
+                                  std::to_string(0.01 * (i / 15000)) +
                                   R"(,"y":0,"w":0.01,"h":0.01}],"arrows":[{"x":0.1,"y":0.1,"dx":-0.05,"dy":0}]})";
       log.put(panel, t, m::String{overlay});
     }

@@ -390,4 +390,3 @@ TEST(JointPlanner, InvalidInputIsRejectedWithAReason) {
   s.robots.push_back({nullptr, JointVector::Zero(6)});
   expect_bad(s, kLeft, goals, params);
 }
-

@@ -8,9 +8,9 @@
 
 #include "../support/alloc_counter.hpp"
 #include "cellmate/core/rng.hpp"
+#include "cellmate/planning/occlusion.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/kinematics.hpp"
-#include "cellmate/planning/occlusion.hpp"
 
 using namespace cellmate;
 using namespace cellmate::planning;
@@ -30,10 +30,10 @@ JointVector vec(std::initializer_list<double> v) {
 // Solution 5's printed theta2 = -2.010 misses the pose by 5 cm; -2.100 (digits swapped) reaches it
 // (tests/robot/test_builtin_data.cpp proves it), so the corrected row is used.
 const std::vector<JointVector>& table6() {
-  static const std::vector<JointVector> q = {vec({0.415, -2.100, -1.030, -1.678, -1.829, -1.444}),   // sol 5
-                                             vec({0.414, -1.122, 1.092, -1.733, -0.692, -1.292}),    // sol 6
-                                             vec({0.166, -1.131, 1.021, 1.508, 0.732, 1.530}),       // sol 7
-                                             vec({0.166, -2.091, -1.045, 1.527, 1.837, 1.472})};     // sol 8
+  static const std::vector<JointVector> q = {vec({0.415, -2.100, -1.030, -1.678, -1.829, -1.444}),  // sol 5
+                                             vec({0.414, -1.122, 1.092, -1.733, -0.692, -1.292}),   // sol 6
+                                             vec({0.166, -1.131, 1.021, 1.508, 0.732, 1.530}),      // sol 7
+                                             vec({0.166, -2.091, -1.045, 1.527, 1.837, 1.472})};    // sol 8
   return q;
 }
 
@@ -65,12 +65,12 @@ std::vector<Vec3> urdf_joint_origins(const JointVector& q) {
   auto origin = [](double x, double y, double z, double r, double p, double yw) {
     Iso3 t = Iso3::Identity();
     t.translation() = Vec3(x, y, z);
-    t.linear() = (AngleAxis(yw, Vec3::UnitZ()) * AngleAxis(p, Vec3::UnitY()) * AngleAxis(r, Vec3::UnitX()))
-                     .toRotationMatrix();
+    t.linear() =
+        (AngleAxis(yw, Vec3::UnitZ()) * AngleAxis(p, Vec3::UnitY()) * AngleAxis(r, Vec3::UnitX())).toRotationMatrix();
     return t;
   };
-  const Iso3 o[6] = {origin(0, 0, 0.12825, 0, 0, 0),     origin(0, -0.03, 0.115, kPi / 2, 0, 0),
-                     origin(0, 0.28, 0, -kPi, 0, 0),       origin(0, -0.14, 0.02, kPi / 2, 0, 0),
+  const Iso3 o[6] = {origin(0, 0, 0.12825, 0, 0, 0),          origin(0, -0.03, 0.115, kPi / 2, 0, 0),
+                     origin(0, 0.28, 0, -kPi, 0, 0),          origin(0, -0.14, 0.02, kPi / 2, 0, 0),
                      origin(0.0285, 0, 0.105, 0, kPi / 2, 0), origin(-0.105, 0, 0.0285, 0, -kPi / 2, 0)};
   std::vector<Vec3> pts;
   Iso3 t = Iso3::Identity();
@@ -150,7 +150,7 @@ TEST(Occlusion, Gen3LitePolylineIsSixSegmentsFromShoulderToTcp) {
   ASSERT_EQ(segs.size(), 6u);  // seed 003 eq. (19): O_2 … O_8
   const Iso3 tcp = robot::tool_pose(m, q);
   EXPECT_LT((segs.back().b - tcp.translation()).norm(), 1e-12);
-  EXPECT_LT((segs.front().a - Vec3(0, 0, 0.243)).norm(), 1e-12);  // frame 1 on axis 1, b_1 = 0.243 m
+  EXPECT_LT((segs.front().a - Vec3(0, 0, 0.243)).norm(), 1e-12);      // frame 1 on axis 1, b_1 = 0.243 m
   const double lengths[6] = {0.03, 0.28, 0.02, 0.245, 0.057, 0.235};  // seed 003, Table 3: b_2, a_2, b_3 … b_6
   for (int i = 0; i < 6; ++i) EXPECT_NEAR((segs[i].b - segs[i].a).norm(), lengths[i], 1e-12) << i;
   for (size_t i = 1; i < segs.size(); ++i) EXPECT_LT((segs[i].a - segs[i - 1].b).norm(), 1e-12);
@@ -207,15 +207,21 @@ TEST(Occlusion, SegmentDistanceAgreesWithBruteForceOn100000Pairs) {
     ++kinds[kind];
     double expect_zero = -1;
     switch (kind) {
-      case 0: break;                                        // general position
-      case 1: {                                             // parallel (same or opposite direction), overlapping or not
+      case 0:
+        break;   // general position
+      case 1: {  // parallel (same or opposite direction), overlapping or not
         const Vec3 d = p.b - p.a, off = rnd(0.3);
         q = {p.a + off + rng.uniform(-1.5, 1.5) * d, p.a + off + rng.uniform(-1.5, 1.5) * d};
         break;
       }
-      case 2: q.b = q.a; break;                             // second is a point
-      case 3: p.b = p.a; if (n % 12 == 3) q.b = q.a; break;  // first a point (or both)
-      case 4: {                                             // crossing at an interior point: distance 0
+      case 2:
+        q.b = q.a;
+        break;  // second is a point
+      case 3:
+        p.b = p.a;
+        if (n % 12 == 3) q.b = q.a;
+        break;   // first a point (or both)
+      case 4: {  // crossing at an interior point: distance 0
         const Vec3 x = rnd(1), u = rnd(1), v = rnd(1);
         const double s = rng.uniform(0.05, 0.95), t = rng.uniform(0.05, 0.95);
         p = {x - s * u, x + (1 - s) * u};
@@ -223,7 +229,7 @@ TEST(Occlusion, SegmentDistanceAgreesWithBruteForceOn100000Pairs) {
         expect_zero = 0;
         break;
       }
-      case 5: {                                             // nearly parallel
+      case 5: {  // nearly parallel
         const Vec3 d = p.b - p.a;
         q = {p.a + rnd(0.2), p.b + rnd(0.2) + 1e-7 * rnd(1) + rng.uniform(-0.5, 0.5) * d};
         break;
@@ -326,8 +332,8 @@ TEST(Occlusion, DistanceIsMinimumOverLinksAndLines) {
       for (const Segment& l : lines) best = std::min(best, segment_distance(s, l).distance);
     const OcclusionResult r = occlusion_distance(m, q, lines);
     ASSERT_DOUBLE_EQ(r.min_distance, best);
-    ASSERT_NEAR(segment_distance(segs[static_cast<size_t>(r.link)], lines[static_cast<size_t>(r.line)]).distance,
-                best, 1e-15);
+    ASSERT_NEAR(segment_distance(segs[static_cast<size_t>(r.link)], lines[static_cast<size_t>(r.line)]).distance, best,
+                1e-15);
   }
 }
 
