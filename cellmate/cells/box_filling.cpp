@@ -429,7 +429,13 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   const bool wrench_ok = st.wrench_valid && st.O_F_ext.allFinite() && t - st.wrench_stamp_s <= 0.02;
   const Vec6 wrench = wrench_ok ? st.O_F_ext : bias_;
   const double force = (wrench.head<3>() - bias_.head<3>()).norm();
-  max_force_ = std::max(max_force_, wrench_ok ? wrench.head<3>().norm() : 0.0);
+  // Seed 000's contact force: measured in the phases where the robot makes contact on purpose (touching the belt
+  // or the box floor, sliding); the largest force at any time (a co-worker pushing the arm, collisions) apart.
+  const double f_now = wrench_ok ? (wrench.head<3>() - bias_.head<3>()).norm() : 0.0;
+  if (phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
+      phase_ == Phase::kPlace)
+    max_force_ = std::max(max_force_, f_now);
+  max_force_any_ = std::max(max_force_any_, wrench_ok ? wrench.head<3>().norm() : 0.0);
 
   // Pauses (seed 000 §3.5): non-static box content or no box; stale camera.
   const bool depth_stale = depth_slot_ < 0 || depth_stamp_ < 0 || t - depth_stamp_ > p_.stale_pause_s;
@@ -709,6 +715,8 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   hal::RobotTelemetry& tm = out.telemetry.robots[0];
   tm.has_target = true;
   tm.O_T_EE_d = cin_.desired_pose;
+  tm.has_ee = cin_.valid;
+  if (cin_.valid) tm.O_T_EE = robot::tool_pose(model_, cin_.q);  // the TCP, as the desired pose
   tm.has_impedance = true;
   tm.separation_m = separation_m_ < 1e8 ? separation_m_ : hal::RobotTelemetry::kNaN;
   tm.protective_distance_m = separation_m_ < 1e8 ? protective_m_ : hal::RobotTelemetry::kNaN;
@@ -733,6 +741,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"cycle_time_mean", placed_ ? cycle_sum_ / placed_ : 0.0, "s"},
       {"cycle_time_max", cycle_max_, "s"},
       {"max_contact_force", max_force_, "N"},
+      {"max_force_any_phase", max_force_any_, "N"},
       {"pauses", double(pauses_), ""},
       {"time_paused", paused_time_, "s"},
       {"time_holding_box_full", full_time_, "s"},

@@ -224,7 +224,7 @@ class BoxFillingCell final : public hal::Cell {
   // Metrics.
   int placed_ = 0, failed_ = 0, empty_grasps_ = 0, slips_ = 0, aborts_ = 0, pauses_ = 0;
   double cycle_start_ = 0, cycle_sum_ = 0, cycle_max_ = 0;
-  double max_force_ = 0, paused_time_ = 0, full_time_ = 0;
+  double max_force_ = 0, max_force_any_ = 0, paused_time_ = 0, full_time_ = 0;
   int ssm_stops_ = 0;
   double ssm_stopped_time_ = 0, min_separation_ = 1e9;
   std::array<double, 32> cycles_{};  // the first 32 cycle times, s

@@ -120,6 +120,10 @@ struct CellEvent {
 struct RobotTelemetry {
   bool has_target = false;
   Iso3 O_T_EE_d = Iso3::Identity();  ///< desired end-effector pose, world frame
+  /// The measured pose of the same end-effector point (the cell's own FK of the measured q, its TCP); without
+  /// it the log's measured pose is the robot model's tool frame, which may be another point (e.g. the flange).
+  bool has_ee = false;
+  Iso3 O_T_EE = Iso3::Identity();
   bool has_impedance = false;
   Vec6 K_diag = Vec6::Zero();           ///< N/m, N·m/rad: diagonal of the Cartesian stiffness in world axes
   Vec6 D_diag = Vec6::Zero();           ///< N·s/m, N·m·s/rad: diagonal of the Cartesian damping in world axes

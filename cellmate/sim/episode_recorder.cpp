@@ -236,10 +236,17 @@ Status EpisodeRecorder::record(Simulation& sim) {
       tf.transforms.push_back(std::move(ts));
     }
     if (st = write(tf_, t, io::serialize(tf)); !st) return st;
+    const hal::CellOutputs& cell_out = sim.outputs();
     for (std::size_t r = 0; r < robots_.size(); ++r) {
       const RobotBinding& b = world.robots()[r].binding;
       m::PoseStamped ps;
       ps.header = {stamp(t), "world"};
+      if (r < cell_out.telemetry.robots.size() && cell_out.telemetry.robots[r].has_ee) {
+        // The cell's own end-effector point (e.g. the gripper's TCP), the one its desired pose refers to.
+        ps.pose = pose_of(cell_out.telemetry.robots[r].O_T_EE);
+        if (st = write(robots_[r].pose, t, io::serialize(ps)); !st) return st;
+        continue;
+      }
       ps.pose.position = {d->site_xpos[3 * b.tool_site], d->site_xpos[3 * b.tool_site + 1],
                           d->site_xpos[3 * b.tool_site + 2]};
       mjtNum q[4];
