@@ -369,7 +369,7 @@ void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out
     }
   }
   const double v_h = std::max(human_speed_, p_.human_speed_floor_m_per_s);
-  robot::forward_kinematics(model_, cin_.q, kin_);
+  // kin_ holds this step's FK of the measured q (step() computes it once for this and the telemetry).
   // The co-worker as capsules around the tracked points (radii of an adult's limbs, seed-independent):
   // upper arms, forearms with the hand (the wrist point + 8 cm along the forearm), torso, head.
   struct Capsule {
@@ -527,6 +527,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
 
   // Speed and separation: the planner runs on its own clock, slowed or stopped by the separation to the
   // co-worker (a stop keeps the path: it resumes where it stopped).
+  if (cin_.valid) robot::forward_kinematics(model_, cin_.q, kin_);  // once per step: separation and telemetry
   separation(in, out);
   planning::MotionReference r;
   if (!paused_) {
@@ -716,7 +717,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   tm.has_target = true;
   tm.O_T_EE_d = cin_.desired_pose;
   tm.has_ee = cin_.valid;
-  if (cin_.valid) tm.O_T_EE = robot::tool_pose(model_, cin_.q);  // the TCP, as the desired pose
+  if (cin_.valid) tm.O_T_EE = kin_.world_T_tool;  // the TCP, as the desired pose
   tm.has_impedance = true;
   tm.separation_m = separation_m_ < 1e8 ? separation_m_ : hal::RobotTelemetry::kNaN;
   tm.protective_distance_m = separation_m_ < 1e8 ? protective_m_ : hal::RobotTelemetry::kNaN;
