@@ -116,6 +116,15 @@ if(NOT CELLMATE_SANITIZE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/box_filling_scenario.sh $<TARGET_FILE:cellmate>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_short)
   set_tests_properties(scenario.box_filling_short PROPERTIES TIMEOUT 900)
+  add_test(NAME scenario.box_filling_stiff_short
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/box_filling_scenario.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_stiff_short box_filling_stiff)
+  set_tests_properties(scenario.box_filling_stiff_short PROPERTIES TIMEOUT 900)
+  # Alg. 2's pick from the box (15 s).
+  add_test(NAME scenario.box_reorganize_short
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/box_reorganize_scenario.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_reorganize_short)
+  set_tests_properties(scenario.box_reorganize_short PROPERTIES TIMEOUT 900)
 endif()
 
 # app: cells built from scenario files exactly as `cellmate run` builds them, run in the simulator; under the

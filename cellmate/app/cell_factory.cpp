@@ -36,6 +36,10 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   num("k_low", p.impedance.k_low_N_per_m);
   num("filter_f", p.impedance.filter_f);
   flag("adaptive_impedance", p.adaptive_impedance);
+  flag("reorganize", p.reorganize);
+  if (auto it = s.params.find("park_offset"); it != s.params.end())
+    if (const auto* v = std::get_if<std::vector<double>>(&it->second); v && v->size() == 3)
+      p.park_offset_m = Vec3((*v)[0], (*v)[1], (*v)[2]);
   if (sim.robot_models().size() != 1)
     return make_error(ErrorCode::kInvalidArgument, s.source + ": cell box_filling needs exactly one robot");
   const io::ObjectSpec* box = nullptr;
@@ -44,7 +48,7 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
     if (o.kind == io::ObjectKind::kBox && !box) box = &o;
     if (o.kind == io::ObjectKind::kMarker && !marker) marker = &o;
   }
-  if (!box || !marker)
+  if (!box || (!marker && !p.reorganize))  // reorganizing picks from the box: no conveyor needed
     return make_error(ErrorCode::kInvalidArgument,
                       s.source + ": cell box_filling needs a box and a conveyor marker object");
   p.box_length_m = std::max(box->size.x(), box->size.y());
@@ -57,8 +61,10 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   if (box_object != world.objects().end()) {
     const mjData* d = world.world().data();
     p.table_z_m = d->xpos[3 * box_object->body_id + 2] - 0.5 * box->size.z();
+    p.box_layout_centre =
+        Vec3(d->xpos[3 * box_object->body_id], d->xpos[3 * box_object->body_id + 1], p.table_z_m + box->wall_thickness);
   }
-  switch (marker->dictionary) {
+  switch (marker ? marker->dictionary : io::MarkerDictionary::kAruco4x4_50) {
     case io::MarkerDictionary::kAruco4x4_50:
       p.conveyor.dictionary = cv::aruco::DICT_4X4_50;
       break;
@@ -72,8 +78,7 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
       p.conveyor.dictionary = cv::aruco::DICT_APRILTAG_36h11;
       break;
   }
-  p.conveyor.marker_id = marker->marker_id;
-  p.conveyor.marker_side_m = marker->size.x();
+  if (marker) p.conveyor.marker_id = marker->marker_id, p.conveyor.marker_side_m = marker->size.x();
   // The fixed marker-to-grasp transform (seed 000 §3.1): an offset in the marker frame, tool z pointing down.
   Vec3 offset(-0.08, 0.0, -0.0285);
   if (auto it = s.params.find("grasp_offset"); it != s.params.end())

@@ -81,23 +81,33 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   if (!grid) return grid.error();
   auto conv = perception::ConveyorLocalizer::create(p.conveyor);
   if (!conv) return conv.error();
+  perception::ItemsDetectorParams ip = p.items;
+  ip.wall_thickness_m = p.box_wall_m;
+  ip.fallback_top_height_m = p.item_height_m;  // the grey camera's frames have no depth of their own size
+  auto items = perception::ItemsDetector::create(ip);
+  if (!items) return items.error();
   // The TCP is given from the flange (link n · tool()), and so is the payload: both are composed with the
   // model's own flange offset (the Panda's tool() is the flange, 0.107 m along z7).
   robot::Inertial payload = p.payload;
   payload.com = model.tool() * p.payload.com;
   payload.inertia = model.tool().linear() * p.payload.inertia * model.tool().linear().transpose();
   const robot::RobotModel m = model.with_tool(model.tool() * p.flange_T_tcp).with_payload(payload);
-  return std::unique_ptr<BoxFillingCell>(new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv)));
+  return std::unique_ptr<BoxFillingCell>(
+      new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv), std::move(*items)));
 }
 
 BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& p, perception::BoxDetector box,
-                               perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor)
+                               perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor,
+                               perception::ItemsDetector items)
     : model_(model),
       p_(p),
       controller_(model_, p.impedance),
       box_(std::move(box)),
       grid_(std::move(grid)),
-      conveyor_(std::move(conveyor)) {}
+      conveyor_(std::move(conveyor)),
+      items_(std::move(items)),
+      og_star_(grid_.probabilities().size(), 0.0f),
+      og_work_(grid_.probabilities().size(), 0.0f) {}
 
 void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
   out.commands.resize(1);
@@ -131,13 +141,14 @@ const char* BoxFillingCell::task_label() const noexcept {
   if (done_) return "done: box full";
   if (paused_) return "paused";
   if (holding_full_) return "holding: box full";
+  if (p_.reorganize && all_reorganized_ && phase_ == Phase::kLocateConveyor) return "holding: all reorganized";
   switch (phase_) {
     case Phase::kLocateConveyor:
     case Phase::kApproachPick:
     case Phase::kDescendPick:
     case Phase::kGrasp:
     case Phase::kLift:
-      return "pick from conveyor";
+      return p_.reorganize ? "pick from box" : "pick from conveyor";
     case Phase::kMoveToStart:
     case Phase::kDescendBox:
       return "move to start pose";
@@ -155,8 +166,18 @@ const char* BoxFillingCell::task_label() const noexcept {
 }
 
 void BoxFillingCell::enter(Phase ph, double t) noexcept {
+  if (ph == Phase::kLocateConveyor && phase_ != Phase::kLocateConveyor) parked_ = false, parked_since_ = -1;
   phase_ = ph;
   phase_t0_ = t;
+}
+
+void BoxFillingCell::drop_reorganize_entry() noexcept {
+  // A pick that did not end in a placement: its goal must not stay in the reorganized set.
+  if (reorg_entry_ >= 0 && reorg_entry_ < reorg_state_.count) {
+    reorg_state_.items[std::size_t(reorg_entry_)] = reorg_state_.items[std::size_t(reorg_state_.count - 1)];
+    --reorg_state_.count;
+  }
+  reorg_entry_ = -1;
 }
 
 bool BoxFillingCell::start_p2p(const Iso3& to) noexcept {
@@ -187,6 +208,7 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
       box_found_ = det.pose_valid;
       box_static_ = det.found;
       if (box_found_) {
+        world_T_box_ = det.world_T_box;
         // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner).
         world_T_grid_ =
             det.world_T_box * Eigen::Translation3d(-0.5 * inner_length(p_), -0.5 * inner_width(p_), p_.box_wall_m);
@@ -242,6 +264,17 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
         g.version = ++grid_version_;
       }
     }
+  }
+  if (p_.reorganize) {
+    if (grey_slot_ >= 0 && phase_ == Phase::kLocateConveyor && parked_ && !reorg_ready_ && parked_since_ >= 0 &&
+        box_found_ && box_static_ && grid_frames_ > 5) {
+      const hal::ImageView& v = in.images[std::size_t(grey_slot_)];
+      if (v.valid && v.stamp_s != reorg_stamp_ && v.stamp_s >= parked_since_ + p_.reorganize_settle_s) {
+        reorg_stamp_ = v.stamp_s;
+        plan_reorganize(v, out);
+      }
+    }
+    return;  // no conveyor in this mode
   }
   if (grey_slot_ >= 0 && (phase_ == Phase::kLocateConveyor)) {
     const hal::ImageView& v = in.images[std::size_t(grey_slot_)];
@@ -302,12 +335,20 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
     if (!holding_full_)
       out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
     holding_full_ = true;
+    slots_last_ = 0;
     if (full_since_ < 0) full_since_ = t;
     return false;
   }
   if (r != placing::PlacingResult::kOk) return false;
   holding_full_ = false;
   full_since_ = -1;
+  slots_last_ = free_item_slots();  // before this item: how many still fit
+  if (slots_initial_ < 0) slots_initial_ = slots_last_;
+  if (!move) return true;
+  return go_to_place(t, out);
+}
+
+bool BoxFillingCell::go_to_place(double t, hal::CellOutputs& out) noexcept {
   // Eq. (10): T_I^R = T_C^R · T_B^C · T_I^B — the item's start pose in the robot's base frame, from the
   // camera's calibration (T_C^R), the box detection (T_B^C) and Alg. 1's start (T_I^B, grid frame B).
   const Iso3 R_T_C = model_.base().inverse() * world_T_camera_;
@@ -321,12 +362,161 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   place_travel_ = (placing_.goal - placing_.start).norm() + 0.5 * p_.item_diameter_m;
   Iso3 above = ref_.pose;
   above.translation() = start_world + Vec3(0, 0, p_.box_height_m + p_.approach_height_m);
-  if (!move) return true;
   publish_overlay(t);
   out.emit(hal::EventKind::kInfo, "place: goal (%.3f, %.3f) start (%.3f, %.3f) u (%.2f, %.2f)%s", placing_.goal.x(),
            placing_.goal.y(), placing_.start.x(), placing_.start.y(), placing_.u_hat.x(), placing_.u_hat.y(),
            placing_.peg_in_hole ? " peg-in-hole" : "");
   return start_p2p(above);
+}
+
+int BoxFillingCell::free_item_slots() noexcept {
+  const std::span<const float> og = grid_.probabilities();
+  std::copy(og.begin(), og.end(), og_work_.begin());
+  placing::PlacingInput pin;
+  pin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), og_work_};
+  pin.item_diameter_m = p_.item_diameter_m;
+  placing::PlacingOutput o;
+  int n = 0;
+  while (n < 256 && placing::compute_placing(pin, o) == placing::PlacingResult::kOk) {
+    ++n;
+    for (int r = o.goal_row; r < o.goal_row + o.subgrid_cells; ++r)
+      for (int c = o.goal_col; c < o.goal_col + o.subgrid_cells; ++c)
+        og_work_[std::size_t(r * grid_.cols() + c)] = 1.0f;
+  }
+  return n;
+}
+
+Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis,
+                                      double& cost) const noexcept {
+  // The pads (sim: 12 mm thick, 20 mm deep): open at the pick (centres gripper_open/2 + 6 mm from the grasp
+  // centre along the closing axis), closed on the item at the goal (d/2 + 6 mm). Score each axis (every 15°) by
+  // the largest OP under a pad's footprint (+ clearance): at the pick on OG (the item itself excluded), at the goal
+  // on OG* (the reorganized items and the walls); cells outside the box count 1 (wall). Take the lowest, the one
+  // nearest the current axis among near-equals (less wrist turn).
+  const double res = grid_.resolution_m();
+  const double along = 0.006 + p_.finger_clearance_m, across = 0.010 + p_.finger_clearance_m;
+  const auto pad_cost = [&](std::span<const float> og, const Vec2& centre, double offset, double phi) {
+    const Vec2 n(std::cos(phi), std::sin(phi)), m(-n.y(), n.x());
+    double c = 0;
+    for (int side = -1; side <= 1; side += 2) {
+      const Vec2 pad = centre + side * offset * n;
+      for (double a = -along; a <= along + 1e-9; a += 0.5 * res)
+        for (double b = -across; b <= across + 1e-9; b += 0.5 * res) {
+          const Vec2 q = pad + a * n + b * m;
+          if ((q - centre).norm() < 0.5 * p_.item_diameter_m) continue;
+          const int col = int(std::floor(q.x() / res)), row = int(std::floor(q.y() / res));
+          const bool inside = row >= 0 && col >= 0 && row < grid_.rows() && col < grid_.cols();
+          c = std::max(c, inside ? double(og[std::size_t(row * grid_.cols() + col)]) : 1.0);
+        }
+    }
+    return c;
+  };
+  // The palm (sim: 18 cm along the closing axis, 4 cm across) is only 5.4 cm above the fingertips, below the
+  // rim when the item is at the floor: its ends must stay inside the walls (measured: 90–130 N on the rim).
+  const auto palm_out = [&](const Vec2& centre, double phi) {
+    const Vec2 n(std::cos(phi), std::sin(phi)), m(-n.y(), n.x());
+    const double L = grid_.cols() * res, W = grid_.rows() * res;
+    for (int a = -1; a <= 1; a += 2)
+      for (int b = -1; b <= 1; b += 2) {
+        const Vec2 q = centre + a * (0.09 + p_.finger_clearance_m) * n + b * 0.02 * m;
+        if (q.x() < 0 || q.y() < 0 || q.x() > L || q.y() > W) return 1.0;
+      }
+    return 0.0;
+  };
+  const Vec3 cur_grid = world_T_grid_.linear().transpose() * current_axis;
+  const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
+  double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
+  for (int k = 0; k < 12; ++k) {
+    const double phi = k * M_PI / 12.0;
+    // The pick first (a pad on a neighbour is an empty grasp); the goal breaks ties (a pad there meets a wall or a
+    // reorganized item while sliding in, which the compliance across û absorbs).
+    const double c = pad_cost(grid_.probabilities(), pick, 0.5 * p_.gripper_open_m + 0.006, phi) +
+                     0.3 * pad_cost(og_star_, goal, 0.5 * p_.item_diameter_m + 0.006, phi) +
+                     2.0 * std::max(palm_out(pick, phi), palm_out(goal, phi));
+    const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));  // an axis and its opposite: one grasp
+    if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
+      best = std::min(best, c), best_turn = turn, best_phi = phi;
+  }
+  cost = best;
+  Vec3 axis = world_T_grid_.linear() * Vec3(std::cos(best_phi), std::sin(best_phi), 0.0);
+  if (axis.dot(current_axis) < 0) axis = -axis;
+  return axis;
+}
+
+void BoxFillingCell::plan_reorganize(const hal::ImageView& v, hal::CellOutputs& out) {
+  perception::BoxGeometry bg;
+  bg.world_T_box = world_T_box_;
+  bg.length_m = p_.box_length_m, bg.width_m = p_.box_width_m, bg.height_m = p_.box_height_m;
+  const perception::ItemsDetection& det =
+      items_.detect(perception::grey_span(v), perception::DepthSpan{}, perception::camera_from_view(v), bg);
+  if (det.status != perception::ItemsStatus::kOk) return;
+  detected_count_ = 0;
+  for (const perception::DetectedItem& it : det.items) {
+    if (detected_count_ >= int(detected_.size())) break;
+    const Vec3 g = world_T_grid_.inverse() * it.world_p;
+    detected_[std::size_t(detected_count_++)] = g.head<2>();
+  }
+  placing::ReorganizeInput rin;
+  rin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), grid_.probabilities()};
+  rin.item_diameter_m = p_.item_diameter_m;
+  rin.detected_items = std::span<const Vec2>(detected_.data(), std::size_t(detected_count_));
+  placing::ReorganizeOutput ro;
+  const placing::ReorganizeResult r = placing::reorganize(rin, og_star_, reorg_state_, ro);
+  slots_last_ = free_item_slots();
+  if (slots_initial_ < 0) slots_initial_ = slots_last_;
+  if (r == placing::ReorganizeResult::kAllReorganized) {
+    if (!all_reorganized_)
+      out.emit(hal::EventKind::kInfo, "Alg. 2: all %d detected items reorganized (room for %d more)", detected_count_,
+               slots_last_);
+    if (!all_reorganized_) all_reorganized_since_ = v.stamp_s;
+    all_reorganized_ = true;
+    return;
+  }
+  all_reorganized_ = false;
+  if (r == placing::ReorganizeResult::kNoFreeSubgrid) {
+    if (!holding_full_) out.emit(hal::EventKind::kInfo, "Alg. 2: no free subgrid in OG*: holding");
+    holding_full_ = true;
+    return;
+  }
+  holding_full_ = false;
+  if (r != placing::ReorganizeResult::kOk) {
+    out.emit(hal::EventKind::kInfo, "Alg. 2: %s", placing::to_string(r));
+    return;
+  }
+  reorg_entry_ = reorg_state_.count - 1;
+  reorg_placing_ = ro.placing;
+  int pick = ro.pick_index;
+  // OG* ignores the items not reorganized yet, so the goal may lie on one of them: that one is picked (it moves to
+  // the goal it covers) — otherwise the placed item would land on it.
+  if (ro.goal_blocked_by >= 0) pick = ro.goal_blocked_by, ++blocked_goal_picks_;
+  reorg_pick_ = detected_[std::size_t(pick)];
+  // The start subgrid may overlap a not-yet-reorganized item in the real OG (OG* does not see it): then place
+  // straight down at the goal instead of sliding into that item.
+  const std::span<const float> og = grid_.probabilities();
+  const int D = reorg_placing_.subgrid_cells;
+  bool start_blocked = false;
+  for (int rr = reorg_placing_.start_row; rr < reorg_placing_.start_row + D && !reorg_placing_.peg_in_hole; ++rr)
+    for (int c = reorg_placing_.start_col; c < reorg_placing_.start_col + D; ++c) {
+      const Vec2 q((c + 0.5) * grid_.resolution_m(), (rr + 0.5) * grid_.resolution_m());
+      if ((q - reorg_pick_).norm() < 0.5 * p_.item_diameter_m + grid_.resolution_m()) continue;  // the picked one
+      if (rr >= 0 && c >= 0 && rr < grid_.rows() && c < grid_.cols() && og[std::size_t(rr * grid_.cols() + c)] >= 0.5f)
+        start_blocked = true;
+    }
+  if (start_blocked) {
+    ++reorg_start_fallbacks_;
+    reorg_placing_.start = reorg_placing_.goal;
+    reorg_placing_.start_row = reorg_placing_.goal_row, reorg_placing_.start_col = reorg_placing_.goal_col;
+    reorg_placing_.u_hat.setZero();
+    reorg_placing_.peg_in_hole = true;
+  }
+  double cost = 0;
+  reorg_axis_ = free_finger_axis(reorg_pick_, reorg_placing_.goal, p_.park_finger_axis.normalized(), cost);
+  out.emit(hal::EventKind::kInfo,
+           "Alg. 2: %d items, %d reorganized; pick (%.3f, %.3f) to (%.3f, %.3f)%s%s; fingers (%.2f, %.2f) OP %.2f",
+           detected_count_, ro.reorganized_detected, reorg_pick_.x(), reorg_pick_.y(), reorg_placing_.goal.x(),
+           reorg_placing_.goal.y(), ro.goal_blocked_by >= 0 ? " (on the goal)" : "",
+           start_blocked ? " straight down" : "", reorg_axis_.x(), reorg_axis_.y(), cost);
+  reorg_ready_ = true;
 }
 
 void BoxFillingCell::publish_overlay(double t) noexcept {
@@ -448,7 +638,10 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   // Box and items detection; §5: "the box pose is computed at the beginning of every iteration"): the robot
   // waits there while the view is not static. Once it moves into the box it occludes the box itself, so later
   // losses of the detection are expected and ignored. A stale wrench pauses any motion.
-  const bool waiting_for_box = phase_ == Phase::kLift && planning::ended(planner_.outcome()) && carrying_;
+  // In reorganize mode the item is lifted above the box, which the arm then hides: the plan of the parked view
+  // (moments before) is used instead.
+  const bool waiting_for_box =
+      !p_.reorganize && phase_ == Phase::kLift && planning::ended(planner_.outcome()) && carrying_;
   // While the robot is in the box it hides the box from the camera; the co-worker's hands then come from the
   // skeleton tracker: a wrist at the box (footprint + hand_margin_m, up to 40 cm above the rim). Then the robot yields:
   // it leaves the box (up and towards its base) instead of stopping in the co-worker's way, and goes back in
@@ -540,6 +733,48 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
 
   if (!paused_) switch (phase_) {
       case Phase::kLocateConveyor:
+        if (p_.reorganize) {
+          // Pick from the box (seed 000 Fig. 4 caption): park beside the box out of the camera's view, wait for
+          // perceive()'s Alg. 2 plan, approach the item with the fingers along its freest side.
+          // The park pose is relative to the box's last detection, or to where the cell's layout puts it before
+          // the first one (the arm's start pose may hide the box from the camera).
+          if (!parked_ && (box_seen_ || p_.box_layout_centre)) {
+            const Vec3 centre = box_seen_
+                                    ? Vec3(world_T_grid_ * Vec3(0.5 * inner_length(p_), 0.5 * inner_width(p_), 0.0))
+                                    : *p_.box_layout_centre;
+            // Tool z down, fingers along `park_finger_axis` (the start pose's tool, tilted, drove the Panda's wrist
+            // into its limits on the way).
+            const Vec3 y = p_.park_finger_axis.normalized();
+            Iso3 park = Iso3::Identity();
+            park.linear().col(0) = y.cross(-Vec3::UnitZ());
+            park.linear().col(1) = y;
+            park.linear().col(2) = -Vec3::UnitZ();
+            park.translation() = centre + p_.park_offset_m;
+            start_p2p(park);
+            parked_ = true;
+          } else if (ended && parked_since_ < 0) {
+            parked_since_ = t;
+          }
+          if (all_reorganized_ && all_reorganized_since_ >= 0 && t - all_reorganized_since_ > p_.done_after_s &&
+              !done_) {
+            done_ = true;
+            out.emit(hal::EventKind::kTaskState, "all items reorganized for %.0f s: done", p_.done_after_s);
+          }
+          if (reorg_ready_ && parked_since_ >= 0 && !hand_in_box) {
+            reorg_ready_ = false;
+            Iso3 grasp = Iso3::Identity();
+            const Vec3 z = -Vec3::UnitZ(), y = reorg_axis_;
+            grasp.linear().col(0) = y.cross(z);
+            grasp.linear().col(1) = y;
+            grasp.linear().col(2) = z;
+            grasp.translation() = world_T_grid_ * Vec3(reorg_pick_.x(), reorg_pick_.y(), 0.5 * p_.item_height_m);
+            Iso3 above = grasp;
+            above.translation().z() += p_.box_height_m + p_.approach_height_m;
+            cmd.gripper_width_m = p_.gripper_open_m;
+            if (start_p2p(above)) enter(Phase::kApproachPick, t), cycle_start_ = t;
+          }
+          break;
+        }
         if (holding_full_) {  // box full: do not pick what cannot be placed; look again on every frame
           if (box_static_ && grid_frames_ > 5) plan_place(t, out, false);
           if (holding_full_) break;
@@ -559,7 +794,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         if (ended) {
           bias_ = wrench;  // seed 000 §5: thresholds are added to the bias sensed at the motion's start
           if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
-                            p_.approach_height_m + 0.05))
+                            p_.approach_height_m + 0.05 + (p_.reorganize ? p_.box_height_m : 0.0)))
             enter(Phase::kDescendPick, t);
         }
         break;
@@ -582,9 +817,10 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           }
         } else if (t - phase_t0_ >= p_.grasp_settle_s) {
           Iso3 above = ref_.pose;
-          above.translation().z() += p_.approach_height_m;
+          above.translation().z() += p_.approach_height_m + (p_.reorganize ? p_.box_height_m : 0.0);
           if (width < p_.grasp_min_width_m) {  // closed on nothing: an empty conveyor spot
             ++empty_grasps_;
+            drop_reorganize_entry();
             out.emit(hal::EventKind::kFaultReaction, "grasp closed to %.1f mm: no item; retrying", 1e3 * width);
             cmd.gripper_width_m = p_.gripper_open_m;
             start_p2p(above);
@@ -599,8 +835,12 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         break;
       case Phase::kLift:
         if (ended) {
-          if (box_found_ && box_static_ && grid_frames_ > 5 && !hand_in_box && plan_place(t, out, true))
+          if (p_.reorganize) {
+            placing_ = reorg_placing_;  // Alg. 2's start and û on OG*, planned from the parked view
+            if (!hand_in_box && go_to_place(t, out)) enter(Phase::kMoveToStart, t);
+          } else if (box_found_ && box_static_ && grid_frames_ > 5 && !hand_in_box && plan_place(t, out, true)) {
             enter(Phase::kMoveToStart, t);
+          }
         }
         break;
       case Phase::kYield:
@@ -657,6 +897,13 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           cycle_max_ = std::max(cycle_max_, cycle);
           if (placed_ <= int(cycles_.size())) cycles_[std::size_t(placed_ - 1)] = cycle;
           out.emit(hal::EventKind::kTaskState, "item %d placed, cycle %.1f s", placed_, cycle);
+          if (p_.reorganize && reorg_entry_ >= 0 && reorg_entry_ < reorg_state_.count && cin_.valid) {
+            // Alg. 2: "once the item is placed, its final pose gets added" — the measured one, not the goal.
+            const Vec3 g = world_T_grid_.inverse() * kin_.world_T_tool.translation();
+            reorg_state_.items[std::size_t(reorg_entry_)] = g.head<2>();
+            ++reorganized_;
+            reorg_entry_ = -1;
+          }
           Iso3 up = ref_.pose;
           up.translation().z() += p_.box_height_m + p_.approach_height_m;
           start_p2p(up);
@@ -671,7 +918,16 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           if (++retries_ > p_.max_retries) {
             ++failed_;
             retries_ = 0;
+            drop_reorganize_entry();
             out.emit(hal::EventKind::kFaultReaction, "giving up this item after %d retries", p_.max_retries);
+            if (p_.reorganize && carrying_) {
+              // Reorganizing: put it back where it was picked (free when it was picked), straight down.
+              out.emit(hal::EventKind::kFaultReaction, "putting the item back at (%.3f, %.3f)", reorg_pick_.x(),
+                       reorg_pick_.y());
+              reorg_placing_.goal = reorg_placing_.start = reorg_pick_;
+              reorg_placing_.u_hat.setZero();
+              reorg_placing_.peg_in_hole = true;
+            }
           }
           enter(resume_ == Phase::kMoveToStart && carrying_ ? Phase::kLift : Phase::kLocateConveyor, t);
           if (phase_ == Phase::kLift) start_p2p(ref_.pose);
@@ -690,6 +946,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     ++slips_;
     ++failed_;
     carrying_ = false;
+    drop_reorganize_entry();
     out.emit(hal::EventKind::kFaultReaction, "item slipped out of the gripper (width %.1f mm): re-picking",
              1e3 * width);
     cmd.gripper_width_m = p_.gripper_open_m;
@@ -701,7 +958,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   }
 
   if (holding_full_) full_time_ += cin_.dt;
-  if (holding_full_ && full_since_ >= 0 && t - full_since_ > 10.0 && !carrying_) done_ = true;
+  if (holding_full_ && full_since_ >= 0 && t - full_since_ > p_.done_after_s && !carrying_) done_ = true;
 
   // Control: the adaptive impedance along û in "Place" only (seed 000 §3.5), isotropic elsewhere.
   cin_.desired_pose = paused_ ? hold_pose_ : ref_.pose;
@@ -751,8 +1008,16 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"yields_to_coworker", double(yields_), ""},
       {"time_stopped_separation", ssm_stopped_time_, "s"},
       {"min_separation_tracked", min_separation_ < 1e8 ? min_separation_ : -1.0, "m"},
-      {"box_full", done_ ? 1.0 : 0.0, ""},
+      {"box_full", done_ && !p_.reorganize ? 1.0 : 0.0, ""},
+      {"free_item_slots_initial", double(slots_initial_), ""},
+      {"free_item_slots_last", double(slots_last_), ""},
   };
+  if (p_.reorganize) {
+    m.push_back({"items_reorganized", double(reorganized_), ""});
+    m.push_back({"all_reorganized", done_ ? 1.0 : 0.0, ""});
+    m.push_back({"reorganize_start_fallbacks", double(reorg_start_fallbacks_), ""});
+    m.push_back({"reorganize_goal_item_picks", double(blocked_goal_picks_), ""});
+  }
   for (int i = 0; i < std::min(placed_, int(cycles_.size())); ++i)
     m.push_back({"cycle_time_item_" + std::to_string(i + 1), cycles_[std::size_t(i)], "s"});
   return m;

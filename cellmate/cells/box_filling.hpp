@@ -11,7 +11,15 @@
 //   locate_conveyor → approach_pick → descend_pick (contact 3 N along −z) → grasp → lift →
 //   move_to_start (Alg. 1 on the current OG, eq. (10) to the robot frame) → descend_box (contact 3 N) →
 //   place (contact 10 N projected on û, impedance adapted along û) → release → retreat → locate_conveyor …
-// In reorganize mode, pick_from_box (Alg. 2's item) replaces the conveyor pick.
+// In reorganize mode (seed 000 §3.2 Alg. 2, Fig. 11; `reorganize`), picking from the box replaces the conveyor
+// pick: park the arm beside the box (out of the camera's view), items detection (Hough) on the grey image with
+// the box detected and static, Alg. 2 on the grid (OG*, the reorganized set), then approach the chosen item with
+// the fingers closing along the freest side (the grid under both pads, the item itself excluded), descend to the
+// floor (3 N), grasp, lift out, and place it with Alg. 1's start and û on OG* as in fill mode. After the release
+// the item's measured final position (the TCP's) replaces its goal in the reorganized set. Two rules Alg. 2 leaves
+// open (OG* ignores the items not reorganized yet): an item lying on the goal is picked first (it is moved to
+// the goal it already covers), and a start subgrid that overlaps such an item in the real OG falls back to
+// placing straight down at the goal (peg-in-hole). Done when every detected item stays reorganized for 10 s.
 // Pauses and holds (each logged as an event with its reason):
 //   - box not found, or occluded / non-static content (the co-worker's hand in the box): pause, resume when the
 //     detection is static again (§3.5);
@@ -37,6 +45,7 @@
 #include "cellmate/hal/cell_interface.hpp"
 #include "cellmate/perception/box_detection.hpp"
 #include "cellmate/perception/conveyor.hpp"
+#include "cellmate/perception/items_detection.hpp"
 #include "cellmate/perception/occupancy_grid.hpp"
 #include "cellmate/placing/placing.hpp"
 #include "cellmate/planning/trajectory_planner.hpp"
@@ -106,6 +115,20 @@ struct BoxFillingParams {
   double robot_error_m = 0.01;     ///< Z_r
   double slow_band_m = 0.25;
   double resume_margin_m = 0.05;
+  // Reorganize mode (seed 000 Alg. 2): pick from the box instead of the conveyor (no conveyor marker needed).
+  bool reorganize = false;
+  perception::ItemsDetectorParams items;  ///< Hough items detection on the grey image
+  double reorganize_settle_s = 1.0;       ///< parked beside the box this long before detecting (grid settles)
+  /// Park pose (world offset from the box's floor centre) while detecting: outside the camera's view of the box
+  /// and well inside the arm's reach (a pose between the box and the base folded the Panda's elbow to its limit).
+  Vec3 park_offset_m{-0.05, -0.45, 0.25};
+  /// Finger closing axis (world, horizontal) of the park pose, and the reference the pick's axis stays within
+  /// ±90° of: the Panda's conveyor grasp has its fingers along −y (its wrist mid-range there).
+  Vec3 park_finger_axis{0.0, -1.0, 0.0};
+  /// The box's floor centre in the cell's layout (world), used only until the box is first detected.
+  std::optional<Vec3> box_layout_centre;
+  double finger_clearance_m = 0.005;  ///< around each pad's footprint when choosing the finger yaw
+  double done_after_s = 10.0;         ///< box full (fill) / all reorganized (reorganize) this long: done
 };
 
 }  // namespace cellmate::cells
@@ -145,14 +168,25 @@ class BoxFillingCell final : public hal::Cell {
 
  private:
   BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params, perception::BoxDetector box,
-                 perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor);
+                 perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor,
+                 perception::ItemsDetector items);
   void enter(Phase p, double t) noexcept;
+  void drop_reorganize_entry() noexcept;
   bool start_p2p(const Iso3& to) noexcept;
   bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m) noexcept;
   /// Separation to the tracked co-worker (m, +inf without a track) and the speed factor it allows.
   void separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   /// Alg. 1 on the current grid; with `move`, also logs the decision and starts the motion above the start.
   bool plan_place(double t, hal::CellOutputs& out, bool move) noexcept;
+  /// The motion above placing_'s start (eq. (10) to the robot frame); logs the decision.
+  bool go_to_place(double t, hal::CellOutputs& out) noexcept;
+  /// Reorganize mode, in perceive(): items detection and Alg. 2 on a new grey frame while parked.
+  void plan_reorganize(const hal::ImageView& grey, hal::CellOutputs& out);
+  /// The finger closing axis (world, unit, horizontal) whose pads land on the freest cells, open at the pick and
+  /// closed at the goal.
+  Vec3 free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis, double& cost) const noexcept;
+  /// Items that still fit (greedy Alg. 1 on a copy of the grid, each goal then marked occupied).
+  int free_item_slots() noexcept;
   void publish_overlay(double t) noexcept;
   const char* task_label() const noexcept;
 
@@ -166,12 +200,14 @@ class BoxFillingCell final : public hal::Cell {
   perception::BoxDetector box_;
   perception::OccupancyGrid grid_;
   perception::ConveyorLocalizer conveyor_;
+  perception::ItemsDetector items_;
   int depth_slot_ = -1, grey_slot_ = -1;
   double depth_stamp_ = -1, grey_stamp_ = -1;
 
   // Perception state.
   bool box_found_ = false, box_static_ = false;
   Iso3 world_T_grid_ = Iso3::Identity();
+  Iso3 world_T_box_ = Iso3::Identity();  // Σ_B of the box detection
   Iso3 world_T_camera_ = Iso3::Identity();
   int grid_frames_ = 0;  // static frames fused since the box was found
   std::uint64_t grid_version_ = 0;
@@ -228,6 +264,24 @@ class BoxFillingCell final : public hal::Cell {
   int ssm_stops_ = 0;
   double ssm_stopped_time_ = 0, min_separation_ = 1e9;
   std::array<double, 32> cycles_{};  // the first 32 cycle times, s
+  int slots_initial_ = -1, slots_last_ = -1;
+
+  // Reorganize mode (Alg. 2). perceive() fills the plan while the arm is parked; step() consumes it.
+  std::vector<float> og_star_;  // OG*, sized at create
+  std::vector<float> og_work_;  // scratch for free_item_slots()
+  placing::ReorganizeState reorg_state_;
+  std::array<Vec2, placing::ReorganizeState::kCapacity> detected_{};
+  int detected_count_ = 0;
+  bool parked_ = false;  // the arm went to the park pose beside the box in this kLocateConveyor
+  double parked_since_ = -1, reorg_stamp_ = -1;
+  bool reorg_ready_ = false;         // a plan for step() to take
+  int reorg_entry_ = -1;             // its entry in reorg_state_ (its goal, then its measured final pose)
+  Vec2 reorg_pick_ = Vec2::Zero();   // grid metres
+  Vec3 reorg_axis_ = Vec3::UnitY();  // finger closing axis, world
+  placing::PlacingOutput reorg_placing_;
+  bool all_reorganized_ = false;
+  double all_reorganized_since_ = -1;
+  int reorganized_ = 0, reorg_start_fallbacks_ = 0, blocked_goal_picks_ = 0;
 };
 
 }  // namespace cellmate::cells
