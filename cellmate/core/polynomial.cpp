@@ -472,6 +472,261 @@ Result<RealRoots> find_real_roots(std::span<const double> coeffs, const Polynomi
   return out;
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// Derivative-chain isolation (find_real_roots_isolated).
+namespace {
+
+// All derivatives of the (scaled) polynomial: D[j][k] = coefficient of x^k in p^(j), degree d - j.
+struct DerivativeTable {
+  double c[kN + 1][kN + 1];
+  int degree;
+};
+
+// p^(j)(x) and p^(j+1)(x) in one Horner pass.
+inline void eval2(const double* c, int deg, double x, double& v, double& dv) {
+  v = c[deg];
+  dv = 0.0;
+  for (int k = deg - 1; k >= 0; --k) {
+    dv = dv * x + v;
+    v = v * x + c[k];
+  }
+}
+
+// p^(j), p^(j+1) and p^(j+2) at x in one Horner pass (three independent chains: about the cost of one).
+inline void eval3(const double* c, int deg, double x, double& v, double& dv, double& ddv) {
+  v = c[deg];
+  dv = 0.0;
+  ddv = 0.0;
+  for (int k = deg - 1; k >= 0; --k) {
+    ddv = ddv * x + dv;
+    dv = dv * x + v;
+    v = v * x + c[k];
+  }
+  ddv *= 2.0;
+}
+
+// Splits a bracket: geometrically when it spans more than a factor 8 on one side of 0 (a root bound of 1e12 next to
+// roots ~1 would take 40 plain bisections), at 0 when it straddles 0 widely, else in the middle.
+inline double split(double a, double b) {
+  if (a > 0.0 && b > 8.0 * a) return std::sqrt(a * b);
+  if (b < 0.0 && a < 8.0 * b) return -std::sqrt(a * b);
+  if (a < 0.0 && b > 0.0 && (b > -8.0 * a || a < -8.0 * b)) return 0.0;
+  if (a == 0.0 && b > 1e-300) return std::sqrt(b * std::max(b * 0x1p-64, 1e-300));
+  if (b == 0.0 && a < -1e-300) return -std::sqrt(-a * std::max(-a * 0x1p-64, 1e-300));
+  return 0.5 * (a + b);
+}
+
+// The root of c (degree deg) in (a, b), where it is monotone and c(a) = fa, c(b) have opposite signs, from x0:
+// Halley, with a bisection step whenever the step would leave the bracket or not halve (rtsafe, Numerical Recipes
+// §9.4, with Halley for Newton).
+double bracketed_root(const double* c, int deg, double a, double b, double fa, double x0) {
+  double xl = a, xh = b;  // c(xl) < 0 < c(xh)
+  if (fa > 0.0) std::swap(xl, xh);
+  const double lo = std::min(a, b), hi = std::max(a, b);
+  double x = std::clamp(x0, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo));
+  double dxold = hi - lo, dx = dxold;
+  double f, df, ddf;
+  eval3(c, deg, x, f, df, ddf);
+  (f < 0.0 ? xl : xh) = x;
+  for (int it = 0; it < 200 && f != 0.0; ++it) {
+    // Halley's step (cubic convergence; f'' comes almost free from the same Horner pass), Newton's if the Halley
+    // denominator is not safely positive, bisection if the step leaves the bracket or does not halve.
+    const double den = 2.0 * df * df - f * ddf;
+    const double step = den > df * df ? 2.0 * f * df / den : f / df;
+    const double xn = x - step;
+    const bool inside = (xn - xl) * (xn - xh) < 0.0;
+    if (!inside || !(std::abs(step) * 2.0 < std::abs(dxold))) {
+      dxold = dx;
+      const double m = split(std::min(xl, xh), std::max(xl, xh));
+      dx = x - m;
+      x = m;
+    } else {
+      dxold = dx;
+      dx = step;
+      x = xn;
+      // Cubic convergence: after a Halley step of relative size ≤ 1e-6 the error is at rounding level.
+      if (std::abs(dx) <= 1e-6 * std::abs(x) && den > df * df) break;
+    }
+    if (std::abs(dx) <= 2.0 * kEps * std::abs(x) || std::abs(xh - xl) <= 2.0 * kEps * std::abs(x)) break;
+    eval3(c, deg, x, f, df, ddf);
+    (f < 0.0 ? xl : xh) = x;
+  }
+  return x;
+}
+
+struct ChainRoot {
+  double x;
+  int multiplicity;
+};
+
+}  // namespace
+
+Status find_real_roots_isolated(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                RealRootsFixed& out) {
+  out.count = 0;
+  out.degree_drop = 0;
+  if (Status s = validate(coeffs, options); !s) return s;
+  const int n = static_cast<int>(coeffs.size()) - 1;
+  double cmax = 0.0;
+  for (double c : coeffs) cmax = std::max(cmax, std::abs(c));
+  int exponent = 0;
+  std::frexp(cmax, &exponent);
+  Poly p;
+  p.degree = n;
+  for (int k = 0; k <= n; ++k) p.c[static_cast<size_t>(k)] = std::ldexp(coeffs[static_cast<size_t>(k)], -exponent);
+  int deg = n;
+  while (deg > 0 && leading_negligible(p, deg, options.infinity_threshold)) --deg;
+  out.degree_drop = n - deg;
+  int zeros = 0;
+  while (p.c[static_cast<size_t>(zeros)] == 0.0) ++zeros;
+  const int d = deg - zeros;  // the core polynomial q = c[zeros .. deg] / x^zeros
+  const double absolute_noise = options.coefficient_noise * [&] {
+    double m = 0.0;
+    for (int k = zeros; k <= deg; ++k) m = std::max(m, std::abs(p.c[static_cast<size_t>(k)]));
+    return m;
+  }();
+
+  std::array<ChainRoot, kN + 1> roots{};
+  int count = 0;
+  if (d >= 1) {
+    DerivativeTable D;
+    D.degree = d;
+    for (int k = 0; k <= d; ++k) D.c[0][k] = p.c[static_cast<size_t>(k + zeros)];
+    for (int j = 1; j < d; ++j)
+      for (int k = 0; k <= d - j; ++k) D.c[j][k] = (k + 1) * D.c[j - 1][k + 1];
+    // Fujiwara's bound, rounded up to a power of two: |root| < 2 max_k |c_(d-k) / c_d|^(1/k) (|c_0 / c_d| taken
+    // without its factor 1/2). By Gauss–Lucas every derivative's roots are inside too.
+    int lead_exp = 0;
+    std::frexp(D.c[0][d], &lead_exp);
+    int bound_exp = -1074;
+    for (int k = 1; k <= d; ++k) {
+      const double ck = D.c[0][d - k];
+      if (ck == 0.0) continue;
+      int e = 0;
+      std::frexp(ck, &e);
+      const int diff = e - lead_exp + 1;  // |c_(d-k)/c_d| < 2^diff
+      const int ek = diff >= 0 ? (diff + k - 1) / k : -((-diff) / k);
+      bound_exp = std::max(bound_exp, ek);
+    }
+    const double bound = std::ldexp(1.0, std::max(bound_exp + 1, -1000));
+    // The chain: level j's roots (ascending, with multiplicities) from level j + 1's.
+    std::array<ChainRoot, kN + 1> level{}, next{};
+    int level_count = 0;
+    {  // p^(d-1) is linear
+      const double x = -D.c[d - 1][0] / D.c[d - 1][1];
+      level[0] = {x, 1};
+      level_count = 1;
+    }
+    std::array<double, kN + 2> px{}, pv{}, pdd{};  // points, p^(j) and p^(j+2) there
+    std::array<int, kN + 2> pm{};
+    std::array<bool, kN + 2> pz{};
+    for (int j = d - 2; j >= 0; --j) {
+      const double* c = D.c[j];
+      const int dj = d - j;
+      // Points: −bound, the roots of p^(j+1), +bound.
+      int np = 0;
+      px[0] = -bound;
+      pm[0] = 0;
+      np = 1;
+      for (int i = 0; i < level_count; ++i) {
+        px[static_cast<size_t>(np)] = level[static_cast<size_t>(i)].x;
+        pm[static_cast<size_t>(np)] = level[static_cast<size_t>(i)].multiplicity;
+        ++np;
+      }
+      px[static_cast<size_t>(np)] = bound;
+      pm[static_cast<size_t>(np)] = 0;
+      ++np;
+      for (int i = 0; i < np; ++i) {
+        const size_t u = static_cast<size_t>(i);
+        double dv_unused;
+        eval3(c, dj, px[u], pv[u], dv_unused, pdd[u]);
+        pz[u] = false;
+        if (i == 0 || i == np - 1) continue;
+        if (pv[u] == 0.0) {
+          pz[u] = true;
+          continue;
+        }
+        // Noise of p^(j) at the critical point (as RootPolisher::noise, for the j-th derivative).
+        const double ax = std::abs(px[u]);
+        double mag = 0.0, unit = 0.0;
+        for (int k = dj; k >= 0; --k) {
+          mag = mag * ax + std::abs(c[k]);
+          unit = unit * ax + kFalling.v[k + j][j];
+        }
+        const double noise = options.residual_tolerance * 2.0 * d * kEps * mag + absolute_noise * unit;
+        pz[u] = std::abs(pv[u]) <= noise;
+      }
+      // A zero point with both neighbours of the opposite sign: two resolvable simple roots, not one double.
+      for (int i = 1; i + 1 < np; ++i) {
+        const size_t u = static_cast<size_t>(i);
+        if (pz[u] && pv[u] != 0.0 && pv[u - 1] * pv[u] < 0.0 && pv[u + 1] * pv[u] < 0.0) pz[u] = false;
+      }
+      int nc = 0;
+      for (int i = 0; i + 1 < np; ++i) {
+        const size_t u = static_cast<size_t>(i);
+        if (pz[u]) next[static_cast<size_t>(nc++)] = {px[u], pm[u] + 1};
+        if (!pz[u] && !pz[u + 1] && pv[u] * pv[u + 1] < 0.0) {
+          // Start at the root of the quadratic Taylor model f(c) + f''(c) t²/2 of the critical point c (an end
+          // where p^(j+1) = 0) with the smaller |f|: f(c) f''(c) < 0 wherever a root is next to c. (Measured on
+          // the IK's polynomials: a quarter of the evaluations of starting at the secant point and splitting
+          // geometrically; as good as the closed-form root of the cubic Hermite interpolant, without asin/sin.)
+          const double xa = px[u], xb = px[u + 1];
+          const bool a_critical = i > 0, b_critical = i + 1 < np - 1;
+          const bool from_a = a_critical && (!b_critical || std::abs(pv[u]) <= std::abs(pv[u + 1]));
+          double x0;
+          if (from_a && pv[u] * pdd[u] < 0.0) {
+            x0 = xa + std::sqrt(-2.0 * pv[u] / pdd[u]);
+          } else if (!from_a && b_critical && pv[u + 1] * pdd[u + 1] < 0.0) {
+            x0 = xb - std::sqrt(-2.0 * pv[u + 1] / pdd[u + 1]);
+          } else {
+            x0 = split(xa, xb);
+          }
+          next[static_cast<size_t>(nc++)] = {bracketed_root(c, dj, xa, xb, pv[u], x0), 1};
+        }
+      }
+      level = next;
+      level_count = nc;
+    }
+    count = level_count;
+    roots = level;
+    // Sorted already; add the exact root at 0 (zero trailing coefficients), merge duplicates, error estimates.
+    int kept = 0;
+    bool zero_done = zeros == 0;
+    auto push_zero = [&] {
+      out.roots[static_cast<size_t>(kept++)] = RealRoot{0.0, zeros, 0.0};
+      zero_done = true;
+    };
+    for (int i = 0; i < count; ++i) {
+      const ChainRoot& r = roots[static_cast<size_t>(i)];
+      if (!zero_done && r.x > 0.0) push_zero();
+      if (kept > 0) {
+        RealRoot& last = out.roots[static_cast<size_t>(kept - 1)];
+        if (std::abs(r.x - last.x) <= options.dedup_tolerance * std::max(std::abs(r.x), std::abs(last.x))) {
+          last.multiplicity += r.multiplicity;
+          continue;
+        }
+      }
+      const int m = std::min(r.multiplicity, d);
+      const double ax = std::abs(r.x);
+      double mag = 0.0;
+      for (int k = d; k >= 0; --k) mag = mag * ax + std::abs(D.c[0][k]);
+      const double dm = std::abs(evaluate(std::span<const double>(D.c[m], static_cast<size_t>(d - m) + 1), r.x));
+      double err = kInf;
+      if (dm != 0.0) {
+        const double ratio = kFalling.v[m][m] * kEps * mag / dm;
+        err = m == 1 ? ratio : std::pow(ratio, 1.0 / m);
+      }
+      out.roots[static_cast<size_t>(kept++)] = RealRoot{r.x, m, err};
+    }
+    if (!zero_done) push_zero();
+    out.count = kept;
+  } else if (zeros > 0) {
+    out.roots[0] = RealRoot{0.0, zeros, 0.0};
+    out.count = 1;
+  }
+  return {};
+}
+
 Result<std::vector<double>> real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options) {
   Result<RealRoots> r = find_real_roots(coeffs, options);
   if (!r) return r.error();

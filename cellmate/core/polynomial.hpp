@@ -10,11 +10,14 @@
 //  - multiple and clustered roots (two IK branches meeting at a singular posture) are returned once, with a
 //    multiplicity and an error estimate, instead of as several nearly-equal roots or as a lost complex pair.
 //
-// Method: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR), candidates
+// Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR), candidates
 // filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
-// polishing on the original coefficients. Everything up to the returned vector lives on the stack.
+// polishing on the original coefficients; everything up to the returned vector lives on the stack.
+// find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation —
+// ~5× faster at degree 16 (bench_polynomial), what the IK uses; find_real_roots is its test oracle.
 #pragma once
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -116,6 +119,31 @@ struct RealRoots {
 /// or all coefficients zero (every x would be a root). A nonzero constant has no roots and is not an error.
 /// Zero trailing coefficients give the root 0 exactly. Allocates only the returned vector.
 Result<RealRoots> find_real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options = {});
+
+/// Real roots in fixed storage (find_real_roots_isolated): no allocation.
+struct RealRootsFixed {
+  std::array<RealRoot, kMaxPolynomialDegree> roots{};  ///< distinct real roots, ascending: roots[0 .. count)
+  int count = 0;
+  /// As RealRoots::degree_drop: leading coefficients dropped as roots at infinity (θ1 = π for T1 = tan(θ1/2)).
+  int degree_drop = 0;
+};
+
+/// Real roots of c[0] + ... + c[n] x^n without eigenvalues: derivative-chain isolation. By Rolle, the real roots of
+/// p^(j+1) split the real line into intervals on which p^(j) is monotone, so each has at most one root of p^(j),
+/// bracketed by a sign change and found by safeguarded Newton (bisection, geometric on wide brackets); from the
+/// linear p^(d-1) down to p. All roots lie within a Fujiwara bound (Gauss–Lucas: so do those of every derivative).
+/// Why not find_real_roots: for the degree-16 IK polynomial of seed 003 the companion Schur form computes 16
+/// complex eigenvalues to keep ~8 real ones, and was 3/4 of the solver's time (docs/ik_gen3_lite.md, measured).
+/// Near-double roots: at a critical point x* of p^(j) (a root of p^(j+1)) where |p^(j)(x*)| is within the noise of
+/// `options` (residual_tolerance and coefficient_noise, as for find_real_roots) and p^(j) does not change sign on
+/// both sides, x* is returned as a root of multiplicity (that of x* in p^(j+1)) + 1 — so a double root that noise
+/// pushed off the axis is kept, as find_real_roots keeps a near-real pair. If p^(j)(x*) has the opposite sign of
+/// both neighbours, the two simple roots are returned instead. `infinity_threshold` (degree drop), `dedup_tolerance`
+/// and the error estimates mean what they mean for find_real_roots; imag_tolerance, merge_tolerance and
+/// newton_iterations are not used (the bracketed Newton runs to convergence). Same errors as find_real_roots
+/// (only the error path allocates).
+Status find_real_roots_isolated(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                RealRootsFixed& out);
 
 /// Just the distinct real roots of c[0] + ... + c[n] x^n, ascending (each multiple root once); same errors as
 /// find_real_roots. Use find_real_roots when you need to know about θ1 = π (degree_drop) or multiplicities.

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/LU>
 
@@ -239,9 +241,130 @@ double residual(const robot::RobotModel& m, const Iso3& target, const JointVecto
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
 
+/// The model's chain in link-0 coordinates, for the polish: the target is mapped into link 0 once (base⁻¹ · target)
+/// instead of every FK carrying the base, and |Δp|, |Δrot| are the same in either frame (a rotation of both poses).
+/// Only when every joint takes robot::forward_kinematics' standard-DH path (pre exactly I, axis exactly z): then the
+/// products below are the model's FK term for term; otherwise the generic FK is used (`fast` false).
+struct Chain {
+  bool fast = false;
+  std::array<Mat3, 6> post_R;
+  std::array<Vec3, 6> post_t;
+  std::array<double, 6> offset{};
+  Mat3 tool_R;
+  Vec3 tool_t;
+  Mat3 target_R;  ///< link0_T_target
+  Vec3 target_t;
+};
+
+Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept {
+  Chain ch;
+  ch.fast = true;
+  for (int j = 0; j < 6; ++j) {
+    const robot::Joint& jt = m.joint(j);
+    if (jt.pre.matrix() != Eigen::Matrix4d::Identity() || jt.axis != Vec3::UnitZ()) ch.fast = false;
+    ch.post_R[size_t(j)] = jt.post.linear();
+    ch.post_t[size_t(j)] = jt.post.translation();
+    ch.offset[size_t(j)] = jt.offset;
+  }
+  ch.tool_R = m.tool().linear();
+  ch.tool_t = m.tool().translation();
+  const Iso3 link0_T_target = m.base().inverse() * world_T_tool;
+  ch.target_R = link0_T_target.linear();
+  ch.target_t = link0_T_target.translation();
+  return ch;
+}
+
+/// FK of the chain: joint axes (z_k, o_k, for the Jacobian) and the tool pose, all in link 0.
+struct ChainFk {
+  std::array<Vec3, 6> z, o;
+  Mat3 R;
+  Vec3 p;
+};
+
+/// Residual max(|Δp|, |Δrot|) of q, the pose error in `e`.
+double chain_residual(const Chain& ch, const JointVector& q, ChainFk& f, Vec6& e) noexcept {
+  Mat3 R = Mat3::Identity();
+  Vec3 p = Vec3::Zero();
+  for (int k = 0; k < 6; ++k) {
+    const size_t u = size_t(k);
+    f.z[u] = R.col(2);
+    f.o[u] = p;
+    const double v = q[k] + ch.offset[u];
+    const double c = std::cos(v), s = std::sin(v);
+    Mat3 M;
+    M.col(0) = c * R.col(0) + s * R.col(1);
+    M.col(1) = c * R.col(1) - s * R.col(0);
+    M.col(2) = R.col(2);
+    p += M * ch.post_t[u];
+    R = M * ch.post_R[u];
+  }
+  f.p = p + R * ch.tool_t;
+  f.R = R * ch.tool_R;
+  e.head<3>() = ch.target_t - f.p;
+  e.tail<3>() = so3_log(ch.target_R * f.R.transpose());
+  const double r = std::max(e.head<3>().norm(), e.tail<3>().norm());
+  return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
+Mat6 chain_jacobian(const ChainFk& f) noexcept {
+  Mat6 J;
+  for (int k = 0; k < 6; ++k) {
+    J.block<3, 1>(0, k) = f.z[size_t(k)].cross(f.p - f.o[size_t(k)]);
+    J.block<3, 1>(3, k) = f.z[size_t(k)];
+  }
+  return J;
+}
+
+/// Newton's method on the 6×6 tool Jacobian from an analytic candidate, on the link-0 chain. True (and `sol`
+/// filled) when the pose is reproduced to `tol`. Same steps and stopping rules as polish_generic below.
+bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, double tol, IkSolution& sol,
+                 int* steps) noexcept {
+  constexpr int kMaxIterations = 30;
+  constexpr double kGate = 0.05;
+  ChainFk f;
+  Vec6 e;
+  double res = chain_residual(ch, q, f, e);
+  if (!(res <= kGate)) return false;
+  int it = 0, worse = 0;
+  const double aim = 1e-3 * tol;
+  for (; it < kMaxIterations && res > aim; ++it) {
+    const Mat6 J = chain_jacobian(f);
+    const Eigen::PartialPivLU<Mat6> lu(J);
+    Vec6 dq = lu.solve(e);
+    if (!dq.allFinite() || dq.cwiseAbs().maxCoeff() > 0.5) {
+      const Mat6 A = J.transpose() * J + 1e-9 * Mat6::Identity();
+      dq = A.ldlt().solve(J.transpose() * e);
+    }
+    JointVector qn = q + JointVector(dq);
+    ChainFk fn;
+    Vec6 en;
+    const double rn = chain_residual(ch, qn, fn, en);
+    // Progress is a decrease by a quarter at least: Newton converges quadratically at a simple solution and
+    // linearly with factor 1/2 (1/m) at a double (m-fold) one, but next to a root of (17) that is not a solution
+    // (a near-double root that is really a complex pair) it creeps along a residual valley ~1e-3 deep, and plain
+    // "rn < res" let it use all 30 steps (measured: half the time of the slowest 10% of poses).
+    if (rn < 0.75 * res) {
+      worse = 0;
+    } else if (++worse >= 3) {
+      if (rn < res) q = qn, f = fn, e = en, res = rn;
+      break;
+    }
+    q = qn, f = fn, e = en, res = rn;
+  }
+  if (steps) *steps += it;
+  if (!(res <= tol)) return false;
+  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
+  sol.q = q;
+  sol.position_error_m = e.head<3>().norm();
+  sol.rotation_error_rad = e.tail<3>().norm();
+  sol.iterations = it;
+  sol.within_limits = m.within_limits(q);
+  return true;
+}
+
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate. True (and `sol` filled) when the pose is
 /// reproduced to `tol`.
-bool polish(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol, IkSolution& sol) noexcept {
+bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol, IkSolution& sol) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;  // a candidate further off than this (m or rad) is a wrong branch
   robot::KinematicsData kin;
@@ -295,12 +418,18 @@ struct Context {
   const Iso3& target;
   const Gen3LiteIkParams& params;
   const Setup& S;
+  const Chain& chain;
   std::vector<IkSolution>& out;
+  Gen3LiteIkProfile* profile;
 };
 
 void add_solution(Context& cx, const JointVector& q_candidate) {
   IkSolution sol;
-  if (!polish(cx.model, cx.target, q_candidate, cx.params.residual_tolerance, sol)) return;
+  if (cx.profile) ++cx.profile->candidates;
+  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, q_candidate, cx.params.residual_tolerance, sol,
+                                              cx.profile ? &cx.profile->newton_steps : nullptr)
+                                : polish_generic(cx.model, cx.target, q_candidate, cx.params.residual_tolerance, sol);
+  if (!ok) return;
   for (IkSolution& o : cx.out) {
     if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
       if (std::max(sol.position_error_m, sol.rotation_error_rad) < std::max(o.position_error_m, o.rotation_error_rad))
@@ -395,7 +524,10 @@ void back_substitute(Context& cx, double theta1, bool robust) {
 const char* validate_gen3_lite_model(const robot::RobotModel& model) noexcept { return read_dh(model, nullptr); }
 
 IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_tool, const Gen3LiteIkParams& params,
-                         std::vector<IkSolution>& out) {
+                         std::vector<IkSolution>& out, Gen3LiteIkProfile* profile) {
+  using Clock = std::chrono::steady_clock;
+  if (profile) *profile = {};
+  const Clock::time_point t0 = profile ? Clock::now() : Clock::time_point{};
   out.clear();
   out.reserve(16);
   Setup S;
@@ -411,7 +543,9 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   S.Q = link0_T_link6.linear();
   S.r = link0_T_link6.translation() - S.dh.b[5] * S.Q.col(2);  // (3)
   build_polynomial(S);
-  Context cx{model, world_T_tool, params, S, out};
+  const Chain chain = make_chain(model, world_T_tool);
+  Context cx{model, world_T_tool, params, S, chain, out, profile};
+  const Clock::time_point t1 = profile ? Clock::now() : Clock::time_point{};
   // E carries the rounding of the cancellations in (13c)–(16), far above the Horner bound the root finder assumes
   // for exact coefficients (measured: |p| ≈ 40× that bound at a true double root, and an absolute error of
   // ~1e-15·max|E| in E_0 when θ1 ≈ 0). Two solutions about to merge (a double real root) would then come out as a
@@ -420,9 +554,12 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   PolynomialRootsOptions root_options;
   root_options.residual_tolerance = kRootResidualTolerance;
   root_options.coefficient_noise = kCoefficientNoise;
-  const Result<RealRoots> roots = find_real_roots(S.E, root_options);
-  if (roots) {
-    const std::vector<RealRoot>& rs = roots->roots;
+  RealRootsFixed roots;
+  const bool roots_ok = static_cast<bool>(find_real_roots_isolated(S.E, root_options, roots));
+  const Clock::time_point t2 = profile ? Clock::now() : Clock::time_point{};
+  if (profile) profile->real_roots = roots.count;
+  if (roots_ok) {
+    const std::span<const RealRoot> rs(roots.roots.data(), static_cast<size_t>(roots.count));
     for (size_t i = 0; i < rs.size(); ++i) {
       const RealRoot& root = rs[i];
       const double theta1 = 2.0 * std::atan(root.x);
@@ -445,9 +582,16 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
       if (next_close) back_substitute(cx, 2.0 * std::atan(0.5 * (root.x + rs[i + 1].x)), true);
     }
     // A dropped leading coefficient is a root T1 = ∞: θ1 = π (see RealRoots::degree_drop).
-    if (roots->degree_drop > 0) back_substitute(cx, kPi, true);
+    if (roots.degree_drop > 0) back_substitute(cx, kPi, true);
   }
   std::sort(out.begin(), out.end(), [](const IkSolution& a, const IkSolution& b) { return a.q[0] < b.q[0]; });
+  if (profile) {
+    const Clock::time_point t3 = Clock::now();
+    const auto us = [](Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); };
+    profile->polynomial_us = us(t1 - t0);
+    profile->roots_us = us(t2 - t1);
+    profile->back_substitution_us = us(t3 - t2);
+  }
   return out.empty() ? IkResult::kNoSolution : IkResult::kOk;
 }
 

@@ -42,6 +42,16 @@ struct Gen3LiteIkParams {
   double duplicate_tolerance_rad = 1e-6;  ///< solutions closer than this (max |Δq_j| after wrapping) are one
 };
 
+/// Where the time of one solve goes (bench/bench_ik.cpp): wall time of each phase (steady_clock) and counts.
+struct Gen3LiteIkProfile {
+  double polynomial_us = 0.0;         ///< pose checks, (3)–(17): the coefficients E_i
+  double roots_us = 0.0;              ///< real roots of (17)
+  double back_substitution_us = 0.0;  ///< Table 2 for every root, the Newton polish of every candidate, merging
+  int real_roots = 0;                 ///< distinct real roots of (17)
+  int candidates = 0;                 ///< joint vectors from back substitution handed to the polish
+  int newton_steps = 0;               ///< Newton steps of the polish, all candidates together
+};
+
 /// Nullptr if `model` is usable by the analytic solver (the gen3_lite builtin, any with_base/with_tool applied), else
 /// a static reason. Checked structurally: six revolute standard-DH joints with the α_i of seed 003 Table 1
 /// (90°, 180°, 90°, 90°, 90°, 0°), a_i = 0 except a2 ≠ 0, and b5 ≠ 0; the lengths and joint offsets may be anything.
@@ -53,7 +63,8 @@ const char* validate_gen3_lite_model(const robot::RobotModel& model) noexcept;
 /// Solutions are ordered by θ1 (ascending). kNoSolution + empty `out` when the pose is unreachable;
 /// kInvalidInput (empty `out`) for a model validate_gen3_lite_model() refuses, a non-finite pose or a matrix
 /// that is not a rotation, or non-positive tolerances.
+/// `profile`, if given, is filled (only then are the clocks read).
 IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_tool, const Gen3LiteIkParams& params,
-                         std::vector<IkSolution>& out);
+                         std::vector<IkSolution>& out, Gen3LiteIkProfile* profile = nullptr);
 
 }  // namespace cellmate::ik
