@@ -7,8 +7,9 @@
 # q = [-0.3, -0.7, 1.6, 0.0, 0.6, 0.0] rad (Kinova convention; seed 003 Fig. 13 shows the folded / elbow-down / elbow-up shapes of
 # scenarios 4-6, scenarios 1-3 start vertical).
 # Scenario 6 (seed 003 Fig. 14): the other cube sits just beyond the target as seen from view 0, so its line of
-# sight passes ~15 cm above the target: no grasp posture keeps d_th from it and the camera arm must move to
-# view 1 (block 2).
+# sight passes ~15 cm above the target: no grasp posture keeps d_th from it and the camera arm must move
+# (block 2). The next view is not taken from this file's list: it is ranked by geometry from view 0's
+# localisation (cellmate/cells/occlusion_pick.hpp, "Camera views"); view 1 below is only one of the candidates.
 # `params: method` selects the paper's method (all_solutions) or the §9 baseline (one numeric IK solution, only
 # the table and the camera arm as obstacles). Table 7: scripts/occlusion_table.sh.
 # Units: SI and radians; world frame z up, floor z = 0, table top z = 0.75.

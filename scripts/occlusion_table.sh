@@ -3,7 +3,8 @@
 # 1..N (operator arm motion and tracker noise vary with the seed) with both methods (all_solutions = the paper's,
 # baseline = §9's bare-bones), then a Table-7-like table with the paper's numbers beside ours.
 #   scripts/occlusion_table.sh [--cellmate PATH] [--out DIR] [--runs N] [--jobs J] [--scenarios "1 2 3 4 5 6"]
-# Writes DIR/table7.md and DIR/table7.json (and each run's summary.json under DIR/runs/).
+# Writes DIR/table7.md and DIR/table7.json (the table, and one record per run under "per_run"; each run's
+# summary.json is under DIR/runs/).
 # Per run, from summary.json:
 #   occlusion during the motion = the other tag lost in a camera frame (occlusion_tag_lost) or a link capsule
 #     cutting a line camera → the other tag's centre or corners (frames_sight_pyramid_cut > 0);
@@ -55,7 +56,7 @@ paper = {
                       "occluded": [0, 0, 0, 0, 2, 0], "success_pct": [100, 100, 100, 100, 80, 100]},
     "baseline": {"occluded": [0, 0, 0, 2, 10, 6], "success_pct": [100, 100, 100, 80, 0, 40]},
 }
-rows, table = [], {}
+rows, table, per_run = [], {}, []
 for s in scen:
     for m in ("all_solutions", "baseline"):
         r = {"runs": 0, "missing": 0, "feasible": [], "occlusion_free": [], "views": [], "occluded": 0,
@@ -93,6 +94,15 @@ for s in scen:
             r["success"] += placed and not occl and not coll
             r["wall_s"].append(j["wall_time_s"])
             r["sim_s"].append(j["simulated_time_s"])
+            per_run.append({"scenario": int(s), "method": m, "seed": seed,
+                            "feasible_solutions": mt["feasible_solutions"],
+                            "occlusion_free_solutions": mt["occlusion_free_solutions"],
+                            "camera_views_used": mt["camera_views_used"],
+                            "planned_view": mt.get("planned_view"), "planned_view_derived": mt.get("planned_view_derived"),
+                            "occluded_tag_lost": bool(tag), "occluded_pyramid_cut": bool(geo),
+                            "frames_measured": mt["frames_measured"], "min_sight_line_distance_m": mt["min_sight_line_distance"],
+                            "min_human_robot_distance_m": dmin, "collision": bool(coll), "placed": bool(placed),
+                            "success": bool(placed and not occl and not coll), "wall_s": j["wall_time_s"]})
         table[f"{s}/{m}"] = r
 def mean(v):
     return sum(v) / len(v) if v else float("nan")
@@ -115,6 +125,6 @@ for i, s in enumerate(scen):
                      f"{r['occluded']} ({r['occluded_tag']} / {r['occluded_geometry']}) [{pm['occluded'][k]}] | {r['collisions']} | "
                      f"{r['placed']} | {100.0 * r['success'] / n:.0f} [{pm['success_pct'][k]}] | {mean(r['wall_s']):.1f} |")
 open(f"{out}/table7.md", "w").write("\n".join(lines) + "\n")
-json.dump({"runs_per_cell": runs, "paper": paper, "measured": table}, open(f"{out}/table7.json", "w"), indent=1)
+json.dump({"runs_per_cell": runs, "paper": paper, "measured": table, "per_run": per_run}, open(f"{out}/table7.json", "w"), indent=1)
 print("\n".join(lines))
 PY

@@ -4,7 +4,8 @@
 //   method: all_solutions | baseline          camera_views: [eye x y z, look-at x y z, ...] (6 numbers per view)
 //   worker_robot / camera_robot: robot ids     camera_sensor: the grey camera on the camera arm's last link
 //   target_tag: id   visible_tags: [ids]       d_th, cube_size, drop_point [x y z], speed_scale, approach_height,
-//   operator_arm_radius, servo_kp, servo_kv (must match the simulator's position servo: 100, 10)
+//   operator_arm_radius, servo_kp, servo_kv (must match the simulator's position servo: 100, 10),
+//   max_camera_views (block 2: views tried per episode, the first included)
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
@@ -101,6 +102,9 @@ std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
   num("operator_arm_radius", p.operator_arm_radius_m);
   num("servo_kp", p.servo_kp);
   num("servo_kv", p.servo_kv);
+  double max_views = p.max_camera_views;
+  num("max_camera_views", max_views);
+  p.max_camera_views = int(max_views);
   if (const std::vector<double> d = list("drop_point"); !d.empty()) {
     if (d.size() != 3) throw FactoryError{where + "drop_point needs 3 numbers"};
     p.drop_point = Vec3(d[0], d[1], d[2]);

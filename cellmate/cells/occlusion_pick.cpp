@@ -116,20 +116,36 @@ const char* OcclusionPickCell::to_string(Phase p) noexcept {
 
 // --- trajectory --------------------------------------------------------------------------------------------------
 
+namespace {
+// A rest-to-rest quintic peaks at 15/8 of the mean speed: T = 1.875 |Δq_j| / (scale · v_max_j), at least 0.3 s.
+double segment_time(const JointVector& a, const JointVector& b, const JointVector& v_max, double scale) noexcept {
+  double T = 0.3;
+  for (int j = 0; j < v_max.size(); ++j) T = std::max(T, 1.875 * std::abs(b[j] - a[j]) / (scale * v_max[j]));
+  return T;
+}
+}  // namespace
+
 void OcclusionPickCell::JointTrajectory::set(std::vector<JointVector> w, const JointVector& v_max, double scale,
                                              double t_start) {
   waypoints = std::move(w);
+  reserve();  // room for a later set_line()
   t_end.clear();
   t0 = t_start;
   double t = 0;
   for (std::size_t i = 1; i < waypoints.size(); ++i) {
-    // A rest-to-rest quintic peaks at 15/8 of the mean speed: T = 1.875 |Δq_j| / (scale · v_max_j), at least 0.3 s.
-    double T = 0.3;
-    for (int j = 0; j < v_max.size(); ++j)
-      T = std::max(T, 1.875 * std::abs(waypoints[i][j] - waypoints[i - 1][j]) / (scale * v_max[j]));
-    t += T;
+    t += segment_time(waypoints[i - 1], waypoints[i], v_max, scale);
     t_end.push_back(t);
   }
+}
+
+void OcclusionPickCell::JointTrajectory::set_line(const JointVector& a, const JointVector& b, const JointVector& v_max,
+                                                  double scale, double t_start) noexcept {
+  waypoints.resize(2);  // within the reserved capacity: no allocation
+  waypoints[0] = a;     // fixed-capacity Eigen vectors: copies allocate nothing
+  waypoints[1] = b;
+  t_end.resize(1);
+  t_end[0] = segment_time(a, b, v_max, scale);
+  t0 = t_start;
 }
 
 bool OcclusionPickCell::JointTrajectory::eval(double t, JointVector& q, JointVector& dq) const noexcept {
@@ -162,6 +178,8 @@ Result<std::unique_ptr<OcclusionPickCell>> OcclusionPickCell::create(const robot
     return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: speed_scale must be in (0, 1]");
   if (!(p.cube_size_m > 0) || !(p.servo_kp > 0))
     return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: cube_size and servo_kp must be > 0");
+  if (p.max_camera_views < 1)
+    return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: max_camera_views must be >= 1");
   if (!(p.table_size.minCoeff() > 0))
     return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: the table's size must be > 0");
   auto g = with_gripper(worker, p.flange_T_tcp);
@@ -210,31 +228,53 @@ void OcclusionPickCell::start(const hal::CellInputs& in, hal::CellOutputs& out) 
   dq_worker_ref_ = JointVector::Zero(q_worker_ref_.size());
   dq_cam_ref_ = JointVector::Zero(q_cam_ref_.size());
   scratch_dq_ = dq_worker_ref_;
-  // Camera arm postures of the candidate views: IK of the last link's pose for the optical frame looking at the
-  // point, over 8 rolls about the optical axis (the view does not fix it); the posture nearest the previous one.
-  const robot::RobotModel cam_flange = camera_arm_.with_tool(Iso3::Identity());
+  worker_traj_.reserve();
+  camera_traj_.reserve();
+  planned_.reserve();
+  // The configured views' camera arm postures, each nearest the previous one.
   JointVector prev = q_cam_ref_;
+  for (const auto& [eye, at] : p_.camera_views) {
+    CameraView v;
+    v.eye = eye, v.at = at;
+    v.q = camera_posture(eye, at, prev);
+    v.ik_done = true;
+    views_.push_back(v);
+    if (v.q.size() > 0) prev = v.q;
+  }
+  int first = -1;
+  for (std::size_t v = 0; v < views_.size() && first < 0; ++v)
+    if (views_[v].q.size() > 0)
+      first = int(v);
+    else
+      out.emit(hal::EventKind::kInfo, "camera view %zu unreachable by the camera arm: skipped", v);
+  if (first >= 0) {
+    start_camera_view(first, in.time_s, out);
+  } else {
+    fail_reason_ = "no configured camera view reachable (block 2)";
+    enter(Phase::kFailed, in.time_s, out);
+  }
+  out.task_state = to_string(phase_);
+}
+
+JointVector OcclusionPickCell::camera_posture(const Vec3& eye, const Vec3& at, const JointVector& prev) const {
+  // IK of the last link's pose for the optical frame looking at the point, over 8 rolls about the optical axis
+  // (the view does not fix it); the posture nearest prev.
+  const robot::RobotModel cam_flange = camera_arm_.with_tool(Iso3::Identity());
   ik::NumericIkParams ikp;
   ikp.starts = 16;
-  for (const auto& [eye, at] : p_.camera_views) {
-    JointVector best;
-    double best_d = kInf;
-    for (int r = 0; r < 8; ++r) {
-      const Iso3 target = look_at(eye, at, r * M_PI / 4) * p_.link_T_camera.inverse();
-      std::vector<ik::IkSolution> sols;
-      ik::solve_ik_multistart(cam_flange, target, prev, ikp, sols);
-      for (const ik::IkSolution& s : sols) {
-        if (!s.within_limits) continue;
-        const double d = (s.q - prev).cwiseAbs().maxCoeff();
-        if (d < best_d) best_d = d, best = s.q;
-      }
+  JointVector best = JointVector::Zero(0);
+  double best_d = kInf;
+  for (int r = 0; r < 8; ++r) {
+    const Iso3 target = look_at(eye, at, r * M_PI / 4) * p_.link_T_camera.inverse();
+    std::vector<ik::IkSolution> sols;
+    ik::solve_ik_multistart(cam_flange, target, prev, ikp, sols);
+    for (const ik::IkSolution& s : sols) {
+      if (!s.within_limits) continue;
+      const double d = (s.q - prev).cwiseAbs().maxCoeff();
+      if (d < best_d) best_d = d, best = s.q;
     }
-    view_q_.push_back(best);
-    if (best.size() > 0) prev = best;
   }
-  view_ = -1;
-  if (!start_camera_view(0, in.time_s, out)) enter(Phase::kFailed, in.time_s, out);
-  out.task_state = to_string(phase_);
+  return best;
 }
 
 void OcclusionPickCell::enter(Phase ph, double t, hal::CellOutputs& out) noexcept {
@@ -251,22 +291,117 @@ void OcclusionPickCell::enter(Phase ph, double t, hal::CellOutputs& out) noexcep
   }
 }
 
-bool OcclusionPickCell::start_camera_view(int view, double t, hal::CellOutputs& out) {
-  // Block 2: the next candidate view the camera arm can reach.
-  for (int v = view; v < int(view_q_.size()); ++v) {
-    if (view_q_[std::size_t(v)].size() == 0) {
-      out.emit(hal::EventKind::kInfo, "camera view %d unreachable by the camera arm: skipped", v);
-      continue;
-    }
-    view_ = v;
-    ++views_tried_;
-    camera_traj_.set({q_cam_ref_, view_q_[std::size_t(v)]}, camera_arm_.velocity_limits(), p_.speed_scale, t);
-    out.emit(hal::EventKind::kTaskState, "camera arm to view %d (%.1f s)", v, camera_traj_.duration());
-    enter(Phase::kCameraMove, t, out);
-    return true;
+void OcclusionPickCell::start_camera_view(int v, double t, hal::CellOutputs& out) noexcept {
+  view_ = v;
+  ++views_tried_;
+  CameraView& cv = views_[std::size_t(v)];
+  cv.tried = true;
+  camera_traj_.set_line(q_cam_ref_, cv.q, camera_arm_.velocity_limits(), p_.speed_scale, t);
+  out.emit(hal::EventKind::kTaskState, "camera arm to view %d%s, eye (%.2f, %.2f, %.2f) (%.1f s)", v,
+           cv.derived ? " (derived)" : "", cv.eye.x(), cv.eye.y(), cv.eye.z(), camera_traj_.duration());
+  enter(Phase::kCameraMove, t, out);
+}
+
+// --- block 2: the next camera view (not real-time) ---------------------------------------------------------------
+
+double OcclusionPickCell::corridor_clearance(const Vec3& eye) const noexcept {
+  // Where any top-down grasp posture's links are: above the target (pad, fingers, wrist) and from there towards
+  // the worker's shoulder. A sight line far from both is one the arm can leave free (seed 003 §5, eq. (21)'s
+  // distance, applied to the corridor instead of one posture's links). The camera arm reaching to the eye must
+  // keep out of it too (it is an obstacle of the worker's planner): its shoulder → eye segment counts alike.
+  robot::KinematicsData kw, kc;
+  robot::forward_kinematics(worker_, q_worker_ref_, kw);
+  robot::forward_kinematics(camera_arm_, q_cam_ref_, kc);
+  const Vec3 top = target_centre_ + Vec3(0, 0, p_.view_corridor_height_m);
+  const Vec3 shoulder = kw.world_T_link[1].translation(), cam_shoulder = kc.world_T_link[1].translation();
+  double c = std::min(segment_distance(cam_shoulder, eye, target_centre_, top).distance,
+                      segment_distance(cam_shoulder, eye, top, shoulder).distance);
+  for (const Vec3& o : other_centres_)
+    c = std::min(
+        {c, segment_distance(eye, o, target_centre_, top).distance, segment_distance(eye, o, top, shoulder).distance});
+  return c;
+}
+
+int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& out) {
+  (void)in;
+  if (views_tried_ >= p_.max_camera_views) return -1;
+  const auto near_tried = [&](const Vec3& eye) {
+    for (const CameraView& v : views_)
+      if (v.tried && (v.eye - eye).norm() < 0.05) return true;
+    return false;
+  };
+  // Every tag seen no more obliquely than min_view_elevation_rad (the elevation of the eye above the tag plane).
+  const auto steep_enough = [&](const Vec3& eye) {
+    bool ok = true;
+    for (const Vec3& o : other_centres_)
+      ok = ok && std::atan2(eye.z() - o.z(), std::hypot(eye.x() - o.x(), eye.y() - o.y())) >= p_.min_view_elevation_rad;
+    return ok && std::atan2(eye.z() - target_centre_.z(),
+                            std::hypot(eye.x() - target_centre_.x(), eye.y() - target_centre_.y())) >=
+                     p_.min_view_elevation_rad;
+  };
+  std::vector<std::pair<double, int>> ranked;  // (−clearance, view): best first
+  // The baseline (§9's bare-bones set-up has no view selection) keeps the configured order.
+  if (p_.method == OcclusionMethod::kAllSolutions && have_geometry_ && !other_centres_.empty()) {
+    // Derived candidates on rings around the objects' centroid, at the configured views' mean eye height and
+    // below it (a lower eye keeps the camera arm's wrist within reach).
+    Vec3 c = target_centre_;
+    for (const Vec3& o : other_centres_) c += o;
+    c /= double(other_centres_.size() + 1);
+    double h = 0;
+    for (const auto& ea : p_.camera_views) h += ea.first.z();
+    h /= double(p_.camera_views.size());
+    for (double dh : p_.view_height_offsets_m)
+      for (double r : p_.view_ring_radii_m)
+        for (int k = 0; k < p_.view_ring_azimuths; ++k) {
+          const double phi = 2 * M_PI * k / p_.view_ring_azimuths;
+          const Vec3 eye(c.x() + r * std::cos(phi), c.y() + r * std::sin(phi), h + dh);
+          if (!steep_enough(eye)) continue;
+          if (near_tried(eye)) continue;
+          bool known = false;
+          for (const CameraView& v : views_) known = known || (v.derived && (v.eye - eye).norm() < 1e-9);
+          if (known) continue;
+          CameraView v;
+          v.eye = eye, v.at = c, v.derived = true;
+          views_.push_back(v);
+        }
+    // Rank by clearance rounded down to 1 cm, then the eye nearest the current one first (a shorter camera move).
+    const Vec3 here = views_[std::size_t(view_)].eye;
+    for (std::size_t i = 0; i < views_.size(); ++i)
+      if (!views_[i].tried && !near_tried(views_[i].eye))
+        ranked.emplace_back(-corridor_clearance(views_[i].eye), int(i));
+    const auto key = [&](const std::pair<double, int>& r) {
+      return std::pair(std::floor(-r.first / 0.01), -(views_[std::size_t(r.second)].eye - here).norm());
+    };
+    std::stable_sort(ranked.begin(), ranked.end(), [&](const auto& a, const auto& b) { return key(a) > key(b); });
+  } else {  // nothing localised yet: the configured order
+    for (std::size_t i = 0; i < views_.size(); ++i)
+      if (!views_[i].tried) ranked.emplace_back(0.0, int(i));
   }
-  fail_reason_ = "no camera view left (block 2)";
-  return false;
+  // The camera arm's reach from its shoulder (frame 1 origin): the sum of its links' origin-to-origin lengths.
+  robot::KinematicsData kc;
+  robot::forward_kinematics(camera_arm_, JointVector::Zero(camera_arm_.dof()), kc);
+  const Vec3 cam_shoulder = kc.world_T_link[1].translation();
+  double cam_reach = 0;
+  for (int k = 1; k < camera_arm_.dof(); ++k)
+    cam_reach +=
+        (kc.world_T_link[std::size_t(k + 1)].translation() - kc.world_T_link[std::size_t(k)].translation()).norm();
+  for (const auto& [neg_clear, i] : ranked) {
+    CameraView& v = views_[std::size_t(i)];
+    if (!v.ik_done && (v.eye - cam_shoulder).norm() > cam_reach) {  // beyond the chain's length: no IK needed
+      v.ik_done = true;
+      v.q.resize(0);
+    }
+    if (!v.ik_done) {
+      v.q = camera_posture(v.eye, v.at, q_cam_ref_);
+      v.ik_done = true;
+    }
+    if (v.q.size() == 0) continue;  // the camera arm cannot reach it
+    if (have_geometry_)
+      out.emit(hal::EventKind::kInfo, "block 2: view %d ranked by sight-line clearance %.3f m from the grasp corridor",
+               i, -neg_clear);
+    return i;
+  }
+  return -1;
 }
 
 // --- planning (blocks 3-6): not real-time ----------------------------------------------------------------------
@@ -301,9 +436,9 @@ void OcclusionPickCell::build_scene(const hal::CellInputs& in, bool with_virtual
   }
 }
 
-std::vector<JointVector> OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& out) {
+void OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& out) {
   // The place motion is planned like the pick's (ours: with the sight pyramids and the operator; the baseline:
-  // table and camera arm only), to the drop posture found at planning time.
+  // table and camera arm only), from the held pre-grasp posture to the drop posture found at planning time.
   jplan::PlanningScene scene;
   build_scene(in, p_.method == OcclusionMethod::kAllSolutions, scene);
   jplan::PlannerParams pp;
@@ -312,7 +447,7 @@ std::vector<JointVector> OcclusionPickCell::plan_place(const hal::CellInputs& in
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
   const JointVector goal[1] = {q_drop_above_};
-  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_pregrasp_, goal, pp, paths, best);
+  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_worker_ref_, goal, pp, paths, best);
   std::vector<JointVector> w;
   if (r == jplan::PlanResult::kOk) {
     w = best.waypoints;
@@ -320,16 +455,15 @@ std::vector<JointVector> OcclusionPickCell::plan_place(const hal::CellInputs& in
     ++place_plan_failures_;
     out.emit(hal::EventKind::kInfo, "place planning failed (%s, %s): straight joint motion", jplan::to_string(r),
              best.blocked_by.c_str());
-    w = {q_pregrasp_, q_drop_above_};
+    w = {q_worker_ref_, q_drop_above_};
   }
   w.push_back(q_drop_);
-  return w;
+  planned_.set(std::move(w), worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
 }
 
 bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& out) {
-  const double t = in.time_s;
   const bool ours = p_.method == OcclusionMethod::kAllSolutions;
-  const JointVector q_now = in.robots[std::size_t(p_.worker)].q;
+  const JointVector q_now = q_worker_ref_;  // the held reference: where the planned path starts
   const Iso3 O_T_C = world_T_camera(in.robots[std::size_t(p_.camera_arm)].q);  // block 1: camera arm FK
   camera_eye_ = O_T_C.translation();
   const double down = p_.plate_thickness_m + 0.5 * p_.cube_size_m;  // tag face → cube centre
@@ -354,6 +488,8 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
     meas_lines_.push_back({camera_eye_, f.translation()});
     for (const Vec3& v : outline) meas_lines_.push_back({camera_eye_, v});
   }
+  target_centre_ = world_T_face.translation();  // block 2 ranks views against this view's localisation
+  have_geometry_ = true;
   // The grasp: tool z down, fingers along the tag's x (or y) axis, whichever is nearest the radial direction.
   const Vec3 fx = world_T_face.linear().col(0);
   const double cube_yaw = std::atan2(fx.y(), fx.x());
@@ -363,57 +499,76 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   for (int k = 0; k < 4; ++k)
     if (std::abs(wrap_pi(cube_yaw + k * M_PI / 2 - radial)) < std::abs(wrap_pi(yaw - radial)))
       yaw = cube_yaw + k * M_PI / 2;
-  // Pads' axis (tool y) across the radial direction: tool x = radial-ish, z = down.
-  Iso3 grasp = Iso3::Identity();
-  grasp.linear() = AngleAxis(yaw, Vec3::UnitZ()).toRotationMatrix() * AngleAxis(M_PI, Vec3::UnitX()).toRotationMatrix();
-  grasp.translation() = centre + Vec3(0, 0, p_.grasp_above_centre_m);
-  world_T_target_ = grasp;
-  Iso3 pregrasp = grasp;
-  pregrasp.translation().z() += p_.approach_height_m;
+  // Pads' axis (tool y) across the radial direction: tool x = radial-ish, z = down. The cube has a π/2 symmetry:
+  // if no posture of that grasp is occlusion-free, the grasp turned by π/2 (fingers on the other two faces) is the
+  // second grasp pose (the palm, 20 cm across the pads' axis, then lies along the radial direction). An extension
+  // of the seed, which solves one grasp pose; the metrics report the grasp planned (grasp_turned).
   const Iso3 tcp_T_flange = (worker_ik_.tool().inverse() * worker_.tool()).inverse();
+  Iso3 grasp = Iso3::Identity(), pregrasp = Iso3::Identity();
+  std::vector<JointVector> goals, grasps, free_goals, free_grasps;
+  double r_max = 0;
+  for (int k = 1; k < worker_.num_links(); ++k)
+    for (const robot::CollisionShape& c : worker_.link(k).collision) r_max = std::max(r_max, c.radius);
+  const double buffer = std::max(p_.d_th_m - r_max, 0.0);
+  for (int turn = 0; turn < (ours ? 2 : 1) && free_goals.empty(); ++turn) {
+    grasp_turned_ = turn == 1;
+    goals.clear(), grasps.clear();
+    grasp.linear() = AngleAxis(yaw + turn * M_PI / 2, Vec3::UnitZ()).toRotationMatrix() *
+                     AngleAxis(M_PI, Vec3::UnitX()).toRotationMatrix();
+    grasp.translation() = centre + Vec3(0, 0, p_.grasp_above_centre_m);
+    world_T_target_ = grasp;
+    pregrasp = grasp;
+    pregrasp.translation().z() += p_.approach_height_m;
 
-  // Block 3: the grasp postures (all of them, or the baseline's one numeric solution from the current posture).
-  std::vector<JointVector> grasp_q;
-  if (ours) {
-    aik::AllSolutions all;
-    aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
-    for (const ik::IkSolution& s : all.solutions) grasp_q.push_back(s.q);
-  } else {
-    // Like MoveIt's KDL plugin: from the current posture, restarting from random seeds until one converges; the
-    // solution nearest the current posture is the one (multi-start results are sorted by that distance).
-    ik::NumericIkParams ikp;
-    std::vector<ik::IkSolution> sols;
-    ik::solve_ik_multistart(worker_ik_, grasp * tcp_T_flange, q_now, ikp, sols);
-    for (const ik::IkSolution& s : sols)
-      if (s.within_limits) {
-        grasp_q.push_back(s.q);
-        break;
-      }
+    // Block 3: the grasp postures (all of them, or the baseline's one numeric solution from the current posture).
+    std::vector<JointVector> grasp_q;
+    if (ours) {
+      aik::AllSolutions all;
+      aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
+      for (const ik::IkSolution& s : all.solutions) grasp_q.push_back(s.q);
+    } else {
+      // Like MoveIt's KDL plugin: from the current posture, restarting from random seeds until one converges; the
+      // solution nearest the current posture is the one (multi-start results are sorted by that distance).
+      ik::NumericIkParams ikp;
+      std::vector<ik::IkSolution> sols;
+      ik::solve_ik_multistart(worker_ik_, grasp * tcp_T_flange, q_now, ikp, sols);
+      for (const ik::IkSolution& s : sols)
+        if (s.within_limits) {
+          grasp_q.push_back(s.q);
+          break;
+        }
+    }
+    feasible_ = int(grasp_q.size());
+    // Pre-grasp postures on the same branches (numeric IK seeded by each grasp posture).
+    for (const JointVector& qg : grasp_q) {
+      ik::NumericIkParams ikp;
+      ik::IkSolution s;
+      if (ik::solve_ik(worker_ik_, pregrasp * tcp_T_flange, qg, ikp, s) != ik::IkResult::kOk || !s.within_limits)
+        continue;
+      if ((s.q - qg).cwiseAbs().maxCoeff() > 0.6) continue;  // jumped to another branch
+      goals.push_back(s.q);
+      grasps.push_back(qg);
+    }
+    // Block 4: keep the postures (grasp and pre-grasp) whose distance to every line of sight exceeds d_th.
+    for (std::size_t i = 0; i < goals.size(); ++i) {
+      // The seed's criterion (§5): the link polyline (eq. (19)) farther than d_th from every sight line, d_th being
+      // the largest link radius plus a buffer. That polyline ends at the TCP, and the gripper's palm reaches 10 cm
+      // across it (see with_gripper()): measured in scenario 6, with the polyline alone the palm cut the other tag's
+      // sight line while grasping in 14 of 161 frames. So every capsule, the gripper's included, must also keep the
+      // buffer (d_th − largest radius) from the tag's sight pyramid (lines to its centre and corners, Fig. 5).
+      const auto free = [&](const JointVector& q) {
+        return occ::occlusion_distance(worker_, q, lines_).min_distance > p_.d_th_m &&
+               clearance(worker_, q, meas_lines_.data(), int(meas_lines_.size()), nullptr) > buffer;
+      };
+      if (free(grasps[i]) && free(goals[i])) free_goals.push_back(goals[i]), free_grasps.push_back(grasps[i]);
+    }
+    occlusion_free_ = int(free_goals.size());
   }
-  feasible_ = int(grasp_q.size());
-  // Pre-grasp postures on the same branches (numeric IK seeded by each grasp posture).
-  std::vector<JointVector> goals, grasps;
-  for (const JointVector& qg : grasp_q) {
-    ik::NumericIkParams ikp;
-    ik::IkSolution s;
-    if (ik::solve_ik(worker_ik_, pregrasp * tcp_T_flange, qg, ikp, s) != ik::IkResult::kOk || !s.within_limits)
-      continue;
-    if ((s.q - qg).cwiseAbs().maxCoeff() > 0.6) continue;  // jumped to another branch
-    goals.push_back(s.q);
-    grasps.push_back(qg);
-  }
-  // Block 4: keep the postures (grasp and pre-grasp) whose distance to every line of sight exceeds d_th.
-  std::vector<JointVector> free_goals, free_grasps;
-  for (std::size_t i = 0; i < goals.size(); ++i) {
-    const double dg = occ::occlusion_distance(worker_, grasps[i], lines_).min_distance;
-    const double dp = occ::occlusion_distance(worker_, goals[i], lines_).min_distance;
-    if (dg > p_.d_th_m && dp > p_.d_th_m) free_goals.push_back(goals[i]), free_grasps.push_back(grasps[i]);
-  }
-  occlusion_free_ = int(free_goals.size());
   if (!ours) free_goals = goals, free_grasps = grasps;  // the baseline does not select
   out.emit(hal::EventKind::kInfo,
-           "view %d: target at (%.3f, %.3f, %.3f), %d IK solutions, %d with pre-grasp, %d occlusion-free", view_,
-           centre.x(), centre.y(), centre.z(), feasible_, int(goals.size()), occlusion_free_);
+           "view %d: target at (%.3f, %.3f, %.3f), grasp%s: %d IK solutions, %d with pre-grasp, %d occlusion-free",
+           view_, centre.x(), centre.y(), centre.z(), grasp_turned_ ? " turned by pi/2" : "", feasible_,
+           int(goals.size()), occlusion_free_);
   if (free_goals.empty()) {
     ++plan_failures_;
     return false;
@@ -468,10 +623,8 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   q_drop_ = s.q;
   out.emit(hal::EventKind::kInfo, "view %d: %d paths, shortest %.2f rad to posture %d (%s)", view_, paths_found_,
            path_length_, best.goal_index, ours ? "all solutions" : "baseline");
-  worker_traj_.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, t);
-  measuring_ = true;
-  pick_start_t_ = t;
-  enter(Phase::kApproach, t, out);
+  planned_.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
+  planned_view_ = view_;
   return true;
 }
 
@@ -482,6 +635,7 @@ void OcclusionPickCell::measure_frame(const hal::CellInputs& in) {
   bool lost = false;
   for (int id : p_.visible_tags) lost = lost || perception::find_tag(dets_, id) == nullptr;
   frames_tag_lost_ += lost;
+  occluded_by_phase_[std::size_t(phase_)] += lost;
   // Ground-truth geometry: the measured joints, the camera, the other tags' centres and corners as planned.
   const JointVector& q = in.robots[std::size_t(p_.worker)].q;
   if (other_centres_.empty() || !q.allFinite()) return;
@@ -497,6 +651,7 @@ void OcclusionPickCell::measure_frame(const hal::CellInputs& in) {
   min_line_distance_ = std::min(min_line_distance_, axis);
   frames_line_cut_ += centre_clear < 0;
   frames_pyramid_cut_ += pyramid_clear < 0;
+  if (!lost) occluded_by_phase_[std::size_t(phase_)] += pyramid_clear < 0;
   frames_below_dth_ += axis < p_.d_th_m;
 }
 
@@ -523,22 +678,52 @@ void OcclusionPickCell::command(const hal::CellInputs& in, hal::CellOutputs& out
   c.q_d = q_cam_ref_ + (robot::gravity_torques(camera_arm_, q_cam_ref_) + p_.servo_kv * dq_cam_ref_) / p_.servo_kp;
 }
 
+// --- perception and planning: not real-time -----------------------------------------------------------------------
+
+void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) {
+  if (camera_slot_ < 0) return;
+  const hal::ImageView& v = in.images[std::size_t(camera_slot_)];
+  if (!v.valid || v.stamp_s == frame_stamp_) return;
+  const hal::RobotState& ws = in.robots[std::size_t(p_.worker)];
+  const hal::RobotState& cs = in.robots[std::size_t(p_.camera_arm)];
+  const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
+  const bool pick = request_ == Request::kPick && reply_ == Reply::kNone && v.stamp_s >= request_t_;
+  const bool place = request_ == Request::kPlace && reply_ == Reply::kNone;
+  if (!pick && !place && !measuring_) return;
+  frame_stamp_ = v.stamp_s;
+  if (pick || measuring_) detector_.detect(v, dets_);
+  if (measuring_ && joints_ok) measure_frame(in);
+  if (!joints_ok) return;  // plan on a frame with valid joints
+  if (place) {
+    plan_place(in, out);
+    reply_ = Reply::kPlacePlanned;
+    return;
+  }
+  if (!pick) return;
+  if (perception::find_tag(dets_, p_.target_tag)) {
+    if (plan_pick(in, out)) {
+      reply_ = Reply::kPickPlanned;
+      return;
+    }
+    out.emit(hal::EventKind::kTaskState, "view %d: no occlusion-free path: next camera view (block 2)", view_);
+  } else if (v.stamp_s - request_t_ > p_.detect_timeout_s) {
+    out.emit(hal::EventKind::kTaskState, "view %d: target tag %d not detected: next camera view (block 2)", view_,
+             p_.target_tag);
+  } else {
+    return;  // wait for another frame
+  }
+  reply_view_ = next_view(in, out);
+  reply_ = reply_view_ >= 0 ? Reply::kNextView : Reply::kNoView;
+  if (reply_ == Reply::kNoView && !*fail_reason_) fail_reason_ = "no camera view left (block 2)";
+}
+
+// --- the control step: real-time ------------------------------------------------------------------------------------
+
 void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
   const double t = in.time_s;
   const hal::RobotState& ws = in.robots[std::size_t(p_.worker)];
   const hal::RobotState& cs = in.robots[std::size_t(p_.camera_arm)];
   const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
-  // A new camera frame: detect (libapriltag allocates: this step is not real-time, see the header).
-  bool new_frame = false;
-  if (camera_slot_ >= 0) {
-    const hal::ImageView& v = in.images[std::size_t(camera_slot_)];
-    if (v.valid && v.stamp_s != frame_stamp_ && (phase_ == Phase::kDetect || measuring_)) {
-      frame_stamp_ = v.stamp_s;
-      detector_.detect(v, dets_);
-      new_frame = true;
-      if (measuring_ && joints_ok) measure_frame(in);
-    }
-  }
   // The tracked operator's arms against the worker's capsules (the cell's own separation estimate).
   if (in.human.valid && joints_ok) {
     robot::KinematicsData kd;
@@ -559,29 +744,46 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
 
   const bool ended_w = !worker_traj_.active() || t - worker_traj_.t0 >= worker_traj_.duration();
   const bool ended_c = !camera_traj_.active() || t - camera_traj_.t0 >= camera_traj_.duration();
-  const auto go = [&](std::vector<JointVector> w, Phase next) {
-    worker_traj_.set(std::move(w), worker_.velocity_limits(), p_.speed_scale, t);
+  const auto go_line = [&](const JointVector& a, const JointVector& b, Phase next) noexcept {
+    worker_traj_.set_line(a, b, worker_.velocity_limits(), p_.speed_scale, t);
     enter(next, t, out);
   };
-  if (joints_ok) switch (phase_) {
+  // A reply's trajectory replaces the current one (a swap: no allocation), starting now.
+  const auto take_planned = [&]() noexcept {
+    std::swap(worker_traj_, planned_);
+    worker_traj_.t0 = t;
+    hold_s_ += t - request_t_;
+    request_ = Request::kNone;
+    reply_ = Reply::kNone;
+  };
+  if (request_ != Request::kNone && reply_ == Reply::kNone) {
+    // Hold while perceive() works: the references stay at the trajectories' end postures, velocity zero.
+  } else if (joints_ok) {
+    switch (phase_) {
       case Phase::kCameraMove:
-        if (ended_c && t - (camera_traj_.t0 + camera_traj_.duration()) >= p_.settle_s) enter(Phase::kDetect, t, out);
+        if (ended_c && t - (camera_traj_.t0 + camera_traj_.duration()) >= p_.settle_s) {
+          enter(Phase::kDetect, t, out);
+          request_ = Request::kPick, request_t_ = t, reply_ = Reply::kNone;
+        }
         break;
       case Phase::kDetect:
-        if (new_frame && frame_stamp_ >= phase_t0_) {
-          if (perception::find_tag(dets_, p_.target_tag)) {
-            if (plan_pick(in, out)) break;
-            out.emit(hal::EventKind::kTaskState, "view %d: no occlusion-free path: next camera view (block 2)", view_);
-            if (!start_camera_view(view_ + 1, t, out)) enter(Phase::kFailed, t, out);
-          } else if (t - phase_t0_ > p_.detect_timeout_s) {
-            out.emit(hal::EventKind::kTaskState, "view %d: target tag %d not detected: next camera view (block 2)",
-                     view_, p_.target_tag);
-            if (!start_camera_view(view_ + 1, t, out)) enter(Phase::kFailed, t, out);
-          }
+        if (reply_ == Reply::kPickPlanned) {
+          take_planned();
+          measuring_ = true;
+          pick_start_t_ = t;
+          enter(Phase::kApproach, t, out);
+        } else if (reply_ == Reply::kNextView || reply_ == Reply::kNoView) {
+          const bool next = reply_ == Reply::kNextView;
+          hold_s_ += t - request_t_;
+          request_ = Request::kNone, reply_ = Reply::kNone;
+          if (next)
+            start_camera_view(reply_view_, t, out);
+          else
+            enter(Phase::kFailed, t, out);
         }
         break;
       case Phase::kApproach:
-        if (ended_w) go({q_pregrasp_, q_grasp_}, Phase::kDescend);
+        if (ended_w) go_line(q_pregrasp_, q_grasp_, Phase::kDescend);
         break;
       case Phase::kDescend:
         if (ended_w) {
@@ -598,12 +800,17 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
           } else {
             grasped_ = holding_ = true;
             out.emit(hal::EventKind::kTaskState, "grasped (width %.1f mm)", 1e3 * ws.gripper_width_m);
-            go({q_grasp_, q_pregrasp_}, Phase::kLift);
+            go_line(q_grasp_, q_pregrasp_, Phase::kLift);
           }
         }
         break;
       case Phase::kLift:
-        if (ended_w) go(plan_place(in, out), Phase::kToDrop);  // not real-time (planning)
+        if (reply_ == Reply::kPlacePlanned) {
+          take_planned();
+          enter(Phase::kToDrop, t, out);
+        } else if (ended_w) {
+          request_ = Request::kPlace, request_t_ = t, reply_ = Reply::kNone;  // planned in perceive()
+        }
         break;
       case Phase::kToDrop:
         if (ended_w) {
@@ -616,7 +823,7 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
           holding_ = false;
           placed_ = true;
           out.emit(hal::EventKind::kTaskState, "placed at the drop point");
-          go({q_drop_, q_drop_above_}, Phase::kRetreat);
+          go_line(q_drop_, q_drop_above_, Phase::kRetreat);
         }
         break;
       case Phase::kRetreat:
@@ -630,16 +837,24 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
       case Phase::kFailed:
         break;
     }
+  }
   command(in, out);
   out.task_state = to_string(phase_);
 }
 
 std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
+  // Table 7's "attempt with an occlusion during the motion": the other tag lost in a frame, or a link capsule
+  // cutting a line camera → its centre or a corner (the sight pyramid).
   const bool occluded_tag = frames_tag_lost_ > 0, occluded_geo = frames_line_cut_ > 0;
-  const bool success = placed_ && !occluded_tag && !occluded_geo;
-  return {
+  const bool occluded = occluded_tag || frames_pyramid_cut_ > 0;
+  const bool success = placed_ && !occluded;
+  std::vector<Metric> m = {
       {"method_baseline", p_.method == OcclusionMethod::kBaseline ? 1.0 : 0.0, ""},
       {"camera_views_used", double(views_tried_), ""},
+      {"planned_view", double(planned_view_), ""},
+      {"grasp_turned", grasp_turned_ ? 1.0 : 0.0, ""},
+      {"planned_view_derived", planned_view_ >= 0 && views_[std::size_t(planned_view_)].derived ? 1.0 : 0.0, ""},
+      {"planning_hold_time", hold_s_, "s"},
       {"feasible_solutions", double(feasible_), ""},
       {"occlusion_free_solutions", double(occlusion_free_), ""},
       {"paths_found", double(paths_found_), ""},
@@ -653,6 +868,7 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
       {"frames_sight_line_within_d_th", double(frames_below_dth_), ""},
       {"occlusion_tag_lost", occluded_tag ? 1.0 : 0.0, ""},
       {"occlusion_sight_line_cut", occluded_geo ? 1.0 : 0.0, ""},
+      {"occlusion_during_motion", occluded ? 1.0 : 0.0, ""},
       {"min_sight_line_distance", frames_measured_ && !other_centres_.empty() ? min_line_distance_ : -1.0, "m"},
       {"min_tracked_operator_distance", min_tracked_separation_ < 1e8 ? min_tracked_separation_ : -1.0, "m"},
       {"grasped", grasped_ ? 1.0 : 0.0, ""},
@@ -660,6 +876,15 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
       {"success", success ? 1.0 : 0.0, ""},
       {"task_time", done_t_ >= 0 && pick_start_t_ >= 0 ? done_t_ - pick_start_t_ : -1.0, "s"},
   };
+  // Where the occluded frames (tag lost or pyramid cut) fell: planned motions (approach, to drop point) or the
+  // short joint lines at the target and the drop (descend, lift, retreat), which are not planned around sight.
+  for (const Phase ph : {Phase::kApproach, Phase::kDescend, Phase::kGrasp, Phase::kLift, Phase::kToDrop,
+                         Phase::kRelease, Phase::kRetreat}) {
+    std::string name = std::string("frames_occluded_") + to_string(ph);
+    std::replace(name.begin(), name.end(), ' ', '_');
+    m.push_back({name, double(occluded_by_phase_[std::size_t(ph)]), ""});
+  }
+  return m;
 }
 
 }  // namespace cellmate::cells

@@ -6,8 +6,9 @@
 //   1 detect the target tag in the camera image (cellmate/perception/apriltag_detector.hpp) and bring its pose to
 //     the world (= the worker's base frame up to its fixed base pose) with the camera arm's forward kinematics
 //     and the camera's mounting on its last link;
-//   2 not detected (or no path, block 6): move the camera arm to its next candidate view (a list in params; the
-//     seed records "several manually tuned camera poses") and start again;
+//   2 not detected (or no path, block 6): move the camera arm to its next candidate view (the configured list,
+//     then views ranked by the sight lines' clearance from the grasp corridor, see "Camera views" below; the seed
+//     records "several manually tuned camera poses" picked at random) and start again;
 //   3 all IK solutions of the grasp pose (ik solve_all; the seed's analytic solution, §4);
 //   4 keep the postures whose occlusion distance to every line of sight camera → other object exceeds d_th (§5);
 //   5 the operator's arms from the tracked skeleton (shoulder, elbow, wrist) as cylinders (§6);
@@ -30,12 +31,33 @@
 // metrics. The operator: tracked-limb distance to the worker's capsules (the simulator's ground truth capsule
 // distance is in summary.json as outcome.min_human_robot_distance_m).
 //
-// Real time: hal::Cell has no non-real-time perceive()/plan() hook yet, so detection (libapriltag, allocating)
-// runs in step() on new frames and the planning (blocks 3–6, tens to hundreds of ms) in the step where the FSM
-// leaves "detect" — those steps are not real-time. Trajectory following (every other step) allocates nothing.
+// Real time: step() allocates nothing (tests/app/test_occlusion_pick_noalloc.cpp counts it over a run). All the
+// non-real-time work — AprilTag detection (libapriltag allocates), the IK of blocks 2–3, the occlusion filter and
+// OMPL (blocks 4–6, tens to hundreds of ms) — runs in perceive(), which the runner calls before step() on each new
+// camera frame (hal::Cell::perceive). step() posts a request (plan the pick, plan the place) and, until perceive()
+// answers on a later frame, holds: the worker's reference stays at the last trajectory's end posture with zero
+// velocity (gravity fed forward as always), the camera arm's likewise, the gripper command unchanged. A reply hands
+// over a fully built trajectory that step() swaps in (std::swap of vectors: no allocation). The simulator calls
+// perceive() synchronously, so an episode stays deterministic; a hardware driver running perceive() on its own
+// thread must pass request/reply through an atomic handshake (request_/reply_ are plain members here).
+//
+// Camera views (block 2): the configured views are tried in order until the target has been localised once.
+// Once a view has localised the target T and the other objects O_k but gave no occlusion-free path (or the
+// target was lost), the next view is chosen by geometry, not from a hand-tuned list: candidate eye points on
+// rings around the objects' centroid (radii view_ring_radii_m, view_ring_azimuths per ring, at the configured
+// views' mean eye height plus view_height_offsets_m, every tag seen at ≥ min_view_elevation_rad), looking at the
+// centroid, plus the untried configured views, ranked by their clearance from the worker's grasp
+// corridor — the vertical segment T → T + view_corridor_height_m (tool z down: pad, fingers, wrist above the
+// cube) and from its top to the worker's shoulder (frame 1 origin), where every top-down grasp posture's links
+// lie. The clearance is the smallest distance from the corridor to the sight lines eye → O_k and to the camera
+// arm's shoulder → eye segment (the camera arm is an obstacle of the worker's planner). Order: clearance rounded
+// down to 1 cm, then nearest the current eye; the first the camera arm reaches (IK) and not within 5 cm of a
+// tried eye is next; at most max_camera_views views per episode. The baseline keeps the configured order.
+//
 // Not a certified safety function (ISO 13849).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -93,6 +115,16 @@ struct OcclusionPickParams {
   robot::Inertial payload;  ///< gripper below the worker's flange (flange frame)
   double cube_mass_kg = 0.05;
   Iso3 flange_T_tcp = Iso3::Identity();  ///< worker gripper's pad centre
+  // Block 2's geometric candidates (see the header comment).
+  std::vector<double> view_ring_radii_m{0.1, 0.2, 0.3};  ///< horizontal distance eye ↔ objects' centroid
+  std::vector<double> view_height_offsets_m{0.0, -0.1};  ///< eye heights: the configured views' mean + these
+  int view_ring_azimuths = 12;                           ///< eye points per ring
+  /// Derived eyes see every tag at least this high above the table plane: a 2.4 cm tag at ~0.5 m is ~25 px wide
+  /// here, and at 33° (scenario 6, a derived eye without this bound) the other tag was lost in 52 of 103 frames
+  /// with no link near its sight pyramid. The configured views see the tags at 53–70°.
+  double min_view_elevation_rad = 0.87;  // 50°
+  double view_corridor_height_m = 0.30;  ///< pad → above the wrist, tool z down
+  int max_camera_views = 4;              ///< views tried per episode (the first included)
   std::uint64_t seed = 1;
 };
 
@@ -105,6 +137,8 @@ class OcclusionPickCell final : public hal::Cell {
 
   void start(const hal::CellInputs& in, hal::CellOutputs& out) override;
   void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override;
+  /// Detection, measurement and all planning (see the header comment); not real-time.
+  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override;
   std::vector<Metric> metrics() const override;
   bool done() const noexcept override { return phase_ == Phase::kDone || phase_ == Phase::kFailed; }
 
@@ -128,7 +162,15 @@ class OcclusionPickCell final : public hal::Cell {
     std::vector<JointVector> waypoints;
     std::vector<double> t_end;  ///< end time of each segment, from t0
     double t0 = 0;
+    /// Not real-time (takes the vector; reserves room for set_line()).
     void set(std::vector<JointVector> w, const JointVector& v_max, double scale, double t_start);
+    /// a → b; allocation-free once set() or reserve() gave the vectors room for 2 waypoints.
+    void set_line(const JointVector& a, const JointVector& b, const JointVector& v_max, double scale,
+                  double t_start) noexcept;
+    void reserve() {
+      waypoints.reserve(4);
+      t_end.reserve(4);
+    }
     bool active() const noexcept { return !waypoints.empty(); }
     double duration() const noexcept { return t_end.empty() ? 0.0 : t_end.back(); }
     /// q and q̇ at t; returns true once t is past the end (q = the last waypoint).
@@ -139,15 +181,38 @@ class OcclusionPickCell final : public hal::Cell {
   OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm, const OcclusionPickParams& p,
                     perception::AprilTagDetector det);
   void enter(Phase p, double t, hal::CellOutputs& out) noexcept;
-  bool start_camera_view(int view, double t, hal::CellOutputs& out);
-  /// Blocks 3–6 (or the baseline); on success starts the approach.
+  void start_camera_view(int view, double t, hal::CellOutputs& out) noexcept;
+  /// Blocks 3–6 (or the baseline) on the current detections; on success fills planned_ (the approach) and the
+  /// grasp/drop postures. Not real-time.
   bool plan_pick(const hal::CellInputs& in, hal::CellOutputs& out);
-  /// The place motion's waypoints (pre-grasp → drop above → drop); not real-time.
-  std::vector<JointVector> plan_place(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// The place motion (pre-grasp → drop above → drop) into planned_; not real-time.
+  void plan_place(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// Block 2: the next view to try (index into views_), -1 if none; not real-time.
+  int next_view(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev; not real-time.
+  JointVector camera_posture(const Vec3& eye, const Vec3& at, const JointVector& prev) const;
+  /// Smallest distance between the sight lines eye → other objects and the grasp corridor (block 2's rank), m.
+  double corridor_clearance(const Vec3& eye) const noexcept;
   void build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const;
   void measure_frame(const hal::CellInputs& in);
   Iso3 world_T_camera(const JointVector& q_cam) const;
   void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
+
+  // step() → perceive() handshake (see the header comment).
+  enum class Request : std::uint8_t { kNone, kPick, kPlace };
+  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned };
+  Request request_ = Request::kNone;
+  Reply reply_ = Reply::kNone;
+  double request_t_ = 0;  // the request's time: served on the first frame rendered at or after it
+  int reply_view_ = -1;   // kNextView: the view
+  JointTrajectory planned_;
+  double hold_s_ = 0;  // total time step() held waiting for a reply
+
+  struct CameraView {
+    Vec3 eye = Vec3::Zero(), at = Vec3::Zero();
+    JointVector q = JointVector::Zero(0);  // camera arm posture (empty: unreachable / not computed)
+    bool ik_done = false, tried = false, derived = false;
+  };
 
   robot::RobotModel worker_;      // kinematics as simulated, tool = gripper pad centre, gripper capsules added
   robot::RobotModel worker_ik_;   // the bare model (frame 7 = the IK's end effector)
@@ -156,8 +221,12 @@ class OcclusionPickCell final : public hal::Cell {
   OcclusionPickParams p_;
   perception::AprilTagDetector detector_;
   std::vector<perception::TagDetection> dets_;
-  std::vector<JointVector> view_q_;  // camera arm posture per view (empty vector: unreachable)
-  int view_ = -1, views_tried_ = 0;
+  std::vector<CameraView> views_;  // the configured views, then block 2's derived ones as they are chosen
+  int view_ = -1, views_tried_ = 0, planned_view_ = -1;
+  bool have_geometry_ = false;
+  bool grasp_turned_ = false;  // the grasp planned is the one turned by π/2 (see plan_pick)  // target and other
+                               // objects localised once (block 2 can rank views)
+  Vec3 target_centre_ = Vec3::Zero();
   int camera_slot_ = -1;
   double frame_stamp_ = -1;
   Phase phase_ = Phase::kCameraMove;
@@ -184,6 +253,7 @@ class OcclusionPickCell final : public hal::Cell {
   int plan_failures_ = 0, place_plan_failures_ = 0;
   bool measuring_ = false;
   int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0, frames_below_dth_ = 0;
+  std::array<int, 11> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
   double min_line_distance_ = 1e9;
   double min_tracked_separation_ = 1e9;
   bool grasped_ = false, placed_ = false;

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "../support/alloc_counter.hpp"
+#include "counting_cell.hpp"
 #include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/simulation.hpp"
@@ -21,32 +21,7 @@ constexpr double kBoxFillingSeconds = 6.0;  // sanitizers: ~20× slower; the fir
 constexpr double kBoxFillingSeconds = 26.0;  // a whole first cycle: pick, lift, Alg. 1, place, release
 #endif
 
-/// Counts operator new calls inside step() only (perceive() and start() are outside the real-time rules).
-class CountingCell final : public hal::Cell {
- public:
-  explicit CountingCell(hal::Cell& inner) : inner_(inner) {}
-  void start(const hal::CellInputs& in, hal::CellOutputs& out) override { inner_.start(in, out); }
-  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override {
-    const long before = test::allocation_count();
-    inner_.step(in, out);
-    const long n = test::allocation_count() - before;
-    if (n > 0 && first_alloc_t < 0) first_alloc_t = in.time_s;
-    step_allocations += n;
-    ++steps;
-  }
-  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override {
-    inner_.perceive(in, out);
-    ++perceives;
-  }
-  std::vector<Metric> metrics() const override { return inner_.metrics(); }
-  bool done() const noexcept override { return inner_.done(); }
-
-  long step_allocations = 0, steps = 0, perceives = 0;
-  double first_alloc_t = -1;
-
- private:
-  hal::Cell& inner_;
-};
+using test::CountingCell;
 
 TEST(CellFactory, BoxFillingStepAllocatesNothingOverARun) {
   io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "box_filling.yaml");

@@ -1,0 +1,68 @@
+// tests/app/test_occlusion_pick_noalloc.cpp — seed 003's occlusion_pick cell built from its scenario by
+// app::make_cell and run in the simulator under the allocation counter: step() makes no heap allocation over a
+// whole pick and place (detection and all planning run in perceive(), which may), and the run really went
+// through the planning phases (a camera view change in scenario 6, the pick, the place).
+#include <gtest/gtest.h>
+
+#include <map>
+#include <string>
+
+#include "cellmate/app/cell_factory.hpp"
+#include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/simulation.hpp"
+#include "counting_cell.hpp"
+
+namespace cellmate {
+namespace {
+
+const std::string kScenarios = std::string(CELLMATE_SOURCE_DIR) + "/scenarios/";
+
+void run_scenario(const std::string& file, double duration_s, long& step_allocs, long& perceive_allocs,
+                  long& perceives, double& first_alloc_t, std::map<std::string, double>& metrics,
+                  std::string& task_state) {
+  io::ScenarioResult loaded = io::load_scenario_file(kScenarios + file);
+  ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
+  io::Scenario sc = *loaded;
+  sc.duration_s = duration_s;
+  auto sim = sim::Simulation::create(sc, sim::SimulationOptions{});
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto cell = app::make_cell(sc, **sim);
+  ASSERT_TRUE(cell) << cell.error().message;
+  test::CountingCell counting(**cell);
+  (*sim)->attach(&counting);
+  (*sim)->run();
+  step_allocs = counting.step_allocations;
+  perceive_allocs = counting.perceive_allocations;
+  perceives = counting.perceives;
+  first_alloc_t = counting.first_alloc_t;
+  for (const hal::Cell::Metric& m : counting.metrics()) metrics[m.name] = m.value;
+  task_state = std::string((*sim)->task_state());
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kSeconds = 12.0;  // sanitizers: ~20× slower; up to the second view's pick planning
+#else
+constexpr double kSeconds = 40.0;  // the scenario's whole duration (the cell ends the run when done)
+#endif
+
+// Scenario 6: view 0 gives no occlusion-free posture, so this run covers block 2 (a derived view, camera move),
+// the pick planning, the approach, the place planning (a hold in kLift) and the place.
+TEST(OcclusionPick, StepAllocatesNothingOverARunWithAViewChange) {
+  long step_allocs = -1, perceive_allocs = -1, perceives = 0;
+  double first_alloc_t = -1;
+  std::map<std::string, double> m;
+  std::string state;
+  run_scenario("occlusion_pick_6.yaml", kSeconds, step_allocs, perceive_allocs, perceives, first_alloc_t, m, state);
+  EXPECT_EQ(step_allocs, 0) << "first allocating step at t = " << first_alloc_t << " s";
+  EXPECT_GT(perceives, 10);
+  EXPECT_GT(perceive_allocs, 0);  // the counter does see the detection and planning work
+  EXPECT_GE(m["camera_views_used"], 2.0);
+  EXPECT_GT(m["planning_hold_time"], 0.0);  // step() held while perceive() planned
+#if !defined(__SANITIZE_ADDRESS__)
+  EXPECT_EQ(state, "done");
+  EXPECT_EQ(m["placed"], 1.0);
+#endif
+}
+
+}  // namespace
+}  // namespace cellmate
