@@ -219,7 +219,11 @@ human:
     - {action: pick_place, object: spare3, at: 80.0, target: [0.555, 0.325, 0.82], duration: 2.5}
     - {action: pick_place, object: spare4, target: [0.495, 0.325, 0.82], duration: 2.5}
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}
-    - {action: push_box, object: box, at: 120.0, displacement: [0.04, 0.03, 0.0], duration: 1.5}
+    # Before touching the box the co-worker waits, hands at the sides, until the arm is 25 cm clear of it for
+    # 0.5 s (it leaves for the conveyor each cycle), at most 20 s; then the cell yields to the reaching hand.
+    - {action: wait_clear, object: box, at: 120.0, distance: 0.25, timeout: 20}
+    - {action: push_box, object: box, displacement: [0.04, 0.03, 0.0], duration: 1.5}
+    - {action: wait_clear, object: box, distance: 0.25, timeout: 20}
     - {action: rotate_box, object: box, angle: 0.30, duration: 2.0}
     - {action: leave_zone, zone: bench_front}
     - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}

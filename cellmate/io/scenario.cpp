@@ -286,7 +286,7 @@ const std::vector<std::string_view> kSensorNames = {"joint_state",  "wrench",   
                                                     "depth_camera", "intensity_camera", "thermal_camera"};
 const std::vector<std::string_view> kActionNames = {"walk_to",    "reach",      "pick_place",  "remove_item",
                                                     "push_box",   "rotate_box", "insert_ball", "hand_near",
-                                                    "enter_zone", "leave_zone", "stand"};
+                                                    "enter_zone", "leave_zone", "stand",       "wait_clear"};
 const std::vector<std::string_view> kFaultNames = {
     "sensor_dropout", "sensor_nan",   "sensor_stale", "camera_blackout",   "frame_drop",
     "noise_burst",    "wrench_spike", "latency",      "joint_torque_bias", "human_speed_override"};
@@ -721,7 +721,7 @@ class ScenarioReader {
     HumanAction a;
     const auto es = r_.map(n, "an action",
                            {"action", "at", "duration", "speed", "target", "displacement", "angle", "distance",
-                            "object", "zone", "hand", "randomize"});
+                            "timeout", "object", "zone", "hand", "randomize"});
     r_.require(n, es, "an action", {"action"});
     bool type_ok = false;
     std::vector<std::string_view> given;
@@ -754,6 +754,7 @@ class ScenarioReader {
       if (e.key == "displacement") r_.vec3(e.value, "displacement", a.displacement);
       if (e.key == "angle") r_.any_number(e.value, "angle", a.angle);
       if (e.key == "distance") r_.non_negative(e.value, "distance", a.distance);
+      if (e.key == "timeout") r_.positive(e.value, "timeout", a.timeout_s);
       if (e.key == "object") object_node = e.value;
       if (e.key == "zone") zone_node = e.value;
       if (e.key == "hand")
@@ -812,6 +813,12 @@ class ScenarioReader {
         break;
       case ActionType::kStand:
         need("duration");
+        break;
+      case ActionType::kWaitClear:
+        // What to watch: an object's box or a point, exactly one of them.
+        need("distance"), need("timeout");
+        if (has("object") == has("target"))
+          r_.error(n, "action wait_clear needs an object or a target to watch (one of them, not both)");
         break;
     }
     // An object an action handles must be of a kind it can handle.
@@ -1080,6 +1087,7 @@ void emit_action(YAML::Emitter& out, const HumanAction& a) {
   emit_vec3(out, "displacement", a.displacement);
   emit(out, "angle", a.angle);
   emit(out, "distance", a.distance);
+  if (a.type == ActionType::kWaitClear) emit(out, "timeout", a.timeout_s);
   if (!a.object.empty()) emit(out, "object", a.object);
   if (!a.zone.empty()) emit(out, "zone", a.zone);
   emit(out, "hand", a.hand);

@@ -125,7 +125,8 @@ enum class ActionType {
   kHandNear,
   kEnterZone,
   kLeaveZone,
-  kStand
+  kStand,
+  kWaitClear  ///< wait until the robots keep `distance` from an object or a target (or `timeout` passes)
 };
 
 /// Seeded randomization of one action for validation campaigns.
@@ -143,8 +144,11 @@ struct HumanAction {
   std::optional<Vec3> target;        ///< m, world position (walk_to, reach, pick_place place point, insert_ball)
   Vec3 displacement = Vec3::Zero();  ///< m, push_box
   double angle = 0.0;                ///< rad, rotate_box about z
-  double distance = 0.1;             ///< m, hand_near: distance kept from the object
-  std::string object;          ///< object id (pick_place, remove_item, push_box, rotate_box, insert_ball, hand_near)
+  double distance = 0.1;             ///< m, hand_near: distance kept from the object; wait_clear: the clearance
+                                     ///< every robot link must keep from the object (or target)
+  double timeout_s = 0.0;            ///< s, wait_clear: give up waiting after this long (> 0, required)
+  std::string object;          ///< object id (pick_place, remove_item, push_box, rotate_box, insert_ball, hand_near,
+                               ///< wait_clear)
   std::string zone;            ///< zone id (enter_zone, leave_zone)
   std::string hand = "right";  ///< "left" or "right"
   Randomization randomize;

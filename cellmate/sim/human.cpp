@@ -33,6 +33,7 @@ namespace {
 using io::ActionType;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 constexpr double kDefaultCap = 2.0;  // m/s, pelvis and hands
 constexpr double kStepLength = 0.7;  // m
@@ -228,6 +229,35 @@ Posture posture(const Skeleton& s) noexcept {
     p.knee_flexion[static_cast<std::size_t>(k)] = angle_between(th, s[kAnkle[k]] - s[kKnee[k]]);
   }
   return p;
+}
+
+// Distance from a capsule to an oriented box. The distance from the segment's point p(s) to the box,
+// |p − clamp(p, −h, h)| in the box frame, is convex in s (distance to a convex set, of an affine function), so a
+// golden-section search over s ∈ [0, 1] finds its minimum: 60 evaluations shrink the bracket to 3e-13 of the
+// segment. Written here rather than with FCL (which has capsule–box distance) because cellmate::sim does not
+// link FCL (only planning does) and this is a dozen lines that allocate nothing.
+double WatchRegion::capsule_distance(const Vec3& a, const Vec3& b, double r) const noexcept {
+  const Vec3 pa = R.transpose() * (a - center), pb = R.transpose() * (b - center);
+  const Vec3 h = half.cwiseMax(0.0);
+  auto f = [&](double u) {
+    const Vec3 p = pa + u * (pb - pa);
+    return (p - p.cwiseMax(-h).cwiseMin(h)).norm();
+  };
+  constexpr double kInvPhi = 0.6180339887498949;
+  double lo = 0.0, hi = 1.0;
+  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  for (int it = 0; it < 60; ++it) {
+    if (f1 < f2) {
+      hi = x2, x2 = x1, f2 = f1;
+      x1 = hi - kInvPhi * (hi - lo), f1 = f(x1);
+    } else {
+      lo = x1, x1 = x2, f1 = f2;
+      x2 = lo + kInvPhi * (hi - lo), f2 = f(x2);
+    }
+  }
+  const double best = std::min({f1, f2, f(0.0), f(1.0)});
+  return best - r;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -475,13 +505,18 @@ Result<HumanBehaviour> HumanBehaviour::create(const io::HumanSpec& spec, const i
     if (a.hand != "left" && a.hand != "right")
       return bad(where + "hand must be 'left' or 'right', got '" + a.hand + "'");
     if (needs_target(a.type) && !a.target) return bad(where + "needs a target");
+    if (a.type == ActionType::kWaitClear) {
+      if (a.object.empty() == !a.target) return bad(where + "needs an object or a target to watch (one of them)");
+      if (!(a.timeout_s > 0) || !std::isfinite(a.timeout_s)) return bad(where + "timeout must be finite and > 0");
+    }
 
     int obj = -1, zone = -1;
-    if (needs_object(a.type)) {
+    if (needs_object(a.type) || (a.type == ActionType::kWaitClear && !a.object.empty())) {
       if (a.object.empty()) return bad(where + "needs an object");
-      const bool free = a.type != ActionType::kHandNear;
+      const bool free = a.type != ActionType::kHandNear && a.type != ActionType::kWaitClear;
       obj = object_index(a.object, free);
       if (obj < 0) return bad(where + "object '" + a.object + "' is not in the scenario");
+      h.objects_[static_cast<std::size_t>(obj)].used = true;
     }
     if (a.type == ActionType::kEnterZone || a.type == ActionType::kLeaveZone) {
       for (std::size_t z = 0; z < h.zones_.size(); ++z)
@@ -536,7 +571,7 @@ Status HumanBehaviour::bind(const mjModel* m, const std::string& prefix) {
   for (ObjectRef& o : objects_) {
     o.body = mj_name2id(m, mjOBJ_BODY, o.id.c_str());
     if (o.body < 0) {
-      if (!o.needs_free && o.kind == io::ObjectKind::kBox) continue;  // container list only
+      if (!o.used && o.kind == io::ObjectKind::kBox) continue;  // container list only
       return make_error(ErrorCode::kNotFound, "human '" + spec_.id + "': object '" + o.id +
                                                   "' used by the script is not a body in the MuJoCo model");
     }
@@ -899,6 +934,17 @@ bool HumanBehaviour::plan_stage() {
       if (stage > 0) return false;
       push_hold(a.duration_s, "standing");
       return true;
+    case ActionType::kWaitClear: {
+      if (stage > 0) return false;
+      // Hands at the sides, trunk upright: the co-worker stands back and looks (see poll_wait()).
+      push_stow("stowing arms");
+      Phase ph;
+      ph.kind = PhaseKind::kWaitClear;
+      ph.dur = a.timeout_s;  // the longest wait; poll_wait() ends it earlier once the robots are clear
+      ph.label = "waiting for the robot to clear";
+      push(ph);
+      return true;
+    }
     case ActionType::kReach:
       if (stage > 0) return false;
       push_go_hand(arm, *e.target, a.duration_s, e.speed, -1, nullptr, PhaseEnd::kNone, -1);
@@ -1043,6 +1089,7 @@ void HumanBehaviour::evaluate(const Phase& ph, double t, const mjData* d, BodySt
   const double tau = ph.dur > 0 ? (t - ph.t0) / ph.dur : 1.0;
   switch (ph.kind) {
     case PhaseKind::kHold:
+    case PhaseKind::kWaitClear:
       break;
     case PhaseKind::kTurn:
       s.heading = ph.psi0 + (ph.psi1 - ph.psi0) * min_jerk(tau);
@@ -1089,6 +1136,7 @@ void HumanBehaviour::activate(double t0) {
   }
   ph_start_ = st_;
   phase_active_ = true;
+  if (cur_.kind == PhaseKind::kWaitClear) clear_since_ = -1.0, wait_over_ = false;
   set_state_text(cur_.label);
 }
 
@@ -1108,6 +1156,7 @@ void HumanBehaviour::finish_phase(mjData* d) {
   }
   compute_skeleton(st_, skel_);
   phase_active_ = false;
+  if (cur_.kind == PhaseKind::kWaitClear) wait_distance_ = kNaN;
   if (cur_.end == PhaseEnd::kGrasp && cur_.end_object >= 0) {
     const ObjectRef& o = objects_[static_cast<std::size_t>(cur_.end_object)];
     carry_object_ = cur_.end_object;
@@ -1146,6 +1195,43 @@ void HumanBehaviour::end_action(double te) {
   }
 }
 
+// wait_clear: looks at the robots at time t (the world's state now) and ends the wait phase once they have kept
+// more than `distance` from the region for kWaitClearSettle_s, or at its timeout (the phase's duration).
+void HumanBehaviour::poll_wait(double t, const mjData* d) {
+  const auto i = static_cast<std::size_t>(current_);
+  const io::HumanAction& a = spec_.script[i];
+  WatchRegion region;
+  if (const int obj = action_object_[i]; obj >= 0) {
+    region.center = object_pos(obj, d);
+    region.R = object_rot(obj, d);
+    region.half = objects_[static_cast<std::size_t>(obj)].half;
+  } else {
+    region.center = *timeline_[i].target;
+  }
+  const double dist = clearance_ != nullptr ? clearance_->robot_distance(region) : kInf;
+  wait_distance_ = dist;
+  const double te = cur_.t0 + cur_.dur;
+  char what[96];
+  if (dist > a.distance) {
+    if (clear_since_ < 0) clear_since_ = t;
+    if (t - clear_since_ >= kWaitClearSettle_s && t <= te) {
+      cur_.dur = t - cur_.t0;  // the phase ends now
+      wait_over_ = true;
+      std::snprintf(what, sizeof what, "robot clear after %.1f s: ", cur_.dur);
+      add_event(t, what, labels_[i].c_str());
+      return;
+    }
+  } else {
+    clear_since_ = -1.0;
+  }
+  if (t >= te) {
+    wait_over_ = true;
+    ++wait_timeouts_;
+    std::snprintf(what, sizeof what, "wait_clear timed out (robot %.2f m from the region): ", dist);
+    add_event(te, what, labels_[i].c_str());
+  }
+}
+
 bool HumanBehaviour::update(double t, const mjModel* m, mjData* d) {
   if (!bound_ || m != model_ || d == nullptr) return false;
   if (!(t >= t_)) t = t_;  // monotone; also catches NaN
@@ -1153,6 +1239,7 @@ bool HumanBehaviour::update(double t, const mjModel* m, mjData* d) {
   const int n = static_cast<int>(timeline_.size());
   for (int guard = 0; guard < 1024; ++guard) {
     if (phase_active_) {
+      if (cur_.kind == PhaseKind::kWaitClear && !wait_over_) poll_wait(t, d);
       const double te = cur_.t0 + cur_.dur;
       if (t < te) break;
       finish_phase(d);

@@ -48,10 +48,20 @@
 //    one end (lever 0.7 of the half width), re-measuring and pushing again up to 4 times.
 //  hand_near: hand point to `distance` from the object's origin, towards the shoulder; hold for duration.
 //  stand: hold the current pose for duration.
+//  wait_clear: stow the arms and stand upright, then wait until every robot link keeps more than `distance` from
+//    the watched region — the object's box (its oriented bounding box: footprint × height, from the body's pose
+//    now) or the point `target` — continuously for kWaitClearSettle_s (0.5 s: a robot that only passes by does
+//    not end the wait), or until `timeout` s after the wait began (then event "wait_clear timed out …" and the
+//    script goes on). The robots are seen through RobotClearance (ground truth the Simulation provides: the
+//    co-worker's own eyes); without one, nothing is in the way and the wait ends after the settle time. The
+//    wait keeps the hands at the sides, away from the region: a cell that yields to a hand at the box is not
+//    prompted by the waiting co-worker, so the wait ends when the robot leaves by itself (box_filling: when it
+//    goes to the conveyor), else at the timeout — after which the co-worker's reach is the robot's cue to yield.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -174,6 +184,29 @@ Result<HumanBinding> bind_human(const mjModel_* model, const std::string& prefix
 /// thermal imagers. Resizes appearance.geoms to model->ngeom if it is smaller.
 void human_appearance(const mjModel_* model, const HumanBinding& binding, SceneAppearance& appearance);
 
+/// A region the co-worker watches (wait_clear): an oriented box, world frame; half = 0 is a point.
+struct WatchRegion {
+  Vec3 center = Vec3::Zero();
+  Mat3 R = Mat3::Identity();  ///< box axes in the world (columns)
+  Vec3 half = Vec3::Zero();   ///< half extents (m), ≥ 0
+  /// Distance (m) from the capsule (segment a–b, radius r) to the box; negative (−r) when the segment touches it.
+  double capsule_distance(const Vec3& a, const Vec3& b, double r) const noexcept;
+};
+
+/// What the co-worker sees of the robots, for wait_clear: the Simulation implements it from its robot geometry
+/// (ground truth). Called from update() at the update's time; must not allocate.
+class RobotClearance {
+ public:
+  /// Smallest distance (m) between any robot link and the region now; +inf when there is no robot.
+  virtual double robot_distance(const WatchRegion& region) const noexcept = 0;
+
+ protected:
+  ~RobotClearance() = default;
+};
+
+/// wait_clear: how long the robots must stay clear before the co-worker goes on (s).
+inline constexpr double kWaitClearSettle_s = 0.5;
+
 /// One resolved script action: randomization applied (drawn once, in script order, 5 numbers per action).
 struct TimelineEntry {
   io::ActionType type = io::ActionType::kStand;
@@ -205,6 +238,13 @@ class HumanBehaviour {
   /// offset, orientation frozen at grasp) with its qvel zeroed. Call before each mj_step. No allocation.
   /// Returns false (and does nothing) when not bound or model is not the bound one.
   bool update(double t, const mjModel_* model, mjData_* data);
+
+  /// The co-worker's view of the robots for wait_clear (not owned; null: no robot to wait for).
+  void set_robot_clearance(const RobotClearance* clearance) noexcept { clearance_ = clearance; }
+  /// wait_clear actions that ended at their timeout, not because the robot was clear.
+  int wait_timeouts() const noexcept { return wait_timeouts_; }
+  /// The robots' distance to the region of the running wait_clear at the last update (m); NaN outside a wait.
+  double wait_distance() const noexcept { return wait_distance_; }
 
   /// Fault injection (human_speed_override): v > 0 replaces the 2 m/s cap and makes every motion started from
   /// now on run at v (walks at v, hand moves at peak speed v). v ≤ 0 or NaN restores normal behaviour.
@@ -249,7 +289,7 @@ class HumanBehaviour {
   };
 
   // Public for the implementation's helper types; not meant for callers.
-  enum class PhaseKind : std::uint8_t { kHold, kTurn, kWalk, kHand };
+  enum class PhaseKind : std::uint8_t { kHold, kTurn, kWalk, kHand, kWaitClear };
   enum class PhaseEnd : std::uint8_t { kNone, kGrasp, kRelease };
   struct ArmMove {
     bool active = false;
@@ -276,6 +316,7 @@ class HumanBehaviour {
     Vec3 half = Vec3::Zero();  ///< half extents (items: radius/half height)
     int body = -1, qpos = -1, dof = -1;
     bool needs_free = false;
+    bool used = false;  ///< the script acts on it or watches it (its body must exist)
   };
 
  private:
@@ -306,6 +347,7 @@ class HumanBehaviour {
   double speed_of(double requested) const noexcept;
   void add_event(double t, const char* a, const char* b);
   void set_state_text(const char* phase_label);
+  void poll_wait(double t, const mjData_* d);
 
   io::HumanSpec spec_;
   AvatarGeometry geo_;
@@ -349,6 +391,11 @@ class HumanBehaviour {
   double rot_goal_yaw_ = 0;  ///< rotate_box: box yaw to reach
   int rot_round_ = 0;        ///< rotate_box: pushes done
   int clamped_reaches_ = 0;
+  const RobotClearance* clearance_ = nullptr;
+  double clear_since_ = -1.0;  ///< wait_clear: time the robots became clear (−1: not clear)
+  bool wait_over_ = false;     ///< wait_clear: the running wait phase has ended (clear or timed out)
+  int wait_timeouts_ = 0;
+  double wait_distance_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace cellmate::sim

@@ -157,6 +157,16 @@ struct Simulation::Impl {
   Vec6 external_wrench(int r) const;
   void apply_commands(double t);
   void separation();
+  double robot_distance(const WatchRegion& region) const noexcept;
+
+  // The co-worker's view of the robots (wait_clear): a thin adapter, so HumanBehaviour sees a distance query
+  // and nothing of the world or the cell.
+  struct Clearance final : RobotClearance {
+    const Impl* x = nullptr;
+    double robot_distance(const WatchRegion& region) const noexcept override { return x->robot_distance(region); }
+  };
+  Clearance clearance;
+  std::vector<int> robot_geoms;  // geoms of every robot body (links, gripper)
 };
 
 Status Simulation::Impl::setup(const SimulationOptions& options) {
@@ -211,6 +221,10 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
       }
     }
   }
+  for (int g = 0; g < m()->ngeom; ++g)
+    if (robot_of_body[std::size_t(m()->geom_bodyid[g])] >= 0) robot_geoms.push_back(g);
+  clearance.x = this;
+  if (human) human->set_robot_clearance(&clearance);
 
   in.robots.resize(std::size_t(nrob));
   for (int r = 0; r < nrob; ++r) {
@@ -521,6 +535,36 @@ void Simulation::Impl::separation() {
   touching = now;
 }
 
+double Simulation::Impl::robot_distance(const WatchRegion& region) const noexcept {
+  const mjModel* mm = world->world().model();
+  const mjData* dd = world->world().data();
+  double best = std::numeric_limits<double>::infinity();
+  for (int g : robot_geoms) {
+    const Vec3 c(dd->geom_xpos[3 * g], dd->geom_xpos[3 * g + 1], dd->geom_xpos[3 * g + 2]);
+    const mjtNum* xm = dd->geom_xmat + 9 * g;  // row-major: column k is (xm[k], xm[3 + k], xm[6 + k])
+    const mjtNum* sz = mm->geom_size + 3 * g;
+    Vec3 a = c, b = c;
+    double r = mm->geom_rbound[g];
+    if (mm->geom_type[g] == mjGEOM_CAPSULE) {
+      const Vec3 z(xm[2], xm[5], xm[8]);
+      a = c - sz[1] * z, b = c + sz[1] * z, r = sz[0];
+    } else if (mm->geom_type[g] == mjGEOM_SPHERE) {
+      r = sz[0];
+    } else if (mm->geom_type[g] == mjGEOM_BOX) {
+      int k = 0;
+      for (int i = 1; i < 3; ++i)
+        if (sz[i] > sz[k]) k = i;
+      const Vec3 axis(xm[k], xm[3 + k], xm[6 + k]);
+      const double o1 = sz[(k + 1) % 3], o2 = sz[(k + 2) % 3];
+      r = std::sqrt(o1 * o1 + o2 * o2);
+      // Contains the box: every point of it is within √(o1² + o2²) of the axis segment of half length sz[k].
+      a = c - sz[k] * axis, b = c + sz[k] * axis;
+    }
+    best = std::min(best, region.capsule_distance(a, b, r));
+  }
+  return best;
+}
+
 Simulation::Simulation() : impl_(std::make_unique<Impl>()) {}
 Simulation::~Simulation() = default;
 
@@ -637,6 +681,7 @@ std::int64_t Simulation::refused_commands() const noexcept { return impl_->refus
 const io::Scenario& Simulation::scenario() const noexcept { return impl_->scenario; }
 CellWorld& Simulation::world() noexcept { return *impl_->world; }
 HumanBehaviour* Simulation::human() noexcept { return impl_->human.get(); }
+double Simulation::robot_distance(const WatchRegion& region) const noexcept { return impl_->robot_distance(region); }
 
 std::vector<FaultReport> Simulation::fault_reports() const {
   std::vector<FaultReport> out;

@@ -44,6 +44,7 @@ namespace cellmate::sim {
 
 class CellWorld;
 class HumanBehaviour;
+struct WatchRegion;
 
 struct SimulationOptions {
   std::optional<std::uint64_t> seed;  ///< overrides the scenario's seed
@@ -121,6 +122,12 @@ class Simulation {
   HumanRobotContacts human_robot_contacts() const noexcept;
   /// The same distance at the current step (ground truth, m); +inf without a co-worker.
   double human_robot_distance() const noexcept;
+  /// Smallest distance (m) between the robots' geometry (every geom of every link, gripper included) and a region
+  /// at the current step; +inf without robots. Capsules and spheres are exact; other geoms count as their
+  /// bounding capsule (boxes: along the longest axis, radius the norm of the other two half extents) or bounding
+  /// sphere (meshes, cylinders, ellipsoids), so the distance errs on the near side. This is what the co-worker
+  /// sees for wait_clear (the simulation hands it to HumanBehaviour as its RobotClearance).
+  double robot_distance(const WatchRegion& region) const noexcept;
   /// The cell's outputs of its last step (commands, task state, telemetry).
   const hal::CellOutputs& outputs() const noexcept;
   /// Commands the runner refused (non-finite values).

@@ -375,6 +375,54 @@ TEST(Scenario, MissingFileIsOneProblemWithoutPosition) {
   EXPECT_EQ(lines(r)[0].rfind(kScenarios + "does_not_exist.yaml: ", 0), 0u) << lines(r)[0];
 }
 
+TEST(Scenario, WaitClearAction) {
+  const std::string objects = "objects: [{id: box, kind: box, size: [0.3, 0.2, 0.1]}]\n";  // 4
+  const ScenarioResult ok = load(objects +
+                                 "human:\n"                                                                    // 5
+                                 "  script:\n"                                                                 // 6
+                                 "    - {action: wait_clear, object: box, distance: 0.25, timeout: 20}\n"      // 7
+                                 "    - {action: wait_clear, target: [1, 0, 1], distance: 0, timeout: 5}\n");  // 8
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  const std::vector<HumanAction>& sc = ok->human->script;
+  ASSERT_EQ(sc.size(), 2u);
+  EXPECT_EQ(sc[0].type, ActionType::kWaitClear);
+  EXPECT_EQ(sc[0].object, "box");
+  EXPECT_FALSE(sc[0].target.has_value());
+  EXPECT_DOUBLE_EQ(sc[0].distance, 0.25);
+  EXPECT_DOUBLE_EQ(sc[0].timeout_s, 20.0);
+  EXPECT_TRUE(sc[1].object.empty());
+  ASSERT_TRUE(sc[1].target.has_value());
+  EXPECT_DOUBLE_EQ(sc[1].target->x(), 1.0);
+  EXPECT_DOUBLE_EQ(sc[1].distance, 0.0);
+  EXPECT_DOUBLE_EQ(sc[1].timeout_s, 5.0);
+  // Written out and read back: the same actions.
+  const ScenarioResult back = load_scenario_string(to_yaml(*ok), "w.yaml");
+  ASSERT_TRUE(back.ok()) << all(back) << to_yaml(*ok);
+  EXPECT_EQ(to_yaml(*back), to_yaml(*ok));
+  EXPECT_DOUBLE_EQ(back->human->script[0].timeout_s, 20.0);
+  EXPECT_EQ(back->human->script[0].object, "box");
+
+  const ScenarioResult r = load(objects +
+                                "human:\n"                                                                // 5
+                                "  script:\n"                                                             // 6
+                                "    - {action: wait_clear, object: box, distance: -0.1, timeout: 20}\n"  // 7
+                                "    - {action: wait_clear, distance: 0.2, timeout: 20}\n"                // 8
+                                "    - {action: wait_clear, object: bx, distance: 0.2, timeout: 20}\n"    // 9
+                                "    - {action: wait_clear, object: box, target: [0, 0, 0], distance: 0.2, "
+                                "timeout: 20}\n"                                                        // 10
+                                "    - {action: wait_clear, object: box, distance: 0.2, timeout: 0}\n"  // 11
+                                "    - {action: wait_clear, object: box}\n");                           // 12
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 7, 53, "distance is -0.1, must be >= 0")) << all(r);
+  EXPECT_TRUE(has(r, 8, 7, "action wait_clear needs an object or a target to watch"));
+  EXPECT_TRUE(has(r, 9, 39, "unknown object 'bx' (did you mean 'box'?)"));
+  EXPECT_TRUE(has(r, 10, 7, "action wait_clear needs an object or a target to watch (one of them, not both)"));
+  EXPECT_TRUE(has(r, 11, 73, "timeout is 0, must be > 0"));
+  EXPECT_TRUE(has(r, 12, 7, "missing required key 'distance' for action wait_clear"));
+  EXPECT_TRUE(has(r, 12, 7, "missing required key 'timeout' for action wait_clear"));
+  EXPECT_EQ(r.problems().size(), 7u) << all(r);
+}
+
 TEST(Scenario, HostileInputsGiveProblemsNotCrashes) {
   for (const std::string& text : {std::string(), std::string("~"), std::string("[1, 2]"), std::string("\"x\""),
                                   std::string(5000, '['), std::string("a: &x [*x]"), std::string("? [a]\n: 1"),

@@ -6,6 +6,7 @@
 #include <malloc.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,9 +16,12 @@
 
 #include <gtest/gtest.h>
 
+#include "cellmate/core/geometry.hpp"
 #include "cellmate/core/rng.hpp"
 #include "cellmate/core/se3.hpp"
+#include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/mjcf.hpp"
+#include "cellmate/sim/simulation.hpp"
 
 namespace cellmate::sim {
 namespace {
@@ -920,6 +924,241 @@ TEST(Human, RandomScriptsKeepTheSpeedCap) {
     worst_all = std::max(worst_all, worst);
   }
   std::printf("worst speed over random scripts %.4f m/s\n", worst_all);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
+
+// ---------------------------------------------------------------------------------------------------------------
+// wait_clear: the co-worker waits (arms stowed) until the robots keep `distance` from a region.
+
+namespace cellmate::sim {
+namespace {
+
+// The region's distance against brute force: the segment sampled finely, each sample's distance to the box by
+// clamping in the box frame (exact for a point). Random boxes (rotated), segments and radii.
+TEST(HumanWaitClear, CapsuleToBoxDistanceMatchesBruteForce) {
+  Rng rng(11);
+  for (int n = 0; n < 500; ++n) {
+    WatchRegion w;
+    w.center = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    w.R = Eigen::AngleAxisd(rng.uniform(-kPi, kPi), Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 1).normalized())
+              .toRotationMatrix();
+    w.half = n % 10 == 0 ? Vec3::Zero() : Vec3(rng.uniform(0, 0.3), rng.uniform(0, 0.3), rng.uniform(0, 0.3));
+    const Vec3 a(rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5));
+    const Vec3 b = a + Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const double r = rng.uniform(0, 0.1);
+    double brute = 1e9;
+    constexpr int kSamples = 20000;
+    for (int i = 0; i <= kSamples; ++i) {
+      const Vec3 p = w.R.transpose() * (a + (b - a) * (double(i) / kSamples) - w.center);
+      brute = std::min(brute, (p - p.cwiseMax(-w.half).cwiseMin(w.half)).norm());
+    }
+    const double d = w.capsule_distance(a, b, r);
+    // Sampling overestimates by at most half a sample spacing (|b − a| ≤ √3 m over 20000 samples).
+    EXPECT_LE(d, brute - r + 1e-12) << n;
+    EXPECT_GE(d, brute - r - 0.5 * std::sqrt(3.0) / kSamples) << n;
+  }
+  // Closed-form cases: a vertical segment over the box's top face; a segment through the box.
+  WatchRegion w;
+  w.center = Vec3(1, 2, 0.5);
+  w.half = Vec3(0.2, 0.1, 0.05);
+  EXPECT_NEAR(w.capsule_distance(Vec3(1.1, 2, 0.8), Vec3(1.1, 2, 1.5), 0.05), 0.8 - 0.55 - 0.05, 1e-12);
+  EXPECT_NEAR(w.capsule_distance(Vec3(0, 2, 0.5), Vec3(2, 2, 0.5), 0.04), -0.04, 1e-12);
+}
+
+// A stand-in robot: one capsule that sits over the region, and is moved 2 m away in the intervals `away`.
+struct ScriptedRobot final : RobotClearance {
+  const double* now = nullptr;
+  Vec3 at = Vec3::Zero();
+  std::vector<std::pair<double, double>> away;
+  mutable int queries = 0;
+  double robot_distance(const WatchRegion& region) const noexcept override {
+    ++queries;
+    Vec3 c = at;
+    for (const auto& [t0, t1] : away)
+      if (*now >= t0 && *now < t1) c += Vec3(0, -2.0, 0);
+    return region.capsule_distance(c, c + Vec3(0, 0, 0.3), 0.05);
+  }
+};
+
+// The wait ends 0.5 s (kWaitClearSettle_s) after the robot has left for good — not during a 0.3 s absence —
+// the co-worker stands still with the hands at the sides meanwhile, and the next action follows.
+TEST(HumanWaitClear, EndsWhenTheRobotHasLeft) {
+  TableScene scene;
+  io::HumanSpec spec = make_spec(Vec3(0.2, 0, 0), 0.0);
+  auto w = act(ActionType::kWaitClear);
+  w.object = "box";
+  w.distance = 0.25;
+  w.timeout_s = 20.0;
+  auto push = act(ActionType::kPushBox);
+  push.object = "box";
+  push.displacement = Vec3(0.05, 0, 0);
+  push.duration_s = 1.0;
+  spec.script = {w, push};
+  World world = make_world(spec, scene.bodies);
+  HumanBehaviour h = make_human(spec, scene.sc, world);
+  double now = 0;
+  ScriptedRobot robot;
+  robot.now = &now;
+  robot.at = Vec3(0.8, 0, 1.0);  // 10 cm above the box's top (z 0.95)
+  robot.away = {{1.0, 1.3}, {3.0, 1e9}};
+  h.set_robot_clearance(&robot);
+  const int box = mj_name2id(world.model(), mjOBJ_BODY, "box");
+  const Vec3 box0(world.data()->xpos[3 * box], world.data()->xpos[3 * box + 1], world.data()->xpos[3 * box + 2]);
+  double min_hand_to_box = 1e9, max_pelvis_move = 0;
+  const Vec3 pelvis0 = h.skeleton()[HumanJoint::kPelvis];
+  run(world, h, 30.0, true, [&](double t) {
+    now = t;
+    if (h.current_action() == 0) {
+      for (HumanJoint j : {HumanJoint::kHandL, HumanJoint::kHandR})
+        min_hand_to_box = std::min(min_hand_to_box, (h.skeleton()[j] - box0).norm());
+      max_pelvis_move = std::max(max_pelvis_move, (h.skeleton()[HumanJoint::kPelvis] - pelvis0).norm());
+    }
+  });
+  ASSERT_TRUE(h.finished());
+  // Robot distance 2 m away from t = 3 s; clear for 0.5 s, checked each 1 ms update.
+  EXPECT_NEAR(h.action_end(0), 3.5, 1.5e-3) << "not at the 0.3 s absence (1.0–1.3 s), and not at the timeout";
+  EXPECT_EQ(h.wait_timeouts(), 0);
+  EXPECT_TRUE(std::isnan(h.wait_distance()));
+  EXPECT_GT(robot.queries, 3000);
+  bool clear_event = false;
+  for (const HumanEvent& e : h.events()) clear_event = clear_event || e.what.rfind("robot clear after", 0) == 0;
+  EXPECT_TRUE(clear_event);
+  EXPECT_GT(min_hand_to_box, 0.4) << "hands stay at the sides while waiting";
+  EXPECT_LT(max_pelvis_move, 1e-9) << "standing still";
+  EXPECT_GE(h.action_start(1), h.action_end(0));
+  const Vec3 moved =
+      Vec3(world.data()->xpos[3 * box], world.data()->xpos[3 * box + 1], world.data()->xpos[3 * box + 2]) - box0;
+  EXPECT_GT(moved.x(), 0.025) << "the push after the wait happened";
+}
+
+// A robot that never leaves: the wait ends at its timeout with the event, and the script goes on. A target
+// point instead of an object; no clearance query at all: nothing in the way, the wait is just the settle time.
+TEST(HumanWaitClear, TimesOutWhenTheRobotStays) {
+  io::HumanSpec spec = make_spec(Vec3::Zero(), 0.0);
+  auto w = act(ActionType::kWaitClear);
+  w.target = Vec3(0.6, 0, 1.0);
+  w.distance = 0.2;
+  w.timeout_s = 4.0;
+  auto st = act(ActionType::kStand);
+  st.duration_s = 1.0;
+  spec.script = {w, st};
+  {
+    World world = make_world(spec);
+    io::Scenario sc;
+    HumanBehaviour h = make_human(spec, sc, world);
+    double now = 0;
+    ScriptedRobot robot;
+    robot.now = &now;
+    robot.at = Vec3(0.7, 0, 0.9);  // 0.1 − 0.05 m from the point
+    h.set_robot_clearance(&robot);
+    double seen = kPi;
+    run(world, h, 20.0, false, [&](double t) {
+      now = t;
+      if (h.current_action() == 0 && !std::isnan(h.wait_distance())) seen = h.wait_distance();
+    });
+    ASSERT_TRUE(h.finished());
+    EXPECT_NEAR(seen, 0.1 - 0.05, 1e-9);
+    EXPECT_NEAR(h.action_end(0) - h.action_start(0), 4.0, 1e-9) << "arms already stowed: the wait is the timeout";
+    EXPECT_EQ(h.wait_timeouts(), 1);
+    bool timed_out = false;
+    for (const HumanEvent& e : h.events()) timed_out = timed_out || e.what.rfind("wait_clear timed out", 0) == 0;
+    EXPECT_TRUE(timed_out);
+    EXPECT_NEAR(h.action_end(1) - h.action_start(1), 1.0, 1e-9) << "the script went on";
+  }
+  {
+    World world = make_world(spec);
+    io::Scenario sc;
+    HumanBehaviour h = make_human(spec, sc, world);
+    run(world, h, 20.0, false);
+    ASSERT_TRUE(h.finished());
+    EXPECT_NEAR(h.action_end(0) - h.action_start(0), kWaitClearSettle_s, 1.5e-3);
+    EXPECT_EQ(h.wait_timeouts(), 0);
+  }
+}
+
+TEST(HumanWaitClear, BadInputIsReported) {
+  io::Scenario sc;
+  sc.objects.push_back(object("box", io::ObjectKind::kBox, Vec3(0.8, 0, 0.85), Vec3(0.2, 0.2, 0.2), 0.4, false));
+  auto try_create = [&](const io::HumanAction& a) {
+    io::HumanSpec spec = make_spec();
+    spec.script = {a};
+    return HumanBehaviour::create(spec, sc, 1);
+  };
+  auto w = act(ActionType::kWaitClear);
+  w.timeout_s = 5;
+  EXPECT_FALSE(try_create(w).ok()) << "neither object nor target";
+  w.object = "box";
+  w.target = Vec3(0, 0, 1);
+  EXPECT_FALSE(try_create(w).ok()) << "both";
+  w.target.reset();
+  EXPECT_TRUE(try_create(w).ok());
+  w.object = "crate";
+  EXPECT_FALSE(try_create(w).ok()) << "unknown object";
+  w.object = "box";
+  w.distance = -0.1;
+  EXPECT_FALSE(try_create(w).ok()) << "negative distance";
+  w.distance = 0.2;
+  w.timeout_s = 0;
+  EXPECT_FALSE(try_create(w).ok()) << "no timeout";
+}
+
+// Through the Simulation: the co-worker sees the real robot's geometry. A Panda holding its pose; a point at its
+// shoulder is never clear (the wait times out), a point 2 m away is clear after the settle time. The
+// simulation's distance agrees with the capsule geoms' exact distance and is bounded below by bounding spheres.
+TEST(HumanWaitClear, SimulationProvidesTheRobotGeometry) {
+  const std::string text =
+      "name: t\ncell: demo\nduration: 6\nseed: 1\n"
+      "robots:\n"
+      "  - {id: arm, model: panda, base: {xyz: [0, 0, 0]}, initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785],"
+      " gripper: true}\n"
+      "human:\n"
+      "  start: {xyz: [1.5, 0, 0], rpy: [0, 0, 3.14159265]}\n"
+      "  script:\n"
+      "    - {action: wait_clear, target: [0, 0, 0.333], distance: 0.05, timeout: 2}\n"
+      "    - {action: wait_clear, target: [0, 2.5, 1.0], distance: 0.25, timeout: 2}\n";
+  const io::ScenarioResult s = io::load_scenario_string(text, "t.yaml");
+  ASSERT_TRUE(s.ok()) << s.problems().front().to_string();
+  auto made = Simulation::create(*s);
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  Simulation& sim = **made;
+  sim.attach(nullptr);
+  while (sim.step()) {
+  }
+  HumanBehaviour* h = sim.human();
+  ASSERT_NE(h, nullptr);
+  ASSERT_TRUE(h->finished());
+  EXPECT_EQ(h->wait_timeouts(), 1);
+  EXPECT_NEAR(h->action_end(0) - h->action_start(0), 2.0, 1e-9);
+  EXPECT_NEAR(h->action_end(1) - h->action_start(1), kWaitClearSettle_s, 1.5e-3);
+
+  const mjModel* m = sim.world().world().model();
+  const mjData* d = sim.world().world().data();
+  for (const Vec3& p : {Vec3(0, 0, 0.333), Vec3(0.3, 0, 0.6), Vec3(0, 2.5, 1.0), Vec3(0.5, 0.5, 0.2)}) {
+    WatchRegion point;
+    point.center = p;
+    const double dist = sim.robot_distance(point);
+    double capsules = 1e9, spheres = 1e9;
+    const std::vector<int>& links = sim.world().robots()[0].binding.body_id;
+    for (int g = 0; g < m->ngeom; ++g) {
+      bool robot = false;  // the geom's body is a link or below one (gripper)
+      for (int b = m->geom_bodyid[g]; b > 0 && !robot; b = m->body_parentid[b])
+        robot = std::find(links.begin(), links.end(), b) != links.end();
+      if (!robot) continue;
+      const Vec3 c(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+      spheres = std::min(spheres, (p - c).norm() - m->geom_rbound[g]);
+      if (m->geom_type[g] == mjGEOM_CAPSULE) {
+        const Vec3 z(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]);
+        const double hl = m->geom_size[3 * g + 1];
+        capsules = std::min(capsules, segment_distance(p, p, c - hl * z, c + hl * z).distance - m->geom_size[3 * g]);
+      }
+    }
+    std::printf("robot distance to (%.2f %.2f %.2f): %.4f m (capsules %.4f, bounding spheres %.4f)\n", p.x(), p.y(),
+                p.z(), dist, capsules, spheres);
+    EXPECT_LE(dist, capsules + 1e-9);
+    EXPECT_GE(dist, spheres - 1e-9);
+  }
 }
 
 }  // namespace
