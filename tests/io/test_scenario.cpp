@@ -413,11 +413,11 @@ TEST(Scenario, WaitClearAction) {
                                 "    - {action: wait_clear, object: box, distance: 0.2, timeout: 0}\n"  // 11
                                 "    - {action: wait_clear, object: box}\n");                           // 12
   ASSERT_FALSE(r.ok());
-  EXPECT_TRUE(has(r, 7, 53, "distance is -0.1, must be >= 0")) << all(r);
+  EXPECT_TRUE(has(r, 7, 51, "distance is -0.1, must be >= 0")) << all(r);
   EXPECT_TRUE(has(r, 8, 7, "action wait_clear needs an object or a target to watch"));
-  EXPECT_TRUE(has(r, 9, 39, "unknown object 'bx' (did you mean 'box'?)"));
+  EXPECT_TRUE(has(r, 9, 36, "unknown object 'bx' (did you mean 'box'?)"));
   EXPECT_TRUE(has(r, 10, 7, "action wait_clear needs an object or a target to watch (one of them, not both)"));
-  EXPECT_TRUE(has(r, 11, 73, "timeout is 0, must be > 0"));
+  EXPECT_TRUE(has(r, 11, 65, "timeout is 0, must be > 0"));
   EXPECT_TRUE(has(r, 12, 7, "missing required key 'distance' for action wait_clear"));
   EXPECT_TRUE(has(r, 12, 7, "missing required key 'timeout' for action wait_clear"));
   EXPECT_EQ(r.problems().size(), 7u) << all(r);

@@ -1054,10 +1054,15 @@ TEST(HumanWaitClear, TimesOutWhenTheRobotStays) {
     robot.at = Vec3(0.7, 0, 0.9);  // 0.1 − 0.05 m from the point
     h.set_robot_clearance(&robot);
     double seen = kPi;
-    run(world, h, 20.0, false, [&](double t) {
-      now = t;
+    ASSERT_TRUE(h.update(0.0, world.model(), world.data()));
+    const struct mallinfo2 before = mallinfo2();  // the wait's polling and its events allocate nothing
+    for (int i = 1; i <= 20000 && !h.finished(); ++i) {
+      now = i * 1e-3;
+      h.update(now, world.model(), world.data());
       if (h.current_action() == 0 && !std::isnan(h.wait_distance())) seen = h.wait_distance();
-    });
+    }
+    const struct mallinfo2 after = mallinfo2();
+    EXPECT_EQ(before.uordblks, after.uordblks) << "bytes in use changed during update()";
     ASSERT_TRUE(h.finished());
     EXPECT_NEAR(seen, 0.1 - 0.05, 1e-9);
     EXPECT_NEAR(h.action_end(0) - h.action_start(0), 4.0, 1e-9) << "arms already stowed: the wait is the timeout";
