@@ -10,8 +10,8 @@
 //  - multiple and clustered roots (two IK branches meeting at a singular posture) are returned once, with a
 //    multiplicity and an error estimate, instead of as several nearly-equal roots or as a lost complex pair.
 //
-// Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR), candidates
-// filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
+// Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR),
+// candidates filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
 // polishing on the original coefficients; everything up to the returned vector lives on the stack.
 // find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation —
 // ~5× faster at degree 16 (bench_polynomial), what the IK uses; find_real_roots is its test oracle.
