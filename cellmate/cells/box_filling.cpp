@@ -707,10 +707,17 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
 
   // Abort on a force far above any expected contact: back off upwards and redo the phase.
   const bool contact_phase = phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kPlace;
-  if (!paused_ && wrench_ok && contact_phase && force > p_.abort_force_N) {
+  // Sustained for abort_debounce_s: the impact of a held item on the floor peaks at 90–120 N for a few ms at
+  // 3 cm/s (measured in box_reorganize), which the contact motion's own 3 N stop already answers.
+  const bool over = !paused_ && wrench_ok && contact_phase && force > p_.abort_force_N;
+  over_since_ = over ? (over_since_ < 0 ? t : over_since_) : -1;
+  if (over && t - over_since_ >= p_.abort_debounce_s) {
+    over_since_ = -1;
     ++aborts_;
-    out.emit(hal::EventKind::kSafety, "contact %.1f N in '%s' (limit %.0f N): backing off", force, to_string(phase_),
-             p_.abort_force_N);
+    const Vec3 at = kin_.world_T_tool.translation(), f = wrench.head<3>() - bias_.head<3>();
+    out.emit(hal::EventKind::kSafety,
+             "contact %.1f N (%.0f, %.0f, %.0f) in '%s' (limit %.0f N) at (%.3f, %.3f, %.3f): backing off", force,
+             f.x(), f.y(), f.z(), to_string(phase_), p_.abort_force_N, at.x(), at.y(), at.z());
     resume_ = carrying_ ? Phase::kMoveToStart : Phase::kLocateConveyor;
     Iso3 up = ref_.pose;
     up.translation().z() += 0.05;

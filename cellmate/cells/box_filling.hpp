@@ -76,6 +76,7 @@ struct BoxFillingParams {
   double place_force_N = 10.0;      ///< seed 000 §5: sliding, projected on û
   double preload_relief_m = 0.003;  ///< lift after touching the floor, before sliding
   double abort_force_N = 40.0;      ///< far above any expected contact: stop and back off
+  double abort_debounce_s = 0.01;   ///< … sustained this long (an impact peak is not an overload)
   bool adaptive_impedance = true;   ///< false: the stiff controller of seed 000 Fig. 10
   control::CartesianImpedanceParams impedance;
   // Gripper.
@@ -221,6 +222,7 @@ class BoxFillingCell final : public hal::Cell {
   bool box_reported_ = false;  // what the event log last said (found / lost)
   double box_lost_since_ = -1;
   double narrow_since_ = -1;
+  double over_since_ = -1;        // force above abort_force_N since
   double hand_clear_since_ = -1;  // the co-worker's hands away from the box since
   int yields_ = 0;                // carrying with the fingers narrower than grasp_min_width_m since
   // Speed and separation.
