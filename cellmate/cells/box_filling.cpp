@@ -411,18 +411,6 @@ Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const 
     }
     return c;
   };
-  // The palm (sim: 18 cm along the closing axis, 4 cm across) is only 5.4 cm above the fingertips, below the
-  // rim when the item is at the floor: its ends must stay inside the walls (measured: 90–130 N on the rim).
-  const auto palm_out = [&](const Vec2& centre, double phi) {
-    const Vec2 n(std::cos(phi), std::sin(phi)), m(-n.y(), n.x());
-    const double L = grid_.cols() * res, W = grid_.rows() * res;
-    for (int a = -1; a <= 1; a += 2)
-      for (int b = -1; b <= 1; b += 2) {
-        const Vec2 q = centre + a * (0.09 + p_.finger_clearance_m) * n + b * 0.02 * m;
-        if (q.x() < 0 || q.y() < 0 || q.x() > L || q.y() > W) return 1.0;
-      }
-    return 0.0;
-  };
   const Vec3 cur_grid = world_T_grid_.linear().transpose() * current_axis;
   const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
   double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
@@ -431,8 +419,7 @@ Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const 
     // The pick first (a pad on a neighbour is an empty grasp); the goal breaks ties (a pad there meets a wall or a
     // reorganized item while sliding in, which the compliance across û absorbs).
     const double c = pad_cost(grid_.probabilities(), pick, 0.5 * p_.gripper_open_m + 0.006, phi) +
-                     0.3 * pad_cost(og_star_, goal, 0.5 * p_.item_diameter_m + 0.006, phi) +
-                     2.0 * std::max(palm_out(pick, phi), palm_out(goal, phi));
+                     0.3 * pad_cost(og_star_, goal, 0.5 * p_.item_diameter_m + 0.006, phi);
     const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));  // an axis and its opposite: one grasp
     if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
       best = std::min(best, c), best_turn = turn, best_phi = phi;
