@@ -665,7 +665,10 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
       for (int i = 0; i + 1 < np; ++i) {
         const size_t u = static_cast<size_t>(i);
         if (pz[u]) next[static_cast<size_t>(nc++)] = {px[u], pm[u] + 1};
-        if (!pz[u] && !pz[u + 1] && pv[u] * pv[u + 1] < 0.0) {
+        // Every computed sign change is searched, next to a zero point too: its |p^(j)| is only within noise, and a
+        // distinct root may sit in the next interval (measured: 3 IK solutions in 200 000 poses were lost when a
+        // zero point hid its neighbouring interval).
+        if (pv[u] * pv[u + 1] < 0.0) {
           // Start at the root of the quadratic Taylor model f(c) + f''(c) t²/2 of the critical point c (an end
           // where p^(j+1) = 0) with the smaller |f|: f(c) f''(c) < 0 wherever a root is next to c. (Measured on
           // the IK's polynomials: a quarter of the evaluations of starting at the secant point and splitting

@@ -22,6 +22,7 @@ constexpr std::array<double, 6> kAlpha = {kPi / 2, kPi, kPi / 2, kPi / 2, kPi / 
 constexpr double kStructureTolerance = 1e-9;
 constexpr double kRootResidualTolerance = 1e3;
 constexpr double kClusterRelative = 1e-5;
+constexpr double kIllConditioned = 1e-6;
 constexpr double kCoefficientNoise = 1e-14;
 
 /// To (−π, π]. The angles here are at most a few turns off, so a loop beats std::remainder (measured: remainder
@@ -225,8 +226,12 @@ void build_polynomial(Setup& S) noexcept {
     for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
 }
 
-Mat3 dh_rotation(double theta, double alpha) noexcept {  // (1a)
-  const double ct = std::cos(theta), st = std::sin(theta), ca = std::cos(alpha), sa = std::sin(alpha);
+// cos, sin of α_i (Table 1), exact: cos(π/2) in double is 6e-17, not 0.
+constexpr std::array<double, 6> kCosAlpha = {0.0, -1.0, 0.0, 0.0, 0.0, 1.0};
+constexpr std::array<double, 6> kSinAlpha = {1.0, 0.0, 1.0, 1.0, 1.0, 0.0};
+
+Mat3 dh_rotation(double ct, double st, int i) noexcept {  // (1a)
+  const double ca = kCosAlpha[size_t(i)], sa = kSinAlpha[size_t(i)];
   Mat3 q;
   q << ct, -ca * st, sa * st, st, ca * ct, -sa * ct, 0.0, sa, ca;
   return q;
@@ -281,16 +286,48 @@ struct ChainFk {
   Vec3 p;
 };
 
-/// Residual max(|Δp|, |Δrot|) of q, the pose error in `e`.
-double chain_residual(const Chain& ch, const JointVector& q, ChainFk& f, Vec6& e) noexcept {
+/// cos, sin of the DH angles θ_i = q_i + offset_i.
+struct JointTrig {
+  std::array<double, 6> c, s;
+};
+
+/// θ + dθ by the angle-sum formulas: for the small steps of Newton, sin and cos of dθ by their Taylor series
+/// (|dθ| < 1e-2: the first omitted term is < 3e-18), so a polish step costs no trigonometric call.
+void advance(JointTrig& t, const Vec6& dq) noexcept {
+  for (int j = 0; j < 6; ++j) {
+    const double d = dq[j], d2 = d * d;
+    double cd, sd;
+    if (std::abs(d) < 1e-2) {
+      cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
+      sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+    } else {
+      cd = std::cos(d), sd = std::sin(d);
+    }
+    const double c = t.c[size_t(j)], s = t.s[size_t(j)];
+    t.c[size_t(j)] = c * cd - s * sd;
+    t.s[size_t(j)] = s * cd + c * sd;
+  }
+}
+
+/// Rotation error log(target_R · Rᵀ) (as pose_error): for the small errors of a polish from its skew part
+/// (v = sin θ · axis, θ = asin|v| ≈ |v|(1 + |v|²/6), omitted terms < 1e-17 relative for |v| < 1e-4), else so3_log.
+Vec3 rotation_error(const Mat3& E) noexcept {
+  const Vec3 v(0.5 * (E(2, 1) - E(1, 2)), 0.5 * (E(0, 2) - E(2, 0)), 0.5 * (E(1, 0) - E(0, 1)));
+  const double n2 = v.squaredNorm();
+  if (n2 < 1e-8 && E.trace() > 0.0) return (1.0 + n2 / 6.0) * v;
+  return so3_log(E);
+}
+
+/// Residual max(|Δp|, |Δrot|) of the joint angles with cos/sin `t`, the pose error in `e`. The products are those
+/// of robot::forward_kinematics for standard-DH joints, in the same order, from link 0.
+double chain_residual(const Chain& ch, const JointTrig& t, ChainFk& f, Vec6& e) noexcept {
   Mat3 R = Mat3::Identity();
   Vec3 p = Vec3::Zero();
   for (int k = 0; k < 6; ++k) {
     const size_t u = size_t(k);
     f.z[u] = R.col(2);
     f.o[u] = p;
-    const double v = q[k] + ch.offset[u];
-    const double c = std::cos(v), s = std::sin(v);
+    const double c = t.c[u], s = t.s[u];
     Mat3 M;
     M.col(0) = c * R.col(0) + s * R.col(1);
     M.col(1) = c * R.col(1) - s * R.col(0);
@@ -301,7 +338,7 @@ double chain_residual(const Chain& ch, const JointVector& q, ChainFk& f, Vec6& e
   f.p = p + R * ch.tool_t;
   f.R = R * ch.tool_R;
   e.head<3>() = ch.target_t - f.p;
-  e.tail<3>() = so3_log(ch.target_R * f.R.transpose());
+  e.tail<3>() = rotation_error(ch.target_R * f.R.transpose());
   const double r = std::max(e.head<3>().norm(), e.tail<3>().norm());
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
@@ -317,13 +354,13 @@ Mat6 chain_jacobian(const ChainFk& f) noexcept {
 
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate, on the link-0 chain. True (and `sol`
 /// filled) when the pose is reproduced to `tol`. Same steps and stopping rules as polish_generic below.
-bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, double tol, IkSolution& sol,
+bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, IkSolution& sol,
                  int* steps) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;
   ChainFk f;
   Vec6 e;
-  double res = chain_residual(ch, q, f, e);
+  double res = chain_residual(ch, t, f, e);
   if (!(res <= kGate)) return false;
   int it = 0, worse = 0;
   const double aim = 1e-3 * tol;
@@ -336,9 +373,11 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, dou
       dq = A.ldlt().solve(J.transpose() * e);
     }
     JointVector qn = q + JointVector(dq);
+    JointTrig tn = t;
+    advance(tn, dq);
     ChainFk fn;
     Vec6 en;
-    const double rn = chain_residual(ch, qn, fn, en);
+    const double rn = chain_residual(ch, tn, fn, en);
     // Progress is a decrease by a quarter at least: Newton converges quadratically at a simple solution and
     // linearly with factor 1/2 (1/m) at a double (m-fold) one, but next to a root of (17) that is not a solution
     // (a near-double root that is really a complex pair) it creeps along a residual valley ~1e-3 deep, and plain
@@ -346,10 +385,10 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, dou
     if (rn < 0.75 * res) {
       worse = 0;
     } else if (++worse >= 3) {
-      if (rn < res) q = qn, f = fn, e = en, res = rn;
+      if (rn < res) q = qn, t = tn, f = fn, e = en, res = rn;
       break;
     }
-    q = qn, f = fn, e = en, res = rn;
+    q = qn, t = tn, f = fn, e = en, res = rn;
   }
   if (steps) *steps += it;
   if (!(res <= tol)) return false;
@@ -423,12 +462,18 @@ struct Context {
   Gen3LiteIkProfile* profile;
 };
 
-void add_solution(Context& cx, const JointVector& q_candidate) {
+/// A joint vector from back substitution, with the cos/sin of its DH angles.
+struct Candidate {
+  JointVector q;
+  JointTrig t;
+};
+
+void add_solution(Context& cx, const Candidate& cand) {
   IkSolution sol;
   if (cx.profile) ++cx.profile->candidates;
-  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, q_candidate, cx.params.residual_tolerance, sol,
+  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, cx.params.residual_tolerance, sol,
                                               cx.profile ? &cx.profile->newton_steps : nullptr)
-                                : polish_generic(cx.model, cx.target, q_candidate, cx.params.residual_tolerance, sol);
+                                : polish_generic(cx.model, cx.target, cand.q, cx.params.residual_tolerance, sol);
   if (!ok) return;
   for (IkSolution& o : cx.out) {
     if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
@@ -440,31 +485,49 @@ void add_solution(Context& cx, const JointVector& q_candidate) {
   if (cx.out.size() < 16) cx.out.push_back(sol);  // reserved: never reallocates
 }
 
-/// Table 2 from θ3 − θ2 on: θ5 (11a), θ2 (4)/(5), θ3, θ6 (10a)/(10b), then the polish.
-void finish(Context& cx, double theta1, double c1, double s1, double c4, double s4, double th32) {
+/// Table 2 from θ3 − θ2 on: θ5 (11a), θ2 (4)/(5), θ3, θ6 (10a)/(10b), then the polish. (c32, s32) = cos, sin of
+/// th32. Every cos/sin the FK of the polish needs comes from here (normalised atan2 arguments and angle sums), not
+/// from trigonometric calls (measured: sincos was the largest item of the solve).
+void finish(Context& cx, double theta1, double c1, double s1, double c4, double s4, double th32, double c32,
+            double s32) {
   const Setup& S = cx.S;
   const auto& b = S.dh.b;
-  const double c32 = std::cos(th32), s32 = std::sin(th32);
   const double u = S.Q(0, 2) * c1 + S.Q(1, 2) * s1, w = S.Q(1, 2) * c1 - S.Q(0, 2) * s1;
   // (11a): c4 s5 = m13, s4 s5 = m23, c5 = −m33; s5 = c4 m13 + s4 m23 needs no division by c4 or s4.
   const double m13 = u * c32 - S.Q(2, 2) * s32, m23 = w, m33 = u * s32 + S.Q(2, 2) * c32;
-  const double theta5 = std::atan2(c4 * m13 + s4 * m23, -m33);
+  const auto unit = [](double y, double x, double& c, double& s) {
+    const double n = std::hypot(x, y);
+    if (n > 0.0) {
+      c = x / n, s = y / n;
+    } else {
+      c = 1.0, s = 0.0;
+    }
+  };
+  double c5, s5, c2, s2, c6, s6;
+  unit(c4 * m13 + s4 * m23, -m33, c5, s5);
+  const double theta5 = std::atan2(s5, c5);
   // (4), (5): a2 c2 = X − b4 s32 − b5 s4 c32, a2 s2 = Y − b4 c32 + b5 s4 s32.
   const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
   const double sg = S.dh.a2 > 0 ? 1.0 : -1.0;
-  const double theta2 = std::atan2(sg * (Y - b[3] * c32 + b[4] * s4 * s32), sg * (X - b[3] * s32 - b[4] * s4 * c32));
+  unit(sg * (Y - b[3] * c32 + b[4] * s4 * s32), sg * (X - b[3] * s32 - b[4] * s4 * c32), c2, s2);
+  const double theta2 = std::atan2(s2, c2);
   const double theta3 = theta2 + th32;
+  const double c3 = c2 * c32 - s2 * s32, s3 = s2 * c32 + c2 * s32;
   const double theta4 = std::atan2(s4, c4);
   // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
-  const std::array<double, 5> th = {theta1, theta2, theta3, theta4, theta5};
+  const std::array<double, 5> cs = {c1, c2, c3, c4, c5}, sn = {s1, s2, s3, s4, s5};
   Mat3 Q15 = Mat3::Identity();
-  for (int i = 0; i < 5; ++i) Q15 = Q15 * dh_rotation(th[size_t(i)], kAlpha[size_t(i)]);
+  for (int i = 0; i < 5; ++i) Q15 = Q15 * dh_rotation(cs[size_t(i)], sn[size_t(i)], i);
   const Mat3 Q6 = Q15.transpose() * S.Q;
-  const double theta6 = std::atan2(Q6(1, 0), Q6(0, 0));
-  JointVector q(6);
+  unit(Q6(1, 0), Q6(0, 0), c6, s6);
+  const double theta6 = std::atan2(s6, c6);
+  Candidate cand;
+  cand.q.resize(6);
   const std::array<double, 6> all = {theta1, theta2, theta3, theta4, theta5, theta6};
-  for (int j = 0; j < 6; ++j) q[j] = wrap(all[size_t(j)] - S.dh.offset[size_t(j)]);
-  add_solution(cx, q);
+  for (int j = 0; j < 6; ++j) cand.q[j] = wrap(all[size_t(j)] - S.dh.offset[size_t(j)]);
+  cand.t.c = {c1, c2, c3, c4, c5, c6};
+  cand.t.s = {s1, s2, s3, s4, s5, s6};
+  add_solution(cx, cand);
 }
 
 /// θ3 − θ2 from (8) and (12): Cramer (13a)/(13b), or — special case B2A1 − A2B1 = 0 (§4.3) — the two roots of
@@ -486,15 +549,16 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
     // Cramer on B1 s + B2 c = −B3, A1 s + A2 c = −A3. (Seed (13b) prints the denominator with the opposite sign;
     // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
     const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
-    finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32));
+    const double n32 = std::hypot(s32, c32);
+    if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32), c32 / n32, s32 / n32);
     if (!s4_small) return;
   }
   const auto harmonic = [&](double ks, double kc, double k0) {
     const double R = std::hypot(ks, kc);
     if (!(R > 1e-12)) return;
     const double phi = std::atan2(ks, kc), a = std::acos(std::clamp(-k0 / R, -1.0, 1.0));
-    finish(cx, theta1, c1, s1, c4, s4, phi + a);
-    finish(cx, theta1, c1, s1, c4, s4, phi - a);
+    finish(cx, theta1, c1, s1, c4, s4, phi + a, std::cos(phi + a), std::sin(phi + a));
+    finish(cx, theta1, c1, s1, c4, s4, phi - a, std::cos(phi - a), std::sin(phi - a));
   };
   harmonic(B1, B2, B3);
   if (std::abs(D) <= 1e-6 * D_scale) harmonic(A1, A2, A3);
@@ -567,13 +631,17 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
       // close neighbour — a double root that the noise of E split into two real roots, both off by ~√noise, whose
       // midpoint is accurate (the centroid of a cluster is well conditioned). Back substitution is then very
       // sensitive to θ1 (measured: 1.5e-7 rad of θ1 error → 0.14 m), so every branch is tried, from several θ1.
+      // "Large" is an uncertainty above kIllConditioned: the first version used 1e-9 and sent a fifth of all roots
+      // (43% of the poses) down this path, 4× the candidates, for not one more solution than 1e-6 finds (measured:
+      // the same solution count for every one of the 2 × 100 000 poses of the property tests).
       const double err = kRootResidualTolerance * root.error_estimate;
       const double near = kClusterRelative * (1.0 + std::abs(root.x));
       const bool next_close = i + 1 < rs.size() && rs[i + 1].x - root.x < near;
       const bool prev_close = i > 0 && root.x - rs[i - 1].x < near;
-      const bool clustered = root.multiplicity > 1 || err > 1e-9 * (1.0 + std::abs(root.x)) || next_close || prev_close;
+      const bool uncertain = root.multiplicity > 1 || err > kIllConditioned * (1.0 + std::abs(root.x));
+      const bool clustered = uncertain || next_close || prev_close;
       back_substitute(cx, theta1, clustered);
-      if (root.multiplicity > 1 || err > 1e-9 * (1.0 + std::abs(root.x))) {
+      if (uncertain) {
         // Two branches meet near here: start on either side of the cluster's centre too, so that both are found.
         const double d = std::max(2.0 * err / (1.0 + root.x * root.x), 1e-7);
         back_substitute(cx, theta1 - d, true);
