@@ -5,7 +5,11 @@
 //   IK/gen3_lite/KDL_LMA          ChainIkSolverPos_LMA         success = converged and FK within 1e-6 m / rad
 //   IK_NR_JL/gen3_lite/KDL        ChainIkSolverPos_NR_JL       same
 //   IK_multistart/gen3_lite/cellmate  solve_ik_multistart (33 starts), for reference: success = any solution
-// Counters: success (fraction), median_us (median thread-CPU time of one call), solutions (per call, analytic).
+//   IK_split/gen3_lite/cellmate   the analytic solve by phase (Gen3LiteIkProfile, steady_clock inside the solver):
+//                                 polynomial_us, roots_us, back_us (Table 2 + Newton polish) medians; candidates
+//                                 and newton_steps per call
+// Counters: success (fraction), median_us / mean_us / p99_us (thread-CPU time of one call over the first pass of
+// the 10 000 poses), solutions (per call, analytic).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -80,9 +84,24 @@ double wrapped_distance(const JointVector& a, const JointVector& b) {
   return d;
 }
 
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<long>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[static_cast<size_t>(k)];
+}
+
 void set_counters(benchmark::State& st, double ok, double calls, std::vector<double>& times) {
   st.counters["success"] = calls > 0 ? ok / calls : 0.0;
   st.counters["median_us"] = median(times);
+  st.counters["mean_us"] = mean(times);
+  st.counters["p99_us"] = percentile(times, 0.99);
 }
 
 void ik_analytic(benchmark::State& st) {
@@ -112,6 +131,33 @@ void ik_analytic(benchmark::State& st) {
   }
   set_counters(st, ok, calls, times);
   st.counters["solutions"] = calls > 0 ? sols / calls : 0.0;
+}
+
+void ik_split(benchmark::State& st) {
+  Fixture& f = fixture();
+  std::vector<ik::IkSolution> out;
+  out.reserve(16);
+  std::vector<double> poly, roots, back;
+  poly.reserve(kPoses), roots.reserve(kPoses), back.reserve(kPoses);
+  double candidates = 0, steps = 0;
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ % kPoses;
+    ik::Gen3LiteIkProfile p;
+    ik::solve_gen3_lite(f.model, f.targets[k], {}, out, &p);
+    benchmark::DoNotOptimize(out.data());
+    if (poly.size() < kPoses) {
+      poly.push_back(p.polynomial_us), roots.push_back(p.roots_us), back.push_back(p.back_substitution_us);
+      candidates += p.candidates, steps += p.newton_steps;
+    }
+  }
+  const double n = static_cast<double>(std::max<size_t>(poly.size(), 1));
+  st.counters["polynomial_us"] = median(poly);
+  st.counters["roots_us"] = median(roots);
+  st.counters["back_us"] = median(back);
+  st.counters["back_mean_us"] = mean(back);
+  st.counters["candidates"] = candidates / n;
+  st.counters["newton_steps"] = steps / n;
 }
 
 template <class Solver>
@@ -183,6 +229,7 @@ void ik_multistart(benchmark::State& st) {
 }
 
 BENCHMARK(ik_analytic)->Name("IK/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond);
+BENCHMARK(ik_split)->Name("IK_split/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond);
 BENCHMARK(ik_kdl_lma)->Name("IK/gen3_lite/KDL_LMA")->Unit(benchmark::kMicrosecond);
 BENCHMARK(ik_kdl_nr_jl)->Name("IK_NR_JL/gen3_lite/KDL")->Unit(benchmark::kMicrosecond);
 BENCHMARK(ik_multistart)->Name("IK_multistart/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond);

@@ -518,8 +518,9 @@ inline double split(double a, double b) {
 
 // The root of c (degree deg) in (a, b), where it is monotone and c(a) = fa, c(b) have opposite signs, from x0:
 // Halley, with a bisection step whenever the step would leave the bracket or not halve (rtsafe, Numerical Recipes
-// §9.4, with Halley for Newton).
-double bracketed_root(const double* c, int deg, double a, double b, double fa, double x0) {
+// §9.4, with Halley for Newton). `full`: to rounding level (else to ~1e-18 relative, for a split point). Tried and
+// dropped: iterating a level's brackets together with their Horner loops interleaved (no faster, measured).
+double bracketed_root(const double* c, int deg, double a, double b, double fa, double x0, bool full) {
   double xl = a, xh = b;  // c(xl) < 0 < c(xh)
   if (fa > 0.0) std::swap(xl, xh);
   const double lo = std::min(a, b), hi = std::max(a, b);
@@ -544,8 +545,9 @@ double bracketed_root(const double* c, int deg, double a, double b, double fa, d
       dxold = dx;
       dx = step;
       x = xn;
-      // Cubic convergence: after a Halley step of relative size ≤ 1e-6 the error is at rounding level.
-      if (std::abs(dx) <= 1e-6 * std::abs(x) && den > df * df) break;
+      // Cubic convergence: after a Halley step of relative size ≤ 1e-6 the error is ~K·1e-18, plenty for a split
+      // point of the next level; the roots of p itself (`full`) are iterated to rounding level.
+      if (!full && std::abs(dx) <= 1e-6 * std::abs(x) && den > df * df) break;
     }
     if (std::abs(dx) <= 2.0 * kEps * std::abs(x) || std::abs(xh - xl) <= 2.0 * kEps * std::abs(x)) break;
     eval3(c, deg, x, f, df, ddf);
@@ -636,25 +638,27 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
       px[static_cast<size_t>(np)] = bound;
       pm[static_cast<size_t>(np)] = 0;
       ++np;
-      for (int i = 0; i < np; ++i) {
+      // ±bound is beyond every root of p^(j): only the sign there matters, and it is that of the leading term.
+      pv[0] = ((dj % 2) ? -1.0 : 1.0) * (c[dj] > 0.0 ? 1.0 : -1.0);
+      pv[static_cast<size_t>(np - 1)] = c[dj] > 0.0 ? 1.0 : -1.0;
+      pz[0] = pz[static_cast<size_t>(np - 1)] = false;
+      for (int i = 1; i + 1 < np; ++i) {
         const size_t u = static_cast<size_t>(i);
-        double dv_unused;
-        eval3(c, dj, px[u], pv[u], dv_unused, pdd[u]);
-        pz[u] = false;
-        if (i == 0 || i == np - 1) continue;
-        if (pv[u] == 0.0) {
-          pz[u] = true;
-          continue;
-        }
-        // Noise of p^(j) at the critical point (as RootPolisher::noise, for the j-th derivative).
-        const double ax = std::abs(px[u]);
-        double mag = 0.0, unit = 0.0;
-        for (int k = dj; k >= 0; --k) {
+        // p^(j), p^(j+2) and the noise of p^(j) at the critical point (as RootPolisher::noise, for the j-th
+        // derivative), in one Horner pass.
+        const double x = px[u], ax = std::abs(x);
+        double v = c[dj], dv = 0.0, ddv = 0.0, mag = std::abs(c[dj]), unit = kFalling.v[d][j];
+        for (int k = dj - 1; k >= 0; --k) {
+          ddv = ddv * x + dv;
+          dv = dv * x + v;
+          v = v * x + c[k];
           mag = mag * ax + std::abs(c[k]);
           unit = unit * ax + kFalling.v[k + j][j];
         }
+        pv[u] = v;
+        pdd[u] = 2.0 * ddv;
         const double noise = options.residual_tolerance * 2.0 * d * kEps * mag + absolute_noise * unit;
-        pz[u] = std::abs(pv[u]) <= noise;
+        pz[u] = std::abs(v) <= noise;
       }
       // A zero point with both neighbours of the opposite sign: two resolvable simple roots, not one double.
       for (int i = 1; i + 1 < np; ++i) {
@@ -684,7 +688,7 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
           } else {
             x0 = split(xa, xb);
           }
-          next[static_cast<size_t>(nc++)] = {bracketed_root(c, dj, xa, xb, pv[u], x0), 1};
+          next[static_cast<size_t>(nc++)] = {bracketed_root(c, dj, xa, xb, pv[u], x0, j == 0), 1};
         }
       }
       level = next;

@@ -14,7 +14,7 @@
 // filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
 // polishing on the original coefficients; everything up to the returned vector lives on the stack.
 // find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation —
-// ~5× faster at degree 16 (bench_polynomial), what the IK uses; find_real_roots is its test oracle.
+// what the IK uses (measured ~3× faster than find_real_roots at degree 16); find_real_roots is its test oracle.
 #pragma once
 
 #include <array>
@@ -138,7 +138,9 @@ struct RealRootsFixed {
 /// `options` (residual_tolerance and coefficient_noise, as for find_real_roots) and p^(j) does not change sign on
 /// both sides, x* is returned as a root of multiplicity (that of x* in p^(j+1)) + 1 — so a double root that noise
 /// pushed off the axis is kept, as find_real_roots keeps a near-real pair. If p^(j)(x*) has the opposite sign of
-/// both neighbours, the two simple roots are returned instead. `infinity_threshold` (degree drop), `dedup_tolerance`
+/// both neighbours, the two simple roots are returned instead. Every computed sign change is searched, beside such
+/// a point too, so within a cluster the multiplicities may add up to more than its size (never less); the returned
+/// roots are in ascending order, without the near-duplicates merging of find_real_roots beyond dedup_tolerance. `infinity_threshold` (degree drop), `dedup_tolerance`
 /// and the error estimates mean what they mean for find_real_roots; imag_tolerance, merge_tolerance and
 /// newton_iterations are not used (the bracketed Newton runs to convergence). Same errors as find_real_roots
 /// (only the error path allocates).

@@ -15,7 +15,7 @@
 //   s4;  the Weierstrass substitution gives the degree-16 polynomial (17). All of (8)–(16) is evaluated as exact
 //   arithmetic on trigonometric polynomials of θ1 (coefficients in {c1^k, s1·c1^k}), so E_i are computed from the
 //   DH parameters and the pose without a page of generated formulas.
-//   Real roots: core/polynomial.hpp (it reports θ1 = π as a degree drop, and clustered roots).
+//   Real roots: core/polynomial.hpp (it reports θ1 = π as a degree drop, and near-double roots).
 //   Back substitution (Table 2): θ4 (7)/(15a), θ3 − θ2 (13a)/(13b), θ5 (11a), θ2 (4)/(5), θ6 (10a)/(10b).
 //   Special cases (§4.3) and numerically near-degenerate ones: when (15a) or (13a)/(13b) cannot discriminate
 //   (V ≈ 0, B2A1 − A2B1 ≈ 0), both branches (±arccos, or the two roots of (8)) are tried; a clustered root is
@@ -25,8 +25,8 @@
 // Frames: the target is world_T_tool; the model's base and tool are honoured (the polynomial is built for the DH
 // frame 7 of the seed, i.e. link 6, in DH frame 1 = link 0). Joint values are in the model's convention (Kinova's
 // for the built-in gen3_lite): θ_i = q_i + offset_i, and every q_i is wrapped to (−π, π].
-// Allocation: `out` (reserved to 16 once) and the root list that core's find_real_roots returns (one small vector
-// per call); everything else is on the stack.
+// Real roots: core's find_real_roots_isolated (derivative-chain isolation, no eigenvalues, no allocation).
+// Allocation: `out` (reserved to 16 once); everything else is on the stack.
 #pragma once
 
 #include <vector>

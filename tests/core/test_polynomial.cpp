@@ -59,6 +59,17 @@ double scaled_residual(const std::vector<double>& c, double x) {
   return std::abs(v) / (static_cast<double>(c.size() - 1) * kEps * s);
 }
 
+// find_real_roots_isolated as a RealRoots, so that the property tests below run on both finders.
+Result<RealRoots> isolated(const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
+  RealRootsFixed f;
+  if (Status s = find_real_roots_isolated(c, o, f); !s) return s.error();
+  RealRoots r;
+  r.roots.assign(f.roots.begin(), f.roots.begin() + f.count);
+  r.degree_drop = f.degree_drop;
+  r.degree = static_cast<int>(c.size()) - 1 - f.degree_drop;
+  return r;
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 TEST(PolynomialHelpers, HornerValueAndDerivative) {
   const std::vector<double> p{1.0, -2.0, 3.0};  // 1 - 2x + 3x^2
@@ -536,6 +547,165 @@ TEST(PolynomialRoots, RejectsBadInput) {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+// find_real_roots_isolated (derivative-chain isolation): the known cases above, and agreement with the companion
+// finder as the oracle. Multiple roots may come back as one root with its multiplicity or as several nearby roots
+// whose multiplicities add up (a zero point next to a simple root), so clusters are checked by that sum.
+int multiplicity_near(const RealRoots& r, double x0, double radius) {
+  int m = 0;
+  for (const RealRoot& z : r.roots)
+    if (std::abs(z.x - x0) <= radius) m += z.multiplicity;
+  return m;
+}
+
+TEST(PolynomialRootsIsolated, SimpleDoubleAndTripleRoots) {
+  auto lin = isolated({-3.0, 2.0});
+  ASSERT_TRUE(lin.ok());
+  ASSERT_EQ(lin->roots.size(), 1u);
+  EXPECT_NEAR(lin->roots[0].x, 1.5, 1e-15);
+  const std::vector<double> quartic_roots{-8.0, -0.25, 0.5, 4.0};
+  auto quartic = isolated(expand(-3.0, quartic_roots));
+  ASSERT_TRUE(quartic.ok());
+  ASSERT_EQ(quartic->roots.size(), 4u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_NEAR(quartic->roots[i].x, quartic_roots[i], 1e-14 * std::abs(quartic_roots[i]));
+  // (x - 2)^2: the extremum of p, where p = 0 exactly, is returned once with multiplicity 2.
+  auto dbl = isolated({4.0, -4.0, 1.0});
+  ASSERT_TRUE(dbl.ok());
+  ASSERT_EQ(dbl->roots.size(), 1u);
+  EXPECT_NEAR(dbl->roots[0].x, 2.0, 1e-12);
+  EXPECT_EQ(dbl->roots[0].multiplicity, 2);
+  // (x - 2)^2 (x + 1)(x - 3)(x^2 + 1).
+  auto big = isolated(expand(1.0, {2.0, 2.0, -1.0, 3.0}, {Complex(0.0, 1.0)}));
+  ASSERT_TRUE(big.ok());
+  EXPECT_EQ(multiplicity_near(*big, 2.0, 1e-6), 2);
+  EXPECT_EQ(multiplicity_near(*big, -1.0, 1e-12), 1);
+  EXPECT_EQ(multiplicity_near(*big, 3.0, 1e-12), 1);
+  EXPECT_EQ(big->roots.size(), 3u);
+  // (x - 0.5)^3 (x + 1)(x - 1.5)(x - 3)(x^2 + 2x + 5): rounding moves a triple root by ~eps^(1/3) ≈ 1e-5.
+  auto triple = isolated(expand(2.0, {0.5, 0.5, 0.5, -1.0, 1.5, 3.0}, {Complex(-1.0, 2.0)}));
+  ASSERT_TRUE(triple.ok());
+  EXPECT_EQ(multiplicity_near(*triple, 0.5, 1e-4), 3);
+  EXPECT_EQ(multiplicity_near(*triple, -1.0, 1e-12), 1);
+  EXPECT_EQ(multiplicity_near(*triple, 1.5, 1e-12), 1);
+  EXPECT_EQ(multiplicity_near(*triple, 3.0, 1e-12), 1);
+}
+
+TEST(PolynomialRootsIsolated, ClusteredAndCloseRoots) {
+  // 1, 1 + 1e-6, 1 + 2e-6: not separable in double precision (see UnresolvableClusterReturnedOnceAtItsCentre);
+  // all three are accounted for within the ~1e-5 that rounding allows.
+  // A cluster may be over-counted (a zero point and the sign changes beside it are each reported, see the header),
+  // never under-counted, and nothing is returned away from it.
+  auto cluster = isolated(expand(1.0, {1.0, 1.0 + 1e-6, 1.0 + 2e-6}));
+  ASSERT_TRUE(cluster.ok());
+  EXPECT_GE(multiplicity_near(*cluster, 1.0 + 1e-6, 2e-5), 3);
+  EXPECT_EQ(multiplicity_near(*cluster, 1.0 + 1e-6, 2e-5), multiplicity_near(*cluster, 1.0, 1e9));
+  // Resolvable: two simple roots each to within rounding / gap.
+  for (double gap : {1e-3, 1e-5}) {
+    auto r = isolated(expand(1.0, {1.0, 1.0 + gap, -2.0, 3.5}));
+    ASSERT_TRUE(r.ok());
+    ASSERT_EQ(r->roots.size(), 4u) << gap;
+    EXPECT_NEAR(r->roots[1].x, 1.0, 1e-13 / gap) << gap;
+    EXPECT_NEAR(r->roots[2].x, 1.0 + gap, 1e-13 / gap) << gap;
+    EXPECT_EQ(r->roots[1].multiplicity, 1);
+  }
+  // (x - 1/2)^8 (x + 3): one cluster of eight at 1/2 (within eps^(1/8) ≈ 0.01) and the simple root.
+  std::vector<double> eight(8, 0.5);
+  eight.push_back(-3.0);
+  auto r8 = isolated(expand(1.0, eight));
+  ASSERT_TRUE(r8.ok());
+  EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02), 8);
+  EXPECT_EQ(multiplicity_near(*r8, -3.0, 1e-12), 1);
+}
+
+TEST(PolynomialRootsIsolated, RootsNearInfinityAndDegreeDrop) {
+  // T1 = tan(θ1/2) → ∞ as θ1 → π (seed 003, eq. (17)): a vanishing leading coefficient is a root at infinity.
+  std::vector<double> finite;
+  for (int i = 0; i < 15; ++i) finite.push_back(-1.9 + 0.26 * i);
+  std::vector<double> c = expand(0.7, finite);
+  c.push_back(0.0);
+  double cmax = 0.0;
+  for (double ci : c) cmax = std::max(cmax, std::abs(ci));
+  for (double c16 : {0.0, 1e-18 * cmax, -1e-18 * cmax}) {
+    c[16] = c16;
+    auto r = isolated(c);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r->degree_drop, 1) << c16;
+    ASSERT_EQ(r->roots.size(), 15u) << c16;
+    for (size_t i = 0; i < 15; ++i) EXPECT_NEAR(r->roots[i].x, finite[i], 1e-9) << c16;
+  }
+  // Not negligible: a genuine large root (θ1 a few 1e-6 rad from π), found to full relative precision.
+  c[16] = 1e-6 * cmax;
+  auto big = isolated(c);
+  ASSERT_TRUE(big.ok());
+  EXPECT_EQ(big->degree_drop, 0);
+  ASSERT_EQ(big->roots.size(), 16u);
+  const ValueAndDerivative pd = evaluate_with_derivative(c, big->roots.front().x);
+  EXPECT_LT(std::abs(pd.value / pd.derivative), 1e-12 * std::abs(big->roots.front().x));
+  // Roots at ±1e8 next to roots ~1 (θ1 = π ∓ 2e-8): each to 1e-12 relative.
+  const std::vector<double> wide{-1e8, -0.5, 0.25, 1.0, 3.0, 1e8};
+  auto w = isolated(expand(1.0, wide));
+  ASSERT_TRUE(w.ok());
+  ASSERT_EQ(w->roots.size(), wide.size());
+  for (size_t i = 0; i < wide.size(); ++i) EXPECT_NEAR(w->roots[i].x, wide[i], 1e-12 * std::abs(wide[i])) << i;
+  // The Weierstrass case of WeierstrassThetaEqualsPi: c2 = 0 up to 1 ulp.
+  const double a = 0.1 + 0.2, b = 0.45, cc = 0.3;
+  auto pi = isolated({a + cc, 2.0 * b, cc - a});
+  ASSERT_TRUE(pi.ok());
+  EXPECT_EQ(pi->degree_drop, 1);
+  ASSERT_EQ(pi->roots.size(), 1u);
+}
+
+TEST(PolynomialRootsIsolated, NoRealRootsRootsAtZeroAndNoise) {
+  std::vector<Complex> pairs;
+  for (int i = 0; i < 8; ++i) pairs.emplace_back(-3.5 + i, 0.05 + 0.1 * i);
+  auto none = isolated(expand(1.0, {}, pairs));
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->roots.empty());
+  auto zero = isolated({0.0, 0.0, -1.0, 1.0});  // x^2 (x - 1)
+  ASSERT_TRUE(zero.ok());
+  ASSERT_EQ(zero->roots.size(), 2u);
+  EXPECT_EQ(zero->roots[0].x, 0.0);
+  EXPECT_EQ(zero->roots[0].multiplicity, 2);
+  EXPECT_NEAR(zero->roots[1].x, 1.0, 1e-15);
+  // The double root near 0 that noise pushed off the axis (CoefficientNoiseKeepsADoubleRootNearZero).
+  const double x0 = 7e-4;
+  std::vector<double> c = expand(1.0, {x0, x0, 1.5, -2.0, 3.0, 4.0, -5.0, 6.0, 7.0, 8.0});
+  double cmax = 0.0;
+  for (double v : c) cmax = std::max(cmax, std::abs(v));
+  c[0] += 1e-14 * cmax;
+  auto exact = isolated(c);
+  ASSERT_TRUE(exact.ok());
+  EXPECT_EQ(multiplicity_near(*exact, x0, 1e-5), 0);
+  PolynomialRootsOptions o;
+  o.coefficient_noise = 1e-13;
+  auto noisy = isolated(c, o);
+  ASSERT_TRUE(noisy.ok());
+  EXPECT_EQ(multiplicity_near(*noisy, x0, 1e-5), 2);
+  EXPECT_EQ(noisy->roots.size(), exact->roots.size() + 1);
+  // Bad input is refused as by find_real_roots.
+  EXPECT_FALSE(isolated({}).ok());
+  EXPECT_FALSE(isolated({0.0, 0.0}).ok());
+  EXPECT_FALSE(isolated(std::vector<double>(18, 1.0)).ok());
+}
+
+TEST(PolynomialRootsIsolated, AgreesWithTheCompanionFinder) {
+  // Random degree-16 coefficients spanning orders of magnitude: the same real roots as find_real_roots (the oracle),
+  // to 1e-8 relative (measured: 20 000 of 20 000 agree).
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g;
+  for (int trial = 0; trial < 5000; ++trial) {
+    std::vector<double> c(17);
+    for (double& x : c) x = g(rng) * std::pow(10.0, g(rng));
+    auto a = find_real_roots(c);
+    auto b = isolated(c);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->degree_drop, b->degree_drop) << trial;
+    ASSERT_EQ(a->roots.size(), b->roots.size()) << trial;
+    for (size_t i = 0; i < a->roots.size(); ++i)
+      EXPECT_NEAR(a->roots[i].x, b->roots[i].x, 1e-8 * std::max(1.0, std::abs(a->roots[i].x))) << trial;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
 // 10,000 random polynomials of degree 1..16 built from random real roots and complex-conjugate pairs (|Im| at
 // least 2% of max(1, |Re|)), roots mostly in [-5, 5] and 20% log-uniform in ±[1e-3, 1e3], leading coefficient
 // ±10^[-3, 3]. Every true real root r must be matched by a returned root within tol(r) and every returned root must
@@ -543,7 +713,8 @@ TEST(PolynomialRoots, RejectsBadInput) {
 // (r - z_j)| bounds how far rounding while *building* the coefficients moves r (first order; measured worst ~0.45 of
 // d eps κ). Multiplicities must add up to the number of real roots, >= 99% of roots must be within 1e-9, and each
 // simple root must be backward stable: |p(x)| <= 2 d eps Σ|c_k||x|^k.
-TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
+template <class Finder>
+void ten_thousand_random_polynomials(Finder find_roots) {
   std::mt19937_64 rng(20240601);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   auto random_root = [&] {
@@ -570,7 +741,7 @@ TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
     const double sign = u(rng) < 0.5 ? -1.0 : 1.0;  // (one draw per statement: argument order is unspecified)
     const double lead = sign * std::pow(10.0, -3.0 + 6.0 * u(rng));
     const std::vector<double> c = expand(lead, real, complex);
-    auto r = find_real_roots(c);
+    auto r = find_roots(c);
     ASSERT_TRUE(r.ok()) << "trial " << trial;
     ASSERT_EQ(r->degree, d);
     ASSERT_EQ(r->degree_drop, 0);
@@ -603,8 +774,15 @@ TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
     EXPECT_EQ(multiplicity_sum, static_cast<int>(real.size())) << "trial " << trial;
   }
   EXPECT_GE(within_1e9, 0.99 * total_roots) << within_1e9 << " of " << total_roots;
-  RecordProperty("real_roots_checked", total_roots);
-  RecordProperty("within_1e-9_relative", within_1e9);
+  ::testing::Test::RecordProperty("real_roots_checked", total_roots);
+  ::testing::Test::RecordProperty("within_1e-9_relative", within_1e9);
+}
+
+TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
+  ten_thousand_random_polynomials([](const std::vector<double>& c) { return find_real_roots(c); });
+}
+TEST(PolynomialRootsIsolatedProperty, TenThousandRandomPolynomials) {
+  ten_thousand_random_polynomials([](const std::vector<double>& c) { return isolated(c); });
 }
 
 // Double roots are where IK branches meet; they must never be lost, whether rounding turns them into a complex pair,
@@ -613,7 +791,8 @@ TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
 // move a double root by δ2 = sqrt(d eps Π(|r0| + |z_j|) / |Π_{others} (r0 - z_j)|) (typically 1e-7 ... 1e-4). The
 // nearest returned root must be within 2 δ2 (worst seen over 50,000 cases: 0.32 δ2), and the returned roots within
 // max(1e-3, 10 δ2) of r0 must have multiplicities adding up to 2 (one double root, or two simple ones).
-TEST(PolynomialRootsProperty, DoubleRootsAreNeverLost) {
+template <class Finder>
+void double_roots_are_never_lost(Finder find_roots, double factor) {
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 2000; ++trial) {
@@ -644,7 +823,7 @@ TEST(PolynomialRootsProperty, DoubleRootsAreNeverLost) {
     }
     const double delta2 = std::sqrt(d * kEps * num / den);
 
-    auto r = find_real_roots(expand(1.0, real, complex));
+    auto r = find_roots(expand(1.0, real, complex));
     ASSERT_TRUE(r.ok());
     int multiplicity = 0;
     double best = std::numeric_limits<double>::infinity();
@@ -652,9 +831,18 @@ TEST(PolynomialRootsProperty, DoubleRootsAreNeverLost) {
       if (std::abs(x.x - r0) < std::max(1e-3, 10.0 * delta2)) multiplicity += x.multiplicity;
       best = std::min(best, std::abs(x.x - r0));
     }
-    EXPECT_LE(best, 2.0 * delta2) << "trial " << trial << " r0 = " << r0;
+    EXPECT_LE(best, factor * delta2) << "trial " << trial << " r0 = " << r0;
     EXPECT_EQ(multiplicity, 2) << "trial " << trial << " r0 = " << r0;
   }
+}
+
+TEST(PolynomialRootsProperty, DoubleRootsAreNeverLost) {
+  double_roots_are_never_lost([](const std::vector<double>& c) { return find_real_roots(c); }, 2.0);
+}
+TEST(PolynomialRootsIsolatedProperty, DoubleRootsAreNeverLost) {
+  // A double root that rounding split into two real roots comes back as those two (sign changes of the computed
+  // p, up to ~δ2 on either side of r0), not as their midpoint polished on p' as find_real_roots does: 4 δ2.
+  double_roots_are_never_lost([](const std::vector<double>& c) { return isolated(c); }, 4.0);
 }
 
 }  // namespace

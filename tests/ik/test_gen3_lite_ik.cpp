@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "../support/alloc_counter.hpp"
@@ -269,14 +270,46 @@ TEST(Gen3LiteIk, SolveAllDispatches) {
   for (const IkSolution& s : all.solutions) EXPECT_LE(residual(panda, s.q, target), 1e-9);
 }
 
-TEST(Gen3LiteIk, AllocatesOnlyTheRootList) {
+TEST(Gen3LiteIk, AllocatesNothing) {
   const robot::RobotModel m = gen3();
   std::vector<IkSolution> sols;
   sols.reserve(16);
+  Gen3LiteIkProfile profile;
   const long before = test::allocation_count();
-  for (int i = 0; i < 10; ++i) solve_gen3_lite(m, i % 2 ? kExample1 : kExample2, {}, sols);
-  // One vector per call: the RealRoots of find_real_roots (core/polynomial.hpp); `out` is never reallocated.
-  EXPECT_LE(test::allocation_count() - before, 10);
+  for (int i = 0; i < 10; ++i) solve_gen3_lite(m, i % 2 ? kExample1 : kExample2, {}, sols, i % 3 ? nullptr : &profile);
+  // The roots live in a RealRootsFixed (core/polynomial.hpp); `out` is reserved and never reallocated.
+  EXPECT_EQ(test::allocation_count() - before, 0);
+  EXPECT_GT(profile.candidates, 0);
+  EXPECT_GE(profile.candidates, static_cast<int>(sols.size()));
+}
+
+/// The joint vector number `index` that random_pose_property(within_limits, seed) draws.
+JointVector random_pose_number(bool within_limits, std::uint64_t seed, int index) {
+  const robot::RobotModel m = gen3();
+  Rng rng(seed);
+  JointVector q(6);
+  for (int i = 0; i <= index; ++i)
+    for (int j = 0; j < 6; ++j)
+      q[j] = within_limits ? rng.uniform(m.joint(j).limits.lower, m.joint(j).limits.upper) : rng.uniform(-M_PI, M_PI);
+  return q;
+}
+
+TEST(Gen3LiteIk, NearDoubleRootNextToASimpleRootKeepsBothSolutions) {
+  // Three poses of the property tests where (17) has a near-double root (an extremum of the polynomial within
+  // its noise) 3e-4 … 8e-4 from a simple root. An early version of the derivative-chain root finder returned the
+  // extremum and skipped the interval next to it, losing one (non-generating) solution of each; the companion
+  // Schur finder, run as the oracle, finds 6 solutions for each pose, all of which must come back.
+  const robot::RobotModel m = gen3();
+  std::vector<IkSolution> sols;
+  for (const auto& [within, seed, index] :
+       std::vector<std::tuple<bool, std::uint64_t, int>>{{true, 7, 37921}, {true, 7, 44775}, {false, 8, 73991}}) {
+    const JointVector q = random_pose_number(within, seed, index);
+    const Iso3 target = robot::tool_pose(m, q);
+    ASSERT_EQ(solve_gen3_lite(m, target, {}, sols), IkResult::kOk);
+    EXPECT_EQ(sols.size(), 6u) << index;
+    expect_all_reproduce(m, sols, target);
+    EXPECT_LE(closest(sols, q), 1e-6) << index;
+  }
 }
 
 }  // namespace
