@@ -10,8 +10,8 @@
 //  - multiple and clustered roots (two IK branches meeting at a singular posture) are returned once, with a
 //    multiplicity and an error estimate, instead of as several nearly-equal roots or as a lost complex pair.
 //
-// Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR), candidates
-// filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
+// Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR),
+// candidates filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
 // polishing on the original coefficients; everything up to the returned vector lives on the stack.
 // find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation —
 // what the IK uses (measured ~3× faster than find_real_roots at degree 16); find_real_roots is its test oracle.
@@ -140,10 +140,10 @@ struct RealRootsFixed {
 /// pushed off the axis is kept, as find_real_roots keeps a near-real pair. If p^(j)(x*) has the opposite sign of
 /// both neighbours, the two simple roots are returned instead. Every computed sign change is searched, beside such
 /// a point too, so within a cluster the multiplicities may add up to more than its size (never less); the returned
-/// roots are in ascending order, without the near-duplicates merging of find_real_roots beyond dedup_tolerance. `infinity_threshold` (degree drop), `dedup_tolerance`
-/// and the error estimates mean what they mean for find_real_roots; imag_tolerance, merge_tolerance and
-/// newton_iterations are not used (the bracketed Newton runs to convergence). Same errors as find_real_roots
-/// (only the error path allocates).
+/// roots are in ascending order, without the near-duplicates merging of find_real_roots beyond dedup_tolerance.
+/// `infinity_threshold` (degree drop), `dedup_tolerance` and the error estimates mean what they mean for
+/// find_real_roots; imag_tolerance, merge_tolerance and newton_iterations are not used (the bracketed Newton runs to
+/// convergence). Same errors as find_real_roots (only the error path allocates).
 Status find_real_roots_isolated(std::span<const double> coeffs, const PolynomialRootsOptions& options,
                                 RealRootsFixed& out);
 

@@ -403,7 +403,8 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
 
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate. True (and `sol` filled) when the pose is
 /// reproduced to `tol`.
-bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol, IkSolution& sol) noexcept {
+bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol,
+                    IkSolution& sol) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;  // a candidate further off than this (m or rad) is a wrong branch
   robot::KinematicsData kin;
