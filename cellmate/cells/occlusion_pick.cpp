@@ -501,8 +501,9 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
       yaw = cube_yaw + k * M_PI / 2;
   // Pads' axis (tool y) across the radial direction: tool x = radial-ish, z = down. The cube has a π/2 symmetry:
   // if no posture of that grasp is occlusion-free, the grasp turned by π/2 (fingers on the other two faces) is the
-  // second grasp pose (the palm, 20 cm across the pads' axis, then lies along the radial direction). An extension
-  // of the seed, which solves one grasp pose; the metrics report the grasp planned (grasp_turned).
+  // second grasp pose (the palm, 20 cm long along the pads' axis, then lies along the radial direction instead of
+  // across it). An extension of the seed, which solves one grasp pose; the metrics report the grasp planned
+  // (grasp_turned).
   const Iso3 tcp_T_flange = (worker_ik_.tool().inverse() * worker_.tool()).inverse();
   Iso3 grasp = Iso3::Identity(), pregrasp = Iso3::Identity();
   std::vector<JointVector> goals, grasps, free_goals, free_grasps;

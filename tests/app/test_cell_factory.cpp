@@ -5,10 +5,10 @@
 
 #include <string>
 
-#include "counting_cell.hpp"
 #include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/simulation.hpp"
+#include "counting_cell.hpp"
 
 namespace cellmate {
 namespace {

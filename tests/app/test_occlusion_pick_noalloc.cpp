@@ -17,9 +17,8 @@ namespace {
 
 const std::string kScenarios = std::string(CELLMATE_SOURCE_DIR) + "/scenarios/";
 
-void run_scenario(const std::string& file, double duration_s, long& step_allocs, long& perceive_allocs,
-                  long& perceives, double& first_alloc_t, std::map<std::string, double>& metrics,
-                  std::string& task_state) {
+void run_scenario(const std::string& file, double duration_s, long& step_allocs, long& perceive_allocs, long& perceives,
+                  double& first_alloc_t, std::map<std::string, double>& metrics, std::string& task_state) {
   io::ScenarioResult loaded = io::load_scenario_file(kScenarios + file);
   ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
   io::Scenario sc = *loaded;
