@@ -228,8 +228,11 @@ human:
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}
     # Before touching the box the co-worker waits, hands at the sides, until the arm is 25 cm clear of it for
     # 0.5 s (it leaves for the conveyor each cycle), at most 20 s; then the cell yields to the reaching hand.
+    # The push comes from the co-worker's side (away from them, −y): push_box stands behind the box along the
+    # displacement, and the former [0.04, 0.03] put that stance on the robot's side, reached through the bench
+    # (docs/box_filling.md).
     - {action: wait_clear, object: box, at: 120.0, distance: 0.25, timeout: 20}
-    - {action: push_box, object: box, displacement: [0.04, 0.03, 0.0], duration: 1.5}
+    - {action: push_box, object: box, displacement: [0.0, -0.04, 0.0], duration: 1.5}
     - {action: wait_clear, object: box, distance: 0.25, timeout: 20}
     - {action: rotate_box, object: box, angle: 0.30, duration: 2.0}
     - {action: leave_zone, zone: bench_front}
