@@ -588,7 +588,7 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
     return m;
   }();
 
-  std::array<ChainRoot, kN + 1> roots{};
+  std::array<ChainRoot, 2 * kN + 4> roots{};
   int count = 0;
   if (d >= 1) {
     DerivativeTable D;
@@ -612,7 +612,8 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
     }
     const double bound = std::ldexp(1.0, std::max(bound_exp + 1, -1000));
     // The chain: level j's roots (ascending, with multiplicities) from level j + 1's.
-    std::array<ChainRoot, kN + 1> level{}, next{};
+    // Room for a level's roots before they are capped at its degree (zero points and sign changes, see below).
+    std::array<ChainRoot, 2 * kN + 4> level{}, next{};
     int level_count = 0;
     {  // p^(d-1) is linear
       const double x = -D.c[d - 1][0] / D.c[d - 1][1];
@@ -690,6 +691,22 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
           }
           next[static_cast<size_t>(nc++)] = {bracketed_root(c, dj, xa, xb, pv[u], x0, j == 0), 1};
         }
+      }
+      // p^(j) has at most dj real roots. More means a cluster was counted twice (a zero point and the sign change
+      // next to it, both within noise of each other): merge the closest neighbours until the count is possible
+      // (found by ASan at the exactly singular postures of the IK tests; without it the arrays overflowed).
+      while (nc > dj) {
+        int best = 0;
+        for (int i = 1; i + 1 < nc; ++i)
+          if (next[static_cast<size_t>(i + 1)].x - next[static_cast<size_t>(i)].x <
+              next[static_cast<size_t>(best + 1)].x - next[static_cast<size_t>(best)].x)
+            best = i;
+        ChainRoot& keep = next[static_cast<size_t>(best)];
+        const ChainRoot& gone = next[static_cast<size_t>(best + 1)];
+        if (gone.multiplicity > keep.multiplicity) keep.x = gone.x;
+        keep.multiplicity = std::min(keep.multiplicity + gone.multiplicity, dj);
+        for (int i = best + 1; i + 1 < nc; ++i) next[static_cast<size_t>(i)] = next[static_cast<size_t>(i + 1)];
+        --nc;
       }
       level = next;
       level_count = nc;
