@@ -344,18 +344,26 @@ Status validate(std::span<const double> coeffs, const PolynomialRootsOptions& o)
 
 }  // namespace
 
-Result<RealRoots> find_real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options) {
-  if (Status s = validate(coeffs, options); !s) return s.error();
-
-  // Scale by a power of two so max|c| is in [0.5, 1): exact, and keeps |x|^16 · c from overflowing for huge roots.
-  const int n = static_cast<int>(coeffs.size()) - 1;
+namespace {
+// Scaled by a power of two so max|c| is in [0.5, 1): exact, and keeps |x|^16 · c from overflowing for huge roots.
+Poly scaled_to_unit(std::span<const double> coeffs) noexcept {
   double cmax = 0.0;
   for (double c : coeffs) cmax = std::max(cmax, std::abs(c));
   int exponent = 0;
   std::frexp(cmax, &exponent);
   Poly p;
-  p.degree = n;
-  for (int k = 0; k <= n; ++k) p.c[static_cast<size_t>(k)] = std::ldexp(coeffs[static_cast<size_t>(k)], -exponent);
+  p.degree = static_cast<int>(coeffs.size()) - 1;
+  for (int k = 0; k <= p.degree; ++k)
+    p.c[static_cast<size_t>(k)] = std::ldexp(coeffs[static_cast<size_t>(k)], -exponent);
+  return p;
+}
+}  // namespace
+
+Result<RealRoots> find_real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options) {
+  if (Status s = validate(coeffs, options); !s) return s.error();
+
+  const int n = static_cast<int>(coeffs.size()) - 1;
+  const Poly p = scaled_to_unit(coeffs);
 
   RealRoots out;
   int deg = n;
@@ -569,13 +577,7 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
   out.degree_drop = 0;
   if (Status s = validate(coeffs, options); !s) return s;
   const int n = static_cast<int>(coeffs.size()) - 1;
-  double cmax = 0.0;
-  for (double c : coeffs) cmax = std::max(cmax, std::abs(c));
-  int exponent = 0;
-  std::frexp(cmax, &exponent);
-  Poly p;
-  p.degree = n;
-  for (int k = 0; k <= n; ++k) p.c[static_cast<size_t>(k)] = std::ldexp(coeffs[static_cast<size_t>(k)], -exponent);
+  const Poly p = scaled_to_unit(coeffs);
   int deg = n;
   while (deg > 0 && leading_negligible(p, deg, options.infinity_threshold)) --deg;
   out.degree_drop = n - deg;

@@ -354,6 +354,16 @@ Mat6 chain_jacobian(const ChainFk& f) noexcept {
 
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate, on the link-0 chain. True (and `sol`
 /// filled) when the pose is reproduced to `tol`. Same steps and stopping rules as polish_generic below.
+// A polished candidate as the caller sees it: angles wrapped, residuals, within-limits flag.
+void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, int it, IkSolution& sol) {
+  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
+  sol.q = q;
+  sol.position_error_m = e.head<3>().norm();
+  sol.rotation_error_rad = e.tail<3>().norm();
+  sol.iterations = it;
+  sol.within_limits = m.within_limits(q);
+}
+
 bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, IkSolution& sol,
                  int* steps) noexcept {
   constexpr int kMaxIterations = 30;
@@ -392,12 +402,7 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   }
   if (steps) *steps += it;
   if (!(res <= tol)) return false;
-  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
-  sol.q = q;
-  sol.position_error_m = e.head<3>().norm();
-  sol.rotation_error_rad = e.tail<3>().norm();
-  sol.iterations = it;
-  sol.within_limits = m.within_limits(q);
+  finish_solution(m, q, e, it, sol);
   return true;
 }
 
@@ -438,12 +443,7 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
     }
   }
   if (!(res <= tol)) return false;
-  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
-  sol.q = q;
-  sol.position_error_m = e.head<3>().norm();
-  sol.rotation_error_rad = e.tail<3>().norm();
-  sol.iterations = it;
-  sol.within_limits = m.within_limits(q);
+  finish_solution(m, q, e, it, sol);
   return true;
 }
 
