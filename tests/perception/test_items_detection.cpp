@@ -231,6 +231,11 @@ TEST(ItemsDetection, AllocationsPerCallAreBounded) {
   ItemsDetector det = detector();
   const GreySpan g{grey.data(), kCam.width, kCam.height};
   const DepthSpan d{depth.data(), kCam.width, kCam.height};
+  // OpenCV's thread pool allocates a varying number of tasks per parallel_for (CI once measured 199 for one call
+  // and 784 for the next four); with the pool off the count is a property of the code, so a growth of our own
+  // buffers shows as an exact mismatch.
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(0);
   (void)det.detect(g, d, kCam, box_of(s));
   const std::size_t cap = det.last().items.capacity();
   const long a0 = cellmate::test::allocation_count();
@@ -241,9 +246,8 @@ TEST(ItemsDetection, AllocationsPerCallAreBounded) {
   const long four = cellmate::test::allocation_count() - a1;
   std::printf("items detection: %ld operator-new calls per frame (OpenCV internals)\n", one);
   RecordProperty("allocations_per_call", std::to_string(one));
-  // Not exactly 4× one: OpenCV's parallel_for/thread pool allocates a task or two more or less per call
-  // (measured 785 vs 784 once under a loaded machine); growth beyond that would be ours.
-  EXPECT_NEAR(double(four), 4.0 * double(one), 8.0);
+  cv::setNumThreads(threads);
+  EXPECT_EQ(four, 4 * one);
   EXPECT_LT(one, 1000);
   EXPECT_EQ(det.last().items.capacity(), cap);
   EXPECT_EQ(det.last().items.size(), s.inside.size());
