@@ -10,6 +10,8 @@
 
 #include "cellmate/cells/demo_cell.hpp"
 #include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/human.hpp"
+#include "cellmate/sim/mjcf.hpp"
 #include "cellmate/sim/simulation.hpp"
 
 namespace {
@@ -65,8 +67,49 @@ void BM_SimStep(benchmark::State& state) { sim_step(state, false); }
 void BM_SimStepHuman(benchmark::State& state) { sim_step(state, true); }
 void BM_SimStepNoSleep(benchmark::State& state) { sim_step(state, false, false); }
 
+// The scripted co-worker alone: one HumanBehaviour::update() (script, walking, two-arm reach IK, mocap writes) per
+// 1 ms step, over a script of walks and reaches with randomized speed and targets. The timing a test used to
+// assert (< 50 µs per call) lives here; tests/sim/test_human.cpp checks that update() allocates nothing.
+void BM_HumanUpdate(benchmark::State& state) {
+  std::string y = "name: bench\ncell: demo\nduration: 1000\nseed: 1\nhuman:\n  start: {xyz: [0, 0, 0]}\n  script:\n";
+  for (int i = 0; i < 30; ++i)
+    y += "    - {action: walk_to, target: [" + std::to_string(1.0 + 0.1 * (i % 3)) + ", " +
+         std::to_string(i % 2 ? 1.0 : -1.0) +
+         ", 0], speed: 1.2, randomize: {speed_range: [0.9, 1.5], start_jitter: 0.3}}\n"
+         "    - {action: reach, hand: right, target: [1.4, 0.2, 1.0], duration: 0.5, randomize: {position_jitter: "
+         "0.05}}\n"
+         "    - {action: reach, hand: left, target: [1.2, -0.3, 1.5], duration: 0.3}\n";
+  const auto sc = cellmate::io::load_scenario_string(y, "bench");
+  if (!sc) {
+    state.SkipWithError(sc.problems().front().to_string().c_str());
+    return;
+  }
+  cellmate::sim::WorldMjcfOptions o;
+  o.extra_bodies.push_back(cellmate::sim::human_mjcf(*sc->human));
+  auto xml = cellmate::sim::world_mjcf({}, o);
+  auto w = xml ? cellmate::sim::World::from_xml(*xml) : cellmate::Result<cellmate::sim::World>(xml.error());
+  auto h = cellmate::sim::HumanBehaviour::create(*sc->human, *sc, 1);
+  if (!w || !h || !h->bind(w->model()).ok()) {
+    state.SkipWithError("could not build the co-worker world");
+    return;
+  }
+  double t = 0;
+  for (auto _ : state) {
+    if (h->finished()) {
+      state.PauseTiming();
+      *h = std::move(*cellmate::sim::HumanBehaviour::create(*sc->human, *sc, 1));
+      (void)h->bind(w->model());
+      t = 0;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(h->update(t, w->model(), w->data()));
+    t += 1e-3;
+  }
+}
+
 }  // namespace
 
+BENCHMARK(BM_HumanUpdate)->Name("Sim/human_update/cellmate");
 BENCHMARK(BM_SimStep)->Name("Sim/panda_box_12items/cellmate");
 // The peer column: the same cell with every object simulated at every step (sleeping off).
 BENCHMARK(BM_SimStepNoSleep)->Name("Sim/panda_box_12items/no_sleep");

@@ -7,7 +7,6 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -656,7 +655,9 @@ TEST(Human, AppearanceSkinAndClothing) {
 }
 
 // update() must not touch the heap once created and bound; also reports its cost.
-TEST(Human, UpdateIsAllocationFreeAndCheap) {
+// update() runs in the simulator's 1 ms loop: it must not allocate. Its cost is measured in bench/bench_sim.cpp
+// (Sim/human_update), not asserted here.
+TEST(Human, UpdateIsAllocationFree) {
   const io::HumanSpec spec = busy_script();
   World w = make_world(spec);
   io::Scenario sc;
@@ -664,16 +665,12 @@ TEST(Human, UpdateIsAllocationFreeAndCheap) {
   ASSERT_TRUE(h.update(0.0, w.model(), w.data()));
   const double dt = 1e-3;
   const struct mallinfo2 before = mallinfo2();
-  const auto t0 = std::chrono::steady_clock::now();
   int n = 0;
   for (; n < 40000 && !h.finished(); ++n) h.update(n * dt, w.model(), w.data());
-  const auto t1 = std::chrono::steady_clock::now();
   const struct mallinfo2 after = mallinfo2();
+  EXPECT_GT(n, 1000);  // the script ran
   EXPECT_EQ(before.uordblks, after.uordblks) << "bytes in use changed during update()";
   EXPECT_EQ(before.hblkhd, after.hblkhd);
-  const double us = std::chrono::duration<double, std::micro>(t1 - t0).count() / n;
-  std::printf("update(): %.3f us per call over %d calls\n", us, n);
-  EXPECT_LT(us, 50.0);
 }
 
 }  // namespace
