@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -346,6 +347,11 @@ using nlohmann::json;
 json j(const msg::Time& t) { return {{"sec", t.sec}, {"nanosec", t.nanosec}}; }
 json j(const msg::Header& h) { return {{"stamp", j(h.stamp)}, {"frame_id", h.frame_id}}; }
 json j(const msg::Vector3& v) { return {{"x", v.x}, {"y", v.y}, {"z", v.z}}; }
+json j(const msg::Point& v) { return {{"x", v.x}, {"y", v.y}, {"z", v.z}}; }
+json j(const msg::Quaternion& q) { return {{"x", q.x}, {"y", q.y}, {"z", q.z}, {"w", q.w}}; }
+json j(const msg::Pose& p) { return {{"position", j(p.position)}, {"orientation", j(p.orientation)}}; }
+// NaN is not JSON: the ControlState fields that may be NaN ("none") print as null.
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 template <typename T, typename F>
 Result<json> decode(std::span<const uint8_t> data, F&& to) {
@@ -382,6 +388,72 @@ Result<json> decode_any(const std::string& type, std::span<const uint8_t> d) {
   if (type == "cellmate_msgs/msg/Metric") {
     return decode<msg::Metric>(d, [](const msg::Metric& m) {
       return json{{"stamp", j(m.stamp)}, {"name", m.name}, {"value", m.value}, {"unit", m.unit}};
+    });
+  }
+  if (type == "geometry_msgs/msg/PoseStamped") {
+    return decode<msg::PoseStamped>(d, [](const msg::PoseStamped& m) {
+      return json{{"header", j(m.header)}, {"pose", j(m.pose)}};
+    });
+  }
+  if (type == "tf2_msgs/msg/TFMessage") {
+    return decode<msg::TFMessage>(d, [](const msg::TFMessage& m) {
+      json transforms = json::array();
+      for (const msg::TransformStamped& t : m.transforms)
+        transforms.push_back(
+            {{"header", j(t.header)},
+             {"child_frame_id", t.child_frame_id},
+             {"transform", {{"translation", j(t.transform.translation)}, {"rotation", j(t.transform.rotation)}}}});
+      return json{{"transforms", std::move(transforms)}};
+    });
+  }
+  if (type == "cellmate_msgs/msg/ControlState") {
+    return decode<msg::ControlState>(d, [](const msg::ControlState& m) {
+      return json{{"header", j(m.header)},
+                  {"stiffness", m.stiffness},
+                  {"damping", m.damping},
+                  {"separation", num(m.separation)},
+                  {"protective_distance", num(m.protective_distance)},
+                  {"speed_scale", num(m.speed_scale)},
+                  {"separation_true", num(m.separation_true)}};
+    });
+  }
+  // Grids and images: the metadata and a summary, not the cells or pixels (a line per message stays readable).
+  if (type == "nav_msgs/msg/OccupancyGrid") {
+    return decode<msg::OccupancyGrid>(d, [](const msg::OccupancyGrid& m) {
+      long unknown = 0, occupied = 0;  // occupied: ≥ 50 of 100
+      for (int8_t c : m.data) unknown += c < 0, occupied += c >= 50;
+      return json{{"header", j(m.header)},
+                  {"info",
+                   {{"resolution", m.info.resolution},
+                    {"width", m.info.width},
+                    {"height", m.info.height},
+                    {"origin", j(m.info.origin)}}},
+                  {"cells", m.data.size()},
+                  {"cells_unknown", unknown},
+                  {"cells_occupied", occupied}};
+    });
+  }
+  if (type == "sensor_msgs/msg/Image") {
+    return decode<msg::Image>(d, [](const msg::Image& m) {
+      return json{{"header", j(m.header)},  {"height", m.height}, {"width", m.width},
+                  {"encoding", m.encoding}, {"step", m.step},     {"bytes", m.data.size()}};
+    });
+  }
+  if (type == "visualization_msgs/msg/MarkerArray") {
+    return decode<msg::MarkerArray>(d, [](const msg::MarkerArray& m) {
+      json markers = json::array();
+      for (const msg::Marker& k : m.markers)
+        markers.push_back({{"ns", k.ns},
+                           {"id", k.id},
+                           {"type", k.type},
+                           {"action", k.action},
+                           {"frame_id", k.header.frame_id},
+                           {"pose", j(k.pose)},
+                           {"scale", j(k.scale)},
+                           {"points", k.points.size()},
+                           {"text", k.text},
+                           {"mesh_resource", k.mesh_resource}});
+      return json{{"markers", std::move(markers)}};
     });
   }
   if (type == "std_msgs/msg/String") {

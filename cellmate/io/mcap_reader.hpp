@@ -110,8 +110,10 @@ class McapReader {
 
   std::vector<McapTopicStats> topic_stats() const;
 
-  /// One JSON object for a message of a type this reader can decode (JointState, WrenchStamped, TaskState,
-  /// SafetyEvent, Metric): {"topic", "log_time_ns", "publish_time_ns", "sequence", "type", "msg": {...}}.
+  /// One JSON object for a message of a type this reader can decode (JointState, WrenchStamped, PoseStamped,
+  /// TFMessage, TaskState, SafetyEvent, Metric, ControlState (NaN fields as null), String; OccupancyGrid, Image
+  /// and MarkerArray as metadata and counts, without cells, pixels or points):
+  /// {"topic", "log_time_ns", "publish_time_ns", "sequence", "type", "msg": {...}}.
   Result<std::string> to_json_line(const McapMessage& m) const;
 
  private:

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
@@ -438,8 +439,56 @@ TEST(Mcap, JsonLinesForJointStateAndWrench) {
   Result<std::string> c = cdr_to_json("cellmate_msgs/msg/Metric", serialize(msg::Metric{{1, 0}, "f", 2.5, "N"}));
   ASSERT_TRUE(c.ok());
   EXPECT_EQ(nlohmann::json::parse(*c)["unit"], "N");
-  EXPECT_FALSE(cdr_to_json("sensor_msgs/msg/Image", js).ok());                    // no JSON decoder for it
+  EXPECT_FALSE(cdr_to_json("sensor_msgs/msg/PointCloud2", js).ok());              // no JSON decoder for it
   EXPECT_FALSE(cdr_to_json("sensor_msgs/msg/JointState", {js.data(), 10}).ok());  // short
+}
+
+// The poses, transforms and controller state the episode log carries read as numbers (they printed as sizes once,
+// which left the TCP and box poses unreadable when debugging a run).
+TEST(Mcap, JsonLinesForPosesTransformsControlAndGrids) {
+  msg::PoseStamped p{header(3, "world"), {{0.1, -0.2, 0.3}, {1.0, 0.0, 0.0, 0.0}}};
+  Result<std::string> a = cdr_to_json("geometry_msgs/msg/PoseStamped", serialize(p));
+  ASSERT_TRUE(a.ok());
+  const auto ja = nlohmann::json::parse(*a);
+  EXPECT_EQ(ja["pose"]["position"]["y"], -0.2);
+  EXPECT_EQ(ja["pose"]["orientation"]["x"], 1.0);
+  EXPECT_EQ(ja["header"]["frame_id"], "world");
+
+  msg::TFMessage tf;
+  tf.transforms.push_back({header(1, "world"), "box", {{0.5, 0.25, 0.8}, {0, 0, 0, 1}}});
+  tf.transforms.push_back({header(1, "world"), "arm/tcp", {{0.3, 0.0, 1.1}, {0, 0, 0.6, 0.8}}});
+  Result<std::string> b = cdr_to_json("tf2_msgs/msg/TFMessage", serialize(tf));
+  ASSERT_TRUE(b.ok());
+  const auto jb = nlohmann::json::parse(*b);
+  ASSERT_EQ(jb["transforms"].size(), 2U);
+  EXPECT_EQ(jb["transforms"][1]["child_frame_id"], "arm/tcp");
+  EXPECT_EQ(jb["transforms"][0]["transform"]["translation"]["z"], 0.8);
+  EXPECT_EQ(jb["transforms"][1]["transform"]["rotation"]["w"], 0.8);
+
+  msg::ControlState cs;
+  cs.header = header(2, "world");
+  cs.stiffness = {1400, 200, 200, 50, 50, 50};
+  cs.separation = std::numeric_limits<double>::quiet_NaN();  // "none": JSON has no NaN
+  cs.speed_scale = 0.5;
+  Result<std::string> c = cdr_to_json("cellmate_msgs/msg/ControlState", serialize(cs));
+  ASSERT_TRUE(c.ok());
+  const auto jc = nlohmann::json::parse(*c);
+  EXPECT_EQ(jc["stiffness"][0], 1400.0);
+  EXPECT_TRUE(jc["separation"].is_null());
+  EXPECT_EQ(jc["speed_scale"], 0.5);
+
+  msg::OccupancyGrid g;
+  g.header = header(4, "box");
+  g.info.resolution = 0.01f, g.info.width = 3, g.info.height = 2;
+  g.data = {0, 100, -1, 60, 10, -1};
+  Result<std::string> d = cdr_to_json("nav_msgs/msg/OccupancyGrid", serialize(g));
+  ASSERT_TRUE(d.ok());
+  const auto jd = nlohmann::json::parse(*d);
+  EXPECT_EQ(jd["info"]["width"], 3);
+  EXPECT_EQ(jd["cells"], 6);
+  EXPECT_EQ(jd["cells_unknown"], 2);
+  EXPECT_EQ(jd["cells_occupied"], 2);
+  EXPECT_FALSE(cdr_to_json("tf2_msgs/msg/TFMessage", {serialize(tf).data(), 9}).ok());  // short
 }
 
 // --- bad input ---------------------------------------------------------------------------------------
