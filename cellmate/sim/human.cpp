@@ -21,11 +21,13 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
 #include "cellmate/core/rng.hpp"
+#include "cellmate/core/se3.hpp"
 
 namespace cellmate::sim {
 namespace {
@@ -48,6 +50,7 @@ constexpr double kMinForward = 0.25;     // m, closest a target may be in front 
 constexpr double kTurnRate = 2.0;        // rad/s, peak yaw rate
 constexpr double kStepSpeed = 1.0;       // m/s, steps a hand action takes to get within reach
 constexpr double kGap = 0.01;            // m, hand stand-off before a push
+constexpr double kBodyClearance = 0.25;  // m, leave_zone keeps the body centre this far from tables and conveyors
 constexpr double kMinHandTime = 0.2;     // s
 constexpr double kApproachHeight = 0.1;  // m, hands arrive from above and leave upwards by this
 constexpr double kMinJerkPeak = 1.875;   // peak of ds/dτ for the quintic min-jerk profile
@@ -480,6 +483,26 @@ Result<HumanBehaviour> HumanBehaviour::create(const io::HumanSpec& spec, const i
   };
   for (const io::ObjectSpec& o : scenario.objects)
     if (o.kind == io::ObjectKind::kBox) h.boxes_.push_back(object_index(o.id, false));
+  // Furniture footprints in the world (through the parent chain; the parser rejects cycles, the depth guard is for
+  // safety).
+  for (const io::ObjectSpec& o : scenario.objects) {
+    if (o.kind != io::ObjectKind::kTable && o.kind != io::ObjectKind::kConveyor) continue;
+    Iso3 T = pose_from_xyz_rpy(o.pose.xyz, o.pose.rpy);
+    const io::ObjectSpec* cur = &o;
+    for (int depth = 0; depth < 16 && !cur->parent.empty(); ++depth) {
+      const io::ObjectSpec* up = nullptr;
+      for (const io::ObjectSpec& q : scenario.objects)
+        if (q.id == cur->parent) up = &q;
+      if (up == nullptr) break;
+      T = pose_from_xyz_rpy(up->pose.xyz, up->pose.rpy) * T;
+      cur = up;
+    }
+    Footprint f;
+    f.centre = T.translation().head<2>();
+    f.yaw = std::atan2(T.linear()(1, 0), T.linear()(0, 0));
+    f.half = 0.5 * o.size.head<2>();
+    if (f.half.allFinite() && f.half.minCoeff() > 0) h.furniture_.push_back(f);
+  }
 
   Rng rng(seed);
   const std::size_t n = spec.script.size();
@@ -920,13 +943,30 @@ bool HumanBehaviour::plan_stage() {
       const Vec2 p = plan_.base, c = z.center.head<2>(), hsz = 0.5 * z.size.head<2>();
       const Vec2 rel = p - c;
       if (std::abs(rel.x()) > hsz.x() || std::abs(rel.y()) > hsz.y()) return true;  // already outside
-      // Nearest side, then 0.3 m beyond it.
-      const double ex = hsz.x() - std::abs(rel.x()), ey = hsz.y() - std::abs(rel.y());
-      Vec2 to = p;
-      if (ex <= ey)
-        to.x() = c.x() + (rel.x() >= 0 ? 1.0 : -1.0) * (hsz.x() + 0.3);
-      else
-        to.y() = c.y() + (rel.y() >= 0 ? 1.0 : -1.0) * (hsz.y() + 0.3);
+      // The nearest side whose straight path keeps the body (kBodyClearance) off the furniture, then 0.3 m beyond
+      // it; when every side's path is blocked, the nearest side (as a script that walks through a table gets).
+      // A path that starts closer than that (standing at the bench) must not get closer still.
+      struct Exit {
+        double dist;
+        Vec2 to;
+      };
+      std::array<Exit, 4> exits;
+      for (int k = 0; k < 4; ++k) {
+        const int axis = k / 2;
+        const double sg = (k % 2) ? -1.0 : 1.0;
+        Exit& x = exits[std::size_t(k)];
+        x.to = p;
+        x.to[axis] = c[axis] + sg * (hsz[axis] + 0.3);
+        x.dist = hsz[axis] - sg * rel[axis];  // distance to that side
+      }
+      std::sort(exits.begin(), exits.end(), [](const Exit& a, const Exit& b) { return a.dist < b.dist; });
+      const double here = path_clearance(p, p);
+      Vec2 to = exits[0].to;
+      for (const Exit& x : exits)
+        if (path_clearance(p, x.to) >= std::min(kBodyClearance, here - 0.01)) {
+          to = x.to;
+          break;
+        }
       push_walk_to(to, speed_of(e.speed));
       return true;
     }
@@ -1079,6 +1119,24 @@ bool HumanBehaviour::plan_stage() {
     }
   }
   return false;
+}
+
+double HumanBehaviour::footprint_distance(const Footprint& f, const Vec2& p) noexcept {
+  const double c = std::cos(f.yaw), s = std::sin(f.yaw);
+  const Vec2 d = p - f.centre;
+  const Vec2 local(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  const Vec2 out = (local.cwiseAbs() - f.half).cwiseMax(0.0);
+  return out.norm();
+}
+
+double HumanBehaviour::path_clearance(const Vec2& a, const Vec2& b) const noexcept {
+  double best = 1e9;
+  const int n = 1 + int((b - a).norm() / 0.02);
+  for (int i = 0; i <= n; ++i) {
+    const Vec2 q = a + (b - a) * (double(i) / n);
+    for (const Footprint& f : furniture_) best = std::min(best, footprint_distance(f, q));
+  }
+  return best;
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -359,6 +359,19 @@ class HumanBehaviour {
   std::vector<ObjectRef> objects_;
   std::vector<int> boxes_;  ///< objects_ indices of open boxes (containers, for lift heights)
   std::vector<io::ZoneSpec> zones_;
+  /// Floor footprints of the static furniture (tables, conveyors): centre, yaw, half extents (m). leave_zone picks
+  /// an exit whose straight path does not walk through them (the avatar is kinematic: a walk through a bench
+  /// sweeps whatever stands on it off — measured once: the box and two shells thrown off the bench).
+  struct Footprint {
+    Vec2 centre = Vec2::Zero();
+    double yaw = 0;
+    Vec2 half = Vec2::Zero();
+  };
+  std::vector<Footprint> furniture_;
+  /// Distance (m) from p to footprint f (0 inside).
+  static double footprint_distance(const Footprint& f, const Vec2& p) noexcept;
+  /// Closest approach to any furniture along the straight path a → b (sampled every 2 cm).
+  double path_clearance(const Vec2& a, const Vec2& b) const noexcept;
   std::vector<char> in_zone_;
   std::vector<HumanEvent> events_;
   std::size_t n_events_ = 0, events_dropped_ = 0;

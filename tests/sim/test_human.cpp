@@ -526,6 +526,52 @@ TEST(Human, ZonesAndEvents) {
   EXPECT_EQ(h.state(), "done");
 }
 
+// leave_zone's nearest side may lie across a bench: the avatar is kinematic, so that walk would sweep everything on
+// the bench off it (measured in box_filling.yaml: the box and two shells thrown to the floor). The exit is the
+// nearest side whose path keeps clear of the furniture.
+TEST(Human, LeaveZoneDoesNotWalkThroughTheBench) {
+  io::Scenario sc;
+  io::ObjectSpec bench;
+  bench.id = "bench";
+  bench.kind = io::ObjectKind::kTable;
+  bench.pose.xyz = Vec3(0.35, 0.15, 0.375);
+  bench.size = Vec3(1.1, 0.9, 0.75);  // y from -0.30 to 0.60
+  sc.objects.push_back(bench);
+  io::ZoneSpec z;
+  z.id = "bench_front";
+  z.center = Vec3(0.4, 0.95, 1.0);
+  z.size = Vec3(1.2, 0.6, 2.0);  // y from 0.65 to 1.25: the bench side is the nearest from y = 0.78
+  sc.zones.push_back(z);
+  io::HumanSpec spec = make_spec(Vec3(0.45, 1.6, 0), -kPi / 2);
+  auto walk = act(ActionType::kWalkTo);
+  walk.target = Vec3(0.45, 0.78, 0);
+  auto leave = act(ActionType::kLeaveZone);
+  leave.zone = "bench_front";
+  spec.script = {walk, leave};
+  World w = make_world(spec);
+  HumanBehaviour h = make_human(spec, sc, w);
+  double min_gap = 1e9;
+  bool leaving = false;
+  run(w, h, 30.0, false, [&](double) {
+    if (h.current_action_type() == ActionType::kLeaveZone) leaving = true;
+    if (!leaving) return;
+    const Vec3 p = h.skeleton()[HumanJoint::kPelvis];
+    min_gap = std::min(min_gap, p.y() - 0.60);  // to the bench's edge
+  });
+  ASSERT_TRUE(h.finished());
+  EXPECT_FALSE(h.in_zone("bench_front"));
+  const Vec2 p = h.skeleton()[HumanJoint::kPelvis].head<2>();
+  EXPECT_GT(p.y(), 1.25) << "left by the far side";
+  EXPECT_GT(min_gap, 0.17) << "never closer to the bench than where the leave began (0.18 m)";
+  // Without furniture in the way, the nearest side is still taken (the bench side here).
+  io::Scenario bare;
+  bare.zones = sc.zones;
+  World w2 = make_world(spec);
+  HumanBehaviour h2 = make_human(spec, bare, w2);
+  run(w2, h2, 30.0, false);
+  EXPECT_LT(h2.skeleton()[HumanJoint::kPelvis].y(), 0.65);
+}
+
 TEST(Human, PostureOfKnownPoses) {
   // Standing: everything 0.
   io::HumanSpec spec = make_spec();
