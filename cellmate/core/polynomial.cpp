@@ -484,6 +484,9 @@ Result<RealRoots> find_real_roots(std::span<const double> coeffs, const Polynomi
 // Derivative-chain isolation (find_real_roots_isolated).
 namespace {
 
+#ifdef BERN_STATS
+long g_nodes = 0, g_evals = 0, g_brackets = 0;
+#endif
 // All derivatives of the (scaled) polynomial: D[j][k] = coefficient of x^k in p^(j), degree d - j.
 struct DerivativeTable {
   double c[kN + 1][kN + 1];
@@ -501,7 +504,29 @@ inline void eval2(const double* c, int deg, double x, double& v, double& dv) {
 }
 
 // p^(j), p^(j+1) and p^(j+2) at x in one Horner pass (three independent chains: about the cost of one).
+// The same and Σ|c_k||x|^k (the scale of the rounding error of v).
+inline void eval3(const double* c, int deg, double x, double& v, double& dv, double& ddv, double& mag) {
+#ifdef BERN_STATS
+  ++g_evals;
+#endif
+  const double ax = std::abs(x);
+  v = c[deg];
+  dv = 0.0;
+  ddv = 0.0;
+  mag = std::abs(v);
+  for (int k = deg - 1; k >= 0; --k) {
+    ddv = ddv * x + dv;
+    dv = dv * x + v;
+    v = v * x + c[k];
+    mag = mag * ax + std::abs(c[k]);
+  }
+  ddv *= 2.0;
+}
+
 inline void eval3(const double* c, int deg, double x, double& v, double& dv, double& ddv) {
+#ifdef BERN_STATS
+  ++g_evals;
+#endif
   v = c[deg];
   dv = 0.0;
   ddv = 0.0;
@@ -529,15 +554,22 @@ inline double split(double a, double b) {
 // §9.4, with Halley for Newton). `full`: to rounding level (else to ~1e-18 relative, for a split point). Tried and
 // dropped: iterating a level's brackets together with their Horner loops interleaved (no faster, measured).
 double bracketed_root(const double* c, int deg, double a, double b, double fa, double x0, bool full) {
+#ifdef BERN_STATS
+  ++g_brackets;
+#endif
   double xl = a, xh = b;  // c(xl) < 0 < c(xh)
   if (fa > 0.0) std::swap(xl, xh);
   const double lo = std::min(a, b), hi = std::max(a, b);
   double x = std::clamp(x0, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo));
   double dxold = hi - lo, dx = dxold;
-  double f, df, ddf;
-  eval3(c, deg, x, f, df, ddf);
+  double f, df, ddf, mag;
+  eval3(c, deg, x, f, df, ddf, mag);
   (f < 0.0 ? xl : xh) = x;
-  for (int it = 0; it < 200 && f != 0.0; ++it) {
+  // Done when |c(x)| is below Horner's rounding of it (x is then a root of c with coefficients perturbed by deg·eps):
+  // further steps only follow rounding noise, and for the ill-conditioned close pairs of the IK polynomial they ran
+  // the bisection fallback down to a 2-ulp bracket (measured: ~8 evaluations per root instead of ~4).
+  const double backward = deg * kEps;
+  for (int it = 0; it < 200 && f != 0.0 && !(full && std::abs(f) <= backward * mag); ++it) {
     // Halley's step (cubic convergence; f'' comes almost free from the same Horner pass), Newton's if the Halley
     // denominator is not safely positive, bisection if the step leaves the bracket or does not halve.
     const double den = 2.0 * df * df - f * ddf;
@@ -558,7 +590,7 @@ double bracketed_root(const double* c, int deg, double a, double b, double fa, d
       if (!full && std::abs(dx) <= 1e-6 * std::abs(x) && den > df * df) break;
     }
     if (std::abs(dx) <= 2.0 * kEps * std::abs(x) || std::abs(xh - xl) <= 2.0 * kEps * std::abs(x)) break;
-    eval3(c, deg, x, f, df, ddf);
+    eval3(c, deg, x, f, df, ddf, mag);
     (f < 0.0 ? xl : xh) = x;
   }
   return x;
@@ -750,6 +782,421 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
     out.roots[0] = RealRoot{0.0, zeros, 0.0};
     out.count = 1;
   }
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Bernstein subdivision (find_real_roots_bernstein).
+namespace {
+
+// kBernstein.w[d][i][k] = C(i,k) / C(d,k): the Bernstein coefficients on [0, 1] of a degree-d polynomial with power
+// coefficients f are b_i = Σ_(k<=i) w[d][i][k] f_k. Every weight is in [0, 1], so they are as accurate as p's values.
+struct BernsteinTable {
+  double w[kN + 1][kN + 1][kN + 1] = {};
+};
+constexpr BernsteinTable make_bernstein_table() {
+  double binom[kN + 1][kN + 1] = {};
+  binom[0][0] = 1.0;
+  for (int n = 1; n <= kN; ++n) {
+    binom[n][0] = 1.0;
+    for (int k = 1; k <= n; ++k) binom[n][k] = binom[n - 1][k - 1] + (k < n ? binom[n - 1][k] : 0.0);
+  }
+  BernsteinTable t;
+  for (int d = 0; d <= kN; ++d)
+    for (int i = 0; i <= d; ++i)
+      for (int k = 0; k <= i; ++k) t.w[d][i][k] = binom[i][k] / binom[d][k];
+  return t;
+}
+constexpr BernsteinTable kBernstein = make_bernstein_table();
+
+constexpr int kMaxDerivativeChecked = 3;  // a zero point of up to multiplicity 4 is recognised (f', f'', f''')
+constexpr double kMinRelativeWidth = 0x1p-36;
+constexpr double kMinWidthAtZero = 0x1p-80;
+constexpr int kNodeBudget = 4096;
+constexpr int kStackSize = 128;
+#ifndef V1FAST
+#define V1FAST false
+#endif
+constexpr bool kV1FastPath = V1FAST;
+
+// One part of the real line as s ∈ [0, 1]: inner, T = σβs and f(s) = p(T); outer (|T| >= β), T = σβ/s and
+// f(s) = v^d p(1/v) with v = 1/T = σs/β, the reversed polynomial — so T → ±∞ is s → 0, an ordinary point.
+// β is a power of two: the coefficients of f are those of p times exact powers of two.
+struct Piece {
+  std::array<std::array<double, kN + 1>, kMaxDerivativeChecked + 1> c{};  // f, f', f'', f''' in s
+  std::array<double, kN + 1> abs_c{};                                     // |f_k|
+  std::array<double, kN + 1> unit{};  // the coefficients' absolute noise, per unit of `absolute_noise`
+  int d = 0;
+  bool outer = false;
+  double sigma = 1.0, beta = 1.0;
+};
+
+struct BNode {
+  std::array<double, kN + 1> b;
+  double t0, t1, err;  // err: rounding of the subdivisions that made b
+};
+
+struct PieceRoot {
+  double s;
+  int multiplicity;
+};
+
+class BernsteinIsolator {
+ public:
+  BernsteinIsolator(const Piece& pc, double relative_noise, double absolute_noise, PieceRoot* out, int capacity)
+      : pc_(pc), rel_(relative_noise), abs_(absolute_noise), out_(out), capacity_(capacity) {}
+
+  int run() {
+    const int d = pc_.d;
+    std::array<BNode, kStackSize> stack;
+    int top = 0;
+    from_power(1.0, stack[0]);
+    stack[0].t0 = 0.0;
+    top = 1;
+    int budget = kNodeBudget;
+    bool have = false;
+    double ca = 0.0, cb = 0.0;  // pending cluster [ca, cb], merged from adjacent leaves
+    while (top > 0) {
+      const BNode node = stack[static_cast<size_t>(--top)];
+      --budget;
+#ifdef BERN_STATS
+      ++g_nodes;
+#endif
+      const double thresh = noise(node.t1) + node.err;
+      int v = 0;
+      double prev = 0.0, minabs = kInf, maxabs = 0.0;
+      for (int i = 0; i <= d; ++i) {
+        const double x = node.b[static_cast<size_t>(i)];
+        if (x != 0.0) {
+          if (prev != 0.0 && (x < 0.0) != (prev < 0.0)) ++v;
+          prev = x;
+        }
+        minabs = std::min(minabs, std::abs(x));
+        maxabs = std::max(maxabs, std::abs(x));
+      }
+      // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity; v = 0 or
+      // 1 is exact. The ends must be clear of the noise: a near-double root at an end is seen by neither side.
+      const bool ends_clear = std::abs(node.b[0]) > thresh && std::abs(node.b[static_cast<size_t>(d)]) > thresh;
+      if (v == 0 && minabs > thresh) continue;  // p stays away from 0 (the convex hull of the control polygon)
+      if (v == 1 && ends_clear && kV1FastPath) {
+        simple_root(node.t0, node.t1, crossing(node.b, d, node.t0, node.t1));
+        continue;
+      }
+      // The control polygon of f' (differences of b): at most one sign variation means at most one extremum, so at
+      // most two roots, decided by the sign of f there — rigorous, and no deep splitting of close pairs (the IK's
+      // polynomial has many: measured, they made plain bisection barely faster than the derivative chain).
+      std::array<double, kN + 1> db{};
+      int dv = 0;
+      prev = 0.0;
+      for (int i = 0; i < d; ++i) {
+        const double x = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
+        db[static_cast<size_t>(i)] = x;
+        if (x != 0.0) {
+          if (prev != 0.0 && (x < 0.0) != (prev < 0.0)) ++dv;
+          prev = x;
+        }
+      }
+      if (dv == 0) {  // monotone
+        if (node.b[0] * node.b[static_cast<size_t>(d)] < 0.0)
+          simple_root(node.t0, node.t1, crossing(node.b, d, node.t0, node.t1));
+        continue;
+      }
+      if (dv == 1) {
+        one_extremum(node.t0, node.t1, crossing(db, d - 1, node.t0, node.t1));
+        continue;
+      }
+      const bool leaf = node.t1 - node.t0 <= kMinRelativeWidth * node.t1 || node.t1 <= kMinWidthAtZero ||
+                        maxabs <= rounding(node.t1) + node.err || top + 2 > kStackSize || budget <= 0;
+      if (leaf) {
+        if (have && ca <= node.t0 && node.t0 <= cb) {
+          cb = std::max(cb, node.t1);
+        } else {
+          if (have) examine(ca, cb);
+          have = true, ca = node.t0, cb = node.t1;
+        }
+        continue;
+      }
+      split(node, stack[static_cast<size_t>(top + 1)], stack[static_cast<size_t>(top)]);
+      top += 2;  // left child on top: intervals come off the stack in increasing order
+    }
+    if (have) examine(ca, cb);
+    return count_;
+  }
+
+ private:
+  // The noise bound of f at s ∈ [0, 1] (f's noise grows with s).
+  double noise(double s) const {
+    double m = 0.0, u = 0.0;
+    for (int k = pc_.d; k >= 0; --k) {
+      m = m * s + pc_.abs_c[static_cast<size_t>(k)];
+      u = u * s + pc_.unit[static_cast<size_t>(k)];
+    }
+    return rel_ * m + abs_ * u;
+  }
+  // The rounding error of f's values alone (no tolerance factor, no coefficient noise): below it the computed signs
+  // mean nothing, so an interval whose coefficients are all that small is not split further.
+  double rounding(double s) const {
+    double m = 0.0;
+    for (int k = pc_.d; k >= 0; --k) m = m * s + pc_.abs_c[static_cast<size_t>(k)];
+    return 2.0 * pc_.d * kEps * m;
+  }
+  double value(int j, double s) const {
+    const double* c = pc_.c[static_cast<size_t>(j)].data();
+    double v = 0.0;
+    for (int k = pc_.d - j; k >= 0; --k) v = v * s + c[k];
+    return v;
+  }
+  // Bernstein coefficients on [0, h] straight from the power form (for intervals at s = 0, where values shrink
+  // like s^k and the subdivision's absolute rounding would swamp them).
+  void from_power(double h, BNode& n) const {
+    const int d = pc_.d;
+    std::array<double, kN + 1> f{};
+    double hk = 1.0;
+    for (int k = 0; k <= d; ++k, hk *= h) f[static_cast<size_t>(k)] = pc_.c[0][static_cast<size_t>(k)] * hk;
+    for (int i = 0; i <= d; ++i) {
+      double s = 0.0;
+      for (int k = 0; k <= i; ++k) s += kBernstein.w[d][i][k] * f[static_cast<size_t>(k)];
+      n.b[static_cast<size_t>(i)] = s;
+    }
+    n.t1 = h;
+    n.err = 0.0;
+  }
+  // Where a control polygon c[0..n] on [t0, t1] first crosses zero: the start of a bracketed iteration.
+  static double crossing(const std::array<double, kN + 1>& c, int n, double t0, double t1) {
+    for (int i = 0; i < n; ++i) {
+      const double a = c[static_cast<size_t>(i)], b = c[static_cast<size_t>(i + 1)];
+      if ((a < 0.0) != (b < 0.0) || b == 0.0) {
+        const double f = (i + (b == a ? 0.5 : a / (a - b))) / n;
+        return t0 + f * (t1 - t0);
+      }
+    }
+    return 0.5 * (t0 + t1);
+  }
+  // De Casteljau at τ, with τ moved off 1/2 when p is within noise there (a near-double root at a split point
+  // would be at the end of both halves, where Descartes' rule does not see it).
+  void split(const BNode& n, BNode& left, BNode& right) const {
+    const int d = pc_.d;
+    constexpr std::array<double, 5> kTaus = {0.5, 0.4375, 0.5625, 0.375, 0.625};
+    double tau = 0.5;
+    for (double t : kTaus) {
+      const double s = n.t0 + t * (n.t1 - n.t0);
+      if (std::abs(value(0, s)) > noise(s) + n.err) {
+        tau = t;
+        break;
+      }
+    }
+    const double sm = n.t0 + tau * (n.t1 - n.t0);
+    std::array<double, kN + 1> w = n.b;
+    double maxabs = 0.0;
+    for (int i = 0; i <= d; ++i) maxabs = std::max(maxabs, std::abs(w[static_cast<size_t>(i)]));
+    left.b[0] = w[0];
+    right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
+    for (int r = 1; r <= d; ++r) {
+      for (int i = 0; i <= d - r; ++i)
+        w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
+      left.b[static_cast<size_t>(r)] = w[0];
+      right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
+    }
+    const double err = n.err + 2.0 * d * kEps * maxabs;
+    left.t0 = n.t0, left.t1 = sm, left.err = err;
+    right.t0 = sm, right.t1 = n.t1, right.err = err;
+    if (n.t0 == 0.0) {
+      from_power(sm, left);
+      left.t0 = 0.0;
+    }
+  }
+  void emit(double s, int m) {
+    if (count_ < capacity_) out_[count_++] = PieceRoot{s, m};
+  }
+  void simple_root(double a, double b, double x0) {
+    emit(bracketed_root(pc_.c[0].data(), pc_.d, a, b, value(0, a), x0, true), 1);
+  }
+  // [a, b] where f has exactly one extremum (f' changes sign once): two roots around it, or none, or — if |p| has its
+  // minimum there within noise — one zero point (a double root that noise pushed off the axis).
+  void one_extremum(double a, double b, double x0) {
+    const double fa = value(0, a), fb = value(0, b);
+    const double xs = bracketed_root(pc_.c[1].data(), pc_.d - 1, a, b, value(1, a), x0, true);
+    const double v = value(0, xs), f2 = pc_.d < 2 ? 0.0 : value(2, xs);
+    const bool left = fa * v < 0.0, right = v * fb < 0.0;
+    // The roots beside the extremum start from its quadratic Taylor model v + f2 t²/2 (as in the derivative chain:
+    // a quarter of the evaluations of starting at the middle, measured there).
+    const double t = v * f2 < 0.0 ? std::sqrt(-2.0 * v / f2) : 0.0;
+    if (left) simple_root(a, xs, t > 0.0 && xs - t > a ? xs - t : 0.5 * (a + xs));
+    const bool minimum = pc_.d < 2 || v * f2 >= 0.0;
+    if (v == 0.0 || (!(left && right) && minimum && std::abs(v) <= noise(xs))) emit(xs, 2);
+    if (right) simple_root(xs, b, t > 0.0 && xs + t < b ? xs + t : 0.5 * (xs + b));
+  }
+  // A cluster [a, b] (or an interval with a dip into the noise): its sign changes, and a zero point — a critical
+  // point x* where |p| has a minimum within noise — as a root of multiplicity j + 1 (x* a root of f^(j)).
+  void examine(double a, double b) {
+    const int d = pc_.d;
+    const double fa = value(0, a), fb = value(0, b);
+    int j = 1;
+    double xs = 0.0;
+    bool found = false;
+    for (; j <= kMaxDerivativeChecked && j < d; ++j) {
+      const double ga = value(j, a), gb = value(j, b);
+      if (ga * gb > 0.0) continue;
+      xs = ga == 0.0   ? a
+           : gb == 0.0 ? b
+                       : bracketed_root(pc_.c[static_cast<size_t>(j)].data(), d - j, a, b, ga, 0.5 * (a + b), true);
+      found = true;
+      break;
+    }
+    if (!found) {
+      if (fa * fb < 0.0) simple_root(a, b, 0.5 * (a + b));
+      return;
+    }
+    const double v = value(0, xs);
+    bool left = fa * v < 0.0, right = v * fb < 0.0;
+    // |p| has a minimum at x*, not a maximum between two roots: p and p'' of the same sign (for j = 1).
+    const bool minimum = j > 1 || d < 2 || v * value(2, xs) >= 0.0;
+    const bool zero_point = v == 0.0 || (!(left && right) && minimum && std::abs(v) <= noise(xs));
+    // A zero point of odd multiplicity (x* a root of p'', say a triple root) is itself the sign change beside it.
+    if (zero_point && j % 2 == 0 && left != right) left = right = false;
+    if (left) simple_root(a, xs, 0.5 * (a + xs));
+    if (zero_point) emit(xs, j + 1);
+    if (right) simple_root(xs, b, 0.5 * (xs + b));
+  }
+
+  const Piece& pc_;
+  double rel_, abs_;
+  PieceRoot* out_;
+  int capacity_;
+  int count_ = 0;
+};
+
+Piece make_piece(const Poly& q, bool outer, double sigma, double beta) {
+  Piece pc;
+  const int d = q.degree;
+  pc.d = d, pc.outer = outer, pc.sigma = sigma, pc.beta = beta;
+  const double step = outer ? sigma / beta : sigma * beta;
+  double f = 1.0, u = 1.0;
+  for (int k = 0; k <= d; ++k) {
+    const double a = q.c[static_cast<size_t>(outer ? d - k : k)];
+    pc.c[0][static_cast<size_t>(k)] = a * f;
+    pc.abs_c[static_cast<size_t>(k)] = std::abs(a * f);
+    pc.unit[static_cast<size_t>(k)] = u;
+    f *= step;
+    u *= std::abs(step);
+  }
+  for (int j = 1; j <= kMaxDerivativeChecked && j <= d; ++j)
+    for (int k = 0; k <= d - j; ++k)
+      pc.c[static_cast<size_t>(j)][static_cast<size_t>(k)] =
+          (k + 1) * pc.c[static_cast<size_t>(j - 1)][static_cast<size_t>(k + 1)];
+  return pc;
+}
+
+}  // namespace
+
+Status find_real_roots_bernstein(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                 RealRootsFixed& out) {
+  out.count = 0;
+  out.degree_drop = 0;
+  if (Status s = validate(coeffs, options); !s) return s;
+  const int n = static_cast<int>(coeffs.size()) - 1;
+  const Poly p = scaled_to_unit(coeffs);
+  int deg = n;
+  while (deg > 0 && leading_negligible(p, deg, options.infinity_threshold)) --deg;
+  out.degree_drop = n - deg;
+  int zeros = 0;
+  while (p.c[static_cast<size_t>(zeros)] == 0.0) ++zeros;
+  Poly q;  // the core polynomial c[zeros .. deg] / x^zeros: q(0) != 0 and its leading coefficient != 0
+  q.degree = deg - zeros;
+  for (int k = 0; k <= q.degree; ++k) q.c[static_cast<size_t>(k)] = p.c[static_cast<size_t>(k + zeros)];
+  const int d = q.degree;
+  double cmax = 0.0;
+  for (int k = 0; k <= d; ++k) cmax = std::max(cmax, std::abs(q.c[static_cast<size_t>(k)]));
+  const double absolute_noise = options.coefficient_noise * cmax;
+  const double relative_noise = options.residual_tolerance * 2.0 * d * kEps;
+
+  std::array<ChainRoot, 2 * kN + 4> found{};
+  int count = 0;
+  bool at_infinity = false;
+  if (d >= 1) {
+    // The boundary between inner and outer pieces, ±β, where p is clear of its noise (β = 1 unless a root is there).
+    const auto clear_at = [&](double x) {
+      const DerivativeAt v = derivative_at(q, 0, x);
+      return std::abs(v.value) > relative_noise * v.magnitude + absolute_noise * v.unit_magnitude;
+    };
+    for (double sigma : {-1.0, 1.0}) {
+      double beta = 1.0;
+      for (double b : {1.0, 2.0, 0.5, 4.0, 0.25}) {
+        if (clear_at(sigma * b)) {
+          beta = b;
+          break;
+        }
+      }
+      for (bool outer : {false, true}) {
+        const Piece pc = make_piece(q, outer, sigma, beta);
+        std::array<PieceRoot, 2 * kN + 4> pr{};
+        BernsteinIsolator iso(pc, relative_noise, absolute_noise, pr.data(), static_cast<int>(pr.size()));
+        const int np = iso.run();
+        for (int i = 0; i < np; ++i) {
+          const PieceRoot& r = pr[static_cast<size_t>(i)];
+          if (outer && r.s == 0.0) {
+            at_infinity = true;  // a zero point at T = ∞ (θ1 = π for T1 = tan(θ1/2))
+            continue;
+          }
+          const double x = outer ? sigma * beta / r.s : sigma * beta * r.s;
+          if (std::isfinite(x) && count < static_cast<int>(found.size()))
+            found[static_cast<size_t>(count++)] = {x, r.multiplicity};
+        }
+      }
+    }
+  }
+  if (at_infinity && out.degree_drop == 0) out.degree_drop = 1;
+  std::sort(found.begin(), found.begin() + count, [](const ChainRoot& a, const ChainRoot& b) { return a.x < b.x; });
+  // Merge duplicates (a root on a boundary seen from both sides), then cap at the storage (never reached in exact
+  // arithmetic: at most d sign changes; a zero point next to them is extra) by merging the closest neighbours.
+  int kept = 0;
+  for (int i = 0; i < count; ++i) {
+    const ChainRoot& r = found[static_cast<size_t>(i)];
+    if (kept > 0) {
+      ChainRoot& last = found[static_cast<size_t>(kept - 1)];
+      if (std::abs(r.x - last.x) <= options.dedup_tolerance * std::max(std::abs(r.x), std::abs(last.x))) {
+        if (r.multiplicity > last.multiplicity) last.x = r.x;
+        last.multiplicity += r.multiplicity;
+        continue;
+      }
+    }
+    found[static_cast<size_t>(kept++)] = r;
+  }
+  count = kept;
+  const int room = kN - (zeros > 0 ? 1 : 0);
+  while (count > room) {
+    int best = 0;
+    for (int i = 1; i + 1 < count; ++i)
+      if (found[static_cast<size_t>(i + 1)].x - found[static_cast<size_t>(i)].x <
+          found[static_cast<size_t>(best + 1)].x - found[static_cast<size_t>(best)].x)
+        best = i;
+    ChainRoot& keep = found[static_cast<size_t>(best)];
+    const ChainRoot& gone = found[static_cast<size_t>(best + 1)];
+    if (gone.multiplicity > keep.multiplicity) keep.x = gone.x;
+    keep.multiplicity += gone.multiplicity;
+    for (int i = best + 1; i + 1 < count; ++i) found[static_cast<size_t>(i)] = found[static_cast<size_t>(i + 1)];
+    --count;
+  }
+  int k = 0;
+  bool zero_done = zeros == 0;
+  for (int i = 0; i < count; ++i) {
+    const ChainRoot& r = found[static_cast<size_t>(i)];
+    if (!zero_done && r.x > 0.0) {
+      out.roots[static_cast<size_t>(k++)] = RealRoot{0.0, zeros, 0.0};
+      zero_done = true;
+    }
+    const int m = std::min(r.multiplicity, d);
+    const double mag = derivative_at(q, 0, r.x).magnitude;
+    const double dm = std::abs(derivative_at(q, m, r.x).value);
+    double err = kInf;
+    if (dm != 0.0) {
+      const double ratio = kFalling.v[m][m] * kEps * mag / dm;
+      err = m == 1 ? ratio : std::pow(ratio, 1.0 / m);
+    }
+    out.roots[static_cast<size_t>(k++)] = RealRoot{r.x, r.multiplicity, err};
+  }
+  if (!zero_done) out.roots[static_cast<size_t>(k++)] = RealRoot{0.0, zeros, 0.0};
+  out.count = k;
   return {};
 }
 

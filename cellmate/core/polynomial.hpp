@@ -147,6 +147,24 @@ struct RealRootsFixed {
 Status find_real_roots_isolated(std::span<const double> coeffs, const PolynomialRootsOptions& options,
                                 RealRootsFixed& out);
 
+/// Real roots of c[0] + ... + c[n] x^n by Bernstein-basis subdivision (Descartes' rule of signs), no allocation.
+/// The line is cut into |x| <= β and |x| >= β on either side of 0 (β = 1, or a power of two near it where p is clear
+/// of its noise); each part is mapped to s ∈ [0, 1] — x = ±βs, or x = ±β/s with the reversed polynomial, so that
+/// roots near ±∞ (θ1 → π for T1 = tan(θ1/2)) are roots near s = 0 — and converted to the Bernstein basis. An interval
+/// whose coefficients show no sign variation has no root, one with one variation exactly one (found by safeguarded
+/// Halley from the control polygon's zero crossing); otherwise it is split by de Casteljau. Why not
+/// find_real_roots_isolated: the derivative chain isolates the ~110 roots of all 15 derivatives to find ~8 of p
+/// (docs/ik_gen3_lite.md, measured). Near-double roots: an interval without sign variation whose control polygon
+/// dips into p's noise (as for find_real_roots: residual_tolerance and coefficient_noise), and every interval that
+/// stays unresolved at 2^-36 relative width or lies within the noise, is examined: its sign changes are roots, and a
+/// critical point where |p| has a minimum within noise (a root of p^(j), j <= 3) is a root of multiplicity j + 1 — so
+/// a double root that noise pushed off the axis is kept, as find_real_roots keeps a near-real pair; two close real
+/// roots around a maximum of |p| are two simple roots. Within a cluster the multiplicities may add up to more or (for
+/// a cluster of more than 4) less than its size. A zero point at infinity counts as a degree drop. The other
+/// options, the ordering, the error estimates and the errors are as for find_real_roots_isolated.
+Status find_real_roots_bernstein(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                 RealRootsFixed& out);
+
 /// Just the distinct real roots of c[0] + ... + c[n] x^n, ascending (each multiple root once); same errors as
 /// find_real_roots. Use find_real_roots when you need to know about θ1 = π (degree_drop) or multiplicities.
 Result<std::vector<double>> real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options = {});

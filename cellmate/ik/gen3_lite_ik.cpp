@@ -620,7 +620,7 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   root_options.residual_tolerance = kRootResidualTolerance;
   root_options.coefficient_noise = kCoefficientNoise;
   RealRootsFixed roots;
-  const bool roots_ok = static_cast<bool>(find_real_roots_isolated(S.E, root_options, roots));
+  const bool roots_ok = static_cast<bool>(find_real_roots_bernstein(S.E, root_options, roots));
   const Clock::time_point t2 = profile ? Clock::now() : Clock::time_point{};
   if (profile) profile->real_roots = roots.count;
   if (roots_ok) {

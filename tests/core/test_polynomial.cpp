@@ -11,6 +11,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "cellmate/core/polynomial.hpp"
@@ -59,16 +60,31 @@ double scaled_residual(const std::vector<double>& c, double x) {
   return std::abs(v) / (static_cast<double>(c.size() - 1) * kEps * s);
 }
 
-// find_real_roots_isolated as a RealRoots, so that the property tests below run on both finders.
-Result<RealRoots> isolated(const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
+// The two finders with fixed storage (find_real_roots_isolated, find_real_roots_bernstein) as a RealRoots, so that
+// the same cases and property tests run on each (TEST_P below) and on the companion finder.
+using FixedFinder = Status (*)(std::span<const double>, const PolynomialRootsOptions&, RealRootsFixed&);
+Result<RealRoots> run_fixed(FixedFinder finder, const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
   RealRootsFixed f;
-  if (Status s = find_real_roots_isolated(c, o, f); !s) return s.error();
+  if (Status s = finder(c, o, f); !s) return s.error();
   RealRoots r;
   r.roots.assign(f.roots.begin(), f.roots.begin() + f.count);
   r.degree_drop = f.degree_drop;
   r.degree = static_cast<int>(c.size()) - 1 - f.degree_drop;
   return r;
 }
+
+class FixedStorageRoots : public ::testing::TestWithParam<FixedFinder> {
+ protected:
+  Result<RealRoots> isolated(const std::vector<double>& c, const PolynomialRootsOptions& o = {}) const {
+    return run_fixed(GetParam(), c, o);
+  }
+  bool is_bernstein() const { return GetParam() == &find_real_roots_bernstein; }
+};
+INSTANTIATE_TEST_SUITE_P(Finders, FixedStorageRoots,
+                         ::testing::Values(&find_real_roots_isolated, &find_real_roots_bernstein),
+                         [](const ::testing::TestParamInfo<FixedFinder>& info) {
+                           return std::string(info.param == &find_real_roots_bernstein ? "Bernstein" : "Chain");
+                         });
 
 // ---------------------------------------------------------------------------------------------------------------
 TEST(PolynomialHelpers, HornerValueAndDerivative) {
@@ -557,7 +573,7 @@ int multiplicity_near(const RealRoots& r, double x0, double radius) {
   return m;
 }
 
-TEST(PolynomialRootsIsolated, SimpleDoubleAndTripleRoots) {
+TEST_P(FixedStorageRoots, SimpleDoubleAndTripleRoots) {
   auto lin = isolated({-3.0, 2.0});
   ASSERT_TRUE(lin.ok());
   ASSERT_EQ(lin->roots.size(), 1u);
@@ -589,7 +605,7 @@ TEST(PolynomialRootsIsolated, SimpleDoubleAndTripleRoots) {
   EXPECT_EQ(multiplicity_near(*triple, 3.0, 1e-12), 1);
 }
 
-TEST(PolynomialRootsIsolated, ClusteredAndCloseRoots) {
+TEST_P(FixedStorageRoots, ClusteredAndCloseRoots) {
   // 1, 1 + 1e-6, 1 + 2e-6: not separable in double precision (see UnresolvableClusterReturnedOnceAtItsCentre);
   // all three are accounted for within the ~1e-5 that rounding allows.
   // A cluster may be over-counted (a zero point and the sign changes beside it are each reported, see the header),
@@ -612,11 +628,18 @@ TEST(PolynomialRootsIsolated, ClusteredAndCloseRoots) {
   eight.push_back(-3.0);
   auto r8 = isolated(expand(1.0, eight));
   ASSERT_TRUE(r8.ok());
-  EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02), 8);
+  if (is_bernstein()) {
+    // The Bernstein finder recognises zero points up to multiplicity 4 (roots of p', p'', p'''): an unresolvable
+    // cluster of eight comes back as at least one root inside it, and nothing else appears (see the header).
+    EXPECT_GE(multiplicity_near(*r8, 0.5, 0.02), 1);
+    EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02) + 1, multiplicity_near(*r8, 0.0, 1e9));
+  } else {
+    EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02), 8);
+  }
   EXPECT_EQ(multiplicity_near(*r8, -3.0, 1e-12), 1);
 }
 
-TEST(PolynomialRootsIsolated, RootsNearInfinityAndDegreeDrop) {
+TEST_P(FixedStorageRoots, RootsNearInfinityAndDegreeDrop) {
   // T1 = tan(θ1/2) → ∞ as θ1 → π (seed 003, eq. (17)): a vanishing leading coefficient is a root at infinity.
   std::vector<double> finite;
   for (int i = 0; i < 15; ++i) finite.push_back(-1.9 + 0.26 * i);
@@ -654,7 +677,7 @@ TEST(PolynomialRootsIsolated, RootsNearInfinityAndDegreeDrop) {
   ASSERT_EQ(pi->roots.size(), 1u);
 }
 
-TEST(PolynomialRootsIsolated, NoRealRootsRootsAtZeroAndNoise) {
+TEST_P(FixedStorageRoots, NoRealRootsRootsAtZeroAndNoise) {
   std::vector<Complex> pairs;
   for (int i = 0; i < 8; ++i) pairs.emplace_back(-3.5 + i, 0.05 + 0.1 * i);
   auto none = isolated(expand(1.0, {}, pairs));
@@ -687,7 +710,7 @@ TEST(PolynomialRootsIsolated, NoRealRootsRootsAtZeroAndNoise) {
   EXPECT_FALSE(isolated(std::vector<double>(18, 1.0)).ok());
 }
 
-TEST(PolynomialRootsIsolated, AgreesWithTheCompanionFinder) {
+TEST_P(FixedStorageRoots, AgreesWithTheCompanionFinder) {
   // Random degree-16 coefficients spanning orders of magnitude: the same real roots as find_real_roots (the oracle),
   // to 1e-8 relative (measured: 20 000 of 20 000 agree).
   std::mt19937_64 rng(3);
@@ -781,8 +804,8 @@ void ten_thousand_random_polynomials(Finder find_roots) {
 TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
   ten_thousand_random_polynomials([](const std::vector<double>& c) { return find_real_roots(c); });
 }
-TEST(PolynomialRootsIsolatedProperty, TenThousandRandomPolynomials) {
-  ten_thousand_random_polynomials([](const std::vector<double>& c) { return isolated(c); });
+TEST_P(FixedStorageRoots, PropertyTenThousandRandomPolynomials) {
+  ten_thousand_random_polynomials([this](const std::vector<double>& c) { return isolated(c); });
 }
 
 // Double roots are where IK branches meet; they must never be lost, whether rounding turns them into a complex pair,
@@ -839,10 +862,10 @@ void double_roots_are_never_lost(Finder find_roots, double factor) {
 TEST(PolynomialRootsProperty, DoubleRootsAreNeverLost) {
   double_roots_are_never_lost([](const std::vector<double>& c) { return find_real_roots(c); }, 2.0);
 }
-TEST(PolynomialRootsIsolatedProperty, DoubleRootsAreNeverLost) {
+TEST_P(FixedStorageRoots, PropertyDoubleRootsAreNeverLost) {
   // A double root that rounding split into two real roots comes back as those two (sign changes of the computed
   // p, up to ~δ2 on either side of r0), not as their midpoint polished on p' as find_real_roots does: 4 δ2.
-  double_roots_are_never_lost([](const std::vector<double>& c) { return isolated(c); }, 4.0);
+  double_roots_are_never_lost([this](const std::vector<double>& c) { return isolated(c); }, 4.0);
 }
 
 }  // namespace
