@@ -17,6 +17,9 @@ namespace cellmate::ik {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+#ifdef IK_STATS
+long g_res_hist[20] = {}, g_steps_hist[10] = {}, g_fail_after_gate = 0;
+#endif
 // seed 003 Table 1: α_i.
 constexpr std::array<double, 6> kAlpha = {kPi / 2, kPi, kPi / 2, kPi / 2, kPi / 2, 0.0};
 constexpr double kStructureTolerance = 1e-9;
@@ -364,16 +367,21 @@ void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, 
   sol.within_limits = m.within_limits(q);
 }
 
-bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, IkSolution& sol,
-                 int* steps) noexcept {
+bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, double aim,
+                 IkSolution& sol, int* steps) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;
   ChainFk f;
   Vec6 e;
   double res = chain_residual(ch, t, f, e);
+#ifdef IK_STATS
+  {
+    int b = res <= 0 ? 0 : std::clamp(int(-std::log10(res)), 0, 19);
+    ++g_res_hist[b];
+  }
+#endif
   if (!(res <= kGate)) return false;
   int it = 0, worse = 0;
-  const double aim = 1e-3 * tol;
   for (; it < kMaxIterations && res > aim; ++it) {
     const Mat6 J = chain_jacobian(f);
     const Eigen::PartialPivLU<Mat6> lu(J);
@@ -401,6 +409,10 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
     q = qn, t = tn, f = fn, e = en, res = rn;
   }
   if (steps) *steps += it;
+#ifdef IK_STATS
+  ++g_steps_hist[std::min(it, 9)];
+  if (!(res <= tol)) ++g_fail_after_gate;
+#endif
   if (!(res <= tol)) return false;
   finish_solution(m, q, e, it, sol);
   return true;
@@ -408,7 +420,7 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
 
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate. True (and `sol` filled) when the pose is
 /// reproduced to `tol`.
-bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol,
+bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol, double aim,
                     IkSolution& sol) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;  // a candidate further off than this (m or rad) is a wrong branch
@@ -418,9 +430,6 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
   if (!(res <= kGate)) return false;
   int it = 0;
   int worse = 0;
-  // Aim three orders below the tolerance (one more quadratic step, usually): near a singular pose the residual is
-  // flat, and stopping at `tol` would leave two solutions that should be one (or the true one) 1e-5 rad apart.
-  const double aim = 1e-3 * tol;
   for (; it < kMaxIterations && res > aim; ++it) {
     const Mat6 J = robot::tool_jacobian(m, kin);
     const Eigen::PartialPivLU<Mat6> lu(J);
@@ -461,6 +470,7 @@ struct Context {
   const Chain& chain;
   std::vector<IkSolution>& out;
   Gen3LiteIkProfile* profile;
+  bool robust = false;  ///< the current root is ill-conditioned (back_substitute's `robust`)
 };
 
 /// A joint vector from back substitution, with the cos/sin of its DH angles.
@@ -472,9 +482,15 @@ struct Candidate {
 void add_solution(Context& cx, const Candidate& cand) {
   IkSolution sol;
   if (cx.profile) ++cx.profile->candidates;
-  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, cx.params.residual_tolerance, sol,
+  // Where to stop. From an ill-conditioned root (two branches meeting, a singular pose) three orders below the
+  // tolerance (one more quadratic step, usually): there the residual is flat, and stopping at `tol` would leave two
+  // solutions that should be one (or the true one) 1e-5 rad apart. Otherwise at half the tolerance (the margin covers
+  // the rounding of the caller's own FK): 4 in 10 candidates come out of back substitution between 1e-13 and 1e-10
+  // and no longer take a Newton step for it (measured; the same solution counts on the 2 × 100 000 test poses).
+  const double tol = cx.params.residual_tolerance, aim = cx.robust ? 1e-3 * tol : 0.5 * tol;
+  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, tol, aim, sol,
                                               cx.profile ? &cx.profile->newton_steps : nullptr)
-                                : polish_generic(cx.model, cx.target, cand.q, cx.params.residual_tolerance, sol);
+                                : polish_generic(cx.model, cx.target, cand.q, tol, aim, sol);
   if (!ok) return;
   for (IkSolution& o : cx.out) {
     if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
@@ -497,7 +513,7 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
   // (11a): c4 s5 = m13, s4 s5 = m23, c5 = −m33; s5 = c4 m13 + s4 m23 needs no division by c4 or s4.
   const double m13 = u * c32 - S.Q(2, 2) * s32, m23 = w, m33 = u * s32 + S.Q(2, 2) * c32;
   const auto unit = [](double y, double x, double& c, double& s) {
-    const double n = std::hypot(x, y);
+    const double n = std::sqrt(x * x + y * y);  // O(1) lengths and cosines: std::hypot's scaling is not needed (3%)
     if (n > 0.0) {
       c = x / n, s = y / n;
     } else {
@@ -550,7 +566,7 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
     // Cramer on B1 s + B2 c = −B3, A1 s + A2 c = −A3. (Seed (13b) prints the denominator with the opposite sign;
     // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
     const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
-    const double n32 = std::hypot(s32, c32);
+    const double n32 = std::sqrt(s32 * s32 + c32 * c32);
     if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32), c32 / n32, s32 / n32);
     if (!s4_small) return;
   }
@@ -569,6 +585,7 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
 /// root of (17), e.g. near the wrist singularity s5 = 0 where (12) degenerates): every branch is tried.
 void back_substitute(Context& cx, double theta1, bool robust) {
   const Setup& S = cx.S;
+  cx.robust = robust;
   const double c1 = std::cos(theta1), s1 = std::sin(theta1);
   const double c4_raw = evaluate(S.c4, c1, s1);
   if (std::abs(c4_raw) > 1.0 + 1e-3) return;  // a root of (16) can only come with |c4| ≤ 1; far off: not a root
