@@ -1,6 +1,8 @@
-// Real roots of polynomials (cellmate/core/polynomial.hpp), the inner step of seed 003's all-solution IK.
-// The peer is the textbook approach on the same inputs: Eigen::EigenSolver on the unbalanced companion matrix
-// (eigenvalues only, no filtering or polishing), to show what balancing, grouping and polishing cost on top.
+// Real roots of polynomials (cellmate/core/polynomial.hpp), the inner step of seed 003's all-solution IK:
+// find_real_roots (companion Schur form), find_real_roots_isolated (derivative chain) and find_real_roots_bernstein
+// (Bernstein subdivision, the IK's) on the same inputs. The peer is the textbook approach on the same inputs:
+// Eigen::EigenSolver on the unbalanced companion matrix (eigenvalues only, no filtering or polishing), to show what
+// balancing, grouping and polishing cost on top.
 #include <benchmark/benchmark.h>
 
 // GCC 12 reports a false -Wmaybe-uninitialized inside Eigen's Hessenberg reduction (used only by the peer below).
@@ -73,6 +75,39 @@ void run_real_roots(benchmark::State& state, const std::vector<std::vector<doubl
   state.counters["real_roots_per_call"] =
       benchmark::Counter(static_cast<double>(roots) / static_cast<double>(state.iterations()));
 }
+
+// The two fixed-storage finders (no allocation; the IK's), same inputs; rows of their own ("cellmate bench" pairs
+// each row with one peer, and the peer of RealRoots/ is EigenSolver).
+template <auto Finder>
+void run_fixed(benchmark::State& state, const std::vector<std::vector<double>>& polys) {
+  size_t i = 0, roots = 0;
+  cellmate::RealRootsFixed out;
+  const cellmate::PolynomialRootsOptions options;
+  for (auto _ : state) {
+    const cellmate::Status s = Finder(polys[i], options, out);
+    benchmark::DoNotOptimize(out.roots.data());
+    roots += s.ok() ? static_cast<size_t>(out.count) : 0;
+    i = (i + 1) % polys.size();
+  }
+  state.counters["real_roots_per_call"] =
+      benchmark::Counter(static_cast<double>(roots) / static_cast<double>(state.iterations()));
+}
+void BM_ChainDegree16(benchmark::State& state) {
+  run_fixed<cellmate::find_real_roots_isolated>(state, from_random_roots(16, 1));
+}
+BENCHMARK(BM_ChainDegree16)->Name("RealRootsChain/degree16/cellmate");
+void BM_BernsteinDegree16(benchmark::State& state) {
+  run_fixed<cellmate::find_real_roots_bernstein>(state, from_random_roots(16, 1));
+}
+BENCHMARK(BM_BernsteinDegree16)->Name("RealRootsBernstein/degree16/cellmate");
+void BM_ChainDegree16Gaussian(benchmark::State& state) {
+  run_fixed<cellmate::find_real_roots_isolated>(state, random_coefficients(16, 2));
+}
+BENCHMARK(BM_ChainDegree16Gaussian)->Name("RealRootsChain/degree16_gaussian_coeffs/cellmate");
+void BM_BernsteinDegree16Gaussian(benchmark::State& state) {
+  run_fixed<cellmate::find_real_roots_bernstein>(state, random_coefficients(16, 2));
+}
+BENCHMARK(BM_BernsteinDegree16Gaussian)->Name("RealRootsBernstein/degree16_gaussian_coeffs/cellmate");
 
 void BM_RealRootsDegree16(benchmark::State& state) { run_real_roots(state, from_random_roots(16, 1)); }
 BENCHMARK(BM_RealRootsDegree16)->Name("RealRoots/degree16/cellmate");

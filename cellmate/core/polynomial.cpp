@@ -484,9 +484,6 @@ Result<RealRoots> find_real_roots(std::span<const double> coeffs, const Polynomi
 // Derivative-chain isolation (find_real_roots_isolated).
 namespace {
 
-#ifdef BERN_STATS
-long g_nodes = 0, g_evals = 0, g_brackets = 0;
-#endif
 // All derivatives of the (scaled) polynomial: D[j][k] = coefficient of x^k in p^(j), degree d - j.
 struct DerivativeTable {
   double c[kN + 1][kN + 1];
@@ -506,9 +503,6 @@ inline void eval2(const double* c, int deg, double x, double& v, double& dv) {
 // p^(j), p^(j+1) and p^(j+2) at x in one Horner pass (three independent chains: about the cost of one).
 // The same and Σ|c_k||x|^k (the scale of the rounding error of v).
 inline void eval3(const double* c, int deg, double x, double& v, double& dv, double& ddv, double& mag) {
-#ifdef BERN_STATS
-  ++g_evals;
-#endif
   const double ax = std::abs(x);
   v = c[deg];
   dv = 0.0;
@@ -524,9 +518,6 @@ inline void eval3(const double* c, int deg, double x, double& v, double& dv, dou
 }
 
 inline void eval3(const double* c, int deg, double x, double& v, double& dv, double& ddv) {
-#ifdef BERN_STATS
-  ++g_evals;
-#endif
   v = c[deg];
   dv = 0.0;
   ddv = 0.0;
@@ -554,9 +545,6 @@ inline double split(double a, double b) {
 // §9.4, with Halley for Newton). `full`: to rounding level (else to ~1e-18 relative, for a split point). Tried and
 // dropped: iterating a level's brackets together with their Horner loops interleaved (no faster, measured).
 double bracketed_root(const double* c, int deg, double a, double b, double fa, double x0, bool full) {
-#ifdef BERN_STATS
-  ++g_brackets;
-#endif
   double xl = a, xh = b;  // c(xl) < 0 < c(xh)
   if (fa > 0.0) std::swap(xl, xh);
   const double lo = std::min(a, b), hi = std::max(a, b);
@@ -814,10 +802,6 @@ constexpr double kMinRelativeWidth = 0x1p-36;
 constexpr double kMinWidthAtZero = 0x1p-80;
 constexpr int kNodeBudget = 4096;
 constexpr int kStackSize = 128;
-#ifndef V1FAST
-#define V1FAST false
-#endif
-constexpr bool kV1FastPath = V1FAST;
 
 // One part of the real line as s ∈ [0, 1]: inner, T = σβs and f(s) = p(T); outer (|T| >= β), T = σβ/s and
 // f(s) = v^d p(1/v) with v = 1/T = σs/β, the reversed polynomial — so T → ±∞ is s → 0, an ordinary point.
@@ -853,15 +837,16 @@ class BernsteinIsolator {
     from_power(1.0, stack[0]);
     stack[0].t0 = 0.0;
     top = 1;
+    // An extremum exactly at s = 0 (f'(0) = 0: T = 0 or T = ∞ with a symmetric p) starts both pieces that share the
+    // point as monotone, and neither would examine it: a zero point there is taken here.
+    if (d >= 2 && pc_.c[1][0] == 0.0 && std::abs(pc_.c[0][0]) <= noise(0.0) && pc_.c[0][0] * pc_.c[2][0] >= 0.0)
+      emit(0.0, 2);
     int budget = kNodeBudget;
     bool have = false;
     double ca = 0.0, cb = 0.0;  // pending cluster [ca, cb], merged from adjacent leaves
     while (top > 0) {
       const BNode node = stack[static_cast<size_t>(--top)];
       --budget;
-#ifdef BERN_STATS
-      ++g_nodes;
-#endif
       const double thresh = noise(node.t1) + node.err;
       int v = 0;
       double prev = 0.0, minabs = kInf, maxabs = 0.0;
@@ -874,14 +859,12 @@ class BernsteinIsolator {
         minabs = std::min(minabs, std::abs(x));
         maxabs = std::max(maxabs, std::abs(x));
       }
-      // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity; v = 0 or
-      // 1 is exact. The ends must be clear of the noise: a near-double root at an end is seen by neither side.
-      const bool ends_clear = std::abs(node.b[0]) > thresh && std::abs(node.b[static_cast<size_t>(d)]) > thresh;
+      // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity.
       if (v == 0 && minabs > thresh) continue;  // p stays away from 0 (the convex hull of the control polygon)
-      if (v == 1 && ends_clear && kV1FastPath) {
-        simple_root(node.t0, node.t1, crossing(node.b, d, node.t0, node.t1));
-        continue;
-      }
+      // v = 1 alone is not conclusive here: it says one real root, but a zero point (a minimum of |p| within noise,
+      // a double root that noise pushed off the axis) may sit beside it — tried: concluding on v = 1 (with both ends
+      // clear of the noise) saved 10% of the time and lost 3 zero points in the 210 000 IK polynomials of the
+      // property tests and bench_ik.
       // The control polygon of f' (differences of b): at most one sign variation means at most one extremum, so at
       // most two roots, decided by the sign of f there — rigorous, and no deep splitting of close pairs (the IK's
       // polynomial has many: measured, they made plain bisection barely faster than the derivative chain).
@@ -1147,16 +1130,16 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
   }
   if (at_infinity && out.degree_drop == 0) out.degree_drop = 1;
   std::sort(found.begin(), found.begin() + count, [](const ChainRoot& a, const ChainRoot& b) { return a.x < b.x; });
-  // Merge duplicates (a root on a boundary seen from both sides), then cap at the storage (never reached in exact
-  // arithmetic: at most d sign changes; a zero point next to them is extra) by merging the closest neighbours.
+  // Merge duplicates — the same root seen from both pieces at a shared end (a zero point at T = 0), so the larger
+  // multiplicity, not the sum — then cap at the storage (never reached in exact arithmetic: at most d sign changes;
+  // a zero point next to them is extra) by merging the closest neighbours.
   int kept = 0;
   for (int i = 0; i < count; ++i) {
     const ChainRoot& r = found[static_cast<size_t>(i)];
     if (kept > 0) {
       ChainRoot& last = found[static_cast<size_t>(kept - 1)];
       if (std::abs(r.x - last.x) <= options.dedup_tolerance * std::max(std::abs(r.x), std::abs(last.x))) {
-        if (r.multiplicity > last.multiplicity) last.x = r.x;
-        last.multiplicity += r.multiplicity;
+        if (r.multiplicity > last.multiplicity) last = r;
         continue;
       }
     }

@@ -17,9 +17,6 @@ namespace cellmate::ik {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-#ifdef IK_STATS
-long g_res_hist[20] = {}, g_steps_hist[10] = {}, g_fail_after_gate = 0;
-#endif
 // seed 003 Table 1: α_i.
 constexpr std::array<double, 6> kAlpha = {kPi / 2, kPi, kPi / 2, kPi / 2, kPi / 2, 0.0};
 constexpr double kStructureTolerance = 1e-9;
@@ -374,12 +371,6 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   ChainFk f;
   Vec6 e;
   double res = chain_residual(ch, t, f, e);
-#ifdef IK_STATS
-  {
-    int b = res <= 0 ? 0 : std::clamp(int(-std::log10(res)), 0, 19);
-    ++g_res_hist[b];
-  }
-#endif
   if (!(res <= kGate)) return false;
   int it = 0, worse = 0;
   for (; it < kMaxIterations && res > aim; ++it) {
@@ -409,10 +400,6 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
     q = qn, t = tn, f = fn, e = en, res = rn;
   }
   if (steps) *steps += it;
-#ifdef IK_STATS
-  ++g_steps_hist[std::min(it, 9)];
-  if (!(res <= tol)) ++g_fail_after_gate;
-#endif
   if (!(res <= tol)) return false;
   finish_solution(m, q, e, it, sol);
   return true;

@@ -728,6 +728,74 @@ TEST_P(FixedStorageRoots, AgreesWithTheCompanionFinder) {
   }
 }
 
+TEST(PolynomialRootsBernstein, PieceBoundariesZeroPointsAndInfinity) {
+  // The line is cut at 0 and ±β (β = 1 unless p is within noise there) into pieces, |x| >= β by the reversed
+  // polynomial: roots on or next to the cuts must come back once, with their multiplicity.
+  const auto bern = [](const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
+    return run_fixed(&find_real_roots_bernstein, c, o);
+  };
+  auto ends = bern(expand(1.0, {-1.0, 1.0, 2.0, -3.0}, {Complex(0.0, 1.0)}));  // roots exactly at ±1
+  ASSERT_TRUE(ends.ok());
+  ASSERT_EQ(ends->roots.size(), 4u);
+  const std::vector<double> expected{-3.0, -1.0, 1.0, 2.0};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(ends->roots[i].x, expected[i], 1e-14) << i;
+    EXPECT_EQ(ends->roots[i].multiplicity, 1) << i;
+  }
+  auto dbl = bern(expand(1.0, {1.0, 1.0, -0.5, 3.0}));  // (x - 1)^2 at the cut
+  ASSERT_TRUE(dbl.ok());
+  EXPECT_EQ(multiplicity_near(*dbl, 1.0, 1e-6), 2);
+  EXPECT_EQ(multiplicity_near(*dbl, 0.0, 1e9), 4);
+  // A double root at 1, -1 and 1e6, moved off the axis (a complex pair) or split in two by a perturbation of c[0]:
+  // with coefficient_noise above the perturbation it is kept either way (one zero point, or two simple roots).
+  // (At 1e6 the constant term is far below p's scale there: the leading one, the reversed polynomial's constant
+  // term, is perturbed instead.)
+  PolynomialRootsOptions noisy;
+  noisy.coefficient_noise = 1e-9;
+  for (double r0 : {1.0, -1.0, 1e6}) {
+    for (double sign : {-1.0, 1.0}) {
+      std::vector<double> c = expand(1.0, {r0, r0, 0.3, -2.0, 5.0});
+      double cmax = 0.0;
+      for (double v : c) cmax = std::max(cmax, std::abs(v));
+      if (r0 > 10.0) {
+        c.back() += sign * 1e-11;
+      } else {
+        c[0] += sign * 1e-11 * cmax;
+      }
+      auto r = bern(c, noisy);
+      ASSERT_TRUE(r.ok());
+      EXPECT_EQ(multiplicity_near(*r, r0, 1e-4 * std::abs(r0)), 2) << r0 << " " << sign;
+      EXPECT_EQ(multiplicity_near(*r, 0.0, 1e12), 5) << r0 << " " << sign;
+      auto exact = bern(c);  // without noise: two simple roots or none
+      ASSERT_TRUE(exact.ok());
+      const int m = multiplicity_near(*exact, r0, 1e-4 * std::abs(r0));
+      EXPECT_TRUE(m == 0 || m == 2) << r0 << " " << sign << " " << m;
+      for (const RealRoot& z : exact->roots) EXPECT_EQ(z.multiplicity, 1);
+    }
+  }
+  // A zero point exactly at 0 (x^2 + 1e-20 has no real root; within noise of its coefficients it is a double root),
+  // seen from both sides of the cut at 0: once, multiplicity 2.
+  std::vector<double> z = expand(1.0, {3.0, -2.0}, {Complex(0.0, 1e-10)});
+  auto z_exact = bern(z);
+  ASSERT_TRUE(z_exact.ok());
+  EXPECT_EQ(multiplicity_near(*z_exact, 0.0, 1e-3), 0);
+  auto z_noisy = bern(z, noisy);
+  ASSERT_TRUE(z_noisy.ok());
+  ASSERT_EQ(multiplicity_near(*z_noisy, 0.0, 1e-3), 2);
+  EXPECT_EQ(z_noisy->roots.size(), 3u);
+  // A zero point at infinity: 1e-15 x^4 + x^2 - 1 (leading coefficient within noise, not negligible by the bound:
+  // its two other roots are ±3e7 i) is a degree drop only when the noise allows it.
+  const std::vector<double> inf{-1.0, 0.0, 1.0, 0.0, 1e-15};
+  auto inf_exact = bern(inf);
+  ASSERT_TRUE(inf_exact.ok());
+  EXPECT_EQ(inf_exact->degree_drop, 0);
+  EXPECT_EQ(inf_exact->roots.size(), 2u);
+  auto inf_noisy = bern(inf, noisy);
+  ASSERT_TRUE(inf_noisy.ok());
+  EXPECT_EQ(inf_noisy->degree_drop, 1);
+  EXPECT_EQ(inf_noisy->roots.size(), 2u);
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // 10,000 random polynomials of degree 1..16 built from random real roots and complex-conjugate pairs (|Im| at
 // least 2% of max(1, |Re|)), roots mostly in [-5, 5] and 20% log-uniform in ±[1e-3, 1e3], leading coefficient

@@ -67,3 +67,29 @@ TEST(RealTime, PolynomialRootsAllocateOnlyTheResult) {
     EXPECT_LE(allocation_count() - before, r->roots.empty() ? 0 : 1);
   }
 }
+
+TEST(RealTime, FixedStorageRootFindersDoNotAllocate) {
+  // find_real_roots_isolated and find_real_roots_bernstein (the IK's, seed 003) fill a RealRootsFixed: no allocation
+  // at all, also with the IK's noise options (zero points, clusters) and for polynomials with roots near ±∞.
+  Rng rng(11);
+  std::vector<double> c(17);
+  PolynomialRootsOptions noisy;
+  noisy.residual_tolerance = 1e3;
+  noisy.coefficient_noise = 1e-14;
+  RealRootsFixed out;
+  long found = 0;
+  for (int t = 0; t < 400; ++t) {
+    for (double& ci : c) ci = rng.normal() * std::pow(10.0, rng.normal());
+    if (t % 4 == 0) c[16] *= 1e-9;                      // a root near infinity
+    if (t % 4 == 1) c[2] = c[1] * c[1] / (4.0 * c[0]);  // a double root near 0 ... roughly (c0 + c1 x + c2 x^2)
+    const PolynomialRootsOptions& o = t % 2 ? noisy : PolynomialRootsOptions{};
+    const long before = allocation_count();
+    const Status a = find_real_roots_isolated(c, o, out);
+    found += out.count;
+    const Status b = find_real_roots_bernstein(c, o, out);
+    found += out.count;
+    EXPECT_EQ(allocation_count() - before, 0) << t;
+    ASSERT_TRUE(a.ok() && b.ok());
+  }
+  EXPECT_GT(found, 0);
+}
