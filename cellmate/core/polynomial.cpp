@@ -848,16 +848,15 @@ class BernsteinIsolator {
       const BNode node = stack[static_cast<size_t>(--top)];
       --budget;
       const double thresh = noise(node.t1) + node.err;
+      // Sign variations counted without branches, a zero coefficient taking its sign bit: that can only add an even
+      // number to the count of Descartes' rule (which skips zeros), so every conclusion below stays valid.
       int v = 0;
-      double prev = 0.0, minabs = kInf, maxabs = 0.0;
-      for (int i = 0; i <= d; ++i) {
-        const double x = node.b[static_cast<size_t>(i)];
-        if (x != 0.0) {
-          if (prev != 0.0 && (x < 0.0) != (prev < 0.0)) ++v;
-          prev = x;
-        }
-        minabs = std::min(minabs, std::abs(x));
-        maxabs = std::max(maxabs, std::abs(x));
+      double minabs = std::abs(node.b[0]), maxabs = minabs;
+      for (int i = 0; i < d; ++i) {
+        const double x = node.b[static_cast<size_t>(i)], y = node.b[static_cast<size_t>(i + 1)];
+        v += std::signbit(x) != std::signbit(y);
+        minabs = std::min(minabs, std::abs(y));
+        maxabs = std::max(maxabs, std::abs(y));
       }
       // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity.
       if (v == 0 && minabs > thresh) continue;  // p stays away from 0 (the convex hull of the control polygon)
@@ -869,16 +868,11 @@ class BernsteinIsolator {
       // most two roots, decided by the sign of f there — rigorous, and no deep splitting of close pairs (the IK's
       // polynomial has many: measured, they made plain bisection barely faster than the derivative chain).
       std::array<double, kN + 1> db{};
+      for (int i = 0; i < d; ++i)
+        db[static_cast<size_t>(i)] = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
       int dv = 0;
-      prev = 0.0;
-      for (int i = 0; i < d; ++i) {
-        const double x = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
-        db[static_cast<size_t>(i)] = x;
-        if (x != 0.0) {
-          if (prev != 0.0 && (x < 0.0) != (prev < 0.0)) ++dv;
-          prev = x;
-        }
-      }
+      for (int i = 0; i + 1 < d; ++i)
+        dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
       if (dv == 0) {  // monotone
         if (node.b[0] * node.b[static_cast<size_t>(d)] < 0.0)
           simple_root(node.t0, node.t1, crossing(node.b, d, node.t0, node.t1));
@@ -899,7 +893,7 @@ class BernsteinIsolator {
         }
         continue;
       }
-      split(node, stack[static_cast<size_t>(top + 1)], stack[static_cast<size_t>(top)]);
+      split(node, maxabs, thresh, stack[static_cast<size_t>(top + 1)], stack[static_cast<size_t>(top)]);
       top += 2;  // left child on top: intervals come off the stack in increasing order
     }
     if (have) examine(ca, cb);
@@ -955,30 +949,25 @@ class BernsteinIsolator {
     }
     return 0.5 * (t0 + t1);
   }
-  // De Casteljau at τ, with τ moved off 1/2 when p is within noise there (a near-double root at a split point
-  // would be at the end of both halves, where Descartes' rule does not see it).
-  void split(const BNode& n, BNode& left, BNode& right) const {
+  // De Casteljau at τ = 1/2, or off it when p is within `thresh` (the node's noise bound, which covers every point
+  // of it) at the split point: a near-double root there would be at the end of both halves, where Descartes' rule
+  // does not see it. The split point's value is the last coefficient of the left half (no extra evaluation).
+  void split(const BNode& n, double maxabs, double thresh, BNode& left, BNode& right) const {
     const int d = pc_.d;
     constexpr std::array<double, 5> kTaus = {0.5, 0.4375, 0.5625, 0.375, 0.625};
-    double tau = 0.5;
-    for (double t : kTaus) {
-      const double s = n.t0 + t * (n.t1 - n.t0);
-      if (std::abs(value(0, s)) > noise(s) + n.err) {
-        tau = t;
-        break;
+    double sm = 0.0;
+    for (double tau : kTaus) {
+      std::array<double, kN + 1> w = n.b;
+      left.b[0] = w[0];
+      right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
+      for (int r = 1; r <= d; ++r) {
+        for (int i = 0; i <= d - r; ++i)
+          w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
+        left.b[static_cast<size_t>(r)] = w[0];
+        right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
       }
-    }
-    const double sm = n.t0 + tau * (n.t1 - n.t0);
-    std::array<double, kN + 1> w = n.b;
-    double maxabs = 0.0;
-    for (int i = 0; i <= d; ++i) maxabs = std::max(maxabs, std::abs(w[static_cast<size_t>(i)]));
-    left.b[0] = w[0];
-    right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
-    for (int r = 1; r <= d; ++r) {
-      for (int i = 0; i <= d - r; ++i)
-        w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
-      left.b[static_cast<size_t>(r)] = w[0];
-      right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
+      sm = n.t0 + tau * (n.t1 - n.t0);
+      if (std::abs(w[0]) > thresh) break;  // else the next τ (the last one is kept if all are within noise)
     }
     const double err = n.err + 2.0 * d * kEps * maxabs;
     left.t0 = n.t0, left.t1 = sm, left.err = err;

@@ -13,8 +13,10 @@
 // Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR),
 // candidates filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
 // polishing on the original coefficients; everything up to the returned vector lives on the stack.
-// find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation —
-// what the IK uses (measured ~3× faster than find_real_roots at degree 16); find_real_roots is its test oracle.
+// find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation
+// (measured ~3× faster than find_real_roots at degree 16). find_real_roots_bernstein: real roots only, by Bernstein
+// subdivision, no allocation — what the IK uses (measured ~1.5× faster than the chain on the IK's polynomials,
+// bench_polynomial and docs/ik_gen3_lite.md); find_real_roots is the test oracle of both.
 #pragma once
 
 #include <array>

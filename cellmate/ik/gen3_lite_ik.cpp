@@ -42,6 +42,13 @@ struct Dh {
   std::array<double, 6> offset{};  ///< θ_i = q_i + offset_i
 };
 
+// Rx(α_i), computed once at start-up rather than by six sincos in every solve.
+const std::array<Mat3, 6> kRx = [] {
+  std::array<Mat3, 6> r;
+  for (size_t i = 0; i < 6; ++i) r[i] = AngleAxis(kAlpha[i], Vec3::UnitX()).toRotationMatrix();
+  return r;
+}();
+
 const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
   if (m.dof() != 6) return "the Gen3 lite analytic IK needs 6 joints";
   for (int j = 0; j < 6; ++j) {
@@ -50,7 +57,7 @@ const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
     if (!jt.pre.isApprox(Iso3::Identity(), kStructureTolerance) ||
         (jt.axis - Vec3::UnitZ()).cwiseAbs().maxCoeff() > kStructureTolerance)
       return "the Gen3 lite analytic IK needs standard DH joints (rotation about z, nothing before it)";
-    const Mat3 rx = AngleAxis(kAlpha[static_cast<size_t>(j)], Vec3::UnitX()).toRotationMatrix();
+    const Mat3& rx = kRx[static_cast<size_t>(j)];
     if ((jt.post.linear() - rx).cwiseAbs().maxCoeff() > kStructureTolerance)
       return "the Gen3 lite analytic IK needs the twist angles of seed 003 Table 1 (90, 180, 90, 90, 90, 0 deg)";
     const Vec3 t = jt.post.translation();
@@ -520,10 +527,11 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
   const double theta4 = std::atan2(s4, c4);
   // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
   const std::array<double, 5> cs = {c1, c2, c3, c4, c5}, sn = {s1, s2, s3, s4, s5};
-  Mat3 Q15 = Mat3::Identity();
-  for (int i = 0; i < 5; ++i) Q15 = Q15 * dh_rotation(cs[size_t(i)], sn[size_t(i)], i);
-  const Mat3 Q6 = Q15.transpose() * S.Q;
-  unit(Q6(1, 0), Q6(0, 0), c6, s6);
+  // Only the first column of Q6 is needed: Q5ᵀ(Q4ᵀ(… Q1ᵀ q1)), five matrix-vector products instead of five 3×3
+  // products.
+  Vec3 q6 = S.Q.col(0);
+  for (int i = 0; i < 5; ++i) q6 = dh_rotation(cs[size_t(i)], sn[size_t(i)], i).transpose() * q6;
+  unit(q6.y(), q6.x(), c6, s6);
   const double theta6 = std::atan2(s6, c6);
   Candidate cand;
   cand.q.resize(6);
@@ -570,10 +578,9 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
 
 /// Back substitution for one θ1 (Table 2), starting with θ4 from (7) and (15a). `robust` (for an ill-conditioned
 /// root of (17), e.g. near the wrist singularity s5 = 0 where (12) degenerates): every branch is tried.
-void back_substitute(Context& cx, double theta1, bool robust) {
+void back_substitute(Context& cx, double theta1, double c1, double s1, bool robust) {
   const Setup& S = cx.S;
   cx.robust = robust;
-  const double c1 = std::cos(theta1), s1 = std::sin(theta1);
   const double c4_raw = evaluate(S.c4, c1, s1);
   if (std::abs(c4_raw) > 1.0 + 1e-3) return;  // a root of (16) can only come with |c4| ≤ 1; far off: not a root
   const double c4 = std::clamp(c4_raw, -1.0, 1.0);
@@ -586,6 +593,10 @@ void back_substitute(Context& cx, double theta1, bool robust) {
   const bool both = robust || v_zero || sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
   if (both || fp <= fm) solve_theta32(cx, theta1, c1, s1, c4, sq, robust);
   if (both || fm < fp) solve_theta32(cx, theta1, c1, s1, c4, -sq, robust);
+}
+
+void back_substitute(Context& cx, double theta1, bool robust) {
+  back_substitute(cx, theta1, std::cos(theta1), std::sin(theta1), robust);
 }
 
 }  // namespace
@@ -645,7 +656,11 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
       const bool prev_close = i > 0 && root.x - rs[i - 1].x < near;
       const bool uncertain = root.multiplicity > 1 || err > kIllConditioned * (1.0 + std::abs(root.x));
       const bool clustered = uncertain || next_close || prev_close;
-      back_substitute(cx, theta1, clustered);
+      // cos, sin of θ1 = 2 atan T1 are rational in T1 (the substitution of (17)): no sincos call. In 1/T1 beyond
+      // |T1| = 1, so that T1² cannot overflow near θ1 = π.
+      const double t = std::abs(root.x) <= 1.0 ? root.x : 1.0 / root.x, t2 = t * t;
+      const double c1 = (std::abs(root.x) <= 1.0 ? 1.0 - t2 : t2 - 1.0) / (1.0 + t2), s1 = 2.0 * t / (1.0 + t2);
+      back_substitute(cx, theta1, c1, s1, clustered);
       if (uncertain) {
         // Two branches meet near here: start on either side of the cluster's centre too, so that both are found.
         const double d = std::max(2.0 * err / (1.0 + root.x * root.x), 1e-7);

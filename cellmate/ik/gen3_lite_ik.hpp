@@ -26,7 +26,7 @@
 // Frames: the target is world_T_tool; the model's base and tool are honoured (the polynomial is built for the DH
 // frame 7 of the seed, i.e. link 6, in DH frame 1 = link 0). Joint values are in the model's convention (Kinova's
 // for the built-in gen3_lite): θ_i = q_i + offset_i, and every q_i is wrapped to (−π, π].
-// Real roots: core's find_real_roots_isolated (derivative-chain isolation, no eigenvalues, no allocation).
+// Real roots: core's find_real_roots_bernstein (Bernstein subdivision, no eigenvalues, no allocation).
 // Allocation: `out` (reserved to 16 once); everything else is on the stack.
 #pragma once
 
