@@ -371,10 +371,25 @@ void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, 
   sol.within_limits = m.within_limits(q);
 }
 
+double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
+  double d = 0.0;
+  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
+  return d;
+}
+
 bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, double aim,
-                 IkSolution& sol, int* steps) noexcept {
+                 const std::vector<IkSolution>& known, double duplicate_tol, IkSolution& sol, int* steps) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;
+  // An iterate within the duplicate tolerance of a solution already accepted would be merged into it: stop there.
+  // (From an ill-conditioned root many candidates converge, linearly at a singular solution, onto the same
+  // solution; measured: most of the Newton steps of the slowest 10% of poses.)
+  const auto duplicate = [&](const JointVector& x) {
+    for (const IkSolution& o : known)
+      if (wrapped_distance(o.q, x) <= duplicate_tol) return true;
+    return false;
+  };
+  if (duplicate(q)) return false;
   ChainFk f;
   Vec6 e;
   double res = chain_residual(ch, t, f, e);
@@ -405,6 +420,10 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
       break;
     }
     q = qn, t = tn, f = fn, e = en, res = rn;
+    if (duplicate(q)) {
+      if (steps) *steps += it + 1;
+      return false;
+    }
   }
   if (steps) *steps += it;
   if (!(res <= tol)) return false;
@@ -450,12 +469,6 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
   return true;
 }
 
-double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
-  double d = 0.0;
-  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
-  return d;
-}
-
 struct Context {
   const robot::RobotModel& model;
   const Iso3& target;
@@ -482,7 +495,8 @@ void add_solution(Context& cx, const Candidate& cand) {
   // the rounding of the caller's own FK): 4 in 10 candidates come out of back substitution between 1e-13 and 1e-10
   // and no longer take a Newton step for it (measured; the same solution counts on the 2 × 100 000 test poses).
   const double tol = cx.params.residual_tolerance, aim = cx.robust ? 1e-3 * tol : 0.5 * tol;
-  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, tol, aim, sol,
+  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, tol, aim, cx.out,
+                                              cx.params.duplicate_tolerance_rad, sol,
                                               cx.profile ? &cx.profile->newton_steps : nullptr)
                                 : polish_generic(cx.model, cx.target, cand.q, tol, aim, sol);
   if (!ok) return;
