@@ -15,8 +15,9 @@
 // polishing on the original coefficients; everything up to the returned vector lives on the stack.
 // find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation
 // (measured ~3× faster than find_real_roots at degree 16). find_real_roots_bernstein: real roots only, by Bernstein
-// subdivision, no allocation — what the IK uses (measured ~1.5× faster than the chain on the IK's polynomials,
-// bench_polynomial and docs/ik_gen3_lite.md); find_real_roots is the test oracle of both.
+// subdivision, no allocation — what the IK uses (measured 1.5× / 2.4× faster than the chain in bench_polynomial's
+// degree-16 rows; the IK's roots went from 12.0 to 5.8 µs per pose, bench_ik); find_real_roots is the test oracle
+// of both.
 #pragma once
 
 #include <array>
@@ -152,18 +153,20 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
 /// Real roots of c[0] + ... + c[n] x^n by Bernstein-basis subdivision (Descartes' rule of signs), no allocation.
 /// The line is cut into |x| <= β and |x| >= β on either side of 0 (β = 1, or a power of two near it where p is clear
 /// of its noise); each part is mapped to s ∈ [0, 1] — x = ±βs, or x = ±β/s with the reversed polynomial, so that
-/// roots near ±∞ (θ1 → π for T1 = tan(θ1/2)) are roots near s = 0 — and converted to the Bernstein basis. An interval
-/// whose coefficients show no sign variation has no root, one with one variation exactly one (found by safeguarded
-/// Halley from the control polygon's zero crossing); otherwise it is split by de Casteljau. Why not
-/// find_real_roots_isolated: the derivative chain isolates the ~110 roots of all 15 derivatives to find ~8 of p
-/// (docs/ik_gen3_lite.md, measured). Near-double roots: an interval without sign variation whose control polygon
-/// dips into p's noise (as for find_real_roots: residual_tolerance and coefficient_noise), and every interval that
-/// stays unresolved at 2^-36 relative width or lies within the noise, is examined: its sign changes are roots, and a
-/// critical point where |p| has a minimum within noise (a root of p^(j), j <= 3) is a root of multiplicity j + 1 — so
-/// a double root that noise pushed off the axis is kept, as find_real_roots keeps a near-real pair; two close real
-/// roots around a maximum of |p| are two simple roots. Within a cluster the multiplicities may add up to more or (for
-/// a cluster of more than 4) less than its size. A zero point at infinity counts as a degree drop. The other
-/// options, the ordering, the error estimates and the errors are as for find_real_roots_isolated.
+/// roots near ±∞ (θ1 → π for T1 = tan(θ1/2)) are roots near s = 0 — and converted to the Bernstein basis. On an
+/// interval, v sign variations of the coefficients and dv of their differences (the control polygon of p'): v = 0
+/// with the polygon clear of the noise, no root; dv = 0, monotone (one root if the ends differ in sign); dv = 1, one
+/// extremum, located by safeguarded Halley on p', then two roots around it (Halley from its quadratic model), none,
+/// or a zero point (below); otherwise the interval is split by de Casteljau. Why not find_real_roots_isolated: the
+/// derivative chain brackets the ~87 real roots of the 15 derivatives of the IK polynomial to find its ~8
+/// (docs/ik_gen3_lite.md, measured). Near-double roots: where p has one extremum and |p| has its minimum there within
+/// p's noise (residual_tolerance and coefficient_noise, as for find_real_roots), that point is a root of multiplicity
+/// 2 — so a double root that noise pushed off the axis is kept, as find_real_roots keeps a near-real pair; two close
+/// real roots around a maximum of |p| are two simple roots. An interval unresolved at 2^-36 relative width, or whose
+/// coefficients are all below rounding, is a cluster: its sign changes, and a critical point of multiplicity up to 4
+/// (a root of p', p'' or p''') within noise. Within a cluster the multiplicities may add up to more or (for a cluster
+/// of more than 4) less than its size. A zero point at infinity counts as a degree drop. The other options, the
+/// ordering, the error estimates and the errors are as for find_real_roots_isolated.
 Status find_real_roots_bernstein(std::span<const double> coeffs, const PolynomialRootsOptions& options,
                                  RealRootsFixed& out);
 
