@@ -13,8 +13,11 @@
 // Two methods. find_real_roots: eigenvalues of the balanced companion matrix (real Schur form by Eigen's Francis QR),
 // candidates filtered and grouped by how p itself behaves near them (not by a fixed |Im λ| cut), then guarded Newton
 // polishing on the original coefficients; everything up to the returned vector lives on the stack.
-// find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation —
-// what the IK uses (measured ~3× faster than find_real_roots at degree 16); find_real_roots is its test oracle.
+// find_real_roots_isolated: real roots only, by derivative-chain isolation and bracketed Newton, no allocation
+// (measured ~3× faster than find_real_roots at degree 16). find_real_roots_bernstein: real roots only, by Bernstein
+// subdivision, no allocation — what the IK uses (measured 1.5× / 2.4× faster than the chain in bench_polynomial's
+// degree-16 rows; the IK's roots went from 12.0 to 5.8 µs per pose, bench_ik); find_real_roots is the test oracle
+// of both.
 #pragma once
 
 #include <array>
@@ -146,6 +149,26 @@ struct RealRootsFixed {
 /// convergence). Same errors as find_real_roots (only the error path allocates).
 Status find_real_roots_isolated(std::span<const double> coeffs, const PolynomialRootsOptions& options,
                                 RealRootsFixed& out);
+
+/// Real roots of c[0] + ... + c[n] x^n by Bernstein-basis subdivision (Descartes' rule of signs), no allocation.
+/// The line is cut into |x| <= β and |x| >= β on either side of 0 (β = 1, or a power of two near it where p is clear
+/// of its noise); each part is mapped to s ∈ [0, 1] — x = ±βs, or x = ±β/s with the reversed polynomial, so that
+/// roots near ±∞ (θ1 → π for T1 = tan(θ1/2)) are roots near s = 0 — and converted to the Bernstein basis. On an
+/// interval, v sign variations of the coefficients and dv of their differences (the control polygon of p'): v = 0
+/// with the polygon clear of the noise, no root; dv = 0, monotone (one root if the ends differ in sign); dv = 1, one
+/// extremum, located by safeguarded Halley on p', then two roots around it (Halley from its quadratic model), none,
+/// or a zero point (below); otherwise the interval is split by de Casteljau. Why not find_real_roots_isolated: the
+/// derivative chain brackets the ~87 real roots of the 15 derivatives of the IK polynomial to find its ~8
+/// (docs/ik_gen3_lite.md, measured). Near-double roots: where p has one extremum and |p| has its minimum there within
+/// p's noise (residual_tolerance and coefficient_noise, as for find_real_roots), that point is a root of multiplicity
+/// 2 — so a double root that noise pushed off the axis is kept, as find_real_roots keeps a near-real pair; two close
+/// real roots around a maximum of |p| are two simple roots. An interval unresolved at 2^-36 relative width, or whose
+/// coefficients are all below rounding, is a cluster: its sign changes, and a critical point of multiplicity up to 4
+/// (a root of p', p'' or p''') within noise. Within a cluster the multiplicities may add up to more or (for a cluster
+/// of more than 4) less than its size. A zero point at infinity counts as a degree drop. The other options, the
+/// ordering, the error estimates and the errors are as for find_real_roots_isolated.
+Status find_real_roots_bernstein(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                 RealRootsFixed& out);
 
 /// Just the distinct real roots of c[0] + ... + c[n] x^n, ascending (each multiple root once); same errors as
 /// find_real_roots. Use find_real_roots when you need to know about θ1 = π (degree_drop) or multiplicities.

@@ -42,6 +42,13 @@ struct Dh {
   std::array<double, 6> offset{};  ///< θ_i = q_i + offset_i
 };
 
+// Rx(α_i), computed once at start-up rather than by six sincos in every solve.
+const std::array<Mat3, 6> kRx = [] {
+  std::array<Mat3, 6> r;
+  for (size_t i = 0; i < 6; ++i) r[i] = AngleAxis(kAlpha[i], Vec3::UnitX()).toRotationMatrix();
+  return r;
+}();
+
 const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
   if (m.dof() != 6) return "the Gen3 lite analytic IK needs 6 joints";
   for (int j = 0; j < 6; ++j) {
@@ -50,7 +57,7 @@ const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
     if (!jt.pre.isApprox(Iso3::Identity(), kStructureTolerance) ||
         (jt.axis - Vec3::UnitZ()).cwiseAbs().maxCoeff() > kStructureTolerance)
       return "the Gen3 lite analytic IK needs standard DH joints (rotation about z, nothing before it)";
-    const Mat3 rx = AngleAxis(kAlpha[static_cast<size_t>(j)], Vec3::UnitX()).toRotationMatrix();
+    const Mat3& rx = kRx[static_cast<size_t>(j)];
     if ((jt.post.linear() - rx).cwiseAbs().maxCoeff() > kStructureTolerance)
       return "the Gen3 lite analytic IK needs the twist angles of seed 003 Table 1 (90, 180, 90, 90, 90, 0 deg)";
     const Vec3 t = jt.post.translation();
@@ -364,16 +371,30 @@ void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, 
   sol.within_limits = m.within_limits(q);
 }
 
-bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, IkSolution& sol,
-                 int* steps) noexcept {
+double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
+  double d = 0.0;
+  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
+  return d;
+}
+
+bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, double aim,
+                 const std::vector<IkSolution>& known, double duplicate_tol, IkSolution& sol, int* steps) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;
+  // An iterate within the duplicate tolerance of a solution already accepted would be merged into it: stop there.
+  // (From an ill-conditioned root many candidates converge, linearly at a singular solution, onto the same
+  // solution; measured: most of the Newton steps of the slowest 10% of poses.)
+  const auto duplicate = [&](const JointVector& x) {
+    for (const IkSolution& o : known)
+      if (wrapped_distance(o.q, x) <= duplicate_tol) return true;
+    return false;
+  };
+  if (duplicate(q)) return false;
   ChainFk f;
   Vec6 e;
   double res = chain_residual(ch, t, f, e);
   if (!(res <= kGate)) return false;
   int it = 0, worse = 0;
-  const double aim = 1e-3 * tol;
   for (; it < kMaxIterations && res > aim; ++it) {
     const Mat6 J = chain_jacobian(f);
     const Eigen::PartialPivLU<Mat6> lu(J);
@@ -399,6 +420,10 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
       break;
     }
     q = qn, t = tn, f = fn, e = en, res = rn;
+    if (duplicate(q)) {
+      if (steps) *steps += it + 1;
+      return false;
+    }
   }
   if (steps) *steps += it;
   if (!(res <= tol)) return false;
@@ -408,7 +433,7 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
 
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate. True (and `sol` filled) when the pose is
 /// reproduced to `tol`.
-bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol,
+bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector q, double tol, double aim,
                     IkSolution& sol) noexcept {
   constexpr int kMaxIterations = 30;
   constexpr double kGate = 0.05;  // a candidate further off than this (m or rad) is a wrong branch
@@ -418,9 +443,6 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
   if (!(res <= kGate)) return false;
   int it = 0;
   int worse = 0;
-  // Aim three orders below the tolerance (one more quadratic step, usually): near a singular pose the residual is
-  // flat, and stopping at `tol` would leave two solutions that should be one (or the true one) 1e-5 rad apart.
-  const double aim = 1e-3 * tol;
   for (; it < kMaxIterations && res > aim; ++it) {
     const Mat6 J = robot::tool_jacobian(m, kin);
     const Eigen::PartialPivLU<Mat6> lu(J);
@@ -447,12 +469,6 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
   return true;
 }
 
-double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
-  double d = 0.0;
-  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
-  return d;
-}
-
 struct Context {
   const robot::RobotModel& model;
   const Iso3& target;
@@ -461,6 +477,7 @@ struct Context {
   const Chain& chain;
   std::vector<IkSolution>& out;
   Gen3LiteIkProfile* profile;
+  bool robust = false;  ///< the current root is ill-conditioned (back_substitute's `robust`)
 };
 
 /// A joint vector from back substitution, with the cos/sin of its DH angles.
@@ -472,9 +489,16 @@ struct Candidate {
 void add_solution(Context& cx, const Candidate& cand) {
   IkSolution sol;
   if (cx.profile) ++cx.profile->candidates;
-  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, cx.params.residual_tolerance, sol,
+  // Where to stop. From an ill-conditioned root (two branches meeting, a singular pose) three orders below the
+  // tolerance (one more quadratic step, usually): there the residual is flat, and stopping at `tol` would leave two
+  // solutions that should be one (or the true one) 1e-5 rad apart. Otherwise at half the tolerance (the margin covers
+  // the rounding of the caller's own FK): 4 in 10 candidates come out of back substitution between 1e-13 and 1e-10
+  // and no longer take a Newton step for it (measured; the same solution counts on the 2 × 100 000 test poses).
+  const double tol = cx.params.residual_tolerance, aim = cx.robust ? 1e-3 * tol : 0.5 * tol;
+  const bool ok = cx.chain.fast ? polish_fast(cx.model, cx.chain, cand.q, cand.t, tol, aim, cx.out,
+                                              cx.params.duplicate_tolerance_rad, sol,
                                               cx.profile ? &cx.profile->newton_steps : nullptr)
-                                : polish_generic(cx.model, cx.target, cand.q, cx.params.residual_tolerance, sol);
+                                : polish_generic(cx.model, cx.target, cand.q, tol, aim, sol);
   if (!ok) return;
   for (IkSolution& o : cx.out) {
     if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
@@ -497,7 +521,7 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
   // (11a): c4 s5 = m13, s4 s5 = m23, c5 = −m33; s5 = c4 m13 + s4 m23 needs no division by c4 or s4.
   const double m13 = u * c32 - S.Q(2, 2) * s32, m23 = w, m33 = u * s32 + S.Q(2, 2) * c32;
   const auto unit = [](double y, double x, double& c, double& s) {
-    const double n = std::hypot(x, y);
+    const double n = std::sqrt(x * x + y * y);  // O(1) lengths and cosines: std::hypot's scaling is not needed (3%)
     if (n > 0.0) {
       c = x / n, s = y / n;
     } else {
@@ -517,10 +541,11 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
   const double theta4 = std::atan2(s4, c4);
   // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
   const std::array<double, 5> cs = {c1, c2, c3, c4, c5}, sn = {s1, s2, s3, s4, s5};
-  Mat3 Q15 = Mat3::Identity();
-  for (int i = 0; i < 5; ++i) Q15 = Q15 * dh_rotation(cs[size_t(i)], sn[size_t(i)], i);
-  const Mat3 Q6 = Q15.transpose() * S.Q;
-  unit(Q6(1, 0), Q6(0, 0), c6, s6);
+  // Only the first column of Q6 is needed: Q5ᵀ(Q4ᵀ(… Q1ᵀ q1)), five matrix-vector products instead of five 3×3
+  // products.
+  Vec3 q6 = S.Q.col(0);
+  for (int i = 0; i < 5; ++i) q6 = dh_rotation(cs[size_t(i)], sn[size_t(i)], i).transpose() * q6;
+  unit(q6.y(), q6.x(), c6, s6);
   const double theta6 = std::atan2(s6, c6);
   Candidate cand;
   cand.q.resize(6);
@@ -550,7 +575,7 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
     // Cramer on B1 s + B2 c = −B3, A1 s + A2 c = −A3. (Seed (13b) prints the denominator with the opposite sign;
     // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
     const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
-    const double n32 = std::hypot(s32, c32);
+    const double n32 = std::sqrt(s32 * s32 + c32 * c32);
     if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32), c32 / n32, s32 / n32);
     if (!s4_small) return;
   }
@@ -567,9 +592,9 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
 
 /// Back substitution for one θ1 (Table 2), starting with θ4 from (7) and (15a). `robust` (for an ill-conditioned
 /// root of (17), e.g. near the wrist singularity s5 = 0 where (12) degenerates): every branch is tried.
-void back_substitute(Context& cx, double theta1, bool robust) {
+void back_substitute(Context& cx, double theta1, double c1, double s1, bool robust) {
   const Setup& S = cx.S;
-  const double c1 = std::cos(theta1), s1 = std::sin(theta1);
+  cx.robust = robust;
   const double c4_raw = evaluate(S.c4, c1, s1);
   if (std::abs(c4_raw) > 1.0 + 1e-3) return;  // a root of (16) can only come with |c4| ≤ 1; far off: not a root
   const double c4 = std::clamp(c4_raw, -1.0, 1.0);
@@ -582,6 +607,10 @@ void back_substitute(Context& cx, double theta1, bool robust) {
   const bool both = robust || v_zero || sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
   if (both || fp <= fm) solve_theta32(cx, theta1, c1, s1, c4, sq, robust);
   if (both || fm < fp) solve_theta32(cx, theta1, c1, s1, c4, -sq, robust);
+}
+
+void back_substitute(Context& cx, double theta1, bool robust) {
+  back_substitute(cx, theta1, std::cos(theta1), std::sin(theta1), robust);
 }
 
 }  // namespace
@@ -620,7 +649,7 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   root_options.residual_tolerance = kRootResidualTolerance;
   root_options.coefficient_noise = kCoefficientNoise;
   RealRootsFixed roots;
-  const bool roots_ok = static_cast<bool>(find_real_roots_isolated(S.E, root_options, roots));
+  const bool roots_ok = static_cast<bool>(find_real_roots_bernstein(S.E, root_options, roots));
   const Clock::time_point t2 = profile ? Clock::now() : Clock::time_point{};
   if (profile) profile->real_roots = roots.count;
   if (roots_ok) {
@@ -641,7 +670,11 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
       const bool prev_close = i > 0 && root.x - rs[i - 1].x < near;
       const bool uncertain = root.multiplicity > 1 || err > kIllConditioned * (1.0 + std::abs(root.x));
       const bool clustered = uncertain || next_close || prev_close;
-      back_substitute(cx, theta1, clustered);
+      // cos, sin of θ1 = 2 atan T1 are rational in T1 (the substitution of (17)): no sincos call. In 1/T1 beyond
+      // |T1| = 1, so that T1² cannot overflow near θ1 = π.
+      const double t = std::abs(root.x) <= 1.0 ? root.x : 1.0 / root.x, t2 = t * t;
+      const double c1 = (std::abs(root.x) <= 1.0 ? 1.0 - t2 : t2 - 1.0) / (1.0 + t2), s1 = 2.0 * t / (1.0 + t2);
+      back_substitute(cx, theta1, c1, s1, clustered);
       if (uncertain) {
         // Two branches meet near here: start on either side of the cluster's centre too, so that both are found.
         const double d = std::max(2.0 * err / (1.0 + root.x * root.x), 1e-7);

@@ -7,7 +7,7 @@
 //
 // Why analytic: the optimal-posture selection of seed 003 §5–§7 needs *all* postures, which a numeric solver
 // only finds by luck (multi-start); and all of them take less time than one numeric solve (bench_ik, loaded 2-core
-// machine: median 23.2 µs for all solutions vs 125 µs for one KDL LMA solution; docs/ik_gen3_lite.md).
+// machine: median 15.5 µs for all solutions vs 123 µs for one KDL LMA solution; docs/ik_gen3_lite.md).
 //
 // Method (equation numbers of seed 003; the derivation, checked with sympy, is in docs/ik_gen3_lite.md):
 //   r = p − b6·Q·e3 (3);  (4)–(6) from Q1ᵀ r;  c4 from (6)/(7);  (8) B1 s32 + B2 c32 + B3 = 0 from (4)²+(5)²;
@@ -26,7 +26,7 @@
 // Frames: the target is world_T_tool; the model's base and tool are honoured (the polynomial is built for the DH
 // frame 7 of the seed, i.e. link 6, in DH frame 1 = link 0). Joint values are in the model's convention (Kinova's
 // for the built-in gen3_lite): θ_i = q_i + offset_i, and every q_i is wrapped to (−π, π].
-// Real roots: core's find_real_roots_isolated (derivative-chain isolation, no eigenvalues, no allocation).
+// Real roots: core's find_real_roots_bernstein (Bernstein subdivision, no eigenvalues, no allocation).
 // Allocation: `out` (reserved to 16 once); everything else is on the stack.
 #pragma once
 

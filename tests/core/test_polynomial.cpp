@@ -11,6 +11,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "cellmate/core/polynomial.hpp"
@@ -59,16 +60,31 @@ double scaled_residual(const std::vector<double>& c, double x) {
   return std::abs(v) / (static_cast<double>(c.size() - 1) * kEps * s);
 }
 
-// find_real_roots_isolated as a RealRoots, so that the property tests below run on both finders.
-Result<RealRoots> isolated(const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
+// The two finders with fixed storage (find_real_roots_isolated, find_real_roots_bernstein) as a RealRoots, so that
+// the same cases and property tests run on each (TEST_P below) and on the companion finder.
+using FixedFinder = Status (*)(std::span<const double>, const PolynomialRootsOptions&, RealRootsFixed&);
+Result<RealRoots> run_fixed(FixedFinder finder, const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
   RealRootsFixed f;
-  if (Status s = find_real_roots_isolated(c, o, f); !s) return s.error();
+  if (Status s = finder(c, o, f); !s) return s.error();
   RealRoots r;
   r.roots.assign(f.roots.begin(), f.roots.begin() + f.count);
   r.degree_drop = f.degree_drop;
   r.degree = static_cast<int>(c.size()) - 1 - f.degree_drop;
   return r;
 }
+
+class FixedStorageRoots : public ::testing::TestWithParam<FixedFinder> {
+ protected:
+  Result<RealRoots> isolated(const std::vector<double>& c, const PolynomialRootsOptions& o = {}) const {
+    return run_fixed(GetParam(), c, o);
+  }
+  bool is_bernstein() const { return GetParam() == &find_real_roots_bernstein; }
+};
+INSTANTIATE_TEST_SUITE_P(Finders, FixedStorageRoots,
+                         ::testing::Values(&find_real_roots_isolated, &find_real_roots_bernstein),
+                         [](const ::testing::TestParamInfo<FixedFinder>& info) {
+                           return std::string(info.param == &find_real_roots_bernstein ? "Bernstein" : "Chain");
+                         });
 
 // ---------------------------------------------------------------------------------------------------------------
 TEST(PolynomialHelpers, HornerValueAndDerivative) {
@@ -557,7 +573,7 @@ int multiplicity_near(const RealRoots& r, double x0, double radius) {
   return m;
 }
 
-TEST(PolynomialRootsIsolated, SimpleDoubleAndTripleRoots) {
+TEST_P(FixedStorageRoots, SimpleDoubleAndTripleRoots) {
   auto lin = isolated({-3.0, 2.0});
   ASSERT_TRUE(lin.ok());
   ASSERT_EQ(lin->roots.size(), 1u);
@@ -589,7 +605,7 @@ TEST(PolynomialRootsIsolated, SimpleDoubleAndTripleRoots) {
   EXPECT_EQ(multiplicity_near(*triple, 3.0, 1e-12), 1);
 }
 
-TEST(PolynomialRootsIsolated, ClusteredAndCloseRoots) {
+TEST_P(FixedStorageRoots, ClusteredAndCloseRoots) {
   // 1, 1 + 1e-6, 1 + 2e-6: not separable in double precision (see UnresolvableClusterReturnedOnceAtItsCentre);
   // all three are accounted for within the ~1e-5 that rounding allows.
   // A cluster may be over-counted (a zero point and the sign changes beside it are each reported, see the header),
@@ -612,11 +628,18 @@ TEST(PolynomialRootsIsolated, ClusteredAndCloseRoots) {
   eight.push_back(-3.0);
   auto r8 = isolated(expand(1.0, eight));
   ASSERT_TRUE(r8.ok());
-  EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02), 8);
+  if (is_bernstein()) {
+    // The Bernstein finder recognises zero points up to multiplicity 4 (roots of p', p'', p'''): an unresolvable
+    // cluster of eight comes back as at least one root inside it, and nothing else appears (see the header).
+    EXPECT_GE(multiplicity_near(*r8, 0.5, 0.02), 1);
+    EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02) + 1, multiplicity_near(*r8, 0.0, 1e9));
+  } else {
+    EXPECT_EQ(multiplicity_near(*r8, 0.5, 0.02), 8);
+  }
   EXPECT_EQ(multiplicity_near(*r8, -3.0, 1e-12), 1);
 }
 
-TEST(PolynomialRootsIsolated, RootsNearInfinityAndDegreeDrop) {
+TEST_P(FixedStorageRoots, RootsNearInfinityAndDegreeDrop) {
   // T1 = tan(θ1/2) → ∞ as θ1 → π (seed 003, eq. (17)): a vanishing leading coefficient is a root at infinity.
   std::vector<double> finite;
   for (int i = 0; i < 15; ++i) finite.push_back(-1.9 + 0.26 * i);
@@ -654,7 +677,7 @@ TEST(PolynomialRootsIsolated, RootsNearInfinityAndDegreeDrop) {
   ASSERT_EQ(pi->roots.size(), 1u);
 }
 
-TEST(PolynomialRootsIsolated, NoRealRootsRootsAtZeroAndNoise) {
+TEST_P(FixedStorageRoots, NoRealRootsRootsAtZeroAndNoise) {
   std::vector<Complex> pairs;
   for (int i = 0; i < 8; ++i) pairs.emplace_back(-3.5 + i, 0.05 + 0.1 * i);
   auto none = isolated(expand(1.0, {}, pairs));
@@ -687,7 +710,7 @@ TEST(PolynomialRootsIsolated, NoRealRootsRootsAtZeroAndNoise) {
   EXPECT_FALSE(isolated(std::vector<double>(18, 1.0)).ok());
 }
 
-TEST(PolynomialRootsIsolated, AgreesWithTheCompanionFinder) {
+TEST_P(FixedStorageRoots, AgreesWithTheCompanionFinder) {
   // Random degree-16 coefficients spanning orders of magnitude: the same real roots as find_real_roots (the oracle),
   // to 1e-8 relative (measured: 20 000 of 20 000 agree).
   std::mt19937_64 rng(3);
@@ -703,6 +726,74 @@ TEST(PolynomialRootsIsolated, AgreesWithTheCompanionFinder) {
     for (size_t i = 0; i < a->roots.size(); ++i)
       EXPECT_NEAR(a->roots[i].x, b->roots[i].x, 1e-8 * std::max(1.0, std::abs(a->roots[i].x))) << trial;
   }
+}
+
+TEST(PolynomialRootsBernstein, PieceBoundariesZeroPointsAndInfinity) {
+  // The line is cut at 0 and ±β (β = 1 unless p is within noise there) into pieces, |x| >= β by the reversed
+  // polynomial: roots on or next to the cuts must come back once, with their multiplicity.
+  const auto bern = [](const std::vector<double>& c, const PolynomialRootsOptions& o = {}) {
+    return run_fixed(&find_real_roots_bernstein, c, o);
+  };
+  auto ends = bern(expand(1.0, {-1.0, 1.0, 2.0, -3.0}, {Complex(0.0, 1.0)}));  // roots exactly at ±1
+  ASSERT_TRUE(ends.ok());
+  ASSERT_EQ(ends->roots.size(), 4u);
+  const std::vector<double> expected{-3.0, -1.0, 1.0, 2.0};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(ends->roots[i].x, expected[i], 1e-14) << i;
+    EXPECT_EQ(ends->roots[i].multiplicity, 1) << i;
+  }
+  auto dbl = bern(expand(1.0, {1.0, 1.0, -0.5, 3.0}));  // (x - 1)^2 at the cut
+  ASSERT_TRUE(dbl.ok());
+  EXPECT_EQ(multiplicity_near(*dbl, 1.0, 1e-6), 2);
+  EXPECT_EQ(multiplicity_near(*dbl, 0.0, 1e9), 4);
+  // A double root at 1, -1 and 1e6, moved off the axis (a complex pair) or split in two by a perturbation of c[0]:
+  // with coefficient_noise above the perturbation it is kept either way (one zero point, or two simple roots).
+  // (At 1e6 the constant term is far below p's scale there: the leading one, the reversed polynomial's constant
+  // term, is perturbed instead.)
+  PolynomialRootsOptions noisy;
+  noisy.coefficient_noise = 1e-9;
+  for (double r0 : {1.0, -1.0, 1e6}) {
+    for (double sign : {-1.0, 1.0}) {
+      std::vector<double> c = expand(1.0, {r0, r0, 0.3, -2.0, 5.0});
+      double cmax = 0.0;
+      for (double v : c) cmax = std::max(cmax, std::abs(v));
+      if (r0 > 10.0) {
+        c.back() += sign * 1e-11;
+      } else {
+        c[0] += sign * 1e-11 * cmax;
+      }
+      auto r = bern(c, noisy);
+      ASSERT_TRUE(r.ok());
+      EXPECT_EQ(multiplicity_near(*r, r0, 1e-4 * std::abs(r0)), 2) << r0 << " " << sign;
+      EXPECT_EQ(multiplicity_near(*r, 0.0, 1e12), 5) << r0 << " " << sign;
+      auto exact = bern(c);  // without noise: two simple roots or none
+      ASSERT_TRUE(exact.ok());
+      const int m = multiplicity_near(*exact, r0, 1e-4 * std::abs(r0));
+      EXPECT_TRUE(m == 0 || m == 2) << r0 << " " << sign << " " << m;
+      for (const RealRoot& z : exact->roots) EXPECT_EQ(z.multiplicity, 1);
+    }
+  }
+  // A zero point exactly at 0 (x^2 + 1e-20 has no real root; within noise of its coefficients it is a double root),
+  // seen from both sides of the cut at 0: once, multiplicity 2.
+  std::vector<double> z = expand(1.0, {3.0, -2.0}, {Complex(0.0, 1e-10)});
+  auto z_exact = bern(z);
+  ASSERT_TRUE(z_exact.ok());
+  EXPECT_EQ(multiplicity_near(*z_exact, 0.0, 1e-3), 0);
+  auto z_noisy = bern(z, noisy);
+  ASSERT_TRUE(z_noisy.ok());
+  ASSERT_EQ(multiplicity_near(*z_noisy, 0.0, 1e-3), 2);
+  EXPECT_EQ(z_noisy->roots.size(), 3u);
+  // A zero point at infinity: 1e-15 x^4 + x^2 - 1 (leading coefficient within noise, not negligible by the bound:
+  // its two other roots are ±3e7 i) is a degree drop only when the noise allows it.
+  const std::vector<double> inf{-1.0, 0.0, 1.0, 0.0, 1e-15};
+  auto inf_exact = bern(inf);
+  ASSERT_TRUE(inf_exact.ok());
+  EXPECT_EQ(inf_exact->degree_drop, 0);
+  EXPECT_EQ(inf_exact->roots.size(), 2u);
+  auto inf_noisy = bern(inf, noisy);
+  ASSERT_TRUE(inf_noisy.ok());
+  EXPECT_EQ(inf_noisy->degree_drop, 1);
+  EXPECT_EQ(inf_noisy->roots.size(), 2u);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -781,8 +872,8 @@ void ten_thousand_random_polynomials(Finder find_roots) {
 TEST(PolynomialRootsProperty, TenThousandRandomPolynomials) {
   ten_thousand_random_polynomials([](const std::vector<double>& c) { return find_real_roots(c); });
 }
-TEST(PolynomialRootsIsolatedProperty, TenThousandRandomPolynomials) {
-  ten_thousand_random_polynomials([](const std::vector<double>& c) { return isolated(c); });
+TEST_P(FixedStorageRoots, PropertyTenThousandRandomPolynomials) {
+  ten_thousand_random_polynomials([this](const std::vector<double>& c) { return isolated(c); });
 }
 
 // Double roots are where IK branches meet; they must never be lost, whether rounding turns them into a complex pair,
@@ -839,10 +930,10 @@ void double_roots_are_never_lost(Finder find_roots, double factor) {
 TEST(PolynomialRootsProperty, DoubleRootsAreNeverLost) {
   double_roots_are_never_lost([](const std::vector<double>& c) { return find_real_roots(c); }, 2.0);
 }
-TEST(PolynomialRootsIsolatedProperty, DoubleRootsAreNeverLost) {
+TEST_P(FixedStorageRoots, PropertyDoubleRootsAreNeverLost) {
   // A double root that rounding split into two real roots comes back as those two (sign changes of the computed
   // p, up to ~δ2 on either side of r0), not as their midpoint polished on p' as find_real_roots does: 4 δ2.
-  double_roots_are_never_lost([](const std::vector<double>& c) { return isolated(c); }, 4.0);
+  double_roots_are_never_lost([this](const std::vector<double>& c) { return isolated(c); }, 4.0);
 }
 
 }  // namespace
