@@ -213,10 +213,15 @@ human:
   script:
     - {action: walk_to, at: 2.0, target: [0.45, 1.0, 0.0], speed: 1.0}
     - {action: enter_zone, zone: bench_front}
-    - {action: pick_place, object: spare1, at: 40.0, target: [0.555, 0.385, 0.82], duration: 2.5}
+    # A co-worker does not put an item where the robot's hand is: they wait (hands at the sides) until the arm is
+    # 10 cm clear of the box (at most 20 s). Without this the kinematic avatar's hand met the arm placing in the box
+    # (seed 7: an 1103 N impact at 85.4 s). An arm that comes back in while they reach yields to the hand.
+    - {action: wait_clear, object: box, at: 40.0, distance: 0.10, timeout: 20}
+    - {action: pick_place, object: spare1, target: [0.555, 0.385, 0.82], duration: 2.5}
     - {action: pick_place, object: spare2, target: [0.495, 0.385, 0.82], duration: 2.5}
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}   # the hand back from the box
-    - {action: pick_place, object: spare3, at: 80.0, target: [0.555, 0.325, 0.82], duration: 2.5}
+    - {action: wait_clear, object: box, at: 80.0, distance: 0.10, timeout: 20}
+    - {action: pick_place, object: spare3, target: [0.555, 0.325, 0.82], duration: 2.5}
     - {action: pick_place, object: spare4, target: [0.495, 0.325, 0.82], duration: 2.5}
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}
     # Before touching the box the co-worker waits, hands at the sides, until the arm is 25 cm clear of it for

@@ -107,7 +107,12 @@ BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingP
       conveyor_(std::move(conveyor)),
       items_(std::move(items)),
       og_star_(grid_.probabilities().size(), 0.0f),
-      og_work_(grid_.probabilities().size(), 0.0f) {}
+      og_work_(grid_.probabilities().size(), 0.0f),
+      grid_items_(grid_.rows(), grid_.cols(), grid_.resolution_m(), [&] {
+        perception::GridItemsParams gp;
+        gp.item_diameter_m = p.item_diameter_m;
+        return gp;
+      }()) {}
 
 void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
   out.commands.resize(1);
@@ -138,7 +143,7 @@ void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
 
 const char* BoxFillingCell::task_label() const noexcept {
   // The three FSM states of seed 000 §3.5 (the report shades them like Fig. 9), and the holds beside them.
-  if (done_) return "done: box full";
+  if (done_) return p_.reorganize ? "done: all items reorganized" : "done: box full";
   if (paused_) return "paused";
   if (holding_full_) return "holding: box full";
   if (p_.reorganize && all_reorganized_ && phase_ == Phase::kLocateConveyor) return "holding: all reorganized";
@@ -169,6 +174,19 @@ void BoxFillingCell::enter(Phase ph, double t) noexcept {
   if (ph == Phase::kLocateConveyor && phase_ != Phase::kLocateConveyor) parked_ = false, parked_since_ = -1;
   phase_ = ph;
   phase_t0_ = t;
+  pre_descended_ = false;
+}
+
+bool BoxFillingCell::pre_descend(double contact_z) noexcept {
+  // Fast to fast_descent_margin_m above where contact is expected, so that only the last centimetres run at the
+  // guarded contact speed (3 cm/s over the whole 10–18 cm approach took 3.3 s at the belt and 5–6 s into the box,
+  // measured in box_filling.yaml). The contact motion still watches the force from there on.
+  if (pre_descended_) return false;
+  pre_descended_ = true;
+  Iso3 near = ref_.pose;
+  near.translation().z() = contact_z + p_.fast_descent_margin_m;
+  if (near.translation().z() > ref_.pose.translation().z() - 0.01) return false;  // already close
+  return start_p2p(near);
 }
 
 void BoxFillingCell::drop_reorganize_entry() noexcept {
@@ -386,30 +404,43 @@ int BoxFillingCell::free_item_slots() noexcept {
   return n;
 }
 
-Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis,
-                                      double& cost) const noexcept {
-  // The pads (sim: 12 mm thick, 20 mm deep): open at the pick (centres gripper_open/2 + 6 mm from the grasp
-  // centre along the closing axis), closed on the item at the goal (d/2 + 6 mm). Score each axis (every 15°) by
-  // the largest OP under a pad's footprint (+ clearance): at the pick on OG (the item itself excluded), at the goal
-  // on OG* (the reorganized items and the walls); cells outside the box count 1 (wall). Take the lowest, the one
-  // nearest the current axis among near-equals (less wrist turn).
+double BoxFillingCell::pad_cost(std::span<const float> og, const Vec2& centre, double offset, double phi,
+                                bool walls_only) const noexcept {
+  // The pads (sim: 12 mm thick, 20 mm deep), centres `offset` from the grasp centre along the closing axis; the
+  // footprint (+ clearance) sampled every half cell; the item itself (within d/2 of the centre) excluded.
   const double res = grid_.resolution_m();
   const double along = 0.006 + p_.finger_clearance_m, across = 0.010 + p_.finger_clearance_m;
+  const Vec2 n(std::cos(phi), std::sin(phi)), m(-n.y(), n.x());
+  double c = 0;
+  for (int side = -1; side <= 1; side += 2) {
+    const Vec2 pad = centre + side * offset * n;
+    for (double a = -along; a <= along + 1e-9; a += 0.5 * res)
+      for (double b = -across; b <= across + 1e-9; b += 0.5 * res) {
+        const Vec2 q = pad + a * n + b * m;
+        if ((q - centre).norm() < 0.5 * p_.item_diameter_m) continue;
+        const int col = int(std::floor(q.x() / res)), row = int(std::floor(q.y() / res));
+        const bool inside = row >= 0 && col >= 0 && row < grid_.rows() && col < grid_.cols();
+        c = std::max(c, !inside ? 1.0 : walls_only ? 0.0 : double(og[std::size_t(row * grid_.cols() + col)]));
+      }
+  }
+  return c;
+}
+
+double BoxFillingCell::best_pick_cost(const Vec2& pick, bool walls_only) const noexcept {
+  double best = 1e9;
+  for (int k = 0; k < 12; ++k)
+    best = std::min(
+        best, pad_cost(grid_.probabilities(), pick, 0.5 * p_.gripper_open_m + 0.006, k * M_PI / 12.0, walls_only));
+  return best;
+}
+
+Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis,
+                                      double& cost) const noexcept {
+  // Score each axis (every 15°) by the largest OP under a pad's footprint: open at the pick on OG (the item itself
+  // excluded), closed on the item at the goal on OG* (the reorganized items and the walls). Take the lowest, the
+  // one nearest the current axis among near-equals (less wrist turn).
   const auto pad_cost = [&](std::span<const float> og, const Vec2& centre, double offset, double phi) {
-    const Vec2 n(std::cos(phi), std::sin(phi)), m(-n.y(), n.x());
-    double c = 0;
-    for (int side = -1; side <= 1; side += 2) {
-      const Vec2 pad = centre + side * offset * n;
-      for (double a = -along; a <= along + 1e-9; a += 0.5 * res)
-        for (double b = -across; b <= across + 1e-9; b += 0.5 * res) {
-          const Vec2 q = pad + a * n + b * m;
-          if ((q - centre).norm() < 0.5 * p_.item_diameter_m) continue;
-          const int col = int(std::floor(q.x() / res)), row = int(std::floor(q.y() / res));
-          const bool inside = row >= 0 && col >= 0 && row < grid_.rows() && col < grid_.cols();
-          c = std::max(c, inside ? double(og[std::size_t(row * grid_.cols() + col)]) : 1.0);
-        }
-    }
-    return c;
+    return this->pad_cost(og, centre, offset, phi, false);
   };
   const Vec3 cur_grid = world_T_grid_.linear().transpose() * current_axis;
   const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
@@ -442,6 +473,42 @@ void BoxFillingCell::plan_reorganize(const hal::ImageView& v, hal::CellOutputs& 
     if (detected_count_ >= int(detected_.size())) break;
     const Vec3 g = world_T_grid_.inverse() * it.world_p;
     detected_[std::size_t(detected_count_++)] = g.head<2>();
+  }
+  // Hough misses a shell pressed into a corner against two walls (its outline merges with the wall edges; measured
+  // in box_reorganize): the depth grid's content that no detected item explains is added as items.
+  const int hough = detected_count_;
+  const int added = grid_items_.find(grid_.probabilities(), std::span<const Vec2>(detected_.data(), std::size_t(hough)),
+                                     detected_, detected_count_);
+  grid_items_added_ = std::max(grid_items_added_, added);
+  if (added != grid_items_last_)  // on a change only: the plan runs on every grey frame while parked
+    for (int i = hough; i < detected_count_; ++i)
+      out.emit(hal::EventKind::kInfo, "items: grid content at (%.3f, %.3f) that Hough did not find, taken as an item",
+               detected_[std::size_t(i)].x(), detected_[std::size_t(i)].y());
+  grid_items_last_ = added;
+  // Graspability (not in Alg. 2, which assumes every item can be picked): an item the walls leave no room for a pad
+  // on any closing axis (a shell pressed into a corner) is left where it is and joins the reorganized set — it
+  // already lies against the walls; an item only its neighbours hem in is tried after the free ones
+  // ("pick the first detected item that is not reorganized" then takes a free one).
+  const double tol = 0.5 * p_.item_diameter_m;
+  const auto reorganized = [&](const Vec2& q) {
+    for (int k = 0; k < reorg_state_.count; ++k)
+      if ((reorg_state_.items[std::size_t(k)] - q).norm() <= tol) return true;
+    return false;
+  };
+  int free_first = 0;
+  for (int i = 0; i < detected_count_; ++i) {
+    const Vec2 q = detected_[std::size_t(i)];
+    if (reorganized(q)) continue;
+    if (best_pick_cost(q, true) >= 0.5) {
+      if (reorg_state_.add(q)) {
+        ++adopted_;
+        out.emit(hal::EventKind::kInfo,
+                 "item at (%.3f, %.3f): the walls leave no room for a pad, left in place (counted as reorganized)",
+                 q.x(), q.y());
+      }
+      continue;
+    }
+    if (best_pick_cost(q, false) < 0.5) std::swap(detected_[std::size_t(i)], detected_[std::size_t(free_first++)]);
   }
   placing::ReorganizeInput rin;
   rin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), grid_.probabilities()};
@@ -765,6 +832,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
             Iso3 above = grasp;
             above.translation().z() += p_.box_height_m + p_.approach_height_m;
             cmd.gripper_width_m = p_.gripper_open_m;
+            contact_z_ = grasp.translation().z();  // the pads meet the box floor near the grasp point
             if (start_p2p(above)) enter(Phase::kApproachPick, t), cycle_start_ = t;
           }
           break;
@@ -774,6 +842,9 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           if (holding_full_) break;
         }
         if (grasp_found_ && item_frames_ >= 30) {
+          // Is there room before picking? Without this check the last pick found the box full only when lifted,
+          // and the arm then held that shell for the rest of the run (box_filling.yaml seed 7, from 116 s).
+          if (box_found_ && box_static_ && grid_frames_ > 5 && !plan_place(t, out, false)) break;
           out.emit(hal::EventKind::kInfo,
                    "conveyor marker: grasp at (%.3f, %.3f, %.3f), fingers along (%.2f, %.2f, %.2f)",
                    world_T_grasp_.translation().x(), world_T_grasp_.translation().y(), world_T_grasp_.translation().z(),
@@ -781,14 +852,15 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           Iso3 above = world_T_grasp_;
           above.translation().z() += p_.approach_height_m;
           cmd.gripper_width_m = p_.gripper_open_m;
+          contact_z_ = world_T_grasp_.translation().z();  // the pads meet the belt ~5 mm below the grasp point
           if (start_p2p(above)) enter(Phase::kApproachPick, t), cycle_start_ = t;
         }
         break;
       case Phase::kApproachPick:
-        if (ended) {
+        if (ended && !pre_descend(contact_z_)) {
           bias_ = wrench;  // seed 000 §5: thresholds are added to the bias sensed at the motion's start
           if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
-                            p_.approach_height_m + 0.05 + (p_.reorganize ? p_.box_height_m : 0.0)))
+                            ref_.pose.translation().z() - contact_z_ + 0.05))
             enter(Phase::kDescendPick, t);
         }
         break;
@@ -816,6 +888,20 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
             ++empty_grasps_;
             drop_reorganize_entry();
             out.emit(hal::EventKind::kFaultReaction, "grasp closed to %.1f mm: no item; retrying", 1e3 * width);
+            cmd.gripper_width_m = p_.gripper_open_m;
+            start_p2p(above);
+            resume_ = Phase::kLocateConveyor;
+            enter(Phase::kBackOff, t);
+          } else if (width > p_.item_diameter_m + p_.grasp_max_extra_m) {
+            // A wall or a second item between the pads: lifting would raise the box. Open and leave it; in
+            // reorganize mode the item stays where it is and counts as reorganized (it is not picked again).
+            ++wide_grasps_;
+            drop_reorganize_entry();
+            if (p_.reorganize && reorg_state_.add(reorg_pick_)) ++adopted_;
+            out.emit(hal::EventKind::kFaultReaction,
+                     "grasp closed to %.1f mm, wider than the %.0f mm item: something else is between the pads; "
+                     "released%s",
+                     1e3 * width, 1e3 * p_.item_diameter_m, p_.reorganize ? ", the item stays where it is" : "");
             cmd.gripper_width_m = p_.gripper_open_m;
             start_p2p(above);
             resume_ = Phase::kLocateConveyor;
@@ -849,10 +935,12 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         }
         break;
       case Phase::kMoveToStart:
-        if (ended) {
+        // The held item's bottom meets the floor with the TCP about 4 cm above it (measured 3.8 cm): expect it at
+        // floor + item height.
+        if (ended && !pre_descend(world_T_grid_.translation().z() + p_.item_height_m)) {
           bias_ = wrench;
           if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
-                            p_.box_height_m + p_.approach_height_m + 0.03))
+                            ref_.pose.translation().z() - world_T_grid_.translation().z() + 0.03))
             enter(Phase::kDescendBox, t);
         }
         break;
@@ -988,6 +1076,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"items_placed_by_robot", double(placed_), ""},
       {"placements_failed", double(failed_), ""},
       {"empty_grasps", double(empty_grasps_), ""},
+      {"wide_grasps", double(wide_grasps_), ""},
       {"slips", double(slips_), ""},
       {"force_aborts", double(aborts_), ""},
       {"cycle_time_mean", placed_ ? cycle_sum_ / placed_ : 0.0, "s"},
@@ -1011,6 +1100,8 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
     m.push_back({"all_reorganized", done_ ? 1.0 : 0.0, ""});
     m.push_back({"reorganize_start_fallbacks", double(reorg_start_fallbacks_), ""});
     m.push_back({"reorganize_goal_item_picks", double(blocked_goal_picks_), ""});
+    m.push_back({"items_from_grid", double(grid_items_added_), ""});  // most the grid added to Hough's in a plan
+    m.push_back({"items_left_in_place", double(adopted_), ""});       // no room for a pad: counted as reorganized
   }
   for (int i = 0; i < std::min(placed_, int(cycles_.size())); ++i)
     m.push_back({"cycle_time_item_" + std::to_string(i + 1), cycles_[std::size_t(i)], "s"});

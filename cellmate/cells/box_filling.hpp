@@ -45,6 +45,7 @@
 #include "cellmate/hal/cell_interface.hpp"
 #include "cellmate/perception/box_detection.hpp"
 #include "cellmate/perception/conveyor.hpp"
+#include "cellmate/perception/grid_items.hpp"
 #include "cellmate/perception/items_detection.hpp"
 #include "cellmate/perception/occupancy_grid.hpp"
 #include "cellmate/placing/placing.hpp"
@@ -72,17 +73,22 @@ struct BoxFillingParams {
   planning::CartesianLimits limits;  ///< point-to-point
   double approach_height_m = 0.10;   ///< above the grasp / start point
   double contact_speed_m_per_s = 0.03;
-  double contact_force_z_N = 3.0;   ///< seed 000 §5: touching the conveyor or the box bottom
-  double place_force_N = 10.0;      ///< seed 000 §5: sliding, projected on û
-  double preload_relief_m = 0.003;  ///< lift after touching the floor, before sliding
-  double abort_force_N = 40.0;      ///< far above any expected contact: stop and back off
-  double abort_debounce_s = 0.01;   ///< … sustained this long (an impact peak is not an overload)
-  bool adaptive_impedance = true;   ///< false: the stiff controller of seed 000 Fig. 10
+  double fast_descent_margin_m = 0.03;  ///< point-to-point down to this above the expected contact, then guarded
+  double contact_force_z_N = 3.0;       ///< seed 000 §5: touching the conveyor or the box bottom
+  double place_force_N = 10.0;          ///< seed 000 §5: sliding, projected on û
+  double preload_relief_m = 0.003;      ///< lift after touching the floor, before sliding
+  double abort_force_N = 40.0;          ///< far above any expected contact: stop and back off
+  double abort_debounce_s = 0.01;       ///< … sustained this long (an impact peak is not an overload)
+  bool adaptive_impedance = true;       ///< false: the stiff controller of seed 000 Fig. 10
   control::CartesianImpedanceParams impedance;
   // Gripper.
   double gripper_open_m = 0.08;
   double grasp_settle_s = 0.4;
   double grasp_min_width_m = 0.03;  ///< narrower after closing, or while carrying for `slip_debounce_s`: no item
+  /// Wider than the item by more than this after closing: something else is between the pads (measured: a pad that
+  /// came down outside the box wall closed on wall + shell at 71 mm, and the lift raised the box; a shell alone
+  /// gives 60 mm).
+  double grasp_max_extra_m = 0.005;
   double slip_debounce_s = 0.03;
   double release_s = 0.4;
   int max_retries = 3;
@@ -173,6 +179,8 @@ class BoxFillingCell final : public hal::Cell {
                  perception::ItemsDetector items);
   void enter(Phase p, double t) noexcept;
   void drop_reorganize_entry() noexcept;
+  /// Starts the fast part of a descent (once per phase); false when it is done or not needed.
+  bool pre_descend(double contact_z) noexcept;
   bool start_p2p(const Iso3& to) noexcept;
   bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m) noexcept;
   /// Separation to the tracked co-worker (m, +inf without a track) and the speed factor it allows.
@@ -186,6 +194,12 @@ class BoxFillingCell final : public hal::Cell {
   /// The finger closing axis (world, unit, horizontal) whose pads land on the freest cells, open at the pick and
   /// closed at the goal.
   Vec3 free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis, double& cost) const noexcept;
+  /// The largest OP under the two pads (+ clearance) of a grasp closing along angle phi (grid frame) at `centre`,
+  /// the pads `offset` from it; cells outside the grid are wall (1). `walls_only`: every inside cell counts 0.
+  double pad_cost(std::span<const float> og, const Vec2& centre, double offset, double phi,
+                  bool walls_only) const noexcept;
+  /// The lowest pick pad cost over the 12 closing axes (gripper open), from the grid or from the walls alone.
+  double best_pick_cost(const Vec2& pick, bool walls_only) const noexcept;
   /// Items that still fit (greedy Alg. 1 on a copy of the grid, each goal then marked occupied).
   int free_item_slots() noexcept;
   void publish_overlay(double t) noexcept;
@@ -274,7 +288,10 @@ class BoxFillingCell final : public hal::Cell {
   placing::ReorganizeState reorg_state_;
   std::array<Vec2, placing::ReorganizeState::kCapacity> detected_{};
   int detected_count_ = 0;
-  bool parked_ = false;  // the arm went to the park pose beside the box in this kLocateConveyor
+  perception::GridItemsFinder grid_items_;  // items the grid shows and Hough missed (grid_items.hpp)
+  int grid_items_added_ = 0;                // the most in one plan
+  int grid_items_last_ = 0;                 // in the last plan
+  bool parked_ = false;                     // the arm went to the park pose beside the box in this kLocateConveyor
   double parked_since_ = -1, reorg_stamp_ = -1;
   bool reorg_ready_ = false;         // a plan for step() to take
   int reorg_entry_ = -1;             // its entry in reorg_state_ (its goal, then its measured final pose)
@@ -284,6 +301,10 @@ class BoxFillingCell final : public hal::Cell {
   bool all_reorganized_ = false;
   double all_reorganized_since_ = -1;
   int reorganized_ = 0, reorg_start_fallbacks_ = 0, blocked_goal_picks_ = 0;
+  bool pre_descended_ = false;  // the fast part of this phase's descent has run
+  double contact_z_ = 0;        // world z of the TCP where the pick descent expects contact
+  int adopted_ = 0;             // items left in place: the walls leave no room for a pad (counted as reorganized)
+  int wide_grasps_ = 0;         // grasps that closed wider than the item (a wall or a second item between the pads)
 };
 
 }  // namespace cellmate::cells
