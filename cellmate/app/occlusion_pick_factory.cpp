@@ -5,7 +5,8 @@
 //   worker_robot / camera_robot: robot ids     camera_sensor: the grey camera on the camera arm's last link
 //   target_tag: id   visible_tags: [ids]       d_th, cube_size, drop_point [x y z], speed_scale, approach_height,
 //   operator_arm_radius, servo_kp, servo_kv (must match the simulator's position servo: 100, 10),
-//   max_camera_views (block 2: views tried per episode, the first included)
+//   max_camera_views (block 2: views tried per episode, the first included), release_ramp (s, the gripper's
+//   opening ramp at the drop point), drop_release_height (m), max_repicks (after a drop while carrying)
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
@@ -102,6 +103,11 @@ std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
   num("operator_arm_radius", p.operator_arm_radius_m);
   num("servo_kp", p.servo_kp);
   num("servo_kv", p.servo_kv);
+  num("release_ramp", p.release_ramp_s);
+  num("drop_release_height", p.drop_release_height_m);
+  double repicks = p.max_repicks;
+  num("max_repicks", repicks);
+  p.max_repicks = int(repicks);
   double max_views = p.max_camera_views;
   num("max_camera_views", max_views);
   p.max_camera_views = int(max_views);

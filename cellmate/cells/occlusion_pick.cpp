@@ -84,6 +84,58 @@ double clearance(const robot::RobotModel& m, const JointVector& q, const occ::Se
   return c;
 }
 
+// The IK branch of posture q0 followed while the tool pose `from` rises by `rise` (m, world z), for the pre-grasp
+// (issue 6 §4). Continuation with the analytic all-solution IK (seed 003 §4): steps of ≤ 1 cm, at each step the
+// solution within the joint limits nearest (max |Δq_j|) the previous posture, accepted when no joint moves more
+// than kBranchRate · step; otherwise the step is halved, down to 1.25 mm. A branch that still jumps there, or
+// leaves the limits, is lost (a joint limit, a singularity, or two branches merging). Why a rate and not a fixed
+// jump bound: the former rule (numeric IK seeded at the grasp, reject a jump > 0.6 rad) fell onto another
+// branch from 6 of the 8 grasp postures; a continuous branch moves ∝ the step, a jump does not shrink with it.
+// `path` gets q0 and every accepted posture (the last one is the pre-grasp).
+constexpr double kBranchStep = 0.01, kBranchMinStep = 0.00125;  // m
+constexpr double kBranchRate = 15.0;                            // rad per m of rise, per joint (0.15 rad / cm)
+bool follow_branch(const robot::RobotModel& ik_model, const Iso3& from, double rise, const JointVector& q0,
+                   std::vector<JointVector>& path) {
+  path.assign(1, q0);
+  ik::AllSolutions all;
+  double z = 0, h = kBranchStep;
+  while (z < rise - 1e-12) {
+    const double dz = std::min(h, rise - z);
+    Iso3 T = from;
+    T.translation().z() += z + dz;
+    ik::solve_all(ik_model, T, path.back(), all);
+    double best = kInf;
+    int bi = -1;
+    for (std::size_t i = 0; i < all.solutions.size(); ++i) {
+      if (!all.solutions[i].within_limits) continue;
+      const double d = (all.solutions[i].q - path.back()).cwiseAbs().maxCoeff();
+      if (d < best) best = d, bi = int(i);
+    }
+    if (bi >= 0 && best <= kBranchRate * dz) {
+      path.push_back(all.solutions[std::size_t(bi)].q);
+      z += dz;
+      h = kBranchStep;
+    } else if (dz <= kBranchMinStep + 1e-12) {
+      return false;
+    } else {
+      h = 0.5 * dz;
+    }
+  }
+  return true;
+}
+
+// Largest horizontal distance (m) of the tool from the vertical through the tool at `a`, along the joint-space
+// line a → b (the executed descent and lift), 20 samples.
+double joint_line_deviation(const robot::RobotModel& m, const JointVector& a, const JointVector& b) {
+  const Vec3 p0 = robot::tool_pose(m, a).translation();
+  double dev = 0;
+  for (int k = 1; k <= 20; ++k) {
+    const Vec3 p = robot::tool_pose(m, a + (b - a) * (k / 20.0)).translation();
+    dev = std::max(dev, std::hypot(p.x() - p0.x(), p.y() - p0.y()));
+  }
+  return dev;
+}
+
 }  // namespace
 
 const char* OcclusionPickCell::to_string(Phase p) noexcept {
@@ -243,10 +295,10 @@ void OcclusionPickCell::start(const hal::CellInputs& in, hal::CellOutputs& out) 
   }
   int first = -1;
   for (std::size_t v = 0; v < views_.size() && first < 0; ++v)
-    if (views_[v].q.size() > 0)
-      first = int(v);
-    else
+    if (views_[v].q.size() == 0)
       out.emit(hal::EventKind::kInfo, "camera view %zu unreachable by the camera arm: skipped", v);
+    else if (plan_camera_move(in, int(v), out))
+      first = int(v);
   if (first >= 0) {
     start_camera_view(first, in.time_s, out);
   } else {
@@ -296,7 +348,8 @@ void OcclusionPickCell::start_camera_view(int v, double t, hal::CellOutputs& out
   ++views_tried_;
   CameraView& cv = views_[std::size_t(v)];
   cv.tried = true;
-  camera_traj_.set_line(q_cam_ref_, cv.q, camera_arm_.velocity_limits(), p_.speed_scale, t);
+  std::swap(camera_traj_, planned_camera_);  // planned by plan_camera_move(): a swap, no allocation
+  camera_traj_.t0 = t;
   out.emit(hal::EventKind::kTaskState, "camera arm to view %d%s, eye (%.2f, %.2f, %.2f) (%.1f s)", v,
            cv.derived ? " (derived)" : "", cv.eye.x(), cv.eye.y(), cv.eye.z(), camera_traj_.duration());
   enter(Phase::kCameraMove, t, out);
@@ -385,6 +438,8 @@ int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& ou
   for (int k = 1; k < camera_arm_.dof(); ++k)
     cam_reach +=
         (kc.world_T_link[std::size_t(k + 1)].translation() - kc.world_T_link[std::size_t(k)].translation()).norm();
+  constexpr int kMaxMoveAttempts = 6;
+  int move_attempts = 0;
   for (const auto& [neg_clear, i] : ranked) {
     CameraView& v = views_[std::size_t(i)];
     if (!v.ik_done && (v.eye - cam_shoulder).norm() > cam_reach) {  // beyond the chain's length: no IK needed
@@ -396,12 +451,58 @@ int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& ou
       v.ik_done = true;
     }
     if (v.q.size() == 0) continue;  // the camera arm cannot reach it
+    // No collision-free move there now (the worker arm or the operator in the way): the next candidate. Each
+    // failure costs the planner's time limit, so only a few are tried per call.
+    if (!plan_camera_move(in, i, out)) {
+      if (++move_attempts >= kMaxMoveAttempts) return -1;
+      continue;
+    }
     if (have_geometry_)
       out.emit(hal::EventKind::kInfo, "block 2: view %d ranked by sight-line clearance %.3f m from the grasp corridor",
                i, -neg_clear);
     return i;
   }
   return -1;
+}
+
+bool OcclusionPickCell::plan_camera_move(const hal::CellInputs& in, int view, hal::CellOutputs& out) {
+  // The camera arm moves among the worker arm (held still while the camera moves) and, for ours, the operator
+  // (§6's cylinders, as tracked now: the operator may move during the ~1–2 s move; the seed's planner has the same
+  // snapshot). The baseline (§9, no obstacle detection) sees the table and the worker only.
+  const CameraView& v = views_[std::size_t(view)];
+  jplan::PlanningScene scene;
+  jplan::Obstacle table;
+  table.kind = jplan::Obstacle::Kind::kBox;
+  table.pose = p_.table_pose;
+  table.size = p_.table_size;
+  table.name = "table";
+  scene.obstacles.push_back(table);
+  scene.robots.push_back({&worker_, q_worker_ref_});
+  const hal::TrackedHuman& h = in.human;
+  if (p_.method == OcclusionMethod::kAllSolutions && h.valid)
+    for (int s = 0; s < 2; ++s) {
+      const Vec3 dir = (h.wrist[s] - h.elbow[s]).normalized();
+      scene.add_limb(h.shoulder[s], h.elbow[s], p_.operator_arm_radius_m,
+                     s == 0 ? "operator_upper_arm_left" : "operator_upper_arm_right");
+      scene.add_limb(h.elbow[s], h.wrist[s] + p_.hand_length_m * dir, p_.operator_arm_radius_m,
+                     s == 0 ? "operator_forearm_left" : "operator_forearm_right");
+    }
+  jplan::PlannerParams pp;
+  pp.seed = p_.seed + 100 + std::uint64_t(views_tried_);
+  pp.margin_m = p_.planning_margin_m;
+  std::vector<jplan::PlannedPath> paths;
+  jplan::PlannedPath best;
+  const JointVector goal[1] = {v.q};
+  const jplan::PlanResult r = jplan::plan_to_goals(camera_arm_, scene, q_cam_ref_, goal, pp, paths, best);
+  if (r != jplan::PlanResult::kOk) {
+    ++camera_move_failures_;
+    out.emit(hal::EventKind::kInfo, "camera view %d: no collision-free camera arm move (%s%s%s)", view,
+             jplan::to_string(r), best.blocked_by.empty() ? "" : ", ", best.blocked_by.c_str());
+    return false;
+  }
+  ++camera_moves_planned_;
+  planned_camera_.set(best.waypoints, camera_arm_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when taken
+  return true;
 }
 
 // --- planning (blocks 3-6): not real-time ----------------------------------------------------------------------
@@ -526,7 +627,8 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
     if (ours) {
       aik::AllSolutions all;
       aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
-      for (const ik::IkSolution& s : all.solutions) grasp_q.push_back(s.q);
+      for (const ik::IkSolution& s : all.solutions)
+        if (s.within_limits) grasp_q.push_back(s.q);  // seed 003 §8.1: feasible = within the joint limits
     } else {
       // Like MoveIt's KDL plugin: from the current posture, restarting from random seeds until one converges; the
       // solution nearest the current posture is the one (multi-start results are sorted by that distance).
@@ -540,36 +642,49 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
         }
     }
     feasible_ = int(grasp_q.size());
-    // Pre-grasp postures on the same branches (numeric IK seeded by each grasp posture).
+    // Block 4 (§5): the seed's criterion — the link polyline (eq. (19)) farther than d_th from every sight line,
+    // d_th being the largest link radius plus a buffer. That polyline ends at the TCP, and the gripper's palm
+    // reaches 10 cm across it (see with_gripper()): measured in scenario 6, with the polyline alone the palm cut
+    // the other tag's sight line while grasping in 14 of 161 frames. So for the postures the cell plans to, every
+    // capsule, the gripper's included, must also keep the buffer (d_th − largest radius) from the tag's sight
+    // pyramid (lines to its centre and corners, Fig. 5).
+    const auto seed_free = [&](const JointVector& q) {
+      return occ::occlusion_distance(worker_, q, lines_).min_distance > p_.d_th_m;
+    };
+    const auto free = [&](const JointVector& q) {
+      return seed_free(q) && clearance(worker_, q, meas_lines_.data(), int(meas_lines_.size()), nullptr) > buffer;
+    };
+    occlusion_free_ = occlusion_free_gripper_ = pregrasp_branches_ = 0;
+    max_descent_deviation_ = 0;
+    std::vector<JointVector> branch;
     for (const JointVector& qg : grasp_q) {
-      ik::NumericIkParams ikp;
-      ik::IkSolution s;
-      if (ik::solve_ik(worker_ik_, pregrasp * tcp_T_flange, qg, ikp, s) != ik::IkResult::kOk || !s.within_limits)
+      // Table 7's "occlusion-free solutions" (§5, §9): grasp postures passing the d_th test.
+      const bool sf = seed_free(qg), f = sf && free(qg);
+      occlusion_free_ += sf;
+      occlusion_free_gripper_ += f;
+      // The pre-grasp, approach_height above, on the same branch (follow_branch()); every posture on the way
+      // (the descent and the lift) must pass block 4 too.
+      if (!follow_branch(worker_ik_, grasp * tcp_T_flange, p_.approach_height_m, qg, branch)) continue;
+      ++pregrasp_branches_;
+      // The descent and lift are executed as the joint-space line pre-grasp → grasp, not along the branch: how
+      // far the tool strays from the vertical on that line.
+      max_descent_deviation_ = std::max(max_descent_deviation_, joint_line_deviation(worker_ik_, branch.back(), qg));
+      if (!ours) {
+        goals.push_back(branch.back()), grasps.push_back(qg);
         continue;
-      if ((s.q - qg).cwiseAbs().maxCoeff() > 0.6) continue;  // jumped to another branch
-      goals.push_back(s.q);
-      grasps.push_back(qg);
+      }
+      bool all_free = f;
+      for (std::size_t k = 1; k < branch.size() && all_free; ++k) all_free = free(branch[k]);
+      if (all_free) free_goals.push_back(branch.back()), free_grasps.push_back(qg);
     }
-    // Block 4: keep the postures (grasp and pre-grasp) whose distance to every line of sight exceeds d_th.
-    for (std::size_t i = 0; i < goals.size(); ++i) {
-      // The seed's criterion (§5): the link polyline (eq. (19)) farther than d_th from every sight line, d_th being
-      // the largest link radius plus a buffer. That polyline ends at the TCP, and the gripper's palm reaches 10 cm
-      // across it (see with_gripper()): measured in scenario 6, with the polyline alone the palm cut the other tag's
-      // sight line while grasping in 14 of 161 frames. So every capsule, the gripper's included, must also keep the
-      // buffer (d_th − largest radius) from the tag's sight pyramid (lines to its centre and corners, Fig. 5).
-      const auto free = [&](const JointVector& q) {
-        return occ::occlusion_distance(worker_, q, lines_).min_distance > p_.d_th_m &&
-               clearance(worker_, q, meas_lines_.data(), int(meas_lines_.size()), nullptr) > buffer;
-      };
-      if (free(grasps[i]) && free(goals[i])) free_goals.push_back(goals[i]), free_grasps.push_back(grasps[i]);
-    }
-    occlusion_free_ = int(free_goals.size());
+    candidates_ = int(free_goals.size());
   }
   if (!ours) free_goals = goals, free_grasps = grasps;  // the baseline does not select
   out.emit(hal::EventKind::kInfo,
-           "view %d: target at (%.3f, %.3f, %.3f), grasp%s: %d IK solutions, %d with pre-grasp, %d occlusion-free",
+           "view %d: target at (%.3f, %.3f, %.3f), grasp%s: %d IK solutions within limits, %d occlusion-free (d_th), "
+           "%d with the gripper, %d with a pre-grasp on the branch, %d candidates (descent line strays <= %.1f mm)",
            view_, centre.x(), centre.y(), centre.z(), grasp_turned_ ? " turned by pi/2" : "", feasible_,
-           int(goals.size()), occlusion_free_);
+           occlusion_free_, occlusion_free_gripper_, pregrasp_branches_, candidates_, 1e3 * max_descent_deviation_);
   if (free_goals.empty()) {
     ++plan_failures_;
     return false;
@@ -757,6 +872,28 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
     request_ = Request::kNone;
     reply_ = Reply::kNone;
   };
+  // The grasp while carrying (lift, the hold for the place plan, to the drop point): the pads' opening must stay
+  // the one measured at the grasp. Narrower = the cube slipped out (the fingers closed further); wider = it
+  // turned between the pads. Reaction: open, report the drop, hold, and pick again from the current view (the
+  // cube fell onto the table) up to max_repicks times; then fail with the reason — never placed silently.
+  if (holding_ && joints_ok && (phase_ == Phase::kLift || phase_ == Phase::kToDrop) &&
+      std::abs(ws.gripper_width_m - grasp_width_) > p_.grasp_slip_width_m) {
+    ++drops_;
+    holding_ = false;
+    gripper_cmd_ = p_.gripper_open_m;
+    out.emit(hal::EventKind::kTaskState, "dropped while carrying (%s): width %.1f mm, %.1f mm at the grasp",
+             to_string(phase_), 1e3 * ws.gripper_width_m, 1e3 * grasp_width_);
+    worker_traj_.set_line(q_worker_ref_, q_worker_ref_, worker_.velocity_limits(), p_.speed_scale, t);  // stop
+    reply_ = Reply::kNone;
+    if (drops_ <= p_.max_repicks) {
+      enter(Phase::kDetect, t, out);
+      request_ = Request::kPick, request_t_ = t + p_.settle_s + 0.5, reply_ = Reply::kNone;  // let it settle
+    } else {
+      request_ = Request::kNone;
+      fail_reason_ = "the cube was dropped while carrying";
+      enter(Phase::kFailed, t, out);
+    }
+  }
   if (request_ != Request::kNone && reply_ == Reply::kNone) {
     // Hold while perceive() works: the references stay at the trajectories' end postures, velocity zero.
   } else if (joints_ok) {
@@ -800,6 +937,7 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
             enter(Phase::kFailed, t, out);
           } else {
             grasped_ = holding_ = true;
+            grasp_width_ = ws.gripper_width_m;
             out.emit(hal::EventKind::kTaskState, "grasped (width %.1f mm)", 1e3 * ws.gripper_width_m);
             go_line(q_grasp_, q_pregrasp_, Phase::kLift);
           }
@@ -815,15 +953,28 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
         break;
       case Phase::kToDrop:
         if (ended_w) {
-          gripper_cmd_ = p_.gripper_open_m;
+          release_width_ = ws.gripper_width_m;
+          robot::KinematicsData kd;
+          robot::forward_kinematics(worker_, ws.q, kd);
+          release_pad_z_ = (kd.world_T_link[std::size_t(worker_.dof())] * worker_.tool()).translation().z();
+          robot::forward_kinematics(worker_, q_worker_ref_, kd);
+          release_pad_z_ref_ = (kd.world_T_link[std::size_t(worker_.dof())] * worker_.tool()).translation().z();
           enter(Phase::kRelease, t, out);
         }
         break;
       case Phase::kRelease:
-        if (t - phase_t0_ >= p_.release_s) {
+        // Open as a ramp from the held width: a step to fully open let the pads' 70 N squeeze go in one step and
+        // flung the cube off the table in scenario 5 (seeds 1 and 6, see docs/occlusion_pick.md).
+        gripper_cmd_ = p_.release_ramp_s > 0
+                           ? std::min(p_.gripper_open_m, release_width_ + (p_.gripper_open_m - release_width_) *
+                                                                              (t - phase_t0_) / p_.release_ramp_s)
+                           : p_.gripper_open_m;
+        if (t - phase_t0_ >= p_.release_ramp_s + p_.release_s) {
           holding_ = false;
           placed_ = true;
-          out.emit(hal::EventKind::kTaskState, "placed at the drop point");
+          out.emit(hal::EventKind::kTaskState,
+                   "placed at the drop point (released at width %.1f mm, pad centre z %.4f m, reference %.4f m)",
+                   1e3 * release_width_, release_pad_z_, release_pad_z_ref_);
           go_line(q_drop_, q_drop_above_, Phase::kRetreat);
         }
         break;
@@ -858,9 +1009,15 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
       {"planning_hold_time", hold_s_, "s"},
       {"feasible_solutions", double(feasible_), ""},
       {"occlusion_free_solutions", double(occlusion_free_), ""},
+      {"occlusion_free_with_gripper", double(occlusion_free_gripper_), ""},
+      {"pregrasp_branches", double(pregrasp_branches_), ""},
+      {"candidate_postures", double(candidates_), ""},
+      {"descent_line_deviation", max_descent_deviation_, "m"},
       {"paths_found", double(paths_found_), ""},
       {"path_length", path_length_, "rad"},
       {"plan_failures", double(plan_failures_), ""},
+      {"camera_moves_planned", double(camera_moves_planned_), ""},
+      {"camera_move_plan_failures", double(camera_move_failures_), ""},
       {"frames_measured", double(frames_measured_), ""},
       {"frames_other_tag_lost", double(frames_tag_lost_), ""},
       {"frames_sight_line_cut", double(frames_line_cut_), ""},
@@ -874,6 +1031,7 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
       {"min_tracked_operator_distance", min_tracked_separation_ < 1e8 ? min_tracked_separation_ : -1.0, "m"},
       {"grasped", grasped_ ? 1.0 : 0.0, ""},
       {"placed", placed_ ? 1.0 : 0.0, ""},
+      {"dropped_while_carrying", double(drops_), ""},
       {"success", success ? 1.0 : 0.0, ""},
       {"task_time", done_t_ >= 0 && pick_start_t_ >= 0 ? done_t_ - pick_start_t_ : -1.0, "s"},
   };

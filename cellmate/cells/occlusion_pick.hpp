@@ -101,7 +101,10 @@ struct OcclusionPickParams {
   Vec3 drop_point = Vec3(0.15, -0.35, 0.75);  ///< where the cube's bottom centre goes (world, m)
   double approach_height_m = 0.08;
   double grasp_above_centre_m = 0.015;
-  double drop_release_height_m = 0.003;
+  /// Cube bottom above the table when released: the worker sags ~3–5 mm below its reference under the position
+  /// servo when carrying (scenario 5: pad centre 4.9 mm low at the drop), and at 3 mm the held cube was pressed
+  /// onto the table and flung off when the pads let go (seeds 1 and 6). A 1 cm fall does not move a 3 cm cube.
+  double drop_release_height_m = 0.010;
   double speed_scale = 0.5;  ///< fraction of the joint velocity limits the trajectories use
   double planning_margin_m = 0.01;
   double detect_timeout_s = 1.5;  ///< block 1 waits this long for the target tag after the camera settled
@@ -110,6 +113,12 @@ struct OcclusionPickParams {
   double release_s = 0.2;  // s; see the cell's notes on resting objects (sim sleep)
   double gripper_open_m = 0.08;
   double grasp_min_width_m = 0.02;  ///< narrower after closing: nothing between the fingers
+  /// While carrying (lift, to the drop point): the opening further than this from its width at the grasp means
+  /// the cube is no longer held as grasped (fell out, or turned between the pads): the cell reports it dropped.
+  double grasp_slip_width_m = 0.004;
+  int max_repicks = 1;  ///< after a drop: pick again from the current view this many times, then fail
+  /// The gripper opens at the drop point as a ramp over this time (0: a step), see step()'s kRelease.
+  double release_ramp_s = 0.3;
   // Position servo of the simulator/driver (τ = kp (q_d − q) − kv q̇): gravity is fed forward through q_d.
   double servo_kp = 100.0, servo_kv = 10.0;
   robot::Inertial payload;  ///< gripper below the worker's flange (flange frame)
@@ -191,6 +200,10 @@ class OcclusionPickCell final : public hal::Cell {
   int next_view(const hal::CellInputs& in, hal::CellOutputs& out);
   /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev; not real-time.
   JointVector camera_posture(const Vec3& eye, const Vec3& at, const JointVector& prev) const;
+  /// The camera arm's move from its held posture to `goal` (block 2's view change), planned with the worker's
+  /// planner (OMPL + FCL) around the table, the worker arm at its held posture and (ours) the tracked operator's
+  /// arm cylinders, into planned_camera_; false (and an event) when there is no path. Not real-time.
+  bool plan_camera_move(const hal::CellInputs& in, int view, hal::CellOutputs& out);
   /// Smallest distance between the sight lines eye → other objects and the grasp corridor (block 2's rank), m.
   double corridor_clearance(const Vec3& eye) const noexcept;
   void build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const;
@@ -206,7 +219,8 @@ class OcclusionPickCell final : public hal::Cell {
   double request_t_ = 0;  // the request's time: served on the first frame rendered at or after it
   int reply_view_ = -1;   // kNextView: the view
   JointTrajectory planned_;
-  double hold_s_ = 0;  // total time step() held waiting for a reply
+  JointTrajectory planned_camera_;  // the next view's camera move (plan_camera_move), swapped in by step()
+  double hold_s_ = 0;               // total time step() held waiting for a reply
 
   struct CameraView {
     Vec3 eye = Vec3::Zero(), at = Vec3::Zero();
@@ -248,15 +262,24 @@ class OcclusionPickCell final : public hal::Cell {
   std::vector<occ::Segment> meas_lines_;  // camera → each other tag's centre and corners (measurement)
 
   // Metrics.
-  int feasible_ = 0, occlusion_free_ = 0, paths_found_ = 0;
+  // Of the grasp planned: IK solutions within the limits (seed 003 Table 7 "feasible"), those passing §5's d_th
+  // test (Table 7 "occlusion-free"), those also keeping the gripper clear, those whose branch reaches the
+  // pre-grasp, and the candidates planned to (all of these, every posture on the branch passing block 4).
+  int feasible_ = 0, occlusion_free_ = 0, occlusion_free_gripper_ = 0, pregrasp_branches_ = 0, candidates_ = 0;
+  int paths_found_ = 0;
+  double max_descent_deviation_ = 0;  // m, tool off the vertical on the joint line pre-grasp → grasp
   double path_length_ = 0;
   int plan_failures_ = 0, place_plan_failures_ = 0;
+  int camera_moves_planned_ = 0, camera_move_failures_ = 0;
   bool measuring_ = false;
   int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0, frames_below_dth_ = 0;
   std::array<int, 11> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
   double min_line_distance_ = 1e9;
   double min_tracked_separation_ = 1e9;
   bool grasped_ = false, placed_ = false;
+  double grasp_width_ = 0;  // m, the opening measured when the grasp was confirmed
+  int drops_ = 0;           // drops detected while carrying (each followed by a re-pick or a failure)
+  double release_width_ = 0, release_pad_z_ = 0, release_pad_z_ref_ = 0;  // at the start of the release
   double pick_start_t_ = -1, done_t_ = -1;
 };
 
