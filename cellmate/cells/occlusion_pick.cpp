@@ -496,8 +496,9 @@ bool OcclusionPickCell::plan_camera_move(const hal::CellInputs& in, int view, ha
   const jplan::PlanResult r = jplan::plan_to_goals(camera_arm_, scene, q_cam_ref_, goal, pp, paths, best);
   if (r != jplan::PlanResult::kOk) {
     ++camera_move_failures_;
+    const std::string why = !best.blocked_by.empty() ? best.blocked_by : paths.empty() ? "" : paths[0].blocked_by;
     out.emit(hal::EventKind::kInfo, "camera view %d: no collision-free camera arm move (%s%s%s)", view,
-             jplan::to_string(r), best.blocked_by.empty() ? "" : ", ", best.blocked_by.c_str());
+             jplan::to_string(r), why.empty() ? "" : ", ", why.c_str());
     return false;
   }
   ++camera_moves_planned_;
@@ -627,6 +628,7 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
     if (ours) {
       aik::AllSolutions all;
       aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
+      ik_solutions_ = int(all.solutions.size());
       for (const ik::IkSolution& s : all.solutions)
         if (s.within_limits) grasp_q.push_back(s.q);  // seed 003 §8.1: feasible = within the joint limits
     } else {
@@ -1007,6 +1009,7 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
       {"grasp_turned", grasp_turned_ ? 1.0 : 0.0, ""},
       {"planned_view_derived", planned_view_ >= 0 && views_[std::size_t(planned_view_)].derived ? 1.0 : 0.0, ""},
       {"planning_hold_time", hold_s_, "s"},
+      {"ik_solutions", double(ik_solutions_), ""},
       {"feasible_solutions", double(feasible_), ""},
       {"occlusion_free_solutions", double(occlusion_free_), ""},
       {"occlusion_free_with_gripper", double(occlusion_free_gripper_), ""},

@@ -265,6 +265,7 @@ class OcclusionPickCell final : public hal::Cell {
   // Of the grasp planned: IK solutions within the limits (seed 003 Table 7 "feasible"), those passing §5's d_th
   // test (Table 7 "occlusion-free"), those also keeping the gripper clear, those whose branch reaches the
   // pre-grasp, and the candidates planned to (all of these, every posture on the branch passing block 4).
+  int ik_solutions_ = 0;  // every real solution of the analytic IK, joint limits or not
   int feasible_ = 0, occlusion_free_ = 0, occlusion_free_gripper_ = 0, pregrasp_branches_ = 0, candidates_ = 0;
   int paths_found_ = 0;
   double max_descent_deviation_ = 0;  // m, tool off the vertical on the joint line pre-grasp → grasp

@@ -56,7 +56,8 @@ TEST(OcclusionPick, StepAllocatesNothingOverARunWithAViewChange) {
   EXPECT_GT(perceives, 10);
   EXPECT_GT(perceive_allocs, 0);  // the counter does see the detection and planning work
   EXPECT_GE(m["camera_views_used"], 2.0);
-  EXPECT_GT(m["planning_hold_time"], 0.0);  // step() held while perceive() planned
+  EXPECT_EQ(m["camera_moves_planned"], m["camera_views_used"]);  // every camera move went through the planner
+  EXPECT_GT(m["planning_hold_time"], 0.0);                       // step() held while perceive() planned
 #if !defined(__SANITIZE_ADDRESS__)
   EXPECT_EQ(state, "done");
   EXPECT_EQ(m["placed"], 1.0);
