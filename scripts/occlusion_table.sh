@@ -3,6 +3,7 @@
 # 1..N (operator arm motion and tracker noise vary with the seed) with both methods (all_solutions = the paper's,
 # baseline = §9's bare-bones), then a Table-7-like table with the paper's numbers beside ours.
 #   scripts/occlusion_table.sh [--cellmate PATH] [--out DIR] [--runs N] [--jobs J] [--scenarios "1 2 3 4 5 6"]
+#                              [--report-only]   (only rebuild the table from DIR/runs)
 # Writes DIR/table7.md and DIR/table7.json (the table, and one record per run under "per_run"; each run's
 # summary.json is under DIR/runs/).
 # Per run, from summary.json:
@@ -11,6 +12,9 @@
 #   collision = the simulator's ground-truth capsule distance operator–robots ≤ 0 (min_human_robot_distance_m);
 #   success = the target cube ends within 2 cm of the drop point (simulator's item accounting), no occlusion and
 #     no collision.
+# Solution counts (of the grasp planned), seed 003's definitions: feasible = IK solutions within the joint limits
+# (§8.1), occlusion-free = those passing §5's d_th test; beside them every real IK solution and the candidates the
+# cell plans to (occlusion-free with the gripper, pre-grasp reached on the branch, every posture on the way free).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cellmate="$root/build/release/cellmate"
@@ -18,6 +22,7 @@ out="$root/runs/occlusion_table"
 runs=10
 jobs=2
 scenarios="1 2 3 4 5 6"
+report_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --cellmate) cellmate=$2; shift 2 ;;
@@ -25,6 +30,7 @@ while [ $# -gt 0 ]; do
     --runs) runs=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
     --scenarios) scenarios=$2; shift 2 ;;
+    --report-only) report_only=1; shift ;;
     *) echo "occlusion_table.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -41,12 +47,14 @@ for s in $scenarios; do
   done
 done
 export cellmate out
-start=$(date +%s)
-xargs -P "$jobs" -L 1 bash -c '
-  d="$out/runs/$0_$1_$2"
-  "$cellmate" run "$out/scenarios/occlusion_pick_$0_$1.yaml" --seed "$2" --out "$d" --quiet --no-log > "$d.log" 2>&1 ||
-    echo "run $0 $1 $2 failed (see $d.log)" >&2' < "$jobs_file"
-echo "occlusion_table.sh: $(wc -l < "$jobs_file") runs in $(( $(date +%s) - start )) s wall" >&2
+if [ "$report_only" = 0 ]; then
+  start=$(date +%s)
+  xargs -P "$jobs" -L 1 bash -c '
+    d="$out/runs/$0_$1_$2"
+    "$cellmate" run "$out/scenarios/occlusion_pick_$0_$1.yaml" --seed "$2" --out "$d" --quiet --no-log > "$d.log" 2>&1 ||
+      echo "run $0 $1 $2 failed (see $d.log)" >&2' < "$jobs_file"
+  echo "occlusion_table.sh: $(wc -l < "$jobs_file") runs in $(( $(date +%s) - start )) s wall" >&2
+fi
 python3 - "$out" "$runs" "$scenarios" <<'PY'
 import json, os, sys, math
 out, runs, scen = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
@@ -59,7 +67,8 @@ paper = {
 rows, table, per_run = [], {}, []
 for s in scen:
     for m in ("all_solutions", "baseline"):
-        r = {"runs": 0, "missing": 0, "feasible": [], "occlusion_free": [], "views": [], "occluded": 0,
+        r = {"runs": 0, "missing": 0, "ik": [], "feasible": [], "occlusion_free": [], "candidates": [], "views": [],
+             "dropped": 0, "occluded": 0,
              "occluded_tag": 0, "occluded_geometry": 0, "collisions": 0, "placed": 0, "success": 0,
              "wall_s": [], "sim_s": []}
         for seed in range(1, runs + 1):
@@ -70,6 +79,9 @@ for s in scen:
             j = json.load(open(f))
             mt = {k: v["value"] for k, v in j["outcome"]["metrics"].items()}
             r["runs"] += 1
+            r["ik"].append(mt.get("ik_solutions", float("nan")))
+            r["candidates"].append(mt.get("candidate_postures", float("nan")))
+            r["dropped"] += mt.get("dropped_while_carrying", 0) > 0
             r["feasible"].append(mt["feasible_solutions"])
             r["occlusion_free"].append(mt["occlusion_free_solutions"])
             r["views"].append(mt["camera_views_used"])
@@ -97,6 +109,15 @@ for s in scen:
             per_run.append({"scenario": int(s), "method": m, "seed": seed,
                             "feasible_solutions": mt["feasible_solutions"],
                             "occlusion_free_solutions": mt["occlusion_free_solutions"],
+                            "ik_solutions": mt.get("ik_solutions"), "candidate_postures": mt.get("candidate_postures"),
+                            "dropped_while_carrying": mt.get("dropped_while_carrying"),
+                            "pregrasp_branches": mt.get("pregrasp_branches"),
+                            "occlusion_free_with_gripper": mt.get("occlusion_free_with_gripper"),
+                            "descent_line_deviation_m": mt.get("descent_line_deviation"),
+                            "grasp_turned": mt.get("grasp_turned"),
+                            "camera_moves_planned": mt.get("camera_moves_planned"),
+                            "camera_move_plan_failures": mt.get("camera_move_plan_failures"),
+                            "cube_position": cube["position"] if cube else None,
                             "camera_views_used": mt["camera_views_used"],
                             "planned_view": mt.get("planned_view"), "planned_view_derived": mt.get("planned_view_derived"),
                             "occluded_tag_lost": bool(tag), "occluded_pyramid_cut": bool(geo),
@@ -111,8 +132,11 @@ lines = ["# seed 003 Table 7 in simulation (cellmate)", "",
          "Occlusion = the other tag lost in a frame or a link cutting its sight pyramid during the motion; "
          "collision = simulator capsule contact with the operator; success = cube within 2 cm of the drop point, "
          "no occlusion, no collision.", "",
-         "| scenario | method | runs | feasible solutions | occlusion-free solutions | camera views | attempts with occlusion (tag lost / line cut) | collisions | placed | success rate % | wall s/run |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
+         "Solutions (of the grasp planned): IK = every real solution; feasible = within the joint limits (seed §8.1); "
+         "occlusion-free = feasible and passing §5's d_th test; candidates = what the cell plans to (also the gripper "
+         "clear, and the pre-grasp reached along the IK branch with every posture on the way free).", "",
+         "| scenario | method | runs | IK solutions | feasible solutions | occlusion-free solutions | candidates | camera views | attempts with occlusion (tag lost / line cut) | collisions | dropped | placed | success rate % | wall s/run |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 for i, s in enumerate(scen):
     k = int(s) - 1
     for m in ("all_solutions", "baseline"):
@@ -121,9 +145,11 @@ for i, s in enumerate(scen):
         n = max(r["runs"], 1)
         fe = f"{mean(r['feasible']):.1f}" + (f" [{pm['feasible'][k]}]" if "feasible" in pm else "")
         of = f"{mean(r['occlusion_free']):.1f}" + (f" [{pm['occlusion_free'][k]}]" if "occlusion_free" in pm else "") if m == "all_solutions" else "—"
-        lines.append(f"| {s} ({'abcdef'[k]}) | {m} | {r['runs']} | {fe} | {of} | {mean(r['views']):.1f} | "
+        ik = f"{mean(r['ik']):.1f}" if m == "all_solutions" else "—"
+        ca = f"{mean(r['candidates']):.1f}" if m == "all_solutions" else "—"
+        lines.append(f"| {s} ({'abcdef'[k]}) | {m} | {r['runs']} | {ik} | {fe} | {of} | {ca} | {mean(r['views']):.1f} | "
                      f"{r['occluded']} ({r['occluded_tag']} / {r['occluded_geometry']}) [{pm['occluded'][k]}] | {r['collisions']} | "
-                     f"{r['placed']} | {100.0 * r['success'] / n:.0f} [{pm['success_pct'][k]}] | {mean(r['wall_s']):.1f} |")
+                     f"{r['dropped']} | {r['placed']} | {100.0 * r['success'] / n:.0f} [{pm['success_pct'][k]}] | {mean(r['wall_s']):.1f} |")
 open(f"{out}/table7.md", "w").write("\n".join(lines) + "\n")
 json.dump({"runs_per_cell": runs, "paper": paper, "measured": table, "per_run": per_run}, open(f"{out}/table7.json", "w"), indent=1)
 print("\n".join(lines))

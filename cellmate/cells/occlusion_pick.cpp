@@ -89,8 +89,8 @@ double clearance(const robot::RobotModel& m, const JointVector& q, const occ::Se
 // solution within the joint limits nearest (max |Δq_j|) the previous posture, accepted when no joint moves more
 // than kBranchRate · step; otherwise the step is halved, down to 1.25 mm. A branch that still jumps there, or
 // leaves the limits, is lost (a joint limit, a singularity, or two branches merging). Why a rate and not a fixed
-// jump bound: the former rule (numeric IK seeded at the grasp, reject a jump > 0.6 rad) fell onto another
-// branch from 6 of the 8 grasp postures; a continuous branch moves ∝ the step, a jump does not shrink with it.
+// jump bound (the former rule: numeric IK seeded at the grasp, reject a jump > 0.6 rad): a continuous branch moves
+// in proportion to the step, a jump to another branch does not shrink with it.
 // `path` gets q0 and every accepted posture (the last one is the pre-grasp).
 constexpr double kBranchStep = 0.01, kBranchMinStep = 0.00125;  // m
 constexpr double kBranchRate = 15.0;                            // rad per m of rise, per joint (0.15 rad / cm)
@@ -607,7 +607,7 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   // across it). An extension of the seed, which solves one grasp pose; the metrics report the grasp planned
   // (grasp_turned).
   const Iso3 tcp_T_flange = (worker_ik_.tool().inverse() * worker_.tool()).inverse();
-  Iso3 grasp = Iso3::Identity(), pregrasp = Iso3::Identity();
+  Iso3 grasp = Iso3::Identity();
   std::vector<JointVector> goals, grasps, free_goals, free_grasps;
   double r_max = 0;
   for (int k = 1; k < worker_.num_links(); ++k)
@@ -620,8 +620,6 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
                      AngleAxis(M_PI, Vec3::UnitX()).toRotationMatrix();
     grasp.translation() = centre + Vec3(0, 0, p_.grasp_above_centre_m);
     world_T_target_ = grasp;
-    pregrasp = grasp;
-    pregrasp.translation().z() += p_.approach_height_m;
 
     // Block 3: the grasp postures (all of them, or the baseline's one numeric solution from the current posture).
     std::vector<JointVector> grasp_q;
@@ -965,8 +963,9 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
         }
         break;
       case Phase::kRelease:
-        // Open as a ramp from the held width: a step to fully open let the pads' 70 N squeeze go in one step and
-        // flung the cube off the table in scenario 5 (seeds 1 and 6, see docs/occlusion_pick.md).
+        // Open as a ramp from the held width, so the pads' 70 N squeeze does not vanish in one step. The cube
+        // flung off the table in scenario 5 (seeds 1 and 6) was pressed onto the table when released (fixed by
+        // drop_release_height_m); with that cause gone the ramp is a precaution (docs/occlusion_pick.md).
         gripper_cmd_ = p_.release_ramp_s > 0
                            ? std::min(p_.gripper_open_m, release_width_ + (p_.gripper_open_m - release_width_) *
                                                                               (t - phase_t0_) / p_.release_ramp_s)

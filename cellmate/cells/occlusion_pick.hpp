@@ -8,7 +8,9 @@
 //     and the camera's mounting on its last link;
 //   2 not detected (or no path, block 6): move the camera arm to its next candidate view (the configured list,
 //     then views ranked by the sight lines' clearance from the grasp corridor, see "Camera views" below; the seed
-//     records "several manually tuned camera poses" picked at random) and start again;
+//     records "several manually tuned camera poses" picked at random) and start again; the camera arm's move is
+//     planned (OMPL + FCL, joint_planner.hpp) around the table, the worker arm at its held posture and (ours) the
+//     tracked operator's arm cylinders; a view without a path is skipped for the next one;
 //   3 all IK solutions of the grasp pose (ik solve_all; the seed's analytic solution, §4);
 //   4 keep the postures whose occlusion distance to every line of sight camera → other object exceeds d_th (§5);
 //   5 the operator's arms from the tracked skeleton (shoulder, elbow, wrist) as cylinders (§6);
@@ -21,8 +23,17 @@
 //
 // Grasp: tool z down, fingers across two opposite cube faces (the tag's x axis, turned by a multiple of π/2 to the
 // one nearest the radial direction from the worker's base), the pad centre `grasp_above_centre_m` above the cube
-// centre so the pads clear the table. The grasp is approached from `approach_height_m` above (the planned posture
-// is the pre-grasp one on the same IK branch; the descent is a short joint-space line).
+// centre so the pads clear the table. The grasp is approached from `approach_height_m` above: the pre-grasp posture
+// is found by following each grasp posture's IK branch upwards in ≤ 1 cm steps with the analytic IK (the nearest
+// solution each step, every joint moving < 0.15 rad per cm, steps halved to 1.25 mm before the branch counts as
+// lost); the planner goes to the pre-grasp, the descent and lift are the joint-space line pre-grasp ↔ grasp
+// (metric descent_line_deviation: how far the tool strays from the vertical on it).
+//
+// Carrying: the pads' opening must stay within grasp_slip_width_m of the width measured at the grasp during the
+// lift, the hold for the place plan and the move to the drop point; otherwise the cube is reported dropped
+// (event, metric dropped_while_carrying), the gripper opens and the cell picks again from the current view (up to
+// max_repicks), then fails. At the drop point the cube is released drop_release_height_m above the table with the
+// gripper opening as a ramp (release_ramp_s).
 //
 // Measuring occlusion during the motion (Table 7, "attempts with an occlusion during the motion"): at every camera
 // frame from the start of the approach to the end of the retreat, (a) whether each other tag is still detected

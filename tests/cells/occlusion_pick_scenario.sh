@@ -2,7 +2,8 @@
 # occlusion_pick_scenario.sh — scenario test of seed 003's cell (ctest scenario.occlusion_pick_short): scenario 1
 # (scenarios/occlusion_pick_1.yaml) once per method, then from DIR/summary.json:
 #   - all_solutions: the target cube ends within 2 cm of the drop point, the cell reports success-relevant
-#     metrics (feasible and occlusion-free solution counts > 0, grasped, placed), no command refused;
+#     metrics (feasible and occlusion-free solution counts > 0 and nested under the real IK solutions, grasped,
+#     placed, not dropped, its camera move planned), no command refused;
 #   - baseline: the run completes and the same metrics are present (its outcome is what Table 7 measures).
 #   bash occlusion_pick_scenario.sh <path/to/cellmate> <repo root> <workdir>
 set -euo pipefail
@@ -18,7 +19,8 @@ python3 - "$work" <<'PY'
 import json, math, sys
 work = sys.argv[1]
 keys = ["feasible_solutions", "occlusion_free_solutions", "camera_views_used", "occlusion_tag_lost",
-        "frames_sight_pyramid_cut", "frames_measured", "min_sight_line_distance", "grasped", "placed", "success"]
+        "frames_sight_pyramid_cut", "frames_measured", "min_sight_line_distance", "grasped", "placed", "success",
+        "ik_solutions", "candidate_postures", "pregrasp_branches", "dropped_while_carrying", "camera_moves_planned"]
 problems = []
 for run in ("ours", "baseline"):
     s = json.load(open(f"{work}/{run}/summary.json"))
@@ -40,6 +42,14 @@ for run in ("ours", "baseline"):
         if m["feasible_solutions"] < 1 or m["occlusion_free_solutions"] < 1 or m["placed"] != 1:
             problems.append(f"ours: feasible {m['feasible_solutions']}, occlusion-free "
                             f"{m['occlusion_free_solutions']}, placed {m['placed']}")
+        # Counts nest: real IK solutions >= within the limits >= occlusion-free >= planned-to candidates.
+        if not (m["ik_solutions"] >= m["feasible_solutions"] >= m["occlusion_free_solutions"] >=
+                m["candidate_postures"] >= 1):
+            problems.append(f"ours: solution counts do not nest: {m['ik_solutions']}, {m['feasible_solutions']}, "
+                            f"{m['occlusion_free_solutions']}, {m['candidate_postures']}")
+        if m["dropped_while_carrying"] != 0 or m["camera_moves_planned"] < 1:
+            problems.append(f"ours: dropped {m['dropped_while_carrying']}, camera moves planned "
+                            f"{m['camera_moves_planned']}")
 for p in problems:
     print("scenario.occlusion_pick_short: FAIL:", p)
 sys.exit(1 if problems else 0)
