@@ -77,6 +77,9 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   gs.width_m = inner_width(p);
   gs.height_m = p.box_height_m - p.box_wall_m;
   gs.resolution_m = p.resolution_m;
+  // Carve the strip the near wall hides at 80 % of the item height: an item there would stand higher than that
+  // (occupancy_grid.hpp; measured: without it the first row sat at y = 0.05 and the box lost its third row).
+  gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
   auto grid = perception::OccupancyGrid::create(gs);
   if (!grid) return grid.error();
   auto conv = perception::ConveyorLocalizer::create(p.conveyor);

@@ -104,6 +104,8 @@ const char* validate(const OccupancyGridSpec& s) noexcept {
   if (s.settle_frames < 0 || s.settle_frames > 250) return "settle_frames must be in [0, 250]";
   if (s.nonstatic_min_rim_points < 1 || s.nonstatic_min_unsettled_cells < 1) return "nonstatic minima must be >= 1";
   if (!(s.free_threshold > 0 && s.free_threshold < 1)) return "free_threshold must be in (0, 1)";
+  if (!(s.carve_height_m >= 0 && s.carve_height_m < s.height_m)) return "carve_height_m must be in [0, height)";
+  if (!(s.carve_margin_m >= 0 && std::isfinite(s.carve_margin_m))) return "carve_margin_m must be finite and >= 0";
   return nullptr;
 }
 
@@ -259,6 +261,29 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   st.content_points = content_points;
   st.floor_points = 0;
   for (std::size_t k = 0; k < hits_.size(); k += 2) st.floor_points += int(hits_[k]);
+
+  // Carving the cells no point fell in (see carve_height_m): the centre at carve height seen from the camera; if
+  // the depth of the pixel looking at it lies beyond it, the ray passed through — free evidence. Only for unseen
+  // cells (typically the strip behind the near wall): a cell with floor or content points keeps its own evidence.
+  if (spec_.carve_height_m > 0) {
+    const Iso3 camera_T_box = box_T_camera.inverse(Eigen::Isometry);
+    for (int r = 0; r < rows_; ++r)
+      for (int c = 0; c < cols_; ++c) {
+        const std::size_t k = std::size_t(r * cols_ + c);
+        if (hits_[2 * k] != 0 || hits_[2 * k + 1] != 0) continue;
+        const Vec3 pc =
+            camera_T_box * Vec3((c + 0.5) * spec_.resolution_m, (r + 0.5) * spec_.resolution_m, spec_.carve_height_m);
+        if (pc.z() <= 1e-6) continue;
+        const double uc = f.fx * pc.x() / pc.z() + f.cx - 0.5, vc = f.fy * pc.y() / pc.z() + f.cy - 0.5;
+        const int u = int(std::lround(uc)), v = int(std::lround(vc));
+        if (u < 0 || v < 0 || u >= f.width || v >= f.height) continue;
+        const float z = f.depth[std::size_t(v) * std::size_t(f.width) + std::size_t(u)];
+        if (z > 0.0f && z <= std::numeric_limits<float>::max() && double(z) > pc.z() + spec_.carve_margin_m) {
+          hits_[2 * k] = 1;  // one floor-like (free) observation
+          ++st.carved_cells;
+        }
+      }
+  }
 
   const float lmin = float(spec_.log_odds_min), lmax = float(spec_.log_odds_max);
   const float thr = float(spec_.free_threshold);

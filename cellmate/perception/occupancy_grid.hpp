@@ -77,6 +77,12 @@ struct OccupancyGridSpec {
   int nonstatic_min_rim_points = 30;      ///< rim points that make the frame nonstatic
   int nonstatic_min_unsettled_cells = 1;  ///< unsettled cells that make the grid nonstatic
   double free_threshold = 0.2;            ///< OP below this is free (seed 000 §3.2), for the change detector
+  /// Carving (cellmate, not in the seed; 0 = off): a cell whose floor was not seen in a frame (the wall between it
+  /// and the camera hides the strip along the near wall: 0.08 m × 0.30 / 0.95 ≈ 2.5 cm in box_filling.yaml, where
+  /// it cost the box a row of places) gets free evidence when the pixel looking at its centre at this height sees
+  /// past that point by carve_margin_m: nothing that tall stands there. Set it below the items' height.
+  double carve_height_m = 0.0;
+  double carve_margin_m = 0.005;
 };
 
 /// nullptr when usable, otherwise why not (static text).
@@ -106,6 +112,7 @@ struct OccupancyUpdateStats {
   int floor_points = 0;    ///< within the bottom margin
   int rim_points = 0;      ///< above the rim over the footprint
   int occupied_measurements = 0, free_measurements = 0;  ///< cells
+  int carved_cells = 0;  ///< of the free measurements: cells whose floor was hidden, free by carving
   int unsettled_cells = 0;
   bool nonstatic = false;
 };

@@ -347,6 +347,59 @@ TEST(OccupancyGrid, TiltedCameraStillSeesTheItems) {
   EXPECT_GT(free, 700);  // walls and items hide some floor from an oblique view; those cells stay unknown
 }
 
+// A camera beside the box (like box_filling.yaml's, 0.30 m off the near wall): the near wall hides a strip of floor
+// (0.10 × 0.30 / 0.90 ≈ 3.3 cm), whose cells stay unknown (prior 0.5, never free for Alg. 1). Carving at 4.5 cm
+// (below the 6 cm items) frees the part of the strip the rays pass through at that height (shadow 1.8 cm there),
+// and never a cell an item stands on.
+TEST(OccupancyGrid, CarvingFreesTheStripBehindTheNearWallButNotAnItem) {
+  Scene s = base_scene();
+  s.cylinders = {{0.30, 0.035, 0.0325, 0.06}};  // in the strip, against the near wall
+  Iso3 box_T_cam = Iso3::Identity();
+  box_T_cam.translation() = Vec3(kL / 2, -0.30, 1.0);
+  Mat3 R;
+  R.col(0) = Vec3(1, 0, 0);
+  R.col(1) = Vec3(0, -1, 0);
+  R.col(2) = Vec3(0, 0, -1);
+  box_T_cam.linear() = R;
+  s.world_T_camera = s.world_T_box * box_T_cam;
+  const std::vector<float> depth = render(s);
+  OccupancyGridSpec carving = box_spec();
+  carving.carve_height_m = 0.045;
+  auto made = OccupancyGrid::create(carving);
+  ASSERT_TRUE(made.ok());
+  OccupancyGrid with = std::move(made.value());
+  OccupancyGrid without = make_grid();
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_EQ(with.update(view(s, depth)), OccupancyUpdateResult::kOk);
+    ASSERT_EQ(without.update(view(s, depth)), OccupancyUpdateResult::kOk);
+  }
+  EXPECT_GT(with.last_stats().carved_cells, 0);
+  EXPECT_EQ(without.last_stats().carved_cells, 0);
+  int unknown_without = 0, freed = 0;
+  for (int c = 0; c < 20; ++c) {  // away from the item (x < 0.2 m)
+    // Row 2 (y 2–3 cm): hidden floor, but seen through at 4.5 cm.
+    EXPECT_NEAR(without.probability(2, c), 0.5f, 1e-6) << c;
+    unknown_without += std::abs(without.probability(2, c) - 0.5f) < 1e-6f;
+    EXPECT_LT(with.probability(2, c), 0.2f) << c;
+    freed += with.probability(2, c) < 0.2f;
+    // Row 0 (y 0–1 cm): hidden at 4.5 cm too.
+    EXPECT_NEAR(with.probability(0, c), 0.5f, 1e-6) << c;
+  }
+  EXPECT_EQ(unknown_without, 20);
+  EXPECT_EQ(freed, 20);
+  for (int r = 0; r < with.rows(); ++r)
+    for (int c = 0; c < with.cols(); ++c)
+      if (cell_inside(s.cylinders[0], r, c)) {
+        EXPECT_GE(with.probability(r, c), 0.5f) << r << "," << c;
+      }
+  // Spec validation.
+  OccupancyGridSpec bad = box_spec();
+  bad.carve_height_m = kH;
+  EXPECT_NE(validate(bad), nullptr);
+  bad.carve_height_m = -0.01;
+  EXPECT_NE(validate(bad), nullptr);
+}
+
 TEST(OccupancyGrid, InvalidPixelsAreSkipped) {
   const Scene s = base_scene();
   const std::vector<float> clean = render(s);
