@@ -78,8 +78,13 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   gs.height_m = p.box_height_m - p.box_wall_m;
   gs.resolution_m = p.resolution_m;
   // Carve the strip the near wall hides at 80 % of the item height: an item there would stand higher than that
-  // (occupancy_grid.hpp; measured: without it the first row sat at y = 0.05 and the box lost its third row).
-  gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
+  // (occupancy_grid.hpp; without it the first row sits at y = 0.05 and the grid has no room for a third row).
+  // Reorganize mode only: there the grasp axis is chosen per item (free_finger_axis), and with carving Alg. 2's
+  // compaction left 5 free places instead of 3 (box_reorganize.yaml, 4 shells). In fill mode the conveyor grasp
+  // closes across the near wall, so a pad needs ~2 cm beside the shell there anyway: with carving the first row
+  // moved to y = 0.04, the pad met the wall, shells landed 3 cm off and the robot placed 4 instead of 5 (240 s,
+  // seed 7; the stiff run lost a shell). Alg. 1 does not know the pads; that is the real fix, not done yet.
+  if (p.reorganize) gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
   auto grid = perception::OccupancyGrid::create(gs);
   if (!grid) return grid.error();
   auto conv = perception::ConveyorLocalizer::create(p.conveyor);
@@ -846,8 +851,13 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         }
         if (grasp_found_ && item_frames_ >= 30) {
           // Is there room before picking? Without this check the last pick found the box full only when lifted,
-          // and the arm then held that shell for the rest of the run (box_filling.yaml seed 7, from 116 s).
-          if (box_found_ && box_static_ && grid_frames_ > 5 && !plan_place(t, out, false)) break;
+          // and the arm then held that shell for the rest of the run (box_filling.yaml seed 7, from 116 s). The
+          // grid must have seen the box since the last release (5 frames: the new item settles in 3), or the check
+          // runs on the grid from before that item (measured: a pick 1.3 s after a release, full when lifted).
+          // A box out of view (the arm's start pose hides it) does not hold the pick: the place waits for it.
+          const bool box_in_view = box_found_ && box_static_;
+          if (box_in_view && grid_frames_ < release_grid_frames_ + 5) break;
+          if (box_in_view && grid_frames_ > 5 && !plan_place(t, out, false)) break;
           out.emit(hal::EventKind::kInfo,
                    "conveyor marker: grasp at (%.3f, %.3f, %.3f), fingers along (%.2f, %.2f, %.2f)",
                    world_T_grasp_.translation().x(), world_T_grasp_.translation().y(), world_T_grasp_.translation().z(),
@@ -977,6 +987,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         if (t - phase_t0_ >= p_.release_s) {
           carrying_ = false;
           ++placed_;
+          release_grid_frames_ = grid_frames_;
           const double cycle = t - cycle_start_;
           cycle_sum_ += cycle;
           cycle_max_ = std::max(cycle_max_, cycle);

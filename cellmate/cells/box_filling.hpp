@@ -301,10 +301,11 @@ class BoxFillingCell final : public hal::Cell {
   bool all_reorganized_ = false;
   double all_reorganized_since_ = -1;
   int reorganized_ = 0, reorg_start_fallbacks_ = 0, blocked_goal_picks_ = 0;
-  bool pre_descended_ = false;  // the fast part of this phase's descent has run
-  double contact_z_ = 0;        // world z of the TCP where the pick descent expects contact
-  int adopted_ = 0;             // items left in place: the walls leave no room for a pad (counted as reorganized)
-  int wide_grasps_ = 0;         // grasps that closed wider than the item (a wall or a second item between the pads)
+  int release_grid_frames_ = 0;  // grid_frames_ at the last release
+  bool pre_descended_ = false;   // the fast part of this phase's descent has run
+  double contact_z_ = 0;         // world z of the TCP where the pick descent expects contact
+  int adopted_ = 0;              // items left in place: the walls leave no room for a pad (counted as reorganized)
+  int wide_grasps_ = 0;          // grasps that closed wider than the item (a wall or a second item between the pads)
 };
 
 }  // namespace cellmate::cells
