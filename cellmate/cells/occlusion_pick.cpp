@@ -471,22 +471,8 @@ bool OcclusionPickCell::plan_camera_move(const hal::CellInputs& in, int view, ha
   // snapshot). The baseline (§9, no obstacle detection) sees the table and the worker only.
   const CameraView& v = views_[std::size_t(view)];
   jplan::PlanningScene scene;
-  jplan::Obstacle table;
-  table.kind = jplan::Obstacle::Kind::kBox;
-  table.pose = p_.table_pose;
-  table.size = p_.table_size;
-  table.name = "table";
-  scene.obstacles.push_back(table);
+  add_table_and_operator(in, p_.method == OcclusionMethod::kAllSolutions, scene);
   scene.robots.push_back({&worker_, q_worker_ref_});
-  const hal::TrackedHuman& h = in.human;
-  if (p_.method == OcclusionMethod::kAllSolutions && h.valid)
-    for (int s = 0; s < 2; ++s) {
-      const Vec3 dir = (h.wrist[s] - h.elbow[s]).normalized();
-      scene.add_limb(h.shoulder[s], h.elbow[s], p_.operator_arm_radius_m,
-                     s == 0 ? "operator_upper_arm_left" : "operator_upper_arm_right");
-      scene.add_limb(h.elbow[s], h.wrist[s] + p_.hand_length_m * dir, p_.operator_arm_radius_m,
-                     s == 0 ? "operator_forearm_left" : "operator_forearm_right");
-    }
   jplan::PlannerParams pp;
   pp.seed = p_.seed + 100 + std::uint64_t(views_tried_);
   pp.margin_m = p_.planning_margin_m;
@@ -508,27 +494,33 @@ bool OcclusionPickCell::plan_camera_move(const hal::CellInputs& in, int view, ha
 
 // --- planning (blocks 3-6): not real-time ----------------------------------------------------------------------
 
-void OcclusionPickCell::build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const {
+void OcclusionPickCell::add_table_and_operator(const hal::CellInputs& in, bool with_operator,
+                                               jplan::PlanningScene& scene) const {
   jplan::Obstacle table;
   table.kind = jplan::Obstacle::Kind::kBox;
   table.pose = p_.table_pose;
   table.size = p_.table_size;
   table.name = "table";
   scene.obstacles.push_back(table);
-  scene.robots.push_back({&camera_arm_, in.robots[std::size_t(p_.camera_arm)].q});
-  if (!with_virtual) return;  // the baseline: no virtual obstacles, no operator (§9)
   // Block 5: the operator's arms from the tracked skeleton as cylinders (shoulder–elbow, elbow–wrist + hand).
   const hal::TrackedHuman& h = in.human;
-  if (h.valid)
-    for (int s = 0; s < 2; ++s) {
-      const char* side = s == 0 ? "left" : "right";
-      char name[48];
-      std::snprintf(name, sizeof name, "operator_upper_arm_%s", side);
-      scene.add_limb(h.shoulder[s], h.elbow[s], p_.operator_arm_radius_m, name);
-      const Vec3 dir = (h.wrist[s] - h.elbow[s]).normalized();
-      std::snprintf(name, sizeof name, "operator_forearm_%s", side);
-      scene.add_limb(h.elbow[s], h.wrist[s] + p_.hand_length_m * dir, p_.operator_arm_radius_m, name);
-    }
+  if (!with_operator || !h.valid) return;
+  for (int s = 0; s < 2; ++s) {
+    const char* side = s == 0 ? "left" : "right";
+    char name[48];
+    std::snprintf(name, sizeof name, "operator_upper_arm_%s", side);
+    scene.add_limb(h.shoulder[s], h.elbow[s], p_.operator_arm_radius_m, name);
+    const Vec3 dir = (h.wrist[s] - h.elbow[s]).normalized();
+    std::snprintf(name, sizeof name, "operator_forearm_%s", side);
+    scene.add_limb(h.elbow[s], h.wrist[s] + p_.hand_length_m * dir, p_.operator_arm_radius_m, name);
+  }
+}
+
+void OcclusionPickCell::build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const {
+  // The baseline (§9): no virtual obstacles, no operator.
+  add_table_and_operator(in, with_virtual, scene);
+  scene.robots.push_back({&camera_arm_, in.robots[std::size_t(p_.camera_arm)].q});
+  if (!with_virtual) return;
   // §7: the lines of sight to the other objects as pyramids (apex at the camera).
   const double h2 = 0.5 * p_.cube_size_m;
   for (std::size_t i = 0; i < other_centres_.size(); ++i) {

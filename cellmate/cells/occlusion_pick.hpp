@@ -218,6 +218,8 @@ class OcclusionPickCell final : public hal::Cell {
   /// Smallest distance between the sight lines eye → other objects and the grasp corridor (block 2's rank), m.
   double corridor_clearance(const Vec3& eye) const noexcept;
   void build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const;
+  /// The table, and with `with_operator` the tracked operator's arms as cylinders (both planners' scenes).
+  void add_table_and_operator(const hal::CellInputs& in, bool with_operator, jplan::PlanningScene& scene) const;
   void measure_frame(const hal::CellInputs& in);
   Iso3 world_T_camera(const JointVector& q_cam) const;
   void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
