@@ -357,22 +357,34 @@ Poly scaled_to_unit(std::span<const double> coeffs) noexcept {
     p.c[static_cast<size_t>(k)] = std::ldexp(coeffs[static_cast<size_t>(k)], -exponent);
   return p;
 }
+
+// The start all three finders share: coefficients scaled to unit size, the effective degree (leading coefficients
+// that stand for roots beyond the threshold dropped: roots at infinity) and the exact zero roots (trailing zero
+// coefficients: x^zeros divides p).
+struct Trimmed {
+  Poly p;
+  int deg = 0;
+  int zeros = 0;
+};
+Trimmed trimmed(std::span<const double> coeffs, double infinity_threshold) {
+  Trimmed t;
+  t.p = scaled_to_unit(coeffs);
+  t.deg = static_cast<int>(coeffs.size()) - 1;
+  while (t.deg > 0 && leading_negligible(t.p, t.deg, infinity_threshold)) --t.deg;  // ends on a nonzero c[deg]
+  while (t.p.c[static_cast<size_t>(t.zeros)] == 0.0) ++t.zeros;
+  return t;
+}
 }  // namespace
 
 Result<RealRoots> find_real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options) {
   if (Status s = validate(coeffs, options); !s) return s.error();
 
   const int n = static_cast<int>(coeffs.size()) - 1;
-  const Poly p = scaled_to_unit(coeffs);
+  const auto [p, deg, zeros] = trimmed(coeffs, options.infinity_threshold);
 
   RealRoots out;
-  int deg = n;
-  while (deg > 0 && leading_negligible(p, deg, options.infinity_threshold)) --deg;  // ends on a nonzero c[deg]
   out.degree = deg;
   out.degree_drop = n - deg;
-
-  int zeros = 0;  // exact zero trailing coefficients: x^zeros divides p
-  while (p.c[static_cast<size_t>(zeros)] == 0.0) ++zeros;
   const int core = deg - zeros;  // degree of the part whose roots are computed numerically
 
   // q: p / x^zeros, keeping negligible (but nonzero) leading coefficients — polishing uses the true polynomial.
@@ -597,12 +609,8 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
   out.degree_drop = 0;
   if (Status s = validate(coeffs, options); !s) return s;
   const int n = static_cast<int>(coeffs.size()) - 1;
-  const Poly p = scaled_to_unit(coeffs);
-  int deg = n;
-  while (deg > 0 && leading_negligible(p, deg, options.infinity_threshold)) --deg;
+  const auto [p, deg, zeros] = trimmed(coeffs, options.infinity_threshold);
   out.degree_drop = n - deg;
-  int zeros = 0;
-  while (p.c[static_cast<size_t>(zeros)] == 0.0) ++zeros;
   const int d = deg - zeros;  // the core polynomial q = c[zeros .. deg] / x^zeros
   const double absolute_noise = options.coefficient_noise * [&] {
     double m = 0.0;
@@ -1067,12 +1075,8 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
   out.degree_drop = 0;
   if (Status s = validate(coeffs, options); !s) return s;
   const int n = static_cast<int>(coeffs.size()) - 1;
-  const Poly p = scaled_to_unit(coeffs);
-  int deg = n;
-  while (deg > 0 && leading_negligible(p, deg, options.infinity_threshold)) --deg;
+  const auto [p, deg, zeros] = trimmed(coeffs, options.infinity_threshold);
   out.degree_drop = n - deg;
-  int zeros = 0;
-  while (p.c[static_cast<size_t>(zeros)] == 0.0) ++zeros;
   Poly q;  // the core polynomial c[zeros .. deg] / x^zeros: q(0) != 0 and its leading coefficient != 0
   q.degree = deg - zeros;
   for (int k = 0; k <= q.degree; ++k) q.c[static_cast<size_t>(k)] = p.c[static_cast<size_t>(k + zeros)];
