@@ -69,6 +69,15 @@ struct Scene {
   std::vector<Aabb> boxes;  // e.g. the forearm
 };
 
+// Camera axes in the box frame for a camera looking straight down (optical z = −box z, image x along box x).
+Mat3 looking_down() {
+  Mat3 R;
+  R.col(0) = Vec3(1, 0, 0);
+  R.col(1) = Vec3(0, -1, 0);
+  R.col(2) = Vec3(0, 0, -1);
+  return R;
+}
+
 Scene base_scene() {
   Scene s;
   // A box yawed by 0.3 rad somewhere on the bench, floor at z = 0.8 m.
@@ -78,11 +87,7 @@ Scene base_scene() {
   // The camera 1 m above the box floor centre, looking straight down (optical z = −world z).
   Iso3 box_T_cam = Iso3::Identity();
   box_T_cam.translation() = Vec3(kL / 2, kW / 2, 1.0);
-  Mat3 R;
-  R.col(0) = Vec3(1, 0, 0);
-  R.col(1) = Vec3(0, -1, 0);
-  R.col(2) = Vec3(0, 0, -1);
-  box_T_cam.linear() = R;
+  box_T_cam.linear() = looking_down();
   s.world_T_camera = s.world_T_box * box_T_cam;
   s.cylinders = {{0.08, 0.09, 0.0325, 0.06}, {0.29, 0.20, 0.0325, 0.06}};
   return s;
@@ -356,11 +361,7 @@ TEST(OccupancyGrid, CarvingFreesTheStripBehindTheNearWallButNotAnItem) {
   s.cylinders = {{0.30, 0.035, 0.0325, 0.06}};  // in the strip, against the near wall
   Iso3 box_T_cam = Iso3::Identity();
   box_T_cam.translation() = Vec3(kL / 2, -0.30, 1.0);
-  Mat3 R;
-  R.col(0) = Vec3(1, 0, 0);
-  R.col(1) = Vec3(0, -1, 0);
-  R.col(2) = Vec3(0, 0, -1);
-  box_T_cam.linear() = R;
+  box_T_cam.linear() = looking_down();
   s.world_T_camera = s.world_T_box * box_T_cam;
   const std::vector<float> depth = render(s);
   OccupancyGridSpec carving = box_spec();
