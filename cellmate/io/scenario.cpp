@@ -288,8 +288,8 @@ const std::vector<std::string_view> kActionNames = {"walk_to",    "reach",      
                                                     "push_box",   "rotate_box", "insert_ball", "hand_near",
                                                     "enter_zone", "leave_zone", "stand",       "wait_clear"};
 const std::vector<std::string_view> kFaultNames = {
-    "sensor_dropout", "sensor_nan",   "sensor_stale", "camera_blackout",   "frame_drop",
-    "noise_burst",    "wrench_spike", "latency",      "joint_torque_bias", "human_speed_override"};
+    "sensor_dropout", "sensor_nan", "sensor_stale",      "camera_blackout",      "frame_drop", "noise_burst",
+    "wrench_spike",   "latency",    "joint_torque_bias", "human_speed_override", "grasp_slip"};
 
 bool is_camera(SensorKind k) {
   return k == SensorKind::kDepthCamera || k == SensorKind::kIntensityCamera || k == SensorKind::kThermalCamera;
@@ -927,6 +927,9 @@ class ScenarioReader {
       r_.error(*magnitude_node, "human speed override is " + Reader::num(f.magnitude) + " m/s, must be <= 2");
     if (kind_ok && f.kind == FaultKind::kHumanSpeedOverride && magnitude_node && f.magnitude <= 0)
       r_.error(*magnitude_node, "human speed override must be > 0 m/s");
+    if (kind_ok && f.kind == FaultKind::kGraspSlip && magnitude_node && f.magnitude < 0)
+      r_.error(*magnitude_node,
+               "grasp slip scales the pads' friction by " + Reader::num(f.magnitude) + ", must be >= 0");
     s_.faults.push_back(f);
   }
 
@@ -938,6 +941,12 @@ class ScenarioReader {
       if (f.channel >= rb->dof && rb->dof > 0)
         r_.error(at, "channel " + std::to_string(f.channel) + " is not a joint of '" + f.target + "' (" +
                          std::to_string(rb->dof) + " joints)");
+      return;
+    }
+    if (f.kind == FaultKind::kGraspSlip) {
+      const RobotSpec* rb = find_robot(f.target);
+      if (!rb) return unknown_ref(at, "robot", f.target, robot_ids_);
+      if (!rb->gripper) r_.error(at, "fault " + kind + " needs a gripper, robot '" + f.target + "' has none");
       return;
     }
     if (f.kind == FaultKind::kHumanSpeedOverride) {

@@ -178,15 +178,16 @@ enum class FaultKind {
   kWrenchSpike,
   kLatency,
   kJointTorqueBias,
-  kHumanSpeedOverride
+  kHumanSpeedOverride,
+  kGraspSlip
 };
 
 struct FaultSpec {
   FaultKind kind = FaultKind::kSensorDropout;
-  std::string target;       ///< sensor id, robot id (joint_torque_bias) or the human's id
+  std::string target;       ///< sensor id, robot id (joint_torque_bias, grasp_slip) or the human's id
   double start_s = 0.0;     ///< s, in [0, duration)
   double duration_s = 0.0;  ///< s (> 0)
-  double magnitude = 0.0;   ///< fault-specific: N·m bias, noise stddev, N spike, s latency, m/s speed
+  double magnitude = 0.0;   ///< fault-specific: N·m bias, noise stddev, N spike, s latency, m/s speed, friction scale
   int channel = -1;         ///< joint or channel index; -1 for all
 };
 

@@ -10,16 +10,21 @@ using io::FaultKind;
 
 FaultSchedule::FaultSchedule(const std::vector<io::FaultSpec>& faults, const std::vector<std::string>& sensor_ids,
                              const std::vector<std::string>& robot_ids, const std::string& human_id)
-    : faults_(faults), by_sensor_(sensor_ids.size()), by_robot_(robot_ids.size()), triggered_(faults.size(), 0) {
+    : faults_(faults),
+      by_sensor_(sensor_ids.size()),
+      by_robot_(robot_ids.size()),
+      slip_by_robot_(robot_ids.size()),
+      triggered_(faults.size(), 0) {
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const io::FaultSpec& f = faults_[i];
     if (f.kind == FaultKind::kHumanSpeedOverride) {
       if (f.target.empty() || f.target == human_id) human_.push_back(int(i));
       continue;
     }
-    if (f.kind == FaultKind::kJointTorqueBias) {
+    if (f.kind == FaultKind::kJointTorqueBias || f.kind == FaultKind::kGraspSlip) {
+      auto& per_robot = f.kind == FaultKind::kGraspSlip ? slip_by_robot_ : by_robot_;
       for (std::size_t r = 0; r < robot_ids.size(); ++r)
-        if (robot_ids[r] == f.target) by_robot_[r].push_back(int(i));
+        if (robot_ids[r] == f.target) per_robot[r].push_back(int(i));
       continue;
     }
     for (std::size_t s = 0; s < sensor_ids.size(); ++s)
@@ -63,6 +68,7 @@ SensorFaultEffect FaultSchedule::sensor_effect(int sensor, double t) const noexc
         break;
       case FaultKind::kJointTorqueBias:
       case FaultKind::kHumanSpeedOverride:
+      case FaultKind::kGraspSlip:
         break;
     }
   }
@@ -79,6 +85,18 @@ double FaultSchedule::torque_bias(int robot, int joint, double t) const noexcept
     bias += f.magnitude;
   }
   return bias;
+}
+
+double FaultSchedule::grip_friction_scale(int robot, double t) const noexcept {
+  if (robot < 0 || std::size_t(robot) >= slip_by_robot_.size()) return 1.0;
+  double scale = 1.0;
+  for (int i : slip_by_robot_[std::size_t(robot)]) {
+    const io::FaultSpec& f = faults_[std::size_t(i)];
+    if (!active(f, t)) continue;
+    triggered_[std::size_t(i)] = 1;
+    scale *= f.magnitude;
+  }
+  return scale;
 }
 
 double FaultSchedule::human_speed_cap(double t) const noexcept {

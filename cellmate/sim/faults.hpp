@@ -10,7 +10,11 @@
 //   camera_blackout  the frame is black / all-invalid (a covered lens)
 //   frame_drop       no new camera frame (the previous one stays, with its stamp)
 // Not on sensors: joint_torque_bias adds `magnitude` N·m to `channel` (all when −1) of a robot's applied
-// torque; human_speed_override caps the co-worker's speed at `magnitude` m/s.
+// torque; human_speed_override caps the co-worker's speed at `magnitude` m/s; grasp_slip scales the friction of
+// the gripper pads of robot `target` by `magnitude` (0 = frictionless, all three coefficients: sliding,
+// torsional, rolling), so a held object slips out under its own weight and the arm's accelerations. The pads
+// have the highest contact priority (cell_world.hpp), so their friction is the contact's. Several active
+// grasp_slip faults on one robot multiply.
 #pragma once
 
 #include <string>
@@ -49,6 +53,8 @@ class FaultSchedule {
   SensorFaultEffect sensor_effect(int sensor, double t) const noexcept;
   /// Torque bias on joint `joint` of robot `robot` at time t (N·m).
   double torque_bias(int robot, int joint, double t) const noexcept;
+  /// Factor on robot `robot`'s gripper pad friction at time t: 1 when no grasp_slip is active.
+  double grip_friction_scale(int robot, double t) const noexcept;
   /// Speed cap on the co-worker at time t (m/s), < 0 when none.
   double human_speed_cap(double t) const noexcept;
 
@@ -61,8 +67,9 @@ class FaultSchedule {
     return t >= f.start_s && t < f.start_s + f.duration_s;
   }
   std::vector<io::FaultSpec> faults_;
-  std::vector<std::vector<int>> by_sensor_;  // fault indices per sensor
-  std::vector<std::vector<int>> by_robot_;
+  std::vector<std::vector<int>> by_sensor_;      // fault indices per sensor
+  std::vector<std::vector<int>> by_robot_;       // joint_torque_bias
+  std::vector<std::vector<int>> slip_by_robot_;  // grasp_slip
   std::vector<int> human_;
   mutable std::vector<char> triggered_;
 };

@@ -167,6 +167,15 @@ struct Simulation::Impl {
   };
   Clearance clearance;
   std::vector<int> robot_geoms;  // geoms of every robot body (links, gripper)
+  // grasp_slip: each gripper pad geom, its robot and its friction as built (scaled from these, never compounded).
+  struct Pad {
+    int geom = -1;
+    int robot = -1;
+    mjtNum friction[3] = {0, 0, 0};
+  };
+  std::vector<Pad> pads;
+  std::vector<double> pad_scale;  // per robot, the factor now on its pads
+  void apply_grip_faults(double t) noexcept;
 };
 
 Status Simulation::Impl::setup(const SimulationOptions& options) {
@@ -225,6 +234,19 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     if (robot_of_body[std::size_t(m()->geom_bodyid[g])] >= 0) robot_geoms.push_back(g);
   clearance.x = this;
   if (human) human->set_robot_clearance(&clearance);
+  pad_scale.assign(std::size_t(nrob), 1.0);
+  for (int r = 0; r < nrob; ++r) {
+    const CellRobot& cr = world->robots()[std::size_t(r)];
+    if (!cr.has_gripper) continue;
+    for (const char* side : {"pad_left", "pad_right"}) {
+      Pad pad;
+      pad.geom = mj_name2id(m(), mjOBJ_GEOM, (cr.prefix + side).c_str());
+      if (pad.geom < 0) return make_error(ErrorCode::kInternal, "robot " + cr.id + ": no geom " + cr.prefix + side);
+      pad.robot = r;
+      for (int i = 0; i < 3; ++i) pad.friction[i] = m()->geom_friction[3 * pad.geom + i];
+      pads.push_back(pad);
+    }
+  }
 
   in.robots.resize(std::size_t(nrob));
   for (int r = 0; r < nrob; ++r) {
@@ -495,6 +517,18 @@ void Simulation::Impl::apply_commands(double t) {
   }
 }
 
+void Simulation::Impl::apply_grip_faults(double t) noexcept {
+  // MuJoCo reads geom_friction at every collision, and the pads' priority makes theirs the contact's friction.
+  for (std::size_t r = 0; r < pad_scale.size(); ++r) {
+    const double scale = faults.grip_friction_scale(int(r), t);
+    if (scale == pad_scale[r]) continue;
+    pad_scale[r] = scale;
+    for (const Pad& p : pads)
+      if (p.robot == int(r))
+        for (int i = 0; i < 3; ++i) m()->geom_friction[3 * p.geom + i] = scale * p.friction[i];
+  }
+}
+
 void Simulation::Impl::separation() {
   if (!human) return;
   distance_now = std::numeric_limits<double>::infinity();
@@ -647,6 +681,7 @@ bool Simulation::step() {
     }
   }
   x.apply_commands(t);
+  x.apply_grip_faults(t);
   if (x.human && x.k % 10 == 0) x.separation();
   g_events = &x.events;
   g_time = t;

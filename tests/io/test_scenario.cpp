@@ -325,6 +325,31 @@ TEST(Scenario, UnknownReferences) {
   EXPECT_TRUE(has(r, 15, 42, "unknown human 'bob'"));
 }
 
+TEST(Scenario, GraspSlipNeedsARobotWithAGripperAndAFactorAtLeastZero) {
+  const ScenarioResult r = load(
+      "robots: [{id: arm, model: panda}, {id: hand, model: panda, gripper: true}]\n"     // 4
+      "faults:\n"                                                                        // 5
+      "  - {kind: grasp_slip, target: arm, start: 0, duration: 1}\n"                     // 6
+      "  - {kind: grasp_slip, target: hnd, start: 0, duration: 1}\n"                     // 7
+      "  - {kind: grasp_slip, target: hand, start: 0, duration: 1, magnitude: -0.5}\n"   // 8
+      "  - {kind: grasp_slip, target: hand, start: 1, duration: 2, magnitude: 0.2}\n");  // 9
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 6, 32, "fault grasp_slip needs a gripper, robot 'arm' has none")) << all(r);
+  EXPECT_TRUE(has(r, 7, 32, "unknown robot 'hnd' (did you mean 'hand'?)"));
+  EXPECT_TRUE(has(r, 8, 72, "grasp slip scales the pads' friction by -0.5, must be >= 0"));
+  EXPECT_EQ(r.problems().size(), 3u);
+  // The valid one on its own loads, with its values.
+  const ScenarioResult ok = load(
+      "robots: [{id: hand, model: panda, gripper: true}]\n"
+      "faults: [{kind: grasp_slip, target: hand, start: 1, duration: 2, magnitude: 0.2}]\n");
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  ASSERT_EQ(ok->faults.size(), 1u);
+  EXPECT_EQ(ok->faults[0].kind, FaultKind::kGraspSlip);
+  EXPECT_STREQ(to_string(ok->faults[0].kind), "grasp_slip");
+  EXPECT_EQ(ok->faults[0].target, "hand");
+  EXPECT_DOUBLE_EQ(ok->faults[0].magnitude, 0.2);
+}
+
 TEST(Scenario, DuplicateIdsAndKeys) {
   const ScenarioResult r = load(
       "objects:\n"                                   // 4

@@ -2,6 +2,7 @@
 // commands, and the contact-based wrench estimate against a known push.
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -253,6 +254,108 @@ TEST(Simulation, NoiseBurstTorqueBiasAndHumanSpeedFaults) {
   const double y_plain = plain->human()->skeleton()[HumanJoint::kPelvis].y();
   EXPECT_GT(y_fast, y_plain + 0.3) << y_fast << " vs " << y_plain;
   for (const FaultReport& f : sim->fault_reports()) EXPECT_TRUE(f.triggered) << io::to_string(f.spec.kind);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
+
+namespace cellmate::sim {
+namespace {
+
+/// Torque-mode hold of the initial posture (gravity from the model plus joint PD, as test_cell_world's hold());
+/// closes the gripper at 0.3 s and lifts (shoulder, elbow) over 1.0–2.0 s, then holds there.
+class GraspLiftCell final : public hal::Cell {
+ public:
+  explicit GraspLiftCell(robot::RobotModel m) : m_(std::move(m)) {}
+  void start(const hal::CellInputs& in, hal::CellOutputs& out) override {
+    q0_ = in.robots[0].q;
+    out.commands[0].tau = JointVector::Zero(m_.dof());
+    out.commands[0].gripper_width_m = kGripperMaxWidth;
+  }
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override {
+    const double t = in.time_s, s = std::clamp(t - 1.0, 0.0, 1.0);
+    JointVector q = q0_;
+    q[1] += 0.3 * s;
+    q[3] += 0.4 * s;
+    const JointVector& qm = in.robots[0].q;
+    JointVector tau = robot::gravity_torques(m_, qm);
+    for (int j = 0; j < m_.dof(); ++j)
+      tau[j] += (j < 4 ? 600.0 : 100.0) * (q[j] - qm[j]) - (j < 4 ? 40.0 : 5.0) * in.robots[0].dq[j];
+    out.commands[0].tau = tau;
+    out.commands[0].gripper_width_m = t >= 0.3 ? 0.0 : kGripperMaxWidth;
+  }
+  std::vector<Metric> metrics() const override { return {}; }
+
+ private:
+  robot::RobotModel m_;
+  JointVector q0_;
+};
+
+// grasp_slip: with the pads' friction scaled to 0 on [2.5, 3.5) s the held item falls out of the closed
+// gripper (the fingers then close on nothing); without the fault it stays; the friction is restored after.
+TEST(Simulation, GraspSlipLetsAHeldItemFall) {
+  const std::string robot =
+      "robots:\n"
+      "  - {id: arm, model: panda, gripper: true,"
+      " initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}\n"
+      "sensors: [{id: joints, kind: joint_state, robot: arm, rate: 1000}]\n";
+  Vec3 tcp;
+  {
+    auto probe = make(robot);
+    ASSERT_TRUE(probe);
+    const CellRobot& arm = probe->world().robots()[0];
+    const mjtNum* p = probe->world().world().data()->site_xpos + 3 * arm.gripper.tcp_site;
+    tcp = Vec3(p[0], p[1], p[2]);
+  }
+  const auto num = [](double v) { return std::to_string(v); };
+  const std::string objects =
+      "objects:\n"
+      "  - {id: stand, kind: table, pose: {xyz: [" +
+      num(tcp.x()) + ", " + num(tcp.y()) + ", " + num(0.5 * (tcp.z() - 0.03)) + "]}, size: [0.15, 0.15, " +
+      num(tcp.z() - 0.03) + "]}\n" +
+      "  - {id: item, kind: item, shape: cylinder, radius: 0.025, height: 0.06, mass: 0.2, friction: 0.6,"
+      " pose: {xyz: [" +
+      num(tcp.x()) + ", " + num(tcp.y()) + ", " + num(tcp.z() + 0.0005) + "]}}\n";
+  const std::string slip = "faults:\n  - {kind: grasp_slip, target: arm, start: 2.5, duration: 1.0, magnitude: 0}\n";
+  struct Run {
+    double z_held = 0, z_end = 0, width_held = 0, width_end = 0, friction_during = -1, friction_after = -1;
+  };
+  const auto run = [&](const std::string& faults) {
+    Run out;
+    auto sim = make(robot + objects + faults, 4.0);
+    EXPECT_TRUE(sim);
+    if (!sim) return out;
+    GraspLiftCell cell(sim->robot_models()[0]);
+    sim->attach(&cell);
+    CellWorld& w = sim->world();
+    const int item = w.object("item")->body_id;
+    const int pad = mj_name2id(w.world().model(), mjOBJ_GEOM, "arm/pad_left");
+    EXPECT_GE(pad, 0);
+    while (sim->step()) {
+      const double t = sim->time_s();
+      if (std::abs(t - 2.4) < 1e-9)
+        out.z_held = w.world().data()->xpos[3 * item + 2], out.width_held = w.gripper_width(0);
+      if (std::abs(t - 3.0) < 1e-9) out.friction_during = w.world().model()->geom_friction[3 * pad];
+    }
+    out.z_end = w.world().data()->xpos[3 * item + 2];
+    out.width_end = w.gripper_width(0);
+    out.friction_after = w.world().model()->geom_friction[3 * pad];
+    for (const FaultReport& f : sim->fault_reports()) EXPECT_TRUE(f.triggered) << io::to_string(f.spec.kind);
+    return out;
+  };
+  const Run plain = run(""), slipped = run(slip);
+  std::printf(
+      "[ sim ] held at z %.3f m, width %.4f m; end: without the fault z %.3f width %.4f, with it z %.3f width %.4f\n",
+      plain.z_held, plain.width_held, plain.z_end, plain.width_end, slipped.z_end, slipped.width_end);
+  EXPECT_GT(plain.z_held, tcp.z() + 0.05);          // lifted
+  EXPECT_NEAR(slipped.z_held, plain.z_held, 1e-9);  // same episode up to the fault
+  EXPECT_NEAR(plain.z_end, plain.z_held, 3e-3);     // held
+  EXPECT_NEAR(plain.width_end, 0.05, 2e-3);         // on the cylinder
+  EXPECT_LT(slipped.z_end, slipped.z_held - 0.05);  // fell out
+  EXPECT_LT(slipped.width_end, 0.01);               // the fingers closed on nothing
+  EXPECT_NEAR(slipped.friction_during, 0.0, 1e-12);
+  EXPECT_NEAR(slipped.friction_after, 1.2, 1e-12);  // the pads' friction (cell_world.cpp) restored
+  EXPECT_NEAR(plain.friction_during, 1.2, 1e-12);
 }
 
 }  // namespace
