@@ -172,7 +172,8 @@ void CartesianImpedance::step(const Input& in, const ModelTerms& t, Output& out)
   if (!std::isfinite(in.dt)) return hold(in, ControlReason::kNonFiniteInput, out);
   if (!(in.dt > 0.0)) return hold(in, ControlReason::kBadPeriod, out);
   if (!in.q.allFinite() || !in.dq.allFinite() || !in.desired_pose.matrix().allFinite() ||
-      !in.desired_twist.allFinite() || (in.motion_vector && !in.motion_vector->allFinite()))
+      !in.desired_twist.allFinite() || (in.motion_vector && !in.motion_vector->allFinite()) ||
+      !in.load_wrench.allFinite())
     return hold(in, ControlReason::kNonFiniteInput, out);
   if (in.motion_vector && in.motion_vector->norm() < 1e-9) return hold(in, ControlReason::kBadMotionVector, out);
   if (!t.world_T_tool.matrix().allFinite() || !t.jacobian.allFinite() || !t.coriolis.allFinite() ||
@@ -218,7 +219,7 @@ void CartesianImpedance::step(const Input& in, const ModelTerms& t, Output& out)
   out.tau_nullspace = tau0 - J.transpose() * y;
 
   // seed 000, eqs. (4)–(5): τ = Jᵀ F_c + τ_st + C(q,q̇)q̇ (+ g(q)); M q̈ is the robot's response.
-  out.tau = J.transpose() * F + out.tau_nullspace + t.coriolis;
+  out.tau = J.transpose() * (F + in.load_wrench) + out.tau_nullspace + t.coriolis;
   if (p_.compensate_gravity) out.tau += t.gravity;
   out.stiffness = K_;
   out.damping = D_;

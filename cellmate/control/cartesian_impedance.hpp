@@ -121,6 +121,9 @@ class CartesianImpedance {
     Vec6 desired_twist = Vec6::Zero();     ///< Ẋ_d = [v; ω], world frame
     std::optional<Vec3> motion_vector;     ///< û (world frame); none = isotropic
     ImpedanceMode mode = ImpedanceMode::kAdaptive;
+    /// [f; m] at the tool, world frame, N and N·m: compensates a held load the model does not carry (what
+    /// libfranka's setLoad does), e.g. (0, 0, m g) for a grasped item of mass m. Added to F_c in τ = Jᵀ(F_c + this).
+    Vec6 load_wrench = Vec6::Zero();
   };
   struct Output {
     JointVector tau;                 ///< command, N·m

@@ -295,6 +295,33 @@ TEST(CartesianImpedance, GravityCompensationIsAParameter) {
   EXPECT_GT(robot::gravity_torques(panda(), in.q).norm(), 1.0);  // so the two cases differ
 }
 
+// A held load the model lacks: load_wrench = (0, 0, m g) must give the torques of a model that carries m at the
+// tool point (independent check: the payload's gravity torques from our RNEA), and a NaN load wrench holds.
+TEST(CartesianImpedance, LoadWrenchCompensatesAHeldMassLikeAPayload) {
+  CartesianImpedance::Input in;
+  in.q = panda_ready();
+  in.dq = JointVector::Zero(7);
+  in.desired_pose = robot::tool_pose(panda(), in.q);
+  const double m = 0.15, g = 9.81;  // a motor shell of box_filling.yaml
+  in.load_wrench << 0, 0, m * g, 0, 0, 0;
+  CartesianImpedance c(panda());
+  CartesianImpedance::Output out;
+  c.step(in, out);
+  ASSERT_EQ(out.status, ControlStatus::kOk);
+  // The point mass at the tool point, in the last link's frame (with_payload's frame; tool() is link n → TCP).
+  robot::Inertial load;
+  load.mass = m;
+  load.com = panda().tool().translation();
+  const robot::RobotModel loaded = panda().with_payload(load);
+  const JointVector g_loaded = robot::gravity_torques(loaded, in.q);
+  EXPECT_LT((out.tau - g_loaded).norm(), 1e-6) << (out.tau - g_loaded).transpose();
+  EXPECT_GT((g_loaded - robot::gravity_torques(panda(), in.q)).norm(), 0.1);  // so the two cases differ
+  in.load_wrench[2] = std::numeric_limits<double>::quiet_NaN();
+  c.step(in, out);
+  EXPECT_EQ(out.status, ControlStatus::kHold);
+  EXPECT_EQ(out.reason, ControlReason::kNonFiniteInput);
+}
+
 // (c) The closed loop on our own dynamics: a reachable target pose 6 cm and 0.15 rad away is reached to < 1 mm.
 TEST(CartesianImpedance, ClosedLoopConvergesToReachableTarget) {
   Plant plant;
