@@ -406,10 +406,11 @@ class ScenarioReader {
 
   void robot(const YAML::Node& n) {
     RobotSpec rb;
-    const auto es =
-        r_.map(n, "a robot", {"id", "model", "urdf", "base", "initial_q", "control_rate", "control_mode", "gripper"});
+    const auto es = r_.map(
+        n, "a robot",
+        {"id", "model", "urdf", "base", "initial_q", "control_rate", "control_mode", "gripper", "finger_length"});
     r_.require(n, es, "a robot", {"id"});
-    std::optional<YAML::Node> q_node, model_node;
+    std::optional<YAML::Node> q_node, model_node, finger_node;
     for (const Entry& e : es) {
       if (e.key == "id") r_.string_to(e.value, "robot id", rb.id);
       if (e.key == "model") model_node = e.value;
@@ -424,6 +425,13 @@ class ScenarioReader {
       if (e.key == "control_mode")
         if (auto c = r_.choice(e.value, "control_mode", {"torque", "position"})) rb.control_mode = ControlMode(*c);
       if (e.key == "gripper") r_.boolean(e.value, "gripper", rb.gripper);
+      if (e.key == "finger_length") finger_node = e.value;
+    }
+    if (finger_node) {
+      if (!rb.gripper)
+        r_.error(*finger_node, "finger_length needs 'gripper: true'");
+      else if (auto v = r_.number_in(*finger_node, "finger_length", 0.03, 0.15))
+        rb.finger_length = *v;
     }
     const bool has_urdf_key = std::any_of(es.begin(), es.end(), [](const Entry& e) { return e.key == "urdf"; });
     bool model_known = false;
@@ -721,13 +729,14 @@ class ScenarioReader {
     HumanAction a;
     const auto es = r_.map(n, "an action",
                            {"action", "at", "duration", "speed", "target", "displacement", "angle", "distance",
-                            "timeout", "object", "zone", "hand", "randomize"});
+                            "timeout", "object", "zone", "hand", "randomize", "relative_to"});
     r_.require(n, es, "an action", {"action"});
     bool type_ok = false;
     std::vector<std::string_view> given;
-    std::optional<YAML::Node> object_node, zone_node;
+    std::optional<YAML::Node> object_node, zone_node, frame_node;
     for (const Entry& e : es) {
       given.push_back(e.key);
+      if (e.key == "relative_to") frame_node = e.value;
       if (e.key == "action")
         if (auto c = r_.choice(e.value, "action", kActionNames)) a.type = ActionType(*c), type_ok = true;
       if (e.key == "at") {
@@ -766,6 +775,14 @@ class ScenarioReader {
         a.object = *id;
         if (!find_object(*id)) unknown_ref(*object_node, "object", *id, object_ids_);
       }
+    if (frame_node) {
+      if (type_ok && a.type != ActionType::kPickPlace)
+        r_.error(*frame_node, "relative_to applies to pick_place only, not " + std::string(to_string(a.type)));
+      else if (auto id = r_.string(*frame_node, "relative_to")) {
+        a.relative_to = *id;
+        if (!find_object(*id)) unknown_ref(*frame_node, "object", *id, object_ids_);
+      }
+    }
     if (zone_node)
       if (auto id = r_.string(*zone_node, "zone")) {
         a.zone = *id;
@@ -1100,6 +1117,7 @@ void emit_action(YAML::Emitter& out, const HumanAction& a) {
   if (!a.object.empty()) emit(out, "object", a.object);
   if (!a.zone.empty()) emit(out, "zone", a.zone);
   emit(out, "hand", a.hand);
+  if (!a.relative_to.empty()) emit(out, "relative_to", a.relative_to);
   const Randomization& r = a.randomize;
   out << YAML::Key << "randomize" << YAML::Value << YAML::Flow << YAML::BeginMap;
   emit(out, "start_jitter", r.start_jitter_s);
@@ -1135,6 +1153,7 @@ std::string to_yaml(const Scenario& s) {
     emit(out, "control_rate", rb.control_rate_Hz);
     emit(out, "control_mode", rb.control_mode == ControlMode::kTorque ? "torque" : "position");
     emit(out, "gripper", rb.gripper);
+    if (rb.gripper) emit(out, "finger_length", rb.finger_length);
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;

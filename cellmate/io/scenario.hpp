@@ -41,7 +41,10 @@ struct RobotSpec {
   double control_rate_Hz = 1000.0;  ///< controller rate
   ControlMode control_mode = ControlMode::kTorque;
   bool gripper = false;  ///< two-finger parallel gripper on the flange
-  int dof = 0;           ///< filled in by the loader from the model
+  /// m, the gripper's pads from the palm's face to their tips (Franka Hand: 0.054). Longer fingers keep the palm
+  /// above a box's rim while the pads hold an item on its floor (seed 000 §4: "modified with longer fingers").
+  double finger_length = 0.054;
+  int dof = 0;  ///< filled in by the loader from the model
 };
 
 enum class ObjectKind { kTable, kBox, kConveyor, kItem, kFixture, kPanel, kMarker };
@@ -151,6 +154,9 @@ struct HumanAction {
                                ///< wait_clear)
   std::string zone;            ///< zone id (enter_zone, leave_zone)
   std::string hand = "right";  ///< "left" or "right"
+  /// pick_place: `target` is in this object's frame (its pose when the item is carried there), e.g. a box the
+  /// robot or the co-worker may have moved; empty: world frame.
+  std::string relative_to;
   Randomization randomize;
 };
 

@@ -28,8 +28,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kPalmMass = 0.70;     // kg
 constexpr double kFingerMass = 0.015;  // kg each
 constexpr double kPalmHalf[3] = {0.02, 0.09, 0.025};
-constexpr double kFingerBaseZ = 0.05;                 // finger bodies start at the palm's top face
-constexpr double kPadHalf[3] = {0.01, 0.006, 0.027};  // x (depth), y (thickness), z (length)
+constexpr double kPadHalfXY[2] = {0.01, 0.006};  // x (depth), y (thickness); z: half the robot's finger_length
+static_assert(gripper_tcp_z(0.054) > kGripperTcpZ - 1e-12 && gripper_tcp_z(0.054) < kGripperTcpZ + 1e-12);
 // Finger servo: saturates at kGripperForceLimit 7 mm short of its target, so a closed grasp squeezes with the
 // full limit. Damping is the joint's (integrated implicitly by MuJoCo's Euler), not the actuator's kv (explicit,
 // would need a smaller step); armature stands for the finger drive's reflected inertia and keeps
@@ -79,6 +79,7 @@ struct RobotPlan {
   RobotMjcfOptions options;
   bool gripper = false;
   std::string ft_id;  // empty: no F/T sensor
+  double finger_length = 0.054;
   Iso3 flange_T_mount = Iso3::Identity();
 };
 
@@ -110,7 +111,8 @@ std::string mount_mjcf(const RobotPlan& r) {
       << ">\n";
     o << "<geom name=\"" << p << "palm\" type=\"box\" size=\"" << vec(kPalmHalf[0], kPalmHalf[1], kPalmHalf[2])
       << "\" pos=\"" << vec(0, 0, kPalmHalf[2]) << "\" mass=\"" << num(kPalmMass) << "\"/>\n";
-    o << "<site name=\"" << p << "gripper_tcp\" pos=\"" << vec(0, 0, kGripperTcpZ) << "\" size=\"0.005\"/>\n";
+    o << "<site name=\"" << p << "gripper_tcp\" pos=\"" << vec(0, 0, gripper_tcp_z(r.finger_length))
+      << "\" size=\"0.005\"/>\n";
     for (int s = 0; s < 2; ++s) {
       const char* side = s == 0 ? "left" : "right";
       const double sign = s == 0 ? 1.0 : -1.0;
@@ -123,8 +125,8 @@ std::string mount_mjcf(const RobotPlan& r) {
       // solref/solimp keeps the 70 N squeeze from sinking the pads in, and a 0.5 mm margin lets the contact
       // build up before the surfaces meet (less chatter when closing).
       o << "<geom name=\"" << p << "pad_" << side << "\" type=\"box\" size=\""
-        << vec(kPadHalf[0], kPadHalf[1], kPadHalf[2]) << "\" pos=\"" << vec(0, sign * kPadHalf[1], kPadHalf[2])
-        << "\" mass=\"" << num(kFingerMass)
+        << vec(kPadHalfXY[0], kPadHalfXY[1], 0.5 * r.finger_length) << "\" pos=\""
+        << vec(0, sign * kPadHalfXY[1], 0.5 * r.finger_length) << "\" mass=\"" << num(kFingerMass)
         << "\" friction=\"1.2 0.01 0.0001\" condim=\"4\" priority=\"2\" solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\" "
            "margin=\"0.0005\"/>\n";
       o << "</body>\n";
@@ -380,7 +382,7 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
       if (gains->size() != 1 && gains->size() != static_cast<size_t>(model.dof()))
         return make_error(ErrorCode::kInvalidArgument, "cell: robot '" + spec.id + "': servo gains need 1 or " +
                                                            std::to_string(model.dof()) + " values");
-    RobotPlan plan{spec.id, opt.prefix, model, opt, spec.gripper, {}, Iso3::Identity()};
+    RobotPlan plan{spec.id, opt.prefix, model, opt, spec.gripper, {}, spec.finger_length, Iso3::Identity()};
     const std::string last = model.link(model.dof()).name;
     for (const io::SensorSpec& s : sc.sensors) {
       if (s.kind != io::SensorKind::kFtSensor || s.robot != spec.id) continue;
@@ -508,9 +510,15 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
     const RobotPlan& plan = gen->robots[r];
     auto bound = bind_robot(m, plan.model, plan.prefix);
     if (!bound) return bound.error();
-    CellRobot cr{plan.id, plan.prefix,         plan.model,
-                 *bound,  plan.gripper,        {},
-                 {},      plan.flange_T_mount, plan.flange_T_mount * Iso3(Eigen::Translation3d(0, 0, kGripperTcpZ))};
+    CellRobot cr{plan.id,
+                 plan.prefix,
+                 plan.model,
+                 *bound,
+                 plan.gripper,
+                 {},
+                 {},
+                 plan.flange_T_mount,
+                 plan.flange_T_mount * Iso3(Eigen::Translation3d(0, 0, gripper_tcp_z(plan.finger_length)))};
     if (plan.gripper) {
       GripperBinding& gb = cr.gripper;
       gb.palm_body = id_of(m, mjOBJ_BODY, plan.prefix + "gripper");

@@ -79,7 +79,12 @@ namespace cellmate::sim {
 /// Gripper geometry and limits (Franka Hand-like).
 inline constexpr double kGripperMaxWidth = 0.08;    ///< m, total opening (0.04 per finger)
 inline constexpr double kGripperForceLimit = 70.0;  ///< N, grasp (squeeze) force limit of each finger's servo
-inline constexpr double kGripperTcpZ = 0.084;       ///< m, pad centre along the gripper's z from its mount
+inline constexpr double kGripperTcpZ =
+    0.084;                                    ///< m, grasp point along the gripper's z from its mount (default fingers)
+inline constexpr double kFingerBaseZ = 0.05;  ///< m, the palm's face (the fingers' base) from the mount
+inline constexpr double kTcpAboveTips = 0.02;  ///< m, the grasp point above the pads' tips
+/// The grasp point along the gripper's z for pads `finger_length` long (0.054 m gives kGripperTcpZ).
+constexpr double gripper_tcp_z(double finger_length) noexcept { return kFingerBaseZ + finger_length - kTcpAboveTips; }
 /// How far the conveyor belt body travels before it is moved back (m); the belt geom is this much longer than
 /// the frame.
 inline constexpr double kBeltWrap = 0.1;

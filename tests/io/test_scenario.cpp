@@ -350,6 +350,51 @@ TEST(Scenario, GraspSlipNeedsARobotWithAGripperAndAFactorAtLeastZero) {
   EXPECT_DOUBLE_EQ(ok->faults[0].magnitude, 0.2);
 }
 
+TEST(Scenario, FingerLengthNeedsAGripperAndAPlausibleLength) {
+  const ScenarioResult r = load(
+      "robots:\n"                                                          // 4
+      "  - {id: a, model: panda, finger_length: 0.08}\n"                   // 5
+      "  - {id: b, model: panda, gripper: true, finger_length: 0.5}\n"     // 6
+      "  - {id: c, model: panda, gripper: true, finger_length: long}\n");  // 7
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 5, 42, "finger_length needs 'gripper: true'")) << all(r);
+  EXPECT_TRUE(has(r, 6, 57, "finger_length")) << all(r);
+  EXPECT_TRUE(has(r, 7, 57, "finger_length")) << all(r);
+  EXPECT_EQ(r.problems().size(), 3u) << all(r);
+  const ScenarioResult ok = load("robots: [{id: hand, model: panda, finger_length: 0.08, gripper: true}]\n");
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  EXPECT_DOUBLE_EQ(ok->robots[0].finger_length, 0.08);
+  const ScenarioResult dflt = load("robots: [{id: hand, model: panda, gripper: true}]\n");
+  ASSERT_TRUE(dflt.ok()) << all(dflt);
+  EXPECT_DOUBLE_EQ(dflt->robots[0].finger_length, 0.054);  // the Franka Hand's
+}
+
+TEST(Scenario, RelativeToIsForPickPlaceAndAKnownObject) {
+  const ScenarioResult r = load(
+      "objects:\n"                                                                                       // 4
+      "  - {id: box, kind: box, pose: {xyz: [0.5, 0, 0.8]}, size: [0.3, 0.2, 0.1]}\n"                    // 5
+      "  - {id: it, kind: item, shape: cylinder, radius: 0.03, height: 0.05, pose: {xyz: [0, 0, 1]}}\n"  // 6
+      "human:\n"                                                                                         // 7
+      "  script:\n"                                                                                      // 8
+      "    - {action: pick_place, object: it, target: [0, 0, 0.03], relative_to: bx}\n"                  // 9
+      "    - {action: reach, target: [0.5, 0, 1.0], relative_to: box}\n"                                 // 10
+      "    - {action: pick_place, object: it, target: [0.05, 0, 0.03], relative_to: box}\n");            // 11
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 9, 75, "unknown object 'bx' (did you mean 'box'?)")) << all(r);
+  EXPECT_TRUE(has(r, 10, 59, "relative_to applies to pick_place only, not reach")) << all(r);
+  EXPECT_EQ(r.problems().size(), 2u) << all(r);
+  const ScenarioResult ok = load(
+      "objects:\n"
+      "  - {id: box, kind: box, pose: {xyz: [0.5, 0, 0.8]}, size: [0.3, 0.2, 0.1]}\n"
+      "  - {id: it, kind: item, shape: cylinder, radius: 0.03, height: 0.05, pose: {xyz: [0, 0, 1]}}\n"
+      "human:\n"
+      "  script:\n"
+      "    - {action: pick_place, object: it, target: [0.05, 0, 0.03], relative_to: box}\n");
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  ASSERT_TRUE(ok->human);
+  EXPECT_EQ(ok->human->script[0].relative_to, "box");
+}
+
 TEST(Scenario, DuplicateIdsAndKeys) {
   const ScenarioResult r = load(
       "objects:\n"                                   // 4

@@ -277,6 +277,29 @@ TEST(CellWorld, IndexingConveyorStopsWhileAnItemIsAtItsEnd) {
   EXPECT_GT(body_pos(w, w.object("second")->body_id).x(), x_second + 0.05);
 }
 
+// Longer fingers (seed 000 §4) move the pads' tips and the grasp point away from the palm by the extra length;
+// the grasp point stays kTcpAboveTips above the tips, and the model's flange_T_tcp follows the site.
+TEST(CellWorld, FingerLengthMovesThePadsAndTheGraspPoint) {
+  io::Scenario s = empty_scenario();
+  s.robots.push_back(panda(true));
+  const CellWorld short_fingers = build(s);
+  s.robots[0].finger_length = 0.08;
+  const CellWorld long_fingers = build(s);
+  const mjModel* m = long_fingers.world().model();
+  const int pad = mj_name2id(m, mjOBJ_GEOM, "arm/pad_left");
+  ASSERT_GE(pad, 0);
+  EXPECT_NEAR(2 * m->geom_size[3 * pad + 2], 0.08, 1e-12);  // the pad's full length
+  EXPECT_NEAR(m->geom_pos[3 * pad + 2], 0.04, 1e-12);       // from the palm's face
+  const double dz = long_fingers.robots()[0].flange_T_tcp.translation().z() -
+                    short_fingers.robots()[0].flange_T_tcp.translation().z();
+  EXPECT_NEAR(dz, 0.08 - 0.054, 1e-12);
+  EXPECT_NEAR(long_fingers.robots()[0].flange_T_tcp.translation().z() -
+                  long_fingers.robots()[0].flange_T_mount.translation().z(),
+              kFingerBaseZ + 0.08 - kTcpAboveTips, 1e-12);
+  const int site = long_fingers.robots()[0].gripper.tcp_site;
+  EXPECT_NEAR(m->site_pos[3 * site + 2], gripper_tcp_z(0.08), 1e-12);
+}
+
 // Robot held still by gravity compensation + PD (torque mode); the item stands on a small table between the
 // open fingers; close, lift, hold 2 s, open.
 TEST(CellWorld, GripperHoldsItemByFriction) {
