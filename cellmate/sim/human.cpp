@@ -563,6 +563,11 @@ Result<HumanBehaviour> HumanBehaviour::create(const io::HumanSpec& spec, const i
       e.target = *tgt + rz.position_jitter_m * u_pos;
       if (a.type == ActionType::kWalkTo || a.type == ActionType::kEnterZone) e.target->z() = 0.0;
     }
+    if (!a.relative_to.empty()) {
+      e.target_frame = object_index(a.relative_to, false);
+      if (e.target_frame < 0) return bad(where + "relative_to object '" + a.relative_to + "' is not in the scenario");
+      h.objects_[static_cast<std::size_t>(e.target_frame)].used = true;
+    }
     h.timeline_.push_back(e);
     h.action_object_.push_back(obj);
     h.action_zone_.push_back(zone);
@@ -1035,7 +1040,9 @@ bool HumanBehaviour::plan_stage() {
       }
       if (stage == 2) {
         Vec3 place;
-        if (e.target) {
+        if (e.target && e.target_frame >= 0) {  // in the frame object's current pose (a moved box)
+          place = object_pos(e.target_frame, d) + object_rot(e.target_frame, d) * *e.target;
+        } else if (e.target) {
           place = *e.target;
         } else {  // beside the avatar on the carrying side, at hip height, from where it drops to the floor
           const Frame f(plan_.base, plan_.heading);

@@ -42,7 +42,9 @@
 //  pick_place / remove_item / insert_ball: hand above the item's top (tracking it), grasp, lift clear of any
 //    open box the item is in (≥ 10 cm), carry (walking in the carry pose if the target is out of reach), release
 //    with the item's centre at the target (remove_item without target: 0.5 m beside the avatar at hip height),
-//    retreat 8 cm up. duration > 0 is split evenly between reaching the item and placing it.
+//    retreat 8 cm up. duration > 0 is split evenly between reaching the item and placing it. pick_place with
+//    `relative_to: OBJECT`: the target is in that object's frame, read when the item is carried there (a box
+//    that was moved meanwhile).
 //  push_box: stand behind the box along the displacement, hand to its side, push by |displacement| + 1 cm
 //    (the stand-off) over `duration` through contact, retreat. rotate_box: push the face towards the human near
 //    one end (lever 0.7 of the half width), re-measuring and pushing again up to 4 times.
@@ -216,6 +218,7 @@ struct TimelineEntry {
   double delay_s = 0.0;        ///< relative starts only: max(0, jitter) — jitter never makes actions overlap
   double speed = 1.0;          ///< m/s, uniform in [speed_min, speed_max] when given, clamped to (0, 2]
   std::optional<Vec3> target;  ///< jittered target (or zone centre) in a cube of ±position_jitter_m
+  int target_frame = -1;       ///< pick_place: index into objects_ whose pose `target` is given in, or −1 (world)
 };
 
 struct HumanEvent {

@@ -921,6 +921,44 @@ TEST(Human, PickPlaceHandNearInsertBall) {
 namespace cellmate::sim {
 namespace {
 
+// pick_place relative_to an object: the target is in that object's pose when the item is carried there, not in
+// the scenario's (a box the robot or the co-worker moved). The frame object here stands 12 cm from where the
+// scenario puts it and is turned by 90°; the item must land at frame * target.
+TEST(Human, PickPlaceRelativeToAMovedObject) {
+  const Vec3 item0(0.6, -0.2, 0.78);
+  const Vec3 plate_now(0.80, 0.12, 0.76);  // the scenario says (0.8, 0.0, 0.76), unturned
+  char plate[256];
+  std::snprintf(plate, sizeof plate,
+                "<body name=\"plate\" pos=\"%g %g %g\" euler=\"0 0 90\"><geom type=\"box\" size=\"0.1 0.1 0.01\"/>"
+                "</body>",
+                plate_now.x(), plate_now.y(), plate_now.z());
+  std::vector<std::string> bodies = {table_body(Vec3(0.8, 0, 0.375), Vec3(0.3, 0.4, 0.375)),
+                                     free_box_body("item1", item0, Vec3(0.02, 0.02, 0.03), 0.08, 0.8), plate};
+  io::Scenario sc;
+  sc.objects.push_back(object("item1", io::ObjectKind::kItem, item0, Vec3(0.04, 0.04, 0.06), 0.08, false));
+  sc.objects.push_back(object("plate", io::ObjectKind::kTable, Vec3(0.8, 0.0, 0.76), Vec3(0.2, 0.2, 0.02), 1.0, true));
+  io::HumanSpec spec = make_spec(Vec3(0.1, 0, 0), 0.0);
+  auto pp = act(ActionType::kPickPlace);
+  pp.object = "item1";
+  pp.target = Vec3(0.06, 0.0, 0.05);  // plate frame: 6 cm along its x, which the 90° turn points along world +y
+  pp.relative_to = "plate";
+  spec.script = {pp};
+  World w = make_world(spec, bodies);
+  HumanBehaviour h = make_human(spec, sc, w);
+  const int ib = mj_name2id(w.model(), mjOBJ_BODY, "item1");
+  run(w, h, 30.0, true, nullptr, 1.0);
+  ASSERT_TRUE(h.finished());
+  const Vec3 ip(w.data()->xpos[3 * ib], w.data()->xpos[3 * ib + 1], w.data()->xpos[3 * ib + 2]);
+  const Vec2 expected(plate_now.x(), plate_now.y() + 0.06);
+  std::printf("item1 at %.3f %.3f %.3f, expected %.3f %.3f\n", ip.x(), ip.y(), ip.z(), expected.x(), expected.y());
+  // The same 3 cm as a world-frame pick_place (PickPlaceHandNearInsertBall); the two wrong readings of the target
+  // (the scenario's pose of the plate, or the moved plate unturned) are 6 cm and more away.
+  EXPECT_LT((ip.head<2>() - expected).norm(), 0.03) << ip.transpose();
+  EXPECT_GT((ip.head<2>() - Vec2(0.86, 0.0)).norm(), 0.05);
+  EXPECT_GT((ip.head<2>() - Vec2(0.86, 0.12)).norm(), 0.05);
+  EXPECT_NEAR(ip.z(), 0.80, 0.015) << "on the plate (top 0.77) with its 3 cm half height";
+}
+
 // Random scripts of walks, reaches (some out of reach) and stands for random avatars: always finite, always
 // finished, never over 2 m/s at the pelvis or either hand (checked with 300 scripts once; 24 kept for speed).
 TEST(Human, RandomScriptsKeepTheSpeedCap) {
