@@ -23,6 +23,7 @@ robots:
     control_rate: 1000
     control_mode: torque
     gripper: true
+    finger_length: 0.08                  # seed 000 §4: longer fingers; the palm clears the 8 cm rim (docs/box_filling.md)
 
 objects:
   - id: bench
@@ -223,13 +224,15 @@ human:
     # A co-worker does not put an item where the robot's hand is: they wait (hands at the sides) until the arm is
     # 10 cm clear of the box (at most 20 s). Without this the kinematic avatar's hand met the arm placing in the box
     # (seed 7: an 1103 N impact at 85.4 s). An arm that comes back in while they reach yields to the hand.
+    # The places are in the box's frame (relative_to: box, from its centre): the box the robot or the co-worker
+    # moved is where they put them (world targets put a shell into the wall once the box had moved 2 cm).
     - {action: wait_clear, object: box, at: 40.0, distance: 0.10, timeout: 20}
-    - {action: pick_place, object: spare1, target: [0.555, 0.385, 0.82], duration: 2.5}
-    - {action: pick_place, object: spare2, target: [0.495, 0.385, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare1, target: [0.085, 0.065, 0.03], relative_to: box, duration: 2.5}
+    - {action: pick_place, object: spare2, target: [0.025, 0.065, 0.03], relative_to: box, duration: 2.5}
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}   # the hand back from the box
     - {action: wait_clear, object: box, at: 80.0, distance: 0.10, timeout: 20}
-    - {action: pick_place, object: spare3, target: [0.555, 0.325, 0.82], duration: 2.5}
-    - {action: pick_place, object: spare4, target: [0.495, 0.325, 0.82], duration: 2.5}
+    - {action: pick_place, object: spare3, target: [0.085, 0.005, 0.03], relative_to: box, duration: 2.5}
+    - {action: pick_place, object: spare4, target: [0.025, 0.005, 0.03], relative_to: box, duration: 2.5}
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}
     # Before touching the box the co-worker waits, hands at the sides, until the arm is 25 cm clear of it for
     # 0.5 s (it leaves for the conveyor each cycle), at most 20 s; then the cell yields to the reaching hand.

@@ -21,6 +21,7 @@ robots:
     control_rate: 1000
     control_mode: torque
     gripper: true
+    finger_length: 0.08                  # seed 000 §4: longer fingers; the palm clears the 8 cm rim (docs/box_filling.md)
 
 objects:
   - id: bench
@@ -113,7 +114,10 @@ human:
   script:
     - {action: walk_to, at: 2.0, target: [0.45, 1.0, 0.0], speed: 1.0}
     - {action: enter_zone, zone: bench_front}
-    - {action: pick_place, object: spare1, at: 40.0, target: [0.38, 0.385, 0.80], duration: 2.5}
+    # As in box_filling.yaml: wait until the arm is 10 cm clear of the box (the hand met the stopped arm in a run
+    # without it: 11 contacts at 42-47 s), then place in the box's frame.
+    - {action: wait_clear, object: box, at: 40.0, distance: 0.10, timeout: 20}
+    - {action: pick_place, object: spare1, target: [-0.09, 0.065, 0.01], relative_to: box, duration: 2.5}
     - {action: reach, target: [0.40, 0.80, 0.95], duration: 1.0}   # the hand back from the box
     - {action: leave_zone, zone: bench_front}
     - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}

@@ -121,6 +121,10 @@ if(NOT CELLMATE_SANITIZE)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_stiff_short box_filling_stiff)
   set_tests_properties(scenario.box_filling_stiff_short PROPERTIES TIMEOUT 900)
   # Alg. 2's pick from the box (15 s).
+  add_test(NAME scenario.box_filling_slip
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/box_filling_slip.sh $<TARGET_FILE:cellmate>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_filling_slip)
+  set_tests_properties(scenario.box_filling_slip PROPERTIES TIMEOUT 900)
   add_test(NAME scenario.box_reorganize_short
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/box_reorganize_scenario.sh $<TARGET_FILE:cellmate>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/box_reorganize_short)

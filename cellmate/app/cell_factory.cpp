@@ -30,6 +30,13 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   };
   num("item_diameter", p.item_diameter_m);
   num("item_height", p.item_height_m);
+  // The items' mass: the `item_mass` param, else the first item's of the scenario (the conveyor's shells).
+  for (const io::ObjectSpec& o : s.objects)
+    if (o.kind == io::ObjectKind::kItem) {
+      p.item_mass_kg = o.mass;
+      break;
+    }
+  num("item_mass", p.item_mass_kg);
   num("contact_force_z", p.contact_force_z_N);
   num("place_force", p.place_force_N);
   num("k_high", p.impedance.k_high_N_per_m);
@@ -37,6 +44,7 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   num("filter_f", p.impedance.filter_f);
   flag("adaptive_impedance", p.adaptive_impedance);
   flag("reorganize", p.reorganize);
+  flag("goal_finger_yaw", p.goal_finger_yaw);
   if (auto it = s.params.find("park_offset"); it != s.params.end())
     if (const auto* v = std::get_if<std::vector<double>>(&it->second); v && v->size() == 3)
       p.park_offset_m = Vec3((*v)[0], (*v)[1], (*v)[2]);

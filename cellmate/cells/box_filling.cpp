@@ -84,7 +84,7 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   // closes across the near wall, so a pad needs ~2 cm beside the shell there anyway: with carving the first row
   // moved to y = 0.04, the pad met the wall, shells landed 3 cm off and the robot placed 4 instead of 5 (240 s,
   // seed 7; the stiff run lost a shell). Alg. 1 does not know the pads; that is the real fix, not done yet.
-  if (p.reorganize) gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
+  if (p.reorganize || p.goal_finger_yaw) gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
   auto grid = perception::OccupancyGrid::create(gs);
   if (!grid) return grid.error();
   auto conv = perception::ConveyorLocalizer::create(p.conveyor);
@@ -183,6 +183,8 @@ void BoxFillingCell::enter(Phase ph, double t) noexcept {
   phase_ = ph;
   phase_t0_ = t;
   pre_descended_ = false;
+  room_checked_ = false;
+  waiting_room_ = false;
 }
 
 bool BoxFillingCell::pre_descend(double contact_z) noexcept {
@@ -195,6 +197,12 @@ bool BoxFillingCell::pre_descend(double contact_z) noexcept {
   near.translation().z() = contact_z + p_.fast_descent_margin_m;
   if (near.translation().z() > ref_.pose.translation().z() - 0.01) return false;  // already close
   return start_p2p(near);
+}
+
+double BoxFillingCell::release_width() const noexcept {
+  // Opening fully (80 mm) moves each pad 10 mm out of a 60 mm grasp and pushes the neighbours and the walls the
+  // pads touch; release_extra_m (5 mm a side) is enough to lift the pads off the item.
+  return std::min(p_.gripper_open_m, p_.item_diameter_m + p_.release_extra_m);
 }
 
 void BoxFillingCell::drop_reorganize_entry() noexcept {
@@ -387,6 +395,14 @@ bool BoxFillingCell::go_to_place(double t, hal::CellOutputs& out) noexcept {
   u_world_ = world_T_grid_.linear() * u_grid;
   place_travel_ = (placing_.goal - placing_.start).norm() + 0.5 * p_.item_diameter_m;
   Iso3 above = ref_.pose;
+  if (!p_.reorganize && p_.goal_finger_yaw) {
+    // Turn the round item in the fingers' grip so that the pads close along the freest axis at the goal: with
+    // the belt's fixed grasp the pads came down on the neighbours and the walls the item is pushed against.
+    const Vec3 y = goal_finger_axis(placing_.goal, placing_.start, ref_.pose.linear().col(1)), z = -Vec3::UnitZ();
+    above.linear().col(0) = y.cross(z);
+    above.linear().col(1) = y;
+    above.linear().col(2) = z;
+  }
   above.translation() = start_world + Vec3(0, 0, p_.box_height_m + p_.approach_height_m);
   publish_overlay(t);
   out.emit(hal::EventKind::kInfo, "place: goal (%.3f, %.3f) start (%.3f, %.3f) u (%.2f, %.2f)%s", placing_.goal.x(),
@@ -466,6 +482,31 @@ Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const 
   cost = best;
   Vec3 axis = world_T_grid_.linear() * Vec3(std::cos(best_phi), std::sin(best_phi), 0.0);
   if (axis.dot(current_axis) < 0) axis = -axis;
+  return axis;
+}
+
+Vec3 BoxFillingCell::goal_finger_axis(const Vec2& goal, const Vec2& start, const Vec3& current_axis) const noexcept {
+  // Fill mode: the item is already held; score each axis (every 15°) by the largest OP under the closed pads at
+  // the goal on OG (walls included), the start breaking ties; the least wrist turn among near-equals, and within
+  // ±90° of the pick's axis (an axis and its opposite are one grasp; the Panda's wrist is mid-range at the pick).
+  Vec3 cur = current_axis;
+  cur.z() = 0;
+  if (cur.norm() < 1e-6) cur = Vec3::UnitY();
+  cur.normalize();
+  const Vec3 cur_grid = world_T_grid_.linear().transpose() * cur;
+  const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
+  const double offset = 0.5 * p_.item_diameter_m + 0.006;
+  double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
+  for (int k = 0; k < 12; ++k) {
+    const double phi = k * M_PI / 12.0;
+    const double c = pad_cost(grid_.probabilities(), goal, offset, phi, false) +
+                     0.3 * pad_cost(grid_.probabilities(), start, offset, phi, false);
+    const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));
+    if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
+      best = std::min(best, c), best_turn = turn, best_phi = phi;
+  }
+  Vec3 axis = world_T_grid_.linear() * Vec3(std::cos(best_phi), std::sin(best_phi), 0.0);
+  if (axis.dot(cur) < 0) axis = -axis;
   return axis;
 }
 
@@ -683,11 +724,20 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   const double force = (wrench.head<3>() - bias_.head<3>()).norm();
   // Seed 000's contact force: measured in the phases where the robot makes contact on purpose (touching the belt
   // or the box floor, sliding); the largest force at any time (a co-worker pushing the arm, collisions) apart.
+  // Peaks are reported low-passed (first order, force_filter_s = 10 ms) and raw: the raw 1 kHz estimate of the
+  // simulator's contact solver has single-sample spikes (one 2621 N sample in a reorganize run) that no force
+  // sensor's bandwidth would show; the filtered peak is the figure to compare, the raw one shows the spikes.
   const double f_now = wrench_ok ? (wrench.head<3>() - bias_.head<3>()).norm() : 0.0;
-  if (phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
-      phase_ == Phase::kPlace)
-    max_force_ = std::max(max_force_, f_now);
-  max_force_any_ = std::max(max_force_any_, wrench_ok ? wrench.head<3>().norm() : 0.0);
+  const double f_abs = wrench_ok ? wrench.head<3>().norm() : 0.0;
+  const double a = cin_.dt / (p_.force_filter_s + cin_.dt);
+  const bool contact_now = phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
+                           phase_ == Phase::kPlace;
+  f_contact_lp_ = !contact_now ? 0.0 : was_contact_ ? f_contact_lp_ + a * (f_now - f_contact_lp_) : f_now;
+  was_contact_ = contact_now;
+  f_any_lp_ += a * (f_abs - f_any_lp_);
+  if (contact_now) max_force_ = std::max(max_force_, f_contact_lp_), max_force_raw_ = std::max(max_force_raw_, f_now);
+  max_force_any_ = std::max(max_force_any_, f_any_lp_);
+  max_force_any_raw_ = std::max(max_force_any_raw_, f_abs);
 
   // Pauses (seed 000 §3.5): non-static box content or no box; stale camera.
   const bool depth_stale = depth_slot_ < 0 || depth_stamp_ < 0 || t - depth_stamp_ > p_.stale_pause_s;
@@ -870,6 +920,25 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         }
         break;
       case Phase::kApproachPick:
+        if (ended && !p_.reorganize && !room_checked_) {
+          // The room check before a pick (kLocateConveyor) is skipped when the arm, just back from the box, hides
+          // it; above the belt the camera sees the box again. Pick only after the grid has fused 5 frames since the
+          // last release and Alg. 1 still finds a free subgrid: otherwise the last shell was picked into a full
+          // box and held to the end of the run (box_filling.yaml seed 7: picked 106.2 s, full when lifted at
+          // 116.1 s). A box out of view holds the pick here (the place would wait for it anyway).
+          const bool box_in_view = box_found_ && box_static_;
+          if (!box_in_view || grid_frames_ < release_grid_frames_ + 5 || grid_frames_ <= 5) {
+            if (!waiting_room_) out.emit(hal::EventKind::kInfo, "above the belt: waiting for a view of the box");
+            waiting_room_ = true;
+            break;
+          }
+          waiting_room_ = false;
+          if (!plan_place(t, out, false)) {
+            enter(Phase::kLocateConveyor, t);  // hold above the belt until space appears (an item removed, …)
+            break;
+          }
+          room_checked_ = true;
+        }
         if (ended && !pre_descend(contact_z_)) {
           bias_ = wrench;  // seed 000 §5: thresholds are added to the bias sensed at the motion's start
           if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
@@ -960,8 +1029,9 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
       case Phase::kDescendBox:
         if (ended) {
           if (placing_.peg_in_hole) {
-            cmd.gripper_width_m = p_.gripper_open_m;
+            cmd.gripper_width_m = release_width();
             enter(Phase::kRelease, t);
+            release_open_ = true;
           } else {
             Iso3 up = ref_.pose;
             up.translation().z() += p_.preload_relief_m;
@@ -979,12 +1049,20 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
         break;
       case Phase::kPlace:
         if (ended) {
-          cmd.gripper_width_m = p_.gripper_open_m;
+          // The contact stops the motion with the reference a few mm past the measured pose (8 mm, 10 N into
+          // the near wall with k = 1400 N/m, box_filling.yaml seed 7); released and lifted from there, the pads
+          // dragged the 2 kg box 6 mm per place. Back to the measured position, 2 mm short along û, first.
+          Iso3 relieved = ref_.pose;
+          relieved.translation().head<2>() = (kin_.world_T_tool.translation() - 0.002 * u_world_).head<2>();
+          start_p2p(relieved);
           enter(Phase::kRelease, t);
+          release_open_ = false;
         }
         break;
       case Phase::kRelease:
-        if (t - phase_t0_ >= p_.release_s) {
+        if (!release_open_) {  // after kPlace: open once the press is relieved (peg-in-hole opens at once)
+          if (ended) cmd.gripper_width_m = release_width(), release_open_ = true, phase_t0_ = t;
+        } else if (t - phase_t0_ >= p_.release_s) {
           carrying_ = false;
           ++placed_;
           release_grid_frames_ = grid_frames_;
@@ -1062,6 +1140,11 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   cin_.mode = p_.adaptive_impedance ? control::ImpedanceMode::kAdaptive : control::ImpedanceMode::kStiff;
   cin_.motion_vector.reset();
   if (phase_ == Phase::kPlace && !paused_ && ref_.motion_vector) cin_.motion_vector = ref_.motion_vector;
+  // The held shell's weight (libfranka's setLoad): uncompensated, k_low = 200 N/m across û let the 1.5 N shell
+  // sag 7 mm onto the box floor while sliding; the drag's stick-slip peaks (6 N) then met the per-axis threshold
+  // and stopped the motion along y 4 cm short of the goal (box_filling.yaml seed 7, first place at 18.3 s).
+  cin_.load_wrench.setZero();
+  if (carrying_) cin_.load_wrench[2] = p_.item_mass_kg * 9.81;
   controller_.step(cin_, cout_);
   cmd.mode = hal::CommandMode::kTorque;
   cmd.tau = cout_.tau;
@@ -1097,6 +1180,8 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"cycle_time_max", cycle_max_, "s"},
       {"max_contact_force", max_force_, "N"},
       {"max_force_any_phase", max_force_any_, "N"},
+      {"max_contact_force_raw", max_force_raw_, "N"},
+      {"max_force_any_phase_raw", max_force_any_raw_, "N"},
       {"pauses", double(pauses_), ""},
       {"time_paused", paused_time_, "s"},
       {"time_holding_box_full", full_time_, "s"},

@@ -59,6 +59,7 @@ struct BoxFillingParams {
   // Items (motor shells, seed 000 §4) and the box (expected dimensions; the detector measures the pose).
   double item_diameter_m = 0.06;
   double item_height_m = 0.05;
+  double item_mass_kg = 0.0;  ///< compensated while held (the gripper's own mass is in the model's payload)
   double box_length_m = 0.26, box_width_m = 0.20, box_height_m = 0.08;  ///< outer
   double box_wall_m = 0.005;
   double table_z_m = 0.75;  ///< world z of the bench top the box stands on
@@ -91,6 +92,8 @@ struct BoxFillingParams {
   double grasp_max_extra_m = 0.005;
   double slip_debounce_s = 0.03;
   double release_s = 0.4;
+  double force_filter_s = 0.01;   ///< time constant of the low-pass the reported force peaks go through
+  double release_extra_m = 0.01;  ///< in the box the fingers open to the item's diameter + this, not fully
   int max_retries = 3;
   // The tool: the gripper's grasp point and what hangs below the flange (from the world model).
   Iso3 flange_T_tcp = Iso3::Identity();
@@ -135,6 +138,7 @@ struct BoxFillingParams {
   /// The box's floor centre in the cell's layout (world), used only until the box is first detected.
   std::optional<Vec3> box_layout_centre;
   double finger_clearance_m = 0.005;  ///< around each pad's footprint when choosing the finger yaw
+  bool goal_finger_yaw = false;       ///< fill mode: turn the held item so the pads close along the goal's freest axis
   double done_after_s = 10.0;         ///< box full (fill) / all reorganized (reorganize) this long: done
 };
 
@@ -181,6 +185,8 @@ class BoxFillingCell final : public hal::Cell {
   void drop_reorganize_entry() noexcept;
   /// Starts the fast part of a descent (once per phase); false when it is done or not needed.
   bool pre_descend(double contact_z) noexcept;
+  double release_width() const noexcept;
+  Vec3 goal_finger_axis(const Vec2& goal, const Vec2& start, const Vec3& current_axis) const noexcept;
   bool start_p2p(const Iso3& to) noexcept;
   bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m) noexcept;
   /// Separation to the tracked co-worker (m, +inf without a track) and the speed factor it allows.
@@ -277,6 +283,9 @@ class BoxFillingCell final : public hal::Cell {
   int placed_ = 0, failed_ = 0, empty_grasps_ = 0, slips_ = 0, aborts_ = 0, pauses_ = 0;
   double cycle_start_ = 0, cycle_sum_ = 0, cycle_max_ = 0;
   double max_force_ = 0, max_force_any_ = 0, paused_time_ = 0, full_time_ = 0;
+  double max_force_raw_ = 0, max_force_any_raw_ = 0;  // unfiltered 1 kHz peaks
+  bool was_contact_ = false;
+  double f_contact_lp_ = 0, f_any_lp_ = 0;  // force_filter_s low-passed |F| (contact: minus the bias)
   int ssm_stops_ = 0;
   double ssm_stopped_time_ = 0, min_separation_ = 1e9;
   std::array<double, 32> cycles_{};  // the first 32 cycle times, s
@@ -303,6 +312,9 @@ class BoxFillingCell final : public hal::Cell {
   int reorganized_ = 0, reorg_start_fallbacks_ = 0, blocked_goal_picks_ = 0;
   int release_grid_frames_ = 0;  // grid_frames_ at the last release
   bool pre_descended_ = false;   // the fast part of this phase's descent has run
+  bool room_checked_ = false;    // above the belt: Alg. 1 found room on a grid fused after the last release
+  bool release_open_ = true;     // kRelease: the fingers were told to open (after relieving the place's press)
+  bool waiting_room_ = false;    // above the belt, waiting for a view of the box (logged once)
   double contact_z_ = 0;         // world z of the TCP where the pick descent expects contact
   int adopted_ = 0;              // items left in place: the walls leave no room for a pad (counted as reorganized)
   int wide_grasps_ = 0;          // grasps that closed wider than the item (a wall or a second item between the pads)
