@@ -371,10 +371,16 @@ void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, 
   sol.within_limits = m.within_limits(q);
 }
 
-double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
-  double d = 0.0;
-  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
-  return d;
+/// max_j |wrap(a_j − b_j)| ≤ tol, exiting at the first joint that differs: the same answer as comparing the wrapped
+/// distance (for tol < π: a plain difference ≤ tol is its own wrap, one in (tol, π) is too), without wrapping six
+/// differences per known solution and polish step (measured: the full distance was 9% of the solve).
+bool within_wrapped(const JointVector& a, const JointVector& b, double tol) noexcept {
+  for (int j = 0; j < a.size(); ++j) {
+    const double d = std::abs(a[j] - b[j]);
+    if (d <= tol) continue;
+    if (d < kPi || std::abs(wrap(a[j] - b[j])) > tol) return false;
+  }
+  return true;
 }
 
 bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, double aim,
@@ -386,7 +392,7 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   // solution; measured: most of the Newton steps of the slowest 10% of poses.)
   const auto duplicate = [&](const JointVector& x) {
     for (const IkSolution& o : known)
-      if (wrapped_distance(o.q, x) <= duplicate_tol) return true;
+      if (within_wrapped(o.q, x, duplicate_tol)) return true;
     return false;
   };
   if (duplicate(q)) return false;
@@ -501,7 +507,7 @@ void add_solution(Context& cx, const Candidate& cand) {
                                 : polish_generic(cx.model, cx.target, cand.q, tol, aim, sol);
   if (!ok) return;
   for (IkSolution& o : cx.out) {
-    if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
+    if (within_wrapped(o.q, sol.q, cx.params.duplicate_tolerance_rad)) {
       if (std::max(sol.position_error_m, sol.rotation_error_rad) < std::max(o.position_error_m, o.rotation_error_rad))
         o = sol;
       return;
