@@ -78,70 +78,83 @@ const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
 // Trigonometric polynomials of θ1 in the reduced basis {c1^k, s1 c1^k} (s1² = 1 − c1² applied on the fly), of
 // degree ≤ 8 — the ring in which (8)–(16) live. The representation is unique, so "V has degree 3" (15b) means the
 // coefficients above it are rounding noise of the cancellations in (13c) and are dropped (docs/ik_gen3_lite.md).
+// The degree is a template parameter: every loop below has compile-time bounds and is unrolled (measured: with a
+// runtime degree the products were 6% of the solve and the polynomial 1.7 µs per pose).
 constexpr int kTrigDegree = 8;
+template <int D>
 struct Trig {
-  std::array<double, kTrigDegree + 1> p{};  ///< coefficients of c1^k
-  std::array<double, kTrigDegree> q{};      ///< coefficients of s1 c1^k
-  int deg = 0;                              ///< trigonometric degree bound: p up to deg, q up to deg − 1
+  static_assert(D >= 0 && D <= kTrigDegree);
+  std::array<double, D + 1> p{};  ///< coefficients of c1^k
+  std::array<double, D> q{};      ///< coefficients of s1 c1^k
 };
 
-Trig constant(double v) noexcept {
-  Trig t;
+Trig<0> constant(double v) noexcept {
+  Trig<0> t;
   t.p[0] = v;
   return t;
 }
 /// k0 + kc c1 + ks s1.
-Trig linear(double k0, double kc, double ks) noexcept {
-  Trig t;
-  t.p[0] = k0, t.p[1] = kc, t.q[0] = ks, t.deg = 1;
+Trig<1> linear(double k0, double kc, double ks) noexcept {
+  Trig<1> t;
+  t.p[0] = k0, t.p[1] = kc, t.q[0] = ks;
   return t;
 }
-Trig operator+(const Trig& a, const Trig& b) noexcept {
-  Trig r;
-  r.deg = std::max(a.deg, b.deg);
-  for (int k = 0; k <= kTrigDegree; ++k) r.p[size_t(k)] = a.p[size_t(k)] + b.p[size_t(k)];
-  for (int k = 0; k < kTrigDegree; ++k) r.q[size_t(k)] = a.q[size_t(k)] + b.q[size_t(k)];
+template <int A, int B>
+Trig<std::max(A, B)> operator+(const Trig<A>& a, const Trig<B>& b) noexcept {
+  Trig<std::max(A, B)> r;
+  for (int k = 0; k <= A; ++k) r.p[size_t(k)] = a.p[size_t(k)];
+  for (int k = 0; k < A; ++k) r.q[size_t(k)] = a.q[size_t(k)];
+  for (int k = 0; k <= B; ++k) r.p[size_t(k)] += b.p[size_t(k)];
+  for (int k = 0; k < B; ++k) r.q[size_t(k)] += b.q[size_t(k)];
   return r;
 }
-Trig operator*(double s, const Trig& a) noexcept {
-  Trig r = a;
+template <int D>
+Trig<D> operator*(double s, const Trig<D>& a) noexcept {
+  Trig<D> r = a;
   for (double& v : r.p) v *= s;
   for (double& v : r.q) v *= s;
   return r;
 }
-Trig operator-(const Trig& a, const Trig& b) noexcept { return a + (-1.0) * b; }
+template <int A, int B>
+Trig<std::max(A, B)> operator-(const Trig<A>& a, const Trig<B>& b) noexcept {
+  return a + (-1.0) * b;
+}
 /// (P + s1 Q)(R + s1 S) = PR + (1 − c1²) QS + s1 (PS + QR).
-Trig operator*(const Trig& a, const Trig& b) noexcept {
-  Trig r;
-  r.deg = a.deg + b.deg;  // ≤ kTrigDegree by construction (see the degree count in docs/ik_gen3_lite.md)
-  for (int i = 0; i <= a.deg; ++i)
-    for (int j = 0; j <= b.deg; ++j) r.p[size_t(i + j)] += a.p[size_t(i)] * b.p[size_t(j)];
-  for (int i = 0; i < a.deg; ++i)
-    for (int j = 0; j < b.deg; ++j) {
+template <int A, int B>
+Trig<A + B> operator*(const Trig<A>& a, const Trig<B>& b) noexcept {
+  Trig<A + B> r;  // degree ≤ kTrigDegree by construction (see the degree count in docs/ik_gen3_lite.md)
+  for (int i = 0; i <= A; ++i)
+    for (int j = 0; j <= B; ++j) r.p[size_t(i + j)] += a.p[size_t(i)] * b.p[size_t(j)];
+  for (int i = 0; i < A; ++i)
+    for (int j = 0; j < B; ++j) {
       const double t = a.q[size_t(i)] * b.q[size_t(j)];
       r.p[size_t(i + j)] += t;
       r.p[size_t(i + j + 2)] -= t;
     }
-  for (int i = 0; i <= a.deg; ++i)
-    for (int j = 0; j < b.deg; ++j) r.q[size_t(i + j)] += a.p[size_t(i)] * b.q[size_t(j)];
-  for (int i = 0; i < a.deg; ++i)
-    for (int j = 0; j <= b.deg; ++j) r.q[size_t(i + j)] += a.q[size_t(i)] * b.p[size_t(j)];
+  for (int i = 0; i <= A; ++i)
+    for (int j = 0; j < B; ++j) r.q[size_t(i + j)] += a.p[size_t(i)] * b.q[size_t(j)];
+  for (int i = 0; i < A; ++i)
+    for (int j = 0; j <= B; ++j) r.q[size_t(i + j)] += a.q[size_t(i)] * b.p[size_t(j)];
   return r;
 }
-/// Keeps degree ≤ d (drops the rest, which the derivation proves to be zero).
-Trig truncated(Trig t, int d) noexcept {
-  for (int k = d + 1; k <= kTrigDegree; ++k) t.p[size_t(k)] = 0.0;
-  for (int k = d; k < kTrigDegree; ++k) t.q[size_t(k)] = 0.0;
-  t.deg = d;
-  return t;
+/// Keeps degree ≤ D (drops the rest, which the derivation proves to be zero).
+template <int D, int E>
+Trig<D> truncated(const Trig<E>& t) noexcept {
+  static_assert(D <= E);
+  Trig<D> r;
+  for (int k = 0; k <= D; ++k) r.p[size_t(k)] = t.p[size_t(k)];
+  for (int k = 0; k < D; ++k) r.q[size_t(k)] = t.q[size_t(k)];
+  return r;
 }
-double evaluate(const Trig& t, double c, double s) noexcept {
+template <int D>
+double evaluate(const Trig<D>& t, double c, double s) noexcept {
   double pv = 0.0, qv = 0.0;
-  for (int k = t.deg; k >= 0; --k) pv = pv * c + t.p[size_t(k)];
-  for (int k = t.deg - 1; k >= 0; --k) qv = qv * c + t.q[size_t(k)];
+  for (int k = D; k >= 0; --k) pv = pv * c + t.p[size_t(k)];
+  for (int k = D - 1; k >= 0; --k) qv = qv * c + t.q[size_t(k)];
   return pv + s * qv;
 }
-double abs_sum(const Trig& t) noexcept {
+template <int D>
+double abs_sum(const Trig<D>& t) noexcept {
   double v = 0.0;
   for (double x : t.p) v += std::abs(x);
   for (double x : t.q) v += std::abs(x);
@@ -181,10 +194,10 @@ struct Setup {
   Dh dh;
   Mat3 Q;                      ///< orientation of DH frame 7 (seed's Q)
   Vec3 r;                      ///< (3): origin of frame 6, r = p − b6 Q e3
-  Trig c4;                     ///< (7)
-  Trig V, W;                   ///< (15b), (15c)
+  Trig<1> c4;                  ///< (7)
+  Trig<3> V;                   ///< (15b)
+  Trig<4> W;                   ///< (15c)
   std::array<double, 17> E{};  ///< (17), ascending
-  double discarded = 0.0;      ///< relative size of the coefficients dropped from V and W (test hook)
 };
 
 /// Builds (7)–(17) for the pose. Notation of the seed: s32 = sin(θ3 − θ2), c32 = cos(θ3 − θ2).
@@ -194,43 +207,44 @@ void build_polynomial(Setup& S) noexcept {
   const double r1 = S.r.x(), r2 = S.r.y(), r3 = S.r.z();
   const double q13 = S.Q(0, 2), q23 = S.Q(1, 2), q33 = S.Q(2, 2);
   // (4): X = r1 c1 + r2 s1 = a2 c2 + b4 s32 + b5 s4 c32;  (5): Y = r3 − b1 = a2 s2 + b4 c32 − b5 s4 s32.
-  const Trig X = linear(0.0, r1, r2);
+  const auto X = linear(0.0, r1, r2);
   const double Y = r3 - b1;
   // (6)/(7): c4 = (r1 s1 − r2 c1 + b3 − b2) / b5.
   S.c4 = linear((b3 - b2) / b5, -r2 / b5, r1 / b5);
-  const Trig one_minus_c4sq = constant(1.0) - S.c4 * S.c4;  // s4²
+  const auto one_minus_c4sq = constant(1.0) - S.c4 * S.c4;  // s4²
   // (11c)–(11e): m13 = u c32 − q33 s32, m23 = w, m33 = u s32 + q33 c32.
-  const Trig u = linear(0.0, q13, q23);
-  const Trig w = linear(0.0, q23, -q13);
+  const auto u = linear(0.0, q13, q23);
+  const auto w = linear(0.0, q23, -q13);
   // (12): det M = s4 m13 − c4 m23 = A1 s32 + A2 c32 + A3 with A1 = α1 s4, A2 = α2 s4, A3 = α3.
-  const Trig alpha1 = constant(-q33), alpha2 = u, alpha3 = (-1.0) * (S.c4 * w);
+  const auto alpha1 = constant(-q33);
+  const auto alpha2 = u;
+  const auto alpha3 = (-1.0) * (S.c4 * w);
   // (8): (4)² + (5)² eliminates θ2: B1 s32 + B2 c32 + B3 = 0 with
   //   B1 = −2 b4 X + 2 b5 Y s4,  B2 = −2 b4 Y − 2 b5 X s4,  B3 = X² + Y² + b4² − a2² + b5² s4².
-  const Trig beta1a = (-2.0 * b4) * X, beta2b = (-2.0 * b5) * X;
+  const auto beta1a = (-2.0 * b4) * X, beta2b = (-2.0 * b5) * X;
   const double beta1b = 2.0 * b5 * Y, beta2a = -2.0 * b4 * Y;
-  const Trig beta3 = X * X + constant(Y * Y + b4 * b4 - a2 * a2) + (b5 * b5) * one_minus_c4sq;
+  const auto beta3 = X * X + constant(Y * Y + b4 * b4 - a2 * a2) + (b5 * b5) * one_minus_c4sq;
   // (13c) = G1² + G2² − G3², G1 = A2B3 − A3B2, G2 = A3B1 − A1B3, G3 = A1B2 − A2B1, each G = g0 + s4 g1:
-  const Trig g10 = (-beta2a) * alpha3;
-  const Trig g11 = alpha2 * beta3 - alpha3 * beta2b;
-  const Trig g20 = alpha3 * beta1a;
-  const Trig g21 = beta1b * alpha3 - alpha1 * beta3;
-  const Trig g30 = one_minus_c4sq * (alpha1 * beta2b - beta1b * alpha2);
-  const Trig g31 = beta2a * alpha1 - alpha2 * beta1a;
+  const auto g10 = (-beta2a) * alpha3;
+  const auto g11 = alpha2 * beta3 - alpha3 * beta2b;
+  const auto g20 = alpha3 * beta1a;
+  const auto g21 = beta1b * alpha3 - alpha1 * beta3;
+  const auto g30 = one_minus_c4sq * (alpha1 * beta2b - beta1b * alpha2);
+  const auto g31 = beta2a * alpha1 - alpha2 * beta1a;
   // G² = g0² + s4² g1² + 2 s4 g0 g1  →  (13c) = W + s4 V  (14)–(15a) with (7) substituted.
-  const Trig W = g10 * g10 + g20 * g20 - g30 * g30 + one_minus_c4sq * (g11 * g11 + g21 * g21 - g31 * g31);
-  const Trig V = 2.0 * (g10 * g11 + g20 * g21 - g30 * g31);
-  S.V = truncated(V, 3);  // (15b)
-  S.W = truncated(W, 4);  // (15c)
-  const double scale = abs_sum(V) + abs_sum(W);
-  S.discarded = scale > 0 ? (abs_sum(V - S.V) + abs_sum(W - S.W)) / scale : 0.0;
+  const auto W = g10 * g10 + g20 * g20 - g30 * g30 + one_minus_c4sq * (g11 * g11 + g21 * g21 - g31 * g31);
+  const auto V = 2.0 * (g10 * g11 + g20 * g21 - g30 * g31);
+  S.V = truncated<3>(V);  // (15b)
+  S.W = truncated<4>(W);  // (15c)
   // (16): b5² W² + ((b5 c4)² − b5²) V² = 0 (b5² factored out: W² + (c4² − 1) V²).
-  const Trig F = S.W * S.W - one_minus_c4sq * (S.V * S.V);
+  const auto F = S.W * S.W - one_minus_c4sq * (S.V * S.V);
   // (17).
+  // The c1^k images have only even powers of T, the s1 c1^k images only odd ones: the zero half is skipped.
   S.E.fill(0.0);
   for (int k = 0; k <= kTrigDegree; ++k)
-    for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.p[size_t(k)] * kWeierstrass.p[size_t(k)][size_t(i)];
+    for (int i = 0; i <= 16; i += 2) S.E[size_t(i)] += F.p[size_t(k)] * kWeierstrass.p[size_t(k)][size_t(i)];
   for (int k = 0; k < kTrigDegree; ++k)
-    for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
+    for (int i = 1; i <= 16; i += 2) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
 }
 
 // cos, sin of α_i (Table 1), exact: cos(π/2) in double is 6e-17, not 0.
