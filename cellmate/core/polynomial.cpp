@@ -855,7 +855,6 @@ class BernsteinIsolator {
     while (top > 0) {
       const BNode node = stack[static_cast<size_t>(--top)];
       --budget;
-      const double thresh = noise(node.t1) + node.err;
       // Sign variations counted without branches, a zero coefficient taking its sign bit: that can only add an even
       // number to the count of Descartes' rule (which skips zeros), so every conclusion below stays valid.
       int v = 0;
@@ -867,7 +866,8 @@ class BernsteinIsolator {
         maxabs = std::max(maxabs, std::abs(y));
       }
       // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity.
-      if (v == 0 && minabs > thresh) continue;  // p stays away from 0 (the convex hull of the control polygon)
+      // The noise bound is evaluated only where it is used (v = 0, or a split): most nodes end at dv <= 1 below.
+      if (v == 0 && minabs > noise(node.t1) + node.err) continue;  // p stays away from 0 (the control polygon's hull)
       // v = 1 alone is not conclusive here: it says one real root, but a zero point (a minimum of |p| within noise,
       // a double root that noise pushed off the axis) may sit beside it — tried: concluding on v = 1 (with both ends
       // clear of the noise) saved 10% of the time and lost 3 zero points in the 210 000 IK polynomials of the
@@ -883,15 +883,16 @@ class BernsteinIsolator {
         dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
       if (dv == 0) {  // monotone
         if (node.b[0] * node.b[static_cast<size_t>(d)] < 0.0)
-          simple_root(node.t0, node.t1, crossing(node.b, d, node.t0, node.t1));
+          simple_root(node.t0, node.t1, value(0, node.t0), crossing(node.b, d, node.t0, node.t1));
         continue;
       }
       if (dv == 1) {
         one_extremum(node.t0, node.t1, crossing(db, d - 1, node.t0, node.t1));
         continue;
       }
+      const Bounds bounds = bounds_at(node.t1);
       const bool leaf = node.t1 - node.t0 <= kMinRelativeWidth * node.t1 || node.t1 <= kMinWidthAtZero ||
-                        maxabs <= rounding(node.t1) + node.err || top + 2 > kStackSize || budget <= 0;
+                        maxabs <= bounds.rounding + node.err || top + 2 > kStackSize || budget <= 0;
       if (leaf) {
         if (have && ca <= node.t0 && node.t0 <= cb) {
           cb = std::max(cb, node.t1);
@@ -901,7 +902,8 @@ class BernsteinIsolator {
         }
         continue;
       }
-      split(node, maxabs, thresh, stack[static_cast<size_t>(top + 1)], stack[static_cast<size_t>(top)]);
+      split(node, maxabs, bounds.noise + node.err, stack[static_cast<size_t>(top + 1)],
+            stack[static_cast<size_t>(top)]);
       top += 2;  // left child on top: intervals come off the stack in increasing order
     }
     if (have) examine(ca, cb);
@@ -918,12 +920,19 @@ class BernsteinIsolator {
     }
     return rel_ * m + abs_ * u;
   }
-  // The rounding error of f's values alone (no tolerance factor, no coefficient noise): below it the computed signs
-  // mean nothing, so an interval whose coefficients are all that small is not split further.
-  double rounding(double s) const {
-    double m = 0.0;
-    for (int k = pc_.d; k >= 0; --k) m = m * s + pc_.abs_c[static_cast<size_t>(k)];
-    return 2.0 * pc_.d * kEps * m;
+  // The noise bound above and the rounding error of f's values alone (no tolerance factor, no coefficient noise),
+  // in one pass: below the rounding the computed signs mean nothing, so an interval whose coefficients are all that
+  // small is not split further.
+  struct Bounds {
+    double noise, rounding;
+  };
+  Bounds bounds_at(double s) const {
+    double m = 0.0, u = 0.0;
+    for (int k = pc_.d; k >= 0; --k) {
+      m = m * s + pc_.abs_c[static_cast<size_t>(k)];
+      u = u * s + pc_.unit[static_cast<size_t>(k)];
+    }
+    return {rel_ * m + abs_ * u, 2.0 * pc_.d * kEps * m};
   }
   double value(int j, double s) const {
     const double* c = pc_.c[static_cast<size_t>(j)].data();
@@ -988,8 +997,10 @@ class BernsteinIsolator {
   void emit(double s, int m) {
     if (count_ < capacity_) out_[count_++] = PieceRoot{s, m};
   }
-  void simple_root(double a, double b, double x0) {
-    emit(bracketed_root(pc_.c[0].data(), pc_.d, a, b, value(0, a), x0, true), 1);
+  // The root in [a, b] (f monotone there, f(a) = fa, f(b) of the other sign): fa is passed in because the callers
+  // have it (measured: 32 evaluations of f per IK polynomial outside the iterations, 10 of them repeats).
+  void simple_root(double a, double b, double fa, double x0) {
+    emit(bracketed_root(pc_.c[0].data(), pc_.d, a, b, fa, x0, true), 1);
   }
   // [a, b] where f has exactly one extremum (f' changes sign once): two roots around it, or none, or — if |p| has its
   // minimum there within noise — one zero point (a double root that noise pushed off the axis).
@@ -1001,10 +1012,10 @@ class BernsteinIsolator {
     // The roots beside the extremum start from its quadratic Taylor model v + f2 t²/2 (as in the derivative chain:
     // a quarter of the evaluations of starting at the middle, measured there).
     const double t = v * f2 < 0.0 ? std::sqrt(-2.0 * v / f2) : 0.0;
-    if (left) simple_root(a, xs, t > 0.0 && xs - t > a ? xs - t : 0.5 * (a + xs));
+    if (left) simple_root(a, xs, fa, t > 0.0 && xs - t > a ? xs - t : 0.5 * (a + xs));
     const bool minimum = pc_.d < 2 || v * f2 >= 0.0;
     if (v == 0.0 || (!(left && right) && minimum && std::abs(v) <= noise(xs))) emit(xs, 2);
-    if (right) simple_root(xs, b, t > 0.0 && xs + t < b ? xs + t : 0.5 * (xs + b));
+    if (right) simple_root(xs, b, v, t > 0.0 && xs + t < b ? xs + t : 0.5 * (xs + b));
   }
   // A cluster [a, b] (or an interval with a dip into the noise): its sign changes, and a zero point — a critical
   // point x* where |p| has a minimum within noise — as a root of multiplicity j + 1 (x* a root of f^(j)).
@@ -1024,7 +1035,7 @@ class BernsteinIsolator {
       break;
     }
     if (!found) {
-      if (fa * fb < 0.0) simple_root(a, b, 0.5 * (a + b));
+      if (fa * fb < 0.0) simple_root(a, b, fa, 0.5 * (a + b));
       return;
     }
     const double v = value(0, xs);
@@ -1034,9 +1045,9 @@ class BernsteinIsolator {
     const bool zero_point = v == 0.0 || (!(left && right) && minimum && std::abs(v) <= noise(xs));
     // A zero point of odd multiplicity (x* a root of p'', say a triple root) is itself the sign change beside it.
     if (zero_point && j % 2 == 0 && left != right) left = right = false;
-    if (left) simple_root(a, xs, 0.5 * (a + xs));
+    if (left) simple_root(a, xs, fa, 0.5 * (a + xs));
     if (zero_point) emit(xs, j + 1);
-    if (right) simple_root(xs, b, 0.5 * (xs + b));
+    if (right) simple_root(xs, b, v, 0.5 * (xs + b));
   }
 
   const Piece& pc_;

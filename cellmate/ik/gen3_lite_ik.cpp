@@ -274,12 +274,18 @@ double residual(const robot::RobotModel& m, const Iso3& target, const JointVecto
 struct Chain {
   bool fast = false;
   std::array<Mat3, 6> post_R;
+  /// post_R[j] is Rx(90°) (1), Rx(180°) (2) or I (3) to 1e-15 — seed 003 Table 1's twists, which every model the
+  /// solver accepts has to 1e-9 — or something else (0). The known ones are applied as column permutations: 3×3
+  /// products were most of the FK (measured: chain_residual 14% of the solve), and the difference, ≤ 1e-16 per
+  /// entry (cos 90° is 6e-17 in double), is far below every tolerance of the polish.
+  std::array<int, 6> twist{};
   std::array<Vec3, 6> post_t;
   std::array<double, 6> offset{};
   Mat3 tool_R;
   Vec3 tool_t;
   Mat3 target_R;  ///< link0_T_target
   Vec3 target_t;
+  Mat3 target_tool_R;  ///< target_R · tool_Rᵀ: the rotation error is target_R (R tool_R)ᵀ = target_tool_R Rᵀ
 };
 
 Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept {
@@ -289,6 +295,13 @@ Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept 
     const robot::Joint& jt = m.joint(j);
     if (jt.pre.matrix() != Eigen::Matrix4d::Identity() || jt.axis != Vec3::UnitZ()) ch.fast = false;
     ch.post_R[size_t(j)] = jt.post.linear();
+    const Mat3& P = ch.post_R[size_t(j)];
+    const auto is = [&P](double c, double s) {
+      Mat3 rx;
+      rx << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c;
+      return (P - rx).cwiseAbs().maxCoeff() <= 1e-15;
+    };
+    ch.twist[size_t(j)] = is(0.0, 1.0) ? 1 : is(-1.0, 0.0) ? 2 : is(1.0, 0.0) ? 3 : 0;
     ch.post_t[size_t(j)] = jt.post.translation();
     ch.offset[size_t(j)] = jt.offset;
   }
@@ -297,13 +310,13 @@ Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept 
   const Iso3 link0_T_target = m.base().inverse() * world_T_tool;
   ch.target_R = link0_T_target.linear();
   ch.target_t = link0_T_target.translation();
+  ch.target_tool_R = ch.target_R * ch.tool_R.transpose();
   return ch;
 }
 
 /// FK of the chain: joint axes (z_k, o_k, for the Jacobian) and the tool pose, all in link 0.
 struct ChainFk {
   std::array<Vec3, 6> z, o;
-  Mat3 R;
   Vec3 p;
 };
 
@@ -354,12 +367,23 @@ double chain_residual(const Chain& ch, const JointTrig& t, ChainFk& f, Vec6& e) 
     M.col(1) = c * R.col(1) - s * R.col(0);
     M.col(2) = R.col(2);
     p += M * ch.post_t[u];
-    R = M * ch.post_R[u];
+    switch (ch.twist[u]) {  // R = M Rx(α)
+      case 1:
+        R.col(0) = M.col(0), R.col(1) = M.col(2), R.col(2) = -M.col(1);
+        break;
+      case 2:
+        R.col(0) = M.col(0), R.col(1) = -M.col(1), R.col(2) = -M.col(2);
+        break;
+      case 3:
+        R = M;
+        break;
+      default:
+        R = M * ch.post_R[u];
+    }
   }
   f.p = p + R * ch.tool_t;
-  f.R = R * ch.tool_R;
   e.head<3>() = ch.target_t - f.p;
-  e.tail<3>() = rotation_error(ch.target_R * f.R.transpose());
+  e.tail<3>() = rotation_error(ch.target_tool_R * R.transpose());
   const double r = std::max(e.head<3>().norm(), e.tail<3>().norm());
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
