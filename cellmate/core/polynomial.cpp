@@ -1173,8 +1173,10 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
       zero_done = true;
     }
     const int m = std::min(r.multiplicity, d);
-    const double mag = derivative_at(q, 0, r.x).magnitude;
-    const double dm = std::abs(derivative_at(q, m, r.x).value);
+    // One Horner pass gives Σ|c_k||x|^k and p'(x): a second pass for p^(m) only when m > 1.
+    const DerivativeAt at = derivative_at(q, 0, r.x);
+    const double mag = at.magnitude;
+    const double dm = std::abs(m == 1 ? at.next : derivative_at(q, m, r.x).value);
     double err = kInf;
     if (dm != 0.0) {
       const double ratio = kFalling.v[m][m] * kEps * mag / dm;
