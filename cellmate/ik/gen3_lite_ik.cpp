@@ -438,7 +438,8 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   Vec6 e;
   double res = chain_residual(ch, t, f, e);
   if (!(res <= kGate)) return false;
-  int it = 0, worse = 0;
+  int it = 0, worse = 0, stale = 0;
+  double best = res;
   for (; it < kMaxIterations && res > aim; ++it) {
     const Mat6 J = chain_jacobian(f);
     const Eigen::PartialPivLU<Mat6> lu(J);
@@ -464,6 +465,18 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
       break;
     }
     q = qn, t = tn, f = fn, e = en, res = rn;
+    // Newton that converges halves its best residual at every step or nearly so (quadratically at a simple solution,
+    // by 1/4 per step at a double one, ((m − 1)/m)^m ≤ 0.37 at an m-fold one) after at most a few steps of wandering.
+    // Next to a near-double root of (17) that is a complex pair it instead bounces around a residual floor (~1e-3)
+    // with spikes that reset the quarter rule above, for all 30 steps: measured, most of the Newton steps of the
+    // slowest 1% of poses. Six steps without halving the best residual end the polish (8, 5 and 4 measured too: 127,
+    // 119, 116 steps per pose in that 1%, the same solutions on the 210 000 poses of bench_ik and the property tests).
+    if (res < 0.5 * best) {
+      best = res;
+      stale = 0;
+    } else if (++stale >= 6) {
+      break;
+    }
     if (duplicate(q)) {
       if (steps) *steps += it + 1;
       return false;
@@ -522,6 +535,11 @@ struct Context {
   std::vector<IkSolution>& out;
   Gen3LiteIkProfile* profile;
   bool robust = false;  ///< the current root is ill-conditioned (back_substitute's `robust`)
+  /// Start points already handed to the polish (the first kStarts): from an ill-conditioned root the branches tried
+  /// (Cramer and both roots of (8), both signs of s4 ≈ 0, nearby θ1) often give the same joint vector to ~1e-12.
+  static constexpr int kStarts = 64;
+  std::array<std::array<double, 6>, kStarts> starts{};
+  int num_starts = 0;
 };
 
 /// A joint vector from back substitution, with the cos/sin of its DH angles.
@@ -531,6 +549,19 @@ struct Candidate {
 };
 
 void add_solution(Context& cx, const Candidate& cand) {
+  // A start within 1e-9 rad of one already polished repeats that polish (the same Newton steps to ~1e-9, measured
+  // in the slowest poses: groups of 2–4 identical residual sequences), with its outcome: a duplicate or a failure.
+  constexpr double kSameStart = 1e-9;
+  for (int i = 0; i < cx.num_starts; ++i) {
+    const std::array<double, 6>& o = cx.starts[size_t(i)];
+    bool same = true;
+    for (int j = 0; j < 6 && same; ++j) same = std::abs(o[size_t(j)] - cand.q[j]) <= kSameStart;
+    if (same) return;
+  }
+  if (cx.num_starts < Context::kStarts) {
+    for (int j = 0; j < 6; ++j) cx.starts[size_t(cx.num_starts)][size_t(j)] = cand.q[j];
+    ++cx.num_starts;
+  }
   IkSolution sol;
   if (cx.profile) ++cx.profile->candidates;
   // Where to stop. From an ill-conditioned root (two branches meeting, a singular pose) three orders below the
