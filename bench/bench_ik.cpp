@@ -9,7 +9,8 @@
 //                                 polynomial_us, roots_us, back_us (Table 2 + Newton polish) medians; candidates
 //                                 and newton_steps per call
 // Counters: success (fraction), median_us / mean_us / p99_us (thread-CPU time of one call over the first pass of
-// the 10 000 poses), solutions (per call, analytic).
+// the 10 000 poses), solutions (per call, analytic), clock_us (the cost of the clock reads included in each of
+// those times, measured in the same run: not subtracted, so that the rows stay comparable with earlier runs).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -97,11 +98,24 @@ double percentile(std::vector<double> v, double q) {
   return v[static_cast<size_t>(k)];
 }
 
+/// Median of two back-to-back thread_cpu_us() reads: what every timed call above includes on top of its own time
+/// (the thread-CPU clock is a system call; measured ~1.3 µs on the shared VM — a tenth of an analytic solve).
+double clock_overhead_us() {
+  std::vector<double> d;
+  d.reserve(1000);
+  for (int i = 0; i < 1000; ++i) {
+    const double a = thread_cpu_us();
+    d.push_back(thread_cpu_us() - a);
+  }
+  return median(d);
+}
+
 void set_counters(benchmark::State& st, double ok, double calls, std::vector<double>& times) {
   st.counters["success"] = calls > 0 ? ok / calls : 0.0;
   st.counters["median_us"] = median(times);
   st.counters["mean_us"] = mean(times);
   st.counters["p99_us"] = percentile(times, 0.99);
+  st.counters["clock_us"] = clock_overhead_us();
 }
 
 void ik_analytic(benchmark::State& st) {

@@ -989,7 +989,11 @@ class BernsteinIsolator {
     const double err = n.err + 2.0 * d * kEps * maxabs;
     left.t0 = n.t0, left.t1 = sm, left.err = err;
     right.t0 = sm, right.t1 = n.t1, right.err = err;
-    if (n.t0 == 0.0) {
+    // Near s = 0 (T near 0 or ∞) a fresh conversion keeps the relative accuracy of small values; up to s = 1/32 the
+    // subdivided coefficients are as good for every decision here (measured: the same root counts for the 10 000
+    // bench_ik polynomials and the same IK solutions on 210 000 poses), and skipping the O(d²) conversion at the first
+    // splits of every piece saves ~10% of the roots' time.
+    if (n.t0 == 0.0 && sm <= 0x1p-5) {
       from_power(sm, left);
       left.t0 = 0.0;
     }
