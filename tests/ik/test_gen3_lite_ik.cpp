@@ -138,7 +138,10 @@ TEST(Gen3LiteIk, Example2MatchesTable6) {
 }
 
 /// FK of random joint vectors: the generating vector must come back, and every solution must reproduce the pose.
-void random_pose_property(bool within_limits, std::uint64_t seed) {
+/// `expected_total`: the number of solutions over all kRandomPoses poses, pinned so that a change of the solver that
+/// gains or loses solutions anywhere shows (the same before and after every change of docs/ik_gen3_lite.md "Speed",
+/// measured; a change of these numbers needs its explanation there).
+void random_pose_property(bool within_limits, std::uint64_t seed, size_t expected_total) {
   const robot::RobotModel m = gen3();
   Rng rng(seed);
   std::vector<IkSolution> sols;
@@ -161,10 +164,16 @@ void random_pose_property(bool within_limits, std::uint64_t seed) {
   EXPECT_EQ(missed, 0);
   // Sanity of the sample: 6R arms have 0–16 solutions, ~8 on average for this one.
   EXPECT_GT(static_cast<double>(total) / kRandomPoses, 6.0);
+  EXPECT_EQ(total, expected_total);
 }
 
-TEST(Gen3LiteIk, RandomPosesWithinLimitsGiveTheGeneratingSolution) { random_pose_property(true, 7); }
-TEST(Gen3LiteIk, RandomPosesOverTheFullCircleGiveTheGeneratingSolution) { random_pose_property(false, 8); }
+// Totals for the first 100 000 poses (Release) and the first 10 000 (ASan build).
+TEST(Gen3LiteIk, RandomPosesWithinLimitsGiveTheGeneratingSolution) {
+  random_pose_property(true, 7, kRandomPoses == 100000 ? 787017u : 78750u);
+}
+TEST(Gen3LiteIk, RandomPosesOverTheFullCircleGiveTheGeneratingSolution) {
+  random_pose_property(false, 8, kRandomPoses == 100000 ? 800286u : 79896u);
+}
 
 TEST(Gen3LiteIk, SpecialPostures) {
   const robot::RobotModel m = gen3();
