@@ -263,6 +263,33 @@ TEST(Gen3LiteIk, BaseAndToolAreHonoured) {
   }
 }
 
+TEST(Gen3LiteIk, TwistsOffTheirExactValuesStillReproduceThePose) {
+  // The polish applies Table 1's twists as column permutations when the model's matrices match Rx(90°), Rx(180°) or I
+  // to 1e-15, and multiplies any other (the solver accepts twists within 1e-9). Joint 3's twist 1e-11 rad off takes
+  // the second path: its solutions must still reproduce the model's own FK.
+  const robot::RobotModel m = gen3();
+  robot::RobotModel::Builder b("gen3_lite_twisted");
+  b.base_link(m.link(0));
+  for (int j = 0; j < 6; ++j) {
+    robot::Joint jt = m.joint(j);
+    if (j == 2) jt.post = jt.post * robot::rot_x(1e-11);
+    b.add_joint(jt, m.link(j + 1));
+  }
+  const Result<robot::RobotModel> twisted = b.base(m.base()).tool(m.tool()).build();
+  ASSERT_TRUE(twisted.ok());
+  ASSERT_EQ(validate_gen3_lite_model(*twisted), nullptr);
+  Rng rng(11);
+  std::vector<IkSolution> sols;
+  for (int i = 0; i < 200; ++i) {
+    JointVector q(6);
+    for (int j = 0; j < 6; ++j) q[j] = rng.uniform(m.joint(j).limits.lower, m.joint(j).limits.upper);
+    const Iso3 target = robot::tool_pose(*twisted, q);
+    ASSERT_EQ(solve_gen3_lite(*twisted, target, {}, sols), IkResult::kOk);
+    expect_all_reproduce(*twisted, sols, target);
+    EXPECT_LE(closest(sols, q), 1e-6) << "pose " << i;
+  }
+}
+
 TEST(Gen3LiteIk, SolveAllDispatches) {
   const robot::RobotModel m = gen3();
   AllSolutions all;
