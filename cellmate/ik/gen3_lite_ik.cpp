@@ -78,70 +78,83 @@ const char* read_dh(const robot::RobotModel& m, Dh* dh) noexcept {
 // Trigonometric polynomials of θ1 in the reduced basis {c1^k, s1 c1^k} (s1² = 1 − c1² applied on the fly), of
 // degree ≤ 8 — the ring in which (8)–(16) live. The representation is unique, so "V has degree 3" (15b) means the
 // coefficients above it are rounding noise of the cancellations in (13c) and are dropped (docs/ik_gen3_lite.md).
+// The degree is a template parameter: every loop below has compile-time bounds and is unrolled (measured: with a
+// runtime degree the products were 6% of the solve and the polynomial 1.7 µs per pose).
 constexpr int kTrigDegree = 8;
+template <int D>
 struct Trig {
-  std::array<double, kTrigDegree + 1> p{};  ///< coefficients of c1^k
-  std::array<double, kTrigDegree> q{};      ///< coefficients of s1 c1^k
-  int deg = 0;                              ///< trigonometric degree bound: p up to deg, q up to deg − 1
+  static_assert(D >= 0 && D <= kTrigDegree);
+  std::array<double, D + 1> p{};  ///< coefficients of c1^k
+  std::array<double, D> q{};      ///< coefficients of s1 c1^k
 };
 
-Trig constant(double v) noexcept {
-  Trig t;
+Trig<0> constant(double v) noexcept {
+  Trig<0> t;
   t.p[0] = v;
   return t;
 }
 /// k0 + kc c1 + ks s1.
-Trig linear(double k0, double kc, double ks) noexcept {
-  Trig t;
-  t.p[0] = k0, t.p[1] = kc, t.q[0] = ks, t.deg = 1;
+Trig<1> linear(double k0, double kc, double ks) noexcept {
+  Trig<1> t;
+  t.p[0] = k0, t.p[1] = kc, t.q[0] = ks;
   return t;
 }
-Trig operator+(const Trig& a, const Trig& b) noexcept {
-  Trig r;
-  r.deg = std::max(a.deg, b.deg);
-  for (int k = 0; k <= kTrigDegree; ++k) r.p[size_t(k)] = a.p[size_t(k)] + b.p[size_t(k)];
-  for (int k = 0; k < kTrigDegree; ++k) r.q[size_t(k)] = a.q[size_t(k)] + b.q[size_t(k)];
+template <int A, int B>
+Trig<std::max(A, B)> operator+(const Trig<A>& a, const Trig<B>& b) noexcept {
+  Trig<std::max(A, B)> r;
+  for (int k = 0; k <= A; ++k) r.p[size_t(k)] = a.p[size_t(k)];
+  for (int k = 0; k < A; ++k) r.q[size_t(k)] = a.q[size_t(k)];
+  for (int k = 0; k <= B; ++k) r.p[size_t(k)] += b.p[size_t(k)];
+  for (int k = 0; k < B; ++k) r.q[size_t(k)] += b.q[size_t(k)];
   return r;
 }
-Trig operator*(double s, const Trig& a) noexcept {
-  Trig r = a;
+template <int D>
+Trig<D> operator*(double s, const Trig<D>& a) noexcept {
+  Trig<D> r = a;
   for (double& v : r.p) v *= s;
   for (double& v : r.q) v *= s;
   return r;
 }
-Trig operator-(const Trig& a, const Trig& b) noexcept { return a + (-1.0) * b; }
+template <int A, int B>
+Trig<std::max(A, B)> operator-(const Trig<A>& a, const Trig<B>& b) noexcept {
+  return a + (-1.0) * b;
+}
 /// (P + s1 Q)(R + s1 S) = PR + (1 − c1²) QS + s1 (PS + QR).
-Trig operator*(const Trig& a, const Trig& b) noexcept {
-  Trig r;
-  r.deg = a.deg + b.deg;  // ≤ kTrigDegree by construction (see the degree count in docs/ik_gen3_lite.md)
-  for (int i = 0; i <= a.deg; ++i)
-    for (int j = 0; j <= b.deg; ++j) r.p[size_t(i + j)] += a.p[size_t(i)] * b.p[size_t(j)];
-  for (int i = 0; i < a.deg; ++i)
-    for (int j = 0; j < b.deg; ++j) {
+template <int A, int B>
+Trig<A + B> operator*(const Trig<A>& a, const Trig<B>& b) noexcept {
+  Trig<A + B> r;  // degree ≤ kTrigDegree by construction (see the degree count in docs/ik_gen3_lite.md)
+  for (int i = 0; i <= A; ++i)
+    for (int j = 0; j <= B; ++j) r.p[size_t(i + j)] += a.p[size_t(i)] * b.p[size_t(j)];
+  for (int i = 0; i < A; ++i)
+    for (int j = 0; j < B; ++j) {
       const double t = a.q[size_t(i)] * b.q[size_t(j)];
       r.p[size_t(i + j)] += t;
       r.p[size_t(i + j + 2)] -= t;
     }
-  for (int i = 0; i <= a.deg; ++i)
-    for (int j = 0; j < b.deg; ++j) r.q[size_t(i + j)] += a.p[size_t(i)] * b.q[size_t(j)];
-  for (int i = 0; i < a.deg; ++i)
-    for (int j = 0; j <= b.deg; ++j) r.q[size_t(i + j)] += a.q[size_t(i)] * b.p[size_t(j)];
+  for (int i = 0; i <= A; ++i)
+    for (int j = 0; j < B; ++j) r.q[size_t(i + j)] += a.p[size_t(i)] * b.q[size_t(j)];
+  for (int i = 0; i < A; ++i)
+    for (int j = 0; j <= B; ++j) r.q[size_t(i + j)] += a.q[size_t(i)] * b.p[size_t(j)];
   return r;
 }
-/// Keeps degree ≤ d (drops the rest, which the derivation proves to be zero).
-Trig truncated(Trig t, int d) noexcept {
-  for (int k = d + 1; k <= kTrigDegree; ++k) t.p[size_t(k)] = 0.0;
-  for (int k = d; k < kTrigDegree; ++k) t.q[size_t(k)] = 0.0;
-  t.deg = d;
-  return t;
+/// Keeps degree ≤ D (drops the rest, which the derivation proves to be zero).
+template <int D, int E>
+Trig<D> truncated(const Trig<E>& t) noexcept {
+  static_assert(D <= E);
+  Trig<D> r;
+  for (int k = 0; k <= D; ++k) r.p[size_t(k)] = t.p[size_t(k)];
+  for (int k = 0; k < D; ++k) r.q[size_t(k)] = t.q[size_t(k)];
+  return r;
 }
-double evaluate(const Trig& t, double c, double s) noexcept {
+template <int D>
+double evaluate(const Trig<D>& t, double c, double s) noexcept {
   double pv = 0.0, qv = 0.0;
-  for (int k = t.deg; k >= 0; --k) pv = pv * c + t.p[size_t(k)];
-  for (int k = t.deg - 1; k >= 0; --k) qv = qv * c + t.q[size_t(k)];
+  for (int k = D; k >= 0; --k) pv = pv * c + t.p[size_t(k)];
+  for (int k = D - 1; k >= 0; --k) qv = qv * c + t.q[size_t(k)];
   return pv + s * qv;
 }
-double abs_sum(const Trig& t) noexcept {
+template <int D>
+double abs_sum(const Trig<D>& t) noexcept {
   double v = 0.0;
   for (double x : t.p) v += std::abs(x);
   for (double x : t.q) v += std::abs(x);
@@ -181,10 +194,10 @@ struct Setup {
   Dh dh;
   Mat3 Q;                      ///< orientation of DH frame 7 (seed's Q)
   Vec3 r;                      ///< (3): origin of frame 6, r = p − b6 Q e3
-  Trig c4;                     ///< (7)
-  Trig V, W;                   ///< (15b), (15c)
+  Trig<1> c4;                  ///< (7)
+  Trig<3> V;                   ///< (15b)
+  Trig<4> W;                   ///< (15c)
   std::array<double, 17> E{};  ///< (17), ascending
-  double discarded = 0.0;      ///< relative size of the coefficients dropped from V and W (test hook)
 };
 
 /// Builds (7)–(17) for the pose. Notation of the seed: s32 = sin(θ3 − θ2), c32 = cos(θ3 − θ2).
@@ -194,43 +207,44 @@ void build_polynomial(Setup& S) noexcept {
   const double r1 = S.r.x(), r2 = S.r.y(), r3 = S.r.z();
   const double q13 = S.Q(0, 2), q23 = S.Q(1, 2), q33 = S.Q(2, 2);
   // (4): X = r1 c1 + r2 s1 = a2 c2 + b4 s32 + b5 s4 c32;  (5): Y = r3 − b1 = a2 s2 + b4 c32 − b5 s4 s32.
-  const Trig X = linear(0.0, r1, r2);
+  const auto X = linear(0.0, r1, r2);
   const double Y = r3 - b1;
   // (6)/(7): c4 = (r1 s1 − r2 c1 + b3 − b2) / b5.
   S.c4 = linear((b3 - b2) / b5, -r2 / b5, r1 / b5);
-  const Trig one_minus_c4sq = constant(1.0) - S.c4 * S.c4;  // s4²
+  const auto one_minus_c4sq = constant(1.0) - S.c4 * S.c4;  // s4²
   // (11c)–(11e): m13 = u c32 − q33 s32, m23 = w, m33 = u s32 + q33 c32.
-  const Trig u = linear(0.0, q13, q23);
-  const Trig w = linear(0.0, q23, -q13);
+  const auto u = linear(0.0, q13, q23);
+  const auto w = linear(0.0, q23, -q13);
   // (12): det M = s4 m13 − c4 m23 = A1 s32 + A2 c32 + A3 with A1 = α1 s4, A2 = α2 s4, A3 = α3.
-  const Trig alpha1 = constant(-q33), alpha2 = u, alpha3 = (-1.0) * (S.c4 * w);
+  const auto alpha1 = constant(-q33);
+  const auto alpha2 = u;
+  const auto alpha3 = (-1.0) * (S.c4 * w);
   // (8): (4)² + (5)² eliminates θ2: B1 s32 + B2 c32 + B3 = 0 with
   //   B1 = −2 b4 X + 2 b5 Y s4,  B2 = −2 b4 Y − 2 b5 X s4,  B3 = X² + Y² + b4² − a2² + b5² s4².
-  const Trig beta1a = (-2.0 * b4) * X, beta2b = (-2.0 * b5) * X;
+  const auto beta1a = (-2.0 * b4) * X, beta2b = (-2.0 * b5) * X;
   const double beta1b = 2.0 * b5 * Y, beta2a = -2.0 * b4 * Y;
-  const Trig beta3 = X * X + constant(Y * Y + b4 * b4 - a2 * a2) + (b5 * b5) * one_minus_c4sq;
+  const auto beta3 = X * X + constant(Y * Y + b4 * b4 - a2 * a2) + (b5 * b5) * one_minus_c4sq;
   // (13c) = G1² + G2² − G3², G1 = A2B3 − A3B2, G2 = A3B1 − A1B3, G3 = A1B2 − A2B1, each G = g0 + s4 g1:
-  const Trig g10 = (-beta2a) * alpha3;
-  const Trig g11 = alpha2 * beta3 - alpha3 * beta2b;
-  const Trig g20 = alpha3 * beta1a;
-  const Trig g21 = beta1b * alpha3 - alpha1 * beta3;
-  const Trig g30 = one_minus_c4sq * (alpha1 * beta2b - beta1b * alpha2);
-  const Trig g31 = beta2a * alpha1 - alpha2 * beta1a;
+  const auto g10 = (-beta2a) * alpha3;
+  const auto g11 = alpha2 * beta3 - alpha3 * beta2b;
+  const auto g20 = alpha3 * beta1a;
+  const auto g21 = beta1b * alpha3 - alpha1 * beta3;
+  const auto g30 = one_minus_c4sq * (alpha1 * beta2b - beta1b * alpha2);
+  const auto g31 = beta2a * alpha1 - alpha2 * beta1a;
   // G² = g0² + s4² g1² + 2 s4 g0 g1  →  (13c) = W + s4 V  (14)–(15a) with (7) substituted.
-  const Trig W = g10 * g10 + g20 * g20 - g30 * g30 + one_minus_c4sq * (g11 * g11 + g21 * g21 - g31 * g31);
-  const Trig V = 2.0 * (g10 * g11 + g20 * g21 - g30 * g31);
-  S.V = truncated(V, 3);  // (15b)
-  S.W = truncated(W, 4);  // (15c)
-  const double scale = abs_sum(V) + abs_sum(W);
-  S.discarded = scale > 0 ? (abs_sum(V - S.V) + abs_sum(W - S.W)) / scale : 0.0;
+  const auto W = g10 * g10 + g20 * g20 - g30 * g30 + one_minus_c4sq * (g11 * g11 + g21 * g21 - g31 * g31);
+  const auto V = 2.0 * (g10 * g11 + g20 * g21 - g30 * g31);
+  S.V = truncated<3>(V);  // (15b)
+  S.W = truncated<4>(W);  // (15c)
   // (16): b5² W² + ((b5 c4)² − b5²) V² = 0 (b5² factored out: W² + (c4² − 1) V²).
-  const Trig F = S.W * S.W - one_minus_c4sq * (S.V * S.V);
+  const auto F = S.W * S.W - one_minus_c4sq * (S.V * S.V);
   // (17).
+  // The c1^k images have only even powers of T, the s1 c1^k images only odd ones: the zero half is skipped.
   S.E.fill(0.0);
   for (int k = 0; k <= kTrigDegree; ++k)
-    for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.p[size_t(k)] * kWeierstrass.p[size_t(k)][size_t(i)];
+    for (int i = 0; i <= 16; i += 2) S.E[size_t(i)] += F.p[size_t(k)] * kWeierstrass.p[size_t(k)][size_t(i)];
   for (int k = 0; k < kTrigDegree; ++k)
-    for (int i = 0; i <= 16; ++i) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
+    for (int i = 1; i <= 16; i += 2) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
 }
 
 // cos, sin of α_i (Table 1), exact: cos(π/2) in double is 6e-17, not 0.
@@ -260,12 +274,18 @@ double residual(const robot::RobotModel& m, const Iso3& target, const JointVecto
 struct Chain {
   bool fast = false;
   std::array<Mat3, 6> post_R;
+  /// post_R[j] is Rx(90°) (1), Rx(180°) (2) or I (3) to 1e-15 — seed 003 Table 1's twists, which every model the
+  /// solver accepts has to 1e-9 — or something else (0). The known ones are applied as column permutations: 3×3
+  /// products were most of the FK (measured: chain_residual 14% of the solve), and the difference, ≤ 1e-16 per
+  /// entry (cos 90° is 6e-17 in double), is far below every tolerance of the polish.
+  std::array<int, 6> twist{};
   std::array<Vec3, 6> post_t;
   std::array<double, 6> offset{};
   Mat3 tool_R;
   Vec3 tool_t;
   Mat3 target_R;  ///< link0_T_target
   Vec3 target_t;
+  Mat3 target_tool_R;  ///< target_R · tool_Rᵀ: the rotation error is target_R (R tool_R)ᵀ = target_tool_R Rᵀ
 };
 
 Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept {
@@ -275,6 +295,13 @@ Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept 
     const robot::Joint& jt = m.joint(j);
     if (jt.pre.matrix() != Eigen::Matrix4d::Identity() || jt.axis != Vec3::UnitZ()) ch.fast = false;
     ch.post_R[size_t(j)] = jt.post.linear();
+    const Mat3& P = ch.post_R[size_t(j)];
+    const auto is = [&P](double c, double s) {
+      Mat3 rx;
+      rx << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c;
+      return (P - rx).cwiseAbs().maxCoeff() <= 1e-15;
+    };
+    ch.twist[size_t(j)] = is(0.0, 1.0) ? 1 : is(-1.0, 0.0) ? 2 : is(1.0, 0.0) ? 3 : 0;
     ch.post_t[size_t(j)] = jt.post.translation();
     ch.offset[size_t(j)] = jt.offset;
   }
@@ -283,13 +310,13 @@ Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept 
   const Iso3 link0_T_target = m.base().inverse() * world_T_tool;
   ch.target_R = link0_T_target.linear();
   ch.target_t = link0_T_target.translation();
+  ch.target_tool_R = ch.target_R * ch.tool_R.transpose();
   return ch;
 }
 
 /// FK of the chain: joint axes (z_k, o_k, for the Jacobian) and the tool pose, all in link 0.
 struct ChainFk {
   std::array<Vec3, 6> z, o;
-  Mat3 R;
   Vec3 p;
 };
 
@@ -340,12 +367,23 @@ double chain_residual(const Chain& ch, const JointTrig& t, ChainFk& f, Vec6& e) 
     M.col(1) = c * R.col(1) - s * R.col(0);
     M.col(2) = R.col(2);
     p += M * ch.post_t[u];
-    R = M * ch.post_R[u];
+    switch (ch.twist[u]) {  // R = M Rx(α)
+      case 1:
+        R.col(0) = M.col(0), R.col(1) = M.col(2), R.col(2) = -M.col(1);
+        break;
+      case 2:
+        R.col(0) = M.col(0), R.col(1) = -M.col(1), R.col(2) = -M.col(2);
+        break;
+      case 3:
+        R = M;
+        break;
+      default:
+        R = M * ch.post_R[u];
+    }
   }
   f.p = p + R * ch.tool_t;
-  f.R = R * ch.tool_R;
   e.head<3>() = ch.target_t - f.p;
-  e.tail<3>() = rotation_error(ch.target_R * f.R.transpose());
+  e.tail<3>() = rotation_error(ch.target_tool_R * R.transpose());
   const double r = std::max(e.head<3>().norm(), e.tail<3>().norm());
   return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
@@ -371,10 +409,16 @@ void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, 
   sol.within_limits = m.within_limits(q);
 }
 
-double wrapped_distance(const JointVector& a, const JointVector& b) noexcept {
-  double d = 0.0;
-  for (int j = 0; j < a.size(); ++j) d = std::max(d, std::abs(wrap(a[j] - b[j])));
-  return d;
+/// max_j |wrap(a_j − b_j)| ≤ tol, exiting at the first joint that differs: the same answer as comparing the wrapped
+/// distance (for tol < π: a plain difference ≤ tol is its own wrap, one in (tol, π) is too), without wrapping six
+/// differences per known solution and polish step (measured: the full distance was 9% of the solve).
+bool within_wrapped(const JointVector& a, const JointVector& b, double tol) noexcept {
+  for (int j = 0; j < a.size(); ++j) {
+    const double d = std::abs(a[j] - b[j]);
+    if (d <= tol) continue;
+    if (d < kPi || std::abs(wrap(a[j] - b[j])) > tol) return false;
+  }
+  return true;
 }
 
 bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, JointTrig t, double tol, double aim,
@@ -386,7 +430,7 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   // solution; measured: most of the Newton steps of the slowest 10% of poses.)
   const auto duplicate = [&](const JointVector& x) {
     for (const IkSolution& o : known)
-      if (wrapped_distance(o.q, x) <= duplicate_tol) return true;
+      if (within_wrapped(o.q, x, duplicate_tol)) return true;
     return false;
   };
   if (duplicate(q)) return false;
@@ -394,7 +438,8 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   Vec6 e;
   double res = chain_residual(ch, t, f, e);
   if (!(res <= kGate)) return false;
-  int it = 0, worse = 0;
+  int it = 0, worse = 0, stale = 0;
+  double best = res;
   for (; it < kMaxIterations && res > aim; ++it) {
     const Mat6 J = chain_jacobian(f);
     const Eigen::PartialPivLU<Mat6> lu(J);
@@ -420,6 +465,18 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
       break;
     }
     q = qn, t = tn, f = fn, e = en, res = rn;
+    // Newton that converges halves its best residual at every step or nearly so (quadratically at a simple solution,
+    // by 1/4 per step at a double one, ((m − 1)/m)^m ≤ 0.37 at an m-fold one) after at most a few steps of wandering.
+    // Next to a near-double root of (17) that is a complex pair it instead bounces around a residual floor (~1e-3)
+    // with spikes that reset the quarter rule above, for all 30 steps: measured, most of the Newton steps of the
+    // slowest 1% of poses. Six steps without halving the best residual end the polish (8, 5 and 4 measured too: 127,
+    // 119, 116 steps per pose in that 1%, the same solutions on the 210 000 poses of bench_ik and the property tests).
+    if (res < 0.5 * best) {
+      best = res;
+      stale = 0;
+    } else if (++stale >= 6) {
+      break;
+    }
     if (duplicate(q)) {
       if (steps) *steps += it + 1;
       return false;
@@ -478,6 +535,11 @@ struct Context {
   std::vector<IkSolution>& out;
   Gen3LiteIkProfile* profile;
   bool robust = false;  ///< the current root is ill-conditioned (back_substitute's `robust`)
+  /// Start points already handed to the polish (the first kStarts): from an ill-conditioned root the branches tried
+  /// (Cramer and both roots of (8), both signs of s4 ≈ 0, nearby θ1) often give the same joint vector to ~1e-12.
+  static constexpr int kStarts = 64;
+  std::array<std::array<double, 6>, kStarts> starts{};
+  int num_starts = 0;
 };
 
 /// A joint vector from back substitution, with the cos/sin of its DH angles.
@@ -487,6 +549,19 @@ struct Candidate {
 };
 
 void add_solution(Context& cx, const Candidate& cand) {
+  // A start within 1e-9 rad of one already polished repeats that polish (the same Newton steps to ~1e-9, measured
+  // in the slowest poses: groups of 2–4 identical residual sequences), with its outcome: a duplicate or a failure.
+  constexpr double kSameStart = 1e-9;
+  for (int i = 0; i < cx.num_starts; ++i) {
+    const std::array<double, 6>& o = cx.starts[size_t(i)];
+    bool same = true;
+    for (int j = 0; j < 6 && same; ++j) same = std::abs(o[size_t(j)] - cand.q[j]) <= kSameStart;
+    if (same) return;
+  }
+  if (cx.num_starts < Context::kStarts) {
+    for (int j = 0; j < 6; ++j) cx.starts[size_t(cx.num_starts)][size_t(j)] = cand.q[j];
+    ++cx.num_starts;
+  }
   IkSolution sol;
   if (cx.profile) ++cx.profile->candidates;
   // Where to stop. From an ill-conditioned root (two branches meeting, a singular pose) three orders below the
@@ -501,7 +576,7 @@ void add_solution(Context& cx, const Candidate& cand) {
                                 : polish_generic(cx.model, cx.target, cand.q, tol, aim, sol);
   if (!ok) return;
   for (IkSolution& o : cx.out) {
-    if (wrapped_distance(o.q, sol.q) <= cx.params.duplicate_tolerance_rad) {
+    if (within_wrapped(o.q, sol.q, cx.params.duplicate_tolerance_rad)) {
       if (std::max(sol.position_error_m, sol.rotation_error_rad) < std::max(o.position_error_m, o.rotation_error_rad))
         o = sol;
       return;

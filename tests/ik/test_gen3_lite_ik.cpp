@@ -138,7 +138,10 @@ TEST(Gen3LiteIk, Example2MatchesTable6) {
 }
 
 /// FK of random joint vectors: the generating vector must come back, and every solution must reproduce the pose.
-void random_pose_property(bool within_limits, std::uint64_t seed) {
+/// `expected_total`: the number of solutions over all kRandomPoses poses, pinned so that a change of the solver that
+/// gains or loses solutions anywhere shows (the same before and after every change of docs/ik_gen3_lite.md "Speed",
+/// measured; a change of these numbers needs its explanation there).
+void random_pose_property(bool within_limits, std::uint64_t seed, size_t expected_total) {
   const robot::RobotModel m = gen3();
   Rng rng(seed);
   std::vector<IkSolution> sols;
@@ -161,10 +164,16 @@ void random_pose_property(bool within_limits, std::uint64_t seed) {
   EXPECT_EQ(missed, 0);
   // Sanity of the sample: 6R arms have 0–16 solutions, ~8 on average for this one.
   EXPECT_GT(static_cast<double>(total) / kRandomPoses, 6.0);
+  EXPECT_EQ(total, expected_total);
 }
 
-TEST(Gen3LiteIk, RandomPosesWithinLimitsGiveTheGeneratingSolution) { random_pose_property(true, 7); }
-TEST(Gen3LiteIk, RandomPosesOverTheFullCircleGiveTheGeneratingSolution) { random_pose_property(false, 8); }
+// Totals for the first 100 000 poses (Release) and the first 10 000 (ASan build).
+TEST(Gen3LiteIk, RandomPosesWithinLimitsGiveTheGeneratingSolution) {
+  random_pose_property(true, 7, kRandomPoses == 100000 ? 787017u : 78750u);
+}
+TEST(Gen3LiteIk, RandomPosesOverTheFullCircleGiveTheGeneratingSolution) {
+  random_pose_property(false, 8, kRandomPoses == 100000 ? 800286u : 79896u);
+}
 
 TEST(Gen3LiteIk, SpecialPostures) {
   const robot::RobotModel m = gen3();
@@ -250,6 +259,33 @@ TEST(Gen3LiteIk, BaseAndToolAreHonoured) {
     const Iso3 target = robot::tool_pose(m, q);
     ASSERT_EQ(solve_gen3_lite(m, target, {}, sols), IkResult::kOk);
     expect_all_reproduce(m, sols, target);
+    EXPECT_LE(closest(sols, q), 1e-6) << "pose " << i;
+  }
+}
+
+TEST(Gen3LiteIk, TwistsOffTheirExactValuesStillReproduceThePose) {
+  // The polish applies Table 1's twists as column permutations when the model's matrices match Rx(90°), Rx(180°) or I
+  // to 1e-15, and multiplies any other (the solver accepts twists within 1e-9). Joint 3's twist 1e-11 rad off takes
+  // the second path: its solutions must still reproduce the model's own FK.
+  const robot::RobotModel m = gen3();
+  robot::RobotModel::Builder b("gen3_lite_twisted");
+  b.base_link(m.link(0));
+  for (int j = 0; j < 6; ++j) {
+    robot::Joint jt = m.joint(j);
+    if (j == 2) jt.post = jt.post * robot::rot_x(1e-11);
+    b.add_joint(jt, m.link(j + 1));
+  }
+  const Result<robot::RobotModel> twisted = b.base(m.base()).tool(m.tool()).build();
+  ASSERT_TRUE(twisted.ok());
+  ASSERT_EQ(validate_gen3_lite_model(*twisted), nullptr);
+  Rng rng(11);
+  std::vector<IkSolution> sols;
+  for (int i = 0; i < 200; ++i) {
+    JointVector q(6);
+    for (int j = 0; j < 6; ++j) q[j] = rng.uniform(m.joint(j).limits.lower, m.joint(j).limits.upper);
+    const Iso3 target = robot::tool_pose(*twisted, q);
+    ASSERT_EQ(solve_gen3_lite(*twisted, target, {}, sols), IkResult::kOk);
+    expect_all_reproduce(*twisted, sols, target);
     EXPECT_LE(closest(sols, q), 1e-6) << "pose " << i;
   }
 }
