@@ -108,6 +108,12 @@ std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
   double repicks = p.max_repicks;
   num("max_repicks", repicks);
   p.max_repicks = int(repicks);
+  num("monitor_stop_distance", p.monitor_stop_distance_m);
+  num("stop_decel", p.stop_decel_rad_s2);
+  num("replan_wait", p.replan_wait_s);
+  double replans = p.max_operator_replans;
+  num("max_operator_replans", replans);
+  p.max_operator_replans = int(replans);
   double max_views = p.max_camera_views;
   num("max_camera_views", max_views);
   p.max_camera_views = int(max_views);

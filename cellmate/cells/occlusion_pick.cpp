@@ -136,6 +136,26 @@ double joint_line_deviation(const robot::RobotModel& m, const JointVector& a, co
   return dev;
 }
 
+// Smallest distance (m, surface to surface; < 0: overlap) between the model's link capsules at q and the tracked
+// operator's arm segments (shoulder–elbow, elbow–wrist + hand) as cylinders of radius r_op. Allocation-free.
+double operator_distance(const robot::RobotModel& m, const JointVector& q, const hal::TrackedHuman& h, double r_op,
+                         double hand_length) noexcept {
+  if (!h.valid) return kInf;
+  robot::KinematicsData kd;
+  robot::forward_kinematics(m, q, kd);
+  double best = kInf;
+  for (int s = 0; s < 2; ++s) {
+    const Vec3 hand = h.wrist[s] + hand_length * (h.wrist[s] - h.elbow[s]).normalized();
+    for (int k = 1; k < m.num_links(); ++k)
+      for (const robot::CollisionShape& sh : m.link(k).collision) {
+        const Vec3 a = kd.world_T_link[std::size_t(k)] * sh.p0, b = kd.world_T_link[std::size_t(k)] * sh.p1;
+        best = std::min({best, capsule_distance(a, b, sh.radius, h.shoulder[s], h.elbow[s], r_op),
+                         capsule_distance(a, b, sh.radius, h.elbow[s], hand, r_op)});
+      }
+  }
+  return best;
+}
+
 }  // namespace
 
 const char* OcclusionPickCell::to_string(Phase p) noexcept {
@@ -232,6 +252,11 @@ Result<std::unique_ptr<OcclusionPickCell>> OcclusionPickCell::create(const robot
     return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: cube_size and servo_kp must be > 0");
   if (p.max_camera_views < 1)
     return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: max_camera_views must be >= 1");
+  if (!(p.stop_decel_rad_s2 > 0) || !(p.monitor_stop_distance_m >= 0) || !(p.replan_wait_s >= 0) ||
+      p.max_operator_replans < 0)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "occlusion_pick: stop_decel must be > 0, monitor_stop_distance, replan_wait and "
+                      "max_operator_replans >= 0");
   if (!(p.table_size.minCoeff() > 0))
     return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: the table's size must be > 0");
   auto g = with_gripper(worker, p.flange_T_tcp);
@@ -255,6 +280,7 @@ OcclusionPickCell::OcclusionPickCell(const robot::RobotModel& worker, const robo
   // offset. worker_ik_ is that flange model: its tool = the original tool.
   worker_ik_ = worker.with_tool(worker.tool() * p.flange_T_tcp.inverse());
   worker_dyn_ = worker.with_payload(in_last_link(worker_ik_, p.payload));
+  margin_now_ = p.planning_margin_m;
 }
 
 Iso3 OcclusionPickCell::world_T_camera(const JointVector& q_cam) const {
@@ -475,7 +501,7 @@ bool OcclusionPickCell::plan_camera_move(const hal::CellInputs& in, int view, ha
   scene.robots.push_back({&worker_, q_worker_ref_});
   jplan::PlannerParams pp;
   pp.seed = p_.seed + 100 + std::uint64_t(views_tried_);
-  pp.margin_m = p_.planning_margin_m;
+  pp.margin_m = margin_now_;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
   const JointVector goal[1] = {v.q};
@@ -502,9 +528,13 @@ void OcclusionPickCell::add_table_and_operator(const hal::CellInputs& in, bool w
   table.size = p_.table_size;
   table.name = "table";
   scene.obstacles.push_back(table);
+  if (with_operator) add_operator(in, scene);
+}
+
+void OcclusionPickCell::add_operator(const hal::CellInputs& in, jplan::PlanningScene& scene) const {
   // Block 5: the operator's arms from the tracked skeleton as cylinders (shoulder–elbow, elbow–wrist + hand).
   const hal::TrackedHuman& h = in.human;
-  if (!with_operator || !h.valid) return;
+  if (!h.valid) return;
   for (int s = 0; s < 2; ++s) {
     const char* side = s == 0 ? "left" : "right";
     char name[48];
@@ -530,14 +560,14 @@ void OcclusionPickCell::build_scene(const hal::CellInputs& in, bool with_virtual
   }
 }
 
-void OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& out) {
+bool OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& out, bool line_fallback) {
   // The place motion is planned like the pick's (ours: with the sight pyramids and the operator; the baseline:
   // table and camera arm only), from the held pre-grasp posture to the drop posture found at planning time.
   jplan::PlanningScene scene;
   build_scene(in, p_.method == OcclusionMethod::kAllSolutions, scene);
   jplan::PlannerParams pp;
   pp.seed = p_.seed + 1;
-  pp.margin_m = p_.planning_margin_m;
+  pp.margin_m = margin_now_;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
   const JointVector goal[1] = {q_drop_above_};
@@ -545,6 +575,9 @@ void OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& 
   std::vector<JointVector> w;
   if (r == jplan::PlanResult::kOk) {
     w = best.waypoints;
+  } else if (!line_fallback) {
+    ++place_plan_failures_;
+    return false;
   } else {
     ++place_plan_failures_;
     out.emit(hal::EventKind::kInfo, "place planning failed (%s, %s): straight joint motion", jplan::to_string(r),
@@ -553,12 +586,141 @@ void OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& 
   }
   w.push_back(q_drop_);
   planned_.set(std::move(w), worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
+  return true;
+}
+
+// --- monitoring during the motion and the replan after a stop: not real-time ---------------------------------------
+
+bool OcclusionPickCell::moving_arm(double t, int& robot, const JointTrajectory*& traj) const noexcept {
+  switch (phase_) {
+    case Phase::kCameraMove:
+      robot = p_.camera_arm, traj = &camera_traj_;
+      break;
+    case Phase::kApproach:
+    case Phase::kDescend:
+    case Phase::kLift:
+    case Phase::kToDrop:
+    case Phase::kRetreat:
+      robot = p_.worker, traj = &worker_traj_;
+      break;
+    default:
+      return false;
+  }
+  return traj->active() && t - traj->t0 < traj->duration();
+}
+
+bool OcclusionPickCell::line_blocked(const robot::RobotModel& m, const jplan::CollisionChecker& cc,
+                                     const JointVector& a, const JointVector& b, std::string* what) const {
+  // Every segment of a JointTrajectory is a straight joint-space line (the quintic only times it): states at most
+  // the planner's check resolution (0.02 rad, L2) apart, both ends included.
+  (void)m;
+  const int n = std::max(1, int(std::ceil((b - a).norm() / jplan::PlannerParams{}.check_resolution_rad)));
+  for (int k = 0; k <= n; ++k)
+    if (cc.check(a + (b - a) * (double(k) / n), what)) return true;
+  return false;
+}
+
+bool OcclusionPickCell::path_blocked(const hal::CellInputs& in, char* what, std::size_t what_size) {
+  int r = -1;
+  const JointTrajectory* tr = nullptr;
+  const double t = in.time_s;
+  if (!moving_arm(t, r, tr) || !in.human.valid) return false;
+  const robot::RobotModel& m = r == p_.worker ? worker_ : camera_arm_;
+  // The operator as tracked now; the rest of the scene (table, sight pyramids, the other arm) has not moved
+  // since the path was planned around it.
+  jplan::PlanningScene scene;
+  add_operator(in, scene);
+  if (scene.obstacles.empty()) return false;
+  const jplan::CollisionChecker cc(m, scene, p_.planning_margin_m);
+  // The rest of the path: the reference now, then the waypoints still ahead.
+  JointVector q, dq;
+  tr->eval(t, q, dq);
+  const double tau = t - tr->t0;
+  std::size_t i = 0;
+  while (i + 1 < tr->t_end.size() && tau >= tr->t_end[i]) ++i;
+  std::string hit;
+  JointVector a = q;
+  bool blocked = false;
+  for (std::size_t k = i + 1; k < tr->waypoints.size() && !blocked; ++k) {
+    blocked = line_blocked(m, cc, a, tr->waypoints[k], &hit);
+    a = tr->waypoints[k];
+  }
+  // Closer than monitor_stop_distance_m now (measured joints) and the path ahead closer still.
+  const JointVector& q_meas = in.robots[std::size_t(r)].q;
+  const double d_now = operator_distance(m, q_meas, in.human, p_.operator_arm_radius_m, p_.hand_length_m);
+  double d_ahead = kInf;
+  if (!blocked && d_now < p_.monitor_stop_distance_m) {
+    a = q;
+    for (std::size_t k = i + 1; k < tr->waypoints.size(); ++k) {
+      const JointVector& b = tr->waypoints[k];
+      const int n = std::max(1, int(std::ceil((b - a).norm() / 0.02)));
+      for (int j = 1; j <= n; ++j)
+        d_ahead = std::min(d_ahead, operator_distance(m, a + (b - a) * (double(j) / n), in.human,
+                                                      p_.operator_arm_radius_m, p_.hand_length_m));
+      a = b;
+    }
+  }
+  const bool near = d_now < p_.monitor_stop_distance_m && d_ahead < d_now;
+  if (!blocked && !near) return false;
+  stop_robot_ = r;
+  if (blocked)
+    std::snprintf(what, what_size, "the rest of the path hits %s", hit.c_str());
+  else
+    std::snprintf(what, what_size, "%.0f mm from the operator and closing", 1e3 * d_now);
+  return true;
+}
+
+bool OcclusionPickCell::replan(const hal::CellInputs& in, hal::CellOutputs& out) {
+  // From where the arm stands (the held reference), to the goal it was going to, around the operator as tracked
+  // now; the pick's replan runs blocks 3–6 again on the detections it was planned on (the occlusion filter
+  // included), since the moving worker may hide the target from the camera now.
+  // The new path keeps monitor_stop_distance_m from the operator (not only the planning margin): a path within
+  // it would be stopped again by the distance rule of path_blocked().
+  margin_now_ = std::max(p_.planning_margin_m, p_.monitor_stop_distance_m);
+  struct Restore {
+    double& m;
+    double v;
+    ~Restore() { m = v; }
+  } restore{margin_now_, p_.planning_margin_m};
+  if (stop_robot_ == p_.camera_arm) return plan_camera_move(in, view_, out);
+  switch (phase_) {
+    case Phase::kApproach: {
+      // The target where it was localised (camera pose and detections of the first plan): the camera arm may have
+      // been pushed since, and the worker may hide the tag now.
+      dets_ = plan_dets_;
+      replan_pick_ = true;
+      const bool ok = plan_pick(in, out);
+      replan_pick_ = false;
+      return ok;
+    }
+    case Phase::kToDrop:
+      return plan_place(in, out, false);
+    case Phase::kDescend:
+    case Phase::kLift:
+    case Phase::kRetreat: {
+      // The short joint lines at the cube and the drop point: resumed as the line from here to their end once
+      // the operator leaves it free.
+      const JointVector& end = phase_ == Phase::kDescend ? q_grasp_
+                               : phase_ == Phase::kLift  ? q_pregrasp_
+                                                         : q_drop_above_;
+      jplan::PlanningScene scene;
+      add_operator(in, scene);
+      const jplan::CollisionChecker cc(worker_, scene, margin_now_);
+      if (line_blocked(worker_, cc, q_worker_ref_, end, nullptr)) return false;
+      planned_.set({q_worker_ref_, end}, worker_.velocity_limits(), p_.speed_scale, 0.0);
+      return true;
+    }
+    default:
+      return false;
+  }
 }
 
 bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& out) {
   const bool ours = p_.method == OcclusionMethod::kAllSolutions;
   const JointVector q_now = q_worker_ref_;  // the held reference: where the planned path starts
-  const Iso3 O_T_C = world_T_camera(in.robots[std::size_t(p_.camera_arm)].q);  // block 1: camera arm FK
+  // Block 1: camera arm FK (a replan after a stop: the camera pose the first plan localised the target with).
+  const Iso3 O_T_C = replan_pick_ ? plan_O_T_C_ : world_T_camera(in.robots[std::size_t(p_.camera_arm)].q);
+  plan_O_T_C_ = O_T_C;
   camera_eye_ = O_T_C.translation();
   const double down = p_.plate_thickness_m + 0.5 * p_.cube_size_m;  // tag face → cube centre
   const perception::TagDetection* target = perception::find_tag(dets_, p_.target_tag);
@@ -686,7 +848,7 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   build_scene(in, ours, scene);
   jplan::PlannerParams pp;
   pp.seed = p_.seed;
-  pp.margin_m = p_.planning_margin_m;
+  pp.margin_m = margin_now_;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
   const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_now, free_goals, pp, paths, best);
@@ -767,8 +929,19 @@ void OcclusionPickCell::measure_frame(const hal::CellInputs& in) {
 
 void OcclusionPickCell::command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
   const double t = in.time_s;
-  if (worker_traj_.active()) worker_traj_.eval(t, q_worker_ref_, dq_worker_ref_);
-  if (camera_traj_.active()) camera_traj_.eval(t, q_cam_ref_, dq_cam_ref_);
+  const auto stop_eval = [&](JointVector& q, JointVector& dq) noexcept {
+    const double s = std::clamp((t - stop_t0_) / stop_T_, 0.0, 1.0), s2 = s * s;
+    q = stop_q0_ + stop_dq0_ * (stop_T_ * (s - s2 * s + 0.5 * s2 * s2));
+    dq = stop_dq0_ * (1 - 3 * s2 + 2 * s2 * s);
+  };
+  if (stopping_ && stop_robot_ == p_.worker)
+    stop_eval(q_worker_ref_, dq_worker_ref_);
+  else if (worker_traj_.active())
+    worker_traj_.eval(t, q_worker_ref_, dq_worker_ref_);
+  if (stopping_ && stop_robot_ == p_.camera_arm)
+    stop_eval(q_cam_ref_, dq_cam_ref_);
+  else if (camera_traj_.active())
+    camera_traj_.eval(t, q_cam_ref_, dq_cam_ref_);
   // Position servo τ = kp (q_d − q) − kv q̇ with gravity fed forward: q_d = q_ref + (g(q_ref) + kv q̇_ref) / kp.
   hal::RobotCommand& w = out.commands[std::size_t(p_.worker)];
   const JointVector gw = robot::gravity_torques(worker_dyn_, q_worker_ref_);
@@ -789,6 +962,13 @@ void OcclusionPickCell::command(const hal::CellInputs& in, hal::CellOutputs& out
 // --- perception and planning: not real-time -----------------------------------------------------------------------
 
 void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) {
+  // Monitoring (ours; the baseline, §9, does not see the operator): the rest of the path being executed against
+  // the operator as tracked now. A hit: step() stops the arm smoothly, then asks for a replan (Request::kReplan).
+  if (p_.method == OcclusionMethod::kAllSolutions && !stop_request_ && !stopping_ && request_ == Request::kNone &&
+      in.human.valid && in.human.stamp_s != monitor_stamp_) {
+    monitor_stamp_ = in.human.stamp_s;
+    stop_request_ = path_blocked(in, stop_what_, sizeof stop_what_);
+  }
   if (camera_slot_ < 0) return;
   const hal::ImageView& v = in.images[std::size_t(camera_slot_)];
   if (!v.valid || v.stamp_s == frame_stamp_) return;
@@ -797,11 +977,20 @@ void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& ou
   const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
   const bool pick = request_ == Request::kPick && reply_ == Reply::kNone && v.stamp_s >= request_t_;
   const bool place = request_ == Request::kPlace && reply_ == Reply::kNone;
-  if (!pick && !place && !measuring_) return;
+  const bool replan_now = request_ == Request::kReplan && reply_ == Reply::kNone;
+  if (!pick && !place && !measuring_ && !replan_now) return;
   frame_stamp_ = v.stamp_s;
   if (pick || measuring_) detector_.detect(v, dets_);
   if (measuring_ && joints_ok) measure_frame(in);
   if (!joints_ok) return;  // plan on a frame with valid joints
+  if (replan_now) {
+    ++replan_attempts_;
+    if (replan(in, out))
+      reply_ = Reply::kReplanned;
+    else if (in.time_s - request_t_ > p_.replan_wait_s)
+      reply_ = Reply::kReplanFailed;
+    return;
+  }
   if (place) {
     plan_place(in, out);
     reply_ = Reply::kPlacePlanned;
@@ -811,6 +1000,7 @@ void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& ou
   if (perception::find_tag(dets_, p_.target_tag)) {
     if (plan_pick(in, out)) {
       reply_ = Reply::kPickPlanned;
+      plan_dets_ = dets_;
       return;
     }
     out.emit(hal::EventKind::kTaskState, "view %d: no occlusion-free path: next camera view (block 2)", view_);
@@ -848,6 +1038,10 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
                                               capsule_distance(a, b, r, in.human.elbow[s], hand, 0.0)});
         }
     }
+    // Both arms against the operator's cylinders as the planner and the monitor see them.
+    min_arm_operator_ = std::min(
+        {min_arm_operator_, operator_distance(worker_, ws.q, in.human, p_.operator_arm_radius_m, p_.hand_length_m),
+         operator_distance(camera_arm_, cs.q, in.human, p_.operator_arm_radius_m, p_.hand_length_m)});
   }
 
   const bool ended_w = !worker_traj_.active() || t - worker_traj_.t0 >= worker_traj_.duration();
@@ -872,6 +1066,7 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
       std::abs(ws.gripper_width_m - grasp_width_) > p_.grasp_slip_width_m) {
     ++drops_;
     holding_ = false;
+    stopping_ = stop_request_ = false;  // a monitoring stop in progress is superseded by the drop's stop
     gripper_cmd_ = p_.gripper_open_m;
     out.emit(hal::EventKind::kTaskState, "dropped while carrying (%s): width %.1f mm, %.1f mm at the grasp",
              to_string(phase_), 1e3 * ws.gripper_width_m, 1e3 * grasp_width_);
@@ -886,8 +1081,57 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
       enter(Phase::kFailed, t, out);
     }
   }
-  if (request_ != Request::kNone && reply_ == Reply::kNone) {
-    // Hold while perceive() works: the references stay at the trajectories' end postures, velocity zero.
+  // Monitoring's stop (perceive() found the rest of the path blocked by the operator): from the reference's
+  // position and velocity now to rest along the same joint direction (command(): position and velocity
+  // continuous, no jump in q_d), then hold there and ask perceive() for a path from there.
+  if (stop_request_ && !stopping_ && request_ == Request::kNone && joints_ok) {
+    stop_request_ = false;
+    JointTrajectory& tr = stop_robot_ == p_.worker ? worker_traj_ : camera_traj_;
+    tr.eval(t, stop_q0_, stop_dq0_);
+    // v(s) = v0 (1 − 3s² + 2s³), s = τ/T: peak deceleration 1.5 |v0| / T.
+    stop_T_ = 0.1;
+    for (int j = 0; j < stop_dq0_.size(); ++j)
+      stop_T_ = std::max(stop_T_, 1.5 * std::abs(stop_dq0_[j]) / p_.stop_decel_rad_s2);
+    stop_t0_ = t;
+    stopping_ = true;
+    ++operator_stops_;
+    out.emit(hal::EventKind::kSafety, "operator in the path of the %s (%s; %s): smooth stop in %.2f s",
+             stop_robot_ == p_.worker ? "worker" : "camera arm", to_string(phase_), stop_what_, stop_T_);
+  }
+  if (stopping_ && t - stop_t0_ >= stop_T_) {
+    stopping_ = false;
+    const JointVector q_end = stop_q0_ + stop_dq0_ * (0.5 * stop_T_);  // the profile's end (fixed capacity)
+    JointTrajectory& tr = stop_robot_ == p_.worker ? worker_traj_ : camera_traj_;
+    const JointVector& v_max = stop_robot_ == p_.worker ? worker_.velocity_limits() : camera_arm_.velocity_limits();
+    tr.set_line(q_end, q_end, v_max, p_.speed_scale, t);  // hold where it stopped
+    if (operator_stops_ > p_.max_operator_replans) {
+      fail_reason_ = "the operator blocked the path more often than max_operator_replans";
+      enter(Phase::kFailed, t, out);
+    } else {
+      request_ = Request::kReplan, request_t_ = t, reply_ = Reply::kNone;
+    }
+  }
+  if (stopping_ || (request_ != Request::kNone && reply_ == Reply::kNone)) {
+    // Hold while perceive() works: the references stay at the trajectories' end postures, velocity zero (or the
+    // stop profile runs, command()).
+  } else if (request_ == Request::kReplan && joints_ok) {
+    if (reply_ == Reply::kReplanned) {
+      ++replans_operator_;
+      if (stop_robot_ == p_.worker) {
+        take_planned();
+      } else {
+        std::swap(camera_traj_, planned_camera_);
+        camera_traj_.t0 = t;
+        hold_s_ += t - request_t_;
+        request_ = Request::kNone, reply_ = Reply::kNone;
+      }
+      out.emit(hal::EventKind::kTaskState, "replanned around the operator (%s), replan %d", to_string(phase_),
+               replans_operator_);
+    } else {
+      request_ = Request::kNone, reply_ = Reply::kNone;
+      fail_reason_ = "no path around the operator within replan_wait_s after a stop";
+      enter(Phase::kFailed, t, out);
+    }
   } else if (joints_ok) {
     switch (phase_) {
       case Phase::kCameraMove:
@@ -1026,6 +1270,10 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
       {"grasped", grasped_ ? 1.0 : 0.0, ""},
       {"placed", placed_ ? 1.0 : 0.0, ""},
       {"dropped_while_carrying", double(drops_), ""},
+      {"operator_stops", double(operator_stops_), ""},
+      {"replans_operator", double(replans_operator_), ""},
+      {"replan_attempts", double(replan_attempts_), ""},
+      {"min_arm_operator_distance", min_arm_operator_ < 1e8 ? min_arm_operator_ : -1.0, "m"},
       {"success", success ? 1.0 : 0.0, ""},
       {"task_time", done_t_ >= 0 && pick_start_t_ >= 0 ? done_t_ - pick_start_t_ : -1.0, "s"},
   };

@@ -145,6 +145,15 @@ struct OcclusionPickParams {
   double min_view_elevation_rad = 0.87;  // 50°
   double view_corridor_height_m = 0.30;  ///< pad → above the wrist, tool z down
   int max_camera_views = 4;              ///< views tried per episode (the first included)
+  // Monitoring during the motion (ours only; the baseline, §9, does not see the operator): on every perceive()
+  // with a new tracker sample, the rest of the path being executed (worker or camera arm) is checked against the
+  // operator's arm cylinders as tracked now (FCL, planning_margin_m); it is also stopped when its measured
+  // capsules are within monitor_stop_distance_m of them and the path comes closer still. Then a smooth stop,
+  // and a replan from where it stands (see step() and perceive()).
+  double monitor_stop_distance_m = 0.03;
+  double stop_decel_rad_s2 = 3.0;  ///< the smooth stop's peak deceleration, per joint
+  int max_operator_replans = 5;    ///< stops replanned per episode; the next stop fails the episode
+  double replan_wait_s = 3.0;      ///< after a stop a path is looked for on every frame this long, then fail
   std::uint64_t seed = 1;
 };
 
@@ -205,8 +214,17 @@ class OcclusionPickCell final : public hal::Cell {
   /// Blocks 3–6 (or the baseline) on the current detections; on success fills planned_ (the approach) and the
   /// grasp/drop postures. Not real-time.
   bool plan_pick(const hal::CellInputs& in, hal::CellOutputs& out);
-  /// The place motion (pre-grasp → drop above → drop) into planned_; not real-time.
-  void plan_place(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// The place motion (current → drop above → drop) into planned_; not real-time. Without a path: a straight
+  /// joint motion when `line_fallback` (the first plan, the operator not in the way), else false.
+  bool plan_place(const hal::CellInputs& in, hal::CellOutputs& out, bool line_fallback = true);
+  /// Monitoring (perceive()): whether the rest of the moving arm's path is blocked by the operator as tracked
+  /// now; `what` names the obstacle. Not real-time.
+  bool path_blocked(const hal::CellInputs& in, char* what, std::size_t what_size);
+  /// After a stop: plan from the held posture to the same goal (perceive()); false if no path yet.
+  bool replan(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// Whether the joint line a → b collides with the operator's cylinders (FCL, planning margin).
+  bool line_blocked(const robot::RobotModel& m, const jplan::CollisionChecker& cc, const JointVector& a,
+                    const JointVector& b, std::string* what) const;
   /// Block 2: the next view to try (index into views_), -1 if none; not real-time.
   int next_view(const hal::CellInputs& in, hal::CellOutputs& out);
   /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev; not real-time.
@@ -220,13 +238,15 @@ class OcclusionPickCell final : public hal::Cell {
   void build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const;
   /// The table, and with `with_operator` the tracked operator's arms as cylinders (both planners' scenes).
   void add_table_and_operator(const hal::CellInputs& in, bool with_operator, jplan::PlanningScene& scene) const;
+  /// The tracked operator's arms as cylinders (block 5), nothing when not tracked.
+  void add_operator(const hal::CellInputs& in, jplan::PlanningScene& scene) const;
   void measure_frame(const hal::CellInputs& in);
   Iso3 world_T_camera(const JointVector& q_cam) const;
   void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
 
   // step() → perceive() handshake (see the header comment).
-  enum class Request : std::uint8_t { kNone, kPick, kPlace };
-  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned };
+  enum class Request : std::uint8_t { kNone, kPick, kPlace, kReplan };
+  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned, kReplanned, kReplanFailed };
   Request request_ = Request::kNone;
   Reply reply_ = Reply::kNone;
   double request_t_ = 0;  // the request's time: served on the first frame rendered at or after it
@@ -295,6 +315,22 @@ class OcclusionPickCell final : public hal::Cell {
   int drops_ = 0;           // drops detected while carrying (each followed by a re-pick or a failure)
   double release_width_ = 0, release_pad_z_ = 0, release_pad_z_ref_ = 0;  // at the start of the release
   double pick_start_t_ = -1, done_t_ = -1;
+
+  // Monitoring → smooth stop → replan (see OcclusionPickParams::monitor_stop_distance_m).
+  bool moving_arm(double t, int& robot, const JointTrajectory*& traj) const noexcept;
+  bool stop_request_ = false;  // perceive(): the rest of the path is blocked
+  bool stopping_ = false;      // step(): decelerating
+  int stop_robot_ = -1;        // p_.worker or p_.camera_arm
+  double stop_t0_ = 0, stop_T_ = 0;
+  JointVector stop_q0_, stop_dq0_;
+  double monitor_stamp_ = -1;  // the tracker sample last checked
+  char stop_what_[96] = "";
+  int operator_stops_ = 0, replans_operator_ = 0, replan_attempts_ = 0;
+  double min_arm_operator_ = 1e9;                    // both arms' capsules ↔ the tracked operator's arm segments (m)
+  std::vector<perception::TagDetection> plan_dets_;  // the detections the pick was planned on (for a replan)
+  Iso3 plan_O_T_C_ = Iso3::Identity();               // and the camera pose
+  bool replan_pick_ = false;
+  double margin_now_ = 0.01;  // the planners' margin: planning_margin_m, larger in a replan (replan())
 };
 
 }  // namespace cellmate::cells

@@ -1,7 +1,8 @@
 // tests/app/test_occlusion_pick_noalloc.cpp — seed 003's occlusion_pick cell built from its scenario by
 // app::make_cell and run in the simulator under the allocation counter: step() makes no heap allocation over a
 // whole pick and place (detection and all planning run in perceive(), which may), and the run really went
-// through the planning phases (a camera view change in scenario 6, the pick, the place).
+// through the planning phases (a camera view change in scenario 6, the pick, the place; the operator's stops and
+// replans in occlusion_pick_operator).
 #include <gtest/gtest.h>
 
 #include <map>
@@ -58,6 +59,24 @@ TEST(OcclusionPick, StepAllocatesNothingOverARunWithAViewChange) {
   EXPECT_GE(m["camera_views_used"], 2.0);
   EXPECT_EQ(m["camera_moves_planned"], m["camera_views_used"]);  // every camera move went through the planner
   EXPECT_GT(m["planning_hold_time"], 0.0);                       // step() held while perceive() planned
+#if !defined(__SANITIZE_ADDRESS__)
+  EXPECT_EQ(state, "done");
+  EXPECT_EQ(m["placed"], 1.0);
+#endif
+}
+
+// The operator reaches into the worker's approach (scenarios/occlusion_pick_operator.yaml): the monitoring's
+// smooth stops and the replans from where the arm stands run in step() without allocating too.
+TEST(OcclusionPick, StepAllocatesNothingThroughOperatorStopsAndReplans) {
+  long step_allocs = -1, perceive_allocs = -1, perceives = 0;
+  double first_alloc_t = -1;
+  std::map<std::string, double> m;
+  std::string state;
+  run_scenario("occlusion_pick_operator.yaml", kSeconds, step_allocs, perceive_allocs, perceives, first_alloc_t, m,
+               state);
+  EXPECT_EQ(step_allocs, 0) << "first allocating step at t = " << first_alloc_t << " s";
+  EXPECT_GE(m["operator_stops"], 1.0);
+  EXPECT_GE(m["replans_operator"], 1.0);
 #if !defined(__SANITIZE_ADDRESS__)
   EXPECT_EQ(state, "done");
   EXPECT_EQ(m["placed"], 1.0);
