@@ -141,4 +141,11 @@ if(NOT CELLMATE_SANITIZE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/occlusion_pick_scenario.sh $<TARGET_FILE:cellmate>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/occlusion_pick_short)
   set_tests_properties(scenario.occlusion_pick_short PROPERTIES TIMEOUT 900)
+  # The operator reaching into the worker's path (stop, replan, place) and the grasp_slip fault while carrying.
+  foreach(mode operator slip)
+    add_test(NAME scenario.occlusion_pick_${mode}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/occlusion_pick_scenario.sh $<TARGET_FILE:cellmate>
+                     ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/occlusion_pick_${mode} ${mode})
+    set_tests_properties(scenario.occlusion_pick_${mode} PROPERTIES TIMEOUT 900)
+  endforeach()
 endif()

@@ -178,6 +178,8 @@ const char* OcclusionPickCell::to_string(Phase p) noexcept {
       return "release";
     case Phase::kRetreat:
       return "retreat";
+    case Phase::kClearView:
+      return "clear the view";
     case Phase::kDone:
       return "done";
     case Phase::kFailed:
@@ -302,6 +304,7 @@ void OcclusionPickCell::start(const hal::CellInputs& in, hal::CellOutputs& out) 
   for (std::size_t i = 0; i < in.images.size(); ++i)
     if (in.images[i].sensor_id == p_.camera_sensor) camera_slot_ = int(i);
   q_worker_ref_ = in.robots[std::size_t(p_.worker)].q;
+  q_home_ = q_worker_ref_;
   q_cam_ref_ = in.robots[std::size_t(p_.camera_arm)].q;
   dq_worker_ref_ = JointVector::Zero(q_worker_ref_.size());
   dq_cam_ref_ = JointVector::Zero(q_cam_ref_.size());
@@ -601,6 +604,7 @@ bool OcclusionPickCell::moving_arm(double t, int& robot, const JointTrajectory*&
     case Phase::kLift:
     case Phase::kToDrop:
     case Phase::kRetreat:
+    case Phase::kClearView:
       robot = p_.worker, traj = &worker_traj_;
       break;
     default:
@@ -695,6 +699,8 @@ bool OcclusionPickCell::replan(const hal::CellInputs& in, hal::CellOutputs& out)
     }
     case Phase::kToDrop:
       return plan_place(in, out, false);
+    case Phase::kClearView:
+      return plan_clear(in, out);
     case Phase::kDescend:
     case Phase::kLift:
     case Phase::kRetreat: {
@@ -713,6 +719,27 @@ bool OcclusionPickCell::replan(const hal::CellInputs& in, hal::CellOutputs& out)
     default:
       return false;
   }
+}
+
+bool OcclusionPickCell::plan_clear(const hal::CellInputs& in, hal::CellOutputs& out) {
+  // After a drop: from the held posture back to the start posture, planned like the pick (ours: the sight
+  // pyramids and the operator; the baseline: table and camera arm).
+  jplan::PlanningScene scene;
+  build_scene(in, p_.method == OcclusionMethod::kAllSolutions, scene);
+  jplan::PlannerParams pp;
+  pp.seed = p_.seed + 2;
+  pp.margin_m = margin_now_;
+  std::vector<jplan::PlannedPath> paths;
+  jplan::PlannedPath best;
+  const JointVector goal[1] = {q_home_};
+  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_worker_ref_, goal, pp, paths, best);
+  if (r != jplan::PlanResult::kOk) {
+    out.emit(hal::EventKind::kInfo, "after the drop: no path to the start posture (%s%s%s)", jplan::to_string(r),
+             best.blocked_by.empty() ? "" : ", ", best.blocked_by.c_str());
+    return false;
+  }
+  planned_.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
+  return true;
 }
 
 bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& out) {
@@ -977,15 +1004,16 @@ void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& ou
   const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
   const bool pick = request_ == Request::kPick && reply_ == Reply::kNone && v.stamp_s >= request_t_;
   const bool place = request_ == Request::kPlace && reply_ == Reply::kNone;
-  const bool replan_now = request_ == Request::kReplan && reply_ == Reply::kNone;
+  const bool replan_now = (request_ == Request::kReplan || request_ == Request::kClear) && reply_ == Reply::kNone;
   if (!pick && !place && !measuring_ && !replan_now) return;
   frame_stamp_ = v.stamp_s;
   if (pick || measuring_) detector_.detect(v, dets_);
   if (measuring_ && joints_ok) measure_frame(in);
   if (!joints_ok) return;  // plan on a frame with valid joints
   if (replan_now) {
-    ++replan_attempts_;
-    if (replan(in, out))
+    const bool clear = request_ == Request::kClear;
+    replan_attempts_ += !clear;
+    if (clear ? plan_clear(in, out) : replan(in, out))
       reply_ = Reply::kReplanned;
     else if (in.time_s - request_t_ > p_.replan_wait_s)
       reply_ = Reply::kReplanFailed;
@@ -1012,7 +1040,9 @@ void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& ou
   }
   reply_view_ = next_view(in, out);
   reply_ = reply_view_ >= 0 ? Reply::kNextView : Reply::kNoView;
-  if (reply_ == Reply::kNoView && !*fail_reason_) fail_reason_ = "no camera view left (block 2)";
+  if (reply_ == Reply::kNoView && !*fail_reason_)
+    fail_reason_ = drops_ > 0 ? "the cube was dropped while carrying and not found again (no camera view left)"
+                              : "no camera view left (block 2)";
 }
 
 // --- the control step: real-time ------------------------------------------------------------------------------------
@@ -1046,6 +1076,18 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
 
   const bool ended_w = !worker_traj_.active() || t - worker_traj_.t0 >= worker_traj_.duration();
   const bool ended_c = !camera_traj_.active() || t - camera_traj_.t0 >= camera_traj_.duration();
+  // A smooth stop of `robot` from its reference's position and velocity now (see command()).
+  const auto start_stop = [&](int robot) noexcept {
+    stop_robot_ = robot;
+    JointTrajectory& tr = robot == p_.worker ? worker_traj_ : camera_traj_;
+    tr.eval(t, stop_q0_, stop_dq0_);
+    // v(s) = v0 (1 − 3s² + 2s³), s = τ/T: peak deceleration 1.5 |v0| / T.
+    stop_T_ = 0.1;
+    for (int j = 0; j < stop_dq0_.size(); ++j)
+      stop_T_ = std::max(stop_T_, 1.5 * std::abs(stop_dq0_[j]) / p_.stop_decel_rad_s2);
+    stop_t0_ = t;
+    stopping_ = true;
+  };
   const auto go_line = [&](const JointVector& a, const JointVector& b, Phase next) noexcept {
     worker_traj_.set_line(a, b, worker_.velocity_limits(), p_.speed_scale, t);
     enter(next, t, out);
@@ -1066,16 +1108,20 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
       std::abs(ws.gripper_width_m - grasp_width_) > p_.grasp_slip_width_m) {
     ++drops_;
     holding_ = false;
-    stopping_ = stop_request_ = false;  // a monitoring stop in progress is superseded by the drop's stop
     gripper_cmd_ = p_.gripper_open_m;
     out.emit(hal::EventKind::kTaskState, "dropped while carrying (%s): width %.1f mm, %.1f mm at the grasp",
              to_string(phase_), 1e3 * ws.gripper_width_m, 1e3 * grasp_width_);
-    worker_traj_.set_line(q_worker_ref_, q_worker_ref_, worker_.velocity_limits(), p_.speed_scale, t);  // stop
-    reply_ = Reply::kNone;
+    // The arm stops smoothly (a stop already running goes on), then moves back to its start posture, out of the
+    // camera's view — stopped mid-transport it may stand between the camera and the fallen cube — and the cube
+    // is looked for again from the current view (Request::kClear, then kClearView, then kDetect).
+    stop_request_ = false;
+    request_ = Request::kNone, reply_ = Reply::kNone;
     if (drops_ <= p_.max_repicks) {
-      enter(Phase::kDetect, t, out);
-      request_ = Request::kPick, request_t_ = t + p_.settle_s + 0.5, reply_ = Reply::kNone;  // let it settle
+      if (!stopping_) start_stop(p_.worker);
+      stop_cause_ = StopCause::kDrop;
     } else {
+      stopping_ = false;
+      worker_traj_.set_line(q_worker_ref_, q_worker_ref_, worker_.velocity_limits(), p_.speed_scale, t);
       request_ = Request::kNone;
       fail_reason_ = "the cube was dropped while carrying";
       enter(Phase::kFailed, t, out);
@@ -1086,14 +1132,8 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
   // continuous, no jump in q_d), then hold there and ask perceive() for a path from there.
   if (stop_request_ && !stopping_ && request_ == Request::kNone && joints_ok) {
     stop_request_ = false;
-    JointTrajectory& tr = stop_robot_ == p_.worker ? worker_traj_ : camera_traj_;
-    tr.eval(t, stop_q0_, stop_dq0_);
-    // v(s) = v0 (1 − 3s² + 2s³), s = τ/T: peak deceleration 1.5 |v0| / T.
-    stop_T_ = 0.1;
-    for (int j = 0; j < stop_dq0_.size(); ++j)
-      stop_T_ = std::max(stop_T_, 1.5 * std::abs(stop_dq0_[j]) / p_.stop_decel_rad_s2);
-    stop_t0_ = t;
-    stopping_ = true;
+    start_stop(stop_robot_);
+    stop_cause_ = StopCause::kOperator;
     ++operator_stops_;
     out.emit(hal::EventKind::kSafety, "operator in the path of the %s (%s; %s): smooth stop in %.2f s",
              stop_robot_ == p_.worker ? "worker" : "camera arm", to_string(phase_), stop_what_, stop_T_);
@@ -1104,7 +1144,9 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
     JointTrajectory& tr = stop_robot_ == p_.worker ? worker_traj_ : camera_traj_;
     const JointVector& v_max = stop_robot_ == p_.worker ? worker_.velocity_limits() : camera_arm_.velocity_limits();
     tr.set_line(q_end, q_end, v_max, p_.speed_scale, t);  // hold where it stopped
-    if (operator_stops_ > p_.max_operator_replans) {
+    if (stop_cause_ == StopCause::kDrop) {
+      request_ = Request::kClear, request_t_ = t, reply_ = Reply::kNone;
+    } else if (operator_stops_ > p_.max_operator_replans) {
       fail_reason_ = "the operator blocked the path more often than max_operator_replans";
       enter(Phase::kFailed, t, out);
     } else {
@@ -1114,8 +1156,12 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
   if (stopping_ || (request_ != Request::kNone && reply_ == Reply::kNone)) {
     // Hold while perceive() works: the references stay at the trajectories' end postures, velocity zero (or the
     // stop profile runs, command()).
-  } else if (request_ == Request::kReplan && joints_ok) {
-    if (reply_ == Reply::kReplanned) {
+  } else if ((request_ == Request::kReplan || request_ == Request::kClear) && joints_ok) {
+    const bool clear = request_ == Request::kClear;
+    if (reply_ == Reply::kReplanned && clear) {
+      take_planned();
+      enter(Phase::kClearView, t, out);
+    } else if (reply_ == Reply::kReplanned) {
       ++replans_operator_;
       if (stop_robot_ == p_.worker) {
         take_planned();
@@ -1129,7 +1175,8 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
                replans_operator_);
     } else {
       request_ = Request::kNone, reply_ = Reply::kNone;
-      fail_reason_ = "no path around the operator within replan_wait_s after a stop";
+      fail_reason_ = clear ? "the cube was dropped while carrying; no path out of the camera's view"
+                           : "no path around the operator within replan_wait_s after a stop";
       enter(Phase::kFailed, t, out);
     }
   } else if (joints_ok) {
@@ -1222,6 +1269,12 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
           enter(Phase::kDone, t, out);
         }
         break;
+      case Phase::kClearView:
+        if (ended_w) {  // out of the camera's view: look for the fallen cube (the same view)
+          enter(Phase::kDetect, t, out);
+          request_ = Request::kPick, request_t_ = t + p_.settle_s, reply_ = Reply::kNone;
+        }
+        break;
       case Phase::kDone:
       case Phase::kFailed:
         break;
@@ -1280,7 +1333,7 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
   // Where the occluded frames (tag lost or pyramid cut) fell: planned motions (approach, to drop point) or the
   // short joint lines at the target and the drop (descend, lift, retreat), which are not planned around sight.
   for (const Phase ph : {Phase::kApproach, Phase::kDescend, Phase::kGrasp, Phase::kLift, Phase::kToDrop,
-                         Phase::kRelease, Phase::kRetreat}) {
+                         Phase::kRelease, Phase::kRetreat, Phase::kClearView}) {
     std::string name = std::string("frames_occluded_") + to_string(ph);
     std::replace(name.begin(), name.end(), ' ', '_');
     m.push_back({name, double(occluded_by_phase_[std::size_t(ph)]), ""});

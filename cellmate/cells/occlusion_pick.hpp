@@ -181,6 +181,7 @@ class OcclusionPickCell final : public hal::Cell {
     kToDrop,
     kRelease,
     kRetreat,
+    kClearView,  ///< after a drop: back to the start posture, out of the camera's view, before looking again
     kDone,
     kFailed,
   };
@@ -222,6 +223,8 @@ class OcclusionPickCell final : public hal::Cell {
   bool path_blocked(const hal::CellInputs& in, char* what, std::size_t what_size);
   /// After a stop: plan from the held posture to the same goal (perceive()); false if no path yet.
   bool replan(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// After a drop: the worker's path from the held posture to its start posture into planned_; not real-time.
+  bool plan_clear(const hal::CellInputs& in, hal::CellOutputs& out);
   /// Whether the joint line a → b collides with the operator's cylinders (FCL, planning margin).
   bool line_blocked(const robot::RobotModel& m, const jplan::CollisionChecker& cc, const JointVector& a,
                     const JointVector& b, std::string* what) const;
@@ -245,7 +248,7 @@ class OcclusionPickCell final : public hal::Cell {
   void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
 
   // step() → perceive() handshake (see the header comment).
-  enum class Request : std::uint8_t { kNone, kPick, kPlace, kReplan };
+  enum class Request : std::uint8_t { kNone, kPick, kPlace, kReplan, kClear };
   enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned, kReplanned, kReplanFailed };
   Request request_ = Request::kNone;
   Reply reply_ = Reply::kNone;
@@ -307,7 +310,7 @@ class OcclusionPickCell final : public hal::Cell {
   int camera_moves_planned_ = 0, camera_move_failures_ = 0;
   bool measuring_ = false;
   int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0, frames_below_dth_ = 0;
-  std::array<int, 11> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
+  std::array<int, 12> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
   double min_line_distance_ = 1e9;
   double min_tracked_separation_ = 1e9;
   bool grasped_ = false, placed_ = false;
@@ -321,6 +324,9 @@ class OcclusionPickCell final : public hal::Cell {
   bool stop_request_ = false;  // perceive(): the rest of the path is blocked
   bool stopping_ = false;      // step(): decelerating
   int stop_robot_ = -1;        // p_.worker or p_.camera_arm
+  enum class StopCause : std::uint8_t { kOperator, kDrop };
+  StopCause stop_cause_ = StopCause::kOperator;
+  JointVector q_home_;  // the worker's start posture (after a drop it goes back there)
   double stop_t0_ = 0, stop_T_ = 0;
   JointVector stop_q0_, stop_dq0_;
   double monitor_stamp_ = -1;  // the tracker sample last checked
