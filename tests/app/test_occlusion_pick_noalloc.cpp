@@ -7,6 +7,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/scenario.hpp"
@@ -81,6 +82,37 @@ TEST(OcclusionPick, StepAllocatesNothingThroughOperatorStopsAndReplans) {
   EXPECT_EQ(state, "done");
   EXPECT_EQ(m["placed"], 1.0);
 #endif
+}
+
+// The monitoring's stop is smooth: the worker's commanded q_d has no jump when the stop begins or ends. Measured
+// as the largest change of q_d between two control steps (1 ms) inside the stops (from each stop event to
+// 0.6 s after it) against the largest outside them, the planned motions included.
+TEST(OcclusionPick, OperatorStopHasNoJumpInTheCommand) {
+  io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "occlusion_pick_operator.yaml");
+  ASSERT_TRUE(loaded.ok());
+  io::Scenario sc = *loaded;
+  sc.duration_s = 9.0;  // the stops are at 5–7 s
+  auto sim = sim::Simulation::create(sc, sim::SimulationOptions{});
+  ASSERT_TRUE(sim);
+  auto cell = app::make_cell(sc, **sim);
+  ASSERT_TRUE(cell);
+  (*sim)->attach(cell->get());
+  std::vector<std::pair<double, JointVector>> qd;
+  while ((*sim)->step()) qd.emplace_back((*sim)->time_s(), (*sim)->outputs().commands[0].q_d);
+  std::vector<double> stops;
+  for (const sim::RunEvent& e : (*sim)->events())
+    if (e.text.rfind("operator in the path", 0) == 0) stops.push_back(e.time_s);
+  ASSERT_FALSE(stops.empty());
+  double in_stop = 0, outside = 0;
+  for (std::size_t i = 1; i < qd.size(); ++i) {
+    const double d = (qd[i].second - qd[i - 1].second).cwiseAbs().maxCoeff(), t = qd[i].first;
+    bool near = false;
+    for (double ts : stops) near = near || (t >= ts - 0.01 && t <= ts + 0.6);
+    (near ? in_stop : outside) = std::max(near ? in_stop : outside, d);
+  }
+  std::printf("[ occlusion_pick ] %zu stops; largest q_d change per step: %.2e rad in the stops, %.2e rad outside\n",
+              stops.size(), in_stop, outside);
+  EXPECT_LE(in_stop, outside);
 }
 
 }  // namespace
