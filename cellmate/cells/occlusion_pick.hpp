@@ -31,9 +31,26 @@
 //
 // Carrying: the pads' opening must stay within grasp_slip_width_m of the width measured at the grasp during the
 // lift, the hold for the place plan and the move to the drop point; otherwise the cube is reported dropped
-// (event, metric dropped_while_carrying), the gripper opens and the cell picks again from the current view (up to
-// max_repicks), then fails. At the drop point the cube is released drop_release_height_m above the table with the
-// gripper opening as a ramp (release_ramp_s).
+// (event, metric dropped_while_carrying), the gripper opens, the arm stops smoothly, goes back to its start
+// posture (planned like the pick; phase kClearView: stopped mid-transport it may hide the fallen cube from the
+// camera) and the cell picks again from the current view (up to max_repicks), then fails with a reason naming the
+// drop. At the drop point the cube is released drop_release_height_m above the table with the gripper opening as
+// a ramp (release_ramp_s).
+//
+// Monitoring during the motion (ours; the baseline, §9, does not see the operator): the paths are planned around
+// the operator's arm cylinders as tracked at planning time, and the operator keeps moving. On every perceive()
+// with a new tracker sample, the rest of the moving arm's path (worker, or the camera arm during a view change:
+// from the reference now through the waypoints ahead, each segment a straight joint line) is checked against the
+// cylinders as tracked now (FCL, planning_margin_m, states ≤ 0.02 rad apart); the arm is also stopped when its
+// measured capsules are within monitor_stop_distance_m of them and the path ahead comes closer still. Then step()
+// stops it smoothly (velocity v0 (1 − 3s² + 2s³) over T = max(0.1 s, 1.5 |v0|_max / stop_decel_rad_s2):
+// position and velocity continuous, no jump in q_d) and holds, and perceive() replans from where it stands, with
+// the margin raised to monitor_stop_distance_m: the approach by blocks 3–6 again (occlusion filter included) on
+// the detections and camera pose of the first plan, the place and the return after a drop by the planner, the
+// short lines (descend, lift, retreat) as the line from here once it is free, the camera move to the same view.
+// No path yet: tried again on every frame for replan_wait_s, then the episode fails ("no path around the
+// operator …"); more than max_operator_replans stops fail it too. Metrics operator_stops, replans_operator,
+// replan_attempts, min_arm_operator_distance (both arms' capsules ↔ the tracked cylinders, every step).
 //
 // Measuring occlusion during the motion (Table 7, "attempts with an occlusion during the motion"): at every camera
 // frame from the start of the approach to the end of the retreat, (a) whether each other tag is still detected
