@@ -613,11 +613,10 @@ bool OcclusionPickCell::moving_arm(double t, int& robot, const JointTrajectory*&
   return traj->active() && t - traj->t0 < traj->duration();
 }
 
-bool OcclusionPickCell::line_blocked(const robot::RobotModel& m, const jplan::CollisionChecker& cc,
-                                     const JointVector& a, const JointVector& b, std::string* what) const {
+bool OcclusionPickCell::line_blocked(const jplan::CollisionChecker& cc, const JointVector& a, const JointVector& b,
+                                     std::string* what) const {
   // Every segment of a JointTrajectory is a straight joint-space line (the quintic only times it): states at most
   // the planner's check resolution (0.02 rad, L2) apart, both ends included.
-  (void)m;
   const int n = std::max(1, int(std::ceil((b - a).norm() / jplan::PlannerParams{}.check_resolution_rad)));
   for (int k = 0; k <= n; ++k)
     if (cc.check(a + (b - a) * (double(k) / n), what)) return true;
@@ -646,7 +645,7 @@ bool OcclusionPickCell::path_blocked(const hal::CellInputs& in, char* what, std:
   JointVector a = q;
   bool blocked = false;
   for (std::size_t k = i + 1; k < tr->waypoints.size() && !blocked; ++k) {
-    blocked = line_blocked(m, cc, a, tr->waypoints[k], &hit);
+    blocked = line_blocked(cc, a, tr->waypoints[k], &hit);
     a = tr->waypoints[k];
   }
   // Closer than monitor_stop_distance_m now (measured joints) and the path ahead closer still.
@@ -712,7 +711,7 @@ bool OcclusionPickCell::replan(const hal::CellInputs& in, hal::CellOutputs& out)
       jplan::PlanningScene scene;
       add_operator(in, scene);
       const jplan::CollisionChecker cc(worker_, scene, margin_now_);
-      if (line_blocked(worker_, cc, q_worker_ref_, end, nullptr)) return false;
+      if (line_blocked(cc, q_worker_ref_, end, nullptr)) return false;
       planned_.set({q_worker_ref_, end}, worker_.velocity_limits(), p_.speed_scale, 0.0);
       return true;
     }

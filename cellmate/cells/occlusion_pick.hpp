@@ -243,8 +243,8 @@ class OcclusionPickCell final : public hal::Cell {
   /// After a drop: the worker's path from the held posture to its start posture into planned_; not real-time.
   bool plan_clear(const hal::CellInputs& in, hal::CellOutputs& out);
   /// Whether the joint line a → b collides with the operator's cylinders (FCL, planning margin).
-  bool line_blocked(const robot::RobotModel& m, const jplan::CollisionChecker& cc, const JointVector& a,
-                    const JointVector& b, std::string* what) const;
+  bool line_blocked(const jplan::CollisionChecker& cc, const JointVector& a, const JointVector& b,
+                    std::string* what) const;
   /// Block 2: the next view to try (index into views_), -1 if none; not real-time.
   int next_view(const hal::CellInputs& in, hal::CellOutputs& out);
   /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev; not real-time.
