@@ -70,7 +70,8 @@ for s in scen:
         r = {"runs": 0, "missing": 0, "ik": [], "feasible": [], "occlusion_free": [], "candidates": [], "views": [],
              "dropped": 0, "occluded": 0,
              "occluded_tag": 0, "occluded_geometry": 0, "collisions": 0, "placed": 0, "success": 0,
-             "wall_s": [], "sim_s": []}
+             "wall_s": [], "sim_s": [], "stops": 0, "replans": 0, "runs_stopped": 0, "min_op_tracked": [],
+             "min_op_sim": []}
         for seed in range(1, runs + 1):
             f = f"{out}/runs/{s}_{m}_{seed}/summary.json"
             if not os.path.exists(f):
@@ -104,6 +105,13 @@ for s in scen:
             r["collisions"] += coll
             r["placed"] += placed
             r["success"] += placed and not occl and not coll
+            r["stops"] += int(mt.get("operator_stops", 0))
+            r["replans"] += int(mt.get("replans_operator", 0))
+            r["runs_stopped"] += mt.get("operator_stops", 0) > 0
+            if mt.get("min_arm_operator_distance", -1) >= 0:
+                r["min_op_tracked"].append(mt["min_arm_operator_distance"])
+            if dmin is not None:
+                r["min_op_sim"].append(dmin)
             r["wall_s"].append(j["wall_time_s"])
             r["sim_s"].append(j["simulated_time_s"])
             per_run.append({"scenario": int(s), "method": m, "seed": seed,
@@ -123,7 +131,10 @@ for s in scen:
                             "occluded_tag_lost": bool(tag), "occluded_pyramid_cut": bool(geo),
                             "frames_measured": mt["frames_measured"], "min_sight_line_distance_m": mt["min_sight_line_distance"],
                             "min_human_robot_distance_m": dmin, "collision": bool(coll), "placed": bool(placed),
-                            "success": bool(placed and not occl and not coll), "wall_s": j["wall_time_s"]})
+                            "success": bool(placed and not occl and not coll), "wall_s": j["wall_time_s"],
+                            "operator_stops": mt.get("operator_stops"), "replans_operator": mt.get("replans_operator"),
+                            "min_arm_operator_distance_m": mt.get("min_arm_operator_distance"),
+                            "final_task_state": j["outcome"]["final_task_state"]})
         table[f"{s}/{m}"] = r
 def mean(v):
     return sum(v) / len(v) if v else float("nan")
@@ -135,8 +146,11 @@ lines = ["# seed 003 Table 7 in simulation (cellmate)", "",
          "Solutions (of the grasp planned): IK = every real solution; feasible = within the joint limits (seed §8.1); "
          "occlusion-free = feasible and passing §5's d_th test; candidates = what the cell plans to (also the gripper "
          "clear, and the pre-grasp reached along the IK branch with every posture on the way free).", "",
-         "| scenario | method | runs | IK solutions | feasible solutions | occlusion-free solutions | candidates | camera views | attempts with occlusion (tag lost / line cut) | collisions | dropped | placed | success rate % | wall s/run |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "Operator: stops = the monitoring's stops (runs with one) / replans after them; min distance = smallest over "
+         "the runs of the arms' capsules to the tracked arm cylinders (the cell's view; r = 0.06 m) and of the "
+         "simulator's capsule distance (ground truth).", "",
+         "| scenario | method | runs | IK solutions | feasible solutions | occlusion-free solutions | candidates | camera views | attempts with occlusion (tag lost / line cut) | collisions | dropped | operator stops (runs) / replans | min operator distance m, tracked / sim | placed | success rate % | wall s/run |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 for i, s in enumerate(scen):
     k = int(s) - 1
     for m in ("all_solutions", "baseline"):
@@ -149,7 +163,9 @@ for i, s in enumerate(scen):
         ca = f"{mean(r['candidates']):.1f}" if m == "all_solutions" else "—"
         lines.append(f"| {s} ({'abcdef'[k]}) | {m} | {r['runs']} | {ik} | {fe} | {of} | {ca} | {mean(r['views']):.1f} | "
                      f"{r['occluded']} ({r['occluded_tag']} / {r['occluded_geometry']}) [{pm['occluded'][k]}] | {r['collisions']} | "
-                     f"{r['dropped']} | {r['placed']} | {100.0 * r['success'] / n:.0f} [{pm['success_pct'][k]}] | {mean(r['wall_s']):.1f} |")
+                     f"{r['dropped']} | {r['stops']} ({r['runs_stopped']}) / {r['replans']} | "
+                     f"{min(r['min_op_tracked'], default=float('nan')):.3f} / {min(r['min_op_sim'], default=float('nan')):.3f} | "
+                     f"{r['placed']} | {100.0 * r['success'] / n:.0f} [{pm['success_pct'][k]}] | {mean(r['wall_s']):.1f} |")
 open(f"{out}/table7.md", "w").write("\n".join(lines) + "\n")
 json.dump({"runs_per_cell": runs, "paper": paper, "measured": table, "per_run": per_run}, open(f"{out}/table7.json", "w"), indent=1)
 print("\n".join(lines))
