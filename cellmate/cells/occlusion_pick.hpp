@@ -31,9 +31,26 @@
 //
 // Carrying: the pads' opening must stay within grasp_slip_width_m of the width measured at the grasp during the
 // lift, the hold for the place plan and the move to the drop point; otherwise the cube is reported dropped
-// (event, metric dropped_while_carrying), the gripper opens and the cell picks again from the current view (up to
-// max_repicks), then fails. At the drop point the cube is released drop_release_height_m above the table with the
-// gripper opening as a ramp (release_ramp_s).
+// (event, metric dropped_while_carrying), the gripper opens, the arm stops smoothly, goes back to its start
+// posture (planned like the pick; phase kClearView: stopped mid-transport it may hide the fallen cube from the
+// camera) and the cell picks again from the current view (up to max_repicks), then fails with a reason naming the
+// drop. At the drop point the cube is released drop_release_height_m above the table with the gripper opening as
+// a ramp (release_ramp_s).
+//
+// Monitoring during the motion (ours; the baseline, §9, does not see the operator): the paths are planned around
+// the operator's arm cylinders as tracked at planning time, and the operator keeps moving. On every perceive()
+// with a new tracker sample, the rest of the moving arm's path (worker, or the camera arm during a view change:
+// from the reference now through the waypoints ahead, each segment a straight joint line) is checked against the
+// cylinders as tracked now (FCL, planning_margin_m, states ≤ 0.02 rad apart); the arm is also stopped when its
+// measured capsules are within monitor_stop_distance_m of them and the path ahead comes closer still. Then step()
+// stops it smoothly (velocity v0 (1 − 3s² + 2s³) over T = max(0.1 s, 1.5 |v0|_max / stop_decel_rad_s2):
+// position and velocity continuous, no jump in q_d) and holds, and perceive() replans from where it stands, with
+// the margin raised to monitor_stop_distance_m: the approach by blocks 3–6 again (occlusion filter included) on
+// the detections and camera pose of the first plan, the place and the return after a drop by the planner, the
+// short lines (descend, lift, retreat) as the line from here once it is free, the camera move to the same view.
+// No path yet: tried again on every frame for replan_wait_s, then the episode fails ("no path around the
+// operator …"); more than max_operator_replans stops fail it too. Metrics operator_stops, replans_operator,
+// replan_attempts, min_arm_operator_distance (both arms' capsules ↔ the tracked cylinders, every step).
 //
 // Measuring occlusion during the motion (Table 7, "attempts with an occlusion during the motion"): at every camera
 // frame from the start of the approach to the end of the retreat, (a) whether each other tag is still detected
@@ -145,6 +162,15 @@ struct OcclusionPickParams {
   double min_view_elevation_rad = 0.87;  // 50°
   double view_corridor_height_m = 0.30;  ///< pad → above the wrist, tool z down
   int max_camera_views = 4;              ///< views tried per episode (the first included)
+  // Monitoring during the motion (ours only; the baseline, §9, does not see the operator): on every perceive()
+  // with a new tracker sample, the rest of the path being executed (worker or camera arm) is checked against the
+  // operator's arm cylinders as tracked now (FCL, planning_margin_m); it is also stopped when its measured
+  // capsules are within monitor_stop_distance_m of them and the path comes closer still. Then a smooth stop,
+  // and a replan from where it stands (see step() and perceive()).
+  double monitor_stop_distance_m = 0.03;
+  double stop_decel_rad_s2 = 3.0;  ///< the smooth stop's peak deceleration, per joint
+  int max_operator_replans = 5;    ///< stops replanned per episode; the next stop fails the episode
+  double replan_wait_s = 3.0;      ///< after a stop a path is looked for on every frame this long, then fail
   std::uint64_t seed = 1;
 };
 
@@ -172,6 +198,7 @@ class OcclusionPickCell final : public hal::Cell {
     kToDrop,
     kRelease,
     kRetreat,
+    kClearView,  ///< after a drop: back to the start posture, out of the camera's view, before looking again
     kDone,
     kFailed,
   };
@@ -205,8 +232,19 @@ class OcclusionPickCell final : public hal::Cell {
   /// Blocks 3–6 (or the baseline) on the current detections; on success fills planned_ (the approach) and the
   /// grasp/drop postures. Not real-time.
   bool plan_pick(const hal::CellInputs& in, hal::CellOutputs& out);
-  /// The place motion (pre-grasp → drop above → drop) into planned_; not real-time.
-  void plan_place(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// The place motion (current → drop above → drop) into planned_; not real-time. Without a path: a straight
+  /// joint motion when `line_fallback` (the first plan, the operator not in the way), else false.
+  bool plan_place(const hal::CellInputs& in, hal::CellOutputs& out, bool line_fallback = true);
+  /// Monitoring (perceive()): whether the rest of the moving arm's path is blocked by the operator as tracked
+  /// now; `what` names the obstacle. Not real-time.
+  bool path_blocked(const hal::CellInputs& in, char* what, std::size_t what_size);
+  /// After a stop: plan from the held posture to the same goal (perceive()); false if no path yet.
+  bool replan(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// After a drop: the worker's path from the held posture to its start posture into planned_; not real-time.
+  bool plan_clear(const hal::CellInputs& in, hal::CellOutputs& out);
+  /// Whether the joint line a → b collides with the operator's cylinders (FCL, planning margin).
+  bool line_blocked(const jplan::CollisionChecker& cc, const JointVector& a, const JointVector& b,
+                    std::string* what) const;
   /// Block 2: the next view to try (index into views_), -1 if none; not real-time.
   int next_view(const hal::CellInputs& in, hal::CellOutputs& out);
   /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev; not real-time.
@@ -220,13 +258,15 @@ class OcclusionPickCell final : public hal::Cell {
   void build_scene(const hal::CellInputs& in, bool with_virtual, jplan::PlanningScene& scene) const;
   /// The table, and with `with_operator` the tracked operator's arms as cylinders (both planners' scenes).
   void add_table_and_operator(const hal::CellInputs& in, bool with_operator, jplan::PlanningScene& scene) const;
+  /// The tracked operator's arms as cylinders (block 5), nothing when not tracked.
+  void add_operator(const hal::CellInputs& in, jplan::PlanningScene& scene) const;
   void measure_frame(const hal::CellInputs& in);
   Iso3 world_T_camera(const JointVector& q_cam) const;
   void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
 
   // step() → perceive() handshake (see the header comment).
-  enum class Request : std::uint8_t { kNone, kPick, kPlace };
-  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned };
+  enum class Request : std::uint8_t { kNone, kPick, kPlace, kReplan, kClear };
+  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned, kReplanned, kReplanFailed };
   Request request_ = Request::kNone;
   Reply reply_ = Reply::kNone;
   double request_t_ = 0;  // the request's time: served on the first frame rendered at or after it
@@ -287,7 +327,7 @@ class OcclusionPickCell final : public hal::Cell {
   int camera_moves_planned_ = 0, camera_move_failures_ = 0;
   bool measuring_ = false;
   int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0, frames_below_dth_ = 0;
-  std::array<int, 11> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
+  std::array<int, 12> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
   double min_line_distance_ = 1e9;
   double min_tracked_separation_ = 1e9;
   bool grasped_ = false, placed_ = false;
@@ -295,6 +335,25 @@ class OcclusionPickCell final : public hal::Cell {
   int drops_ = 0;           // drops detected while carrying (each followed by a re-pick or a failure)
   double release_width_ = 0, release_pad_z_ = 0, release_pad_z_ref_ = 0;  // at the start of the release
   double pick_start_t_ = -1, done_t_ = -1;
+
+  // Monitoring → smooth stop → replan (see OcclusionPickParams::monitor_stop_distance_m).
+  bool moving_arm(double t, int& robot, const JointTrajectory*& traj) const noexcept;
+  bool stop_request_ = false;  // perceive(): the rest of the path is blocked
+  bool stopping_ = false;      // step(): decelerating
+  int stop_robot_ = -1;        // p_.worker or p_.camera_arm
+  enum class StopCause : std::uint8_t { kOperator, kDrop };
+  StopCause stop_cause_ = StopCause::kOperator;
+  JointVector q_home_;  // the worker's start posture (after a drop it goes back there)
+  double stop_t0_ = 0, stop_T_ = 0;
+  JointVector stop_q0_, stop_dq0_;
+  double monitor_stamp_ = -1;  // the tracker sample last checked
+  char stop_what_[96] = "";
+  int operator_stops_ = 0, replans_operator_ = 0, replan_attempts_ = 0;
+  double min_arm_operator_ = 1e9;                    // both arms' capsules ↔ the tracked operator's arm segments (m)
+  std::vector<perception::TagDetection> plan_dets_;  // the detections the pick was planned on (for a replan)
+  Iso3 plan_O_T_C_ = Iso3::Identity();               // and the camera pose
+  bool replan_pick_ = false;
+  double margin_now_ = 0.01;  // the planners' margin: planning_margin_m, larger in a replan (replan())
 };
 
 }  // namespace cellmate::cells
