@@ -45,6 +45,9 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   flag("adaptive_impedance", p.adaptive_impedance);
   flag("reorganize", p.reorganize);
   flag("goal_finger_yaw", p.goal_finger_yaw);
+  double grid_min_points = p.grid_min_points;
+  num("grid_min_points", grid_min_points);
+  p.grid_min_points = int(std::lround(grid_min_points));  // OccupancyGrid::create checks the range
   if (auto it = s.params.find("park_offset"); it != s.params.end())
     if (const auto* v = std::get_if<std::vector<double>>(&it->second); v && v->size() == 3)
       p.park_offset_m = Vec3((*v)[0], (*v)[1], (*v)[2]);

@@ -77,6 +77,7 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   gs.width_m = inner_width(p);
   gs.height_m = p.box_height_m - p.box_wall_m;
   gs.resolution_m = p.resolution_m;
+  gs.min_points_occupied = p.grid_min_points;
   // Carve the strip the near wall hides at 80 % of the item height: an item there would stand higher than that
   // (occupancy_grid.hpp; without it the first row sits at y = 0.05 and the grid has no room for a third row).
   // Reorganize mode only: there the grasp axis is chosen per item (free_finger_axis), and with carving Alg. 2's
@@ -151,7 +152,10 @@ void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
 
 const char* BoxFillingCell::task_label() const noexcept {
   // The three FSM states of seed 000 §3.5 (the report shades them like Fig. 9), and the holds beside them.
-  if (done_) return p_.reorganize ? "done: all items reorganized" : "done: box full";
+  if (done_)
+    return p_.reorganize ? "done: all items reorganized"
+           : carrying_   ? "done: box full (holding a shell)"
+                         : "done: box full";
   if (paused_) return "paused";
   if (holding_full_) return "holding: box full";
   if (p_.reorganize && all_reorganized_ && phase_ == Phase::kLocateConveyor) return "holding: all reorganized";
@@ -1132,7 +1136,13 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   }
 
   if (holding_full_) full_time_ += cin_.dt;
-  if (holding_full_ && full_since_ >= 0 && t - full_since_ > p_.done_after_s && !carrying_) done_ = true;
+  // Done when full for done_after_s — also with a shell in the gripper: picked while there was room, its place
+  // taken by the co-worker's items meanwhile (box_filling.yaml seed 2). It stays held (accounted for, reported).
+  if (holding_full_ && full_since_ >= 0 && t - full_since_ > p_.done_after_s && !done_ &&
+      (!carrying_ || !p_.reorganize)) {
+    done_ = true;
+    if (carrying_) out.emit(hal::EventKind::kTaskState, "box full: done, holding a shell that has no place left");
+  }
 
   // Control: the adaptive impedance along û in "Place" only (seed 000 §3.5), isotropic elsewhere.
   cin_.desired_pose = paused_ ? hold_pose_ : ref_.pose;

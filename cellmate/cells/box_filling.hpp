@@ -99,15 +99,18 @@ struct BoxFillingParams {
   Iso3 flange_T_tcp = Iso3::Identity();
   robot::Inertial payload;
   double resolution_m = 0.01;  ///< occupancy grid (seed 000 §5: 1 cm)
+  int grid_min_points = 2;     ///< content points in a cell for an occupied measurement (occupancy_grid.hpp)
   // Conveyor marker: the pick pose is locked after `marker_lock_frames` agreeing detections; later detections
   // that disagree by more than marker_tolerance_m (the arm hiding part of the marker gives poses off by
   // centimetres) are ignored unless `marker_lock_frames` of them agree with each other (the conveyor moved).
   int marker_lock_frames = 5;
   double marker_tolerance_m = 0.01;
-  double box_event_debounce_s = 0.5;
+  double box_event_debounce_s = 0.5;  ///< "box lost" is logged only after it stays lost this long
   double hand_margin_m = 0.20;  ///< a wrist this close to the box's footprint counts as at the box (it reaches fast)
-  double yield_clear_s = 1.0;   ///< the hand must have left the box this long before the robot goes back in  ///< "box
-                                ///< lost" is logged only after it stays lost this long
+  /// The hand must have left the box this long before the robot goes back in. 1 s was shorter than the co-worker's
+  /// trip to the bench for the second item of a pair: the arm went back in, met the returning hand and yielded
+  /// again, 3 times in 7 s (box_filling_stiff.yaml seed 2: the third time the hand touched the arm).
+  double yield_clear_s = 3.0;
   // Speed and separation (after ISO/TS 15066 §5.5.4, simplified; NOT a certified safety function): the
   // separation d is the smallest distance between the tracked co-worker's body capsules and the arm's capsules.
   // Protective distance S_p = v_h (T_r + T_s) + v_r T_r + v_r T_s / 2 + Z_d + Z_r; the path speed scales
