@@ -24,6 +24,32 @@ int find_image(const hal::CellInputs& in, const std::string& id) {
 double inner_length(const BoxFillingParams& p) { return p.box_length_m - 2 * p.box_wall_m; }
 double inner_width(const BoxFillingParams& p) { return p.box_width_m - 2 * p.box_wall_m; }
 
+// The finger closing axis (world, horizontal) of the lowest pad cost over 12 axes every 15° in the grid plane
+// (cost(phi), phi from the grid's x axis); among near-equals (±0.05) the least wrist turn from `current_axis`, and
+// the sign kept within ±90° of it (an axis and its opposite are one grasp). `cost_out`: the chosen axis' cost.
+template <class Cost>
+Vec3 lowest_cost_finger_axis(const Mat3& world_R_grid, const Vec3& current_axis, Cost&& cost,
+                             double& cost_out) noexcept {
+  Vec3 cur = current_axis;
+  cur.z() = 0;
+  if (cur.norm() < 1e-6) cur = Vec3::UnitY();
+  cur.normalize();
+  const Vec3 cur_grid = world_R_grid.transpose() * cur;
+  const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
+  double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
+  for (int k = 0; k < 12; ++k) {
+    const double phi = k * M_PI / 12.0;
+    const double c = cost(phi);
+    const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));
+    if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
+      best = std::min(best, c), best_turn = turn, best_phi = phi;
+  }
+  cost_out = best;
+  Vec3 axis = world_R_grid * Vec3(std::cos(best_phi), std::sin(best_phi), 0.0);
+  if (axis.dot(cur) < 0) axis = -axis;
+  return axis;
+}
+
 }  // namespace
 
 const char* BoxFillingCell::to_string(Phase p) noexcept {
@@ -85,6 +111,7 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   // closes across the near wall, so a pad needs ~2 cm beside the shell there anyway: with carving the first row
   // moved to y = 0.04, the pad met the wall, shells landed 3 cm off and the robot placed 4 instead of 5 (240 s,
   // seed 7; the stiff run lost a shell). Alg. 1 does not know the pads; that is the real fix, not done yet.
+  // goal_finger_yaw (the held item turned per goal, off by default) carves too.
   if (p.reorganize || p.goal_finger_yaw) gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
   auto grid = perception::OccupancyGrid::create(gs);
   if (!grid) return grid.error();
@@ -464,54 +491,30 @@ double BoxFillingCell::best_pick_cost(const Vec2& pick, bool walls_only) const n
 
 Vec3 BoxFillingCell::free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis,
                                       double& cost) const noexcept {
-  // Score each axis (every 15°) by the largest OP under a pad's footprint: open at the pick on OG (the item itself
-  // excluded), closed on the item at the goal on OG* (the reorganized items and the walls). Take the lowest, the
-  // one nearest the current axis among near-equals (less wrist turn).
-  const auto pad_cost = [&](std::span<const float> og, const Vec2& centre, double offset, double phi) {
-    return this->pad_cost(og, centre, offset, phi, false);
-  };
-  const Vec3 cur_grid = world_T_grid_.linear().transpose() * current_axis;
-  const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
-  double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
-  for (int k = 0; k < 12; ++k) {
-    const double phi = k * M_PI / 12.0;
-    // The pick first (a pad on a neighbour is an empty grasp); the goal breaks ties (a pad there meets a wall or a
-    // reorganized item while sliding in, which the compliance across û absorbs).
-    const double c = pad_cost(grid_.probabilities(), pick, 0.5 * p_.gripper_open_m + 0.006, phi) +
-                     0.3 * pad_cost(og_star_, goal, 0.5 * p_.item_diameter_m + 0.006, phi);
-    const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));  // an axis and its opposite: one grasp
-    if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
-      best = std::min(best, c), best_turn = turn, best_phi = phi;
-  }
-  cost = best;
-  Vec3 axis = world_T_grid_.linear() * Vec3(std::cos(best_phi), std::sin(best_phi), 0.0);
-  if (axis.dot(current_axis) < 0) axis = -axis;
-  return axis;
+  // Reorganize: open at the pick on OG (the item itself excluded; a pad on a neighbour is an empty grasp) first,
+  // closed on the item at the goal on OG* (the reorganized items and the walls) breaking ties (a pad there meets a
+  // wall or a reorganized item while sliding in, which the compliance across û absorbs).
+  return lowest_cost_finger_axis(
+      world_T_grid_.linear(), current_axis,
+      [&](double phi) {
+        return pad_cost(grid_.probabilities(), pick, 0.5 * p_.gripper_open_m + 0.006, phi, false) +
+               0.3 * pad_cost(og_star_, goal, 0.5 * p_.item_diameter_m + 0.006, phi, false);
+      },
+      cost);
 }
 
 Vec3 BoxFillingCell::goal_finger_axis(const Vec2& goal, const Vec2& start, const Vec3& current_axis) const noexcept {
-  // Fill mode: the item is already held; score each axis (every 15°) by the largest OP under the closed pads at
-  // the goal on OG (walls included), the start breaking ties; the least wrist turn among near-equals, and within
-  // ±90° of the pick's axis (an axis and its opposite are one grasp; the Panda's wrist is mid-range at the pick).
-  Vec3 cur = current_axis;
-  cur.z() = 0;
-  if (cur.norm() < 1e-6) cur = Vec3::UnitY();
-  cur.normalize();
-  const Vec3 cur_grid = world_T_grid_.linear().transpose() * cur;
-  const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
+  // Fill mode: the item is already held; the closed pads at the goal on OG (walls included), the start breaking
+  // ties.
   const double offset = 0.5 * p_.item_diameter_m + 0.006;
-  double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
-  for (int k = 0; k < 12; ++k) {
-    const double phi = k * M_PI / 12.0;
-    const double c = pad_cost(grid_.probabilities(), goal, offset, phi, false) +
-                     0.3 * pad_cost(grid_.probabilities(), start, offset, phi, false);
-    const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));
-    if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
-      best = std::min(best, c), best_turn = turn, best_phi = phi;
-  }
-  Vec3 axis = world_T_grid_.linear() * Vec3(std::cos(best_phi), std::sin(best_phi), 0.0);
-  if (axis.dot(cur) < 0) axis = -axis;
-  return axis;
+  double cost = 0;
+  return lowest_cost_finger_axis(
+      world_T_grid_.linear(), current_axis,
+      [&](double phi) {
+        return pad_cost(grid_.probabilities(), goal, offset, phi, false) +
+               0.3 * pad_cost(grid_.probabilities(), start, offset, phi, false);
+      },
+      cost);
 }
 
 void BoxFillingCell::plan_reorganize(const hal::ImageView& v, hal::CellOutputs& out) {
@@ -1151,8 +1154,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   cin_.motion_vector.reset();
   if (phase_ == Phase::kPlace && !paused_ && ref_.motion_vector) cin_.motion_vector = ref_.motion_vector;
   // The held shell's weight (libfranka's setLoad): uncompensated, k_low = 200 N/m across û let the 1.5 N shell
-  // sag 7 mm onto the box floor while sliding; the drag's stick-slip peaks (6 N) then met the per-axis threshold
-  // and stopped the motion along y 4 cm short of the goal (box_filling.yaml seed 7, first place at 18.3 s).
+  // sag the tool 7 mm while sliding (measured z 0.789 against 0.797 desired, box_filling.yaml seed 7).
   cin_.load_wrench.setZero();
   if (carrying_) cin_.load_wrench[2] = p_.item_mass_kg * 9.81;
   controller_.step(cin_, cout_);
