@@ -15,6 +15,9 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev libapriltag-dev
   # planning: sampling-based planners and collision checking
   libompl-dev libfcl-dev
+  # omplConfig.cmake links these by path; libompl-dev does not depend on their -dev packages (a fresh Debian 12
+  # image without them fails at link time: "No rule to make target …/libboost_serialization.so")
+  libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # report front end (npm packages bundled at build time) and its browser test (headless Chromium)
