@@ -133,8 +133,12 @@ if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(box_filling_moved box_filling_moved.sh)
   # The co-worker takes the shell the arm is about to grasp: the empty grasp is reported, no endless retries (40 s).
   cellmate_scenario_test(box_filling_snatched box_filling_snatched.sh)
+  # A full box: the co-worker takes two far-row shells out; the hold ends by itself and the space is filled (45 s).
+  cellmate_scenario_test(box_filling_resume box_filling_resume.sh)
   # The overload abort in the slide (abort_force lowered to 5 N): back off, plan again, the shell still held (26 s).
   cellmate_scenario_test(box_filling_overload box_filling_overload.sh)
+  # Giving up a held shell (abort_force 5 N, max_retries 1): put down on the set_aside spot on the bench (45 s).
+  cellmate_scenario_test(box_filling_set_aside box_filling_set_aside.sh)
   # Alg. 2's pick from the box (15 s).
   cellmate_scenario_test(box_reorganize_short box_reorganize_scenario.sh)
 endif()

@@ -63,6 +63,20 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
                         s.source + ": param place_error: expected [dx, dy] in metres, each within ±0.05");
     p.place_error_m = Vec2((*v)[0], (*v)[1]);
   }
+  if (auto it = s.params.find("set_aside"); it != s.params.end()) {
+    const auto* v = std::get_if<std::vector<double>>(&it->second);
+    if (!v || v->size() != 3 || !std::isfinite((*v)[0]) || !std::isfinite((*v)[1]) || !std::isfinite((*v)[2]))
+      return make_error(ErrorCode::kInvalidArgument,
+                        s.source + ": param set_aside: expected [x, y, z] in metres (world), finite");
+    p.set_aside = Vec3((*v)[0], (*v)[1], (*v)[2]);
+  }
+  if (auto it = s.params.find("max_retries"); it != s.params.end()) {
+    const double* v = std::get_if<double>(&it->second);
+    if (!v || !(*v >= 0 && *v <= 20) || *v != std::floor(*v))
+      return make_error(ErrorCode::kInvalidArgument,
+                        s.source + ": param max_retries: expected a whole number of retries in [0, 20]");
+    p.max_retries = int(*v);
+  }
   if (sim.robot_models().size() != 1)
     return make_error(ErrorCode::kInvalidArgument, s.source + ": cell box_filling needs exactly one robot");
   const io::ObjectSpec* box = nullptr;

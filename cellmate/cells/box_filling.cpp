@@ -80,6 +80,8 @@ const char* BoxFillingCell::to_string(Phase p) noexcept {
       return "back off";
     case Phase::kYield:
       return "yield to the co-worker";
+    case Phase::kSetAside:
+      return "set the item aside";
   }
   return "?";
 }
@@ -112,7 +114,11 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   // moved to y = 0.04, the pad met the wall, shells landed 3 cm off and the robot placed 4 instead of 5 (240 s,
   // seed 7; the stiff run lost a shell). Alg. 1 does not know the pads; that is the real fix, not done yet.
   // goal_finger_yaw (the held item turned per goal, off by default) carves too.
-  if (p.reorganize || p.goal_finger_yaw) gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
+  // In fill mode only the cells that content hides are carved, not the walls' shadows: a shell the co-worker took
+  // out from behind a row keeps its cells "occupied" in that row's shadow otherwise, and the hold of a full box
+  // never ends (tests/cells/box_filling_resume.sh); the near-wall strip keeps the prior, as before.
+  gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
+  gs.carve_wall_shadow = p.reorganize || p.goal_finger_yaw;
   auto grid = perception::OccupancyGrid::create(gs);
   if (!grid) return grid.error();
   auto conv = perception::ConveyorLocalizer::create(p.conveyor);
@@ -202,6 +208,7 @@ const char* BoxFillingCell::task_label() const noexcept {
       return "place";
     case Phase::kRetreat:
     case Phase::kBackOff:
+    case Phase::kSetAside:
       return "retreat";
     case Phase::kYield:
       return "yield to the co-worker";
@@ -329,6 +336,22 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
                              is_top(c - (rim - 0.008) * axis) && is_low(c + (rim + 0.010) * axis) &&
                              is_low(c - (rim + 0.010) * axis);
         item_frames_ = present ? item_frames_ + 1 : 0;
+        // A wait for an item that does not come is said once (a shell pushed off the grasp point, e.g. by a pad,
+        // or an empty belt), so the log shows why the arm stands still; again after an item was seen.
+        if (present) {
+          no_item_since_ = -1, no_item_reported_ = false;
+        } else if (phase_ == Phase::kLocateConveyor && !holding_full_ && !carrying_) {
+          if (no_item_since_ < 0) no_item_since_ = v.stamp_s;
+          if (!no_item_reported_ && v.stamp_s - no_item_since_ >= p_.no_item_event_s) {
+            const bool partial =
+                (centre_seen && top_height(hc)) || is_top(c + (rim - 0.008) * axis) || is_top(c - (rim - 0.008) * axis);
+            out.emit(hal::EventKind::kInfo, "no item between the pads at the pick point for %.0f s%s: waiting",
+                     p_.no_item_event_s, partial ? " (an item lies off the grasp point)" : "");
+            no_item_reported_ = true;
+          }
+        } else {
+          no_item_since_ = -1;  // busy elsewhere: the wait starts when the arm is back above the belt
+        }
         // Something well above an item top over the pick point: the arm between it and the camera.
         pick_view_blocked_ = centre_seen && hc > top + 0.05;
       }
@@ -432,6 +455,7 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
     return false;
   }
   if (r != placing::PlacingResult::kOk) return false;
+  if (holding_full_) out.emit(hal::EventKind::kInfo, "free subgrid again (%d places): resuming", free_item_slots());
   holding_full_ = false;
   full_since_ = -1;
   slots_last_ = free_item_slots();  // before this item: how many still fit
@@ -875,7 +899,8 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   if (paused_) paused_time_ += cin_.dt;
 
   // Abort on a force far above any expected contact: back off upwards and redo the phase.
-  const bool contact_phase = phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kPlace;
+  const bool contact_phase = phase_ == Phase::kDescendPick || phase_ == Phase::kDescendBox || phase_ == Phase::kPlace ||
+                             (phase_ == Phase::kSetAside && aside_step_ == 2);
   // Sustained for abort_debounce_s: the impact of a held item on the floor peaks at 90–120 N for a few ms at
   // 3 cm/s (measured in box_reorganize), which the contact motion's own 3 N stop already answers.
   const bool over = !paused_ && wrench_ok && contact_phase && force > p_.abort_force_N;
@@ -1166,6 +1191,36 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
       case Phase::kRetreat:
         if (ended) enter(Phase::kLocateConveyor, t);
         break;
+      case Phase::kSetAside:
+        if (!ended) break;
+        if (aside_step_ == 0) {  // above the spot: fast to just above it, then the contact motion down
+          aside_step_ = 1;
+          if (pre_descend(p_.set_aside->z() + p_.item_height_m)) break;
+        }
+        if (aside_step_ == 1) {
+          bias_ = wrench;
+          if (start_contact(-Vec3::UnitZ(), p_.contact_force_z_N, planning::ThresholdMode::kAlongDirection,
+                            ref_.pose.translation().z() - p_.set_aside->z() + 0.03))
+            aside_step_ = 2;
+        } else if (aside_step_ == 2) {  // down: open
+          cmd.gripper_width_m = p_.gripper_open_m;
+          phase_t0_ = t;
+          aside_step_ = 3;
+        } else if (aside_step_ == 3) {
+          cmd.gripper_width_m = p_.gripper_open_m;
+          if (t - phase_t0_ >= p_.release_s) {
+            carrying_ = false;
+            ++set_aside_count_;
+            out.emit(hal::EventKind::kFaultReaction, "item set aside (%d so far)", set_aside_count_);
+            Iso3 up = ref_.pose;
+            up.translation().z() += p_.approach_height_m;
+            start_p2p(up);
+            aside_step_ = 4;
+          }
+        } else {
+          enter(Phase::kLocateConveyor, t);
+        }
+        break;
       case Phase::kBackOff:
         if (ended) {
           if (++retries_ > p_.max_retries) {
@@ -1173,6 +1228,20 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
             retries_ = 0;
             drop_reorganize_entry();
             out.emit(hal::EventKind::kFaultReaction, "giving up this item after %d retries", p_.max_retries);
+            if (!p_.reorganize && carrying_ && p_.set_aside) {
+              const Vec3& a = *p_.set_aside;
+              out.emit(hal::EventKind::kFaultReaction, "setting the item aside at (%.3f, %.3f, %.3f)", a.x(), a.y(),
+                       a.z());
+              Iso3 above = ref_.pose;  // over the rim first, then across: the held item clears the box's walls
+              above.translation() = Vec3(a.x(), a.y(),
+                                         std::max(ref_.pose.translation().z(),
+                                                  a.z() + p_.item_height_m + p_.approach_height_m + p_.box_height_m));
+              aside_step_ = 0;
+              if (start_p2p(above)) {
+                enter(Phase::kSetAside, t);
+                break;
+              }
+            }
             if (p_.reorganize && carrying_) {
               // Reorganizing: put it back where it was picked (free when it was picked), straight down.
               out.emit(hal::EventKind::kFaultReaction, "putting the item back at (%.3f, %.3f)", reorg_pick_.x(),
@@ -1259,6 +1328,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"empty_grasps", double(empty_grasps_), ""},
       {"wide_grasps", double(wide_grasps_), ""},
       {"slips", double(slips_), ""},
+      {"items_set_aside", double(set_aside_count_), ""},
       {"force_aborts", double(aborts_), ""},
       {"cycle_time_mean", placed_ ? cycle_sum_ / placed_ : 0.0, "s"},
       {"cycle_time_max", cycle_max_, "s"},

@@ -95,6 +95,10 @@ struct BoxFillingParams {
   double force_filter_s = 0.01;   ///< time constant of the low-pass the reported force peaks go through
   double release_extra_m = 0.01;  ///< in the box the fingers open to the item's diameter + this, not fully
   int max_retries = 3;
+  /// Fill mode: where a held item that could not be placed in max_retries tries goes (world, the point its bottom
+  /// centre is put down on, e.g. a spot on the bench within the arm's reach, outside the box). Without it the cell
+  /// counts the failed placement and plans again with the item still held.
+  std::optional<Vec3> set_aside;
   // The tool: the gripper's grasp point and what hangs below the flange (from the world model).
   Iso3 flange_T_tcp = Iso3::Identity();
   robot::Inertial payload;
@@ -142,6 +146,7 @@ struct BoxFillingParams {
   std::optional<Vec3> box_layout_centre;
   double finger_clearance_m = 0.005;  ///< around each pad's footprint when choosing the finger yaw
   bool goal_finger_yaw = false;       ///< fill mode: turn the held item so the pads close along the goal's freest axis
+  double no_item_event_s = 10.0;      ///< no item at the pick point this long (waiting for one): said once
   double done_after_s = 10.0;         ///< box full (fill) / all reorganized (reorganize) this long: done
   /// Experiments only (default 0): added to Alg. 1's goal and start (box grid frame, m) before the motion, so û is
   /// unchanged — a perception error of known size, for seed 000 Fig. 10's "goal estimated beside the gap"
@@ -179,7 +184,8 @@ class BoxFillingCell final : public hal::Cell {
     kRelease,
     kRetreat,
     kBackOff,
-    kYield,  ///< the co-worker's hand came to the box: out of the box, beside it, until the hand has left
+    kYield,     ///< the co-worker's hand came to the box: out of the box, beside it, until the hand has left
+    kSetAside,  ///< giving up a held item (max_retries): down on the set_aside spot, released, up again
   };
   static const char* to_string(Phase p) noexcept;
   Phase phase() const noexcept { return phase_; }
@@ -269,6 +275,10 @@ class BoxFillingCell final : public hal::Cell {
   double human_speed_ = 0;
   int item_frames_ = 0;             // consecutive depth frames showing an item at the grasp point
   bool pick_view_blocked_ = false;  // the last frame saw something well above an item top at the pick point
+  double no_item_since_ = -1;       // since when no item waits at the grasp point (kLocateConveyor)
+  bool no_item_reported_ = false;
+  int aside_step_ = 0;  // kSetAside: 0 to above the spot, 1 down, 2 contact, 3 open, 4 up
+  int set_aside_count_ = 0;
   bool closing_ = false;
 
   // FSM.

@@ -264,13 +264,25 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
 
   // Carving the cells no point fell in (see carve_height_m): the centre at carve height seen from the camera; if
   // the depth of the pixel looking at it lies beyond it, the ray passed through — free evidence. Only for unseen
-  // cells (typically the strip behind the near wall): a cell with floor or content points keeps its own evidence.
+  // cells (the strip behind the near wall, the shadows of items): a cell with floor or content points keeps its own
+  // evidence. carve_wall_shadow = false leaves out the cells the walls hide.
   if (spec_.carve_height_m > 0) {
     const Iso3 camera_T_box = box_T_camera.inverse(Eigen::Isometry);
     for (int r = 0; r < rows_; ++r)
       for (int c = 0; c < cols_; ++c) {
         const std::size_t k = std::size_t(r * cols_ + c);
         if (hits_[2 * k] != 0 || hits_[2 * k + 1] != 0) continue;
+        // Where the segment camera → floor centre passes the rim height: outside the inner footprint, the wall
+        // hides this floor (a camera at or below the rim: every floor is taken as wall-hidden).
+        const double xf = (c + 0.5) * spec_.resolution_m, yf = (r + 0.5) * spec_.resolution_m;
+        bool wall_hidden = true;
+        if (t.z() > H) {
+          const double a = H / t.z();
+          const double xh = xf + (t.x() - xf) * a, yh = yf + (t.y() - yf) * a;
+          wall_hidden = xh < 0 || xh > spec_.length_m || yh < 0 || yh > spec_.width_m;
+        }
+        st.wall_shadow_cells += wall_hidden ? 1 : 0;
+        if (wall_hidden && !spec_.carve_wall_shadow) continue;
         const Vec3 pc =
             camera_T_box * Vec3((c + 0.5) * spec_.resolution_m, (r + 0.5) * spec_.resolution_m, spec_.carve_height_m);
         if (pc.z() <= 1e-6) continue;

@@ -83,6 +83,13 @@ struct OccupancyGridSpec {
   /// past that point by carve_margin_m: nothing that tall stands there. Set it below the items' height.
   double carve_height_m = 0.0;
   double carve_margin_m = 0.005;
+  /// Also carve the cells whose floor the box's own walls hide from the camera (the segment from the camera to the
+  /// cell's floor centre crosses the rim height outside the inner footprint). false (box_filling's fill mode): only
+  /// the cells that content hides are carved — an item taken out from behind a row keeps its cells "occupied" in
+  /// that row's shadow otherwise (~2.2 cm behind a 5 cm shell 1 m under the camera), and a box the co-worker
+  /// emptied stays full (tests/cells/box_filling_resume.sh) — while the strip behind the near wall keeps the prior,
+  /// as with carving off.
+  bool carve_wall_shadow = true;
 };
 
 /// nullptr when usable, otherwise why not (static text).
@@ -112,7 +119,8 @@ struct OccupancyUpdateStats {
   int floor_points = 0;    ///< within the bottom margin
   int rim_points = 0;      ///< above the rim over the footprint
   int occupied_measurements = 0, free_measurements = 0;  ///< cells
-  int carved_cells = 0;  ///< of the free measurements: cells whose floor was hidden, free by carving
+  int carved_cells = 0;       ///< of the free measurements: cells whose floor was hidden, free by carving
+  int wall_shadow_cells = 0;  ///< of the cells without points: those whose floor a wall hides (not carved if off)
   int unsettled_cells = 0;
   bool nonstatic = false;
 };

@@ -84,7 +84,7 @@ TEST(CellFactory, EveryShippedScenarioLoadsAndMakesItsCell) {
             14);  // box_filling{,_stiff,_fig10,_fig10_stiff}, box_reorganize, demo, occlusion_pick_{1..6,operator,slip}
 }
 
-TEST(CellFactory, BoxFillingRefusesABadPlaceErrorOrAbortForce) {
+TEST(CellFactory, BoxFillingRefusesABadPlaceErrorAbortForceSetAsideOrRetries) {
   io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "box_filling_fig10.yaml");
   ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
   io::Scenario sc = *loaded;
@@ -109,6 +109,25 @@ TEST(CellFactory, BoxFillingRefusesABadPlaceErrorOrAbortForce) {
     auto cell = app::make_cell(sc, **sim);
     ASSERT_FALSE(cell) << bad;
     EXPECT_NE(cell.error().message.find("param abort_force"), std::string::npos) << cell.error().message;
+  }
+  sc.params.erase("abort_force");
+  sc.params["set_aside"] = std::vector<double>{0.2, 0.45, 0.75};
+  sc.params["max_retries"] = 1.0;
+  auto aside = app::make_cell(sc, **sim);
+  EXPECT_TRUE(aside) << aside.error().message;
+  for (const io::ParamValue& bad : {io::ParamValue(0.2), io::ParamValue(std::vector<double>{0.2, 0.45}),
+                                    io::ParamValue(std::vector<double>{0.2, std::nan(""), 0.75})}) {
+    sc.params["set_aside"] = bad;
+    auto cell = app::make_cell(sc, **sim);
+    ASSERT_FALSE(cell);
+    EXPECT_NE(cell.error().message.find("param set_aside"), std::string::npos) << cell.error().message;
+  }
+  sc.params.erase("set_aside");
+  for (const double bad : {-1.0, 1.5, 21.0, std::nan("")}) {
+    sc.params["max_retries"] = bad;
+    auto cell = app::make_cell(sc, **sim);
+    ASSERT_FALSE(cell) << bad;
+    EXPECT_NE(cell.error().message.find("param max_retries"), std::string::npos) << cell.error().message;
   }
 }
 

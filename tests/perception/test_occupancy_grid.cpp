@@ -401,6 +401,72 @@ TEST(OccupancyGrid, CarvingFreesTheStripBehindTheNearWallButNotAnItem) {
   EXPECT_NE(validate(bad), nullptr);
 }
 
+// The "ghost" of an item taken out from behind another (box_filling's hold that never ended): the camera 0.20 m off
+// the near wall x = 0 sees two items one behind the other; the back one is removed. The front one (6 cm tall, far
+// edge at x = 0.2325) hides the floor behind it to x ≈ 0.260, so the cells the back item covered there get no floor
+// point and keep their belief (occupied, or the prior where even its top was hidden) without carving. Carving
+// without the wall shadow frees those the rays at 4.5 cm pass through (beyond x ≈ 0.239) and leaves the strip behind
+// the near wall at the prior (column 1: floor hidden by the wall, seen through at 4.5 cm), which full carving frees.
+TEST(OccupancyGrid, CarvingWithoutTheWallShadowFreesARemovedItemsHiddenCells) {
+  Scene s = base_scene();
+  const Cylinder front{0.20, 0.15, 0.0325, 0.06}, back{0.267, 0.15, 0.0325, 0.06};
+  Iso3 box_T_cam = Iso3::Identity();
+  box_T_cam.translation() = Vec3(-0.20, kW / 2, 1.0);
+  box_T_cam.linear() = looking_down();
+  s.world_T_camera = s.world_T_box * box_T_cam;
+  OccupancyGridSpec content = box_spec(), all = box_spec();
+  content.carve_height_m = all.carve_height_m = 0.045;
+  content.carve_wall_shadow = false;
+  OccupancyGrid g = std::move(OccupancyGrid::create(content).value());
+  OccupancyGrid a = std::move(OccupancyGrid::create(all).value());
+  OccupancyGrid none = make_grid();
+  auto run = [&](int frames) {
+    const std::vector<float> depth = render(s);
+    for (int i = 0; i < frames; ++i)
+      for (OccupancyGrid* grid : {&g, &a, &none}) ASSERT_EQ(grid->update(view(s, depth)), OccupancyUpdateResult::kOk);
+  };
+  s.cylinders = {front, back};  // from the start (a full box): the floor between them never seen
+  run(10);
+  EXPECT_GE(g.last_stats().wall_shadow_cells, 2 * g.rows());  // columns 0–1 along the near wall, at least
+  s.cylinders = {front};                                      // the back item taken out
+  run(10);
+  int hidden = 0, stuck_without = 0, carved = 0;
+  for (int r = 0; r < g.rows(); ++r)
+    for (int c = 0; c < g.cols(); ++c) {
+      if (!cell_inside(back, r, c)) continue;
+      const double x = (c + 0.5) * 0.01;
+      if (x > 0.262) {  // floor seen: freed with and without carving
+        EXPECT_LT(none.probability(r, c), 0.2f) << r << "," << c;
+        EXPECT_LT(g.probability(r, c), 0.2f) << r << "," << c;
+        continue;
+      }
+      if (x < 0.256 && (r == 14 || r == 15)) {  // behind the front item's far edge (x ≥ 0.2309 on these rows)
+        ++hidden;
+        stuck_without += none.probability(r, c) >= 0.5f;  // without carving: occupied or unknown, never free
+      }
+      if (x > 0.242) {
+        EXPECT_LT(g.probability(r, c), 0.2f) << r << "," << c;  // seen through at 4.5 cm: carved free
+        ++carved;
+      }
+    }
+  EXPECT_GE(hidden, 4);
+  EXPECT_EQ(stuck_without, hidden);
+  EXPECT_GT(carved, 3);
+  EXPECT_GT(g.last_stats().carved_cells, 0);
+  // The front item stays occupied; the strip behind the near wall (column 1) keeps the prior without the wall
+  // shadow and is freed by full carving.
+  for (int r = 0; r < g.rows(); ++r)
+    for (int c = 0; c < g.cols(); ++c)
+      if (cell_inside(front, r, c)) {
+        EXPECT_GT(g.probability(r, c), 0.9f) << r << "," << c;
+      }
+  for (int r = 0; r < g.rows(); ++r) {
+    EXPECT_NEAR(g.probability(r, 1), 0.5f, 1e-6) << r;
+    EXPECT_NEAR(none.probability(r, 1), 0.5f, 1e-6) << r;
+    EXPECT_LT(a.probability(r, 1), 0.2f) << r;
+  }
+}
+
 TEST(OccupancyGrid, InvalidPixelsAreSkipped) {
   const Scene s = base_scene();
   const std::vector<float> clean = render(s);
