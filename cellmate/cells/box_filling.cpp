@@ -114,9 +114,12 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   // moved to y = 0.04, the pad met the wall, shells landed 3 cm off and the robot placed 4 instead of 5 (240 s,
   // seed 7; the stiff run lost a shell). Alg. 1 does not know the pads; that is the real fix, not done yet.
   // goal_finger_yaw (the held item turned per goal, off by default) carves too.
-  // In fill mode only the cells that content hides are carved, not the walls' shadows: a shell the co-worker took
-  // out from behind a row keeps its cells "occupied" in that row's shadow otherwise, and the hold of a full box
-  // never ends (tests/cells/box_filling_resume.sh); the near-wall strip keeps the prior, as before.
+  // In fill mode the grid carves only while the cell holds a full box, and only the cells that content hides, not
+  // the walls' shadows: a shell the co-worker took out from behind a row keeps its cells "occupied" in that row's
+  // shadow otherwise, and the hold never ends (tests/cells/box_filling_resume.sh); the near-wall strip keeps the
+  // prior, as before. Carving on all the time changed Alg. 1's goals (the shadows behind placed shells free): on
+  // box_filling.yaml seed 7 a pad then met a neighbour and the box took 5 shells from the robot instead of 6
+  // (measured, session 9), so before the first hold the episode is as it was.
   gs.carve_height_m = std::min(0.8 * p.item_height_m, 0.9 * gs.height_m);
   gs.carve_wall_shadow = p.reorganize || p.goal_finger_yaw;
   auto grid = perception::OccupancyGrid::create(gs);
@@ -154,7 +157,9 @@ BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingP
         perception::GridItemsParams gp;
         gp.item_diameter_m = p.item_diameter_m;
         return gp;
-      }()) {}
+      }()) {
+  grid_.set_carving(p_.reorganize || p_.goal_finger_yaw);  // fill mode: only while holding a full box (create())
+}
 
 void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
   out.commands.resize(1);
@@ -450,6 +455,7 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
     if (!holding_full_)
       out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
     holding_full_ = true;
+    grid_.set_carving(true);  // look into the shadows for room (create())
     slots_last_ = 0;
     if (full_since_ < 0) full_since_ = t;
     return false;
@@ -457,6 +463,7 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   if (r != placing::PlacingResult::kOk) return false;
   if (holding_full_) out.emit(hal::EventKind::kInfo, "free subgrid again (%d places): resuming", free_item_slots());
   holding_full_ = false;
+  grid_.set_carving(p_.reorganize || p_.goal_finger_yaw);
   full_since_ = -1;
   slots_last_ = free_item_slots();  // before this item: how many still fit
   if (slots_initial_ < 0) slots_initial_ = slots_last_;
@@ -846,22 +853,30 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   // skeleton tracker: a wrist at the box (footprint + hand_margin_m, up to 40 cm above the rim). Then the robot yields:
   // it leaves the box (up and towards its base) instead of stopping in the co-worker's way, and goes back in
   // only after the hands have been away for yield_clear_s. It does not enter the box while a hand is there.
-  bool hand_in_box = false;
+  // Two margins: hand_margin_m (a hand at the box) makes an arm in the box yield; the wider hand_approach_margin_m
+  // (a hand coming to the box, e.g. taking a spare from the bench beside it) keeps the arm from going to the box
+  // and turns it back on its way there, and the hands must be that far away before it goes back in. With the one
+  // 0.20 m margin the arm on its way to the start pose met the hand that brought a spare, in the yield that came
+  // too late (box_filling.yaml seed 7: 6 touches of the gripper at 85.7–93.7 s, counted since session 9).
+  bool hand_in_box = false, hand_near_box = false;
   if (in.human.valid && box_seen_)  // the box's last pose: the arm in it hides it from the camera
     for (const Vec3& w : in.human.wrist) {
       const Vec3 local = world_T_grid_.inverse() * w;
-      const double m = p_.hand_margin_m;
-      hand_in_box = hand_in_box || (local.x() > -m && local.x() < inner_length(p_) + m && local.y() > -m &&
-                                    local.y() < inner_width(p_) + m && local.z() < p_.box_height_m + 0.40);
+      const auto within = [&](double m) {
+        return local.x() > -m && local.x() < inner_length(p_) + m && local.y() > -m &&
+               local.y() < inner_width(p_) + m && local.z() < p_.box_height_m + 0.40;
+      };
+      hand_in_box = hand_in_box || within(p_.hand_margin_m);
+      hand_near_box = hand_near_box || within(std::max(p_.hand_margin_m, p_.hand_approach_margin_m));
     }
-  if (hand_in_box)
+  if (hand_near_box)
     hand_clear_since_ = -1;
   else if (hand_clear_since_ < 0)
     hand_clear_since_ = t;
-  const bool hand_clear = !hand_in_box && hand_clear_since_ >= 0 && t - hand_clear_since_ >= p_.yield_clear_s;
+  const bool hand_clear = !hand_near_box && hand_clear_since_ >= 0 && t - hand_clear_since_ >= p_.yield_clear_s;
   const bool in_box = phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox || phase_ == Phase::kRelieve ||
                       phase_ == Phase::kPlace;
-  if (in_box && hand_in_box && !paused_) {
+  if (((in_box && hand_in_box) || (phase_ == Phase::kMoveToStart && hand_near_box)) && !paused_) {
     ++yields_;
     out.emit(hal::EventKind::kSafety, "co-worker's hand at the box in '%s': yielding", to_string(phase_));
     planner_.abort();
@@ -1100,7 +1115,7 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
           if (p_.reorganize) {
             placing_ = reorg_placing_;  // Alg. 2's start and û on OG*, planned from the parked view
             if (!hand_in_box && go_to_place(t, out)) enter(Phase::kMoveToStart, t);
-          } else if (!depth_stale && box_found_ && box_static_ && grid_frames_ > 5 && !hand_in_box &&
+          } else if (!depth_stale && box_found_ && box_static_ && grid_frames_ > 5 && !hand_near_box &&
                      plan_place(t, out, true)) {
             // !depth_stale: the planner stepped after the pause check above, so in the step the lift ends the
             // pause has not seen it yet; without this a frozen camera's last frame (2.6 s old, fault test) was

@@ -111,6 +111,9 @@ struct BoxFillingParams {
   double marker_tolerance_m = 0.01;
   double box_event_debounce_s = 0.5;  ///< "box lost" is logged only after it stays lost this long
   double hand_margin_m = 0.20;  ///< a wrist this close to the box's footprint counts as at the box (it reaches fast)
+  /// A wrist this close to the footprint is coming to the box: the arm does not set off for the box, turns back
+  /// on its way there, and goes back in only when the hands are farther than this for yield_clear_s.
+  double hand_approach_margin_m = 0.35;
   /// The hand must have left the box this long before the robot goes back in. 1 s was shorter than the co-worker's
   /// trip to the bench for the second item of a pair: the arm went back in, met the returning hand and yielded
   /// again, 3 times in 7 s (box_filling_stiff.yaml seed 2: the third time the hand touched the arm).

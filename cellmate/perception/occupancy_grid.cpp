@@ -266,7 +266,7 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   // the depth of the pixel looking at it lies beyond it, the ray passed through — free evidence. Only for unseen
   // cells (the strip behind the near wall, the shadows of items): a cell with floor or content points keeps its own
   // evidence. carve_wall_shadow = false leaves out the cells the walls hide.
-  if (spec_.carve_height_m > 0) {
+  if (carving()) {
     const Iso3 camera_T_box = box_T_camera.inverse(Eigen::Isometry);
     for (int r = 0; r < rows_; ++r)
       for (int c = 0; c < cols_; ++c) {

@@ -136,6 +136,10 @@ class OccupancyGrid {
 
   /// All cells back to the prior (log odds 0, OP 0.5), change detector cleared.
   void reset() noexcept;
+  /// Carving (carve_height_m > 0) on or off from the next update; on at construction. box_filling's fill mode
+  /// carves only while it holds a full box.
+  void set_carving(bool on) noexcept { carving_ = on; }
+  bool carving() const noexcept { return carving_ && spec_.carve_height_m > 0; }
 
   int rows() const noexcept { return rows_; }
   int cols() const noexcept { return cols_; }
@@ -168,6 +172,7 @@ class OccupancyGrid {
   std::vector<std::uint8_t> settle_;  // frames left unsettled
   OccupancyUpdateStats stats_;
   long frames_ = 0;
+  bool carving_ = true;
 };
 
 }  // namespace cellmate::perception

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "cellmate/core/geometry.hpp"
@@ -125,7 +126,8 @@ struct Simulation::Impl {
   int tracker_period = 33;
   // For the wrench estimate: robot index whose end-effector subtree a body belongs to, −1 for none.
   std::vector<int> ee_owner;
-  std::vector<int> robot_of_body;  // any link of robot r (for the separation metric)
+  std::vector<int> robot_of_body;        // any link of robot r (for the separation metric)
+  std::vector<std::uint8_t> human_geom;  // 1 for the co-worker's geoms (contacts with the robots' non-capsule geoms)
   bool done = false;
   bool new_image = false;      // a camera frame arrived since the cell's last perceive()
   SceneAppearance appearance;  // the world's, plus the co-worker's skin and clothes
@@ -232,6 +234,10 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   }
   for (int g = 0; g < m()->ngeom; ++g)
     if (robot_of_body[std::size_t(m()->geom_bodyid[g])] >= 0) robot_geoms.push_back(g);
+  human_geom.assign(std::size_t(m()->ngeom), 0);
+  if (human)
+    for (int hg : human_binding.geom)
+      if (hg >= 0 && hg < m()->ngeom) human_geom[std::size_t(hg)] = 1;
   clearance.x = this;
   if (human) human->set_robot_clearance(&clearance);
   pad_scale.assign(std::size_t(nrob), 1.0);
@@ -556,14 +562,33 @@ void Simulation::Impl::separation() {
       distance_now = std::min(distance_now, capsule_distance(h0, h1, hr, r0, r1, rr));
     }
   }
+  // The capsules above are the arm's links; the gripper's boxes (hand, fingers, pads) are not capsules. A touch of
+  // those is taken from MuJoCo's contacts of this step (penetration < 0 between a co-worker geom and a robot geom):
+  // the co-worker's kinematic hand twisted a stopped gripper by ~40° uncounted before (box_filling_snatched).
+  double gripper_overlap = 0.0;
+  for (int i = 0; i < dd->ncon; ++i) {
+    const mjContact& c = dd->contact[i];
+    if (c.exclude || c.dist >= 0.0) continue;
+    const int g1 = c.geom1, g2 = c.geom2;
+    if (g1 < 0 || g2 < 0) continue;
+    const bool h1 = human_geom[std::size_t(g1)] != 0, h2 = human_geom[std::size_t(g2)] != 0;
+    const int other = h1 ? g2 : h2 ? g1 : -1;
+    if (other < 0 || h1 == h2) continue;
+    if (robot_of_body[std::size_t(mm->geom_bodyid[other])] < 0) continue;
+    gripper_overlap = std::max(gripper_overlap, -c.dist);
+  }
+  const bool by_gripper = gripper_overlap > 0.0 && -gripper_overlap < distance_now;
+  if (by_gripper) distance_now = -gripper_overlap;
   min_distance = std::min(min_distance, distance_now);
   const bool now = distance_now < 0.0;  // checked every 10 steps (see step())
   if (now && !touching) {
     ++contacts.episodes;
-    if (contacts.episodes <= 50)  // ground truth for the log; a bounded number (a pinned arm would flood it)
-      event(hal::EventKind::kSafety, "runner",
-            "co-worker touches a robot (capsules overlap by " + std::to_string(int(std::lround(-distance_now * 1e3))) +
-                " mm)");
+    if (contacts.episodes <= 50) {  // ground truth for the log; a bounded number (a pinned arm would flood it)
+      char text[96];
+      std::snprintf(text, sizeof text, "co-worker touches a robot (%s, overlap %.1f mm)",
+                    by_gripper ? "gripper" : "link capsules", -distance_now * 1e3);
+      event(hal::EventKind::kSafety, "runner", text);
+    }
   }
   if (now) contacts.time_s += 10 * dt;
   touching = now;

@@ -118,7 +118,8 @@ class Simulation {
   /// Smallest distance between the co-worker's capsules and any robot link capsule seen so far (m); +inf
   /// without a co-worker.
   double min_human_robot_distance() const noexcept;
-  /// Contacts between the co-worker and a robot (capsules interpenetrating), checked every 10 physics steps.
+  /// Contacts between the co-worker and a robot, checked every 10 physics steps: the avatar's capsules interpenetrating
+  /// the links' capsules, or a MuJoCo contact (penetration) of an avatar geom with any other robot geom (the gripper).
   HumanRobotContacts human_robot_contacts() const noexcept;
   /// The same distance at the current step (ground truth, m); +inf without a co-worker.
   double human_robot_distance() const noexcept;

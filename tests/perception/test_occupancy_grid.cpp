@@ -420,10 +420,15 @@ TEST(OccupancyGrid, CarvingWithoutTheWallShadowFreesARemovedItemsHiddenCells) {
   OccupancyGrid g = std::move(OccupancyGrid::create(content).value());
   OccupancyGrid a = std::move(OccupancyGrid::create(all).value());
   OccupancyGrid none = make_grid();
+  OccupancyGrid off = std::move(OccupancyGrid::create(content).value());  // carving switched off at run time
+  off.set_carving(false);
+  EXPECT_TRUE(g.carving());
+  EXPECT_FALSE(off.carving());
   auto run = [&](int frames) {
     const std::vector<float> depth = render(s);
     for (int i = 0; i < frames; ++i)
-      for (OccupancyGrid* grid : {&g, &a, &none}) ASSERT_EQ(grid->update(view(s, depth)), OccupancyUpdateResult::kOk);
+      for (OccupancyGrid* grid : {&g, &a, &none, &off})
+        ASSERT_EQ(grid->update(view(s, depth)), OccupancyUpdateResult::kOk);
   };
   s.cylinders = {front, back};  // from the start (a full box): the floor between them never seen
   run(10);
@@ -453,6 +458,8 @@ TEST(OccupancyGrid, CarvingWithoutTheWallShadowFreesARemovedItemsHiddenCells) {
   EXPECT_EQ(stuck_without, hidden);
   EXPECT_GT(carved, 3);
   EXPECT_GT(g.last_stats().carved_cells, 0);
+  EXPECT_EQ(off.last_stats().carved_cells, 0);
+  for (int k = 0; k < g.rows() * g.cols(); ++k) EXPECT_EQ(off.probabilities()[k], none.probabilities()[k]) << k;
   // The front item stays occupied; the strip behind the near wall (column 1) keeps the prior without the wall
   // shadow and is freed by full carving.
   for (int r = 0; r < g.rows(); ++r)
