@@ -9,6 +9,7 @@
 
 #include <Eigen/LU>
 
+#include "cellmate/core/atan2_pair.hpp"
 #include "cellmate/core/polynomial.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/robot/kinematics.hpp"
@@ -578,8 +579,8 @@ void add_solution(Context& cx, const Candidate& cand) {
 }
 
 /// Table 2 from θ3 − θ2 on: θ5 (11a), θ2 (4)/(5), θ3, θ6 (10a)/(10b), then the polish. (c32, s32) = cos, sin of
-/// th32. Every cos/sin the FK of the polish needs comes from here (normalised atan2 arguments and angle sums), not
-/// from trigonometric calls (measured: sincos was the largest item of the solve).
+/// th32 (NaN: computed here from them). Every cos/sin the FK of the polish needs comes from here (normalised atan2
+/// arguments and angle sums), not from trigonometric calls (measured: sincos was the largest item of the solve).
 void finish(Context& cx, double theta1, double c1, double s1, double c4, double s4, double th32, double c32,
             double s32) {
   const Setup& S = cx.S;
@@ -597,15 +598,11 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
   };
   double c5, s5, c2, s2, c6, s6;
   unit(c4 * m13 + s4 * m23, -m33, c5, s5);
-  const double theta5 = std::atan2(s5, c5);
   // (4), (5): a2 c2 = X − b4 s32 − b5 s4 c32, a2 s2 = Y − b4 c32 + b5 s4 s32.
   const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
   const double sg = S.dh.a2 > 0 ? 1.0 : -1.0;
   unit(sg * (Y - b[3] * c32 + b[4] * s4 * s32), sg * (X - b[3] * s32 - b[4] * s4 * c32), c2, s2);
-  const double theta2 = std::atan2(s2, c2);
-  const double theta3 = theta2 + th32;
   const double c3 = c2 * c32 - s2 * s32, s3 = s2 * c32 + c2 * s32;
-  const double theta4 = std::atan2(s4, c4);
   // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
   const std::array<double, 5> cs = {c1, c2, c3, c4, c5}, sn = {s1, s2, s3, s4, s5};
   // Only the first column of Q6 is needed: Q5ᵀ(Q4ᵀ(… Q1ᵀ q1)), five matrix-vector products instead of five 3×3
@@ -620,7 +617,16 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
     q6 = kCosAlpha[size_t(i)] == 0.0 ? Vec3(x, z, y) : Vec3(x, y, -z);
   }
   unit(q6.y(), q6.x(), c6, s6);
-  const double theta6 = std::atan2(s6, c6);
+  // The angles, two at a time (atan2_pair); θ3 − θ2 from its unit (cos, sin) unless the caller has it (th32 not NaN).
+  double theta2, theta4, theta5, theta6, t32, unused;
+  detail::atan2_pair(s2, c2, s5, c5, theta2, theta5);
+  detail::atan2_pair(s4, c4, s6, c6, theta4, theta6);
+  if (std::isnan(th32)) {
+    detail::atan2_pair(s32, c32, 0.0, 1.0, t32, unused);
+  } else {
+    t32 = th32;
+  }
+  const double theta3 = theta2 + t32;
   Candidate cand;
   cand.q.resize(6);
   const std::array<double, 6> all = {theta1, theta2, theta3, theta4, theta5, theta6};
@@ -650,7 +656,7 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
     // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
     const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
     const double n32 = std::sqrt(s32 * s32 + c32 * c32);
-    if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32), c32 / n32, s32 / n32);
+    if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::numeric_limits<double>::quiet_NaN(), c32 / n32, s32 / n32);
     if (!s4_small) return;
   }
   const auto harmonic = [&](double ks, double kc, double k0) {
@@ -728,9 +734,15 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   if (profile) profile->real_roots = roots.count;
   if (roots_ok) {
     const std::span<const RealRoot> rs(roots.roots.data(), static_cast<size_t>(roots.count));
+    // θ1 = 2 atan T1 for every root, two at a time (atan2_pair).
+    std::array<double, kMaxPolynomialDegree + 1> theta1s{};
+    for (size_t i = 0; i < rs.size(); i += 2) {
+      const double x1 = i + 1 < rs.size() ? rs[i + 1].x : 0.0;
+      detail::atan2_pair(rs[i].x, 1.0, x1, 1.0, theta1s[i], theta1s[i + 1]);
+    }
     for (size_t i = 0; i < rs.size(); ++i) {
       const RealRoot& root = rs[i];
-      const double theta1 = 2.0 * std::atan(root.x);
+      const double theta1 = 2.0 * theta1s[i];
       // Ill-conditioned roots: a multiple root, a large error estimate (scaled by the noise of E, see above), or a
       // close neighbour — a double root that the noise of E split into two real roots, both off by ~√noise, whose
       // midpoint is accurate (the centroid of a cluster is well conditioned). Back substitution is then very

@@ -1,9 +1,13 @@
-// Result, Rng and Clock.
+// Result, Rng, Clock and atan2_pair.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
+#include <string>
 
+#include "cellmate/core/atan2_pair.hpp"
 #include "cellmate/core/clock.hpp"
 #include "cellmate/core/result.hpp"
 #include "cellmate/core/rng.hpp"
@@ -93,4 +97,42 @@ TEST(Text, PrintableLineKeepsMessagesOnOneLine) {
   EXPECT_EQ(printable_line("\xc3\xa9"), "??");  // non-ASCII bytes too: terminals and logs stay clean
   EXPECT_EQ(printable_line(std::string(10, 'x'), 4), "xxxx...");
   EXPECT_EQ(printable_line("plain"), "plain");
+}
+
+// detail::atan2_pair (core/atan2_pair.hpp, the angles of the Gen3 lite IK) against std::atan2: random directions of
+// every octant and scale, the octant and 0.66 boundaries, the axes and signed zeros.
+TEST(Atan2Pair, MatchesStdAtan2) {
+  Rng rng(5);
+  double worst = 0.0;
+  const auto check = [&](double y0, double x0, double y1, double x1) {
+    double r0 = 0.0, r1 = 0.0;
+    detail::atan2_pair(y0, x0, y1, x1, r0, r1);
+    const double a0 = std::atan2(y0, x0), a1 = std::atan2(y1, x1);
+    const double e0 = std::abs(r0 - a0), e1 = std::abs(r1 - a1);
+    worst = std::max({worst, e0, e1});
+    constexpr double kEps = std::numeric_limits<double>::epsilon();
+    EXPECT_LE(e0, 3.0 * kEps * std::abs(a0)) << y0 << " " << x0;
+    EXPECT_LE(e1, 3.0 * kEps * std::abs(a1)) << y1 << " " << x1;
+    EXPECT_EQ(std::signbit(r0), std::signbit(std::atan2(y0, x0))) << y0 << " " << x0;
+  };
+  for (int i = 0; i < 200000; ++i) {
+    const double a = rng.uniform(-M_PI, M_PI), b = rng.uniform(-M_PI, M_PI);
+    const double s = std::exp(rng.uniform(-20.0, 20.0));
+    check(s * std::sin(a), s * std::cos(a), std::sin(b), std::cos(b));
+    const double t = rng.uniform(-3.0, 3.0);  // y/x near 1 and 0.66 as the unit vectors of the IK give them
+    check(t, 1.0, -1.0, t);
+  }
+  for (double r : {0.66, std::nextafter(0.66, 1.0), std::nextafter(0.66, 0.0), 1.0, std::nextafter(1.0, 0.0)})
+    for (double sy : {1.0, -1.0})
+      for (double sx : {1.0, -1.0}) check(sy * r, sx, sy, sx * r);
+  for (double y : {0.0, -0.0, 1.0, -1.0})
+    for (double x : {0.0, -0.0, 1.0, -1.0}) {
+      if (y == 0.0 && x == 0.0) continue;  // (±0, ±0): 0 here, std's signed values not needed by the IK
+      check(y, x, x, y);
+    }
+  check(0.0, -0.0, -0.0, -1.0);  // ±π from the sign bits
+  double r0 = 1.0, r1 = 1.0;
+  detail::atan2_pair(0.0, 0.0, 0.0, 0.0, r0, r1);
+  EXPECT_EQ(r0, 0.0);
+  RecordProperty("worst_error", std::to_string(worst));
 }
