@@ -8,6 +8,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
+
+#include <emmintrin.h>  // SSE2 (the x86-64 baseline): de_casteljau_registers
 
 namespace cellmate {
 
@@ -934,6 +937,39 @@ struct PieceRoot {
   int multiplicity;
 };
 
+// De Casteljau at τ of b[0..D] into the two halves' coefficients, the triangle held in SSE2 registers: lane pairs
+// (w[2k], w[2k+1]) and their shifted neighbours (w[2k+1], w[2k+2]) by one shuffle, every level unrolled at compile
+// time. Each w[i] ← w[i] + τ (w[i+1] − w[i]) is the scalar loop's operation, so the coefficients are bit-identical;
+// the loop through memory stalled on its overlapping unaligned loads (measured: the split line was a third of the
+// isolator's samples).
+template <int D>
+inline void de_casteljau_registers(const std::array<double, kN + 1>& b, double tau, std::array<double, kN + 1>& left,
+                                   std::array<double, kN + 1>& right) {
+  constexpr int kVectors = D / 2 + 1;  // w[0 .. 2 kVectors − 1] ⊇ w[0 .. D]
+  __m128d v[kVectors + 1];
+  for (int k = 0; k < kVectors; ++k)
+    v[k] = _mm_set_pd(2 * k + 1 <= D ? b[static_cast<size_t>(2 * k + 1)] : 0.0, b[static_cast<size_t>(2 * k)]);
+  v[kVectors] = _mm_setzero_pd();
+  const __m128d t = _mm_set1_pd(tau);
+  left[0] = b[0];
+  right[static_cast<size_t>(D)] = b[static_cast<size_t>(D)];
+  [&]<int... R>(std::integer_sequence<int, R...>) {
+    (
+        [&] {
+          constexpr int r = R + 1, m = D - r;  // level r: w[0 .. m] are valid (the lanes above are never read)
+          for (int k = 0; k <= m / 2; ++k) {
+            const __m128d shifted = _mm_shuffle_pd(v[k], v[k + 1], 1);
+            v[k] = _mm_add_pd(v[k], _mm_mul_pd(t, _mm_sub_pd(shifted, v[k])));
+          }
+          left[static_cast<size_t>(r)] = _mm_cvtsd_f64(v[0]);
+          right[static_cast<size_t>(m)] =
+              (m & 1) ? _mm_cvtsd_f64(_mm_unpackhi_pd(v[m / 2], v[m / 2])) : _mm_cvtsd_f64(v[m / 2]);
+        }(),
+        ...);
+  }
+  (std::make_integer_sequence<int, D>{});
+}
+
 // D > 0: the degree as a compile-time constant (the IK's degree 16), so that the loops over the coefficients
 // (de Casteljau, the conversion, the sign variations, Horner) have fixed bounds and are unrolled; D = 0: any degree.
 // Same operations in the same order either way (bit-identical results); measured in docs/ik_gen3_lite.md.
@@ -1104,19 +1140,26 @@ class BernsteinIsolator {
     constexpr std::array<double, 5> kTaus = {0.5, 0.4375, 0.5625, 0.375, 0.625};
     double sm = 0.0;
     for (double tau : kTaus) {
-      std::array<double, kN + 1> w = n.b;
-      left.b[0] = w[0];
-      right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
-      for (int r = 1; r <= d; ++r) {
-        for (int i = 0; i <= d - r; ++i)
-          w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
-        left.b[static_cast<size_t>(r)] = w[0];
-        right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
+      double w0 = 0.0;  // the split point's value
+      if constexpr (D > 0) {
+        de_casteljau_registers<D>(n.b, tau, left.b, right.b);
+        w0 = left.b[static_cast<size_t>(D)];
+      } else {
+        std::array<double, kN + 1> w = n.b;
+        left.b[0] = w[0];
+        right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
+        for (int r = 1; r <= d; ++r) {
+          for (int i = 0; i <= d - r; ++i)
+            w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
+          left.b[static_cast<size_t>(r)] = w[0];
+          right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
+        }
+        w0 = w[0];
       }
       sm = n.t0 + tau * (n.t1 - n.t0);
       // Clear of the node's noise bound at t1 (first tested against the bound at s = 1, as in run()): else the next τ
       // (the last one is kept if all are within noise).
-      if (std::abs(w[0]) > at_one_.noise + n.err || std::abs(w[0]) > noise(n.t1) + n.err) break;
+      if (std::abs(w0) > at_one_.noise + n.err || std::abs(w0) > noise(n.t1) + n.err) break;
     }
     const double err = n.err + 2.0 * d * kEps * maxabs;
     left.t0 = n.t0, left.t1 = sm, left.err = err;
