@@ -699,6 +699,88 @@ void bracketed_root_pair(const double* c, int deg_, const std::array<double, 4>&
   r0 = p.x, r1 = q.x;
 }
 
+// A root of c (degree deg) in (a, b) to be found as bracketed_root<N>(c, deg, a, b, fa, x0, true) would find it; the
+// Bernstein isolator collects them over its four pieces and iterates them all at once (bracketed_roots_lockstep).
+struct RootTask {
+  const double* c;
+  double a, b, fa, x0;
+  int piece;
+};
+
+// eval3<N> at the points of up to four states (lane i: coefficients c[i], point h[i]->x), two SSE2 vectors of two
+// lanes, their loops interleaved: four independent chains of dependent multiply-adds instead of one or two. Each
+// lane's operations are eval3's (multiply, then add, in the same order; |c| by clearing the sign bit), so the values
+// are bit-identical.
+template <int N = 0>
+inline void eval3_lanes(const double* const* c, int deg_, HalleyState* const* h) {
+  const int deg = N > 0 ? N : deg_;
+  const __m128d sign = _mm_set1_pd(-0.0);
+  const __m128d x0 = _mm_set_pd(h[1]->x, h[0]->x), x1 = _mm_set_pd(h[3]->x, h[2]->x);
+  const __m128d ax0 = _mm_andnot_pd(sign, x0), ax1 = _mm_andnot_pd(sign, x1);
+  __m128d v0 = _mm_set_pd(c[1][deg], c[0][deg]), v1 = _mm_set_pd(c[3][deg], c[2][deg]);
+  __m128d d0 = _mm_setzero_pd(), d1 = _mm_setzero_pd(), dd0 = _mm_setzero_pd(), dd1 = _mm_setzero_pd();
+  __m128d m0 = _mm_andnot_pd(sign, v0), m1 = _mm_andnot_pd(sign, v1);
+  for (int k = deg - 1; k >= 0; --k) {
+    const __m128d k0 = _mm_set_pd(c[1][k], c[0][k]), k1 = _mm_set_pd(c[3][k], c[2][k]);
+    dd0 = _mm_add_pd(_mm_mul_pd(dd0, x0), d0);
+    dd1 = _mm_add_pd(_mm_mul_pd(dd1, x1), d1);
+    d0 = _mm_add_pd(_mm_mul_pd(d0, x0), v0);
+    d1 = _mm_add_pd(_mm_mul_pd(d1, x1), v1);
+    v0 = _mm_add_pd(_mm_mul_pd(v0, x0), k0);
+    v1 = _mm_add_pd(_mm_mul_pd(v1, x1), k1);
+    m0 = _mm_add_pd(_mm_mul_pd(m0, ax0), _mm_andnot_pd(sign, k0));
+    m1 = _mm_add_pd(_mm_mul_pd(m1, ax1), _mm_andnot_pd(sign, k1));
+  }
+  const __m128d two = _mm_set1_pd(2.0);
+  dd0 = _mm_mul_pd(dd0, two), dd1 = _mm_mul_pd(dd1, two);
+  alignas(16) double f[4], df[4], ddf[4], mag[4];
+  _mm_store_pd(f, v0), _mm_store_pd(f + 2, v1);
+  _mm_store_pd(df, d0), _mm_store_pd(df + 2, d1);
+  _mm_store_pd(ddf, dd0), _mm_store_pd(ddf + 2, dd1);
+  _mm_store_pd(mag, m0), _mm_store_pd(mag + 2, m1);
+  for (int i = 0; i < 4; ++i) h[i]->f = f[i], h[i]->df = df[i], h[i]->ddf = ddf[i], h[i]->mag = mag[i];
+}
+
+// The roots of the n tasks (out[i] for tasks[i]), each exactly bracketed_root<N>(c, deg, a, b, fa, x0, true): the
+// same steps (halley_step, as bracketed_root_pair), but every round's evaluations four at a time (eval3_lanes).
+template <int N = 0>
+void bracketed_roots_lockstep(const RootTask* tasks, int n, int deg_, double* out) {
+  const int deg = N > 0 ? N : deg_;
+  const double backward = deg * kEps;
+  constexpr int kMax = 4 * kN + 16;
+  std::array<HalleyState, kMax> h;
+  std::array<int, kMax + 4> todo;
+  int num = 0;
+  for (int i = 0; i < n; ++i) {
+    const RootTask& t = tasks[i];
+    halley_init(h[static_cast<size_t>(i)], t.a, t.b, t.fa, t.x0);
+    todo[static_cast<size_t>(num++)] = i;
+  }
+  bool first = true;
+  while (num > 0) {
+    for (int j = 0; j < num; j += 4) {  // the last group padded with its first lane (evaluated twice, same values)
+      const double* cs[4];
+      HalleyState* hs[4];
+      for (int l = 0; l < 4; ++l) {
+        const int i = todo[static_cast<size_t>(j + l < num ? j + l : j)];
+        cs[l] = tasks[i].c;
+        hs[l] = &h[static_cast<size_t>(i)];
+      }
+      eval3_lanes<N>(cs, deg, hs);
+    }
+    int next = 0;
+    for (int j = 0; j < num; ++j) {
+      HalleyState& s = h[static_cast<size_t>(todo[static_cast<size_t>(j)])];
+      if (!first) ++s.it;
+      halley_after_eval(s, backward);
+      if (s.active && halley_step(s)) todo[static_cast<size_t>(next++)] = todo[static_cast<size_t>(j)];
+    }
+    num = next;
+    first = false;
+  }
+  for (int i = 0; i < n; ++i) out[i] = h[static_cast<size_t>(i)].x;
+}
+
 struct ChainRoot {
   double x;
   int multiplicity;
@@ -937,6 +1019,25 @@ struct PieceRoot {
   int multiplicity;
 };
 
+// An interval where f' changes sign once, as one_extremum needs it: only the signs of f(a), f(b) and f'(a) are
+// used, from the node's end coefficients (end_sign) where they are certain.
+struct ExtremumInterval {
+  double a, b, fa, fb, ga, x0;
+  int piece;
+};
+
+// The iterations the isolators of one polynomial's four pieces leave for later, to be done all at once
+// (bracketed_roots_lockstep): the extrema of the one-extremum intervals (roots of f'), then the roots of f (the
+// monotone intervals' and those beside the extrema). Same start points and brackets as one at a time, so the same
+// roots to the last bit (measured: the Halley iterations were a third of the roots' time, latency-bound with one or
+// two chains).
+constexpr int kMaxDeferred = 4 * kN + 16;
+struct Deferred {
+  std::array<ExtremumInterval, kMaxDeferred> extrema;
+  std::array<RootTask, kMaxDeferred> roots;
+  int num_extrema = 0, num_roots = 0;
+};
+
 // De Casteljau at τ of b[0..D] into the two halves' coefficients, the triangle held in SSE2 registers: lane pairs
 // (w[2k], w[2k+1]) and their shifted neighbours (w[2k+1], w[2k+2]) by one shuffle, every level unrolled at compile
 // time. Each w[i] ← w[i] + τ (w[i+1] − w[i]) is the scalar loop's operation, so the coefficients are bit-identical;
@@ -976,8 +1077,17 @@ inline void de_casteljau_registers(const std::array<double, kN + 1>& b, double t
 template <int D>
 class BernsteinIsolator {
  public:
-  BernsteinIsolator(const Piece& pc, double relative_noise, double absolute_noise, PieceRoot* out, int capacity)
-      : pc_(pc), rel_(relative_noise), abs_(absolute_noise), out_(out), capacity_(capacity) {}
+  BernsteinIsolator(const Piece& pc, double relative_noise, double absolute_noise, PieceRoot* out, int capacity,
+                    Deferred* deferred, int piece)
+      : pc_(pc),
+        rel_(relative_noise),
+        abs_(absolute_noise),
+        out_(out),
+        capacity_(capacity),
+        deferred_(deferred),
+        piece_(piece) {}
+
+  int count() const { return count_; }
 
   int run() {
     const int d = deg();
@@ -1031,13 +1141,18 @@ class BernsteinIsolator {
         dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
       if (dv == 0) {  // monotone
         if (node.b[0] * node.b[static_cast<size_t>(d)] < 0.0)
-          simple_root(node.t0, node.t1, end_sign(node, 0), crossing(node.b, d, node.t0, node.t1));
+          deferred_root(node.t0, node.t1, end_sign(node, 0), crossing(node.b, d, node.t0, node.t1));
         continue;
       }
       if (dv == 1) {
-        // Deferred to be searched two at a time (the extremum searches of two intervals are independent).
-        pending_[num_pending_++] = extremum_interval(node, db[0], crossing(db, d - 1, node.t0, node.t1));
-        if (num_pending_ == 2) flush_extrema();
+        // Deferred to be searched with all the others (the extremum searches of the intervals are independent).
+        const ExtremumInterval e = extremum_interval(node, db[0], crossing(db, d - 1, node.t0, node.t1));
+        if (deferred_->num_extrema < kMaxDeferred) {
+          deferred_->extrema[static_cast<size_t>(deferred_->num_extrema++)] = e;
+        } else {
+          constexpr int D1 = D > 0 ? D - 1 : 0;
+          one_extremum(e, bracketed_root<D1>(pc_.c[1].data(), deg() - 1, e.a, e.b, e.ga, e.x0, true));
+        }
         continue;
       }
       const bool leaf = node.t1 - node.t0 <= kMinRelativeWidth * node.t1 || node.t1 <= kMinWidthAtZero ||
@@ -1056,7 +1171,6 @@ class BernsteinIsolator {
       top += 2;  // left child on top: intervals come off the stack in increasing order
     }
     if (have) examine(ca, cb);
-    flush_extrema();
     return count_;
   }
 
@@ -1173,45 +1287,30 @@ class BernsteinIsolator {
       left.t0 = 0.0;
     }
   }
-  void emit(double s, int m) {
-    if (count_ < capacity_) out_[count_++] = PieceRoot{s, m};
-  }
   // The root in [a, b] (f monotone there, f(a) = fa, f(b) of the other sign): fa is passed in because the callers
   // have it (measured: 32 evaluations of f per IK polynomial outside the iterations, 10 of them repeats).
   void simple_root(double a, double b, double fa, double x0) {
     emit(bracketed_root<D>(pc_.c[0].data(), deg(), a, b, fa, x0, true), 1);
   }
-  // An interval where f' changes sign once, as one_extremum needs it: only the signs of f(a), f(b) and f'(a) are
-  // used, from the node's end coefficients (end_sign) where they are certain.
-  struct ExtremumInterval {
-    double a, b, fa, fb, ga, x0;
-  };
+  // The root in [a, b] as simple_root finds it, left for bracketed_roots_lockstep (or found now if the list is full).
+  void deferred_root(double a, double b, double fa, double x0) {
+    if (deferred_->num_roots < kMaxDeferred) {
+      deferred_->roots[static_cast<size_t>(deferred_->num_roots++)] = RootTask{pc_.c[0].data(), a, b, fa, x0, piece_};
+    } else {
+      simple_root(a, b, fa, x0);
+    }
+  }
   ExtremumInterval extremum_interval(const BNode& node, double db0, double x0) const {
-    ExtremumInterval e{node.t0, node.t1, end_sign(node, 0), end_sign(node, deg()), 0.0, x0};
+    ExtremumInterval e{node.t0, node.t1, end_sign(node, 0), end_sign(node, deg()), 0.0, x0, piece_};
     // db0 = (b_1 − b_0) = f'(a)(b − a)/d exactly; its error is at most twice the node's, and f'(a)'s own Horner
     // rounding is at most rounding1_ (relative to the scale of db0: (b − a)/d).
     e.ga = std::abs(db0) > kSignMargin * (2.0 * node.err + (e.b - e.a) / deg() * rounding1_) ? db0 : value(1, e.a);
     return e;
   }
-  // The extrema of the pending intervals (two: by bracketed_root_pair on f', the same points as one at a time), then
-  // their roots (one_extremum). The roots come out of order; the caller sorts them.
-  void flush_extrema() {
-    constexpr int D1 = D > 0 ? D - 1 : 0;
-    if (num_pending_ == 2) {
-      const ExtremumInterval &e0 = pending_[0], &e1 = pending_[1];
-      double xs0 = 0.0, xs1 = 0.0;
-      bracketed_root_pair<D1>(pc_.c[1].data(), deg() - 1, {e0.a, e0.b, e0.ga, e0.x0}, {e1.a, e1.b, e1.ga, e1.x0}, xs0,
-                              xs1);
-      one_extremum(e0, xs0);
-      one_extremum(e1, xs1);
-    } else if (num_pending_ == 1) {
-      const ExtremumInterval& e = pending_[0];
-      one_extremum(e, bracketed_root<D1>(pc_.c[1].data(), deg() - 1, e.a, e.b, e.ga, e.x0, true));
-    }
-    num_pending_ = 0;
-  }
   // [a, b] where f has exactly one extremum xs (f' changes sign once): two roots around it, or none, or — if |p| has
   // its minimum there within noise — one zero point (a double root that noise pushed off the axis).
+  // Its roots are left for bracketed_roots_lockstep (deferred_root).
+ public:
   void one_extremum(const ExtremumInterval& e, double xs) {
     const double a = e.a, b = e.b, fa = e.fa, fb = e.fb;
     const double v = value(0, xs), f2 = deg() < 2 ? 0.0 : value(2, xs);
@@ -1221,18 +1320,16 @@ class BernsteinIsolator {
     const double t = v * f2 < 0.0 ? std::sqrt(-2.0 * v / f2) : 0.0;
     const double x_left = t > 0.0 && xs - t > a ? xs - t : 0.5 * (a + xs);
     const double x_right = t > 0.0 && xs + t < b ? xs + t : 0.5 * (xs + b);
-    if (left && right) {  // iterated together (bracketed_root_pair): the same roots, in about the time of one
-      double r0 = 0.0, r1 = 0.0;
-      bracketed_root_pair<D>(pc_.c[0].data(), deg(), {a, xs, fa, x_left}, {xs, b, v, x_right}, r0, r1);
-      emit(r0, 1);
-      emit(r1, 1);
-      return;
-    }
-    if (left) simple_root(a, xs, fa, x_left);
+    if (left) deferred_root(a, xs, fa, x_left);
     const bool minimum = deg() < 2 || v * f2 >= 0.0;
     if (v == 0.0 || (!(left && right) && minimum && std::abs(v) <= noise(xs))) emit(xs, 2);
-    if (right) simple_root(xs, b, v, x_right);
+    if (right) deferred_root(xs, b, v, x_right);
   }
+  void emit(double s, int m) {
+    if (count_ < capacity_) out_[count_++] = PieceRoot{s, m};
+  }
+
+ private:
   // A cluster [a, b] (or an interval with a dip into the noise): its sign changes, and a zero point — a critical
   // point x* where |p| has a minimum within noise — as a root of multiplicity j + 1 (x* a root of f^(j)).
   void examine(double a, double b) {
@@ -1270,12 +1367,46 @@ class BernsteinIsolator {
   double rel_, abs_;
   Bounds at_one_{};         ///< bounds_at(1): upper bounds of the noise and rounding bounds on all of [0, 1]
   double rounding1_ = 0.0;  ///< the same rounding bound for f' at s = 1 (upper bound on [0, 1])
-  std::array<ExtremumInterval, 2> pending_{};  ///< extremum intervals waiting for flush_extrema
-  int num_pending_ = 0;
   PieceRoot* out_;
   int capacity_;
   int count_ = 0;
+  Deferred* deferred_;
+  int piece_;
 };
+
+// The four pieces' isolators (all of degree D), then the deferred iterations of all of them at once: the extrema,
+// what one_extremum makes of each (zero points now, roots deferred), the roots. np[i]: roots written to pr[i].
+template <int D>
+void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, double absolute_noise,
+                    std::array<std::array<PieceRoot, 2 * kN + 4>, 4>& pr, std::array<int, 4>& np) {
+  Deferred deferred;
+  const auto iso = [&](int i) {
+    return BernsteinIsolator<D>(pcs[static_cast<size_t>(i)], relative_noise, absolute_noise,
+                                pr[static_cast<size_t>(i)].data(), static_cast<int>(pr[0].size()), &deferred, i);
+  };
+  std::array<BernsteinIsolator<D>, 4> isolators = {iso(0), iso(1), iso(2), iso(3)};
+  for (BernsteinIsolator<D>& b : isolators) b.run();
+  const int d = pcs[0].d;
+  constexpr int D1 = D > 0 ? D - 1 : 0;
+  std::array<RootTask, kMaxDeferred> tasks;
+  std::array<double, kMaxDeferred> xs;
+  const int ne = deferred.num_extrema;
+  for (int i = 0; i < ne; ++i) {
+    const ExtremumInterval& e = deferred.extrema[static_cast<size_t>(i)];
+    tasks[static_cast<size_t>(i)] =
+        RootTask{pcs[static_cast<size_t>(e.piece)].c[1].data(), e.a, e.b, e.ga, e.x0, e.piece};
+  }
+  bracketed_roots_lockstep<D1>(tasks.data(), ne, d - 1, xs.data());
+  for (int i = 0; i < ne; ++i) {
+    const ExtremumInterval& e = deferred.extrema[static_cast<size_t>(i)];
+    isolators[static_cast<size_t>(e.piece)].one_extremum(e, xs[static_cast<size_t>(i)]);
+  }
+  const int nr = deferred.num_roots;
+  bracketed_roots_lockstep<D>(deferred.roots.data(), nr, d, xs.data());
+  for (int i = 0; i < nr; ++i)
+    isolators[static_cast<size_t>(deferred.roots[static_cast<size_t>(i)].piece)].emit(xs[static_cast<size_t>(i)], 1);
+  for (int i = 0; i < 4; ++i) np[static_cast<size_t>(i)] = isolators[static_cast<size_t>(i)].count();
+}
 
 Piece make_piece(const Poly& q, bool outer, double sigma, double beta) {
   Piece pc;
@@ -1326,7 +1457,9 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
       const DerivativeAt v = derivative_at(q, 0, x);
       return std::abs(v.value) > relative_noise * v.magnitude + absolute_noise * v.unit_magnitude;
     };
-    for (double sigma : {-1.0, 1.0}) {
+    std::array<Piece, 4> pcs;
+    for (int side = 0; side < 2; ++side) {
+      const double sigma = side == 0 ? -1.0 : 1.0;
       double beta = 1.0;
       for (double b : {1.0, 2.0, 0.5, 4.0, 0.25}) {
         if (clear_at(sigma * b)) {
@@ -1334,25 +1467,26 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
           break;
         }
       }
-      for (bool outer : {false, true}) {
-        const Piece pc = make_piece(q, outer, sigma, beta);
-        std::array<PieceRoot, 2 * kN + 4> pr{};
-        const int np =
-            pc.d == kN
-                ? BernsteinIsolator<kN>(pc, relative_noise, absolute_noise, pr.data(), static_cast<int>(pr.size()))
-                      .run()
-                : BernsteinIsolator<0>(pc, relative_noise, absolute_noise, pr.data(), static_cast<int>(pr.size()))
-                      .run();
-        for (int i = 0; i < np; ++i) {
-          const PieceRoot& r = pr[static_cast<size_t>(i)];
-          if (outer && r.s == 0.0) {
-            at_infinity = true;  // a zero point at T = ∞ (θ1 = π for T1 = tan(θ1/2))
-            continue;
-          }
-          const double x = outer ? sigma * beta / r.s : sigma * beta * r.s;
-          if (std::isfinite(x) && count < static_cast<int>(found.size()))
-            found[static_cast<size_t>(count++)] = {x, r.multiplicity};
+      for (int o = 0; o < 2; ++o) pcs[static_cast<size_t>(2 * side + o)] = make_piece(q, o == 1, sigma, beta);
+    }
+    std::array<std::array<PieceRoot, 2 * kN + 4>, 4> pr{};
+    std::array<int, 4> np{};
+    if (d == kN) {
+      isolate_pieces<kN>(pcs, relative_noise, absolute_noise, pr, np);
+    } else {
+      isolate_pieces<0>(pcs, relative_noise, absolute_noise, pr, np);
+    }
+    for (int piece = 0; piece < 4; ++piece) {
+      const Piece& pc = pcs[static_cast<size_t>(piece)];
+      for (int i = 0; i < np[static_cast<size_t>(piece)]; ++i) {
+        const PieceRoot& r = pr[static_cast<size_t>(piece)][static_cast<size_t>(i)];
+        if (pc.outer && r.s == 0.0) {
+          at_infinity = true;  // a zero point at T = ∞ (θ1 = π for T1 = tan(θ1/2))
+          continue;
         }
+        const double x = pc.outer ? pc.sigma * pc.beta / r.s : pc.sigma * pc.beta * r.s;
+        if (std::isfinite(x) && count < static_cast<int>(found.size()))
+          found[static_cast<size_t>(count++)] = {x, r.multiplicity};
       }
     }
   }
