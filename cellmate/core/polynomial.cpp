@@ -741,6 +741,26 @@ inline void eval3_lanes(const double* const* c, int deg_, HalleyState* const* h)
   for (int i = 0; i < 4; ++i) h[i]->f = f[i], h[i]->df = df[i], h[i]->ddf = ddf[i], h[i]->mag = mag[i];
 }
 
+// Horner values c_i(x_i) (v = 0, then v ← v x + c[k] from k = deg down, as BernsteinIsolator::value) of n points,
+// lane i on its own coefficients c[i], two SSE2 vectors at a time: bit-identical to the scalar loop.
+template <int N = 0>
+inline void values_lanes(const double* const* c, int deg_, const double* x, int n, double* out) {
+  const int deg = N > 0 ? N : deg_;
+  for (int j = 0; j < n; j += 4) {
+    int l[4];
+    for (int i = 0; i < 4; ++i) l[i] = j + i < n ? j + i : j;
+    const __m128d x0 = _mm_set_pd(x[l[1]], x[l[0]]), x1 = _mm_set_pd(x[l[3]], x[l[2]]);
+    __m128d v0 = _mm_setzero_pd(), v1 = _mm_setzero_pd();
+    for (int k = deg; k >= 0; --k) {
+      v0 = _mm_add_pd(_mm_mul_pd(v0, x0), _mm_set_pd(c[l[1]][k], c[l[0]][k]));
+      v1 = _mm_add_pd(_mm_mul_pd(v1, x1), _mm_set_pd(c[l[3]][k], c[l[2]][k]));
+    }
+    alignas(16) double r[4];
+    _mm_store_pd(r, v0), _mm_store_pd(r + 2, v1);
+    for (int i = 0; i < 4 && j + i < n; ++i) out[j + i] = r[i];
+  }
+}
+
 // The roots of the n tasks (out[i] for tasks[i]), each exactly bracketed_root<N>(c, deg, a, b, fa, x0, true): the
 // same steps (halley_step, as bracketed_root_pair), but every round's evaluations four at a time (eval3_lanes).
 template <int N = 0>
@@ -1038,6 +1058,57 @@ struct Deferred {
   int num_extrema = 0, num_roots = 0;
 };
 
+// Bits set in x < 2^16 (SWAR: no popcnt instruction in the x86-64 baseline).
+inline int popcount16(unsigned x) {
+  x = x - ((x >> 1) & 0x5555u);
+  x = (x & 0x3333u) + ((x >> 2) & 0x3333u);
+  x = (x + (x >> 4)) & 0x0F0Fu;
+  return static_cast<int>((x + (x >> 8)) & 0x1Fu);
+}
+
+// The node scan of BernsteinIsolator::run for degree D in SSE2: bit i of the result is signbit(b[i]) (i ≤ D), and
+// min/max |b[i]| (exact operations, so the same values as the scalar loop; no NaN here).
+template <int D>
+inline unsigned sign_scan(const std::array<double, kN + 1>& b, double& minabs, double& maxabs) {
+  const __m128d sign = _mm_set1_pd(-0.0);
+  unsigned bits = 0;
+  __m128d lo = _mm_set1_pd(std::abs(b[0])), hi = lo;
+  int i = 0;
+  for (; i + 1 <= D; i += 2) {
+    const __m128d x = _mm_loadu_pd(b.data() + i);
+    bits |= static_cast<unsigned>(_mm_movemask_pd(x)) << i;
+    const __m128d a = _mm_andnot_pd(sign, x);
+    lo = _mm_min_pd(lo, a), hi = _mm_max_pd(hi, a);
+  }
+  if (i == D) {
+    const __m128d x = _mm_set1_pd(b[static_cast<size_t>(D)]);
+    bits |= static_cast<unsigned>(_mm_movemask_pd(x) & 1) << D;
+    const __m128d a = _mm_andnot_pd(sign, x);
+    lo = _mm_min_pd(lo, a), hi = _mm_max_pd(hi, a);
+  }
+  minabs = _mm_cvtsd_f64(_mm_min_sd(lo, _mm_unpackhi_pd(lo, lo)));
+  maxabs = _mm_cvtsd_f64(_mm_max_sd(hi, _mm_unpackhi_pd(hi, hi)));
+  return bits;
+}
+
+// db[i] = b[i+1] − b[i] (i < D) in SSE2; bit i of the result is signbit(db[i]).
+template <int D>
+inline unsigned differences(const std::array<double, kN + 1>& b, std::array<double, kN + 1>& db) {
+  unsigned bits = 0;
+  int i = 0;
+  for (; i + 2 <= D; i += 2) {
+    const __m128d x = _mm_sub_pd(_mm_loadu_pd(b.data() + i + 1), _mm_loadu_pd(b.data() + i));
+    _mm_storeu_pd(db.data() + i, x);
+    bits |= static_cast<unsigned>(_mm_movemask_pd(x)) << i;
+  }
+  if (i < D) {
+    const double x = b[static_cast<size_t>(i + 1)] - b[static_cast<size_t>(i)];
+    db[static_cast<size_t>(i)] = x;
+    bits |= static_cast<unsigned>(std::signbit(x)) << i;
+  }
+  return bits;
+}
+
 // De Casteljau at τ of b[0..D] into the two halves' coefficients, the triangle held in SSE2 registers: lane pairs
 // (w[2k], w[2k+1]) and their shifted neighbours (w[2k+1], w[2k+2]) by one shuffle, every level unrolled at compile
 // time. Each w[i] ← w[i] + τ (w[i+1] − w[i]) is the scalar loop's operation, so the coefficients are bit-identical;
@@ -1113,12 +1184,19 @@ class BernsteinIsolator {
       // Sign variations counted without branches, a zero coefficient taking its sign bit: that can only add an even
       // number to the count of Descartes' rule (which skips zeros), so every conclusion below stays valid.
       int v = 0;
-      double minabs = std::abs(node.b[0]), maxabs = minabs;
-      for (int i = 0; i < d; ++i) {
-        const double x = node.b[static_cast<size_t>(i)], y = node.b[static_cast<size_t>(i + 1)];
-        v += std::signbit(x) != std::signbit(y);
-        minabs = std::min(minabs, std::abs(y));
-        maxabs = std::max(maxabs, std::abs(y));
+      double minabs = 0.0, maxabs = 0.0;
+      unsigned signs = 0;  // D > 0: bit i = signbit(b[i])
+      if constexpr (D > 0) {
+        signs = sign_scan<D>(node.b, minabs, maxabs);
+        v = popcount16((signs ^ (signs >> 1)) & ((1u << D) - 1u));
+      } else {
+        minabs = std::abs(node.b[0]), maxabs = minabs;
+        for (int i = 0; i < d; ++i) {
+          const double x = node.b[static_cast<size_t>(i)], y = node.b[static_cast<size_t>(i + 1)];
+          v += std::signbit(x) != std::signbit(y);
+          minabs = std::min(minabs, std::abs(y));
+          maxabs = std::max(maxabs, std::abs(y));
+        }
       }
       // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity.
       // The noise bound is evaluated only where it is used (v = 0, or a split): most nodes end at dv <= 1 below.
@@ -1134,11 +1212,16 @@ class BernsteinIsolator {
       // most two roots, decided by the sign of f there — rigorous, and no deep splitting of close pairs (the IK's
       // polynomial has many: measured, they made plain bisection barely faster than the derivative chain).
       std::array<double, kN + 1> db{};
-      for (int i = 0; i < d; ++i)
-        db[static_cast<size_t>(i)] = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
       int dv = 0;
-      for (int i = 0; i + 1 < d; ++i)
-        dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
+      if constexpr (D > 0) {
+        const unsigned dsigns = differences<D>(node.b, db);
+        dv = popcount16((dsigns ^ (dsigns >> 1)) & ((1u << (D - 1)) - 1u));
+      } else {
+        for (int i = 0; i < d; ++i)
+          db[static_cast<size_t>(i)] = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
+        for (int i = 0; i + 1 < d; ++i)
+          dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
+      }
       if (dv == 0) {  // monotone
         if (node.b[0] * node.b[static_cast<size_t>(d)] < 0.0)
           deferred_root(node.t0, node.t1, end_sign(node, 0), crossing(node.b, d, node.t0, node.t1));
@@ -1312,8 +1395,11 @@ class BernsteinIsolator {
   // Its roots are left for bracketed_roots_lockstep (deferred_root).
  public:
   void one_extremum(const ExtremumInterval& e, double xs) {
+    one_extremum(e, xs, value(0, xs), deg() < 2 ? 0.0 : value(2, xs));
+  }
+  // The same with v = value(0, xs) and f2 = value(2, xs) (0 for degree < 2) computed by the caller.
+  void one_extremum(const ExtremumInterval& e, double xs, double v, double f2) {
     const double a = e.a, b = e.b, fa = e.fa, fb = e.fb;
-    const double v = value(0, xs), f2 = deg() < 2 ? 0.0 : value(2, xs);
     const bool left = fa * v < 0.0, right = v * fb < 0.0;
     // The roots beside the extremum start from its quadratic Taylor model v + f2 t²/2 (as in the derivative chain:
     // a quarter of the evaluations of starting at the middle, measured there).
@@ -1397,9 +1483,22 @@ void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, doub
         RootTask{pcs[static_cast<size_t>(e.piece)].c[1].data(), e.a, e.b, e.ga, e.x0, e.piece};
   }
   bracketed_roots_lockstep<D1>(tasks.data(), ne, d - 1, xs.data());
+  // f and f'' at every extremum, four at a time.
+  std::array<double, kMaxDeferred> v{}, f2{};
+  std::array<const double*, kMaxDeferred> cs;
+  for (int i = 0; i < ne; ++i)
+    cs[static_cast<size_t>(i)] = pcs[static_cast<size_t>(deferred.extrema[static_cast<size_t>(i)].piece)].c[0].data();
+  values_lanes<D>(cs.data(), d, xs.data(), ne, v.data());
+  if (d >= 2) {
+    constexpr int D2 = D > 1 ? D - 2 : 0;
+    for (int i = 0; i < ne; ++i)
+      cs[static_cast<size_t>(i)] = pcs[static_cast<size_t>(deferred.extrema[static_cast<size_t>(i)].piece)].c[2].data();
+    values_lanes<D2>(cs.data(), d - 2, xs.data(), ne, f2.data());
+  }
   for (int i = 0; i < ne; ++i) {
     const ExtremumInterval& e = deferred.extrema[static_cast<size_t>(i)];
-    isolators[static_cast<size_t>(e.piece)].one_extremum(e, xs[static_cast<size_t>(i)]);
+    const size_t u = static_cast<size_t>(i);
+    isolators[static_cast<size_t>(e.piece)].one_extremum(e, xs[u], v[u], f2[u]);
   }
   const int nr = deferred.num_roots;
   bracketed_roots_lockstep<D>(deferred.roots.data(), nr, d, xs.data());
@@ -1522,6 +1621,32 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
     for (int i = best + 1; i + 1 < count; ++i) found[static_cast<size_t>(i)] = found[static_cast<size_t>(i + 1)];
     --count;
   }
+  // One Horner pass per root gives Σ|c_k||x|^k and p'(x) (a second pass for p^(m) only when m > 1): those of
+  // derivative_at(q, 0, x), four roots at a time (two SSE2 vectors, the same operations: bit-identical).
+  std::array<double, 2 * kN + 4> mags{}, slopes{};
+  for (int j = 0; j < count; j += 4) {
+    int l[4];
+    for (int i = 0; i < 4; ++i) l[i] = j + i < count ? j + i : j;
+    const auto at = [&](int i) { return found[static_cast<size_t>(l[i])].x; };
+    const __m128d sign = _mm_set1_pd(-0.0);
+    const __m128d x0 = _mm_set_pd(at(1), at(0)), x1 = _mm_set_pd(at(3), at(2));
+    const __m128d ax0 = _mm_andnot_pd(sign, x0), ax1 = _mm_andnot_pd(sign, x1);
+    __m128d v0 = _mm_setzero_pd(), v1 = v0, d0 = v0, d1 = v0, s0 = v0, s1 = v0;
+    for (int k = d; k >= 0; --k) {
+      const __m128d ck = _mm_set1_pd(q.c[static_cast<size_t>(k)] * kFalling.v[k][0]);
+      d0 = _mm_add_pd(_mm_mul_pd(d0, x0), v0);
+      d1 = _mm_add_pd(_mm_mul_pd(d1, x1), v1);
+      v0 = _mm_add_pd(_mm_mul_pd(v0, x0), ck);
+      v1 = _mm_add_pd(_mm_mul_pd(v1, x1), ck);
+      s0 = _mm_add_pd(_mm_mul_pd(s0, ax0), _mm_andnot_pd(sign, ck));
+      s1 = _mm_add_pd(_mm_mul_pd(s1, ax1), _mm_andnot_pd(sign, ck));
+    }
+    alignas(16) double dd[4], ss[4];
+    _mm_store_pd(dd, d0), _mm_store_pd(dd + 2, d1);
+    _mm_store_pd(ss, s0), _mm_store_pd(ss + 2, s1);
+    for (int i = 0; i < 4 && j + i < count; ++i)
+      slopes[static_cast<size_t>(j + i)] = dd[i], mags[static_cast<size_t>(j + i)] = ss[i];
+  }
   int k = 0;
   bool zero_done = zeros == 0;
   for (int i = 0; i < count; ++i) {
@@ -1531,10 +1656,8 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
       zero_done = true;
     }
     const int m = std::min(r.multiplicity, d);
-    // One Horner pass gives Σ|c_k||x|^k and p'(x): a second pass for p^(m) only when m > 1.
-    const DerivativeAt at = derivative_at(q, 0, r.x);
-    const double mag = at.magnitude;
-    const double dm = std::abs(m == 1 ? at.next : derivative_at(q, m, r.x).value);
+    const double mag = mags[static_cast<size_t>(i)];
+    const double dm = std::abs(m == 1 ? slopes[static_cast<size_t>(i)] : derivative_at(q, m, r.x).value);
     double err = kInf;
     if (dm != 0.0) {
       const double ratio = kFalling.v[m][m] * kEps * mag / dm;
