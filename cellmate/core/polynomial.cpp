@@ -1211,12 +1211,13 @@ class BernsteinIsolator {
       // The control polygon of f' (differences of b): at most one sign variation means at most one extremum, so at
       // most two roots, decided by the sign of f there — rigorous, and no deep splitting of close pairs (the IK's
       // polynomial has many: measured, they made plain bisection barely faster than the derivative chain).
-      std::array<double, kN + 1> db{};
+      std::array<double, kN + 1> db;  // db[0 .. d) written below, and only those read
       int dv = 0;
       if constexpr (D > 0) {
         const unsigned dsigns = differences<D>(node.b, db);
         dv = popcount16((dsigns ^ (dsigns >> 1)) & ((1u << (D - 1)) - 1u));
       } else {
+        db = {};  // (any degree: zeroed, or GCC's -Wmaybe-uninitialized sees the loop bounds as unknown)
         for (int i = 0; i < d; ++i)
           db[static_cast<size_t>(i)] = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
         for (int i = 0; i + 1 < d; ++i)
@@ -1298,7 +1299,7 @@ class BernsteinIsolator {
   // like s^k and the subdivision's absolute rounding would swamp them).
   void from_power(double h, BNode& n) const {
     const int d = deg();
-    std::array<double, kN + 1> f{};
+    std::array<double, kN + 1> f;
     double hk = 1.0;
     for (int k = 0; k <= d; ++k, hk *= h) f[static_cast<size_t>(k)] = pc_.c[0][static_cast<size_t>(k)] * hk;
     for (int i = 0; i <= d; ++i) {
@@ -1484,7 +1485,7 @@ void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, doub
   }
   bracketed_roots_lockstep<D1>(tasks.data(), ne, d - 1, xs.data());
   // f and f'' at every extremum, four at a time.
-  std::array<double, kMaxDeferred> v{}, f2{};
+  std::array<double, kMaxDeferred> v, f2;
   std::array<const double*, kMaxDeferred> cs;
   for (int i = 0; i < ne; ++i)
     cs[static_cast<size_t>(i)] = pcs[static_cast<size_t>(deferred.extrema[static_cast<size_t>(i)].piece)].c[0].data();
@@ -1494,6 +1495,8 @@ void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, doub
     for (int i = 0; i < ne; ++i)
       cs[static_cast<size_t>(i)] = pcs[static_cast<size_t>(deferred.extrema[static_cast<size_t>(i)].piece)].c[2].data();
     values_lanes<D2>(cs.data(), d - 2, xs.data(), ne, f2.data());
+  } else {
+    f2.fill(0.0);  // one_extremum's f2 for degree < 2
   }
   for (int i = 0; i < ne; ++i) {
     const ExtremumInterval& e = deferred.extrema[static_cast<size_t>(i)];
@@ -1507,8 +1510,8 @@ void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, doub
   for (int i = 0; i < 4; ++i) np[static_cast<size_t>(i)] = isolators[static_cast<size_t>(i)].count();
 }
 
-Piece make_piece(const Poly& q, bool outer, double sigma, double beta) {
-  Piece pc;
+// Written in place (a returned Piece was zeroed and copied: 800 bytes each, measured in the solve's profile).
+void make_piece(const Poly& q, bool outer, double sigma, double beta, Piece& pc) {
   const int d = q.degree;
   pc.d = d, pc.outer = outer, pc.sigma = sigma, pc.beta = beta;
   const double step = outer ? sigma / beta : sigma * beta;
@@ -1525,7 +1528,6 @@ Piece make_piece(const Poly& q, bool outer, double sigma, double beta) {
     for (int k = 0; k <= d - j; ++k)
       pc.c[static_cast<size_t>(j)][static_cast<size_t>(k)] =
           (k + 1) * pc.c[static_cast<size_t>(j - 1)][static_cast<size_t>(k + 1)];
-  return pc;
 }
 
 }  // namespace
@@ -1547,7 +1549,7 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
   const double absolute_noise = options.coefficient_noise * cmax;
   const double relative_noise = options.residual_tolerance * 2.0 * d * kEps;
 
-  std::array<ChainRoot, 2 * kN + 4> found{};
+  std::array<ChainRoot, 2 * kN + 4> found;  // found[0 .. count)
   int count = 0;
   bool at_infinity = false;
   if (d >= 1) {
@@ -1566,9 +1568,9 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
           break;
         }
       }
-      for (int o = 0; o < 2; ++o) pcs[static_cast<size_t>(2 * side + o)] = make_piece(q, o == 1, sigma, beta);
+      for (int o = 0; o < 2; ++o) make_piece(q, o == 1, sigma, beta, pcs[static_cast<size_t>(2 * side + o)]);
     }
-    std::array<std::array<PieceRoot, 2 * kN + 4>, 4> pr{};
+    std::array<std::array<PieceRoot, 2 * kN + 4>, 4> pr;  // only the first np[i] are written and read
     std::array<int, 4> np{};
     if (d == kN) {
       isolate_pieces<kN>(pcs, relative_noise, absolute_noise, pr, np);
@@ -1623,7 +1625,7 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
   }
   // One Horner pass per root gives Σ|c_k||x|^k and p'(x) (a second pass for p^(m) only when m > 1): those of
   // derivative_at(q, 0, x), four roots at a time (two SSE2 vectors, the same operations: bit-identical).
-  std::array<double, 2 * kN + 4> mags{}, slopes{};
+  std::array<double, 2 * kN + 4> mags, slopes;
   for (int j = 0; j < count; j += 4) {
     int l[4];
     for (int i = 0; i < 4; ++i) l[i] = j + i < count ? j + i : j;

@@ -520,6 +520,11 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
 }
 
 struct Context {
+  // A constructor, not aggregate initialisation: that would zero `starts` (3 KB per solve) though only the first
+  // num_starts are ever read.
+  Context(const robot::RobotModel& m, const Iso3& t, const Gen3LiteIkParams& p, const Setup& s, const Chain& c,
+          std::vector<IkSolution>& o, Gen3LiteIkProfile* pr)
+      : model(m), target(t), params(p), S(s), chain(c), out(o), profile(pr) {}
   const robot::RobotModel& model;
   const Iso3& target;
   const Gen3LiteIkParams& params;
@@ -531,7 +536,7 @@ struct Context {
   /// Start points already handed to the polish (the first kStarts): from an ill-conditioned root the branches tried
   /// (Cramer and both roots of (8), both signs of s4 ≈ 0, nearby θ1) often give the same joint vector to ~1e-12.
   static constexpr int kStarts = 64;
-  std::array<std::array<double, 6>, kStarts> starts{};
+  std::array<std::array<double, 6>, kStarts> starts;
   int num_starts = 0;
 };
 
@@ -718,7 +723,7 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   S.r = link0_T_link6.translation() - S.dh.b[5] * S.Q.col(2);  // (3)
   build_polynomial(S);
   const Chain chain = make_chain(model, world_T_tool);
-  Context cx{model, world_T_tool, params, S, chain, out, profile};
+  Context cx(model, world_T_tool, params, S, chain, out, profile);
   const Clock::time_point t1 = profile ? Clock::now() : Clock::time_point{};
   // E carries the rounding of the cancellations in (13c)–(16), far above the Horner bound the root finder assumes
   // for exact coefficients (measured: |p| ≈ 40× that bound at a true double root, and an absolute error of
