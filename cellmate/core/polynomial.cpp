@@ -611,9 +611,8 @@ double bracketed_root(const double* c, int deg_, double a, double b, double fa, 
   return x;
 }
 
-// Two roots at once (the two beside one extremum, find_real_roots_bernstein): each iterates exactly as
-// bracketed_root(…, full = true) — the same steps, so the same root to the last bit — but their Horner passes are
-// interleaved (two independent chains of dependent multiply-adds: one pass costs about what one root's does).
+// The state of one bracketed_root<N>(…, full = true) iteration, stepped from outside (bracketed_roots_lockstep): the
+// same steps, so the same root to the last bit.
 struct HalleyState {
   double xl, xh, x, dxold, dx, f, df, ddf, mag;
   int it;
@@ -650,55 +649,6 @@ inline bool halley_step(HalleyState& h) {
   }
   return !(std::abs(h.dx) <= 2.0 * kEps * std::abs(h.x) || std::abs(h.xh - h.xl) <= 2.0 * kEps * std::abs(h.x));
 }
-// eval3 at two points, the loops interleaved (each chain's operations are those of eval3).
-template <int N = 0>
-inline void eval3_pair(const double* c, int deg_, HalleyState& p, HalleyState& q) {
-  const int deg = N > 0 ? N : deg_;
-  const double ap = std::abs(p.x), aq = std::abs(q.x);
-  double vp = c[deg], dp = 0.0, ddp = 0.0, mp = std::abs(vp);
-  double vq = c[deg], dq = 0.0, ddq = 0.0, mq = std::abs(vq);
-  for (int k = deg - 1; k >= 0; --k) {
-    ddp = ddp * p.x + dp;
-    ddq = ddq * q.x + dq;
-    dp = dp * p.x + vp;
-    dq = dq * q.x + vq;
-    vp = vp * p.x + c[k];
-    vq = vq * q.x + c[k];
-    mp = mp * ap + std::abs(c[k]);
-    mq = mq * aq + std::abs(c[k]);
-  }
-  p.f = vp, p.df = dp, p.ddf = 2.0 * ddp, p.mag = mp;
-  q.f = vq, q.df = dq, q.ddf = 2.0 * ddq, q.mag = mq;
-}
-// The roots of c in (a0, b0) and (a1, b1), each as bracketed_root<N>(c, deg, a_i, b_i, fa_i, x0_i, true).
-template <int N = 0>
-void bracketed_root_pair(const double* c, int deg_, const std::array<double, 4>& first,
-                         const std::array<double, 4>& second, double& r0, double& r1) {
-  const int deg = N > 0 ? N : deg_;
-  const double backward = deg * kEps;
-  HalleyState p{}, q{};
-  halley_init(p, first[0], first[1], first[2], first[3]);
-  halley_init(q, second[0], second[1], second[2], second[3]);
-  eval3_pair<N>(c, deg, p, q);
-  halley_after_eval(p, backward);
-  halley_after_eval(q, backward);
-  while (p.active || q.active) {
-    const bool ep = p.active && halley_step(p), eq = q.active && halley_step(q);
-    if (!ep) p.active = false;
-    if (!eq) q.active = false;
-    if (ep && eq) {
-      eval3_pair<N>(c, deg, p, q);
-    } else if (ep) {
-      eval3<N>(c, deg, p.x, p.f, p.df, p.ddf, p.mag);
-    } else if (eq) {
-      eval3<N>(c, deg, q.x, q.f, q.df, q.ddf, q.mag);
-    }
-    if (ep) ++p.it, halley_after_eval(p, backward);
-    if (eq) ++q.it, halley_after_eval(q, backward);
-  }
-  r0 = p.x, r1 = q.x;
-}
-
 // A root of c (degree deg) in (a, b) to be found as bracketed_root<N>(c, deg, a, b, fa, x0, true) would find it; the
 // Bernstein isolator collects them over its four pieces and iterates them all at once (bracketed_roots_lockstep).
 struct RootTask {
@@ -762,7 +712,7 @@ inline void values_lanes(const double* const* c, int deg_, const double* x, int 
 }
 
 // The roots of the n tasks (out[i] for tasks[i]), each exactly bracketed_root<N>(c, deg, a, b, fa, x0, true): the
-// same steps (halley_step, as bracketed_root_pair), but every round's evaluations four at a time (eval3_lanes).
+// same steps (halley_step), but every round's evaluations four at a time (eval3_lanes).
 template <int N = 0>
 void bracketed_roots_lockstep(const RootTask* tasks, int n, int deg_, double* out) {
   const int deg = N > 0 ? N : deg_;
