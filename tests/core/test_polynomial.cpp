@@ -730,12 +730,13 @@ TEST_P(FixedStorageRoots, AgreesWithTheCompanionFinder) {
 
 TEST(PolynomialRootsBernstein, ClosePairsAgreeWithTheCompanionFinder) {
   // Close real pairs (1e-4 … 1e-2 apart, as in the IK polynomial of seed 003, whose pairs sit around one extremum
-  // each: the case iterated as a pair, bracketed_root_pair) at degree 16 (the isolator's compile-time degree) and 15
-  // (its run-time one), the rest simple roots and complex pairs: the same real roots as the oracle find_real_roots.
-  // Only where the rounding of the built coefficients leaves the roots determined (every oracle root's error estimate
-  // below 1e-9; 1100 of the 2000): in the others some roots are uncertain (up to ~1e-4 where a pair is next to further
-  // close roots), and there the two finders may differ on "two simple roots" against "one double root" (measured:
-  // 42 of the 2000 count differently, the same 42 before and after this round's changes of the isolator).
+  // each: the two roots beside one extremum, iterated in lockstep with all the others) at degree 16 (the isolator's
+  // compile-time degree) and 15 (its run-time one), the rest simple roots and complex pairs: the same real roots as the
+  // oracle find_real_roots. Only where the rounding of the built coefficients leaves the roots determined (every oracle
+  // root's error estimate below 1e-9; 1100 of the 2000): in the others some roots are uncertain (up to ~1e-4 where a
+  // pair is next to further close roots), and there the two finders may differ on "two simple roots" against "one
+  // double root" (measured: 42 of the 2000 count differently, the same 42 before and after this round's changes of the
+  // isolator).
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int pairs_checked = 0, trials_checked = 0;
