@@ -8,6 +8,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
+
+#include <emmintrin.h>  // SSE2 (the x86-64 baseline): de_casteljau_registers
 
 namespace cellmate {
 
@@ -608,9 +611,8 @@ double bracketed_root(const double* c, int deg_, double a, double b, double fa, 
   return x;
 }
 
-// Two roots at once (the two beside one extremum, find_real_roots_bernstein): each iterates exactly as
-// bracketed_root(…, full = true) — the same steps, so the same root to the last bit — but their Horner passes are
-// interleaved (two independent chains of dependent multiply-adds: one pass costs about what one root's does).
+// The state of one bracketed_root<N>(…, full = true) iteration, stepped from outside (bracketed_roots_lockstep): the
+// same steps, so the same root to the last bit.
 struct HalleyState {
   double xl, xh, x, dxold, dx, f, df, ddf, mag;
   int it;
@@ -647,53 +649,106 @@ inline bool halley_step(HalleyState& h) {
   }
   return !(std::abs(h.dx) <= 2.0 * kEps * std::abs(h.x) || std::abs(h.xh - h.xl) <= 2.0 * kEps * std::abs(h.x));
 }
-// eval3 at two points, the loops interleaved (each chain's operations are those of eval3).
+// A root of c (degree deg) in (a, b) to be found as bracketed_root<N>(c, deg, a, b, fa, x0, true) would find it; the
+// Bernstein isolator collects them over its four pieces and iterates them all at once (bracketed_roots_lockstep).
+struct RootTask {
+  const double* c;
+  double a, b, fa, x0;
+  int piece;
+};
+
+// eval3<N> at the points of up to four states (lane i: coefficients c[i], point h[i]->x), two SSE2 vectors of two
+// lanes, their loops interleaved: four independent chains of dependent multiply-adds instead of one or two. Each
+// lane's operations are eval3's (multiply, then add, in the same order; |c| by clearing the sign bit), so the values
+// are bit-identical.
 template <int N = 0>
-inline void eval3_pair(const double* c, int deg_, HalleyState& p, HalleyState& q) {
+inline void eval3_lanes(const double* const* c, int deg_, HalleyState* const* h) {
   const int deg = N > 0 ? N : deg_;
-  const double ap = std::abs(p.x), aq = std::abs(q.x);
-  double vp = c[deg], dp = 0.0, ddp = 0.0, mp = std::abs(vp);
-  double vq = c[deg], dq = 0.0, ddq = 0.0, mq = std::abs(vq);
+  const __m128d sign = _mm_set1_pd(-0.0);
+  const __m128d x0 = _mm_set_pd(h[1]->x, h[0]->x), x1 = _mm_set_pd(h[3]->x, h[2]->x);
+  const __m128d ax0 = _mm_andnot_pd(sign, x0), ax1 = _mm_andnot_pd(sign, x1);
+  __m128d v0 = _mm_set_pd(c[1][deg], c[0][deg]), v1 = _mm_set_pd(c[3][deg], c[2][deg]);
+  __m128d d0 = _mm_setzero_pd(), d1 = _mm_setzero_pd(), dd0 = _mm_setzero_pd(), dd1 = _mm_setzero_pd();
+  __m128d m0 = _mm_andnot_pd(sign, v0), m1 = _mm_andnot_pd(sign, v1);
   for (int k = deg - 1; k >= 0; --k) {
-    ddp = ddp * p.x + dp;
-    ddq = ddq * q.x + dq;
-    dp = dp * p.x + vp;
-    dq = dq * q.x + vq;
-    vp = vp * p.x + c[k];
-    vq = vq * q.x + c[k];
-    mp = mp * ap + std::abs(c[k]);
-    mq = mq * aq + std::abs(c[k]);
+    const __m128d k0 = _mm_set_pd(c[1][k], c[0][k]), k1 = _mm_set_pd(c[3][k], c[2][k]);
+    dd0 = _mm_add_pd(_mm_mul_pd(dd0, x0), d0);
+    dd1 = _mm_add_pd(_mm_mul_pd(dd1, x1), d1);
+    d0 = _mm_add_pd(_mm_mul_pd(d0, x0), v0);
+    d1 = _mm_add_pd(_mm_mul_pd(d1, x1), v1);
+    v0 = _mm_add_pd(_mm_mul_pd(v0, x0), k0);
+    v1 = _mm_add_pd(_mm_mul_pd(v1, x1), k1);
+    m0 = _mm_add_pd(_mm_mul_pd(m0, ax0), _mm_andnot_pd(sign, k0));
+    m1 = _mm_add_pd(_mm_mul_pd(m1, ax1), _mm_andnot_pd(sign, k1));
   }
-  p.f = vp, p.df = dp, p.ddf = 2.0 * ddp, p.mag = mp;
-  q.f = vq, q.df = dq, q.ddf = 2.0 * ddq, q.mag = mq;
+  const __m128d two = _mm_set1_pd(2.0);
+  dd0 = _mm_mul_pd(dd0, two), dd1 = _mm_mul_pd(dd1, two);
+  alignas(16) double f[4], df[4], ddf[4], mag[4];
+  _mm_store_pd(f, v0), _mm_store_pd(f + 2, v1);
+  _mm_store_pd(df, d0), _mm_store_pd(df + 2, d1);
+  _mm_store_pd(ddf, dd0), _mm_store_pd(ddf + 2, dd1);
+  _mm_store_pd(mag, m0), _mm_store_pd(mag + 2, m1);
+  for (int i = 0; i < 4; ++i) h[i]->f = f[i], h[i]->df = df[i], h[i]->ddf = ddf[i], h[i]->mag = mag[i];
 }
-// The roots of c in (a0, b0) and (a1, b1), each as bracketed_root<N>(c, deg, a_i, b_i, fa_i, x0_i, true).
+
+// Horner values c_i(x_i) (v = 0, then v ← v x + c[k] from k = deg down, as BernsteinIsolator::value) of n points,
+// lane i on its own coefficients c[i], two SSE2 vectors at a time: bit-identical to the scalar loop.
 template <int N = 0>
-void bracketed_root_pair(const double* c, int deg_, const std::array<double, 4>& first,
-                         const std::array<double, 4>& second, double& r0, double& r1) {
+inline void values_lanes(const double* const* c, int deg_, const double* x, int n, double* out) {
+  const int deg = N > 0 ? N : deg_;
+  for (int j = 0; j < n; j += 4) {
+    int l[4];
+    for (int i = 0; i < 4; ++i) l[i] = j + i < n ? j + i : j;
+    const __m128d x0 = _mm_set_pd(x[l[1]], x[l[0]]), x1 = _mm_set_pd(x[l[3]], x[l[2]]);
+    __m128d v0 = _mm_setzero_pd(), v1 = _mm_setzero_pd();
+    for (int k = deg; k >= 0; --k) {
+      v0 = _mm_add_pd(_mm_mul_pd(v0, x0), _mm_set_pd(c[l[1]][k], c[l[0]][k]));
+      v1 = _mm_add_pd(_mm_mul_pd(v1, x1), _mm_set_pd(c[l[3]][k], c[l[2]][k]));
+    }
+    alignas(16) double r[4];
+    _mm_store_pd(r, v0), _mm_store_pd(r + 2, v1);
+    for (int i = 0; i < 4 && j + i < n; ++i) out[j + i] = r[i];
+  }
+}
+
+// The roots of the n tasks (out[i] for tasks[i]), each exactly bracketed_root<N>(c, deg, a, b, fa, x0, true): the
+// same steps (halley_step), but every round's evaluations four at a time (eval3_lanes).
+template <int N = 0>
+void bracketed_roots_lockstep(const RootTask* tasks, int n, int deg_, double* out) {
   const int deg = N > 0 ? N : deg_;
   const double backward = deg * kEps;
-  HalleyState p{}, q{};
-  halley_init(p, first[0], first[1], first[2], first[3]);
-  halley_init(q, second[0], second[1], second[2], second[3]);
-  eval3_pair<N>(c, deg, p, q);
-  halley_after_eval(p, backward);
-  halley_after_eval(q, backward);
-  while (p.active || q.active) {
-    const bool ep = p.active && halley_step(p), eq = q.active && halley_step(q);
-    if (!ep) p.active = false;
-    if (!eq) q.active = false;
-    if (ep && eq) {
-      eval3_pair<N>(c, deg, p, q);
-    } else if (ep) {
-      eval3<N>(c, deg, p.x, p.f, p.df, p.ddf, p.mag);
-    } else if (eq) {
-      eval3<N>(c, deg, q.x, q.f, q.df, q.ddf, q.mag);
-    }
-    if (ep) ++p.it, halley_after_eval(p, backward);
-    if (eq) ++q.it, halley_after_eval(q, backward);
+  constexpr int kMax = 4 * kN + 16;
+  std::array<HalleyState, kMax> h;
+  std::array<int, kMax + 4> todo;
+  int num = 0;
+  for (int i = 0; i < n; ++i) {
+    const RootTask& t = tasks[i];
+    halley_init(h[static_cast<size_t>(i)], t.a, t.b, t.fa, t.x0);
+    todo[static_cast<size_t>(num++)] = i;
   }
-  r0 = p.x, r1 = q.x;
+  bool first = true;
+  while (num > 0) {
+    for (int j = 0; j < num; j += 4) {  // the last group padded with its first lane (evaluated twice, same values)
+      const double* cs[4];
+      HalleyState* hs[4];
+      for (int l = 0; l < 4; ++l) {
+        const int i = todo[static_cast<size_t>(j + l < num ? j + l : j)];
+        cs[l] = tasks[i].c;
+        hs[l] = &h[static_cast<size_t>(i)];
+      }
+      eval3_lanes<N>(cs, deg, hs);
+    }
+    int next = 0;
+    for (int j = 0; j < num; ++j) {
+      HalleyState& s = h[static_cast<size_t>(todo[static_cast<size_t>(j)])];
+      if (!first) ++s.it;
+      halley_after_eval(s, backward);
+      if (s.active && halley_step(s)) todo[static_cast<size_t>(next++)] = todo[static_cast<size_t>(j)];
+    }
+    num = next;
+    first = false;
+  }
+  for (int i = 0; i < n; ++i) out[i] = h[static_cast<size_t>(i)].x;
 }
 
 struct ChainRoot {
@@ -934,14 +989,126 @@ struct PieceRoot {
   int multiplicity;
 };
 
+// An interval where f' changes sign once, as one_extremum needs it: only the signs of f(a), f(b) and f'(a) are
+// used, from the node's end coefficients (end_sign) where they are certain.
+struct ExtremumInterval {
+  double a, b, fa, fb, ga, x0;
+  int piece;
+};
+
+// The iterations the isolators of one polynomial's four pieces leave for later, to be done all at once
+// (bracketed_roots_lockstep): the extrema of the one-extremum intervals (roots of f'), then the roots of f (the
+// monotone intervals' and those beside the extrema). Same start points and brackets as one at a time, so the same
+// roots to the last bit (measured: the Halley iterations were a third of the roots' time, latency-bound with one or
+// two chains).
+constexpr int kMaxDeferred = 4 * kN + 16;
+struct Deferred {
+  std::array<ExtremumInterval, kMaxDeferred> extrema;
+  std::array<RootTask, kMaxDeferred> roots;
+  int num_extrema = 0, num_roots = 0;
+};
+
+// Bits set in x < 2^16 (SWAR: no popcnt instruction in the x86-64 baseline).
+inline int popcount16(unsigned x) {
+  x = x - ((x >> 1) & 0x5555u);
+  x = (x & 0x3333u) + ((x >> 2) & 0x3333u);
+  x = (x + (x >> 4)) & 0x0F0Fu;
+  return static_cast<int>((x + (x >> 8)) & 0x1Fu);
+}
+
+// The node scan of BernsteinIsolator::run for degree D in SSE2: bit i of the result is signbit(b[i]) (i ≤ D), and
+// min/max |b[i]| (exact operations, so the same values as the scalar loop; no NaN here).
+template <int D>
+inline unsigned sign_scan(const std::array<double, kN + 1>& b, double& minabs, double& maxabs) {
+  const __m128d sign = _mm_set1_pd(-0.0);
+  unsigned bits = 0;
+  __m128d lo = _mm_set1_pd(std::abs(b[0])), hi = lo;
+  int i = 0;
+  for (; i + 1 <= D; i += 2) {
+    const __m128d x = _mm_loadu_pd(b.data() + i);
+    bits |= static_cast<unsigned>(_mm_movemask_pd(x)) << i;
+    const __m128d a = _mm_andnot_pd(sign, x);
+    lo = _mm_min_pd(lo, a), hi = _mm_max_pd(hi, a);
+  }
+  if (i == D) {
+    const __m128d x = _mm_set1_pd(b[static_cast<size_t>(D)]);
+    bits |= static_cast<unsigned>(_mm_movemask_pd(x) & 1) << D;
+    const __m128d a = _mm_andnot_pd(sign, x);
+    lo = _mm_min_pd(lo, a), hi = _mm_max_pd(hi, a);
+  }
+  minabs = _mm_cvtsd_f64(_mm_min_sd(lo, _mm_unpackhi_pd(lo, lo)));
+  maxabs = _mm_cvtsd_f64(_mm_max_sd(hi, _mm_unpackhi_pd(hi, hi)));
+  return bits;
+}
+
+// db[i] = b[i+1] − b[i] (i < D) in SSE2; bit i of the result is signbit(db[i]).
+template <int D>
+inline unsigned differences(const std::array<double, kN + 1>& b, std::array<double, kN + 1>& db) {
+  unsigned bits = 0;
+  int i = 0;
+  for (; i + 2 <= D; i += 2) {
+    const __m128d x = _mm_sub_pd(_mm_loadu_pd(b.data() + i + 1), _mm_loadu_pd(b.data() + i));
+    _mm_storeu_pd(db.data() + i, x);
+    bits |= static_cast<unsigned>(_mm_movemask_pd(x)) << i;
+  }
+  if (i < D) {
+    const double x = b[static_cast<size_t>(i + 1)] - b[static_cast<size_t>(i)];
+    db[static_cast<size_t>(i)] = x;
+    bits |= static_cast<unsigned>(std::signbit(x)) << i;
+  }
+  return bits;
+}
+
+// De Casteljau at τ of b[0..D] into the two halves' coefficients, the triangle held in SSE2 registers: lane pairs
+// (w[2k], w[2k+1]) and their shifted neighbours (w[2k+1], w[2k+2]) by one shuffle, every level unrolled at compile
+// time. Each w[i] ← w[i] + τ (w[i+1] − w[i]) is the scalar loop's operation, so the coefficients are bit-identical;
+// the loop through memory stalled on its overlapping unaligned loads (measured: the split line was a third of the
+// isolator's samples).
+template <int D>
+inline void de_casteljau_registers(const std::array<double, kN + 1>& b, double tau, std::array<double, kN + 1>& left,
+                                   std::array<double, kN + 1>& right) {
+  constexpr int kVectors = D / 2 + 1;  // w[0 .. 2 kVectors − 1] ⊇ w[0 .. D]
+  __m128d v[kVectors + 1];
+  for (int k = 0; k < kVectors; ++k)
+    v[k] = _mm_set_pd(2 * k + 1 <= D ? b[static_cast<size_t>(2 * k + 1)] : 0.0, b[static_cast<size_t>(2 * k)]);
+  v[kVectors] = _mm_setzero_pd();
+  const __m128d t = _mm_set1_pd(tau);
+  left[0] = b[0];
+  right[static_cast<size_t>(D)] = b[static_cast<size_t>(D)];
+  [&]<int... R>(std::integer_sequence<int, R...>) {
+    (
+        [&] {
+          constexpr int r = R + 1, m = D - r;  // level r: w[0 .. m] are valid (the lanes above are never read)
+          for (int k = 0; k <= m / 2; ++k) {
+            const __m128d shifted = _mm_shuffle_pd(v[k], v[k + 1], 1);
+            v[k] = _mm_add_pd(v[k], _mm_mul_pd(t, _mm_sub_pd(shifted, v[k])));
+          }
+          left[static_cast<size_t>(r)] = _mm_cvtsd_f64(v[0]);
+          right[static_cast<size_t>(m)] =
+              (m & 1) ? _mm_cvtsd_f64(_mm_unpackhi_pd(v[m / 2], v[m / 2])) : _mm_cvtsd_f64(v[m / 2]);
+        }(),
+        ...);
+  }
+  (std::make_integer_sequence<int, D>{});
+}
+
 // D > 0: the degree as a compile-time constant (the IK's degree 16), so that the loops over the coefficients
 // (de Casteljau, the conversion, the sign variations, Horner) have fixed bounds and are unrolled; D = 0: any degree.
 // Same operations in the same order either way (bit-identical results); measured in docs/ik_gen3_lite.md.
 template <int D>
 class BernsteinIsolator {
  public:
-  BernsteinIsolator(const Piece& pc, double relative_noise, double absolute_noise, PieceRoot* out, int capacity)
-      : pc_(pc), rel_(relative_noise), abs_(absolute_noise), out_(out), capacity_(capacity) {}
+  BernsteinIsolator(const Piece& pc, double relative_noise, double absolute_noise, PieceRoot* out, int capacity,
+                    Deferred* deferred, int piece)
+      : pc_(pc),
+        rel_(relative_noise),
+        abs_(absolute_noise),
+        out_(out),
+        capacity_(capacity),
+        deferred_(deferred),
+        piece_(piece) {}
+
+  int count() const { return count_; }
 
   int run() {
     const int d = deg();
@@ -967,12 +1134,19 @@ class BernsteinIsolator {
       // Sign variations counted without branches, a zero coefficient taking its sign bit: that can only add an even
       // number to the count of Descartes' rule (which skips zeros), so every conclusion below stays valid.
       int v = 0;
-      double minabs = std::abs(node.b[0]), maxabs = minabs;
-      for (int i = 0; i < d; ++i) {
-        const double x = node.b[static_cast<size_t>(i)], y = node.b[static_cast<size_t>(i + 1)];
-        v += std::signbit(x) != std::signbit(y);
-        minabs = std::min(minabs, std::abs(y));
-        maxabs = std::max(maxabs, std::abs(y));
+      double minabs = 0.0, maxabs = 0.0;
+      unsigned signs = 0;  // D > 0: bit i = signbit(b[i])
+      if constexpr (D > 0) {
+        signs = sign_scan<D>(node.b, minabs, maxabs);
+        v = popcount16((signs ^ (signs >> 1)) & ((1u << D) - 1u));
+      } else {
+        minabs = std::abs(node.b[0]), maxabs = minabs;
+        for (int i = 0; i < d; ++i) {
+          const double x = node.b[static_cast<size_t>(i)], y = node.b[static_cast<size_t>(i + 1)];
+          v += std::signbit(x) != std::signbit(y);
+          minabs = std::min(minabs, std::abs(y));
+          maxabs = std::max(maxabs, std::abs(y));
+        }
       }
       // Descartes' rule on the Bernstein coefficients: v bounds the roots in (t0, t1), with the same parity.
       // The noise bound is evaluated only where it is used (v = 0, or a split): most nodes end at dv <= 1 below.
@@ -987,21 +1161,32 @@ class BernsteinIsolator {
       // The control polygon of f' (differences of b): at most one sign variation means at most one extremum, so at
       // most two roots, decided by the sign of f there — rigorous, and no deep splitting of close pairs (the IK's
       // polynomial has many: measured, they made plain bisection barely faster than the derivative chain).
-      std::array<double, kN + 1> db{};
-      for (int i = 0; i < d; ++i)
-        db[static_cast<size_t>(i)] = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
+      std::array<double, kN + 1> db;  // db[0 .. d) written below, and only those read
       int dv = 0;
-      for (int i = 0; i + 1 < d; ++i)
-        dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
+      if constexpr (D > 0) {
+        const unsigned dsigns = differences<D>(node.b, db);
+        dv = popcount16((dsigns ^ (dsigns >> 1)) & ((1u << (D - 1)) - 1u));
+      } else {
+        db = {};  // (any degree: zeroed, or GCC's -Wmaybe-uninitialized sees the loop bounds as unknown)
+        for (int i = 0; i < d; ++i)
+          db[static_cast<size_t>(i)] = node.b[static_cast<size_t>(i + 1)] - node.b[static_cast<size_t>(i)];
+        for (int i = 0; i + 1 < d; ++i)
+          dv += std::signbit(db[static_cast<size_t>(i)]) != std::signbit(db[static_cast<size_t>(i + 1)]);
+      }
       if (dv == 0) {  // monotone
         if (node.b[0] * node.b[static_cast<size_t>(d)] < 0.0)
-          simple_root(node.t0, node.t1, end_sign(node, 0), crossing(node.b, d, node.t0, node.t1));
+          deferred_root(node.t0, node.t1, end_sign(node, 0), crossing(node.b, d, node.t0, node.t1));
         continue;
       }
       if (dv == 1) {
-        // Deferred to be searched two at a time (the extremum searches of two intervals are independent).
-        pending_[num_pending_++] = extremum_interval(node, db[0], crossing(db, d - 1, node.t0, node.t1));
-        if (num_pending_ == 2) flush_extrema();
+        // Deferred to be searched with all the others (the extremum searches of the intervals are independent).
+        const ExtremumInterval e = extremum_interval(node, db[0], crossing(db, d - 1, node.t0, node.t1));
+        if (deferred_->num_extrema < kMaxDeferred) {
+          deferred_->extrema[static_cast<size_t>(deferred_->num_extrema++)] = e;
+        } else {
+          constexpr int D1 = D > 0 ? D - 1 : 0;
+          one_extremum(e, bracketed_root<D1>(pc_.c[1].data(), deg() - 1, e.a, e.b, e.ga, e.x0, true));
+        }
         continue;
       }
       const bool leaf = node.t1 - node.t0 <= kMinRelativeWidth * node.t1 || node.t1 <= kMinWidthAtZero ||
@@ -1020,7 +1205,6 @@ class BernsteinIsolator {
       top += 2;  // left child on top: intervals come off the stack in increasing order
     }
     if (have) examine(ca, cb);
-    flush_extrema();
     return count_;
   }
 
@@ -1065,7 +1249,7 @@ class BernsteinIsolator {
   // like s^k and the subdivision's absolute rounding would swamp them).
   void from_power(double h, BNode& n) const {
     const int d = deg();
-    std::array<double, kN + 1> f{};
+    std::array<double, kN + 1> f;
     double hk = 1.0;
     for (int k = 0; k <= d; ++k, hk *= h) f[static_cast<size_t>(k)] = pc_.c[0][static_cast<size_t>(k)] * hk;
     for (int i = 0; i <= d; ++i) {
@@ -1104,19 +1288,26 @@ class BernsteinIsolator {
     constexpr std::array<double, 5> kTaus = {0.5, 0.4375, 0.5625, 0.375, 0.625};
     double sm = 0.0;
     for (double tau : kTaus) {
-      std::array<double, kN + 1> w = n.b;
-      left.b[0] = w[0];
-      right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
-      for (int r = 1; r <= d; ++r) {
-        for (int i = 0; i <= d - r; ++i)
-          w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
-        left.b[static_cast<size_t>(r)] = w[0];
-        right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
+      double w0 = 0.0;  // the split point's value
+      if constexpr (D > 0) {
+        de_casteljau_registers<D>(n.b, tau, left.b, right.b);
+        w0 = left.b[static_cast<size_t>(D)];
+      } else {
+        std::array<double, kN + 1> w = n.b;
+        left.b[0] = w[0];
+        right.b[static_cast<size_t>(d)] = w[static_cast<size_t>(d)];
+        for (int r = 1; r <= d; ++r) {
+          for (int i = 0; i <= d - r; ++i)
+            w[static_cast<size_t>(i)] += tau * (w[static_cast<size_t>(i + 1)] - w[static_cast<size_t>(i)]);
+          left.b[static_cast<size_t>(r)] = w[0];
+          right.b[static_cast<size_t>(d - r)] = w[static_cast<size_t>(d - r)];
+        }
+        w0 = w[0];
       }
       sm = n.t0 + tau * (n.t1 - n.t0);
       // Clear of the node's noise bound at t1 (first tested against the bound at s = 1, as in run()): else the next τ
       // (the last one is kept if all are within noise).
-      if (std::abs(w[0]) > at_one_.noise + n.err || std::abs(w[0]) > noise(n.t1) + n.err) break;
+      if (std::abs(w0) > at_one_.noise + n.err || std::abs(w0) > noise(n.t1) + n.err) break;
     }
     const double err = n.err + 2.0 * d * kEps * maxabs;
     left.t0 = n.t0, left.t1 = sm, left.err = err;
@@ -1130,66 +1321,52 @@ class BernsteinIsolator {
       left.t0 = 0.0;
     }
   }
-  void emit(double s, int m) {
-    if (count_ < capacity_) out_[count_++] = PieceRoot{s, m};
-  }
   // The root in [a, b] (f monotone there, f(a) = fa, f(b) of the other sign): fa is passed in because the callers
   // have it (measured: 32 evaluations of f per IK polynomial outside the iterations, 10 of them repeats).
   void simple_root(double a, double b, double fa, double x0) {
     emit(bracketed_root<D>(pc_.c[0].data(), deg(), a, b, fa, x0, true), 1);
   }
-  // An interval where f' changes sign once, as one_extremum needs it: only the signs of f(a), f(b) and f'(a) are
-  // used, from the node's end coefficients (end_sign) where they are certain.
-  struct ExtremumInterval {
-    double a, b, fa, fb, ga, x0;
-  };
+  // The root in [a, b] as simple_root finds it, left for bracketed_roots_lockstep (or found now if the list is full).
+  void deferred_root(double a, double b, double fa, double x0) {
+    if (deferred_->num_roots < kMaxDeferred) {
+      deferred_->roots[static_cast<size_t>(deferred_->num_roots++)] = RootTask{pc_.c[0].data(), a, b, fa, x0, piece_};
+    } else {
+      simple_root(a, b, fa, x0);
+    }
+  }
   ExtremumInterval extremum_interval(const BNode& node, double db0, double x0) const {
-    ExtremumInterval e{node.t0, node.t1, end_sign(node, 0), end_sign(node, deg()), 0.0, x0};
+    ExtremumInterval e{node.t0, node.t1, end_sign(node, 0), end_sign(node, deg()), 0.0, x0, piece_};
     // db0 = (b_1 − b_0) = f'(a)(b − a)/d exactly; its error is at most twice the node's, and f'(a)'s own Horner
     // rounding is at most rounding1_ (relative to the scale of db0: (b − a)/d).
     e.ga = std::abs(db0) > kSignMargin * (2.0 * node.err + (e.b - e.a) / deg() * rounding1_) ? db0 : value(1, e.a);
     return e;
   }
-  // The extrema of the pending intervals (two: by bracketed_root_pair on f', the same points as one at a time), then
-  // their roots (one_extremum). The roots come out of order; the caller sorts them.
-  void flush_extrema() {
-    constexpr int D1 = D > 0 ? D - 1 : 0;
-    if (num_pending_ == 2) {
-      const ExtremumInterval &e0 = pending_[0], &e1 = pending_[1];
-      double xs0 = 0.0, xs1 = 0.0;
-      bracketed_root_pair<D1>(pc_.c[1].data(), deg() - 1, {e0.a, e0.b, e0.ga, e0.x0}, {e1.a, e1.b, e1.ga, e1.x0}, xs0,
-                              xs1);
-      one_extremum(e0, xs0);
-      one_extremum(e1, xs1);
-    } else if (num_pending_ == 1) {
-      const ExtremumInterval& e = pending_[0];
-      one_extremum(e, bracketed_root<D1>(pc_.c[1].data(), deg() - 1, e.a, e.b, e.ga, e.x0, true));
-    }
-    num_pending_ = 0;
-  }
   // [a, b] where f has exactly one extremum xs (f' changes sign once): two roots around it, or none, or — if |p| has
   // its minimum there within noise — one zero point (a double root that noise pushed off the axis).
+  // Its roots are left for bracketed_roots_lockstep (deferred_root).
+ public:
   void one_extremum(const ExtremumInterval& e, double xs) {
+    one_extremum(e, xs, value(0, xs), deg() < 2 ? 0.0 : value(2, xs));
+  }
+  // The same with v = value(0, xs) and f2 = value(2, xs) (0 for degree < 2) computed by the caller.
+  void one_extremum(const ExtremumInterval& e, double xs, double v, double f2) {
     const double a = e.a, b = e.b, fa = e.fa, fb = e.fb;
-    const double v = value(0, xs), f2 = deg() < 2 ? 0.0 : value(2, xs);
     const bool left = fa * v < 0.0, right = v * fb < 0.0;
     // The roots beside the extremum start from its quadratic Taylor model v + f2 t²/2 (as in the derivative chain:
     // a quarter of the evaluations of starting at the middle, measured there).
     const double t = v * f2 < 0.0 ? std::sqrt(-2.0 * v / f2) : 0.0;
     const double x_left = t > 0.0 && xs - t > a ? xs - t : 0.5 * (a + xs);
     const double x_right = t > 0.0 && xs + t < b ? xs + t : 0.5 * (xs + b);
-    if (left && right) {  // iterated together (bracketed_root_pair): the same roots, in about the time of one
-      double r0 = 0.0, r1 = 0.0;
-      bracketed_root_pair<D>(pc_.c[0].data(), deg(), {a, xs, fa, x_left}, {xs, b, v, x_right}, r0, r1);
-      emit(r0, 1);
-      emit(r1, 1);
-      return;
-    }
-    if (left) simple_root(a, xs, fa, x_left);
+    if (left) deferred_root(a, xs, fa, x_left);
     const bool minimum = deg() < 2 || v * f2 >= 0.0;
     if (v == 0.0 || (!(left && right) && minimum && std::abs(v) <= noise(xs))) emit(xs, 2);
-    if (right) simple_root(xs, b, v, x_right);
+    if (right) deferred_root(xs, b, v, x_right);
   }
+  void emit(double s, int m) {
+    if (count_ < capacity_) out_[count_++] = PieceRoot{s, m};
+  }
+
+ private:
   // A cluster [a, b] (or an interval with a dip into the noise): its sign changes, and a zero point — a critical
   // point x* where |p| has a minimum within noise — as a root of multiplicity j + 1 (x* a root of f^(j)).
   void examine(double a, double b) {
@@ -1227,15 +1404,64 @@ class BernsteinIsolator {
   double rel_, abs_;
   Bounds at_one_{};         ///< bounds_at(1): upper bounds of the noise and rounding bounds on all of [0, 1]
   double rounding1_ = 0.0;  ///< the same rounding bound for f' at s = 1 (upper bound on [0, 1])
-  std::array<ExtremumInterval, 2> pending_{};  ///< extremum intervals waiting for flush_extrema
-  int num_pending_ = 0;
   PieceRoot* out_;
   int capacity_;
   int count_ = 0;
+  Deferred* deferred_;
+  int piece_;
 };
 
-Piece make_piece(const Poly& q, bool outer, double sigma, double beta) {
-  Piece pc;
+// The four pieces' isolators (all of degree D), then the deferred iterations of all of them at once: the extrema,
+// what one_extremum makes of each (zero points now, roots deferred), the roots. np[i]: roots written to pr[i].
+template <int D>
+void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, double absolute_noise,
+                    std::array<std::array<PieceRoot, 2 * kN + 4>, 4>& pr, std::array<int, 4>& np) {
+  Deferred deferred;
+  const auto iso = [&](int i) {
+    return BernsteinIsolator<D>(pcs[static_cast<size_t>(i)], relative_noise, absolute_noise,
+                                pr[static_cast<size_t>(i)].data(), static_cast<int>(pr[0].size()), &deferred, i);
+  };
+  std::array<BernsteinIsolator<D>, 4> isolators = {iso(0), iso(1), iso(2), iso(3)};
+  for (BernsteinIsolator<D>& b : isolators) b.run();
+  const int d = pcs[0].d;
+  constexpr int D1 = D > 0 ? D - 1 : 0;
+  std::array<RootTask, kMaxDeferred> tasks;
+  std::array<double, kMaxDeferred> xs;
+  const int ne = deferred.num_extrema;
+  for (int i = 0; i < ne; ++i) {
+    const ExtremumInterval& e = deferred.extrema[static_cast<size_t>(i)];
+    tasks[static_cast<size_t>(i)] =
+        RootTask{pcs[static_cast<size_t>(e.piece)].c[1].data(), e.a, e.b, e.ga, e.x0, e.piece};
+  }
+  bracketed_roots_lockstep<D1>(tasks.data(), ne, d - 1, xs.data());
+  // f and f'' at every extremum, four at a time.
+  std::array<double, kMaxDeferred> v, f2;
+  std::array<const double*, kMaxDeferred> cs;
+  for (int i = 0; i < ne; ++i)
+    cs[static_cast<size_t>(i)] = pcs[static_cast<size_t>(deferred.extrema[static_cast<size_t>(i)].piece)].c[0].data();
+  values_lanes<D>(cs.data(), d, xs.data(), ne, v.data());
+  if (d >= 2) {
+    constexpr int D2 = D > 1 ? D - 2 : 0;
+    for (int i = 0; i < ne; ++i)
+      cs[static_cast<size_t>(i)] = pcs[static_cast<size_t>(deferred.extrema[static_cast<size_t>(i)].piece)].c[2].data();
+    values_lanes<D2>(cs.data(), d - 2, xs.data(), ne, f2.data());
+  } else {
+    f2.fill(0.0);  // one_extremum's f2 for degree < 2
+  }
+  for (int i = 0; i < ne; ++i) {
+    const ExtremumInterval& e = deferred.extrema[static_cast<size_t>(i)];
+    const size_t u = static_cast<size_t>(i);
+    isolators[static_cast<size_t>(e.piece)].one_extremum(e, xs[u], v[u], f2[u]);
+  }
+  const int nr = deferred.num_roots;
+  bracketed_roots_lockstep<D>(deferred.roots.data(), nr, d, xs.data());
+  for (int i = 0; i < nr; ++i)
+    isolators[static_cast<size_t>(deferred.roots[static_cast<size_t>(i)].piece)].emit(xs[static_cast<size_t>(i)], 1);
+  for (int i = 0; i < 4; ++i) np[static_cast<size_t>(i)] = isolators[static_cast<size_t>(i)].count();
+}
+
+// Written in place (a returned Piece was zeroed and copied: 800 bytes each, measured in the solve's profile).
+void make_piece(const Poly& q, bool outer, double sigma, double beta, Piece& pc) {
   const int d = q.degree;
   pc.d = d, pc.outer = outer, pc.sigma = sigma, pc.beta = beta;
   const double step = outer ? sigma / beta : sigma * beta;
@@ -1252,7 +1478,6 @@ Piece make_piece(const Poly& q, bool outer, double sigma, double beta) {
     for (int k = 0; k <= d - j; ++k)
       pc.c[static_cast<size_t>(j)][static_cast<size_t>(k)] =
           (k + 1) * pc.c[static_cast<size_t>(j - 1)][static_cast<size_t>(k + 1)];
-  return pc;
 }
 
 }  // namespace
@@ -1274,7 +1499,7 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
   const double absolute_noise = options.coefficient_noise * cmax;
   const double relative_noise = options.residual_tolerance * 2.0 * d * kEps;
 
-  std::array<ChainRoot, 2 * kN + 4> found{};
+  std::array<ChainRoot, 2 * kN + 4> found;  // found[0 .. count)
   int count = 0;
   bool at_infinity = false;
   if (d >= 1) {
@@ -1283,7 +1508,9 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
       const DerivativeAt v = derivative_at(q, 0, x);
       return std::abs(v.value) > relative_noise * v.magnitude + absolute_noise * v.unit_magnitude;
     };
-    for (double sigma : {-1.0, 1.0}) {
+    std::array<Piece, 4> pcs;
+    for (int side = 0; side < 2; ++side) {
+      const double sigma = side == 0 ? -1.0 : 1.0;
       double beta = 1.0;
       for (double b : {1.0, 2.0, 0.5, 4.0, 0.25}) {
         if (clear_at(sigma * b)) {
@@ -1291,25 +1518,26 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
           break;
         }
       }
-      for (bool outer : {false, true}) {
-        const Piece pc = make_piece(q, outer, sigma, beta);
-        std::array<PieceRoot, 2 * kN + 4> pr{};
-        const int np =
-            pc.d == kN
-                ? BernsteinIsolator<kN>(pc, relative_noise, absolute_noise, pr.data(), static_cast<int>(pr.size()))
-                      .run()
-                : BernsteinIsolator<0>(pc, relative_noise, absolute_noise, pr.data(), static_cast<int>(pr.size()))
-                      .run();
-        for (int i = 0; i < np; ++i) {
-          const PieceRoot& r = pr[static_cast<size_t>(i)];
-          if (outer && r.s == 0.0) {
-            at_infinity = true;  // a zero point at T = ∞ (θ1 = π for T1 = tan(θ1/2))
-            continue;
-          }
-          const double x = outer ? sigma * beta / r.s : sigma * beta * r.s;
-          if (std::isfinite(x) && count < static_cast<int>(found.size()))
-            found[static_cast<size_t>(count++)] = {x, r.multiplicity};
+      for (int o = 0; o < 2; ++o) make_piece(q, o == 1, sigma, beta, pcs[static_cast<size_t>(2 * side + o)]);
+    }
+    std::array<std::array<PieceRoot, 2 * kN + 4>, 4> pr;  // only the first np[i] are written and read
+    std::array<int, 4> np{};
+    if (d == kN) {
+      isolate_pieces<kN>(pcs, relative_noise, absolute_noise, pr, np);
+    } else {
+      isolate_pieces<0>(pcs, relative_noise, absolute_noise, pr, np);
+    }
+    for (int piece = 0; piece < 4; ++piece) {
+      const Piece& pc = pcs[static_cast<size_t>(piece)];
+      for (int i = 0; i < np[static_cast<size_t>(piece)]; ++i) {
+        const PieceRoot& r = pr[static_cast<size_t>(piece)][static_cast<size_t>(i)];
+        if (pc.outer && r.s == 0.0) {
+          at_infinity = true;  // a zero point at T = ∞ (θ1 = π for T1 = tan(θ1/2))
+          continue;
         }
+        const double x = pc.outer ? pc.sigma * pc.beta / r.s : pc.sigma * pc.beta * r.s;
+        if (std::isfinite(x) && count < static_cast<int>(found.size()))
+          found[static_cast<size_t>(count++)] = {x, r.multiplicity};
       }
     }
   }
@@ -1345,6 +1573,32 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
     for (int i = best + 1; i + 1 < count; ++i) found[static_cast<size_t>(i)] = found[static_cast<size_t>(i + 1)];
     --count;
   }
+  // One Horner pass per root gives Σ|c_k||x|^k and p'(x) (a second pass for p^(m) only when m > 1): those of
+  // derivative_at(q, 0, x), four roots at a time (two SSE2 vectors, the same operations: bit-identical).
+  std::array<double, 2 * kN + 4> mags, slopes;
+  for (int j = 0; j < count; j += 4) {
+    int l[4];
+    for (int i = 0; i < 4; ++i) l[i] = j + i < count ? j + i : j;
+    const auto at = [&](int i) { return found[static_cast<size_t>(l[i])].x; };
+    const __m128d sign = _mm_set1_pd(-0.0);
+    const __m128d x0 = _mm_set_pd(at(1), at(0)), x1 = _mm_set_pd(at(3), at(2));
+    const __m128d ax0 = _mm_andnot_pd(sign, x0), ax1 = _mm_andnot_pd(sign, x1);
+    __m128d v0 = _mm_setzero_pd(), v1 = v0, d0 = v0, d1 = v0, s0 = v0, s1 = v0;
+    for (int k = d; k >= 0; --k) {
+      const __m128d ck = _mm_set1_pd(q.c[static_cast<size_t>(k)] * kFalling.v[k][0]);
+      d0 = _mm_add_pd(_mm_mul_pd(d0, x0), v0);
+      d1 = _mm_add_pd(_mm_mul_pd(d1, x1), v1);
+      v0 = _mm_add_pd(_mm_mul_pd(v0, x0), ck);
+      v1 = _mm_add_pd(_mm_mul_pd(v1, x1), ck);
+      s0 = _mm_add_pd(_mm_mul_pd(s0, ax0), _mm_andnot_pd(sign, ck));
+      s1 = _mm_add_pd(_mm_mul_pd(s1, ax1), _mm_andnot_pd(sign, ck));
+    }
+    alignas(16) double dd[4], ss[4];
+    _mm_store_pd(dd, d0), _mm_store_pd(dd + 2, d1);
+    _mm_store_pd(ss, s0), _mm_store_pd(ss + 2, s1);
+    for (int i = 0; i < 4 && j + i < count; ++i)
+      slopes[static_cast<size_t>(j + i)] = dd[i], mags[static_cast<size_t>(j + i)] = ss[i];
+  }
   int k = 0;
   bool zero_done = zeros == 0;
   for (int i = 0; i < count; ++i) {
@@ -1354,10 +1608,8 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
       zero_done = true;
     }
     const int m = std::min(r.multiplicity, d);
-    // One Horner pass gives Σ|c_k||x|^k and p'(x): a second pass for p^(m) only when m > 1.
-    const DerivativeAt at = derivative_at(q, 0, r.x);
-    const double mag = at.magnitude;
-    const double dm = std::abs(m == 1 ? at.next : derivative_at(q, m, r.x).value);
+    const double mag = mags[static_cast<size_t>(i)];
+    const double dm = std::abs(m == 1 ? slopes[static_cast<size_t>(i)] : derivative_at(q, m, r.x).value);
     double err = kInf;
     if (dm != 0.0) {
       const double ratio = kFalling.v[m][m] * kEps * mag / dm;

@@ -9,6 +9,7 @@
 
 #include <Eigen/LU>
 
+#include "cellmate/core/atan2_pair.hpp"
 #include "cellmate/core/polynomial.hpp"
 #include "cellmate/core/se3.hpp"
 #include "cellmate/robot/kinematics.hpp"
@@ -288,10 +289,13 @@ Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept 
     if (jt.pre.matrix() != Eigen::Matrix4d::Identity() || jt.axis != Vec3::UnitZ()) ch.fast = false;
     ch.post_R[size_t(j)] = jt.post.linear();
     const Mat3& P = ch.post_R[size_t(j)];
-    const auto is = [&P](double c, double s) {
-      Mat3 rx;
-      rx << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c;
-      return (P - rx).cwiseAbs().maxCoeff() <= 1e-15;
+    // max |P − Rx(c, s)| ≤ 1e-15 entrywise, the first row and column (those of every Rx) compared once, no Mat3 built
+    // (measured, the bench poses: make_chain 0.12 → 0.07 µs without the clock's 0.03).
+    const bool x_axis = std::max({std::abs(P(0, 0) - 1.0), std::abs(P(0, 1)), std::abs(P(0, 2)), std::abs(P(1, 0)),
+                                  std::abs(P(2, 0))}) <= 1e-15;
+    const auto is = [&P, x_axis](double c, double s) {
+      return x_axis && std::max({std::abs(P(1, 1) - c), std::abs(P(1, 2) + s), std::abs(P(2, 1) - s),
+                                 std::abs(P(2, 2) - c)}) <= 1e-15;
     };
     ch.twist[size_t(j)] = is(0.0, 1.0) ? 1 : is(-1.0, 0.0) ? 2 : is(1.0, 0.0) ? 3 : 0;
     ch.post_t[size_t(j)] = jt.post.translation();
@@ -519,6 +523,11 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
 }
 
 struct Context {
+  // A constructor, not aggregate initialisation: that would zero `starts` (3 KB per solve) though only the first
+  // num_starts are ever read.
+  Context(const robot::RobotModel& m, const Iso3& t, const Gen3LiteIkParams& p, const Setup& s, const Chain& c,
+          std::vector<IkSolution>& o, Gen3LiteIkProfile* pr)
+      : model(m), target(t), params(p), S(s), chain(c), out(o), profile(pr) {}
   const robot::RobotModel& model;
   const Iso3& target;
   const Gen3LiteIkParams& params;
@@ -530,7 +539,7 @@ struct Context {
   /// Start points already handed to the polish (the first kStarts): from an ill-conditioned root the branches tried
   /// (Cramer and both roots of (8), both signs of s4 ≈ 0, nearby θ1) often give the same joint vector to ~1e-12.
   static constexpr int kStarts = 64;
-  std::array<std::array<double, 6>, kStarts> starts{};
+  std::array<std::array<double, 6>, kStarts> starts;
   int num_starts = 0;
 };
 
@@ -578,8 +587,8 @@ void add_solution(Context& cx, const Candidate& cand) {
 }
 
 /// Table 2 from θ3 − θ2 on: θ5 (11a), θ2 (4)/(5), θ3, θ6 (10a)/(10b), then the polish. (c32, s32) = cos, sin of
-/// th32. Every cos/sin the FK of the polish needs comes from here (normalised atan2 arguments and angle sums), not
-/// from trigonometric calls (measured: sincos was the largest item of the solve).
+/// th32 (NaN: computed here from them). Every cos/sin the FK of the polish needs comes from here (normalised atan2
+/// arguments and angle sums), not from trigonometric calls (measured: sincos was the largest item of the solve).
 void finish(Context& cx, double theta1, double c1, double s1, double c4, double s4, double th32, double c32,
             double s32) {
   const Setup& S = cx.S;
@@ -597,15 +606,11 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
   };
   double c5, s5, c2, s2, c6, s6;
   unit(c4 * m13 + s4 * m23, -m33, c5, s5);
-  const double theta5 = std::atan2(s5, c5);
   // (4), (5): a2 c2 = X − b4 s32 − b5 s4 c32, a2 s2 = Y − b4 c32 + b5 s4 s32.
   const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
   const double sg = S.dh.a2 > 0 ? 1.0 : -1.0;
   unit(sg * (Y - b[3] * c32 + b[4] * s4 * s32), sg * (X - b[3] * s32 - b[4] * s4 * c32), c2, s2);
-  const double theta2 = std::atan2(s2, c2);
-  const double theta3 = theta2 + th32;
   const double c3 = c2 * c32 - s2 * s32, s3 = s2 * c32 + c2 * s32;
-  const double theta4 = std::atan2(s4, c4);
   // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
   const std::array<double, 5> cs = {c1, c2, c3, c4, c5}, sn = {s1, s2, s3, s4, s5};
   // Only the first column of Q6 is needed: Q5ᵀ(Q4ᵀ(… Q1ᵀ q1)), five matrix-vector products instead of five 3×3
@@ -620,7 +625,16 @@ void finish(Context& cx, double theta1, double c1, double s1, double c4, double 
     q6 = kCosAlpha[size_t(i)] == 0.0 ? Vec3(x, z, y) : Vec3(x, y, -z);
   }
   unit(q6.y(), q6.x(), c6, s6);
-  const double theta6 = std::atan2(s6, c6);
+  // The angles, two at a time (atan2_pair); θ3 − θ2 from its unit (cos, sin) unless the caller has it (th32 not NaN).
+  double theta2, theta4, theta5, theta6, t32, unused;
+  detail::atan2_pair(s2, c2, s5, c5, theta2, theta5);
+  detail::atan2_pair(s4, c4, s6, c6, theta4, theta6);
+  if (std::isnan(th32)) {
+    detail::atan2_pair(s32, c32, 0.0, 1.0, t32, unused);
+  } else {
+    t32 = th32;
+  }
+  const double theta3 = theta2 + t32;
   Candidate cand;
   cand.q.resize(6);
   const std::array<double, 6> all = {theta1, theta2, theta3, theta4, theta5, theta6};
@@ -650,7 +664,7 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
     // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
     const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
     const double n32 = std::sqrt(s32 * s32 + c32 * c32);
-    if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::atan2(s32, c32), c32 / n32, s32 / n32);
+    if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::numeric_limits<double>::quiet_NaN(), c32 / n32, s32 / n32);
     if (!s4_small) return;
   }
   const auto harmonic = [&](double ks, double kc, double k0) {
@@ -712,7 +726,7 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   S.r = link0_T_link6.translation() - S.dh.b[5] * S.Q.col(2);  // (3)
   build_polynomial(S);
   const Chain chain = make_chain(model, world_T_tool);
-  Context cx{model, world_T_tool, params, S, chain, out, profile};
+  Context cx(model, world_T_tool, params, S, chain, out, profile);
   const Clock::time_point t1 = profile ? Clock::now() : Clock::time_point{};
   // E carries the rounding of the cancellations in (13c)–(16), far above the Horner bound the root finder assumes
   // for exact coefficients (measured: |p| ≈ 40× that bound at a true double root, and an absolute error of
@@ -728,9 +742,15 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   if (profile) profile->real_roots = roots.count;
   if (roots_ok) {
     const std::span<const RealRoot> rs(roots.roots.data(), static_cast<size_t>(roots.count));
+    // θ1 = 2 atan T1 for every root, two at a time (atan2_pair).
+    std::array<double, kMaxPolynomialDegree + 1> theta1s{};
+    for (size_t i = 0; i < rs.size(); i += 2) {
+      const double x1 = i + 1 < rs.size() ? rs[i + 1].x : 0.0;
+      detail::atan2_pair(rs[i].x, 1.0, x1, 1.0, theta1s[i], theta1s[i + 1]);
+    }
     for (size_t i = 0; i < rs.size(); ++i) {
       const RealRoot& root = rs[i];
-      const double theta1 = 2.0 * std::atan(root.x);
+      const double theta1 = 2.0 * theta1s[i];
       // Ill-conditioned roots: a multiple root, a large error estimate (scaled by the noise of E, see above), or a
       // close neighbour — a double root that the noise of E split into two real roots, both off by ~√noise, whose
       // midpoint is accurate (the centroid of a cluster is well conditioned). Back substitution is then very
