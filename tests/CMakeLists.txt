@@ -135,6 +135,8 @@ if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(box_filling_snatched box_filling_snatched.sh)
   # A full box: the co-worker takes two far-row shells out; the hold ends by itself and the space is filled (45 s).
   cellmate_scenario_test(box_filling_resume box_filling_resume.sh)
+  # A full first layer; the co-worker lays a sheet over it: the new layer is seen, the hold ends, a shell is put on it.
+  cellmate_scenario_test(box_filling_layer box_filling_layer.sh)
   # The overload abort in the slide (abort_force lowered to 5 N): back off, plan again, the shell still held (26 s).
   cellmate_scenario_test(box_filling_overload box_filling_overload.sh)
   # Giving up a held shell (abort_force 5 N, max_retries 1): put down on the set_aside spot on the bench (45 s).

@@ -46,6 +46,7 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   flag("adaptive_impedance", p.adaptive_impedance);
   flag("reorganize", p.reorganize);
   flag("goal_finger_yaw", p.goal_finger_yaw);
+  flag("new_layers", p.new_layers);
   double grid_min_points = p.grid_min_points;
   num("grid_min_points", grid_min_points);
   p.grid_min_points = int(std::lround(grid_min_points));  // OccupancyGrid::create checks the range

@@ -90,6 +90,9 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
                                                                const BoxFillingParams& p) {
   if (!(p.item_diameter_m > 0) || !(p.item_height_m > 0))
     return make_error(ErrorCode::kInvalidArgument, "box_filling: item size must be > 0");
+  if (const char* why = perception::validate(p.layer))
+    return make_error(ErrorCode::kInvalidArgument, std::string("box_filling: layer: ") + why);
+  if (p.layer_frames < 1) return make_error(ErrorCode::kInvalidArgument, "box_filling: layer_frames must be >= 1");
   if (!(inner_length(p) > p.item_diameter_m) || !(inner_width(p) > p.item_diameter_m))
     return make_error(ErrorCode::kInvalidArgument, "box_filling: the box's inside is smaller than one item");
   if (Status st = control::CartesianImpedance::validate_params(p.impedance); !st) return st.error();
@@ -287,8 +290,10 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
       if (box_found_) {
         world_T_box_ = det.world_T_box;
         // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner).
-        world_T_grid_ =
-            det.world_T_box * Eigen::Translation3d(-0.5 * inner_length(p_), -0.5 * inner_width(p_), p_.box_wall_m);
+        // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner, on the current
+        // layer).
+        world_T_grid_ = det.world_T_box *
+                        Eigen::Translation3d(-0.5 * inner_length(p_), -0.5 * inner_width(p_), p_.box_wall_m + layer_z_);
         if (box_static_) {
           perception::DepthFrameView f;
           f.depth =
@@ -298,6 +303,25 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
           f.world_T_camera = v.O_T_C;
           f.world_T_box = world_T_grid_;
           if (grid_.update(f) == perception::OccupancyUpdateResult::kOk) ++grid_frames_;
+          // A new layer while the box is full: the grid starts again on it (layer.hpp).
+          if (!p_.reorganize && p_.new_layers && holding_full_) {
+            perception::SurfaceParams sp = p_.layer;
+            sp.probe_height_m = p_.item_height_m;
+            const perception::SurfaceEstimate e = perception::estimate_surface(
+                perception::depth_span(v), cam, world_T_grid_, inner_length(p_), inner_width(p_), sp);
+            const double room = (p_.box_height_m - p_.box_wall_m) - (layer_z_ + e.height_m);
+            const bool layer = e.flat && e.height_m >= 0.5 * p_.item_height_m && room >= p_.item_height_m;
+            layer_frames_ = layer ? layer_frames_ + 1 : 0;
+            if (layer_frames_ >= p_.layer_frames) {
+              layer_z_ += e.height_m;
+              layer_frames_ = 0;
+              ++layers_;
+              grid_.reset();
+              out.emit(hal::EventKind::kInfo,
+                       "new layer %.0f mm above the box floor (%.0f%% of %d samples flat): filling it", 1e3 * layer_z_,
+                       100.0 * e.fraction, e.samples);
+            }
+          }
           // The grid's own non-static flag (cells that changed their mind recently) is not a pause reason: with
           // depth noise, cells on an item's edge flicker for good (measured: a pause that never cleared). Points
           // above the rim (the box detector's kOccluded) are the reason, as in seed 000 §3.5.
@@ -1344,6 +1368,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"wide_grasps", double(wide_grasps_), ""},
       {"slips", double(slips_), ""},
       {"items_set_aside", double(set_aside_count_), ""},
+      {"layers_started", double(layers_), ""},
       {"force_aborts", double(aborts_), ""},
       {"cycle_time_mean", placed_ ? cycle_sum_ / placed_ : 0.0, "s"},
       {"cycle_time_max", cycle_max_, "s"},

@@ -47,6 +47,7 @@
 #include "cellmate/perception/conveyor.hpp"
 #include "cellmate/perception/grid_items.hpp"
 #include "cellmate/perception/items_detection.hpp"
+#include "cellmate/perception/layer.hpp"
 #include "cellmate/perception/occupancy_grid.hpp"
 #include "cellmate/placing/placing.hpp"
 #include "cellmate/planning/trajectory_planner.hpp"
@@ -149,8 +150,13 @@ struct BoxFillingParams {
   std::optional<Vec3> box_layout_centre;
   double finger_clearance_m = 0.005;  ///< around each pad's footprint when choosing the finger yaw
   bool goal_finger_yaw = false;       ///< fill mode: turn the held item so the pads close along the goal's freest axis
-  double no_item_event_s = 10.0;      ///< no item at the pick point this long (waiting for one): said once
-  double done_after_s = 10.0;         ///< box full (fill) / all reorganized (reorganize) this long: done
+  /// Fill mode, while holding a full box: a flat surface over the box's content (a sheet laid on a full layer) with
+  /// room for an item under the rim becomes the grid's new floor (perception/layer.hpp); layer_frames in a row.
+  bool new_layers = true;
+  perception::SurfaceParams layer;
+  int layer_frames = 15;
+  double no_item_event_s = 10.0;  ///< no item at the pick point this long (waiting for one): said once
+  double done_after_s = 10.0;     ///< box full (fill) / all reorganized (reorganize) this long: done
   /// Experiments only (default 0): added to Alg. 1's goal and start (box grid frame, m) before the motion, so û is
   /// unchanged — a perception error of known size, for seed 000 Fig. 10's "goal estimated beside the gap"
   /// (scripts/box_filling_fig10.sh). |each| ≤ 0.05 m.
@@ -280,6 +286,9 @@ class BoxFillingCell final : public hal::Cell {
   bool pick_view_blocked_ = false;  // the last frame saw something well above an item top at the pick point
   double no_item_since_ = -1;       // since when no item waits at the grasp point (kLocateConveyor)
   bool no_item_reported_ = false;
+  double layer_z_ = 0.0;  // the current layer's floor above the box floor (m)
+  int layer_frames_ = 0;
+  int layers_ = 0;
   int aside_step_ = 0;  // kSetAside: 0 to above the spot, 1 down, 2 contact, 3 open, 4 up
   int set_aside_count_ = 0;
   bool closing_ = false;
