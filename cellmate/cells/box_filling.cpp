@@ -161,7 +161,9 @@ BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingP
         gp.item_diameter_m = p.item_diameter_m;
         return gp;
       }()) {
-  grid_.set_carving(p_.reorganize || p_.goal_finger_yaw);  // fill mode: only while holding a full box (create())
+  // Full carving (reorganize, goal_finger_yaw) is always on; fill mode's carves only while holding a full box
+  // (create()).
+  grid_.set_carving(grid_.spec().carve_wall_shadow);
 }
 
 void BoxFillingCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
@@ -487,7 +489,7 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   if (r != placing::PlacingResult::kOk) return false;
   if (holding_full_) out.emit(hal::EventKind::kInfo, "free subgrid again (%d places): resuming", free_item_slots());
   holding_full_ = false;
-  grid_.set_carving(p_.reorganize || p_.goal_finger_yaw);
+  grid_.set_carving(grid_.spec().carve_wall_shadow);
   full_since_ = -1;
   slots_last_ = free_item_slots();  // before this item: how many still fit
   if (slots_initial_ < 0) slots_initial_ = slots_last_;
