@@ -7,6 +7,10 @@
 //   IK_cputime/gen3_lite/cellmate, IK_cputime/gen3_lite/KDL_LMA  the same two rows timed by the thread-CPU clock
 //                                 instead (the clock of the earlier rounds; see below)
 //   IK_multistart/gen3_lite/cellmate  solve_ik_multistart (33 starts), for reference: success = any solution
+//   IK_ratio/gen3_lite/cellmate_vs_KDL_LMA  the two main rows' calls interleaved pose by pose (the order alternating),
+//                                 so that both solvers see the same machine at the same moment: cellmate_us and
+//                                 lma_us (medians), ratio = lma_us / cellmate_us (issue 6's target: >= 20), and
+//                                 pose_ratio (median over the poses of the per-pose ratio)
 //   IK_split/gen3_lite/cellmate   the analytic solve by phase (Gen3LiteIkProfile, steady_clock inside the solver):
 //                                 polynomial_us, roots_us, back_us (Table 2 + Newton polish) medians; candidates
 //                                 and newton_steps per call
@@ -66,7 +70,7 @@ double median(std::vector<double> v) {
 }
 
 struct Fixture {
-  Fixture() : model(*robot::builtin_robot("gen3_lite")), chain(robot::to_kdl_chain(model)) {
+  Fixture() : model(*robot::builtin_robot("gen3_lite")), chain(robot::to_kdl_chain(model)), solver(model) {
     Rng rng(2022);
     for (int i = 0; i < kPoses; ++i) {
       JointVector q(6), start(6);
@@ -81,6 +85,8 @@ struct Fixture {
   }
   robot::RobotModel model;
   KDL::Chain chain;
+  // The analytic solver prepared once for the model, as the KDL solvers below are constructed once for the chain.
+  ik::Gen3LiteIk solver;
   std::vector<JointVector> q_true, starts;
   std::vector<Iso3> targets;
   std::vector<KDL::Frame> kdl_targets;
@@ -147,7 +153,7 @@ void ik_analytic(benchmark::State& st, TimeBy clock) {
   for (auto _ : st) {
     const size_t k = i++ % kPoses;
     const double t0 = now_us(clock);
-    ik::solve_gen3_lite(f.model, f.targets[k], {}, out);
+    f.solver.solve(f.targets[k], {}, out);
     const double t1 = now_us(clock);
     benchmark::DoNotOptimize(out.data());
     if (times.size() < kPoses) {  // first pass over the poses: record time and check success
@@ -176,7 +182,7 @@ void ik_split(benchmark::State& st) {
   for (auto _ : st) {
     const size_t k = i++ % kPoses;
     ik::Gen3LiteIkProfile p;
-    ik::solve_gen3_lite(f.model, f.targets[k], {}, out, &p);
+    f.solver.solve(f.targets[k], {}, out, &p);
     benchmark::DoNotOptimize(out.data());
     if (poly.size() < kPoses) {
       poly.push_back(p.polynomial_us), roots.push_back(p.roots_us), back.push_back(p.back_substitution_us);
@@ -217,12 +223,54 @@ void ik_kdl(benchmark::State& st, Solver& solver, TimeBy clock) {
   set_counters(st, ok, calls, times, clock);
 }
 
+KDL::ChainIkSolverPos_LMA make_lma(const KDL::Chain& chain);
+
 void ik_kdl_lma(benchmark::State& st, TimeBy clock) {
+  KDL::ChainIkSolverPos_LMA solver = make_lma(fixture().chain);
+  ik_kdl(st, solver, clock);
+}
+
+KDL::ChainIkSolverPos_LMA make_lma(const KDL::Chain& chain) {
   // KDL's default weights are (1, 1, 1, 0.01, 0.01, 0.01) with eps 1e-5, which stops ~5e-4 rad off; unit weights
   // and eps 1e-10 (our residual tolerance) instead, 500 iterations as the default.
   Eigen::Matrix<double, 6, 1> weights = Eigen::Matrix<double, 6, 1>::Ones();
-  KDL::ChainIkSolverPos_LMA solver(fixture().chain, weights, 1e-10, 500, 1e-15);
-  ik_kdl(st, solver, clock);
+  return KDL::ChainIkSolverPos_LMA(chain, weights, 1e-10, 500, 1e-15);
+}
+
+// Both solvers on the same pose one after the other (which one first alternates with the pose), steady clock: a
+// load change on the shared machine between two rows cannot move the ratio.
+void ik_ratio(benchmark::State& st) {
+  Fixture& f = fixture();
+  KDL::ChainIkSolverPos_LMA lma = make_lma(f.chain);
+  KDL::JntArray q_out(6);
+  std::vector<ik::IkSolution> out;
+  out.reserve(16);
+  std::vector<double> ta, tl, ratio;
+  ta.reserve(kPoses), tl.reserve(kPoses), ratio.reserve(kPoses);
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ % kPoses;
+    double a = 0.0, l = 0.0;
+    for (int w = 0; w < 2; ++w) {
+      const bool analytic = (w == 0) == (k % 2 == 0);
+      const double t0 = steady_us();
+      if (analytic) {
+        f.solver.solve(f.targets[k], {}, out);
+      } else {
+        lma.CartToJnt(f.kdl_starts[k], f.kdl_targets[k], q_out);
+      }
+      const double t1 = steady_us();
+      (analytic ? a : l) = t1 - t0;
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::DoNotOptimize(q_out.data);
+    if (ta.size() < kPoses) ta.push_back(a), tl.push_back(l), ratio.push_back(l / a);
+  }
+  const double ma = median(ta), ml = median(tl);
+  st.counters["cellmate_us"] = ma;
+  st.counters["lma_us"] = ml;
+  st.counters["ratio"] = ma > 0 ? ml / ma : 0.0;
+  st.counters["pose_ratio"] = median(ratio);
 }
 
 void ik_kdl_nr_jl(benchmark::State& st) {
@@ -266,6 +314,7 @@ void ik_kdl_lma_steady(benchmark::State& st) { ik_kdl_lma(st, TimeBy::kSteady); 
 void ik_kdl_lma_cpu(benchmark::State& st) { ik_kdl_lma(st, TimeBy::kThreadCpu); }
 
 BENCHMARK(ik_analytic_steady)->Name("IK/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
+BENCHMARK(ik_ratio)->Name("IK_ratio/gen3_lite/cellmate_vs_KDL_LMA")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
 BENCHMARK(ik_split)->Name("IK_split/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
 BENCHMARK(ik_kdl_lma_steady)->Name("IK/gen3_lite/KDL_LMA")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
 BENCHMARK(ik_kdl_nr_jl)->Name("IK_NR_JL/gen3_lite/KDL")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);

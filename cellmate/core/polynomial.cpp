@@ -74,14 +74,32 @@ DerivativeAt derivative_at(const Poly& p, int j, double x) {
 // True when the leading coefficient c[deg] is zero or stands for a root beyond `threshold`: the largest root of a
 // degree-d polynomial satisfies max|root| >= (|c[d-k]/c[d]| / C(d,k))^(1/k) for every k (|e_k| <= C(d,k) R^k).
 // Written without pow: |c[d-k]| > |c[d]| C(d,k) threshold^k. An overflowing threshold^k means "never".
+// C(n, k) for n, k <= kN, exact (integers below 2^53), from a table: the running product binom · (n − k + 1) / k
+// gives the same values but was a chain of 16 dependent divisions per call (measured: ~1% of the IK solve).
+struct BinomialTable {
+  double v[kN + 1][kN + 1] = {};
+};
+constexpr BinomialTable make_binomial_table() {
+  BinomialTable t;
+  for (int n = 0; n <= kN; ++n) {
+    double b = 1.0;
+    t.v[n][0] = 1.0;
+    for (int k = 1; k <= n; ++k) {
+      b = b * (n - k + 1) / k;
+      t.v[n][k] = b;
+    }
+  }
+  return t;
+}
+constexpr BinomialTable kBinomial = make_binomial_table();
+
 bool leading_negligible(const Poly& p, int deg, double threshold) {
   const double lead = std::abs(p.c[static_cast<size_t>(deg)]);
   if (lead == 0.0) return true;
-  double tk = 1.0, binom = 1.0;
+  double tk = 1.0;
   for (int k = 1; k <= deg; ++k) {
     tk *= threshold;
-    binom = binom * (deg - k + 1) / k;
-    if (std::abs(p.c[static_cast<size_t>(deg - k)]) > lead * binom * tk) return true;
+    if (std::abs(p.c[static_cast<size_t>(deg - k)]) > lead * kBinomial.v[deg][k] * tk) return true;
   }
   return false;
 }

@@ -29,6 +29,7 @@ constexpr double kCoefficientNoise = 1e-14;
 /// To (−π, π]. The angles here are at most a few turns off, so a loop beats std::remainder (measured: remainder
 /// was 10% of the solve, mostly in the duplicate test).
 double wrap(double a) noexcept {
+  if (a <= kPi && a > -kPi) return a;  // the common case (NaN fails both tests)
   if (!std::isfinite(a)) return a;
   if (std::abs(a) > 64.0) a = std::remainder(a, 2.0 * kPi);
   while (a > kPi) a -= 2.0 * kPi;
@@ -273,15 +274,23 @@ struct Chain {
   /// entry (cos 90° is 6e-17 in double), is far below every tolerance of the polish.
   std::array<int, 6> twist{};
   std::array<Vec3, 6> post_t;
+  /// post_t[j] is (0, 0, b) (1), (a, 0, b) (2) or anything (0): Table 1's a_i, b_i. Then M·post_t is M's last one or
+  /// two columns times b (and a): the products with the exact zeros add nothing (x + 0 = x), so the same values for a
+  /// third of the FK's products (measured in docs/ik_gen3_lite.md).
+  std::array<int, 6> post_kind{};
   std::array<double, 6> offset{};
+  std::array<double, 6> lower{}, upper{};  ///< the model's joint limits (RobotModel::within_limits, tolerance 0)
   Mat3 tool_R;
   Vec3 tool_t;
-  Mat3 target_R;  ///< link0_T_target
+  Iso3 base_inverse, tool_inverse;  ///< the model's base⁻¹ and tool⁻¹
+  Mat3 target_R;                    ///< link0_T_target
   Vec3 target_t;
   Mat3 target_tool_R;  ///< target_R · tool_Rᵀ: the rotation error is target_R (R tool_R)ᵀ = target_tool_R Rᵀ
 };
 
-Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept {
+/// The model's part of the chain (everything but the target), prepared once per Gen3LiteIk (or per
+/// solve_gen3_lite call).
+Chain make_chain(const robot::RobotModel& m) noexcept {
   Chain ch;
   ch.fast = true;
   for (int j = 0; j < 6; ++j) {
@@ -299,15 +308,25 @@ Chain make_chain(const robot::RobotModel& m, const Iso3& world_T_tool) noexcept 
     };
     ch.twist[size_t(j)] = is(0.0, 1.0) ? 1 : is(-1.0, 0.0) ? 2 : is(1.0, 0.0) ? 3 : 0;
     ch.post_t[size_t(j)] = jt.post.translation();
+    const Vec3& pt = ch.post_t[size_t(j)];
+    ch.post_kind[size_t(j)] = pt.y() != 0.0 ? 0 : pt.x() == 0.0 ? 1 : 2;
     ch.offset[size_t(j)] = jt.offset;
+    ch.lower[size_t(j)] = jt.limits.lower;
+    ch.upper[size_t(j)] = jt.limits.upper;
   }
   ch.tool_R = m.tool().linear();
   ch.tool_t = m.tool().translation();
-  const Iso3 link0_T_target = m.base().inverse() * world_T_tool;
+  ch.base_inverse = m.base().inverse();
+  ch.tool_inverse = m.tool().inverse();
+  return ch;
+}
+
+/// The target's part: link0_T_target = base⁻¹ · world_T_tool.
+void set_target(Chain& ch, const Iso3& world_T_tool) noexcept {
+  const Iso3 link0_T_target = ch.base_inverse * world_T_tool;
   ch.target_R = link0_T_target.linear();
   ch.target_t = link0_T_target.translation();
   ch.target_tool_R = ch.target_R * ch.tool_R.transpose();
-  return ch;
 }
 
 /// FK of the chain: joint axes (z_k, o_k, for the Jacobian) and the tool pose, all in link 0.
@@ -362,7 +381,17 @@ double chain_residual(const Chain& ch, const JointTrig& t, ChainFk& f, Vec6& e) 
     M.col(0) = c * R.col(0) + s * R.col(1);
     M.col(1) = c * R.col(1) - s * R.col(0);
     M.col(2) = R.col(2);
-    p += M * ch.post_t[u];
+    const Vec3& pt = ch.post_t[u];
+    switch (ch.post_kind[u]) {
+      case 1:
+        p += M.col(2) * pt.z();
+        break;
+      case 2:
+        p += M.col(0) * pt.x() + M.col(2) * pt.z();
+        break;
+      default:
+        p += M * pt;
+    }
     switch (ch.twist[u]) {  // R = M Rx(α)
       case 1:
         R.col(0) = M.col(0), R.col(1) = M.col(2), R.col(2) = -M.col(1);
@@ -396,13 +425,22 @@ Mat6 chain_jacobian(const ChainFk& f) noexcept {
 /// Newton's method on the 6×6 tool Jacobian from an analytic candidate, on the link-0 chain. True (and `sol`
 /// filled) when the pose is reproduced to `tol`. Same steps and stopping rules as polish_generic below.
 // A polished candidate as the caller sees it: angles wrapped, residuals, within-limits flag.
-void finish_solution(const robot::RobotModel& m, JointVector& q, const Vec6& e, int it, IkSolution& sol) {
+// `ch` (the fast chain) carries the model's limits: RobotModel::within_limits' test without the call and its walk
+// over the joints' records.
+void finish_solution(const robot::RobotModel& m, const Chain* ch, JointVector& q, const Vec6& e, int it,
+                     IkSolution& sol) {
   for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
   sol.q = q;
   sol.position_error_m = e.head<3>().norm();
   sol.rotation_error_rad = e.tail<3>().norm();
   sol.iterations = it;
-  sol.within_limits = m.within_limits(q);
+  if (ch) {
+    bool in = true;
+    for (int j = 0; j < 6; ++j) in &= q[j] >= ch->lower[size_t(j)] && q[j] <= ch->upper[size_t(j)];
+    sol.within_limits = in;
+  } else {
+    sol.within_limits = m.within_limits(q);
+  }
 }
 
 /// max_j |wrap(a_j − b_j)| ≤ tol, exiting at the first joint that differs: the same answer as comparing the wrapped
@@ -480,7 +518,7 @@ bool polish_fast(const robot::RobotModel& m, const Chain& ch, JointVector q, Joi
   }
   if (steps) *steps += it;
   if (!(res <= tol)) return false;
-  finish_solution(m, q, e, it, sol);
+  finish_solution(m, &ch, q, e, it, sol);
   return true;
 }
 
@@ -518,7 +556,7 @@ bool polish_generic(const robot::RobotModel& m, const Iso3& target, JointVector 
     }
   }
   if (!(res <= tol)) return false;
-  finish_solution(m, q, e, it, sol);
+  finish_solution(m, nullptr, q, e, it, sol);
   return true;
 }
 
@@ -703,6 +741,46 @@ void back_substitute(Context& cx, double theta1, bool robust) {
 
 }  // namespace
 
+namespace {
+
+/// What a solve needs of the model, read and checked once: the DH numbers and the link-0 chain (without a target).
+struct Prepared {
+  const char* error = nullptr;  ///< read_dh's reason, or nullptr
+  Dh dh;
+  Chain chain;
+};
+
+void prepare(const robot::RobotModel& model, Prepared& p) noexcept {
+  p.error = read_dh(model, &p.dh);
+  if (!p.error) p.chain = make_chain(model);
+}
+
+IkResult solve_prepared(const robot::RobotModel& model, const Prepared& prep, const Iso3& world_T_tool,
+                        const Gen3LiteIkParams& params, std::vector<IkSolution>& out, Gen3LiteIkProfile* profile,
+                        std::chrono::steady_clock::time_point t0);
+
+}  // namespace
+
+struct Gen3LiteIk::Impl {
+  explicit Impl(const robot::RobotModel& m) : model(m) { prepare(model, prepared); }
+  robot::RobotModel model;
+  Prepared prepared;
+};
+
+Gen3LiteIk::Gen3LiteIk(const robot::RobotModel& model) : impl_(std::make_shared<const Impl>(model)) {}
+
+const char* Gen3LiteIk::error() const noexcept { return impl_->prepared.error; }
+
+const robot::RobotModel& Gen3LiteIk::model() const noexcept { return impl_->model; }
+
+IkResult Gen3LiteIk::solve(const Iso3& world_T_tool, const Gen3LiteIkParams& params, std::vector<IkSolution>& out,
+                           Gen3LiteIkProfile* profile) const {
+  using Clock = std::chrono::steady_clock;
+  if (profile) *profile = {};
+  const Clock::time_point t0 = profile ? Clock::now() : Clock::time_point{};
+  return solve_prepared(impl_->model, impl_->prepared, world_T_tool, params, out, profile, t0);
+}
+
 const char* validate_gen3_lite_model(const robot::RobotModel& model) noexcept { return read_dh(model, nullptr); }
 
 IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_tool, const Gen3LiteIkParams& params,
@@ -710,10 +788,22 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   using Clock = std::chrono::steady_clock;
   if (profile) *profile = {};
   const Clock::time_point t0 = profile ? Clock::now() : Clock::time_point{};
+  Prepared prep;
+  prepare(model, prep);
+  return solve_prepared(model, prep, world_T_tool, params, out, profile, t0);
+}
+
+namespace {
+
+IkResult solve_prepared(const robot::RobotModel& model, const Prepared& prep, const Iso3& world_T_tool,
+                        const Gen3LiteIkParams& params, std::vector<IkSolution>& out, Gen3LiteIkProfile* profile,
+                        std::chrono::steady_clock::time_point t0) {
+  using Clock = std::chrono::steady_clock;
   out.clear();
   out.reserve(16);
+  if (prep.error) return IkResult::kInvalidInput;
   Setup S;
-  if (read_dh(model, &S.dh)) return IkResult::kInvalidInput;
+  S.dh = prep.dh;
   if (!world_T_tool.matrix().allFinite()) return IkResult::kInvalidInput;
   const Mat3 R = world_T_tool.linear();
   if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() <= 0.0)
@@ -721,11 +811,12 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   if (!(params.residual_tolerance > 0) || !(params.duplicate_tolerance_rad > 0)) return IkResult::kInvalidInput;
 
   // DH frame 7 (seed's end effector = link 6) in DH frame 1 (link 0).
-  const Iso3 link0_T_link6 = model.base().inverse() * world_T_tool * model.tool().inverse();
+  const Iso3 link0_T_link6 = prep.chain.base_inverse * world_T_tool * prep.chain.tool_inverse;
   S.Q = link0_T_link6.linear();
   S.r = link0_T_link6.translation() - S.dh.b[5] * S.Q.col(2);  // (3)
   build_polynomial(S);
-  const Chain chain = make_chain(model, world_T_tool);
+  Chain chain = prep.chain;
+  set_target(chain, world_T_tool);
   Context cx(model, world_T_tool, params, S, chain, out, profile);
   const Clock::time_point t1 = profile ? Clock::now() : Clock::time_point{};
   // E carries the rounding of the cancellations in (13c)–(16), far above the Horner bound the root finder assumes
@@ -790,5 +881,7 @@ IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_too
   }
   return out.empty() ? IkResult::kNoSolution : IkResult::kOk;
 }
+
+}  // namespace
 
 }  // namespace cellmate::ik

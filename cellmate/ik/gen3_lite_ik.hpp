@@ -30,6 +30,7 @@
 // Allocation: `out` (reserved to 16 once); everything else is on the stack.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "cellmate/core/types.hpp"
@@ -67,5 +68,22 @@ const char* validate_gen3_lite_model(const robot::RobotModel& model) noexcept;
 /// `profile`, if given, is filled (only then are the clocks read).
 IkResult solve_gen3_lite(const robot::RobotModel& model, const Iso3& world_T_tool, const Gen3LiteIkParams& params,
                          std::vector<IkSolution>& out, Gen3LiteIkProfile* profile = nullptr);
+
+/// The same solver with the model read and checked once (its DH numbers, the twists, the link-0 chain of the polish),
+/// as KDL's solvers take their chain once: for many poses of one robot. The model is copied; copies of a Gen3LiteIk
+/// share it. solve() gives exactly what solve_gen3_lite(model(), …) gives, without redoing the model's part (measured
+/// in docs/ik_gen3_lite.md); error() is validate_gen3_lite_model's reason (then every solve is kInvalidInput).
+class Gen3LiteIk {
+ public:
+  explicit Gen3LiteIk(const robot::RobotModel& model);
+  const char* error() const noexcept;
+  const robot::RobotModel& model() const noexcept;
+  IkResult solve(const Iso3& world_T_tool, const Gen3LiteIkParams& params, std::vector<IkSolution>& out,
+                 Gen3LiteIkProfile* profile = nullptr) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
 
 }  // namespace cellmate::ik

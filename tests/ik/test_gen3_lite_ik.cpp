@@ -263,6 +263,43 @@ TEST(Gen3LiteIk, BaseAndToolAreHonoured) {
   }
 }
 
+TEST(Gen3LiteIk, ThePreparedSolverGivesExactlyWhatTheFunctionGives) {
+  // Gen3LiteIk reads and checks the model once; its solve must be the same computation as solve_gen3_lite's, to the
+  // last bit, for the plain model and one with a base and a tool, and it must refuse what the function refuses.
+  const robot::RobotModel plain = gen3();
+  const robot::RobotModel moved = plain.with_base(robot::trans(0.3, 0.1, 0.7) * robot::rot_z(-0.4))
+                                      .with_tool(robot::trans(0.0, 0.01, 0.12) * robot::rot_x(0.25));
+  Rng rng(23);
+  std::vector<IkSolution> a, b;
+  for (const robot::RobotModel* m : {&plain, &moved}) {
+    const Gen3LiteIk solver(*m);
+    ASSERT_EQ(solver.error(), nullptr);
+    for (int i = 0; i < 2000; ++i) {
+      JointVector q(6);
+      for (int j = 0; j < 6; ++j) q[j] = rng.uniform(-M_PI, M_PI);
+      const Iso3 target = robot::tool_pose(*m, q);
+      const IkResult ra = solve_gen3_lite(*m, target, {}, a), rb = solver.solve(target, {}, b);
+      ASSERT_EQ(ra, rb) << "pose " << i;
+      ASSERT_EQ(a.size(), b.size()) << "pose " << i;
+      for (size_t k = 0; k < a.size(); ++k) {
+        for (int j = 0; j < 6; ++j) ASSERT_EQ(a[k].q[j], b[k].q[j]) << "pose " << i;
+        EXPECT_EQ(a[k].within_limits, b[k].within_limits);
+        EXPECT_EQ(a[k].position_error_m, b[k].position_error_m);
+      }
+    }
+  }
+  const Gen3LiteIk panda(*robot::builtin_robot("panda"));
+  EXPECT_STREQ(panda.error(), validate_gen3_lite_model(*robot::builtin_robot("panda")));
+  EXPECT_EQ(panda.solve(kExample1, {}, b), IkResult::kInvalidInput);
+  EXPECT_TRUE(b.empty());
+  const Gen3LiteIk solver(plain);
+  Iso3 nan = kExample1;
+  nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(solver.solve(nan, {}, b), IkResult::kInvalidInput);
+  EXPECT_EQ(solver.solve(kExample2, {}, b), IkResult::kOk);
+  EXPECT_EQ(b.size(), 8u);  // seed 003 §8.2: example no. 2 has 8 solutions
+}
+
 TEST(Gen3LiteIk, TwistsOffTheirExactValuesStillReproduceThePose) {
   // The polish applies Table 1's twists as column permutations when the model's matrices match Rx(90°), Rx(180°) or I
   // to 1e-15, and multiplies any other (the solver accepts twists within 1e-9). Joint 3's twist 1e-11 rad off takes
@@ -315,6 +352,11 @@ TEST(Gen3LiteIk, AllocatesNothing) {
   for (int i = 0; i < 10; ++i) solve_gen3_lite(m, i % 2 ? kExample1 : kExample2, {}, sols, i % 3 ? nullptr : &profile);
   // The roots live in a RealRootsFixed (core/polynomial.hpp); `out` is reserved and never reallocated.
   EXPECT_EQ(test::allocation_count() - before, 0);
+  // The prepared solver allocates once, when it is made (its copy of the model), and never in solve().
+  const Gen3LiteIk solver(m);
+  const long made = test::allocation_count();
+  for (int i = 0; i < 10; ++i) solver.solve(i % 2 ? kExample1 : kExample2, {}, sols, i % 3 ? nullptr : &profile);
+  EXPECT_EQ(test::allocation_count() - made, 0);
   EXPECT_GT(profile.candidates, 0);
   EXPECT_GE(profile.candidates, static_cast<int>(sols.size()));
 }
