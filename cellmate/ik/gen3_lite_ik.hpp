@@ -7,7 +7,8 @@
 //
 // Why analytic: the optimal-posture selection of seed 003 §5–§7 needs *all* postures, which a numeric solver
 // only finds by luck (multi-start); and all of them take less time than one numeric solve (bench_ik, loaded 2-core
-// machine, steady clock: median 8.4 µs for all solutions vs 116 µs for one KDL LMA solution; docs/ik_gen3_lite.md).
+// machine, steady clock: median 7.4 µs for all solutions vs 141 µs for one KDL LMA solution in a lighter hour, 10–12
+// µs vs 157–220 µs in a loaded one; docs/ik_gen3_lite.md).
 //
 // Method (equation numbers of seed 003; the derivation, checked with sympy, is in docs/ik_gen3_lite.md):
 //   r = p − b6·Q·e3 (3);  (4)–(6) from Q1ᵀ r;  c4 from (6)/(7);  (8) B1 s32 + B2 c32 + B3 = 0 from (4)²+(5)²;
