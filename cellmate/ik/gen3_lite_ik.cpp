@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include <emmintrin.h>
+
 #include <Eigen/LU>
 
 #include "cellmate/core/atan2_pair.hpp"
@@ -739,6 +741,123 @@ void back_substitute(Context& cx, double theta1, bool robust) {
   back_substitute(cx, theta1, std::cos(theta1), std::sin(theta1), robust);
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// Two roots at once. Back substitution of one candidate is a chain of dependent square roots, divisions and
+// products (three normalisations, Cramer, five rotations of θ6's column, five angles) that the branches of the polish
+// separate from the next candidate's, so one candidate's chain barely overlaps another's. For two well-conditioned
+// roots in a row the arithmetic of both runs in the two lanes of SSE2 vectors (GCC vector extensions: the same IEEE
+// operations in the same order as the scalar code, so the same bits), and their candidates are handed to the polish
+// in the order the scalar loop would (measured in docs/ik_gen3_lite.md).
+using d2 = double __attribute__((vector_size(16)));
+inline d2 splat(double x) noexcept { return d2{x, x}; }
+inline d2 sqrt2(d2 x) noexcept { return (d2)_mm_sqrt_pd((__m128d)x); }
+template <int D>
+d2 evaluate2(const Trig<D>& t, d2 c, d2 s) noexcept {
+  d2 pv = splat(0.0), qv = splat(0.0);
+  for (int k = D; k >= 0; --k) pv = pv * c + splat(t.p[size_t(k)]);
+  for (int k = D - 1; k >= 0; --k) qv = qv * c + splat(t.q[size_t(k)]);
+  return pv + s * qv;
+}
+// finish's unit(): (c, s) = (x, y)/|(x, y)|, (1, 0) where |(x, y)| is not positive.
+inline void unit2(d2 y, d2 x, d2& c, d2& s) noexcept {
+  const d2 n = sqrt2(x * x + y * y);
+  c = x / n, s = y / n;
+  for (int l = 0; l < 2; ++l)
+    if (!(n[l] > 0.0)) c[l] = 1.0, s[l] = 0.0;
+}
+
+/// back_substitute(cx, θ1, c1, s1, false) for two roots in a row, in that order: the lanes whose (15a) picks one sign
+/// of s4 with |s4| ≥ 0.05 and whose Cramer system is regular take the two-lane path; any other lane is handed to the
+/// scalar back_substitute at its turn.
+void back_substitute_pair(Context& cx, const std::array<double, 2>& theta1, const std::array<double, 2>& c1,
+                          const std::array<double, 2>& s1) {
+  const Setup& S = cx.S;
+  const auto& b = S.dh.b;
+  std::array<bool, 2> paired{}, skip{};
+  d2 C4, S4;
+  for (int l = 0; l < 2; ++l) {  // back_substitute's decisions, lane by lane
+    const double c4_raw = evaluate(S.c4, c1[size_t(l)], s1[size_t(l)]);
+    if (std::abs(c4_raw) > 1.0 + 1e-3) {
+      skip[size_t(l)] = true;
+      continue;
+    }
+    const double c4 = std::clamp(c4_raw, -1.0, 1.0);
+    const double sq = std::sqrt(std::max(0.0, 1.0 - c4 * c4));
+    const double V = evaluate(S.V, c1[size_t(l)], s1[size_t(l)]), W = evaluate(S.W, c1[size_t(l)], s1[size_t(l)]);
+    const double fp = std::abs(V * sq + W), fm = std::abs(-V * sq + W);
+    const bool v_zero = std::abs(V) <= 1e-7 * abs_sum(S.V);
+    const bool both = v_zero || sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
+    const double s4 = fp <= fm ? sq : -sq;
+    paired[size_t(l)] = !both && !(std::abs(s4) < 0.05);
+    C4[l] = c4, S4[l] = paired[size_t(l)] ? s4 : 0.5;  // (an unused lane computes on harmless numbers)
+  }
+  const d2 c1v = {c1[0], c1[1]}, s1v = {s1[0], s1[1]};
+  // solve_theta32's Cramer, both lanes.
+  const double Y = S.r.z() - b[0];
+  const d2 X = splat(S.r.x()) * c1v + splat(S.r.y()) * s1v;
+  const d2 u = splat(S.Q(0, 2)) * c1v + splat(S.Q(1, 2)) * s1v, w = splat(S.Q(1, 2)) * c1v - splat(S.Q(0, 2)) * s1v;
+  const d2 A1 = splat(-S.Q(2, 2)) * S4, A2 = u * S4, A3 = (-C4) * w;
+  const d2 B1 = splat(-2.0 * b[3]) * X + splat(2.0 * b[4] * Y) * S4;
+  const d2 B2 = splat(-2.0 * b[3] * Y) - splat(2.0 * b[4]) * X * S4;
+  const d2 B3 = X * X + splat(Y * Y) + splat(b[3] * b[3]) - splat(S.dh.a2 * S.dh.a2) + splat(b[4] * b[4]) * S4 * S4;
+  const d2 D = B1 * A2 - B2 * A1;
+  const d2 s32r = (A3 * B2 - B3 * A2) / D, c32r = (B3 * A1 - A3 * B1) / D;
+  const d2 n32 = sqrt2(s32r * s32r + c32r * c32r);
+  for (int l = 0; l < 2; ++l) {
+    const double D_scale = std::abs(B1[l] * A2[l]) + std::abs(B2[l] * A1[l]);
+    if (!(std::abs(D[l]) > 1e-6 * D_scale) || !(n32[l] > 0.0)) paired[size_t(l)] = false;
+  }
+  if (!paired[0] && !paired[1]) {
+    for (int l = 0; l < 2; ++l)
+      if (!skip[size_t(l)]) back_substitute(cx, theta1[size_t(l)], c1[size_t(l)], s1[size_t(l)], false);
+    return;
+  }
+  const d2 c32 = c32r / n32, s32 = s32r / n32;
+  // finish, both lanes.
+  const d2 m13 = u * c32 - splat(S.Q(2, 2)) * s32, m23 = w, m33 = u * s32 + splat(S.Q(2, 2)) * c32;
+  d2 c5, s5, c2, s2, c6, s6;
+  unit2(C4 * m13 + S4 * m23, -m33, c5, s5);
+  const d2 sg = splat(S.dh.a2 > 0 ? 1.0 : -1.0);
+  unit2(sg * (splat(Y) - splat(b[3]) * c32 + splat(b[4]) * S4 * s32),
+        sg * (X - splat(b[3]) * s32 - splat(b[4]) * S4 * c32), c2, s2);
+  const d2 c3 = c2 * c32 - s2 * s32, s3 = s2 * c32 + c2 * s32;
+  const std::array<d2, 5> cs = {c1v, c2, c3, C4, c5}, sn = {s1v, s2, s3, S4, s5};
+  d2 qx = splat(S.Q(0, 0)), qy = splat(S.Q(1, 0)), qz = splat(S.Q(2, 0));
+  for (int i = 0; i < 5; ++i) {
+    const d2 c = cs[size_t(i)], s = sn[size_t(i)];
+    const d2 x = c * qx + s * qy, y = s * qx - c * qy, z = qz;
+    if (kCosAlpha[size_t(i)] == 0.0) {
+      qx = x, qy = z, qz = y;
+    } else {
+      qx = x, qy = y, qz = -z;
+    }
+  }
+  unit2(qy, qx, c6, s6);
+  std::array<double, 2> t2, t4, t5, t6, t32;
+  detail::atan2_pair(s2[0], c2[0], s2[1], c2[1], t2[0], t2[1]);
+  detail::atan2_pair(s5[0], c5[0], s5[1], c5[1], t5[0], t5[1]);
+  detail::atan2_pair(S4[0], C4[0], S4[1], C4[1], t4[0], t4[1]);
+  detail::atan2_pair(s6[0], c6[0], s6[1], c6[1], t6[0], t6[1]);
+  detail::atan2_pair(s32[0], c32[0], s32[1], c32[1], t32[0], t32[1]);
+  cx.robust = false;
+  for (int l = 0; l < 2; ++l) {
+    if (skip[size_t(l)]) continue;
+    if (!paired[size_t(l)]) {
+      back_substitute(cx, theta1[size_t(l)], c1[size_t(l)], s1[size_t(l)], false);
+      continue;
+    }
+    Candidate cand;
+    cand.q.resize(6);
+    const std::array<double, 6> all = {theta1[size_t(l)], t2[size_t(l)], t2[size_t(l)] + t32[size_t(l)],
+                                       t4[size_t(l)],     t5[size_t(l)], t6[size_t(l)]};
+    for (int j = 0; j < 6; ++j) cand.q[j] = wrap(all[size_t(j)] - S.dh.offset[size_t(j)]);
+    cand.t.c = {c1[size_t(l)], c2[l], c3[l], C4[l], c5[l], c6[l]};
+    cand.t.s = {s1[size_t(l)], s2[l], s3[l], S4[l], s5[l], s6[l]};
+    cx.robust = false;
+    add_solution(cx, cand);
+  }
+}
+
 }  // namespace
 
 namespace {
@@ -839,9 +958,16 @@ IkResult solve_prepared(const robot::RobotModel& model, const Prepared& prep, co
       const double x1 = i + 1 < rs.size() ? rs[i + 1].x : 0.0;
       detail::atan2_pair(rs[i].x, 1.0, x1, 1.0, theta1s[i], theta1s[i + 1]);
     }
+    // Per root: θ1, its cos and sin, and whether it is ill-conditioned.
+    struct RootInfo {
+      double theta1, c1, s1, err;
+      bool uncertain, next_close, clustered;
+    };
+    std::array<RootInfo, kMaxPolynomialDegree + 1> info;
     for (size_t i = 0; i < rs.size(); ++i) {
       const RealRoot& root = rs[i];
-      const double theta1 = 2.0 * theta1s[i];
+      RootInfo& ri = info[i];
+      ri.theta1 = 2.0 * theta1s[i];
       // Ill-conditioned roots: a multiple root, a large error estimate (scaled by the noise of E, see above), or a
       // close neighbour — a double root that the noise of E split into two real roots, both off by ~√noise, whose
       // midpoint is accurate (the centroid of a cluster is well conditioned). Back substitution is then very
@@ -849,24 +975,34 @@ IkResult solve_prepared(const robot::RobotModel& model, const Prepared& prep, co
       // "Large" is an uncertainty above kIllConditioned: the first version used 1e-9 and sent a fifth of all roots
       // (43% of the poses) down this path, 4× the candidates, for not one more solution than 1e-6 finds (measured:
       // the same solution count for every one of the 2 × 100 000 poses of the property tests).
-      const double err = kRootResidualTolerance * root.error_estimate;
+      ri.err = kRootResidualTolerance * root.error_estimate;
       const double near = kClusterRelative * (1.0 + std::abs(root.x));
-      const bool next_close = i + 1 < rs.size() && rs[i + 1].x - root.x < near;
+      ri.next_close = i + 1 < rs.size() && rs[i + 1].x - root.x < near;
       const bool prev_close = i > 0 && root.x - rs[i - 1].x < near;
-      const bool uncertain = root.multiplicity > 1 || err > kIllConditioned * (1.0 + std::abs(root.x));
-      const bool clustered = uncertain || next_close || prev_close;
+      ri.uncertain = root.multiplicity > 1 || ri.err > kIllConditioned * (1.0 + std::abs(root.x));
+      ri.clustered = ri.uncertain || ri.next_close || prev_close;
       // cos, sin of θ1 = 2 atan T1 are rational in T1 (the substitution of (17)): no sincos call. In 1/T1 beyond
       // |T1| = 1, so that T1² cannot overflow near θ1 = π.
       const double t = std::abs(root.x) <= 1.0 ? root.x : 1.0 / root.x, t2 = t * t;
-      const double c1 = (std::abs(root.x) <= 1.0 ? 1.0 - t2 : t2 - 1.0) / (1.0 + t2), s1 = 2.0 * t / (1.0 + t2);
-      back_substitute(cx, theta1, c1, s1, clustered);
-      if (uncertain) {
-        // Two branches meet near here: start on either side of the cluster's centre too, so that both are found.
-        const double d = std::max(2.0 * err / (1.0 + root.x * root.x), 1e-7);
-        back_substitute(cx, theta1 - d, true);
-        back_substitute(cx, theta1 + d, true);
+      ri.c1 = (std::abs(root.x) <= 1.0 ? 1.0 - t2 : t2 - 1.0) / (1.0 + t2), ri.s1 = 2.0 * t / (1.0 + t2);
+    }
+    for (size_t i = 0; i < rs.size();) {
+      const RealRoot& root = rs[i];
+      const RootInfo& ri = info[i];
+      if (!ri.clustered && i + 1 < rs.size() && !info[i + 1].clustered) {  // two well-conditioned roots in a row
+        back_substitute_pair(cx, {ri.theta1, info[i + 1].theta1}, {ri.c1, info[i + 1].c1}, {ri.s1, info[i + 1].s1});
+        i += 2;
+        continue;
       }
-      if (next_close) back_substitute(cx, 2.0 * std::atan(0.5 * (root.x + rs[i + 1].x)), true);
+      back_substitute(cx, ri.theta1, ri.c1, ri.s1, ri.clustered);
+      if (ri.uncertain) {
+        // Two branches meet near here: start on either side of the cluster's centre too, so that both are found.
+        const double d = std::max(2.0 * ri.err / (1.0 + root.x * root.x), 1e-7);
+        back_substitute(cx, ri.theta1 - d, true);
+        back_substitute(cx, ri.theta1 + d, true);
+      }
+      if (ri.next_close) back_substitute(cx, 2.0 * std::atan(0.5 * (root.x + rs[i + 1].x)), true);
+      ++i;
     }
     // A dropped leading coefficient is a root T1 = ∞: θ1 = π (see RealRoots::degree_drop).
     if (roots.degree_drop > 0) back_substitute(cx, kPi, true);
