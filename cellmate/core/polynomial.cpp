@@ -71,28 +71,23 @@ DerivativeAt derivative_at(const Poly& p, int j, double x) {
   return {v, d, s, u};
 }
 
-// True when the leading coefficient c[deg] is zero or stands for a root beyond `threshold`: the largest root of a
-// degree-d polynomial satisfies max|root| >= (|c[d-k]/c[d]| / C(d,k))^(1/k) for every k (|e_k| <= C(d,k) R^k).
-// Written without pow: |c[d-k]| > |c[d]| C(d,k) threshold^k. An overflowing threshold^k means "never".
-// C(n, k) for n, k <= kN, exact (integers below 2^53), from a table: the running product binom · (n − k + 1) / k
-// gives the same values but was a chain of 16 dependent divisions per call (measured: ~1% of the IK solve).
+// kBinomial.v[n][k] = C(n, k) = (n! / (n-k)!) / k! for k <= n <= kN, exact (integers below 2^53). A table: the
+// running product binom · (n − k + 1) / k that leading_negligible computed gives the same values but was a chain of
+// 16 dependent divisions per call (measured: ~1% of the IK solve).
 struct BinomialTable {
   double v[kN + 1][kN + 1] = {};
 };
 constexpr BinomialTable make_binomial_table() {
   BinomialTable t;
-  for (int n = 0; n <= kN; ++n) {
-    double b = 1.0;
-    t.v[n][0] = 1.0;
-    for (int k = 1; k <= n; ++k) {
-      b = b * (n - k + 1) / k;
-      t.v[n][k] = b;
-    }
-  }
+  for (int n = 0; n <= kN; ++n)
+    for (int k = 0; k <= n; ++k) t.v[n][k] = kFalling.v[n][k] / kFalling.v[k][k];
   return t;
 }
 constexpr BinomialTable kBinomial = make_binomial_table();
 
+// True when the leading coefficient c[deg] is zero or stands for a root beyond `threshold`: the largest root of a
+// degree-d polynomial satisfies max|root| >= (|c[d-k]/c[d]| / C(d,k))^(1/k) for every k (|e_k| <= C(d,k) R^k).
+// Written without pow: |c[d-k]| > |c[d]| C(d,k) threshold^k. An overflowing threshold^k means "never".
 bool leading_negligible(const Poly& p, int deg, double threshold) {
   const double lead = std::abs(p.c[static_cast<size_t>(deg)]);
   if (lead == 0.0) return true;
@@ -964,16 +959,10 @@ struct BernsteinTable {
   double w[kN + 1][kN + 1][kN + 1] = {};
 };
 constexpr BernsteinTable make_bernstein_table() {
-  double binom[kN + 1][kN + 1] = {};
-  binom[0][0] = 1.0;
-  for (int n = 1; n <= kN; ++n) {
-    binom[n][0] = 1.0;
-    for (int k = 1; k <= n; ++k) binom[n][k] = binom[n - 1][k - 1] + (k < n ? binom[n - 1][k] : 0.0);
-  }
   BernsteinTable t;
   for (int d = 0; d <= kN; ++d)
     for (int i = 0; i <= d; ++i)
-      for (int k = 0; k <= i; ++k) t.w[d][i][k] = binom[i][k] / binom[d][k];
+      for (int k = 0; k <= i; ++k) t.w[d][i][k] = kBinomial.v[i][k] / kBinomial.v[d][k];
   return t;
 }
 constexpr BernsteinTable kBernstein = make_bernstein_table();

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <emmintrin.h>
 
@@ -626,83 +627,144 @@ void add_solution(Context& cx, const Candidate& cand) {
   if (cx.out.size() < 16) cx.out.push_back(sol);  // reserved: never reallocates
 }
 
+// The arithmetic of Table 2, written once for T = double (one root) and T = d2 (two roots in the two lanes of an
+// SSE2 vector, back_substitute_pair). d2 is a GCC vector extension: the same IEEE operations in the same order as
+// for double, so the two paths give the same bits.
+using d2 = double __attribute__((vector_size(16)));
+template <class T>
+T splat(double x) noexcept {
+  if constexpr (std::is_same_v<T, double>) {
+    return x;
+  } else {
+    return T{x, x};
+  }
+}
+template <class T>
+T square_root(T x) noexcept {
+  if constexpr (std::is_same_v<T, double>) {
+    return std::sqrt(x);
+  } else {
+    return (d2)_mm_sqrt_pd((__m128d)x);
+  }
+}
+/// (c, s) = (x, y)/|(x, y)|, or (1, 0) where |(x, y)| is not positive. O(1) lengths and cosines: std::hypot's scaling
+/// is not needed (measured: 3% of the solve).
+template <class T>
+void unit(T y, T x, T& c, T& s) noexcept {
+  const T n = square_root(x * x + y * y);
+  c = x / n, s = y / n;
+  if constexpr (std::is_same_v<T, double>) {
+    if (!(n > 0.0)) c = 1.0, s = 0.0;
+  } else {
+    for (int l = 0; l < 2; ++l)
+      if (!(n[l] > 0.0)) c[l] = 1.0, s[l] = 0.0;
+  }
+}
+
+/// (8) and (12) as B1 s32 + B2 c32 + B3 = 0, A1 s32 + A2 c32 + A3 = 0, and Cramer's denominator D = B1A2 − B2A1.
+template <class T>
+struct Theta32System {
+  T A1, A2, A3, B1, B2, B3, D;
+};
+template <class T>
+Theta32System<T> theta32_system(const Setup& S, T c1, T s1, T c4, T s4) noexcept {
+  const auto& b = S.dh.b;
+  const double Y = S.r.z() - b[0];
+  const T X = splat<T>(S.r.x()) * c1 + splat<T>(S.r.y()) * s1;
+  const T u = splat<T>(S.Q(0, 2)) * c1 + splat<T>(S.Q(1, 2)) * s1;
+  const T w = splat<T>(S.Q(1, 2)) * c1 - splat<T>(S.Q(0, 2)) * s1;
+  Theta32System<T> e;
+  e.A1 = splat<T>(-S.Q(2, 2)) * s4, e.A2 = u * s4, e.A3 = (-c4) * w;
+  e.B1 = splat<T>(-2.0 * b[3]) * X + splat<T>(2.0 * b[4] * Y) * s4;
+  e.B2 = splat<T>(-2.0 * b[3] * Y) - splat<T>(2.0 * b[4]) * X * s4;
+  e.B3 =
+      X * X + splat<T>(Y * Y) + splat<T>(b[3] * b[3]) - splat<T>(S.dh.a2 * S.dh.a2) + splat<T>(b[4] * b[4]) * s4 * s4;
+  e.D = e.B1 * e.A2 - e.B2 * e.A1;
+  return e;
+}
+
+/// cos and sin of θ2 … θ6 from θ1, θ4 and θ3 − θ2 (Table 2): θ5 (11a), θ2 (4)/(5), θ3, θ6.
+template <class T>
+struct JointsTwoToSix {
+  T c2, s2, c3, s3, c5, s5, c6, s6;
+};
+template <class T>
+JointsTwoToSix<T> joints_two_to_six(const Setup& S, T c1, T s1, T c4, T s4, T c32, T s32) noexcept {
+  const auto& b = S.dh.b;
+  JointsTwoToSix<T> j;
+  const T u = splat<T>(S.Q(0, 2)) * c1 + splat<T>(S.Q(1, 2)) * s1;
+  const T w = splat<T>(S.Q(1, 2)) * c1 - splat<T>(S.Q(0, 2)) * s1;
+  // (11a): c4 s5 = m13, s4 s5 = m23, c5 = −m33; s5 = c4 m13 + s4 m23 needs no division by c4 or s4.
+  const T m13 = u * c32 - splat<T>(S.Q(2, 2)) * s32, m23 = w, m33 = u * s32 + splat<T>(S.Q(2, 2)) * c32;
+  unit(c4 * m13 + s4 * m23, -m33, j.c5, j.s5);
+  // (4), (5): a2 c2 = X − b4 s32 − b5 s4 c32, a2 s2 = Y − b4 c32 + b5 s4 s32.
+  const double Y = S.r.z() - b[0];
+  const T X = splat<T>(S.r.x()) * c1 + splat<T>(S.r.y()) * s1;
+  const T sg = splat<T>(S.dh.a2 > 0 ? 1.0 : -1.0);
+  unit(sg * (splat<T>(Y) - splat<T>(b[3]) * c32 + splat<T>(b[4]) * s4 * s32),
+       sg * (X - splat<T>(b[3]) * s32 - splat<T>(b[4]) * s4 * c32), j.c2, j.s2);
+  j.c3 = j.c2 * c32 - j.s2 * s32, j.s3 = j.s2 * c32 + j.c2 * s32;
+  // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity. Only the first column of Q6
+  // is needed: Q5ᵀ(Q4ᵀ(… Q1ᵀ q1)), with Table 1's exact twists written out (α = 90°: (c v0 + s v1, v2, s v0 − c v1);
+  // α = 180°: (c v0 + s v1, s v0 − c v1, −v2)): the products with cos α, sin α ∈ {0, ±1} that a 3×3 product would do
+  // are exact, so the result is the same (measured: identical solutions on the 210 000 poses).
+  const std::array<T, 5> cs = {c1, j.c2, j.c3, c4, j.c5}, sn = {s1, j.s2, j.s3, s4, j.s5};
+  T qx = splat<T>(S.Q(0, 0)), qy = splat<T>(S.Q(1, 0)), qz = splat<T>(S.Q(2, 0));
+  for (int i = 0; i < 5; ++i) {
+    const T c = cs[size_t(i)], s = sn[size_t(i)];
+    const T x = c * qx + s * qy, y = s * qx - c * qy, z = qz;
+    if (kCosAlpha[size_t(i)] == 0.0) {
+      qx = x, qy = z, qz = y;
+    } else {
+      qx = x, qy = y, qz = -z;
+    }
+  }
+  unit(qy, qx, j.c6, j.s6);
+  return j;
+}
+
+/// The candidate of θ1 … θ6 (DH angles) with their cos/sin, to the polish.
+void emit_candidate(Context& cx, const std::array<double, 6>& theta, const std::array<double, 6>& c,
+                    const std::array<double, 6>& s) {
+  Candidate cand;
+  cand.q.resize(6);
+  for (int j = 0; j < 6; ++j) cand.q[j] = wrap(theta[size_t(j)] - cx.S.dh.offset[size_t(j)]);
+  cand.t.c = c;
+  cand.t.s = s;
+  add_solution(cx, cand);
+}
+
 /// Table 2 from θ3 − θ2 on: θ5 (11a), θ2 (4)/(5), θ3, θ6 (10a)/(10b), then the polish. (c32, s32) = cos, sin of
 /// th32 (NaN: computed here from them). Every cos/sin the FK of the polish needs comes from here (normalised atan2
 /// arguments and angle sums), not from trigonometric calls (measured: sincos was the largest item of the solve).
 void finish(Context& cx, double theta1, double c1, double s1, double c4, double s4, double th32, double c32,
             double s32) {
-  const Setup& S = cx.S;
-  const auto& b = S.dh.b;
-  const double u = S.Q(0, 2) * c1 + S.Q(1, 2) * s1, w = S.Q(1, 2) * c1 - S.Q(0, 2) * s1;
-  // (11a): c4 s5 = m13, s4 s5 = m23, c5 = −m33; s5 = c4 m13 + s4 m23 needs no division by c4 or s4.
-  const double m13 = u * c32 - S.Q(2, 2) * s32, m23 = w, m33 = u * s32 + S.Q(2, 2) * c32;
-  const auto unit = [](double y, double x, double& c, double& s) {
-    const double n = std::sqrt(x * x + y * y);  // O(1) lengths and cosines: std::hypot's scaling is not needed (3%)
-    if (n > 0.0) {
-      c = x / n, s = y / n;
-    } else {
-      c = 1.0, s = 0.0;
-    }
-  };
-  double c5, s5, c2, s2, c6, s6;
-  unit(c4 * m13 + s4 * m23, -m33, c5, s5);
-  // (4), (5): a2 c2 = X − b4 s32 − b5 s4 c32, a2 s2 = Y − b4 c32 + b5 s4 s32.
-  const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
-  const double sg = S.dh.a2 > 0 ? 1.0 : -1.0;
-  unit(sg * (Y - b[3] * c32 + b[4] * s4 * s32), sg * (X - b[3] * s32 - b[4] * s4 * c32), c2, s2);
-  const double c3 = c2 * c32 - s2 * s32, s3 = s2 * c32 + c2 * s32;
-  // (10a)/(10b) divide by s5; Q6 = (Q1…Q5)ᵀ Q = Rz(θ6) gives θ6 without that singularity.
-  const std::array<double, 5> cs = {c1, c2, c3, c4, c5}, sn = {s1, s2, s3, s4, s5};
-  // Only the first column of Q6 is needed: Q5ᵀ(Q4ᵀ(… Q1ᵀ q1)), five matrix-vector products instead of five 3×3
-  // products.
-  Vec3 q6 = S.Q.col(0);
-  // Q_iᵀ v of (1a) with Table 1's exact twists written out (α = 90°: (c v0 + s v1, v2, s v0 − c v1); α = 180°:
-  // (c v0 + s v1, s v0 − c v1, −v2)): the products with cos α, sin α ∈ {0, ±1} that the 3×3 product did are exact,
-  // so the result is the same (measured: identical solutions on the 210 000 poses), without building five matrices.
-  for (int i = 0; i < 5; ++i) {
-    const double c = cs[size_t(i)], s = sn[size_t(i)];
-    const double x = c * q6.x() + s * q6.y(), y = s * q6.x() - c * q6.y(), z = q6.z();
-    q6 = kCosAlpha[size_t(i)] == 0.0 ? Vec3(x, z, y) : Vec3(x, y, -z);
-  }
-  unit(q6.y(), q6.x(), c6, s6);
+  const JointsTwoToSix<double> j = joints_two_to_six(cx.S, c1, s1, c4, s4, c32, s32);
   // The angles, two at a time (atan2_pair); θ3 − θ2 from its unit (cos, sin) unless the caller has it (th32 not NaN).
   double theta2, theta4, theta5, theta6, t32, unused;
-  detail::atan2_pair(s2, c2, s5, c5, theta2, theta5);
-  detail::atan2_pair(s4, c4, s6, c6, theta4, theta6);
+  detail::atan2_pair(j.s2, j.c2, j.s5, j.c5, theta2, theta5);
+  detail::atan2_pair(s4, c4, j.s6, j.c6, theta4, theta6);
   if (std::isnan(th32)) {
     detail::atan2_pair(s32, c32, 0.0, 1.0, t32, unused);
   } else {
     t32 = th32;
   }
-  const double theta3 = theta2 + t32;
-  Candidate cand;
-  cand.q.resize(6);
-  const std::array<double, 6> all = {theta1, theta2, theta3, theta4, theta5, theta6};
-  for (int j = 0; j < 6; ++j) cand.q[j] = wrap(all[size_t(j)] - S.dh.offset[size_t(j)]);
-  cand.t.c = {c1, c2, c3, c4, c5, c6};
-  cand.t.s = {s1, s2, s3, s4, s5, s6};
-  add_solution(cx, cand);
+  emit_candidate(cx, {theta1, theta2, theta2 + t32, theta4, theta5, theta6}, {c1, j.c2, j.c3, c4, j.c5, j.c6},
+                 {s1, j.s2, j.s3, s4, j.s5, j.s6});
 }
 
 /// θ3 − θ2 from (8) and (12): Cramer (13a)/(13b), or — special case B2A1 − A2B1 = 0 (§4.3) — the two roots of
 /// each equation as a harmonic a sin + b cos + c = 0.
 void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, double s4, bool robust) {
-  const Setup& S = cx.S;
-  const auto& b = S.dh.b;
-  const double X = S.r.x() * c1 + S.r.y() * s1, Y = S.r.z() - b[0];
-  const double u = S.Q(0, 2) * c1 + S.Q(1, 2) * s1, w = S.Q(1, 2) * c1 - S.Q(0, 2) * s1;
-  const double A1 = -S.Q(2, 2) * s4, A2 = u * s4, A3 = -c4 * w;
-  const double B1 = -2.0 * b[3] * X + 2.0 * b[4] * Y * s4, B2 = -2.0 * b[3] * Y - 2.0 * b[4] * X * s4;
-  const double B3 = X * X + Y * Y + b[3] * b[3] - S.dh.a2 * S.dh.a2 + b[4] * b[4] * s4 * s4;
-  const double D = B1 * A2 - B2 * A1;
-  const double D_scale = std::abs(B1 * A2) + std::abs(B2 * A1);
+  const Theta32System<double> e = theta32_system(cx.S, c1, s1, c4, s4);
+  const double D_scale = std::abs(e.B1 * e.A2) + std::abs(e.B2 * e.A1);
   // Near s4 = 0, (12) degenerates (A1, A2 ∝ s4 and A3 → 0 at the root), so Cramer amplifies the error of θ1 by
   // ~1/|s4|; (8) alone (the planar elbow of joints 2–3) stays well-conditioned there: try its two roots as well.
   const bool s4_small = robust || std::abs(s4) < 0.05;
-  if (std::abs(D) > 1e-6 * D_scale) {
+  if (std::abs(e.D) > 1e-6 * D_scale) {
     // Cramer on B1 s + B2 c = −B3, A1 s + A2 c = −A3. (Seed (13b) prints the denominator with the opposite sign;
     // (13a) and (13c) agree with this.) atan2 normalises (s, c), which is on the unit circle at a true root.
-    const double s32 = (A3 * B2 - B3 * A2) / D, c32 = (B3 * A1 - A3 * B1) / D;
+    const double s32 = (e.A3 * e.B2 - e.B3 * e.A2) / e.D, c32 = (e.B3 * e.A1 - e.A3 * e.B1) / e.D;
     const double n32 = std::sqrt(s32 * s32 + c32 * c32);
     if (n32 > 0.0) finish(cx, theta1, c1, s1, c4, s4, std::numeric_limits<double>::quiet_NaN(), c32 / n32, s32 / n32);
     if (!s4_small) return;
@@ -714,147 +776,103 @@ void solve_theta32(Context& cx, double theta1, double c1, double s1, double c4, 
     finish(cx, theta1, c1, s1, c4, s4, phi + a, std::cos(phi + a), std::sin(phi + a));
     finish(cx, theta1, c1, s1, c4, s4, phi - a, std::cos(phi - a), std::sin(phi - a));
   };
-  harmonic(B1, B2, B3);
-  if (std::abs(D) <= 1e-6 * D_scale) harmonic(A1, A2, A3);
+  harmonic(e.B1, e.B2, e.B3);
+  if (std::abs(e.D) <= 1e-6 * D_scale) harmonic(e.A1, e.A2, e.A3);
+}
+
+/// θ4 from (7) and (15a) for one θ1: c4, |s4| = √(1 − c4²), and which signs of s4 to try.
+struct Theta4Choice {
+  bool none = false;  ///< |c4| clearly above 1: θ1 is not a root of (16)
+  double c4 = 0.0, sq = 0.0;
+  bool plus = false, minus = false;  ///< try s4 = +sq, −sq
+};
+Theta4Choice choose_theta4(const Setup& S, double c1, double s1, bool robust) noexcept {
+  Theta4Choice t;
+  const double c4_raw = evaluate(S.c4, c1, s1);
+  if (std::abs(c4_raw) > 1.0 + 1e-3) {  // a root of (16) can only come with |c4| ≤ 1; far off: not a root
+    t.none = true;
+    return t;
+  }
+  t.c4 = std::clamp(c4_raw, -1.0, 1.0);
+  t.sq = std::sqrt(std::max(0.0, 1.0 - t.c4 * t.c4));
+  const double V = evaluate(S.V, c1, s1), W = evaluate(S.W, c1, s1);
+  // (15a) picks the sign of s4 = ±√(1 − c4²). When it cannot (V ≈ 0, §4.3: "arccos must be used, two values of
+  // θ4"), or when the two are nearly the same angle, both are tried.
+  const double fp = std::abs(V * t.sq + W), fm = std::abs(-V * t.sq + W);
+  const bool v_zero = std::abs(V) <= 1e-7 * abs_sum(S.V);
+  const bool both = robust || v_zero || t.sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
+  t.plus = both || fp <= fm;
+  t.minus = both || fm < fp;
+  return t;
 }
 
 /// Back substitution for one θ1 (Table 2), starting with θ4 from (7) and (15a). `robust` (for an ill-conditioned
 /// root of (17), e.g. near the wrist singularity s5 = 0 where (12) degenerates): every branch is tried.
 void back_substitute(Context& cx, double theta1, double c1, double s1, bool robust) {
-  const Setup& S = cx.S;
   cx.robust = robust;
-  const double c4_raw = evaluate(S.c4, c1, s1);
-  if (std::abs(c4_raw) > 1.0 + 1e-3) return;  // a root of (16) can only come with |c4| ≤ 1; far off: not a root
-  const double c4 = std::clamp(c4_raw, -1.0, 1.0);
-  const double sq = std::sqrt(std::max(0.0, 1.0 - c4 * c4));
-  const double V = evaluate(S.V, c1, s1), W = evaluate(S.W, c1, s1);
-  // (15a) picks the sign of s4 = ±√(1 − c4²). When it cannot (V ≈ 0, §4.3: "arccos must be used, two values of
-  // θ4"), or when the two are nearly the same angle, both are tried.
-  const double fp = std::abs(V * sq + W), fm = std::abs(-V * sq + W);
-  const bool v_zero = std::abs(V) <= 1e-7 * abs_sum(S.V);
-  const bool both = robust || v_zero || sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
-  if (both || fp <= fm) solve_theta32(cx, theta1, c1, s1, c4, sq, robust);
-  if (both || fm < fp) solve_theta32(cx, theta1, c1, s1, c4, -sq, robust);
+  const Theta4Choice t = choose_theta4(cx.S, c1, s1, robust);
+  if (t.none) return;
+  if (t.plus) solve_theta32(cx, theta1, c1, s1, t.c4, t.sq, robust);
+  if (t.minus) solve_theta32(cx, theta1, c1, s1, t.c4, -t.sq, robust);
 }
 
 void back_substitute(Context& cx, double theta1, bool robust) {
   back_substitute(cx, theta1, std::cos(theta1), std::sin(theta1), robust);
 }
 
-// ---------------------------------------------------------------------------------------------------------------
 // Two roots at once. Back substitution of one candidate is a chain of dependent square roots, divisions and
 // products (three normalisations, Cramer, five rotations of θ6's column, five angles) that the branches of the polish
 // separate from the next candidate's, so one candidate's chain barely overlaps another's. For two well-conditioned
-// roots in a row the arithmetic of both runs in the two lanes of SSE2 vectors (GCC vector extensions: the same IEEE
-// operations in the same order as the scalar code, so the same bits), and their candidates are handed to the polish
-// in the order the scalar loop would (measured in docs/ik_gen3_lite.md).
-using d2 = double __attribute__((vector_size(16)));
-inline d2 splat(double x) noexcept { return d2{x, x}; }
-inline d2 sqrt2(d2 x) noexcept { return (d2)_mm_sqrt_pd((__m128d)x); }
-template <int D>
-d2 evaluate2(const Trig<D>& t, d2 c, d2 s) noexcept {
-  d2 pv = splat(0.0), qv = splat(0.0);
-  for (int k = D; k >= 0; --k) pv = pv * c + splat(t.p[size_t(k)]);
-  for (int k = D - 1; k >= 0; --k) qv = qv * c + splat(t.q[size_t(k)]);
-  return pv + s * qv;
-}
-// finish's unit(): (c, s) = (x, y)/|(x, y)|, (1, 0) where |(x, y)| is not positive.
-inline void unit2(d2 y, d2 x, d2& c, d2& s) noexcept {
-  const d2 n = sqrt2(x * x + y * y);
-  c = x / n, s = y / n;
-  for (int l = 0; l < 2; ++l)
-    if (!(n[l] > 0.0)) c[l] = 1.0, s[l] = 0.0;
-}
+// roots in a row the same arithmetic runs in the two lanes of a d2 for both, and their candidates are handed to the
+// polish in the order the scalar loop would (measured in docs/ik_gen3_lite.md).
 
 /// back_substitute(cx, θ1, c1, s1, false) for two roots in a row, in that order: the lanes whose (15a) picks one sign
 /// of s4 with |s4| ≥ 0.05 and whose Cramer system is regular take the two-lane path; any other lane is handed to the
 /// scalar back_substitute at its turn.
 void back_substitute_pair(Context& cx, const std::array<double, 2>& theta1, const std::array<double, 2>& c1,
                           const std::array<double, 2>& s1) {
-  const Setup& S = cx.S;
-  const auto& b = S.dh.b;
-  std::array<bool, 2> paired{}, skip{};
+  std::array<bool, 2> paired{}, none{};
   d2 C4, S4;
-  for (int l = 0; l < 2; ++l) {  // back_substitute's decisions, lane by lane
-    const double c4_raw = evaluate(S.c4, c1[size_t(l)], s1[size_t(l)]);
-    if (std::abs(c4_raw) > 1.0 + 1e-3) {
-      skip[size_t(l)] = true;
-      continue;
-    }
-    const double c4 = std::clamp(c4_raw, -1.0, 1.0);
-    const double sq = std::sqrt(std::max(0.0, 1.0 - c4 * c4));
-    const double V = evaluate(S.V, c1[size_t(l)], s1[size_t(l)]), W = evaluate(S.W, c1[size_t(l)], s1[size_t(l)]);
-    const double fp = std::abs(V * sq + W), fm = std::abs(-V * sq + W);
-    const bool v_zero = std::abs(V) <= 1e-7 * abs_sum(S.V);
-    const bool both = v_zero || sq < 1e-3 || std::min(fp, fm) > 0.1 * std::max(fp, fm);
-    const double s4 = fp <= fm ? sq : -sq;
-    paired[size_t(l)] = !both && !(std::abs(s4) < 0.05);
-    C4[l] = c4, S4[l] = paired[size_t(l)] ? s4 : 0.5;  // (an unused lane computes on harmless numbers)
+  for (int l = 0; l < 2; ++l) {
+    const Theta4Choice t = choose_theta4(cx.S, c1[size_t(l)], s1[size_t(l)], false);
+    none[size_t(l)] = t.none;
+    const double s4 = t.plus ? t.sq : -t.sq;
+    paired[size_t(l)] = !t.none && t.plus != t.minus && !(std::abs(s4) < 0.05);
+    C4[l] = t.c4, S4[l] = paired[size_t(l)] ? s4 : 0.5;  // (an unused lane computes on harmless numbers)
   }
   const d2 c1v = {c1[0], c1[1]}, s1v = {s1[0], s1[1]};
-  // solve_theta32's Cramer, both lanes.
-  const double Y = S.r.z() - b[0];
-  const d2 X = splat(S.r.x()) * c1v + splat(S.r.y()) * s1v;
-  const d2 u = splat(S.Q(0, 2)) * c1v + splat(S.Q(1, 2)) * s1v, w = splat(S.Q(1, 2)) * c1v - splat(S.Q(0, 2)) * s1v;
-  const d2 A1 = splat(-S.Q(2, 2)) * S4, A2 = u * S4, A3 = (-C4) * w;
-  const d2 B1 = splat(-2.0 * b[3]) * X + splat(2.0 * b[4] * Y) * S4;
-  const d2 B2 = splat(-2.0 * b[3] * Y) - splat(2.0 * b[4]) * X * S4;
-  const d2 B3 = X * X + splat(Y * Y) + splat(b[3] * b[3]) - splat(S.dh.a2 * S.dh.a2) + splat(b[4] * b[4]) * S4 * S4;
-  const d2 D = B1 * A2 - B2 * A1;
-  const d2 s32r = (A3 * B2 - B3 * A2) / D, c32r = (B3 * A1 - A3 * B1) / D;
-  const d2 n32 = sqrt2(s32r * s32r + c32r * c32r);
-  for (int l = 0; l < 2; ++l) {
-    const double D_scale = std::abs(B1[l] * A2[l]) + std::abs(B2[l] * A1[l]);
-    if (!(std::abs(D[l]) > 1e-6 * D_scale) || !(n32[l] > 0.0)) paired[size_t(l)] = false;
+  const Theta32System<d2> e = theta32_system(cx.S, c1v, s1v, C4, S4);
+  const d2 s32r = (e.A3 * e.B2 - e.B3 * e.A2) / e.D, c32r = (e.B3 * e.A1 - e.A3 * e.B1) / e.D;
+  const d2 n32 = square_root(s32r * s32r + c32r * c32r);
+  for (int l = 0; l < 2; ++l) {  // solve_theta32's Cramer case, lane by lane
+    const double D_scale = std::abs(e.B1[l] * e.A2[l]) + std::abs(e.B2[l] * e.A1[l]);
+    if (!(std::abs(e.D[l]) > 1e-6 * D_scale) || !(n32[l] > 0.0)) paired[size_t(l)] = false;
   }
+  const auto scalar = [&](int l) {
+    if (!none[size_t(l)]) back_substitute(cx, theta1[size_t(l)], c1[size_t(l)], s1[size_t(l)], false);
+  };
   if (!paired[0] && !paired[1]) {
-    for (int l = 0; l < 2; ++l)
-      if (!skip[size_t(l)]) back_substitute(cx, theta1[size_t(l)], c1[size_t(l)], s1[size_t(l)], false);
+    scalar(0), scalar(1);
     return;
   }
   const d2 c32 = c32r / n32, s32 = s32r / n32;
-  // finish, both lanes.
-  const d2 m13 = u * c32 - splat(S.Q(2, 2)) * s32, m23 = w, m33 = u * s32 + splat(S.Q(2, 2)) * c32;
-  d2 c5, s5, c2, s2, c6, s6;
-  unit2(C4 * m13 + S4 * m23, -m33, c5, s5);
-  const d2 sg = splat(S.dh.a2 > 0 ? 1.0 : -1.0);
-  unit2(sg * (splat(Y) - splat(b[3]) * c32 + splat(b[4]) * S4 * s32),
-        sg * (X - splat(b[3]) * s32 - splat(b[4]) * S4 * c32), c2, s2);
-  const d2 c3 = c2 * c32 - s2 * s32, s3 = s2 * c32 + c2 * s32;
-  const std::array<d2, 5> cs = {c1v, c2, c3, C4, c5}, sn = {s1v, s2, s3, S4, s5};
-  d2 qx = splat(S.Q(0, 0)), qy = splat(S.Q(1, 0)), qz = splat(S.Q(2, 0));
-  for (int i = 0; i < 5; ++i) {
-    const d2 c = cs[size_t(i)], s = sn[size_t(i)];
-    const d2 x = c * qx + s * qy, y = s * qx - c * qy, z = qz;
-    if (kCosAlpha[size_t(i)] == 0.0) {
-      qx = x, qy = z, qz = y;
-    } else {
-      qx = x, qy = y, qz = -z;
-    }
-  }
-  unit2(qy, qx, c6, s6);
+  const JointsTwoToSix<d2> j = joints_two_to_six(cx.S, c1v, s1v, C4, S4, c32, s32);
   std::array<double, 2> t2, t4, t5, t6, t32;
-  detail::atan2_pair(s2[0], c2[0], s2[1], c2[1], t2[0], t2[1]);
-  detail::atan2_pair(s5[0], c5[0], s5[1], c5[1], t5[0], t5[1]);
+  detail::atan2_pair(j.s2[0], j.c2[0], j.s2[1], j.c2[1], t2[0], t2[1]);
+  detail::atan2_pair(j.s5[0], j.c5[0], j.s5[1], j.c5[1], t5[0], t5[1]);
   detail::atan2_pair(S4[0], C4[0], S4[1], C4[1], t4[0], t4[1]);
-  detail::atan2_pair(s6[0], c6[0], s6[1], c6[1], t6[0], t6[1]);
+  detail::atan2_pair(j.s6[0], j.c6[0], j.s6[1], j.c6[1], t6[0], t6[1]);
   detail::atan2_pair(s32[0], c32[0], s32[1], c32[1], t32[0], t32[1]);
-  cx.robust = false;
   for (int l = 0; l < 2; ++l) {
-    if (skip[size_t(l)]) continue;
     if (!paired[size_t(l)]) {
-      back_substitute(cx, theta1[size_t(l)], c1[size_t(l)], s1[size_t(l)], false);
+      scalar(l);
       continue;
     }
-    Candidate cand;
-    cand.q.resize(6);
-    const std::array<double, 6> all = {theta1[size_t(l)], t2[size_t(l)], t2[size_t(l)] + t32[size_t(l)],
-                                       t4[size_t(l)],     t5[size_t(l)], t6[size_t(l)]};
-    for (int j = 0; j < 6; ++j) cand.q[j] = wrap(all[size_t(j)] - S.dh.offset[size_t(j)]);
-    cand.t.c = {c1[size_t(l)], c2[l], c3[l], C4[l], c5[l], c6[l]};
-    cand.t.s = {s1[size_t(l)], s2[l], s3[l], S4[l], s5[l], s6[l]};
+    const size_t k = size_t(l);
     cx.robust = false;
-    add_solution(cx, cand);
+    emit_candidate(cx, {theta1[k], t2[k], t2[k] + t32[k], t4[k], t5[k], t6[k]},
+                   {c1[k], j.c2[l], j.c3[l], C4[l], j.c5[l], j.c6[l]},
+                   {s1[k], j.s2[l], j.s3[l], S4[l], j.s5[l], j.s6[l]});
   }
 }
 
