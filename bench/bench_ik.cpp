@@ -11,6 +11,8 @@
 //                                 so that both solvers see the same machine at the same moment: cellmate_us and
 //                                 lma_us (medians), ratio = lma_us / cellmate_us (issue 6's target: >= 20), and
 //                                 pose_ratio (median over the poses of the per-pose ratio)
+//   IK_passes/gen3_lite/cellmate_vs_KDL_LMA  both solvers over all poses in each of 5 passes, per pose the least
+//                                 time of each (see ik_passes): cellmate_us, lma_us, ratio, pose_ratio, cpu_ratio
 //   IK_split/gen3_lite/cellmate   the analytic solve by phase (Gen3LiteIkProfile, steady_clock inside the solver):
 //                                 polynomial_us, roots_us, back_us (Table 2 + Newton polish) medians; candidates
 //                                 and newton_steps per call
@@ -273,6 +275,60 @@ void ik_ratio(benchmark::State& st) {
   st.counters["pose_ratio"] = median(ratio);
 }
 
+// Per pose the least of kPasses timings of each solver, both solvers over all poses in every pass (each pass runs
+// the 10 000 analytic calls in a row, then the 10 000 LMA calls in a row, or the other way round, alternating): the
+// rows' tight loops, but a preemption or a slow second of the shared machine now lands in one pass of one pose and
+// is dropped by the minimum, where in the rows it moved the median of whichever solver ran then. Both solvers are
+// deterministic (the same start per pose), so the minimum is their cost on a quiet core, caches as warm as one call
+// per pose leaves them. cellmate_us, lma_us: medians over the poses of the per-pose minima; ratio = lma_us /
+// cellmate_us; pose_ratio: median of the per-pose ratios of the minima; cpu_ratio: the two solvers' thread-CPU time
+// per call (the clock read once per pass of 10 000 calls, so its cost is negligible), the least over the passes —
+// a ratio of means, which the slowest poses weigh in.
+void ik_passes(benchmark::State& st) {
+  constexpr int kPasses = 5;
+  Fixture& f = fixture();
+  KDL::ChainIkSolverPos_LMA lma = make_lma(f.chain);
+  KDL::JntArray q_out(6);
+  std::vector<ik::IkSolution> out;
+  out.reserve(16);
+  std::vector<double> ta(kPoses, 1e300), tl(kPoses, 1e300);
+  double cpu_a = 1e300, cpu_l = 1e300;
+  for (auto _ : st) {
+    for (int pass = 0; pass < kPasses; ++pass) {
+      for (int w = 0; w < 2; ++w) {
+        const bool analytic = (w == 0) == (pass % 2 == 0);
+        const double c0 = thread_cpu_us();
+        for (size_t k = 0; k < static_cast<size_t>(kPoses); ++k) {
+          const double t0 = steady_us();
+          if (analytic) {
+            f.solver.solve(f.targets[k], {}, out);
+          } else {
+            lma.CartToJnt(f.kdl_starts[k], f.kdl_targets[k], q_out);
+          }
+          const double t1 = steady_us();
+          benchmark::DoNotOptimize(out.data());
+          benchmark::DoNotOptimize(q_out.data);
+          double& best = analytic ? ta[k] : tl[k];
+          best = std::min(best, t1 - t0);
+        }
+        const double per_call = (thread_cpu_us() - c0) / kPoses;
+        double& cpu = analytic ? cpu_a : cpu_l;
+        cpu = std::min(cpu, per_call);
+      }
+    }
+  }
+  std::vector<double> ratio(kPoses);
+  for (size_t k = 0; k < static_cast<size_t>(kPoses); ++k) ratio[k] = tl[k] / ta[k];
+  const double ma = median(ta), ml = median(tl);
+  st.counters["cellmate_us"] = ma;
+  st.counters["lma_us"] = ml;
+  st.counters["ratio"] = ma > 0 ? ml / ma : 0.0;
+  st.counters["pose_ratio"] = median(ratio);
+  st.counters["cellmate_cpu_mean_us"] = cpu_a;
+  st.counters["lma_cpu_mean_us"] = cpu_l;
+  st.counters["cpu_ratio"] = cpu_a > 0 ? cpu_l / cpu_a : 0.0;
+}
+
 void ik_kdl_nr_jl(benchmark::State& st) {
   Fixture& f = fixture();
   KDL::JntArray lo(6), hi(6);
@@ -315,6 +371,7 @@ void ik_kdl_lma_cpu(benchmark::State& st) { ik_kdl_lma(st, TimeBy::kThreadCpu); 
 
 BENCHMARK(ik_analytic_steady)->Name("IK/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
 BENCHMARK(ik_ratio)->Name("IK_ratio/gen3_lite/cellmate_vs_KDL_LMA")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
+BENCHMARK(ik_passes)->Name("IK_passes/gen3_lite/cellmate_vs_KDL_LMA")->Unit(benchmark::kMicrosecond)->Iterations(1);
 BENCHMARK(ik_split)->Name("IK_split/gen3_lite/cellmate")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
 BENCHMARK(ik_kdl_lma_steady)->Name("IK/gen3_lite/KDL_LMA")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);
 BENCHMARK(ik_kdl_nr_jl)->Name("IK_NR_JL/gen3_lite/KDL")->Unit(benchmark::kMicrosecond)->Iterations(kPoses);

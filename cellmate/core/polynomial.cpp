@@ -1117,7 +1117,11 @@ class BernsteinIsolator {
 
   int count() const { return count_; }
 
-  int run() {
+  // The roots in the parts [s0, s1] of [0, 1] listed in `parts` (num ≥ 1; in increasing order): the subdivision
+  // of the whole piece, with every node that meets none of them dropped unexamined — so the nodes that are examined
+  // are those of the search of all of [0, 1], with the same results (roots found in a node that reaches beyond a part
+  // are kept).
+  int run(const double (*parts)[2], int num) {
     const int d = deg();
     at_one_ = bounds_at(1.0);
     double m1 = 0.0;
@@ -1128,15 +1132,22 @@ class BernsteinIsolator {
     from_power(1.0, stack[0]);
     stack[0].t0 = 0.0;
     top = 1;
+    const auto meets = [&](double t0, double t1) {
+      for (int i = 0; i < num; ++i)
+        if (parts[i][0] <= t1 && t0 <= parts[i][1]) return true;
+      return false;
+    };
     // An extremum exactly at s = 0 (f'(0) = 0: T = 0 or T = ∞ with a symmetric p) starts both pieces that share the
     // point as monotone, and neither would examine it: a zero point there is taken here.
-    if (d >= 2 && pc_.c[1][0] == 0.0 && std::abs(pc_.c[0][0]) <= noise(0.0) && pc_.c[0][0] * pc_.c[2][0] >= 0.0)
+    if (parts[0][0] == 0.0 && d >= 2 && pc_.c[1][0] == 0.0 && std::abs(pc_.c[0][0]) <= noise(0.0) &&
+        pc_.c[0][0] * pc_.c[2][0] >= 0.0)
       emit(0.0, 2);
     int budget = kNodeBudget;
     bool have = false;
     double ca = 0.0, cb = 0.0;  // pending cluster [ca, cb], merged from adjacent leaves
     while (top > 0) {
       const BNode node = stack[static_cast<size_t>(--top)];
+      if (!meets(node.t0, node.t1)) continue;
       --budget;
       // Sign variations counted without branches, a zero coefficient taking its sign bit: that can only add an even
       // number to the count of Descartes' rule (which skips zeros), so every conclusion below stays valid.
@@ -1420,16 +1431,24 @@ class BernsteinIsolator {
 
 // The four pieces' isolators (all of degree D), then the deferred iterations of all of them at once: the extrema,
 // what one_extremum makes of each (zero points now, roots deferred), the roots. np[i]: roots written to pr[i].
+// The parts of one piece to search, as s-intervals in increasing order (num = 0: none; the whole piece is one).
+struct PieceRanges {
+  double s[kMaxRootRanges][2];
+  int num = 0;
+};
+
 template <int D>
-void isolate_pieces(const std::array<Piece, 4>& pcs, double relative_noise, double absolute_noise,
-                    std::array<std::array<PieceRoot, 2 * kN + 4>, 4>& pr, std::array<int, 4>& np) {
+void isolate_pieces(const std::array<Piece, 4>& pcs, const std::array<PieceRanges, 4>& ranges, double relative_noise,
+                    double absolute_noise, std::array<std::array<PieceRoot, 2 * kN + 4>, 4>& pr,
+                    std::array<int, 4>& np) {
   Deferred deferred;
   const auto iso = [&](int i) {
     return BernsteinIsolator<D>(pcs[static_cast<size_t>(i)], relative_noise, absolute_noise,
                                 pr[static_cast<size_t>(i)].data(), static_cast<int>(pr[0].size()), &deferred, i);
   };
   std::array<BernsteinIsolator<D>, 4> isolators = {iso(0), iso(1), iso(2), iso(3)};
-  for (BernsteinIsolator<D>& b : isolators) b.run();
+  for (size_t i = 0; i < 4; ++i)
+    if (ranges[i].num > 0) isolators[i].run(ranges[i].s, ranges[i].num);
   const int d = pcs[0].d;
   constexpr int D1 = D > 0 ? D - 1 : 0;
   std::array<RootTask, kMaxDeferred> tasks;
@@ -1487,13 +1506,57 @@ void make_piece(const Poly& q, bool outer, double sigma, double beta, Piece& pc)
           (k + 1) * pc.c[static_cast<size_t>(j - 1)][static_cast<size_t>(k + 1)];
 }
 
+// The s-intervals of piece (σ, outer, β) that cover its part of the T-ranges, merged and in increasing order. Inner:
+// T = σβs; outer: T = σβ/s (s = 0 is T = σ∞).
+PieceRanges piece_ranges(std::span<const RootRange> ranges, double sigma, bool outer, double beta) {
+  PieceRanges pr;
+  std::array<std::array<double, 2>, kMaxRootRanges> iv;
+  int n = 0;
+  for (const RootRange& r : ranges) {
+    // The piece's part of the line in T: inner [0, β] or [−β, 0]; outer [β, ∞] or [−∞, −β].
+    double lo = r.lo, hi = r.hi;
+    if (sigma > 0) {
+      lo = std::max(lo, outer ? beta : 0.0), hi = std::min(hi, outer ? kInf : beta);
+    } else {
+      lo = std::max(lo, outer ? -kInf : -beta), hi = std::min(hi, outer ? -beta : 0.0);
+    }
+    if (!(lo <= hi)) continue;
+    // |T| of the part's ends, and s from it (s increases with |T| inside, decreases outside).
+    const double a = std::abs(sigma > 0 ? lo : hi), b = std::abs(sigma > 0 ? hi : lo);  // a ≤ b
+    double s0 = outer ? beta / b : a / beta, s1 = outer ? beta / a : b / beta;          // β/∞ = 0
+    s0 = std::clamp(s0, 0.0, 1.0), s1 = std::clamp(s1, 0.0, 1.0);
+    if (s0 < s1) iv[size_t(n++)] = {s0, s1};
+  }
+  for (int i = 1; i < n; ++i)  // insertion sort by start (n <= kMaxRootRanges)
+    for (int j = i; j > 0 && iv[size_t(j)][0] < iv[size_t(j - 1)][0]; --j) std::swap(iv[size_t(j)], iv[size_t(j - 1)]);
+  for (int i = 0; i < n; ++i) {
+    if (pr.num > 0 && iv[size_t(i)][0] <= pr.s[pr.num - 1][1]) {
+      pr.s[pr.num - 1][1] = std::max(pr.s[pr.num - 1][1], iv[size_t(i)][1]);
+    } else {
+      pr.s[pr.num][0] = iv[size_t(i)][0], pr.s[pr.num][1] = iv[size_t(i)][1];
+      ++pr.num;
+    }
+  }
+  return pr;
+}
+
 }  // namespace
 
 Status find_real_roots_bernstein(std::span<const double> coeffs, const PolynomialRootsOptions& options,
                                  RealRootsFixed& out) {
+  constexpr RootRange kAll{-kInf, kInf};
+  return find_real_roots_bernstein_in(coeffs, options, std::span<const RootRange>(&kAll, 1), out);
+}
+
+Status find_real_roots_bernstein_in(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                    std::span<const RootRange> ranges, RealRootsFixed& out) {
   out.count = 0;
   out.degree_drop = 0;
   if (Status s = validate(coeffs, options); !s) return s;
+  if (ranges.size() > static_cast<size_t>(kMaxRootRanges))
+    return invalid("find_real_roots_bernstein_in: more than kMaxRootRanges ranges");
+  for (const RootRange& r : ranges)
+    if (std::isnan(r.lo) || std::isnan(r.hi)) return invalid("find_real_roots_bernstein_in: a range end is NaN");
   const int n = static_cast<int>(coeffs.size()) - 1;
   const auto [p, deg, zeros] = trimmed(coeffs, options.infinity_threshold);
   out.degree_drop = n - deg;
@@ -1516,6 +1579,7 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
       return std::abs(v.value) > relative_noise * v.magnitude + absolute_noise * v.unit_magnitude;
     };
     std::array<Piece, 4> pcs;
+    std::array<PieceRanges, 4> pranges;
     for (int side = 0; side < 2; ++side) {
       const double sigma = side == 0 ? -1.0 : 1.0;
       double beta = 1.0;
@@ -1525,14 +1589,19 @@ Status find_real_roots_bernstein(std::span<const double> coeffs, const Polynomia
           break;
         }
       }
-      for (int o = 0; o < 2; ++o) make_piece(q, o == 1, sigma, beta, pcs[static_cast<size_t>(2 * side + o)]);
+      for (int o = 0; o < 2; ++o) {
+        const size_t i = static_cast<size_t>(2 * side + o);
+        pranges[i] = piece_ranges(ranges, sigma, o == 1, beta);
+        if (pranges[i].num > 0) make_piece(q, o == 1, sigma, beta, pcs[i]);
+        pcs[i].d = d;
+      }
     }
     std::array<std::array<PieceRoot, 2 * kN + 4>, 4> pr;  // only the first np[i] are written and read
     std::array<int, 4> np{};
     if (d == kN) {
-      isolate_pieces<kN>(pcs, relative_noise, absolute_noise, pr, np);
+      isolate_pieces<kN>(pcs, pranges, relative_noise, absolute_noise, pr, np);
     } else {
-      isolate_pieces<0>(pcs, relative_noise, absolute_noise, pr, np);
+      isolate_pieces<0>(pcs, pranges, relative_noise, absolute_noise, pr, np);
     }
     for (int piece = 0; piece < 4; ++piece) {
       const Piece& pc = pcs[static_cast<size_t>(piece)];

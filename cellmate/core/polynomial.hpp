@@ -170,6 +170,23 @@ Status find_real_roots_isolated(std::span<const double> coeffs, const Polynomial
 Status find_real_roots_bernstein(std::span<const double> coeffs, const PolynomialRootsOptions& options,
                                  RealRootsFixed& out);
 
+/// A closed interval [lo, hi] of the real line; lo may be −∞ and hi +∞.
+struct RootRange {
+  double lo = 0.0, hi = 0.0;
+};
+
+/// find_real_roots_bernstein searching only the union of `ranges` (at most kMaxRootRanges; they may overlap, and an
+/// empty list searches nothing): each piece of the line is subdivided as by the full search, but an interval that
+/// meets no range is dropped unexamined (and a piece that meets none is not converted). So every root that the full
+/// search returns inside the ranges is returned, bit for bit the same (value, multiplicity, error estimate), and every
+/// root returned is one the full search returns — the extras being roots of intervals that reach beyond a range, and
+/// the exact root 0 of trailing zero coefficients. The degree drop is reported as by the full search. Why: a caller
+/// that knows where the roots it can use must lie (the IK: |cos θ4| ≤ 1 in (7) confines θ1 to two arcs) saves the
+/// isolation of the rest of the line (docs/ik_gen3_lite.md, measured).
+inline constexpr int kMaxRootRanges = 4;
+Status find_real_roots_bernstein_in(std::span<const double> coeffs, const PolynomialRootsOptions& options,
+                                    std::span<const RootRange> ranges, RealRootsFixed& out);
+
 /// Just the distinct real roots of c[0] + ... + c[n] x^n, ascending (each multiple root once); same errors as
 /// find_real_roots. Use find_real_roots when you need to know about θ1 = π (degree_drop) or multiplicities.
 Result<std::vector<double>> real_roots(std::span<const double> coeffs, const PolynomialRootsOptions& options = {});

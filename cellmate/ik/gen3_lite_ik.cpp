@@ -252,6 +252,55 @@ void build_polynomial(Setup& S) noexcept {
     for (int i = 1; i <= 16; i += 2) S.E[size_t(i)] += F.q[size_t(k)] * kWeierstrass.q[size_t(k)][size_t(i)];
 }
 
+// Where the real roots of (17) that can be solutions lie. (7) gives c4 = k0 + kc c1 + ks s1 exactly for every θ1, and
+// a real θ4 needs |c4| ≤ 1: kc c1 + ks s1 = R cos(θ1 − φ) confines θ1 to cos(θ1 − φ) ∈ [(−1 − k0)/R, (1 − k0)/R],
+// two arcs (one, or the whole circle, or none). For the Gen3 lite b5 = 0.057 m is small against the wrist centre's
+// distance from axis 1, so R = ρ/b5 is large and the arcs are a small part of the circle; the rest of the line holds
+// only roots that back substitution would reject (choose_theta4: |c4| > 1 + 1e-3) and complex pairs that cost the
+// isolator splits. The arcs are widened to |c4| ≤ 1 + kArcMargin (ten times that rejection bound) and by 1e-6 rad, and
+// mapped to T1 = tan(θ1/2) (an arc through θ1 = π becomes two ranges that reach ±∞). Returns the number of ranges.
+constexpr double kArcMargin = 1e-2;
+int theta1_ranges(const Trig<1>& c4, std::array<RootRange, kMaxRootRanges>& out) noexcept {
+  const double k0 = c4.p[0], kc = c4.p[1], ks = c4.q[0];
+  const double R = std::hypot(kc, ks);
+  const auto all = [&] {
+    out[0] = {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    return 1;
+  };
+  if (!(R > 1e-9) || !std::isfinite(R) || !std::isfinite(k0)) return all();
+  const double lo = (-(1.0 + kArcMargin) - k0) / R, hi = ((1.0 + kArcMargin) - k0) / R;
+  if (lo > 1.0 || hi < -1.0) return 0;  // |c4| > 1 for every θ1
+  if (lo <= -1.0 && hi >= 1.0) return all();
+  const double phi = std::atan2(ks, kc), margin = 1e-6;
+  // ψ = θ1 − φ with cos ψ ∈ [lo, hi]: ψ ∈ [acos hi, acos lo] and its mirror, joined through π (lo ≤ −1) or 0 (hi ≥ 1).
+  std::array<std::array<double, 2>, 2> arcs;
+  int na = 0;
+  if (lo <= -1.0) {
+    const double a = std::acos(hi);
+    arcs[0] = {a, 2.0 * kPi - a}, na = 1;
+  } else if (hi >= 1.0) {
+    const double a = std::acos(lo);
+    arcs[0] = {-a, a}, na = 1;
+  } else {
+    const double a = std::acos(hi), b = std::acos(lo);
+    arcs[0] = {a, b}, arcs[1] = {-b, -a}, na = 2;
+  }
+  int n = 0;
+  for (int i = 0; i < na; ++i) {
+    const double a = std::remainder(phi + arcs[size_t(i)][0] - margin, 2.0 * kPi);  // [−π, π]
+    const double b = a + (arcs[size_t(i)][1] - arcs[size_t(i)][0]) + 2.0 * margin;
+    if (b - a >= 2.0 * kPi) return all();
+    const double inf = std::numeric_limits<double>::infinity();
+    if (b <= kPi) {
+      out[size_t(n++)] = {a <= -kPi ? -inf : std::tan(0.5 * a), b >= kPi ? inf : std::tan(0.5 * b)};
+    } else {
+      out[size_t(n++)] = {a <= -kPi ? -inf : std::tan(0.5 * a), inf};
+      out[size_t(n++)] = {-inf, std::tan(0.5 * (b - 2.0 * kPi))};
+    }
+  }
+  return n;
+}
+
 // cos α_i (Table 1), exact: cos(π/2) in double is 6e-17, not 0. α_i = 90° where it is 0, else 180° (i < 5).
 constexpr std::array<double, 6> kCosAlpha = {0.0, -1.0, 0.0, 0.0, 0.0, 1.0};
 
@@ -965,7 +1014,10 @@ IkResult solve_prepared(const robot::RobotModel& model, const Prepared& prep, co
   root_options.residual_tolerance = kRootResidualTolerance;
   root_options.coefficient_noise = kCoefficientNoise;
   RealRootsFixed roots;
-  const bool roots_ok = static_cast<bool>(find_real_roots_bernstein(S.E, root_options, roots));
+  std::array<RootRange, kMaxRootRanges> ranges;
+  const int num_ranges = theta1_ranges(S.c4, ranges);
+  const bool roots_ok = static_cast<bool>(find_real_roots_bernstein_in(
+      S.E, root_options, std::span<const RootRange>(ranges.data(), static_cast<size_t>(num_ranges)), roots));
   const Clock::time_point t2 = profile ? Clock::now() : Clock::time_point{};
   if (profile) profile->real_roots = roots.count;
   if (roots_ok) {

@@ -782,6 +782,90 @@ TEST(PolynomialRootsBernstein, ClosePairsAgreeWithTheCompanionFinder) {
   ::testing::Test::RecordProperty("trials_checked", trials_checked);
 }
 
+TEST(PolynomialRootsBernstein, RangesGiveExactlyTheFullSearchsRootsInside) {
+  // Random polynomials of degree 1–16 (real roots, close pairs, complex pairs, roots near 0, ±1 and far out) and 0–4
+  // random ranges (some reaching ±∞, some across 0 or ±1): the restricted search returns every root of the full
+  // search inside the ranges, bit for bit, and nothing the full search does not return.
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  auto point = [&] {
+    const double r = u(rng);
+    if (r < 0.6) return -4.0 + 8.0 * u(rng);
+    if (r < 0.8) return (u(rng) < 0.5 ? -1.0 : 1.0) * (1.0 + 1e-3 * (u(rng) - 0.5));
+    const double m = std::pow(10.0, -3.0 + 6.0 * u(rng));
+    return u(rng) < 0.5 ? -m : m;
+  };
+  int inside_checked = 0, outside_skipped = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const int d = trial % 3 == 0 ? 16 : 1 + static_cast<int>(rng() % 16);
+    std::vector<double> real;
+    std::vector<Complex> complex;
+    while (static_cast<int>(real.size() + 2 * complex.size()) < d) {
+      const double kind = u(rng);
+      if (kind < 0.2 && static_cast<int>(real.size() + 2 * complex.size()) + 2 <= d) {
+        complex.emplace_back(point(), 0.01 + u(rng));
+      } else if (kind < 0.4 && static_cast<int>(real.size() + 2 * complex.size()) + 2 <= d) {
+        const double r = point();
+        real.push_back(r), real.push_back(r + std::pow(10.0, -5.0 + 3.0 * u(rng)));
+      } else {
+        real.push_back(point());
+      }
+    }
+    const std::vector<double> c = expand(0.5 + u(rng), real, complex);
+    std::vector<RootRange> ranges(rng() % (kMaxRootRanges + 1));
+    for (RootRange& r : ranges) {
+      double a = point(), b = point();
+      if (a > b) std::swap(a, b);
+      const double k = u(rng);
+      r = {k < 0.15 ? -inf : a, k > 0.85 ? inf : b};
+    }
+    RealRootsFixed full, part;
+    ASSERT_TRUE(find_real_roots_bernstein(c, {}, full).ok());
+    ASSERT_TRUE(find_real_roots_bernstein_in(c, {}, ranges, part).ok());
+    EXPECT_EQ(full.degree_drop, part.degree_drop) << trial;
+    const auto same = [](const RealRoot& a, const RealRoot& b) {
+      return a.x == b.x && a.multiplicity == b.multiplicity && a.error_estimate == b.error_estimate;
+    };
+    for (int i = 0; i < part.count; ++i) {
+      bool in_full = false;
+      for (int j = 0; j < full.count; ++j) in_full = in_full || same(part.roots[size_t(i)], full.roots[size_t(j)]);
+      EXPECT_TRUE(in_full) << "trial " << trial << ": root " << part.roots[size_t(i)].x << " not of the full search";
+    }
+    for (int j = 0; j < full.count; ++j) {
+      const RealRoot& r = full.roots[size_t(j)];
+      bool inside = false;
+      for (const RootRange& g : ranges) inside = inside || (g.lo <= r.x && r.x <= g.hi);
+      if (!inside) {
+        ++outside_skipped;
+        continue;
+      }
+      bool found = false;
+      for (int i = 0; i < part.count; ++i) found = found || same(part.roots[size_t(i)], r);
+      EXPECT_TRUE(found) << "trial " << trial << ": root " << r.x << " inside a range but not returned";
+      ++inside_checked;
+    }
+  }
+  EXPECT_GT(inside_checked, 5000);
+  EXPECT_GT(outside_skipped, 5000);
+  // Bad ranges: one clear error each.
+  RealRootsFixed out;
+  const std::vector<double> c = expand(1.0, {0.5, 2.0});
+  const std::vector<RootRange> nan_range = {{std::nan(""), 1.0}};
+  const auto bad = find_real_roots_bernstein_in(c, {}, nan_range, out);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("NaN"), std::string::npos);
+  const std::vector<RootRange> too_many(kMaxRootRanges + 1, RootRange{0.0, 1.0});
+  EXPECT_FALSE(find_real_roots_bernstein_in(c, {}, too_many, out).ok());
+  // No ranges: nothing searched; all of the line: the full search.
+  ASSERT_TRUE(find_real_roots_bernstein_in(c, {}, std::vector<RootRange>{}, out).ok());
+  EXPECT_EQ(out.count, 0);
+  ASSERT_TRUE(find_real_roots_bernstein_in(c, {}, std::vector<RootRange>{{-inf, inf}}, out).ok());
+  ASSERT_EQ(out.count, 2);
+  EXPECT_NEAR(out.roots[0].x, 0.5, 1e-15);
+  EXPECT_NEAR(out.roots[1].x, 2.0, 1e-15);
+}
+
 TEST(PolynomialRootsBernstein, PieceBoundariesZeroPointsAndInfinity) {
   // The line is cut at 0 and ±β (β = 1 unless p is within noise there) into pieces, |x| >= β by the reversed
   // polynomial: roots on or next to the cuts must come back once, with their multiplicity.
