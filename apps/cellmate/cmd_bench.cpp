@@ -2,7 +2,10 @@
 // (bench/*.cpp) and prints cellmate and its peer (KDL) side by side.
 //
 // Benchmarks are named "<Operation>/<robot>/<implementation>", e.g. "FK/panda/cellmate" and
-// "FK/panda/KDL"; each table row is one operation on one robot, with a column per implementation.
+// "FK/panda/KDL"; each table row is one operation on one robot, with a column per implementation. Google Benchmark
+// appends the run settings a benchmark fixes ("/iterations:10000", "/real_time", …) to its name; they are not part
+// of the row. A benchmark's counters (the IK rows' median_us, ratio, …: what they report beside the mean CPU time)
+// follow its row, one line per implementation, and are in the JSON.
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -38,18 +41,38 @@ class CollectingReporter final : public benchmark::BenchmarkReporter {
     std::string name;
     double ns = 0.0;  // CPU time per iteration
     long long iterations = 0;
+    std::vector<std::pair<std::string, double>> counters;  // the benchmark's own counters, by name
   };
   bool ReportContext(const Context&) override { return true; }
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       if (r.error_occurred || r.run_type != Run::RT_Iteration) continue;
-      entries.push_back({r.benchmark_name(),
-                         r.GetAdjustedCPUTime() * 1e9 / benchmark::GetTimeUnitMultiplier(r.time_unit),
-                         static_cast<long long>(r.iterations)});
+      Entry e{r.benchmark_name(),
+              r.GetAdjustedCPUTime() * 1e9 / benchmark::GetTimeUnitMultiplier(r.time_unit),
+              static_cast<long long>(r.iterations),
+              {}};
+      for (const auto& [key, counter] : r.counters) e.counters.emplace_back(key, counter.value);
+      entries.push_back(std::move(e));
     }
   }
   std::vector<Entry> entries;
 };
+
+/// The name without the run settings Google Benchmark appends ("IK/gen3_lite/cellmate/iterations:10000" →
+/// "IK/gen3_lite/cellmate").
+std::string without_run_settings(std::string name) {
+  static const char* const kSettings[] = {"iterations:",      "repeats:",  "threads:",    "min_time:",
+                                          "min_warmup_time:", "real_time", "manual_time", "process_time"};
+  for (;;) {
+    const auto cut = name.rfind('/');
+    if (cut == std::string::npos) return name;
+    const std::string last = name.substr(cut + 1);
+    bool setting = false;
+    for (const char* k : kSettings) setting = setting || last.rfind(k, 0) == 0;
+    if (!setting) return name;
+    name.erase(cut);
+  }
+}
 
 /// A plain lower-case word ("sim", "fk") matches case-insensitively ("Sim/…", "FK/…"); anything else is a regex.
 std::string case_insensitive(const std::string& filter) {
@@ -85,16 +108,25 @@ void run_bench(const BenchArgs& a) {
   // Group "<op>/<robot>/<impl>" into rows "<op>/<robot>".
   std::vector<std::string> rows;
   std::map<std::string, std::map<std::string, double>> table;
+  std::map<std::string, std::vector<const CollectingReporter::Entry*>> row_entries;
+  std::map<const CollectingReporter::Entry*, std::string> impl_of;
   for (const auto& e : rep.entries) {
-    const auto cut = e.name.rfind('/');
-    const std::string row = cut == std::string::npos ? e.name : e.name.substr(0, cut);
-    const std::string impl = cut == std::string::npos ? "cellmate" : e.name.substr(cut + 1);
+    const std::string name = without_run_settings(e.name);
+    const auto cut = name.rfind('/');
+    const std::string row = cut == std::string::npos ? name : name.substr(0, cut);
+    const std::string impl = cut == std::string::npos ? "cellmate" : name.substr(cut + 1);
     if (!table.count(row)) rows.push_back(row);
     table[row][impl] = e.ns;
+    row_entries[row].push_back(&e);
+    impl_of[&e] = impl;
   }
   if (a.json) {
     nlohmann::json j = nlohmann::json::array();
-    for (const auto& e : rep.entries) j.push_back({{"name", e.name}, {"cpu_ns", e.ns}, {"iterations", e.iterations}});
+    for (const auto& e : rep.entries) {
+      nlohmann::json counters = nlohmann::json::object();
+      for (const auto& [key, value] : e.counters) counters[key] = value;
+      j.push_back({{"name", e.name}, {"cpu_ns", e.ns}, {"iterations", e.iterations}, {"counters", counters}});
+    }
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
@@ -122,6 +154,12 @@ void run_bench(const BenchArgs& a) {
     if (r.rfind("Sim/", 0) == 0 && mine != cols.end() && mine->second > 0)
       std::printf(" %.1fx real time at 1 kHz", 1e6 / mine->second);
     std::printf("\n");
+    for (const CollectingReporter::Entry* e : row_entries[r]) {
+      if (e->counters.empty()) continue;
+      std::printf("    %s:", impl_of[e].c_str());
+      for (const auto& [key, value] : e->counters) std::printf(" %s=%.4g", key.c_str(), value);
+      std::printf("\n");
+    }
   }
 }
 #else

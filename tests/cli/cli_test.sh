@@ -75,6 +75,23 @@ if "$bin" bench 'no-such-benchmark-xyz' 2>&1 | grep -q "built without benchmarks
 else
   check bench-no-match 2 "$bin" bench 'no-such-benchmark-xyz' --min-time 0.01
   check bench-one 0 "$bin" bench 'FK/panda' --min-time 0.01 && expect_in bench-table "peer/cellmate"
+  # A benchmark with fixed iterations (Google Benchmark appends "/iterations:N" to its name) still pairs with its
+  # peer, and its counters follow the row.
+  if check bench-ik 0 "$bin" bench '^IK/gen3_lite/' --min-time 0.01; then
+    if printf '%s\n' "$LAST_OUT" | grep -E '^IK/gen3_lite +[0-9.]+ +[0-9.]+ +KDL_LMA +[0-9.]+x' >/dev/null; then
+      pass=$((pass + 1))
+    else
+      echo "FAIL bench-ik: no row 'IK/gen3_lite' with cellmate and KDL_LMA columns: $LAST_OUT"
+      fails=$((fails + 1))
+    fi
+    expect_in bench-ik-counters "    cellmate: clock_us="
+    expect_in bench-ik-peer-counters "    KDL_LMA: clock_us="
+    if printf '%s' "$LAST_OUT" | grep -q 'iterations:'; then
+      echo "FAIL bench-ik: run settings left in a row name: $LAST_OUT"
+      fails=$((fails + 1))
+    fi
+  fi
+  check bench-json 0 "$bin" bench '^IK/gen3_lite/cellmate' --json && expect_in bench-json-counters '"median_us"'
 fi
 
 # Scenario files: every problem one line `file:line:column: message` on stderr, exit 2; else an ok line.
