@@ -239,40 +239,56 @@ KDL::ChainIkSolverPos_LMA make_lma(const KDL::Chain& chain) {
   return KDL::ChainIkSolverPos_LMA(chain, weights, 1e-10, 500, 1e-15);
 }
 
+// The two solvers of the ratio rows, each timed on one bench pose (steady clock).
+struct RatioSolvers {
+  explicit RatioSolvers(const Fixture& f) : fix(f), lma(make_lma(f.chain)) { out.reserve(16); }
+  double time_us(bool analytic, size_t k) {
+    const double t0 = steady_us();
+    if (analytic) {
+      fix.solver.solve(fix.targets[k], {}, out);
+    } else {
+      lma.CartToJnt(fix.kdl_starts[k], fix.kdl_targets[k], q_out);
+    }
+    const double t1 = steady_us();
+    benchmark::DoNotOptimize(out.data());
+    benchmark::DoNotOptimize(q_out.data);
+    return t1 - t0;
+  }
+  const Fixture& fix;
+  KDL::ChainIkSolverPos_LMA lma;
+  KDL::JntArray q_out{6};
+  std::vector<ik::IkSolution> out;
+};
+
+/// cellmate_us, lma_us (medians of the per-pose times), ratio = lma_us / cellmate_us, pose_ratio (median of the
+/// per-pose ratios).
+void set_ratio_counters(benchmark::State& st, const std::vector<double>& ta, const std::vector<double>& tl) {
+  std::vector<double> ratio(ta.size());
+  for (size_t k = 0; k < ta.size(); ++k) ratio[k] = tl[k] / ta[k];
+  const double ma = median(ta), ml = median(tl);
+  st.counters["cellmate_us"] = ma;
+  st.counters["lma_us"] = ml;
+  st.counters["ratio"] = ma > 0 ? ml / ma : 0.0;
+  st.counters["pose_ratio"] = median(ratio);
+}
+
 // Both solvers on the same pose one after the other (which one first alternates with the pose), steady clock: a
 // load change on the shared machine between two rows cannot move the ratio.
 void ik_ratio(benchmark::State& st) {
-  Fixture& f = fixture();
-  KDL::ChainIkSolverPos_LMA lma = make_lma(f.chain);
-  KDL::JntArray q_out(6);
-  std::vector<ik::IkSolution> out;
-  out.reserve(16);
-  std::vector<double> ta, tl, ratio;
-  ta.reserve(kPoses), tl.reserve(kPoses), ratio.reserve(kPoses);
+  RatioSolvers solvers(fixture());
+  std::vector<double> ta, tl;
+  ta.reserve(kPoses), tl.reserve(kPoses);
   size_t i = 0;
   for (auto _ : st) {
     const size_t k = i++ % kPoses;
     double a = 0.0, l = 0.0;
     for (int w = 0; w < 2; ++w) {
       const bool analytic = (w == 0) == (k % 2 == 0);
-      const double t0 = steady_us();
-      if (analytic) {
-        f.solver.solve(f.targets[k], {}, out);
-      } else {
-        lma.CartToJnt(f.kdl_starts[k], f.kdl_targets[k], q_out);
-      }
-      const double t1 = steady_us();
-      (analytic ? a : l) = t1 - t0;
+      (analytic ? a : l) = solvers.time_us(analytic, k);
     }
-    benchmark::DoNotOptimize(out.data());
-    benchmark::DoNotOptimize(q_out.data);
-    if (ta.size() < kPoses) ta.push_back(a), tl.push_back(l), ratio.push_back(l / a);
+    if (ta.size() < kPoses) ta.push_back(a), tl.push_back(l);
   }
-  const double ma = median(ta), ml = median(tl);
-  st.counters["cellmate_us"] = ma;
-  st.counters["lma_us"] = ml;
-  st.counters["ratio"] = ma > 0 ? ml / ma : 0.0;
-  st.counters["pose_ratio"] = median(ratio);
+  set_ratio_counters(st, ta, tl);
 }
 
 // Per pose the least of kPasses timings of each solver, both solvers over all poses in every pass (each pass runs
@@ -286,11 +302,7 @@ void ik_ratio(benchmark::State& st) {
 // a ratio of means, which the slowest poses weigh in.
 void ik_passes(benchmark::State& st) {
   constexpr int kPasses = 5;
-  Fixture& f = fixture();
-  KDL::ChainIkSolverPos_LMA lma = make_lma(f.chain);
-  KDL::JntArray q_out(6);
-  std::vector<ik::IkSolution> out;
-  out.reserve(16);
+  RatioSolvers solvers(fixture());
   std::vector<double> ta(kPoses, 1e300), tl(kPoses, 1e300);
   double cpu_a = 1e300, cpu_l = 1e300;
   for (auto _ : st) {
@@ -299,17 +311,8 @@ void ik_passes(benchmark::State& st) {
         const bool analytic = (w == 0) == (pass % 2 == 0);
         const double c0 = thread_cpu_us();
         for (size_t k = 0; k < static_cast<size_t>(kPoses); ++k) {
-          const double t0 = steady_us();
-          if (analytic) {
-            f.solver.solve(f.targets[k], {}, out);
-          } else {
-            lma.CartToJnt(f.kdl_starts[k], f.kdl_targets[k], q_out);
-          }
-          const double t1 = steady_us();
-          benchmark::DoNotOptimize(out.data());
-          benchmark::DoNotOptimize(q_out.data);
           double& best = analytic ? ta[k] : tl[k];
-          best = std::min(best, t1 - t0);
+          best = std::min(best, solvers.time_us(analytic, k));
         }
         const double per_call = (thread_cpu_us() - c0) / kPoses;
         double& cpu = analytic ? cpu_a : cpu_l;
@@ -317,13 +320,7 @@ void ik_passes(benchmark::State& st) {
       }
     }
   }
-  std::vector<double> ratio(kPoses);
-  for (size_t k = 0; k < static_cast<size_t>(kPoses); ++k) ratio[k] = tl[k] / ta[k];
-  const double ma = median(ta), ml = median(tl);
-  st.counters["cellmate_us"] = ma;
-  st.counters["lma_us"] = ml;
-  st.counters["ratio"] = ma > 0 ? ml / ma : 0.0;
-  st.counters["pose_ratio"] = median(ratio);
+  set_ratio_counters(st, ta, tl);
   st.counters["cellmate_cpu_mean_us"] = cpu_a;
   st.counters["lma_cpu_mean_us"] = cpu_l;
   st.counters["cpu_ratio"] = cpu_a > 0 ? cpu_l / cpu_a : 0.0;

@@ -1117,7 +1117,7 @@ class BernsteinIsolator {
 
   int count() const { return count_; }
 
-  // The roots in the parts [s0, s1] of [0, 1] listed in `parts` (num ≥ 1; in increasing order): the subdivision
+  // The roots in the parts [s0, s1] of [0, 1] listed in `parts` (num ≥ 1, in any order): the subdivision
   // of the whole piece, with every node that meets none of them dropped unexamined — so the nodes that are examined
   // are those of the search of all of [0, 1], with the same results (roots found in a node that reaches beyond a part
   // are kept).
@@ -1139,7 +1139,7 @@ class BernsteinIsolator {
     };
     // An extremum exactly at s = 0 (f'(0) = 0: T = 0 or T = ∞ with a symmetric p) starts both pieces that share the
     // point as monotone, and neither would examine it: a zero point there is taken here.
-    if (parts[0][0] == 0.0 && d >= 2 && pc_.c[1][0] == 0.0 && std::abs(pc_.c[0][0]) <= noise(0.0) &&
+    if (meets(0.0, 0.0) && d >= 2 && pc_.c[1][0] == 0.0 && std::abs(pc_.c[0][0]) <= noise(0.0) &&
         pc_.c[0][0] * pc_.c[2][0] >= 0.0)
       emit(0.0, 2);
     int budget = kNodeBudget;
@@ -1429,14 +1429,14 @@ class BernsteinIsolator {
   int piece_;
 };
 
-// The four pieces' isolators (all of degree D), then the deferred iterations of all of them at once: the extrema,
-// what one_extremum makes of each (zero points now, roots deferred), the roots. np[i]: roots written to pr[i].
-// The parts of one piece to search, as s-intervals in increasing order (num = 0: none; the whole piece is one).
+// The parts of one piece to search, as s-intervals (num = 0: none; the whole piece is one; they may overlap).
 struct PieceRanges {
   double s[kMaxRootRanges][2];
   int num = 0;
 };
 
+// The four pieces' isolators (all of degree D), then the deferred iterations of all of them at once: the extrema,
+// what one_extremum makes of each (zero points now, roots deferred), the roots. np[i]: roots written to pr[i].
 template <int D>
 void isolate_pieces(const std::array<Piece, 4>& pcs, const std::array<PieceRanges, 4>& ranges, double relative_noise,
                     double absolute_noise, std::array<std::array<PieceRoot, 2 * kN + 4>, 4>& pr,
@@ -1506,12 +1506,10 @@ void make_piece(const Poly& q, bool outer, double sigma, double beta, Piece& pc)
           (k + 1) * pc.c[static_cast<size_t>(j - 1)][static_cast<size_t>(k + 1)];
 }
 
-// The s-intervals of piece (σ, outer, β) that cover its part of the T-ranges, merged and in increasing order. Inner:
-// T = σβs; outer: T = σβ/s (s = 0 is T = σ∞).
+// The s-intervals of piece (σ, outer, β) that cover its part of the T-ranges. Inner: T = σβs; outer: T = σβ/s
+// (s = 0 is T = σ∞).
 PieceRanges piece_ranges(std::span<const RootRange> ranges, double sigma, bool outer, double beta) {
   PieceRanges pr;
-  std::array<std::array<double, 2>, kMaxRootRanges> iv;
-  int n = 0;
   for (const RootRange& r : ranges) {
     // The piece's part of the line in T: inner [0, β] or [−β, 0]; outer [β, ∞] or [−∞, −β].
     double lo = r.lo, hi = r.hi;
@@ -1525,15 +1523,8 @@ PieceRanges piece_ranges(std::span<const RootRange> ranges, double sigma, bool o
     const double a = std::abs(sigma > 0 ? lo : hi), b = std::abs(sigma > 0 ? hi : lo);  // a ≤ b
     double s0 = outer ? beta / b : a / beta, s1 = outer ? beta / a : b / beta;          // β/∞ = 0
     s0 = std::clamp(s0, 0.0, 1.0), s1 = std::clamp(s1, 0.0, 1.0);
-    if (s0 < s1) iv[size_t(n++)] = {s0, s1};
-  }
-  for (int i = 1; i < n; ++i)  // insertion sort by start (n <= kMaxRootRanges)
-    for (int j = i; j > 0 && iv[size_t(j)][0] < iv[size_t(j - 1)][0]; --j) std::swap(iv[size_t(j)], iv[size_t(j - 1)]);
-  for (int i = 0; i < n; ++i) {
-    if (pr.num > 0 && iv[size_t(i)][0] <= pr.s[pr.num - 1][1]) {
-      pr.s[pr.num - 1][1] = std::max(pr.s[pr.num - 1][1], iv[size_t(i)][1]);
-    } else {
-      pr.s[pr.num][0] = iv[size_t(i)][0], pr.s[pr.num][1] = iv[size_t(i)][1];
+    if (s0 < s1) {
+      pr.s[pr.num][0] = s0, pr.s[pr.num][1] = s1;
       ++pr.num;
     }
   }
