@@ -58,7 +58,7 @@ endfunction()
 
 cellmate_layer(core
   SOURCES cellmate/core/result.cpp cellmate/core/se3.cpp cellmate/core/polynomial.cpp cellmate/core/rng.cpp
-          cellmate/core/text.cpp cellmate/core/geometry.cpp
+          cellmate/core/text.cpp cellmate/core/geometry.cpp cellmate/core/params.cpp
   DEPS Eigen3::Eigen)
 
 cellmate_layer(robot

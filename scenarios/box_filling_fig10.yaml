@@ -138,6 +138,14 @@ sensors:
     fov_y: 0.80
     noise: {type: gaussian, stddev: 2.0}
 
+bindings:                            # the cell's roles (`cellmate params box_filling`); unbound: the one of its kind
+  arm: arm
+  wrench: ee_wrench
+  box_depth: top_depth
+  box_grey: top_grey
+  box: box
+  conveyor: conveyor_marker
+
 params:
   item_diameter: 0.06
   item_height: 0.05

@@ -123,6 +123,13 @@ human:
     - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}
     - {action: stand, duration: 1.0}
 
+bindings:                            # the cell's roles (`cellmate params box_filling`); unbound: the one of its kind
+  arm: arm
+  wrench: ee_wrench
+  box_depth: top_depth
+  box_grey: top_grey
+  box: box
+
 params:
   item_diameter: 0.06
   item_height: 0.05

@@ -152,11 +152,9 @@ human:
     - {action: walk_to, target: [2.5, 2.0, 0.0], speed: 1.0}
     - {action: stand, duration: 2.0}
 
-params:                            # free algorithm parameters for the cell
-  pick_speed: 0.25                 # m/s
-  stiffness_translational: [800, 800, 800]
-  use_contact_detection: true
-  strategy: human_inspired
+params:                            # the cell's parameters (`cellmate params demo` lists them; check refuses others)
+  segment_time: 2.0                # s per waypoint-to-waypoint segment
+  stop_distance: 0.4               # m, stop below this separation to the co-worker
 
 faults:
   - kind: sensor_stale

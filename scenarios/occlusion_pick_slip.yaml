@@ -102,9 +102,13 @@ human:
        randomize: {start_jitter: 0.5, position_jitter: 0.05}}
     - {action: stand, duration: 1.5, randomize: {start_jitter: 0.5}}
 
+bindings:                            # the cell's roles (`cellmate params occlusion_pick`)
+  worker: worker
+  camera_arm: camera_arm
+  camera: camera
+
 params:
   method: all_solutions              # or baseline (seed 003 §9)
-  camera_sensor: camera
   camera_views: [0.38, 0.18, 1.15,  0.38, -0.03, 0.765,     # view 0: eye, looked-at point (m)
                  0.55, 0.05, 1.12,  0.38, -0.03, 0.765]     # view 1 (block 2)
   target_tag: 1

@@ -51,6 +51,9 @@ endforeach()
 # The CLI contract: outputs and exit codes of the real executable.
 add_test(NAME cli.contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:cellmate>)
 add_test(NAME cli.ik COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ik_test.sh $<TARGET_FILE:cellmate>)
+# `cellmate params` (docs/params/ current) and check's refusals of misconfigured scenarios.
+add_test(NAME cli.params COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/params_test.sh $<TARGET_FILE:cellmate>
+                                 ${PROJECT_SOURCE_DIR})
 
 # The fuzz target's committed corpus, replayed as a regression test (scripts/fuzz.sh does real fuzzing).
 add_executable(fuzz_urdf_replay fuzz/fuzz_urdf.cpp fuzz/replay_main.cpp)

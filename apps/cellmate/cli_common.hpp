@@ -19,6 +19,8 @@ namespace cellmate::cli {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitInternal = 1;
 inline constexpr int kExitBadInput = 2;
+/// `cellmate run`: the run ended, but the cell could not do its job (summary.json's outcome.failure says why).
+inline constexpr int kExitCellFailed = 3;
 
 /// Thrown by subcommands for bad user input; main() prints "cellmate: <message>" and exits 2.
 struct BadInput {
@@ -44,6 +46,7 @@ void add_fk_command(CLI::App& app);
 void add_ik_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_check_command(CLI::App& app);
+void add_params_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_log_command(CLI::App& app);
 void add_report_command(CLI::App& app);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cellmate/app/cell_catalog.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cli_common.hpp"
 
@@ -21,6 +22,12 @@ int run_check(const std::vector<std::string>& files) {
     if (!r) {
       bad = true;
       for (const io::Diagnostic& d : r.problems()) std::fprintf(stderr, "%s\n", d.to_string().c_str());
+      continue;
+    }
+    // The scenario against its cell's declaration: parameters, roles and bindings, the cell's own rules.
+    if (const std::vector<io::Diagnostic> problems = app::check_cell(*r); !problems.empty()) {
+      bad = true;
+      for (const io::Diagnostic& d : problems) std::fprintf(stderr, "%s\n", d.to_string().c_str());
       continue;
     }
     std::printf("%s: ok (cell %s, %zu robots, %zu objects, %zu sensors, duration %g s)\n", f.c_str(),

@@ -5,9 +5,10 @@
 // outcome metrics, safety events, faults injected and what the cell did, sensors' actual rates and costs) and
 // DIR/episode.mcap (ROS 2 messages, topics in cellmate/sim/episode_recorder.hpp; `cellmate log` reads it) and
 // DIR/report.html made from that log (cellmate/io/report.hpp; `cellmate report DIR` remakes it).
-// Exit codes: 0 when the run completed — a failed task is an outcome in summary.json, not an error; 2 for bad
-// input (the scenario's problems as file:line:column, an unknown cell, an unwritable DIR); 1 for an internal
-// error (e.g. a world MuJoCo refuses to compile).
+// Exit codes: 0 when the run completed — a failed task is an outcome in summary.json, not an error; 3 when the
+// cell could not do its job at all (a required input never arrived: outcome.failure says why); 2 for bad input
+// (the scenario's problems as file:line:column, an unknown cell, an unwritable DIR); 1 for an internal error
+// (e.g. a world MuJoCo refuses to compile).
 #include <unistd.h>
 
 #include <chrono>
@@ -75,7 +76,9 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
   json metrics = json::object();
   for (const hal::Cell::Metric& m : cell.metrics()) metrics[m.name] = {{"value", m.value}, {"unit", m.unit}};
   const double dmin = sim.min_human_robot_distance();
-  j["outcome"] = {{"completed", completed},
+  const char* failure = cell.failure();
+  j["outcome"] = {{"completed", completed && !failure},
+                  {"failure", failure ? json(failure) : json(nullptr)},
                   {"final_task_state", std::string(sim.task_state())},
                   {"metrics", metrics},
                   {"min_human_robot_distance_m", std::isfinite(dmin) ? json(dmin) : json(nullptr)},
@@ -221,6 +224,12 @@ void run(const RunArgs& a) {
                                   [](const sim::RunEvent& e) { return e.kind == hal::EventKind::kSafety; })),
         scenario.faults.size(), (out / "summary.json").string().c_str());
   if (!a.quiet && report_written) std::printf("report: %s\n", (out / "report.html").string().c_str());
+  // A cell that could not do its job (a required input never arrived, …) is not a successful run.
+  if (const char* why = cell->failure()) {
+    std::fprintf(stderr, "cellmate: the %s cell could not do its job: %s (see %s)\n", io::to_string(scenario.cell), why,
+                 (out / "summary.json").string().c_str());
+    throw ExitCode{kExitCellFailed};
+  }
 }
 
 }  // namespace

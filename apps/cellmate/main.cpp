@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add_ik_command(app);
   add_bench_command(app);
   add_check_command(app);
+  add_params_command(app);
   add_run_command(app);
   add_log_command(app);
   add_report_command(app);

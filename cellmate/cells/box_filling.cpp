@@ -1321,9 +1321,9 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   }
 
   if (holding_full_) full_time_ += cin_.dt;
-  // Done when full for done_after_s — also with a shell in the gripper: picked while there was room, its place
-  // taken by the co-worker's items meanwhile (box_filling.yaml seed 2). It stays held (accounted for, reported).
-  if (holding_full_ && full_since_ >= 0 && t - full_since_ > p_.done_after_s && !done_ &&
+  // Done when full for max_hold_s (if set) — also with a shell in the gripper: picked while there was room, its
+  // place taken by the co-worker's items meanwhile (box_filling.yaml seed 2). It stays held (accounted for).
+  if (p_.max_hold_s && holding_full_ && full_since_ >= 0 && t - full_since_ > *p_.max_hold_s && !done_ &&
       (!carrying_ || !p_.reorganize)) {
     done_ = true;
     if (carrying_) out.emit(hal::EventKind::kTaskState, "box full: done, holding a shell that has no place left");
@@ -1401,6 +1401,14 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
   for (int i = 0; i < std::min(placed_, int(cycles_.size())); ++i)
     m.push_back({"cycle_time_item_" + std::to_string(i + 1), cycles_[std::size_t(i)], "s"});
   return m;
+}
+
+const char* BoxFillingCell::failure() const noexcept {
+  if (depth_slot_ < 0) return "the scenario has no image stream for the box depth camera (role box_depth)";
+  if (grey_slot_ < 0) return "the scenario has no image stream for the box grey camera (role box_grey)";
+  if (depth_stamp_ < 0) return "no frame from the box depth camera ever arrived";
+  if (!box_seen_) return "the box was never found in the depth image";
+  return nullptr;
 }
 
 }  // namespace cellmate::cells

@@ -71,6 +71,8 @@ struct BoxFillingParams {
   double stale_pause_s = 1.0;  ///< stale for longer: pause with an event
   // Conveyor localization (seed 000 §3.1): ArUco marker and the fixed marker-to-grasp transform.
   perception::ConveyorLocalizerParams conveyor;
+  /// The grasp point in the marker frame (tool z down); the factory makes conveyor.marker_T_grasp from it.
+  Vec3 grasp_offset_m{-0.08, 0.0, -0.0285};
   // Motions (seed 000 §3.4, §5).
   planning::CartesianLimits limits;  ///< point-to-point
   double approach_height_m = 0.10;   ///< above the grasp / start point
@@ -156,7 +158,10 @@ struct BoxFillingParams {
   perception::SurfaceParams layer;
   int layer_frames = 15;
   double no_item_event_s = 10.0;  ///< no item at the pick point this long (waiting for one): said once
-  double done_after_s = 10.0;     ///< box full (fill) / all reorganized (reorganize) this long: done
+  double done_after_s = 10.0;     ///< reorganize mode: all reorganized this long: done
+  /// Fill mode: a full box held this long ends the run as done; unset: the hold lasts until space appears (the
+  /// co-worker takes items out, a new layer) or the scenario ends.
+  std::optional<double> max_hold_s;
   /// Experiments only (default 0): added to Alg. 1's goal and start (box grid frame, m) before the motion, so û is
   /// unchanged — a perception error of known size, for seed 000 Fig. 10's "goal estimated beside the gap"
   /// (scripts/box_filling_fig10.sh). |each| ≤ 0.05 m.
@@ -177,8 +182,12 @@ class BoxFillingCell final : public hal::Cell {
   /// Box detection, the occupancy grid, the conveyor marker and the item-at-grasp check on new frames.
   void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override;
   std::vector<Metric> metrics() const override;
-  /// The box is full (no free subgrid) and has stayed so for `full_done_s`.
+  /// Fill mode: the box stayed full (no free subgrid) for max_hold_s (unset: never; the hold lasts until space
+  /// appears or the scenario ends). Reorganize mode: every item stayed reorganized for done_after_s.
   bool done() const noexcept override { return done_; }
+  /// The job could not be done: a bound camera has no image stream, no depth frame ever arrived, or the box was
+  /// never found.
+  const char* failure() const noexcept override;
 
   enum class Phase : std::uint8_t {
     kLocateConveyor,

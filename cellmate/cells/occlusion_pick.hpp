@@ -187,6 +187,10 @@ class OcclusionPickCell final : public hal::Cell {
   void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override;
   std::vector<Metric> metrics() const override;
   bool done() const noexcept override { return phase_ == Phase::kDone || phase_ == Phase::kFailed; }
+  /// The camera (role camera) has no image stream in the inputs. A failed episode is an outcome (phase failed).
+  const char* failure() const noexcept override {
+    return camera_slot_ < 0 ? "the scenario has no image stream for the camera (role camera)" : nullptr;
+  }
 
   enum class Phase : std::uint8_t {
     kCameraMove,

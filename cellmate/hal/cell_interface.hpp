@@ -207,6 +207,9 @@ class Cell {
   virtual std::vector<Metric> metrics() const = 0;
   /// Whether the task is finished (the runner may end the run early).
   virtual bool done() const noexcept { return false; }
+  /// Why the cell could not do its job (e.g. "no frame from the box camera 'top_depth' ever arrived"), or nullptr
+  /// while it can. Read at the end: a run with a failure is not "completed", and its summary gives the reason.
+  virtual const char* failure() const noexcept { return nullptr; }
 };
 
 }  // namespace cellmate::hal

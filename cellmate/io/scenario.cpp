@@ -25,34 +25,6 @@ constexpr double kMaxHumanSpeed = 2.0;  // m/s, issue 3 §4: scripts may randomi
 /// Text from the file goes into messages: keep it one printable line of reasonable length.
 std::string one_line(std::string_view text) { return printable_line(text, 200); }
 
-size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diag = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-/// " (did you mean 'x'?)" for a near miss among `choices`, else "".
-std::string did_you_mean(std::string_view word, const std::vector<std::string_view>& choices) {
-  if (word.size() > 64) return {};
-  std::string_view best;
-  size_t best_d = 3;  // more than two edits is not a typo
-  for (std::string_view c : choices) {
-    const size_t d = edit_distance(word, c);
-    // Short words are near everything: a suggestion must keep at least half of the word.
-    if (d < best_d && 2 * d <= word.size()) best_d = d, best = c;
-  }
-  return best.empty() ? std::string{} : " (did you mean '" + std::string(best) + "'?)";
-}
-
 std::string join(const std::vector<std::string_view>& words) {
   std::string s;
   for (std::string_view w : words) s += (s.empty() ? "" : ", ") + std::string(w);
@@ -312,11 +284,11 @@ class ScenarioReader {
     }
     const std::vector<Entry> top = r_.map(root, "the scenario",
                                           {"name", "cell", "duration", "seed", "timestep", "robots", "objects",
-                                           "sensors", "zones", "human", "params", "faults"});
+                                           "sensors", "zones", "human", "params", "bindings", "faults"});
     r_.require(root, top, "the scenario", {"name", "cell", "duration"});
     // Robots and objects first: sensors, the human and faults refer to them.
     for (const char* key : {"name", "cell", "duration", "seed", "timestep", "robots", "objects", "zones", "sensors",
-                            "human", "params", "faults"})
+                            "human", "params", "bindings", "faults"})
       for (const Entry& e : top)
         if (e.key == key) top_level(e);
   }
@@ -325,8 +297,10 @@ class ScenarioReader {
   void top_level(const Entry& e) {
     const YAML::Node& v = e.value;
     if (e.key == "name") r_.string_to(v, "name", s_.name);
-    if (e.key == "cell")
+    if (e.key == "cell") {
+      mark("cell", e.key_node), mark("cell=", v);
       if (auto c = r_.choice(v, "cell", kCellNames)) s_.cell = static_cast<CellType>(*c);
+    }
     if (e.key == "duration") r_.positive(v, "duration", s_.duration_s);
     if (e.key == "seed") seed(v);
     if (e.key == "timestep")
@@ -342,6 +316,7 @@ class ScenarioReader {
       for (size_t i = 0; i < v.size(); ++i) sensor(v[i]);
     if (e.key == "human") human(v);
     if (e.key == "params") params(v);
+    if (e.key == "bindings") bindings(v);
     if (e.key == "faults" && r_.sequence(v, "faults"))
       for (size_t i = 0; i < v.size(); ++i) fault(v[i]);
   }
@@ -864,6 +839,38 @@ class ScenarioReader {
     }
   }
 
+  void mark(const std::string& where, const YAML::Node& n) {
+    const YAML::Mark m = n.Mark();
+    if (!m.is_null() && m.line >= 0) s_.positions[where] = {m.line + 1, m.column + 1};
+  }
+
+  /// role: id, each a plain name; which roles a cell has is checked against its declaration (app::check_cell).
+  void bindings(const YAML::Node& n) {
+    if (!n.IsMap()) {
+      if (!n.IsNull()) r_.error(n, "bindings must be a map of role: id");
+      return;
+    }
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const YAML::Node k = it->first;
+      const YAML::Node v = it->second;
+      if (!k.IsScalar() || k.Scalar().empty()) {
+        r_.error(k, "a role name must be a plain string");
+        continue;
+      }
+      const std::string key = k.Scalar();
+      if (s_.bindings.count(key)) {
+        r_.error(k, "duplicate binding '" + key + "'");
+        continue;
+      }
+      if (!v.IsScalar() || v.Scalar().empty()) {
+        r_.error(v, "binding '" + key + "' must be the id of a robot, sensor or object");
+        continue;
+      }
+      s_.bindings[key] = v.Scalar();
+      mark("bindings." + key, k), mark("bindings." + key + "=", v);
+    }
+  }
+
   void params(const YAML::Node& n) {
     if (!n.IsMap()) {
       if (!n.IsNull()) r_.error(n, "params must be a map of name: value");
@@ -882,6 +889,7 @@ class ScenarioReader {
         continue;
       }
       const std::string what = "parameter '" + key + "'";
+      mark("params." + key, k), mark("params." + key + "=", v);
       if (v.IsSequence()) {
         if (auto xs = r_.numbers(v, what, -1)) s_.params[key] = *xs;
       } else if (v.IsScalar()) {
@@ -1201,6 +1209,9 @@ std::string to_yaml(const Scenario& s) {
     }
   }
   out << YAML::EndMap;
+  out << YAML::Key << "bindings" << YAML::Value << YAML::BeginMap;
+  for (const auto& [role, id] : s.bindings) out << YAML::Key << role << YAML::Value << YAML::DoubleQuoted << id;
+  out << YAML::EndMap;
   out << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
   for (const FaultSpec& f : s.faults) {
     out << YAML::Flow << YAML::BeginMap;
@@ -1214,6 +1225,16 @@ std::string to_yaml(const Scenario& s) {
   }
   out << YAML::EndSeq << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
+}
+
+Diagnostic diagnostic_at(const Scenario& s, const std::string& where, std::string message) {
+  const auto it = s.positions.find(where);
+  const SourcePos p = it == s.positions.end() ? SourcePos{} : it->second;
+  // One line: control characters (from names in the file) become '?'; UTF-8 (units such as m/s², ≤) stays.
+  for (char& c : message)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  if (message.size() > 400) message = message.substr(0, 400) + "...";
+  return {s.source, p.line, p.column, std::move(message)};
 }
 
 std::string Diagnostic::to_string() const {

@@ -18,6 +18,7 @@
 #include <variant>
 #include <vector>
 
+#include "cellmate/core/params.hpp"
 #include "cellmate/core/types.hpp"
 
 namespace cellmate::io {
@@ -197,8 +198,15 @@ struct FaultSpec {
   int channel = -1;         ///< joint or channel index; -1 for all
 };
 
-/// A free algorithm parameter: a number, a bool, a string or a list of numbers.
-using ParamValue = std::variant<double, bool, std::string, std::vector<double>>;
+/// A free algorithm parameter: a number, a bool, a string or a list of numbers (checked against the cell's
+/// declaration, cellmate/core/params.hpp, by app::check_cell).
+using ParamValue = cellmate::ParamValue;
+
+/// A place in the scenario file, 1-based (0: unknown).
+struct SourcePos {
+  int line = 0;
+  int column = 0;
+};
 
 struct Scenario {
   std::string name;
@@ -212,8 +220,13 @@ struct Scenario {
   std::vector<ZoneSpec> zones;
   std::optional<HumanSpec> human;
   std::map<std::string, ParamValue> params;  ///< for the cell's algorithms
+  /// The cell's roles bound to ids (role: robot, sensor or object id); `cellmate params CELL` lists the roles.
+  std::map<std::string, std::string> bindings;
   std::vector<FaultSpec> faults;
   std::string source;  ///< the origin the scenario was loaded from
+  /// Where keys and values were written, for the checks that need the cell's declaration (app::check_cell):
+  /// "cell", "cell=" (its value), "params.NAME", "params.NAME=", "bindings.ROLE", "bindings.ROLE=".
+  std::map<std::string, SourcePos> positions;
 };
 
 /// One problem in a scenario file; line and column are 1-based (0 when the problem has no position).
@@ -225,6 +238,9 @@ struct Diagnostic {
   /// "origin:line:column: message", one line.
   std::string to_string() const;
 };
+
+/// A diagnostic at a recorded position of `s` (see Scenario::positions); line 0 when none was recorded.
+Diagnostic diagnostic_at(const Scenario& s, const std::string& where, std::string message);
 
 /// Either a Scenario or every problem found (at least one).
 class [[nodiscard]] ScenarioResult {

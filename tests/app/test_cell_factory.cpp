@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cellmate/app/cell_catalog.hpp"
 #include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/simulation.hpp"
@@ -63,7 +64,10 @@ TEST(CellFactory, RefusesACellWithoutImplementationOrWorld) {
   std::erase_if(sc.objects, [](const io::ObjectSpec& o) { return o.kind == io::ObjectKind::kBox; });
   auto nobox = app::make_cell(sc, **sim);
   ASSERT_FALSE(nobox);
-  EXPECT_NE(nobox.error().message.find("box"), std::string::npos) << nobox.error().message;
+  bool box_named = false;  // check_cell lists every problem; make_cell reports the first
+  for (const io::Diagnostic& d : app::check_cell(sc))
+    box_named = box_named || d.message.find("box object for role 'box'") != std::string::npos;
+  EXPECT_TRUE(box_named) << nobox.error().message;
 }
 
 TEST(CellFactory, EveryShippedScenarioLoadsAndMakesItsCell) {
@@ -101,14 +105,14 @@ TEST(CellFactory, BoxFillingRefusesABadPlaceErrorAbortForceSetAsideOrRetries) {
     sc.params["place_error"] = bad;
     auto cell = app::make_cell(sc, **sim);
     ASSERT_FALSE(cell);
-    EXPECT_NE(cell.error().message.find("param place_error"), std::string::npos) << cell.error().message;
+    EXPECT_NE(cell.error().message.find("parameter 'place_error'"), std::string::npos) << cell.error().message;
   }
   sc.params.erase("place_error");
   for (const double bad : {0.0, -5.0, std::nan("")}) {
     sc.params["abort_force"] = bad;
     auto cell = app::make_cell(sc, **sim);
     ASSERT_FALSE(cell) << bad;
-    EXPECT_NE(cell.error().message.find("param abort_force"), std::string::npos) << cell.error().message;
+    EXPECT_NE(cell.error().message.find("parameter 'abort_force'"), std::string::npos) << cell.error().message;
   }
   sc.params.erase("abort_force");
   sc.params["set_aside"] = std::vector<double>{0.2, 0.45, 0.75};
@@ -120,14 +124,14 @@ TEST(CellFactory, BoxFillingRefusesABadPlaceErrorAbortForceSetAsideOrRetries) {
     sc.params["set_aside"] = bad;
     auto cell = app::make_cell(sc, **sim);
     ASSERT_FALSE(cell);
-    EXPECT_NE(cell.error().message.find("param set_aside"), std::string::npos) << cell.error().message;
+    EXPECT_NE(cell.error().message.find("parameter 'set_aside'"), std::string::npos) << cell.error().message;
   }
   sc.params.erase("set_aside");
   for (const double bad : {-1.0, 1.5, 21.0, std::nan("")}) {
     sc.params["max_retries"] = bad;
     auto cell = app::make_cell(sc, **sim);
     ASSERT_FALSE(cell) << bad;
-    EXPECT_NE(cell.error().message.find("param max_retries"), std::string::npos) << cell.error().message;
+    EXPECT_NE(cell.error().message.find("parameter 'max_retries'"), std::string::npos) << cell.error().message;
   }
 }
 

@@ -110,7 +110,7 @@ TEST(Scenario, DemoLoadsWithItsValues) {
 TEST(Scenario, MinimalFileTakesTheDocumentedDefaults) {
   const ScenarioResult r = load_scenario_file(kScenarios + "minimal.yaml");
   ASSERT_TRUE(r.ok()) << all(r);
-  EXPECT_EQ(r->cell, CellType::kBoxFilling);
+  EXPECT_EQ(r->cell, CellType::kDemo);
   EXPECT_EQ(r->seed, 0u);
   EXPECT_DOUBLE_EQ(r->timestep_s, 0.001);  // 1 kHz physics
   EXPECT_TRUE(r->robots.empty() && r->objects.empty() && r->sensors.empty() && r->faults.empty());

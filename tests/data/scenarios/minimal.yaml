@@ -1,4 +1,4 @@
 # The smallest valid scenario: every other key takes its default.
 name: minimal
-cell: box_filling
+cell: demo
 duration: 1

@@ -1,0 +1,339 @@
+// cellmate/cells/cell_params.cpp — see cell_params.hpp. Defaults are the params structs' own.
+#include "cellmate/cells/cell_params.hpp"
+
+#include <cmath>
+
+namespace cellmate::cells {
+namespace {
+
+// A field of the params struct P, for the table's accessors.
+#define CM_FIELD(member) \
+  [](P & p) -> auto& { return p.member; }
+
+const ParamRange kAnyForce{0.0, 500.0, true, false};  // N
+const ParamRange kStiffness{0.0, 1e5, false, false};  // N/m
+
+ParamTable<BoxFillingParams> make_box_filling() {
+  using P = BoxFillingParams;
+  ParamTable<P> t;
+  // Roles: what the cell needs from the scenario, bound by id.
+  t.role({"arm", RoleKind::kRobot, {}, "the arm that picks and places (torque control, a gripper)", true, ""},
+         [](P&, const std::string&) {});
+  t.role({"wrench",
+          RoleKind::kSensor,
+          {"wrench", "ft_sensor"},
+          "the arm's external wrench (contact detection, seed 000 §3.4)",
+          true,
+          "arm"},
+         [](P&, const std::string&) {});
+  t.role({"box_depth",
+          RoleKind::kSensor,
+          {"depth_camera"},
+          "depth camera above the box (box detection, the grid)",
+          true,
+          ""},
+         [](P& p, const std::string& id) { p.depth_sensor = id; });
+  t.role({"box_grey",
+          RoleKind::kSensor,
+          {"intensity_camera"},
+          "grey camera at the depth camera's place (conveyor marker, items detection)",
+          true,
+          ""},
+         [](P& p, const std::string& id) { p.grey_sensor = id; });
+  t.role({"box", RoleKind::kObject, {"box"}, "the box to fill (its size; the detector measures its pose)", true, ""},
+         [](P&, const std::string&) {});
+  t.role({"conveyor",
+          RoleKind::kObject,
+          {"marker"},
+          "the conveyor's ArUco marker (seed 000 §3.1; not needed with reorganize: true)",
+          false,
+          ""},
+         [](P&, const std::string&) {});
+  // Items.
+  t.number("item_diameter", "m", "diameter of the cylindrical items (motor shells, seed 000 §4)",
+           CM_FIELD(item_diameter_m), between(0.005, 0.5));
+  t.number("item_height", "m", "height of the items", CM_FIELD(item_height_m), between(0.005, 0.5));
+  t.number("item_mass", "kg", "mass compensated while an item is held (default: the scenario's first item's)",
+           CM_FIELD(item_mass_kg), between(0.0, 20.0));
+  t.number("stale_image", "s", "a camera frame older than this is stale: wait", CM_FIELD(stale_image_s), positive());
+  t.number("stale_pause", "s", "stale longer than this: pause with an event", CM_FIELD(stale_pause_s), positive());
+  t.vec("grasp_offset", "m", "the fixed marker-to-grasp offset in the marker frame (seed 000 §3.1), tool z down",
+        CM_FIELD(grasp_offset_m), between(-1.0, 1.0));
+  // Motions (seed 000 §3.4, §5).
+  t.number("max_linear_velocity", "m/s", "point-to-point path speed limit",
+           CM_FIELD(limits.max_linear_velocity_m_per_s), between(0.001, 2.0));
+  t.number("max_linear_acceleration", "m/s²", "point-to-point acceleration limit",
+           CM_FIELD(limits.max_linear_acceleration_m_per_s2), between(0.001, 20.0));
+  t.number("max_angular_velocity", "rad/s", "point-to-point rotation speed limit",
+           CM_FIELD(limits.max_angular_velocity_rad_per_s), between(0.001, 10.0));
+  t.number("max_angular_acceleration", "rad/s²", "point-to-point rotation acceleration limit",
+           CM_FIELD(limits.max_angular_acceleration_rad_per_s2), between(0.001, 100.0));
+  t.number("approach_height", "m", "above the grasp and start points", CM_FIELD(approach_height_m), between(0.0, 0.5));
+  t.number("contact_speed", "m/s", "guarded (contact-detection) motion speed", CM_FIELD(contact_speed_m_per_s),
+           between(0.001, 0.5));
+  t.number("fast_descent_margin", "m", "point-to-point down to this above the expected contact, then guarded",
+           CM_FIELD(fast_descent_margin_m), between(0.0, 0.5));
+  t.number("contact_force_z", "N", "contact threshold touching the conveyor or the box floor (seed 000 §5: 3 N)",
+           CM_FIELD(contact_force_z_N), kAnyForce);
+  t.number("place_force", "N", "contact threshold while sliding, projected on û (seed 000 §5: 10 N)",
+           CM_FIELD(place_force_N), kAnyForce);
+  t.number("preload_relief", "m", "lift after touching the floor, before sliding", CM_FIELD(preload_relief_m),
+           between(0.0, 0.05));
+  t.number("abort_force", "N", "far above any expected contact: stop, back off, retry", CM_FIELD(abort_force_N),
+           kAnyForce);
+  t.number("abort_debounce", "s", "the abort force must last this long (an impact peak is not an overload)",
+           CM_FIELD(abort_debounce_s), between(0.0, 1.0));
+  t.flag("adaptive_impedance", "adapt the stiffness along û while placing (false: the stiff controller, Fig. 10)",
+         CM_FIELD(adaptive_impedance));
+  // The impedance controller (seed 000 §3.3, eqs. (6)–(9)).
+  t.number("k_high", "N/m", "stiffness along the motion vector û (seed 000 §5, eq. (8))",
+           CM_FIELD(impedance.k_high_N_per_m), kStiffness);
+  t.number("k_low", "N/m", "stiffness across û (seed 000 §5, eq. (8))", CM_FIELD(impedance.k_low_N_per_m), kStiffness);
+  t.number("k_free", "N/m", "isotropic stiffness without a motion vector", CM_FIELD(impedance.k_free_N_per_m),
+           kStiffness);
+  t.number("k_stiff", "N/m", "isotropic stiffness of the stiff controller", CM_FIELD(impedance.k_stiff_N_per_m),
+           kStiffness);
+  t.number("k_rot", "N·m/rad", "rotational stiffness", CM_FIELD(impedance.k_rot_Nm_per_rad), between(0.0, 1000.0));
+  t.number("damping_ratio", "", "ζ in d = 2ζ√(k m)", CM_FIELD(impedance.damping_ratio), between(0.0, 10.0));
+  t.number("effective_mass", "kg", "m in d = 2ζ√(k m)", CM_FIELD(impedance.effective_mass_kg), positive());
+  t.number("effective_inertia", "kg·m²", "I in d = 2ζ√(k I)", CM_FIELD(impedance.effective_inertia_kgm2), positive());
+  t.number("filter_f", "", "eq. (9)'s filter factor f per 1 ms (seed 000 §5: 0.005)", CM_FIELD(impedance.filter_f),
+           unit_open_closed());
+  t.number("nullspace_stiffness", "N·m/rad", "eq. (6)'s null-space stiffness",
+           CM_FIELD(impedance.nullspace_stiffness_Nm_per_rad), between(0.0, 100.0));
+  t.number("max_torque_rate", "N·m/s", "commanded torque rate limit", CM_FIELD(impedance.max_torque_rate_Nm_per_s),
+           positive());
+  // Gripper.
+  t.number("gripper_open", "m", "opening of the open gripper", CM_FIELD(gripper_open_m), between(0.0, 0.2));
+  t.number("grasp_settle", "s", "closing time before the grasp is judged", CM_FIELD(grasp_settle_s), between(0.0, 5.0));
+  t.number("grasp_min_width", "m", "narrower after closing, or while carrying: no item", CM_FIELD(grasp_min_width_m),
+           between(0.0, 0.2));
+  t.number("grasp_max_extra", "m", "wider than the item by more than this: something else is between the pads",
+           CM_FIELD(grasp_max_extra_m), between(0.0, 0.1));
+  t.number("slip_debounce", "s", "a narrow opening while carrying must last this long to be a slip",
+           CM_FIELD(slip_debounce_s), between(0.0, 1.0));
+  t.number("release", "s", "time the gripper takes to open", CM_FIELD(release_s), between(0.0, 5.0));
+  t.number("force_filter", "s", "time constant of the reported force peaks' low-pass", CM_FIELD(force_filter_s),
+           between(0.0, 1.0));
+  t.number("release_extra", "m", "in the box the fingers open to the item's diameter + this", CM_FIELD(release_extra_m),
+           between(0.0, 0.1));
+  t.integer("max_retries", "", "placement attempts of one held item before it is set aside or counted failed",
+            CM_FIELD(max_retries), between(0, 20));
+  t.optional_vec("set_aside", "m", "where an item that could not be placed is put down (world, bottom centre)", 3,
+                 CM_FIELD(set_aside), between(-10.0, 10.0));
+  // Perception: the occupancy grid, the conveyor marker, the box.
+  t.number("resolution", "m", "occupancy grid cell side (seed 000 §5: 1 cm)", CM_FIELD(resolution_m),
+           between(0.002, 0.05));
+  t.integer("grid_min_points", "", "content points in a cell for an occupied measurement", CM_FIELD(grid_min_points),
+            between(1, 1000));
+  t.integer("marker_lock_frames", "", "agreeing marker detections that lock (or move) the pick pose",
+            CM_FIELD(marker_lock_frames), between(1, 100));
+  t.number("marker_tolerance", "m", "a later detection further than this from the lock disagrees",
+           CM_FIELD(marker_tolerance_m), between(0.0, 0.2));
+  t.number("box_event_debounce", "s", "\"box lost\" is logged after it stays lost this long",
+           CM_FIELD(box_event_debounce_s), between(0.0, 10.0));
+  // Yielding and speed and separation (after ISO/TS 15066 §5.5.4, simplified; not a certified safety function).
+  t.number("hand_margin", "m", "a wrist this close to the box's footprint is at the box", CM_FIELD(hand_margin_m),
+           between(0.0, 2.0));
+  t.number("hand_approach_margin", "m", "a wrist this close is coming to the box: the arm stays out",
+           CM_FIELD(hand_approach_margin_m), between(0.0, 3.0));
+  t.number("yield_clear", "s", "the hand must have left the box this long before the arm goes back in",
+           CM_FIELD(yield_clear_s), between(0.0, 60.0));
+  t.flag("separation_monitoring", "scale the path speed by the separation to the tracked co-worker",
+         CM_FIELD(separation_monitoring));
+  t.number("human_speed_floor", "m/s", "least co-worker speed v_h in the protective distance",
+           CM_FIELD(human_speed_floor_m_per_s), between(0.0, 5.0));
+  t.integer("speed_window", "", "tracker frames over which the co-worker's speed is measured", CM_FIELD(speed_window),
+            between(2, 64));
+  t.number("reaction_time", "s", "T_r: tracker period plus latency", CM_FIELD(reaction_time_s), between(0.0, 2.0));
+  t.number("stopping_time", "s", "T_s: the arm's stopping time from the path speed", CM_FIELD(stopping_time_s),
+           between(0.0, 5.0));
+  t.number("tracking_error", "m", "Z_d: the tracker's position uncertainty", CM_FIELD(tracking_error_m),
+           between(0.0, 1.0));
+  t.number("robot_error", "m", "Z_r: the robot's position uncertainty", CM_FIELD(robot_error_m), between(0.0, 1.0));
+  t.number("slow_band", "m", "the speed scales from 0 at S_p to 1 at S_p + this", CM_FIELD(slow_band_m),
+           between(0.0, 5.0));
+  t.number("resume_margin", "m", "after a stop, resume above S_p + this", CM_FIELD(resume_margin_m), between(0.0, 1.0));
+  // Reorganize mode (seed 000 Alg. 2).
+  t.flag("reorganize", "pick from the box and place again (Alg. 2) instead of filling from the conveyor",
+         CM_FIELD(reorganize));
+  t.number("items_min_radius", "m", "items detection: smallest item radius", CM_FIELD(items.min_radius_m),
+           between(0.001, 0.5));
+  t.number("items_max_radius", "m", "items detection: largest item radius", CM_FIELD(items.max_radius_m),
+           between(0.001, 0.5));
+  t.number("reorganize_settle", "s", "parked beside the box this long before detecting", CM_FIELD(reorganize_settle_s),
+           between(0.0, 30.0));
+  t.vec("park_offset", "m", "park pose while detecting: offset from the box's floor centre (world)",
+        CM_FIELD(park_offset_m), between(-2.0, 2.0));
+  t.vec("park_finger_axis", "", "finger closing axis of the park pose (world, horizontal)", CM_FIELD(park_finger_axis),
+        between(-1.0, 1.0));
+  t.number("finger_clearance", "m", "around each pad's footprint when choosing the finger yaw",
+           CM_FIELD(finger_clearance_m), between(0.0, 0.05));
+  t.flag("goal_finger_yaw", "turn the held item so the pads close along the goal's freest axis",
+         CM_FIELD(goal_finger_yaw));
+  // Holding a full box.
+  t.flag("new_layers", "a flat sheet over a full layer becomes the grid's new floor", CM_FIELD(new_layers));
+  t.integer("layer_frames", "", "flat-surface frames in a row for a new layer", CM_FIELD(layer_frames),
+            between(1, 1000));
+  t.number("no_item_event", "s", "no item at the pick point this long: said once", CM_FIELD(no_item_event_s),
+           positive());
+  t.number("done_after", "s", "reorganize mode: every item reorganized this long: done", CM_FIELD(done_after_s),
+           positive());
+  t.optional_number("max_hold", "s",
+                    "fill mode: end the run as done after the box stayed full this long "
+                    "(default: hold until space appears or the scenario ends)",
+                    CM_FIELD(max_hold_s), positive());
+  t.vec("place_error", "m", "experiments only: added to Alg. 1's goal and start (box grid frame), Fig. 10",
+        CM_FIELD(place_error_m), between(-0.05, 0.05));
+  return t;
+}
+
+ParamTable<OcclusionPickParams> make_occlusion_pick() {
+  using P = OcclusionPickParams;
+  ParamTable<P> t;
+  t.role({"worker", RoleKind::kRobot, {}, "the arm that picks and places (position control, a gripper)", true, ""},
+         [](P&, const std::string&) {});
+  t.role({"camera_arm", RoleKind::kRobot, {}, "the arm that carries the camera (position control)", true, ""},
+         [](P&, const std::string&) {});
+  t.role({"camera",
+          RoleKind::kSensor,
+          {"intensity_camera"},
+          "the grey camera on the camera arm's last link",
+          true,
+          "camera_arm"},
+         [](P& p, const std::string& id) { p.camera_sensor = id; });
+  t.role({"table", RoleKind::kObject, {"table"}, "the table the cubes stand on (the planner's obstacle)", true, ""},
+         [](P&, const std::string&) {});
+  t.choice(
+      "method", "posture choice: seed 003's all-solution IK with the occlusion check, or the baseline (§9)",
+      {"all_solutions", "baseline"},
+      [](const P& p) { return std::string(p.method == OcclusionMethod::kBaseline ? "baseline" : "all_solutions"); },
+      [](P& p, const std::string& s) {
+        p.method = s == "baseline" ? OcclusionMethod::kBaseline : OcclusionMethod::kAllSolutions;
+      });
+  {
+    ParamInfo views{"camera_views",
+                    ParamType::kVector,
+                    "m",
+                    "candidate camera views: eye x y z, look-at x y z, … (6 numbers per view; block 2)",
+                    between(-10.0, 10.0),
+                    -6,
+                    {},
+                    {}};
+    views.required = true;
+    t.custom(std::move(views), [](P& p, const ParamValue& v) {
+      const auto& xs = std::get<std::vector<double>>(v);
+      p.camera_views.clear();
+      for (std::size_t i = 0; i + 5 < xs.size(); i += 6)
+        p.camera_views.emplace_back(Vec3(xs[i], xs[i + 1], xs[i + 2]), Vec3(xs[i + 3], xs[i + 4], xs[i + 5]));
+    });
+  }
+  t.integer("target_tag", "", "AprilTag id of the cube to pick (a marker object with this id)", CM_FIELD(target_tag),
+            between(0, 586));
+  {
+    ParamInfo tags{"visible_tags",
+                   ParamType::kVector,
+                   "",
+                   "the other cubes' tags, whose lines of sight must stay free",
+                   between(0, 586),
+                   0,
+                   {},
+                   {}};
+    tags.whole = true;
+    std::vector<double> d;
+    for (int id : t.defaults().visible_tags) d.push_back(id);
+    if (!d.empty()) tags.default_value = ParamValue(d);
+    t.custom(std::move(tags), [](P& p, const ParamValue& v) {
+      p.visible_tags.clear();
+      for (double x : std::get<std::vector<double>>(v)) p.visible_tags.push_back(int(x));
+    });
+  }
+  t.number("cube_size", "m", "edge of the cubes", CM_FIELD(cube_size_m), between(0.005, 0.2));
+  t.number("d_th", "m", "occlusion threshold: largest link radius + buffer (seed 003 §8.2)", CM_FIELD(d_th_m),
+           between(0.0, 0.5));
+  t.number("operator_arm_radius", "m", "cylinders around the tracked operator's arm", CM_FIELD(operator_arm_radius_m),
+           between(0.0, 0.5));
+  t.number("hand_length", "m", "the operator's hand beyond the wrist", CM_FIELD(hand_length_m), between(0.0, 0.5));
+  t.vec("drop_point", "m", "where the cube's bottom centre goes (world)", CM_FIELD(drop_point), between(-10.0, 10.0));
+  t.number("approach_height", "m", "above the grasp and drop points", CM_FIELD(approach_height_m), between(0.0, 0.5));
+  t.number("grasp_above_centre", "m", "grasp point above the cube's centre", CM_FIELD(grasp_above_centre_m),
+           between(-0.1, 0.1));
+  t.number("drop_release_height", "m", "cube bottom above the table when released", CM_FIELD(drop_release_height_m),
+           between(0.0, 0.1));
+  t.number("speed_scale", "", "fraction of the joint velocity limits the trajectories use", CM_FIELD(speed_scale),
+           unit_open_closed());
+  t.number("planning_margin", "m", "clearance the planner keeps", CM_FIELD(planning_margin_m), between(0.0, 0.2));
+  t.number("detect_timeout", "s", "block 1 waits this long for the target tag", CM_FIELD(detect_timeout_s), positive());
+  t.number("settle", "s", "camera settle time before detecting", CM_FIELD(settle_s), between(0.0, 10.0));
+  t.number("grasp_settle", "s", "closing time before the grasp is judged", CM_FIELD(grasp_settle_s),
+           between(0.0, 10.0));
+  t.number("release", "s", "time the gripper takes to open", CM_FIELD(release_s), between(0.0, 10.0));
+  t.number("gripper_open", "m", "opening of the open gripper", CM_FIELD(gripper_open_m), between(0.0, 0.2));
+  t.number("grasp_min_width", "m", "narrower after closing: nothing between the fingers", CM_FIELD(grasp_min_width_m),
+           between(0.0, 0.2));
+  t.number("grasp_slip_width", "m", "opening change while carrying that means the cube is no longer held",
+           CM_FIELD(grasp_slip_width_m), between(0.0, 0.1));
+  t.integer("max_repicks", "", "picks again after a drop, then fail", CM_FIELD(max_repicks), between(0, 20));
+  t.number("release_ramp", "s", "the gripper opens as a ramp over this time (0: a step)", CM_FIELD(release_ramp_s),
+           between(0.0, 5.0));
+  t.number("servo_kp", "1/s²", "the simulator's/driver's position servo gain (gravity fed forward)", CM_FIELD(servo_kp),
+           positive());
+  t.number("servo_kv", "1/s", "the position servo's velocity gain", CM_FIELD(servo_kv), non_negative());
+  t.number("cube_mass", "kg", "mass compensated while a cube is held", CM_FIELD(cube_mass_kg), between(0.0, 10.0));
+  t.numbers("view_ring_radii", "m", "block 2's derived eyes: horizontal distances to the objects' centroid", 0,
+            CM_FIELD(view_ring_radii_m), between(0.0, 3.0));
+  t.numbers("view_height_offsets", "m", "derived eye heights: the configured views' mean + these", 0,
+            CM_FIELD(view_height_offsets_m), between(-2.0, 2.0));
+  t.integer("view_ring_azimuths", "", "derived eye points per ring", CM_FIELD(view_ring_azimuths), between(1, 360));
+  t.number("min_view_elevation", "rad", "derived eyes see every tag at least this high above the table plane",
+           CM_FIELD(min_view_elevation_rad), between(0.0, 1.5707963267948966));
+  t.number("view_corridor_height", "m", "sight corridor from the pad to above the wrist",
+           CM_FIELD(view_corridor_height_m), between(0.0, 2.0));
+  t.integer("max_camera_views", "", "views tried per episode (block 2, the first included)", CM_FIELD(max_camera_views),
+            between(1, 100));
+  t.number("monitor_stop_distance", "m", "stop when the measured capsules are this close to the operator's arm",
+           CM_FIELD(monitor_stop_distance_m), between(0.0, 1.0));
+  t.number("stop_decel", "rad/s²", "the smooth stop's peak deceleration, per joint", CM_FIELD(stop_decel_rad_s2),
+           positive());
+  t.integer("max_operator_replans", "", "operator stops replanned per episode; the next one fails it",
+            CM_FIELD(max_operator_replans), between(0, 100));
+  t.number("replan_wait", "s", "after a stop, a path is looked for this long, then fail", CM_FIELD(replan_wait_s),
+           positive());
+  return t;
+}
+
+ParamTable<DemoCellParams> make_demo() {
+  using P = DemoCellParams;
+  ParamTable<P> t;
+  t.number("segment_time", "s", "waypoint-to-waypoint segment time at full speed", CM_FIELD(segment_time_s),
+           positive());
+  t.number("swing", "rad", "amplitude of the waypoints around the start posture", CM_FIELD(swing_rad),
+           between(0.0, 3.2));
+  t.number("slow_distance", "m", "full speed beyond this separation", CM_FIELD(slow_distance_m), non_negative());
+  t.number("stop_distance", "m", "stop below this separation", CM_FIELD(stop_distance_m), non_negative());
+  t.number("resume_margin", "m", "resume beyond stop_distance + this", CM_FIELD(resume_margin_m), non_negative());
+  t.number("contact_force", "N", "external force that pauses the motion", CM_FIELD(contact_force_N), kAnyForce);
+  t.number("contact_pause", "s", "pause after a contact", CM_FIELD(contact_pause_s), non_negative());
+  t.number("kp", "N·m/rad", "joint stiffness (torque mode)", CM_FIELD(kp), non_negative());
+  t.number("kd", "N·m·s/rad", "joint damping (torque mode)", CM_FIELD(kd), non_negative());
+  return t;
+}
+
+#undef CM_FIELD
+
+}  // namespace
+
+const ParamTable<BoxFillingParams>& box_filling_params() {
+  static const ParamTable<BoxFillingParams> t = make_box_filling();
+  return t;
+}
+const ParamTable<OcclusionPickParams>& occlusion_pick_params() {
+  static const ParamTable<OcclusionPickParams> t = make_occlusion_pick();
+  return t;
+}
+const ParamTable<DemoCellParams>& demo_params() {
+  static const ParamTable<DemoCellParams> t = make_demo();
+  return t;
+}
+
+}  // namespace cellmate::cells
