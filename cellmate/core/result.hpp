@@ -4,8 +4,8 @@
 // Real-time code returns plain result codes instead (see the Ruckig-style `step()` contracts).
 #pragma once
 
-#include <cassert>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <variant>
@@ -31,7 +31,21 @@ struct Error {
   std::string message;
 };
 
+/// What `value()`, `*r` and `r->` throw when the Result holds an error (and `error()` when it holds a value):
+/// what() is the error's message ("unknown robot 'Panda' (known: ...)"), error() the whole Error. An unchecked
+/// access thus reports why it failed — caught, or printed by std::terminate — instead of std::bad_variant_access.
+class ResultError : public std::runtime_error {
+ public:
+  explicit ResultError(Error error) : std::runtime_error(error.message), error_(std::move(error)) {}
+  const Error& error() const noexcept { return error_; }
+
+ private:
+  Error error_;
+};
+
 /// Either a value of type T or an Error. Check with `ok()` (or `if (r)`), then use `value()` / `*r`.
+/// The accessors are checked: on an error they throw ResultError with its message (see above), so code that
+/// knows a Result cannot fail (`*robot::builtin_robot("panda")`) may use it directly.
 template <typename T>
 class [[nodiscard]] Result {
  public:
@@ -42,28 +56,33 @@ class [[nodiscard]] Result {
   explicit operator bool() const noexcept { return ok(); }
 
   const T& value() const& {
-    assert(ok());
+    check_value();
     return std::get<0>(v_);
   }
   T& value() & {
-    assert(ok());
+    check_value();
     return std::get<0>(v_);
   }
   T&& value() && {
-    assert(ok());
+    check_value();
     return std::get<0>(std::move(v_));
   }
   const T& operator*() const& { return value(); }
   T& operator*() & { return value(); }
+  T&& operator*() && { return std::move(*this).value(); }
   const T* operator->() const { return &value(); }
   T* operator->() { return &value(); }
 
+  /// The error; throws ResultError (kInternal) when the Result holds a value.
   const Error& error() const {
-    assert(!ok());
+    if (ok()) throw ResultError(Error{ErrorCode::kInternal, "Result::error() called on a Result that holds a value"});
     return std::get<1>(v_);
   }
 
  private:
+  void check_value() const {
+    if (!ok()) throw ResultError(std::get<1>(v_));
+  }
   std::variant<T, Error> v_;
 };
 
@@ -74,8 +93,9 @@ class [[nodiscard]] Status {
   Status(Error error) : error_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
   bool ok() const noexcept { return !error_.has_value(); }
   explicit operator bool() const noexcept { return ok(); }
+  /// The error; throws ResultError (kInternal) when the Status is ok.
   const Error& error() const {
-    assert(!ok());
+    if (ok()) throw ResultError(Error{ErrorCode::kInternal, "Status::error() called on an ok Status"});
     return *error_;
   }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 #include "cellmate/core/atan2_pair.hpp"
@@ -28,6 +29,33 @@ TEST(Result, HoldsValueOrError) {
   EXPECT_TRUE(s.ok());
   Status f = make_error(ErrorCode::kInvalidModel, "x");
   EXPECT_FALSE(f.ok());
+}
+
+// The accessors are checked: a value of an error Result (or the error of a value) throws ResultError, a
+// std::runtime_error whose what() is the error's message.
+TEST(Result, UncheckedAccessThrowsTheErrorsMessage) {
+  Result<std::string> bad = make_error(ErrorCode::kNotFound, "no such robot");
+  try {
+    (void)bad.value();
+    FAIL() << "value() of an error returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "no such robot");
+    const auto* re = dynamic_cast<const ResultError*>(&e);
+    ASSERT_NE(re, nullptr);
+    EXPECT_EQ(re->error().code, ErrorCode::kNotFound);
+  }
+  EXPECT_THROW((void)*bad, ResultError);
+  EXPECT_THROW((void)bad->size(), ResultError);
+  EXPECT_THROW((void)*std::move(bad), ResultError);
+  const Result<std::string> good = std::string("panda");
+  EXPECT_EQ(*good, "panda");
+  EXPECT_EQ(good->size(), 5u);
+  EXPECT_THROW((void)good.error(), ResultError);
+  Result<std::string> movable = std::string("gen3_lite");
+  const std::string taken = *std::move(movable);
+  EXPECT_EQ(taken, "gen3_lite");
+  const Status fine;
+  EXPECT_THROW((void)fine.error(), ResultError);
 }
 
 TEST(Rng, SameSeedSameStreamDifferentSeedDifferentStream) {

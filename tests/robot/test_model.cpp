@@ -70,6 +70,20 @@ TEST(RobotModel, UnknownBuiltinNamesTheKnownOnes) {
   EXPECT_NE(m.error().message.find("panda"), std::string::npos);
 }
 
+// Dereferencing a failed Result (here a misspelt name) reports the error's message, not bad_variant_access.
+TEST(RobotModel, UncheckedAccessToAnUnknownBuiltinThrowsItsMessage) {
+  try {
+    const RobotModel m = *builtin_robot("Panda");
+    FAIL() << "got a model named " << m.name();
+  } catch (const ResultError& e) {
+    EXPECT_EQ(e.error().code, ErrorCode::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("unknown robot 'Panda' (known: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("panda"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)builtin_robot("Panda")->dof(), ResultError);
+  EXPECT_EQ(builtin_robot("panda")->dof(), 7);
+}
+
 TEST(RobotModel, StandardAndModifiedDhAgreeOnAPlanarArm) {
   const RobotModel s = *planar_2r(DhConvention::kStandard).build();
   const RobotModel m = *planar_2r(DhConvention::kModified).build();
