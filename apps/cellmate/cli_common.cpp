@@ -31,6 +31,37 @@ std::vector<double> parse_numbers(const std::vector<std::string>& tokens, std::s
   return out;
 }
 
+namespace {
+
+CLI::Validator lower_bound(bool strict, const char* name) {
+  return CLI::Validator(
+      [strict](std::string& text) -> std::string {
+        const char* bound = strict ? "> 0" : ">= 0";
+        double v = 0.0;
+        const char* first = text.data();
+        const char* last = first + text.size();
+        if (!text.empty() && *first == '+') ++first;
+        const auto [ptr, ec] = std::from_chars(first, last, v);
+        if (text.empty() || ec != std::errc() || ptr != last || !std::isfinite(v))
+          return "must be a number " + std::string(bound) + " (got '" + text + "')";
+        if (strict ? !(v > 0.0) : !(v >= 0.0)) return "must be " + std::string(bound) + " (got " + text + ")";
+        return {};
+      },
+      name);
+}
+
+}  // namespace
+
+const CLI::Validator& non_negative() {
+  static const CLI::Validator v = lower_bound(false, "NONNEGATIVE");
+  return v;
+}
+
+const CLI::Validator& positive() {
+  static const CLI::Validator v = lower_bound(true, "POSITIVE");
+  return v;
+}
+
 std::string format_vector(const Eigen::Ref<const VecX>& v, int precision) {
   std::string out;
   char buf[64];

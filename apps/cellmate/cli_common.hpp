@@ -35,6 +35,11 @@ double parse_number(std::string_view text, std::string_view what);
 /// Several numbers (each token may also hold several, separated by spaces or commas).
 std::vector<double> parse_numbers(const std::vector<std::string>& tokens, std::string_view what);
 
+/// CLI11 checks for a number >= 0 and > 0. A failure reads "--seed: must be >= 0 (got -1)", not CLI11's
+/// Range message "Value -1 not in range 0.000000 to 17976931348623157…" (the 309 digits of DBL_MAX).
+const CLI::Validator& non_negative();
+const CLI::Validator& positive();
+
 /// Prints a 3×3 matrix and vectors for humans, fixed precision.
 std::string format_vector(const Eigen::Ref<const VecX>& v, int precision = 6);
 

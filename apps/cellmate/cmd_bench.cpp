@@ -175,7 +175,7 @@ void add_bench_command(CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
   cmd->add_option("filter", a->filter, "Regular expression over benchmark names, e.g. 'FK|Mass' or 'panda'");
   cmd->add_flag("--json", a->json, "Print JSON (name, cpu_ns, iterations)");
-  cmd->add_option("--min-time", a->min_time, "Minimum seconds per benchmark")->check(CLI::PositiveNumber);
+  cmd->add_option("--min-time", a->min_time, "Minimum seconds per benchmark")->check(positive());
   cmd->callback([a] { run_bench(*a); });
 }
 

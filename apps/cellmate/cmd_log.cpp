@@ -1,10 +1,12 @@
-// `cellmate log FILE [--topic T] [--limit N]`: reads an episode log (MCAP).
+// `cellmate log FILE|DIR [--topic T] [--limit N]`: reads an episode log (MCAP); for a run directory, its
+// episode.mcap (as `cellmate report DIR` does).
 //
 // Without --topic: one line per topic (message count, schema, first and last stamp) and whether the file was
 // cut short (a run killed mid-way still reads up to its last complete record; the note goes to stderr, exit 0).
 // With --topic: that topic's messages as JSON lines (the types cellmate decodes; others as size only).
 // A missing file or one that is not MCAP: one line on stderr, exit 2.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -20,7 +22,12 @@ struct LogArgs {
   long long limit = -1;
 };
 
-void run_log(const LogArgs& a) {
+void run_log(LogArgs a) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(a.file, ec)) {
+    a.file = (std::filesystem::path(a.file) / "episode.mcap").string();
+    if (!std::filesystem::is_regular_file(a.file, ec)) throw BadInput{a.file + ": no episode log here"};
+  }
   auto r = io::McapReader::open(a.file);
   if (!r) throw BadInput{a.file + ": " + r.error().message};
   if (r->truncated())
@@ -58,9 +65,9 @@ void run_log(const LogArgs& a) {
 void add_log_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("log", "Read an episode log (MCAP): topics, counts and times, or one topic as JSON");
   auto a = std::make_shared<LogArgs>();
-  cmd->add_option("FILE", a->file, "episode.mcap")->required();
+  cmd->add_option("FILE", a->file, "episode.mcap, or a run directory holding one")->required();
   cmd->add_option("--topic", a->topic, "Print this topic's messages as JSON lines");
-  cmd->add_option("--limit", a->limit, "At most N messages")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--limit", a->limit, "At most N messages")->check(non_negative());
   cmd->callback([a] { run_log(*a); });
 }
 

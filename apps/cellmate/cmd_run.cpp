@@ -128,6 +128,34 @@ void write_atomically(const fs::path& path, const std::string& text) {
   if (ec) throw BadInput{"cannot write " + path.string() + ": " + ec.message()};
 }
 
+// The outermost directory of `dir` that does not exist yet (empty if `dir` exists): what create_directories makes.
+fs::path first_missing_ancestor(const fs::path& dir) {
+  std::error_code ec;
+  fs::path missing;
+  for (fs::path p = fs::absolute(dir, ec); !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    missing = p;
+    if (p == p.parent_path()) break;
+  }
+  return missing;
+}
+
+// On scope exit, removes `dir` and its parents up to `created_from` (the directories this run made) while they
+// are empty: a run that failed before its first file does not leave an empty runs/<name>/ behind.
+struct RemoveIfEmpty {
+  RemoveIfEmpty(fs::path d, fs::path from) : dir(std::move(d)), created_from(std::move(from)) {}
+  RemoveIfEmpty(const RemoveIfEmpty&) = delete;
+  RemoveIfEmpty& operator=(const RemoveIfEmpty&) = delete;
+  ~RemoveIfEmpty() {
+    if (created_from.empty()) return;
+    std::error_code ec;
+    for (fs::path p = fs::absolute(dir, ec); !p.empty(); p = p.parent_path()) {
+      if (!fs::is_empty(p, ec) || ec || !fs::remove(p, ec)) return;
+      if (p == created_from || p == p.parent_path()) return;
+    }
+  }
+  fs::path dir, created_from;
+};
+
 void run(const RunArgs& a) {
   const io::ScenarioResult r = io::load_scenario_file(a.scenario);
   if (!r) {
@@ -140,8 +168,10 @@ void run(const RunArgs& a) {
   if (a.seed >= 0) opt.seed = std::uint64_t(a.seed);
   const fs::path out = a.out.empty() ? fs::path("runs") / scenario.name : fs::path(a.out);
   std::error_code ec;
+  const fs::path created_from = first_missing_ancestor(out);
   fs::create_directories(out, ec);
   if (ec || !fs::is_directory(out)) throw BadInput{"cannot create output directory " + out.string()};
+  const RemoveIfEmpty cleanup{out, created_from};  // a run that fails before writing anything leaves no directory
 
   auto created = sim::Simulation::create(scenario, opt);
   if (!created) {
@@ -230,15 +260,14 @@ void add_run_command(CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   cmd->add_option("SCENARIO", a->scenario, "Scenario YAML file")->required();
   cmd->add_option("--out", a->out, "Output directory (default runs/<scenario name>)");
-  cmd->add_option("--seed", a->seed, "Seed overriding the scenario's (>= 0)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--duration", a->duration, "Simulated seconds, overriding the scenario's (> 0)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", a->seed, "Seed overriding the scenario's (>= 0)")->check(non_negative());
+  cmd->add_option("--duration", a->duration, "Simulated seconds, overriding the scenario's (> 0)")->check(positive());
   cmd->add_flag("--realtime", a->realtime, "Pace the simulation to wall-clock time");
   cmd->add_flag("--quiet", a->quiet, "No progress and no final line");
   cmd->add_flag("--no-log", a->no_log, "Do not write DIR/episode.mcap (nor the report made from it)");
   cmd->add_flag("--no-report", a->no_report, "Do not write DIR/report.html");
   cmd->add_option("--image-every", a->image_every, "Log every n-th camera frame (0: none; default 10)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative());
   cmd->callback([a] { run(*a); });
 }
 

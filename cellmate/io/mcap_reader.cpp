@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
@@ -66,6 +67,10 @@ Error malformed(uint64_t offset, const std::string& what) {
 }  // namespace
 
 Result<McapReader> McapReader::open(const std::string& path) {
+  // A directory opens as an ifstream on Linux and fails on the first read (basic_filebuf::underflow).
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    return make_error(ErrorCode::kInvalidArgument, "mcap: '" + path + "' is a directory, not an episode log");
   std::ifstream in(path, std::ios::binary);
   if (!in) return make_error(ErrorCode::kNotFound, "mcap: cannot open '" + path + "'");
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

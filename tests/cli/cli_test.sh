@@ -26,6 +26,7 @@ check() {  # check NAME EXPECTED_EXIT CMD...
   fi
   pass=$((pass + 1))
   LAST_OUT="$out"
+  LAST_ERR="$err"
   return 0
 }
 expect_in() {  # expect_in NAME NEEDLE
@@ -34,6 +35,22 @@ expect_in() {  # expect_in NAME NEEDLE
     fails=$((fails + 1))
   else
     pass=$((pass + 1))
+  fi
+}
+expect_err() {  # expect_err NAME NEEDLE: the last check's stderr holds NEEDLE
+  if ! printf '%s' "$LAST_ERR" | grep -qF -- "$2"; then
+    echo "FAIL $1: stderr lacks '$2': $LAST_ERR"
+    fails=$((fails + 1))
+  else
+    pass=$((pass + 1))
+  fi
+}
+# A range error names the bound, not CLI11's "not in range 0.000000 to 17976931348623157..." (309 digits).
+expect_short_range() {  # expect_short_range NAME BOUND
+  expect_err "$1" "$2"
+  if printf '%s' "$LAST_ERR" | grep -qE '[0-9]{20}|not in range'; then
+    echo "FAIL $1: a CLI11 range message: $LAST_ERR"
+    fails=$((fails + 1))
   fi
 }
 
@@ -74,6 +91,8 @@ if "$bin" bench 'no-such-benchmark-xyz' 2>&1 | grep -q "built without benchmarks
   echo "cli: this build has no benchmarks (CELLMATE_BUILD_BENCH=OFF); bench checks skipped"
 else
   check bench-no-match 2 "$bin" bench 'no-such-benchmark-xyz' --min-time 0.01
+  check bench-bad-min-time 2 "$bin" bench 'FK/panda' --min-time 0 && expect_short_range bench-bad-min-time-says \
+    "--min-time: must be > 0 (got 0)"
   check bench-one 0 "$bin" bench 'FK/panda' --min-time 0.01 && expect_in bench-table "peer/cellmate"
   # A benchmark with fixed iterations (Google Benchmark appends "/iterations:N" to its name) still pairs with its
   # peer, and its counters follow the row.
@@ -163,14 +182,33 @@ if "$bin" log "$runs/cut.mcap" >"$runs/cut.out" 2>"$runs/cut.err" && grep -q "tr
 check log-missing 2 "$bin" log "$runs/none.mcap"
 check log-not-mcap 2 "$bin" log "$root/scenarios/demo.yaml"
 check log-unknown-topic 2 "$bin" log "$runs/demo/episode.mcap" --topic /nope
+check log-bad-limit 2 "$bin" log "$runs/demo/episode.mcap" --limit -1 &&
+  expect_short_range log-bad-limit-says "--limit: must be >= 0 (got -1)"
+# A run directory reads as its episode.mcap (as `cellmate report DIR` does); one without a log is bad input.
+check log-dir 0 "$bin" log "$runs/demo" && expect_in log-dir-joints "/arm/joint_states"
+check log-dir-topic 0 "$bin" log "$runs/demo/" --topic /arm/wrench --limit 1 &&
+  expect_in log-dir-topic-json '"geometry_msgs/msg/WrenchStamped"'
+check log-dir-without-log 2 "$bin" log "$runs" && expect_err log-dir-without-log-says "episode.mcap: no episode log here"
 check run-quiet 0 "$bin" run "$root/scenarios/demo.yaml" --duration 0.2 --quiet --out "$runs/quiet"
 [ -z "$LAST_OUT" ] && [ -f "$runs/quiet/summary.json" ] && pass=$((pass + 1)) || { echo "FAIL run-quiet"; fails=$((fails + 1)); }
 check run-bad-scenario 2 "$bin" run "$scen/bad_syntax.yaml" --out "$runs/bad"
 [ ! -e "$runs/bad/summary.json" ] && pass=$((pass + 1)) || { echo "FAIL run-bad-wrote"; fails=$((fails + 1)); }
 check run-missing 2 "$bin" run "$scen/no_such_file.yaml"
 check run-unimplemented-cell 2 "$bin" run "$scen/minimal.yaml" --out "$runs/min"
-check run-bad-seed 2 "$bin" run "$root/scenarios/demo.yaml" --seed -3
-check run-bad-duration 2 "$bin" run "$root/scenarios/demo.yaml" --duration 0
+# A run that fails before writing anything leaves no directory: neither --out nor the default runs/<name>/.
+[ ! -e "$runs/min" ] && pass=$((pass + 1)) || { echo "FAIL run-failed-left-dir: $runs/min"; fails=$((fails + 1)); }
+mkdir "$runs/cwd"
+(cd "$runs/cwd" && "$bin" run "$scen/minimal.yaml" >/dev/null 2>&1)
+[ -z "$(ls -A "$runs/cwd")" ] && pass=$((pass + 1)) ||
+  { echo "FAIL run-failed-left-default-dir: $(ls -R "$runs/cwd")"; fails=$((fails + 1)); }
+check run-bad-seed 2 "$bin" run "$root/scenarios/demo.yaml" --seed -3 &&
+  expect_short_range run-bad-seed-says "--seed: must be >= 0 (got -3)"
+check run-bad-duration 2 "$bin" run "$root/scenarios/demo.yaml" --duration 0 &&
+  expect_short_range run-bad-duration-says "--duration: must be > 0 (got 0)"
+check run-bad-duration-text 2 "$bin" run "$root/scenarios/demo.yaml" --duration soon &&
+  expect_err run-bad-duration-text-says "--duration: must be a number > 0 (got 'soon')"
+check run-bad-image-every 2 "$bin" run "$root/scenarios/demo.yaml" --image-every -1 &&
+  expect_short_range run-bad-image-every-says "--image-every: must be >= 0 (got -1)"
 # On a terminal (script(1) gives it one) the progress line shows simulated time, real-time factor and state.
 if command -v script >/dev/null; then
   tty_out=$(script -qec "$bin run $root/scenarios/demo.yaml --duration 0.3 --out $runs/tty" /dev/null 2>&1 | tr '\r' '\n')
