@@ -19,21 +19,17 @@ include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 # --- dependencies (Debian 12 packages; scripts/setup.sh installs them) -----------------------------
+# The libraries' own dependencies are found as cmake/cellmateConfig.cmake.in finds them for a consumer.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-include(cellmateDependencies)  # orocos-kdl and urdfdom as imported targets
+include(cellmateDependencies)  # orocos-kdl, urdfdom and OMPL as imported targets; MuJoCo's include fix
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(mujoco 2.2 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d aruco)
 find_package(apriltag REQUIRED)
-# planning: OMPL (sampling-based planners; config variables only, wrapped as a target) and FCL (collision).
-find_package(ompl 1.5 REQUIRED)
+# planning: OMPL (sampling-based planners; cellmate_deps::ompl from cellmateDependencies) and FCL (collision).
 find_package(fcl 0.7 REQUIRED)
-add_library(cellmate_deps_ompl INTERFACE)
-add_library(cellmate_deps::ompl ALIAS cellmate_deps_ompl)
-target_include_directories(cellmate_deps_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
-target_link_libraries(cellmate_deps_ompl INTERFACE ${OMPL_LIBRARIES})
 
 # --- warnings / sanitizers ------------------------------------------------------------------------
 add_library(cellmate_warnings INTERFACE)
@@ -46,14 +42,28 @@ endif()
 # --- one library per layer ------------------------------------------------------------------------
 # Each layer may include only the layers below it (see ARCHITECTURE.md):
 #   core  <-  robot  <-  (ik, control, planning, ...)  <-  cells / sim  <-  apps
+# cellmate_layer(NAME [SOURCES ...] [DEPS ...]) makes cellmate_NAME (alias cellmate::NAME; header-only without
+# SOURCES) and adds it to the global CELLMATE_LAYER_TARGETS, which the install section exports whole: a new
+# layer is installed and found by find_package(cellmate) with no edit there.
+set_property(GLOBAL PROPERTY CELLMATE_LAYER_TARGETS "")
 function(cellmate_layer name)
   cmake_parse_arguments(L "" "" "SOURCES;DEPS" ${ARGN})
-  add_library(cellmate_${name} ${L_SOURCES})
+  if(L_SOURCES)
+    add_library(cellmate_${name} ${L_SOURCES})
+    set_target_properties(cellmate_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    target_include_directories(cellmate_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+    # Warnings are the build's, never a consumer's: BUILD_INTERFACE keeps them out of the export.
+    target_link_libraries(cellmate_${name} PUBLIC ${L_DEPS} PRIVATE $<BUILD_INTERFACE:cellmate_warnings>)
+  else()
+    add_library(cellmate_${name} INTERFACE)
+    target_include_directories(cellmate_${name} INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+    target_link_libraries(cellmate_${name} INTERFACE ${L_DEPS})
+  endif()
   add_library(cellmate::${name} ALIAS cellmate_${name})
-  set_target_properties(cellmate_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
-  target_include_directories(cellmate_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(cellmate_${name} PUBLIC ${L_DEPS} PRIVATE $<BUILD_INTERFACE:cellmate_warnings>)
+  set_target_properties(cellmate_${name} PROPERTIES EXPORT_NAME ${name})
+  set_property(GLOBAL APPEND PROPERTY CELLMATE_LAYER_TARGETS cellmate_${name})
 endfunction()
 
 cellmate_layer(core
@@ -70,12 +80,7 @@ cellmate_layer(robot
   DEPS cellmate::core cellmate_deps::orocos_kdl cellmate_deps::urdfdom)
 
 # hal: the types a cell and its world (simulator or driver) exchange; header-only.
-add_library(cellmate_hal INTERFACE)
-add_library(cellmate::hal ALIAS cellmate_hal)
-set_target_properties(cellmate_hal PROPERTIES EXPORT_NAME hal)
-target_include_directories(cellmate_hal INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(cellmate_hal INTERFACE cellmate::core)
+cellmate_layer(hal DEPS cellmate::core)
 
 # io: scenario files (YAML), later episode logs and reports. sim: the MuJoCo world (only sim includes MuJoCo).
 # Their sources are globbed so that new modules need no CMake edit.
@@ -202,7 +207,10 @@ if(CELLMATE_BUILD_TESTS)
 endif()
 
 # --- install: find_package(cellmate) gives cellmate::core, cellmate::robot, ... ------------------
-install(TARGETS cellmate_core cellmate_robot EXPORT cellmateTargets
+# Every layer made by cellmate_layer() above, so that each installed header has its library; their
+# dependencies are found again by cmake/cellmateConfig.cmake.in.
+get_property(CELLMATE_LAYER_TARGETS GLOBAL PROPERTY CELLMATE_LAYER_TARGETS)
+install(TARGETS ${CELLMATE_LAYER_TARGETS} EXPORT cellmateTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS cellmate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

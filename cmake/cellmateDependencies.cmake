@@ -1,5 +1,5 @@
-# Imported targets for the dependencies whose Debian packages ship no CMake targets.
-# Used both by cellmate's own build and by cellmateConfig.cmake for consumers.
+# Imported targets for the dependencies whose Debian packages ship no CMake targets (orocos-kdl, urdfdom, OMPL),
+# and MuJoCo's include-path fix. Used both by cellmate's own build and by cellmateConfig.cmake for consumers.
 include_guard(GLOBAL)
 
 if(NOT TARGET cellmate_deps::orocos_kdl)
@@ -19,10 +19,18 @@ if(NOT TARGET cellmate_deps::urdfdom)
     INTERFACE_INCLUDE_DIRECTORIES "${urdfdom_INCLUDE_DIRS}")
 endif()
 
+# OMPL's config sets variables only (OMPL_INCLUDE_DIRS, OMPL_LIBRARIES): wrapped as a target.
+if(NOT TARGET cellmate_deps::ompl)
+  find_package(ompl 1.5 REQUIRED)
+  add_library(cellmate_deps::ompl INTERFACE IMPORTED)
+  set_target_properties(cellmate_deps::ompl PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${OMPL_INCLUDE_DIRS}"
+                                                       INTERFACE_LINK_LIBRARIES "${OMPL_LIBRARIES}")
+endif()
+
 # Debian's libmujoco-dev 2.2.2 exports /usr/include/libqhull_r/ as an include directory of mujoco::mujoco
 # although no package it depends on provides it (libqhull-dev would), and CMake refuses to generate with a
 # missing include path. Keep only the directories that exist; MuJoCo's public headers do not need qhull.
-# QUIET, not REQUIRED: consumers of the installed core/robot libraries do not need MuJoCo.
+# QUIET here: the build and cellmateConfig.cmake find MuJoCo as REQUIRED themselves (cellmate::sim links it).
 if(NOT TARGET mujoco::mujoco)
   find_package(mujoco 2.2 QUIET)
 endif()

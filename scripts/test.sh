@@ -21,10 +21,25 @@ ctest --preset asan
 echo "== install and consumer project"
 prefix=$(mktemp -d)
 cmake --install build/release --prefix "$prefix" >/dev/null
+# The package exports a library for every installed header directory, and no build-only target.
+exported=$(find "$prefix" -name cellmateTargets.cmake)
+for dir in "$prefix"/include/cellmate/*/; do
+  layer=$(basename "$dir")
+  if compgen -G "$dir*.hpp" >/dev/null && ! grep -q "add_library(cellmate::$layer " "$exported"; then
+    echo "install: headers of cellmate/$layer are installed but cellmate::$layer is not exported" >&2
+    exit 1
+  fi
+done
+if grep -q cellmate_warnings "$exported"; then
+  echo "install: the build-only target cellmate_warnings leaks into $exported" >&2
+  exit 1
+fi
 consumer=$(mktemp -d)
 cmake -S examples/consumer -B "$consumer" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$consumer" -j "$(nproc)" >/dev/null
 "$consumer/consumer"
+# The README's "API in one screen" program, extracted from README.md, built and run against the same package.
+bash scripts/readme_api.sh "$prefix" "$consumer/readme_api"
 "$prefix/bin/cellmate" --version
 rm -rf "$prefix" "$consumer"
 
