@@ -12,6 +12,7 @@
 
 #include <Eigen/LU>
 
+#include "cellmate/core/angles.hpp"
 #include "cellmate/core/atan2_pair.hpp"
 #include "cellmate/core/polynomial.hpp"
 #include "cellmate/core/se3.hpp"
@@ -28,17 +29,6 @@ constexpr double kRootResidualTolerance = 1e3;
 constexpr double kClusterRelative = 1e-5;
 constexpr double kIllConditioned = 1e-6;
 constexpr double kCoefficientNoise = 1e-14;
-
-/// To (−π, π]. The angles here are at most a few turns off, so a loop beats std::remainder (measured: remainder
-/// was 10% of the solve, mostly in the duplicate test).
-double wrap(double a) noexcept {
-  if (a <= kPi && a > -kPi) return a;  // the common case (NaN fails both tests)
-  if (!std::isfinite(a)) return a;
-  if (std::abs(a) > 64.0) a = std::remainder(a, 2.0 * kPi);
-  while (a > kPi) a -= 2.0 * kPi;
-  while (a <= -kPi) a += 2.0 * kPi;
-  return a;
-}
 
 /// The DH numbers the solver needs, read from the model's joints (standard DH: post = Tz(b) Tx(a) Rx(α)).
 struct Dh {
@@ -481,7 +471,7 @@ Mat6 chain_jacobian(const ChainFk& f) noexcept {
 // over the joints' records.
 void finish_solution(const robot::RobotModel& m, const Chain* ch, JointVector& q, const Vec6& e, int it,
                      IkSolution& sol) {
-  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
+  for (int j = 0; j < 6; ++j) q[j] = wrap_angle(q[j]);
   sol.q = q;
   sol.position_error_m = e.head<3>().norm();
   sol.rotation_error_rad = e.tail<3>().norm();
@@ -495,14 +485,14 @@ void finish_solution(const robot::RobotModel& m, const Chain* ch, JointVector& q
   }
 }
 
-/// max_j |wrap(a_j − b_j)| ≤ tol, exiting at the first joint that differs: the same answer as comparing the wrapped
-/// distance (for tol < π: a plain difference ≤ tol is its own wrap, one in (tol, π) is too), without wrapping six
-/// differences per known solution and polish step (measured: the full distance was 9% of the solve).
+/// max_j |wrap_angle(a_j − b_j)| ≤ tol, exiting at the first joint that differs: the same answer as comparing the
+/// wrapped distance (for tol < π: a plain difference ≤ tol is its own wrap, one in (tol, π) is too), without wrapping
+/// six differences per known solution and polish step (measured: the full distance was 9% of the solve).
 bool within_wrapped(const JointVector& a, const JointVector& b, double tol) noexcept {
   for (int j = 0; j < a.size(); ++j) {
     const double d = std::abs(a[j] - b[j]);
     if (d <= tol) continue;
-    if (d < kPi || std::abs(wrap(a[j] - b[j])) > tol) return false;
+    if (d < kPi || std::abs(wrap_angle(a[j] - b[j])) > tol) return false;
   }
   return true;
 }
@@ -777,7 +767,7 @@ void emit_candidate(Context& cx, const std::array<double, 6>& theta, const std::
                     const std::array<double, 6>& s) {
   Candidate cand;
   cand.q.resize(6);
-  for (int j = 0; j < 6; ++j) cand.q[j] = wrap(theta[size_t(j)] - cx.S.dh.offset[size_t(j)]);
+  for (int j = 0; j < 6; ++j) cand.q[j] = wrap_angle(theta[size_t(j)] - cx.S.dh.offset[size_t(j)]);
   cand.t.c = c;
   cand.t.s = s;
   add_solution(cx, cand);

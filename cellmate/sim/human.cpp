@@ -26,6 +26,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "cellmate/core/angles.hpp"
 #include "cellmate/core/rng.hpp"
 #include "cellmate/core/se3.hpp"
 
@@ -64,7 +65,6 @@ double smoothstep(double x) {
   x = clamp01(x);
   return x * x * (3.0 - 2.0 * x);
 }
-double wrap(double a) { return std::remainder(a, 2.0 * kPi); }
 bool finite(const Vec3& v) { return v.allFinite(); }
 double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
@@ -742,7 +742,7 @@ void HumanBehaviour::push_stow(const char* label) {
 }
 
 void HumanBehaviour::push_turn(double psi, const char* label) {
-  const double delta = wrap(psi - plan_.heading);
+  const double delta = wrap_angle(psi - plan_.heading);
   if (std::abs(delta) < 0.02) return;
   Skeleton sk;
   compute_skeleton(plan_, sk);
@@ -890,7 +890,7 @@ bool HumanBehaviour::push_go_hand(int arm, const Vec3& target, double min_dur, d
     add_event(t_, "reach clamped: target out of reach in ", labels_[static_cast<std::size_t>(current_)].c_str());
   }
   if (stand != b) push_walk_to(stand, speed_of(kStepSpeed));
-  if (std::abs(wrap(psi - plan_.heading)) >= 0.02) {
+  if (std::abs(wrap_angle(psi - plan_.heading)) >= 0.02) {
     push_stow("stowing arms");
     push_turn(psi, "turning to target");
   }
@@ -1079,7 +1079,7 @@ bool HumanBehaviour::plan_stage() {
           // Closed loop over up to 4 pushes: each aims at what is still missing of the turn.
           const double yaw = std::atan2(R(1, 0), R(0, 0));
           if (rot_round_ == 0) rot_goal_yaw_ = yaw + a.angle;
-          const double remaining = wrap(rot_goal_yaw_ - yaw);
+          const double remaining = wrap_angle(rot_goal_yaw_ - yaw);
           if (std::abs(a.angle) < 1e-6 || remaining * a.angle <= 0 || std::abs(remaining) < 0.15 * std::abs(a.angle))
             return false;
           // The face towards the human, pushed inwards near one end: torque (n h + σ ℓ t) × (−n) = σ ℓ ẑ with
