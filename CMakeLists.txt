@@ -90,8 +90,10 @@ endif()
 #   control:    real-time controllers (impedance, ...) over a RobotModel
 #   planning:   trajectories and motion primitives (point-to-point, contact detection)
 #   ik:         inverse kinematics (numeric for every robot; analytic all-solution for the Gen3 lite)
+#   safety:     separation monitor (speed and separation), force guard, grasp monitor; not a certified safety
+#               function (ISO 13849), a design, simulation and validation aid
 set(CELLMATE_ALGORITHM_LAYERS)
-foreach(layer IN ITEMS perception placing control planning ik)
+foreach(layer IN ITEMS perception placing control planning ik safety)
   file(GLOB CELLMATE_${layer}_SOURCES CONFIGURE_DEPENDS cellmate/${layer}/*.cpp)
 endforeach()
 if(CELLMATE_perception_SOURCES)
@@ -114,6 +116,10 @@ endif()
 if(CELLMATE_planning_SOURCES)
   cellmate_layer(planning SOURCES ${CELLMATE_planning_SOURCES} DEPS cellmate::robot cellmate_deps::ompl fcl)
   list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::planning)
+endif()
+if(CELLMATE_safety_SOURCES)
+  cellmate_layer(safety SOURCES ${CELLMATE_safety_SOURCES} DEPS cellmate::robot cellmate::hal)
+  list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::safety)
 endif()
 
 # --- report front end: cellmate/io/report_web bundled once per build and compiled into cellmate::io -----

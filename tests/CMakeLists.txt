@@ -40,7 +40,7 @@ endif()
 
 # Algorithm layers: one test binary each, under the allocation counter (their step()/update() paths are
 # tested to make no heap allocation).
-foreach(layer IN ITEMS perception placing control planning ik)
+foreach(layer IN ITEMS perception placing control planning ik safety)
   file(GLOB CELLMATE_${layer}_TESTS CONFIGURE_DEPENDS ${layer}/*.cpp)
   if(CELLMATE_${layer}_TESTS AND TARGET cellmate_${layer})
     cellmate_test(test_${layer} SOURCES ${CELLMATE_${layer}_TESTS} support/alloc_counter.cpp DEPS cellmate::${layer})
