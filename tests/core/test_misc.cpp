@@ -1,4 +1,4 @@
-// Result, Rng, Clock and atan2_pair.
+// Result, Rng, Clock, atan2_pair and wrap_angle.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 
+#include "cellmate/core/angles.hpp"
 #include "cellmate/core/atan2_pair.hpp"
 #include "cellmate/core/clock.hpp"
 #include "cellmate/core/result.hpp"
@@ -135,4 +136,28 @@ TEST(Atan2Pair, MatchesStdAtan2) {
   detail::atan2_pair(0.0, 0.0, 0.0, 0.0, r0, r1);
   EXPECT_EQ(r0, 0.0);
   RecordProperty("worst_error", std::to_string(worst));
+}
+
+TEST(Angles, WrapAngleToMinusPiPi) {
+  constexpr double kPi = 3.14159265358979323846;
+  // In range: the angle itself, bit for bit; π stays, −π becomes π (the interval is (−π, π]).
+  for (const double a : {0.0, -0.0, 1.0, -3.0, kPi, std::nextafter(-kPi, 0.0)}) EXPECT_EQ(wrap_angle(a), a);
+  EXPECT_EQ(wrap_angle(-kPi), kPi);
+  EXPECT_DOUBLE_EQ(wrap_angle(1.5 * kPi), -0.5 * kPi);
+  EXPECT_DOUBLE_EQ(wrap_angle(-2.5 * kPi), -0.5 * kPi);
+  EXPECT_DOUBLE_EQ(angle_difference(0.1, 2 * kPi - 0.1), 0.2);
+  // A few turns off: exact for |a| ≤ 4π (one subtraction, Sterbenz); far off: within rounding of std::remainder.
+  Rng rng(11);
+  for (int i = 0; i < 10000; ++i) {
+    const double a = rng.uniform(-4 * kPi, 4 * kPi);
+    const double w = wrap_angle(a);
+    EXPECT_GT(w, -kPi);
+    EXPECT_LE(w, kPi);
+    EXPECT_NEAR(w, std::remainder(a, 2 * kPi), 1e-12);
+    const double big = rng.uniform(-1e4, 1e4);
+    EXPECT_NEAR(std::sin(wrap_angle(big)), std::sin(big), 1e-9);
+    EXPECT_LE(std::abs(wrap_angle(big)), kPi);
+  }
+  EXPECT_TRUE(std::isnan(wrap_angle(std::nan(""))));
+  EXPECT_TRUE(std::isinf(wrap_angle(std::numeric_limits<double>::infinity())));
 }
