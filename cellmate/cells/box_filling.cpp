@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <string>
 
-#include "cellmate/core/geometry.hpp"
 #include "cellmate/perception/depth.hpp"
 #include "cellmate/robot/kinematics.hpp"
 
@@ -140,13 +139,36 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   payload.com = model.tool() * p.payload.com;
   payload.inertia = model.tool().linear() * p.payload.inertia * model.tool().linear().transpose();
   const robot::RobotModel m = model.with_tool(model.tool() * p.flange_T_tcp).with_payload(payload);
-  return std::unique_ptr<BoxFillingCell>(
-      new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv), std::move(*items)));
+  // The safety layer: the arm's capsules and the gripper with what it holds as a 6 cm sphere at the TCP.
+  safety::SeparationParams sp;
+  sp.human_speed_floor_m_per_s = p.human_speed_floor_m_per_s;
+  sp.speed_window = std::clamp(p.speed_window, 1, 15);
+  sp.reaction_time_s = p.reaction_time_s;
+  sp.stopping_time_s = p.stopping_time_s;
+  sp.tracking_error_m = p.tracking_error_m;
+  sp.robot_error_m = p.robot_error_m;
+  sp.slow_band_m = p.slow_band_m;
+  sp.resume_margin_m = p.resume_margin_m;
+  sp.max_track_age_s = p.max_track_age_s;
+  std::vector<safety::MonitoredRobot> robots;
+  robots.push_back({m, {robot::CollisionShape::sphere(Vec3::Zero(), 0.06)}});
+  auto sep = safety::SeparationMonitor::create(sp, std::move(robots));
+  if (!sep) return make_error(ErrorCode::kInvalidArgument, "box_filling: " + sep.error().message);
+  auto guard = safety::ForceGuard::create({p.abort_force_N, p.abort_debounce_s, 1});
+  if (!guard) return make_error(ErrorCode::kInvalidArgument, "box_filling: " + guard.error().message);
+  safety::GraspMonitorParams gp;
+  gp.min_width_m = p.grasp_min_width_m;
+  gp.debounce_s = p.slip_debounce_s;
+  auto grasp = safety::GraspMonitor::create(gp);
+  if (!grasp) return make_error(ErrorCode::kInvalidArgument, "box_filling: " + grasp.error().message);
+  return std::unique_ptr<BoxFillingCell>(new BoxFillingCell(m, p, std::move(*box), std::move(*grid), std::move(*conv),
+                                                            std::move(*items), std::move(*sep), *guard, *grasp));
 }
 
 BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& p, perception::BoxDetector box,
                                perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor,
-                               perception::ItemsDetector items)
+                               perception::ItemsDetector items, safety::SeparationMonitor separation,
+                               safety::ForceGuard force_guard, safety::GraspMonitor grasp_monitor)
     : model_(model),
       p_(p),
       controller_(model_, p.impedance),
@@ -154,6 +176,9 @@ BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingP
       grid_(std::move(grid)),
       conveyor_(std::move(conveyor)),
       items_(std::move(items)),
+      separation_monitor_(std::move(separation)),
+      force_guard_(force_guard),
+      grasp_monitor_(grasp_monitor),
       og_star_(grid_.probabilities().size(), 0.0f),
       og_work_(grid_.probabilities().size(), 0.0f),
       grid_items_(grid_.rows(), grid_.cols(), grid_.resolution_m(), [&] {
@@ -759,74 +784,46 @@ void BoxFillingCell::publish_overlay(double t) noexcept {
 }
 
 void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
-  const hal::TrackedHuman& h = in.human;
-  if (!p_.separation_monitoring || !h.valid || !cin_.valid) {
+  // cellmate/safety/separation_monitor.hpp: d, S_p, the scale and the stop (with its hysteresis); v_r is the
+  // reference's TCP speed. Yielding moves the arm out of the box, away from the co-worker's hand: stopping it there
+  // would leave the arm in the way (measured: 28 s stopped beside the hand, then the scripted co-worker pushed
+  // through it), so the yield is `retreating`.
+  const bool monitor = p_.separation_monitoring && cin_.valid;
+  if (monitor) {
+    sep_in_.time_s = in.time_s;
+    sep_in_.robots[0].q = cin_.q;
+    sep_in_.robots[0].speed_m_per_s = ref_.twist.head<3>().norm();
+    sep_in_.robots[0].retreating = phase_ == Phase::kYield;
+    sep_in_.humans = std::span<const hal::TrackedHuman>(&in.human, 1);
+    separation_monitor_.step(sep_in_, sep_out_);
+  } else {
+    separation_monitor_.clear_stops();
+  }
+  if (!monitor || sep_out_.reason == safety::SeparationReason::kNoHumanTracked) {
     separation_m_ = 1e9;
     speed_scale_ = 1.0;
     if (ssm_stopped_) out.emit(hal::EventKind::kSafety, "separation: no co-worker tracked; resuming");
     ssm_stopped_ = false;
     return;
   }
-  // v_h from the tracker frames (a new frame when the stamp changes).
-  if (track_count_ == 0 || h.stamp_s != track_[std::size_t((track_count_ - 1) % int(track_.size()))].t) {
-    TrackSample& ts = track_[std::size_t(track_count_ % int(track_.size()))];
-    ts.t = h.stamp_s;
-    ts.p = {h.head, h.wrist[0], h.wrist[1], h.elbow[0], h.elbow[1]};
-    ++track_count_;
-    const int w = std::clamp(p_.speed_window, 1, int(track_.size()) - 1);
-    if (track_count_ > w) {
-      const TrackSample& old = track_[std::size_t((track_count_ - 1 - w) % int(track_.size()))];
-      double v = 0;
-      if (ts.t > old.t)
-        for (std::size_t i = 0; i < ts.p.size(); ++i) v = std::max(v, (ts.p[i] - old.p[i]).norm() / (ts.t - old.t));
-      human_speed_ = std::min(v, 3.0);
-    }
-  }
-  const double v_h = std::max(human_speed_, p_.human_speed_floor_m_per_s);
-  // kin_ holds this step's FK of the measured q (step() computes it once for this and the telemetry).
-  // The co-worker as capsules around the tracked points (radii of an adult's limbs, seed-independent):
-  // upper arms, forearms with the hand (the wrist point + 8 cm along the forearm), torso, head.
-  struct Capsule {
-    Vec3 a, b;
-    double r;
-  };
-  std::array<Capsule, 6> body;
-  for (int s = 0; s < 2; ++s) {
-    const Vec3 fore = h.wrist[s] - h.elbow[s];
-    const Vec3 hand = fore.norm() > 1e-6 ? Vec3(h.wrist[s] + 0.08 * fore.normalized()) : h.wrist[s];
-    body[std::size_t(2 * s)] = {h.shoulder[s], h.elbow[s], 0.06};
-    body[std::size_t(2 * s + 1)] = {h.elbow[s], hand, 0.05};
-  }
-  body[4] = {h.pelvis, 0.5 * (h.shoulder[0] + h.shoulder[1]), 0.15};
-  body[5] = {h.head, h.head, 0.12};
-  double d = 1e9;
-  for (int k = 1; k < model_.num_links(); ++k)
-    for (const robot::CollisionShape& c : model_.link(k).collision) {
-      const Iso3& T = kin_.world_T_link[std::size_t(k)];
-      const Vec3 a = T * c.p0, b = T * c.p1;
-      for (const Capsule& q : body) d = std::min(d, capsule_distance(a, b, c.radius, q.a, q.b, q.r));
-    }
-  const Vec3 tcp = kin_.world_T_tool.translation();  // the gripper and what it holds: a 6 cm sphere
-  for (const Capsule& q : body) d = std::min(d, capsule_distance(tcp, tcp, 0.06, q.a, q.b, q.r));
-  const double v_r = ref_.twist.head<3>().norm();
-  protective_m_ = v_h * (p_.reaction_time_s + p_.stopping_time_s) + v_r * p_.reaction_time_s +
-                  0.5 * v_r * p_.stopping_time_s + p_.tracking_error_m + p_.robot_error_m;
+  const double d = sep_out_.min_distance_m;  // +inf when the track is unusable (NaN, stale): then stopped
+  protective_m_ = sep_out_.protective_distance_m;
   separation_m_ = d;
   min_separation_ = std::min(min_separation_, d);
-  const bool stop = ssm_stopped_ ? d < protective_m_ + p_.resume_margin_m : d < protective_m_;
-  if (stop && !ssm_stopped_ && phase_ != Phase::kYield) {
+  if (sep_out_.stop && !ssm_stopped_) {
     ++ssm_stops_;
-    out.emit(hal::EventKind::kSafety,
-             "separation %.2f m < protective distance %.2f m (co-worker at %.2f m/s) in '%s': stop", d, protective_m_,
-             v_h, to_string(phase_));
-  } else if ((!stop || phase_ == Phase::kYield) && ssm_stopped_) {
+    if (sep_out_.reason == safety::SeparationReason::kProtectiveDistance)
+      out.emit(hal::EventKind::kSafety,
+               "separation %.2f m < protective distance %.2f m (co-worker at %.2f m/s) in '%s': stop", d, protective_m_,
+               sep_out_.human_speed_m_per_s[0], to_string(phase_));
+    else
+      out.emit(hal::EventKind::kSafety, "separation: %s in '%s': stop", safety::to_string(sep_out_.reason),
+               to_string(phase_));
+  } else if (!sep_out_.stop && ssm_stopped_) {
     out.emit(hal::EventKind::kSafety, "separation %.2f m: resuming '%s'", d, to_string(phase_));
   }
-  // Yielding moves the arm out of the box, away from the co-worker's hand: stopping it there would leave the arm
-  // in the way (measured: 28 s stopped beside the hand, then the scripted co-worker pushed through it).
-  const bool moving_away = phase_ == Phase::kYield;
-  ssm_stopped_ = stop && !moving_away;
-  speed_scale_ = ssm_stopped_ ? 0.0 : moving_away ? 1.0 : std::clamp((d - protective_m_) / p_.slow_band_m, 0.0, 1.0);
+  ssm_stopped_ = sep_out_.stop;
+  speed_scale_ = sep_out_.speed_scale;
   if (ssm_stopped_) ssm_stopped_time_ += cin_.dt;
 }
 
@@ -944,10 +941,13 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
                              (phase_ == Phase::kSetAside && aside_step_ == 2);
   // Sustained for abort_debounce_s: the impact of a held item on the floor peaks at 90–120 N for a few ms at
   // 3 cm/s (measured in box_reorganize), which the contact motion's own 3 N stop already answers.
-  const bool over = !paused_ && wrench_ok && contact_phase && force > p_.abort_force_N;
-  over_since_ = over ? (over_since_ < 0 ? t : over_since_) : -1;
-  if (over && t - over_since_ >= p_.abort_debounce_s) {
-    over_since_ = -1;
+  safety::ForceGuard::Input fin;
+  fin.time_s = t;
+  fin.armed = !paused_ && contact_phase;
+  fin.valid = wrench_ok;
+  fin.force_N = force;
+  safety::ForceGuard::Output fout;
+  if (force_guard_.step(fin, fout) == safety::ForceGuardStatus::kAbort) {
     ++aborts_;
     const Vec3 at = kin_.world_T_tool.translation(), f = wrench.head<3>() - bias_.head<3>();
     out.emit(hal::EventKind::kSafety,
@@ -1299,13 +1299,14 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
     }
 
   // Slip: carrying and the fingers close past the item → it fell out (seed issue: detect and re-pick).
-  const bool narrow = carrying_ &&
-                      (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox ||
-                       phase_ == Phase::kYield) &&
-                      width < p_.grasp_min_width_m;
-  narrow_since_ = narrow ? (narrow_since_ < 0 ? t : narrow_since_) : -1;
-  if (narrow && t - narrow_since_ >= p_.slip_debounce_s) {
-    narrow_since_ = -1;
+  // cellmate/safety/grasp_monitor.hpp: narrower than grasp_min_width_m for slip_debounce_s.
+  safety::GraspMonitor::Input gin;
+  gin.time_s = t;
+  gin.armed = carrying_ && (phase_ == Phase::kLift || phase_ == Phase::kMoveToStart || phase_ == Phase::kDescendBox ||
+                            phase_ == Phase::kYield);
+  gin.width_m = width;
+  safety::GraspMonitor::Output gout;
+  if (grasp_monitor_.step(gin, gout) == safety::GraspStatus::kSlipped) {
     ++slips_;
     ++failed_;
     carrying_ = false;

@@ -53,6 +53,9 @@
 #include "cellmate/planning/trajectory_planner.hpp"
 #include "cellmate/robot/kinematics.hpp"
 #include "cellmate/robot/robot_model.hpp"
+#include "cellmate/safety/force_guard.hpp"
+#include "cellmate/safety/grasp_monitor.hpp"
+#include "cellmate/safety/separation_monitor.hpp"
 
 namespace cellmate::cells {
 
@@ -123,6 +126,7 @@ struct BoxFillingParams {
   // separation d is the smallest distance between the tracked co-worker's body capsules and the arm's capsules.
   // Protective distance S_p = v_h (T_r + T_s) + v_r T_r + v_r T_s / 2 + Z_d + Z_r; the path speed scales
   // linearly from 0 at S_p to 1 at S_p + slow_band_m, and stops below S_p (resumes above S_p + resume_margin_m).
+  // Computed by cellmate/safety/separation_monitor.hpp (the arm's capsules and a 6 cm sphere at the TCP).
   bool separation_monitoring = true;
   // v_h: the tracked co-worker's speed (ISO/TS 15066 allows the measured one): the fastest of the tracked points
   // over the last `speed_window` tracker frames (10 frames at 30 Hz: 1 cm point noise gives ~0.05 m/s), at
@@ -136,6 +140,7 @@ struct BoxFillingParams {
   double robot_error_m = 0.01;     ///< Z_r
   double slow_band_m = 0.25;
   double resume_margin_m = 0.05;
+  double max_track_age_s = 0.25;  ///< a tracked co-worker older than this is stale: stop (safety/separation_monitor)
   // Reorganize mode (seed 000 Alg. 2): pick from the box instead of the conveyor (no conveyor marker needed).
   bool reorganize = false;
   perception::ItemsDetectorParams items;  ///< Hough items detection on the grey image
@@ -202,7 +207,8 @@ class BoxFillingCell final : public hal::Cell {
  private:
   BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params, perception::BoxDetector box,
                  perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor,
-                 perception::ItemsDetector items);
+                 perception::ItemsDetector items, safety::SeparationMonitor separation, safety::ForceGuard force_guard,
+                 safety::GraspMonitor grasp_monitor);
   void enter(Phase p, double t) noexcept;
   void drop_reorganize_entry() noexcept;
   /// Starts the fast part of a descent (once per phase); false when it is done or not needed.
@@ -266,8 +272,12 @@ class BoxFillingCell final : public hal::Cell {
   bool box_seen_ = false;      // the box was found at least once (world_T_grid_ holds its last pose)
   bool box_reported_ = false;  // what the event log last said (found / lost)
   double box_lost_since_ = -1;
-  double narrow_since_ = -1;
-  double over_since_ = -1;        // force above abort_force_N since
+  // The safety layer: separation and speed scaling, the overload abort, the slip check (cellmate/safety).
+  safety::SeparationMonitor separation_monitor_;
+  safety::SeparationMonitor::Input sep_in_;
+  safety::SeparationMonitor::Output sep_out_;
+  safety::ForceGuard force_guard_;
+  safety::GraspMonitor grasp_monitor_;
   double hand_clear_since_ = -1;  // the co-worker's hands away from the box since
   int yields_ = 0;                // carrying with the fingers narrower than grasp_min_width_m since
   // Speed and separation.
@@ -275,13 +285,6 @@ class BoxFillingCell final : public hal::Cell {
   double tau_ = 0;  // task clock of the planner: advances by speed_scale_ · dt
   double separation_m_ = 1e9, protective_m_ = 0, speed_scale_ = 1;
   bool ssm_stopped_ = false;
-  struct TrackSample {
-    double t = -1;
-    std::array<Vec3, 5> p{};  // head, wrists, elbows
-  };
-  std::array<TrackSample, 16> track_{};  // ring of tracker frames
-  int track_count_ = 0;
-  double human_speed_ = 0;
   int item_frames_ = 0;             // consecutive depth frames showing an item at the grasp point
   bool pick_view_blocked_ = false;  // the last frame saw something well above an item top at the pick point
   double no_item_since_ = -1;       // since when no item waits at the grasp point (kLocateConveyor)

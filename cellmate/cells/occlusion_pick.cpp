@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "cellmate/core/angles.hpp"
 #include "cellmate/core/geometry.hpp"
 #include "cellmate/ik/numeric_ik.hpp"
 #include "cellmate/robot/dynamics.hpp"
@@ -61,8 +62,6 @@ Iso3 look_at(const Vec3& eye, const Vec3& at, double roll) {
   T.translation() = eye;
   return T;
 }
-
-double wrap_pi(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 // Smallest clearance (m, capsule surface to segment; < 0: the segment passes through a capsule) between the
 // model's link capsules (links 1…n) at q and the segments. Allocation-free.
@@ -136,26 +135,6 @@ double joint_line_deviation(const robot::RobotModel& m, const JointVector& a, co
   return dev;
 }
 
-// Smallest distance (m, surface to surface; < 0: overlap) between the model's link capsules at q and the tracked
-// operator's arm segments (shoulder–elbow, elbow–wrist + hand) as cylinders of radius r_op. Allocation-free.
-double operator_distance(const robot::RobotModel& m, const JointVector& q, const hal::TrackedHuman& h, double r_op,
-                         double hand_length) noexcept {
-  if (!h.valid) return kInf;
-  robot::KinematicsData kd;
-  robot::forward_kinematics(m, q, kd);
-  double best = kInf;
-  for (int s = 0; s < 2; ++s) {
-    const Vec3 hand = h.wrist[s] + hand_length * (h.wrist[s] - h.elbow[s]).normalized();
-    for (int k = 1; k < m.num_links(); ++k)
-      for (const robot::CollisionShape& sh : m.link(k).collision) {
-        const Vec3 a = kd.world_T_link[std::size_t(k)] * sh.p0, b = kd.world_T_link[std::size_t(k)] * sh.p1;
-        best = std::min({best, capsule_distance(a, b, sh.radius, h.shoulder[s], h.elbow[s], r_op),
-                         capsule_distance(a, b, sh.radius, h.elbow[s], hand, r_op)});
-      }
-  }
-  return best;
-}
-
 }  // namespace
 
 const char* OcclusionPickCell::to_string(Phase p) noexcept {
@@ -188,59 +167,6 @@ const char* OcclusionPickCell::to_string(Phase p) noexcept {
   return "?";
 }
 
-// --- trajectory --------------------------------------------------------------------------------------------------
-
-namespace {
-// A rest-to-rest quintic peaks at 15/8 of the mean speed: T = 1.875 |Δq_j| / (scale · v_max_j), at least 0.3 s.
-double segment_time(const JointVector& a, const JointVector& b, const JointVector& v_max, double scale) noexcept {
-  double T = 0.3;
-  for (int j = 0; j < v_max.size(); ++j) T = std::max(T, 1.875 * std::abs(b[j] - a[j]) / (scale * v_max[j]));
-  return T;
-}
-}  // namespace
-
-void OcclusionPickCell::JointTrajectory::set(std::vector<JointVector> w, const JointVector& v_max, double scale,
-                                             double t_start) {
-  waypoints = std::move(w);
-  reserve();  // room for a later set_line()
-  t_end.clear();
-  t0 = t_start;
-  double t = 0;
-  for (std::size_t i = 1; i < waypoints.size(); ++i) {
-    t += segment_time(waypoints[i - 1], waypoints[i], v_max, scale);
-    t_end.push_back(t);
-  }
-}
-
-void OcclusionPickCell::JointTrajectory::set_line(const JointVector& a, const JointVector& b, const JointVector& v_max,
-                                                  double scale, double t_start) noexcept {
-  waypoints.resize(2);  // within the reserved capacity: no allocation
-  waypoints[0] = a;     // fixed-capacity Eigen vectors: copies allocate nothing
-  waypoints[1] = b;
-  t_end.resize(1);
-  t_end[0] = segment_time(a, b, v_max, scale);
-  t0 = t_start;
-}
-
-bool OcclusionPickCell::JointTrajectory::eval(double t, JointVector& q, JointVector& dq) const noexcept {
-  if (waypoints.empty()) return true;
-  const double tau = t - t0;
-  if (waypoints.size() == 1 || tau >= t_end.back()) {
-    q = waypoints.back();
-    dq.setZero();
-    return true;
-  }
-  std::size_t i = 0;
-  while (tau >= t_end[i]) ++i;
-  const double ts = i == 0 ? 0.0 : t_end[i - 1], T = t_end[i] - ts;
-  const double s = std::clamp((tau - ts) / T, 0.0, 1.0);
-  const double pos = s * s * s * (10 - 15 * s + 6 * s * s);
-  const double vel = 30 * s * s * (1 - s) * (1 - s) / T;
-  q = waypoints[i] + (waypoints[i + 1] - waypoints[i]) * pos;
-  dq = (waypoints[i + 1] - waypoints[i]) * vel;
-  return false;
-}
-
 // --- construction ------------------------------------------------------------------------------------------------
 
 Result<std::unique_ptr<OcclusionPickCell>> OcclusionPickCell::create(const robot::RobotModel& worker,
@@ -267,17 +193,36 @@ Result<std::unique_ptr<OcclusionPickCell>> OcclusionPickCell::create(const robot
   tp.tag_size_m = p.tag_size_m;
   auto det = perception::AprilTagDetector::create(tp);
   if (!det) return det.error();
-  return std::unique_ptr<OcclusionPickCell>(new OcclusionPickCell(*g, camera_arm, p, std::move(*det)));
+  // The safety layer: both arms' capsules (the worker's with the gripper) ↔ the operator's arms as cylinders of
+  // operator_arm_radius_m (shoulder–elbow, elbow–wrist + hand_length_m), as the planner sees them.
+  safety::SeparationParams sp;
+  sp.body.upper_arm_radius_m = sp.body.forearm_radius_m = p.operator_arm_radius_m;
+  sp.body.hand_length_m = p.hand_length_m;
+  sp.body.torso = sp.body.head = false;
+  std::vector<safety::MonitoredRobot> arms;
+  arms.push_back({*g, {}});
+  arms.push_back({camera_arm, {}});
+  auto sep = safety::SeparationMonitor::create(sp, std::move(arms));
+  if (!sep) return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: " + sep.error().message);
+  safety::GraspMonitorParams gp;
+  gp.max_width_change_m = p.grasp_slip_width_m;
+  auto grasp = safety::GraspMonitor::create(gp);
+  if (!grasp) return make_error(ErrorCode::kInvalidArgument, "occlusion_pick: " + grasp.error().message);
+  return std::unique_ptr<OcclusionPickCell>(
+      new OcclusionPickCell(*g, camera_arm, p, std::move(*det), std::move(*sep), *grasp));
 }
 
 OcclusionPickCell::OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm,
-                                     const OcclusionPickParams& p, perception::AprilTagDetector det)
+                                     const OcclusionPickParams& p, perception::AprilTagDetector det,
+                                     safety::SeparationMonitor separation, safety::GraspMonitor grasp_monitor)
     : worker_(worker),
       worker_ik_(worker.with_tool(Iso3::Identity())),
       worker_dyn_(worker),
       camera_arm_(camera_arm),
       p_(p),
-      detector_(std::move(det)) {
+      detector_(std::move(det)),
+      separation_(std::move(separation)),
+      grasp_monitor_(grasp_monitor) {
   // The IK's end effector is the model's own flange frame: worker_ (tool = flange · flange_T_tcp) minus the pad
   // offset. worker_ik_ is that flange model: its tool = the original tool.
   worker_ik_ = worker.with_tool(worker.tool() * p.flange_T_tcp.inverse());
@@ -650,7 +595,8 @@ bool OcclusionPickCell::path_blocked(const hal::CellInputs& in, char* what, std:
   }
   // Closer than monitor_stop_distance_m now (measured joints) and the path ahead closer still.
   const JointVector& q_meas = in.robots[std::size_t(r)].q;
-  const double d_now = operator_distance(m, q_meas, in.human, p_.operator_arm_radius_m, p_.hand_length_m);
+  const int mr = r == p_.worker ? 0 : 1;  // the separation monitor's robot index
+  const double d_now = separation_.distance(mr, q_meas, in.human).distance_m;
   double d_ahead = kInf;
   if (!blocked && d_now < p_.monitor_stop_distance_m) {
     a = q;
@@ -658,8 +604,7 @@ bool OcclusionPickCell::path_blocked(const hal::CellInputs& in, char* what, std:
       const JointVector& b = tr->waypoints[k];
       const int n = std::max(1, int(std::ceil((b - a).norm() / 0.02)));
       for (int j = 1; j <= n; ++j)
-        d_ahead = std::min(d_ahead, operator_distance(m, a + (b - a) * (double(j) / n), in.human,
-                                                      p_.operator_arm_radius_m, p_.hand_length_m));
+        d_ahead = std::min(d_ahead, separation_.distance(mr, a + (b - a) * (double(j) / n), in.human).distance_m);
       a = b;
     }
   }
@@ -779,7 +724,7 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   const double radial = std::atan2(rel.y(), rel.x());
   double yaw = cube_yaw;
   for (int k = 0; k < 4; ++k)
-    if (std::abs(wrap_pi(cube_yaw + k * M_PI / 2 - radial)) < std::abs(wrap_pi(yaw - radial)))
+    if (std::abs(wrap_angle(cube_yaw + k * M_PI / 2 - radial)) < std::abs(wrap_angle(yaw - radial)))
       yaw = cube_yaw + k * M_PI / 2;
   // Pads' axis (tool y) across the radial direction: tool x = radial-ish, z = down. The cube has a π/2 symmetry:
   // if no posture of that grasp is occlusion-free, the grasp turned by π/2 (fingers on the other two faces) is the
@@ -955,17 +900,12 @@ void OcclusionPickCell::measure_frame(const hal::CellInputs& in) {
 
 void OcclusionPickCell::command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
   const double t = in.time_s;
-  const auto stop_eval = [&](JointVector& q, JointVector& dq) noexcept {
-    const double s = std::clamp((t - stop_t0_) / stop_T_, 0.0, 1.0), s2 = s * s;
-    q = stop_q0_ + stop_dq0_ * (stop_T_ * (s - s2 * s + 0.5 * s2 * s2));
-    dq = stop_dq0_ * (1 - 3 * s2 + 2 * s2 * s);
-  };
   if (stopping_ && stop_robot_ == p_.worker)
-    stop_eval(q_worker_ref_, dq_worker_ref_);
+    stop_.eval(t, q_worker_ref_, dq_worker_ref_);
   else if (worker_traj_.active())
     worker_traj_.eval(t, q_worker_ref_, dq_worker_ref_);
   if (stopping_ && stop_robot_ == p_.camera_arm)
-    stop_eval(q_cam_ref_, dq_cam_ref_);
+    stop_.eval(t, q_cam_ref_, dq_cam_ref_);
   else if (camera_traj_.active())
     camera_traj_.eval(t, q_cam_ref_, dq_cam_ref_);
   // Position servo τ = kp (q_d − q) − kv q̇ with gravity fed forward: q_d = q_ref + (g(q_ref) + kv q̇_ref) / kp.
@@ -1051,26 +991,13 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
   const hal::RobotState& ws = in.robots[std::size_t(p_.worker)];
   const hal::RobotState& cs = in.robots[std::size_t(p_.camera_arm)];
   const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
-  // The tracked operator's arms against the worker's capsules (the cell's own separation estimate).
+  // Both arms' capsules against the operator's cylinders as the planner and the monitor see them (cellmate/safety);
+  // the cell's own separation estimate is the worker's with the cylinders at half their radius.
   if (in.human.valid && joints_ok) {
-    robot::KinematicsData kd;
-    robot::forward_kinematics(worker_, ws.q, kd);
-    for (int s = 0; s < 2; ++s) {
-      const Vec3 dir = (in.human.wrist[s] - in.human.elbow[s]).normalized();
-      const Vec3 hand = in.human.wrist[s] + p_.hand_length_m * dir;
-      for (int k = 1; k < worker_.num_links(); ++k)
-        for (const robot::CollisionShape& sh : worker_.link(k).collision) {
-          const Vec3 a = kd.world_T_link[std::size_t(k)] * sh.p0, b = kd.world_T_link[std::size_t(k)] * sh.p1;
-          const double r = sh.radius + 0.5 * p_.operator_arm_radius_m;
-          min_tracked_separation_ = std::min({min_tracked_separation_,
-                                              capsule_distance(a, b, r, in.human.shoulder[s], in.human.elbow[s], 0.0),
-                                              capsule_distance(a, b, r, in.human.elbow[s], hand, 0.0)});
-        }
-    }
-    // Both arms against the operator's cylinders as the planner and the monitor see them.
-    min_arm_operator_ = std::min(
-        {min_arm_operator_, operator_distance(worker_, ws.q, in.human, p_.operator_arm_radius_m, p_.hand_length_m),
-         operator_distance(camera_arm_, cs.q, in.human, p_.operator_arm_radius_m, p_.hand_length_m)});
+    const double d_worker = separation_.distance(0, ws.q, in.human).distance_m;
+    const double d_camera = separation_.distance(1, cs.q, in.human).distance_m;
+    min_tracked_separation_ = std::min(min_tracked_separation_, d_worker + 0.5 * p_.operator_arm_radius_m);
+    min_arm_operator_ = std::min({min_arm_operator_, d_worker, d_camera});
   }
 
   const bool ended_w = !worker_traj_.active() || t - worker_traj_.t0 >= worker_traj_.duration();
@@ -1079,12 +1006,9 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
   const auto start_stop = [&](int robot) noexcept {
     stop_robot_ = robot;
     JointTrajectory& tr = robot == p_.worker ? worker_traj_ : camera_traj_;
-    tr.eval(t, stop_q0_, stop_dq0_);
-    // v(s) = v0 (1 − 3s² + 2s³), s = τ/T: peak deceleration 1.5 |v0| / T.
-    stop_T_ = 0.1;
-    for (int j = 0; j < stop_dq0_.size(); ++j)
-      stop_T_ = std::max(stop_T_, 1.5 * std::abs(stop_dq0_[j]) / p_.stop_decel_rad_s2);
-    stop_t0_ = t;
+    JointVector q0, dq0;  // fixed capacity: no allocation
+    tr.eval(t, q0, dq0);
+    stop_.start(t, q0, dq0, p_.stop_decel_rad_s2);  // v(s) = v0 (1 − 3s² + 2s³), T from the peak deceleration
     stopping_ = true;
   };
   const auto go_line = [&](const JointVector& a, const JointVector& b, Phase next) noexcept {
@@ -1103,8 +1027,13 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
   // the one measured at the grasp. Narrower = the cube slipped out (the fingers closed further); wider = it
   // turned between the pads. Reaction: open, report the drop, hold, and pick again from the current view (the
   // cube fell onto the table) up to max_repicks times; then fail with the reason — never placed silently.
-  if (holding_ && joints_ok && (phase_ == Phase::kLift || phase_ == Phase::kToDrop) &&
-      std::abs(ws.gripper_width_m - grasp_width_) > p_.grasp_slip_width_m) {
+  safety::GraspMonitor::Input gin;  // cellmate/safety/grasp_monitor.hpp: |width − width at the grasp| > slip width
+  gin.time_s = t;
+  gin.armed = holding_ && joints_ok && (phase_ == Phase::kLift || phase_ == Phase::kToDrop);
+  gin.width_m = ws.gripper_width_m;
+  gin.reference_width_m = grasp_width_;
+  safety::GraspMonitor::Output gout;
+  if (grasp_monitor_.step(gin, gout) == safety::GraspStatus::kSlipped) {
     ++drops_;
     holding_ = false;
     gripper_cmd_ = p_.gripper_open_m;
@@ -1135,11 +1064,11 @@ void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) n
     stop_cause_ = StopCause::kOperator;
     ++operator_stops_;
     out.emit(hal::EventKind::kSafety, "operator in the path of the %s (%s; %s): smooth stop in %.2f s",
-             stop_robot_ == p_.worker ? "worker" : "camera arm", to_string(phase_), stop_what_, stop_T_);
+             stop_robot_ == p_.worker ? "worker" : "camera arm", to_string(phase_), stop_what_, stop_.T);
   }
-  if (stopping_ && t - stop_t0_ >= stop_T_) {
+  if (stopping_ && stop_.finished(t)) {
     stopping_ = false;
-    const JointVector q_end = stop_q0_ + stop_dq0_ * (0.5 * stop_T_);  // the profile's end (fixed capacity)
+    const JointVector q_end = stop_.end();  // the profile's end (fixed capacity)
     JointTrajectory& tr = stop_robot_ == p_.worker ? worker_traj_ : camera_traj_;
     const JointVector& v_max = stop_robot_ == p_.worker ? worker_.velocity_limits() : camera_arm_.velocity_limits();
     tr.set_line(q_end, q_end, v_max, p_.speed_scale, t);  // hold where it stopped

@@ -95,8 +95,11 @@
 #include "cellmate/ik/solve_all.hpp"
 #include "cellmate/perception/apriltag_detector.hpp"
 #include "cellmate/planning/joint_planner.hpp"
+#include "cellmate/planning/joint_trajectory.hpp"
 #include "cellmate/planning/occlusion.hpp"
 #include "cellmate/robot/robot_model.hpp"
+#include "cellmate/safety/grasp_monitor.hpp"
+#include "cellmate/safety/separation_monitor.hpp"
 
 namespace cellmate::cells {
 
@@ -204,29 +207,13 @@ class OcclusionPickCell final : public hal::Cell {
   };
   static const char* to_string(Phase p) noexcept;
 
-  /// A rest-to-rest quintic per segment through joint waypoints; eval() allocates nothing.
-  struct JointTrajectory {
-    std::vector<JointVector> waypoints;
-    std::vector<double> t_end;  ///< end time of each segment, from t0
-    double t0 = 0;
-    /// Not real-time (takes the vector; reserves room for set_line()).
-    void set(std::vector<JointVector> w, const JointVector& v_max, double scale, double t_start);
-    /// a → b; allocation-free once set() or reserve() gave the vectors room for 2 waypoints.
-    void set_line(const JointVector& a, const JointVector& b, const JointVector& v_max, double scale,
-                  double t_start) noexcept;
-    void reserve() {
-      waypoints.reserve(4);
-      t_end.reserve(4);
-    }
-    bool active() const noexcept { return !waypoints.empty(); }
-    double duration() const noexcept { return t_end.empty() ? 0.0 : t_end.back(); }
-    /// q and q̇ at t; returns true once t is past the end (q = the last waypoint).
-    bool eval(double t, JointVector& q, JointVector& dq) const noexcept;
-  };
+  /// A rest-to-rest quintic per segment through joint waypoints (cellmate/planning/joint_trajectory.hpp).
+  using JointTrajectory = planning::JointTrajectory;
 
  private:
   OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm, const OcclusionPickParams& p,
-                    perception::AprilTagDetector det);
+                    perception::AprilTagDetector det, safety::SeparationMonitor separation,
+                    safety::GraspMonitor grasp_monitor);
   void enter(Phase p, double t, hal::CellOutputs& out) noexcept;
   void start_camera_view(int view, double t, hal::CellOutputs& out) noexcept;
   /// Blocks 3–6 (or the baseline) on the current detections; on success fills planned_ (the approach) and the
@@ -343,9 +330,8 @@ class OcclusionPickCell final : public hal::Cell {
   int stop_robot_ = -1;        // p_.worker or p_.camera_arm
   enum class StopCause : std::uint8_t { kOperator, kDrop };
   StopCause stop_cause_ = StopCause::kOperator;
-  JointVector q_home_;  // the worker's start posture (after a drop it goes back there)
-  double stop_t0_ = 0, stop_T_ = 0;
-  JointVector stop_q0_, stop_dq0_;
+  JointVector q_home_;         // the worker's start posture (after a drop it goes back there)
+  planning::SmoothStop stop_;  // the stop profile of stop_robot_ (cellmate/planning/joint_trajectory.hpp)
   double monitor_stamp_ = -1;  // the tracker sample last checked
   char stop_what_[96] = "";
   int operator_stops_ = 0, replans_operator_ = 0, replan_attempts_ = 0;
@@ -354,6 +340,10 @@ class OcclusionPickCell final : public hal::Cell {
   Iso3 plan_O_T_C_ = Iso3::Identity();               // and the camera pose
   bool replan_pick_ = false;
   double margin_now_ = 0.01;  // the planners' margin: planning_margin_m, larger in a replan (replan())
+  // The safety layer: arm capsules ↔ the operator's arm cylinders (robot 0 = worker_, 1 = camera_arm_), and the
+  // grasp while carrying (cellmate/safety).
+  safety::SeparationMonitor separation_;
+  safety::GraspMonitor grasp_monitor_;
 };
 
 }  // namespace cellmate::cells
