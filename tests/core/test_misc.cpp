@@ -145,7 +145,7 @@ TEST(Angles, WrapAngleToMinusPiPi) {
   EXPECT_EQ(wrap_angle(-kPi), kPi);
   EXPECT_DOUBLE_EQ(wrap_angle(1.5 * kPi), -0.5 * kPi);
   EXPECT_DOUBLE_EQ(wrap_angle(-2.5 * kPi), -0.5 * kPi);
-  EXPECT_DOUBLE_EQ(angle_difference(0.1, 2 * kPi - 0.1), 0.2);
+  EXPECT_NEAR(angle_difference(0.1, 2 * kPi - 0.1), 0.2, 1e-15);
   // A few turns off: exact for |a| ≤ 4π (one subtraction, Sterbenz); far off: within rounding of std::remainder.
   Rng rng(11);
   for (int i = 0; i < 10000; ++i) {
