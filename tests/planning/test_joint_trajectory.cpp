@@ -108,7 +108,7 @@ TEST(SmoothStop, ContinuousToRestWithTheStatedDurationAndEnd) {
   EXPECT_LT((q - st.end()).norm(), 1e-12);
   EXPECT_LT(dq.norm(), 1e-12);
   EXPECT_TRUE(st.finished(5.6 + 1e-12));  // 5.6 − 5.0 rounds below 0.6
-  st.eval(9.0, q, dq);  // clamped after the end
+  st.eval(9.0, q, dq);                    // clamped after the end
   EXPECT_LT((q - st.end()).norm(), 1e-12);
   // A slow arm: the 0.1 s minimum.
   st.start(0.0, q0, dq0 * 0.01, 3.0);
