@@ -154,6 +154,8 @@ ParamTable<BoxFillingParams> make_box_filling() {
   t.number("slow_band", "m", "the speed scales from 0 at S_p to 1 at S_p + this", CM_FIELD(slow_band_m),
            between(0.0, 5.0));
   t.number("resume_margin", "m", "after a stop, resume above S_p + this", CM_FIELD(resume_margin_m), between(0.0, 1.0));
+  t.number("max_track_age", "s", "a tracked co-worker older than this is stale: stop", CM_FIELD(max_track_age_s),
+           positive());
   // Reorganize mode (seed 000 Alg. 2).
   t.flag("reorganize", "pick from the box and place again (Alg. 2) instead of filling from the conveyor",
          CM_FIELD(reorganize));

@@ -119,7 +119,7 @@ scen="$root/tests/data/scenarios"
 check check-demo 0 "$bin" check "$root/scenarios/demo.yaml"
 expect_in check-demo-ok "demo.yaml: ok (cell demo, 1 robots, 8 objects, 6 sensors, duration 30 s)"
 check check-two-good 0 "$bin" check "$scen/minimal.yaml" "$scen/urdf_robot.yaml"
-expect_in check-two-good-ok "minimal.yaml: ok (cell box_filling, 0 robots"
+expect_in check-two-good-ok "minimal.yaml: ok (cell demo, 0 robots"
 expect_in check-two-good-ok "urdf_robot.yaml: ok (cell demo, 1 robots"
 check check-missing-file 2 "$bin" check "$scen/no_such_file.yaml"
 check check-syntax 2 "$bin" check "$scen/bad_syntax.yaml"
@@ -194,11 +194,12 @@ check run-quiet 0 "$bin" run "$root/scenarios/demo.yaml" --duration 0.2 --quiet 
 check run-bad-scenario 2 "$bin" run "$scen/bad_syntax.yaml" --out "$runs/bad"
 [ ! -e "$runs/bad/summary.json" ] && pass=$((pass + 1)) || { echo "FAIL run-bad-wrote"; fails=$((fails + 1)); }
 check run-missing 2 "$bin" run "$scen/no_such_file.yaml"
-check run-unimplemented-cell 2 "$bin" run "$scen/minimal.yaml" --out "$runs/min"
+check run-unimplemented-cell 2 "$bin" run "$scen/unimplemented_cell.yaml" --out "$runs/min"
+check check-unimplemented-cell 2 "$bin" check "$scen/unimplemented_cell.yaml"
 # A run that fails before writing anything leaves no directory: neither --out nor the default runs/<name>/.
 [ ! -e "$runs/min" ] && pass=$((pass + 1)) || { echo "FAIL run-failed-left-dir: $runs/min"; fails=$((fails + 1)); }
 mkdir "$runs/cwd"
-(cd "$runs/cwd" && "$bin" run "$scen/minimal.yaml" >/dev/null 2>&1)
+(cd "$runs/cwd" && "$bin" run "$scen/unimplemented_cell.yaml" >/dev/null 2>&1)
 [ -z "$(ls -A "$runs/cwd")" ] && pass=$((pass + 1)) ||
   { echo "FAIL run-failed-left-default-dir: $(ls -R "$runs/cwd")"; fails=$((fails + 1)); }
 check run-bad-seed 2 "$bin" run "$root/scenarios/demo.yaml" --seed -3 &&
