@@ -21,13 +21,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include <mujoco/mujoco.h>
-
 #include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/report.hpp"
 #include "cellmate/io/scenario.hpp"
 #include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/episode_recorder.hpp"
+#include "cellmate/sim/item_accounting.hpp"
 #include "cellmate/sim/simulation.hpp"
 #include "cli_common.hpp"
 
@@ -89,7 +88,7 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
     events.push_back(std::move(je));
   }
   j["safety_events"] = safety;
-  j["items"] = app::item_accounting(sim);
+  j["items"] = sim::item_accounting(sim);
   json faults = json::array();
   for (const sim::FaultReport& f : sim.fault_reports())
     faults.push_back({{"kind", io::to_string(f.spec.kind)},

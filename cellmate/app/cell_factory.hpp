@@ -10,8 +10,6 @@
 #include <memory>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
 #include "cellmate/core/result.hpp"
 #include "cellmate/hal/cell_interface.hpp"
 #include "cellmate/io/scenario.hpp"
@@ -22,16 +20,6 @@ namespace cellmate::app {
 /// The cell for `scenario` (as built into `sim`). Errors (kInvalidArgument, message prefixed with the scenario
 /// file): a cell type without an implementation, a world the cell cannot work in (e.g. no box), bad params.
 Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& scenario, const sim::Simulation& sim);
-
-/// Where every item of the scenario is now (ground truth from the simulator), so that no item is ever lost
-/// silently: {"counts": {where: n}, "items": [{"id", "where", "position"}]} with where = "in_box:<id>" (inside a
-/// box's footprint, below its rim), "on_conveyor:<id>", "held:<robot>" (at a gripper's TCP), "on:<table id>", or
-/// "elsewhere" (e.g. on the floor). Also "in_box_from_coworker" (items the co-worker's script carries that are in a
-/// box), "in_box_other" (the rest in boxes: the robot's placements and items that started there) and
-/// "fill_ratio_area" {box id: items' footprint area / the box's inner area}. An item in a box also has "box_xy" (m,
-/// in the box's inner bottom corner frame, x along the box's own x: Alg. 1's grid frame when x is the length), and
-/// "boxes" [{"id", "position" (centre, world), "yaw" (rad, world z)}] says where each box ended.
-nlohmann::json item_accounting(const sim::Simulation& sim);
 
 /// Internal to the factories: a bad scenario for a cell (make_cell turns it into an error).
 struct FactoryError {

@@ -7,10 +7,9 @@
 //   operator_arm_radius, servo_kp, servo_kv (must match the simulator's position servo: 100, 10),
 //   max_camera_views (block 2: views tried per episode, the first included), release_ramp (s, the gripper's
 //   opening ramp at the drop point), drop_release_height (m), max_repicks (after a drop while carrying)
-#include <mujoco/mujoco.h>
-
 #include <algorithm>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "cellmate/app/cell_factory.hpp"
@@ -23,8 +22,7 @@
 namespace cellmate::app {
 
 std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
-                                               const sim::Simulation& simc) {  // throws FactoryError
-  sim::Simulation& sim = const_cast<sim::Simulation&>(simc);
+                                               const sim::Simulation& sim) {  // throws FactoryError
   const std::string where = s.source + ": cell occlusion_pick: ";
   cells::OcclusionPickParams p;
   const auto find = [&](const char* key) -> const io::ParamValue* {
@@ -123,16 +121,12 @@ std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
   }
   // The table (first table object) as the planner's box, and the tags' size from the marker objects.
   const sim::CellWorld& world = sim.world();
-  const mjData* data = world.world().data();
   bool have_table = false, have_target = false;
   for (const io::ObjectSpec& o : s.objects) {
     if (o.kind == io::ObjectKind::kTable && !have_table) {
-      const sim::CellObject* co = world.object(o.id);
-      if (!co) continue;
-      const int b = co->body_id;
-      p.table_pose = Iso3::Identity();
-      p.table_pose.translation() = Vec3(data->xpos[3 * b], data->xpos[3 * b + 1], data->xpos[3 * b + 2]);
-      p.table_pose.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * b);
+      const std::optional<Iso3> table_pose = world.object_pose(o.id);
+      if (!table_pose) continue;
+      p.table_pose = *table_pose;
       p.table_size = o.size;
       p.table_top_z_m = p.table_pose.translation().z() + 0.5 * o.size.z();
       have_table = true;

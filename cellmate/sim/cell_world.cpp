@@ -646,6 +646,29 @@ const CellObject* CellWorld::object(std::string_view id) const noexcept {
   return nullptr;
 }
 
+std::optional<Iso3> CellWorld::object_pose(std::string_view id) const noexcept {
+  const CellObject* o = object(id);
+  if (!o) return std::nullopt;
+  const mjData* d = world_.data();
+  const int b = o->body_id;
+  Iso3 T = Iso3::Identity();
+  T.translation() = Vec3(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
+  T.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * b);
+  return T;
+}
+
+std::optional<Iso3> CellWorld::tcp_pose(int robot) const noexcept {
+  if (robot < 0 || robot >= static_cast<int>(robots_.size())) return std::nullopt;
+  const CellRobot& r = robots_[static_cast<size_t>(robot)];
+  if (!r.has_gripper || r.gripper.tcp_site < 0) return std::nullopt;
+  const mjData* d = world_.data();
+  const int s = r.gripper.tcp_site;
+  Iso3 T = Iso3::Identity();
+  T.translation() = Vec3(d->site_xpos[3 * s], d->site_xpos[3 * s + 1], d->site_xpos[3 * s + 2]);
+  T.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * s);
+  return T;
+}
+
 void CellWorld::pre_step() noexcept {
   mjData* d = world_.data();
   for (ConveyorBinding& c : conveyors_) {

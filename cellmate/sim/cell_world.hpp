@@ -199,6 +199,11 @@ class CellWorld {
   const std::vector<CellObject>& objects() const noexcept { return objects_; }
   /// nullptr when no object has that id.
   const CellObject* object(std::string_view id) const noexcept;
+  /// World pose of object `id`'s body (its bounding box centre frame) after the last mj_forward/mj_step;
+  /// nullopt when no object has that id.
+  std::optional<Iso3> object_pose(std::string_view id) const noexcept;
+  /// World pose of robot `robot`'s gripper TCP site (between the pads, gripper axes); nullopt without a gripper.
+  std::optional<Iso3> tcp_pose(int robot) const noexcept;
   const std::vector<ConveyorBinding>& conveyors() const noexcept { return conveyors_; }
   const std::vector<JigBinding>& jigs() const noexcept { return jigs_; }
 

@@ -740,7 +740,9 @@ const hal::CellOutputs& Simulation::outputs() const noexcept { return impl_->out
 std::int64_t Simulation::refused_commands() const noexcept { return impl_->refused; }
 const io::Scenario& Simulation::scenario() const noexcept { return impl_->scenario; }
 CellWorld& Simulation::world() noexcept { return *impl_->world; }
+const CellWorld& Simulation::world() const noexcept { return *impl_->world; }
 HumanBehaviour* Simulation::human() noexcept { return impl_->human.get(); }
+const HumanBehaviour* Simulation::human() const noexcept { return impl_->human.get(); }
 double Simulation::robot_distance(const WatchRegion& region) const noexcept { return impl_->robot_distance(region); }
 
 std::vector<FaultReport> Simulation::fault_reports() const {

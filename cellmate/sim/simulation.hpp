@@ -135,8 +135,12 @@ class Simulation {
   std::int64_t refused_commands() const noexcept;
   const io::Scenario& scenario() const noexcept;
 
+  /// The MuJoCo world; read it through CellWorld's accessors (object_pose, tcp_pose), not mjData, outside sim.
   CellWorld& world() noexcept;
+  const CellWorld& world() const noexcept;
+  /// The co-worker; nullptr without one.
   HumanBehaviour* human() noexcept;
+  const HumanBehaviour* human() const noexcept;
 
  private:
   Simulation();

@@ -10,6 +10,7 @@
 
 #include "cellmate/app/cell_factory.hpp"
 #include "cellmate/io/scenario.hpp"
+#include "cellmate/sim/item_accounting.hpp"
 #include "cellmate/sim/simulation.hpp"
 #include "counting_cell.hpp"
 
@@ -44,7 +45,7 @@ TEST(CellFactory, BoxFillingStepAllocatesNothingOverARun) {
   EXPECT_EQ(counting.step_allocations, 0) << "first allocating step at t = " << counting.first_alloc_t << " s";
   // The cell got past locating the conveyor (perceive() fed it), so the test covered the motion phases.
   EXPECT_NE((*sim)->task_state(), "paused");
-  const nlohmann::json items = app::item_accounting(**sim);
+  const nlohmann::json items = sim::item_accounting(**sim);
   EXPECT_EQ(items["counts"].value("elsewhere", 0), 0) << items.dump();
 }
 

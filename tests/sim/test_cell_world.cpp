@@ -11,6 +11,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -416,6 +417,45 @@ TEST(CellWorld, FreeBoxSlidesAndTurnsFixedTableStays) {
   EXPECT_NEAR(p1.z(), p0.z(), 2e-3);
   EXPECT_LT(body_speed(w, b), 1e-3);  // friction stopped it
   EXPECT_EQ(body_pos(w, t.body_id), table0);
+}
+
+// object_pose and tcp_pose read the same kinematics as mjData (what app code reads instead of mjData), and
+// say "none" for an unknown id, a robot without a gripper and an out-of-range index.
+TEST(CellWorld, ObjectAndTcpPosesAreTheSimulatorsKinematics) {
+  io::Scenario s = empty_scenario();
+  s.robots.push_back(panda(true));
+  s.robots.push_back(panda(false));
+  s.robots[1].id = "bare";
+  s.robots[1].base.xyz = Vec3(0, 1.0, 0);
+  ObjectSpec table = object("table", ObjectKind::kTable, {0.6, 0.0, 0.2}, {0.4, 0.4, 0.4});
+  table.pose.rpy = Vec3(0, 0, 0.3);
+  s.objects.push_back(table);
+  CellWorld w = build(s);
+  for (int i = 0; i < 10; ++i) w.step();
+  mj_forward(w.world().model(), w.world().data());
+  const mjData* d = w.world().data();
+  const std::optional<Iso3> t = w.object_pose("table");
+  ASSERT_TRUE(t.has_value());
+  const int b = w.object("table")->body_id;
+  EXPECT_EQ(t->translation(), v3(d->xpos + 3 * b));
+  EXPECT_EQ(t->linear(), m3(d->xmat + 9 * b));
+  EXPECT_NEAR(std::atan2(t->linear()(1, 0), t->linear()(0, 0)), 0.3, 1e-12);
+  EXPECT_FALSE(w.object_pose("no_such_object").has_value());
+  const std::optional<Iso3> tcp = w.tcp_pose(0);
+  ASSERT_TRUE(tcp.has_value());
+  const int site = w.robots()[0].gripper.tcp_site;
+  EXPECT_EQ(tcp->translation(), v3(d->site_xpos + 3 * site));
+  EXPECT_EQ(tcp->linear(), m3(d->site_xmat + 9 * site));
+  // The site is the model's flange_T_tcp: forward kinematics of the arm at its current q agrees.
+  const CellRobot& r = w.robots()[0];
+  const int flange = r.binding.body_id.back();
+  Iso3 world_T_link = Iso3::Identity();
+  world_T_link.translation() = v3(d->xpos + 3 * flange);
+  world_T_link.linear() = m3(d->xmat + 9 * flange);
+  EXPECT_LT((tcp->translation() - (world_T_link * r.model.tool() * r.flange_T_tcp).translation()).norm(), 1e-12);
+  EXPECT_FALSE(w.tcp_pose(1).has_value());  // no gripper
+  EXPECT_FALSE(w.tcp_pose(2).has_value());  // no such robot
+  EXPECT_FALSE(w.tcp_pose(-1).has_value());
 }
 
 TEST(CellWorld, PanelJigTurnsAtJigSpeed) {
