@@ -161,3 +161,10 @@ if(NOT CELLMATE_SANITIZE)
     cellmate_scenario_test(occlusion_pick_${mode} occlusion_pick_scenario.sh ${mode})
   endforeach()
 endif()
+
+# The include rules of docs/layers.md (which layer may include which, where each third-party header may appear),
+# checked over every .hpp/.cpp of cellmate/, apps/, bench/ and tests/.
+find_program(CELLMATE_PYTHON3 python3 REQUIRED)
+add_test(NAME layers.includes
+         COMMAND ${CELLMATE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_includes.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers.includes PROPERTIES LABELS unit TIMEOUT 60)
