@@ -264,7 +264,7 @@ struct ObjectGen {
              box_geom({h.x() + 0.5 * kBeltWrap, h.y(), 0.5 * kBeltThickness}, Vec3::Zero(), 0, o.friction),
              app(0.1f, temp));
         bodies << "</body>\n";
-        contact << "<exclude body1=\"" << id << "\" body2=\"" << id << "_belt\"/>\n";
+        contact << mjcf_text::exclude(o.id, o.id + "_belt");
         break;
       }
       case ObjectKind::kItem: {
@@ -395,29 +395,23 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
       plan.ft_id = s.id;
       plan.flange_T_mount = s.link.empty() ? Iso3(pose_of(s.pose)) : Iso3(model.tool().inverse() * pose_of(s.pose));
     }
-    // The MJCF of the robot, with the mount tree spliced in right after the tool site of the last link.
-    std::string body = robot_mjcf(model, opt);
-    const std::string site = "<site name=\"" + esc(opt.prefix) + "tool\"";
-    const size_t at = body.find(site);
-    const size_t eol = at == std::string::npos ? std::string::npos : body.find('\n', at);
-    if (eol == std::string::npos)
-      return make_error(ErrorCode::kInternal, "cell: robot '" + spec.id + "': no tool site in the generated MJCF");
-    // The mount is given relative to the flange; the last link's body frame is the link frame.
+    // The MJCF of the robot with the mount tree in the last link's body, after the tool site. The mount is given
+    // relative to the flange; the last link's body frame is the link frame.
     RobotPlan mount = plan;
     mount.flange_T_mount = model.tool() * plan.flange_T_mount;
-    body.insert(eol + 1, mount_mjcf(mount));
-    robot_bodies << body;
+    RobotMjcfOptions with_mount = opt;
+    with_mount.tool_children = mount_mjcf(mount);
+    robot_bodies << robot_mjcf(model, with_mount);
     contact << robot_contact_mjcf(model, opt);
     actuators << robot_actuators_mjcf(model, opt);
     if (plan.gripper) {
       actuators << gripper_actuators(plan);
       // Self-collision of the arm is off, so the gripper skips the arm's links as well (it would otherwise
       // touch the last links it is bolted to); finger-to-finger contact is skipped (they meet when closed).
-      const std::string p = esc(opt.prefix);
+      const std::string& p = opt.prefix;
       for (const char* part : {"gripper", "finger_left", "finger_right"})
-        for (const robot::Link& l : model.links())
-          contact << "<exclude body1=\"" << p << part << "\" body2=\"" << p << esc(l.name) << "\"/>\n";
-      contact << "<exclude body1=\"" << p << "finger_left\" body2=\"" << p << "finger_right\"/>\n";
+        for (const robot::Link& l : model.links()) contact << mjcf_text::exclude(p + part, p + l.name);
+      contact << mjcf_text::exclude(p + "finger_left", p + "finger_right");
       GeomAppearance palm = app(0.85f, kRobotTemperature), pad = app(0.15f, kRobotTemperature);
       g.by_geom[opt.prefix + "palm"] = palm;
       g.by_geom[opt.prefix + "pad_left"] = pad;
@@ -441,8 +435,7 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
     for (int j = 0; j < r.model.dof(); ++j) {
       for (const ObjectSpec& o : sc.objects)
         if (!og.is_free(o) && o.kind != ObjectKind::kMarker && o.kind != ObjectKind::kPanel)
-          contact << "<exclude body1=\"" << esc(o.id) << "\" body2=\"" << esc(r.prefix + r.model.link(j + 1).name)
-                  << "\"/>\n";
+          contact << mjcf_text::exclude(o.id, r.prefix + r.model.link(j + 1).name);
       if (r.model.joint(j).type != robot::JointType::kPrismatic) break;
     }
 
@@ -458,18 +451,14 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
   wo.extra_contact = contact.str() + og.contact.str() + ex.contact;
   wo.extra_actuators = actuators.str() + ex.actuators;
   wo.extra_sensors = sensors.str() + ex.sensors;
-  auto xml = world_mjcf({}, wo);
-  if (!xml) return xml.error();
-  g.xml = std::move(*xml);
-  // Options world_mjcf does not write, added to its <option> element:
+  // Options beyond world_mjcf's defaults:
   //  - multiccd: MuJoCo's convex-convex collision (cylinder against box: items on belts, in boxes, between pads)
   //    returns a single contact point without it, on which a standing cylinder rocks and a grasp pivots.
   //  - elliptic cones with impratio 10: friction constraints stiffer than normal ones, as MuJoCo recommends for
   //    grasping; with pyramidal cones a held item creeps out of the pads.
-  const size_t opt = g.xml.find("<option ");
-  const size_t end = opt == std::string::npos ? opt : g.xml.find("/>", opt);
-  if (end == std::string::npos) return make_error(ErrorCode::kInternal, "cell: no <option> in the generated MJCF");
-  g.xml.replace(end, 2, " cone=\"elliptic\" impratio=\"10\"><flag multiccd=\"enable\"/></option>");
+  wo.cone = "elliptic";
+  wo.impratio = 10.0;
+  wo.multiccd = true;
   // MuJoCo 2.2.2 preallocates 100 contacts and 500 constraint rows and drops the rest (with a warning): a cell
   // with a dozen items resting on multi-point contacts needs more. Its default stack grows with njmax² (a
   // 2000-row njmax costs ~150 MB and half a second in mj_makeData), while the Newton solver needs far less, so
@@ -480,9 +469,10 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
       }));
   const size_t ncon = 100 + 20 * nitems + ex.nconmax_extra;
   const size_t njmax = 4 * ncon;
-  g.xml.insert(g.xml.find("<option "), "<size nconmax=\"" + std::to_string(ncon) + "\" njmax=\"" +
-                                           std::to_string(njmax) + "\" nstack=\"" +
-                                           std::to_string(1000000 + 500 * njmax) + "\"/>\n");
+  wo.size = WorldMjcfOptions::Size{ncon, njmax, 1000000 + 500 * njmax};
+  auto xml = world_mjcf({}, wo);
+  if (!xml) return xml.error();
+  g.xml = std::move(*xml);
   return g;
 }
 

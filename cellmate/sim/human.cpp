@@ -25,9 +25,11 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <sstream>
 
 #include "cellmate/core/rng.hpp"
 #include "cellmate/core/se3.hpp"
+#include "cellmate/sim/mjcf_text.hpp"
 
 namespace cellmate::sim {
 namespace {
@@ -147,12 +149,6 @@ Vec3 half_extents(const io::ObjectSpec& o) {
   for (int i = 0; i < 3; ++i)
     if (!(h[i] > 0)) h[i] = o.radius > 0 ? o.radius : 0.03;  // a ball or an unsized object
   return h;
-}
-
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  return b;
 }
 
 }  // namespace
@@ -356,7 +352,11 @@ std::string human_mjcf(const io::HumanSpec& spec, const std::string& prefix) {
   } else {  // implausible dimensions: still emit a valid document (bind/create report the problem)
     for (auto& p : sk.p) p = Vec3::Zero();
   }
-  std::string out;
+  // 9 digits: the avatar's start pose is rewritten every step, its geometry needs no more (and keeping 9 keeps the
+  // generated model, hence every episode, as it was).
+  constexpr int kDigits = 9;
+  using mjcf_text::num;
+  std::ostringstream out;
   for (int i = 0; i < kHumanSegmentCount; ++i) {
     const SegmentDef& s = kSegments[static_cast<std::size_t>(i)];
     const Vec3 a = sk[s.a], b = sk[s.b];
@@ -366,17 +366,16 @@ std::string human_mjcf(const io::HumanSpec& spec, const std::string& prefix) {
     double half = 0.5 * (b - a).norm();
     if (s.a != s.b && half > 1e-9) q = Quat::FromTwoVectors(Vec3::UnitZ(), b - a);
     const char* rgba = s.skin == 1 ? "0.86 0.67 0.55 1" : (s.skin == 2 ? "0.12 0.12 0.12 1" : "0.22 0.32 0.52 1");
-    const std::string name = prefix + s.name;
-    out += "<body name=\"" + name + "\" mocap=\"true\" pos=\"" + fmt(pos.x()) + " " + fmt(pos.y()) + " " +
-           fmt(pos.z()) + "\" quat=\"" + fmt(q.w()) + " " + fmt(q.x()) + " " + fmt(q.y()) + " " + fmt(q.z()) +
-           "\">\n  <geom name=\"" + name + "_geom\" ";
+    const std::string name = mjcf_text::xml_escape(prefix + s.name);
+    out << "<body name=\"" << name << "\" mocap=\"true\" pos=\"" << mjcf_text::vec(pos, kDigits) << "\" quat=\""
+        << mjcf_text::quat(q, kDigits) << "\">\n  <geom name=\"" << name << "_geom\" ";
     if (s.a == s.b)
-      out += "type=\"sphere\" size=\"" + fmt(r) + "\"";
+      out << "type=\"sphere\" size=\"" << num(r, kDigits) << "\"";
     else
-      out += "type=\"capsule\" size=\"" + fmt(r) + " " + fmt(std::max(half, 1e-6)) + "\"";
-    out += " contype=\"1\" conaffinity=\"1\" rgba=\"" + std::string(rgba) + "\"/>\n</body>\n";
+      out << "type=\"capsule\" size=\"" << num(r, kDigits) << " " << num(std::max(half, 1e-6), kDigits) << "\"";
+    out << " contype=\"1\" conaffinity=\"1\" rgba=\"" << rgba << "\"/>\n</body>\n";
   }
-  return out;
+  return out.str();
 }
 
 Result<HumanBinding> bind_human(const mjModel* m, const std::string& prefix) {

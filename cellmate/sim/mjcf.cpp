@@ -102,6 +102,7 @@ std::string robot_mjcf(const RobotModel& model, const RobotMjcfOptions& o) {
   {
     const std::string ind(2 * static_cast<size_t>(model.dof() + 1), ' ');
     out << ind << "<site " << name_attr(o, "tool") << " " << pose_attrs(model.tool()) << " size=\"0.005\"/>\n";
+    out << o.tool_children;
   }
   for (int j = model.dof(); j >= 0; --j) out << std::string(2 * static_cast<size_t>(j), ' ') << "</body>\n";
   return out.str();
@@ -138,23 +139,21 @@ std::string robot_actuators_mjcf(const RobotModel& model, const RobotMjcfOptions
 
 std::string robot_contact_mjcf(const RobotModel& model, const RobotMjcfOptions& o) {
   std::ostringstream out;
-  const std::string p = xml_escape(o.prefix);
-  auto exclude = [&](const std::string& a, const std::string& b) {
-    out << "<exclude body1=\"" << a << "\" body2=\"" << b << "\"/>\n";
-  };
+  const std::string& p = o.prefix;
+  auto exclude = [&](const std::string& a, const std::string& b) { out << mjcf_text::exclude(a, b); };
   // MuJoCo skips parent–child pairs except when the parent is welded to the world, as link 0 is. The links a
   // mount carries — link 1 and every link behind prismatic joints only (a slide's carriage, a mobile
   // platform) — would meet the floor, rail or table they stand on through their collision envelopes:
   // spurious contacts. They skip the world body's geoms; all other links collide with the world.
-  if (model.dof() > 0) exclude(p + xml_escape(model.link(0).name), p + xml_escape(model.link(1).name));
+  if (model.dof() > 0) exclude(p + model.link(0).name, p + model.link(1).name);
   for (int j = 0; j < model.dof(); ++j) {
-    exclude("world", p + xml_escape(model.link(j + 1).name));
+    exclude("world", p + model.link(j + 1).name);
     if (model.joint(j).type != JointType::kPrismatic) break;
   }
   if (!o.self_collision)
     for (int a = 0; a < model.num_links(); ++a)
       for (int b = a + 1; b < model.num_links(); ++b)
-        if (a != 0 || b != 1) exclude(p + xml_escape(model.link(a).name), p + xml_escape(model.link(b).name));
+        if (a != 0 || b != 1) exclude(p + model.link(a).name, p + model.link(b).name);
   return out.str();
 }
 
@@ -164,6 +163,11 @@ Result<std::string> world_mjcf(const std::vector<WorldRobot>& robots, const Worl
   if (options.integrator != "Euler" && options.integrator != "RK4" && options.integrator != "implicit")
     return make_error(ErrorCode::kInvalidArgument,
                       "world_mjcf: integrator must be Euler, RK4 or implicit, got '" + options.integrator + "'");
+  if (!options.cone.empty() && options.cone != "pyramidal" && options.cone != "elliptic")
+    return make_error(ErrorCode::kInvalidArgument,
+                      "world_mjcf: cone must be pyramidal or elliptic, got '" + options.cone + "'");
+  if (options.impratio && (!(*options.impratio > 0.0) || !std::isfinite(*options.impratio)))
+    return make_error(ErrorCode::kInvalidArgument, "world_mjcf: impratio must be > 0, got " + num(*options.impratio));
   Vec3 gravity = options.gravity.value_or(robots.empty() ? Vec3(0, 0, -9.81) : robots.front().model.gravity());
   std::set<std::string> prefixes;
   for (const WorldRobot& r : robots) {
@@ -185,8 +189,14 @@ Result<std::string> world_mjcf(const std::vector<WorldRobot>& robots, const Worl
   // Radians like cellmate. Every robot body has an <inertial>, which MuJoCo's default inertiafromgeom="auto"
   // prefers over its geoms (collision envelopes, not mass); extra bodies may still take mass from geoms.
   out << "<compiler angle=\"radian\"/>\n";
+  if (options.size)
+    out << "<size nconmax=\"" << options.size->nconmax << "\" njmax=\"" << options.size->njmax << "\" nstack=\""
+        << options.size->nstack << "\"/>\n";
   out << "<option timestep=\"" << num(options.timestep) << "\" gravity=\"" << vec(gravity) << "\" integrator=\""
-      << options.integrator << "\"/>\n";
+      << options.integrator << "\"";
+  if (!options.cone.empty()) out << " cone=\"" << options.cone << "\"";
+  if (options.impratio) out << " impratio=\"" << num(*options.impratio) << "\"";
+  out << (options.multiccd ? "><flag multiccd=\"enable\"/></option>\n" : "/>\n");
   out << "<asset>\n";
   if (options.ground_plane)
     out << "<texture name=\"cm_grid\" type=\"2d\" builtin=\"checker\" rgb1=\".6 .6 .6\" rgb2=\".5 .5 .5\" "

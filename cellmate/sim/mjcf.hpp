@@ -34,6 +34,7 @@
 // even two of the same kind with different prefixes, can live in one world.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <string>
@@ -75,6 +76,8 @@ struct RobotMjcfOptions {
   int conaffinity = 1;
   /// RGBA of the robot's geoms.
   Vec4 rgba{0.8, 0.8, 0.8, 1.0};
+  /// MJCF placed in the last link's body right after the tool site (e.g. a gripper's body tree).
+  std::string tool_children;
 };
 
 /// The robot's MJCF <body> tree (a child of <worldbody>): link 0 (static, at the base pose) holding links 1…n.
@@ -98,6 +101,20 @@ struct WorldMjcfOptions {
   /// World gravity; the robots' gravity() when not set (they must then all agree).
   std::optional<Vec3> gravity;
   bool ground_plane = true;
+  /// Friction cone, "pyramidal" or "elliptic"; empty: MuJoCo's default (pyramidal).
+  std::string cone;
+  /// Frictional-to-normal constraint impedance ratio; MuJoCo's default (1) when not set.
+  std::optional<double> impratio;
+  /// Multi-point convex–convex collision (<flag multiccd="enable"/>).
+  bool multiccd = false;
+  /// Preallocated contacts and constraint rows and the stack (<size nconmax njmax nstack>); MuJoCo's defaults when
+  /// not set.
+  struct Size {
+    std::size_t nconmax = 0;
+    std::size_t njmax = 0;
+    std::size_t nstack = 0;
+  };
+  std::optional<Size> size;
   /// Raw MJCF bodies appended to <worldbody> (items, tables, boxes, …).
   std::vector<std::string> extra_bodies;
   /// Raw MJCF appended to <asset>, <contact>, <actuator>, <sensor> (for the extra bodies).
@@ -109,7 +126,7 @@ struct WorldMjcfOptions {
 
 /// A complete <mujoco> document with the robots at their base poses, a ground plane and the extra bodies.
 /// Fails when robots' gravities differ and no gravity is given, a name prefix is repeated, or an option is out
-/// of range (timestep ≤ 0, unknown integrator, wrong number of servo gains).
+/// of range (timestep ≤ 0, unknown integrator or cone, impratio ≤ 0, wrong number of servo gains).
 Result<std::string> world_mjcf(const std::vector<WorldRobot>& robots, const WorldMjcfOptions& options);
 
 /// A compiled MuJoCo model and its data, owned (move-only). Only cellmate/sim touches the raw pointers.

@@ -266,6 +266,44 @@ TEST(Mjcf, WorldOptionsAreValidated) {
   ASSERT_TRUE(moon_result.ok()) << moon_result.error().message;
   const RobotModel& moon = *moon_result;
   EXPECT_FALSE(world_mjcf({{panda, {}}, {moon, other}}, {}).ok());
+  wo = {};
+  wo.cone = "conical";
+  EXPECT_FALSE(world_mjcf({{panda, {}}}, wo).ok());
+  wo = {};
+  wo.impratio = 0.0;
+  EXPECT_FALSE(world_mjcf({{panda, {}}}, wo).ok());
+}
+
+// The solver options, the preallocation sizes and the tool's children reach the compiled model.
+TEST(Mjcf, SolverOptionsSizesAndToolChildrenAreWritten) {
+  WorldMjcfOptions wo;
+  wo.cone = "elliptic";
+  wo.impratio = 10.0;
+  wo.multiccd = true;
+  wo.size = WorldMjcfOptions::Size{300, 1200, 2000000};
+  RobotMjcfOptions ro;
+  ro.tool_children = "<body name=\"flange_child\"><geom type=\"sphere\" size=\"0.01\" mass=\"0.1\"/></body>\n";
+  const RobotModel panda = test::builtin("panda");
+  auto xml = world_mjcf({{panda, ro}}, wo);
+  ASSERT_TRUE(xml.ok());
+  auto w = World::from_xml(*xml);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  const mjModel* m = w->model();
+  EXPECT_EQ(m->opt.cone, mjCONE_ELLIPTIC);
+  EXPECT_EQ(m->opt.impratio, 10.0);
+  EXPECT_TRUE(m->opt.enableflags & mjENBL_MULTICCD);
+  EXPECT_EQ(m->nconmax, 300);
+  EXPECT_EQ(m->njmax, 1200);
+  EXPECT_EQ(m->nstack, 2000000);
+  const int child = mj_name2id(m, mjOBJ_BODY, "flange_child");
+  ASSERT_GE(child, 0);
+  EXPECT_EQ(m->body_parentid[child], mj_name2id(m, mjOBJ_BODY, panda.link(panda.dof()).name.c_str()));
+  // Defaults: MuJoCo's own (pyramidal cones, impratio 1, no multiccd).
+  auto plain = World::from_xml(*world_mjcf({{panda, {}}}, {}));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->model()->opt.cone, mjCONE_PYRAMIDAL);
+  EXPECT_EQ(plain->model()->opt.impratio, 1.0);
+  EXPECT_FALSE(plain->model()->opt.enableflags & mjENBL_MULTICCD);
 }
 
 TEST(Mjcf, ExtraBodiesAreAdded) {
