@@ -2,10 +2,9 @@
 // parameters and roles from the scenario (declared in cellmate/cells/cell_params.cpp: `cellmate params
 // occlusion_pick`), the table, the tags and the camera mounting from its objects and sensors, the worker's gripper
 // (pad centre, mass) from the simulated world.
-#include <mujoco/mujoco.h>
-
 #include <algorithm>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "cellmate/app/cell_catalog.hpp"
@@ -20,8 +19,7 @@
 namespace cellmate::app {
 
 std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
-                                               const sim::Simulation& simc) {  // throws FactoryError
-  sim::Simulation& sim = const_cast<sim::Simulation&>(simc);
+                                               const sim::Simulation& sim) {  // throws FactoryError
   const std::string where = s.source + ": cell occlusion_pick: ";
   cells::OcclusionPickParams p;
   const auto& table = cells::occlusion_pick_params();
@@ -49,16 +47,12 @@ std::unique_ptr<hal::Cell> make_occlusion_pick(const io::Scenario& s,
     throw FactoryError{where + "camera_views needs 6 numbers per view (eye xyz, look-at xyz)"};
   // The table (first table object) as the planner's box, and the tags' size from the marker objects.
   const sim::CellWorld& world = sim.world();
-  const mjData* data = world.world().data();
   bool have_table = false, have_target = false;
   for (const io::ObjectSpec& o : s.objects) {
     if (o.kind == io::ObjectKind::kTable && bound.count("table") && o.id == bound.at("table") && !have_table) {
-      const sim::CellObject* co = world.object(o.id);
-      if (!co) continue;
-      const int b = co->body_id;
-      p.table_pose = Iso3::Identity();
-      p.table_pose.translation() = Vec3(data->xpos[3 * b], data->xpos[3 * b + 1], data->xpos[3 * b + 2]);
-      p.table_pose.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data->xmat + 9 * b);
+      const std::optional<Iso3> table_pose = world.object_pose(o.id);
+      if (!table_pose) continue;
+      p.table_pose = *table_pose;
       p.table_size = o.size;
       p.table_top_z_m = p.table_pose.translation().z() + 0.5 * o.size.z();
       have_table = true;

@@ -8,6 +8,14 @@
 
 namespace cellmate::perception {
 
+int aruco_dictionary(std::string_view name) noexcept {
+  if (name == "aruco_4x4_50") return cv::aruco::DICT_4X4_50;
+  if (name == "aruco_5x5_100") return cv::aruco::DICT_5X5_100;
+  if (name == "aruco_6x6_250") return cv::aruco::DICT_6X6_250;
+  if (name == "apriltag_36h11") return cv::aruco::DICT_APRILTAG_36h11;
+  return -1;
+}
+
 Status validate(const ConveyorLocalizerParams& p) {
   auto bad = [](const char* m) { return Status(make_error(ErrorCode::kInvalidArgument, m)); };
   if (p.dictionary < cv::aruco::DICT_4X4_50 || p.dictionary > cv::aruco::DICT_APRILTAG_36h11)

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/aruco.hpp>
@@ -40,6 +41,9 @@ struct ConveyorLocalizerParams {
   double max_reprojection_error_px = 1.5;
 };
 Status validate(const ConveyorLocalizerParams& p);
+/// OpenCV's predefined dictionary for a scenario's name of it ("aruco_4x4_50", "aruco_5x5_100", "aruco_6x6_250",
+/// "apriltag_36h11"); -1 for any other name. Callers above perception need no OpenCV header.
+int aruco_dictionary(std::string_view name) noexcept;
 
 enum class ConveyorStatus : std::uint8_t { kFound, kNotFound, kBadPose, kInvalidInput };
 const char* to_string(ConveyorStatus s) noexcept;
