@@ -183,6 +183,15 @@ if(CELLMATE_APP_SOURCES AND CELLMATE_SIM_SOURCES)
   cellmate_layer(app SOURCES ${CELLMATE_APP_SOURCES} DEPS cellmate::io cellmate::sim cellmate::cells)
 endif()
 
+# libompl exports instances of Eigen templates (JacobiSVD<MatrixXd>) built differently from liborocos-kdl's, and the
+# library loaded first serves both: with OMPL first, KDL's LMA solver (the benchmarks' peer) fails Eigen's
+# "computeU()" assertion. CMake's link order of the two varies with the layers' dependencies, so an executable that
+# runs KDL's solvers names KDL on the link line before everything else (DT_NEEDED order = load order).
+function(cellmate_kdl_loads_first target)
+  target_link_options(${target} PRIVATE "LINKER:--push-state,--no-as-needed" "${CELLMATE_OROCOS_KDL_LIBRARY}"
+                      "LINKER:--pop-state")
+endfunction()
+
 # --- benchmarks (an object library: linked into `cellmate bench` and into cellmate_benchmarks) -----
 if(CELLMATE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
@@ -193,12 +202,14 @@ if(CELLMATE_BUILD_BENCH)
                                              ${CELLMATE_ALGORITHM_LAYERS} benchmark::benchmark
                                              PRIVATE cellmate_warnings)
   add_executable(cellmate_benchmarks bench/bench_main.cpp)
+  cellmate_kdl_loads_first(cellmate_benchmarks)
   target_link_libraries(cellmate_benchmarks PRIVATE cellmate_bench_suite cellmate_warnings)
 endif()
 
 # --- the command-line tool ------------------------------------------------------------------------
 file(GLOB CELLMATE_CLI_SOURCES CONFIGURE_DEPENDS apps/cellmate/*.cpp)
 add_executable(cellmate ${CELLMATE_CLI_SOURCES})
+cellmate_kdl_loads_first(cellmate)
 target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells cellmate::app CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
 target_compile_definitions(cellmate PRIVATE CELLMATE_VERSION="${PROJECT_VERSION}"
                                             CELLMATE_HAVE_BENCH=$<BOOL:${CELLMATE_BUILD_BENCH}>)

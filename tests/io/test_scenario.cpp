@@ -95,11 +95,9 @@ TEST(Scenario, DemoLoadsWithItsValues) {
   EXPECT_EQ(s.human->script[5].type, ActionType::kPushBox);
   EXPECT_EQ(s.human->script[6].type, ActionType::kLeaveZone);
   EXPECT_LT(s.human->script[1].start_s, 0.0);  // no `at`: right after the previous action
-  ASSERT_EQ(s.params.count("pick_speed"), 1u);
-  EXPECT_DOUBLE_EQ(std::get<double>(s.params.at("pick_speed")), 0.25);
-  EXPECT_EQ(std::get<std::vector<double>>(s.params.at("stiffness_translational")).size(), 3u);
-  EXPECT_TRUE(std::get<bool>(s.params.at("use_contact_detection")));
-  EXPECT_EQ(std::get<std::string>(s.params.at("strategy")), "human_inspired");
+  ASSERT_EQ(s.params.size(), 2u);              // the demo cell's declared parameters (cellmate params demo)
+  EXPECT_DOUBLE_EQ(std::get<double>(s.params.at("segment_time")), 2.0);
+  EXPECT_DOUBLE_EQ(std::get<double>(s.params.at("stop_distance")), 0.4);
   ASSERT_EQ(s.faults.size(), 1u);
   EXPECT_EQ(s.faults[0].kind, FaultKind::kSensorStale);
   EXPECT_EQ(s.faults[0].target, "ee_wrench");
@@ -181,6 +179,39 @@ TEST(Scenario, RoundTripThroughYaml) {
   ASSERT_TRUE(r.ok()) << all(r);
   EXPECT_EQ(std::get<std::string>(r->params.at("version")), "1.10");
   EXPECT_EQ(std::get<std::string>(r->params.at("flag")), "true");
+}
+
+// Parameter values of every kind, bindings, and where each was written (for check_cell's messages).
+TEST(Scenario, ParamsAndBindingsKeepTheirKindsAndPositions) {
+  const std::string text =
+      "name: p\ncell: demo\nduration: 1\nbindings:\n  arm: a1\nparams:\n  speed: 0.25\n  flag: true\n"
+      "  mode: fast\n  gains: [1, 2, 3]\n";
+  const ScenarioResult r = load_scenario_string(text, "p.yaml");
+  ASSERT_TRUE(r.ok()) << all(r);
+  EXPECT_EQ(std::get<double>(r->params.at("speed")), 0.25);
+  EXPECT_TRUE(std::get<bool>(r->params.at("flag")));
+  EXPECT_EQ(std::get<std::string>(r->params.at("mode")), "fast");
+  EXPECT_EQ(std::get<std::vector<double>>(r->params.at("gains")).size(), 3u);
+  EXPECT_EQ(r->bindings.at("arm"), "a1");
+  const auto at = [&](const std::string& k) { return std::pair(r->positions.at(k).line, r->positions.at(k).column); };
+  EXPECT_EQ(at("cell"), std::pair(2, 1));
+  EXPECT_EQ(at("cell="), std::pair(2, 7));
+  EXPECT_EQ(at("bindings.arm"), std::pair(5, 3));
+  EXPECT_EQ(at("bindings.arm="), std::pair(5, 8));
+  EXPECT_EQ(at("params.gains"), std::pair(10, 3));
+  EXPECT_EQ(at("params.gains="), std::pair(10, 10));
+  const Diagnostic d = diagnostic_at(*r, "params.speed=", "bad\nvalue");
+  EXPECT_EQ(d.to_string(), "p.yaml:7:10: bad?value");
+  // Round trip keeps the bindings.
+  const ScenarioResult b = load_scenario_string(to_yaml(*r), "p2.yaml");
+  ASSERT_TRUE(b.ok()) << all(b);
+  EXPECT_EQ(b->bindings, r->bindings);
+  // A binding must name an id.
+  const ScenarioResult bad =
+      load_scenario_string("name: p\ncell: demo\nduration: 1\nbindings:\n  arm: [1]\n", "b.yaml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(all(bad).find("b.yaml:5:8: binding 'arm' must be the id of a robot, sensor or object"), std::string::npos)
+      << all(bad);
 }
 
 TEST(Scenario, UrdfRobotIsResolvedRelativeToTheFile) {
