@@ -1361,8 +1361,10 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
 }
 
 std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
-  int occupied = 0;
-  for (float v : grid_.probabilities()) occupied += v >= 0.5f;
+  // Known occupied: evidence above the prior (OP > 0.5); a cell still at the prior (never seen, or its evidence
+  // cancelled) is unknown and counted apart, not as occupied.
+  int occupied = 0, unknown = 0;
+  for (float v : grid_.probabilities()) occupied += v > 0.5f, unknown += v == 0.5f;
   const double cells = double(std::max(1, grid_.rows() * grid_.cols()));
   std::vector<Metric> m{
       {"items_placed_by_robot", double(placed_), ""},
@@ -1383,6 +1385,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"time_paused", paused_time_, "s"},
       {"time_holding_box_full", full_time_, "s"},
       {"fill_ratio_grid", occupied / cells, ""},
+      {"grid_unknown_share", unknown / cells, ""},
       {"separation_stops", double(ssm_stops_), ""},
       {"yields_to_coworker", double(yields_), ""},
       {"time_stopped_separation", ssm_stopped_time_, "s"},

@@ -46,6 +46,19 @@ TEST(CellFactory, BoxFillingStepAllocatesNothingOverARun) {
   EXPECT_EQ(counting.step_allocations, 0) << "first allocating step at t = " << counting.first_alloc_t << " s";
   // The cell got past locating the conveyor (perceive() fed it), so the test covered the motion phases.
   EXPECT_NE((*sim)->task_state(), "paused");
+#if !defined(__SANITIZE_ADDRESS__)
+  // One shell placed (seed 000 §5's 1 cm grid): it covers ~8% of the cells. The strip the walls hide from the camera
+  // is unknown (OP still 0.5) and reported apart; counted as occupied it read 0.18 here (0.105 for an empty box).
+  double fill = -1, unknown = -1;
+  for (const hal::Cell::Metric& m : (*cell)->metrics()) {
+    if (m.name == "fill_ratio_grid") fill = m.value;
+    if (m.name == "grid_unknown_share") unknown = m.value;
+  }
+  EXPECT_GT(fill, 0.04);
+  EXPECT_LT(fill, 0.12);
+  EXPECT_GT(unknown, 0.0);
+  EXPECT_LT(unknown, 0.2);
+#endif
   const nlohmann::json items = sim::item_accounting(**sim);
   EXPECT_EQ(items["counts"].value("elsewhere", 0), 0) << items.dump();
 }
