@@ -210,6 +210,14 @@ check run-bad-duration-text 2 "$bin" run "$root/scenarios/demo.yaml" --duration 
   expect_err run-bad-duration-text-says "--duration: must be a number > 0 (got 'soon')"
 check run-bad-image-every 2 "$bin" run "$root/scenarios/demo.yaml" --image-every -1 &&
   expect_short_range run-bad-image-every-says "--image-every: must be >= 0 (got -1)"
+# A cell that cannot do its job (the box camera black from the start: the box is never found) is not "completed":
+# exit 3, the reason on stderr and in summary.json.
+{ cat "$root/scenarios/box_filling.yaml"; printf '\nfaults:\n  - {kind: camera_blackout, target: top_depth, start: 0.0, duration: 5.0}\n'; } \
+  > "$runs/blackout.yaml"
+check run-cell-failed 3 "$bin" run "$runs/blackout.yaml" --duration 2.5 --quiet --no-log --out "$runs/blackout" &&
+  expect_err run-cell-failed-says "could not do its job: the box was never found in the depth image"
+if python3 -c 'import json,sys; o=json.load(open(sys.argv[1]))["outcome"]; sys.exit(0 if o["completed"] is False and "never found" in o["failure"] else 1)' \
+  "$runs/blackout/summary.json"; then pass=$((pass + 1)); else echo "FAIL run-cell-failed-summary"; fails=$((fails + 1)); fi
 # On a terminal (script(1) gives it one) the progress line shows simulated time, real-time factor and state.
 if command -v script >/dev/null; then
   tty_out=$(script -qec "$bin run $root/scenarios/demo.yaml --duration 0.3 --out $runs/tty" /dev/null 2>&1 | tr '\r' '\n')
