@@ -9,6 +9,7 @@
 
 #include "cellmate/app/cell_catalog.hpp"
 #include "cellmate/core/text.hpp"
+#include "cellmate/io/scenario_schema.hpp"
 #include "cli_common.hpp"
 
 namespace cellmate::cli {
@@ -92,10 +93,20 @@ void add_params_command(CLI::App& app) {
       app.add_subcommand("params", "Print a cell's parameters and roles (the reference docs/params is made of)");
   auto cell = std::make_shared<std::string>();
   auto json_out = std::make_shared<bool>(false), md_out = std::make_shared<bool>(false);
-  cmd->add_option("CELL", *cell, "Cell name (without it: the implemented cells)");
+  auto scenario_ref = std::make_shared<bool>(false);
+  auto* cell_opt = cmd->add_option("CELL", *cell, "Cell name (without it: the implemented cells)");
   auto* j = cmd->add_flag("--json", *json_out, "Machine-readable output");
-  cmd->add_flag("--markdown", *md_out, "The docs/params page")->excludes(j);
-  cmd->callback([cell, json_out, md_out] {
+  auto* md_flag = cmd->add_flag("--markdown", *md_out, "The docs/params page")->excludes(j);
+  // docs/scenario_reference.md: every scenario key, from the loader's own schema (cellmate/io/scenario_schema.cpp).
+  cmd->add_flag("--scenario-reference", *scenario_ref, "The scenario file reference (markdown), not a cell's")
+      ->excludes(cell_opt)
+      ->excludes(j)
+      ->excludes(md_flag);
+  cmd->callback([cell, json_out, md_out, scenario_ref] {
+    if (*scenario_ref) {
+      std::printf("%s", io::scenario_reference_markdown().c_str());
+      return;
+    }
     const auto& cells = app::implemented_cells();
     if (cell->empty()) {
       if (*json_out) {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cellmate/core/text.hpp"
+#include "cellmate/io/scenario_schema.hpp"
 #include "cellmate/robot/builtin.hpp"
 #include "cellmate/robot/urdf.hpp"
 
@@ -206,7 +207,7 @@ class Reader {
   }
 
   void pose(const YAML::Node& n, std::string_view what, PoseSpec& out) {
-    for (const Entry& e : map(n, what, {"xyz", "rpy"})) {
+    for (const Entry& e : map(n, what, schema_section(Section::kPose).allowed)) {
       if (e.key == "xyz") vec3(e.value, std::string(what) + ".xyz", out.xyz);
       if (e.key == "rpy") vec3(e.value, std::string(what) + ".rpy", out.rpy);
     }
@@ -248,21 +249,6 @@ class Reader {
   fs::path base_dir_;
 };
 
-// --- names ----------------------------------------------------------------------------------------
-const std::vector<std::string_view> kCellNames = {"box_filling", "occlusion_pick", "rzeppa_assembly", "labor_fuselage",
-                                                  "demo"};
-const std::vector<std::string_view> kObjectNames = {"table", "box", "conveyor", "item", "fixture", "panel", "marker"};
-const std::vector<std::string_view> kDictionaryNames = {"aruco_4x4_50", "aruco_5x5_100", "aruco_6x6_250",
-                                                        "apriltag_36h11"};
-const std::vector<std::string_view> kSensorNames = {"joint_state",  "wrench",           "ft_sensor",
-                                                    "depth_camera", "intensity_camera", "thermal_camera"};
-const std::vector<std::string_view> kActionNames = {"walk_to",    "reach",      "pick_place",  "remove_item",
-                                                    "push_box",   "rotate_box", "insert_ball", "hand_near",
-                                                    "enter_zone", "leave_zone", "stand",       "wait_clear"};
-const std::vector<std::string_view> kFaultNames = {
-    "sensor_dropout", "sensor_nan", "sensor_stale",      "camera_blackout",      "frame_drop", "noise_burst",
-    "wrench_spike",   "latency",    "joint_torque_bias", "human_speed_override", "grasp_slip"};
-
 bool is_camera(SensorKind k) {
   return k == SensorKind::kDepthCamera || k == SensorKind::kIntensityCamera || k == SensorKind::kThermalCamera;
 }
@@ -282,10 +268,7 @@ class ScenarioReader {
       r_.error(YAML::Mark(), "empty scenario: expected a map with at least 'name', 'cell' and 'duration'");
       return;
     }
-    const std::vector<Entry> top = r_.map(root, "the scenario",
-                                          {"name", "cell", "duration", "seed", "timestep", "robots", "objects",
-                                           "sensors", "zones", "human", "params", "bindings", "faults"});
-    r_.require(root, top, "the scenario", {"name", "cell", "duration"});
+    const std::vector<Entry> top = section(root, Section::kScenario);
     // Robots and objects first: sensors, the human and faults refer to them.
     for (const char* key : {"name", "cell", "duration", "seed", "timestep", "robots", "objects", "zones", "sensors",
                             "human", "params", "bindings", "faults"})
@@ -294,12 +277,20 @@ class ScenarioReader {
   }
 
  private:
+  /// A map of `sec`'s keys (allowed and required from the schema, cellmate/io/scenario_schema.cpp).
+  std::vector<Entry> section(const YAML::Node& n, Section sec) {
+    const SectionSpec& spec = schema_section(sec);
+    std::vector<Entry> es = r_.map(n, spec.what, spec.allowed);
+    r_.require(n, es, spec.what, spec.required);
+    return es;
+  }
+
   void top_level(const Entry& e) {
     const YAML::Node& v = e.value;
     if (e.key == "name") r_.string_to(v, "name", s_.name);
     if (e.key == "cell") {
       mark("cell", e.key_node), mark("cell=", v);
-      if (auto c = r_.choice(v, "cell", kCellNames)) s_.cell = static_cast<CellType>(*c);
+      if (auto c = r_.choice(v, "cell", cell_names())) s_.cell = static_cast<CellType>(*c);
     }
     if (e.key == "duration") r_.positive(v, "duration", s_.duration_s);
     if (e.key == "seed") seed(v);
@@ -381,10 +372,7 @@ class ScenarioReader {
 
   void robot(const YAML::Node& n) {
     RobotSpec rb;
-    const auto es = r_.map(
-        n, "a robot",
-        {"id", "model", "urdf", "base", "initial_q", "control_rate", "control_mode", "gripper", "finger_length"});
-    r_.require(n, es, "a robot", {"id"});
+    const auto es = section(n, Section::kRobot);
     std::optional<YAML::Node> q_node, model_node, finger_node;
     for (const Entry& e : es) {
       if (e.key == "id") r_.string_to(e.value, "robot id", rb.id);
@@ -398,7 +386,7 @@ class ScenarioReader {
         above_physics_rate(e.value, "control_rate", rb.control_rate_Hz);
       }
       if (e.key == "control_mode")
-        if (auto c = r_.choice(e.value, "control_mode", {"torque", "position"})) rb.control_mode = ControlMode(*c);
+        if (auto c = r_.choice(e.value, "control_mode", control_mode_names())) rb.control_mode = ControlMode(*c);
       if (e.key == "gripper") r_.boolean(e.value, "gripper", rb.gripper);
       if (e.key == "finger_length") finger_node = e.value;
     }
@@ -455,18 +443,14 @@ class ScenarioReader {
 
   void object(const YAML::Node& n) {
     ObjectSpec o;
-    const auto es = r_.map(
-        n, "an object",
-        {"id", "kind", "pose", "parent", "size", "wall_thickness", "belt_speed", "hold_zone", "shape", "radius",
-         "height", "jig_speed", "mesh", "mass", "fixed", "friction", "temperature_C", "dictionary", "marker_id"});
-    r_.require(n, es, "an object", {"id", "kind"});
+    const auto es = section(n, Section::kObject);
     bool kind_ok = false;
     std::vector<std::string_view> given;
     for (const Entry& e : es) {
       given.push_back(e.key);
       if (e.key == "id") r_.string_to(e.value, "object id", o.id);
       if (e.key == "kind")
-        if (auto k = r_.choice(e.value, "object kind", kObjectNames)) o.kind = ObjectKind(*k), kind_ok = true;
+        if (auto k = r_.choice(e.value, "object kind", object_kind_names())) o.kind = ObjectKind(*k), kind_ok = true;
     }
     // Defaults that depend on the kind: furniture is static, boxes and items are free.
     o.fixed = !(o.kind == ObjectKind::kBox || o.kind == ObjectKind::kItem);
@@ -478,7 +462,7 @@ class ScenarioReader {
       if (e.key == "belt_speed") r_.any_number(e.value, "belt_speed", o.belt_speed);
       if (e.key == "hold_zone") r_.non_negative(e.value, "hold_zone", o.hold_zone);
       if (e.key == "shape")
-        if (auto c = r_.choice(e.value, "shape", {"box", "cylinder"})) o.shape = ItemShape(*c);
+        if (auto c = r_.choice(e.value, "shape", item_shape_names())) o.shape = ItemShape(*c);
       if (e.key == "radius") r_.positive(e.value, "radius", o.radius);
       if (e.key == "height") r_.positive(e.value, "height", o.height);
       if (e.key == "jig_speed") r_.any_number(e.value, "jig_speed", o.jig_speed);
@@ -490,7 +474,7 @@ class ScenarioReader {
       if (e.key == "temperature_C")
         if (auto t = r_.number_in(e.value, "temperature_C", -273.15, 1000.0)) o.temperature_C = *t;
       if (e.key == "dictionary")
-        if (auto d = r_.choice(e.value, "dictionary", kDictionaryNames)) o.dictionary = MarkerDictionary(*d);
+        if (auto d = r_.choice(e.value, "dictionary", dictionary_names())) o.dictionary = MarkerDictionary(*d);
     }
     for (const Entry& e : es)  // after the dictionary, which bounds the id
       if (e.key == "marker_id")
@@ -548,8 +532,7 @@ class ScenarioReader {
 
   void zone(const YAML::Node& n) {
     ZoneSpec z;
-    const auto es = r_.map(n, "a zone", {"id", "center", "size"});
-    r_.require(n, es, "a zone", {"id", "center", "size"});
+    const auto es = section(n, Section::kZone);
     for (const Entry& e : es) {
       if (e.key == "id") r_.string_to(e.value, "zone id", z.id);
       if (e.key == "center") r_.vec3(e.value, "center", z.center);
@@ -559,11 +542,10 @@ class ScenarioReader {
   }
 
   void noise(const YAML::Node& n, NoiseModel& out) {
-    const auto es = r_.map(n, "noise", {"type", "stddev", "half_width", "bias"});
-    r_.require(n, es, "noise", {"type"});
+    const auto es = section(n, Section::kNoise);
     for (const Entry& e : es) {
       if (e.key == "type")
-        if (auto c = r_.choice(e.value, "noise type", {"none", "gaussian", "uniform"})) out.type = NoiseType(*c);
+        if (auto c = r_.choice(e.value, "noise type", noise_type_names())) out.type = NoiseType(*c);
       if (e.key == "stddev") r_.non_negative(e.value, "stddev", out.stddev);
       if (e.key == "half_width") r_.non_negative(e.value, "half_width", out.half_width);
       if (e.key == "bias") r_.any_number(e.value, "bias", out.bias);
@@ -576,8 +558,7 @@ class ScenarioReader {
   }
 
   void intrinsics(const YAML::Node& n, CameraSpec& c) {
-    const auto es = r_.map(n, "intrinsics", {"fx", "fy", "cx", "cy"});
-    r_.require(n, es, "intrinsics", {"fx", "fy", "cx", "cy"});
+    const auto es = section(n, Section::kIntrinsics);
     for (const Entry& e : es) {
       if (e.key == "fx") r_.positive(e.value, "fx", c.fx);
       if (e.key == "fy") r_.positive(e.value, "fy", c.fy);
@@ -597,10 +578,7 @@ class ScenarioReader {
 
   void sensor(const YAML::Node& n) {
     SensorSpec x;
-    const auto es = r_.map(n, "a sensor",
-                           {"id", "kind", "rate", "robot", "link", "pose", "noise", "bias", "width", "height",
-                            "intrinsics", "fov_y", "near", "far", "invalid_pixel_fraction"});
-    r_.require(n, es, "a sensor", {"id", "kind"});
+    const auto es = section(n, Section::kSensor);
     bool kind_ok = false;
     std::optional<YAML::Node> robot_node, link_node, fov_node;
     std::vector<std::string_view> given;
@@ -608,7 +586,7 @@ class ScenarioReader {
       given.push_back(e.key);
       if (e.key == "id") r_.string_to(e.value, "sensor id", x.id);
       if (e.key == "kind")
-        if (auto k = r_.choice(e.value, "sensor kind", kSensorNames)) x.kind = SensorKind(*k), kind_ok = true;
+        if (auto k = r_.choice(e.value, "sensor kind", sensor_kind_names())) x.kind = SensorKind(*k), kind_ok = true;
       if (e.key == "rate") {
         r_.positive(e.value, "rate", x.rate_Hz);
         above_physics_rate(e.value, "rate", x.rate_Hz);
@@ -671,8 +649,9 @@ class ScenarioReader {
         if (has("near") && has("far") && x.camera.far <= x.camera.near) r_.error(n, "far must be greater than near");
         if (!has("rate")) x.rate_Hz = 30.0;
       } else {
-        for (std::string_view k : {"width", "height", "intrinsics", "fov_y", "near", "far", "invalid_pixel_fraction"})
-          if (has(k)) r_.error(n, "key '" + std::string(k) + "' does not apply to a " + kind + " sensor");
+        for (const KeySpec& k : schema_section(Section::kSensor).keys)  // the camera-only keys
+          if (k.applies.rfind("cameras", 0) == 0 && has(k.name))
+            r_.error(n, "key '" + k.name + "' does not apply to a " + kind + " sensor");
       }
     }
     if (!x.id.empty() && unique(sensor_ids_, x.id, n, "sensor")) s_.sensors.push_back(x);
@@ -680,12 +659,12 @@ class ScenarioReader {
 
   void human(const YAML::Node& n) {
     HumanSpec h;
-    const auto es = r_.map(n, "human", {"id", "start", "avatar", "script"});
+    const auto es = section(n, Section::kHuman);
     for (const Entry& e : es) {
       if (e.key == "id") r_.string_to(e.value, "human id", h.id);
       if (e.key == "start") r_.pose(e.value, "start", h.start);
       if (e.key == "avatar")
-        for (const Entry& a : r_.map(e.value, "avatar", {"height", "shoulder_width", "arm_length", "mass"})) {
+        for (const Entry& a : section(e.value, Section::kAvatar)) {
           if (a.key == "height") {
             if (auto v = r_.number_in(a.value, "avatar height", 0.5, 2.5)) h.avatar.height = *v;
           }
@@ -702,10 +681,7 @@ class ScenarioReader {
 
   void action(const YAML::Node& n, HumanSpec& h) {
     HumanAction a;
-    const auto es = r_.map(n, "an action",
-                           {"action", "at", "duration", "speed", "target", "displacement", "angle", "distance",
-                            "timeout", "object", "zone", "hand", "randomize", "relative_to"});
-    r_.require(n, es, "an action", {"action"});
+    const auto es = section(n, Section::kAction);
     bool type_ok = false;
     std::vector<std::string_view> given;
     std::optional<YAML::Node> object_node, zone_node, frame_node;
@@ -713,7 +689,7 @@ class ScenarioReader {
       given.push_back(e.key);
       if (e.key == "relative_to") frame_node = e.value;
       if (e.key == "action")
-        if (auto c = r_.choice(e.value, "action", kActionNames)) a.type = ActionType(*c), type_ok = true;
+        if (auto c = r_.choice(e.value, "action", action_names())) a.type = ActionType(*c), type_ok = true;
       if (e.key == "at") {
         if (auto v = r_.number_in(e.value, "at", 0.0, INFINITY)) {
           a.start_s = *v;
@@ -742,7 +718,7 @@ class ScenarioReader {
       if (e.key == "object") object_node = e.value;
       if (e.key == "zone") zone_node = e.value;
       if (e.key == "hand")
-        if (auto c = r_.choice(e.value, "hand", {"left", "right"})) a.hand = *c == 0 ? "left" : "right";
+        if (auto c = r_.choice(e.value, "hand", hand_names())) a.hand = *c == 0 ? "left" : "right";
       if (e.key == "randomize") randomize(e.value, a.randomize);
     }
     if (object_node)
@@ -774,45 +750,10 @@ class ScenarioReader {
     const auto need = [&](std::string_view k) {
       if (!has(k)) r_.error(n, "missing required key '" + std::string(k) + "' for action " + type);
     };
-    switch (a.type) {
-      case ActionType::kWalkTo:
-        need("target");
-        break;
-      case ActionType::kReach:
-        need("target");
-        break;
-      case ActionType::kPickPlace:
-        need("object"), need("target");
-        break;
-      case ActionType::kRemoveItem:
-        need("object");
-        break;
-      case ActionType::kPushBox:
-        need("object"), need("displacement");
-        break;
-      case ActionType::kRotateBox:
-        need("object"), need("angle");
-        break;
-      case ActionType::kInsertBall:
-        need("object"), need("target");
-        break;
-      case ActionType::kHandNear:
-        need("object"), need("duration");
-        break;
-      case ActionType::kEnterZone:
-      case ActionType::kLeaveZone:
-        need("zone");
-        break;
-      case ActionType::kStand:
-        need("duration");
-        break;
-      case ActionType::kWaitClear:
-        // What to watch: an object's box or a point, exactly one of them.
-        need("distance"), need("timeout");
-        if (has("object") == has("target"))
-          r_.error(n, "action wait_clear needs an object or a target to watch (one of them, not both)");
-        break;
-    }
+    for (std::string_view k : action_type_specs()[static_cast<size_t>(a.type)].needs) need(k);
+    // wait_clear watches an object's box or a point, exactly one of them.
+    if (a.type == ActionType::kWaitClear && has("object") == has("target"))
+      r_.error(n, "action wait_clear needs an object or a target to watch (one of them, not both)");
     // An object an action handles must be of a kind it can handle.
     if (const ObjectSpec* o = a.object.empty() ? nullptr : find_object(a.object)) {
       const bool box_action = a.type == ActionType::kPushBox || a.type == ActionType::kRotateBox;
@@ -826,7 +767,7 @@ class ScenarioReader {
   }
 
   void randomize(const YAML::Node& n, Randomization& out) {
-    for (const Entry& e : r_.map(n, "randomize", {"start_jitter", "position_jitter", "speed_range"})) {
+    for (const Entry& e : section(n, Section::kRandomize)) {
       if (e.key == "start_jitter") r_.non_negative(e.value, "start_jitter", out.start_jitter_s);
       if (e.key == "position_jitter") r_.non_negative(e.value, "position_jitter", out.position_jitter_m);
       if (e.key == "speed_range")
@@ -917,13 +858,12 @@ class ScenarioReader {
 
   void fault(const YAML::Node& n) {
     FaultSpec f;
-    const auto es = r_.map(n, "a fault", {"kind", "target", "start", "duration", "magnitude", "channel"});
-    r_.require(n, es, "a fault", {"kind", "target", "start", "duration"});
+    const auto es = section(n, Section::kFault);
     bool kind_ok = false;
     std::optional<YAML::Node> target_node, channel_node, magnitude_node;
     for (const Entry& e : es) {
       if (e.key == "kind")
-        if (auto k = r_.choice(e.value, "fault kind", kFaultNames)) f.kind = FaultKind(*k), kind_ok = true;
+        if (auto k = r_.choice(e.value, "fault kind", fault_kind_names())) f.kind = FaultKind(*k), kind_ok = true;
       if (e.key == "target") target_node = e.value;
       if (e.key == "start") {
         if (auto v = r_.number_in(e.value, "start", 0.0, INFINITY)) {
@@ -1086,9 +1026,8 @@ void emit_sensor(YAML::Emitter& out, const SensorSpec& x) {
   if (!x.robot.empty()) emit(out, "robot", x.robot);
   if (!x.link.empty()) emit(out, "link", x.link);
   emit_pose(out, "pose", x.pose);
-  static const char* const kNoise[] = {"none", "gaussian", "uniform"};
   out << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  emit(out, "type", kNoise[static_cast<int>(x.noise.type)]);
+  emit(out, "type", noise_type_names()[static_cast<size_t>(x.noise.type)].data());
   emit(out, "stddev", x.noise.stddev);
   emit(out, "half_width", x.noise.half_width);
   emit(out, "bias", x.noise.bias);
@@ -1267,9 +1206,9 @@ ScenarioResult load_scenario_file(const std::string& path) noexcept {
   }
 }
 
-const char* to_string(CellType c) noexcept { return kCellNames[static_cast<size_t>(c)].data(); }
-const char* to_string(ObjectKind k) noexcept { return kObjectNames[static_cast<size_t>(k)].data(); }
-const char* to_string(MarkerDictionary d) noexcept { return kDictionaryNames[static_cast<size_t>(d)].data(); }
+const char* to_string(CellType c) noexcept { return cell_names()[static_cast<size_t>(c)].data(); }
+const char* to_string(ObjectKind k) noexcept { return object_kind_names()[static_cast<size_t>(k)].data(); }
+const char* to_string(MarkerDictionary d) noexcept { return dictionary_names()[static_cast<size_t>(d)].data(); }
 int dictionary_size(MarkerDictionary d) noexcept {
   switch (d) {
     case MarkerDictionary::kAruco4x4_50:
@@ -1283,8 +1222,8 @@ int dictionary_size(MarkerDictionary d) noexcept {
   }
   return 0;
 }
-const char* to_string(SensorKind k) noexcept { return kSensorNames[static_cast<size_t>(k)].data(); }
-const char* to_string(ActionType a) noexcept { return kActionNames[static_cast<size_t>(a)].data(); }
-const char* to_string(FaultKind f) noexcept { return kFaultNames[static_cast<size_t>(f)].data(); }
+const char* to_string(SensorKind k) noexcept { return sensor_kind_names()[static_cast<size_t>(k)].data(); }
+const char* to_string(ActionType a) noexcept { return action_names()[static_cast<size_t>(a)].data(); }
+const char* to_string(FaultKind f) noexcept { return fault_kind_names()[static_cast<size_t>(f)].data(); }
 
 }  // namespace cellmate::io
