@@ -22,6 +22,13 @@ for c in $cells; do
   "$cellmate" params "$c" > "$work/text" && grep -q "parameters (under" "$work/text" && pass "params $c (text)" \
     || fail "params $c (text)"
 done
+if "$cellmate" params --scenario-reference | diff -u "$root/docs/scenario_reference.md" - > "$work/diff"; then
+  pass "docs/scenario_reference.md is current"
+else
+  fail "docs/scenario_reference.md is stale (run scripts/gen_docs.sh):"; head -20 "$work/diff"
+fi
+"$cellmate" params demo --scenario-reference > /dev/null 2>&1; rc=$?
+[ $rc -ne 0 ] && pass "--scenario-reference excludes CELL" || fail "params demo --scenario-reference exit $rc"
 "$cellmate" params box_filing 2> "$work/err"; rc=$?
 [ $rc -eq 2 ] && grep -q "unknown cell 'box_filing' (did you mean 'box_filling'?)" "$work/err" \
   && [ "$(wc -l < "$work/err")" -eq 1 ] && pass "unknown cell: exit 2, one line" || { fail "unknown cell (rc $rc)"; cat "$work/err"; }
