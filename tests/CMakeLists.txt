@@ -1,12 +1,73 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# ctest labels (every test has one; `ctest -L unit`, `-LE e2e`):
+#   unit     gtest binaries of the layers (core, robot, io, cells, perception, placing, control, planning, ik)
+#   sim      gtest binaries that step the MuJoCo world (test_sim; test_app builds cells from scenarios and runs them)
+#   fuzz     the fuzz targets' committed corpora replayed (fuzz.*)
+#   cli      the CLI contract scripts in tests/cli (cli.*): outputs, exit codes, compare, a SIGKILLed run's log
+#   e2e      scenario runs of the cells (scenario.*) and the MCAP interop checks with the Foxglove npm readers
+#            (io.mcap_interop*: node packages, no code of ours beyond what test_io covers)
+#   browser  the run report in headless Chromium (report.browser)
+# The asan preset runs unit, sim, fuzz and cli (CMakePresets.json); e2e and browser run in the Release build only,
+# and under CELLMATE_SANITIZE they are not even defined (nor is what only they need built).
+# COST: ctest -j starts the costliest tests first. ctest learns the costs only from a previous run
+# (Testing/Temporary/CTestCostData.txt), so the long tests of a fresh clone carry an explicit COST from the table
+# below: their seconds at -j2 on the 2-core machine, Release. Other tests cost 0 and run after them. Names that
+# no longer exist are ignored; gtest cases (discovered when ctest runs) get theirs from a file ctest includes
+# after the discovered tests.
+set(CELLMATE_TEST_COSTS
+  scenario.box_filling_fig10 120
+  scenario.box_filling_faults 120
+  scenario.box_filling_set_aside 100
+  scenario.box_filling_resume 100
+  scenario.box_filling_moved 100
+  scenario.box_filling_layer 100
+  scenario.box_filling_snatched 90
+  scenario.box_filling_slip 80
+  scenario.box_filling_short 70
+  scenario.box_filling_stiff_short 70
+  scenario.box_filling_overload 60
+  scenario.box_reorganize_short 40
+  scenario.occlusion_pick_short 60
+  scenario.occlusion_pick_operator 60
+  scenario.occlusion_pick_slip 60
+  report.browser 60
+  cli.kill9_mcap 30
+  cli.compare 20
+  cli.contract 20
+  cli.ik 20
+)
+function(cellmate_apply_test_costs)
+  set(discovered "")
+  list(LENGTH CELLMATE_TEST_COSTS n)
+  math(EXPR last "${n} - 1")
+  foreach(i RANGE 0 ${last} 2)
+    math(EXPR j "${i} + 1")
+    list(GET CELLMATE_TEST_COSTS ${i} test)
+    list(GET CELLMATE_TEST_COSTS ${j} cost)
+    if(TEST ${test})
+      set_tests_properties(${test} PROPERTIES COST ${cost})
+    else()
+      string(APPEND discovered "set_tests_properties([=[${test}]=] PROPERTIES COST ${cost})\n")
+    endif()
+  endforeach()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/test_costs.cmake "${discovered}")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/test_costs.cmake)
+endfunction()
+# Deferred to the end of this file, so that it sees every test whatever the order they are added in.
+cmake_language(DEFER CALL cellmate_apply_test_costs)
+
+# cellmate_test(NAME SOURCES ... DEPS ... [LABEL unit|sim]): a gtest binary, its cases discovered when ctest runs.
 function(cellmate_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;DEPS" ${ARGN})
+  if(NOT T_LABEL)
+    set(T_LABEL unit)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main cellmate_warnings)
   # PRE_TEST: list the cases when ctest runs, not at build time (keeps sanitizer builds quick).
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${T_LABEL})
 endfunction()
 
 cellmate_test(test_core
@@ -27,7 +88,7 @@ endif()
 file(GLOB CELLMATE_SIM_TESTS CONFIGURE_DEPENDS sim/*.cpp)
 if(CELLMATE_SIM_TESTS AND TARGET cellmate_sim)
   cellmate_test(test_sim SOURCES ${CELLMATE_SIM_TESTS} DEPS cellmate::sim cellmate::cells ${CELLMATE_ALGORITHM_LAYERS}
-                                                       apriltag::apriltag)
+                                                       apriltag::apriltag LABEL sim)
 endif()
 
 # Its own binary: it replaces the global operator new to count allocations.
@@ -51,12 +112,13 @@ endforeach()
 # The CLI contract: outputs and exit codes of the real executable.
 add_test(NAME cli.contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:cellmate>)
 add_test(NAME cli.ik COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ik_test.sh $<TARGET_FILE:cellmate>)
+set_tests_properties(cli.contract cli.ik PROPERTIES LABELS cli)
 
 # The fuzz target's committed corpus, replayed as a regression test (scripts/fuzz.sh does real fuzzing).
 add_executable(fuzz_urdf_replay fuzz/fuzz_urdf.cpp fuzz/replay_main.cpp)
 target_link_libraries(fuzz_urdf_replay PRIVATE cellmate::robot cellmate_warnings)
 add_test(NAME fuzz.urdf_corpus COMMAND fuzz_urdf_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/urdf)
-set_tests_properties(fuzz.urdf_corpus PROPERTIES ENVIRONMENT
+set_tests_properties(fuzz.urdf_corpus PROPERTIES LABELS fuzz ENVIRONMENT
                      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp")
 
 # The scenario loader's corpus (scripts/fuzz_scenario.sh does real fuzzing).
@@ -64,49 +126,51 @@ if(TARGET cellmate_io)
   add_executable(fuzz_scenario_replay fuzz/fuzz_scenario.cpp fuzz/replay_main.cpp)
   target_link_libraries(fuzz_scenario_replay PRIVATE cellmate::io cellmate_warnings)
   add_test(NAME fuzz.scenario_corpus COMMAND fuzz_scenario_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/scenario)
-  set_tests_properties(fuzz.scenario_corpus PROPERTIES ENVIRONMENT
+  set_tests_properties(fuzz.scenario_corpus PROPERTIES LABELS fuzz ENVIRONMENT
                        "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp")
 endif()
 
 # MCAP interop: a file written by cellmate::io decoded by the Foxglove npm libraries (@mcap/core,
 # @foxglove/rosmsg2-serialization); run.sh installs them with `npm ci` into the build directory.
-if(TARGET cellmate_io)
+if(TARGET cellmate_io AND NOT CELLMATE_SANITIZE)
   add_executable(mcap_write_sample io/mcap_interop/write_sample.cpp)
   target_link_libraries(mcap_write_sample PRIVATE cellmate::io nlohmann_json::nlohmann_json cellmate_warnings)
   add_test(NAME io.mcap_interop
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/io/mcap_interop/run.sh $<TARGET_FILE:mcap_write_sample>
                    ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop)
+  set_tests_properties(io.mcap_interop PROPERTIES LABELS e2e)
 endif()
 
 # The run report in a real browser: a short demo run's report.html (and the one `cellmate report` remakes),
 # and an 11 s box_filling run's (placing iterations, --compare with the demo run), opened in Debian's headless
 # Chromium by playwright-core (npm ci into the build directory).
-if(TARGET cellmate_io AND CELLMATE_REPORT_FRONTEND)
+if(TARGET cellmate_io AND CELLMATE_REPORT_FRONTEND AND NOT CELLMATE_SANITIZE)
   add_test(NAME report.browser
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/run.sh $<TARGET_FILE:cellmate>
                    ${CMAKE_SOURCE_DIR}/scenarios/demo.yaml ${CMAKE_CURRENT_BINARY_DIR}/report_browser
                    ${CMAKE_SOURCE_DIR}/scenarios/box_filling.yaml)
-  set_tests_properties(report.browser PROPERTIES TIMEOUT 600)
+  set_tests_properties(report.browser PROPERTIES TIMEOUT 600 LABELS browser)
 endif()
 
 # `cellmate compare` and `cellmate report --compare` (tables of runs' outcomes), bad input included.
 add_test(NAME cli.compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/compare_test.sh $<TARGET_FILE:cellmate>
                                   ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
-set_tests_properties(cli.compare PROPERTIES TIMEOUT 300)
+set_tests_properties(cli.compare PROPERTIES TIMEOUT 300 LABELS cli)
 
 # Crash safety of a real run's episode log: `cellmate run` killed with SIGKILL, then `cellmate log` must read
 # every message of every complete chunk (counted independently by the script).
 add_test(NAME cli.kill9_mcap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill9_test.sh $<TARGET_FILE:cellmate>
                                      ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
-set_tests_properties(cli.kill9_mcap PROPERTIES TIMEOUT 400)
+set_tests_properties(cli.kill9_mcap PROPERTIES TIMEOUT 400 LABELS cli)
 
 # A real episode log (demo cell, cameras included) through @mcap/core's indexed reader, compared with
 # `cellmate log --topic` output; its own npm workdir so that it can run beside io.mcap_interop.
-if(TARGET cellmate_io)
+if(TARGET cellmate_io AND NOT CELLMATE_SANITIZE)
   add_test(NAME io.mcap_interop_episode
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/io/mcap_interop/run.sh $<TARGET_FILE:mcap_write_sample>
                    ${CMAKE_CURRENT_BINARY_DIR}/mcap_interop_episode $<TARGET_FILE:cellmate>
                    ${PROJECT_SOURCE_DIR}/scenarios/demo.yaml)
+  set_tests_properties(io.mcap_interop_episode PROPERTIES LABELS e2e)
 endif()
 
 # A scenario test: bash cells/SCRIPT <cellmate> <repo root> <workdir = build/tests/NAME> [ARGN...], ctest name
@@ -116,7 +180,7 @@ function(cellmate_scenario_test name script)
   add_test(NAME scenario.${name}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cells/${script} $<TARGET_FILE:cellmate> ${CMAKE_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/${name} ${ARGN})
-  set_tests_properties(scenario.${name} PROPERTIES TIMEOUT 900)
+  set_tests_properties(scenario.${name} PROPERTIES TIMEOUT 900 LABELS e2e)
 endfunction()
 
 # Seed 000's cell, shortened (30 s simulated, ~1 min): items placed, none lost.
@@ -149,7 +213,7 @@ endif()
 # allocation counter (a cell's step() must make no heap allocation over a real run).
 file(GLOB CELLMATE_APP_TESTS CONFIGURE_DEPENDS app/*.cpp)
 if(CELLMATE_APP_TESTS AND TARGET cellmate_app)
-  cellmate_test(test_app SOURCES ${CELLMATE_APP_TESTS} support/alloc_counter.cpp DEPS cellmate::app)
+  cellmate_test(test_app SOURCES ${CELLMATE_APP_TESTS} support/alloc_counter.cpp DEPS cellmate::app LABEL sim)
   target_compile_definitions(test_app PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
