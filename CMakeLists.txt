@@ -191,6 +191,12 @@ add_executable(cellmate ${CELLMATE_CLI_SOURCES})
 target_link_libraries(cellmate PRIVATE cellmate::robot cellmate::io cellmate::sim cellmate::cells cellmate::app CLI11::CLI11 nlohmann_json::nlohmann_json cellmate_warnings)
 target_compile_definitions(cellmate PRIVATE CELLMATE_VERSION="${PROJECT_VERSION}"
                                             CELLMATE_HAVE_BENCH=$<BOOL:${CELLMATE_BUILD_BENCH}>)
+# Each CLI source compiles CLI11 (its validators are objects in the header), nlohmann_json and Eigen again; as one
+# translation unit the CLI takes 22 s of compile CPU instead of 113 s (Release, measured for issue 18).
+option(CELLMATE_UNITY_CLI "Compile the cellmate CLI's sources as one translation unit (unity build)" ON)
+if(CELLMATE_UNITY_CLI)
+  set_target_properties(cellmate PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 if(CELLMATE_BUILD_BENCH)
   target_link_libraries(cellmate PRIVATE cellmate_bench_suite)
 endif()
