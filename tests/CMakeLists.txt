@@ -17,26 +17,34 @@ include(GoogleTest)
 # no longer exist are ignored; gtest cases (discovered when ctest runs) get theirs from a file ctest includes
 # after the discovered tests.
 set(CELLMATE_TEST_COSTS
-  scenario.box_filling_fig10 120
-  scenario.box_filling_faults 120
-  scenario.box_filling_set_aside 100
-  scenario.box_filling_resume 100
-  scenario.box_filling_moved 100
-  scenario.box_filling_layer 100
-  scenario.box_filling_snatched 90
-  scenario.box_filling_slip 80
-  scenario.box_filling_short 70
-  scenario.box_filling_stiff_short 70
-  scenario.box_filling_overload 60
-  scenario.box_reorganize_short 40
-  scenario.occlusion_pick_short 60
-  scenario.occlusion_pick_operator 60
-  scenario.occlusion_pick_slip 60
-  report.browser 60
-  cli.kill9_mcap 30
-  cli.compare 20
-  cli.contract 20
-  cli.ik 20
+  # measured for issue 18 (ctest -j2, Release, a busy machine: the order matters, not the seconds)
+  scenario.box_filling_layer 236
+  scenario.box_filling_faults 137
+  scenario.box_filling_set_aside 133
+  scenario.box_filling_resume 125
+  scenario.box_filling_moved 110
+  scenario.box_filling_fig10 109
+  scenario.box_reorganize_short 104
+  scenario.box_filling_slip 104
+  scenario.box_filling_short 85
+  scenario.box_filling_snatched 82
+  report.browser 59
+  scenario.box_filling_stiff_short 54
+  CellFactory.BoxFillingStepAllocatesNothingOverARun 53
+  scenario.box_filling_overload 48
+  scenario.occlusion_pick_slip 47
+  cli.ik 38
+  scenario.occlusion_pick_short 36
+  OcclusionPick.StepAllocatesNothingOverARunWithAViewChange 32
+  scenario.occlusion_pick_operator 32
+  OcclusionPick.StepAllocatesNothingThroughOperatorStopsAndReplans 23
+  cli.contract 19
+  OcclusionPick.OperatorStopHasNoJumpInTheCommand 10
+  io.mcap_interop 7
+  cli.kill9_mcap 7
+  io.mcap_interop_episode 6
+  NumericIk.ReachesRandomPosesOfEveryBuiltinRobot 6
+  cli.compare 4
 )
 function(cellmate_apply_test_costs)
   set(discovered "")
