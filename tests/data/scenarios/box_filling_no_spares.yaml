@@ -1,0 +1,7 @@
+# Overlay on scenarios/box_filling.yaml: the co-worker's four spares left out (they lie between the co-worker and the
+# box; tests/cells/box_filling_{moved,resume,layer}.sh do not need them).
+objects:
+  - {id: spare1, remove: true}
+  - {id: spare2, remove: true}
+  - {id: spare3, remove: true}
+  - {id: spare4, remove: true}

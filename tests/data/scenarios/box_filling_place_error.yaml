@@ -1,0 +1,4 @@
+# Overlay on scenarios/box_filling_fig10.yaml and _stiff.yaml (tests/cells/box_filling_fig10.sh): Alg. 1's goal and
+# start shifted 15 mm across the pocket.
+params:
+  place_error: [0.015, 0.0]

@@ -1,0 +1,9 @@
+# Overlay on scenarios/box_filling.yaml (tests/cells/box_filling_snatched.sh): the co-worker stands across the belt
+# and at 4 s takes the first shell off it.
+human:
+  id: worker
+  start: {xyz: [0.30, -1.05, 0.0], rpy: [0, 0, 1.5707963]}
+  avatar: {height: 1.75, shoulder_width: 0.42, arm_length: 0.7, mass: 75}
+  script:
+    - {action: remove_item, at: 4.0, object: shell1, duration: 2.0}
+    - {action: walk_to, target: [0.30, -1.6, 0.0], speed: 1.0}
