@@ -154,8 +154,8 @@ expect_no_refused() {
 
 lib_finish() {
   if [ "$lib_fails" != 0 ]; then
-    echo "scenario.$lib_name: FAIL: $lib_fails failed check(s)"
+    echo "scenario.$lib_name: FAIL: $lib_fails failed check(s) in $lib_checks check call(s)"
     exit 1
   fi
-  echo "scenario.$lib_name: ok"
+  echo "scenario.$lib_name: ok ($lib_checks check calls)"
 }
