@@ -25,12 +25,12 @@ for s in box_filling_fig10 box_filling_fig10_stiff; do
     '{m["items_placed_by_robot"]:.0f} placed, {m["placements_failed"]:.0f} failed; expected 1 and 0'
   expect_nothing_lost "$work/$s"
 done
-summary_check "$work/box_filling_fig10" "$work/box_filling_fig10_stiff" <<'PY'
+summary_check "$work/box_filling_fig10" "$work/box_filling_fig10_stiff" <<'PY'  # adaptive; args[0]: stiff
 def pocket(r):  # the placed shell's depth and offset in the pocket (mm), and whether it is on the floor
     sh, a, b, c = (r["item"](k)["position"] for k in ("shell1", "pocket_a", "pocket_b", "pocket_c"))
     return 1000 * (sh[1] - (a[1] + b[1] + c[1]) / 3), 1000 * (sh[0] - (a[0] + b[0]) / 2), abs(sh[2] - a[2]) < 0.005
-ad, ao, af = pocket(run(args[0]))
-sd, so, _ = pocket(run(args[1]))
+ad, ao, af = pocket({"item": item})
+sd, so, _ = pocket(run(args[0]))
 expect(af and ad < 25 and abs(ao) < 5,
        "adaptive: in the pocket (depth {ad:.1f} mm, offset {ao:+.1f} mm, on the floor {af})")
 expect(sd >= ad + 8, "stiff stopped {sd:.1f} mm short (offset {so:+.1f} mm), adaptive {ad:.1f} mm: seed 000 Fig. 10 "
