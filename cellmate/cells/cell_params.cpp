@@ -103,6 +103,12 @@ ParamTable<BoxFillingParams> make_box_filling() {
            CM_FIELD(impedance.nullspace_stiffness_Nm_per_rad), between(0.0, 100.0));
   t.number("max_torque_rate", "N·m/s", "commanded torque rate limit", CM_FIELD(impedance.max_torque_rate_Nm_per_s),
            positive());
+  t.optional_number("nullspace_damping", "N·m·s/rad", "null-space damping (default: 2√nullspace_stiffness)",
+                    CM_FIELD(impedance.nullspace_damping_Nms_per_rad), non_negative());
+  t.flag("compensate_gravity", "add g(q) to the torque (false for a robot that adds it itself, Panda FCI)",
+         CM_FIELD(impedance.compensate_gravity));
+  t.number("hold_damping", "N·m·s/rad", "joint damping of the safe hold command",
+           CM_FIELD(impedance.hold_damping_Nms_per_rad), non_negative());
   // Gripper.
   t.number("gripper_open", "m", "opening of the open gripper", CM_FIELD(gripper_open_m), between(0.0, 0.2));
   t.number("grasp_settle", "s", "closing time before the grasp is judged", CM_FIELD(grasp_settle_s), between(0.0, 5.0));
@@ -163,6 +169,16 @@ ParamTable<BoxFillingParams> make_box_filling() {
            between(0.001, 0.5));
   t.number("items_max_radius", "m", "items detection: largest item radius", CM_FIELD(items.max_radius_m),
            between(0.001, 0.5));
+  t.number("items_radius_search_margin", "", "items detection: pixel radius range = metric range ± this share",
+           CM_FIELD(items.radius_search_margin), between(0.0, 1.0));
+  t.number("items_mask_inset", "m", "items detection: the opening is inset by the wall and this",
+           CM_FIELD(items.mask_inset_m), between(0.0, 0.1));
+  t.integer("items_depth_window", "px", "items detection: centre depth is the median over (2r+1)² pixels",
+            CM_FIELD(items.depth_window_px), between(0, 20));
+  t.number("items_fallback_top_height", "m", "items detection: item top above the floor when the centre has no depth",
+           CM_FIELD(items.fallback_top_height_m), between(0.0, 0.5));
+  t.integer("items_max", "", "items detection: most items detected in one frame", CM_FIELD(items.max_items),
+            between(1, 1024));
   t.number("reorganize_settle", "s", "parked beside the box this long before detecting", CM_FIELD(reorganize_settle_s),
            between(0.0, 30.0));
   t.vec("park_offset", "m", "park pose while detecting: offset from the box's floor centre (world)",
@@ -177,6 +193,18 @@ ParamTable<BoxFillingParams> make_box_filling() {
   t.flag("new_layers", "a flat sheet over a full layer becomes the grid's new floor", CM_FIELD(new_layers));
   t.integer("layer_frames", "", "flat-surface frames in a row for a new layer", CM_FIELD(layer_frames),
             between(1, 1000));
+  t.integer("layer_nx", "", "new layer: lattice points along the box's length", CM_FIELD(layer.nx), between(1, 16));
+  t.integer("layer_ny", "", "new layer: lattice points along the box's width", CM_FIELD(layer.ny), between(1, 16));
+  t.number("layer_inset", "m", "new layer: lattice kept this far from the inner walls", CM_FIELD(layer.inset_m),
+           between(0.0, 0.2));
+  t.number("layer_probe_height", "m", "new layer: height at which a lattice point is projected into the image",
+           CM_FIELD(layer.probe_height_m), between(0.0, 0.5));
+  t.number("layer_tolerance", "m", "new layer: a sample this close to the median height is on the surface",
+           CM_FIELD(layer.tolerance_m), between(0.0, 0.1));
+  t.number("layer_min_fraction", "", "new layer: share of the samples on the surface for it to be flat",
+           CM_FIELD(layer.min_fraction), unit_open_closed());
+  t.integer("layer_window", "px", "new layer: median window radius of each depth read", CM_FIELD(layer.window),
+            between(0, 10));
   t.number("no_item_event", "s", "no item at the pick point this long: said once", CM_FIELD(no_item_event_s),
            positive());
   t.number("done_after", "s", "reorganize mode: every item reorganized this long: done", CM_FIELD(done_after_s),
