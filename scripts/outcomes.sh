@@ -14,6 +14,8 @@ table() {
 import json, os, sys
 d = sys.argv[1]
 rows = []
+def hr(v):
+    return "–" if v is None else f"{v:.3f}"
 for name in sorted(os.listdir(d)):
     f = os.path.join(d, name, "summary.json")
     if not os.path.isfile(f):
@@ -32,7 +34,7 @@ for name in sorted(os.listdir(d)):
     pauses = g("pauses", "operator_stops")
     sep = g("min_separation_tracked", "min_arm_operator_distance", "min_separation")
     rows.append([name, str(o["completed"]).lower(), o.get("failure") or "", o["final_task_state"], placed, failed,
-                 pauses, sep, f"{o.get('min_human_robot_distance_m', float('nan')):.3f}",
+                 pauses, sep, hr(o.get("min_human_robot_distance_m")),
                  str(o.get("human_robot_contacts", 0)), str(len(j.get("events", [])))])
 head = ["scenario", "completed", "failure", "end state", "placed", "failed", "pauses/stops", "min separation (m)",
         "min human–robot (m)", "contacts", "events"]
