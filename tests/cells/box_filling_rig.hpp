@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -136,6 +137,7 @@ class Rig {
   // Faults a test injects.
   bool depth_frames = true, grey_frames = true;  ///< false: the camera stops (the last frame keeps its stamp)
   bool wrench_fresh = true;
+  bool nan_joint = false;  ///< the joint reading's q[3] is NaN (a faulty driver)
   Vec6 injected_wrench = Vec6::Zero();
   std::function<void(Rig&)> before_step;  ///< called every tick before the cell runs (tests' scripts)
 
@@ -143,6 +145,7 @@ class Rig {
   hal::CellInputs in;
   hal::CellOutputs out;
   std::vector<Event> events;
+  std::vector<std::string> phases, task_states;  ///< each value as it changed (to_string of the phase; task_state)
   long step_allocations = 0;
   long steps = 0;
 
@@ -289,6 +292,7 @@ class Rig {
     // Sensors at t.
     hal::RobotState& st = in.robots[0];
     st.q = q, st.dq = dq, st.stamp_s = t;
+    if (nan_joint) st.q[3] = std::numeric_limits<double>::quiet_NaN();
     st.O_F_ext.setZero();
     st.O_F_ext.head<3>() = force_on_robot;
     st.O_F_ext += injected_wrench;
@@ -306,7 +310,7 @@ class Rig {
       v.data = grey.data(), v.valid = true, v.stamp_s = t;
       new_image = true;
     }
-    in.human.stamp_s = t;
+    if (k % 33 == 0) in.human.stamp_s = t;  // a 30 Hz tracker
     in.time_s = t;
     out.event_count = 0;
     if (new_image) cell->perceive(in, out);
@@ -315,6 +319,8 @@ class Rig {
     step_allocations += cellmate::test::allocation_count() - a0;
     ++steps;
     for (int i = 0; i < out.event_count; ++i) events.push_back({t, out.events[std::size_t(i)].text.data()});
+    if (phases.empty() || phases.back() != phase()) phases.push_back(phase());
+    if (task_states.empty() || task_states.back() != task_state()) task_states.push_back(task_state());
     if (out.commands[0].gripper_width_m >= 0) width_cmd = out.commands[0].gripper_width_m;
     move_arm();
     move_gripper();
@@ -323,6 +329,18 @@ class Rig {
     ++k;
   }
 
+  /// Whether `seq` holds `sub` in order (other values may come between).
+  static bool in_order(const std::vector<std::string>& seq, const std::vector<std::string>& sub) {
+    std::size_t i = 0;
+    for (const std::string& x : seq)
+      if (i < sub.size() && x == sub[i]) ++i;
+    return i == sub.size();
+  }
+  static std::string join(const std::vector<std::string>& v) {
+    std::string s;
+    for (const std::string& x : v) s += (s.empty() ? "" : " > ") + x;
+    return s;
+  }
   /// Takes the held item out of the gripper (a slip): the fingers then close on nothing.
   void drop_held_item() { held = false; }
 
@@ -424,7 +442,7 @@ class Rig {
   }
 
   void move_gripper() {
-    const double speed = 0.1;  // m/s of opening
+    const double speed = 0.25;  // m/s of opening: open to closed in 0.32 s, within the cell's grasp_settle_s
     const double before = width;
     double target = width_cmd;
     const Vec3 p = tcp().translation();
