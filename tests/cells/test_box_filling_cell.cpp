@@ -159,6 +159,26 @@ TEST(BoxFillingCell, OverloadOnTheBeltBacksOffAndRetriesThePick) {
   EXPECT_EQ(rig.metric("placements_failed"), 0.0);
 }
 
+// The same in the slide along û (scenario box_filling_overload: there the limit is lowered to 5 N): a sustained
+// 60 N load across the slide → back off with the shell still held, and Alg. 1 plans the place again.
+TEST(BoxFillingCell, OverloadInTheSlideBacksOffAndPlansThePlaceAgain) {
+  Rig rig;
+  rig.before_step = [](Rig& r) {
+    r.injected_wrench.setZero();
+    if (r.phase() == "place (slide along u)" && !r.has_event("backing off")) r.injected_wrench[2] = 60.0;
+  };
+  ASSERT_TRUE(rig.run_until_event("backing off", 30.0)) << rig.event_log();
+  EXPECT_TRUE(rig.has_event("in 'place (slide along u)' (limit 40 N)")) << rig.event_log();
+  EXPECT_TRUE(rig.held);  // the shell stays in the gripper
+  const double aborted = rig.time();
+  ASSERT_TRUE(rig.run_until_event("place: goal", 10.0)) << rig.event_log();
+  EXPECT_EQ(rig.count_events("place: goal"), 2);
+  EXPECT_GT(rig.event_time("place: goal", aborted), aborted);
+  ASSERT_TRUE(rig.run_until_event("item 1 placed", 20.0)) << rig.event_log();  // the retried place succeeds
+  EXPECT_EQ(rig.metric("force_aborts"), 1.0);
+  EXPECT_EQ(rig.items_released_in_box, 1);
+}
+
 // Overloads every time the held item goes down into the box: max_retries back-offs, then "giving up", and with a
 // set_aside spot the item is put down there (scenario box_filling_set_aside).
 TEST(BoxFillingCell, RepeatedOverloadInTheBoxGivesUpAndSetsTheItemAside) {
