@@ -105,7 +105,9 @@ cellmate_test(test_robot_noalloc SOURCES robot/test_noalloc.cpp support/alloc_co
 # Cells' step() under the same allocation counter.
 file(GLOB CELLMATE_CELLS_TESTS CONFIGURE_DEPENDS cells/*.cpp)
 if(CELLMATE_CELLS_TESTS AND TARGET cellmate_cells)
-  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells)
+  # cellmate::io: test_occlusion_pick_cell builds its cell from a shipped scenario (no simulator).
+  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells cellmate::io)
+  target_compile_definitions(test_cells PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # Algorithm layers: one test binary each, under the allocation counter (their step()/update() paths are

@@ -16,6 +16,9 @@ namespace cellmate::cells {
 namespace {
 
 using Phase = OcclusionPickCell::Phase;
+using CameraView = OcclusionPickState::CameraView;
+using Reply = OcclusionPickState::Reply;
+using StopCause = OcclusionPickState::StopCause;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The model as simulated plus capsules around the simulator's gripper (cellmate/sim/cell_world.hpp: palm
@@ -163,6 +166,14 @@ const char* OcclusionPickCell::to_string(Phase p) noexcept {
       return "done";
     case Phase::kFailed:
       return "failed";
+    case Phase::kPlanPlace:
+      return "plan the place";
+    case Phase::kStopping:
+      return "stopping";
+    case Phase::kReplan:
+      return "replan";
+    case Phase::kCount:
+      break;
   }
   return "?";
 }
@@ -215,19 +226,17 @@ Result<std::unique_ptr<OcclusionPickCell>> OcclusionPickCell::create(const robot
 OcclusionPickCell::OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm,
                                      const OcclusionPickParams& p, perception::AprilTagDetector det,
                                      safety::SeparationMonitor separation, safety::GraspMonitor grasp_monitor)
+    // The IK's end effector is the model's own flange frame: worker_ (tool = flange · flange_T_tcp) minus the pad
+    // offset. worker_ik_ is that flange model: its tool = the original tool.
     : worker_(worker),
-      worker_ik_(worker.with_tool(Iso3::Identity())),
-      worker_dyn_(worker),
+      worker_ik_(worker.with_tool(worker.tool() * p.flange_T_tcp.inverse())),
+      worker_dyn_(worker.with_payload(in_last_link(worker_ik_, p.payload))),
       camera_arm_(camera_arm),
       p_(p),
       detector_(std::move(det)),
       separation_(std::move(separation)),
       grasp_monitor_(grasp_monitor) {
-  // The IK's end effector is the model's own flange frame: worker_ (tool = flange · flange_T_tcp) minus the pad
-  // offset. worker_ik_ is that flange model: its tool = the original tool.
-  worker_ik_ = worker.with_tool(worker.tool() * p.flange_T_tcp.inverse());
-  worker_dyn_ = worker.with_payload(in_last_link(worker_ik_, p.payload));
-  margin_now_ = p.planning_margin_m;
+  s_.margin = p.planning_margin_m;
 }
 
 Iso3 OcclusionPickCell::world_T_camera(const JointVector& q_cam) const {
@@ -245,41 +254,40 @@ void OcclusionPickCell::start(const hal::CellInputs& in, hal::CellOutputs& out) 
     c.q_d = in.robots[r].q;
     c.tau = JointVector::Zero(in.robots[r].q.size());
   }
-  out.commands[std::size_t(p_.worker)].gripper_width_m = gripper_cmd_ = p_.gripper_open_m;
+  out.commands[std::size_t(p_.worker)].gripper_width_m = s_.gripper_cmd = p_.gripper_open_m;
   for (std::size_t i = 0; i < in.images.size(); ++i)
-    if (in.images[i].sensor_id == p_.camera_sensor) camera_slot_ = int(i);
-  q_worker_ref_ = in.robots[std::size_t(p_.worker)].q;
-  q_home_ = q_worker_ref_;
-  q_cam_ref_ = in.robots[std::size_t(p_.camera_arm)].q;
-  dq_worker_ref_ = JointVector::Zero(q_worker_ref_.size());
-  dq_cam_ref_ = JointVector::Zero(q_cam_ref_.size());
-  scratch_dq_ = dq_worker_ref_;
-  worker_traj_.reserve();
-  camera_traj_.reserve();
-  planned_.reserve();
+    if (in.images[i].sensor_id == p_.camera_sensor) s_.camera_slot = int(i);
+  s_.q_worker_ref = in.robots[std::size_t(p_.worker)].q;
+  s_.q_home = s_.q_worker_ref;
+  s_.q_cam_ref = in.robots[std::size_t(p_.camera_arm)].q;
+  s_.dq_worker_ref = JointVector::Zero(s_.q_worker_ref.size());
+  s_.dq_cam_ref = JointVector::Zero(s_.q_cam_ref.size());
+  s_.worker_traj.reserve();
+  s_.camera_traj.reserve();
+  s_.planned.reserve();
   // The configured views' camera arm postures, each nearest the previous one.
-  JointVector prev = q_cam_ref_;
+  JointVector prev = s_.q_cam_ref;
   for (const auto& [eye, at] : p_.camera_views) {
     CameraView v;
     v.eye = eye, v.at = at;
     v.q = camera_posture(eye, at, prev);
     v.ik_done = true;
-    views_.push_back(v);
+    s_.views.push_back(v);
     if (v.q.size() > 0) prev = v.q;
   }
   int first = -1;
-  for (std::size_t v = 0; v < views_.size() && first < 0; ++v)
-    if (views_[v].q.size() == 0)
+  for (std::size_t v = 0; v < s_.views.size() && first < 0; ++v)
+    if (s_.views[v].q.size() == 0)
       out.emit(hal::EventKind::kInfo, "camera view %zu unreachable by the camera arm: skipped", v);
     else if (plan_camera_move(in, int(v), out))
       first = int(v);
   if (first >= 0) {
-    start_camera_view(first, in.time_s, out);
+    enter(start_camera_view(first, in.time_s, out), in.time_s, out);
   } else {
-    fail_reason_ = "no configured camera view reachable (block 2)";
+    s_.fail_reason = "no configured camera view reachable (block 2)";
     enter(Phase::kFailed, in.time_s, out);
   }
-  out.task_state = to_string(phase_);
+  out.task_state = to_string(s_.phase);
 }
 
 JointVector OcclusionPickCell::camera_posture(const Vec3& eye, const Vec3& at, const JointVector& prev) const {
@@ -304,29 +312,25 @@ JointVector OcclusionPickCell::camera_posture(const Vec3& eye, const Vec3& at, c
 }
 
 void OcclusionPickCell::enter(Phase ph, double t, hal::CellOutputs& out) noexcept {
-  phase_ = ph;
-  phase_t0_ = t;
+  s_.phase = ph;
+  s_.phase_t0 = t;
   if (ph == Phase::kFailed) {
-    measuring_ = false;
-    done_t_ = t;
-    out.emit(hal::EventKind::kTaskState, "occlusion_pick failed: %s", fail_reason_);
+    s_.done_t = t;
+    out.emit(hal::EventKind::kTaskState, "occlusion_pick failed: %s", s_.fail_reason);
   }
-  if (ph == Phase::kDone) {
-    measuring_ = false;
-    done_t_ = t;
-  }
+  if (ph == Phase::kDone) s_.done_t = t;
 }
 
-void OcclusionPickCell::start_camera_view(int v, double t, hal::CellOutputs& out) noexcept {
-  view_ = v;
-  ++views_tried_;
-  CameraView& cv = views_[std::size_t(v)];
+OcclusionPickCell::Phase OcclusionPickCell::start_camera_view(int v, double t, hal::CellOutputs& out) noexcept {
+  s_.view = v;
+  ++s_.views_tried;
+  State::CameraView& cv = s_.views[std::size_t(v)];
   cv.tried = true;
-  std::swap(camera_traj_, planned_camera_);  // planned by plan_camera_move(): a swap, no allocation
-  camera_traj_.t0 = t;
+  std::swap(s_.camera_traj, s_.planned_camera);  // planned by plan_camera_move(): a swap, no allocation
+  s_.camera_traj.t0 = t;
   out.emit(hal::EventKind::kTaskState, "camera arm to view %d%s, eye (%.2f, %.2f, %.2f) (%.1f s)", v,
-           cv.derived ? " (derived)" : "", cv.eye.x(), cv.eye.y(), cv.eye.z(), camera_traj_.duration());
-  enter(Phase::kCameraMove, t, out);
+           cv.derived ? " (derived)" : "", cv.eye.x(), cv.eye.y(), cv.eye.z(), s_.camera_traj.duration());
+  return Phase::kCameraMove;
 }
 
 // --- block 2: the next camera view (not real-time) ---------------------------------------------------------------
@@ -337,43 +341,43 @@ double OcclusionPickCell::corridor_clearance(const Vec3& eye) const noexcept {
   // distance, applied to the corridor instead of one posture's links). The camera arm reaching to the eye must
   // keep out of it too (it is an obstacle of the worker's planner): its shoulder → eye segment counts alike.
   robot::KinematicsData kw, kc;
-  robot::forward_kinematics(worker_, q_worker_ref_, kw);
-  robot::forward_kinematics(camera_arm_, q_cam_ref_, kc);
-  const Vec3 top = target_centre_ + Vec3(0, 0, p_.view_corridor_height_m);
+  robot::forward_kinematics(worker_, s_.q_worker_ref, kw);
+  robot::forward_kinematics(camera_arm_, s_.q_cam_ref, kc);
+  const Vec3 top = s_.target_centre + Vec3(0, 0, p_.view_corridor_height_m);
   const Vec3 shoulder = kw.world_T_link[1].translation(), cam_shoulder = kc.world_T_link[1].translation();
-  double c = std::min(segment_distance(cam_shoulder, eye, target_centre_, top).distance,
+  double c = std::min(segment_distance(cam_shoulder, eye, s_.target_centre, top).distance,
                       segment_distance(cam_shoulder, eye, top, shoulder).distance);
-  for (const Vec3& o : other_centres_)
-    c = std::min(
-        {c, segment_distance(eye, o, target_centre_, top).distance, segment_distance(eye, o, top, shoulder).distance});
+  for (const Vec3& o : s_.other_centres)
+    c = std::min({c, segment_distance(eye, o, s_.target_centre, top).distance,
+                  segment_distance(eye, o, top, shoulder).distance});
   return c;
 }
 
 int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& out) {
   (void)in;
-  if (views_tried_ >= p_.max_camera_views) return -1;
+  if (s_.views_tried >= p_.max_camera_views) return -1;
   const auto near_tried = [&](const Vec3& eye) {
-    for (const CameraView& v : views_)
+    for (const CameraView& v : s_.views)
       if (v.tried && (v.eye - eye).norm() < 0.05) return true;
     return false;
   };
   // Every tag seen no more obliquely than min_view_elevation_rad (the elevation of the eye above the tag plane).
   const auto steep_enough = [&](const Vec3& eye) {
     bool ok = true;
-    for (const Vec3& o : other_centres_)
+    for (const Vec3& o : s_.other_centres)
       ok = ok && std::atan2(eye.z() - o.z(), std::hypot(eye.x() - o.x(), eye.y() - o.y())) >= p_.min_view_elevation_rad;
-    return ok && std::atan2(eye.z() - target_centre_.z(),
-                            std::hypot(eye.x() - target_centre_.x(), eye.y() - target_centre_.y())) >=
+    return ok && std::atan2(eye.z() - s_.target_centre.z(),
+                            std::hypot(eye.x() - s_.target_centre.x(), eye.y() - s_.target_centre.y())) >=
                      p_.min_view_elevation_rad;
   };
   std::vector<std::pair<double, int>> ranked;  // (−clearance, view): best first
   // The baseline (§9's bare-bones set-up has no view selection) keeps the configured order.
-  if (p_.method == OcclusionMethod::kAllSolutions && have_geometry_ && !other_centres_.empty()) {
+  if (p_.method == OcclusionMethod::kAllSolutions && s_.have_geometry && !s_.other_centres.empty()) {
     // Derived candidates on rings around the objects' centroid, at the configured views' mean eye height and
     // below it (a lower eye keeps the camera arm's wrist within reach).
-    Vec3 c = target_centre_;
-    for (const Vec3& o : other_centres_) c += o;
-    c /= double(other_centres_.size() + 1);
+    Vec3 c = s_.target_centre;
+    for (const Vec3& o : s_.other_centres) c += o;
+    c /= double(s_.other_centres.size() + 1);
     double h = 0;
     for (const auto& ea : p_.camera_views) h += ea.first.z();
     h /= double(p_.camera_views.size());
@@ -385,24 +389,24 @@ int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& ou
           if (!steep_enough(eye)) continue;
           if (near_tried(eye)) continue;
           bool known = false;
-          for (const CameraView& v : views_) known = known || (v.derived && (v.eye - eye).norm() < 1e-9);
+          for (const CameraView& v : s_.views) known = known || (v.derived && (v.eye - eye).norm() < 1e-9);
           if (known) continue;
           CameraView v;
           v.eye = eye, v.at = c, v.derived = true;
-          views_.push_back(v);
+          s_.views.push_back(v);
         }
     // Rank by clearance rounded down to 1 cm, then the eye nearest the current one first (a shorter camera move).
-    const Vec3 here = views_[std::size_t(view_)].eye;
-    for (std::size_t i = 0; i < views_.size(); ++i)
-      if (!views_[i].tried && !near_tried(views_[i].eye))
-        ranked.emplace_back(-corridor_clearance(views_[i].eye), int(i));
+    const Vec3 here = s_.views[std::size_t(s_.view)].eye;
+    for (std::size_t i = 0; i < s_.views.size(); ++i)
+      if (!s_.views[i].tried && !near_tried(s_.views[i].eye))
+        ranked.emplace_back(-corridor_clearance(s_.views[i].eye), int(i));
     const auto key = [&](const std::pair<double, int>& r) {
-      return std::pair(std::floor(-r.first / 0.01), -(views_[std::size_t(r.second)].eye - here).norm());
+      return std::pair(std::floor(-r.first / 0.01), -(s_.views[std::size_t(r.second)].eye - here).norm());
     };
     std::stable_sort(ranked.begin(), ranked.end(), [&](const auto& a, const auto& b) { return key(a) > key(b); });
   } else {  // nothing localised yet: the configured order
-    for (std::size_t i = 0; i < views_.size(); ++i)
-      if (!views_[i].tried) ranked.emplace_back(0.0, int(i));
+    for (std::size_t i = 0; i < s_.views.size(); ++i)
+      if (!s_.views[i].tried) ranked.emplace_back(0.0, int(i));
   }
   // The camera arm's reach from its shoulder (frame 1 origin): the sum of its links' origin-to-origin lengths.
   robot::KinematicsData kc;
@@ -415,13 +419,13 @@ int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& ou
   constexpr int kMaxMoveAttempts = 6;
   int move_attempts = 0;
   for (const auto& [neg_clear, i] : ranked) {
-    CameraView& v = views_[std::size_t(i)];
+    CameraView& v = s_.views[std::size_t(i)];
     if (!v.ik_done && (v.eye - cam_shoulder).norm() > cam_reach) {  // beyond the chain's length: no IK needed
       v.ik_done = true;
       v.q.resize(0);
     }
     if (!v.ik_done) {
-      v.q = camera_posture(v.eye, v.at, q_cam_ref_);
+      v.q = camera_posture(v.eye, v.at, s_.q_cam_ref);
       v.ik_done = true;
     }
     if (v.q.size() == 0) continue;  // the camera arm cannot reach it
@@ -431,7 +435,7 @@ int OcclusionPickCell::next_view(const hal::CellInputs& in, hal::CellOutputs& ou
       if (++move_attempts >= kMaxMoveAttempts) return -1;
       continue;
     }
-    if (have_geometry_)
+    if (s_.have_geometry)
       out.emit(hal::EventKind::kInfo, "block 2: view %d ranked by sight-line clearance %.3f m from the grasp corridor",
                i, -neg_clear);
     return i;
@@ -443,26 +447,26 @@ bool OcclusionPickCell::plan_camera_move(const hal::CellInputs& in, int view, ha
   // The camera arm moves among the worker arm (held still while the camera moves) and, for ours, the operator
   // (§6's cylinders, as tracked now: the operator may move during the ~1–2 s move; the seed's planner has the same
   // snapshot). The baseline (§9, no obstacle detection) sees the table and the worker only.
-  const CameraView& v = views_[std::size_t(view)];
+  const CameraView& v = s_.views[std::size_t(view)];
   jplan::PlanningScene scene;
   add_table_and_operator(in, p_.method == OcclusionMethod::kAllSolutions, scene);
-  scene.robots.push_back({&worker_, q_worker_ref_});
+  scene.robots.push_back({&worker_, s_.q_worker_ref});
   jplan::PlannerParams pp;
-  pp.seed = p_.seed + 100 + std::uint64_t(views_tried_);
-  pp.margin_m = margin_now_;
+  pp.seed = p_.seed + 100 + std::uint64_t(s_.views_tried);
+  pp.margin_m = s_.margin;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
   const JointVector goal[1] = {v.q};
-  const jplan::PlanResult r = jplan::plan_to_goals(camera_arm_, scene, q_cam_ref_, goal, pp, paths, best);
+  const jplan::PlanResult r = jplan::plan_to_goals(camera_arm_, scene, s_.q_cam_ref, goal, pp, paths, best);
   if (r != jplan::PlanResult::kOk) {
-    ++camera_move_failures_;
+    ++s_.camera_move_failures;
     const std::string why = !best.blocked_by.empty() ? best.blocked_by : paths.empty() ? "" : paths[0].blocked_by;
     out.emit(hal::EventKind::kInfo, "camera view %d: no collision-free camera arm move (%s%s%s)", view,
              jplan::to_string(r), why.empty() ? "" : ", ", why.c_str());
     return false;
   }
-  ++camera_moves_planned_;
-  planned_camera_.set(best.waypoints, camera_arm_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when taken
+  ++s_.camera_moves_planned;
+  s_.planned_camera.set(best.waypoints, camera_arm_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when taken
   return true;
 }
 
@@ -501,10 +505,10 @@ void OcclusionPickCell::build_scene(const hal::CellInputs& in, bool with_virtual
   if (!with_virtual) return;
   // §7: the lines of sight to the other objects as pyramids (apex at the camera).
   const double h2 = 0.5 * p_.cube_size_m;
-  for (std::size_t i = 0; i < other_centres_.size(); ++i) {
-    const Vec3& c = other_centres_[i];
+  for (std::size_t i = 0; i < s_.other_centres.size(); ++i) {
+    const Vec3& c = s_.other_centres[i];
     const Vec3 outline[4] = {c + Vec3(-h2, -h2, 0), c + Vec3(h2, -h2, 0), c + Vec3(h2, h2, 0), c + Vec3(-h2, h2, 0)};
-    scene.add_sight_pyramid(camera_eye_, outline, "sight_" + std::to_string(i));
+    scene.add_sight_pyramid(s_.camera_eye, outline, "sight_" + std::to_string(i));
   }
 }
 
@@ -515,34 +519,34 @@ bool OcclusionPickCell::plan_place(const hal::CellInputs& in, hal::CellOutputs& 
   build_scene(in, p_.method == OcclusionMethod::kAllSolutions, scene);
   jplan::PlannerParams pp;
   pp.seed = p_.seed + 1;
-  pp.margin_m = margin_now_;
+  pp.margin_m = s_.margin;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
-  const JointVector goal[1] = {q_drop_above_};
-  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_worker_ref_, goal, pp, paths, best);
+  const JointVector goal[1] = {s_.q_drop_above};
+  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, s_.q_worker_ref, goal, pp, paths, best);
   std::vector<JointVector> w;
   if (r == jplan::PlanResult::kOk) {
     w = best.waypoints;
   } else if (!line_fallback) {
-    ++place_plan_failures_;
+    ++s_.place_plan_failures;
     return false;
   } else {
-    ++place_plan_failures_;
+    ++s_.place_plan_failures;
     out.emit(hal::EventKind::kInfo, "place planning failed (%s, %s): straight joint motion", jplan::to_string(r),
              best.blocked_by.c_str());
-    w = {q_worker_ref_, q_drop_above_};
+    w = {s_.q_worker_ref, s_.q_drop_above};
   }
-  w.push_back(q_drop_);
-  planned_.set(std::move(w), worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
+  w.push_back(s_.q_drop);
+  s_.planned.set(std::move(w), worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
   return true;
 }
 
 // --- monitoring during the motion and the replan after a stop: not real-time ---------------------------------------
 
 bool OcclusionPickCell::moving_arm(double t, int& robot, const JointTrajectory*& traj) const noexcept {
-  switch (phase_) {
+  switch (s_.phase) {
     case Phase::kCameraMove:
-      robot = p_.camera_arm, traj = &camera_traj_;
+      robot = p_.camera_arm, traj = &s_.camera_traj;
       break;
     case Phase::kApproach:
     case Phase::kDescend:
@@ -550,7 +554,7 @@ bool OcclusionPickCell::moving_arm(double t, int& robot, const JointTrajectory*&
     case Phase::kToDrop:
     case Phase::kRetreat:
     case Phase::kClearView:
-      robot = p_.worker, traj = &worker_traj_;
+      robot = p_.worker, traj = &s_.worker_traj;
       break;
     default:
       return false;
@@ -610,7 +614,7 @@ bool OcclusionPickCell::path_blocked(const hal::CellInputs& in, char* what, std:
   }
   const bool near = d_now < p_.monitor_stop_distance_m && d_ahead < d_now;
   if (!blocked && !near) return false;
-  stop_robot_ = r;
+  s_.stop_robot = r;
   if (blocked)
     std::snprintf(what, what_size, "the rest of the path hits %s", hit.c_str());
   else
@@ -624,23 +628,19 @@ bool OcclusionPickCell::replan(const hal::CellInputs& in, hal::CellOutputs& out)
   // included), since the moving worker may hide the target from the camera now.
   // The new path keeps monitor_stop_distance_m from the operator (not only the planning margin): a path within
   // it would be stopped again by the distance rule of path_blocked().
-  margin_now_ = std::max(p_.planning_margin_m, p_.monitor_stop_distance_m);
+  s_.margin = std::max(p_.planning_margin_m, p_.monitor_stop_distance_m);
   struct Restore {
     double& m;
     double v;
     ~Restore() { m = v; }
-  } restore{margin_now_, p_.planning_margin_m};
-  if (stop_robot_ == p_.camera_arm) return plan_camera_move(in, view_, out);
-  switch (phase_) {
-    case Phase::kApproach: {
+  } restore{s_.margin, p_.planning_margin_m};
+  if (s_.stop_robot == p_.camera_arm) return plan_camera_move(in, s_.view, out);
+  switch (s_.stop_resume) {
+    case Phase::kApproach:
       // The target where it was localised (camera pose and detections of the first plan): the camera arm may have
       // been pushed since, and the worker may hide the tag now.
-      dets_ = plan_dets_;
-      replan_pick_ = true;
-      const bool ok = plan_pick(in, out);
-      replan_pick_ = false;
-      return ok;
-    }
+      s_.dets = s_.plan_dets;
+      return plan_pick(in, out, true);
     case Phase::kToDrop:
       return plan_place(in, out, false);
     case Phase::kClearView:
@@ -650,14 +650,14 @@ bool OcclusionPickCell::replan(const hal::CellInputs& in, hal::CellOutputs& out)
     case Phase::kRetreat: {
       // The short joint lines at the cube and the drop point: resumed as the line from here to their end once
       // the operator leaves it free.
-      const JointVector& end = phase_ == Phase::kDescend ? q_grasp_
-                               : phase_ == Phase::kLift  ? q_pregrasp_
-                                                         : q_drop_above_;
+      const JointVector& end = s_.stop_resume == Phase::kDescend ? s_.q_grasp
+                               : s_.stop_resume == Phase::kLift  ? s_.q_pregrasp
+                                                                 : s_.q_drop_above;
       jplan::PlanningScene scene;
       add_operator(in, scene);
-      const jplan::CollisionChecker cc(worker_, scene, margin_now_);
-      if (line_blocked(cc, q_worker_ref_, end, nullptr)) return false;
-      planned_.set({q_worker_ref_, end}, worker_.velocity_limits(), p_.speed_scale, 0.0);
+      const jplan::CollisionChecker cc(worker_, scene, s_.margin);
+      if (line_blocked(cc, s_.q_worker_ref, end, nullptr)) return false;
+      s_.planned.set({s_.q_worker_ref, end}, worker_.velocity_limits(), p_.speed_scale, 0.0);
       return true;
     }
     default:
@@ -672,51 +672,51 @@ bool OcclusionPickCell::plan_clear(const hal::CellInputs& in, hal::CellOutputs& 
   build_scene(in, p_.method == OcclusionMethod::kAllSolutions, scene);
   jplan::PlannerParams pp;
   pp.seed = p_.seed + 2;
-  pp.margin_m = margin_now_;
+  pp.margin_m = s_.margin;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
-  const JointVector goal[1] = {q_home_};
-  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_worker_ref_, goal, pp, paths, best);
+  const JointVector goal[1] = {s_.q_home};
+  const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, s_.q_worker_ref, goal, pp, paths, best);
   if (r != jplan::PlanResult::kOk) {
     out.emit(hal::EventKind::kInfo, "after the drop: no path to the start posture (%s%s%s)", jplan::to_string(r),
              best.blocked_by.empty() ? "" : ", ", best.blocked_by.c_str());
     return false;
   }
-  planned_.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
+  s_.planned.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
   return true;
 }
 
-bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& out) {
+bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& out, bool replanning) {
   const bool ours = p_.method == OcclusionMethod::kAllSolutions;
-  const JointVector q_now = q_worker_ref_;  // the held reference: where the planned path starts
+  const JointVector q_now = s_.q_worker_ref;  // the held reference: where the planned path starts
   // Block 1: camera arm FK (a replan after a stop: the camera pose the first plan localised the target with).
-  const Iso3 O_T_C = replan_pick_ ? plan_O_T_C_ : world_T_camera(in.robots[std::size_t(p_.camera_arm)].q);
-  plan_O_T_C_ = O_T_C;
-  camera_eye_ = O_T_C.translation();
+  const Iso3 O_T_C = replanning ? s_.plan_O_T_C : world_T_camera(in.robots[std::size_t(p_.camera_arm)].q);
+  s_.plan_O_T_C = O_T_C;
+  s_.camera_eye = O_T_C.translation();
   const double down = p_.plate_thickness_m + 0.5 * p_.cube_size_m;  // tag face → cube centre
-  const perception::TagDetection* target = perception::find_tag(dets_, p_.target_tag);
+  const perception::TagDetection* target = perception::find_tag(s_.dets, p_.target_tag);
   const Iso3 world_T_face = O_T_C * target->C_T_face;
   const Vec3 centre = world_T_face * Vec3(0, 0, -down);
-  other_centres_.clear();
-  lines_.clear();
-  meas_lines_.clear();
+  s_.other_centres.clear();
+  s_.lines.clear();
+  s_.meas_lines.clear();
   for (int id : p_.visible_tags) {
-    const perception::TagDetection* d = perception::find_tag(dets_, id);
+    const perception::TagDetection* d = perception::find_tag(s_.dets, id);
     if (!d) {
       out.emit(hal::EventKind::kInfo, "tag %d not seen at planning: its line of sight is not protected", id);
       continue;
     }
     const Iso3 f = O_T_C * d->C_T_face;
-    other_centres_.push_back(f.translation());  // the tag face: what the camera must keep seeing
+    s_.other_centres.push_back(f.translation());  // the tag face: what the camera must keep seeing
     const double h2 = 0.5 * p_.tag_size_m;
     const Vec3 outline[4] = {f * Vec3(-h2, -h2, 0), f * Vec3(h2, -h2, 0), f * Vec3(h2, h2, 0), f * Vec3(-h2, h2, 0)};
-    occ::sight_lines(camera_eye_, f.translation(), outline, p_.d_th_m, lines_);
+    occ::sight_lines(s_.camera_eye, f.translation(), outline, p_.d_th_m, s_.lines);
     // For measuring partial occlusions: the lines to the tag's centre and four corners (its sight pyramid).
-    meas_lines_.push_back({camera_eye_, f.translation()});
-    for (const Vec3& v : outline) meas_lines_.push_back({camera_eye_, v});
+    s_.meas_lines.push_back({s_.camera_eye, f.translation()});
+    for (const Vec3& v : outline) s_.meas_lines.push_back({s_.camera_eye, v});
   }
-  target_centre_ = world_T_face.translation();  // block 2 ranks views against this view's localisation
-  have_geometry_ = true;
+  s_.target_centre = world_T_face.translation();  // block 2 ranks views against this view's localisation
+  s_.have_geometry = true;
   // The grasp: tool z down, fingers along the tag's x (or y) axis, whichever is nearest the radial direction.
   const Vec3 fx = world_T_face.linear().col(0);
   const double cube_yaw = std::atan2(fx.y(), fx.x());
@@ -739,19 +739,19 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
     for (const robot::CollisionShape& c : worker_.link(k).collision) r_max = std::max(r_max, c.radius);
   const double buffer = std::max(p_.d_th_m - r_max, 0.0);
   for (int turn = 0; turn < (ours ? 2 : 1) && free_goals.empty(); ++turn) {
-    grasp_turned_ = turn == 1;
+    s_.grasp_turned = turn == 1;
     goals.clear(), grasps.clear();
     grasp.linear() = AngleAxis(yaw + turn * M_PI / 2, Vec3::UnitZ()).toRotationMatrix() *
                      AngleAxis(M_PI, Vec3::UnitX()).toRotationMatrix();
     grasp.translation() = centre + Vec3(0, 0, p_.grasp_above_centre_m);
-    world_T_target_ = grasp;
+    s_.world_T_target = grasp;
 
     // Block 3: the grasp postures (all of them, or the baseline's one numeric solution from the current posture).
     std::vector<JointVector> grasp_q;
     if (ours) {
       aik::AllSolutions all;
       aik::solve_all(worker_ik_, grasp * tcp_T_flange, q_now, all);
-      ik_solutions_ = int(all.solutions.size());
+      s_.ik_solutions = int(all.solutions.size());
       for (const ik::IkSolution& s : all.solutions)
         if (s.within_limits) grasp_q.push_back(s.q);  // seed 003 §8.1: feasible = within the joint limits
     } else {
@@ -766,7 +766,7 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
           break;
         }
     }
-    feasible_ = int(grasp_q.size());
+    s_.feasible = int(grasp_q.size());
     // Block 4 (§5): the seed's criterion — the link polyline (eq. (19)) farther than d_th from every sight line,
     // d_th being the largest link radius plus a buffer. That polyline ends at the TCP, and the gripper's palm
     // reaches 10 cm across it (see with_gripper()): measured in scenario 6, with the polyline alone the palm cut
@@ -774,26 +774,27 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
     // capsule, the gripper's included, must also keep the buffer (d_th − largest radius) from the tag's sight
     // pyramid (lines to its centre and corners, Fig. 5).
     const auto seed_free = [&](const JointVector& q) {
-      return occ::occlusion_distance(worker_, q, lines_).min_distance > p_.d_th_m;
+      return occ::occlusion_distance(worker_, q, s_.lines).min_distance > p_.d_th_m;
     };
     const auto free = [&](const JointVector& q) {
-      return seed_free(q) && clearance(worker_, q, meas_lines_.data(), int(meas_lines_.size()), nullptr) > buffer;
+      return seed_free(q) && clearance(worker_, q, s_.meas_lines.data(), int(s_.meas_lines.size()), nullptr) > buffer;
     };
-    occlusion_free_ = occlusion_free_gripper_ = pregrasp_branches_ = 0;
-    max_descent_deviation_ = 0;
+    s_.occlusion_free = s_.occlusion_free_gripper = s_.pregrasp_branches = 0;
+    s_.max_descent_deviation = 0;
     std::vector<JointVector> branch;
     for (const JointVector& qg : grasp_q) {
       // Table 7's "occlusion-free solutions" (§5, §9): grasp postures passing the d_th test.
       const bool sf = seed_free(qg), f = sf && free(qg);
-      occlusion_free_ += sf;
-      occlusion_free_gripper_ += f;
+      s_.occlusion_free += sf;
+      s_.occlusion_free_gripper += f;
       // The pre-grasp, approach_height above, on the same branch (follow_branch()); every posture on the way
       // (the descent and the lift) must pass block 4 too.
       if (!follow_branch(worker_ik_, grasp * tcp_T_flange, p_.approach_height_m, qg, branch)) continue;
-      ++pregrasp_branches_;
+      ++s_.pregrasp_branches;
       // The descent and lift are executed as the joint-space line pre-grasp → grasp, not along the branch: how
       // far the tool strays from the vertical on that line.
-      max_descent_deviation_ = std::max(max_descent_deviation_, joint_line_deviation(worker_ik_, branch.back(), qg));
+      s_.max_descent_deviation =
+          std::max(s_.max_descent_deviation, joint_line_deviation(worker_ik_, branch.back(), qg));
       if (!ours) {
         goals.push_back(branch.back()), grasps.push_back(qg);
         continue;
@@ -802,16 +803,17 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
       for (std::size_t k = 1; k < branch.size() && all_free; ++k) all_free = free(branch[k]);
       if (all_free) free_goals.push_back(branch.back()), free_grasps.push_back(qg);
     }
-    candidates_ = int(free_goals.size());
+    s_.candidates = int(free_goals.size());
   }
   if (!ours) free_goals = goals, free_grasps = grasps;  // the baseline does not select
   out.emit(hal::EventKind::kInfo,
            "view %d: target at (%.3f, %.3f, %.3f), grasp%s: %d IK solutions within limits, %d occlusion-free (d_th), "
            "%d with the gripper, %d with a pre-grasp on the branch, %d candidates (descent line strays <= %.1f mm)",
-           view_, centre.x(), centre.y(), centre.z(), grasp_turned_ ? " turned by pi/2" : "", feasible_,
-           occlusion_free_, occlusion_free_gripper_, pregrasp_branches_, candidates_, 1e3 * max_descent_deviation_);
+           s_.view, centre.x(), centre.y(), centre.z(), s_.grasp_turned ? " turned by pi/2" : "", s_.feasible,
+           s_.occlusion_free, s_.occlusion_free_gripper, s_.pregrasp_branches, s_.candidates,
+           1e3 * s_.max_descent_deviation);
   if (free_goals.empty()) {
-    ++plan_failures_;
+    ++s_.plan_failures;
     return false;
   }
   // Blocks 5-6: plan to every remaining posture; the shortest path wins.
@@ -819,20 +821,20 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   build_scene(in, ours, scene);
   jplan::PlannerParams pp;
   pp.seed = p_.seed;
-  pp.margin_m = margin_now_;
+  pp.margin_m = s_.margin;
   std::vector<jplan::PlannedPath> paths;
   jplan::PlannedPath best;
   const jplan::PlanResult r = jplan::plan_to_goals(worker_, scene, q_now, free_goals, pp, paths, best);
-  paths_found_ = int(paths.size());
+  s_.paths_found = int(paths.size());
   if (r != jplan::PlanResult::kOk) {
-    ++plan_failures_;
-    out.emit(hal::EventKind::kInfo, "view %d: planning failed: %s (%s)", view_, jplan::to_string(r),
+    ++s_.plan_failures;
+    out.emit(hal::EventKind::kInfo, "view %d: planning failed: %s (%s)", s_.view, jplan::to_string(r),
              best.blocked_by.c_str());
     return false;
   }
-  q_pregrasp_ = best.waypoints.back();
-  q_grasp_ = free_grasps[std::size_t(best.goal_index)];
-  path_length_ = best.length;
+  s_.q_pregrasp = best.waypoints.back();
+  s_.q_grasp = free_grasps[std::size_t(best.goal_index)];
+  s_.path_length = best.length;
   // The drop postures, on the branch reached at the pre-grasp.
   Iso3 drop = grasp;
   drop.translation() =
@@ -841,10 +843,10 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
   drop_above.translation().z() += p_.approach_height_m;
   ik::NumericIkParams ikp;
   ik::IkSolution s;
-  if (ik::solve_ik(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, s) != ik::IkResult::kOk ||
+  if (ik::solve_ik(worker_ik_, drop_above * tcp_T_flange, s_.q_pregrasp, ikp, s) != ik::IkResult::kOk ||
       !s.within_limits) {
     std::vector<ik::IkSolution> sols;
-    ik::solve_ik_multistart(worker_ik_, drop_above * tcp_T_flange, q_pregrasp_, ikp, sols);
+    ik::solve_ik_multistart(worker_ik_, drop_above * tcp_T_flange, s_.q_pregrasp, ikp, sols);
     s.q.resize(0);
     for (const ik::IkSolution& c : sols)
       if (c.within_limits) {
@@ -852,411 +854,516 @@ bool OcclusionPickCell::plan_pick(const hal::CellInputs& in, hal::CellOutputs& o
         break;
       }
     if (s.q.size() == 0) {
-      fail_reason_ = "drop point unreachable";
+      s_.fail_reason = "drop point unreachable";
       return false;
     }
   }
-  q_drop_above_ = s.q;
-  if (ik::solve_ik(worker_ik_, drop * tcp_T_flange, q_drop_above_, ikp, s) != ik::IkResult::kOk) {
-    fail_reason_ = "drop point unreachable";
+  s_.q_drop_above = s.q;
+  if (ik::solve_ik(worker_ik_, drop * tcp_T_flange, s_.q_drop_above, ikp, s) != ik::IkResult::kOk) {
+    s_.fail_reason = "drop point unreachable";
     return false;
   }
-  q_drop_ = s.q;
-  out.emit(hal::EventKind::kInfo, "view %d: %d paths, shortest %.2f rad to posture %d (%s)", view_, paths_found_,
-           path_length_, best.goal_index, ours ? "all solutions" : "baseline");
-  planned_.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
-  planned_view_ = view_;
+  s_.q_drop = s.q;
+  out.emit(hal::EventKind::kInfo, "view %d: %d paths, shortest %.2f rad to posture %d (%s)", s_.view, s_.paths_found,
+           s_.path_length, best.goal_index, ours ? "all solutions" : "baseline");
+  s_.planned.set(best.waypoints, worker_.velocity_limits(), p_.speed_scale, 0.0);  // t0: when step() takes it
+  s_.planned_view = s_.view;
   return true;
 }
 
 // --- measurement during the motion ------------------------------------------------------------------------------
 
 void OcclusionPickCell::measure_frame(const hal::CellInputs& in) {
-  ++frames_measured_;
+  ++s_.frames_measured;
   bool lost = false;
-  for (int id : p_.visible_tags) lost = lost || perception::find_tag(dets_, id) == nullptr;
-  frames_tag_lost_ += lost;
-  occluded_by_phase_[std::size_t(phase_)] += lost;
+  for (int id : p_.visible_tags) lost = lost || perception::find_tag(s_.dets, id) == nullptr;
+  s_.frames_tag_lost += lost;
+  // Per task phase (kStopping, kReplan: the one interrupted); the hold for the place plan counts as the lift.
+  const Phase ph = task_phase() == Phase::kPlanPlace ? Phase::kLift : task_phase();
+  s_.occluded_by_phase[std::size_t(ph)] += lost;
   // Ground-truth geometry: the measured joints, the camera, the other tags' centres and corners as planned.
   const JointVector& q = in.robots[std::size_t(p_.worker)].q;
-  if (other_centres_.empty() || !q.allFinite()) return;
+  if (s_.other_centres.empty() || !q.allFinite()) return;
   double axis = kInf;
   double centre_clear = kInf, pyramid_clear = kInf;
-  for (const Vec3& c : other_centres_) {
-    const occ::Segment centre_line{camera_eye_, c};
+  for (const Vec3& c : s_.other_centres) {
+    const occ::Segment centre_line{s_.camera_eye, c};
     double a = 0;
     centre_clear = std::min(centre_clear, clearance(worker_, q, &centre_line, 1, &a));
     axis = std::min(axis, a);
   }
-  pyramid_clear = std::min(centre_clear, clearance(worker_, q, meas_lines_.data(), int(meas_lines_.size()), nullptr));
-  min_line_distance_ = std::min(min_line_distance_, axis);
-  frames_line_cut_ += centre_clear < 0;
-  frames_pyramid_cut_ += pyramid_clear < 0;
-  if (!lost) occluded_by_phase_[std::size_t(phase_)] += pyramid_clear < 0;
-  frames_below_dth_ += axis < p_.d_th_m;
+  pyramid_clear =
+      std::min(centre_clear, clearance(worker_, q, s_.meas_lines.data(), int(s_.meas_lines.size()), nullptr));
+  s_.min_line_distance = std::min(s_.min_line_distance, axis);
+  s_.frames_line_cut += centre_clear < 0;
+  s_.frames_pyramid_cut += pyramid_clear < 0;
+  if (!lost) s_.occluded_by_phase[std::size_t(ph)] += pyramid_clear < 0;
+  s_.frames_below_dth += axis < p_.d_th_m;
 }
 
 // --- the control step ----------------------------------------------------------------------------------------------
 
 void OcclusionPickCell::command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
   const double t = in.time_s;
-  if (stopping_ && stop_robot_ == p_.worker)
-    stop_.eval(t, q_worker_ref_, dq_worker_ref_);
-  else if (worker_traj_.active())
-    worker_traj_.eval(t, q_worker_ref_, dq_worker_ref_);
-  if (stopping_ && stop_robot_ == p_.camera_arm)
-    stop_.eval(t, q_cam_ref_, dq_cam_ref_);
-  else if (camera_traj_.active())
-    camera_traj_.eval(t, q_cam_ref_, dq_cam_ref_);
+  const bool stopping = s_.phase == Phase::kStopping;
+  if (stopping && s_.stop_robot == p_.worker)
+    s_.stop.eval(t, s_.q_worker_ref, s_.dq_worker_ref);
+  else if (s_.worker_traj.active())
+    s_.worker_traj.eval(t, s_.q_worker_ref, s_.dq_worker_ref);
+  if (stopping && s_.stop_robot == p_.camera_arm)
+    s_.stop.eval(t, s_.q_cam_ref, s_.dq_cam_ref);
+  else if (s_.camera_traj.active())
+    s_.camera_traj.eval(t, s_.q_cam_ref, s_.dq_cam_ref);
   // Position servo τ = kp (q_d − q) − kv q̇ with gravity fed forward: q_d = q_ref + (g(q_ref) + kv q̇_ref) / kp.
   hal::RobotCommand& w = out.commands[std::size_t(p_.worker)];
-  const JointVector gw = robot::gravity_torques(worker_dyn_, q_worker_ref_);
-  w.q_d = q_worker_ref_ + (gw + p_.servo_kv * dq_worker_ref_) / p_.servo_kp;
-  if (holding_) {  // the cube at the pad centre: its weight through the tool Jacobian
+  const JointVector gw = robot::gravity_torques(worker_dyn_, s_.q_worker_ref);
+  w.q_d = s_.q_worker_ref + (gw + p_.servo_kv * s_.dq_worker_ref) / p_.servo_kp;
+  if (s_.holding) {  // the cube at the pad centre: its weight through the tool Jacobian
     robot::KinematicsData kd;
-    robot::forward_kinematics(worker_, q_worker_ref_, kd);
+    robot::forward_kinematics(worker_, s_.q_worker_ref, kd);
     const Jacobian J = robot::tool_jacobian(worker_, kd);
     Vec6 f = Vec6::Zero();
     f.head<3>() = -p_.cube_mass_kg * worker_.gravity();
     w.q_d += J.transpose() * f / p_.servo_kp;
   }
-  w.gripper_width_m = gripper_cmd_;
+  w.gripper_width_m = s_.gripper_cmd;
   hal::RobotCommand& c = out.commands[std::size_t(p_.camera_arm)];
-  c.q_d = q_cam_ref_ + (robot::gravity_torques(camera_arm_, q_cam_ref_) + p_.servo_kv * dq_cam_ref_) / p_.servo_kp;
+  c.q_d =
+      s_.q_cam_ref + (robot::gravity_torques(camera_arm_, s_.q_cam_ref) + p_.servo_kv * s_.dq_cam_ref) / p_.servo_kp;
 }
 
 // --- perception and planning: not real-time -----------------------------------------------------------------------
 
 void OcclusionPickCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) {
-  // Monitoring (ours; the baseline, §9, does not see the operator): the rest of the path being executed against
-  // the operator as tracked now. A hit: step() stops the arm smoothly, then asks for a replan (Request::kReplan).
-  if (p_.method == OcclusionMethod::kAllSolutions && !stop_request_ && !stopping_ && request_ == Request::kNone &&
-      in.human.valid && in.human.stamp_s != monitor_stamp_) {
-    monitor_stamp_ = in.human.stamp_s;
-    stop_request_ = path_blocked(in, stop_what_, sizeof stop_what_);
+  // A new camera frame: the tags in it only when observe() will read them (a pick to plan, or measuring).
+  double stamp = -1;
+  if (s_.camera_slot >= 0) {
+    const hal::ImageView& v = in.images[std::size_t(s_.camera_slot)];
+    if (v.valid && v.stamp_s != s_.frame_stamp) {
+      stamp = v.stamp_s;
+      if (wants_detections(stamp)) detector_.detect(v, frame_dets_);
+    }
   }
-  if (camera_slot_ < 0) return;
-  const hal::ImageView& v = in.images[std::size_t(camera_slot_)];
-  if (!v.valid || v.stamp_s == frame_stamp_) return;
+  observe(in, stamp, frame_dets_, out);
+}
+
+bool OcclusionPickCell::wants_detections(double frame_stamp_s) const noexcept {
+  const bool pick = s_.phase == Phase::kDetect && s_.reply == Reply::kNone && frame_stamp_s >= s_.request_t;
+  return pick || measuring();
+}
+
+void OcclusionPickCell::observe(const hal::CellInputs& in, double frame_stamp_s,
+                                const std::vector<perception::TagDetection>& dets, hal::CellOutputs& out) {
+  // Monitoring (ours; the baseline, §9, does not see the operator): the rest of the path being executed against
+  // the operator as tracked now. A hit: step() stops the arm smoothly (guard 3), then kReplan asks for a path.
+  // Not while a request is open (the waiting phases) or a stop runs.
+  const bool waiting = s_.phase == Phase::kDetect || s_.phase == Phase::kPlanPlace || s_.phase == Phase::kStopping ||
+                       s_.phase == Phase::kReplan;
+  if (p_.method == OcclusionMethod::kAllSolutions && !s_.stop_request && !waiting && in.human.valid &&
+      in.human.stamp_s != s_.monitor_stamp) {
+    s_.monitor_stamp = in.human.stamp_s;
+    s_.stop_request = path_blocked(in, s_.stop_what, sizeof s_.stop_what);
+  }
+  if (frame_stamp_s < 0 || frame_stamp_s == s_.frame_stamp) return;
   const hal::RobotState& ws = in.robots[std::size_t(p_.worker)];
   const hal::RobotState& cs = in.robots[std::size_t(p_.camera_arm)];
   const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
-  const bool pick = request_ == Request::kPick && reply_ == Reply::kNone && v.stamp_s >= request_t_;
-  const bool place = request_ == Request::kPlace && reply_ == Reply::kNone;
-  const bool replan_now = (request_ == Request::kReplan || request_ == Request::kClear) && reply_ == Reply::kNone;
-  if (!pick && !place && !measuring_ && !replan_now) return;
-  frame_stamp_ = v.stamp_s;
-  if (pick || measuring_) detector_.detect(v, dets_);
-  if (measuring_ && joints_ok) measure_frame(in);
+  // The request the phase names (see the header comment), not yet answered.
+  const bool pick = s_.phase == Phase::kDetect && s_.reply == Reply::kNone && frame_stamp_s >= s_.request_t;
+  const bool place = s_.phase == Phase::kPlanPlace && s_.reply == Reply::kNone;
+  const bool replan_now = s_.phase == Phase::kReplan && s_.reply == Reply::kNone;
+  const bool measure = measuring();
+  if (!pick && !place && !measure && !replan_now) return;
+  s_.frame_stamp = frame_stamp_s;
+  if (pick || measure) s_.dets = dets;
+  if (measure && joints_ok) measure_frame(in);
   if (!joints_ok) return;  // plan on a frame with valid joints
   if (replan_now) {
-    const bool clear = request_ == Request::kClear;
-    replan_attempts_ += !clear;
+    const bool clear = s_.stop_cause == StopCause::kDrop;
+    s_.replan_attempts += !clear;
     if (clear ? plan_clear(in, out) : replan(in, out))
-      reply_ = Reply::kReplanned;
-    else if (in.time_s - request_t_ > p_.replan_wait_s)
-      reply_ = Reply::kReplanFailed;
+      s_.reply = Reply::kReplanned;
+    else if (in.time_s - s_.request_t > p_.replan_wait_s)
+      s_.reply = Reply::kReplanFailed;
     return;
   }
   if (place) {
     plan_place(in, out);
-    reply_ = Reply::kPlacePlanned;
+    s_.reply = Reply::kPlacePlanned;
     return;
   }
   if (!pick) return;
-  if (perception::find_tag(dets_, p_.target_tag)) {
+  if (perception::find_tag(s_.dets, p_.target_tag)) {
     if (plan_pick(in, out)) {
-      reply_ = Reply::kPickPlanned;
-      plan_dets_ = dets_;
+      s_.reply = Reply::kPickPlanned;
+      s_.plan_dets = s_.dets;
       return;
     }
-    out.emit(hal::EventKind::kTaskState, "view %d: no occlusion-free path: next camera view (block 2)", view_);
-  } else if (v.stamp_s - request_t_ > p_.detect_timeout_s) {
-    out.emit(hal::EventKind::kTaskState, "view %d: target tag %d not detected: next camera view (block 2)", view_,
+    out.emit(hal::EventKind::kTaskState, "view %d: no occlusion-free path: next camera view (block 2)", s_.view);
+  } else if (frame_stamp_s - s_.request_t > p_.detect_timeout_s) {
+    out.emit(hal::EventKind::kTaskState, "view %d: target tag %d not detected: next camera view (block 2)", s_.view,
              p_.target_tag);
   } else {
     return;  // wait for another frame
   }
-  reply_view_ = next_view(in, out);
-  reply_ = reply_view_ >= 0 ? Reply::kNextView : Reply::kNoView;
-  if (reply_ == Reply::kNoView && !*fail_reason_)
-    fail_reason_ = drops_ > 0 ? "the cube was dropped while carrying and not found again (no camera view left)"
-                              : "no camera view left (block 2)";
+  s_.reply_view = next_view(in, out);
+  s_.reply = s_.reply_view >= 0 ? Reply::kNextView : Reply::kNoView;
+  if (s_.reply == Reply::kNoView && !*s_.fail_reason)
+    s_.fail_reason = s_.drops > 0 ? "the cube was dropped while carrying and not found again (no camera view left)"
+                                  : "no camera view left (block 2)";
 }
 
 // --- the control step: real-time ------------------------------------------------------------------------------------
 
+OcclusionPickCell::Phase OcclusionPickCell::task_phase() const noexcept {
+  return s_.phase == Phase::kStopping || s_.phase == Phase::kReplan ? s_.stop_resume : s_.phase;
+}
+
+OcclusionPickCell::Tick OcclusionPickCell::read(const hal::CellInputs& in) const noexcept {
+  Tick k;
+  k.t = in.time_s;
+  k.ws = &in.robots[std::size_t(p_.worker)];
+  k.cs = &in.robots[std::size_t(p_.camera_arm)];
+  for (const hal::RobotState* s : {k.ws, k.cs})
+    if (!k.bad_input)
+      k.bad_input = !s->joints_valid                          ? "missing"
+                    : !s->q.allFinite()                       ? "non-finite"
+                    : !(k.t - s->stamp_s <= p_.stale_joint_s) ? "stale"
+                                                              : nullptr;
+  const JointTrajectory& w = s_.worker_traj;
+  const JointTrajectory& c = s_.camera_traj;
+  k.ended_w = !w.active() || k.t - w.t0 >= w.duration();
+  k.ended_c = !c.active() || k.t - c.t0 >= c.duration();
+  return k;
+}
+
 void OcclusionPickCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
-  const double t = in.time_s;
-  const hal::RobotState& ws = in.robots[std::size_t(p_.worker)];
-  const hal::RobotState& cs = in.robots[std::size_t(p_.camera_arm)];
-  const bool joints_ok = ws.joints_valid && cs.joints_valid && ws.q.allFinite() && cs.q.allFinite();
+  const Tick k = read(in);
   // Both arms' capsules against the operator's cylinders as the planner and the monitor see them (cellmate/safety);
   // the cell's own separation estimate is the worker's with the cylinders at half their radius.
-  if (in.human.valid && joints_ok) {
-    const double d_worker = separation_.distance(0, ws.q, in.human).distance_m;
-    const double d_camera = separation_.distance(1, cs.q, in.human).distance_m;
-    min_tracked_separation_ = std::min(min_tracked_separation_, d_worker + 0.5 * p_.operator_arm_radius_m);
-    min_arm_operator_ = std::min({min_arm_operator_, d_worker, d_camera});
+  if (in.human.valid && !k.bad_input) {
+    const double d_worker = separation_.distance(0, k.ws->q, in.human).distance_m;
+    const double d_camera = separation_.distance(1, k.cs->q, in.human).distance_m;
+    s_.min_tracked_separation = std::min(s_.min_tracked_separation, d_worker + 0.5 * p_.operator_arm_radius_m);
+    s_.min_arm_operator = std::min({s_.min_arm_operator, d_worker, d_camera});
   }
+  Phase next = s_.phase;
+  if (!guards(k, out, next)) next = dispatch(k, out);
+  if (next != s_.phase) enter(next, k.t, out);
+  command(in, out);
+  out.task_state = to_string(s_.phase);
+}
 
-  const bool ended_w = !worker_traj_.active() || t - worker_traj_.t0 >= worker_traj_.duration();
-  const bool ended_c = !camera_traj_.active() || t - camera_traj_.t0 >= camera_traj_.duration();
-  // A smooth stop of `robot` from its reference's position and velocity now (see command()).
-  const auto start_stop = [&](int robot) noexcept {
-    stop_robot_ = robot;
-    JointTrajectory& tr = robot == p_.worker ? worker_traj_ : camera_traj_;
-    JointVector q0, dq0;  // fixed capacity: no allocation
-    tr.eval(t, q0, dq0);
-    stop_.start(t, q0, dq0, p_.stop_decel_rad_s2);  // v(s) = v0 (1 − 3s² + 2s³), T from the peak deceleration
-    stopping_ = true;
-  };
-  const auto go_line = [&](const JointVector& a, const JointVector& b, Phase next) noexcept {
-    worker_traj_.set_line(a, b, worker_.velocity_limits(), p_.speed_scale, t);
-    enter(next, t, out);
-  };
-  // A reply's trajectory replaces the current one (a swap: no allocation), starting now.
-  const auto take_planned = [&]() noexcept {
-    std::swap(worker_traj_, planned_);
-    worker_traj_.t0 = t;
-    hold_s_ += t - request_t_;
-    request_ = Request::kNone;
-    reply_ = Reply::kNone;
-  };
+bool OcclusionPickCell::guards(const Tick& k, hal::CellOutputs& out, Phase& next) noexcept {
   // The grasp while carrying (lift, the hold for the place plan, to the drop point): the pads' opening must stay
   // the one measured at the grasp. Narrower = the cube slipped out (the fingers closed further); wider = it
-  // turned between the pads. Reaction: open, report the drop, hold, and pick again from the current view (the
-  // cube fell onto the table) up to max_repicks times; then fail with the reason — never placed silently.
+  // turned between the pads. The monitor runs every tick (disarmed on bad input), its verdict is guard 2.
+  const Phase tp = task_phase();
   safety::GraspMonitor::Input gin;  // cellmate/safety/grasp_monitor.hpp: |width − width at the grasp| > slip width
-  gin.time_s = t;
-  gin.armed = holding_ && joints_ok && (phase_ == Phase::kLift || phase_ == Phase::kToDrop);
-  gin.width_m = ws.gripper_width_m;
-  gin.reference_width_m = grasp_width_;
+  gin.time_s = k.t;
+  gin.armed = s_.holding && !k.bad_input && (tp == Phase::kLift || tp == Phase::kPlanPlace || tp == Phase::kToDrop);
+  gin.width_m = k.ws->gripper_width_m;
+  gin.reference_width_m = s_.grasp_width;
   safety::GraspMonitor::Output gout;
-  if (grasp_monitor_.step(gin, gout) == safety::GraspStatus::kSlipped) {
-    ++drops_;
-    holding_ = false;
-    gripper_cmd_ = p_.gripper_open_m;
+  const bool slipped = grasp_monitor_.step(gin, gout) == safety::GraspStatus::kSlipped;
+
+  // 1 Bad joint input: hold (no transition); the references go on (command() never reads the joints).
+  if (k.bad_input != s_.bad_input && (k.bad_input == nullptr || s_.bad_input == nullptr)) {
+    if (k.bad_input)
+      out.emit(hal::EventKind::kSafety, "joint input %s: holding in %s", k.bad_input, to_string(s_.phase));
+    else
+      out.emit(hal::EventKind::kSafety, "joint input valid again (%s)", to_string(s_.phase));
+  }
+  s_.bad_input = k.bad_input;
+  if (k.bad_input) return true;
+
+  // 2 A drop while carrying: open, report it, stop smoothly (a stop already running goes on), then back to the
+  // start posture, out of the camera's view — stopped mid-transport the arm may stand between the camera and the
+  // fallen cube — and look for it again from the current view (kReplan, kClearView, kDetect), up to max_repicks
+  // times; then fail with the reason — never placed silently.
+  if (slipped) {
+    ++s_.drops;
+    s_.holding = false;
+    s_.gripper_cmd = p_.gripper_open_m;
     out.emit(hal::EventKind::kTaskState, "dropped while carrying (%s): width %.1f mm, %.1f mm at the grasp",
-             to_string(phase_), 1e3 * ws.gripper_width_m, 1e3 * grasp_width_);
-    // The arm stops smoothly (a stop already running goes on), then moves back to its start posture, out of the
-    // camera's view — stopped mid-transport it may stand between the camera and the fallen cube — and the cube
-    // is looked for again from the current view (Request::kClear, then kClearView, then kDetect).
-    stop_request_ = false;
-    request_ = Request::kNone, reply_ = Reply::kNone;
-    if (drops_ <= p_.max_repicks) {
-      if (!stopping_) start_stop(p_.worker);
-      stop_cause_ = StopCause::kDrop;
+             to_string(tp), 1e3 * k.ws->gripper_width_m, 1e3 * s_.grasp_width);
+    s_.stop_request = false;
+    s_.reply = Reply::kNone;
+    if (s_.drops <= p_.max_repicks) {
+      if (s_.phase != Phase::kStopping) start_stop(p_.worker, k.t);
+      s_.stop_cause = StopCause::kDrop;
+      s_.stop_resume = Phase::kClearView;
+      next = Phase::kStopping;
     } else {
-      stopping_ = false;
-      worker_traj_.set_line(q_worker_ref_, q_worker_ref_, worker_.velocity_limits(), p_.speed_scale, t);
-      request_ = Request::kNone;
-      fail_reason_ = "the cube was dropped while carrying";
-      enter(Phase::kFailed, t, out);
+      s_.worker_traj.set_line(s_.q_worker_ref, s_.q_worker_ref, worker_.velocity_limits(), p_.speed_scale, k.t);
+      s_.fail_reason = "the cube was dropped while carrying";
+      next = Phase::kFailed;
     }
+    return true;
   }
-  // Monitoring's stop (perceive() found the rest of the path blocked by the operator): from the reference's
-  // position and velocity now to rest along the same joint direction (command(): position and velocity
-  // continuous, no jump in q_d), then hold there and ask perceive() for a path from there.
-  if (stop_request_ && !stopping_ && request_ == Request::kNone && joints_ok) {
-    stop_request_ = false;
-    start_stop(stop_robot_);
-    stop_cause_ = StopCause::kOperator;
-    ++operator_stops_;
+
+  // 3 The monitor (perceive()) found the rest of the path blocked by the operator: a smooth stop from the
+  // reference's position and velocity now to rest along the same joint direction (command(): position and
+  // velocity continuous, no jump in q_d), then kReplan asks perceive() for a path from there.
+  if (s_.stop_request && s_.phase != Phase::kStopping) {
+    s_.stop_request = false;
+    s_.stop_resume = s_.phase;
+    start_stop(s_.stop_robot, k.t);
+    s_.stop_cause = StopCause::kOperator;
+    ++s_.operator_stops;
     out.emit(hal::EventKind::kSafety, "operator in the path of the %s (%s; %s): smooth stop in %.2f s",
-             stop_robot_ == p_.worker ? "worker" : "camera arm", to_string(phase_), stop_what_, stop_.T);
+             s_.stop_robot == p_.worker ? "worker" : "camera arm", to_string(s_.phase), s_.stop_what, s_.stop.T);
+    next = Phase::kStopping;
+    return true;
   }
-  if (stopping_ && stop_.finished(t)) {
-    stopping_ = false;
-    const JointVector q_end = stop_.end();  // the profile's end (fixed capacity)
-    JointTrajectory& tr = stop_robot_ == p_.worker ? worker_traj_ : camera_traj_;
-    const JointVector& v_max = stop_robot_ == p_.worker ? worker_.velocity_limits() : camera_arm_.velocity_limits();
-    tr.set_line(q_end, q_end, v_max, p_.speed_scale, t);  // hold where it stopped
-    if (stop_cause_ == StopCause::kDrop) {
-      request_ = Request::kClear, request_t_ = t, reply_ = Reply::kNone;
-    } else if (operator_stops_ > p_.max_operator_replans) {
-      fail_reason_ = "the operator blocked the path more often than max_operator_replans";
-      enter(Phase::kFailed, t, out);
-    } else {
-      request_ = Request::kReplan, request_t_ = t, reply_ = Reply::kNone;
-    }
+  return false;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::dispatch(const Tick& k, hal::CellOutputs& out) noexcept {
+  switch (s_.phase) {
+    case Phase::kCameraMove:
+      return on_camera_move(k, out);
+    case Phase::kDetect:
+      return on_detect(k, out);
+    case Phase::kApproach:
+      return on_approach(k, out);
+    case Phase::kDescend:
+      return on_descend(k, out);
+    case Phase::kGrasp:
+      return on_grasp(k, out);
+    case Phase::kLift:
+      return on_lift(k, out);
+    case Phase::kPlanPlace:
+      return on_plan_place(k, out);
+    case Phase::kToDrop:
+      return on_to_drop(k, out);
+    case Phase::kRelease:
+      return on_release(k, out);
+    case Phase::kRetreat:
+      return on_retreat(k, out);
+    case Phase::kClearView:
+      return on_clear_view(k, out);
+    case Phase::kStopping:
+      return on_stopping(k, out);
+    case Phase::kReplan:
+      return on_replan(k, out);
+    case Phase::kDone:
+    case Phase::kFailed:
+    case Phase::kCount:
+      break;
   }
-  if (stopping_ || (request_ != Request::kNone && reply_ == Reply::kNone)) {
-    // Hold while perceive() works: the references stay at the trajectories' end postures, velocity zero (or the
-    // stop profile runs, command()).
-  } else if ((request_ == Request::kReplan || request_ == Request::kClear) && joints_ok) {
-    const bool clear = request_ == Request::kClear;
-    if (reply_ == Reply::kReplanned && clear) {
-      take_planned();
-      enter(Phase::kClearView, t, out);
-    } else if (reply_ == Reply::kReplanned) {
-      ++replans_operator_;
-      if (stop_robot_ == p_.worker) {
-        take_planned();
-      } else {
-        std::swap(camera_traj_, planned_camera_);
-        camera_traj_.t0 = t;
-        hold_s_ += t - request_t_;
-        request_ = Request::kNone, reply_ = Reply::kNone;
-      }
-      out.emit(hal::EventKind::kTaskState, "replanned around the operator (%s), replan %d", to_string(phase_),
-               replans_operator_);
-    } else {
-      request_ = Request::kNone, reply_ = Reply::kNone;
-      fail_reason_ = clear ? "the cube was dropped while carrying; no path out of the camera's view"
+  return s_.phase;
+}
+
+void OcclusionPickCell::start_stop(int robot, double t) noexcept {
+  s_.stop_robot = robot;
+  const JointTrajectory& tr = robot == p_.worker ? s_.worker_traj : s_.camera_traj;
+  JointVector q0, dq0;  // fixed capacity: no allocation
+  tr.eval(t, q0, dq0);
+  s_.stop.start(t, q0, dq0, p_.stop_decel_rad_s2);  // v(s) = v0 (1 − 3s² + 2s³), T from the peak deceleration
+}
+
+void OcclusionPickCell::take_planned(double t) noexcept {
+  std::swap(s_.worker_traj, s_.planned);
+  s_.worker_traj.t0 = t;
+  s_.hold_s += t - s_.request_t;
+  s_.reply = Reply::kNone;
+}
+
+void OcclusionPickCell::go_line(const JointVector& a, const JointVector& b, double t) noexcept {
+  s_.worker_traj.set_line(a, b, worker_.velocity_limits(), p_.speed_scale, t);
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_camera_move(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!k.ended_c || k.t - (s_.camera_traj.t0 + s_.camera_traj.duration()) < p_.settle_s) return Phase::kCameraMove;
+  s_.reply = Reply::kNone, s_.request_t = k.t;  // kDetect: perceive() plans the pick (blocks 1, 3–6)
+  return Phase::kDetect;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_detect(const Tick& k, hal::CellOutputs& out) noexcept {
+  if (s_.reply == Reply::kPickPlanned) {
+    take_planned(k.t);
+    s_.pick_start_t = k.t;  // measuring from here (measuring())
+    return Phase::kApproach;
+  }
+  if (s_.reply == Reply::kNextView || s_.reply == Reply::kNoView) {  // block 2
+    const bool next = s_.reply == Reply::kNextView;
+    s_.hold_s += k.t - s_.request_t;
+    s_.reply = Reply::kNone;
+    return next ? start_camera_view(s_.reply_view, k.t, out) : Phase::kFailed;
+  }
+  return Phase::kDetect;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_approach(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!k.ended_w) return Phase::kApproach;
+  go_line(s_.q_pregrasp, s_.q_grasp, k.t);
+  return Phase::kDescend;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_descend(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!k.ended_w) return Phase::kDescend;
+  s_.gripper_cmd = 0.0;
+  return Phase::kGrasp;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_grasp(const Tick& k, hal::CellOutputs& out) noexcept {
+  if (k.t - s_.phase_t0 < p_.grasp_settle_s) return Phase::kGrasp;
+  if (k.ws->gripper_width_m < p_.grasp_min_width_m) {
+    s_.fail_reason = "the gripper closed on nothing";
+    s_.gripper_cmd = p_.gripper_open_m;
+    return Phase::kFailed;
+  }
+  s_.grasped = s_.holding = true;
+  s_.grasp_width = k.ws->gripper_width_m;
+  out.emit(hal::EventKind::kTaskState, "grasped (width %.1f mm)", 1e3 * k.ws->gripper_width_m);
+  go_line(s_.q_grasp, s_.q_pregrasp, k.t);
+  return Phase::kLift;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_lift(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!k.ended_w) return Phase::kLift;
+  s_.reply = Reply::kNone, s_.request_t = k.t;  // kPlanPlace: perceive() plans the place
+  return Phase::kPlanPlace;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_plan_place(const Tick& k, hal::CellOutputs&) noexcept {
+  if (s_.reply != Reply::kPlacePlanned) return Phase::kPlanPlace;
+  take_planned(k.t);
+  return Phase::kToDrop;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_to_drop(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!k.ended_w) return Phase::kToDrop;
+  s_.release_width = k.ws->gripper_width_m;
+  robot::KinematicsData kd;
+  robot::forward_kinematics(worker_, k.ws->q, kd);
+  s_.release_pad_z = (kd.world_T_link[std::size_t(worker_.dof())] * worker_.tool()).translation().z();
+  robot::forward_kinematics(worker_, s_.q_worker_ref, kd);
+  s_.release_pad_z_ref = (kd.world_T_link[std::size_t(worker_.dof())] * worker_.tool()).translation().z();
+  return Phase::kRelease;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_release(const Tick& k, hal::CellOutputs& out) noexcept {
+  // Open as a ramp from the held width, so the pads' 70 N squeeze does not vanish in one step. The cube flung off
+  // the table in scenario 5 (seeds 1 and 6) was pressed onto the table when released (fixed by
+  // drop_release_height_m); with that cause gone the ramp is a precaution (docs/occlusion_pick.md).
+  const double tau = k.t - s_.phase_t0;
+  s_.gripper_cmd = p_.release_ramp_s > 0
+                       ? std::min(p_.gripper_open_m,
+                                  s_.release_width + (p_.gripper_open_m - s_.release_width) * tau / p_.release_ramp_s)
+                       : p_.gripper_open_m;
+  if (tau < p_.release_ramp_s + p_.release_s) return Phase::kRelease;
+  s_.holding = false;
+  s_.placed = true;
+  out.emit(hal::EventKind::kTaskState,
+           "placed at the drop point (released at width %.1f mm, pad centre z %.4f m, reference %.4f m)",
+           1e3 * s_.release_width, s_.release_pad_z, s_.release_pad_z_ref);
+  go_line(s_.q_drop, s_.q_drop_above, k.t);
+  return Phase::kRetreat;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_retreat(const Tick& k, hal::CellOutputs& out) noexcept {
+  if (!k.ended_w) return Phase::kRetreat;
+  out.emit(hal::EventKind::kTaskState, "done: %d frames measured, other tag lost in %d, line cut in %d",
+           s_.frames_measured, s_.frames_tag_lost, s_.frames_line_cut);
+  return Phase::kDone;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_clear_view(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!k.ended_w) return Phase::kClearView;
+  // Out of the camera's view: look for the fallen cube (the same view), on frames from settle_s on.
+  s_.reply = Reply::kNone, s_.request_t = k.t + p_.settle_s;
+  return Phase::kDetect;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_stopping(const Tick& k, hal::CellOutputs&) noexcept {
+  if (!s_.stop.finished(k.t)) return Phase::kStopping;
+  const JointVector q_end = s_.stop.end();  // the profile's end (fixed capacity)
+  const bool worker = s_.stop_robot == p_.worker;
+  JointTrajectory& tr = worker ? s_.worker_traj : s_.camera_traj;
+  tr.set_line(q_end, q_end, worker ? worker_.velocity_limits() : camera_arm_.velocity_limits(), p_.speed_scale,
+              k.t);  // hold where it stopped
+  if (s_.stop_cause == StopCause::kOperator && s_.operator_stops > p_.max_operator_replans) {
+    s_.fail_reason = "the operator blocked the path more often than max_operator_replans";
+    return Phase::kFailed;
+  }
+  s_.reply = Reply::kNone, s_.request_t = k.t;  // kReplan: perceive() plans from here
+  return Phase::kReplan;
+}
+
+OcclusionPickCell::Phase OcclusionPickCell::on_replan(const Tick& k, hal::CellOutputs& out) noexcept {
+  if (s_.reply == Reply::kNone) return Phase::kReplan;
+  const bool clear = s_.stop_cause == StopCause::kDrop;
+  if (s_.reply != Reply::kReplanned) {
+    s_.reply = Reply::kNone;
+    s_.fail_reason = clear ? "the cube was dropped while carrying; no path out of the camera's view"
                            : "no path around the operator within replan_wait_s after a stop";
-      enter(Phase::kFailed, t, out);
-    }
-  } else if (joints_ok) {
-    switch (phase_) {
-      case Phase::kCameraMove:
-        if (ended_c && t - (camera_traj_.t0 + camera_traj_.duration()) >= p_.settle_s) {
-          enter(Phase::kDetect, t, out);
-          request_ = Request::kPick, request_t_ = t, reply_ = Reply::kNone;
-        }
-        break;
-      case Phase::kDetect:
-        if (reply_ == Reply::kPickPlanned) {
-          take_planned();
-          measuring_ = true;
-          pick_start_t_ = t;
-          enter(Phase::kApproach, t, out);
-        } else if (reply_ == Reply::kNextView || reply_ == Reply::kNoView) {
-          const bool next = reply_ == Reply::kNextView;
-          hold_s_ += t - request_t_;
-          request_ = Request::kNone, reply_ = Reply::kNone;
-          if (next)
-            start_camera_view(reply_view_, t, out);
-          else
-            enter(Phase::kFailed, t, out);
-        }
-        break;
-      case Phase::kApproach:
-        if (ended_w) go_line(q_pregrasp_, q_grasp_, Phase::kDescend);
-        break;
-      case Phase::kDescend:
-        if (ended_w) {
-          gripper_cmd_ = 0.0;
-          enter(Phase::kGrasp, t, out);
-        }
-        break;
-      case Phase::kGrasp:
-        if (t - phase_t0_ >= p_.grasp_settle_s) {
-          if (ws.gripper_width_m < p_.grasp_min_width_m) {
-            fail_reason_ = "the gripper closed on nothing";
-            gripper_cmd_ = p_.gripper_open_m;
-            enter(Phase::kFailed, t, out);
-          } else {
-            grasped_ = holding_ = true;
-            grasp_width_ = ws.gripper_width_m;
-            out.emit(hal::EventKind::kTaskState, "grasped (width %.1f mm)", 1e3 * ws.gripper_width_m);
-            go_line(q_grasp_, q_pregrasp_, Phase::kLift);
-          }
-        }
-        break;
-      case Phase::kLift:
-        if (reply_ == Reply::kPlacePlanned) {
-          take_planned();
-          enter(Phase::kToDrop, t, out);
-        } else if (ended_w) {
-          request_ = Request::kPlace, request_t_ = t, reply_ = Reply::kNone;  // planned in perceive()
-        }
-        break;
-      case Phase::kToDrop:
-        if (ended_w) {
-          release_width_ = ws.gripper_width_m;
-          robot::KinematicsData kd;
-          robot::forward_kinematics(worker_, ws.q, kd);
-          release_pad_z_ = (kd.world_T_link[std::size_t(worker_.dof())] * worker_.tool()).translation().z();
-          robot::forward_kinematics(worker_, q_worker_ref_, kd);
-          release_pad_z_ref_ = (kd.world_T_link[std::size_t(worker_.dof())] * worker_.tool()).translation().z();
-          enter(Phase::kRelease, t, out);
-        }
-        break;
-      case Phase::kRelease:
-        // Open as a ramp from the held width, so the pads' 70 N squeeze does not vanish in one step. The cube
-        // flung off the table in scenario 5 (seeds 1 and 6) was pressed onto the table when released (fixed by
-        // drop_release_height_m); with that cause gone the ramp is a precaution (docs/occlusion_pick.md).
-        gripper_cmd_ = p_.release_ramp_s > 0
-                           ? std::min(p_.gripper_open_m, release_width_ + (p_.gripper_open_m - release_width_) *
-                                                                              (t - phase_t0_) / p_.release_ramp_s)
-                           : p_.gripper_open_m;
-        if (t - phase_t0_ >= p_.release_ramp_s + p_.release_s) {
-          holding_ = false;
-          placed_ = true;
-          out.emit(hal::EventKind::kTaskState,
-                   "placed at the drop point (released at width %.1f mm, pad centre z %.4f m, reference %.4f m)",
-                   1e3 * release_width_, release_pad_z_, release_pad_z_ref_);
-          go_line(q_drop_, q_drop_above_, Phase::kRetreat);
-        }
-        break;
-      case Phase::kRetreat:
-        if (ended_w) {
-          out.emit(hal::EventKind::kTaskState, "done: %d frames measured, other tag lost in %d, line cut in %d",
-                   frames_measured_, frames_tag_lost_, frames_line_cut_);
-          enter(Phase::kDone, t, out);
-        }
-        break;
-      case Phase::kClearView:
-        if (ended_w) {  // out of the camera's view: look for the fallen cube (the same view)
-          enter(Phase::kDetect, t, out);
-          request_ = Request::kPick, request_t_ = t + p_.settle_s, reply_ = Reply::kNone;
-        }
-        break;
-      case Phase::kDone:
-      case Phase::kFailed:
-        break;
-    }
+    return Phase::kFailed;
   }
-  command(in, out);
-  out.task_state = to_string(phase_);
+  if (clear) {
+    take_planned(k.t);
+    return Phase::kClearView;
+  }
+  ++s_.replans_operator;
+  if (s_.stop_robot == p_.worker) {
+    take_planned(k.t);
+  } else {
+    std::swap(s_.camera_traj, s_.planned_camera);
+    s_.camera_traj.t0 = k.t;
+    s_.hold_s += k.t - s_.request_t;
+    s_.reply = Reply::kNone;
+  }
+  out.emit(hal::EventKind::kTaskState, "replanned around the operator (%s), replan %d", to_string(s_.stop_resume),
+           s_.replans_operator);
+  return s_.stop_resume;
 }
 
 std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
   // Table 7's "attempt with an occlusion during the motion": the other tag lost in a frame, or a link capsule
   // cutting a line camera → its centre or a corner (the sight pyramid).
-  const bool occluded_tag = frames_tag_lost_ > 0, occluded_geo = frames_line_cut_ > 0;
-  const bool occluded = occluded_tag || frames_pyramid_cut_ > 0;
-  const bool success = placed_ && !occluded;
+  const bool occluded_tag = s_.frames_tag_lost > 0, occluded_geo = s_.frames_line_cut > 0;
+  const bool occluded = occluded_tag || s_.frames_pyramid_cut > 0;
+  const bool success = s_.placed && !occluded;
   std::vector<Metric> m = {
       {"method_baseline", p_.method == OcclusionMethod::kBaseline ? 1.0 : 0.0, ""},
-      {"camera_views_used", double(views_tried_), ""},
-      {"planned_view", double(planned_view_), ""},
-      {"grasp_turned", grasp_turned_ ? 1.0 : 0.0, ""},
-      {"planned_view_derived", planned_view_ >= 0 && views_[std::size_t(planned_view_)].derived ? 1.0 : 0.0, ""},
-      {"planning_hold_time", hold_s_, "s"},
-      {"ik_solutions", double(ik_solutions_), ""},
-      {"feasible_solutions", double(feasible_), ""},
-      {"occlusion_free_solutions", double(occlusion_free_), ""},
-      {"occlusion_free_with_gripper", double(occlusion_free_gripper_), ""},
-      {"pregrasp_branches", double(pregrasp_branches_), ""},
-      {"candidate_postures", double(candidates_), ""},
-      {"descent_line_deviation", max_descent_deviation_, "m"},
-      {"paths_found", double(paths_found_), ""},
-      {"path_length", path_length_, "rad"},
-      {"plan_failures", double(plan_failures_), ""},
-      {"camera_moves_planned", double(camera_moves_planned_), ""},
-      {"camera_move_plan_failures", double(camera_move_failures_), ""},
-      {"frames_measured", double(frames_measured_), ""},
-      {"frames_other_tag_lost", double(frames_tag_lost_), ""},
-      {"frames_sight_line_cut", double(frames_line_cut_), ""},
-      {"frames_sight_pyramid_cut", double(frames_pyramid_cut_), ""},
-      {"place_plan_failures", double(place_plan_failures_), ""},
-      {"frames_sight_line_within_d_th", double(frames_below_dth_), ""},
+      {"camera_views_used", double(s_.views_tried), ""},
+      {"planned_view", double(s_.planned_view), ""},
+      {"grasp_turned", s_.grasp_turned ? 1.0 : 0.0, ""},
+      {"planned_view_derived", s_.planned_view >= 0 && s_.views[std::size_t(s_.planned_view)].derived ? 1.0 : 0.0, ""},
+      {"planning_hold_time", s_.hold_s, "s"},
+      {"ik_solutions", double(s_.ik_solutions), ""},
+      {"feasible_solutions", double(s_.feasible), ""},
+      {"occlusion_free_solutions", double(s_.occlusion_free), ""},
+      {"occlusion_free_with_gripper", double(s_.occlusion_free_gripper), ""},
+      {"pregrasp_branches", double(s_.pregrasp_branches), ""},
+      {"candidate_postures", double(s_.candidates), ""},
+      {"descent_line_deviation", s_.max_descent_deviation, "m"},
+      {"paths_found", double(s_.paths_found), ""},
+      {"path_length", s_.path_length, "rad"},
+      {"plan_failures", double(s_.plan_failures), ""},
+      {"camera_moves_planned", double(s_.camera_moves_planned), ""},
+      {"camera_move_plan_failures", double(s_.camera_move_failures), ""},
+      {"frames_measured", double(s_.frames_measured), ""},
+      {"frames_other_tag_lost", double(s_.frames_tag_lost), ""},
+      {"frames_sight_line_cut", double(s_.frames_line_cut), ""},
+      {"frames_sight_pyramid_cut", double(s_.frames_pyramid_cut), ""},
+      {"place_plan_failures", double(s_.place_plan_failures), ""},
+      {"frames_sight_line_within_d_th", double(s_.frames_below_dth), ""},
       {"occlusion_tag_lost", occluded_tag ? 1.0 : 0.0, ""},
       {"occlusion_sight_line_cut", occluded_geo ? 1.0 : 0.0, ""},
       {"occlusion_during_motion", occluded ? 1.0 : 0.0, ""},
-      {"min_sight_line_distance", frames_measured_ && !other_centres_.empty() ? min_line_distance_ : -1.0, "m"},
-      {"min_tracked_operator_distance", min_tracked_separation_ < 1e8 ? min_tracked_separation_ : -1.0, "m"},
-      {"grasped", grasped_ ? 1.0 : 0.0, ""},
-      {"placed", placed_ ? 1.0 : 0.0, ""},
-      {"dropped_while_carrying", double(drops_), ""},
-      {"operator_stops", double(operator_stops_), ""},
-      {"replans_operator", double(replans_operator_), ""},
-      {"replan_attempts", double(replan_attempts_), ""},
-      {"min_arm_operator_distance", min_arm_operator_ < 1e8 ? min_arm_operator_ : -1.0, "m"},
+      {"min_sight_line_distance", s_.frames_measured && !s_.other_centres.empty() ? s_.min_line_distance : -1.0, "m"},
+      {"min_tracked_operator_distance", s_.min_tracked_separation < 1e8 ? s_.min_tracked_separation : -1.0, "m"},
+      {"grasped", s_.grasped ? 1.0 : 0.0, ""},
+      {"placed", s_.placed ? 1.0 : 0.0, ""},
+      {"dropped_while_carrying", double(s_.drops), ""},
+      {"operator_stops", double(s_.operator_stops), ""},
+      {"replans_operator", double(s_.replans_operator), ""},
+      {"replan_attempts", double(s_.replan_attempts), ""},
+      {"min_arm_operator_distance", s_.min_arm_operator < 1e8 ? s_.min_arm_operator : -1.0, "m"},
       {"success", success ? 1.0 : 0.0, ""},
-      {"task_time", done_t_ >= 0 && pick_start_t_ >= 0 ? done_t_ - pick_start_t_ : -1.0, "s"},
+      {"task_time", s_.done_t >= 0 && s_.pick_start_t >= 0 ? s_.done_t - s_.pick_start_t : -1.0, "s"},
   };
   // Where the occluded frames (tag lost or pyramid cut) fell: planned motions (approach, to drop point) or the
   // short joint lines at the target and the drop (descend, lift, retreat), which are not planned around sight.
@@ -1264,7 +1371,7 @@ std::vector<hal::Cell::Metric> OcclusionPickCell::metrics() const {
                          Phase::kRelease, Phase::kRetreat, Phase::kClearView}) {
     std::string name = std::string("frames_occluded_") + to_string(ph);
     std::replace(name.begin(), name.end(), ' ', '_');
-    m.push_back({name, double(occluded_by_phase_[std::size_t(ph)]), ""});
+    m.push_back({name, double(s_.occluded_by_phase[std::size_t(ph)]), ""});
   }
   return m;
 }

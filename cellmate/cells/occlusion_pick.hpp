@@ -59,15 +59,49 @@
 // metrics. The operator: tracked-limb distance to the worker's capsules (the simulator's ground truth capsule
 // distance is in summary.json as outcome.min_human_robot_distance_m).
 //
-// Real time: step() allocates nothing (tests/app/test_occlusion_pick_noalloc.cpp counts it over a run). All the
-// non-real-time work — AprilTag detection (libapriltag allocates), the IK of blocks 2–3, the occlusion filter and
-// OMPL (blocks 4–6, tens to hundreds of ms) — runs in perceive(), which the runner calls before step() on each new
-// camera frame (hal::Cell::perceive). step() posts a request (plan the pick, plan the place) and, until perceive()
-// answers on a later frame, holds: the worker's reference stays at the last trajectory's end posture with zero
-// velocity (gravity fed forward as always), the camera arm's likewise, the gripper command unchanged. A reply hands
-// over a fully built trajectory that step() swaps in (std::swap of vectors: no allocation). The simulator calls
-// perceive() synchronously, so an episode stays deterministic; a hardware driver running perceive() on its own
-// thread must pass request/reply through an atomic handshake (request_/reply_ are plain members here).
+// The state machine (seed 003 Fig. 2 as phases; issue 18): the cell is an immutable configuration (p_, the arm
+// models) plus one plain state struct (OcclusionPickState, state()). step() reads its inputs once (Tick), runs the
+// guards in one priority order, then the current phase's on_<phase>() which returns the next phase, then the
+// command. Phases (to_string in quotes):
+//   kCameraMove "camera to view"  the camera arm's planned move to the view, then settle_s → kDetect
+//   kDetect     "detect target"   waits for perceive()'s pick plan (blocks 1, 3–6): → kApproach; the target not
+//                                 seen within detect_timeout_s or no path: the next view (block 2) → kCameraMove,
+//                                 none left → kFailed
+//   kApproach   "approach"        the planned path to the pre-grasp → kDescend (joint line) → kGrasp (close,
+//                                 grasp_settle_s; closed on nothing → kFailed) → kLift (joint line)
+//   kPlanPlace  "plan the place"  holds, the grasp monitored, until perceive() planned the place → kToDrop
+//   kToDrop     "to drop point"   → kRelease (ramp) → kRetreat → kDone
+//   kClearView  "clear the view"  after a drop: back to the start posture → kDetect (the same view)
+//   kStopping   "stopping"        the smooth stop (below) of the arm interrupted in `stop_resume` → kReplan
+//   kReplan     "replan"          holds while perceive() plans from where the arm stopped: → stop_resume with the
+//                                 new path (a drop: → kClearView), none within replan_wait_s → kFailed
+//   kDone "done", kFailed "failed" (fail_reason).
+// Guards, before the phase, in this order (the first that fires decides the tick):
+//   1 joints missing, stale (older than stale_joint_s) or non-finite: hold — no transition, no grasp decision, no
+//     plan taken; the references go on along the current (collision-checked) trajectory or stop profile, so the
+//     commands stay finite (they never use the readings); one event when it starts and when it ends;
+//   2 a drop while carrying (GraspMonitor, in lift, plan the place, to drop point): → kStopping (a stop already
+//     running goes on) resuming in kClearView, or kFailed after max_repicks; it overrides a pending operator stop
+//     (the cube is no longer in the hand: the goal changed);
+//   3 the operator in the path (perceive()'s monitor): → kStopping resuming in the interrupted phase (kFailed once
+//     the stops exceed max_operator_replans, when the stop ends).
+// The phases the metrics and events name are the task's: in kStopping and kReplan the interrupted phase
+// (task_phase()); plan the place counts as lift (frames_occluded_lift, as before it was a phase).
+//
+// Real time: step() allocates nothing (tests/app/test_occlusion_pick_noalloc.cpp counts it over a run,
+// tests/cells/test_occlusion_pick_cell.cpp over synthetic runs). All the non-real-time work — AprilTag detection
+// (libapriltag allocates), the IK of blocks 2–3, the occlusion filter and OMPL (blocks 4–6, tens to hundreds of ms)
+// — runs in perceive(), which the runner calls before step() on each new camera frame (hal::Cell::perceive). The
+// waiting phases (kDetect, kPlanPlace, kReplan) are the request: perceive() serves the one the phase names and
+// writes a reply; until then step() holds: the worker's reference stays at the last trajectory's end posture with
+// zero velocity (gravity fed forward as always), the camera arm's likewise, the gripper command unchanged. A reply
+// hands over a fully built trajectory that step() swaps in (std::swap of vectors: no allocation). The simulator
+// calls perceive() synchronously, so an episode stays deterministic; a hardware driver running perceive() on its
+// own thread must pass phase/reply through an atomic handshake (plain members here).
+//
+// Bring-your-own perception, and the tests: perceive() = detect the tags in the camera image, then observe() with
+// the detections. A caller with its own detector (or a test with synthetic detections) calls observe() directly
+// instead of perceive(); wants_detections() says whether the frame's tags are needed at all.
 //
 // Camera views (block 2): the configured views are tried in order until the target has been localised once.
 // Once a view has localised the target T and the other objects O_k but gave no occlusion-free path (or the
@@ -174,11 +208,126 @@ struct OcclusionPickParams {
   double stop_decel_rad_s2 = 3.0;  ///< the smooth stop's peak deceleration, per joint
   int max_operator_replans = 5;    ///< stops replanned per episode; the next stop fails the episode
   double replan_wait_s = 3.0;      ///< after a stop a path is looked for on every frame this long, then fail
+  /// Joint readings older than this are stale: the state machine holds (guard 1, see the header comment).
+  double stale_joint_s = 0.05;
   std::uint64_t seed = 1;
+};
+
+/// The phases of the state machine (see the header comment). The order is the metrics' index (kCount last).
+enum class OcclusionPickPhase : std::uint8_t {
+  kCameraMove,
+  kDetect,
+  kApproach,
+  kDescend,
+  kGrasp,
+  kLift,
+  kToDrop,
+  kRelease,
+  kRetreat,
+  kClearView,  ///< after a drop: back to the start posture, out of the camera's view, before looking again
+  kDone,
+  kFailed,
+  kPlanPlace,  ///< holding after the lift while perceive() plans the place
+  kStopping,   ///< the smooth stop of the arm interrupted in OcclusionPickState::stop_resume
+  kReplan,     ///< holding where it stopped while perceive() plans from there
+  kCount,
+};
+
+/// Everything the cell changes while it runs (the configuration is OcclusionPickCell's const members). Plain
+/// data: a test or a log can read all of it (OcclusionPickCell::state()).
+struct OcclusionPickState {
+  using Phase = OcclusionPickPhase;
+  using JointTrajectory = planning::JointTrajectory;
+  struct CameraView {
+    Vec3 eye = Vec3::Zero(), at = Vec3::Zero();
+    JointVector q = JointVector::Zero(0);  // camera arm posture (empty: unreachable / not computed)
+    bool ik_done = false, tried = false, derived = false;
+  };
+  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned, kReplanned, kReplanFailed };
+  enum class StopCause : std::uint8_t { kOperator, kDrop };
+
+  // The state machine.
+  Phase phase = Phase::kCameraMove;
+  double phase_t0 = 0;
+  const char* fail_reason = "";
+  const char* bad_input = nullptr;  // guard 1 holding: what is wrong with the joints (nullptr: fine)
+
+  // step() → perceive() handshake: the waiting phase is the request, perceive() writes the reply.
+  Reply reply = Reply::kNone;
+  double request_t = 0;  // the request's time: served on the first frame rendered at or after it
+  int reply_view = -1;   // kNextView: the view
+  JointTrajectory planned;
+  JointTrajectory planned_camera;  // the next view's camera move (plan_camera_move), swapped in by step()
+  double hold_s = 0;               // total time step() held waiting for a reply
+  double margin = 0.01;            // the planners' margin: planning_margin_m, larger in a replan (replan())
+
+  // Perception and block 2.
+  int camera_slot = -1;
+  double frame_stamp = -1;
+  std::vector<perception::TagDetection> dets;       // the last frame's detections (observe())
+  std::vector<perception::TagDetection> plan_dets;  // the detections the pick was planned on (for a replan)
+  Iso3 plan_O_T_C = Iso3::Identity();               // and the camera pose
+  std::vector<CameraView> views;  // the configured views, then block 2's derived ones as they are chosen
+  int view = -1, views_tried = 0, planned_view = -1;
+  bool have_geometry = false;  // target and other objects localised once (block 2 can rank views)
+  Vec3 target_centre = Vec3::Zero();
+
+  // References and the gripper (command()).
+  JointTrajectory worker_traj, camera_traj;
+  JointVector q_worker_ref, dq_worker_ref, q_cam_ref, dq_cam_ref;
+  JointVector q_home;  // the worker's start posture (after a drop it goes back there)
+  double gripper_cmd = 0.07;
+  bool holding = false;  // the cube between the pads: its weight fed forward, the grasp monitored
+
+  // The pick as planned.
+  bool grasp_turned = false;  // the grasp planned is the one turned by π/2 (see plan_pick)
+  Iso3 world_T_target = Iso3::Identity();
+  std::vector<Vec3> other_centres;
+  Vec3 camera_eye = Vec3::Zero();
+  JointVector q_pregrasp, q_grasp, q_drop_above, q_drop;
+  std::vector<occ::Segment> lines;       // block 4's lines of sight (§5)
+  std::vector<occ::Segment> meas_lines;  // camera → each other tag's centre and corners (measurement)
+
+  // Monitoring → smooth stop → replan (see OcclusionPickParams::monitor_stop_distance_m).
+  bool stop_request = false;  // perceive(): the rest of the path is blocked
+  int stop_robot = -1;        // p_.worker or p_.camera_arm
+  StopCause stop_cause = StopCause::kOperator;
+  Phase stop_resume = Phase::kApproach;  // kStopping/kReplan: the phase interrupted (kClearView after a drop)
+  planning::SmoothStop stop;             // the stop profile of stop_robot (cellmate/planning/joint_trajectory.hpp)
+  double monitor_stamp = -1;             // the tracker sample last checked
+  char stop_what[96] = "";
+
+  // Metrics. Of the grasp planned: IK solutions within the limits (seed 003 Table 7 "feasible"), those passing
+  // §5's d_th test (Table 7 "occlusion-free"), those also keeping the gripper clear, those whose branch reaches
+  // the pre-grasp, and the candidates planned to (all of these, every posture on the branch passing block 4).
+  int ik_solutions = 0;  // every real solution of the analytic IK, joint limits or not
+  int feasible = 0, occlusion_free = 0, occlusion_free_gripper = 0, pregrasp_branches = 0, candidates = 0;
+  int paths_found = 0;
+  double max_descent_deviation = 0;  // m, tool off the vertical on the joint line pre-grasp → grasp
+  double path_length = 0;
+  int plan_failures = 0, place_plan_failures = 0;
+  int camera_moves_planned = 0, camera_move_failures = 0;
+  int frames_measured = 0, frames_tag_lost = 0, frames_line_cut = 0, frames_pyramid_cut = 0, frames_below_dth = 0;
+  std::array<int, std::size_t(Phase::kCount)> occluded_by_phase{};  // frames with the other tag lost or its
+                                                                    // pyramid cut, per task phase
+  double min_line_distance = 1e9;
+  double min_tracked_separation = 1e9;
+  bool grasped = false, placed = false;
+  double grasp_width = 0;  // m, the opening measured when the grasp was confirmed
+  int drops = 0;           // drops detected while carrying (each followed by a re-pick or a failure)
+  double release_width = 0, release_pad_z = 0, release_pad_z_ref = 0;  // at the start of the release
+  double pick_start_t = -1, done_t = -1;
+  int operator_stops = 0, replans_operator = 0, replan_attempts = 0;
+  double min_arm_operator = 1e9;  // both arms' capsules ↔ the tracked operator's arm segments (m)
 };
 
 class OcclusionPickCell final : public hal::Cell {
  public:
+  using Phase = OcclusionPickPhase;
+  using State = OcclusionPickState;
+  /// A rest-to-rest quintic per segment through joint waypoints (cellmate/planning/joint_trajectory.hpp).
+  using JointTrajectory = planning::JointTrajectory;
+
   /// `worker` and `camera_arm`: the models as simulated (with bases). Fails on unusable parameters.
   static Result<std::unique_ptr<OcclusionPickCell>> create(const robot::RobotModel& worker,
                                                            const robot::RobotModel& camera_arm,
@@ -186,63 +335,96 @@ class OcclusionPickCell final : public hal::Cell {
 
   void start(const hal::CellInputs& in, hal::CellOutputs& out) override;
   void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override;
-  /// Detection, measurement and all planning (see the header comment); not real-time.
+  /// The operator monitor, then (a frame the state needs) AprilTag detection in the camera image and observe();
+  /// not real-time.
   void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override;
+  /// The hook for bring-your-own perception and for tests: perceive() without the detector. `frame_stamp_s`: the
+  /// camera frame's time (< 0: no new frame; the monitor still runs), `dets`: the tags found in it (camera frame
+  /// C_T_face; only read when wants_detections()). Detection-free measurement, monitoring and all planning.
+  void observe(const hal::CellInputs& in, double frame_stamp_s, const std::vector<perception::TagDetection>& dets,
+               hal::CellOutputs& out);
+  /// Whether observe() reads the detections of a frame stamped `frame_stamp_s` (a pick to plan, or measuring).
+  bool wants_detections(double frame_stamp_s) const noexcept;
   std::vector<Metric> metrics() const override;
-  bool done() const noexcept override { return phase_ == Phase::kDone || phase_ == Phase::kFailed; }
+  bool done() const noexcept override { return s_.phase == Phase::kDone || s_.phase == Phase::kFailed; }
   /// The camera (role camera) has no image stream in the inputs. A failed episode is an outcome (phase failed).
   const char* failure() const noexcept override {
-    return camera_slot_ < 0 ? "the scenario has no image stream for the camera (role camera)" : nullptr;
+    return s_.camera_slot < 0 ? "the scenario has no image stream for the camera (role camera)" : nullptr;
   }
-
-  enum class Phase : std::uint8_t {
-    kCameraMove,
-    kDetect,
-    kApproach,
-    kDescend,
-    kGrasp,
-    kLift,
-    kToDrop,
-    kRelease,
-    kRetreat,
-    kClearView,  ///< after a drop: back to the start posture, out of the camera's view, before looking again
-    kDone,
-    kFailed,
-  };
+  const State& state() const noexcept { return s_; }
+  const OcclusionPickParams& params() const noexcept { return p_; }
+  /// The camera's optical frame in the world at camera arm posture q_cam (its FK and link_T_camera).
+  Iso3 world_T_camera(const JointVector& q_cam) const;
+  /// The phase the task is in: in kStopping and kReplan the one interrupted, else the phase.
+  Phase task_phase() const noexcept;
   static const char* to_string(Phase p) noexcept;
-
-  /// A rest-to-rest quintic per segment through joint waypoints (cellmate/planning/joint_trajectory.hpp).
-  using JointTrajectory = planning::JointTrajectory;
 
  private:
   OcclusionPickCell(const robot::RobotModel& worker, const robot::RobotModel& camera_arm, const OcclusionPickParams& p,
                     perception::AprilTagDetector det, safety::SeparationMonitor separation,
                     safety::GraspMonitor grasp_monitor);
+
+  // --- step(): the state machine (real-time, allocation-free) ---
+  /// The inputs as step() reads them, once per tick.
+  struct Tick {
+    double t = 0;
+    const hal::RobotState* ws = nullptr;  // the worker's and the camera arm's readings
+    const hal::RobotState* cs = nullptr;
+    const char* bad_input = nullptr;        // nullptr: both arms' joints present, fresh and finite
+    bool ended_w = false, ended_c = false;  // the worker's / camera arm's trajectory is over
+  };
+  Tick read(const hal::CellInputs& in) const noexcept;
+  /// Guards 1–3 (header comment), in priority order; true when one decided the tick (`next`: the phase then).
+  bool guards(const Tick& k, hal::CellOutputs& out, Phase& next) noexcept;
+  Phase dispatch(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_camera_move(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_detect(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_approach(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_descend(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_grasp(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_lift(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_plan_place(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_to_drop(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_release(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_retreat(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_clear_view(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_stopping(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_replan(const Tick& k, hal::CellOutputs& out) noexcept;
   void enter(Phase p, double t, hal::CellOutputs& out) noexcept;
-  void start_camera_view(int view, double t, hal::CellOutputs& out) noexcept;
-  /// Blocks 3–6 (or the baseline) on the current detections; on success fills planned_ (the approach) and the
-  /// grasp/drop postures. Not real-time.
-  bool plan_pick(const hal::CellInputs& in, hal::CellOutputs& out);
-  /// The place motion (current → drop above → drop) into planned_; not real-time. Without a path: a straight
+  /// The smooth stop of `robot` from its reference's position and velocity at t (command() runs it).
+  void start_stop(int robot, double t) noexcept;
+  /// A reply's trajectory replaces the worker's (a swap: no allocation), starting at t.
+  void take_planned(double t) noexcept;
+  /// The worker's joint line a → b from t.
+  void go_line(const JointVector& a, const JointVector& b, double t) noexcept;
+  /// Swaps in the camera move planned by plan_camera_move() for view v, from t; returns kCameraMove.
+  Phase start_camera_view(int view, double t, hal::CellOutputs& out) noexcept;
+  void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
+
+  // --- perceive()/observe(): detection, monitoring and planning (not real-time) ---
+  /// Blocks 3–6 (or the baseline) on the current detections; on success fills planned (the approach) and the
+  /// grasp/drop postures. `replanning`: after a stop, on the camera pose and detections of the first plan.
+  bool plan_pick(const hal::CellInputs& in, hal::CellOutputs& out, bool replanning = false);
+  /// The place motion (current → drop above → drop) into planned; not real-time. Without a path: a straight
   /// joint motion when `line_fallback` (the first plan, the operator not in the way), else false.
   bool plan_place(const hal::CellInputs& in, hal::CellOutputs& out, bool line_fallback = true);
-  /// Monitoring (perceive()): whether the rest of the moving arm's path is blocked by the operator as tracked
-  /// now; `what` names the obstacle. Not real-time.
+  /// Monitoring: whether the rest of the moving arm's path is blocked by the operator as tracked now; `what`
+  /// names the obstacle.
   bool path_blocked(const hal::CellInputs& in, char* what, std::size_t what_size);
-  /// After a stop: plan from the held posture to the same goal (perceive()); false if no path yet.
+  /// After a stop: plan from the held posture to the same goal; false if no path yet.
   bool replan(const hal::CellInputs& in, hal::CellOutputs& out);
-  /// After a drop: the worker's path from the held posture to its start posture into planned_; not real-time.
+  /// After a drop: the worker's path from the held posture to its start posture into planned.
   bool plan_clear(const hal::CellInputs& in, hal::CellOutputs& out);
   /// Whether the joint line a → b collides with the operator's cylinders (FCL, planning margin).
   bool line_blocked(const jplan::CollisionChecker& cc, const JointVector& a, const JointVector& b,
                     std::string* what) const;
-  /// Block 2: the next view to try (index into views_), -1 if none; not real-time.
+  /// Block 2: the next view to try (index into views), -1 if none.
   int next_view(const hal::CellInputs& in, hal::CellOutputs& out);
-  /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev; not real-time.
+  /// The camera arm's posture looking from eye at at (empty: unreachable), nearest to prev.
   JointVector camera_posture(const Vec3& eye, const Vec3& at, const JointVector& prev) const;
   /// The camera arm's move from its held posture to `goal` (block 2's view change), planned with the worker's
   /// planner (OMPL + FCL) around the table, the worker arm at its held posture and (ours) the tracked operator's
-  /// arm cylinders, into planned_camera_; false (and an event) when there is no path. Not real-time.
+  /// arm cylinders, into planned_camera; false (and an event) when there is no path.
   bool plan_camera_move(const hal::CellInputs& in, int view, hal::CellOutputs& out);
   /// Smallest distance between the sight lines eye → other objects and the grasp corridor (block 2's rank), m.
   double corridor_clearance(const Vec3& eye) const noexcept;
@@ -252,102 +434,24 @@ class OcclusionPickCell final : public hal::Cell {
   /// The tracked operator's arms as cylinders (block 5), nothing when not tracked.
   void add_operator(const hal::CellInputs& in, jplan::PlanningScene& scene) const;
   void measure_frame(const hal::CellInputs& in);
-  Iso3 world_T_camera(const JointVector& q_cam) const;
-  void command(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
-
-  // step() → perceive() handshake (see the header comment).
-  enum class Request : std::uint8_t { kNone, kPick, kPlace, kReplan, kClear };
-  enum class Reply : std::uint8_t { kNone, kPickPlanned, kNextView, kNoView, kPlacePlanned, kReplanned, kReplanFailed };
-  Request request_ = Request::kNone;
-  Reply reply_ = Reply::kNone;
-  double request_t_ = 0;  // the request's time: served on the first frame rendered at or after it
-  int reply_view_ = -1;   // kNextView: the view
-  JointTrajectory planned_;
-  JointTrajectory planned_camera_;  // the next view's camera move (plan_camera_move), swapped in by step()
-  double hold_s_ = 0;               // total time step() held waiting for a reply
-
-  struct CameraView {
-    Vec3 eye = Vec3::Zero(), at = Vec3::Zero();
-    JointVector q = JointVector::Zero(0);  // camera arm posture (empty: unreachable / not computed)
-    bool ik_done = false, tried = false, derived = false;
-  };
-
-  robot::RobotModel worker_;      // kinematics as simulated, tool = gripper pad centre, gripper capsules added
-  robot::RobotModel worker_ik_;   // the bare model (frame 7 = the IK's end effector)
-  robot::RobotModel worker_dyn_;  // with the gripper payload (gravity feed-forward)
-  robot::RobotModel camera_arm_;
-  OcclusionPickParams p_;
-  perception::AprilTagDetector detector_;
-  std::vector<perception::TagDetection> dets_;
-  std::vector<CameraView> views_;  // the configured views, then block 2's derived ones as they are chosen
-  int view_ = -1, views_tried_ = 0, planned_view_ = -1;
-  bool have_geometry_ = false;
-  bool grasp_turned_ = false;  // the grasp planned is the one turned by π/2 (see plan_pick)  // target and other
-                               // objects localised once (block 2 can rank views)
-  Vec3 target_centre_ = Vec3::Zero();
-  int camera_slot_ = -1;
-  double frame_stamp_ = -1;
-  Phase phase_ = Phase::kCameraMove;
-  double phase_t0_ = 0;
-  const char* fail_reason_ = "";
-  bool closing_ = false;
-
-  JointTrajectory worker_traj_, camera_traj_;
-  JointVector q_worker_ref_, dq_worker_ref_, q_cam_ref_, dq_cam_ref_, scratch_dq_;
-  double gripper_cmd_ = 0.07;
-  bool holding_ = false;
-
-  // The pick as planned.
-  Iso3 world_T_target_ = Iso3::Identity();
-  std::vector<Vec3> other_centres_;
-  Vec3 camera_eye_ = Vec3::Zero();
-  JointVector q_pregrasp_, q_grasp_, q_drop_above_, q_drop_;
-  std::vector<occ::Segment> lines_;       // block 4's lines of sight (§5)
-  std::vector<occ::Segment> meas_lines_;  // camera → each other tag's centre and corners (measurement)
-
-  // Metrics.
-  // Of the grasp planned: IK solutions within the limits (seed 003 Table 7 "feasible"), those passing §5's d_th
-  // test (Table 7 "occlusion-free"), those also keeping the gripper clear, those whose branch reaches the
-  // pre-grasp, and the candidates planned to (all of these, every posture on the branch passing block 4).
-  int ik_solutions_ = 0;  // every real solution of the analytic IK, joint limits or not
-  int feasible_ = 0, occlusion_free_ = 0, occlusion_free_gripper_ = 0, pregrasp_branches_ = 0, candidates_ = 0;
-  int paths_found_ = 0;
-  double max_descent_deviation_ = 0;  // m, tool off the vertical on the joint line pre-grasp → grasp
-  double path_length_ = 0;
-  int plan_failures_ = 0, place_plan_failures_ = 0;
-  int camera_moves_planned_ = 0, camera_move_failures_ = 0;
-  bool measuring_ = false;
-  int frames_measured_ = 0, frames_tag_lost_ = 0, frames_line_cut_ = 0, frames_pyramid_cut_ = 0, frames_below_dth_ = 0;
-  std::array<int, 12> occluded_by_phase_{};  // frames with the other tag lost or its pyramid cut, per Phase
-  double min_line_distance_ = 1e9;
-  double min_tracked_separation_ = 1e9;
-  bool grasped_ = false, placed_ = false;
-  double grasp_width_ = 0;  // m, the opening measured when the grasp was confirmed
-  int drops_ = 0;           // drops detected while carrying (each followed by a re-pick or a failure)
-  double release_width_ = 0, release_pad_z_ = 0, release_pad_z_ref_ = 0;  // at the start of the release
-  double pick_start_t_ = -1, done_t_ = -1;
-
-  // Monitoring → smooth stop → replan (see OcclusionPickParams::monitor_stop_distance_m).
+  /// Whether the phase is one the monitor watches, with the arm moving on `traj` now.
   bool moving_arm(double t, int& robot, const JointTrajectory*& traj) const noexcept;
-  bool stop_request_ = false;  // perceive(): the rest of the path is blocked
-  bool stopping_ = false;      // step(): decelerating
-  int stop_robot_ = -1;        // p_.worker or p_.camera_arm
-  enum class StopCause : std::uint8_t { kOperator, kDrop };
-  StopCause stop_cause_ = StopCause::kOperator;
-  JointVector q_home_;         // the worker's start posture (after a drop it goes back there)
-  planning::SmoothStop stop_;  // the stop profile of stop_robot_ (cellmate/planning/joint_trajectory.hpp)
-  double monitor_stamp_ = -1;  // the tracker sample last checked
-  char stop_what_[96] = "";
-  int operator_stops_ = 0, replans_operator_ = 0, replan_attempts_ = 0;
-  double min_arm_operator_ = 1e9;                    // both arms' capsules ↔ the tracked operator's arm segments (m)
-  std::vector<perception::TagDetection> plan_dets_;  // the detections the pick was planned on (for a replan)
-  Iso3 plan_O_T_C_ = Iso3::Identity();               // and the camera pose
-  bool replan_pick_ = false;
-  double margin_now_ = 0.01;  // the planners' margin: planning_margin_m, larger in a replan (replan())
-  // The safety layer: arm capsules ↔ the operator's arm cylinders (robot 0 = worker_, 1 = camera_arm_), and the
-  // grasp while carrying (cellmate/safety).
+  /// From the first pick plan to the end (kDone/kFailed): frames are measured (Table 7).
+  bool measuring() const noexcept { return s_.pick_start_t >= 0 && !done(); }
+
+  // The configuration (immutable after construction).
+  const robot::RobotModel worker_;      // kinematics as simulated, tool = gripper pad centre, gripper capsules added
+  const robot::RobotModel worker_ik_;   // the bare model (frame 7 = the IK's end effector)
+  const robot::RobotModel worker_dyn_;  // with the gripper payload (gravity feed-forward)
+  const robot::RobotModel camera_arm_;
+  const OcclusionPickParams p_;
+  // Components with their own internal state: the detector (libapriltag's), and the safety layer: arm capsules ↔
+  // the operator's arm cylinders (robot 0 = worker_, 1 = camera_arm_), and the grasp while carrying.
+  perception::AprilTagDetector detector_;
+  std::vector<perception::TagDetection> frame_dets_;  // perceive()'s detections, handed to observe()
   safety::SeparationMonitor separation_;
   safety::GraspMonitor grasp_monitor_;
+  State s_;
 };
 
 }  // namespace cellmate::cells
