@@ -329,6 +329,8 @@ ParamTable<OcclusionPickParams> make_occlusion_pick() {
             CM_FIELD(max_operator_replans), between(0, 100));
   t.number("replan_wait", "s", "after a stop, a path is looked for this long, then fail", CM_FIELD(replan_wait_s),
            positive());
+  t.number("stale_joint", "s", "joint readings older than this are stale: hold (no transition)",
+           CM_FIELD(stale_joint_s), positive());
   return t;
 }
 
