@@ -108,7 +108,9 @@ file(GLOB CELLMATE_CELLS_TESTS CONFIGURE_DEPENDS cells/*.cpp)
 # renders the cameras' frames analytically (OpenCV draws the conveyor marker), no simulator.
 list(REMOVE_ITEM CELLMATE_CELLS_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/cells/test_box_filling_cell.cpp)
 if(CELLMATE_CELLS_TESTS AND TARGET cellmate_cells)
-  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells)
+  # cellmate::io: test_occlusion_pick_cell builds its cell from a shipped scenario (no simulator).
+  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells cellmate::io)
+  target_compile_definitions(test_cells PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 if(TARGET cellmate_cells AND TARGET cellmate_io)
   cellmate_test(test_box_filling_cell SOURCES cells/test_box_filling_cell.cpp support/alloc_counter.cpp
