@@ -104,18 +104,12 @@ endif()
 cellmate_test(test_robot_noalloc SOURCES robot/test_noalloc.cpp support/alloc_counter.cpp DEPS cellmate::robot)
 # Cells' step() under the same allocation counter.
 file(GLOB CELLMATE_CELLS_TESTS CONFIGURE_DEPENDS cells/*.cpp)
-# The box-filling cell's transitions (issue 18 §3) have their own binary: its rig loads the shipped scenario (io) and
-# renders the cameras' frames analytically (OpenCV draws the conveyor marker), no simulator.
-list(REMOVE_ITEM CELLMATE_CELLS_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/cells/test_box_filling_cell.cpp)
 if(CELLMATE_CELLS_TESTS AND TARGET cellmate_cells)
-  # cellmate::io: test_occlusion_pick_cell builds its cell from a shipped scenario (no simulator).
-  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp DEPS cellmate::cells cellmate::io)
-  target_compile_definitions(test_cells PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-endif()
-if(TARGET cellmate_cells AND TARGET cellmate_io)
-  cellmate_test(test_box_filling_cell SOURCES cells/test_box_filling_cell.cpp support/alloc_counter.cpp
+  # The cells' transitions (issue 18 §3) on synthetic inputs, no simulator: each builds its cell from a shipped
+  # scenario (cellmate::io); the box-filling rig draws the conveyor marker with OpenCV.
+  cellmate_test(test_cells SOURCES ${CELLMATE_CELLS_TESTS} support/alloc_counter.cpp
                 DEPS cellmate::cells cellmate::io ${OpenCV_LIBS})
-  target_compile_definitions(test_box_filling_cell PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(test_cells PRIVATE CELLMATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # Algorithm layers: one test binary each, under the allocation counter (their step()/update() paths are
