@@ -7,10 +7,20 @@
 //   trajectory planner (cellmate/planning): point-to-point quintics and contact-detection motions;
 //   the pick-and-place FSM of §3.5 (this file).
 //
-// FSM (seed 000 §3.5, one item per cycle):
-//   locate_conveyor → approach_pick → descend_pick (contact 3 N along −z) → grasp → lift →
-//   move_to_start (Alg. 1 on the current OG, eq. (10) to the robot frame) → descend_box (contact 3 N) →
-//   place (contact 10 N projected on û, impedance adapted along û) → release → retreat → locate_conveyor …
+// FSM (seed 000 §3.5, one item per cycle; step() = guards, then one on_<phase>() returning the next phase):
+//   pick:  locate_conveyor → approach_pick → descend_pick (contact 3 N along −z) → grasp (off the belt, close) →
+//          grasp_settle → lift
+//   start: move_to_start (Alg. 1 on the current OG, eq. (10) to the robot frame) → descend_box (contact 3 N)
+//   place: relieve → place (contact 10 N projected on û, impedance adapted along û) → release_relieve → release
+//          (peg-in-hole: descend_box → release) → retreat → locate_conveyor …
+//   holds and faults: hold_full (no free subgrid; from locate_conveyor, approach_pick or lift, the item held or
+//          not) → locate_conveyor / move_to_start; back_off → lift / locate_conveyor, or after max_retries
+//          aside_approach → aside_descend → aside_open → aside_up → locate_conveyor; yield → lift / locate_conveyor
+//   reorganize mode: locate_conveyor → park → detect (Alg. 2 in perceive()) → approach_pick …
+// Guards, checked before the phase in this priority order (the first that fires decides the phase to enter):
+//   pause (stale wrench; or the lifted item waits for a static box view) → paused, `interrupted` kept for the
+//   resume > yield (a hand at the box) → yield > abort (force far above the expected one) → back_off >
+//   slip (the held item fell out) → back_off.
 // In reorganize mode (seed 000 §3.2 Alg. 2, Fig. 11; `reorganize`), picking from the box replaces the conveyor
 // pick: park the arm beside the box (out of the camera's view), items detection (Hough) on the grey image with
 // the box detected and static, Alg. 2 on the grid (OG*, the reorganized set), then approach the chosen item with
@@ -177,6 +187,138 @@ struct BoxFillingParams {
 
 namespace cellmate::cells {
 
+/// The FSM's phases (box_filling.hpp's diagram). The to_string() text of each is in event texts and tests.
+enum class BoxFillingPhase : std::uint8_t {
+  kLocateConveyor,
+  kApproachPick,
+  kDescendPick,
+  kGrasp,        ///< off the belt (or the box floor), then the fingers close
+  kGraspSettle,  ///< closed for grasp_settle_s, then the width says: an item, nothing, or something wider
+  kLift,
+  kMoveToStart,
+  kDescendBox,
+  kRelieve,
+  kPlace,
+  kReleaseRelieve,  ///< after the place: back to the measured position before the fingers open
+  kRelease,         ///< the fingers open for release_s
+  kRetreat,
+  kBackOff,
+  kYield,          ///< the co-worker's hand came to the box: out of the box, beside it, until the hand has left
+  kAsideApproach,  ///< giving up a held item (max_retries): over the set_aside spot, then fast down near it
+  kAsideDescend,   ///< the contact motion onto the spot
+  kAsideOpen,      ///< the fingers open for release_s
+  kAsideUp,
+  kHoldFull,  ///< fill mode: no free subgrid; waits (the item held or not) until Alg. 1 finds room again
+  kPark,      ///< reorganize mode: to the park pose beside the box
+  kDetect,    ///< reorganize mode: parked; perceive() plans Alg. 2, the pick starts from its plan
+  kPaused,    ///< BoxFillingState::Fsm::interrupted is the phase the pause interrupted
+};
+
+/// Everything step() and perceive() change (the cell's configuration is const); plain data, read by state().
+struct BoxFillingState {
+  struct Perception {
+    int depth_slot = -1, grey_slot = -1;
+    double depth_stamp = -1, grey_stamp = -1;
+    bool box_found = false, box_static = false;
+    Iso3 world_T_grid = Iso3::Identity();
+    Iso3 world_T_box = Iso3::Identity();  ///< Σ_B of the box detection
+    Iso3 world_T_camera = Iso3::Identity();
+    int grid_frames = 0;  ///< static frames fused since the box was found
+    std::uint64_t grid_version = 0;
+    bool grasp_found = false;
+    Iso3 world_T_grasp = Iso3::Identity();
+    double grasp_stamp = -1;
+    bool marker_locked = false;
+    int marker_agree = 0, marker_outliers = 0;
+    Iso3 marker_candidate = Iso3::Identity();
+    bool box_seen = false;      ///< the box was found at least once (world_T_grid holds its last pose)
+    bool box_reported = false;  ///< what the event log last said (found / lost)
+    double box_lost_since = -1;
+    int item_frames = 0;             ///< consecutive depth frames showing an item at the grasp point
+    bool pick_view_blocked = false;  ///< the last frame saw something well above an item top at the pick point
+    double no_item_since = -1;       ///< since when no item waits at the grasp point (kLocateConveyor)
+    bool no_item_reported = false;
+    double layer_z = 0.0;  ///< the current layer's floor above the box floor (m)
+    int layer_frames = 0;
+  };
+  struct Safety {
+    double hand_clear_since = -1;  ///< the co-worker's hands away from the box since
+    double separation_m = 1e9, protective_m = 0, speed_scale = 1;
+    bool ssm_stopped = false;
+  };
+  struct Fsm {
+    BoxFillingPhase phase = BoxFillingPhase::kLocateConveyor;
+    BoxFillingPhase interrupted = BoxFillingPhase::kLocateConveyor;  ///< kPaused: the phase the pause interrupted
+    BoxFillingPhase resume = BoxFillingPhase::kLocateConveyor;       ///< after a back-off
+    double t0 = 0;                                                   ///< the phase's entry time
+    const char* pause_reason = "";
+    Iso3 hold_pose = Iso3::Identity();  ///< the reference while paused
+    /// A condition of the grid, not a phase: Alg. 1 (or Alg. 2) found no free subgrid. Set and cleared by the
+    /// planners (also in perceive() when reorganizing); the grid carves and new layers are looked for while set.
+    bool holding_full = false;
+    double full_since = -1;
+    bool done = false;
+    bool carrying = false;  ///< a condition (an item between the fingers), read by many phases and guards
+    int retries = 0;
+    Vec6 bias = Vec6::Zero();
+    placing::PlacingOutput placing;
+    Vec3 u_world = Vec3::Zero();
+    double place_travel = 0;
+    /// The fast first part of this phase's descent has run (pre_descend()). Kept a flag: three phases share it
+    /// and a phase of its own would rename 'approach pick' / 'move to start pose' in the events and the yield rule.
+    bool pre_descended = false;
+    /// kApproachPick: the room check above the belt passed / is waiting for a view (logged once). Conditions of
+    /// that phase's one motion, reset on entry.
+    bool room_checked = false, waiting_room = false;
+    double contact_z = 0;         ///< world z of the TCP where the pick descent expects contact
+    int release_grid_frames = 0;  ///< grid_frames at the last release
+    double tau = 0;               ///< task clock of the planner: advances by speed_scale · dt
+    planning::MotionReference ref;
+  };
+  struct Metrics {
+    int placed = 0, failed = 0, empty_grasps = 0, wide_grasps = 0, slips = 0, aborts = 0, pauses = 0;
+    int set_aside = 0, layers = 0, yields = 0;
+    double cycle_start = 0, cycle_sum = 0, cycle_max = 0;
+    double max_force = 0, max_force_any = 0, paused_time = 0, full_time = 0;
+    double max_force_raw = 0, max_force_any_raw = 0;  ///< unfiltered 1 kHz peaks
+    bool was_contact = false;
+    double f_contact_lp = 0, f_any_lp = 0;  ///< force_filter_s low-passed |F| (contact: minus the bias)
+    int ssm_stops = 0;
+    double ssm_stopped_time = 0, min_separation = 1e9;
+    std::array<double, 32> cycles{};  ///< the first 32 cycle times, s
+    int slots_initial = -1, slots_last = -1;
+    int reorganized = 0, reorg_start_fallbacks = 0, blocked_goal_picks = 0;
+    int grid_items_added = 0;  ///< the most the grid added to Hough's items in one plan
+    int adopted = 0;           ///< items left in place: the walls leave no room for a pad (counted as reorganized)
+  };
+  /// Reorganize mode (Alg. 2). perceive() fills the plan while the arm is parked (kDetect); step() consumes it.
+  struct Reorganize {
+    std::vector<float> og_star;  ///< OG*, sized at create
+    placing::ReorganizeState state;
+    std::array<Vec2, placing::ReorganizeState::kCapacity> detected{};
+    int detected_count = 0;
+    int grid_items_last = 0;  ///< items the grid added in the last plan
+    double parked_since = -1, stamp = -1;
+    bool ready = false;         ///< a plan for step() to take
+    int entry = -1;             ///< its entry in `state` (its goal, then its measured final pose)
+    Vec2 pick = Vec2::Zero();   ///< grid metres
+    Vec3 axis = Vec3::UnitY();  ///< finger closing axis, world
+    placing::PlacingOutput placing;
+    bool all_reorganized = false;
+    double all_reorganized_since = -1;
+  };
+  struct Overlay {
+    std::array<char, 1024> json{};
+    std::uint64_t version = 0;
+  };
+  Perception perception;
+  Safety safety;
+  Fsm fsm;
+  Metrics metrics;
+  Reorganize reorg;
+  Overlay overlay;
+};
+
 class BoxFillingCell final : public hal::Cell {
  public:
   /// `model`: the arm with its base (world_T_base); the TCP and payload from `params` are added here.
@@ -189,36 +331,75 @@ class BoxFillingCell final : public hal::Cell {
   std::vector<Metric> metrics() const override;
   /// Fill mode: the box stayed full (no free subgrid) for max_hold_s (unset: never; the hold lasts until space
   /// appears or the scenario ends). Reorganize mode: every item stayed reorganized for done_after_s.
-  bool done() const noexcept override { return done_; }
+  bool done() const noexcept override { return s_.fsm.done; }
   /// The job could not be done: a bound camera has no image stream, no depth frame ever arrived, or the box was
   /// never found.
   const char* failure() const noexcept override;
 
-  enum class Phase : std::uint8_t {
-    kLocateConveyor,
-    kApproachPick,
-    kDescendPick,
-    kGrasp,
-    kLift,
-    kMoveToStart,
-    kDescendBox,
-    kRelieve,
-    kPlace,
-    kRelease,
-    kRetreat,
-    kBackOff,
-    kYield,     ///< the co-worker's hand came to the box: out of the box, beside it, until the hand has left
-    kSetAside,  ///< giving up a held item (max_retries): down on the set_aside spot, released, up again
-  };
+  using Phase = BoxFillingPhase;
   static const char* to_string(Phase p) noexcept;
-  Phase phase() const noexcept { return phase_; }
+  Phase phase() const noexcept { return s_.fsm.phase; }
+  const BoxFillingState& state() const noexcept { return s_; }
 
  private:
+  /// step()'s inputs, read once per step.
+  struct Tick {
+    double t = 0, dt = 1e-3;
+    bool joints_ok = false, wrench_ok = false;
+    Vec6 wrench = Vec6::Zero();  ///< the measured wrench, or the bias when it is not valid
+    double force = 0;            ///< |F − bias| (N)
+    double width = 0;            ///< the gripper's measured width
+    bool ended = false;          ///< the planner's motion ended (after this step's planner advance)
+    bool depth_stale = false;
+    const char* why = nullptr;  ///< the reason a pause would give (nullptr: none)
+    bool waiting_for_box = false;
+    bool hand_in_box = false, hand_near_box = false, hand_clear = false;
+  };
+
   BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& params, perception::BoxDetector box,
                  perception::OccupancyGrid grid, perception::ConveyorLocalizer conveyor,
                  perception::ItemsDetector items, safety::SeparationMonitor separation, safety::ForceGuard force_guard,
                  safety::GraspMonitor grasp_monitor);
+  /// The phase the FSM is in, the interrupted one while paused (what perception, metrics and events refer to).
+  Phase active() const noexcept { return s_.fsm.phase == Phase::kPaused ? s_.fsm.interrupted : s_.fsm.phase; }
   void enter(Phase p, double t) noexcept;
+  Tick read_inputs(const hal::CellInputs& in) noexcept;
+  void force_metrics(const Tick& k) noexcept;
+  /// Pause > yield > abort > slip (each guard's monitor steps every tick): the phase to enter, if one fired.
+  std::optional<Phase> guards(const Tick& k, hal::CellOutputs& out) noexcept;
+  std::optional<Phase> pause_guard(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase resume_from_pause(hal::CellOutputs& out) noexcept;
+  std::optional<Phase> yield_guard(const Tick& k, hal::CellOutputs& out) noexcept;
+  std::optional<Phase> abort_guard(const Tick& k, bool armed, hal::CellOutputs& out) noexcept;
+  std::optional<Phase> slip_guard(const Tick& k, bool armed, hal::CellOutputs& out) noexcept;
+  Phase run_phase(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_locate_conveyor(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_park(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_detect(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_hold_full(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_approach_pick(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_descend_pick(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_grasp(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_grasp_settle(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_lift(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_yield(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_move_to_start(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_descend_box(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_relieve(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_place(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_release_relieve(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_release(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_retreat(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_back_off(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_aside_approach(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_aside_descend(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_aside_open(const Tick& k, hal::CellOutputs& out) noexcept;
+  Phase on_aside_up(const Tick& k, hal::CellOutputs& out) noexcept;
+  /// Reorganize mode: all items reorganized for done_after_s while at the park (or on the way to it): done.
+  void check_all_reorganized(double t, hal::CellOutputs& out) noexcept;
+  /// Hold and done bookkeeping after the phase ran.
+  void hold_bookkeeping(const Tick& k, hal::CellOutputs& out) noexcept;
+  void control_and_telemetry(const Tick& k, hal::CellOutputs& out) noexcept;
   void drop_reorganize_entry() noexcept;
   /// Starts the fast part of a descent (once per phase); false when it is done or not needed.
   bool pre_descend(double contact_z) noexcept;
@@ -230,7 +411,7 @@ class BoxFillingCell final : public hal::Cell {
   void separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   /// Alg. 1 on the current grid; with `move`, also logs the decision and starts the motion above the start.
   bool plan_place(double t, hal::CellOutputs& out, bool move) noexcept;
-  /// The motion above placing_'s start (eq. (10) to the robot frame); logs the decision.
+  /// The motion above placing's start (eq. (10) to the robot frame); logs the decision.
   bool go_to_place(double t, hal::CellOutputs& out) noexcept;
   /// Reorganize mode, in perceive(): items detection and Alg. 2 on a new grey frame while parked.
   void plan_reorganize(const hal::ImageView& grey, hal::CellOutputs& out);
@@ -243,126 +424,37 @@ class BoxFillingCell final : public hal::Cell {
                   bool walls_only) const noexcept;
   /// The lowest pick pad cost over the 12 closing axes (gripper open), from the grid or from the walls alone.
   double best_pick_cost(const Vec2& pick, bool walls_only) const noexcept;
-  /// Items that still fit (greedy Alg. 1 on a copy of the grid, each goal then marked occupied).
   Iso3 clear_view_pose() const noexcept;    ///< beside the box, above the rim: the yield and resume pose
   Iso3 pick_standby_pose() const noexcept;  ///< above and upstream of the pick point, out of the camera's way
   bool over_box(const Vec3& world_p, double margin_m) const noexcept;  ///< within the footprint + margin (xy)
+  /// Items that still fit (greedy Alg. 1 on a copy of the grid, each goal then marked occupied).
   int free_item_slots() noexcept;
   void publish_overlay(double t) noexcept;
   const char* task_label() const noexcept;
 
-  robot::RobotModel model_;  // with TCP and payload
-  BoxFillingParams p_;
+  // Configuration.
+  const robot::RobotModel model_;  // with TCP and payload
+  const BoxFillingParams p_;
+  // The layers (cellmate/control, planning, perception, safety) and their input/output buffers (sized once, out of
+  // step(); cin_.q keeps the last valid joint reading, which the controller's safe hold needs).
   control::CartesianImpedance controller_;
   control::CartesianImpedance::Input cin_;
   control::CartesianImpedance::Output cout_;
   planning::TrajectoryPlanner planner_;
-  planning::MotionReference ref_;
   perception::BoxDetector box_;
   perception::OccupancyGrid grid_;
   perception::ConveyorLocalizer conveyor_;
   perception::ItemsDetector items_;
-  int depth_slot_ = -1, grey_slot_ = -1;
-  double depth_stamp_ = -1, grey_stamp_ = -1;
-
-  // Perception state.
-  bool box_found_ = false, box_static_ = false;
-  Iso3 world_T_grid_ = Iso3::Identity();
-  Iso3 world_T_box_ = Iso3::Identity();  // Σ_B of the box detection
-  Iso3 world_T_camera_ = Iso3::Identity();
-  int grid_frames_ = 0;  // static frames fused since the box was found
-  std::uint64_t grid_version_ = 0;
-  bool grasp_found_ = false;
-  Iso3 world_T_grasp_ = Iso3::Identity();
-  double grasp_stamp_ = -1;
-  bool marker_locked_ = false;
-  int marker_agree_ = 0, marker_outliers_ = 0;
-  Iso3 marker_candidate_ = Iso3::Identity();
-  bool box_seen_ = false;      // the box was found at least once (world_T_grid_ holds its last pose)
-  bool box_reported_ = false;  // what the event log last said (found / lost)
-  double box_lost_since_ = -1;
-  // The safety layer: separation and speed scaling, the overload abort, the slip check (cellmate/safety).
+  perception::GridItemsFinder grid_items_;  // items the grid shows and Hough missed (grid_items.hpp)
   safety::SeparationMonitor separation_monitor_;
   safety::SeparationMonitor::Input sep_in_;
   safety::SeparationMonitor::Output sep_out_;
   safety::ForceGuard force_guard_;
   safety::GraspMonitor grasp_monitor_;
-  double hand_clear_since_ = -1;  // the co-worker's hands away from the box since
-  int yields_ = 0;                // carrying with the fingers narrower than grasp_min_width_m since
-  // Speed and separation.
-  robot::KinematicsData kin_;
-  double tau_ = 0;  // task clock of the planner: advances by speed_scale_ · dt
-  double separation_m_ = 1e9, protective_m_ = 0, speed_scale_ = 1;
-  bool ssm_stopped_ = false;
-  int item_frames_ = 0;             // consecutive depth frames showing an item at the grasp point
-  bool pick_view_blocked_ = false;  // the last frame saw something well above an item top at the pick point
-  double no_item_since_ = -1;       // since when no item waits at the grasp point (kLocateConveyor)
-  bool no_item_reported_ = false;
-  double layer_z_ = 0.0;  // the current layer's floor above the box floor (m)
-  int layer_frames_ = 0;
-  int layers_ = 0;
-  int aside_step_ = 0;  // kSetAside: 0 to above the spot, 1 down, 2 contact, 3 open, 4 up
-  int set_aside_count_ = 0;
-  bool closing_ = false;
-
-  // FSM.
-  Phase phase_ = Phase::kLocateConveyor;
-  Phase resume_ = Phase::kLocateConveyor;  // after a back-off
-  double phase_t0_ = 0;
-  bool paused_ = false;
-  const char* pause_reason_ = "";
-  bool holding_full_ = false;
-  double full_since_ = -1;
-  bool done_ = false;
-  bool carrying_ = false;
-  int retries_ = 0;
-  Iso3 hold_pose_ = Iso3::Identity();  // the reference while paused
-  Vec6 bias_ = Vec6::Zero();
-  placing::PlacingOutput placing_;
-  Vec3 u_world_ = Vec3::Zero();
-  double place_travel_ = 0;
-  std::array<char, 1024> overlay_{};
-  std::uint64_t overlay_version_ = 0;
-
-  // Metrics.
-  int placed_ = 0, failed_ = 0, empty_grasps_ = 0, slips_ = 0, aborts_ = 0, pauses_ = 0;
-  double cycle_start_ = 0, cycle_sum_ = 0, cycle_max_ = 0;
-  double max_force_ = 0, max_force_any_ = 0, paused_time_ = 0, full_time_ = 0;
-  double max_force_raw_ = 0, max_force_any_raw_ = 0;  // unfiltered 1 kHz peaks
-  bool was_contact_ = false;
-  double f_contact_lp_ = 0, f_any_lp_ = 0;  // force_filter_s low-passed |F| (contact: minus the bias)
-  int ssm_stops_ = 0;
-  double ssm_stopped_time_ = 0, min_separation_ = 1e9;
-  std::array<double, 32> cycles_{};  // the first 32 cycle times, s
-  int slots_initial_ = -1, slots_last_ = -1;
-
-  // Reorganize mode (Alg. 2). perceive() fills the plan while the arm is parked; step() consumes it.
-  std::vector<float> og_star_;  // OG*, sized at create
+  robot::KinematicsData kin_;   // forward kinematics, once per step
   std::vector<float> og_work_;  // scratch for free_item_slots()
-  placing::ReorganizeState reorg_state_;
-  std::array<Vec2, placing::ReorganizeState::kCapacity> detected_{};
-  int detected_count_ = 0;
-  perception::GridItemsFinder grid_items_;  // items the grid shows and Hough missed (grid_items.hpp)
-  int grid_items_added_ = 0;                // the most in one plan
-  int grid_items_last_ = 0;                 // in the last plan
-  bool parked_ = false;                     // the arm went to the park pose beside the box in this kLocateConveyor
-  double parked_since_ = -1, reorg_stamp_ = -1;
-  bool reorg_ready_ = false;         // a plan for step() to take
-  int reorg_entry_ = -1;             // its entry in reorg_state_ (its goal, then its measured final pose)
-  Vec2 reorg_pick_ = Vec2::Zero();   // grid metres
-  Vec3 reorg_axis_ = Vec3::UnitY();  // finger closing axis, world
-  placing::PlacingOutput reorg_placing_;
-  bool all_reorganized_ = false;
-  double all_reorganized_since_ = -1;
-  int reorganized_ = 0, reorg_start_fallbacks_ = 0, blocked_goal_picks_ = 0;
-  int release_grid_frames_ = 0;  // grid_frames_ at the last release
-  bool pre_descended_ = false;   // the fast part of this phase's descent has run
-  bool room_checked_ = false;    // above the belt: Alg. 1 found room on a grid fused after the last release
-  bool release_open_ = true;     // kRelease: the fingers were told to open (after relieving the place's press)
-  bool waiting_room_ = false;    // above the belt, waiting for a view of the box (logged once)
-  double contact_z_ = 0;         // world z of the TCP where the pick descent expects contact
-  int adopted_ = 0;              // items left in place: the walls leave no room for a pad (counted as reorganized)
-  int wide_grasps_ = 0;          // grasps that closed wider than the item (a wall or a second item between the pads)
+  // State.
+  BoxFillingState s_;
 };
 
 }  // namespace cellmate::cells
