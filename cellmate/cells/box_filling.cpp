@@ -1075,12 +1075,12 @@ std::optional<Phase> BoxFillingCell::slip_guard(const Tick& k, bool armed, hal::
 }
 
 void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept {
-  Tick k = read_inputs(in);
+  Tick k = read_inputs(in);  // the inputs, read once
   force_metrics(k);
-  // (b) Guards, in priority order.
+  // Guards (pause > yield > abort > slip): a guard that fires decides this step's phase.
   const std::optional<Phase> guarded = guards(k, out);
   if (guarded) enter(*guarded, k.t);
-  // (c) Speed and separation: the planner runs on its own clock, slowed or stopped by the separation to the
+  // Speed and separation: the planner runs on its own clock, slowed or stopped by the separation to the
   // co-worker (a stop keeps the path: it resumes where it stopped).
   if (cin_.valid) robot::forward_kinematics(model_, cin_.q, kin_);  // once per step: separation and telemetry
   separation(in, out);
@@ -1093,12 +1093,12 @@ void BoxFillingCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
       f.ref = r, f.ref.twist *= s_.safety.speed_scale;
   }
   k.ended = planning::ended(planner_.outcome());
-  // (d) The phase.
+  // No guard fired: the phase's own step returns the next phase.
   if (!guarded) {
     const Phase next = run_phase(k, out);
     if (next != f.phase) enter(next, k.t);
   }
-  // (e), (f)
+  // Hold and done bookkeeping; then the impedance controller and the telemetry.
   hold_bookkeeping(k, out);
   control_and_telemetry(k, out);
 }
