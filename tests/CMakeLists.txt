@@ -68,6 +68,11 @@ endfunction()
 cmake_language(DEFER CALL cellmate_apply_test_costs)
 
 # cellmate_test(NAME SOURCES ... DEPS ... [LABEL unit|sim]): a gtest binary, its cases discovered when ctest runs.
+# CELLMATE_TEST_PCH: the test binaries share one precompiled header (GoogleTest, Eigen and the standard headers
+# every test includes): measured in docs/layers.md, Decisions.
+option(CELLMATE_TEST_PCH "Precompile the headers every test includes (one PCH shared by the test binaries)" ON)
+set(CELLMATE_TEST_PCH_HEADERS <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <algorithm> <cmath> <string> <vector>
+                              <limits> <cstdio>)
 function(cellmate_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;DEPS" ${ARGN})
   if(NOT T_LABEL)
@@ -75,6 +80,15 @@ function(cellmate_test name)
   endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main cellmate_warnings)
+  if(CELLMATE_TEST_PCH)
+    get_property(pch_owner GLOBAL PROPERTY CELLMATE_TEST_PCH_OWNER)
+    if(pch_owner)
+      target_precompile_headers(${name} REUSE_FROM ${pch_owner})
+    else()
+      target_precompile_headers(${name} PRIVATE ${CELLMATE_TEST_PCH_HEADERS})
+      set_property(GLOBAL PROPERTY CELLMATE_TEST_PCH_OWNER ${name})
+    endif()
+  endif()
   # PRE_TEST: list the cases when ctest runs, not at build time (keeps sanitizer builds quick).
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${T_LABEL})
 endfunction()

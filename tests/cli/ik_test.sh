@@ -98,12 +98,15 @@ PY
 then ok; else bad "panda: $out"; fi
 
 # Fuzz-ish: 300 random garbage lines (random bytes, numbers, signs, separators), each on its own: exit 0 or 2 only.
-python3 - "$tmp/fuzz" <<'PY'
+# Under the sanitizers (CELLMATE_TEST_QUICK=1, the asan test preset) the first 60 of them: each is a process start.
+lines=300
+[ "${CELLMATE_TEST_QUICK:-0}" = 1 ] && lines=60
+python3 - "$tmp/fuzz" "$lines" <<'PY'
 import random, sys, os
 random.seed(6)
 os.makedirs(sys.argv[1], exist_ok=True)
 alphabet = "0123456789.-+eE #\t,xnaifINF" + "\x00\x01\xff"
-for i in range(300):
+for i in range(int(sys.argv[2])):
     kind = i % 3
     if kind == 0:
         line = "".join(random.choice(alphabet) for _ in range(random.randint(0, 60)))
@@ -121,7 +124,7 @@ for f in "$tmp"/fuzz/*.txt; do
   rc=$?
   if [ "$rc" != 0 ] && [ "$rc" != 2 ]; then crash=$((crash + 1)); echo "fuzz $f: exit $rc: $(cat "$tmp/err")"; fi
 done
-[ "$crash" = 0 ] && ok || bad "fuzz: $crash of 300 lines crashed"
+[ "$crash" = 0 ] && ok || bad "fuzz: $crash of $lines lines crashed"
 
 echo "cli ik: $pass passed, $fails failed"
 [ "$fails" = 0 ]

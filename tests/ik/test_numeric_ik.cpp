@@ -30,7 +30,11 @@ TEST(NumericIk, ReachesRandomPosesOfEveryBuiltinRobot) {
     NumericIkParams p;
     p.starts = 32;
     int ok = 0;
+#if defined(__SANITIZE_ADDRESS__)
+    const int trials = 50;  // sanitizers: ~20× slower; the Release build runs all 200 per robot
+#else
     const int trials = 200;
+#endif
     for (int i = 0; i < trials; ++i) {
       const JointVector q_true = random_q(m, rng);
       const Iso3 target = robot::tool_pose(m, q_true);
