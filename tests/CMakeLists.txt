@@ -193,7 +193,11 @@ endif()
 # scenario.NAME. Release builds only — under the sanitizers a run takes several minutes and the other tests already
 # cover its code.
 # At most three per cell run in CI (label e2e); the others are the campaign (label campaign, scripts/campaign.sh),
-# excluded from the release test preset until unit tests of the cells' transitions replace them (issue 18 §3).
+# not in the release test preset. What they check in the simulator the cells' transition tests check in
+# milliseconds on synthetic inputs (tests/cells/test_box_filling_cell.cpp: pause and resume, yield, overload
+# back-off, set-aside, slip, empty grasp, hold of a full box and its end, stale and missing inputs;
+# test_occlusion_pick_cell.cpp: drop and re-pick, operator stop and replan, no view or path left, bad joints).
+# Not covered outside the campaign: the new layer, the moved box, reorganize mode end to end, Fig. 10's pair.
 function(cellmate_scenario_test name script)
   cmake_parse_arguments(S "CAMPAIGN" "" "" ${ARGN})
   add_test(NAME scenario.${name}
