@@ -109,6 +109,10 @@ ParamTable<BoxFillingParams> make_box_filling() {
          CM_FIELD(impedance.compensate_gravity));
   t.number("hold_damping", "N·m·s/rad", "joint damping of the safe hold command",
            CM_FIELD(impedance.hold_damping_Nms_per_rad), non_negative());
+  t.number("filter_reference_period", "s", "the period filter_f is stated for (eq. (9); seed 000 §5: 1 ms)",
+           CM_FIELD(impedance.filter_reference_period_s), between(1e-5, 1.0));
+  t.number("pinv_damping", "m²", "λ² in J† = Jᵀ(JJᵀ + λ²I)⁻¹ (tiny: only guards a singular Jacobian)",
+           CM_FIELD(impedance.pinv_damping), between(0.0, 1.0));
   // Gripper.
   t.number("gripper_open", "m", "opening of the open gripper", CM_FIELD(gripper_open_m), between(0.0, 0.2));
   t.number("grasp_settle", "s", "closing time before the grasp is judged", CM_FIELD(grasp_settle_s), between(0.0, 5.0));
@@ -136,6 +140,10 @@ ParamTable<BoxFillingParams> make_box_filling() {
             CM_FIELD(marker_lock_frames), between(1, 100));
   t.number("marker_tolerance", "m", "a later detection further than this from the lock disagrees",
            CM_FIELD(marker_tolerance_m), between(0.0, 0.2));
+  t.flag("marker_subpixel", "refine the conveyor marker's corners to subpixel accuracy (OpenCV cornerSubPix)",
+         CM_FIELD(conveyor.subpixel_corners));
+  t.number("marker_max_reprojection", "px", "a marker pose whose corners reproject worse than this (RMS) is rejected",
+           CM_FIELD(conveyor.max_reprojection_error_px), between(0.01, 50.0));
   t.number("box_event_debounce", "s", "\"box lost\" is logged after it stays lost this long",
            CM_FIELD(box_event_debounce_s), between(0.0, 10.0));
   // Yielding and speed and separation (after ISO/TS 15066 §5.5.4, simplified; not a certified safety function).
