@@ -194,8 +194,8 @@ struct Rig {
     JointVector q, dq;
     tr.eval(tr.t0 + frac * tr.duration(), q, dq);
     robot::KinematicsData kd;
-    const robot::RobotModel m =
-        robot::builtin_robot(sc.robots[0].model)->with_base(pose_from_xyz_rpy(sc.robots[0].base.xyz, {}));
+    const robot::RobotModel m = robot::builtin_robot(sc.robots[0].model)
+                                    ->with_base(pose_from_xyz_rpy(sc.robots[0].base.xyz, sc.robots[0].base.rpy));
     robot::forward_kinematics(m, q, kd);
     return kd.world_T_tool.translation();
   }
