@@ -32,6 +32,9 @@ for p in "${PACKAGES[@]}"; do
 done
 # npm: part of NodeSource's nodejs package; Debian ships it separately (and it conflicts with NodeSource's).
 if ! command -v npm >/dev/null 2>&1; then missing+=(npm); fi
+# PyYAML: the scenario test scripts merge overlay scenarios with it (tests/cells/lib.sh). Debian's package serves
+# Debian's python3 (/usr/bin/python3); a python3 of its own (pyenv, conda) needs PyYAML installed there.
+if ! python3 -c 'import yaml' >/dev/null 2>&1; then missing+=(python3-yaml); fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages present"
