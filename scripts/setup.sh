@@ -52,5 +52,5 @@ echo "setup: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 # --force-unsafe-io: dpkg skips its fsync per unpacked file (as Debian's own image builds do); measured in
-# docs/layers.md, Decisions.
+# docs/testing.md, Decisions.
 $SUDO apt-get install -y -qq --no-install-recommends -o Dpkg::Options::=--force-unsafe-io "${missing[@]}"

@@ -69,7 +69,7 @@ cmake_language(DEFER CALL cellmate_apply_test_costs)
 
 # cellmate_test(NAME SOURCES ... DEPS ... [LABEL unit|sim]): a gtest binary, its cases discovered when ctest runs.
 # CELLMATE_TEST_PCH: the test binaries share one precompiled header (GoogleTest, Eigen and the standard headers
-# every test includes): measured in docs/layers.md, Decisions.
+# every test includes): measured in docs/testing.md, Decisions.
 option(CELLMATE_TEST_PCH "Precompile the headers every test includes (one PCH shared by the test binaries)" ON)
 set(CELLMATE_TEST_PCH_HEADERS <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <algorithm> <cmath> <string> <vector>
                               <limits> <cstdio>)
