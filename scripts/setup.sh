@@ -38,8 +38,19 @@ if ! command -v npm >/dev/null 2>&1; then missing+=(npm); fi
 # Debian's python3 (/usr/bin/python3); a python3 of its own (pyenv, conda) needs PyYAML installed there.
 if ! python3 -c 'import yaml' >/dev/null 2>&1; then missing+=(python3-yaml); fi
 
+# The report's browser test (playwright-core) and the MCAP interop check (zlib.crc32) need Node.js 20 or newer;
+# Debian 12's own nodejs is 18 (measured: both tests fail with it). Said here, once, instead of two test failures.
+node_check() {
+  local major
+  major=$(node --version 2>/dev/null | sed -E 's/^v([0-9]+).*/\1/')
+  if [ -n "$major" ] && [ "$major" -lt 20 ]; then
+    echo "setup: warning: Node.js $(node --version) is older than 20; report.browser and io.mcap_interop need >= 20" >&2
+  fi
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages present"
+  node_check
   exit 0
 fi
 
@@ -56,3 +67,4 @@ $SUDO apt-get update -qq
 # --force-unsafe-io: dpkg skips its fsync per unpacked file (as Debian's own image builds do); measured in
 # docs/testing.md, Decisions.
 $SUDO apt-get install -y -qq --no-install-recommends -o Dpkg::Options::=--force-unsafe-io "${missing[@]}"
+node_check
