@@ -324,6 +324,12 @@ bool BoxFillingCell::start_p2p(const Iso3& to) noexcept {
   return bool(planner_.point_to_point(s_.fsm.ref.pose, to, s_.fsm.tau, p_.limits));
 }
 
+bool BoxFillingCell::start_up(double dz) noexcept {
+  Iso3 up = s_.fsm.ref.pose;
+  up.translation().z() += dz;
+  return start_p2p(up);
+}
+
 bool BoxFillingCell::start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode,
                                    double travel_m) noexcept {
   planning::ContactMotionParams cp;
@@ -1000,16 +1006,15 @@ Phase BoxFillingCell::resume_from_pause(hal::CellOutputs& out) noexcept {
   // The interrupted motion is not continued (the box content may have changed): carrying → up out of the box
   // and plan again (kLift ends in Alg. 1 on the current grid); empty-handed at the box → retreat; at the
   // conveyor → locate again; parked for the items detection → detect again.
-  Iso3 up = f.ref.pose;
   if (f.carrying) {  // straight up out of the box; kLift then clears the camera's view
+    Iso3 up = f.ref.pose;
     up.translation().z() = std::max(
         up.translation().z(), s_.perception.world_T_grid.translation().z() + p_.box_height_m + p_.approach_height_m);
     start_p2p(up);
     return Phase::kLift;
   }
   if (was == Phase::kRelease || was == Phase::kReleaseRelieve || was == Phase::kRetreat || was == Phase::kPlace) {
-    up.translation().z() += p_.box_height_m + p_.approach_height_m;
-    start_p2p(up);
+    start_up(p_.box_height_m + p_.approach_height_m);
     return Phase::kRetreat;
   }
   if (was == Phase::kDetect) return Phase::kDetect;  // parked: the park pose was reached
@@ -1045,9 +1050,7 @@ std::optional<Phase> BoxFillingCell::abort_guard(const Tick& k, bool armed, hal:
            "contact %.1f N (%.0f, %.0f, %.0f) in '%s' (limit %.0f N) at (%.3f, %.3f, %.3f): backing off", k.force,
            F.x(), F.y(), F.z(), to_string(f.phase), p_.abort_force_N, at.x(), at.y(), at.z());
   f.resume = f.carrying ? Phase::kMoveToStart : Phase::kLocateConveyor;
-  Iso3 up = f.ref.pose;
-  up.translation().z() += 0.05;
-  start_p2p(up);
+  start_up(0.05);
   return Phase::kBackOff;
 }
 
@@ -1067,9 +1070,7 @@ std::optional<Phase> BoxFillingCell::slip_guard(const Tick& k, bool armed, hal::
   out.emit(hal::EventKind::kFaultReaction, "item slipped out of the gripper (width %.1f mm): re-picking",
            1e3 * k.width);
   out.commands[0].gripper_width_m = p_.gripper_open_m;
-  Iso3 up = s_.fsm.ref.pose;
-  up.translation().z() += 0.05;
-  start_p2p(up);
+  start_up(0.05);
   s_.fsm.resume = Phase::kLocateConveyor;
   return Phase::kBackOff;
 }
@@ -1293,9 +1294,7 @@ Phase BoxFillingCell::on_approach_pick(const Tick& k, hal::CellOutputs& out) noe
 Phase BoxFillingCell::on_descend_pick(const Tick& k, hal::CellOutputs&) noexcept {
   if (!k.ended) return Phase::kDescendPick;
   // Off the (moving) belt before closing: pads pressed on it would be dragged along.
-  Iso3 up = s_.fsm.ref.pose;
-  up.translation().z() += p_.preload_relief_m + 0.002;
-  start_p2p(up);
+  start_up(p_.preload_relief_m + 0.002);
   return Phase::kGrasp;
 }
 
@@ -1394,9 +1393,7 @@ Phase BoxFillingCell::on_descend_box(const Tick& k, hal::CellOutputs& out) noexc
     out.commands[0].gripper_width_m = release_width();
     return Phase::kRelease;
   }
-  Iso3 up = s_.fsm.ref.pose;
-  up.translation().z() += p_.preload_relief_m;
-  start_p2p(up);
+  start_up(p_.preload_relief_m);
   return Phase::kRelieve;
 }
 
@@ -1446,9 +1443,7 @@ Phase BoxFillingCell::on_release(const Tick& k, hal::CellOutputs& out) noexcept 
     ++m.reorganized;
     r.entry = -1;
   }
-  Iso3 up = f.ref.pose;
-  up.translation().z() += p_.box_height_m + p_.approach_height_m;
-  start_p2p(up);
+  start_up(p_.box_height_m + p_.approach_height_m);
   return Phase::kRetreat;
 }
 
@@ -1512,9 +1507,7 @@ Phase BoxFillingCell::on_aside_open(const Tick& k, hal::CellOutputs& out) noexce
   s_.fsm.carrying = false;
   ++s_.metrics.set_aside;
   out.emit(hal::EventKind::kFaultReaction, "item set aside (%d so far)", s_.metrics.set_aside);
-  Iso3 up = s_.fsm.ref.pose;
-  up.translation().z() += p_.approach_height_m;
-  start_p2p(up);
+  start_up(p_.approach_height_m);
   return Phase::kAsideUp;
 }
 

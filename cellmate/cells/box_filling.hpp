@@ -406,6 +406,7 @@ class BoxFillingCell final : public hal::Cell {
   double release_width() const noexcept;
   Vec3 goal_finger_axis(const Vec2& goal, const Vec2& start, const Vec3& current_axis) const noexcept;
   bool start_p2p(const Iso3& to) noexcept;
+  bool start_up(double dz) noexcept;  ///< point-to-point straight up from the reference by dz
   bool start_contact(const Vec3& direction, double force_N, planning::ThresholdMode mode, double travel_m) noexcept;
   /// Separation to the tracked co-worker (m, +inf without a track) and the speed factor it allows.
   void separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
