@@ -2,14 +2,11 @@
 // no simulator: the cell is built from scenarios/box_filling.yaml as app::make_cell builds it (params, bindings,
 // the box and the conveyor marker from the scenario's objects), the cameras' frames are rendered analytically (depth:
 // tests/perception/synthetic_scene.hpp's ray casts of the table, the box, the conveyor and the items; grey: the
-// conveyor's ArUco marker drawn by OpenCV and warped by the camera's plane homography), and the arm is a kinematic
+// conveyor's ArUco marker, tests/perception/synthetic_marker.hpp), and the arm is a kinematic
 // follower of the cell's desired TCP pose (damped least squares). Contacts are springs on the reference's
 // penetration of a surface (what an impedance-controlled arm pressing on a rigid surface measures); the gripper
 // stops on an item between its pads. Not physics: enough for the FSM's transitions to happen for their reasons.
 #pragma once
-
-#include <opencv2/aruco.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -21,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "../perception/synthetic_marker.hpp"
 #include "../perception/synthetic_scene.hpp"
 #include "../support/alloc_counter.hpp"
 #include "cellmate/cells/box_filling.hpp"
@@ -86,32 +84,6 @@ inline BoxFillingParams params_from_scenario(const io::Scenario& s) {
   p.payload.com = Vec3(0, 0, 0.06);
   p.payload.inertia = 1e-3 * Mat3::Identity();
   return p;
-}
-
-/// Grey image of an ArUco marker (black square `side` m, one-bit white quiet zone) lying at world_T_marker,
-/// seen by `cam`: the texture warped by the plane homography, 4× supersampled and area-averaged, on a grey 110
-/// background (tests/perception/test_conveyor.cpp's renderer).
-inline std::vector<std::uint8_t> render_marker(const perception::PinholeCamera& cam, const Iso3& world_T_marker,
-                                               int dictionary, int id, double side) {
-  const int ppb = 20;
-  cv::Mat m;
-  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(dictionary), id, 6 * ppb, m, 1);
-  cv::Mat tex;
-  cv::copyMakeBorder(m, tex, ppb, ppb, ppb, ppb, cv::BORDER_CONSTANT, cv::Scalar(255));
-  const double n = tex.cols, plate = side * 8.0 / 6.0;
-  const cv::Matx33d A(plate / n, 0, plate / (2 * n) - plate / 2, 0, -plate / n, plate / 2 - plate / (2 * n), 0, 0, 1);
-  const int s = 4;
-  const cv::Matx33d S(s, 0, 0.5 * (s - 1), 0, s, 0.5 * (s - 1), 0, 0, 1);
-  const Iso3 c_T_m = cam.world_T_camera.inverse() * world_T_marker;
-  const Mat3 r = c_T_m.linear();
-  const Vec3 t = c_T_m.translation();
-  const cv::Matx33d Rt(r(0, 0), r(0, 1), t.x(), r(1, 0), r(1, 1), t.y(), r(2, 0), r(2, 1), t.z());
-  const cv::Matx33d H = S * cam.opencv_camera_matrix() * Rt * A;
-  cv::Mat big, small;
-  cv::warpPerspective(tex, big, cv::Mat(H), cv::Size(cam.width * s, cam.height * s), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar(110));
-  cv::resize(big, small, cv::Size(cam.width, cam.height), 0, 0, cv::INTER_AREA);
-  return std::vector<std::uint8_t>(small.datastart, small.dataend);
 }
 
 struct Event {
@@ -221,7 +193,8 @@ class Rig {
     const io::ObjectSpec* mk = object(scenario, scenario.bindings.at("conveyor"));
     Iso3 world_T_marker = object_pose(scenario, mk->id);
     world_T_marker.translation() += world_T_marker.linear() * Vec3(0, 0, 0.5 * mk->size.z());  // its +z face
-    grey = render_marker(grey_cam, world_T_marker, params.conveyor.dictionary, mk->marker_id, mk->size.x());
+    grey = perception::testing::render_aruco_marker(grey_cam, world_T_marker, params.conveyor.dictionary, mk->marker_id,
+                                                    mk->size.x(), 20);
 
     in.period_s = dt;
     in.robots.resize(1);

@@ -15,6 +15,7 @@
 
 #include "../support/alloc_counter.hpp"
 #include "cellmate/perception/conveyor.hpp"
+#include "synthetic_marker.hpp"
 #include "synthetic_scene.hpp"
 
 namespace cellmate::perception {
@@ -26,33 +27,15 @@ constexpr double kSide = 0.06;  // black square, m
 // Grey image of ArUco 4x4_50 marker `id` (black side kSide) at world_T_marker (OpenCV marker frame), seen by cam.
 std::vector<std::uint8_t> render_marker(const PinholeCamera& cam, const Iso3& world_T_marker, int id, double sigma,
                                         unsigned seed) {
-  const int ppb = 40;  // texture pixels per bit
-  cv::Mat m;
-  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), id, 6 * ppb, m, 1);
-  cv::Mat tex;
-  cv::copyMakeBorder(m, tex, ppb, ppb, ppb, ppb, cv::BORDER_CONSTANT, cv::Scalar(255));
-  const double n = tex.cols, plate = kSide * 8.0 / 6.0;
-  // Texture pixel (x, y) (OpenCV: centres at integers, y down) → marker plane (X, Y) (y up).
-  const cv::Matx33d A(plate / n, 0, plate / (2 * n) - plate / 2, 0, -plate / n, plate / 2 - plate / (2 * n), 0, 0, 1);
-  const int s = 4;  // supersampling: OpenCV coords x' = s (x + 0.5) − 0.5
-  const cv::Matx33d S(s, 0, 0.5 * (s - 1), 0, s, 0.5 * (s - 1), 0, 0, 1);
-  const Iso3 c_T_m = cam.world_T_camera.inverse() * world_T_marker;
-  const Mat3 r = c_T_m.linear();
-  const Vec3 t = c_T_m.translation();
-  const cv::Matx33d Rt(r(0, 0), r(0, 1), t.x(), r(1, 0), r(1, 1), t.y(), r(2, 0), r(2, 1), t.z());
-  const cv::Matx33d H = S * cam.opencv_camera_matrix() * Rt * A;
-  cv::Mat big;
-  cv::warpPerspective(tex, big, cv::Mat(H), cv::Size(cam.width * s, cam.height * s), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar(110));
-  cv::Mat small;
-  cv::resize(big, small, cv::Size(cam.width, cam.height), 0, 0, cv::INTER_AREA);
+  const std::vector<std::uint8_t> clean =
+      testing::render_aruco_marker(cam, world_T_marker, cv::aruco::DICT_4X4_50, id, kSide, 40);
   std::vector<std::uint8_t> out(std::size_t(cam.width * cam.height));
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0, 1);
   for (int v = 0; v < cam.height; ++v)
     for (int u = 0; u < cam.width; ++u)
       out[std::size_t(v * cam.width + u)] =
-          cv::saturate_cast<std::uint8_t>(small.at<std::uint8_t>(v, u) + sigma * g(rng));
+          cv::saturate_cast<std::uint8_t>(clean[std::size_t(v * cam.width + u)] + sigma * g(rng));
   return out;
 }
 
