@@ -294,6 +294,12 @@ params:
   item_diameter: 0.06
   item_height: 0.05
   goal_finger_yaw: true                  # the held shell turned so that the pads close along the goal's freest axis
+  start_refine: 0.02                     # Alg. 1's start moved up to 2 cm where the pads would land on an item
+  place_finger_angle: 0.7853981634      # pads across the box's diagonal: 6.8 mm from a wall, between lattice neighbours
+  compact_slide: true                    # a second slide along the other box axis closes the gaps of 1 cm goals
+  grid_occupied_fraction: 0.5            # a grid cell is content when half its points are (an item shows 6 cells, not 7)
+  grid_partial_cell: 0.5                 # the 7 mm strip at the far wall (a 257 mm inside) gets a 26th column
+  refine_from_items: true                # the start moved to where item and pads are clearest of the detected items
   adaptive_impedance: false             # seed 000 Fig. 10: the stiff controller
   k_high: 1400                           # N/m along the motion vector (seed 000 §5)
   k_low: 200                             # N/m across it

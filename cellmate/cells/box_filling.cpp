@@ -27,8 +27,8 @@ double inner_width(const BoxFillingParams& p) { return p.box_width_m - 2 * p.box
 // (cost(phi), phi from the grid's x axis); among near-equals (±0.05) the least wrist turn from `current_axis`, and
 // the sign kept within ±90° of it (an axis and its opposite are one grasp). `cost_out`: the chosen axis' cost.
 template <class Cost>
-Vec3 lowest_cost_finger_axis(const Mat3& world_R_grid, const Vec3& current_axis, Cost&& cost,
-                             double& cost_out) noexcept {
+Vec3 lowest_cost_finger_axis(const Mat3& world_R_grid, const Vec3& current_axis, Cost&& cost, double& cost_out,
+                             std::optional<double> only = std::nullopt) noexcept {
   Vec3 cur = current_axis;
   cur.z() = 0;
   if (cur.norm() < 1e-6) cur = Vec3::UnitY();
@@ -36,8 +36,8 @@ Vec3 lowest_cost_finger_axis(const Mat3& world_R_grid, const Vec3& current_axis,
   const Vec3 cur_grid = world_R_grid.transpose() * cur;
   const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
   double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
-  for (int k = 0; k < 12; ++k) {
-    const double phi = k * M_PI / 12.0;
+  for (int k = 0; k < (only ? 2 : 12); ++k) {
+    const double phi = only ? *only + k * 0.5 * M_PI : k * M_PI / 12.0;  // only: that angle or 90° from it
     const double c = cost(phi);
     const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));
     if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
@@ -121,6 +121,8 @@ Result<BoxFillingCell::BoxParts> BoxFillingCell::make_box_parts(const BoxFilling
   gs.height_m = p.box_height_m - p.box_wall_m;
   gs.resolution_m = p.resolution_m;
   gs.min_points_occupied = p.grid_min_points;
+  gs.min_occupied_fraction = p.grid_occupied_fraction;
+  gs.partial_cell_min = p.grid_partial_cell;
   gs.wall_margin_m = std::min(gs.wall_margin_m, 0.45 * p.resolution_m);  // must stay under half a cell (finer grids)
   // Carve the strip the near wall hides at 80 % of the item height: an item there would stand higher than that
   // (occupancy_grid.hpp; without it the first row sits at y = 0.05 and the grid has no room for a third row).
@@ -219,7 +221,8 @@ BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingP
       separation_monitor_(std::move(separation)),
       force_guard_(force_guard),
       grasp_monitor_(grasp_monitor),
-      og_work_(grid_.probabilities().size(), 0.0f) {
+      og_work_(grid_.probabilities().size(), 0.0f),
+      og_plan_(grid_.probabilities().size(), 0.0f) {
   s_.reorg.og_star.assign(grid_.probabilities().size(), 0.0f);
   s_.perception.box_measured = !p.measure_box;
   // Full carving (reorganize, goal_finger_yaw) is always on; fill mode's carves only while holding a full box
@@ -385,6 +388,7 @@ void BoxFillingCell::measure_box(const perception::DepthSpan& depth, const perce
   gp.item_diameter_m = p_.item_diameter_m;
   grid_items_ = perception::GridItemsFinder(grid_.rows(), grid_.cols(), grid_.resolution_m(), gp);
   og_work_.assign(grid_.probabilities().size(), 0.0f);
+  og_plan_.assign(grid_.probabilities().size(), 0.0f);
   s_.reorg.og_star.assign(grid_.probabilities().size(), 0.0f);
   grid_.set_carving(grid_.spec().carve_wall_shadow);
   s_.perception.box_measured = true;
@@ -413,7 +417,6 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
       s_.perception.box_static = det.found;
       if (s_.perception.box_found) {
         s_.perception.world_T_box = det.world_T_box;
-        // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner).
         // Σ_B of the detector (bottom centre on the table) → the grid frame (inner bottom corner, on the current
         // layer).
         s_.perception.world_T_grid =
@@ -547,8 +550,22 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
     }
     return;  // no conveyor in this mode
   }
-  // The marker is looked at above the belt (also while holding a full box there, empty-handed).
   const Phase a = active();
+  if (p_.refine_from_items && s_.perception.grey_slot >= 0) {
+    // The items seen while the arm is away from the box and the view static, every 5th grey frame (2 Hz at 10 Hz).
+    // Away: not going into the box, and the TCP not above it (15 cm around: the links near the tool).
+    const bool entering = a == Phase::kMoveToStart || a == Phase::kDescendBox || a == Phase::kRelieve ||
+                          a == Phase::kPlace || a == Phase::kReleaseRelieve || a == Phase::kRelease;
+    const bool away = !entering && cin_.valid && !over_box(kin_.world_T_tool.translation(), 0.15);
+    if (!s_.perception.box_static) s_.seen.valid = false;
+    const hal::ImageView& v = in.images[std::size_t(s_.perception.grey_slot)];
+    if (away && s_.perception.box_found && s_.perception.box_static && s_.perception.grid_frames > 5 && v.valid &&
+        v.stamp_s != s_.seen.stamp) {
+      s_.seen.stamp = v.stamp_s;
+      if (!s_.seen.valid || ++s_.seen.frames >= 5) detect_seen_items(v);
+    }
+  }
+  // The marker is looked at above the belt (also while holding a full box there, empty-handed).
   if (s_.perception.grey_slot >= 0 && (a == Phase::kLocateConveyor || (a == Phase::kHoldFull && !s_.fsm.carrying))) {
     const hal::ImageView& v = in.images[std::size_t(s_.perception.grey_slot)];
     if (v.valid && v.stamp_s != s_.perception.grey_stamp) {
@@ -603,10 +620,25 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
 }
 
 bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noexcept {
+  // OG, with the starts where a held item came down on something marked occupied (a high landing, on_descend_box()).
+  std::span<const float> og = grid_.probabilities();
+  if (s_.fsm.blocked_count > 0) {
+    std::copy(og.begin(), og.end(), og_plan_.begin());
+    const double res = grid_.resolution_m(), rad = 0.5 * p_.item_diameter_m;
+    for (int i = 0; i < s_.fsm.blocked_count; ++i) {
+      const Vec2& b = s_.fsm.blocked_starts[std::size_t(i)];
+      for (int row = 0; row < grid_.rows(); ++row)
+        for (int col = 0; col < grid_.cols(); ++col)
+          if ((Vec2((col + 0.5) * res, (row + 0.5) * res) - b).norm() < rad)
+            og_plan_[std::size_t(row * grid_.cols() + col)] = 1.0f;
+    }
+    og = og_plan_;
+  }
   placing::PlacingInput pin;
-  pin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), grid_.probabilities()};
+  pin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), og};
   pin.item_diameter_m = p_.item_diameter_m;
   const placing::PlacingResult r = placing::compute_placing(pin, s_.fsm.placing);
+  s_.fsm.place_phi_set = false;
   if (r == placing::PlacingResult::kNoFreeSubgrid) {
     if (!s_.fsm.holding_full)
       out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
@@ -624,6 +656,12 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   s_.fsm.full_since = -1;
   s_.metrics.slots_last = free_item_slots();  // before this item: how many still fit
   if (s_.metrics.slots_initial < 0) s_.metrics.slots_initial = s_.metrics.slots_last;
+  if (!p_.reorganize && p_.goal_finger_yaw && p_.start_refine_m > 0) {
+    if (p_.refine_from_items && s_.seen.valid)
+      refine_start_from_items(out);
+    else if (!s_.fsm.placing.peg_in_hole)
+      refine_start(og, out);
+  }
   if (!move) return true;
   return go_to_place(t, out);
 }
@@ -645,8 +683,12 @@ bool BoxFillingCell::go_to_place(double t, hal::CellOutputs& out) noexcept {
   if (!p_.reorganize && p_.goal_finger_yaw) {
     // Turn the round item in the fingers' grip so that the pads close along the freest axis at the goal: with
     // the belt's fixed grasp the pads came down on the neighbours and the walls the item is pushed against.
-    const Vec3 y = goal_finger_axis(s_.fsm.placing.goal, s_.fsm.placing.start, s_.fsm.ref.pose.linear().col(1)),
-               z = -Vec3::UnitZ();
+    Vec3 y = goal_finger_axis(s_.fsm.placing.goal, s_.fsm.placing.start, s_.fsm.ref.pose.linear().col(1));
+    if (s_.fsm.place_phi_set) {  // refine_start(): the axis the start's pads are free on
+      y = s_.perception.world_T_grid.linear() * Vec3(std::cos(s_.fsm.place_phi), std::sin(s_.fsm.place_phi), 0.0);
+      if (y.dot(s_.fsm.ref.pose.linear().col(1)) < 0) y = -y;
+    }
+    const Vec3 z = -Vec3::UnitZ();
     above.linear().col(0) = y.cross(z);
     above.linear().col(1) = y;
     above.linear().col(2) = z;
@@ -705,6 +747,57 @@ int BoxFillingCell::free_item_slots() noexcept {
   return n;
 }
 
+bool BoxFillingCell::disc_free(std::span<const float> og, const Vec2& centre, double radius) const noexcept {
+  // Every cell a point of the disc (sampled every half cell) falls in lies in the grid and is free (OP < 0.2).
+  const double res = grid_.resolution_m();
+  for (double a = -radius; a <= radius + 1e-9; a += 0.5 * res)
+    for (double b = -radius; b <= radius + 1e-9; b += 0.5 * res) {
+      if (a * a + b * b > radius * radius) continue;
+      const int col = int(std::floor((centre.x() + a) / res)), row = int(std::floor((centre.y() + b) / res));
+      if (row < 0 || col < 0 || row >= grid_.rows() || col >= grid_.cols()) return false;
+      if (!(og[std::size_t(row * grid_.cols() + col)] < 0.2f)) return false;
+    }
+  return true;
+}
+
+void BoxFillingCell::refine_start(std::span<const float> og, hal::CellOutputs& out) noexcept {
+  // The pads come down vertically beside the item at the start: a pad on a neighbour's rim holds the item above the
+  // floor and the slide then carries it over the others (box_filling.yaml seed 1, t = 95 s). At the goal a pad
+  // meeting a wall or neighbour sideways is taken up by the compliance across û. So: the nearest start (Alg. 1's
+  // first) where the item (its radius less 2 mm) lies on free cells and, on some closing axis, both pads do; among
+  // those axes the one freest at the goal. The start moves by at most start_refine_m and never past the goal.
+  placing::PlacingOutput& pl = s_.fsm.placing;
+  const double offset = 0.5 * p_.item_diameter_m + 0.006, r_item = 0.5 * p_.item_diameter_m - 0.002;
+  const double step = 0.005, reach = p_.start_refine_m, to_goal = (pl.goal - pl.start).norm();
+  const int n = int(std::floor(reach / step + 1e-9));
+  const Vec2 s0 = pl.start;
+  double best_d = 1e9, best_phi = 0, best_goal = 1e9;
+  Vec2 best = s0;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j) {
+      const Vec2 shift(i * step, j * step);
+      const double d = shift.norm();
+      if (d > reach + 1e-9 || d > best_d + 1e-9 || (d > 0 && d >= to_goal - 1e-9)) continue;
+      const Vec2 c = s0 + shift;
+      if (!disc_free(og, c, r_item)) continue;
+      for (int k = 0; k < (p_.place_finger_angle ? 2 : 12); ++k) {
+        const double phi = p_.place_finger_angle ? *p_.place_finger_angle + k * 0.5 * M_PI : k * M_PI / 12.0;
+        if (!(pad_cost(og, c, offset, phi, false) < 0.2)) continue;
+        const double g = pad_cost(og, pl.goal, offset, phi, false);
+        if (d < best_d - 1e-9 || g < best_goal - 1e-9) best_d = d, best = c, best_phi = phi, best_goal = g;
+      }
+    }
+  if (best_d > 1e8) return;  // nowhere within reach: Alg. 1's start, the axis chosen at the goal
+  s_.fsm.place_phi_set = true;
+  s_.fsm.place_phi = best_phi;
+  if (best_d < 1e-9) return;
+  pl.start = best;
+  pl.u_hat = (pl.goal - pl.start).normalized();
+  ++s_.metrics.start_moves;
+  out.emit(hal::EventKind::kInfo, "place: start moved %.0f mm to (%.3f, %.3f): room for the pads", 1e3 * best_d,
+           best.x(), best.y());
+}
+
 double BoxFillingCell::pad_cost(std::span<const float> og, const Vec2& centre, double offset, double phi,
                                 bool walls_only) const noexcept {
   // The pads (sim: 12 mm thick, 20 mm deep), centres `offset` from the grasp centre along the closing axis; the
@@ -760,7 +853,60 @@ Vec3 BoxFillingCell::goal_finger_axis(const Vec2& goal, const Vec2& start, const
         return pad_cost(grid_.probabilities(), goal, offset, phi, false) +
                0.3 * pad_cost(grid_.probabilities(), start, offset, phi, false);
       },
-      cost);
+      cost, p_.place_finger_angle);
+}
+
+void BoxFillingCell::detect_seen_items(const hal::ImageView& v) {
+  BoxFillingState::SeenItems& si = s_.seen;
+  si.frames = 0;
+  perception::BoxGeometry bg;
+  bg.world_T_box = s_.perception.world_T_box;
+  bg.length_m = p_.box_length_m, bg.width_m = p_.box_width_m, bg.height_m = p_.box_height_m;
+  const perception::ItemsDetection& det =
+      items_.detect(perception::grey_span(v), perception::DepthSpan{}, perception::camera_from_view(v), bg);
+  if (det.status != perception::ItemsStatus::kOk) return;
+  si.count = 0;
+  for (const perception::DetectedItem& it : det.items) {
+    if (si.count >= int(si.items.size())) break;
+    si.items[std::size_t(si.count++)] = (s_.perception.world_T_grid.inverse() * it.world_p).head<2>();
+  }
+  // As in plan_reorganize(): the grid's content that no detected item explains (a shell in a corner) is an item too.
+  const int hough = si.count;
+  grid_items_.find(grid_.probabilities(), std::span<const Vec2>(si.items.data(), std::size_t(hough)), si.items,
+                   si.count);
+  si.valid = true;
+}
+
+void BoxFillingCell::refine_start_from_items(hal::CellOutputs& out) noexcept {
+  // placing::refine_place: the start (a peg-in-hole goal with it) moved to where the held item and its pads are
+  // clearest of the items seen and the walls, on the allowed closing axes, by at most start_refine_m and never up to
+  // the goal (box_filling seed 3: peg-in-hole goals 1 mm into a neighbour, "met something 76 mm above the floor").
+  placing::PlacingOutput& pl = s_.fsm.placing;
+  placing::PlaceRefineInput ri;
+  ri.inner_length_m = inner_length(p_), ri.inner_width_m = inner_width(p_);
+  ri.item_diameter_m = p_.item_diameter_m;
+  ri.items = std::span<const Vec2>(s_.seen.items.data(), std::size_t(s_.seen.count));
+  std::array<double, 2> phis{};
+  if (p_.place_finger_angle) {
+    phis = {*p_.place_finger_angle, *p_.place_finger_angle + 0.5 * M_PI};
+    ri.phis = phis;
+  }
+  ri.reach_m = p_.start_refine_m;
+  if (!pl.peg_in_hole) ri.max_shift_m = (pl.goal - pl.start).norm();
+  const placing::PlaceRefineOutput ro = placing::refine_place(ri, pl.start);
+  s_.fsm.place_phi_set = true;
+  s_.fsm.place_phi = ro.phi;
+  if (ro.shift_m <= 0) return;
+  pl.start = ro.place;
+  if (pl.peg_in_hole)
+    pl.goal = ro.place;
+  else
+    pl.u_hat = (pl.goal - pl.start).normalized();
+  ++s_.metrics.start_moves;
+  out.emit(hal::EventKind::kInfo,
+           "place: %s moved %.1f mm to (%.3f, %.3f), %.1f mm clear of the items seen and the walls (was %.1f)",
+           pl.peg_in_hole ? "peg-in-hole goal" : "start", 1e3 * ro.shift_m, ro.place.x(), ro.place.y(),
+           1e3 * ro.clearance_m, 1e3 * ro.clearance_before_m);
 }
 
 void BoxFillingCell::plan_reorganize(const hal::ImageView& v, hal::CellOutputs& out) {
@@ -1447,6 +1593,22 @@ Phase BoxFillingCell::on_move_to_start(const Tick& k, hal::CellOutputs&) noexcep
 
 Phase BoxFillingCell::on_descend_box(const Tick& k, hal::CellOutputs& out) noexcept {
   if (!k.ended) return Phase::kDescendBox;
+  // The fingers hold the item by its side, so the TCP is below the item's top: a TCP an item height or more over
+  // the floor means the item (or a pad) came down on something else. Up, the start marked occupied, plan again.
+  BoxFillingState::Fsm& f = s_.fsm;
+  const double above_floor = kin_.world_T_tool.translation().z() - s_.perception.world_T_grid.translation().z();
+  if (above_floor >= p_.item_height_m) {
+    ++s_.metrics.high_landings;
+    if (f.blocked_count < int(f.blocked_starts.size()))
+      f.blocked_starts[std::size_t(f.blocked_count++)] = f.placing.start;
+    out.emit(hal::EventKind::kFaultReaction,
+             "the held item met something %.0f mm above the floor at the start (%.3f, %.3f): lifting, planning "
+             "again",
+             1e3 * above_floor, f.placing.start.x(), f.placing.start.y());
+    f.resume = Phase::kMoveToStart;
+    start_up(0.05);
+    return Phase::kBackOff;
+  }
   if (s_.fsm.placing.peg_in_hole) {  // no slide: open at once
     out.commands[0].gripper_width_m = release_width();
     return Phase::kRelease;
@@ -1459,6 +1621,7 @@ Phase BoxFillingCell::on_relieve(const Tick& k, hal::CellOutputs&) noexcept {
   BoxFillingState::Fsm& f = s_.fsm;
   if (!k.ended) return Phase::kRelieve;
   f.bias = k.wrench;
+  f.place_step = 0;
   if (start_contact(f.u_world, p_.place_force_N, planning::ThresholdMode::kPerAxis, f.place_travel))
     return Phase::kPlace;
   return Phase::kRelieve;
@@ -1466,12 +1629,34 @@ Phase BoxFillingCell::on_relieve(const Tick& k, hal::CellOutputs&) noexcept {
 
 Phase BoxFillingCell::on_place(const Tick& k, hal::CellOutputs&) noexcept {
   if (!k.ended) return Phase::kPlace;
+  BoxFillingState::Fsm& f = s_.fsm;
   // The contact stops the motion with the reference a few mm past the measured pose (8 mm, 10 N into
   // the near wall with k = 1400 N/m, box_filling.yaml seed 7); released and lifted from there, the pads
-  // dragged the 2 kg box 6 mm per place. Back to the measured position, 2 mm short along û, first.
-  Iso3 relieved = s_.fsm.ref.pose;
-  relieved.translation().head<2>() = (kin_.world_T_tool.translation() - 0.002 * s_.fsm.u_world).head<2>();
-  start_p2p(relieved);
+  // dragged the 2 kg box 6 mm per place. Back to the measured position, 2 mm short along the slide, first.
+  const auto relieve_along = [&](const Vec3& dir) {
+    Iso3 relieved = f.ref.pose;
+    relieved.translation().head<2>() = (kin_.world_T_tool.translation() - 0.002 * dir).head<2>();
+    start_p2p(relieved);
+  };
+  if (f.place_step == 0 && p_.compact_slide && !p_.reorganize) {
+    // compact_slide: along the box axis û barely moved on, towards the grid's origin side (Alg. 1 fills from
+    // there), so that an item Alg. 1's 1 cm goal left beside its neighbour closes up. The first press relieved.
+    const Vec2 u = f.placing.u_hat;
+    const Vec2 dir = std::fabs(u.x()) < 0.3 ? Vec2(-1, 0) : std::fabs(u.y()) < 0.3 ? Vec2(0, -1) : Vec2(0, 0);
+    if (dir.squaredNorm() > 0) {
+      f.compact_world = s_.perception.world_T_grid.linear() * Vec3(dir.x(), dir.y(), 0.0);
+      relieve_along(f.u_world);
+      f.place_step = 1;
+      return Phase::kPlace;
+    }
+  }
+  if (f.place_step == 1) {
+    f.bias = k.wrench;
+    f.place_step = 2;
+    if (start_contact(f.compact_world, p_.place_force_N, planning::ThresholdMode::kPerAxis, 0.5 * p_.item_diameter_m))
+      return Phase::kPlace;
+  }
+  relieve_along(f.place_step == 2 ? f.compact_world : f.u_world);
   return Phase::kReleaseRelieve;
 }
 
@@ -1486,6 +1671,7 @@ Phase BoxFillingCell::on_release(const Tick& k, hal::CellOutputs& out) noexcept 
   if (k.t - f.t0 < p_.release_s) return Phase::kRelease;
   BoxFillingState::Metrics& m = s_.metrics;
   f.carrying = false;
+  f.blocked_count = 0;  // the box changed: its starts are worth looking at again
   ++m.placed;
   f.release_grid_frames = s_.perception.grid_frames;
   const double cycle = k.t - m.cycle_start;
@@ -1662,6 +1848,8 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"box_measured", s_.perception.box_measured && p_.measure_box ? 1.0 : 0.0, ""},
       {"free_item_slots_initial", double(s_.metrics.slots_initial), ""},
       {"free_item_slots_last", double(s_.metrics.slots_last), ""},
+      {"start_moves", double(s_.metrics.start_moves), ""},      // start_refine_m: starts moved for the pads
+      {"high_landings", double(s_.metrics.high_landings), ""},  // the held item came down on something
   };
   if (p_.reorganize) {
     m.push_back({"items_reorganized", double(s_.metrics.reorganized), ""});

@@ -134,8 +134,10 @@ struct BoxFillingParams {
   // The tool: the gripper's grasp point and what hangs below the flange (from the world model).
   Iso3 flange_T_tcp = Iso3::Identity();
   robot::Inertial payload;
-  double resolution_m = 0.01;  ///< occupancy grid (seed 000 §5: 1 cm)
-  int grid_min_points = 2;     ///< content points in a cell for an occupied measurement (occupancy_grid.hpp)
+  double resolution_m = 0.01;           ///< occupancy grid (seed 000 §5: 1 cm)
+  int grid_min_points = 2;              ///< content points in a cell for an occupied measurement (occupancy_grid.hpp)
+  double grid_occupied_fraction = 0.0;  ///< and this share of the cell's points (occupancy_grid.hpp)
+  double grid_partial_cell = 1.0;       ///< a far-wall strip this share of a cell wide gets a cell (occupancy_grid.hpp)
   // Conveyor marker: the pick pose is locked after `marker_lock_frames` agreeing detections; later detections
   // that disagree by more than marker_tolerance_m (the arm hiding part of the marker gives poses off by
   // centimetres) are ignored unless `marker_lock_frames` of them agree with each other (the conveyor moved).
@@ -183,6 +185,22 @@ struct BoxFillingParams {
   std::optional<Vec3> box_layout_centre;
   double finger_clearance_m = 0.005;  ///< around each pad's footprint when choosing the finger yaw
   bool goal_finger_yaw = false;       ///< fill mode: turn the held item so the pads close along the goal's freest axis
+  /// Fill mode with goal_finger_yaw, a departure from Alg. 1 (0: its start as written): when the start subgrid leaves
+  /// the pads no free cells on any closing axis, the start moves (5 mm steps, nearest first) up to this far to where
+  /// the item and its pads come down on free cells; none within reach: Alg. 1's start (docs/box_filling.md).
+  double start_refine_m = 0.0;
+  /// Fill mode with goal_finger_yaw: the pads close along this angle (rad, from the box's length) or the one 90°
+  /// from it, whichever is freer at the goal; unset: any of 12 angles by the pads' cost on the grid. π/4 needs the
+  /// least wall gap (placing::corner_pad_gap) and fits the pads between square-lattice neighbours.
+  std::optional<double> place_finger_angle;
+  /// Fill mode, a departure from Alg. 1's one slide (off: as the seed): after the slide along û, a second one along
+  /// the box axis û barely moved on, towards the grid's origin side, until contact (at most d/2): items that Alg. 1's
+  /// 1 cm goals leave apart close up.
+  bool compact_slide = false;
+  /// Fill mode with start_refine_m, cellmate's (not in the seed): the start (and a peg-in-hole goal) moved to where
+  /// the item and its pads are clearest of the items seen in the box (the items detector's centres and the grid's
+  /// unexplained content, exact circles) and of the walls, instead of the first free 1 cm cells (docs/box_filling.md).
+  bool refine_from_items = false;
   /// Fill mode, while holding a full box: a flat surface over the box's content (a sheet laid on a full layer) with
   /// room for an item under the rim becomes the grid's new floor (perception/layer.hpp); layer_frames in a row.
   bool new_layers = true;
@@ -288,10 +306,28 @@ struct BoxFillingState {
     /// kApproachPick: the room check above the belt passed / is waiting for a view (logged once). Conditions of
     /// that phase's one motion, reset on entry.
     bool room_checked = false, waiting_room = false;
-    double contact_z = 0;         ///< world z of the TCP where the pick descent expects contact
+    double contact_z = 0;  ///< world z of the TCP where the pick descent expects contact
+    /// start_refine_m: the pads close along this grid angle (rad), free at the start; unset: chosen at the goal
+    /// kPlace's steps: 0 the slide along û; compact_slide: 1 relieving its press, 2 the slide along compact_world.
+    int place_step = 0;
+    Vec3 compact_world = Vec3::Zero();
+    bool place_phi_set = false;
+    double place_phi = 0;
+    /// Starts where the held item came down on something instead of the floor (grid metres): taken as occupied by
+    /// the next plans, until an item is placed.
+    std::array<Vec2, 8> blocked_starts{};
+    int blocked_count = 0;
     int release_grid_frames = 0;  ///< grid_frames at the last release
     double tau = 0;               ///< task clock of the planner: advances by speed_scale · dt
     planning::MotionReference ref;
+  };
+  /// refine_from_items: the items in the box at the last static view with the arm away (grid metres).
+  struct SeenItems {
+    std::array<Vec2, 64> items{};
+    int count = 0;
+    bool valid = false;  ///< false after a non-static frame until the next detection
+    double stamp = -1;
+    int frames = 0;  ///< grey frames since the last detection
   };
   struct Metrics {
     int placed = 0, failed = 0, empty_grasps = 0, wide_grasps = 0, slips = 0, aborts = 0, pauses = 0;
@@ -308,6 +344,8 @@ struct BoxFillingState {
     int reorganized = 0, reorg_start_fallbacks = 0, blocked_goal_picks = 0;
     int grid_items_added = 0;  ///< the most the grid added to Hough's items in one plan
     int adopted = 0;           ///< items left in place: the walls leave no room for a pad (counted as reorganized)
+    int start_moves = 0;       ///< start_refine_m: Alg. 1's starts moved for the pads
+    int high_landings = 0;     ///< the held item met something above the floor at the start: lifted, planned again
   };
   /// Reorganize mode (Alg. 2). perceive() fills the plan while the arm is parked (kDetect); step() consumes it.
   struct Reorganize {
@@ -334,6 +372,7 @@ struct BoxFillingState {
   Fsm fsm;
   Metrics metrics;
   Reorganize reorg;
+  SeenItems seen;
   Overlay overlay;
 };
 
@@ -440,10 +479,16 @@ class BoxFillingCell final : public hal::Cell {
   void separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   /// Alg. 1 on the current grid; with `move`, also logs the decision and starts the motion above the start.
   bool plan_place(double t, hal::CellOutputs& out, bool move) noexcept;
+  /// start_refine_m: Alg. 1's start moved to where the item and its pads come down on free cells of `og`.
+  void refine_start(std::span<const float> og, hal::CellOutputs& out) noexcept;
+  bool disc_free(std::span<const float> og, const Vec2& centre, double radius) const noexcept;
   /// The motion above placing's start (eq. (10) to the robot frame); logs the decision.
   bool go_to_place(double t, hal::CellOutputs& out) noexcept;
   /// Reorganize mode, in perceive(): items detection and Alg. 2 on a new grey frame while parked.
   void plan_reorganize(const hal::ImageView& grey, hal::CellOutputs& out);
+  /// refine_from_items: Hough on the grey frame plus the grid's unexplained content into BoxFillingState::seen.
+  void detect_seen_items(const hal::ImageView& grey);
+  void refine_start_from_items(hal::CellOutputs& out) noexcept;
   /// The finger closing axis (world, unit, horizontal) whose pads land on the freest cells, open at the pick and
   /// closed at the goal.
   Vec3 free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis, double& cost) const noexcept;
@@ -484,6 +529,7 @@ class BoxFillingCell final : public hal::Cell {
   safety::GraspMonitor grasp_monitor_;
   robot::KinematicsData kin_;   // forward kinematics, once per step
   std::vector<float> og_work_;  // scratch for free_item_slots()
+  std::vector<float> og_plan_;  // plan_place(): OG with the blocked starts marked
   // State.
   BoxFillingState s_;
 };

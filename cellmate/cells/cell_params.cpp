@@ -142,6 +142,10 @@ ParamTable<BoxFillingParams> make_box_filling() {
            between(0.002, 0.05));
   t.integer("grid_min_points", "", "content points in a cell for an occupied measurement", CM_FIELD(grid_min_points),
             between(1, 1000));
+  t.number("grid_occupied_fraction", "", "and at least this share of the cell's points (0: any)",
+           CM_FIELD(grid_occupied_fraction), between(0.0, 1.0));
+  t.number("grid_partial_cell", "", "a strip at the far walls this share of a cell wide gets a cell (1: whole cells)",
+           CM_FIELD(grid_partial_cell), between(0.05, 1.0));
   t.integer("marker_lock_frames", "", "agreeing marker detections that lock (or move) the pick pose",
             CM_FIELD(marker_lock_frames), between(1, 100));
   t.number("marker_tolerance", "m", "a later detection further than this from the lock disagrees",
@@ -203,6 +207,10 @@ ParamTable<BoxFillingParams> make_box_filling() {
            CM_FIELD(finger_clearance_m), between(0.0, 0.05));
   t.flag("goal_finger_yaw", "turn the held item so the pads close along the goal's freest axis",
          CM_FIELD(goal_finger_yaw));
+  t.number("start_refine", "m",
+           "goal_finger_yaw: move Alg. 1's start up to this far to where the item and its pads come down on free cells "
+           "(0: Alg. 1's start)",
+           CM_FIELD(start_refine_m), between(0.0, 0.05));
   // Holding a full box.
   t.flag("new_layers", "a flat sheet over a full layer becomes the grid's new floor", CM_FIELD(new_layers));
   t.integer("layer_frames", "", "flat-surface frames in a row for a new layer", CM_FIELD(layer_frames),
@@ -223,6 +231,15 @@ ParamTable<BoxFillingParams> make_box_filling() {
            positive());
   t.number("done_after", "s", "reorganize mode: every item reorganized this long: done", CM_FIELD(done_after_s),
            positive());
+  t.optional_number("place_finger_angle", "rad",
+                    "goal_finger_yaw: the pads close along this angle from the box's length or 90° from it "
+                    "(default: any of 12, by the pads' cost)",
+                    CM_FIELD(place_finger_angle), between(-3.2, 3.2));
+  t.flag("compact_slide", "after the slide along û, a second one along the other box axis until contact",
+         CM_FIELD(compact_slide));
+  t.flag("refine_from_items",
+         "start_refine: move the start where the item and its pads are clearest of the items seen (detector) and walls",
+         CM_FIELD(refine_from_items));
   t.optional_number("max_hold", "s",
                     "fill mode: end the run as done after the box stayed full this long "
                     "(default: hold until space appears or the scenario ends)",

@@ -698,6 +698,7 @@ class ScenarioReader {
       if (e.key == "script" && r_.sequence(e.value, "script"))
         for (size_t i = 0; i < e.value.size(); ++i) action(e.value[i], h);
       if (e.key == "randomize") human_randomize(e.value, h.randomize);
+      if (e.key == "place_slide") r_.boolean(e.value, "place_slide", h.place_slide);
     }
     human_id_ = h.id;
     if (n.IsMap()) s_.human = h;
@@ -1227,7 +1228,9 @@ std::string to_yaml(const Scenario& s) {
     emit(out, "place_choices", c.place_choices);
     emit(out, "push_jitter", c.push_jitter);
     emit(out, "rotate_jitter", c.rotate_jitter);
-    out << YAML::EndMap << YAML::EndMap;
+    out << YAML::EndMap;
+    emit(out, "place_slide", h.place_slide);
+    out << YAML::EndMap;
   }
   out << YAML::Key << "params" << YAML::Value << YAML::BeginMap;
   for (const auto& [key, value] : s.params) {

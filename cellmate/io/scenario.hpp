@@ -220,6 +220,10 @@ struct HumanSpec {
   AvatarDims avatar;
   std::vector<HumanAction> script;
   CoworkerRandomization randomize;
+  /// free_spot places: the item slid from its place point against the nearest neighbour or wall, then along the other
+  /// axis against the next, as seed 000 §2's subjects place (put down in free space, slid to contact); false: put
+  /// down at the point.
+  bool place_slide = true;
 };
 
 enum class FaultKind {

@@ -266,7 +266,10 @@ std::vector<SectionSpec> build() {
                          key("script", "list of action", "", "[]", "what the human does, see [action](#action)"),
                          key("randomize", "bool or human randomize", "", "on, the ranges below",
                              "seeded variation of the whole script, see [human randomize](#human-randomize); "
-                             "`false` runs the script as written")}));
+                             "`false` runs the script as written"),
+                         key("place_slide", "bool", "", boolean(HumanSpec{}.place_slide),
+                             "free_spot places: the item slid against its nearest neighbour or wall, then along the "
+                             "other axis (seed 000 §2: put down in free space, slid to contact)")}));
   const CoworkerRandomization cr{};
   out.push_back(section(
       Section::kHumanRandomize, "human randomize", "human randomize", "human.randomize",

@@ -87,7 +87,9 @@ const char* validate(const OccupancyGridSpec& s) noexcept {
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
   if (!pos(s.length_m) || !pos(s.width_m) || !pos(s.height_m)) return "box inner size must be finite and > 0";
   if (!pos(s.resolution_m)) return "resolution must be finite and > 0";
-  const double lc = std::floor(s.length_m / s.resolution_m + 1e-9), wc = std::floor(s.width_m / s.resolution_m + 1e-9);
+  if (!(s.partial_cell_min > 0.0 && s.partial_cell_min <= 1.0)) return "partial_cell_min must be in (0, 1]";
+  const double keep = 1.0 - s.partial_cell_min + 1e-9;
+  const double lc = std::floor(s.length_m / s.resolution_m + keep), wc = std::floor(s.width_m / s.resolution_m + keep);
   if (lc < 1 || wc < 1) return "box smaller than one cell";
   if (lc * wc > 4e6) return "grid larger than 4 million cells";
   if (!std::isfinite(s.bottom_margin_m) || s.bottom_margin_m < 0 || s.bottom_margin_m >= s.height_m)
@@ -101,6 +103,8 @@ const char* validate(const OccupancyGridSpec& s) noexcept {
       !(s.log_odds_max > 0))
     return "log-odds clamp must be finite with min < 0 < max";
   if (s.min_points_occupied < 1 || s.min_points_occupied > 60000) return "min_points_occupied must be in [1, 60000]";
+  if (!(s.min_occupied_fraction >= 0.0 && s.min_occupied_fraction <= 1.0))
+    return "min_occupied_fraction must be in [0, 1]";
   if (s.settle_frames < 0 || s.settle_frames > 250) return "settle_frames must be in [0, 250]";
   if (s.nonstatic_min_rim_points < 1 || s.nonstatic_min_unsettled_cells < 1) return "nonstatic minima must be >= 1";
   if (!(s.free_threshold > 0 && s.free_threshold < 1)) return "free_threshold must be in (0, 1)";
@@ -126,8 +130,8 @@ Result<OccupancyGrid> OccupancyGrid::create(const OccupancyGridSpec& spec) {
 }
 
 OccupancyGrid::OccupancyGrid(const OccupancyGridSpec& spec) : spec_(spec) {
-  cols_ = int(std::floor(spec.length_m / spec.resolution_m + 1e-9));
-  rows_ = int(std::floor(spec.width_m / spec.resolution_m + 1e-9));
+  cols_ = int(std::floor(spec.length_m / spec.resolution_m + 1.0 - spec.partial_cell_min + 1e-9));
+  rows_ = int(std::floor(spec.width_m / spec.resolution_m + 1.0 - spec.partial_cell_min + 1e-9));
   // seed 000, eq. (2): with p(x) = 0.5 the prior term of eq. (1) is log 1 = 0, so only the inverse model adds.
   inc_occ_ = float(log_odds_from_probability(spec.p_occ));
   inc_free_ = float(log_odds_from_probability(spec.p_free));
@@ -301,7 +305,9 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
   const float thr = float(spec_.free_threshold);
   const auto settle = std::uint8_t(spec_.settle_frames);
   for (std::size_t k = 0; k < log_odds_.size(); ++k) {
-    const bool occ = hits_[2 * k + 1] >= std::uint32_t(spec_.min_points_occupied);
+    const std::uint32_t content = hits_[2 * k + 1], floor = hits_[2 * k];
+    const bool occ = content >= std::uint32_t(spec_.min_points_occupied) &&
+                     double(content) >= spec_.min_occupied_fraction * double(content + floor);
     const bool fr = !occ && hits_[2 * k] > 0;
     if (!occ && !fr) {  // unobserved: eq. (2) with no measurement leaves l unchanged
       if (settle_[k] > 0) --settle_[k];

@@ -7,7 +7,8 @@
 // frame cellmate/placing's Alg. 1 returns its goal and start in (goal_x = (c + D/2)·res). A detector that gives
 // the box centre pose converts with world_T_box = world_T_centre · Translation(−L/2, −W/2, −H_floor).
 // cols = floor(L / res), rows = floor(W / res): only whole cells, a partial strip at the far walls is left out
-// (Alg. 1 treats outside cells as occupied anyway). Camera: OpenCV optical frame; pixel (u, v) looks along
+// (Alg. 1 treats outside cells as occupied anyway) — unless partial_cell_min < 1. Camera: OpenCV optical frame; pixel
+// (u, v) looks along
 // ((u + 0.5 − cx)/fx, (v + 0.5 − cy)/fy, 1) (the simulator's convention, cellmate/sim/camera.hpp); depth is metres
 // along optical z, 0 = invalid; NaN, Inf, ≤ 0 are skipped.
 //
@@ -22,9 +23,10 @@
 //  - H < z ≤ H + above_rim_m: something above the rim inside the footprint (an arm reaching over) — not put in the
 //    grid, counted as rim points for the nonstatic indicator.
 // A cell's measurement for the frame is "occupied" when ≥ min_points_occupied content points fell in it (one
-// stray pixel is not an item), else "free" when a floor point did, else none (occluded / not seen: unchanged).
-// One measurement per cell per frame, not per pixel: at 640×480 from 1 m a 1 cm cell gets ~40 pixels, and 40
-// independent updates would make a single frame (e.g. of a forearm) decisive.
+// stray pixel is not an item) and they are ≥ min_occupied_fraction of its points (0 by default), else "free" when a
+// floor point did, else none (occluded / not seen: unchanged). One measurement per cell per frame, not per pixel: at
+// 640×480 from 1 m a 1 cm cell gets ~40 pixels, and 40 independent updates would make a single frame (e.g. of a
+// forearm) decisive.
 //
 // Bayes filter: seed 000, eq. (1) with prior p(x) = 0.5, i.e. eq. (2): l_t = l_{t−1} + log(p/(1−p)), p = p_occ
 // or p_free (inverse measurement model), clamped to [log_odds_min, log_odds_max] so that a cell can change its
@@ -73,7 +75,16 @@ struct OccupancyGridSpec {
   double log_odds_min = -2.5;      ///< clamp (OP 0.076)
   double log_odds_max = 3.0;       ///< clamp (OP 0.953)
   int min_points_occupied = 2;     ///< content points needed in a cell for an occupied measurement
-  int settle_frames = 3;           ///< a cell is unsettled for this many frames after a disagreeing measurement
+  /// And at least this share of the cell's points (content / (content + floor)); 0: any share (as before).
+  /// A 60 mm item off the 1 cm lattice touches 7 cells across, its two edge cells covering one cell between them:
+  /// with 0.5 the grid shows the six it mostly covers on the side the camera sees the floor beside it, and Alg. 1's
+  /// D = 6 subgrid fits next to it (docs/box_filling.md). Cells whose floor is hidden (shadows) stay as before.
+  double min_occupied_fraction = 0.0;
+  /// A strip at the far walls narrower than a cell gets a column (row) of its own when it is at least this share of
+  /// a cell wide; 1: whole cells only (as before). Such a cell reaches past the wall; points beyond the wall are
+  /// dropped as everywhere. 0.5 lets Alg. 1 use the last 7 mm of a 257 mm inside (a 26th column; docs/box_filling.md).
+  double partial_cell_min = 1.0;
+  int settle_frames = 3;                  ///< a cell is unsettled for this many frames after a disagreeing measurement
   int nonstatic_min_rim_points = 30;      ///< rim points that make the frame nonstatic
   int nonstatic_min_unsettled_cells = 1;  ///< unsettled cells that make the grid nonstatic
   double free_threshold = 0.2;            ///< OP below this is free (seed 000 §3.2), for the change detector

@@ -85,6 +85,65 @@ double corner_pad_gap(double item_diameter_m, double pad_thickness_m, double pad
   return std::max(0.0, (r + pad_thickness_m + 0.5 * pad_width_m) / std::sqrt(2.0) - r);
 }
 
+double placement_clearance(const PlaceRefineInput& in, const Vec2& c, double phi) noexcept {
+  const double r = 0.5 * in.item_diameter_m, L = in.inner_length_m, W = in.inner_width_m;
+  const auto wall_gap = [&](const Vec2& q) { return std::min({q.x(), L - q.x(), q.y(), W - q.y()}); };
+  double gap = wall_gap(c) - r;
+  for (const Vec2& o : in.items) gap = std::min(gap, (c - o).norm() - 2.0 * r);
+  const double ha = 0.5 * in.pads.thickness_m, hb = 0.5 * in.pads.width_m;
+  const Vec2 n(std::cos(phi), std::sin(phi)), m(-n.y(), n.x());
+  for (int side = -1; side <= 1; side += 2) {
+    const Vec2 pc = c + side * (r + ha) * n;
+    for (int i = -1; i <= 1; i += 2)
+      for (int j = -1; j <= 1; j += 2) gap = std::min(gap, wall_gap(pc + i * ha * n + j * hb * m));
+    for (const Vec2& o : in.items) {  // the distance from the item's centre to the rectangle, less its radius
+      const Vec2 q = o - pc;
+      const double du = std::max(std::fabs(q.dot(n)) - ha, 0.0), dv = std::max(std::fabs(q.dot(m)) - hb, 0.0);
+      gap = std::min(gap, std::hypot(du, dv) - r);
+    }
+  }
+  return gap;
+}
+
+PlaceRefineOutput refine_place(const PlaceRefineInput& in, const Vec2& start, double min_gain_m) noexcept {
+  PlaceRefineOutput out;
+  out.place = start;
+  const int nphi = in.phis.empty() ? 12 : int(in.phis.size());
+  const auto phi_of = [&](int k) { return in.phis.empty() ? k * M_PI / 12.0 : in.phis[std::size_t(k)]; };
+  double base = -1e9, base_phi = 0.0;
+  for (int k = 0; k < nphi; ++k) {
+    const double g = placement_clearance(in, start, phi_of(k));
+    if (g > base) base = g, base_phi = phi_of(k);
+  }
+  out.clearance_before_m = out.clearance_m = base;
+  out.phi_before = out.phi = base_phi;
+  if (base >= in.enough_m) return out;
+  if (!(in.step_m > 0) || !(in.reach_m > 0) || !std::isfinite(in.reach_m)) return out;
+  const int n = std::min(400, int(std::floor(in.reach_m / in.step_m + 1e-9)));
+  double best = base, best_phi = base_phi, best_d = 0.0;  // the clearest
+  double near_d = 1e9, near_g = -1e9, near_phi = 0.0;     // the nearest that is enough
+  Vec2 best_c = start, near_c = start;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j) {
+      const Vec2 shift(i * in.step_m, j * in.step_m);
+      const double d = shift.norm();
+      if (d < 1e-12 || d > in.reach_m + 1e-9 || d >= in.max_shift_m - 1e-9) continue;
+      for (int k = 0; k < nphi; ++k) {
+        const double g = placement_clearance(in, start + shift, phi_of(k));
+        if (g > best + 1e-6 || (g > best - 1e-6 && d < best_d))
+          best = g, best_phi = phi_of(k), best_d = d, best_c = start + shift;
+        if (g >= in.enough_m && (d < near_d - 1e-9 || (d < near_d + 1e-9 && g > near_g)))
+          near_d = d, near_g = g, near_phi = phi_of(k), near_c = start + shift;
+      }
+    }
+  if (near_d < 1e8) {
+    out.place = near_c, out.phi = near_phi, out.clearance_m = near_g, out.shift_m = near_d;
+  } else if (best_d > 0 && best >= base + min_gain_m) {
+    out.place = best_c, out.phi = best_phi, out.clearance_m = best, out.shift_m = best_d;
+  }
+  return out;
+}
+
 int subgrid_cells(double item_diameter_m, double resolution_m) noexcept {
   if (!(std::isfinite(item_diameter_m) && std::isfinite(resolution_m)) || item_diameter_m <= 0 || resolution_m <= 0)
     return 0;

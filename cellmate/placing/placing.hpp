@@ -115,6 +115,51 @@ int packing_places(double length_m, double width_m, double item_diameter_m) noex
 /// (12 × 20 mm) and 60 mm shells: 6.8 mm — a box holds n × m such shells only with ≥ n·d + 13.6 mm of inside.
 double corner_pad_gap(double item_diameter_m, double pad_thickness_m, double pad_width_m) noexcept;
 
+// ---------------------------------------------------------------------------------------------------------------
+// Place refinement (cellmate, not in the seed): Alg. 1 works on 1 cm cells, so its start (and a peg-in-hole goal) can
+// sit up to a cell off the middle of a pocket only a few mm wider than the item, and the item or a pad then comes
+// down on a neighbour's rim. With the centres of the items in the box (the items detector, seed 000 §3.1) the place
+// is moved, within a reach, to where the item and its pads are clearest of them and of the walls (exact circles and
+// rectangles, not cells).
+
+/// A parallel gripper's pads beside a held round item: rectangles `thickness` along the closing axis, `width` across
+/// it, touching the item on both sides (the cell's sim gripper: 12 × 20 mm).
+struct PadGeometry {
+  double thickness_m = 0.012;
+  double width_m = 0.020;
+};
+
+struct PlaceRefineInput {
+  double inner_length_m = 0.0, inner_width_m = 0.0;  ///< the box's inside, grid frame [0, L] × [0, W]
+  double item_diameter_m = 0.0;                      ///< d, of the held item and of the items in the box
+  PadGeometry pads;
+  std::span<const Vec2> items;   ///< centres of the items in the box, grid metres
+  std::span<const double> phis;  ///< the allowed closing axes (grid angles, rad); empty: 12 angles 15° apart
+  double reach_m = 0.02;         ///< the place moves at most this far
+  double step_m = 0.0025;        ///< search lattice
+  double max_shift_m = 1e9;      ///< and less than this (a slide's start: its distance to the goal)
+  double enough_m = 0.003;       ///< a place this clear is enough: the nearest such wins (it keeps items together)
+};
+
+struct PlaceRefineOutput {
+  Vec2 place = Vec2::Zero();  ///< the refined place (the start when no shift is better by min_gain)
+  double phi = 0.0;           ///< its clearest closing axis
+  double clearance_m = 0.0;   ///< its clearance (placement_clearance)
+  double shift_m = 0.0;       ///< |place − start|
+  double clearance_before_m = 0.0, phi_before = 0.0;  ///< at the start
+};
+
+/// The least gap (m; negative: overlap) of an item centred at `c` and of its pads closing along `phi` to the items
+/// and to the walls: min(walls − r, |c − item| − d, pad corners to the walls, pad rectangles to the items − r).
+double placement_clearance(const PlaceRefineInput& in, const Vec2& c, double phi) noexcept;
+
+/// The nearest place within reach (lattice of step, shift < max_shift) whose clearance on some allowed closing axis
+/// is at least `enough_m` — the start itself when it is; none such: the place of the largest clearance, unless that
+/// gains less than `min_gain_m` over the start. Ties go to the smaller shift, then the larger clearance. The nearest
+/// rather than the clearest: centred in a pocket two items wide, a peg-in-hole item left room for neither. No heap
+/// allocation.
+PlaceRefineOutput refine_place(const PlaceRefineInput& in, const Vec2& start, double min_gain_m = 5e-4) noexcept;
+
 /// True when every cell of the D×D subgrid at (row, col) lies in the grid and has OP < threshold.
 bool subgrid_empty(const GridView& g, int row, int col, int D, double free_threshold) noexcept;
 

@@ -483,9 +483,10 @@ Result<HumanBehaviour> HumanBehaviour::create(const io::HumanSpec& spec, const i
   };
   for (const io::ObjectSpec& o : scenario.objects)
     if (o.kind == io::ObjectKind::kBox) h.boxes_.push_back(object_index(o.id, false));
-  // free_spot placing looks at every item (which places are taken).
-  const bool free_spots = std::any_of(spec.script.begin(), spec.script.end(),
-                                      [](const io::HumanAction& a) { return a.place == io::PlaceMode::kFreeSpot; });
+  // free_spot placing looks at every item (which places are taken), push_box at those where the hand comes down.
+  const bool free_spots = std::any_of(spec.script.begin(), spec.script.end(), [](const io::HumanAction& a) {
+    return a.place == io::PlaceMode::kFreeSpot || a.type == ActionType::kPushBox;
+  });
   if (free_spots)
     for (const io::ObjectSpec& o : scenario.objects)
       if (o.kind == io::ObjectKind::kItem) h.items_.push_back(object_index(o.id, false));
@@ -823,6 +824,30 @@ FreeSpot HumanBehaviour::free_spot(int box, int item, const Vec2& preferred, dou
     }
     p = p.cwiseMax(-lim).cwiseMin(lim);
   }
+  if (spec_.place_slide) {
+    // Slid to contact (seed 000 §2): towards the nearest neighbour or wall along ±x or ±y, then along the other axis
+    // to the nearest there; each slide stops kKeep short of what it meets.
+    const auto travel = [&](const Vec2& e) {
+      double t = e.x() != 0 ? lim.x() - e.x() * p.x() : lim.y() - e.y() * p.y();  // to the wall
+      for (int k = 0; k < no; ++k) {
+        const Occ& o = occ[static_cast<std::size_t>(k)];
+        const Vec2 rel = o.p - p;
+        const double along = rel.dot(e), reach = r + o.r + kKeep;
+        const double side2 = rel.squaredNorm() - along * along;
+        if (along <= 0 || side2 >= reach * reach) continue;
+        t = std::min(t, along - std::sqrt(reach * reach - side2));
+      }
+      return std::max(t, 0.0);
+    };
+    const std::array<Vec2, 4> dirs{Vec2(1, 0), Vec2(-1, 0), Vec2(0, 1), Vec2(0, -1)};
+    int first = 0;
+    for (int i = 1; i < 4; ++i)
+      if (travel(dirs[std::size_t(i)]) < travel(dirs[std::size_t(first)])) first = i;
+    p += travel(dirs[std::size_t(first)]) * dirs[std::size_t(first)];
+    const int a = first < 2 ? 2 : 0;  // the other axis
+    const int second = travel(dirs[std::size_t(a)]) <= travel(dirs[std::size_t(a + 1)]) ? a : a + 1;
+    p += travel(dirs[std::size_t(second)]) * dirs[std::size_t(second)];
+  }
   fs.found = true;
   fs.local = Vec3(p.x(), p.y(), 0.0);
   fs.ix = ch.ix;
@@ -967,10 +992,32 @@ void HumanBehaviour::push_walk(const Vec2& to, double v, const char* label) {
   push(ph);
 }
 
+void HumanBehaviour::push_step_back(double v) {
+  // Standing at a table (body centre closer than kBodyClearance): a step back from it, facing as before, before any
+  // turn. Turned to walk along the table's edge at once, the hanging arm (half the shoulder width out to the side)
+  // swept through the bench and flung a shell lying there 1.4 m (box_filling.yaml seed 2, leave_zone 0.10 m from it).
+  const double here = path_clearance(plan_.base, plan_.base);
+  if (!(here < kBodyClearance) || furniture_.empty()) return;
+  const double step = kBodyClearance + 0.02 - here;
+  Vec2 best = plan_.base;
+  double best_c = here;
+  for (int k = 0; k < 16; ++k) {
+    const Vec2 q = plan_.base + step * Vec2(std::cos(k * kPi / 8), std::sin(k * kPi / 8));
+    const double c = path_clearance(q, q);
+    if (c > best_c + 1e-6) best = q, best_c = c;
+  }
+  if (best_c > here + 0.01) {
+    push_stow("stowing arms");
+    push_walk(best, std::min(v, 0.5), "stepping back");
+  }
+}
+
 void HumanBehaviour::push_walk_to(const Vec2& to, double v) {
+  if ((to - plan_.base).norm() < 0.01) return;
+  push_stow("stowing arms");
+  push_step_back(v);
   const Vec2 delta = to - plan_.base;
   if (delta.norm() < 0.01) return;
-  push_stow("stowing arms");
   push_turn(std::atan2(delta.y(), delta.x()), "turning");
   push_walk(to, v, "walking");
 }
@@ -1138,9 +1185,12 @@ bool HumanBehaviour::plan_stage() {
     case ActionType::kLeaveZone: {
       if (stage > 0) return false;
       const io::ZoneSpec& z = zones_[static_cast<std::size_t>(action_zone_[i])];
-      const Vec2 p = plan_.base, c = z.center.head<2>(), hsz = 0.5 * z.size.head<2>();
-      const Vec2 rel = p - c;
-      if (std::abs(rel.x()) > hsz.x() || std::abs(rel.y()) > hsz.y()) return true;  // already outside
+      const Vec2 c = z.center.head<2>(), hsz = 0.5 * z.size.head<2>();
+      if (std::abs(plan_.base.x() - c.x()) > hsz.x() || std::abs(plan_.base.y() - c.y()) > hsz.y())
+        return true;                      // already outside
+      push_step_back(speed_of(e.speed));  // away from the table first; the exits are chosen from there
+      const Vec2 p = plan_.base, rel = p - c;
+      if (std::abs(rel.x()) > hsz.x() || std::abs(rel.y()) > hsz.y()) return true;  // the step left the zone
       // The nearest side whose straight path keeps the body (kBodyClearance) off the furniture, then 0.3 m beyond
       // it; when every side's path is blocked, the nearest side (as a script that walks through a table gets).
       // A path that starts closer than that (standing at the bench) must not get closer still.
@@ -1296,6 +1346,29 @@ bool HumanBehaviour::plan_stage() {
           double ext = 0;
           for (int k = 0; k < 3; ++k) ext += std::abs(dir.dot(R.col(k))) * o.half[k];
           contact = c - dir * (ext + r_hand + kGap);
+          // The hand comes down behind the side it pushes: a shell lying there (a spare beside the box) was squeezed
+          // between the hand and the bench and shot off at 4.6 m/s (box_filling.yaml seed 1). A person puts the hand
+          // beside it: the contact slides along the side (2 cm steps, within 80 % of its half length) to where the
+          // hand clears every item by 1 cm.
+          const Vec3 t = Vec3::UnitZ().cross(dir).normalized();
+          double side = 0;
+          for (int k = 0; k < 3; ++k) side += std::abs(t.dot(R.col(k))) * o.half[k];
+          const auto clear = [&](const Vec3& q) {
+            for (int k : items_) {
+              const ObjectRef& it = objects_[static_cast<std::size_t>(k)];
+              if (it.body < 0 || (carrying() && carried_id() == it.id)) continue;
+              const double ri = std::max(it.half.x(), it.half.y());
+              if ((object_pos(k, d) - q).head<2>().norm() < r_hand + ri + 0.01) return false;
+            }
+            return true;
+          };
+          double shift = 0;
+          bool ok = clear(contact) && clear(contact - 0.06 * dir);
+          for (double sft = 0.02; !ok && sft <= 0.8 * side + 1e-9; sft += 0.02)
+            for (double sg : {1.0, -1.0})
+              if (!ok && clear(contact + sg * sft * t) && clear(contact + sg * sft * t - 0.06 * dir))
+                shift = sg * sft, ok = true;
+          contact += shift * t;
         } else {
           // Closed loop over up to 4 pushes: each aims at what is still missing of the turn.
           const double yaw = std::atan2(R(1, 0), R(0, 0));

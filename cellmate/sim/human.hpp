@@ -242,6 +242,9 @@ struct TimelineEntry {
 ///    number ⌊u · min(place_choices, free)⌋ (u drawn at create(); place_choices 1 or randomize off: the nearest);
 ///  - the point is then moved by place_jitter and pushed (3 passes) away from neighbours and walls it would
 ///    overlap, keeping 2 mm; z is `target`'s;
+///  - place_slide (HumanSpec, on by default): then slid along ±x or ±y to the nearest neighbour or wall, and along the
+///    other axis to the nearest there, stopping 2 mm short (seed 000 §2: the subjects put an item down in free space
+///    and slid it to contact);
 ///  - none free when going for the item: the action ends, the item stays (event "no free spot in BOX for ITEM: not
 ///    placed"); none free any more when about to place (the robot filled it meanwhile): the item is put back where
 ///    it was picked (event "no free spot left in BOX: ITEM put back").
@@ -379,6 +382,7 @@ class HumanBehaviour {
   void push_turn(double psi, const char* label);
   void push_walk(const Vec2& to, double speed, const char* label);
   void push_walk_to(const Vec2& to, double speed);
+  void push_step_back(double speed);
   bool push_go_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track_object,
                     const Vec3* approach_dir, PhaseEnd end, int end_object);
   void push_hand(int arm, const Vec3& target, double min_dur, double hand_speed, int track, PhaseEnd end,

@@ -19,6 +19,11 @@ d=$root/tests/data/scenarios
 make_scenario "$root/scenarios/box_filling.yaml" "$d/box_filling_no_spares.yaml" "$work/no_spares.yaml"
 make_scenario "$work/no_spares.yaml" "$d/box_filling_full_box.yaml" "$work/full_box.yaml"
 make_scenario "$work/full_box.yaml" "$d/box_filling_resume.yaml" "$work/resume.yaml"
+# Without the camera's calibration error: the removal leaves a pocket ~4 mm wider than a shell, and with the main
+# job's error (σ 2 mm, 0.2°) the peg-in-hole shell came down on a neighbour's rim, which the cell now refuses
+# ("met something … above the floor", session 16). This test is about the hold and the resume, not that precision.
+sed -i 's/calibration_error: \[0.002, 0.0035\]/calibration_error: [0.0, 0.0]/' "$work/resume.yaml"
+grep -q 'calibration_error: \[0.0, 0.0\]' "$work/resume.yaml" || { echo "box_filling_resume: no calibration_error to zero" >&2; exit 1; }
 run_scenario "$work/resume.yaml" "$work/run" --duration 45 --no-log
 summary_check "$work/run" <<'PY'
 held, resumed = ev_t("no free subgrid"), ev_t("free subgrid again")

@@ -83,6 +83,7 @@ human:
     - {action: wait_clear, object: table, distance: 0.3, timeout: 2}
   randomize: {enabled: true, at_jitter: 2, duration_jitter: 0.1, skip_probability: 0.2, shuffle_items: false,
               place_jitter: 0.02, place_choices: 3, push_jitter: 0.2, rotate_jitter: 0.1}
+  place_slide: false
 params: {k: 1}
 bindings: {robot: arm}
 faults:

@@ -207,6 +207,22 @@ TEST(OccupancyGrid, SpecValidationAndSize) {
   bad = box_spec();
   bad.length_m = std::nan("");
   EXPECT_FALSE(OccupancyGrid::create(bad).ok());
+  // partial_cell_min: a 7 mm strip at the far wall gets a column with 0.5, not with 1 (whole cells) or 0.8.
+  OccupancyGridSpec partial = box_spec();
+  partial.length_m = 0.257;
+  partial.width_m = 0.2009;
+  EXPECT_EQ(OccupancyGrid::create(partial).value().cols(), 25);
+  partial.partial_cell_min = 0.5;
+  EXPECT_EQ(OccupancyGrid::create(partial).value().cols(), 26);
+  EXPECT_EQ(OccupancyGrid::create(partial).value().rows(), 20);  // a 0.9 mm strip: no row
+  partial.partial_cell_min = 0.8;
+  EXPECT_EQ(OccupancyGrid::create(partial).value().cols(), 25);
+  partial = box_spec();
+  partial.partial_cell_min = 0.5;  // whole cells are whole cells
+  EXPECT_EQ(OccupancyGrid::create(partial).value().cols(), 40);
+  EXPECT_EQ(OccupancyGrid::create(partial).value().rows(), 30);
+  partial.partial_cell_min = 0.0;
+  EXPECT_NE(validate(partial), nullptr);
 }
 
 /// Cells entirely inside an item are occupied (> 0.9), cells 1.5 cm clear of every item are free (< 0.2).
@@ -350,6 +366,58 @@ TEST(OccupancyGrid, TiltedCameraStillSeesTheItems) {
       }
     }
   EXPECT_GT(free, 700);  // walls and items hide some floor from an oblique view; those cells stay unknown
+}
+
+// min_occupied_fraction: a 60 mm item off the 1 cm lattice (x ∈ [0.153, 0.213]) touches 7 columns, its edge cells
+// covered 70 % (column 15) and 30 % (column 21). Seen from straight above, any share marks all 7; half the points
+// marks the 6 it mostly covers. A cell the item covers wholly stays occupied, a cell clear of it stays free.
+TEST(OccupancyGrid, OccupiedFractionLeavesTheEdgeCellAnItemBarelyTouches) {
+  Scene s = base_scene();
+  s.cylinders = {{0.183, 0.153, 0.03, 0.05}};  // rows: y ∈ [0.123, 0.183], row 12 70 %, row 18 30 %
+  const std::vector<float> depth = render(s);
+  OccupancyGridSpec half = box_spec();
+  half.min_occupied_fraction = 0.5;
+  auto made = OccupancyGrid::create(half);
+  ASSERT_TRUE(made.ok());
+  OccupancyGrid with = std::move(made.value());
+  OccupancyGrid without = make_grid();
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_EQ(with.update(view(s, depth)), OccupancyUpdateResult::kOk);
+    ASSERT_EQ(without.update(view(s, depth)), OccupancyUpdateResult::kOk);
+  }
+  const int row = 15, col = 18;  // through the item's centre
+  const auto occupied_cols = [&](const OccupancyGrid& g) {
+    int n = 0;
+    for (int c = 0; c < g.cols(); ++c) n += g.probability(row, c) > 0.9f;
+    return n;
+  };
+  const auto occupied_rows = [&](const OccupancyGrid& g) {
+    int n = 0;
+    for (int r = 0; r < g.rows(); ++r) n += g.probability(r, col) > 0.9f;
+    return n;
+  };
+  EXPECT_EQ(occupied_cols(without), 7);
+  EXPECT_EQ(occupied_rows(without), 7);
+  EXPECT_EQ(occupied_cols(with), 6);
+  EXPECT_EQ(occupied_rows(with), 6);
+  EXPECT_GT(with.probability(row, 15), 0.9f);  // 70 %
+  EXPECT_LT(with.probability(row, 21), 0.2f);  // 30 %: floor seen there
+  EXPECT_GT(with.probability(12, col), 0.9f);
+  EXPECT_LT(with.probability(18, col), 0.2f);
+  for (int r = 0; r < with.rows(); ++r)
+    for (int c = 0; c < with.cols(); ++c) {
+      if (cell_inside(s.cylinders[0], r, c)) {
+        EXPECT_GT(with.probability(r, c), 0.9f) << r << "," << c;
+      }
+      if (cell_far(s, r, c, 0.004)) {  // the cell mostly outside the item
+        EXPECT_LT(with.probability(r, c), 0.2f) << r << "," << c;
+      }
+    }
+  OccupancyGridSpec bad = box_spec();
+  bad.min_occupied_fraction = 1.5;
+  EXPECT_NE(validate(bad), nullptr);
+  bad.min_occupied_fraction = std::nan("");
+  EXPECT_NE(validate(bad), nullptr);
 }
 
 // A camera beside the box (like box_filling.yaml's, 0.30 m off the near wall): the near wall hides a strip of floor

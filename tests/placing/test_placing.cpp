@@ -342,4 +342,70 @@ TEST(Placing, CornerPadGapIsTheLeastOverEveryClosingAxis) {
   EXPECT_EQ(corner_pad_gap(0.0, 0.01, 0.01), 0.0);
 }
 
+// placement_clearance against the geometry worked out by hand, and against corner_pad_gap: a shell in a corner with
+// corner_pad_gap to each wall has its pads at 45° just touching the walls (clearance 0), closer it overlaps.
+TEST(PlaceRefine, ClearanceOfItemAndPadsToWallsAndItems) {
+  PlaceRefineInput in;
+  in.inner_length_m = 0.26, in.inner_width_m = 0.20, in.item_diameter_m = 0.06;
+  // Empty box, the middle: the item is 0.07 m from the near walls in y; the pads across y (φ = 90°) reach
+  // r + t = 0.042 m, their corners 0.058 m from the y walls; across x they are 0.088 m from the x walls.
+  EXPECT_NEAR(placement_clearance(in, Vec2(0.13, 0.10), M_PI / 2), 0.10 - 0.042, 1e-12);
+  EXPECT_NEAR(placement_clearance(in, Vec2(0.13, 0.10), 0.0), 0.10 - 0.03, 1e-12);
+  const double g = corner_pad_gap(0.06, 0.012, 0.020);
+  EXPECT_NEAR(placement_clearance(in, Vec2(0.03 + g, 0.03 + g), M_PI / 4), 0.0, 1e-9);
+  EXPECT_LT(placement_clearance(in, Vec2(0.03 + g - 0.001, 0.03 + g), M_PI / 4), 0.0);
+  // A neighbour 0.066 m away along x: the items 6 mm apart; pads along x would lie in that gap (overlap 6 mm).
+  const std::vector<Vec2> items{{0.10, 0.10}};
+  in.items = items;
+  EXPECT_NEAR(placement_clearance(in, Vec2(0.166, 0.10), M_PI / 2), 0.006, 1e-9);
+  EXPECT_NEAR(placement_clearance(in, Vec2(0.166, 0.10), 0.0), 0.006 - 0.012, 1e-9);
+}
+
+// refine_place finds the middle of a pocket between two items and a wall (brute force over a fine lattice agrees),
+// keeps a start that is already clearest, and never moves up to max_shift.
+TEST(PlaceRefine, FindsThePocketsMiddleAndNoMore) {
+  PlaceRefineInput in;
+  in.inner_length_m = 0.26, in.inner_width_m = 0.20, in.item_diameter_m = 0.06;
+  // Row 0 items at x = 0.035 and 0.165 against the near wall: a 70 mm pocket between them, its middle x = 0.10.
+  const std::vector<Vec2> items{{0.035, 0.0375}, {0.165, 0.0375}};
+  in.items = items;
+  const std::array<double, 2> phis{M_PI / 4, 3 * M_PI / 4};
+  in.phis = phis;
+  in.reach_m = 0.02;
+  const PlaceRefineOutput o = refine_place(in, Vec2(0.09, 0.04));  // Alg. 1's 1 cm goal, a cell off the middle
+  EXPECT_NEAR(o.place.x(), 0.10, 1e-9);
+  EXPECT_GT(o.clearance_m, o.clearance_before_m + 0.002);
+  EXPECT_NEAR(o.shift_m, (o.place - Vec2(0.09, 0.04)).norm(), 1e-12);
+  double brute = -1e9;
+  for (double x = 0.07; x <= 0.11 + 1e-9; x += 0.0005)
+    for (double y = 0.02; y <= 0.06 + 1e-9; y += 0.0005)
+      if ((Vec2(x, y) - Vec2(0.09, 0.04)).norm() <= 0.02 + 1e-9)
+        for (double phi : phis) brute = std::max(brute, placement_clearance(in, Vec2(x, y), phi));
+  EXPECT_LE(o.clearance_m, brute + 1e-9);
+  EXPECT_GT(o.clearance_m, brute - 0.0015) << "the 2.5 mm lattice is within 1.5 mm of the best";
+  // Already clearest: unchanged.
+  const PlaceRefineOutput same = refine_place(in, o.place);
+  EXPECT_EQ(same.shift_m, 0.0);
+  EXPECT_EQ(same.place, o.place);
+  // max_shift: a slide's start stays short of its goal.
+  in.max_shift_m = 0.004;
+  EXPECT_LT(refine_place(in, Vec2(0.09, 0.04)).shift_m, 0.004);
+  // A pocket two items wide (x from 0.065 to 0.205): from 2 mm into the left neighbour the place moves only until
+  // it is 3 mm clear (enough_m), not to the pocket's middle, which would leave room for neither item.
+  const std::vector<Vec2> wide{{0.035, 0.0375}, {0.235, 0.0375}};
+  in.items = wide;
+  in.max_shift_m = 1e9;
+  const PlaceRefineOutput w = refine_place(in, Vec2(0.093, 0.0375));
+  EXPECT_GE(w.clearance_m, in.enough_m);
+  EXPECT_LT(w.place.x(), 0.105) << w.place.transpose();
+  EXPECT_LE(w.shift_m, 0.0125 + 1e-9);
+  in.items = items;
+  // No allocation (it runs in the cell's step()).
+  in.max_shift_m = 1e9;
+  const long before = test::allocation_count();
+  const PlaceRefineOutput again = refine_place(in, Vec2(0.09, 0.04));
+  EXPECT_EQ(test::allocation_count(), before);
+  EXPECT_EQ(again.place, o.place);
+}
+
 }  // namespace

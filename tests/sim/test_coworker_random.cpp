@@ -270,6 +270,7 @@ struct Cell {
 
 TEST(CoworkerRandom, FreeSpotIsTheNearestFreeLatticePlace) {
   io::HumanSpec spec = worker();
+  spec.place_slide = false;  // the lattice choice and the jitter alone (the slide: the next test)
   spec.script = {pick_free("spare", Vec3(0.085, 0.065, 0.03))};
   Cell cell(bench_scene({{0.09, 0.06}, {0.03, 0.06}}), spec);
   const HumanBehaviour& h = *cell.human;
@@ -296,6 +297,39 @@ TEST(CoworkerRandom, FreeSpotIsTheNearestFreeLatticePlace) {
   fs = h.free_spot(box, spare, Vec2(0.085, 0.065), 0.2, Vec2(0.01, -0.01), d);
   EXPECT_NEAR(fs.local.x(), 0.093, 1e-9) << "wall: inner half 0.125 − r − 2 mm";
   EXPECT_NEAR(fs.local.y(), -0.01, 1e-9);
+}
+
+// place_slide: put down at the jittered point, then slid to contact along ±x or ±y (the nearest), then along the other
+// axis; 2 mm short of what it meets (seed 000 §2).
+TEST(CoworkerRandom, FreeSpotSlidesTheItemToContact) {
+  io::HumanSpec spec = worker();
+  spec.script = {pick_free("spare", Vec3(-0.09, -0.06, 0.03))};
+  {
+    Cell cell(bench_scene({}), spec);  // empty box: the corner place, jittered 5 mm inwards, slides into the corner
+    const HumanBehaviour& h = *cell.human;
+    const FreeSpot fs = h.free_spot(h.object_index("box"), h.object_index("spare"), Vec2(-0.09, -0.06), 0.2,
+                                    Vec2(0.005, 0.005), cell.world->world().data());
+    ASSERT_TRUE(fs.found);
+    EXPECT_NEAR(fs.local.x(), -0.093, 1e-9) << "inner half 0.125 − r − 2 mm";
+    EXPECT_NEAR(fs.local.y(), -0.063, 1e-9) << "inner half 0.095 − r − 2 mm";
+  }
+  const std::vector<Vec2> items{{0.09, 0.06}, {0.03, 0.06}, {-0.03, -0.06}};
+  Cell cell(bench_scene(items), spec);
+  const HumanBehaviour& h = *cell.human;
+  for (const Vec2& jitter : {Vec2(0.0, 0.0), Vec2(-0.01, -0.01), Vec2(0.01, 0.004), Vec2(-0.004, 0.01)}) {
+    const FreeSpot fs = h.free_spot(h.object_index("box"), h.object_index("spare"), Vec2(0.085, 0.065), 0.2, jitter,
+                                    cell.world->world().data());
+    ASSERT_TRUE(fs.found);
+    const Vec2 q = fs.local.head<2>();
+    // Clearances: to each item (centre distance − 2r) and to each wall (inner half − |coordinate| − r).
+    std::vector<double> gaps{0.125 - 0.03 - q.x(), 0.125 - 0.03 + q.x(), 0.095 - 0.03 - q.y(), 0.095 - 0.03 + q.y()};
+    for (const Vec2& o : items) gaps.push_back((q - o).norm() - 0.06);
+    const double least = *std::min_element(gaps.begin(), gaps.end());
+    EXPECT_GE(least, 0.002 - 1e-6) << jitter.transpose() << " -> " << q.transpose();
+    int contacts = 0;
+    for (double g : gaps) contacts += g < 0.002 + 1e-6;
+    EXPECT_GE(contacts, 1) << jitter.transpose() << " -> " << q.transpose();  // the second slide may leave the first's
+  }
 }
 
 TEST(CoworkerRandom, NoFreeLatticePlaceButRoomBetweenOffLatticeItems) {
