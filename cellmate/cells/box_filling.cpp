@@ -1593,11 +1593,12 @@ Phase BoxFillingCell::on_move_to_start(const Tick& k, hal::CellOutputs&) noexcep
 
 Phase BoxFillingCell::on_descend_box(const Tick& k, hal::CellOutputs& out) noexcept {
   if (!k.ended) return Phase::kDescendBox;
-  // The fingers hold the item by its side, so the TCP is below the item's top: a TCP an item height or more over
-  // the floor means the item (or a pad) came down on something else. Up, the start marked occupied, plan again.
+  // Fill mode: the conveyor grasp holds the item by its side, so the TCP is below the item's top; a TCP an item
+  // height or more over the floor means the item (or a pad) came down on something else. Up, the start marked
+  // occupied, plan again. (Reorganize mode grasps from the box and descends differently: not checked there.)
   BoxFillingState::Fsm& f = s_.fsm;
   const double above_floor = kin_.world_T_tool.translation().z() - s_.perception.world_T_grid.translation().z();
-  if (above_floor >= p_.item_height_m) {
+  if (!p_.reorganize && above_floor >= p_.item_height_m) {
     ++s_.metrics.high_landings;
     if (f.blocked_count < int(f.blocked_starts.size()))
       f.blocked_starts[std::size_t(f.blocked_count++)] = f.placing.start;

@@ -7,7 +7,7 @@
 # them). From DIR/summary.json (simulator truth):
 #   - the box did move (≥ 3 cm, yaw ≥ 0.2 rad) — else the test tests nothing;
 #   - the robot placed the first shell into the moved box, in Alg. 1's first place of an empty box: the corner at
-#     the box's own origin (box_xy within 3 cm of (0.03, 0.03); measured (0.038, 0.047): the front finger pad keeps
+#     the box's own origin (box_xy within 4 cm of (0.03, 0.03); measured (0.038, 0.047): the front finger pad keeps
 #     it off the wall. The old world place would be ~12 cm off in this frame);
 #   - nothing lost, no command refused.
 #   bash box_filling_moved.sh <path/to/cellmate> <repo root> <workdir>
@@ -27,8 +27,10 @@ expect(m["items_placed_by_robot"] >= 1 and placed,
        "a shell placed in the moved box ({m['items_placed_by_robot']:.0f} placed)")
 if placed:
     x, y = placed[0]["box_xy"]
-    expect(math.dist((x, y), (0.03, 0.03)) <= 0.03,
-           "the first shell at ({x:.3f}, {y:.3f}) in the box frame, within 3 cm of its corner (0.03, 0.03)")
+    # 4 cm since session 16: with the pads across the box's diagonal (place_finger_angle) the slide into the turned
+    # box's corner stopped at (0.050, 0.055); a shell placed by the box's old pose would be off by the 13.6 cm move.
+    expect(math.dist((x, y), (0.03, 0.03)) <= 0.04,
+           "the first shell at ({x:.3f}, {y:.3f}) in the box frame, within 4 cm of its corner (0.03, 0.03)")
 PY
 expect_nothing_lost "$work/run"
 expect_no_refused "$work/run"
