@@ -197,9 +197,10 @@ struct BoxFillingParams {
   /// the box axis û barely moved on, towards the grid's origin side, until contact (at most d/2): items that Alg. 1's
   /// 1 cm goals leave apart close up.
   bool compact_slide = false;
-  /// Fill mode with start_refine_m, cellmate's (not in the seed): the start (and a peg-in-hole goal) moved to where
-  /// the item and its pads are clearest of the items seen in the box (the items detector's centres and the grid's
-  /// unexplained content, exact circles) and of the walls, instead of the first free 1 cm cells (docs/box_filling.md).
+  /// Fill mode with start_refine_m, cellmate's (not in the seed): the start (and a peg-in-hole goal) moved to the
+  /// nearest point where the item and its pads are 3 mm clear of the items seen in the box (the items detector's
+  /// centres and the grid's unexplained content, exact circles) and of the walls (placing::refine_place), instead of
+  /// the grid search above; without a detection yet, the grid search (docs/box_filling.md).
   bool refine_from_items = false;
   /// Fill mode, while holding a full box: a flat surface over the box's content (a sheet laid on a full layer) with
   /// room for an item under the rim becomes the grid's new floor (perception/layer.hpp); layer_frames in a row.
