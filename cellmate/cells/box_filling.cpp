@@ -856,14 +856,18 @@ Vec3 BoxFillingCell::goal_finger_axis(const Vec2& goal, const Vec2& start, const
       cost, p_.place_finger_angle);
 }
 
-void BoxFillingCell::detect_seen_items(const hal::ImageView& v) {
-  BoxFillingState::SeenItems& si = s_.seen;
-  si.frames = 0;
+const perception::ItemsDetection& BoxFillingCell::detect_items(const hal::ImageView& v) {
+  // Hough circles on the grey frame, in the detected box (seed 000 §3.1, Items detection).
   perception::BoxGeometry bg;
   bg.world_T_box = s_.perception.world_T_box;
   bg.length_m = p_.box_length_m, bg.width_m = p_.box_width_m, bg.height_m = p_.box_height_m;
-  const perception::ItemsDetection& det =
-      items_.detect(perception::grey_span(v), perception::DepthSpan{}, perception::camera_from_view(v), bg);
+  return items_.detect(perception::grey_span(v), perception::DepthSpan{}, perception::camera_from_view(v), bg);
+}
+
+void BoxFillingCell::detect_seen_items(const hal::ImageView& v) {
+  BoxFillingState::SeenItems& si = s_.seen;
+  si.frames = 0;
+  const perception::ItemsDetection& det = detect_items(v);
   if (det.status != perception::ItemsStatus::kOk) return;
   si.count = 0;
   for (const perception::DetectedItem& it : det.items) {
@@ -910,11 +914,7 @@ void BoxFillingCell::refine_start_from_items(hal::CellOutputs& out) noexcept {
 }
 
 void BoxFillingCell::plan_reorganize(const hal::ImageView& v, hal::CellOutputs& out) {
-  perception::BoxGeometry bg;
-  bg.world_T_box = s_.perception.world_T_box;
-  bg.length_m = p_.box_length_m, bg.width_m = p_.box_width_m, bg.height_m = p_.box_height_m;
-  const perception::ItemsDetection& det =
-      items_.detect(perception::grey_span(v), perception::DepthSpan{}, perception::camera_from_view(v), bg);
+  const perception::ItemsDetection& det = detect_items(v);
   if (det.status != perception::ItemsStatus::kOk) return;
   s_.reorg.detected_count = 0;
   for (const perception::DetectedItem& it : det.items) {

@@ -487,6 +487,8 @@ class BoxFillingCell final : public hal::Cell {
   bool go_to_place(double t, hal::CellOutputs& out) noexcept;
   /// Reorganize mode, in perceive(): items detection and Alg. 2 on a new grey frame while parked.
   void plan_reorganize(const hal::ImageView& grey, hal::CellOutputs& out);
+  /// The items detector on a grey frame of the detected box (allocates: perceive() only).
+  const perception::ItemsDetection& detect_items(const hal::ImageView& grey);
   /// refine_from_items: Hough on the grey frame plus the grid's unexplained content into BoxFillingState::seen.
   void detect_seen_items(const hal::ImageView& grey);
   void refine_start_from_items(hal::CellOutputs& out) noexcept;
