@@ -26,9 +26,20 @@ double inner_width(const BoxFillingParams& p) { return p.box_width_m - 2 * p.box
 // The finger closing axis (world, horizontal) of the lowest pad cost over 12 axes every 15° in the grid plane
 // (cost(phi), phi from the grid's x axis); among near-equals (±0.05) the least wrist turn from `current_axis`, and
 // the sign kept within ±90° of it (an axis and its opposite are one grasp). `cost_out`: the chosen axis' cost.
+/// The closing axes a pad search tries (grid angles): `fixed` and 90° from it, or 12 angles 15° apart.
+struct ClosingAxes {
+  std::array<double, 12> phi{};
+  int n = 0;
+  explicit ClosingAxes(const std::optional<double>& fixed) noexcept {
+    n = fixed ? 2 : 12;
+    for (int k = 0; k < n; ++k) phi[std::size_t(k)] = fixed ? *fixed + k * 0.5 * M_PI : k * M_PI / 12.0;
+  }
+  std::span<const double> span() const noexcept { return {phi.data(), std::size_t(n)}; }
+};
+
 template <class Cost>
 Vec3 lowest_cost_finger_axis(const Mat3& world_R_grid, const Vec3& current_axis, Cost&& cost, double& cost_out,
-                             std::optional<double> only = std::nullopt) noexcept {
+                             const ClosingAxes& axes = ClosingAxes(std::nullopt)) noexcept {
   Vec3 cur = current_axis;
   cur.z() = 0;
   if (cur.norm() < 1e-6) cur = Vec3::UnitY();
@@ -36,8 +47,7 @@ Vec3 lowest_cost_finger_axis(const Mat3& world_R_grid, const Vec3& current_axis,
   const Vec3 cur_grid = world_R_grid.transpose() * cur;
   const double cur_phi = std::atan2(cur_grid.y(), cur_grid.x());
   double best = 1e9, best_turn = 1e9, best_phi = cur_phi;
-  for (int k = 0; k < (only ? 2 : 12); ++k) {
-    const double phi = only ? *only + k * 0.5 * M_PI : k * M_PI / 12.0;  // only: that angle or 90° from it
+  for (const double phi : axes.span()) {
     const double c = cost(phi);
     const double turn = std::fabs(std::remainder(phi - cur_phi, M_PI));
     if (c < best - 0.05 || (c < best + 0.05 && turn < best_turn))
@@ -771,6 +781,7 @@ void BoxFillingCell::refine_start(std::span<const float> og, hal::CellOutputs& o
   const double step = 0.005, reach = p_.start_refine_m, to_goal = (pl.goal - pl.start).norm();
   const int n = int(std::floor(reach / step + 1e-9));
   const Vec2 s0 = pl.start;
+  const ClosingAxes axes(p_.place_finger_angle);
   double best_d = 1e9, best_phi = 0, best_goal = 1e9;
   Vec2 best = s0;
   for (int i = -n; i <= n; ++i)
@@ -780,8 +791,7 @@ void BoxFillingCell::refine_start(std::span<const float> og, hal::CellOutputs& o
       if (d > reach + 1e-9 || d > best_d + 1e-9 || (d > 0 && d >= to_goal - 1e-9)) continue;
       const Vec2 c = s0 + shift;
       if (!disc_free(og, c, r_item)) continue;
-      for (int k = 0; k < (p_.place_finger_angle ? 2 : 12); ++k) {
-        const double phi = p_.place_finger_angle ? *p_.place_finger_angle + k * 0.5 * M_PI : k * M_PI / 12.0;
+      for (const double phi : axes.span()) {
         if (!(pad_cost(og, c, offset, phi, false) < 0.2)) continue;
         const double g = pad_cost(og, pl.goal, offset, phi, false);
         if (d < best_d - 1e-9 || g < best_goal - 1e-9) best_d = d, best = c, best_phi = phi, best_goal = g;
@@ -853,7 +863,7 @@ Vec3 BoxFillingCell::goal_finger_axis(const Vec2& goal, const Vec2& start, const
         return pad_cost(grid_.probabilities(), goal, offset, phi, false) +
                0.3 * pad_cost(grid_.probabilities(), start, offset, phi, false);
       },
-      cost, p_.place_finger_angle);
+      cost, ClosingAxes(p_.place_finger_angle));
 }
 
 const perception::ItemsDetection& BoxFillingCell::detect_items(const hal::ImageView& v) {
@@ -890,11 +900,8 @@ void BoxFillingCell::refine_start_from_items(hal::CellOutputs& out) noexcept {
   ri.inner_length_m = inner_length(p_), ri.inner_width_m = inner_width(p_);
   ri.item_diameter_m = p_.item_diameter_m;
   ri.items = std::span<const Vec2>(s_.seen.items.data(), std::size_t(s_.seen.count));
-  std::array<double, 2> phis{};
-  if (p_.place_finger_angle) {
-    phis = {*p_.place_finger_angle, *p_.place_finger_angle + 0.5 * M_PI};
-    ri.phis = phis;
-  }
+  const ClosingAxes axes(p_.place_finger_angle);
+  ri.phis = axes.span();
   ri.reach_m = p_.start_refine_m;
   if (!pl.peg_in_hole) ri.max_shift_m = (pl.goal - pl.start).norm();
   const placing::PlaceRefineOutput ro = placing::refine_place(ri, pl.start);

@@ -9,6 +9,11 @@ namespace cellmate::perception {
 
 namespace {
 
+/// Cells along an extent: whole cells, plus a partial one at least partial_cell_min of a cell wide.
+double cells_along(double extent_m, const OccupancyGridSpec& s) noexcept {
+  return std::floor(extent_m / s.resolution_m + 1.0 - s.partial_cell_min + 1e-9);
+}
+
 bool finite_pose(const Iso3& T) noexcept {
   if (!T.matrix().allFinite()) return false;
   const Mat3 R = T.linear();
@@ -88,8 +93,7 @@ const char* validate(const OccupancyGridSpec& s) noexcept {
   if (!pos(s.length_m) || !pos(s.width_m) || !pos(s.height_m)) return "box inner size must be finite and > 0";
   if (!pos(s.resolution_m)) return "resolution must be finite and > 0";
   if (!(s.partial_cell_min > 0.0 && s.partial_cell_min <= 1.0)) return "partial_cell_min must be in (0, 1]";
-  const double keep = 1.0 - s.partial_cell_min + 1e-9;
-  const double lc = std::floor(s.length_m / s.resolution_m + keep), wc = std::floor(s.width_m / s.resolution_m + keep);
+  const double lc = cells_along(s.length_m, s), wc = cells_along(s.width_m, s);
   if (lc < 1 || wc < 1) return "box smaller than one cell";
   if (lc * wc > 4e6) return "grid larger than 4 million cells";
   if (!std::isfinite(s.bottom_margin_m) || s.bottom_margin_m < 0 || s.bottom_margin_m >= s.height_m)
@@ -130,8 +134,8 @@ Result<OccupancyGrid> OccupancyGrid::create(const OccupancyGridSpec& spec) {
 }
 
 OccupancyGrid::OccupancyGrid(const OccupancyGridSpec& spec) : spec_(spec) {
-  cols_ = int(std::floor(spec.length_m / spec.resolution_m + 1.0 - spec.partial_cell_min + 1e-9));
-  rows_ = int(std::floor(spec.width_m / spec.resolution_m + 1.0 - spec.partial_cell_min + 1e-9));
+  cols_ = int(cells_along(spec.length_m, spec));
+  rows_ = int(cells_along(spec.width_m, spec));
   // seed 000, eq. (2): with p(x) = 0.5 the prior term of eq. (1) is log 1 = 0, so only the inverse model adds.
   inc_occ_ = float(log_odds_from_probability(spec.p_occ));
   inc_free_ = float(log_odds_from_probability(spec.p_free));
@@ -308,7 +312,7 @@ OccupancyUpdateResult OccupancyGrid::update(const DepthFrameView& f) noexcept {
     const std::uint32_t content = hits_[2 * k + 1], floor = hits_[2 * k];
     const bool occ = content >= std::uint32_t(spec_.min_points_occupied) &&
                      double(content) >= spec_.min_occupied_fraction * double(content + floor);
-    const bool fr = !occ && hits_[2 * k] > 0;
+    const bool fr = !occ && floor > 0;
     if (!occ && !fr) {  // unobserved: eq. (2) with no measurement leaves l unchanged
       if (settle_[k] > 0) --settle_[k];
       continue;
