@@ -35,6 +35,28 @@ void BM_Ziggurat(benchmark::State& state) {
 }
 BENCHMARK(BM_Ziggurat)->Name("ImageNoise/640x480/cellmate")->Unit(benchmark::kMillisecond);
 
+void BM_ImageNormal(benchmark::State& state) {
+  cellmate::Rng rng(1);
+  std::vector<float> out(kPixels);
+  for (auto _ : state) {
+    for (float& x : out) x = 0.0015f * rng.image_normal();
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPixels);
+}
+BENCHMARK(BM_ImageNormal)->Name("ImageNoiseZigguratF/640x480/cellmate")->Unit(benchmark::kMillisecond);
+
+void BM_ImageNormals(benchmark::State& state) {
+  cellmate::Rng rng(1);
+  std::vector<float> out(kPixels);
+  for (auto _ : state) {
+    rng.image_normals(out.data(), out.size(), 0.0015f);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPixels);
+}
+BENCHMARK(BM_ImageNormals)->Name("ImageNoiseZigguratBulk/640x480/cellmate")->Unit(benchmark::kMillisecond);
+
 void BM_StdNormal(benchmark::State& state) {
   std::mt19937_64 engine(1);
   std::normal_distribution<double> nd(0.0, 0.0015);

@@ -3,6 +3,7 @@
 // implementation-defined, so they are not used: same scenario + same seed must give the same episode).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <random>
 
@@ -56,6 +57,29 @@ class Rng {
   /// normal() (Box–Muller over mt19937_64) and 4.9× less than std::normal_distribution.
   double fast_uniform() noexcept { return static_cast<double>(fast_() >> 11) * 0x1.0p-53; }
   double fast_normal(double mean = 0.0, double stddev = 1.0);
+  /// Per-pixel image noise, a standard normal deviate (float) at a third of fast_normal's cost: the ziggurat of
+  /// Marsaglia & Tsang (2000, 128 layers) over the fast stream, one 64-bit draw per deviate (layer index and
+  /// abscissa from separate bits, so they are not correlated as in the paper's RNOR); tables of 1.5 KB, which stay
+  /// in L1 beside a frame's buffers. Decision: docs/cameras.md#image-noise.
+  float image_normal() noexcept {
+    const std::uint64_t r = fast_();
+    const int i = int(r & 127u);
+    const std::int32_t h = std::int32_t(std::uint32_t(r >> 32));
+    if (std::uint32_t(h < 0 ? -std::int64_t(h) : h) < kZig.k[i]) return float(h) * kZig.w[i];
+    return image_normal_slow(fast_, h, i);
+  }
+  /// n of them at once, times scale (the generator kept in registers: faster than n calls).
+  void image_normals(float* out, std::size_t n, float scale = 1.0f) noexcept;
+  /// The number of pixels before the next one of probability p (a geometric draw from the fast stream, 0 when the
+  /// next pixel is one; at most 2^62): dropouts over a frame in one draw per dropout instead of one per pixel.
+  /// p in (0, 1).
+  std::uint64_t fast_geometric(double p);
+  /// The ziggurat's layers: k[i] the fast-path bound on |h|, w[i] the scale 2^-31 x_i, f[i] = exp(−x_i² / 2).
+  struct Ziggurat {
+    std::uint32_t k[128];
+    float w[128], f[128];
+  };
+  static const Ziggurat kZig;
   /// An independent generator for a sub-stream (e.g. one per sensor), derived from this seed and `stream`.
   Rng fork(std::uint64_t stream) const;
 
@@ -64,6 +88,7 @@ class Rng {
   std::uint64_t seed_;
   double spare_ = 0.0;
   bool has_spare_ = false;
+  static float image_normal_slow(Xoshiro256& g, std::int32_t h, int i) noexcept;
   Xoshiro256 fast_;
 };
 

@@ -20,18 +20,27 @@ bool finite(double v) { return std::isfinite(v); }
 
 Status invalid(std::string msg) { return make_error(ErrorCode::kInvalidArgument, std::move(msg)); }
 
-// One draw of additive noise (bias included); rng is non-null whenever type != kNone (checked in render()). Images
-// draw from the Rng's fast stream (ziggurat over xoshiro256++): Box–Muller per pixel cost more than the render.
-double draw(const io::NoiseModel& n, Rng* rng) {
+// A frame's additive noise, one value per pixel (bias included), or null when there is none; rng is non-null
+// whenever type != kNone (checked in render()). Drawn for every pixel in a fixed order, from the Rng's fast stream,
+// normals by its float ziggurat in bulk (Rng::image_normals): per pixel, Box–Muller and then Boost's double
+// ziggurat cost more than the render (docs/cameras.md#image-noise).
+const float* frame_noise(const io::NoiseModel& n, Rng* rng, std::size_t count, std::vector<float>& buf) {
+  if (n.type == io::NoiseType::kNone && n.bias == 0) return nullptr;
+  buf.resize(count);
   switch (n.type) {
     case io::NoiseType::kGaussian:
-      return n.bias + rng->fast_normal(0.0, n.stddev);
+      rng->image_normals(buf.data(), count, float(n.stddev));
+      break;
     case io::NoiseType::kUniform:
-      return n.bias + n.half_width * (2.0 * rng->fast_uniform() - 1.0);
+      for (float& x : buf) x = float(n.half_width * (2.0 * rng->fast_uniform() - 1.0));
+      break;
     case io::NoiseType::kNone:
+      std::fill(buf.begin(), buf.end(), 0.0f);
       break;
   }
-  return n.bias;
+  if (n.bias != 0)
+    for (float& x : buf) x += float(n.bias);
+  return buf.data();
 }
 
 Status validate_noise(const io::NoiseModel& n, const char* what) {
@@ -445,24 +454,22 @@ Status CameraRenderer::render(const mjData* d, const Iso3& world_T_camera, const
     DepthImage& img = *out.depth;
     img.width = W, img.height = H;
     img.pixels.resize(n);
+    const float* dz = noise != nullptr ? frame_noise(noise->depth, rng, n, noise_) : nullptr;
     for (std::size_t i = 0; i < n; ++i) {
       const double t = best_t[i];
       const bool valid = best_id[i] >= 0 && t >= k.near_m && t <= k.far_m && (!grazing || cos_[i] >= opt_.grazing_cos);
-      img.pixels[i] = valid ? float(t) : 0.0f;
+      double z = valid ? t : 0.0;
+      if (dz != nullptr && valid) {
+        z += double(dz[i]);
+        if (!(z > 0)) z = 0.0;
+      }
+      img.pixels[i] = float(z);
     }
-    if (noise != nullptr) {
-      const bool additive = noise->depth.type != io::NoiseType::kNone || noise->depth.bias != 0;
-      for (float& z : img.pixels) {
-        if (additive && z > 0) {
-          const double noisy = z + draw(noise->depth, rng);
-          z = noisy > 0 ? float(noisy) : 0.0f;
-        }
-      }
-      if (noise->invalid_pixel_fraction > 0) {
-        for (float& z : img.pixels) {
-          if (rng->fast_uniform() < noise->invalid_pixel_fraction) z = 0.0f;
-        }
-      }
+    // Dropouts: independent per pixel with probability p, drawn as the gaps between them.
+    if (noise != nullptr && noise->invalid_pixel_fraction > 0) {
+      for (std::uint64_t i = rng->fast_geometric(noise->invalid_pixel_fraction); i < n;
+           i += 1 + rng->fast_geometric(noise->invalid_pixel_fraction))
+        img.pixels[std::size_t(i)] = 0.0f;
     }
   }
 
@@ -470,10 +477,10 @@ Status CameraRenderer::render(const mjData* d, const Iso3& world_T_camera, const
     GreyImage& img = *out.grey;
     img.width = W, img.height = H;
     img.pixels.resize(n);
-    const bool grey_noise = noise != nullptr && (noise->grey.type != io::NoiseType::kNone || noise->grey.bias != 0);
+    const float* dg = noise != nullptr ? frame_noise(noise->grey, rng, n, noise_) : nullptr;
     auto store = [&](std::size_t i, double g) {
-      if (grey_noise) g += draw(noise->grey, rng);
-      img.pixels[i] = std::uint8_t(std::lround(std::clamp(g, 0.0, 255.0)));
+      if (dg != nullptr) g += double(dg[i]);
+      img.pixels[i] = std::uint8_t(std::clamp(g, 0.0, 255.0) + 0.5);  // to nearest, halves up (g >= 0)
     };
     if (ss > 1) {
       CameraIntrinsics ks = k;
@@ -503,11 +510,11 @@ Status CameraRenderer::render(const mjData* d, const Iso3& world_T_camera, const
     img.width = W, img.height = H;
     img.pixels.resize(n);
     const float ambient = app_ != nullptr ? app_->ambient_temperature_C : 22.0f;
-    const bool th_noise = noise != nullptr && (noise->thermal.type != io::NoiseType::kNone || noise->thermal.bias != 0);
+    const float* dc = noise != nullptr ? frame_noise(noise->thermal, rng, n, noise_) : nullptr;
     for (std::size_t i = 0; i < n; ++i) {
       const int g = best_id[i];
       double c = g < 0 ? ambient : (app_ != nullptr ? app_->geoms[std::size_t(g)].temperature_C : 22.0);
-      if (th_noise) c += draw(noise->thermal, rng);
+      if (dc != nullptr) c += double(dc[i]);
       img.pixels[i] = float(c);
     }
   }

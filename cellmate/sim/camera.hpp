@@ -200,6 +200,7 @@ class CameraRenderer {
   std::vector<float> cos_;     // |cos incidence| per pixel (grazing test)
   std::vector<float> lit_;     // noise-free single-ray shading, 0…1
   std::vector<float> ss_lit_;  // supersampled grey grid's shading
+  std::vector<float> noise_;   // one channel's additive noise per pixel
 };
 
 /// One camera over one compiled model, by culled ray casting (the reference for Rasterizer).

@@ -98,7 +98,7 @@ void Rasterizer::build_shapes() {
       const int j = (i + 1) % n;
       add_quad(s.tri, s.tag, 2 * i, 2 * j, 2 * j + 1, 2 * i + 1);
       s.tri.insert(s.tri.end(), {top, 2 * i, 2 * j, bottom, 2 * j + 1, 2 * i + 1});
-      s.tag.insert(s.tag.end(), {0, 0});
+      s.tag.insert(s.tag.end(), {2, 2});
     }
   }
 
@@ -405,8 +405,10 @@ void Rasterizer::draw_geom(const mjData* d, const CameraIntrinsics& k, int g, bo
     const double nd = n[0] * p[0][0] + n[1] * p[0][1] + n[2] * p[0][2];
     if (nd == 0) continue;              // seen edge-on
     if (cull_back && nd > 0) continue;  // the camera is behind this face
-    const int kind = gs.curved || (textured && s.tag[t]) ? kGeneral : gs.facing ? kFacing : kFlat;
-    const int face = add_face(g, n, nd, kind, gs.curved);
+    // A cylinder's cap lies on the true surface: its plane gives the exact depth and normal, as a box's face does.
+    const bool curved = gs.curved && s.tag[t] != 2;
+    const int kind = curved || (textured && s.tag[t] == 1) ? kGeneral : gs.facing ? kFacing : kFlat;
+    const int face = add_face(g, n, nd, kind, curved);
     if (face >= 0) fill_polygon(k, p, 3, face, grid);
   }
 }

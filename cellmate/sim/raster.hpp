@@ -46,7 +46,8 @@ class Rasterizer final : public CameraRenderer {
   struct Shape {
     std::vector<float> vert;       // 4 per vertex
     std::vector<int> tri;          // 3 per triangle
-    std::vector<std::int8_t> tag;  // per triangle: 1 on a box's +z face (textured there), else 0
+    std::vector<std::int8_t> tag;  // per triangle: 1 on a box's +z face (textured there), 2 on a cylinder's cap (a
+                                   // plane of the true surface: no refinement), else 0
   };
   struct GeomShape {
     int lod[4] = {-1, -1, -1, -1};  // shape index per level (8, 16, 32, 64 segments); lod[0] only for flat shapes

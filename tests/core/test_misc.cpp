@@ -7,6 +7,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "cellmate/core/angles.hpp"
 #include "cellmate/core/atan2_pair.hpp"
@@ -139,6 +140,59 @@ TEST(Rng, FastNormalIsGaussianAndItsOwnStream) {
     EXPECT_GE(u, 0.0);
     EXPECT_LT(u, 1.0);
   }
+}
+
+TEST(Rng, ImageNormalsAreGaussianTailsIncluded) {
+  // The float ziggurat (Rng::image_normal / image_normals) against the normal's moments and tail probabilities.
+  Rng r(11), r2(11), r3(11);
+  const std::size_t n = 2000000;
+  std::vector<float> z(n), z2(n);
+  r.image_normals(z.data(), n);
+  r2.image_normals(z2.data(), n);
+  EXPECT_EQ(z, z2);  // deterministic
+  double s = 0, s2 = 0, s4 = 0;
+  int beyond2 = 0, beyond3 = 0, beyond4 = 0, positive = 0;
+  for (float x : z) {
+    s += x, s2 += double(x) * x, s4 += double(x) * x * x * x;
+    beyond2 += std::abs(x) > 2.0f, beyond3 += std::abs(x) > 3.0f, beyond4 += std::abs(x) > 4.0f;
+    positive += x > 0;
+  }
+  const double dn = double(n);
+  EXPECT_NEAR(s / dn, 0.0, 0.0036);  // 5 σ/√n
+  EXPECT_NEAR(s2 / dn, 1.0, 0.005);  // Var(z²) = 2: 5 √(2/n)
+  EXPECT_NEAR(s4 / dn, 3.0, 0.035);  // Var(z⁴) = 96: 5 √(96/n)
+  EXPECT_NEAR(positive / dn, 0.5, 0.0018);
+  // P(|z| > 2) = 0.0455003, P(|z| > 3) = 0.0026998, P(|z| > 4) = 6.334e-5 (5 binomial σ each): the base layer's
+  // tail beyond r = 3.44 is drawn too.
+  EXPECT_NEAR(beyond2 / dn, 0.0455003, 5 * std::sqrt(0.0455 / dn));
+  EXPECT_NEAR(beyond3 / dn, 0.0026998, 5 * std::sqrt(0.0027 / dn));
+  EXPECT_NEAR(beyond4 / dn, 6.334e-5, 5 * std::sqrt(6.334e-5 / dn));
+  // The one-at-a-time path draws the same distribution from the same stream (its own bit layout).
+  double t = 0, t2 = 0;
+  for (int i = 0; i < 400000; ++i) {
+    const double x = r3.image_normal();
+    t += x, t2 += x * x;
+  }
+  EXPECT_NEAR(t / 4e5, 0.0, 0.008);
+  EXPECT_NEAR(t2 / 4e5, 1.0, 0.012);
+  // Scaled, and an odd count.
+  std::vector<float> w(7);
+  Rng r4(3), r5(3);
+  r4.image_normals(w.data(), w.size(), 2.0f);
+  std::vector<float> u(7);
+  r5.image_normals(u.data(), u.size());
+  for (std::size_t i = 0; i < 7; ++i) EXPECT_EQ(w[i], 2.0f * u[i]);
+}
+
+TEST(Rng, GeometricGapsHaveTheirMean) {
+  // Dropouts as gaps: a pixel is one with probability p, so the gap before it has mean (1 − p) / p.
+  Rng r(5);
+  const double p = 0.005;
+  const int n = 200000;
+  double s = 0;
+  for (int i = 0; i < n; ++i) s += double(r.fast_geometric(p));
+  const double mean = (1 - p) / p, sd = std::sqrt(1 - p) / p;
+  EXPECT_NEAR(s / n, mean, 5 * sd / std::sqrt(double(n)));
 }
 
 TEST(Rng, ForksAreIndependentAndDeterministic) {
