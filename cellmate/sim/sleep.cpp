@@ -5,7 +5,38 @@
 
 #include <cmath>
 
+#include "cellmate/core/geometry.hpp"
+
 namespace cellmate::sim {
+namespace {
+
+// A capsule (segment a–b, radius r) that contains geom g: exact for a sphere or a capsule, a cylinder's axis with
+// its radius, a box's longest axis with the half-diagonal of its cross-section; any other type its bounding sphere.
+void hull(const mjModel* m, const mjData* d, int g, Vec3& a, Vec3& b, double& r) noexcept {
+  const double* s = m->geom_size + 3 * g;
+  const double* x = d->geom_xmat + 9 * g;  // row-major: column k is the geom's axis k in the world
+  const Vec3 c(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+  int axis = 2;
+  double half = 0.0;
+  switch (m->geom_type[g]) {
+    case mjGEOM_CAPSULE:
+    case mjGEOM_CYLINDER:
+      half = s[1], r = s[0];
+      break;
+    case mjGEOM_BOX:
+      axis = s[0] >= s[1] && s[0] >= s[2] ? 0 : (s[1] >= s[2] ? 1 : 2);
+      half = s[axis];
+      r = std::hypot(s[(axis + 1) % 3], s[(axis + 2) % 3]);
+      break;
+    default:
+      r = m->geom_rbound[g];
+      break;
+  }
+  const Vec3 u(x[axis], x[3 + axis], x[6 + axis]);
+  a = c - half * u, b = c + half * u;
+}
+
+}  // namespace
 
 SleepManager::SleepManager(const mjModel* m, std::vector<int> free_bodies, const SleepOptions& options)
     : opt_(options), body_obj_(std::size_t(m->nbody), -1) {
@@ -45,7 +76,15 @@ bool SleepManager::near(const mjModel* m, const mjData* d, const Obj& o, int oth
       const double* pb = d->geom_xpos + 3 * b;
       const double dx = pa[0] - pb[0], dy = pa[1] - pb[1], dz = pa[2] - pb[2];
       const double r = m->geom_rbound[a] + m->geom_rbound[b] + opt_.margin_m;
-      if (m->geom_rbound[b] == 0 || dx * dx + dy * dy + dz * dz < r * r) return true;  // rbound 0: a plane
+      if (m->geom_rbound[b] == 0 || m->geom_rbound[a] == 0) return true;  // rbound 0: a plane
+      if (dx * dx + dy * dy + dz * dz >= r * r) continue;
+      // Both bounding spheres and both hull capsules within the margin (each contains its geom): long links and
+      // the box's thin walls are near only where they are.
+      Vec3 a0, a1, b0, b1;
+      double ra, rb;
+      hull(m, d, a, a0, a1, ra);
+      hull(m, d, b, b0, b1, rb);
+      if (capsule_distance(a0, a1, ra, b0, b1, rb) < opt_.margin_m) return true;
     }
   return false;
 }

@@ -10,7 +10,9 @@
 //     that moves: a robot link, the gripper, the co-worker's mocap segments, a running belt, the jig, or an awake
 //     free object that is not a candidate. A body with dofs moves while a dof of its chain has a non-zero velocity:
 //     the shells queued on a stopped (indexing) belt sleep, and wake when it restarts (docs/simulation_speed.md).
-//     "Near" means the geoms' bounding spheres come within `margin_m`.
+//     "Near" means two geoms come within `margin_m` by both their bounding spheres and capsules that contain them
+//     (exact for spheres and capsules; a cylinder's axis, a box's longest axis), so that a thin box wall is not
+//     near an arm that is 10 cm above it.
 //   - A sleeping object keeps its pose exactly (qpos restored, qvel zeroed), its geoms have contype and
 //     conaffinity 0 (no contacts), and an applied force cancels its weight.
 //   - It wakes, with its contacts back, when an awake moving body comes within `margin_m` of it, when someone
