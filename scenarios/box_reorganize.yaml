@@ -103,6 +103,7 @@ sensors:
   - id: top_grey                         # and its image part
     kind: intensity_camera
     rate: 10
+    synced_with: top_depth               # every 3rd depth frame (10.1 Hz), from the same render (one RGB-D sensor)
     pose: {xyz: [0.47, -0.08, 1.75], rpy: [3.14159265, 0, 1.57079633]}
     width: 640
     height: 480

@@ -107,12 +107,19 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
                       {"reactions", f.reactions}});
   j["faults"] = faults;
   json sensors = json::array();
-  for (const sim::SensorStats& x : sim.sensor_stats())
-    sensors.push_back({{"id", x.id},
-                       {"kind", io::to_string(x.kind)},
-                       {"period_s", x.period_s},
-                       {"samples", x.samples},
-                       {"wall_time_s", x.cost_s}});
+  for (const sim::SensorStats& x : sim.sensor_stats()) {
+    json e = {{"id", x.id},
+              {"kind", io::to_string(x.kind)},
+              {"period_s", x.period_s},
+              {"samples", x.samples},
+              {"wall_time_s", x.cost_s}};
+    if (!x.rendered_with.empty()) {
+      // An RGB-D sensor's second stream: frames made by the depth camera's render, whose wall time includes them.
+      e["rendered_with"] = x.rendered_with;
+      e["frames_rendered_with"] = x.shared_frames;
+    }
+    sensors.push_back(std::move(e));
+  }
   j["sensors"] = sensors;
   j["events"] = events;
   j["not_a_safety_certification"] =

@@ -303,8 +303,10 @@ class ScenarioReader {
     if (e.key == "objects") object_parents();
     if (e.key == "zones" && r_.sequence(v, "zones"))
       for (size_t i = 0; i < v.size(); ++i) zone(v[i]);
-    if (e.key == "sensors" && r_.sequence(v, "sensors"))
+    if (e.key == "sensors" && r_.sequence(v, "sensors")) {
       for (size_t i = 0; i < v.size(); ++i) sensor(v[i]);
+      synced_cameras();
+    }
     if (e.key == "human") human(v);
     if (e.key == "params") params(v);
     if (e.key == "bindings") bindings(v);
@@ -580,7 +582,7 @@ class ScenarioReader {
     SensorSpec x;
     const auto es = section(n, Section::kSensor);
     bool kind_ok = false;
-    std::optional<YAML::Node> robot_node, link_node, fov_node, latency_node, log_rate_node;
+    std::optional<YAML::Node> robot_node, link_node, fov_node, latency_node, log_rate_node, synced_node;
     std::vector<std::string_view> given;
     for (const Entry& e : es) {
       given.push_back(e.key);
@@ -622,6 +624,8 @@ class ScenarioReader {
         }
       if (e.key == "renderer")
         if (auto c = r_.choice(e.value, "renderer", camera_renderer_names())) x.camera.renderer = CameraRendering(*c);
+      if (e.key == "synced_with")
+        if (auto id = r_.string(e.value, "synced_with")) x.camera.synced_with = *id, synced_node = e.value;
     }
     const auto has = [&](std::string_view k) { return std::find(given.begin(), given.end(), k) != given.end(); };
     if (robot_node) {
@@ -677,7 +681,32 @@ class ScenarioReader {
             r_.error(n, "key '" + k.name + "' does not apply to a " + kind + " sensor");
       }
     }
-    if (!x.id.empty() && unique(sensor_ids_, x.id, n, "sensor")) s_.sensors.push_back(x);
+    if (!x.id.empty() && unique(sensor_ids_, x.id, n, "sensor")) {
+      s_.sensors.push_back(x);
+      if (synced_node && is_camera(x.kind)) synced_nodes_.emplace_back(x.id, *synced_node);
+    }
+  }
+
+  // synced_with names another camera, defined anywhere in the list, that is not synced itself and not slower.
+  void synced_cameras() {
+    for (const auto& [id, node] : synced_nodes_) {
+      const SensorSpec* x = find_sensor(id);
+      if (x == nullptr) continue;  // its own errors are reported already
+      const std::string& other = x->camera.synced_with;
+      const SensorSpec* o = find_sensor(other);
+      if (o == nullptr)
+        unknown_ref(node, "sensor", other, sensor_ids_);
+      else if (o == x)
+        r_.error(node, "synced_with names the camera itself");
+      else if (!is_camera(o->kind))
+        r_.error(node, "synced_with names '" + other + "', a " + to_string(o->kind) + " sensor: it must be a camera");
+      else if (!o->camera.synced_with.empty())
+        r_.error(node, "synced_with names '" + other + "', which is synced with '" + o->camera.synced_with +
+                           "' itself: name that one");
+      else if (x->rate_Hz > o->rate_Hz * (1.0 + 1e-9))
+        r_.error(node, "rate " + Reader::num(x->rate_Hz) + " Hz is above the rate of '" + other + "' (" +
+                           Reader::num(o->rate_Hz) + " Hz) it is synced with");
+    }
   }
 
   void human(const YAML::Node& n) {
@@ -1011,6 +1040,7 @@ class ScenarioReader {
   Scenario& s_;
   std::vector<Ref> robot_ids_, object_ids_, sensor_ids_, zone_ids_;
   std::vector<YAML::Node> parent_nodes_;
+  std::vector<std::pair<std::string, YAML::Node>> synced_nodes_;  // camera id, its synced_with value
   std::map<std::string, std::vector<std::string>> link_names_;
   std::string human_id_;
   double last_at_ = 0.0;
@@ -1125,6 +1155,7 @@ void emit_sensor(YAML::Emitter& out, const SensorSpec& x) {
     emit(out, "latency", c.latency_s);
     emit(out, "renderer", camera_renderer_names()[static_cast<size_t>(c.renderer)].data());
     emit(out, "log_rate", image_log_rate_Hz(x));
+    if (!c.synced_with.empty()) emit(out, "synced_with", c.synced_with);
     if (c.calibration_error_m > 0 || c.calibration_error_rad > 0) {
       out << YAML::Key << "calibration_error" << YAML::Value << YAML::Flow << YAML::BeginSeq << c.calibration_error_m
           << c.calibration_error_rad << YAML::EndSeq;

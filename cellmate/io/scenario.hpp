@@ -113,6 +113,11 @@ struct CameraSpec {
   /// same mount (same link and pose) share the draw, as one RGB-D sensor's depth and colour streams share one
   /// calibration. 0: the cell knows the true pose.
   double calibration_error_m = 0.0, calibration_error_rad = 0.0;
+  /// Another camera's id: this one is that camera's other stream (an RGB-D sensor's image beside its depth),
+  /// captured with its every n-th frame, n = round(its rate / rate) >= 1, so the actual rate is its rate / n. The
+  /// simulator renders the two from one pass when they share link, pose, intrinsics and renderer, the other is a
+  /// depth camera and both have a latency, this one's no shorter. Empty: captured on its own clock.
+  std::string synced_with;
 };
 inline constexpr double kDefaultImageLogRate_Hz = 2.0;
 

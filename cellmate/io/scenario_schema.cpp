@@ -235,6 +235,11 @@ std::vector<SectionSpec> build() {
        only("cameras", choice("renderer", camera_renderer_names(), "raster",
                               "how images are made: z-buffer rasterizer, or the reference ray caster (same images "
                               "up to silhouette pixels, ~6x slower)")),
+       only("cameras", key("synced_with", "sensor id (a camera)", "", "",
+                           "the camera whose frames this one is captured with (an RGB-D sensor's image beside its "
+                           "depth): every n-th, n = round(its rate / rate); rendered from one pass with it when they "
+                           "share link, pose, intrinsics and renderer, it is a depth camera and both have a latency, "
+                           "this one's no shorter")),
        only("cameras",
             key("log_rate", "number > 0, <= rate", "Hz", num(kDefaultImageLogRate_Hz) + " (or rate, when lower)",
                 "how often the episode log keeps a frame; the cell gets every frame"))}));

@@ -123,6 +123,10 @@ struct FrameOutputs {
   GreyImage* grey = nullptr;
   ThermalImage* thermal = nullptr;
   GeomIdImage* geom_id = nullptr;
+  /// The grey and thermal channels' own noise streams, when one render serves two cameras at one pose (an RGB-D
+  /// sensor's depth and image, simulation.hpp); null: render()'s `rng`, after the depth channel's draws.
+  Rng* grey_rng = nullptr;
+  Rng* thermal_rng = nullptr;
 };
 
 /// What every camera renderer shares: the contract (create, render, intrinsics, options) and everything after

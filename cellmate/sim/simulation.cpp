@@ -89,6 +89,7 @@ struct SensorRt {
   // geom_xpos/geom_xmat in an otherwise empty mjData.
   struct Job final : RenderJob {
     SensorRt* s = nullptr;
+    bool with_partner = false;  // this frame renders the partner's channel too (set before submit)
     void run() override;
   };
   int latency_steps = 0;
@@ -106,6 +107,13 @@ struct SensorRt {
   std::vector<mjtNum> snap_xpos, snap_xmat;
   mjData snap{};
   Job job;
+  // One render for two cameras at one mount (an RGB-D sensor's depth and image streams): the depth camera (the
+  // host) also renders its partner's channel whenever both capture at the same step (SimulationOptions).
+  SensorRt* partner = nullptr;      // on the host
+  SensorRt* host = nullptr;         // on the partner
+  std::int64_t job_serial = 0;      // host: frames submitted so far
+  std::int64_t shared_serial = -1;  // partner: the host's frame that renders its frame in flight (−1: its own)
+  std::int64_t shared_frames = 0;   // partner: frames the host rendered for it
 };
 
 void SensorRt::Job::run() {
@@ -114,7 +122,16 @@ void SensorRt::Job::run() {
   if (s->spec.kind == SensorKind::kDepthCamera) fo.depth = &s->depth_back;
   if (s->spec.kind == SensorKind::kIntensityCamera) fo.grey = &s->grey_back;
   if (s->spec.kind == SensorKind::kThermalCamera) fo.thermal = &s->thermal_back;
-  s->render_status = s->caster->render(&s->snap, s->capture_pose, fo, &s->capture_noise, &s->rng);
+  CameraNoise noise = s->capture_noise;
+  SensorRt* p = with_partner ? s->partner : nullptr;
+  if (p != nullptr) {  // its channel, its noise model and its own noise stream: the images of two renders
+    if (p->spec.kind == SensorKind::kIntensityCamera)
+      fo.grey = &p->grey_back, fo.grey_rng = &p->rng, noise.grey = p->capture_noise.grey;
+    else
+      fo.thermal = &p->thermal_back, fo.thermal_rng = &p->rng, noise.thermal = p->capture_noise.thermal;
+  }
+  s->render_status = s->caster->render(&s->snap, s->capture_pose, fo, &noise, &s->rng);
+  if (p != nullptr) p->render_status = s->render_status;
   s->cost_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -190,6 +207,10 @@ struct Simulation::Impl {
   Status setup(const SimulationOptions& options);
   void sample_robot_sensor(SensorRt& s, double t);
   void sample_camera(SensorRt& s, double t);
+  /// The host camera h renders its partner's frame too at this step: both capture now and neither drops it.
+  bool shared_capture(const SensorRt& h, double t) const;
+  /// A capture's pose, time, blackout and noise.
+  void begin_capture(SensorRt& s, double t, const SensorFaultEffect& fx);
   void deliver_camera(SensorRt& s);
   void publish_camera(SensorRt& s);
   std::unique_ptr<RenderWorker> render_worker;  // when a camera has a latency (and async_cameras)
@@ -307,6 +328,9 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     s.spec = scenario.sensors[i];
     s.index = int(i);
     s.period_steps = steps_for(s.spec.rate_Hz, dt);
+    for (const io::SensorSpec& o : scenario.sensors)  // the other stream of an RGB-D sensor: its every n-th frame
+      if (!s.spec.camera.synced_with.empty() && o.id == s.spec.camera.synced_with)
+        s.period_steps = steps_for(o.rate_Hz, dt) * std::max(1, int(std::lround(o.rate_Hz / s.spec.rate_Hz)));
     s.rng = root.fork(100 + i);
     if (s.spec.camera.calibration_error_m > 0 || s.spec.camera.calibration_error_rad > 0) {
       // One draw per mount: the stream is keyed by the link and pose, so a depth and a grey camera at one pose
@@ -374,6 +398,25 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     delayed += s.caster && s.latency_steps > 0;
   }
   if (delayed > 0) render_worker = std::make_unique<RenderWorker>(delayed, !options.async_cameras);
+  // Partners: an image or thermal camera on the same link, pose, intrinsics and renderer as a depth camera, both
+  // rendered on the second thread, its period a multiple of the depth camera's and its latency no shorter (so the
+  // host's frame is delivered first and its next one cannot be the shared one).
+  for (SensorRt& b : sensors) {
+    if (!options.share_camera_renders || !b.caster || b.latency_steps == 0) continue;
+    if (b.spec.kind != SensorKind::kIntensityCamera && b.spec.kind != SensorKind::kThermalCamera) continue;
+    for (SensorRt& a : sensors) {
+      if (!a.caster || a.latency_steps == 0 || a.spec.kind != SensorKind::kDepthCamera || a.partner) continue;
+      const CameraIntrinsics& ka = a.caster->intrinsics();
+      const CameraIntrinsics& kb = b.caster->intrinsics();
+      const bool same = a.body == b.body && a.spec.pose.xyz == b.spec.pose.xyz && a.spec.pose.rpy == b.spec.pose.rpy &&
+                        ka.width == kb.width && ka.height == kb.height && ka.fx == kb.fx && ka.fy == kb.fy &&
+                        ka.cx == kb.cx && ka.cy == kb.cy && a.spec.camera.renderer == b.spec.camera.renderer &&
+                        b.period_steps % a.period_steps == 0 && a.latency_steps <= b.latency_steps;
+      if (!same) continue;
+      a.partner = &b, b.host = &a;
+      break;
+    }
+  }
 
   out.commands.resize(std::size_t(nrob));
   out.telemetry.robots.resize(std::size_t(nrob));
@@ -495,16 +538,20 @@ void Simulation::Impl::sample_robot_sensor(SensorRt& s, double t) {
   }
 }
 
-void Simulation::Impl::sample_camera(SensorRt& s, double t) {
-  const SensorFaultEffect fx = faults.sensor_effect(s.index, t);
-  if (fx.frame_drop || fx.dropout || fx.stale) return;  // the previous frame stays, with its stamp
-  if (s.in_flight) deliver_camera(s);  // guard: step() already delivered it (latency <= period), one job per camera
-  const auto t0 = std::chrono::steady_clock::now();
+bool Simulation::Impl::shared_capture(const SensorRt& h, double t) const {
+  if (h.partner == nullptr || k % h.period_steps != 0 || k % h.partner->period_steps != 0) return false;
+  for (const SensorRt* s : {&h, static_cast<const SensorRt*>(h.partner)}) {
+    const SensorFaultEffect fx = faults.sensor_effect(s->index, t);
+    if (fx.frame_drop || fx.dropout || fx.stale) return false;
+  }
+  return true;
+}
+
+void Simulation::Impl::begin_capture(SensorRt& s, double t, const SensorFaultEffect& fx) {
   const Iso3 world_T_parent = s.body >= 0 ? body_pose(d(), s.body) : Iso3::Identity();
   s.capture_pose = world_T_parent * iso_from_pose(s.spec.pose);
   s.capture_t = t;
   s.capture_blackout = fx.blackout;
-  mj_kinematics(m(), d());  // geom poses at t (mj_step left them at the previous step's state)
   s.capture_noise = s.noise;
   if (fx.extra_noise > 0) {
     io::NoiseModel& n = s.spec.kind == SensorKind::kDepthCamera       ? s.capture_noise.depth
@@ -512,6 +559,25 @@ void Simulation::Impl::sample_camera(SensorRt& s, double t) {
                                                                       : s.capture_noise.thermal;
     n.type = io::NoiseType::kGaussian;
     n.stddev = std::hypot(n.stddev, fx.extra_noise);
+  }
+}
+
+void Simulation::Impl::sample_camera(SensorRt& s, double t) {
+  const SensorFaultEffect fx = faults.sensor_effect(s.index, t);
+  if (fx.frame_drop || fx.dropout || fx.stale) return;  // the previous frame stays, with its stamp
+  if (s.in_flight) deliver_camera(s);  // guard: step() already delivered it (latency <= period), one job per camera
+  const bool shared = shared_capture(s, t);
+  if (shared && s.partner->in_flight) deliver_camera(*s.partner);
+  const auto t0 = std::chrono::steady_clock::now();
+  begin_capture(s, t, fx);
+  mj_kinematics(m(), d());  // geom poses at t (mj_step left them at the previous step's state)
+  if (shared) {             // the partner's capture too, before the job that renders it is submitted
+    SensorRt& p = *s.partner;
+    begin_capture(p, t, faults.sensor_effect(p.index, t));
+    p.in_flight = true;
+    p.deliver_k = k + p.latency_steps;
+    p.shared_serial = s.job_serial + 1;
+    ++p.shared_frames;
   }
   if (s.latency_steps == 0) {  // rendered now, from the live data, straight into the frame the cell reads
     FrameOutputs fo;
@@ -528,12 +594,19 @@ void Simulation::Impl::sample_camera(SensorRt& s, double t) {
   s.in_flight = true;
   s.deliver_k = k + s.latency_steps;
   s.cost_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.job.with_partner = shared;
+  ++s.job_serial;
   if (!render_worker->submit(s.job)) s.job.run();  // cannot happen (one job per camera, capacity = cameras)
 }
 
 void Simulation::Impl::deliver_camera(SensorRt& s) {
   const auto t0 = std::chrono::steady_clock::now();
-  render_worker->wait(s.job);
+  if (s.shared_serial >= 0) {  // rendered by the host: its job, unless a later one has replaced it (then ours ran)
+    if (s.host->job_serial == s.shared_serial) render_worker->wait(s.host->job);
+    s.shared_serial = -1;
+  } else {
+    render_worker->wait(s.job);
+  }
   costs.camera_wait_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.in_flight = false;
   std::swap(s.depth, s.depth_back);  // the images' vectors swap their storage: no copy, no allocation
@@ -765,6 +838,7 @@ bool Simulation::step() {
     if (s.in_flight && x.k >= s.deliver_k) x.deliver_camera(s);
   for (SensorRt& s : x.sensors) {
     if (x.k % s.period_steps != 0) continue;
+    if (s.host != nullptr && x.shared_capture(*s.host, t)) continue;  // its host renders this frame
     if (s.caster)
       x.sample_camera(s, t);
     else
@@ -876,7 +950,8 @@ std::vector<SensorStats> Simulation::sensor_stats() const {
   std::vector<SensorStats> out;
   for (const SensorRt& s : impl_->sensors)
     out.push_back({s.spec.id, s.spec.kind, s.period_steps * impl_->dt, s.samples, s.cost_s,
-                   s.caster && s.latency_steps > 0 && !impl_->render_worker->inline_mode()});
+                   s.caster && s.latency_steps > 0 && !impl_->render_worker->inline_mode(),
+                   s.host != nullptr ? s.host->spec.id : std::string(), s.shared_frames});
   return out;
 }
 

@@ -54,6 +54,10 @@ struct SimulationOptions {
   /// Cameras with a latency render on a second thread while physics goes on (render_worker.hpp). Off: the
   /// same renders on the main thread at capture time; the episode is the same either way (tested).
   bool async_cameras = true;
+  /// A depth camera and an image or thermal camera at one mount (the same link, pose, intrinsics and renderer, both
+  /// with a latency: an RGB-D sensor) render from one visibility pass whenever both capture at the same step. Off:
+  /// each renders its own; the images are the same bit for bit either way (tested).
+  bool share_camera_renders = true;
 };
 
 /// Human–robot contact episodes (a new episode starts when the capsules touch after being apart) and their
@@ -85,6 +89,8 @@ struct SensorStats {
   std::int64_t samples = 0;
   double cost_s = 0.0;         ///< wall time spent sampling/rendering it
   bool second_thread = false;  ///< rendered on the render thread (a camera with a latency)
+  std::string rendered_with;   ///< the depth camera whose renders made shared_frames of its frames (cost_s there)
+  std::int64_t shared_frames = 0;
 };
 
 /// Wall time spent in each part of step() so far (s, steady clock). Cameras and robot sensors are in SensorStats

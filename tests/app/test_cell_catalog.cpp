@@ -115,6 +115,7 @@ TEST(CellCatalog, OutOfRangeValuesSayTheRangeAndTheUnit) {
 
 TEST(CellCatalog, RenamedCamerasBindByKindOrAreRefusedWhenABindingDangles) {
   std::string base = read(kScenarios + "box_filling.yaml");
+  base = replace(base, "synced_with: top_depth", "synced_with: cam_depth");  // the grey stream follows the rename
   // Renamed in the sensors and bound by the user: fine.
   std::string renamed = replace(base, "id: top_depth", "id: cam_depth");
   renamed = replace(renamed, "box_depth: top_depth", "box_depth: cam_depth");

@@ -47,7 +47,8 @@ printf 'name: r\ncell: rzeppa_assembly\nduration: 5\n' > "$work/rz.yaml"
 [ $rc -eq 2 ] && grep -q "rz.yaml:2:7: cell 'rzeppa_assembly' has no implementation yet" "$work/err" \
   && pass "check: unimplemented cell" || { fail "unimplemented cell (rc $rc)"; cat "$work/err"; }
 # A renamed camera with a dangling binding.
-sed -e 's/id: top_depth/id: cam_depth/' "$root/scenarios/box_filling.yaml" > "$work/renamed.yaml"
+sed -e 's/id: top_depth/id: cam_depth/' -e 's/synced_with: top_depth/synced_with: cam_depth/' \
+  "$root/scenarios/box_filling.yaml" > "$work/renamed.yaml"
 "$cellmate" check "$work/renamed.yaml" 2> "$work/err"; rc=$?
 [ $rc -eq 2 ] && grep -q "role 'box_depth' is bound to 'top_depth', which the scenario does not have (the one candidate: cam_depth)" \
   "$work/err" && pass "check: dangling binding" || { fail "dangling binding (rc $rc)"; cat "$work/err"; }

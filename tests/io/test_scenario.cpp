@@ -354,6 +354,51 @@ TEST(Scenario, CameraCalibrationErrorIsTwoStandardDeviations) {
   EXPECT_DOUBLE_EQ(ok->sensors[0].camera.calibration_error_rad, 0.0035);
 }
 
+// synced_with names another camera (anywhere in the list, with a did-you-mean), not itself, not a synced one, not
+// slower; a camera at the mount of a depth camera renders with it (tests/sim/test_simulation.cpp).
+TEST(Scenario, CameraSyncedWithNamesAnotherCamera) {
+  const std::string c = "kind: intensity_camera, width: 8, height: 8, fov_y: 1";
+  const ScenarioResult r = load(
+      "robots: [{id: a, model: panda}]\n"  // 4
+      "sensors:\n"                         // 5
+      "  - {id: g1, " +
+      c +
+      ", rate: 10, synced_with: depht}\n"  // 6
+      "  - {id: g2, " +
+      c +
+      ", rate: 10, synced_with: g2}\n"  // 7
+      "  - {id: g3, " +
+      c +
+      ", rate: 10, synced_with: j}\n"  // 8
+      "  - {id: g4, " +
+      c +
+      ", rate: 10, synced_with: g5}\n"  // 9
+      "  - {id: g5, " +
+      c +
+      ", rate: 10, synced_with: depth}\n"  // 10
+      "  - {id: g6, " +
+      c +
+      ", rate: 60, synced_with: depth}\n"                                               // 11
+      "  - {id: depth, kind: depth_camera, width: 8, height: 8, fov_y: 1, rate: 30}\n"  // 12
+      "  - {id: j, kind: joint_state, robot: a}\n");                                    // 13
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 6, 92, "unknown sensor 'depht' (did you mean 'depth'?)")) << all(r);
+  EXPECT_TRUE(has(r, 7, 92, "synced_with names the camera itself")) << all(r);
+  EXPECT_TRUE(has(r, 8, 92, "synced_with names 'j', a joint_state sensor: it must be a camera")) << all(r);
+  EXPECT_TRUE(has(r, 9, 92, "synced_with names 'g5', which is synced with 'depth' itself")) << all(r);
+  EXPECT_TRUE(has(r, 11, 92, "rate 60 Hz is above the rate of 'depth' (30 Hz)")) << all(r);
+  EXPECT_EQ(r.problems().size(), 5u) << all(r);
+  const ScenarioResult ok = load("sensors:\n  - {id: g, " + c +
+                                 ", rate: 10, synced_with: d}\n"
+                                 "  - {id: d, kind: depth_camera, width: 8, height: 8, fov_y: 1, rate: 30}\n");
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  EXPECT_EQ(ok->sensors[0].camera.synced_with, "d");
+  const ScenarioResult back = load_scenario_string(to_yaml(*ok), "round_trip.yaml");
+  ASSERT_TRUE(back.ok()) << all(back);
+  EXPECT_EQ(back->sensors[0].camera.synced_with, "d");
+  EXPECT_TRUE(back->sensors[1].camera.synced_with.empty());
+}
+
 // A camera's renderer: raster (the default) or ray_cast; anything else is refused at its position with a
 // did-you-mean, and a non-camera sensor may not have one.
 TEST(Scenario, CameraRendererIsRasterOrRayCast) {

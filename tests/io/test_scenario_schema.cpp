@@ -67,7 +67,7 @@ sensors:
     renderer: ray_cast
     log_rate: 5
     calibration_error: [0.002, 0.0035]
-  - {id: grey, kind: intensity_camera, width: 64, height: 48, fov_y: 1.0}
+  - {id: grey, kind: intensity_camera, width: 64, height: 48, fov_y: 1.0, synced_with: depth}
 human:
   id: worker
   start: {xyz: [1, 0, 0]}

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -153,6 +154,57 @@ TEST(Simulation, CameraLatencyDeliversLaterAndTheRenderThreadChangesNothing) {
   EXPECT_FALSE(stats[2].second_thread);
   EXPECT_TRUE(stats[3].second_thread && stats[4].second_thread);
   EXPECT_FALSE(b->sensor_stats()[3].second_thread);
+}
+
+TEST(Simulation, SyncedCamerasShareOneRenderAndGiveTheSameImages) {
+  // An RGB-D sensor: grey synced with depth (every 3rd depth frame), both with a latency, so the depth camera's
+  // render makes both images; the same episode with shared renders off, bit for bit, stamps included. A frame drop
+  // on the depth camera makes the grey camera render its own frame meanwhile.
+  const std::string cam = "pose: {xyz: [0.3, 0, 1.5], rpy: [3.14159265, 0, 0]}, width: 40, height: 30, fov_y: 1.0";
+  const std::string body = kRobot +
+                           "sensors:\n"
+                           "  - {id: joints, kind: joint_state, robot: arm, rate: 1000}\n"
+                           "  - {id: grey, kind: intensity_camera, rate: 10, latency: 0.05, synced_with: depth, " +
+                           cam +
+                           ", noise: {type: gaussian, stddev: 2}}\n"
+                           "  - {id: depth, kind: depth_camera, rate: 30, latency: 0.02, " +
+                           cam +
+                           ", noise: {type: gaussian, stddev: 0.001}, invalid_pixel_fraction: 0.01}\n"
+                           "faults:\n"
+                           "  - {kind: frame_drop, target: depth, start: 0.25, duration: 0.1}\n";
+  SimulationOptions separate;
+  separate.share_camera_renders = false;
+  auto a = make(body), b = make(body, 1.0, 3, separate);
+  ASSERT_TRUE(a && b);
+  cells::DemoCell ca(a->robot_models(), a->command_modes()), cb(b->robot_models(), b->command_modes());
+  a->attach(&ca), b->attach(&cb);
+  int compared = 0;
+  std::vector<double> grey_stamps;
+  for (int i = 0; i < 750; ++i) {  // the frame of 0.693 s is delivered at 0.743 s
+    ASSERT_EQ(a->step(), b->step());
+    for (std::size_t c = 0; c < 2; ++c) {
+      const hal::ImageView& ia = a->inputs().images[c];
+      const hal::ImageView& ib = b->inputs().images[c];
+      ASSERT_EQ(ia.valid, ib.valid) << i << " " << c;
+      ASSERT_EQ(ia.stamp_s, ib.stamp_s) << i << " " << c;
+      if (!ia.valid) continue;
+      const std::size_t bytes = std::size_t(ia.width * ia.height) * (c == 0 ? 1 : sizeof(float));
+      ASSERT_EQ(std::memcmp(ia.data, ib.data, bytes), 0) << i << " " << c;
+      ++compared;
+      if (c == 0 && (grey_stamps.empty() || grey_stamps.back() != ia.stamp_s)) grey_stamps.push_back(ia.stamp_s);
+    }
+  }
+  EXPECT_GT(compared, 1000);
+  // Every 3rd frame of the 33-step depth clock: 99 steps (10.1 Hz), the frame of 0.297 s inside the drop included.
+  ASSERT_EQ(grey_stamps.size(), 8u);
+  for (std::size_t j = 0; j < grey_stamps.size(); ++j) EXPECT_NEAR(grey_stamps[j], 0.099 * double(j), 1e-9);
+  const auto sa = a->sensor_stats(), sb = b->sensor_stats();
+  EXPECT_NEAR(sa[1].period_s, 0.099, 1e-12);
+  EXPECT_EQ(sa[1].rendered_with, "depth");
+  EXPECT_EQ(sa[1].shared_frames, sa[1].samples - 1);  // all but the one inside the depth camera's drop
+  EXPECT_TRUE(sb[1].rendered_with.empty());
+  EXPECT_EQ(sb[1].shared_frames, 0);
+  EXPECT_EQ(sa[1].samples, sb[1].samples);
 }
 
 TEST(Simulation, CalibrationErrorIsOneDrawPerMountAndSeed) {
