@@ -179,13 +179,15 @@ bool BoxMeasurer::fit_rim(int begin, int end, double h, const Rect* gate, const 
   // First axis: the minimum-area bounding rectangle (1° steps, then 0.05° around the best), not PCA — the camera
   // sees the walls facing away from it much denser than the others (their outer faces), and PCA of such an uneven
   // ring was off by 30° on the simulator's frames; the hull's rectangle does not depend on the density.
+  // The extents along a direction are those of the points' convex hull, so the 131 trial angles below visit its
+  // vertices only (Andrew's monotone chain; OpenCV's convexHull allocates per call).
+  int nh = 0;
+  const Vec2* hull = nullptr;
   auto area = [&](double th) {
     const Vec2 u(std::cos(th), std::sin(th)), v(-u.y(), u.x());
     double lo1 = std::numeric_limits<double>::infinity(), hi1 = -lo1, lo2 = lo1, hi2 = -lo1;
-    for (int k = begin; k < end; ++k) {
-      Vec2 q;
-      if (!take(queue_[std::size_t(k)], q)) continue;
-      const Vec2 d = q - ref;
+    for (int k = 0; k < nh; ++k) {
+      const Vec2& d = hull[k];
       const double a = d.dot(u), b = d.dot(v);
       lo1 = std::min(lo1, a), hi1 = std::max(hi1, a), lo2 = std::min(lo2, b), hi2 = std::max(hi2, b);
     }
@@ -195,6 +197,34 @@ bool BoxMeasurer::fit_rim(int begin, int end, double h, const Rect* gate, const 
   if (axis) {
     ax = *axis;
   } else {
+    // The points relative to ref, sorted, in hull_[0, m); the chain (lower, then upper) behind them.
+    int m = 0;
+    for (int k = begin; k < end; ++k) {
+      Vec2 q;
+      if (take(queue_[std::size_t(k)], q)) hull_[std::size_t(m++)] = q - ref;
+    }
+    Vec2* pts = hull_.data();
+    std::sort(pts, pts + m,
+              [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+    auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+      return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+    };
+    Vec2* out = pts + m;
+    int t = 0;
+    if (m < 3) {
+      out = pts, t = m;
+    } else {
+      for (int i = 0; i < m; ++i) {
+        while (t >= 2 && cross(out[t - 2], out[t - 1], pts[i]) <= 0) --t;
+        out[t++] = pts[i];
+      }
+      for (int i = m - 2, lower = t + 1; i >= 0; --i) {
+        while (t >= lower && cross(out[t - 2], out[t - 1], pts[i]) <= 0) --t;
+        out[t++] = pts[i];
+      }
+      --t;  // the last is the first
+    }
+    hull = out, nh = t;
     double best_th = 0, best_a = std::numeric_limits<double>::infinity();
     for (int k = 0; k < 90; ++k)
       if (const double a = area(k * M_PI / 180); a < best_a) best_a = a, best_th = k * M_PI / 180;
@@ -417,6 +447,7 @@ const BoxMeasurement& BoxMeasurer::measure(const DepthSpan& depth, const Pinhole
     w_ = depth.width, h_ = depth.height;
     ax_.resize(std::size_t(w_)), by_.resize(std::size_t(h_));
     x_.resize(n), y_.resize(n), z_.resize(n), mask_.resize(n), queue_.resize(n), scratch_.resize(n);
+    hull_.resize(2 * n + 2);
   }
   for (int u = 0; u < w_; ++u) ax_[std::size_t(u)] = float((u + 0.5 - cam.cx) / cam.fx);
   for (int v = 0; v < h_; ++v) by_[std::size_t(v)] = float((v + 0.5 - cam.cy) / cam.fy);

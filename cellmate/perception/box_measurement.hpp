@@ -213,6 +213,7 @@ class BoxMeasurer {
   std::vector<std::uint8_t> mask_;   // 0 = dropped, 1 = kept, 2 = visited
   std::vector<std::int32_t> queue_;  // flood-fill order; each component is a contiguous range
   std::vector<float> scratch_;       // per-side offsets, floor heights
+  mutable std::vector<Vec2> hull_;   // fit_rim: the rim points, then their convex hull (sized with the image)
 };
 
 }  // namespace cellmate::perception
