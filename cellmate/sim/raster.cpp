@@ -210,6 +210,7 @@ void Rasterizer::build_shapes() {
   for (const Shape& s : shapes_) verts = std::max(verts, s.vert.size() / 4);
   faces_.resize(faces);
   vc_.resize(3 * verts);
+  curved_.assign(std::size_t(m->ngeom), Curved{});
 }
 
 Result<Rasterizer> Rasterizer::create(const mjModel* model, const SceneAppearance* appearance,
@@ -370,6 +371,14 @@ void Rasterizer::draw_geom(const mjData* d, const CameraIntrinsics& k, int g, bo
   }
   const Mat3 M = rt * world_R_geom(d, g);
   if (!M.allFinite()) return;
+  if (gs.curved) {
+    const int type = m_->geom_type[g];
+    Curved& c = curved_[std::size_t(g)];
+    c.type = type == mjGEOM_SPHERE || type == mjGEOM_CAPSULE || type == mjGEOM_CYLINDER ? type : -1;
+    c.r = m_->geom_size[3 * g], c.h = m_->geom_size[3 * g + 1];
+    const Mat3 Mt = M.transpose();  // geom_R_camera
+    c.o = -(Mt * q), c.d0 = Mt.col(0), c.d1 = Mt.col(1), c.d2 = Mt.col(2), c.M = M;
+  }
   int level = 0;
   if (gs.lod[1] >= 0) {
     const double f = std::max(k.fx, k.fy), z = std::max(q.z() - r, 1e-3);
@@ -472,6 +481,8 @@ void Rasterizer::visibility(const mjData* d, const CameraIntrinsics& k, int gi, 
   std::fill(grid.face.begin(), grid.face.end(), -1);
   nfaces_ = 0;
   if (gi == 0) triangles_ = 0;
+  for (Curved& c : curved_) c.type = -1;
+  part_.resize(n);
   light_c_ = cam_r_.transpose() * light_;
   for (int g = 0; g < m_->ngeom; ++g) {
     if (!seen(g)) continue;
@@ -497,10 +508,18 @@ void Rasterizer::visibility(const mjData* d, const CameraIntrinsics& k, int gi, 
       const double a = h.ax[std::size_t(u)];
       double t = f.nd / (f.n[0] * a + f.n[1] * b + f.n[2]);
       if (f.refine) {
-        const Vec3 row = c1 * b + c2;
-        const Vec3 dir = c0 * a + row;  // the caster's expression, so the same ray to the bit
-        const double x = ray(d, f.geom, dir);
+        const Curved& c = curved_[std::size_t(f.geom)];
+        double x = -1;
+        int part = 0;
+        if (c.type >= 0) {
+          x = curved_hit(c, a, b, &part);
+        } else {
+          const Vec3 row = c1 * b + c2;
+          const Vec3 dir = c0 * a + row;  // the caster's expression, so the same ray to the bit
+          x = ray(d, f.geom, dir);
+        }
         if (x >= 0) t = x;
+        part_[i] = std::int8_t(x >= 0 ? part : -1);  // −1: the facet's plane (no hit: a silhouette pixel)
       }
       h.t[i] = t;
       h.id[i] = f.geom;
@@ -542,6 +561,18 @@ void Rasterizer::shade(const mjData* d, const CameraIntrinsics& k, int gi, const
             if (cos != nullptr) cos[i] = 1.0f;
             break;
           }
+          const Curved& c = curved_[std::size_t(f.geom)];
+          if (f.refine && c.type >= 0 && part_[i] >= 0) {  // the hit's own normal, in the camera frame
+            const double ad = h.ax[std::size_t(u)], bd = h.by[std::size_t(v)];
+            const Vec3 nrm = curved_normal(c, ad, bd, t, part_[i]);
+            if (cos != nullptr)
+              cos[i] = float(std::abs(nrm.x() * ad + nrm.y() * bd + nrm.z()) * double(grid.inv_len[i]));
+            if (lit_out != nullptr) {
+              const double rho = app_ != nullptr ? double(app_->geoms[std::size_t(f.geom)].albedo) : 0.5;
+              lit_out[i] = float(rho * (opt_.light.ambient + opt_.light.diffuse * std::max(0.0, nrm.dot(light_c_))));
+            }
+            break;
+          }
           const Vec3 dir = cam_r_.col(0) * h.ax[std::size_t(u)] + cam_r_.col(1) * h.by[std::size_t(v)] + cam_r_.col(2);
           shade_pixel(d, f.geom, dir, t, cos != nullptr ? cos + i : nullptr,
                       lit_out != nullptr ? lit_out + i : nullptr);
@@ -549,6 +580,67 @@ void Rasterizer::shade(const mjData* d, const CameraIntrinsics& k, int gi, const
       }
     }
   }
+}
+
+double Rasterizer::curved_hit(const Curved& c, double a, double b, int* part) noexcept {
+  const Vec3 d = c.d0 * a + c.d1 * b + c.d2;
+  const Vec3& o = c.o;
+  double best = -1;
+  auto keep = [&](double t, int p) {
+    if (t >= 0 && (best < 0 || t < best)) best = t, *part = p;
+  };
+  // Roots of A t² + 2 B t + C = 0, both kept through `accept`.
+  auto roots = [&](double A, double B, double C, auto&& accept) {
+    if (A <= 0) return;
+    const double disc = B * B - A * C;
+    if (disc < 0) return;
+    const double s = std::sqrt(disc);
+    accept((-B - s) / A), accept((-B + s) / A);
+  };
+  const double r2 = c.r * c.r;
+  if (c.type == mjGEOM_SPHERE) {
+    roots(d.dot(d), o.dot(d), o.dot(o) - r2, [&](double t) { keep(t, 0); });
+    return best;
+  }
+  // The side: x² + y² = r² within |z| <= h.
+  roots(d.x() * d.x() + d.y() * d.y(), o.x() * d.x() + o.y() * d.y(), o.x() * o.x() + o.y() * o.y() - r2,
+        [&](double t) {
+          if (std::abs(o.z() + t * d.z()) <= c.h) keep(t, 0);
+        });
+  if (c.type == mjGEOM_CAPSULE) {  // the two half spheres beyond ±h
+    for (const double zc : {c.h, -c.h}) {
+      const Vec3 oc(o.x(), o.y(), o.z() - zc);
+      roots(d.dot(d), oc.dot(d), oc.dot(oc) - r2, [&](double t) {
+        const double z = o.z() + t * d.z();
+        if (zc > 0 ? z >= c.h : z <= -c.h) keep(t, 0);
+      });
+    }
+  } else if (d.z() != 0) {  // a cylinder's caps
+    for (const double zc : {c.h, -c.h}) {
+      const double t = (zc - o.z()) / d.z();
+      const double x = o.x() + t * d.x(), y = o.y() + t * d.y();
+      if (x * x + y * y <= r2) keep(t, 1);
+    }
+  }
+  return best;
+}
+
+Vec3 Rasterizer::curved_normal(const Curved& c, double a, double b, double t, int part) noexcept {
+  const Vec3 d = c.d0 * a + c.d1 * b + c.d2;
+  const Vec3 p = c.o + t * d;
+  Vec3 nl;
+  if (c.type == mjGEOM_SPHERE)
+    nl = p;
+  else if (c.type == mjGEOM_CAPSULE)
+    nl = p - Vec3(0, 0, std::clamp(p.z(), -c.h, c.h));
+  else
+    nl = part == 1 ? Vec3(0, 0, p.z() >= 0 ? 1.0 : -1.0) : Vec3(p.x(), p.y(), 0);
+  Vec3 n = c.M * nl;
+  const double len = n.norm();
+  const Vec3 ray(a, b, 1.0);
+  n = len > 0 ? Vec3(n / len) : Vec3(-ray.normalized());
+  if (n.dot(ray) > 0) n = -n;  // the side facing the camera
+  return n;
 }
 
 Result<std::unique_ptr<CameraRenderer>> make_camera(const mjModel* model, const SceneAppearance* appearance,

@@ -70,6 +70,14 @@ class Rasterizer final : public CameraRenderer {
     int kind;     // kFlat (lit per face), kFacing (normal = −ray; lit holds ρ), kGeneral (surface() per pixel)
     bool refine;  // curved primitive: depth from one ray test per pixel
   };
+  // A sphere, capsule or cylinder of this frame in its own frame: the camera at o, the ray of slopes (a, b) along
+  // d0 a + d1 b + d2 (its parameter is the depth along optical z), M = camera_R_geom (normals back to the camera).
+  struct Curved {
+    int type = -1;  // mjGEOM_SPHERE, _CAPSULE, _CYLINDER; −1: not set this frame (MuJoCo's ray test instead)
+    double r = 0, h = 0;
+    Vec3 o, d0, d1, d2;
+    Mat3 M;
+  };
   struct Grid {
     int width = 0, height = 0;
     std::vector<float> w;        // z-buffer: 1/z, 0 = nothing
@@ -89,7 +97,16 @@ class Rasterizer final : public CameraRenderer {
   std::vector<GeomShape> geoms_;
   std::vector<Face> faces_;  // capacity fixed at create()
   std::size_t nfaces_ = 0;
-  std::vector<double> vc_;  // camera-frame vertices of the geom being drawn
+  /// The nearest hit of curved geom c's surface at or beyond the camera along (a, b, 1) (−1 for none), its part
+  /// (0 side or sphere, 1 a cylinder's cap) into *part. The same surface as mju_rayGeom, with the transforms done
+  /// once per frame instead of per pixel.
+  static double curved_hit(const Curved& c, double a, double b, int* part) noexcept;
+  /// Unit normal (camera frame, towards the camera) of curved geom c at the hit t along (a, b, 1).
+  static Vec3 curved_normal(const Curved& c, double a, double b, double t, int part) noexcept;
+
+  std::vector<double> vc_;         // camera-frame vertices of the geom being drawn
+  std::vector<Curved> curved_;     // per geom, set when drawn this frame
+  std::vector<std::int8_t> part_;  // per pixel of grid 0 and 1 (refined curved hits): curved_hit's part
   Grid grid_[2];
   Vec3 light_c_ = Vec3::UnitZ();  // towards the light, camera frame
   std::int64_t triangles_ = 0;
