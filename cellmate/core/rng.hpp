@@ -51,10 +51,9 @@ class Rng {
   std::int64_t uniform_int(std::int64_t lo, std::int64_t hi);
   /// Normal with the given mean and standard deviation (Box–Muller, both values used).
   double normal(double mean = 0.0, double stddev = 1.0);
-  /// Bulk draws (per-pixel image noise): a second stream, xoshiro256++ seeded from this seed, independent of the
-  /// one above; normals by the ziggurat of Boost.Random (header code, so the same on every platform, unlike
-  /// std::normal_distribution). `cellmate bench ImageNoise`: 1.2 ms per 640×480 frame of draws, 5.7× less than
-  /// normal() (Box–Muller over mt19937_64) and 4.9× less than std::normal_distribution.
+  /// Bulk draws: a second stream, xoshiro256++ seeded from this seed, independent of the one above. fast_normal():
+  /// the ziggurat of Boost.Random in double (header code, so the same on every platform, unlike
+  /// std::normal_distribution), 1.2 ms per 640×480 frame of draws; image noise uses image_normals() below.
   double fast_uniform() noexcept { return static_cast<double>(fast_() >> 11) * 0x1.0p-53; }
   double fast_normal(double mean = 0.0, double stddev = 1.0);
   /// Per-pixel image noise, a standard normal deviate (float) at a third of fast_normal's cost: the ziggurat of
