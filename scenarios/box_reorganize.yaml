@@ -116,6 +116,7 @@ human:
   id: worker
   start: {xyz: [0.45, 1.6, 0.0], rpy: [0, 0, -1.5707963]}
   avatar: {height: 1.75, shoulder_width: 0.42, arm_length: 0.7, mass: 75}
+  randomize: false                     # a scripted demonstration of Alg. 2: the spare goes where the script says
   script:
     - {action: walk_to, at: 2.0, target: [0.45, 1.0, 0.0], speed: 1.0}
     - {action: enter_zone, zone: bench_front}
