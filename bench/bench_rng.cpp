@@ -1,6 +1,7 @@
 // Per-pixel image noise (cellmate/core/rng.hpp): Rng::normal (Box–Muller over std::mt19937_64, the generator every
 // other stream uses) against Rng::fast_normal (Boost.Random's ziggurat over xoshiro256++), one 640×480 frame of
-// draws per iteration (ImageNoiseBoxMuller: the old path). The peer is std::normal_distribution over std::mt19937_64
+// draws per iteration (ImageNoiseBoxMuller: the old path), and Rng::image_normals (the float ziggurat in bulk that
+// the cameras use, ImageNoiseZigguratBulk). The peer is std::normal_distribution over std::mt19937_64
 // (implementation-defined, so cellmate cannot use it for determinism, but it is what a user would reach for).
 #include <benchmark/benchmark.h>
 
@@ -34,17 +35,6 @@ void BM_Ziggurat(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kPixels);
 }
 BENCHMARK(BM_Ziggurat)->Name("ImageNoise/640x480/cellmate")->Unit(benchmark::kMillisecond);
-
-void BM_ImageNormal(benchmark::State& state) {
-  cellmate::Rng rng(1);
-  std::vector<float> out(kPixels);
-  for (auto _ : state) {
-    for (float& x : out) x = 0.0015f * rng.image_normal();
-    benchmark::DoNotOptimize(out.data());
-  }
-  state.SetItemsProcessed(state.iterations() * kPixels);
-}
-BENCHMARK(BM_ImageNormal)->Name("ImageNoiseZigguratF/640x480/cellmate")->Unit(benchmark::kMillisecond);
 
 void BM_ImageNormals(benchmark::State& state) {
   cellmate::Rng rng(1);

@@ -76,6 +76,11 @@ Rng::Ziggurat make_ziggurat() {
 
 const Rng::Ziggurat Rng::kZig = make_ziggurat();
 
+namespace {
+// The fast path: |h| inside layer i's rectangle, wholly under the curve.
+bool zig_fast(std::int32_t h, int i) noexcept { return std::uint32_t(h < 0 ? -std::int64_t(h) : h) < Rng::kZig.k[i]; }
+}  // namespace
+
 void Rng::image_normals(float* out, std::size_t n, float scale) noexcept {
   // Two deviates per 64-bit draw: in each 32-bit half, bits 0–6 pick the layer and bits 7–31 (sign and 24 bits,
   // a float's precision) are the abscissa, so the two never share a bit.
@@ -83,7 +88,7 @@ void Rng::image_normals(float* out, std::size_t n, float scale) noexcept {
   auto one = [&g](std::uint32_t half) {
     const int i = int(half & 127u);
     const std::int32_t h = std::int32_t(half & ~127u);
-    return std::uint32_t(h < 0 ? -std::int64_t(h) : h) < kZig.k[i] ? float(h) * kZig.w[i] : image_normal_slow(g, h, i);
+    return zig_fast(h, i) ? float(h) * kZig.w[i] : image_normal_slow(g, h, i);
   };
   std::size_t j = 0;
   for (; j + 1 < n; j += 2) {
@@ -112,7 +117,7 @@ float Rng::image_normal_slow(Xoshiro256& g, std::int32_t h, int i) noexcept {
     const std::uint64_t r = g();
     i = int(r & 127u);
     h = std::int32_t(std::uint32_t(r >> 32));
-    if (std::uint32_t(h < 0 ? -std::int64_t(h) : h) < kZig.k[i]) return float(h) * kZig.w[i];
+    if (zig_fast(h, i)) return float(h) * kZig.w[i];
   }
 }
 

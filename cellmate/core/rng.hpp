@@ -56,18 +56,10 @@ class Rng {
   /// std::normal_distribution), 1.2 ms per 640×480 frame of draws; image noise uses image_normals() below.
   double fast_uniform() noexcept { return static_cast<double>(fast_() >> 11) * 0x1.0p-53; }
   double fast_normal(double mean = 0.0, double stddev = 1.0);
-  /// Per-pixel image noise, a standard normal deviate (float) at a third of fast_normal's cost: the ziggurat of
-  /// Marsaglia & Tsang (2000, 128 layers) over the fast stream, one 64-bit draw per deviate (layer index and
-  /// abscissa from separate bits, so they are not correlated as in the paper's RNOR); tables of 1.5 KB, which stay
-  /// in L1 beside a frame's buffers. Decision: docs/cameras.md#image-noise.
-  float image_normal() noexcept {
-    const std::uint64_t r = fast_();
-    const int i = int(r & 127u);
-    const std::int32_t h = std::int32_t(std::uint32_t(r >> 32));
-    if (std::uint32_t(h < 0 ? -std::int64_t(h) : h) < kZig.k[i]) return float(h) * kZig.w[i];
-    return image_normal_slow(fast_, h, i);
-  }
-  /// n of them at once, times scale (the generator kept in registers: faster than n calls).
+  /// Per-pixel image noise: n standard normal deviates (float) times scale, at half fast_normal's cost: the
+  /// ziggurat of Marsaglia & Tsang (2000, 128 layers) over the fast stream, two deviates per 64-bit draw (in each
+  /// half, layer index and abscissa from separate bits, so they are not correlated as in the paper's RNOR); tables
+  /// of 1.5 KB, which stay in L1 beside a frame's buffers. Decision: docs/cameras.md#image-noise.
   void image_normals(float* out, std::size_t n, float scale = 1.0f) noexcept;
   /// The number of pixels before the next one of probability p (a geometric draw from the fast stream, 0 when the
   /// next pixel is one; at most 2^62): dropouts over a frame in one draw per dropout instead of one per pixel.

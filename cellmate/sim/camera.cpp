@@ -411,12 +411,12 @@ Status CameraRenderer::render(const mjData* d, const Iso3& world_T_camera, const
                               const CameraNoise* noise, Rng* rng) {
   if (d == nullptr) return invalid("camera render: null data");
   if (!world_T_camera.matrix().allFinite()) return invalid("camera render: non-finite camera pose");
+  Rng* const grey_rng = out.grey_rng != nullptr ? out.grey_rng : rng;
+  Rng* const thermal_rng = out.thermal_rng != nullptr ? out.thermal_rng : rng;
   if (noise != nullptr) {
     for (auto [n, what] : {std::pair{&noise->depth, "depth"}, {&noise->grey, "grey"}, {&noise->thermal, "thermal"}}) {
       if (Status st = validate_noise(*n, what); !st) return st;
     }
-    Rng* const grey_rng = out.grey_rng != nullptr ? out.grey_rng : rng;
-    Rng* const thermal_rng = out.thermal_rng != nullptr ? out.thermal_rng : rng;
     if ((noise->depth.type != io::NoiseType::kNone && rng == nullptr) ||
         (noise->grey.type != io::NoiseType::kNone && grey_rng == nullptr) ||
         (noise->thermal.type != io::NoiseType::kNone && thermal_rng == nullptr))
@@ -482,8 +482,7 @@ Status CameraRenderer::render(const mjData* d, const Iso3& world_T_camera, const
     GreyImage& img = *out.grey;
     img.width = W, img.height = H;
     img.pixels.resize(n);
-    const float* dg =
-        noise != nullptr ? frame_noise(noise->grey, out.grey_rng != nullptr ? out.grey_rng : rng, n, noise_) : nullptr;
+    const float* dg = noise != nullptr ? frame_noise(noise->grey, grey_rng, n, noise_) : nullptr;
     auto store = [&](std::size_t i, double g) {
       if (dg != nullptr) g += double(dg[i]);
       img.pixels[i] = std::uint8_t(std::clamp(g, 0.0, 255.0) + 0.5);  // to nearest, halves up (g >= 0)
@@ -516,9 +515,7 @@ Status CameraRenderer::render(const mjData* d, const Iso3& world_T_camera, const
     img.width = W, img.height = H;
     img.pixels.resize(n);
     const float ambient = app_ != nullptr ? app_->ambient_temperature_C : 22.0f;
-    const float* dc = noise != nullptr
-                          ? frame_noise(noise->thermal, out.thermal_rng != nullptr ? out.thermal_rng : rng, n, noise_)
-                          : nullptr;
+    const float* dc = noise != nullptr ? frame_noise(noise->thermal, thermal_rng, n, noise_) : nullptr;
     for (std::size_t i = 0; i < n; ++i) {
       const int g = best_id[i];
       double c = g < 0 ? ambient : (app_ != nullptr ? app_->geoms[std::size_t(g)].temperature_C : 22.0);

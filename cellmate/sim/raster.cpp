@@ -569,7 +569,7 @@ void Rasterizer::shade(const mjData* d, const CameraIntrinsics& k, int gi, const
               cos[i] = float(std::abs(nrm.x() * ad + nrm.y() * bd + nrm.z()) * double(grid.inv_len[i]));
             if (lit_out != nullptr) {
               const double rho = app_ != nullptr ? double(app_->geoms[std::size_t(f.geom)].albedo) : 0.5;
-              lit_out[i] = float(rho * (opt_.light.ambient + opt_.light.diffuse * std::max(0.0, nrm.dot(light_c_))));
+              lit_out[i] = float(lit(rho, cam_r_ * nrm));
             }
             break;
           }

@@ -143,8 +143,8 @@ TEST(Rng, FastNormalIsGaussianAndItsOwnStream) {
 }
 
 TEST(Rng, ImageNormalsAreGaussianTailsIncluded) {
-  // The float ziggurat (Rng::image_normal / image_normals) against the normal's moments and tail probabilities.
-  Rng r(11), r2(11), r3(11);
+  // The float ziggurat (Rng::image_normals) against the normal's moments and tail probabilities.
+  Rng r(11), r2(11);
   const std::size_t n = 2000000;
   std::vector<float> z(n), z2(n);
   r.image_normals(z.data(), n);
@@ -167,14 +167,6 @@ TEST(Rng, ImageNormalsAreGaussianTailsIncluded) {
   EXPECT_NEAR(beyond2 / dn, 0.0455003, 5 * std::sqrt(0.0455 / dn));
   EXPECT_NEAR(beyond3 / dn, 0.0026998, 5 * std::sqrt(0.0027 / dn));
   EXPECT_NEAR(beyond4 / dn, 6.334e-5, 5 * std::sqrt(6.334e-5 / dn));
-  // The one-at-a-time path draws the same distribution from the same stream (its own bit layout).
-  double t = 0, t2 = 0;
-  for (int i = 0; i < 400000; ++i) {
-    const double x = r3.image_normal();
-    t += x, t2 += x * x;
-  }
-  EXPECT_NEAR(t / 4e5, 0.0, 0.008);
-  EXPECT_NEAR(t2 / 4e5, 1.0, 0.012);
   // Scaled, and an odd count.
   std::vector<float> w(7);
   Rng r4(3), r5(3);
