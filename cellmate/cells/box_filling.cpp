@@ -168,10 +168,6 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
     return make_error(ErrorCode::kInvalidArgument, std::string("box_filling: layer: ") + why);
   if (p.layer_frames < 1) return make_error(ErrorCode::kInvalidArgument, "box_filling: layer_frames must be >= 1");
   if (p.depth_stride < 1) return make_error(ErrorCode::kInvalidArgument, "box_filling: depth_stride must be >= 1");
-  if (p.learn_place_offset && !p.refine_from_items)  // the pairing uses refine_from_items' detections
-    return make_error(ErrorCode::kInvalidArgument, "box_filling: learn_place_offset needs refine_from_items: true");
-  if (p.exact_fallback && !p.refine_from_items)  // the search uses refine_from_items' detections
-    return make_error(ErrorCode::kInvalidArgument, "box_filling: exact_fallback needs refine_from_items: true");
   if (Status st = control::CartesianImpedance::validate_params(p.impedance); !st) return st.error();
   if (p.measure_box)
     if (Status st = perception::validate(p.box_measurer); !st)
@@ -570,9 +566,7 @@ void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) 
     // Away: not going into the box, and the TCP not above it (15 cm around: the links near the tool).
     const bool entering = a == Phase::kMoveToStart || a == Phase::kDescendBox || a == Phase::kRelieve ||
                           a == Phase::kPlace || a == Phase::kReleaseRelieve || a == Phase::kRelease;
-    // kHoldFull waits at clear_view_pose(), out of the camera's view of the box (exact_fallback looks there).
-    const bool away =
-        !entering && cin_.valid && (a == Phase::kHoldFull || !over_box(kin_.world_T_tool.translation(), 0.15));
+    const bool away = !entering && cin_.valid && !over_box(kin_.world_T_tool.translation(), 0.15);
     if (!s_.perception.box_static) s_.seen.valid = false;
     const hal::ImageView& v = in.images[std::size_t(s_.perception.grey_slot)];
     if (away && s_.perception.box_found && s_.perception.box_static && s_.perception.grid_frames > 5 && v.valid &&
@@ -653,14 +647,8 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   placing::PlacingInput pin;
   pin.grid = {grid_.rows(), grid_.cols(), grid_.resolution_m(), og};
   pin.item_diameter_m = p_.item_diameter_m;
-  placing::PlacingResult r = placing::compute_placing(pin, s_.fsm.placing);
+  const placing::PlacingResult r = placing::compute_placing(pin, s_.fsm.placing);
   s_.fsm.place_phi_set = false;
-  bool exact = false;
-  if (r == placing::PlacingResult::kNoFreeSubgrid && p_.exact_fallback && !p_.reorganize && s_.seen.valid &&
-      exact_place(out)) {
-    r = placing::PlacingResult::kOk;
-    exact = true;
-  }
   if (r == placing::PlacingResult::kNoFreeSubgrid) {
     if (!s_.fsm.holding_full)
       out.emit(hal::EventKind::kInfo, "no free subgrid for a %.0f mm item: holding", 1e3 * p_.item_diameter_m);
@@ -678,7 +666,7 @@ bool BoxFillingCell::plan_place(double t, hal::CellOutputs& out, bool move) noex
   s_.fsm.full_since = -1;
   s_.metrics.slots_last = free_item_slots();  // before this item: how many still fit
   if (s_.metrics.slots_initial < 0) s_.metrics.slots_initial = s_.metrics.slots_last;
-  if (!exact && !p_.reorganize && p_.goal_finger_yaw && p_.start_refine_m > 0) {
+  if (!p_.reorganize && p_.goal_finger_yaw && p_.start_refine_m > 0) {
     if (p_.refine_from_items && s_.seen.valid)
       refine_start_from_items(out);
     else if (!s_.fsm.placing.peg_in_hole)
@@ -693,6 +681,11 @@ bool BoxFillingCell::go_to_place(double t, hal::CellOutputs& out) noexcept {
   // camera's calibration (T_C^R), the box detection (T_B^C) and Alg. 1's start (T_I^B, grid frame B).
   const Iso3 R_T_C = model_.base().inverse() * s_.perception.world_T_camera;
   const Iso3 C_T_B = s_.perception.world_T_camera.inverse() * s_.perception.world_T_grid;
+  Iso3 B_T_I = Iso3::Identity();
+  const Vec2 start = s_.fsm.placing.start + p_.place_error_m;  // place_error_m: 0 unless an experiment injects it
+  B_T_I.translation() = Vec3(start.x(), start.y(), 0.0);
+  const Iso3 R_T_I = R_T_C * C_T_B * B_T_I;
+  const Vec3 start_world = model_.base() * R_T_I.translation();
   const Vec3 u_grid(s_.fsm.placing.u_hat.x(), s_.fsm.placing.u_hat.y(), 0.0);
   s_.fsm.u_world = s_.perception.world_T_grid.linear() * u_grid;
   s_.fsm.place_travel = (s_.fsm.placing.goal - s_.fsm.placing.start).norm() + 0.5 * p_.item_diameter_m;
@@ -710,14 +703,6 @@ bool BoxFillingCell::go_to_place(double t, hal::CellOutputs& out) noexcept {
     above.linear().col(1) = y;
     above.linear().col(2) = z;
   }
-  // place_error_m: 0 unless an experiment injects it; the learnt offset (learn_place_offset): a + b·x̂ with x̂ the
-  // fingers' width axis at this place, 0 without samples.
-  const Vec2 off_world = place_offset(Vec2(above.linear()(0, 0), above.linear()(1, 0)).normalized());
-  const Vec3 off_grid = s_.perception.world_T_grid.linear().transpose() * Vec3(off_world.x(), off_world.y(), 0.0);
-  const Vec2 start = s_.fsm.placing.start + p_.place_error_m + off_grid.head<2>();
-  Iso3 B_T_I = Iso3::Identity();
-  B_T_I.translation() = Vec3(start.x(), start.y(), 0.0);
-  const Vec3 start_world = model_.base() * (R_T_C * C_T_B * B_T_I).translation();
   above.translation() = start_world + Vec3(0, 0, p_.box_height_m + p_.approach_height_m);
   publish_overlay(t);
   out.emit(hal::EventKind::kInfo, "place: goal (%.3f, %.3f) start (%.3f, %.3f) u (%.2f, %.2f)%s",
@@ -725,13 +710,6 @@ bool BoxFillingCell::go_to_place(double t, hal::CellOutputs& out) noexcept {
            s_.fsm.placing.u_hat.x(), s_.fsm.placing.u_hat.y(), s_.fsm.placing.peg_in_hole ? " peg-in-hole" : "");
   if (p_.place_error_m.squaredNorm() > 0)
     out.emit(hal::EventKind::kInfo, "place error injected: (%.3f, %.3f) m", p_.place_error_m.x(), p_.place_error_m.y());
-  if (s_.offset.count > 0)
-    out.emit(hal::EventKind::kInfo,
-             "place: learnt offset (%.1f, %.1f) mm added (box frame; %d released items; fit in the world (%.1f, %.1f) "
-             "mm + %.1f mm along the pads' width)",
-             1e3 * (start - s_.fsm.placing.start - p_.place_error_m).x(),
-             1e3 * (start - s_.fsm.placing.start - p_.place_error_m).y(), s_.offset.count, 1e3 * s_.offset.a.x(),
-             1e3 * s_.offset.a.y(), 1e3 * s_.offset.b);
   return start_p2p(above);
 }
 
@@ -777,20 +755,6 @@ int BoxFillingCell::free_item_slots() noexcept {
         og_work_[std::size_t(r * grid_.cols() + c)] = 1.0f;
   }
   return n;
-}
-
-bool BoxFillingCell::disc_not_occupied(std::span<const float> og, const Vec2& centre, double radius) const noexcept {
-  // Every cell a point of the disc (sampled every half cell) falls in lies in the grid and is not occupied (OP below
-  // 0.65: seen content reaches it within 2 frames; unseen cells keep the prior 0.5).
-  const double res = grid_.resolution_m();
-  for (double a = -radius; a <= radius + 1e-9; a += 0.5 * res)
-    for (double b = -radius; b <= radius + 1e-9; b += 0.5 * res) {
-      if (a * a + b * b > radius * radius) continue;
-      const int col = int(std::floor((centre.x() + a) / res)), row = int(std::floor((centre.y() + b) / res));
-      if (row < 0 || col < 0 || row >= grid_.rows() || col >= grid_.cols()) return false;
-      if (!(og[std::size_t(row * grid_.cols() + col)] < 0.65f)) return false;
-    }
-  return true;
 }
 
 bool BoxFillingCell::disc_free(std::span<const float> og, const Vec2& centre, double radius) const noexcept {
@@ -920,138 +884,11 @@ void BoxFillingCell::detect_seen_items(const hal::ImageView& v) {
     if (si.count >= int(si.items.size())) break;
     si.items[std::size_t(si.count++)] = (s_.perception.world_T_grid.inverse() * it.world_p).head<2>();
   }
-  if (s_.offset.has_pending) learn_place_offset();
   // As in plan_reorganize(): the grid's content that no detected item explains (a shell in a corner) is an item too.
   const int hough = si.count;
   grid_items_.find(grid_.probabilities(), std::span<const Vec2>(si.items.data(), std::size_t(hough)), si.items,
                    si.count);
   si.valid = true;
-}
-
-bool BoxFillingCell::exact_place(hal::CellOutputs& out) noexcept {
-  // Alg. 1's 1 cm cells see no free D×D subgrid, but the items seen (exact circles) may leave a pocket a few mm wider
-  // than the item: the place in the box where the item and its pads are clearest of them and of the walls
-  // (placing::placement_clearance, 2.5 mm lattice, the allowed closing axes), at least exact_fallback_clearance_m
-  // clear, on no occupied cell of OG (the item's radius less 12 mm: 1 cm cells) and not within 1 cm of a start where a
-  // held item already came down on something. Peg-in-hole there.
-  placing::PlaceRefineInput ri;
-  ri.inner_length_m = inner_length(p_), ri.inner_width_m = inner_width(p_);
-  ri.item_diameter_m = p_.item_diameter_m;
-  ri.items = std::span<const Vec2>(s_.seen.items.data(), std::size_t(s_.seen.count));
-  const ClosingAxes axes(p_.place_finger_angle);
-  const double r = 0.5 * p_.item_diameter_m, step = 0.0025;
-  const std::span<const float> raw = grid_.probabilities();  // not og_plan_: its blocked starts are 6 cm discs
-  // With learn_place_offset, the closing axes whose grasp offset has been measured first (place_offset()): on the
-  // other axis the held shell's offset along the pads' width is not known (box_filling seed 2: the pad on the rim).
-  double best = p_.exact_fallback_clearance_m, best_phi = 0;
-  Vec2 best_c(-1, -1);
-  for (int pass = (p_.learn_place_offset && s_.offset.count > 0) ? 0 : 1; pass < 2 && best_c.x() < 0; ++pass)
-    for (double y = r; y <= ri.inner_width_m - r + 1e-9; y += step)
-      for (double x = r; x <= ri.inner_length_m - r + 1e-9; x += step) {
-        const Vec2 c(x, y);
-        bool blocked = false;
-        for (int i = 0; i < s_.fsm.blocked_count; ++i)
-          blocked = blocked || (c - s_.fsm.blocked_starts[std::size_t(i)]).norm() < 0.01;
-        if (blocked) continue;
-        // The detector misses items (2 of 10 in box_filling seed 2, touching ones): no cell of the depth grid under
-        // the place may be occupied. Not "free": the floor of a pocket between 5 cm shells is mostly in their shadow.
-        if (!disc_not_occupied(raw, c, r - 0.012)) continue;
-        for (const double phi : axes.span()) {
-          if (pass == 0 && !offset_measured(phi)) continue;
-          const double cl = placing::placement_clearance(ri, c, phi);
-          if (cl > best) best = cl, best_phi = phi, best_c = c;
-        }
-      }
-  if (best_c.x() < 0) return false;
-  placing::PlacingOutput& pl = s_.fsm.placing;
-  pl = placing::PlacingOutput{};
-  pl.subgrid_cells = placing::subgrid_cells(p_.item_diameter_m, grid_.resolution_m());
-  pl.goal = pl.start = best_c;
-  pl.peg_in_hole = true;
-  s_.fsm.place_phi_set = true;
-  s_.fsm.place_phi = best_phi;
-  ++s_.metrics.exact_places;
-  out.emit(hal::EventKind::kInfo,
-           "place: no free subgrid, but the items seen leave room at (%.3f, %.3f), %.1f mm clear: peg-in-hole there",
-           best_c.x(), best_c.y(), 1e3 * best);
-  return true;
-}
-
-bool BoxFillingCell::offset_measured(double phi) const noexcept {
-  // Pads closing along grid angle phi, turned as go_to_place() turns them: is their width axis (world) one the
-  // learnt offsets were released with (within 30°)?
-  Vec3 y = s_.perception.world_T_grid.linear() * Vec3(std::cos(phi), std::sin(phi), 0.0);
-  if (y.dot(s_.fsm.ref.pose.linear().col(1)) < 0) y = -y;
-  const Vec3 x = y.cross(-Vec3::UnitZ());
-  const Vec2 xh = Vec2(x.x(), x.y()).normalized();
-  for (int i = 0; i < s_.offset.count; ++i)
-    if (s_.offset.axes[std::size_t(i)].dot(xh) > 0.866) return true;
-  return false;
-}
-
-Vec2 BoxFillingCell::place_offset(const Vec2& x_hat) const noexcept {
-  // The samples released with the pads' width axis within 30° of this place's (the same grasp offset b·x̂): their
-  // mean; none such: the least-squares a + b·x̂ (or the mean of all when b is not known).
-  const BoxFillingState::PlaceOffset& o = s_.offset;
-  Vec2 sum = Vec2::Zero();
-  int n = 0;
-  for (int i = 0; i < o.count; ++i)
-    if (o.axes[std::size_t(i)].dot(x_hat) > 0.866) sum += o.samples[std::size_t(i)], ++n;
-  if (n > 0) return sum / double(n);
-  return o.a + o.b * x_hat;
-}
-
-void BoxFillingCell::learn_place_offset() noexcept {
-  // The released shell is the Hough item nearest the release point, if near enough. Its sample, release − detected,
-  // is a + b·x̂: a the camera–robot error at the box, b the shell's offset along the pads' width from the grasp at the
-  // belt (the fingers centre it only along their closing axis), x̂ that axis at the release. Least squares over the
-  // samples; b only once two samples' x̂ differ by more than 30°, else the mean is a.
-  BoxFillingState::PlaceOffset& o = s_.offset;
-  const BoxFillingState::SeenItems& si = s_.seen;
-  o.has_pending = false;
-  int best = -1;
-  double best_d = p_.place_offset_match_m;
-  for (int i = 0; i < si.count; ++i) {
-    const double d = (si.items[std::size_t(i)] - o.pending).norm();
-    if (d < best_d) best_d = d, best = i;
-  }
-  if (best < 0) return;
-  if (o.count == int(o.samples.size())) {  // the oldest goes
-    std::copy(o.samples.begin() + 1, o.samples.end(), o.samples.begin());
-    std::copy(o.axes.begin() + 1, o.axes.end(), o.axes.begin());
-    --o.count;
-  }
-  // In the world frame: the box turns (rotate_box, 0.3 rad) but the camera–robot error does not.
-  const Mat3& R = s_.perception.world_T_grid.linear();
-  const Vec2 d = o.pending - si.items[std::size_t(best)];
-  o.samples[std::size_t(o.count)] = (R * Vec3(d.x(), d.y(), 0.0)).head<2>();
-  o.axes[std::size_t(o.count)] = o.pending_x;
-  ++o.count;
-  ++s_.metrics.offset_samples;
-  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-  Vec2 mean = Vec2::Zero();
-  double spread = 0;  // |sin| of the largest angle between two samples' axes
-  for (int i = 0; i < o.count; ++i) {
-    const Vec2& x = o.axes[std::size_t(i)];
-    const Vec2& y = o.samples[std::size_t(i)];
-    mean += y / double(o.count);
-    for (int r = 0; r < 2; ++r) {
-      Eigen::Vector3d row(r == 0 ? 1.0 : 0.0, r == 1 ? 1.0 : 0.0, x[r]);
-      ata += row * row.transpose();
-      atb += row * y[r];
-    }
-    for (int j = 0; j < i; ++j)
-      spread = std::max(spread, std::fabs(x.x() * o.axes[std::size_t(j)].y() - x.y() * o.axes[std::size_t(j)].x()));
-  }
-  if (spread > 0.5) {
-    const Eigen::Vector3d sol = ata.ldlt().solve(atb);
-    o.a = Vec2(sol[0], sol[1]);
-    o.b = sol[2];
-  } else {
-    o.a = mean;
-    o.b = 0;
-  }
 }
 
 void BoxFillingCell::refine_start_from_items(hal::CellOutputs& out) noexcept {
@@ -1067,16 +904,7 @@ void BoxFillingCell::refine_start_from_items(hal::CellOutputs& out) noexcept {
   ri.phis = axes.span();
   ri.reach_m = p_.start_refine_m;
   if (!pl.peg_in_hole) ri.max_shift_m = (pl.goal - pl.start).norm();
-  placing::PlaceRefineOutput ro = placing::refine_place(ri, pl.start);
-  if (p_.learn_place_offset && s_.offset.count > 0 && axes.n == 2 &&
-      offset_measured(axes.phi[0]) != offset_measured(axes.phi[1])) {
-    // One closing axis has no learnt offset yet: take it where it is as good (clear enough, at most 2.5 mm further),
-    // so that both get measured while the box has room (exact_fallback needs them at the last places).
-    const double other = offset_measured(axes.phi[0]) ? axes.phi[1] : axes.phi[0];
-    ri.phis = std::span<const double>(&other, 1);
-    const placing::PlaceRefineOutput alt = placing::refine_place(ri, pl.start);
-    if (alt.clearance_m >= ri.enough_m && alt.shift_m <= ro.shift_m + 0.0025) ro = alt;
-  }
+  const placing::PlaceRefineOutput ro = placing::refine_place(ri, pl.start);
   s_.fsm.place_phi_set = true;
   s_.fsm.place_phi = ro.phi;
   if (ro.shift_m <= 0) return;
@@ -1853,13 +1681,6 @@ Phase BoxFillingCell::on_release(const Tick& k, hal::CellOutputs& out) noexcept 
   f.carrying = false;
   f.blocked_count = 0;  // the box changed: its starts are worth looking at again
   ++m.placed;
-  if (p_.learn_place_offset && !p_.reorganize && cin_.valid) {
-    // Where the robot released it (its kinematics), in the box's grid frame; detect_seen_items() pairs it.
-    s_.offset.pending = (s_.perception.world_T_grid.inverse() * kin_.world_T_tool.translation()).head<2>();
-    const Vec3 x = kin_.world_T_tool.linear().col(0);  // world: the calibration error is the robot frame's
-    s_.offset.pending_x = Vec2(x.x(), x.y()).normalized();
-    s_.offset.has_pending = true;
-  }
   f.release_grid_frames = s_.perception.grid_frames;
   const double cycle = k.t - m.cycle_start;
   m.cycle_sum += cycle;
@@ -2025,11 +1846,6 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
       {"time_stopped_separation", s_.metrics.ssm_stopped_time, "s"},
       {"min_separation_tracked", s_.metrics.min_separation < 1e8 ? s_.metrics.min_separation : -1.0, "m"},
       {"box_full", s_.fsm.done && !p_.reorganize ? 1.0 : 0.0, ""},
-      {"place_offset_samples", double(s_.metrics.offset_samples), ""},
-      {"exact_places", double(s_.metrics.exact_places), ""},
-      {"place_offset_world_x", s_.offset.a.x(), "m"},
-      {"place_offset_world_y", s_.offset.a.y(), "m"},
-      {"place_offset_along_pads", s_.offset.b, "m"},
       // The places of the box's packing (placing::packing_places over the box's inside): a full box takes them all.
       {"box_places", double(placing::packing_places(inner_length(p_), inner_width(p_), p_.item_diameter_m)), ""},
       // The box as the cell knows it: measured (measure_box) or given.

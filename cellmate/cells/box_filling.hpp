@@ -202,21 +202,6 @@ struct BoxFillingParams {
   /// centres and the grid's unexplained content, exact circles) and of the walls (placing::refine_place), instead of
   /// the grid search above; without a detection yet, the grid search (docs/box_filling.md).
   bool refine_from_items = false;
-  /// Fill mode with refine_from_items, cellmate's (not in the seed): the camera–robot calibration error (σ 2 mm,
-  /// 0.2° in box_filling.yaml: ~4 mm per axis at the box) puts every place off by the same offset, against 2–3 mm of
-  /// room for the last shells and their pads. The fingers centre the held shell along their closing axis, so the TCP
-  /// where it was released is where the shell is in the robot's frame, but for an offset along the pads' width left by
-  /// the grasp at the belt; the items detector then sees it in the camera's. Their difference over the released shells
-  /// (up to 16) is fitted as a fixed offset plus one along the pads' width axis, and added to every start and goal
-  /// commanded in the box (docs/box_filling.md).
-  bool learn_place_offset = false;
-  /// Fill mode with refine_from_items, cellmate's (not in the seed): when Alg. 1 finds no free subgrid, the place where
-  /// the item and its pads are clearest of the items seen and the walls, if at least exact_fallback_clearance_m, is a
-  /// peg-in-hole goal (pockets a few mm wider than the item that 1 cm cells do not show; docs/box_filling.md).
-  bool exact_fallback = false;
-  double exact_fallback_clearance_m = 0.002;
-  /// learn_place_offset: a detected item this close to the release point is the released shell (m).
-  double place_offset_match_m = 0.012;
   /// Fill mode, while holding a full box: a flat surface over the box's content (a sheet laid on a full layer) with
   /// room for an item under the rim becomes the grid's new floor (perception/layer.hpp); layer_frames in a row.
   bool new_layers = true;
@@ -337,16 +322,6 @@ struct BoxFillingState {
     double tau = 0;               ///< task clock of the planner: advances by speed_scale · dt
     planning::MotionReference ref;
   };
-  /// learn_place_offset: release points (grid metres, as the robot's kinematics put them) waiting for the detection
-  /// of their shell, and the offsets (release − detected) measured so far.
-  struct PlaceOffset {
-    Vec2 pending = Vec2::Zero(), pending_x = Vec2::UnitX();  ///< release point (grid); the pads' width axis (world)
-    bool has_pending = false;
-    std::array<Vec2, 16> samples{}, axes{};  ///< release − detected; the pads' width axis (unit): world frame, xy
-    int count = 0;
-    Vec2 a = Vec2::Zero();  ///< the camera–robot offset at the box, world xy (least squares; zero without samples)
-    double b = 0;           ///< the held shell's offset along the pads' width axis
-  };
   /// refine_from_items: the items in the box at the last static view with the arm away (grid metres).
   struct SeenItems {
     std::array<Vec2, 64> items{};
@@ -372,8 +347,6 @@ struct BoxFillingState {
     int adopted = 0;           ///< items left in place: the walls leave no room for a pad (counted as reorganized)
     int start_moves = 0;       ///< start_refine_m: Alg. 1's starts moved for the pads
     int high_landings = 0;     ///< the held item met something above the floor at the start: lifted, planned again
-    int offset_samples = 0;    ///< learn_place_offset: released shells paired with their detection
-    int exact_places = 0;      ///< exact_fallback: places planned where Alg. 1 found no free subgrid
   };
   /// Reorganize mode (Alg. 2). perceive() fills the plan while the arm is parked (kDetect); step() consumes it.
   struct Reorganize {
@@ -401,7 +374,6 @@ struct BoxFillingState {
   Metrics metrics;
   Reorganize reorg;
   SeenItems seen;
-  PlaceOffset offset;
   Overlay overlay;
 };
 
@@ -510,7 +482,6 @@ class BoxFillingCell final : public hal::Cell {
   bool plan_place(double t, hal::CellOutputs& out, bool move) noexcept;
   /// start_refine_m: Alg. 1's start moved to where the item and its pads come down on free cells of `og`.
   void refine_start(std::span<const float> og, hal::CellOutputs& out) noexcept;
-  bool disc_not_occupied(std::span<const float> og, const Vec2& centre, double radius) const noexcept;
   bool disc_free(std::span<const float> og, const Vec2& centre, double radius) const noexcept;
   /// The motion above placing's start (eq. (10) to the robot frame); logs the decision.
   bool go_to_place(double t, hal::CellOutputs& out) noexcept;
@@ -521,11 +492,6 @@ class BoxFillingCell final : public hal::Cell {
   /// refine_from_items: Hough on the grey frame plus the grid's unexplained content into BoxFillingState::seen.
   void detect_seen_items(const hal::ImageView& grey);
   void refine_start_from_items(hal::CellOutputs& out) noexcept;
-  void learn_place_offset() noexcept;  ///< learn_place_offset: pair the pending release with a seen item
-  Vec2 place_offset(const Vec2& x_hat) const noexcept;
-  bool offset_measured(double phi) const noexcept;   ///< learn_place_offset: an offset for pads along phi (grid)  ///<
-                                                     ///< learn_place_offset: the correction for this grasp axis
-  bool exact_place(hal::CellOutputs& out) noexcept;  ///< exact_fallback: a place from the items seen
   /// The finger closing axis (world, unit, horizontal) whose pads land on the freest cells, open at the pick and
   /// closed at the goal.
   Vec3 free_finger_axis(const Vec2& pick, const Vec2& goal, const Vec3& current_axis, double& cost) const noexcept;
