@@ -10,10 +10,37 @@
 #include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/cell_params.hpp"
 #include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/core/se3.hpp"
 #include "cellmate/perception/conveyor.hpp"
 #include "cellmate/sim/cell_world.hpp"
 
 namespace cellmate::app {
+
+std::optional<Vec3> pick_point_on_conveyor(const io::Scenario& s, const io::ObjectSpec& marker, double diameter,
+                                           double height) {
+  const auto find = [&](const std::string& id) -> const io::ObjectSpec* {
+    for (const io::ObjectSpec& o : s.objects)
+      if (o.id == id) return &o;
+    return nullptr;
+  };
+  const io::ObjectSpec* conveyor = find(marker.parent);
+  if (!conveyor || conveyor->kind != io::ObjectKind::kConveyor || conveyor->belt_speed == 0.0) return std::nullopt;
+  const double dir = conveyor->belt_speed > 0 ? 1.0 : -1.0;  // downstream along the conveyor's x
+  const double end = dir * 0.5 * conveyor->size.x();
+  std::optional<double> stop;  // the centre's x, conveyor frame
+  if (conveyor->hold_zone > 0) stop = end - dir * conveyor->hold_zone;
+  for (const io::ObjectSpec& f : s.objects) {  // the fixture under the marker: its upstream face
+    if (f.kind != io::ObjectKind::kFixture || f.parent != conveyor->id) continue;
+    const Vec3 m = marker.pose.xyz - f.pose.xyz;
+    if (f.pose.rpy.norm() > 1e-9 || std::abs(m.x()) > 0.5 * f.size.x() || std::abs(m.y()) > 0.5 * f.size.y()) continue;
+    const double face = f.pose.xyz.x() - dir * (0.5 * f.size.x() + 0.5 * diameter);
+    stop = stop ? (dir > 0 ? std::min(*stop, face) : std::max(*stop, face)) : face;
+  }
+  if (!stop) return std::nullopt;
+  const Vec3 item(*stop, 0.0, 0.5 * conveyor->size.z() + 0.5 * height);  // conveyor frame
+  return Vec3(rpy_to_rotation(marker.pose.rpy).transpose() * (item - marker.pose.xyz));
+}
+
 namespace {
 
 // seed 000's cell: parameters from the scenario's params, the box and the conveyor marker from its objects, the
@@ -56,7 +83,12 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   }
   if (marker) p.conveyor.dictionary = perception::aruco_dictionary(io::to_string(marker->dictionary));
   if (marker) p.conveyor.marker_id = marker->marker_id, p.conveyor.marker_side_m = marker->size.x();
-  // The fixed marker-to-grasp transform (seed 000 §3.1): an offset in the marker frame, tool z pointing down.
+  // The fixed marker-to-grasp transform (seed 000 §3.1): an offset in the marker frame, tool z pointing down. Not
+  // given: where the conveyor's drawing makes the first item stop, so that another item size or conveyor needs no
+  // other number.
+  if (marker && !s.params.count("grasp_offset"))
+    if (const std::optional<Vec3> g = pick_point_on_conveyor(s, *marker, p.item_diameter_m, p.item_height_m))
+      p.grasp_offset_m = *g;
   p.conveyor.marker_T_grasp = Iso3::Identity();
   p.conveyor.marker_T_grasp.translation() = p.grasp_offset_m;
   p.conveyor.marker_T_grasp.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();

@@ -100,7 +100,9 @@ struct BoxFillingParams {
   int depth_stride = 1;
   // Conveyor localization (seed 000 §3.1): ArUco marker and the fixed marker-to-grasp transform.
   perception::ConveyorLocalizerParams conveyor;
-  /// The grasp point in the marker frame (tool z down); the factory makes conveyor.marker_T_grasp from it.
+  /// The grasp point in the marker frame (tool z down); the factory makes conveyor.marker_T_grasp from it. Not given
+  /// in the scenario: the factory takes where the conveyor's drawing makes the first item stop
+  /// (pick_point_on_conveyor).
   Vec3 grasp_offset_m{-0.08, 0.0, -0.0285};
   // Motions (seed 000 §3.4, §5).
   planning::CartesianLimits limits;  ///< point-to-point

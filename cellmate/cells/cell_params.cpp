@@ -59,7 +59,9 @@ ParamTable<BoxFillingParams> make_box_filling() {
   t.number("stale_pause", "s", "stale longer than this: pause with an event", CM_FIELD(stale_pause_s), positive());
   t.integer("depth_stride", "", "depth processing reads every n-th pixel along rows and columns (1: all)",
             CM_FIELD(depth_stride), between(1, 8));
-  t.vec("grasp_offset", "m", "the fixed marker-to-grasp offset in the marker frame (seed 000 §3.1), tool z down",
+  t.vec("grasp_offset", "m",
+        "the fixed marker-to-grasp offset in the marker frame (seed 000 §3.1), tool z down (default: where the "
+        "conveyor's hold zone or end stop makes the first item stop)",
         CM_FIELD(grasp_offset_m), between(-1.0, 1.0));
   // Motions (seed 000 §3.4, §5).
   t.number("max_linear_velocity", "m/s", "point-to-point path speed limit",

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -147,6 +149,54 @@ TEST(CellFactory, BoxFillingRefusesABadPlaceErrorAbortForceSetAsideOrRetries) {
     ASSERT_FALSE(cell) << bad;
     EXPECT_NE(cell.error().message.find("parameter 'max_retries'"), std::string::npos) << cell.error().message;
   }
+}
+
+// The pick point from the conveyor's drawing (issue 20 §1: other item sizes without another number). The shipped
+// conveyor: belt 1.2 m long moving +x, hold zone 0.133 m, end stop 0.10 m long centred at x = 0.55 under the marker
+// (x = 0.55, 0.0535 m above the belt's top). Measured in the simulator (session 21): every shell's centre stops at
+// x = 0.4672 in the conveyor's frame, 6 cm or 5 cm across.
+TEST(CellFactory, PickPointOnConveyorIsWhereTheFirstItemStops) {
+  io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "box_filling.yaml");
+  ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
+  io::Scenario sc = *loaded;
+  const auto object = [&](const std::string& id) -> io::ObjectSpec& {
+    for (io::ObjectSpec& o : sc.objects)
+      if (o.id == id) return o;
+    throw std::runtime_error("no object " + id);
+  };
+  const io::ObjectSpec& marker = object("conveyor_marker");
+  // The hold zone stops the centre at 0.6 − 0.133 = 0.467, before a 6 cm shell's rim meets the stop's face (0.47).
+  std::optional<Vec3> g = app::pick_point_on_conveyor(sc, marker, 0.06, 0.05);
+  ASSERT_TRUE(g);
+  EXPECT_NEAR(g->x(), -0.083, 1e-9);
+  EXPECT_NEAR(g->y(), 0.0, 1e-9);
+  EXPECT_NEAR(g->z(), 0.40 + 0.025 - 0.4535, 1e-9);  // the item's mid-height below the marker
+  // The same for a 5 cm shell: the hold zone, not the radius, sets where it stops.
+  g = app::pick_point_on_conveyor(sc, marker, 0.05, 0.04);
+  ASSERT_TRUE(g);
+  EXPECT_NEAR(g->x(), -0.083, 1e-9);
+  EXPECT_NEAR(g->z(), 0.40 + 0.02 - 0.4535, 1e-9);
+  // A 7 cm shell meets the stop's face first: 0.50 − 0.035.
+  g = app::pick_point_on_conveyor(sc, marker, 0.07, 0.05);
+  ASSERT_TRUE(g);
+  EXPECT_NEAR(g->x(), 0.465 - 0.55, 1e-9);
+  // No hold zone: against the face.
+  object("conveyor").hold_zone = 0.0;
+  g = app::pick_point_on_conveyor(sc, marker, 0.06, 0.05);
+  ASSERT_TRUE(g);
+  EXPECT_NEAR(g->x(), 0.47 - 0.55, 1e-9);
+  // A turned marker: the offset is in its frame.
+  object("conveyor_marker").pose.rpy = Vec3(0, 0, M_PI / 2);
+  g = app::pick_point_on_conveyor(sc, object("conveyor_marker"), 0.06, 0.05);
+  ASSERT_TRUE(g);
+  EXPECT_NEAR(g->x(), 0.0, 1e-9);
+  EXPECT_NEAR(g->y(), 0.08, 1e-9);
+  // A stopped belt, or a marker not on a conveyor: no answer (the cell keeps its grasp_offset).
+  object("conveyor").belt_speed = 0.0;
+  EXPECT_FALSE(app::pick_point_on_conveyor(sc, marker, 0.06, 0.05));
+  io::ObjectSpec loose = marker;
+  loose.parent.clear();
+  EXPECT_FALSE(app::pick_point_on_conveyor(sc, loose, 0.06, 0.05));
 }
 
 }  // namespace

@@ -8,8 +8,9 @@
 # Alg. 1 with the pads, the slides along a turned box's borders — not the camera. The two 6 cm boxes: every place
 # of the packing filled (the simulator's count against `box_places`), and in the small one (two shells left over) the
 # cell done with the box full. The 5 cm
-# box: its 8 places and at least 6 filled (measured 6 of 8 in session 20: the second row's last shells came down on
-# the first row; not yet understood, so the full box is not asserted there). Nothing lost in any.
+# box: its 8 places and at least 7 filled (session 20: 6 of 8, the grasp 7.6 mm off along the pads' width — the
+# hold zone stops the 5 cm shells 8 mm short of the end stop; session 21, the pick point from the conveyor's drawing:
+# 7 of 8, the last shell on the first row's ragged edge; so the full box is not asserted there). Nothing lost in any.
 . "$(dirname "$0")/lib.sh"
 lib_init box_filling_fill_boxes "$@"
 d=$root/tests/data/scenarios
@@ -21,7 +22,7 @@ for b in small wide narrow; do
     # outer L W, the places of its packing, the least filled, whether a shell is left to find the box full with
     small) truth="0.22 0.16 6 6 1" ;;   # 3 × 2: two of the eight conveyor shells left
     wide) truth="0.27 0.16 8 8 0" ;;    # 4 × 2: all eight in the box, the cell waits for a ninth
-    narrow) truth="0.23 0.14 8 6 0" ;;  # 4 × 2 of 5 cm (the hexagonal packing holds no more)
+    narrow) truth="0.23 0.14 8 7 0" ;;  # 4 × 2 of 5 cm (the hexagonal packing holds no more)
   esac
   summary_check "$work/$b" $b $truth <<'PY'
 name, L, W, places, least, spare = args[0], float(args[1]), float(args[2]), int(args[3]), int(args[4]), args[5] == "1"

@@ -21,6 +21,5 @@ human:
     - {action: stand, duration: 1.0}
 params:
   item_diameter: 0.05
-  grasp_offset: [-0.075, 0.0, -0.0285]   # the pick point at the end stop moves with the radius: 5 cm from the stop's
-                                         # face less r (with the 6 cm shells' −0.08 the grasp was 5 mm off along the
-                                         # pads' width, and the last places were missed: 6 of 8)
+  # no grasp_offset: the factory takes the pick point from the conveyor's drawing (pick_point_on_conveyor: the hold
+  # zone stops every shell's centre 0.083 m before the marker, whatever its radius)
