@@ -65,7 +65,7 @@ void progress(const sim::Simulation& sim, double wall, bool final_line) {
 }
 
 json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall, bool completed,
-                  const sim::NeighbourPushMonitor& pushes) {
+                  const sim::NeighbourPushMonitor& pushes, const sim::GripMonitor& grips) {
   const io::Scenario& s = sim.scenario();
   json j;
   j["cell"] = io::to_string(s.cell);
@@ -97,6 +97,7 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
   }
   j["safety_events"] = safety;
   j["items"] = sim::item_accounting(sim, &pushes);
+  j["held_items"] = grips.to_json(sim);  // items held by robots' tools (held_by): largest grip opening, dropped
   json faults = json::array();
   for (const sim::FaultReport& f : sim.fault_reports())
     faults.push_back({{"kind", io::to_string(f.spec.kind)},
@@ -260,8 +261,11 @@ void run(const RunArgs& a) {
   double next_draw = 0.0;
   sim::NeighbourPushMonitor pushes(scenario);  // summary.json items.max_neighbour_push_m, ground truth
   pushes.observe(sim);
+  sim::GripMonitor grips;  // summary.json held_items, ground truth
+  grips.observe(sim);
   while (sim.step()) {
     pushes.observe(sim);
+    grips.observe(sim);
     record();
     if (a.realtime && (sim.time_s() - wall()) > 0.002)
       std::this_thread::sleep_for(std::chrono::duration<double>(sim.time_s() - wall()));
@@ -274,7 +278,7 @@ void run(const RunArgs& a) {
   const double w = wall();
   if (tty) progress(sim, w, true);
   const bool completed = sim.time_s() + 0.5 * sim.timestep_s() >= sim.duration_s() || cell->done();
-  json summary = summary_json(sim, *cell, w, completed, pushes);
+  json summary = summary_json(sim, *cell, w, completed, pushes, grips);
   if (log)
     if (const Status st = log->close(cell->metrics(), sim.time_s(), summary.dump()); !st) {
       std::fprintf(stderr, "cellmate: episode log: %s\n", st.error().message.c_str());

@@ -89,10 +89,26 @@ void occlusion_pick_rules(const io::Scenario& s, const std::map<std::string, std
         }
 }
 
+// seed 001 P01: every robot is in the team, 2 to 4 of them, torque-controlled (the computed-torque inner loop).
+void team_carry_rules(const io::Scenario& s, const std::map<std::string, std::string>&,
+                      std::vector<io::Diagnostic>& out) {
+  if (s.robots.size() < 2 || s.robots.size() > 4)
+    out.push_back(io::diagnostic_at(
+        s, "cell",
+        "cell team_carry needs 2 to 4 robots (the team); the scenario has " + std::to_string(s.robots.size())));
+  for (const io::RobotSpec& r : s.robots)
+    if (r.control_mode != io::ControlMode::kTorque)
+      out.push_back(io::diagnostic_at(s, "cell",
+                                      "team_carry's robot '" + r.id +
+                                          "' needs control_mode: torque "
+                                          "(the computed-torque inner loop)"));
+}
+
 using Rules = void (*)(const io::Scenario&, const std::map<std::string, std::string>&, std::vector<io::Diagnostic>&);
 Rules rules_of(io::CellType t) {
   if (t == io::CellType::kBoxFilling) return box_filling_rules;
   if (t == io::CellType::kOcclusionPick) return occlusion_pick_rules;
+  if (t == io::CellType::kTeamCarry) return team_carry_rules;
   return nullptr;
 }
 
@@ -106,6 +122,9 @@ const std::vector<CellDeclaration>& implemented_cells() {
       {io::CellType::kOcclusionPick, "occlusion_pick",
        "seed 003: a Gen3 lite picks a tagged cube while a second arm's camera keeps the tags in sight",
        &cells::occlusion_pick_params().params(), &cells::occlusion_pick_params().roles()},
+      {io::CellType::kTeamCarry, "team_carry",
+       "seed 001 P01: mobile manipulators carry one load; trajectory scaling, then impedance, keep F >= F_min",
+       &cells::team_carry_params().params(), &cells::team_carry_params().roles()},
       {io::CellType::kDemo, "demo", "every robot swings through waypoints, slowing and stopping for the co-worker",
        &cells::demo_params().params(), &cells::demo_params().roles()},
   };

@@ -10,6 +10,7 @@
 #include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/cell_params.hpp"
 #include "cellmate/cells/demo_cell.hpp"
+#include "cellmate/cells/team_carry.hpp"
 #include "cellmate/perception/conveyor.hpp"
 #include "cellmate/sim/cell_world.hpp"
 
@@ -84,6 +85,12 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
     return std::unique_ptr<hal::Cell>(std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p));
   }
   if (s.cell == io::CellType::kBoxFilling) return make_box_filling(s, sim);
+  if (s.cell == io::CellType::kTeamCarry) {
+    cells::TeamCarryCellParams p;
+    if (std::string why = cells::team_carry_params().apply(p, s.params, {}); !why.empty())
+      return make_error(ErrorCode::kInvalidArgument, s.source + ": cell team_carry: " + why);
+    return std::unique_ptr<hal::Cell>(std::make_unique<cells::TeamCarryCell>(sim.robot_models(), p));
+  }
   if (s.cell == io::CellType::kOcclusionPick) {
     try {
       return make_occlusion_pick(s, sim);
@@ -91,10 +98,9 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
       return make_error(ErrorCode::kInvalidArgument, e.message);
     }
   }
-  return make_error(
-      ErrorCode::kInvalidArgument,
-      s.source + ": cell '" + io::to_string(s.cell) +
-          "' has no implementation yet (implemented: demo, box_filling, occlusion_pick); see the issue tracker");
+  return make_error(ErrorCode::kInvalidArgument, s.source + ": cell '" + io::to_string(s.cell) +
+                                                     "' has no implementation yet (implemented: demo, box_filling, "
+                                                     "occlusion_pick, team_carry); see the issue tracker");
 }
 
 }  // namespace cellmate::app

@@ -424,6 +424,81 @@ ParamTable<DemoCellParams> make_demo() {
   return t;
 }
 
+ParamTable<TeamCarryCellParams> make_team_carry() {
+  using P = TeamCarryCellParams;
+  ParamTable<P> t;
+  // Gains of seed 001 P01 (L396) as defaults.
+  t.number("k_sigma", "1/s", "CLIK (9) velocity gain k_sigma (seed 001 L396: 20)", CM_FIELD(carry.k_sigma_per_s),
+           positive());
+  t.number("lambda_sigma", "1/s^2", "CLIK (9) position gain lambda_sigma (seed 001 L396: 100)",
+           CM_FIELD(carry.lambda_sigma_per_s2), positive());
+  t.number("k_d", "1/s", "scaling dynamics (30) k_d (seed 001 L396: 4.5)", CM_FIELD(carry.scaling.k_d_per_s),
+           positive());
+  t.number("k_p", "1/s^2", "scaling dynamics (30) k_p (seed 001 L396: 5)", CM_FIELD(carry.scaling.k_p_per_s2),
+           positive());
+  t.number("impedance_mass", "", "M = this * I of (32) (seed 001 L396: I)", CM_FIELD(carry.mass), positive());
+  t.number("impedance_damping", "1/s", "D = this * I of (32) (seed 001 L396: 6.5 I)", CM_FIELD(carry.damping_per_s),
+           positive());
+  t.number("impedance_stiffness", "1/s^2", "K = this * I of (32) (seed 001 L396: 10 I)",
+           CM_FIELD(carry.stiffness_per_s2), positive());
+  t.number("k_r", "", "repulsive gain k_r of (33) (seed 001 L396: 15)", CM_FIELD(carry.k_r), positive());
+  t.number("delta_F", "", "f_r(F) = 0 above F_min + delta_F, (33) (seed 001 L396: 15)", CM_FIELD(carry.delta_F),
+           positive());
+  // The index and the Appendix's F_min (the seed gives no k1, k2, d_min: docs/safety_pfl_team.md).
+  t.number("k1", "1/m", "safety index (34) distance gain k1 (seed silent)", CM_FIELD(carry.index.k1_per_m), positive());
+  t.number("k2", "", "safety index (35) velocity gain k2 (seed silent)", CM_FIELD(carry.index.k2), non_negative());
+  t.number("d_min", "m", "the Appendix's d_min: F_min is computed from it (L461)", CM_FIELD(carry.d_min_m), positive());
+  t.number("activation_band", "", "the scaling bounds act for F <= F_min + this (discrete 'F = F_min')",
+           CM_FIELD(carry.scaling.activation_band), non_negative());
+  t.number("recovery_rate", "1/s", "while the bound acts, dF/dt >= this * (F_min - F)",
+           CM_FIELD(carry.scaling.recovery_rate_per_s), non_negative());
+  // The path (the seed gives none).
+  {
+    ParamInfo goal{"deposit",
+                   ParamType::kVector,
+                   "m",
+                   "the team centroid's goal, world (the deposit station)",
+                   between(-20.0, 20.0),
+                   3,
+                   {},
+                   {}};
+    goal.required = true;
+    t.custom(std::move(goal), [](P& p, const ParamValue& v) {
+      const auto& xs = std::get<std::vector<double>>(v);
+      p.carry.centroid_goal = Vec3(xs[0], xs[1], xs[2]);
+    });
+  }
+  t.number("path_start", "s", "the nominal timing law starts at this time", CM_FIELD(carry.path_start_s),
+           non_negative());
+  t.number("path_duration", "s", "the nominal rest-to-rest quintic's duration", CM_FIELD(carry.path_duration_s),
+           positive());
+  t.number("abort_margin", "", "scaling's abort switches to impedance only below F_min - this (else the path stops)",
+           CM_FIELD(carry.abort_margin), non_negative());
+  t.number("restore_position", "m", "|delta sigma_r| below this (with f_r = 0): back to the path",
+           CM_FIELD(carry.restore_position_m), positive());
+  t.number("restore_velocity", "m/s", "|d delta sigma_r/dt| below this (with f_r = 0): back to the path",
+           CM_FIELD(carry.restore_velocity_m_s), positive());
+  t.number("platform_weight", "", "pseudo-inverse weight of the base's prismatic joints (revolute: 1)",
+           CM_FIELD(carry.platform_weight), positive());
+  t.number("null_kp", "1/s^2", "null-space posture gain of the arm joints", CM_FIELD(carry.null_kp_per_s2),
+           non_negative());
+  t.number("null_kd", "1/s", "null-space joint damping", CM_FIELD(carry.null_kd_per_s), non_negative());
+  t.number("stale_human", "s", "a tracked human older than this: the path brakes", CM_FIELD(carry.stale_human_s),
+           positive());
+  t.number("hold_brake", "1/s", "path braking rate on bad input", CM_FIELD(carry.hold_brake_per_s), positive());
+  t.number("kp", "1/s^2", "inner loop (computed torque) position gain", CM_FIELD(kp_per_s2), non_negative());
+  t.number("kd", "1/s", "inner loop velocity gain", CM_FIELD(kd_per_s), non_negative());
+  t.number("position_filter", "s", "low-pass time constant of the human point's position", CM_FIELD(position_filter_s),
+           positive());
+  t.number("velocity_filter", "s", "low-pass time constant of the human point's velocity", CM_FIELD(velocity_filter_s),
+           positive());
+  t.number("accel_filter", "s", "low-pass time constant of the human point's acceleration", CM_FIELD(accel_filter_s),
+           positive());
+  t.number("stale_joint", "s", "a joint reading older than this is stale", CM_FIELD(stale_joint_s), positive());
+  t.number("settle", "s", "done this long after the load reached the deposit", CM_FIELD(settle_s), non_negative());
+  return t;
+}
+
 #undef CM_FIELD
 
 }  // namespace
@@ -434,6 +509,10 @@ const ParamTable<BoxFillingParams>& box_filling_params() {
 }
 const ParamTable<OcclusionPickParams>& occlusion_pick_params() {
   static const ParamTable<OcclusionPickParams> t = make_occlusion_pick();
+  return t;
+}
+const ParamTable<TeamCarryCellParams>& team_carry_params() {
+  static const ParamTable<TeamCarryCellParams> t = make_team_carry();
   return t;
 }
 const ParamTable<DemoCellParams>& demo_params() {

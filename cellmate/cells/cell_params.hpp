@@ -9,6 +9,7 @@
 #include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/demo_cell.hpp"
 #include "cellmate/cells/occlusion_pick.hpp"
+#include "cellmate/cells/team_carry.hpp"
 #include "cellmate/core/params.hpp"
 
 namespace cellmate::cells {
@@ -17,6 +18,8 @@ namespace cellmate::cells {
 const ParamTable<BoxFillingParams>& box_filling_params();
 /// seed 003's occlusion_pick (roles: worker, camera_arm, camera, table).
 const ParamTable<OcclusionPickParams>& occlusion_pick_params();
+/// seed 001 P01's team_carry (roles: none; every robot of the scenario is in the team).
+const ParamTable<TeamCarryCellParams>& team_carry_params();
 /// The demo cell (roles: none; it drives every robot of the scenario).
 const ParamTable<DemoCellParams>& demo_params();
 

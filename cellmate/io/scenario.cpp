@@ -477,6 +477,16 @@ class ScenarioReader {
         if (auto t = r_.number_in(e.value, "temperature_C", -273.15, 1000.0)) o.temperature_C = *t;
       if (e.key == "dictionary")
         if (auto d = r_.choice(e.value, "dictionary", dictionary_names())) o.dictionary = MarkerDictionary(*d);
+      if (e.key == "held_by" && r_.sequence(e.value, "held_by"))
+        for (size_t i = 0; i < e.value.size(); ++i)
+          if (auto id = r_.string(e.value[i], "held_by")) {
+            if (!find_robot(*id))
+              unknown_ref(e.value[i], "robot", *id, robot_ids_);
+            else if (std::find(o.held_by.begin(), o.held_by.end(), *id) != o.held_by.end())
+              r_.error(e.value[i], "robot '" + *id + "' is listed twice in held_by");
+            else
+              o.held_by.push_back(*id);
+          }
     }
     for (const Entry& e : es)  // after the dictionary, which bounds the id
       if (e.key == "marker_id")
@@ -513,6 +523,8 @@ class ScenarioReader {
     if (!cylinder) refuse("height");
     if (o.kind != ObjectKind::kPanel) refuse("jig_speed");
     if (o.kind != ObjectKind::kFixture) refuse("mesh");
+    if (o.kind != ObjectKind::kItem) refuse("held_by");
+    if (has("held_by") && has("fixed") && o.fixed) r_.error(n, "a held item must be free (fixed: false)");
     if (o.kind == ObjectKind::kPanel) need("radius");
     if (o.kind != ObjectKind::kMarker) refuse("dictionary"), refuse("marker_id");
     if (o.kind == ObjectKind::kMarker) {
@@ -1117,6 +1129,11 @@ void emit_object(YAML::Emitter& out, const ObjectSpec& o) {
   emit(out, "fixed", o.fixed);
   emit(out, "friction", o.friction);
   emit(out, "temperature_C", o.temperature_C);
+  if (!o.held_by.empty()) {
+    out << YAML::Key << "held_by" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const std::string& r : o.held_by) out << r;
+    out << YAML::EndSeq;
+  }
   if (o.kind == ObjectKind::kMarker) {
     emit(out, "dictionary", to_string(o.dictionary));
     emit(out, "marker_id", o.marker_id);

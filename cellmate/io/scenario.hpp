@@ -23,7 +23,7 @@
 
 namespace cellmate::io {
 
-enum class CellType { kBoxFilling, kOcclusionPick, kRzeppaAssembly, kLaborFuselage, kDemo };
+enum class CellType { kBoxFilling, kOcclusionPick, kRzeppaAssembly, kLaborFuselage, kDemo, kTeamCarry };
 
 /// A pose as written in the file: position (m) and roll-pitch-yaw (rad), in the parent frame.
 struct PoseSpec {
@@ -78,6 +78,10 @@ struct ObjectSpec {
   /// (side = the marker's outer black border, as OpenCV and AprilTag measure it), centred at `pose`.
   MarkerDictionary dictionary = MarkerDictionary::kAruco4x4_50;
   int marker_id = 0;  ///< index in the dictionary
+  /// Items only: the robots whose tools hold the item from the start — the simulator joins the item to each tool
+  /// with a connect (ball-joint) equality at the start pose, so that together they hold it rigidly (seed 001 P01's
+  /// carried load). Empty: a loose item.
+  std::vector<std::string> held_by;
 };
 
 enum class SensorKind { kJointState, kWrench, kFtSensor, kDepthCamera, kIntensityCamera, kThermalCamera };

@@ -8,8 +8,8 @@
 namespace cellmate::io {
 
 const std::vector<std::string_view>& cell_names() {
-  static const std::vector<std::string_view> v = {"box_filling", "occlusion_pick", "rzeppa_assembly", "labor_fuselage",
-                                                  "demo"};
+  static const std::vector<std::string_view> v = {"box_filling",    "occlusion_pick", "rzeppa_assembly",
+                                                  "labor_fuselage", "demo",           "team_carry"};
   return v;
 }
 const std::vector<std::string_view>& object_kind_names() {
@@ -182,6 +182,9 @@ std::vector<SectionSpec> build() {
             key("hold_zone", "number >= 0", "m", num(ob.hold_zone),
                 "the belt stops while an item's centre is this close to its downstream end; 0: never stops")),
        only("item", choice("shape", item_shape_names(), "box", "an item's shape")),
+       only("item", key("held_by", "list of robot ids", "", "[]",
+                        "robots whose tools hold the item from the start: one connect constraint per robot, at the "
+                        "start pose (a load carried by a team)")),
        only("cylinder item, panel (required)",
             key("radius", "number > 0", "m", "", "cylinder item radius, or panel curvature radius")),
        only("cylinder item (required)", key("height", "number > 0", "m", "", "cylinder item height")),

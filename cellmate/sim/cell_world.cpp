@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -445,6 +446,17 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
       if (r.model.joint(j).type != robot::JointType::kPrismatic) break;
     }
 
+  // Items held by robots' tools (held_by): one connect equality per robot (anchors set by build()) and no contact
+  // between the item and the robots holding it.
+  for (const ObjectSpec& o : sc.objects)
+    for (const std::string& rid : o.held_by)
+      for (const RobotPlan& r : g.robots) {
+        if (r.id != rid) continue;
+        equality << "<connect name=\"" << esc(o.id + "/grip/" + rid) << "\" body1=\"" << esc(o.id) << "\" body2=\""
+                 << esc(r.prefix + r.model.link(r.model.dof()).name) << "\" anchor=\"0 0 0\"/>\n";
+        for (const robot::Link& l : r.model.links()) contact << mjcf_text::exclude(o.id, r.prefix + l.name);
+      }
+
   WorldMjcfOptions wo;
   wo.name = sc.name.empty() ? "cell" : sc.name;
   wo.timestep = sc.timestep_s;
@@ -618,12 +630,40 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
     }
   }
 
+  for (const ObjectSpec& o : sc.objects)
+    for (const std::string& rid : o.held_by)
+      for (size_t r = 0; r < cw.robots_.size(); ++r) {
+        if (cw.robots_[r].id != rid) continue;
+        HeldGrip hg{o.id, int(r), id_of(m, mjOBJ_EQUALITY, o.id + "/grip/" + rid), id_of(m, mjOBJ_BODY, o.id),
+                    cw.robots_[r].binding.body_id.back()};
+        if (hg.eq_id < 0 || hg.object_body < 0 || hg.link_body < 0)
+          return make_error(ErrorCode::kInternal, "cell: grip of '" + o.id + "' by '" + rid + "' not found");
+        cw.grips_.push_back(hg);
+      }
   std::vector<int> free_bodies;
-  for (const CellObject& o : cw.objects_)
-    if (o.qpos_adr >= 0) free_bodies.push_back(o.body_id);
+  for (const CellObject& o : cw.objects_) {
+    const bool held = std::any_of(cw.grips_.begin(), cw.grips_.end(),
+                                  [&](const HeldGrip& hg) { return hg.object_body == o.body_id; });
+    if (o.qpos_adr >= 0 && !held) free_bodies.push_back(o.body_id);  // a held item never sleeps
+  }
   cw.sleep_ = SleepManager(m, free_bodies, extras.sleep);
   cw.pre_step();
   mj_forward(m, d);
+  if (!cw.grips_.empty()) {
+    // The grips' anchors: the tool point at the start, in the item's and in the link's frame (eq_data[0..2] and
+    // [3..5] of a connect), so that each grip holds where it is now.
+    mjModel* mm = cw.world_.model();
+    for (const HeldGrip& hg : cw.grips_) {
+      const int site = cw.robots_[size_t(hg.robot)].binding.tool_site;
+      const mjtNum* p = d->site_xpos + 3 * site;
+      for (int k = 0; k < 2; ++k) {
+        const int b = k == 0 ? hg.object_body : hg.link_body;
+        mjtNum rel[3] = {p[0] - d->xpos[3 * b], p[1] - d->xpos[3 * b + 1], p[2] - d->xpos[3 * b + 2]};
+        mju_rotVecMatT(mm->eq_data + mjNEQDATA * hg.eq_id + 3 * k, rel, d->xmat + 9 * b);
+      }
+    }
+    mj_forward(m, d);
+  }
   // Objects placed into each other explode on the first step (MuJoCo pushes them apart at once); say which.
   for (int i = 0; i < d->ncon; ++i) {
     const mjContact& c = d->contact[i];
@@ -635,6 +675,21 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
                                                     num(std::round(-c.dist * 1e4) / 10) + " mm at the start");
   }
   return cw;
+}
+
+double CellWorld::grip_error(std::size_t k) const noexcept {
+  if (k >= grips_.size()) return std::numeric_limits<double>::quiet_NaN();
+  const HeldGrip& hg = grips_[k];
+  const mjModel* m = world_.model();
+  const mjData* d = world_.data();
+  mjtNum w[2][3];
+  for (int j = 0; j < 2; ++j) {
+    const int b = j == 0 ? hg.object_body : hg.link_body;
+    mju_rotVecMat(w[j], m->eq_data + mjNEQDATA * hg.eq_id + 3 * j, d->xmat + 9 * b);
+    for (int c = 0; c < 3; ++c) w[j][c] += d->xpos[3 * b + c];
+  }
+  return std::sqrt((w[0][0] - w[1][0]) * (w[0][0] - w[1][0]) + (w[0][1] - w[1][1]) * (w[0][1] - w[1][1]) +
+                   (w[0][2] - w[1][2]) * (w[0][2] - w[1][2]));
 }
 
 const CellObject* CellWorld::object(std::string_view id) const noexcept {

@@ -156,6 +156,17 @@ struct CellObject {
   int dof_adr = -1;   ///< free joint: 6 dofs (linear world, angular body); −1 when static
 };
 
+/// A connect (ball-joint) equality holding an item to a robot's tool (io::ObjectSpec::held_by): its anchor is the
+/// tool point at the start, fixed in the item's frame and in the robot's last link's; set by CellWorld::build after
+/// the initial state (MuJoCo would take it from qpos0, not from initial_q). Several grips hold the item rigidly.
+struct HeldGrip {
+  std::string object_id;
+  int robot = -1;        ///< index into robots()
+  int eq_id = -1;        ///< mjModel equality id
+  int object_body = -1;  ///< the item's body
+  int link_body = -1;    ///< the robot's last link's body
+};
+
 struct ConveyorBinding {
   std::string object_id;
   int belt_body = -1;
@@ -206,6 +217,10 @@ class CellWorld {
   std::optional<Iso3> tcp_pose(int robot) const noexcept;
   const std::vector<ConveyorBinding>& conveyors() const noexcept { return conveyors_; }
   const std::vector<JigBinding>& jigs() const noexcept { return jigs_; }
+  const std::vector<HeldGrip>& grips() const noexcept { return grips_; }
+  /// The distance between grip k's two anchor points (its constraint's violation, m) after the last
+  /// mj_forward/mj_step: 0 for a grip that holds exactly. NaN for k out of range. Allocation-free.
+  double grip_error(std::size_t k) const noexcept;
 
   /// Enforces belt and jig velocities and wraps the belts; call before every mj_step. Allocation-free.
   void pre_step() noexcept;
@@ -231,6 +246,7 @@ class CellWorld {
   std::vector<CellObject> objects_;
   std::vector<ConveyorBinding> conveyors_;
   std::vector<JigBinding> jigs_;
+  std::vector<HeldGrip> grips_;
   SleepManager sleep_;
   CellWorld(World w) : world_(std::move(w)) {}
 };

@@ -185,4 +185,43 @@ nlohmann::json item_accounting(const Simulation& sim, const NeighbourPushMonitor
   return out;
 }
 
+void GripMonitor::observe(const Simulation& sim) {
+  const CellWorld& w = sim.world();
+  const std::size_t n = w.grips().size();
+  if (max_.size() != n) max_.assign(n, 0.0), max_t_.assign(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double e = w.grip_error(k);
+    if (!(e <= max_[k])) max_[k] = std::isfinite(e) ? e : 1e9, max_t_[k] = sim.time_s();
+  }
+}
+
+nlohmann::json GripMonitor::to_json(const Simulation& sim) const {
+  const CellWorld& w = sim.world();
+  nlohmann::json out = nlohmann::json::array();
+  std::vector<std::string> done;
+  for (std::size_t k = 0; k < w.grips().size(); ++k) {
+    const std::string& id = w.grips()[k].object_id;
+    if (std::find(done.begin(), done.end(), id) != done.end()) continue;
+    done.push_back(id);
+    nlohmann::json robots = nlohmann::json::array();
+    double mx = 0.0, mt = 0.0;
+    for (std::size_t j = k; j < w.grips().size(); ++j) {
+      if (w.grips()[j].object_id != id) continue;
+      robots.push_back(w.robots()[std::size_t(w.grips()[j].robot)].id);
+      if (j < max_.size() && max_[j] > mx) mx = max_[j], mt = max_t_[j];
+    }
+    nlohmann::json pos = nullptr;
+    if (const std::optional<Iso3> p = w.object_pose(id))
+      pos = {p->translation().x(), p->translation().y(), p->translation().z()};
+    out.push_back({{"object", id},
+                   {"robots", robots},
+                   {"max_grip_error_m", mx},
+                   {"max_grip_error_t", mt},
+                   {"dropped", mx > tol_},
+                   {"drop_tolerance_m", tol_},
+                   {"final_position", pos}});
+  }
+  return out;
+}
+
 }  // namespace cellmate::sim

@@ -87,4 +87,21 @@ class NeighbourPushMonitor {
 /// to_json() fields too ("max_neighbour_push_m", "pushes_over_5mm", "neighbour_pushes").
 nlohmann::json item_accounting(const Simulation& sim, const NeighbourPushMonitor* pushes = nullptr);
 
+/// Items held by robots (io::ObjectSpec::held_by), ground truth: the largest violation of each grip's connect
+/// constraint over the run (the distance between the tool point and the item's anchor, CellWorld::grip_error). A
+/// grip that opened more than `drop_tolerance_m` (default 10 mm: a real gripper would have slipped) counts as the
+/// item DROPPED. Sampled at every observe(); no allocation after the first call.
+class GripMonitor {
+ public:
+  explicit GripMonitor(double drop_tolerance_m = 0.01) : tol_(drop_tolerance_m) {}
+  void observe(const Simulation& sim);
+  /// [{"object", "robots": [ids], "max_grip_error_m", "max_grip_error_t", "dropped", "drop_tolerance_m",
+  ///   "final_position": [x, y, z]}] per held item; [] when none.
+  nlohmann::json to_json(const Simulation& sim) const;
+
+ private:
+  double tol_;
+  std::vector<double> max_, max_t_;
+};
+
 }  // namespace cellmate::sim
