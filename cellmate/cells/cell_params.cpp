@@ -442,7 +442,7 @@ ParamTable<TeamCarryCellParams> make_team_carry() {
   t.number("impedance_stiffness", "1/s^2", "K = this * I of (32) (seed 001 L396: 10 I)",
            CM_FIELD(carry.stiffness_per_s2), positive());
   t.number("k_r", "", "repulsive gain k_r of (33) (seed 001 L396: 15)", CM_FIELD(carry.k_r), positive());
-  t.number("delta_F", "", "f_r(F) = 0 above F_min + delta_F, (33) (seed 001 L396: 15)", CM_FIELD(carry.delta_F),
+  t.number("delta_f", "", "Delta F of (33): f_r(F) = 0 above F_min + this (seed 001 L396: 15)", CM_FIELD(carry.delta_F),
            positive());
   // The index and the Appendix's F_min (the seed gives no k1, k2, d_min: docs/safety_pfl_team.md).
   t.number("k1", "1/m", "safety index (34) distance gain k1 (seed silent)", CM_FIELD(carry.index.k1_per_m), positive());

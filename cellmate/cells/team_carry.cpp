@@ -220,6 +220,33 @@ void TeamCarryCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexc
       out.telemetry.panels[0].version = ++panel_version_;
     }
   }
+  // Time series for the report's plots (panels of kind "scalars"): F and F_min, Δs and Δṡ, σ_r's centroid, 20 Hz.
+  if (in.time_s >= next_series_t_) {
+    next_series_t_ = in.time_s + 0.05;
+    const double F = std::isfinite(o.F) ? o.F : -1.0;
+    const int n1 = std::snprintf(series_[0].data(), series_[0].size(),
+                                 "{\"id\": \"F\", \"kind\": \"scalars\", \"title\": \"Team safety index F vs F_min "
+                                 "(P01 eq. (22); -1: nobody tracked)\", \"unit\": \"\", \"values\": {\"F\": %.4f, "
+                                 "\"F_min\": %.4f, \"impedance\": %d}}",
+                                 F, o.F_min, o.mode == M::kImpedance ? 1 : 0);
+    const int n2 = std::snprintf(series_[1].data(), series_[1].size(),
+                                 "{\"id\": \"delta_s\", \"kind\": \"scalars\", \"title\": \"Trajectory scaling: "
+                                 "delta s, its rate, s_r (P01 eq. (24))\", \"unit\": \"\", \"values\": {\"delta s\": "
+                                 "%.6f, \"delta s dot\": %.6f, \"s_r\": %.6f}}",
+                                 o.ds, o.dsd, o.s_r);
+    const int n3 = std::snprintf(series_[2].data(), series_[2].size(),
+                                 "{\"id\": \"sigma_r\", \"kind\": \"scalars\", \"title\": \"Reference sigma_r: the "
+                                 "team centroid (world)\", \"unit\": \"m\", \"values\": {\"x\": %.5f, \"y\": %.5f, "
+                                 "\"z\": %.5f}}",
+                                 o.centroid_r.x(), o.centroid_r.y(), o.centroid_r.z());
+    const int lens[3] = {n1, n2, n3};
+    for (int k = 0; k < 3; ++k)
+      if (lens[k] > 0 && lens[k] < int(series_[std::size_t(k)].size())) {
+        out.telemetry.panels[std::size_t(k) + 1].json =
+            std::string_view(series_[std::size_t(k)].data(), std::size_t(lens[k]));
+        out.telemetry.panels[std::size_t(k) + 1].version = ++series_version_;
+      }
+  }
   out.task_state = o.mode == M::kDone        ? "done"
                    : o.mode == M::kImpedance ? "impedance"
                    : o.mode == M::kHold      ? "hold"

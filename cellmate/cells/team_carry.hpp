@@ -20,7 +20,8 @@
 //    the run ends earlier ("the load did not reach the deposit station").
 //  - Telemetry per robot: the desired tool pose (reference FK), separation = the team's distance d of eq. (23),
 //    protective distance = d_min, speed scale = ṡ_r / ṡ_n (NaN where ṡ_n = 0). A panel (table) with F, F_min, Δs, σ_r
-//    is published at 10 Hz. Metrics: see metrics() and docs/cells/team_carry.md.
+//    at 10 Hz, and three "scalars" panels (F and F_min; Δs, Δṡ, s_r; σ_r's centroid) at 20 Hz that the report plots.
+//    Metrics: see metrics() and docs/cells/team_carry.md.
 // step() allocates nothing (tests/cells/test_team_carry_cell.cpp).
 #pragma once
 
@@ -77,6 +78,9 @@ class TeamCarryCell final : public hal::Cell {
   std::array<char, 600> panel_{};
   std::uint64_t panel_version_ = 0;
   double next_panel_t_ = 0.0;
+  std::array<std::array<char, 320>, 3> series_{};  // panels 1..3: "scalars" (F, Δs, σ_r)
+  std::uint64_t series_version_ = 0;
+  double next_series_t_ = 0.0;
   // Metrics.
   bool done_ = false;
   double done_since_ = -1.0;

@@ -151,6 +151,8 @@ struct GridView {
 ///   {"id": "...", "kind": "table", "title": "...", "columns": ["...", ...], "rows": [[...], ...]}
 ///   {"id": "...", "kind": "grid_overlay", "title": "...", "boxes": [{"x": m, "y": m, "w": m, "h": m,
 ///    "color": "#rrggbb", "dash": bool}], "arrows": [{"x": m, "y": m, "dx": m, "dy": m}]}  (grid frame, m)
+///   {"id": "...", "kind": "scalars", "title": "...", "unit": "...", "values": {"name": number, ...}}: a sample of
+///    time series; the report plots one chart per id (group "team"), a series per name (cellmate/io/report.cpp)
 struct PanelView {
   std::string_view json;      ///< empty: none
   std::uint64_t version = 0;  ///< bump it when the content changes

@@ -488,6 +488,14 @@ class Builder {
   std::string state_;
   double state_t0_ = 0.0, t_end_ = 0.0;
   std::vector<double> joint_scratch_;
+  struct Scalars {
+    std::string title, unit;
+    std::vector<std::string> names;
+    Table table;
+  };
+  std::map<std::string, Scalars> scalars_;  // panels of kind "scalars", by id
+  std::vector<std::string> scalar_order_;
+  std::vector<double> scalar_scratch_;
 
   // Replay: frames that carry geometry (known once /scene is read; it is written at t = 0, before /tf).
   std::vector<std::string> frames_;
@@ -569,6 +577,25 @@ void Builder::add(const McapChannel& ch, const McapSchema* sc, std::uint64_t log
     if (!s) return;
     json j = json::parse(s->data, nullptr, false);
     if (!j.is_object() || !j.contains("id")) return;
+    if (j.value("kind", "") == "scalars") {
+      // A cell's scalar series (hal::PanelView: {"id", "kind": "scalars", "title", "unit", "values": {name: v}}):
+      // one plot per id in the group "team", a series per name (the first message's names, in its order).
+      const json& v = j.contains("values") && j["values"].is_object() ? j["values"] : json::object();
+      const std::string id = j.value("id", "");
+      if (!scalars_.count(id)) {
+        scalar_order_.push_back(id);
+        Scalars& sc0 = scalars_[id];
+        sc0.title = j.value("title", id), sc0.unit = j.value("unit", "");
+        for (const auto& [name, value] : v.items()) sc0.names.push_back(name), sc0.table.add(name);
+      }
+      Scalars& sc1 = scalars_[id];
+      scalar_scratch_.clear();
+      for (const std::string& name : sc1.names)
+        scalar_scratch_.push_back(v.contains(name) && v[name].is_number() ? v[name].get<double>()
+                                                                          : std::numeric_limits<double>::quiet_NaN());
+      sc1.table.push(t, scalar_scratch_, opt_.max_points);
+      return;
+    }
     if (j.value("kind", "") == "grid_overlay") grids_.overlay(t);
     panels_.push_back({{"t", num(t)}, {"panel", j}});
   } else if (type == "std_msgs/msg/String" && (topic == "/cellmate/run_info" || topic == "/cellmate/summary")) {
@@ -721,6 +748,11 @@ Result<std::string> Builder::finish(std::uint64_t message_count, bool truncated,
     add_plot(id + "/speed", "Speed scaling factor", "", id, {&r.speed}, 1e-4);
     add_plot(id + "/ft", "Wrist F/T sensor force (sensor frame)", "N", id, {&r.ft}, 1e-3);
     add_plot(id + "/joints", "Joint positions", "rad", id, {&r.joints}, 1e-4);
+  }
+
+  for (const std::string& id : scalar_order_) {
+    const Scalars& sc = scalars_.at(id);
+    add_plot("team/" + id, sc.title, sc.unit, "team", {&sc.table}, 1e-6);
   }
 
   json replay = {{"frames", frames_}, {"tracks", json::array()}};

@@ -29,10 +29,8 @@
 //      kScaling   — TrajectoryScaling::step (eqs. (24)–(30)) each cycle; Δs = 0 when nobody is near.
 //      kImpedance — entered when the scaling step reports kAbort (Remark 2, L344: (25)/(26) cannot keep Ḟ ≥ 0)
 //                   and F < F_min − abort_margin. A kAbort above that is a STALL: the path stops where it is
-//                   (ṡ_r = 0, the nearest (25) allows to Ḟ ≥ 0) and scaling goes on. Why (measured, docs): once the
-//                   team stands at F ≈ F_min, the tracker's noise (through ṗ_o, p̈_o in μ2 and through F itself) asks
-//                   for Ḟ > 0 on every other step, which only a reverse motion could give; without the margin a
-//                   standing operator switched the team to kImpedance within 4 s.
+//                   (ṡ_r = 0, the nearest (25) allows to Ḟ ≥ 0) and scaling goes on: at rest at F ≈ F_min, measurement
+//                   noise alone asks for Ḟ > 0, which only a reverse motion could give (docs/cells/team_carry.md).
 //                   On the switch
 //                   t_s, σ_r(t_s⁻), σ̇_r(t_s⁻) recorded; σ_r = σ_r(t_s⁻) + Δσ_r (31) with M Δσ̈ + D Δσ̇ + K Δσ = f_r (32),
 //                   Δσ(t_s) = 0, Δσ̇(t_s) = σ̇_r(t_s⁻) (σ_r continuous in position and velocity); M, D, K diagonal
@@ -45,9 +43,7 @@
 //                   (L371–373; the tolerances are the choice): σ_r = σ_r(t_s) again. Re-synchronisation (the seed is
 //                   silent): the nominal clock is set where s_n = s_r(t_s), Δs = 0 and Δṡ = −ṡ_n, so s_r = s_r(t_s)
 //                   and ṡ_r = 0 at the resume (σ_r continuous, (25) holds) and (30) only restores the nominal speed.
-//                   Keeping Δs(t_s) instead (the time lost) made (30) race to catch up: measured Δs(t_s) = −0.5
-//                   (4 m of path) caught up in ~2 s, beyond the bases' 1.5 m/s, 0.28 m of tracking error and a
-//                   16 mm grip opening.
+//                   Keeping Δs(t_s) (the time lost) makes (30) race to catch it up (docs/cells/team_carry.md).
 //      kHold      — the human input is non-finite or stale (older than stale_human_s), the index is singular or
 //                   the caller asks (hold_request): the path brakes,
 //                   s̈_r = −hold_brake ṡ_r (formation kept, σ_r continuous); in kImpedance f_r keeps its last value.

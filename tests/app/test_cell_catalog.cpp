@@ -58,7 +58,7 @@ const io::Diagnostic* find(const std::vector<io::Diagnostic>& ds, const std::str
 }
 
 TEST(CellCatalog, EveryDeclarationIsCompleteAndItsDefaultsPassItsOwnCheck) {
-  ASSERT_EQ(app::implemented_cells().size(), 3u);
+  ASSERT_EQ(app::implemented_cells().size(), 4u);
   for (const app::CellDeclaration& c : app::implemented_cells()) {
     std::set<std::string> names;
     EXPECT_FALSE(c.params->empty()) << c.name;
@@ -77,9 +77,10 @@ TEST(CellCatalog, EveryDeclarationIsCompleteAndItsDefaultsPassItsOwnCheck) {
 }
 
 TEST(CellCatalog, EveryShippedScenarioPassesTheCheck) {
-  for (const char* f : {"box_filling.yaml", "box_filling_stiff.yaml", "box_filling_fig10.yaml",
-                        "box_filling_fig10_stiff.yaml", "box_reorganize.yaml", "demo.yaml", "occlusion_pick_1.yaml",
-                        "occlusion_pick_6.yaml", "occlusion_pick_operator.yaml", "occlusion_pick_slip.yaml"}) {
+  for (const char* f :
+       {"box_filling.yaml", "box_filling_stiff.yaml", "box_filling_fig10.yaml", "box_filling_fig10_stiff.yaml",
+        "box_reorganize.yaml", "demo.yaml", "occlusion_pick_1.yaml", "occlusion_pick_6.yaml",
+        "occlusion_pick_operator.yaml", "occlusion_pick_slip.yaml", "team_carry.yaml"}) {
     io::ScenarioResult r = io::load_scenario_file(kScenarios + f);
     ASSERT_TRUE(r.ok()) << f;
     EXPECT_EQ(all(app::check_cell(*r)), "") << f;
@@ -167,7 +168,7 @@ TEST(CellCatalog, ABoxFillingScenarioWithoutRobotObjectsOrSensorsIsRefused) {
 TEST(CellCatalog, ACellWithoutImplementationIsRefusedAtItsName) {
   const auto ds = check_text("name: r\ncell: rzeppa_assembly\nduration: 10\n");
   ASSERT_EQ(ds.size(), 1u) << all(ds);
-  EXPECT_NE(ds[0].message.find("has no implementation yet; implemented: box_filling, occlusion_pick, demo"),
+  EXPECT_NE(ds[0].message.find("has no implementation yet; implemented: box_filling, occlusion_pick, team_carry, demo"),
             std::string::npos)
       << ds[0].message;
   EXPECT_EQ(ds[0].line, 2);

@@ -732,5 +732,27 @@ TEST(Scenario, HostileInputsGiveProblemsNotCrashes) {
   }
 }
 
+// held_by (a load carried by a team, seed 001 P01): items only, known robots, no duplicates, not fixed.
+TEST(Scenario, HeldByNamesKnownRobotsOfAFreeItem) {
+  const ScenarioResult r = load(
+      "robots: [{id: a, model: panda}, {id: b, model: panda}]\n"                   // 4
+      "objects:\n"                                                                 // 5
+      "  - {id: l, kind: item, size: [1, 1, 0.1], held_by: [a, c]}\n"              // 6
+      "  - {id: m, kind: item, size: [1, 1, 0.1], held_by: [a, a]}\n"              // 7
+      "  - {id: t, kind: table, size: [1, 1, 1], held_by: [a]}\n"                  // 8
+      "  - {id: n, kind: item, size: [1, 1, 0.1], fixed: true, held_by: [b]}\n");  // 9
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 6, 57, "unknown robot 'c'")) << all(r);
+  EXPECT_TRUE(has(r, 7, 57, "robot 'a' is listed twice in held_by")) << all(r);
+  EXPECT_NE(all(r).find("key 'held_by' does not apply to a table"), std::string::npos) << all(r);
+  EXPECT_NE(all(r).find("a held item must be free"), std::string::npos) << all(r);
+  const ScenarioResult ok = load(
+      "robots: [{id: a, model: panda}, {id: b, model: panda}]\n"
+      "objects: [{id: l, kind: item, size: [1, 1, 0.1], held_by: [a, b]}]\n");
+  ASSERT_TRUE(ok.ok()) << all(ok);
+  ASSERT_EQ(ok->objects[0].held_by.size(), 2u);
+  EXPECT_EQ(ok->objects[0].held_by[1], "b");
+}
+
 }  // namespace
 }  // namespace cellmate::io

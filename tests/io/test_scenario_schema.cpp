@@ -41,6 +41,7 @@ objects:
   - {id: box, kind: box, parent: table, size: [0.3, 0.2, 0.1], wall_thickness: 0.01}
   - {id: belt, kind: conveyor, size: [1, 0.3, 0.1], belt_speed: 0.1, hold_zone: 0.05}
   - {id: can, kind: item, shape: cylinder, radius: 0.03, height: 0.1}
+  - {id: plate, kind: item, size: [0.2, 0.2, 0.02], held_by: [arm]}
   - {id: panel, kind: panel, size: [1, 1, 0.01], radius: 2, jig_speed: 0.1}
   - {id: jig, kind: fixture, size: [0.1, 0.1, 0.1], mesh: rrp_arm.urdf}
   - {id: tag, kind: marker, size: [0.05, 0.05, 0.002], dictionary: apriltag_36h11, marker_id: 3}
