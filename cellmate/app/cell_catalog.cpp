@@ -106,6 +106,9 @@ const std::vector<CellDeclaration>& implemented_cells() {
       {io::CellType::kOcclusionPick, "occlusion_pick",
        "seed 003: a Gen3 lite picks a tagged cube while a second arm's camera keeps the tags in sight",
        &cells::occlusion_pick_params().params(), &cells::occlusion_pick_params().roles()},
+      {io::CellType::kSsmCycle, "ssm_cycle",
+       "seed 001: a robot on a cyclic path slowed and stopped by the people it perceives (P08 SSM, eqs. (1)-(2))",
+       &cells::ssm_cycle_params().params(), &cells::ssm_cycle_params().roles()},
       {io::CellType::kDemo, "demo", "every robot swings through waypoints, slowing and stopping for the co-worker",
        &cells::demo_params().params(), &cells::demo_params().roles()},
   };

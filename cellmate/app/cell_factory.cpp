@@ -12,6 +12,7 @@
 #include "cellmate/cells/demo_cell.hpp"
 #include "cellmate/perception/conveyor.hpp"
 #include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/human.hpp"
 
 namespace cellmate::app {
 namespace {
@@ -71,6 +72,33 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   return std::unique_ptr<hal::Cell>(std::move(*cell));
 }
 
+// seed 001's SSM cycle: the parameters and bound cameras, and the evaluation's truth from the simulator (the true
+// avatar–robot distance and the avatar's skeleton: metrics and the simulated detector's true box, never control).
+Result<std::unique_ptr<hal::Cell>> make_ssm_cycle(const io::Scenario& s, const sim::Simulation& sim) {
+  cells::SsmCycleParams p;
+  const auto& table = cells::ssm_cycle_params();
+  const std::map<std::string, std::string> bound = resolve_roles(s, table.roles());
+  if (std::string why = table.apply(p, s.params, bound); !why.empty())
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle: " + why);
+  if (sim.robot_models().size() != 1)
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle needs exactly one robot");
+  auto cell = cells::SsmCycleCell::create(sim.robot_models().front(), sim.command_modes().front(), p);
+  if (!cell) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle: " + cell.error().message);
+  const sim::Simulation* simp = &sim;
+  (*cell)->set_truth_source([simp](cells::SsmTruth& t) {
+    const sim::HumanBehaviour* h = simp->human();
+    t.valid = h != nullptr;
+    if (!h) return false;
+    t.distance_m = simp->human_robot_distance();
+    const sim::Skeleton& sk = h->skeleton();
+    t.pelvis = sk[sim::HumanJoint::kPelvis];
+    t.body_count = std::min<int>(int(t.body.size()), sim::kHumanJointCount);
+    for (int j = 0; j < t.body_count; ++j) t.body[std::size_t(j)] = sk.p[std::size_t(j)];
+    return true;
+  });
+  return std::unique_ptr<hal::Cell>(std::move(*cell));
+}
+
 }  // namespace
 
 Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
@@ -84,6 +112,7 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
     return std::unique_ptr<hal::Cell>(std::make_unique<cells::DemoCell>(sim.robot_models(), sim.command_modes(), p));
   }
   if (s.cell == io::CellType::kBoxFilling) return make_box_filling(s, sim);
+  if (s.cell == io::CellType::kSsmCycle) return make_ssm_cycle(s, sim);
   if (s.cell == io::CellType::kOcclusionPick) {
     try {
       return make_occlusion_pick(s, sim);
@@ -94,7 +123,7 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
   return make_error(
       ErrorCode::kInvalidArgument,
       s.source + ": cell '" + io::to_string(s.cell) +
-          "' has no implementation yet (implemented: demo, box_filling, occlusion_pick); see the issue tracker");
+          "' has no implementation yet (implemented: demo, box_filling, occlusion_pick, ssm_cycle); see the issue tracker");
 }
 
 }  // namespace cellmate::app

@@ -16,6 +16,7 @@ Result<std::unique_ptr<SupervisedCell>> SupervisedCell::create(std::unique_ptr<h
     return make_error(ErrorCode::kInvalidArgument, "supervised cell: models, modes and robot ids differ in number");
   std::unique_ptr<SupervisedCell> c(new SupervisedCell());
   c->inner_ = std::move(inner);
+  c->ssm_source_ = dynamic_cast<const cells::SsmSampleSource*>(c->inner_.get());
   for (std::size_t r = 0; r < models.size(); ++r) {
     Result<safety::Supervisor> s = safety::Supervisor::create(params, models[r], modes[r]);
     if (!s) return make_error(s.error().code, "robot " + robot_ids[r] + ": " + s.error().message);
@@ -40,6 +41,8 @@ void SupervisedCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noex
   sin.time_s = in.time_s;
   sin.acknowledge = ack_;
   for (std::size_t r = 0; r < n; ++r) {
+    sin.ssm = safety::SsmSample{};
+    if (ssm_source_) (void)ssm_source_->ssm_sample(int(r), sin.ssm);
     verdicts_[r] = supervisors_[r].filter(sin, in.robots[r], out.commands[r], in.period_s, scratch_[r]);
     out.commands[r] = scratch_[r];  // fixed-capacity vectors: a copy, no allocation
   }

@@ -10,18 +10,21 @@
 // kSafety events ("supervisor <robot id>: running -> protective stop: ..."; as many as the 8 slots the cell left free,
 // the rest the next step). The per-cycle rules hold: noexcept, no allocation (the commands are fixed-capacity copies).
 //
-// Inputs the supervisor gets here: the robots' measured state (joints, wrench: watchdog, NaN, wrench threshold) and
-// the cells' commands. Not yet: SSM and PFL samples. They need the perceived people (issue 21 §1: the detection
-// pipeline and the tracker feeding an SsmMonitor per cell) and a PFL check per human–robot contact, which the runner
-// knows (sim::Simulation::human_robot_contacts) but a cell must not (hal has no contact input). Either an SsmMonitor
-// owned by this decorator (fed from hal::CellInputs' images through the pipeline) or a hook the runner fills; today
-// Supervisor::Input::ssm/pfl stay "not present".
+// Inputs the supervisor gets here: the robots' measured state (joints, wrench: watchdog, NaN, wrench threshold), the
+// cells' commands and, when the inner cell computes them (it is a cells::SsmSampleSource, e.g. ssm_cycle with its
+// cells::PeopleSafety: depth + thermal frames → people pipeline → tracker → SsmMonitor), each robot's SSM sample
+// (Supervisor::Input::ssm: k, d, S, its stamp — watched for staleness by the supervisor). The perception is not run
+// twice: the decorator reads the cell's sample of this step. Not yet: an SsmMonitor owned by this decorator for cells
+// that do not compute SSM themselves (demo, box_filling: their scenarios' cameras are not set up for people), and
+// PFL samples (a PFL check per human–robot contact, which the runner knows — sim::Simulation::human_robot_contacts —
+// but a cell must not; Supervisor::Input::pfl stays "not present").
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "cellmate/cells/people_safety.hpp"
 #include "cellmate/core/result.hpp"
 #include "cellmate/hal/cell_interface.hpp"
 #include "cellmate/safety/supervisor.hpp"
@@ -63,6 +66,7 @@ class SupervisedCell final : public hal::Cell {
   std::vector<hal::RobotCommand> scratch_;
   std::vector<safety::Supervisor::Verdict> verdicts_;
   bool ack_ = false;
+  const cells::SsmSampleSource* ssm_source_ = nullptr;  ///< the inner cell's SSM samples, when it computes them
 };
 
 /// `cell` behind one supervisor per robot of `sim` (its models, command modes and the scenario's robot ids).

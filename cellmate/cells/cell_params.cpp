@@ -424,6 +424,47 @@ ParamTable<DemoCellParams> make_demo() {
   return t;
 }
 
+ParamTable<SsmCycleParams> make_ssm_cycle() {
+  using P = SsmCycleParams;
+  ParamTable<P> t;
+  t.role({"arm", RoleKind::kRobot, {}, "the robot on its cyclic path (torque or position control)", true, ""},
+         [](P&, const std::string&) {});
+  t.role({"depth", RoleKind::kSensor, {"depth_camera"}, "depth camera watching the cell (people, P08's d1)", true, ""},
+         [](P& p, const std::string& id) { p.depth_sensor = id; });
+  t.role({"depth2", RoleKind::kSensor, {"depth_camera"}, "a second depth camera (optional)", false, ""},
+         [](P& p, const std::string& id) { p.depth2_sensor = id; });
+  t.role({"thermal", RoleKind::kSensor, {"thermal_camera"}, "thermal camera (P08's thermal check)", true, ""},
+         [](P& p, const std::string& id) { p.thermal_sensor = id; });
+  t.flag("adaptive", "adaptive S(t) of seed 001 eq. (2) with the fuzzy alpha; false: the constant S of eq. (1)",
+         CM_FIELD(adaptive));
+  t.choice(
+      "people_source", "where the people come from: the detection pipeline, or the tracked skeleton (tests)",
+      {"perceived", "oracle"}, [](const P& p) { return std::string(to_string(p.source)); },
+      [](P& p, const std::string& s) { p.source = s == "oracle" ? PeopleSource::kOracle : PeopleSource::kPerceived; });
+  t.number("swing", "rad", "amplitude of the cyclic path on the first revolute joints", CM_FIELD(swing_rad),
+           between(0.0, 3.2));
+  t.number("segment_time", "s", "time per path segment at k = 1", CM_FIELD(segment_time_s), positive());
+  t.number("standstill_joint_speed", "rad/s", "every joint slower than this: the robot stands still",
+           CM_FIELD(standstill_joint_speed), positive());
+  t.number("rated_speed", "m/s", "v_R of eq. (1): the robot's maximum speed (constant S)",
+           CM_FIELD(rated_speed_m_per_s), positive());
+  t.integer("stride", "px", "the people pipeline's pixel stride", CM_FIELD(stride), between(1.0, 16.0));
+  t.integer("min_cluster_points", "", "smallest cluster (points at the stride) the pipeline keeps",
+            CM_FIELD(min_cluster_points), between(1.0, 100000.0));
+  t.integer("background_frames", "", "depth frames learned as background at the start (no person in view)",
+            CM_FIELD(background_frames), between(1.0, 1000.0));
+  t.number("max_frame_age", "s", "a newest depth frame older than this is stale: k = 0", CM_FIELD(max_frame_age_s),
+           positive());
+  t.flag("simulated_detector",
+         "P08's DT-CNN simulated on the true box with its Table II rates; false: the thermal check alone",
+         CM_FIELD(simulated_detector));
+  t.number("kp", "1/s²", "position gain of the computed torque, through the mass matrix (torque mode)", CM_FIELD(kp),
+           non_negative());
+  t.number("kd", "1/s", "velocity gain of the computed torque, through the mass matrix (torque mode)", CM_FIELD(kd),
+           non_negative());
+  return t;
+}
+
 #undef CM_FIELD
 
 }  // namespace
@@ -438,6 +479,10 @@ const ParamTable<OcclusionPickParams>& occlusion_pick_params() {
 }
 const ParamTable<DemoCellParams>& demo_params() {
   static const ParamTable<DemoCellParams> t = make_demo();
+  return t;
+}
+const ParamTable<SsmCycleParams>& ssm_cycle_params() {
+  static const ParamTable<SsmCycleParams> t = make_ssm_cycle();
   return t;
 }
 

@@ -9,6 +9,7 @@
 #include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/demo_cell.hpp"
 #include "cellmate/cells/occlusion_pick.hpp"
+#include "cellmate/cells/ssm_cycle.hpp"
 #include "cellmate/core/params.hpp"
 
 namespace cellmate::cells {
@@ -19,5 +20,7 @@ const ParamTable<BoxFillingParams>& box_filling_params();
 const ParamTable<OcclusionPickParams>& occlusion_pick_params();
 /// The demo cell (roles: none; it drives every robot of the scenario).
 const ParamTable<DemoCellParams>& demo_params();
+/// Seed 001's SSM cycle (roles: arm, depth, depth2, thermal).
+const ParamTable<SsmCycleParams>& ssm_cycle_params();
 
 }  // namespace cellmate::cells

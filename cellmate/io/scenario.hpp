@@ -23,7 +23,7 @@
 
 namespace cellmate::io {
 
-enum class CellType { kBoxFilling, kOcclusionPick, kRzeppaAssembly, kLaborFuselage, kDemo };
+enum class CellType { kBoxFilling, kOcclusionPick, kRzeppaAssembly, kLaborFuselage, kDemo, kSsmCycle };
 
 /// A pose as written in the file: position (m) and roll-pitch-yaw (rad), in the parent frame.
 struct PoseSpec {

@@ -1,0 +1,136 @@
+// cellmate/cells/ssm_cycle.hpp — seed 001's speed and separation monitoring in a closed loop (issue 21 §5): one
+// robot repeats a pre-programmed joint path through the path-preserving time scaler (safety/ssm.hpp PathTimeScaler,
+// P08 eqs. (15)–(20), L2261–2288) while its speed factor k comes from the people it perceives (PeopleSafety,
+// cells/people_safety.hpp: depth + thermal cameras → P08's pipeline → tracker → SsmMonitor, adaptive S(t) of eq. (2)
+// or the constant S of eq. (1) by the `adaptive` parameter).
+//
+// NOT a certified safety function (ISO 13849 / IEC 62061): a design, simulation and validation aid.
+//
+// ---- Contract ---------------------------------------------------------------------------------------------------
+// step(): PeopleSafety::step → k → PathTimeScaler::step(k) → q_d (position mode), or in torque mode the computed
+// torque τ = ID(q, q̇, q̈_d + kp (q_d − q) + kd (q̇_d − q̇)) clamped to the effort limits (gains through the mass
+// matrix: the demo cell's joint-space kd = 40 N·m·s/rad made the Panda's light wrist joints without a hand oscillate
+// at the 1 kHz Nyquist rate — kd·T/I > 2 for joint 7 — which the joint readings showed as ~1.5 rad/s; the
+// simulator's position servo, kp 100 N·m/rad, lags the Panda's path by several cm and kept it moving for ~0.5 s after
+// k = 0 — far beyond the T_S = 0.08 s the protective distance budgets, so the campaign runs in torque mode). noexcept, no allocation (tested:
+// tests/cells/test_ssm_cycle.cpp), never a non-finite command: a bad joint reading holds the last command and
+// demands k = 0. perceive(): PeopleSafety::perceive on the new frame, and the per-frame detection score.
+// The path: the start posture q0 → q0 + a → q0 − a → q0 (a: swing_rad on the first three revolute joints, scaled
+// 1, 0.5, −0.5), one quintic segment of segment_time_s each (zero velocity at the waypoints); a cycle ends when τ
+// reaches the path's end, and the next begins at once with the k the scaler had (q0 at rest: continuous).
+//
+// Evaluation (metrics) — against GROUND TRUTH, never used for control: the factory (app/cell_factory.cpp) hands the
+// cell a TruthSource from the simulator (the true avatar–robot capsule distance, the avatar's skeleton). Metrics:
+//   cycles, cycle_time (mean, s), time_stopped (k applied = 0), time_reduced (0 < k < 1), time_moving;
+//   min_d_minus_S: min over the steps where the robot moves of d_true − S (S as the cell used it); moving: the
+//     largest joint speed over the last 50 ms of measured q above standstill_joint_speed while the robot is driven
+//     (k > 0, or k = 0 for less than T_S: its stop); ssm_violation_steps / ssm_violations: steps / episodes with
+//     d_true < S while moving; time_pushed_while_stopped: above the standstill speed with k = 0 for longer than T_S
+//     (pushed by the co-worker or what they carry: PFL's domain, not SSM's);
+//   detection_precision, detection_recall: per frame, a perceived person is right when its centroid is within
+//     0.5 m (floor plane) of the true pelvis; recall over the frames in which the true pelvis projects into the
+//     fused depth camera's image in its range; thermal_rejected_clusters: clusters the thermal check refused
+//     (cold mannequin, warm notepad); far_people_frames: frames with a person > 1 m from the true pelvis;
+//   closest_error_mean / closest_error_max: |d_perceived − d_true| over the steps with the person within 2 m
+//     (d_perceived: eq. (8), surface points to the covering spheres; d_true: avatar capsules to link capsules — the
+//     two bodies are modelled differently, so this is the error of the distance as the cell sees it);
+//   latency_mean / latency_max: per approach, the time from the true k (the same k(d) curve on d_true, S, νS)
+//     leaving 1 to the perceived k leaving 1 (negative: the perceived one first — the covering spheres are larger
+//     than the link capsules).
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cellmate/cells/people_safety.hpp"
+#include "cellmate/hal/cell_interface.hpp"
+#include "cellmate/robot/robot_model.hpp"
+#include "cellmate/safety/ssm.hpp"
+
+namespace cellmate::cells {
+
+struct SsmCycleParams {
+  bool adaptive = true;                            ///< eq. (2) with the fuzzy α; false: the constant S of eq. (1)
+  PeopleSource source = PeopleSource::kPerceived;  ///< oracle: the TrackedHuman skeleton (tests)
+  double swing_rad = 0.6;                          ///< path amplitude on the first revolute joints
+  double segment_time_s = 1.5;                     ///< per path segment at k = 1
+  double standstill_joint_speed = 0.05;            ///< rad/s: below this on every joint the robot stands still
+  double rated_speed_m_per_s = 1.0;                ///< v_R of eq. (1) for the constant S (the robot's maximum, L2043)
+  int stride = 1;                                  ///< the pipeline's pixel stride
+  int min_cluster_points = 60;                     ///< the clustering's minimum size (points at the stride)
+  int background_frames = 10;
+  double max_frame_age_s = 0.15;
+  bool simulated_detector = true;
+  double kp = 900.0;  ///< 1/s², torque mode: τ = ID(q, q̇, q̈_d + kp (q_d − q) + kd (q̇_d − q̇)) (ω_n = 30 rad/s)
+  double kd = 60.0;   ///< 1/s (critically damped with kp)
+  std::string depth_sensor, depth2_sensor, thermal_sensor;  ///< bound roles
+};
+
+/// What the evaluation knows at this step (ground truth; see the header).
+struct SsmTruth {
+  bool valid = false;
+  double distance_m = 0.0;     ///< avatar capsules to robot link capsules
+  Vec3 pelvis = Vec3::Zero();  ///< world
+  std::array<Vec3, 20> body{};  ///< the skeleton's joints (box of the simulated detector)
+  int body_count = 0;
+};
+using TruthSource = std::function<bool(SsmTruth&)>;
+
+class SsmCycleCell final : public hal::Cell, public SsmSampleSource {
+ public:
+  /// `mode`: the robot's command mode (position: q_d = the scaled path; torque: the computed torque below).
+  static Result<std::unique_ptr<SsmCycleCell>> create(const robot::RobotModel& model, hal::CommandMode mode,
+                                                      const SsmCycleParams& p);
+  /// Evaluation only (metrics; the simulated detector's true box): never read by the control.
+  void set_truth_source(TruthSource t) { truth_ = std::move(t); }
+
+  void start(const hal::CellInputs& in, hal::CellOutputs& out) override;
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override;
+  void perceive(const hal::CellInputs& in, hal::CellOutputs& out) override;
+  std::vector<Metric> metrics() const override;
+  const char* failure() const noexcept override;
+  bool ssm_sample(int robot, safety::SsmSample& out) const noexcept override;
+
+  const PeopleSafety& people_safety() const noexcept { return *ps_; }
+  const PeopleSafety::Output& last() const noexcept { return pso_; }
+
+ private:
+  explicit SsmCycleCell(const robot::RobotModel& m, hal::CommandMode mode) : model_(m), mode_(mode) {}
+  SsmCycleParams p_;
+  robot::RobotModel model_;
+  hal::CommandMode mode_;
+  std::optional<PeopleSafety> ps_;
+  std::optional<safety::PathTimeScaler> scaler_;
+  PeopleSafety::Output pso_;
+  safety::PathTimeScaler::Output so_;
+  TruthSource truth_;
+  SsmTruth t_;
+  JointVector q_cmd_;
+  bool have_cmd_ = false;
+  double cycle_start_ = 0.0, last_S_ = 0.0, last_warn_ = 0.0;
+  bool started_ = false;
+  // metrics
+  long cycles_ = 0;
+  double cycle_time_sum_ = 0.0;
+  double stopped_s_ = 0.0, reduced_s_ = 0.0, moving_s_ = 0.0, unsafe_input_s_ = 0.0;
+  double min_margin_ = std::numeric_limits<double>::infinity();
+  long violation_steps_ = 0, violations_ = 0;
+  bool in_violation_ = false;
+  long frames_ = 0, present_frames_ = 0, detected_frames_ = 0, tp_ = 0, fp_ = 0, far_frames_ = 0;
+  long thermal_rejected_ = 0;
+  double err_sum_ = 0.0, err_max_ = 0.0;
+  long err_n_ = 0;
+  bool k_true_low_ = false, k_perc_low_ = false;
+  double t_true_onset_ = -1.0, t_perc_onset_ = -1e9;
+  double lat_sum_ = 0.0, lat_max_ = -1e9;
+  long lat_n_ = 0;
+  double min_true_d_ = std::numeric_limits<double>::infinity();
+  double k0_since_ = -1.0, pushed_s_ = 0.0;
+  static constexpr int kSpeedWindow = 50;  ///< steps (50 ms at 1 kHz) over which the robot's speed is measured
+  std::array<JointVector, kSpeedWindow> q_hist_{};
+  int hist_i_ = 0, n_hist_ = 0;
+};
+
+}  // namespace cellmate::cells
