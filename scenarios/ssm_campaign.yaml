@@ -28,25 +28,33 @@ objects:
     kind: table
     pose: {xyz: [0.4, 0.0, 0.375]}
     size: [1.2, 0.8, 0.75]
-  - id: occluder                     # a standing panel between the cameras and part of the cell floor
+  # Static props stand where no camera's view of the robot's surroundings (its reach + the largest S, ~1.5 m) is
+  # hidden from every camera: a placement of the occluder on the line from the first camera to the robot and of the
+  # mannequin on the second's hid a co-worker 0.36 m from the robot from both (seed 2), and the robot ran at k = 1.
+  - id: occluder                     # a standing panel: hides part of the entry path from both depth cameras
     kind: fixture
-    pose: {xyz: [1.55, 1.25, 0.45]}
-    size: [0.5, 0.04, 0.9]
+    pose: {xyz: [2.6, 0.3, 0.45]}
+    size: [0.04, 0.6, 0.9]
     temperature_C: 22.0
-  - id: mannequin                    # a cold mannequin on a base: not a person (P08's thermal check, L2134)
-    kind: box
-    pose: {xyz: [1.5, 0.0, 0.6]}
-    size: [0.40, 0.35, 1.2]
-    wall_thickness: 0.04
-    fixed: false
-    mass: 6.0
-    friction: 0.5
+  - id: line                         # a low transfer belt at the cell's side, bringing a mannequin in
+    kind: conveyor
+    pose: {xyz: [1.9, -0.9, 0.15]}
+    size: [1.6, 0.5, 0.3]
+    belt_speed: 0.04
+  - id: mannequin                    # a cold mannequin (torso on a base) riding the belt: it moves, so it is
+    kind: item                       # foreground; not a person by P08's thermal check (L2134)
+    shape: box
+    parent: line
+    pose: {xyz: [-0.5, 0.0, 0.5]}
+    size: [0.32, 0.26, 0.7]
+    mass: 8.0
+    friction: 0.8
     temperature_C: 20.0
   - id: warm_case                    # a 28 °C case (P08's "28 °C notepad"): warm, but not a person's temperature
     kind: item
     shape: box
     parent: table
-    pose: {xyz: [0.35, 0.32, 0.455]}
+    pose: {xyz: [0.55, 0.30, 0.455]}   # at the table's far corner, out of the robot's reach
     size: [0.16, 0.10, 0.16]
     mass: 0.4
     friction: 0.8
@@ -100,8 +108,7 @@ human:
   script:
     - {action: walk_to, at: 1.5, target: [1.2, 1.0, 0.0], speed: 1.2,
        randomize: {position_jitter: 0.35, speed_range: [0.8, 1.6]}}
-    - {action: push_box, object: mannequin, displacement: [0.25, 0.0, 0.0], duration: 1.2}
-    - {action: pick_place, object: warm_case, target: [0.75, -0.25, 0.83], duration: 2.0}
+    - {action: pick_place, object: warm_case, target: [0.95, -0.30, 0.83], duration: 2.0}
     - {action: reach, target: [0.6, 0.25, 1.0], duration: 1.5, hand: right,
        randomize: {start_jitter: 0.5, position_jitter: 0.15}}
     - {action: stand, duration: 1.5, randomize: {start_jitter: 1.0}}
@@ -117,3 +124,14 @@ bindings: {depth: depth, depth2: depth2, thermal: thermal}
 
 params:
   adaptive: true
+  # P08's thermal check takes a cluster for a person when its mean temperature lies in 30–40 °C (L2134). The avatar's
+  # workwear is 30 °C; at 80 × 60 thermal pixels the silhouette points read the 22 °C background behind the body's
+  # edge, and the co-worker's cluster measured 29.4–29.6 °C beside the robot (seed 2): rejected, the robot resumed
+  # with the co-worker 0.2 m away. 29 °C keeps the 28 °C case and the 20 °C mannequin out and the co-worker in.
+  person_min_temperature: 29.0
+  # Z_S of eq. (1), the sensing's distance uncertainty. P03's 0.1067 m (Table 3, L1011) is its own sensor's; this
+  # cell's pipeline (two 160 × 120 depth cameras, the self-filter, the body's own occlusion) put the co-worker up to
+  # 0.25–0.42 m farther than they were at the 99.9th percentile of the steps within 2 m (closest_error_p999, seeds
+  # 1–8), and the robot moved with d < S in 6 of 8 seeds (adaptive S) and 5 of 8 (constant S) with P03's value.
+  # 0.45 m covers the largest p99.9 measured on seeds 1–8; seeds 9–50 of the campaign were not used to choose it.
+  sensor_uncertainty: 0.45

@@ -279,6 +279,11 @@ if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(box_reorganize_short box_reorganize_scenario.sh CAMPAIGN)
 endif()
 
+# Seed 001's SSM in a closed loop: the perceived co-worker slows and stops the robot, no d < S while it moves (32 s).
+if(NOT CELLMATE_SANITIZE)
+  cellmate_scenario_test(ssm_cycle ssm_cycle.sh)
+endif()
+
 # app: cells built from scenario files exactly as `cellmate run` builds them, run in the simulator; under the
 # allocation counter (a cell's step() must make no heap allocation over a real run).
 file(GLOB CELLMATE_APP_TESTS CONFIGURE_DEPENDS app/*.cpp)

@@ -85,7 +85,10 @@ Result<std::unique_ptr<hal::Cell>> make_ssm_cycle(const io::Scenario& s, const s
   auto cell = cells::SsmCycleCell::create(sim.robot_models().front(), sim.command_modes().front(), p);
   if (!cell) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle: " + cell.error().message);
   const sim::Simulation* simp = &sim;
-  (*cell)->set_truth_source([simp](cells::SsmTruth& t) {
+  std::vector<std::string> props;  // the free items (mannequin, warm case): not people
+  for (const io::ObjectSpec& o : s.objects)
+    if (o.kind == io::ObjectKind::kItem && props.size() < 4) props.push_back(o.id);
+  (*cell)->set_truth_source([simp, props](cells::SsmTruth& t) {
     const sim::HumanBehaviour* h = simp->human();
     t.valid = h != nullptr;
     if (!h) return false;
@@ -94,6 +97,10 @@ Result<std::unique_ptr<hal::Cell>> make_ssm_cycle(const io::Scenario& s, const s
     t.pelvis = sk[sim::HumanJoint::kPelvis];
     t.body_count = std::min<int>(int(t.body.size()), sim::kHumanJointCount);
     for (int j = 0; j < t.body_count; ++j) t.body[std::size_t(j)] = sk.p[std::size_t(j)];
+    t.prop_count = 0;
+    for (const std::string& id : props)
+      if (const std::optional<Iso3> pose = simp->world().object_pose(id))
+        t.props[std::size_t(t.prop_count++)] = pose->translation();
     return true;
   });
   return std::unique_ptr<hal::Cell>(std::move(*cell));
@@ -120,10 +127,9 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
       return make_error(ErrorCode::kInvalidArgument, e.message);
     }
   }
-  return make_error(
-      ErrorCode::kInvalidArgument,
-      s.source + ": cell '" + io::to_string(s.cell) +
-          "' has no implementation yet (implemented: demo, box_filling, occlusion_pick, ssm_cycle); see the issue tracker");
+  return make_error(ErrorCode::kInvalidArgument, s.source + ": cell '" + io::to_string(s.cell) +
+                                                     "' has no implementation yet (implemented: demo, box_filling, "
+                                                     "occlusion_pick, ssm_cycle); see the issue tracker");
 }
 
 }  // namespace cellmate::app

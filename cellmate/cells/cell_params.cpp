@@ -458,6 +458,12 @@ ParamTable<SsmCycleParams> make_ssm_cycle() {
   t.flag("simulated_detector",
          "P08's DT-CNN simulated on the true box with its Table II rates; false: the thermal check alone",
          CM_FIELD(simulated_detector));
+  t.number("sensor_uncertainty", "m",
+           "Z_S of eq. (1): the people sensing's distance uncertainty (P03 Table 3: 0.1067 m)",
+           CM_FIELD(sensor_uncertainty_m), between(0.0, 2.0));
+  t.number("person_min_temperature", "°C",
+           "a cluster colder than this (mean) is not a person: P08's 30 °C (seed 001 L2134); below 40 °C",
+           CM_FIELD(person_min_C), between(0.0, 39.9));
   t.number("kp", "1/s²", "position gain of the computed torque, through the mass matrix (torque mode)", CM_FIELD(kp),
            non_negative());
   t.number("kd", "1/s", "velocity gain of the computed torque, through the mass matrix (torque mode)", CM_FIELD(kd),

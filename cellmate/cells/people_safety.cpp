@@ -131,7 +131,8 @@ void PeopleSafety::oracle_cloud(const hal::TrackedHuman& h) noexcept {
   auto add = [&](const Vec3& a, const Vec3& b) {
     const double len = (b - a).norm();
     const int n = std::max(1, int(std::ceil(len / 0.05)));
-    for (int i = 0; i <= n && n_cloud_ < kMaxPoints; ++i) cloud_[std::size_t(n_cloud_++)] = a + (b - a) * (double(i) / n);
+    for (int i = 0; i <= n && n_cloud_ < kMaxPoints; ++i)
+      cloud_[std::size_t(n_cloud_++)] = a + (b - a) * (double(i) / n);
   };
   const Vec3 neck = 0.5 * (h.shoulder[0] + h.shoulder[1]);
   add(h.head, neck);
@@ -181,10 +182,11 @@ void PeopleSafety::perceive(const hal::CellInputs& in, const FrameTruth& truth) 
   int n_boxes = 0;
   if (p_.simulated_detector && truth.known) {
     perception::PersonBox tb;
-    const bool any = !truth.thermal_box_points.empty() &&
-                     perception::box_of_points(pipeline_.thermal_map().thermal_camera(), truth.thermal_box_points,
-                                               p_.box_pad_px, tb);
-    detector_.set_truth(any ? std::span<const perception::PersonBox>(&tb, 1) : std::span<const perception::PersonBox>{});
+    const bool any =
+        !truth.thermal_box_points.empty() && perception::box_of_points(pipeline_.thermal_map().thermal_camera(),
+                                                                       truth.thermal_box_points, p_.box_pad_px, tb);
+    detector_.set_truth(any ? std::span<const perception::PersonBox>(&tb, 1)
+                            : std::span<const perception::PersonBox>{});
     n_boxes = detector_.detect(cv::Mat(), std::span<perception::PersonBox>(boxes_.data(), boxes_.size()));
     f.boxes = std::span<const perception::PersonBox>(boxes_.data(), std::size_t(n_boxes));
     f.boxes_valid = true;

@@ -111,8 +111,8 @@ class PeopleSafety {
   };
   struct Output {
     std::array<RobotResult, safety::kSsmMaxRobots> robots{};
-    int people = 0;           ///< people of the last frame (plus coasting tracks)
-    int coasting = 0;         ///< of them, held from a confirmed track without a detection
+    int people = 0;    ///< people of the last frame (plus coasting tracks)
+    int coasting = 0;  ///< of them, held from a confirmed track without a detection
     double frame_stamp_s = -1.0;
   };
 

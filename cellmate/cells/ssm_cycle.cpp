@@ -24,8 +24,10 @@ Result<std::unique_ptr<SsmCycleCell>> SsmCycleCell::create(const robot::RobotMod
   pp.background_frames = p.background_frames;
   pp.max_frame_age_s = p.max_frame_age_s;
   pp.simulated_detector = p.simulated_detector;
+  pp.people.person_min_C = p.person_min_C;
   pp.box_pad_px = 3.0;
   pp.ssm.adaptive = p.adaptive;
+  pp.ssm.ssm.sensor_uncertainty_m = p.sensor_uncertainty_m;
   pp.ssm.max_points_age_s = p.max_frame_age_s;
   auto ps = PeopleSafety::create(pp, {model});
   if (!ps) return make_error(ps.error().code, "ssm_cycle: " + ps.error().message);
@@ -84,7 +86,7 @@ void SsmCycleCell::perceive(const hal::CellInputs& in, hal::CellOutputs&) {
   const bool present = pc.z() > pl.params().background.min_depth_m && pc.z() < pl.params().background.max_depth_m &&
                        u >= 0 && u < cam.width && v >= 0 && v < cam.height;
   bool hit = false;
-  bool far = false;
+  bool far = false, prop_hit = false, prop_unchecked = false;
   for (const perception::Person& p : ps_->people()) {
     const double e = (p.centroid.head<2>() - t_.pelvis.head<2>()).norm();
     if (!hit && e < 0.5) {
@@ -94,7 +96,12 @@ void SsmCycleCell::perceive(const hal::CellInputs& in, hal::CellOutputs&) {
       ++fp_;
     }
     far = far || e > 1.0;
+    for (int k = 0; k < t_.prop_count; ++k)
+      if (e > 0.5 && (p.centroid.head<2>() - t_.props[std::size_t(k)].head<2>()).norm() < 0.25)
+        (p.checked ? prop_hit : prop_unchecked) = true;
   }
+  props_as_person_ += prop_hit;
+  props_unchecked_ += prop_unchecked;
   far_frames_ += far;
   for (const perception::ClusterInfo& ci : pl.clusters())
     thermal_rejected_ += ci.verdict == perception::ClusterVerdict::kNotWarm;
@@ -158,7 +165,9 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
   double qd_max = 0.0;
   if (joints_ok) {
     const int w = std::min(n_hist_, kSpeedWindow);
-    if (w > 0 && dt > 0) qd_max = (rs->q - q_hist_[std::size_t((hist_i_ + kSpeedWindow - w) % kSpeedWindow)]).cwiseAbs().maxCoeff() / (w * dt);
+    if (w > 0 && dt > 0)
+      qd_max =
+          (rs->q - q_hist_[std::size_t((hist_i_ + kSpeedWindow - w) % kSpeedWindow)]).cwiseAbs().maxCoeff() / (w * dt);
     q_hist_[std::size_t(hist_i_)] = rs->q;
     hist_i_ = (hist_i_ + 1) % kSpeedWindow;
     n_hist_ = std::min(n_hist_ + 1, kSpeedWindow);
@@ -167,8 +176,10 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
   // protective distance budgets). Moving with k = 0 for longer is motion the robot does not make: pushed by the
   // co-worker or by an object the co-worker moves (the avatar is kinematic: it pushes whatever it touches), counted
   // apart (time_pushed_while_stopped) — the domain of PFL, not SSM.
-  if (so_.k > 0.0) k0_since_ = -1.0;
-  else if (k0_since_ < 0) k0_since_ = in.time_s;
+  if (so_.k > 0.0)
+    k0_since_ = -1.0;
+  else if (k0_since_ < 0)
+    k0_since_ = in.time_s;
   const bool driven = so_.k > 0.0 || in.time_s - k0_since_ < ps_->params().ssm.ssm.stopping_time_s;
   const bool moving = qd_max > p_.standstill_joint_speed && driven;
   if (moving) moving_s_ += dt;
@@ -188,6 +199,9 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
   if (rr.reason == PeopleSafetyReason::kNone && rr.ssm.pair.found && d < 2.0) {
     const double e = std::abs(rr.ssm.pair.distance_m - d);
     err_sum_ += e, ++err_n_, err_max_ = std::max(err_max_, e);
+    const double signed_e = std::isfinite(rr.ssm.pair.distance_m) ? rr.ssm.pair.distance_m - d : kErrHi;
+    const int b = std::clamp(int(std::floor((signed_e - kErrLo) / kErrBin)), 0, int(err_hist_.size()) - 1);
+    ++err_hist_[std::size_t(b)];
   }
   // Latency: the true k (same curve, d_true) leaving 1 against the perceived own k leaving 1.
   if (last_S_ > 0) {
@@ -248,8 +262,24 @@ std::vector<hal::Cell::Metric> SsmCycleCell::metrics() const {
   m.push_back({"present_frames", double(present_frames_), ""});
   m.push_back({"far_people_frames", double(far_frames_), ""});
   m.push_back({"thermal_rejected_clusters", double(thermal_rejected_), ""});
+  m.push_back({"props_taken_as_person", double(props_as_person_), ""});
+  m.push_back({"props_unchecked_as_person", double(props_unchecked_), ""});
   m.push_back({"closest_error_mean", err_n_ ? err_sum_ / double(err_n_) : nan, "m"});
   m.push_back({"closest_error_max", err_n_ ? err_max_ : nan, "m"});
+  // The signed error d_perceived − d_true (> 0: the cell thinks the person farther than they are), its 99th and 99.9th
+  // percentiles: what the sensor uncertainty Z_S of eq. (1) must cover (bins of 1 cm, upper edge reported).
+  for (const double q : {0.99, 0.999}) {
+    double v = nan;
+    long acc = 0;
+    for (std::size_t b = 0; b < err_hist_.size() && err_n_ > 0; ++b) {
+      acc += err_hist_[b];
+      if (double(acc) >= q * double(err_n_)) {
+        v = kErrLo + kErrBin * double(b + 1);
+        break;
+      }
+    }
+    m.push_back({q == 0.99 ? "closest_error_p99" : "closest_error_p999", v, "m"});
+  }
   m.push_back({"latency_mean", lat_n_ ? lat_sum_ / double(lat_n_) : nan, "s"});
   m.push_back({"latency_max", lat_n_ ? lat_max_ : nan, "s"});
   m.push_back({"latency_approaches", double(lat_n_), ""});

@@ -12,10 +12,10 @@
 // matrix: the demo cell's joint-space kd = 40 N·m·s/rad made the Panda's light wrist joints without a hand oscillate
 // at the 1 kHz Nyquist rate — kd·T/I > 2 for joint 7 — which the joint readings showed as ~1.5 rad/s; the
 // simulator's position servo, kp 100 N·m/rad, lags the Panda's path by several cm and kept it moving for ~0.5 s after
-// k = 0 — far beyond the T_S = 0.08 s the protective distance budgets, so the campaign runs in torque mode). noexcept, no allocation (tested:
-// tests/cells/test_ssm_cycle.cpp), never a non-finite command: a bad joint reading holds the last command and
-// demands k = 0. perceive(): PeopleSafety::perceive on the new frame, and the per-frame detection score.
-// The path: the start posture q0 → q0 + a → q0 − a → q0 (a: swing_rad on the first three revolute joints, scaled
+// k = 0 — far beyond the T_S = 0.08 s the protective distance budgets, so the campaign runs in torque mode). noexcept,
+// no allocation (tested: tests/cells/test_ssm_cycle.cpp), never a non-finite command: a bad joint reading holds the
+// last command and demands k = 0. perceive(): PeopleSafety::perceive on the new frame, and the per-frame detection
+// score. The path: the start posture q0 → q0 + a → q0 − a → q0 (a: swing_rad on the first three revolute joints, scaled
 // 1, 0.5, −0.5), one quintic segment of segment_time_s each (zero velocity at the waypoints); a cycle ends when τ
 // reaches the path's end, and the next begins at once with the k the scaler had (q0 at rest: continuous).
 //
@@ -31,6 +31,10 @@
 //     0.5 m (floor plane) of the true pelvis; recall over the frames in which the true pelvis projects into the
 //     fused depth camera's image in its range; thermal_rejected_clusters: clusters the thermal check refused
 //     (cold mannequin, warm notepad); far_people_frames: frames with a person > 1 m from the true pelvis;
+//     props_taken_as_person: frames with a person whose centroid lies within 0.25 m (floor plane) of a prop's true
+//     position (SsmTruth::props: the scenario's free items — the mannequin, the warm case) and 0.5 m from the pelvis,
+//     validated by the checks (Person::checked); props_unchecked_as_person: the same for a prop taken as a person
+//     without evidence — mostly outside the thermal camera's view (PeopleParams::unseen_is_person, the safe side);
 //   closest_error_mean / closest_error_max: |d_perceived − d_true| over the steps with the person within 2 m
 //     (d_perceived: eq. (8), surface points to the covering spheres; d_true: avatar capsules to link capsules — the
 //     two bodies are modelled differently, so this is the error of the distance as the cell sees it);
@@ -63,18 +67,22 @@ struct SsmCycleParams {
   int background_frames = 10;
   double max_frame_age_s = 0.15;
   bool simulated_detector = true;
+  double sensor_uncertainty_m = 0.1067;  ///< Z_S of eq. (1) — seed 001 L1011 (P03 Table 3)
+  double person_min_C = 30.0;            ///< the thermal check's lower bound — seed 001 L2134 (P08: 30–40 °C)
   double kp = 900.0;  ///< 1/s², torque mode: τ = ID(q, q̇, q̈_d + kp (q_d − q) + kd (q̇_d − q̇)) (ω_n = 30 rad/s)
-  double kd = 60.0;   ///< 1/s (critically damped with kp)
+  double kd = 60.0;                                         ///< 1/s (critically damped with kp)
   std::string depth_sensor, depth2_sensor, thermal_sensor;  ///< bound roles
 };
 
 /// What the evaluation knows at this step (ground truth; see the header).
 struct SsmTruth {
   bool valid = false;
-  double distance_m = 0.0;     ///< avatar capsules to robot link capsules
-  Vec3 pelvis = Vec3::Zero();  ///< world
+  double distance_m = 0.0;      ///< avatar capsules to robot link capsules
+  Vec3 pelvis = Vec3::Zero();   ///< world
   std::array<Vec3, 20> body{};  ///< the skeleton's joints (box of the simulated detector)
   int body_count = 0;
+  std::array<Vec3, 4> props{};  ///< where the objects that are not people are (the mannequin, the warm case), world
+  int prop_count = 0;
 };
 using TruthSource = std::function<bool(SsmTruth&)>;
 
@@ -119,8 +127,10 @@ class SsmCycleCell final : public hal::Cell, public SsmSampleSource {
   long violation_steps_ = 0, violations_ = 0;
   bool in_violation_ = false;
   long frames_ = 0, present_frames_ = 0, detected_frames_ = 0, tp_ = 0, fp_ = 0, far_frames_ = 0;
-  long thermal_rejected_ = 0;
+  long thermal_rejected_ = 0, props_as_person_ = 0, props_unchecked_ = 0;
   double err_sum_ = 0.0, err_max_ = 0.0;
+  static constexpr double kErrLo = -0.5, kErrHi = 1.0, kErrBin = 0.01;  ///< signed error histogram, m
+  std::array<long, 150> err_hist_{};
   long err_n_ = 0;
   bool k_true_low_ = false, k_perc_low_ = false;
   double t_true_onset_ = -1.0, t_perc_onset_ = -1e9;

@@ -8,8 +8,8 @@
 namespace cellmate::io {
 
 const std::vector<std::string_view>& cell_names() {
-  static const std::vector<std::string_view> v = {"box_filling", "occlusion_pick", "rzeppa_assembly", "labor_fuselage",
-                                                  "demo",        "ssm_cycle"};
+  static const std::vector<std::string_view> v = {"box_filling",    "occlusion_pick", "rzeppa_assembly",
+                                                  "labor_fuselage", "demo",           "ssm_cycle"};
   return v;
 }
 const std::vector<std::string_view>& object_kind_names() {

@@ -58,7 +58,7 @@ const io::Diagnostic* find(const std::vector<io::Diagnostic>& ds, const std::str
 }
 
 TEST(CellCatalog, EveryDeclarationIsCompleteAndItsDefaultsPassItsOwnCheck) {
-  ASSERT_EQ(app::implemented_cells().size(), 3u);
+  ASSERT_EQ(app::implemented_cells().size(), 4u);
   for (const app::CellDeclaration& c : app::implemented_cells()) {
     std::set<std::string> names;
     EXPECT_FALSE(c.params->empty()) << c.name;
@@ -167,7 +167,7 @@ TEST(CellCatalog, ABoxFillingScenarioWithoutRobotObjectsOrSensorsIsRefused) {
 TEST(CellCatalog, ACellWithoutImplementationIsRefusedAtItsName) {
   const auto ds = check_text("name: r\ncell: rzeppa_assembly\nduration: 10\n");
   ASSERT_EQ(ds.size(), 1u) << all(ds);
-  EXPECT_NE(ds[0].message.find("has no implementation yet; implemented: box_filling, occlusion_pick, demo"),
+  EXPECT_NE(ds[0].message.find("has no implementation yet; implemented: box_filling, occlusion_pick, ssm_cycle, demo"),
             std::string::npos)
       << ds[0].message;
   EXPECT_EQ(ds[0].line, 2);

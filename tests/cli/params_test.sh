@@ -12,7 +12,7 @@ pass() { echo "ok: $1"; }
 fail() { echo "FAIL: $1"; fails=$((fails + 1)); }
 
 cells=$("$cellmate" params --json | python3 -c 'import json,sys; print(" ".join(c["cell"] for c in json.load(sys.stdin)))')
-[ "$cells" = "box_filling occlusion_pick demo" ] && pass "params --json lists the cells" || fail "cells: $cells"
+[ "$cells" = "box_filling occlusion_pick ssm_cycle demo" ] && pass "params --json lists the cells" || fail "cells: $cells"
 for c in $cells; do
   if "$cellmate" params "$c" --markdown | diff -u "$root/docs/params/$c.md" - > "$work/diff"; then
     pass "docs/params/$c.md is current"
