@@ -5,7 +5,7 @@
 #   - the closed loop works: the robot slowed and stopped while the co-worker was near (time reduced and stopped),
 #     and resumed (a full cycle done, time moving);
 #   - no step with the ground-truth distance d < S while the robot moved (measured at seed 1 with the scenario's
-#     Z_S = 0.45 m: 0 moments, min d − S 0.10 m; docs/results/ssm_campaign_50.md);
+#     Z_S = 0.45 m: 0 moments, min d − S 0.10 m; docs/results/ssm_campaign_50seeds.md);
 #   - the cold mannequin and the 28 °C case never passed the checks as a person (props_taken_as_person 0), and the
 #     thermal check refused clusters (thermal_rejected_clusters > 0); the mannequin is taken as a person without
 #     evidence while the belt carries it out of the thermal camera's view (props_unchecked_as_person, printed: the
