@@ -12,6 +12,9 @@
 #     pipeline's safe side, unseen_is_person);
 #   - the pipeline saw the co-worker: per-frame precision ≥ 0.95, recall ≥ 0.7; the closest-distance error ≤ 0.1 m
 #     on average; no command refused.
+# Then once more with --supervisor: the supervisor gets the cell's SSM samples (SupervisedCell reads a
+# cells::SsmSampleSource): a protective stop on the SSM input fault while the background is learned, then an
+# "ssm stop (d … <= S …)" stop, and the robot resumes (a cycle done).
 #   bash ssm_cycle.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"
 lib_init ssm_cycle "$@"
@@ -32,5 +35,14 @@ expect(m["detection_precision"] >= 0.95 and m["detection_recall"] >= 0.7,
        "the co-worker perceived: precision {m['detection_precision']:.3f}, recall {m['detection_recall']:.3f}")
 expect(m["closest_error_mean"] <= 0.1, "closest-distance error {m['closest_error_mean']:.3f} m")
 expect(o["refused_commands"] == 0, "no command refused")
+PY
+run_scenario "$root/scenarios/ssm_campaign.yaml" "$work/sup" --seed 1 --supervisor --no-log --no-report
+summary_check "$work/sup" <<'PY'
+se = [e["text"] for e in j.get("safety_events", [])]
+note("supervisor: {m['supervisor_arm_stops']:.0f} stops, {m['supervisor_arm_time_stopped']:.1f} s stopped; "
+     "first events: {se[:3]}")
+expect(se and "protective stop: ssm input fault" in se[0], "stopped on the SSM input fault at the start")
+expect(any("protective stop: ssm stop (d " in t for t in se), "an SSM stop (d <= S) from the cell's samples")
+expect(m["cycles"] >= 1, "resumed behind the supervisor: {m['cycles']:.0f} cycles")
 PY
 lib_finish
