@@ -31,7 +31,10 @@
 //    of frames at P08's rate). A person does not vanish for one frame: while a confirmed track has no detection
 //    (at most its tracker's max_missing_s, 0.5 s), its last points are kept, shifted by the track's velocity times
 //    the time since they were seen (P08 gives no rule; the tracker's prediction is the natural one). The
-//    monitor's cloud is then the people of this frame plus the coasting tracks' points.
+//    monitor's cloud is then the people of this frame plus the coasting tracks' points (at most
+//    kMaxPoints / kMaxPersonTracks = 2500 held per track: a larger person is held in part).
+//  - The thermal frame is the newest one the inputs hold, whatever its age (a thermal camera slower than the depth
+//    cameras pairs an older temperature with a newer cloud); only the fused depth camera's age is watched. Weak.
 //  - p̂_H, ṗ̂_H for eqs. (13), (14) and the fuzzy α: P08 filters the closest point P_H itself (L2184); here the
 //    tracker tracks cluster centroids (a steadier measurement than a closest point that jumps across the body),
 //    and the estimate given to the monitor is this robot's previous P_H with the velocity of the confirmed track
