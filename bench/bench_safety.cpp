@@ -162,7 +162,7 @@ void speed_factor_and_scaling(benchmark::State& st) {
     const double S = protective_distance_adaptive(p, 0.8, 1.2, 0.4).total_m;
     const double d = S * (0.9 + 1.2 * ((h++ & 1023) / 1023.0));
     scaler.step(speed_factor(d, S, p.nu * S, p.blend), out);
-    if (out.reason == ScalingReason::kFinished) scaler.reset(0.0, out.k);
+    if (out.reason == TimeScalingReason::kFinished) scaler.reset(0.0, out.k);
     benchmark::DoNotOptimize(out.q);
   }
 }

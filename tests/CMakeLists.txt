@@ -279,6 +279,11 @@ if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(box_reorganize_short box_reorganize_scenario.sh CAMPAIGN)
 endif()
 
+# Seed 001 P01's cell: three robots carry a load past an operator (scaling, impedance, return; ~8 s).
+if(NOT CELLMATE_SANITIZE)
+  cellmate_scenario_test(team_carry team_carry.sh)
+endif()
+
 # Seed 001's SSM in a closed loop: the perceived co-worker slows and stops the robot, no d < S while it moves (32 s).
 if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(ssm_cycle ssm_cycle.sh)

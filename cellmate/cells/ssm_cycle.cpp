@@ -124,7 +124,7 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
   if (scaler_) {
     scaler_->step(k, so_);
     if (so_.q.allFinite() && so_.q.size() == model_.dof()) q_cmd_ = so_.q;
-    if (so_.reason == safety::ScalingReason::kFinished) {
+    if (so_.reason == safety::TimeScalingReason::kFinished) {
       ++cycles_;
       cycle_time_sum_ += in.time_s - cycle_start_;
       cycle_start_ = in.time_s;

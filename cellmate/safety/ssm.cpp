@@ -626,11 +626,11 @@ void PathTimeScaler::reset(double tau_s, double k0) noexcept {
 }
 
 void PathTimeScaler::step(double k_demand, Output& out) noexcept {
-  out.reason = ScalingReason::kNone;
+  out.reason = TimeScalingReason::kNone;
   double want = k_demand;
   if (!std::isfinite(want)) {
     want = 0.0;
-    out.reason = ScalingReason::kNonFiniteFactor;
+    out.reason = TimeScalingReason::kNonFiniteFactor;
   }
   want = std::clamp(want, 0.0, 1.0);
   const double Tc = params_ok_ ? p_.control_period_s : 1.0;
@@ -646,7 +646,7 @@ void PathTimeScaler::step(double k_demand, Output& out) noexcept {
   if (finished) {
     out.dq.setZero(path_.dof());
     out.ddq.setZero(path_.dof());
-    if (out.reason == ScalingReason::kNone) out.reason = ScalingReason::kFinished;
+    if (out.reason == TimeScalingReason::kNone) out.reason = TimeScalingReason::kFinished;
   } else {
     out.dq = dq4 * k;                        // eq. (20)
     out.ddq = dd5 * (k * k) + dq4 * k_rate;  // its time derivative
