@@ -125,6 +125,9 @@ const std::vector<CellDeclaration>& implemented_cells() {
       {io::CellType::kTeamCarry, "team_carry",
        "seed 001 P01: mobile manipulators carry one load; trajectory scaling, then impedance, keep F >= F_min",
        &cells::team_carry_params().params(), &cells::team_carry_params().roles()},
+      {io::CellType::kSsmCycle, "ssm_cycle",
+       "seed 001: a robot on a cyclic path slowed and stopped by the people it perceives (P08 SSM, eqs. (1)-(2))",
+       &cells::ssm_cycle_params().params(), &cells::ssm_cycle_params().roles()},
       {io::CellType::kDemo, "demo", "every robot swings through waypoints, slowing and stopping for the co-worker",
        &cells::demo_params().params(), &cells::demo_params().roles()},
   };

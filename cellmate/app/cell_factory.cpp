@@ -14,6 +14,7 @@
 #include "cellmate/core/se3.hpp"
 #include "cellmate/perception/conveyor.hpp"
 #include "cellmate/sim/cell_world.hpp"
+#include "cellmate/sim/human.hpp"
 
 namespace cellmate::app {
 
@@ -104,6 +105,40 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   return std::unique_ptr<hal::Cell>(std::move(*cell));
 }
 
+// seed 001's SSM cycle: the parameters and bound cameras, and the evaluation's truth from the simulator (the true
+// avatar–robot distance and the avatar's skeleton: metrics and the simulated detector's true box, never control).
+Result<std::unique_ptr<hal::Cell>> make_ssm_cycle(const io::Scenario& s, const sim::Simulation& sim) {
+  cells::SsmCycleParams p;
+  const auto& table = cells::ssm_cycle_params();
+  const std::map<std::string, std::string> bound = resolve_roles(s, table.roles());
+  if (std::string why = table.apply(p, s.params, bound); !why.empty())
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle: " + why);
+  if (sim.robot_models().size() != 1)
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle needs exactly one robot");
+  auto cell = cells::SsmCycleCell::create(sim.robot_models().front(), sim.command_modes().front(), p);
+  if (!cell) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle: " + cell.error().message);
+  const sim::Simulation* simp = &sim;
+  std::vector<std::string> props;  // the free items (mannequin, warm case): not people
+  for (const io::ObjectSpec& o : s.objects)
+    if (o.kind == io::ObjectKind::kItem && props.size() < 4) props.push_back(o.id);
+  (*cell)->set_truth_source([simp, props](cells::SsmTruth& t) {
+    const sim::HumanBehaviour* h = simp->human();
+    t.valid = h != nullptr;
+    if (!h) return false;
+    t.distance_m = simp->human_robot_distance();
+    const sim::Skeleton& sk = h->skeleton();
+    t.pelvis = sk[sim::HumanJoint::kPelvis];
+    t.body_count = std::min<int>(int(t.body.size()), sim::kHumanJointCount);
+    for (int j = 0; j < t.body_count; ++j) t.body[std::size_t(j)] = sk.p[std::size_t(j)];
+    t.prop_count = 0;
+    for (const std::string& id : props)
+      if (const std::optional<Iso3> pose = simp->world().object_pose(id))
+        t.props[std::size_t(t.prop_count++)] = pose->translation();
+    return true;
+  });
+  return std::unique_ptr<hal::Cell>(std::move(*cell));
+}
+
 }  // namespace
 
 Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
@@ -123,6 +158,7 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
       return make_error(ErrorCode::kInvalidArgument, s.source + ": cell team_carry: " + why);
     return std::unique_ptr<hal::Cell>(std::make_unique<cells::TeamCarryCell>(sim.robot_models(), p));
   }
+  if (s.cell == io::CellType::kSsmCycle) return make_ssm_cycle(s, sim);
   if (s.cell == io::CellType::kOcclusionPick) {
     try {
       return make_occlusion_pick(s, sim);
@@ -132,7 +168,7 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
   }
   return make_error(ErrorCode::kInvalidArgument, s.source + ": cell '" + io::to_string(s.cell) +
                                                      "' has no implementation yet (implemented: demo, box_filling, "
-                                                     "occlusion_pick, team_carry); see the issue tracker");
+                                                     "occlusion_pick, team_carry, ssm_cycle); see the issue tracker");
 }
 
 }  // namespace cellmate::app

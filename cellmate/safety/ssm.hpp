@@ -375,7 +375,7 @@ struct TimeScalingParams {
 };
 Status validate(const TimeScalingParams& p);
 
-enum class ScalingReason : std::uint8_t {
+enum class TimeScalingReason : std::uint8_t {
   kNone,
   kNonFiniteFactor,  ///< the demanded k was NaN/Inf: taken as 0 (the applied k falls at the fall rate)
   kFinished,         ///< τ reached the end of the path: q holds the last point
@@ -388,7 +388,7 @@ class PathTimeScaler {
     JointVector q, dq, ddq;  ///< q_h = p5(τ_h), q̇_h = p4(τ_h) k_h (eq. (20)), q̈_h = p5''(τ_h) k_h² + p4(τ_h) k̇_h
     double tau_s = 0.0;      ///< τ_h
     double k = 1.0;          ///< k_h as applied (rate-limited, in [0, 1])
-    ScalingReason reason = ScalingReason::kNone;
+    TimeScalingReason reason = TimeScalingReason::kNone;
   };
   /// The path is copied; τ starts at its start. Check validate(params) first (invalid params: every k is 0).
   PathTimeScaler(QuinticPath path, const TimeScalingParams& params = {});

@@ -696,7 +696,7 @@ TEST(TimeScaling, TheScaledTrajectoryKeepsThePath) {
   do {
     s.step(0.5, o);
     ++steps;
-  } while (o.reason != ScalingReason::kFinished);
+  } while (o.reason != TimeScalingReason::kFinished);
   EXPECT_NEAR(steps, 351, 1);  // τ advances 0.01 s per step: 350 steps to 3.5 s (+1 for the end sample, ±1 rounding)
 
   // A dense sampling of the unscaled path (1 ms), and the largest gap between its samples.
@@ -717,7 +717,7 @@ TEST(TimeScaling, TheScaledTrajectoryKeepsThePath) {
     for (const JointVector& d : dense) best = std::min(best, (o.q - d).norm());
     ASSERT_LE(best, gap) << h;
     path.eval(o.tau_s, q, dq, ddq);
-    if (o.reason != ScalingReason::kFinished) {
+    if (o.reason != TimeScalingReason::kFinished) {
       ASSERT_LT((o.dq - dq * o.k).norm(), 1e-12);
     }
   }
@@ -745,7 +745,7 @@ TEST(TimeScaling, ZeroFactorHoldsThePosition) {
   PathTimeScaler n(task());
   for (int h = 0; h < 60; ++h) n.step(1.0, o);
   n.step(kNaN, o);
-  EXPECT_EQ(o.reason, ScalingReason::kNonFiniteFactor);
+  EXPECT_EQ(o.reason, TimeScalingReason::kNonFiniteFactor);
   EXPECT_NEAR(o.k, 1.0 - 12.5 * 0.02, 1e-12);
 }
 
@@ -773,7 +773,7 @@ TEST(TimeScaling, VelocityStaysContinuousWithinTheBound) {
     for (int h = 1; h < 800; ++h) {
       if (h % 9 == 0) k = rng.uniform() < 0.4 ? 0.0 : 1.0;  // hard steps in the demand
       s.step(k, o);
-      if (o.reason == ScalingReason::kFinished) break;
+      if (o.reason == TimeScalingReason::kFinished) break;
       for (int j = 0; j < 3; ++j) {
         worst = std::max(worst, std::abs(o.dq[j] - prev.dq[j]) / bound[j]);
         if (check_fd) {
