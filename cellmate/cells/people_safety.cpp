@@ -18,6 +18,8 @@ const char* to_string(PeopleSafetyReason r) noexcept {
       return "no camera frame";
     case PeopleSafetyReason::kStaleFrame:
       return "stale frame";
+    case PeopleSafetyReason::kStaleCompanion:
+      return "another bound camera's frame is missing or stale";
     case PeopleSafetyReason::kPipelineInvalid:
       return "people pipeline not valid";
     case PeopleSafetyReason::kOracleInvalid:
@@ -167,6 +169,15 @@ void PeopleSafety::perceive(const hal::CellInputs& in, const FrameTruth& truth) 
     if (++bg_frames_ >= p_.background_frames && !pipeline_.finish_background()) build_failed_ = true;
     return;
   }
+  // Every other bound camera's newest frame valid and at most max_frame_age_s behind the fused one (see the header).
+  const auto behind = [&](const std::string& id) {
+    const int i = find_image(in, id);
+    return i < 0 || !in.images[std::size_t(i)].valid ||
+           !(v0.stamp_s - in.images[std::size_t(i)].stamp_s <= p_.max_frame_age_s);
+  };
+  companion_stale_ = behind(p_.thermal_sensor);
+  for (std::size_t c = 1; c < p_.depth_sensors.size(); ++c)
+    companion_stale_ = companion_stale_ || behind(p_.depth_sensors[c]);
   // The detector's boxes (simulated on the true box; see the header).
   const int t = find_image(in, p_.thermal_sensor);
   perception::ThermalSpan ts;
@@ -267,6 +278,8 @@ void PeopleSafety::step(const hal::CellInputs& in, Output& out) noexcept {
     cloud_reason = PeopleSafetyReason::kLearningBackground;
   } else if (frames_ == 0) {
     cloud_reason = PeopleSafetyReason::kNoFrame;
+  } else if (companion_stale_) {
+    cloud_reason = PeopleSafetyReason::kStaleCompanion;
   } else if (!pipeline_valid_) {
     cloud_reason = PeopleSafetyReason::kPipelineInvalid;
   }

@@ -33,8 +33,10 @@
 //    the time since they were seen (P08 gives no rule; the tracker's prediction is the natural one). The
 //    monitor's cloud is then the people of this frame plus the coasting tracks' points (at most
 //    kMaxPoints / kMaxPersonTracks = 2500 held per track: a larger person is held in part).
-//  - The thermal frame is the newest one the inputs hold, whatever its age (a thermal camera slower than the depth
-//    cameras pairs an older temperature with a newer cloud); only the fused depth camera's age is watched. Weak.
+//  - The thermal frame and the other depth cameras' frames are the newest ones the inputs hold; each must be at most
+//    max_frame_age_s older than the fused depth frame (and valid), else the frame set is stale and every k = 0
+//    (kStaleCompanion): a frozen thermal camera would pair old temperatures with a new cloud, a frozen second depth
+//    camera hide whoever stands in its part of the cell.
 //  - p̂_H, ṗ̂_H for eqs. (13), (14) and the fuzzy α: P08 filters the closest point P_H itself (L2184); here the
 //    tracker tracks cluster centroids (a steadier measurement than a closest point that jumps across the body),
 //    and the estimate given to the monitor is this robot's previous P_H with the velocity of the confirmed track
@@ -72,6 +74,7 @@ enum class PeopleSafetyReason : std::uint8_t {
   kLearningBackground,  ///< the background is not learned yet: k = 0
   kNoFrame,             ///< a bound camera never delivered (or not in the inputs): k = 0
   kStaleFrame,          ///< the newest depth frame (oracle: skeleton) is older than max_frame_age_s: k = 0
+  kStaleCompanion,      ///< another bound camera's newest frame is missing or max_frame_age_s behind the fused one
   kPipelineInvalid,     ///< the pipeline made no statement about people: k = 0
   kOracleInvalid,       ///< the oracle skeleton is not valid or not finite: k = 0
   kPipelineError,       ///< the pipeline could not be built from the frames (wrong sizes, intrinsics): k = 0
@@ -171,6 +174,7 @@ class PeopleSafety {
   std::vector<Vec3> cloud_;
   int n_cloud_ = 0, n_people_ = 0, n_coasting_ = 0;
   bool pipeline_valid_ = false;
+  bool companion_stale_ = false;  ///< the last frame set had a missing or stale thermal or second depth frame
   long frames_ = 0;
   std::array<safety::SsmMonitor::HumanEstimate, safety::kSsmMaxRobots> estimate_{};
   safety::SsmMonitor::Output ssm_out_;

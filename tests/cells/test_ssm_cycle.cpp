@@ -27,6 +27,7 @@ struct Rig {
   std::vector<float> depth = std::vector<float>(kW * kH, float(kCamZ));
   std::vector<float> thermal = std::vector<float>(kW * kH, 22.0f);
   double next_frame = 0.0;
+  bool freeze_thermal = false;  ///< the thermal camera stops delivering (its last frame stays in the inputs)
 
   explicit Rig(PeopleSource source = PeopleSource::kPerceived) {
     model = robot::builtin_robot("panda")->with_base([] {
@@ -89,7 +90,8 @@ struct Rig {
     in.time_s += in.period_s;
     in.robots[0].stamp_s = in.time_s;
     if (frames && in.time_s >= next_frame) {
-      for (hal::ImageView& v : in.images) v.valid = true, v.stamp_s = in.time_s;
+      for (hal::ImageView& v : in.images)
+        if (!(freeze_thermal && v.sensor_id == "thermal")) v.valid = true, v.stamp_s = in.time_s;
       next_frame = in.time_s + 0.033;
       cell->perceive(in, out);
     }
@@ -151,6 +153,28 @@ TEST(SsmCycle, PerceivedPersonFarRunsNearStopsColdBlockIsNoPersonStaleStops) {
   rig.run(0.2, false);  // the cameras stop delivering
   EXPECT_EQ(rig.r().reason, PeopleSafetyReason::kStaleFrame);
   EXPECT_EQ(rig.r().k, 0.0);
+}
+
+// A thermal camera that stops delivering while the depth camera goes on: its last frame would pair old temperatures
+// with a new cloud — the frame set is stale, k = 0 with the reason, and k comes back when it delivers again.
+TEST(SsmCycle, AFrozenThermalCameraStops) {
+  Rig rig;
+  rig.scene(false);
+  rig.run(0.7);
+  ASSERT_EQ(rig.r().reason, PeopleSafetyReason::kNone);
+  EXPECT_EQ(rig.r().k, 1.0);
+  rig.freeze_thermal = true;
+  rig.run(0.1);  // within max_frame_age_s (0.15 s): still fresh enough
+  EXPECT_EQ(rig.r().reason, PeopleSafetyReason::kNone);
+  rig.run(0.2);
+  EXPECT_EQ(rig.r().reason, PeopleSafetyReason::kStaleCompanion);
+  EXPECT_EQ(rig.r().k, 0.0);
+  EXPECT_TRUE(rig.r().sample.present);
+  EXPECT_EQ(rig.r().sample.speed_factor, 0.0);
+  rig.freeze_thermal = false;
+  rig.run(0.1);
+  EXPECT_EQ(rig.r().reason, PeopleSafetyReason::kNone);
+  EXPECT_EQ(rig.r().k, 1.0);
 }
 
 TEST(SsmCycle, OracleSkeleton) {
