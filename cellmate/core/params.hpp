@@ -83,6 +83,8 @@ struct RoleInfo {
 };
 
 /// The declaration of one cell's parameters and roles over its params struct P, and how each sets a field.
+// The defaults are emplaced into ParamInfo::default_value, not assigned from a temporary ParamValue: GCC 12 at -O1
+// with ASan flagged the temporary's moved-from vector member as maybe-uninitialized (-Werror, team_carry's table).
 template <class P>
 class ParamTable {
  public:
@@ -92,26 +94,26 @@ class ParamTable {
   template <class F>  // F: P& -> double&
   ParamTable& number(std::string name, std::string unit, std::string doc, F field, ParamRange r = {}) {
     ParamInfo i{std::move(name), ParamType::kNumber, std::move(unit), std::move(doc), r, 0, {}, {}};
-    i.default_value = ParamValue(field(defaults_));
+    i.default_value.emplace(std::in_place_type<double>, field(defaults_));
     return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = std::get<double>(v); });
   }
   template <class F>  // F: P& -> int&
   ParamTable& integer(std::string name, std::string unit, std::string doc, F field, ParamRange r = {}) {
     ParamInfo i{std::move(name), ParamType::kInteger, std::move(unit), std::move(doc), r, 0, {}, {}};
-    i.default_value = ParamValue(double(field(defaults_)));
+    i.default_value.emplace(std::in_place_type<double>, double(field(defaults_)));
     return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = int(std::get<double>(v)); });
   }
   template <class F>  // F: P& -> bool&
   ParamTable& flag(std::string name, std::string doc, F field) {
     ParamInfo i{std::move(name), ParamType::kBool, "", std::move(doc), {}, 0, {}, {}};
-    i.default_value = ParamValue(bool(field(defaults_)));
+    i.default_value.emplace(std::in_place_type<bool>, bool(field(defaults_)));
     return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = std::get<bool>(v); });
   }
   template <class F>  // F: P& -> Eigen fixed-size vector& (Vec2, Vec3, …)
   ParamTable& vec(std::string name, std::string unit, std::string doc, F field, ParamRange r = {}) {
     auto& d = field(defaults_);
     ParamInfo i{std::move(name), ParamType::kVector, std::move(unit), std::move(doc), r, int(d.size()), {}, {}};
-    i.default_value = ParamValue(std::vector<double>(d.data(), d.data() + d.size()));
+    i.default_value.emplace(std::in_place_type<std::vector<double>>, d.data(), d.data() + d.size());
     return add(std::move(i), [field](P& p, const ParamValue& v) {
       const auto& xs = std::get<std::vector<double>>(v);
       auto& dst = field(p);
@@ -122,7 +124,7 @@ class ParamTable {
   ParamTable& optional_vec(std::string name, std::string unit, std::string doc, int size, F field, ParamRange r = {}) {
     ParamInfo i{std::move(name), ParamType::kVector, std::move(unit), std::move(doc), r, size, {}, {}};
     if (const auto& d = field(defaults_))
-      i.default_value = ParamValue(std::vector<double>(d->data(), d->data() + size));
+      i.default_value.emplace(std::in_place_type<std::vector<double>>, d->data(), d->data() + size);
     return add(std::move(i), [field](P& p, const ParamValue& v) {
       const auto& xs = std::get<std::vector<double>>(v);
       auto& dst = field(p);
@@ -133,7 +135,7 @@ class ParamTable {
   template <class F>  // F: P& -> std::optional<double>&; unset unless given
   ParamTable& optional_number(std::string name, std::string unit, std::string doc, F field, ParamRange r = {}) {
     ParamInfo i{std::move(name), ParamType::kNumber, std::move(unit), std::move(doc), r, 0, {}, {}};
-    if (const auto& d = field(defaults_)) i.default_value = ParamValue(*d);
+    if (const auto& d = field(defaults_)) i.default_value.emplace(std::in_place_type<double>, *d);
     return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = std::get<double>(v); });
   }
   /// A list of numbers (size as in ParamType::kVector); `whole`: every element a whole number.
@@ -141,14 +143,14 @@ class ParamTable {
   ParamTable& numbers(std::string name, std::string unit, std::string doc, int size, F field, ParamRange r = {},
                       bool whole = false) {
     ParamInfo i{std::move(name), ParamType::kVector, std::move(unit), std::move(doc), r, size, {}, {}, whole};
-    if (!field(defaults_).empty()) i.default_value = ParamValue(field(defaults_));
+    if (!field(defaults_).empty()) i.default_value.emplace(std::in_place_type<std::vector<double>>, field(defaults_));
     return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = std::get<std::vector<double>>(v); });
   }
   /// One of `choices`; `get` names the default's choice, `set` stores a checked choice.
   ParamTable& choice(std::string name, std::string doc, std::vector<std::string> choices,
                      std::function<std::string(const P&)> get, std::function<void(P&, const std::string&)> set) {
     ParamInfo i{std::move(name), ParamType::kChoice, "", std::move(doc), {}, 0, std::move(choices), {}};
-    i.default_value = ParamValue(get(defaults_));
+    i.default_value.emplace(std::in_place_type<std::string>, get(defaults_));
     return add(std::move(i), [set](P& p, const ParamValue& v) { set(p, std::get<std::string>(v)); });
   }
   /// Anything else: the declaration as given (its default_value from the defaults, or none) and how to set it.
