@@ -153,6 +153,7 @@ bindings:                            # the cell's roles (`cellmate params box_fi
   conveyor: conveyor_marker
 
 params:
+  people_source: oracle                 # no co-worker in this experiment: nobody to perceive (no people cameras)
   depth_stride: 2                    # the 640×480 depth frame read at 320×240 (as box_filling.yaml)
   item_diameter: 0.06
   item_height: 0.05

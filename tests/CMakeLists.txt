@@ -29,7 +29,7 @@ set(CELLMATE_TEST_COSTS
   scenario.box_filling_fig10 109
   scenario.box_reorganize_short 104
   scenario.box_filling_slip 104
-  scenario.box_filling_short 85
+  scenario.box_filling_short 140
   scenario.box_filling_snatched 82
   report.browser 59
   scenario.box_filling_stiff_short 54
@@ -249,7 +249,8 @@ function(cellmate_scenario_test name script)
   set_tests_properties(scenario.${name} PROPERTIES TIMEOUT 900 LABELS ${label})
 endfunction()
 
-# Seed 000's cell, shortened (30 s simulated, ~1 min): items placed, none lost.
+# Seed 000's cell, shortened (50 s simulated, ~1.5 min; the perceived co-worker slows the first cycle): items placed,
+# none lost, the co-worker perceived.
 if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(box_filling_short box_filling_scenario.sh)
   cellmate_scenario_test(box_filling_stiff_short box_filling_scenario.sh box_filling_stiff CAMPAIGN)

@@ -57,6 +57,19 @@ void box_filling_rules(const io::Scenario& s, const std::map<std::string, std::s
     out.push_back(io::diagnostic_at(s, "cell",
                                     "cell box_filling fills from a conveyor: it needs a marker object for "
                                     "role 'conveyor' (or params: reorganize: true)"));
+  // People through seed 001's pipeline (the default) need its cameras; the oracle is chosen explicitly.
+  const auto ps = s.params.find("people_source");
+  const bool oracle = ps != s.params.end() && std::holds_alternative<std::string>(ps->second) &&
+                      std::get<std::string>(ps->second) == "oracle";
+  if (!oracle)
+    for (const char* role : {"people_depth", "people_thermal"})
+      if (!bound.count(role) && !s.bindings.count(role))
+        out.push_back(io::diagnostic_at(
+            s, "cell",
+            std::string("cell box_filling sees the co-worker through seed 001's people pipeline (people_source: "
+                        "perceived, the default): it needs a ") +
+                (std::string(role) == "people_depth" ? "depth" : "thermal") + " camera for role '" + role +
+                "' (or params: people_source: oracle, the tracked skeleton)"));
   if (const auto a = bound.find("arm"); a != bound.end())
     for (const io::RobotSpec& r : s.robots)
       if (r.id == a->second) {
@@ -154,9 +167,11 @@ std::map<std::string, std::string> resolve_roles(const io::Scenario& s, const st
     const auto e = std::find_if(all.begin(), all.end(), [&](const Entity& x) { return x.id == b->second; });
     const std::string at = "bindings." + r.name + "=";
     if (e == all.end()) {
-      std::vector<std::string_view> ids;
+      std::vector<std::string_view> ids;  // what it could be: of its kind, and not bound to another role
       for (const Entity& x : all)
-        if (accepts(r, x)) ids.push_back(x.id);
+        if (accepts(r, x) && std::none_of(s.bindings.begin(), s.bindings.end(),
+                                          [&](const auto& kv) { return kv.first != r.name && kv.second == x.id; }))
+          ids.push_back(x.id);
       std::string hint = did_you_mean(b->second, ids);
       if (hint.empty() && !ids.empty())
         hint = " (" + std::string(ids.size() == 1 ? "the one" : "the") + " candidate" + (ids.size() == 1 ? "" : "s") +

@@ -45,6 +45,30 @@ std::optional<Vec3> pick_point_on_conveyor(const io::Scenario& s, const io::Obje
 
 namespace {
 
+// The evaluation's truth about people from the simulator (the true avatar–robot distance, the avatar's skeleton, the
+// first free items as props): for metrics and the simulated detector's true box, never for control.
+cells::PeopleTruthSource people_truth_source(const io::Scenario& s, const sim::Simulation& sim) {
+  const sim::Simulation* simp = &sim;
+  std::vector<std::string> props;  // the free items (mannequin, warm case): not people
+  for (const io::ObjectSpec& o : s.objects)
+    if (o.kind == io::ObjectKind::kItem && props.size() < 4) props.push_back(o.id);
+  return [simp, props](cells::PeopleTruth& t) {
+    const sim::HumanBehaviour* h = simp->human();
+    t.valid = h != nullptr;
+    if (!h) return false;
+    t.distance_m = simp->human_robot_distance();
+    const sim::Skeleton& sk = h->skeleton();
+    t.pelvis = sk[sim::HumanJoint::kPelvis];
+    t.body_count = std::min<int>(int(t.body.size()), sim::kHumanJointCount);
+    for (int j = 0; j < t.body_count; ++j) t.body[std::size_t(j)] = sk.p[std::size_t(j)];
+    t.prop_count = 0;
+    for (const std::string& id : props)
+      if (const std::optional<Iso3> pose = simp->world().object_pose(id))
+        t.props[std::size_t(t.prop_count++)] = pose->translation();
+    return true;
+  };
+}
+
 // seed 000's cell: parameters from the scenario's params, the box and the conveyor marker from its objects, the
 // tool (TCP, gripper mass) from the simulated world — what an integrator would read from the cell's drawings.
 Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const sim::Simulation& sim) {
@@ -102,6 +126,7 @@ Result<std::unique_ptr<hal::Cell>> make_box_filling(const io::Scenario& s, const
   p.payload.inertia = pl.inertia;
   auto cell = cells::BoxFillingCell::create(sim.robot_models().front(), p);
   if (!cell) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell box_filling: " + cell.error().message);
+  (*cell)->set_truth_source(people_truth_source(s, sim));
   return std::unique_ptr<hal::Cell>(std::move(*cell));
 }
 
@@ -117,25 +142,7 @@ Result<std::unique_ptr<hal::Cell>> make_ssm_cycle(const io::Scenario& s, const s
     return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle needs exactly one robot");
   auto cell = cells::SsmCycleCell::create(sim.robot_models().front(), sim.command_modes().front(), p);
   if (!cell) return make_error(ErrorCode::kInvalidArgument, s.source + ": cell ssm_cycle: " + cell.error().message);
-  const sim::Simulation* simp = &sim;
-  std::vector<std::string> props;  // the free items (mannequin, warm case): not people
-  for (const io::ObjectSpec& o : s.objects)
-    if (o.kind == io::ObjectKind::kItem && props.size() < 4) props.push_back(o.id);
-  (*cell)->set_truth_source([simp, props](cells::SsmTruth& t) {
-    const sim::HumanBehaviour* h = simp->human();
-    t.valid = h != nullptr;
-    if (!h) return false;
-    t.distance_m = simp->human_robot_distance();
-    const sim::Skeleton& sk = h->skeleton();
-    t.pelvis = sk[sim::HumanJoint::kPelvis];
-    t.body_count = std::min<int>(int(t.body.size()), sim::kHumanJointCount);
-    for (int j = 0; j < t.body_count; ++j) t.body[std::size_t(j)] = sk.p[std::size_t(j)];
-    t.prop_count = 0;
-    for (const std::string& id : props)
-      if (const std::optional<Iso3> pose = simp->world().object_pose(id))
-        t.props[std::size_t(t.prop_count++)] = pose->translation();
-    return true;
-  });
+  (*cell)->set_truth_source(people_truth_source(s, sim));
   return std::unique_ptr<hal::Cell>(std::move(*cell));
 }
 

@@ -210,8 +210,37 @@ Result<std::unique_ptr<BoxFillingCell>> BoxFillingCell::create(const robot::Robo
   if (!grasp) return make_error(ErrorCode::kInvalidArgument, "box_filling: " + grasp.error().message);
   auto measurer = perception::BoxMeasurer::create(p.box_measurer);
   if (!measurer) return make_error(ErrorCode::kInvalidArgument, "box_filling: " + measurer.error().message);
-  return std::unique_ptr<BoxFillingCell>(new BoxFillingCell(m, p, std::move(*parts), std::move(*measurer),
-                                                            std::move(*conv), std::move(*sep), *guard, *grasp));
+  // The people (people_source): the detection pipeline on the people cameras, watching the arm with its TCP.
+  std::optional<PeopleSafety> people;
+  if (p.people_source == PeopleSource::kPerceived) {
+    if (p.people_depth_sensor.empty() || p.people_thermal_sensor.empty())
+      return make_error(ErrorCode::kInvalidArgument,
+                        "box_filling: people_source perceived needs a depth camera (role people_depth) and a thermal "
+                        "camera (role people_thermal); or people_source: oracle");
+    PeopleSafetyParams pp;
+    pp.source = PeopleSource::kPerceived;
+    pp.depth_sensors.push_back(p.people_depth_sensor);
+    if (!p.people_depth2_sensor.empty()) pp.depth_sensors.push_back(p.people_depth2_sensor);
+    pp.thermal_sensor = p.people_thermal_sensor;
+    pp.people.stride = p.people_stride;
+    pp.people.cluster.min_points = p.people_min_cluster_points;
+    pp.people.person_min_C = p.people_min_temperature_C;
+    pp.max_frame_age_s = p.people_max_frame_age_s;
+    pp.box_pad_px = 3.0;
+    pp.ssm.adaptive = p.people_adaptive;
+    pp.ssm.ssm.nu = p.people_nu;
+    pp.rated_speed_m_per_s = p.people_rated_speed_m_per_s;
+    pp.ssm.ssm.sensor_uncertainty_m = p.people_sensor_uncertainty_m;
+    pp.ssm.ssm.intrusion_distance_m = p.people_intrusion_m;
+    pp.ssm.max_points_age_s = p.people_max_frame_age_s;
+    auto ps = PeopleSafety::create(pp, {m});
+    if (!ps) return make_error(ps.error().code, "box_filling: people: " + ps.error().message);
+    people.emplace(std::move(*ps));
+  }
+  std::unique_ptr<BoxFillingCell> cell(new BoxFillingCell(m, p, std::move(*parts), std::move(*measurer),
+                                                          std::move(*conv), std::move(*sep), *guard, *grasp));
+  if (people) cell->people_.emplace(std::move(*people));
+  return cell;
 }
 
 BoxFillingCell::BoxFillingCell(const robot::RobotModel& model, const BoxFillingParams& p, BoxParts parts,
@@ -425,6 +454,7 @@ void BoxFillingCell::measure_box(const perception::DepthSpan& depth, const perce
 }
 
 void BoxFillingCell::perceive(const hal::CellInputs& in, hal::CellOutputs& out) {
+  if (people_) people_perceive(in);
   if (s_.perception.depth_slot >= 0) {
     const hal::ImageView& raw = in.images[std::size_t(s_.perception.depth_slot)];
     const bool fresh = raw.valid && raw.stamp_s != s_.perception.depth_stamp;
@@ -1137,6 +1167,10 @@ void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out
   // reference's TCP speed. Yielding moves the arm out of the box, away from the co-worker's hand: stopping it there
   // would leave the arm in the way (measured: 28 s stopped beside the hand, then the scripted co-worker pushed
   // through it), so the yield is `retreating`.
+  if (people_) {
+    people_separation(in, out);
+    return;
+  }
   const bool monitor = p_.separation_monitoring && cin_.valid;
   if (monitor) {
     sep_in_.time_s = in.time_s;
@@ -1173,6 +1207,7 @@ void BoxFillingCell::separation(const hal::CellInputs& in, hal::CellOutputs& out
   }
   s_.safety.ssm_stopped = sep_out_.stop;
   s_.safety.speed_scale = sep_out_.speed_scale;
+  if (s_.safety.speed_scale > 0.0 && s_.safety.speed_scale < 1.0) reduced_s_ += cin_.dt;
   if (s_.safety.ssm_stopped) s_.metrics.ssm_stopped_time += cin_.dt;
 }
 
@@ -1220,7 +1255,9 @@ BoxFillingCell::Tick BoxFillingCell::read_inputs(const hal::CellInputs& in) noex
   // and turns it back on its way there, and the hands must be that far away before it goes back in. With the one
   // 0.20 m margin the arm on its way to the start pose met the hand that brought a spare, in the yield that came
   // too late (box_filling.yaml seed 7: 6 touches of the gripper at 85.7–93.7 s, counted since session 9).
-  if (in.human.valid && per.box_seen)  // the box's last pose: the arm in it hides it from the camera
+  // Perceived people (people_source): the same test on the person points, once per frame (people_perceive()).
+  if (people_) k.hand_in_box = people_hand_in_box_, k.hand_near_box = people_hand_near_box_;
+  if (!people_ && in.human.valid && per.box_seen)  // the box's last pose: the arm in it hides it from the camera
     for (const Vec3& w : in.human.wrist) {
       const Vec3 local = per.world_T_grid.inverse() * w;
       const auto within = [&](double m) {
@@ -2032,6 +2069,17 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
         {"items_from_grid", double(s_.metrics.grid_items_added), ""});     // most the grid added to Hough's in a plan
     m.push_back({"items_left_in_place", double(s_.metrics.adopted), ""});  // no room for a pad: counted as reorganized
   }
+  m.push_back({"time_reduced_speed", reduced_s_, "s"});        // the separation's speed scale in (0, 1)
+  m.push_back({"people_perceived", people_ ? 1.0 : 0.0, ""});  // people_source: 1 perceived, 0 the oracle skeleton
+  if (people_) {
+    m.push_back({"people_frames", double(people_->frames()), ""});
+    m.push_back({"time_people_unknown", people_unsafe_s_, "s"});  // k = 0: stale, learning, no frame — not distance
+    // Evaluation (ground truth): the true avatar–arm capsule distance, least over the people frames, and over those
+    // while the arm's reference moved.
+    m.push_back({"min_separation_true", people_min_true_m_ < 1e8 ? people_min_true_m_ : -1.0, "m"});
+    m.push_back(
+        {"min_separation_true_moving", people_min_true_moving_m_ < 1e8 ? people_min_true_moving_m_ : -1.0, "m"});
+  }
   for (int i = 0; i < std::min(s_.metrics.placed, int(s_.metrics.cycles.size())); ++i)
     m.push_back({"cycle_time_item_" + std::to_string(i + 1), s_.metrics.cycles[std::size_t(i)], "s"});
   return m;
@@ -2043,6 +2091,8 @@ const char* BoxFillingCell::failure() const noexcept {
   if (s_.perception.depth_stamp < 0) return "no frame from the box depth camera ever arrived";
   if (!s_.perception.box_measured) return "the box was never measured in the depth image (measure_box)";
   if (!s_.perception.box_seen) return "the box was never found in the depth image";
+  if (people_ && !people_->ready())
+    return "the people pipeline never learned its background (no frames from the people cameras?)";
   return nullptr;
 }
 

@@ -51,6 +51,7 @@
 #include <string>
 #include <vector>
 
+#include "cellmate/cells/people_safety.hpp"
 #include "cellmate/control/cartesian_impedance.hpp"
 #include "cellmate/hal/cell_interface.hpp"
 #include "cellmate/perception/box_detection.hpp"
@@ -181,6 +182,32 @@ struct BoxFillingParams {
   double slow_band_m = 0.25;
   double resume_margin_m = 0.05;
   double max_track_age_s = 0.25;  ///< a tracked co-worker older than this is stale: stop (safety/separation_monitor)
+  // People (issue 21 §4): where the co-worker is, for the separation and for "a hand at the box".
+  //   perceived (default): seed 001's detection pipeline on the bound people cameras (cells/people_safety.hpp:
+  //     depth + thermal → clusters → P08's thermal check and simulated detector → tracker → SsmMonitor). The speed
+  //     factor is k(d) of P08 (0 below S, 1 above νS) with S of eq. (2) (people_adaptive) or eq. (1); the hands at the
+  //     box are the person points within hand_margin_m of its footprint (up to 40 cm above the rim), found per frame;
+  //   oracle: the tracked skeleton (the simulator's truth + 1 cm noise) with the capsule monitor above and its wrists.
+  // The separation parameters above (human_speed_floor … max_track_age) are the oracle's; the people_* ones the
+  // pipeline's.
+  PeopleSource people_source = PeopleSource::kPerceived;
+  std::string people_depth_sensor, people_depth2_sensor, people_thermal_sensor;  ///< bound roles
+  bool people_adaptive = true;                  ///< S(t) of eq. (2) with the fuzzy α; false: eq. (1)
+  double people_sensor_uncertainty_m = 0.1067;  ///< Z_S — seed 001 L1011 (P03 Table 3)
+  double people_intrusion_m = 0.20;             ///< C — seed 001 L1012
+  double people_rated_speed_m_per_s = 1.0;      ///< v_R of eq. (1) (the constant S only)
+  int people_stride = 1;                        ///< the people pipeline's pixel stride
+  int people_min_cluster_points = 40;           ///< smallest cluster (points at the stride)
+  double people_min_temperature_C = 29.0;       ///< the thermal check's lower bound (ssm_campaign's 29 °C)
+  double people_max_frame_age_s = 0.15;         ///< a newest people frame older than this: k = 0
+  /// Perceived: hand_approach_margin_m for the person points. The cloud has no body parts, and the co-worker's
+  /// torso, standing at the bench front, is 0.33 m from the box's far wall (box_filling.yaml): inside the wrists'
+  /// 0.35 m, it kept the arm from ever setting off for the box (40 s idle at the start, seed 7).
+  double people_hand_approach_margin_m = 0.25;
+  double people_nu = 2.0;  ///< ν: k = 1 beyond νS (seed 001 L2351: 2)
+  /// Perceived: after a stop, the arm resumes only at d ≥ S + this (the capsule monitor's resume_margin_m; without it
+  /// d hovering at S stopped and resumed the arm 17 times in 2 s, seed 7 at 49 s).
+  double people_resume_margin_m = 0.05;
   // Reorganize mode (seed 000 Alg. 2): pick from the box instead of the conveyor (no conveyor marker needed).
   bool reorganize = false;
   perception::ItemsDetectorParams items;  ///< Hough items detection on the grey image
@@ -400,7 +427,7 @@ struct BoxFillingState {
   Overlay overlay;
 };
 
-class BoxFillingCell final : public hal::Cell {
+class BoxFillingCell final : public hal::Cell, public SsmSampleSource {
  public:
   /// `model`: the arm with its base (world_T_base); the TCP and payload from `params` are added here.
   static Result<std::unique_ptr<BoxFillingCell>> create(const robot::RobotModel& model, const BoxFillingParams& params);
@@ -416,6 +443,12 @@ class BoxFillingCell final : public hal::Cell {
   /// The job could not be done: a bound camera has no image stream, no depth frame ever arrived, or the box was
   /// never found.
   const char* failure() const noexcept override;
+  /// people_source perceived: the SSM sample of the last step, for the supervisor (app/supervised_cell.hpp).
+  bool ssm_sample(int robot, safety::SsmSample& out) const noexcept override;
+  /// Evaluation only (the simulated detector's true box, the perceived-vs-true metrics): never read by the control.
+  void set_truth_source(PeopleTruthSource t) { truth_ = std::move(t); }
+  /// people_source perceived: the people component (nullptr for the oracle).
+  const PeopleSafety* people_safety() const noexcept { return people_ ? &*people_ : nullptr; }
 
   using Phase = BoxFillingPhase;
   static const char* to_string(Phase p) noexcept;
@@ -560,6 +593,21 @@ class BoxFillingCell final : public hal::Cell {
   safety::SeparationMonitor::Output sep_out_;
   safety::ForceGuard force_guard_;
   safety::GraspMonitor grasp_monitor_;
+  // People, perceived (people_source): the pipeline, its last output, the box-side flags of its last frame, and the
+  // evaluation's truth (metrics, the simulated detector).
+  std::optional<PeopleSafety> people_;
+  PeopleSafety::Output pso_;
+  PeopleTruthSource truth_;
+  PeopleTruth truth_buf_;
+  bool people_hand_in_box_ = false, people_hand_near_box_ = false;
+  double people_unsafe_s_ = 0.0;    ///< time with k = 0 for a reason other than the distance (stale, learning)
+  double reduced_s_ = 0.0;          ///< time at a speed scale in (0, 1) (both people sources)
+  double people_min_true_m_ = 1e9;  ///< the true avatar–arm distance, least over the people frames (evaluation)
+  double people_min_true_moving_m_ = 1e9;  ///< the same while the arm's reference moves (evaluation)
+  /// perceive(): the people component on a new frame, and whether a person's points are at the box.
+  void people_perceive(const hal::CellInputs& in);
+  /// separation() with perceived people: k(d) of the SsmMonitor, the stop and its events.
+  void people_separation(const hal::CellInputs& in, hal::CellOutputs& out) noexcept;
   robot::KinematicsData kin_;   // forward kinematics, once per step
   std::vector<float> og_work_;  // scratch for free_item_slots()
   std::vector<float> og_plan_;  // plan_place(): OG with the blocked starts marked

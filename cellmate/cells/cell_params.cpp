@@ -49,6 +49,22 @@ ParamTable<BoxFillingParams> make_box_filling() {
           false,
           ""},
          [](P&, const std::string&) {});
+  t.role({"people_depth",
+          RoleKind::kSensor,
+          {"depth_camera"},
+          "depth camera watching the co-worker (people_source perceived: seed 001's pipeline)",
+          false,
+          ""},
+         [](P& p, const std::string& id) { p.people_depth_sensor = id; });
+  t.role({"people_depth2", RoleKind::kSensor, {"depth_camera"}, "a second people depth camera (optional)", false, ""},
+         [](P& p, const std::string& id) { p.people_depth2_sensor = id; });
+  t.role({"people_thermal",
+          RoleKind::kSensor,
+          {"thermal_camera"},
+          "thermal camera beside the people depth camera (P08's thermal check)",
+          false,
+          ""},
+         [](P& p, const std::string& id) { p.people_thermal_sensor = id; });
   // Items.
   t.number("item_diameter", "m", "diameter of the cylindrical items (motor shells, seed 000 §4)",
            CM_FIELD(item_diameter_m), between(0.005, 0.5));
@@ -196,6 +212,39 @@ ParamTable<BoxFillingParams> make_box_filling() {
   t.number("resume_margin", "m", "after a stop, resume above S_p + this", CM_FIELD(resume_margin_m), between(0.0, 1.0));
   t.number("max_track_age", "s", "a tracked co-worker older than this is stale: stop", CM_FIELD(max_track_age_s),
            positive());
+  // People (issue 21 §4): perceived through seed 001's pipeline (default), or the oracle skeleton.
+  t.choice(
+      "people_source",
+      "where the co-worker comes from: seed 001's detection pipeline on the people cameras, or the tracked skeleton "
+      "(the simulator's truth; with the capsule separation monitor above)",
+      {"perceived", "oracle"}, [](const P& p) { return std::string(to_string(p.people_source)); },
+      [](P& p, const std::string& s) {
+        p.people_source = s == "oracle" ? PeopleSource::kOracle : PeopleSource::kPerceived;
+      });
+  t.flag("people_adaptive", "perceived: the adaptive S(t) of seed 001 eq. (2) with the fuzzy alpha; false: eq. (1)",
+         CM_FIELD(people_adaptive));
+  t.number("people_sensor_uncertainty", "m", "perceived: Z_S of eq. (1) (P03 Table 3: 0.1067 m)",
+           CM_FIELD(people_sensor_uncertainty_m), between(0.0, 2.0));
+  t.number("people_intrusion", "m", "perceived: C of eq. (1), the intrusion distance (P03: 0.20 m)",
+           CM_FIELD(people_intrusion_m), between(0.0, 2.0));
+  t.number("people_rated_speed", "m/s", "perceived: v_R of eq. (1), the arm's maximum speed (constant S)",
+           CM_FIELD(people_rated_speed_m_per_s), positive());
+  t.integer("people_stride", "px", "perceived: the people pipeline's pixel stride", CM_FIELD(people_stride),
+            between(1.0, 16.0));
+  t.integer("people_min_cluster_points", "", "perceived: smallest cluster (points at the stride) kept",
+            CM_FIELD(people_min_cluster_points), between(1.0, 100000.0));
+  t.number("people_min_temperature", "°C", "perceived: a cluster colder than this (mean) is not a person (P08: 30 °C)",
+           CM_FIELD(people_min_temperature_C), between(0.0, 39.9));
+  t.number("people_max_frame_age", "s", "perceived: a newest people frame older than this is stale: stop",
+           CM_FIELD(people_max_frame_age_s), positive());
+  t.number("people_hand_approach_margin", "m",
+           "perceived: person points this close to the box's footprint are coming to it (the wrists' "
+           "hand_approach_margin; the torso at the bench front must stay outside)",
+           CM_FIELD(people_hand_approach_margin_m), between(0.0, 3.0));
+  t.number("people_nu", "", "perceived: the arm at full speed beyond nu S (seed 001: 2)", CM_FIELD(people_nu),
+           between(1.0, 10.0));
+  t.number("people_resume_margin", "m", "perceived: after a stop, resume at d >= S + this",
+           CM_FIELD(people_resume_margin_m), between(0.0, 1.0));
   // Reorganize mode (seed 000 Alg. 2).
   t.flag("reorganize", "pick from the box and place again (Alg. 2) instead of filling from the conveyor",
          CM_FIELD(reorganize));

@@ -46,6 +46,8 @@ Status validate(const PeopleSafetyParams& p) {
   if (!(p.max_frame_age_s > 0) || !std::isfinite(p.max_frame_age_s))
     return make_error(ErrorCode::kInvalidArgument, "people safety: max_frame_age_s must be > 0");
   if (!(p.box_pad_px >= 0)) return make_error(ErrorCode::kInvalidArgument, "people safety: box_pad_px must be >= 0");
+  if (p.rated_speed_m_per_s && !(*p.rated_speed_m_per_s > 0 && std::isfinite(*p.rated_speed_m_per_s)))
+    return make_error(ErrorCode::kInvalidArgument, "people safety: rated_speed_m_per_s must be > 0");
   return {};
 }
 
@@ -317,6 +319,7 @@ void PeopleSafety::step(const hal::CellInputs& in, Output& out) noexcept {
       ri.valid = false;
     }
     ri.human = estimate_[std::size_t(r)];
+    ri.rated_speed_m_per_s = p_.rated_speed_m_per_s;
   }
   monitor_->step(min, ssm_out_);
   const std::span<const perception::PersonTrack> tracks =

@@ -50,6 +50,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -91,6 +92,9 @@ struct PeopleSafetyParams {
   perception::SimulatedDetectorParams detector;
   bool simulated_detector = true;  ///< false: no detector (thermal check only)
   safety::SsmMonitorParams ssm;
+  /// v_R of eq. (1) for every robot (its maximum speed, L2043): the constant S (ssm.adaptive false) and S_ISO;
+  /// none: ‖ṗ_R‖, the closest point's current speed.
+  std::optional<double> rated_speed_m_per_s;
   safety::SphereModelParams spheres;
   int background_frames = 10;     ///< depth frames per camera learned as background (the cell empty of people)
   double max_frame_age_s = 0.15;  ///< a newest frame older than this is stale: k = 0 (≥ the frame period + latency)
@@ -104,6 +108,19 @@ struct FrameTruth {
   std::span<const Vec3> thermal_box_points;  ///< world, m; empty: no person (or not known)
   bool known = false;                        ///< false: no truth at all (no simulated detector)
 };
+
+/// What the evaluation (the simulator) knows at a step — ground truth for metrics and for the simulated detector's
+/// true box, never for control. The factory (app/cell_factory.cpp) hands it to the cells that watch people.
+struct PeopleTruth {
+  bool valid = false;
+  double distance_m = 0.0;      ///< avatar capsules to robot link capsules
+  Vec3 pelvis = Vec3::Zero();   ///< world
+  std::array<Vec3, 20> body{};  ///< the skeleton's joints (box of the simulated detector)
+  int body_count = 0;
+  std::array<Vec3, 4> props{};  ///< where the objects that are not people are (e.g. a mannequin), world
+  int prop_count = 0;
+};
+using PeopleTruthSource = std::function<bool(PeopleTruth&)>;
 
 class PeopleSafety {
  public:

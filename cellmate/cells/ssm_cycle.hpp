@@ -74,17 +74,8 @@ struct SsmCycleParams {
   std::string depth_sensor, depth2_sensor, thermal_sensor;  ///< bound roles
 };
 
-/// What the evaluation knows at this step (ground truth; see the header).
-struct SsmTruth {
-  bool valid = false;
-  double distance_m = 0.0;      ///< avatar capsules to robot link capsules
-  Vec3 pelvis = Vec3::Zero();   ///< world
-  std::array<Vec3, 20> body{};  ///< the skeleton's joints (box of the simulated detector)
-  int body_count = 0;
-  std::array<Vec3, 4> props{};  ///< where the objects that are not people are (the mannequin, the warm case), world
-  int prop_count = 0;
-};
-using TruthSource = std::function<bool(SsmTruth&)>;
+using SsmTruth = PeopleTruth;  ///< cells/people_safety.hpp
+using TruthSource = PeopleTruthSource;
 
 class SsmCycleCell final : public hal::Cell, public SsmSampleSource {
  public:

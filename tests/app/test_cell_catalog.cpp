@@ -129,12 +129,18 @@ TEST(CellCatalog, RenamedCamerasBindByKindOrAreRefusedWhenABindingDangles) {
   EXPECT_NE(d->message.find("(the one candidate: cam_depth); it needs a depth_camera sensor"), std::string::npos)
       << d->message;
   EXPECT_EQ(d->line, line_of(dangling, "box_depth: top_depth"));
-  // Without bindings: the one depth camera is the box camera, whatever its id; the factory gets that id.
+  // Without the box's bindings: the one depth camera no other role took is the box camera, whatever its id; the
+  // factory gets that id.
   io::ScenarioResult r = io::load_scenario_string(dangling, "t.yaml", kScenarios);
   ASSERT_TRUE(r.ok());
   io::Scenario s = *r;
-  s.bindings.clear();
+  for (const char* role : {"box_depth", "box_grey", "wrench"}) s.bindings.erase(role);
   EXPECT_EQ(all(app::check_cell(s)), "");
+  // With none at all, the box camera and the people camera are two candidates for each role: refused, not guessed.
+  io::Scenario none = s;
+  none.bindings.clear();
+  EXPECT_NE(all(app::check_cell(none)).find("role 'box_depth' (a depth_camera sensor) has 2 candidates"),
+            std::string::npos);
   const auto bound = app::resolve_roles(s, cells::box_filling_params().roles());
   EXPECT_EQ(bound.at("box_depth"), "cam_depth");
   EXPECT_EQ(bound.at("box_grey"), "top_grey");

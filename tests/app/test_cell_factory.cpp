@@ -35,6 +35,9 @@ TEST(CellFactory, BoxFillingStepAllocatesNothingOverARun) {
   ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
   io::Scenario sc = *loaded;
   sc.duration_s = kBoxFillingSeconds;
+  // The whole first cycle at full speed: the oracle skeleton (the perceived co-worker slows the arm beside them, and
+  // the first place takes ~43 s; BoxFillingPerceivedPeopleStepAllocatesNothing covers that path).
+  sc.params["people_source"] = std::string("oracle");
   sim::SimulationOptions opt;
   auto sim = sim::Simulation::create(sc, opt);
   ASSERT_TRUE(sim) << sim.error().message;
@@ -63,6 +66,37 @@ TEST(CellFactory, BoxFillingStepAllocatesNothingOverARun) {
 #endif
   const nlohmann::json items = sim::item_accounting(**sim);
   EXPECT_EQ(items["counts"].value("elsewhere", 0), 0) << items.dump();
+}
+
+// The main job as shipped: the co-worker through seed 001's people pipeline (background learning, the first stop
+// and resume, reduced speed near the co-worker) — step() allocates nothing.
+TEST(CellFactory, BoxFillingPerceivedPeopleStepAllocatesNothing) {
+  io::ScenarioResult loaded = io::load_scenario_file(kScenarios + "box_filling.yaml");
+  ASSERT_TRUE(loaded.ok()) << loaded.problems().front().message;
+  io::Scenario sc = *loaded;
+#if defined(__SANITIZE_ADDRESS__)
+  sc.duration_s = 2.0;
+#else
+  sc.duration_s = 12.0;                      // the co-worker walks in at 2 s and stands at the bench from 3.5 s
+#endif
+  auto sim = sim::Simulation::create(sc, sim::SimulationOptions{});
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto cell = app::make_cell(sc, **sim);
+  ASSERT_TRUE(cell) << cell.error().message;
+  CountingCell counting(**cell);
+  (*sim)->attach(&counting);
+  (*sim)->run();
+  EXPECT_EQ(counting.step_allocations, 0) << "first allocating step at t = " << counting.first_alloc_t << " s";
+  double perceived = -1, frames = -1, unknown = -1;
+  for (const hal::Cell::Metric& m : (*cell)->metrics()) {
+    if (m.name == "people_perceived") perceived = m.value;
+    if (m.name == "people_frames") frames = m.value;
+    if (m.name == "time_people_unknown") unknown = m.value;
+  }
+  EXPECT_EQ(perceived, 1.0);
+  EXPECT_GT(frames, sc.duration_s * 25);  // 30 Hz
+  EXPECT_LT(unknown, 0.5);                // the 10 background frames only
+  EXPECT_EQ((*cell)->failure(), nullptr);
 }
 
 TEST(CellFactory, RefusesACellWithoutImplementationOrWorld) {

@@ -65,6 +65,7 @@ inline BoxFillingParams params_from_scenario(const io::Scenario& s) {
     }
   const std::string why = box_filling_params().apply(p, s.params, s.bindings);  // the scenario binds every role
   if (!why.empty()) std::fprintf(stderr, "params: %s\n", why.c_str());
+  p.people_source = PeopleSource::kOracle;  // the rig's co-worker is a synthetic skeleton (no people cameras)
   const io::ObjectSpec* box = object(s, s.bindings.at("box"));
   const io::ObjectSpec* marker = object(s, s.bindings.at("conveyor"));
   p.box_length_m = std::max(box->size.x(), box->size.y());

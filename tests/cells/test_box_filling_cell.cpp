@@ -99,6 +99,27 @@ TEST(BoxFillingCell, DepthFrameThatNeverArrivesIsTheFailureAndNothingIsPicked) {
   EXPECT_EQ(rig.phase(), "locate conveyor");
 }
 
+// people_source perceived (the default) with people cameras that never deliver (the rig renders none): the arm is
+// stopped from the first step with the reason, never at k = 1 (issue 21 §4), and the run is not a success.
+TEST(BoxFillingCell, PerceivedPeopleWithoutTheirFramesStopTheArmAndSayWhy) {
+  Rig rig([](BoxFillingParams& p) {
+    p.people_source = PeopleSource::kPerceived;
+    p.people_depth_sensor = "people_depth";
+    p.people_thermal_sensor = "people_thermal";
+  });
+  const Vec3 tcp0 = rig.tcp().translation();
+  rig.run_for(3.0);
+  EXPECT_TRUE(rig.has_event("people: no camera frame")) << rig.event_log();
+  EXPECT_FALSE(rig.has_event("resuming")) << rig.event_log();
+  EXPECT_LT((rig.tcp().translation() - tcp0).norm(), 0.01);  // held where it started (impedance hold: millimetres)
+  EXPECT_GT(rig.metric("time_people_unknown"), 2.9);
+  EXPECT_EQ(rig.metric("people_perceived"), 1.0);
+  ASSERT_NE(rig.cell->failure(), nullptr);
+  EXPECT_NE(std::string(rig.cell->failure()).find("people pipeline never learned its background"), std::string::npos)
+      << rig.cell->failure();
+  EXPECT_EQ(rig.step_allocations, 0);
+}
+
 TEST(BoxFillingCell, StaleCameraFramesPauseBeforeThePlaceAndNewFramesResume) {
   Rig rig;
   ASSERT_TRUE(rig.run_until([](const Rig& r) { return r.held; }, 15.0)) << rig.event_log();
