@@ -60,9 +60,14 @@ struct Dof {
   double brake_t = 0.0;
   double p0, v0, a0;
 
-  // Grid of peak velocities: −V g_K … −V g_1, 0, V g_1 … V g_K with g_k = (k/K)².
-  static constexpr int K = 16;
-  static constexpr int G = 2 * K + 1;
+  // Sample points of the peak velocity: the breakpoints of D(v_p) (where a velocity change switches direction,
+  // v_p = v_stop and v_p = v_f, or starts to reach ±a_max) with 0 and ±V, and kPerPiece Chebyshev points inside
+  // each piece between them (clustered at the ends, where D has square-root behaviour).
+  static constexpr int kBreaks = 9;
+  static constexpr int kPerPiece = 2;
+  static constexpr int G = kBreaks + (kBreaks - 1) * kPerPiece;
+  int ng = 0;
+  int k0 = 0;  // index of v_p = 0
   double vp[G];
   double f[G];
   double tab[G];
@@ -129,13 +134,31 @@ struct Dof {
   }
 
   void scan() noexcept {
-    for (int k = 1; k <= K; ++k) {
-      const double g = double(k) * double(k) / double(K * K);
-      vp[K + k] = V * g;
-      vp[K - k] = -V * g;
+    const double vstop = vb + ab * std::abs(ab) / (2.0 * J);
+    const double reach_a = (A * A - 0.5 * ab * ab) / J;  // change A reaches ±a_max beyond v_b ± this
+    double br[kBreaks] = {-V, 0.0, V, vstop, vf, vf - A * A / J, vf + A * A / J, vb + reach_a, vb - reach_a};
+    int nb = 0;
+    for (double x : br) {  // clamp, insertion sort, unique
+      if (!(x >= -V && x <= V)) continue;
+      int i = nb++;
+      while (i > 0 && br[i - 1] > x) br[i] = br[i - 1], --i;
+      br[i] = x;
     }
-    vp[K] = 0.0;
-    for (int i = 0; i < G; ++i) {
+    int u = 0;
+    for (int i = 0; i < nb; ++i)
+      if (u == 0 || br[i] > br[u - 1]) br[u++] = br[i];
+    ng = 0;
+    for (int i = 0; i < u; ++i) {
+      if (br[i] == 0.0) k0 = ng;
+      vp[ng++] = br[i];
+      if (i + 1 == u) break;
+      for (int c = 1; c <= kPerPiece; ++c) {
+        const double w = 0.5 * (1.0 - std::cos(3.14159265358979323846 * c / (kPerPiece + 1)));
+        const double x = br[i] + w * (br[i + 1] - br[i]);
+        if (x > vp[ng - 1] && x < br[i + 1]) vp[ng++] = x;
+      }
+    }
+    for (int i = 0; i < ng; ++i) {
       const Eval e = eval(vp[i]);
       f[i] = e.f, tab[i] = e.tab;
     }
@@ -174,7 +197,7 @@ struct Dof {
     return solve([this](double v) { return eval(v).f; }, vp[i], f[i], vp[i + 1], f[i + 1], 1e-16 * V);
   }
 
-  bool zero_at_rest() const noexcept { return std::abs(f[K]) <= 1e-14 * (1.0 + std::abs(pf) + std::abs(pb)); }
+  bool zero_at_rest() const noexcept { return std::abs(f[k0]) <= 1e-14 * (1.0 + std::abs(pf) + std::abs(pb)); }
 
   /// Writes the profile for peak velocity v with cruise tc.
   void build(double v, double tc, OtgProfile& out) const noexcept {
@@ -198,50 +221,49 @@ struct Dof {
     out.velocity_limit_reached = tc > 0.0 && std::abs(v) >= V * (1.0 - 1e-12);
   }
 
-  bool min_time(OtgProfile& out) noexcept {
+  // The grid merged with the roots of f between grid points (where t_c = 0), in increasing v_p: the peak
+  // velocity xs, the duration ds (+inf where t_c < 0) and the two changes' duration ts of each point.
+  double xs[2 * G];
+  double ds[2 * G];
+  double ts[2 * G];
+  int m = 0;
+
+  /// Brake, scan, roots: done once per joint and input.
+  void prepare(double p0_, double v0_, double a0_, double pf_, double vf_, double V_, double A_, double J_) noexcept {
+    setup(p0_, v0_, a0_, pf_, vf_, V_, A_, J_);
     scan();
-    double best_t = kInf, best_v = 0.0, best_tc = 0.0;
-    auto consider = [&](double v, double t, double tc) {
-      if (t < best_t) best_t = t, best_v = v, best_tc = tc;
-    };
-    if (zero_at_rest()) consider(0.0, tab[K], 0.0);
-    for (int i = 0; i < G; ++i) {
-      if (i != K) consider(vp[i], duration_of(vp[i], {f[i], tab[i]}), f[i] / vp[i]);
-      if (i + 1 < G && ((f[i] <= 0.0) != (f[i + 1] <= 0.0) || f[i] == 0.0)) {
+    m = 0;
+    for (int i = 0; i < ng; ++i) {
+      xs[m] = vp[i], ds[m] = duration_of(vp[i], {f[i], tab[i]}), ts[m] = tab[i], ++m;
+      if (i + 1 < ng && (f[i] <= 0.0) != (f[i + 1] <= 0.0)) {
         const double r = root_f(i);
         const Eval e = eval(r);
-        const double tc = r != 0.0 ? std::max(0.0, e.f / r) : 0.0;
-        consider(r, e.tab + tc, tc);
+        xs[m] = r, ts[m] = e.tab, ds[m] = e.tab + (r != 0.0 ? std::max(0.0, e.f / r) : 0.0), ++m;
       }
     }
+  }
+
+  bool min_time(OtgProfile& out) const noexcept {
+    double best_t = kInf, best_v = 0.0, best_tc = 0.0;
+    if (zero_at_rest()) best_t = tab[k0];
+    for (int i = 0; i < m; ++i)
+      if (ds[i] < best_t) best_t = ds[i], best_v = xs[i], best_tc = ds[i] - ts[i];
     if (!(best_t < kInf)) return false;
     build(best_v, best_tc, out);
     return true;
   }
 
-  bool with_duration(double T, OtgProfile& out, double& next) noexcept {
-    scan();
+  bool with_duration(double T, OtgProfile& out, double& next) const noexcept {
     next = kInf;
     T -= brake_t;
-    if (zero_at_rest() && tab[K] <= T) {  // stand still at v_p = 0 for the rest
-      build(0.0, T - tab[K], out);
+    if (zero_at_rest() && tab[k0] <= T) {  // stand still at v_p = 0 for the rest
+      build(0.0, T - tab[k0], out);
       return true;
     }
     auto g = [this, T](double v) {
       const Eval e = eval(v);
       return duration_of(v, e) - T;
     };
-    // Sorted evaluation points: the grid and the roots of f between grid points (where t_c = 0).
-    double xs[2 * G];
-    double ds[2 * G];
-    int m = 0;
-    for (int i = 0; i < G; ++i) {
-      xs[m] = vp[i], ds[m] = duration_of(vp[i], {f[i], tab[i]}), ++m;
-      if (i + 1 < G && (f[i] <= 0.0) != (f[i + 1] <= 0.0)) {
-        const double r = root_f(i);
-        xs[m] = r, ds[m] = eval(r).tab, ++m;
-      }
-    }
     for (int i = 0; i < m; ++i)
       if (ds[i] < kInf && ds[i] > T) next = std::min(next, ds[i] + brake_t);
     for (int i = 0; i + 1 < m; ++i) {
@@ -270,9 +292,9 @@ struct Dof {
       if (!found) continue;
       const double v = solve(g, lo, glo, hi, ghi, 1e-16 * V);
       const Eval e = eval(v);
-      double tc = T - e.tab;
+      const double tc = T - e.tab;
       if (v == 0.0 || !(tc >= 0.0)) continue;
-      if (v != 0.0 && std::abs(e.f / v - tc) > 1e-9 * (1.0 + T)) continue;  // not a solution after all
+      if (std::abs(e.f / v - tc) > 1e-9 * (1.0 + T)) continue;  // not a solution after all
       build(v, tc, out);
       return true;
     }
@@ -376,14 +398,14 @@ OtgError validate_input(const OtgInput& in, int dof) noexcept {
 bool otg_min_time_profile(double p0, double v0, double a0, double pf, double vf, double v_max, double a_max,
                           double j_max, OtgProfile& out) noexcept {
   Dof d;
-  d.setup(p0, v0, a0, pf, vf, v_max, a_max, j_max);
+  d.prepare(p0, v0, a0, pf, vf, v_max, a_max, j_max);
   return d.min_time(out);
 }
 
 bool otg_profile_with_duration(double p0, double v0, double a0, double pf, double vf, double v_max, double a_max,
                                double j_max, double duration, OtgProfile& out, double& next_duration) noexcept {
   Dof d;
-  d.setup(p0, v0, a0, pf, vf, v_max, a_max, j_max);
+  d.prepare(p0, v0, a0, pf, vf, v_max, a_max, j_max);
   return d.with_duration(duration, out, next_duration);
 }
 
@@ -402,12 +424,12 @@ OtgError Otg::calculate(const OtgInput& in, OtgTrajectory& traj) const noexcept 
   if (err != OtgError::kNone) return err;
   traj.dof = dof_;
   double T = 0.0;
+  Dof dofs[kMaxDof];  // ~2.4 kB each, on the stack
   for (int i = 0; i < dof_; ++i) {
     OtgProfile& pr = traj.profiles[size_t(i)];
-    if (!otg_min_time_profile(in.current_position[i], in.current_velocity[i], in.current_acceleration[i],
-                              in.target_position[i], in.target_velocity[i], in.max_velocity[i], in.max_acceleration[i],
-                              in.max_jerk[i], pr))
-      return OtgError::kCalculationFailed;
+    dofs[i].prepare(in.current_position[i], in.current_velocity[i], in.current_acceleration[i], in.target_position[i],
+                    in.target_velocity[i], in.max_velocity[i], in.max_acceleration[i], in.max_jerk[i]);
+    if (!dofs[i].min_time(pr)) return OtgError::kCalculationFailed;
     T = std::max(T, pr.duration);
   }
   traj.duration = T;
@@ -417,19 +439,18 @@ OtgError Otg::calculate(const OtgInput& in, OtgTrajectory& traj) const noexcept 
   std::array<OtgProfile, kMaxDof> synced;
   for (int round = 0; round < 2 * dof_ + 2; ++round) {
     bool all = true;
-    double raise = T;
-    for (int i = 0; i < dof_ && all; ++i) {
+    double raise = 0.0;
+    for (int i = 0; i < dof_; ++i) {
       const OtgProfile& pr = traj.profiles[size_t(i)];
       if (std::abs(pr.duration - T) <= 1e-12 * (1.0 + T)) {
         synced[size_t(i)] = pr;
         continue;
       }
       double next = kInf;
-      if (!otg_profile_with_duration(in.current_position[i], in.current_velocity[i], in.current_acceleration[i],
-                                     in.target_position[i], in.target_velocity[i], in.max_velocity[i],
-                                     in.max_acceleration[i], in.max_jerk[i], T, synced[size_t(i)], next)) {
+      if (!dofs[i].with_duration(T, synced[size_t(i)], next)) {
+        // T lies in a gap of this joint's durations: every joint must take at least its next one.
         all = false;
-        raise = next;
+        raise = std::max(raise, next);
       }
     }
     if (all) {

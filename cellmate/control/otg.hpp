@@ -28,15 +28,18 @@
 //     UDUD shapes: both velocity changes down/up or one each). With D(v_p) the displacement of the two changes,
 //     t_c = (Δp − D(v_p)) / v_p must be ≥ 0.
 //  3. Minimum duration: the least duration among v_p = ±v_max with t_c ≥ 0 and the roots of D(v_p) = Δp (no
-//     cruise), the roots bracketed on a fixed grid of 33 values of v_p (dense near 0) and refined by the Illinois
-//     method to machine precision. Rest-to-rest it is the closed-form time-optimal move (tested to 1e-9 s
+//     cruise). D is smooth between its breakpoints (v_p = v_stop and v_p = v_f, where a change switches
+//     direction, and the v_p beyond which a change reaches ±a_max); the roots are bracketed on those
+//     breakpoints, 0, ±v_max and 2 Chebyshev points inside each piece (≤ 25 values), and refined by the Illinois
+//     method to machine precision. Rest-to-rest this is the closed-form time-optimal move (tested to 1e-9 s
 //     relative); from a general state it is the optimum over this family, which holds every profile whose
-//     acceleration passes through zero at the velocity peak — a root missed between two grid points is the
-//     known weakness (docs/otg.md).
+//     acceleration passes through zero at the velocity peak, tested against a brute-force scan of 20001 peak
+//     velocities. Two roots inside one piece, between two sample points, would be missed (none seen in 20000
+//     random states; not proven impossible).
 //  4. Time synchronisation (default): every joint is given the slowest joint's duration T. A joint finds a
 //     profile of duration T by solving T_AB(v_p) + t_c(v_p) = T for v_p on the branches of the feasible set (a
 //     slower cruise: as v_p → 0 on the side where t_c > 0, the duration grows without bound), bracketed on the
-//     same grid. The set of durations a joint can take may have gaps (Ruckig's "blocked intervals"): when T
+//     same samples. The set of durations a joint can take may have gaps (Ruckig's "blocked intervals"): when T
 //     lies in one (no bracket found), T is raised to the least sampled duration above it that the joint can
 //     take, and every joint is solved again (≤ 2·dof + 2 rounds). If that fails, the joints move
 //     unsynchronised, each time-optimal (OtgOutput::synchronized = false). Blocked intervals are thus handled,

@@ -137,6 +137,81 @@ TEST(Otg, RestToRestMatchesTheClosedFormInEveryCase) {
   std::printf("rest-to-rest: worst relative duration error %.3g over 20000 random moves\n", worst);
 }
 
+namespace {
+
+/// The duration and displacement of the time-optimal velocity change (v0, a0) → (v1, 0) under A, J, derived here
+/// apart from otg.cpp: the acceleration goes from a0 to a peak a_p (sign s of the change), possibly holds, and
+/// back to 0; Δv = (2a_p² − a0²)/(2J) (in the frame of s) without a hold, plus a_p t_hold with one.
+void velocity_change(double v0, double a0, double v1, double A, double J, double& T, double& disp) {
+  const double s = (v1 - v0 - a0 * std::abs(a0) / (2 * J)) >= 0 ? 1.0 : -1.0;
+  const double dv = s * (v1 - v0), b = s * a0;
+  double ap = std::sqrt(std::max(0.0, J * dv + b * b / 2)), th = 0;
+  if (ap > A) ap = A, th = std::max(0.0, (dv - (2 * A * A - b * b) / (2 * J)) / A);
+  const double t1 = std::max(0.0, (ap - b) / J), t3 = ap / J;
+  // Displacement phase by phase in the frame of s: ramp up (jerk +J), hold, ramp down (jerk −J).
+  double x = 0, v = s * v0, a = b;
+  auto step = [&](double t, double j) {
+    x += v * t + a * t * t / 2 + j * t * t * t / 6, v += a * t + j * t * t / 2, a += j * t;
+  };
+  step(t1, J), step(th, 0), step(t3, -J);
+  T = t1 + th + t3, disp = s * x;
+}
+
+}  // namespace
+
+TEST(Otg, MinimumDurationIsTheLeastOverADensePeakVelocityScan) {
+  // From states within the limits (no brake), the minimum over the profile family (two velocity changes joined
+  // at a = 0 with a cruise between) by brute force on 20001 peak velocities: otg's grid of 33 plus refinement
+  // must not miss a shorter profile (a root of D(v_p) = Δp between two of its grid points).
+  Rng rng(2207);
+  int n = 0;
+  double worst = 0;
+  while (n < 2000) {
+    RandomCase k = random_case(rng);
+    if (std::abs(k.v0) > k.V || std::abs(k.a0) > k.A || std::abs(k.v0 + k.a0 * std::abs(k.a0) / (2 * k.J)) > k.V)
+      continue;
+    ++n;
+    // f(v_p) = Δp − D(v_p) and the two changes' duration.
+    auto family = [&](double vp, double& T12) {
+      double T1, d1, T2, d2;
+      velocity_change(k.v0, k.a0, vp, k.A, k.J, T1, d1);
+      velocity_change(vp, 0, k.vf, k.A, k.J, T2, d2);
+      T12 = T1 + T2;
+      return (k.pf - k.p0) - d1 - d2;
+    };
+    double best = INFINITY, prev_f = 0, prev_v = 0;
+    const int N = 20001;
+    for (int i = 0; i < N; ++i) {
+      const double vp = k.V * (2.0 * i / (N - 1) - 1.0);
+      double T12;
+      const double f = family(vp, T12);
+      if (vp != 0 && f / vp >= 0) best = std::min(best, T12 + f / vp);
+      if (i > 0 && (f <= 0) != (prev_f <= 0)) {  // a root between: no cruise there; bisected
+        double lo = prev_v, hi = vp, flo = prev_f;
+        for (int it = 0; it < 80; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          double Tm;
+          const double fm = family(mid, Tm);
+          if ((fm <= 0) == (flo <= 0))
+            lo = mid, flo = fm;
+          else
+            hi = mid;
+        }
+        double Tr;
+        family(0.5 * (lo + hi), Tr);
+        best = std::min(best, Tr);
+      }
+      prev_f = f, prev_v = vp;
+    }
+    OtgProfile pr;
+    ASSERT_TRUE(otg_min_time_profile(k.p0, k.v0, k.a0, k.pf, k.vf, k.V, k.A, k.J, pr));
+    worst = std::max(worst, (pr.duration - best) / best);
+    EXPECT_LE(pr.duration, best * (1 + 1e-9)) << "p0 " << k.p0 << " v0 " << k.v0 << " a0 " << k.a0 << " pf " << k.pf
+                                              << " vf " << k.vf << " V " << k.V << " A " << k.A << " J " << k.J;
+  }
+  std::printf("dense scan: otg duration - brute-force minimum, worst relative %.3g over %d states\n", worst, n);
+}
+
 TEST(Otg, Random1DofProfilesReachTheTargetWithinTheLimits) {
   Rng rng(2202);
   Check c;
