@@ -65,7 +65,7 @@ struct Dof {
   // each piece between them (clustered at the ends, where D has square-root behaviour).
   static constexpr int kBreaks = 9;
   static constexpr int kPerPiece = 2;
-  static constexpr int G = kBreaks + (kBreaks - 1) * kPerPiece;
+  static constexpr int G = kBreaks + (kBreaks - 1) * (kPerPiece + 1);  // + one vertex per piece
   int ng = 0;
   int k0 = 0;  // index of v_p = 0
   double vp[G];
@@ -138,29 +138,54 @@ struct Dof {
     const double reach_a = (A * A - 0.5 * ab * ab) / J;  // change A reaches ±a_max beyond v_b ± this
     double br[kBreaks] = {-V, 0.0, V, vstop, vf, vf - A * A / J, vf + A * A / J, vb + reach_a, vb - reach_a};
     int nb = 0;
-    for (double x : br) {  // clamp, insertion sort, unique
+    for (double x : br) {  // clamp, insertion sort, unique (0 kept exactly)
       if (!(x >= -V && x <= V)) continue;
+      if (std::abs(x) <= 1e-15 * V) x = 0.0;
       int i = nb++;
       while (i > 0 && br[i - 1] > x) br[i] = br[i - 1], --i;
       br[i] = x;
     }
     int u = 0;
     for (int i = 0; i < nb; ++i)
-      if (u == 0 || br[i] > br[u - 1]) br[u++] = br[i];
+      if (u == 0 || br[i] > br[u - 1] + 1e-15 * V) br[u++] = br[i];
     ng = 0;
-    for (int i = 0; i < u; ++i) {
-      if (br[i] == 0.0) k0 = ng;
-      vp[ng++] = br[i];
-      if (i + 1 == u) break;
+    auto add = [this](double x) {
+      const Eval e = eval(x);
+      vp[ng] = x, f[ng] = e.f, tab[ng] = e.tab, ++ng;
+    };
+    add(br[0]);
+    if (br[0] == 0.0) k0 = 0;
+    for (int i = 0; i + 1 < u; ++i) {
+      const int first = ng - 1;  // the piece's left end
       for (int c = 1; c <= kPerPiece; ++c) {
         const double w = 0.5 * (1.0 - std::cos(3.14159265358979323846 * c / (kPerPiece + 1)));
         const double x = br[i] + w * (br[i + 1] - br[i]);
-        if (x > vp[ng - 1] && x < br[i + 1]) vp[ng++] = x;
+        if (x > vp[ng - 1] && x < br[i + 1]) add(x);
       }
-    }
-    for (int i = 0; i < ng; ++i) {
-      const Eval e = eval(vp[i]);
-      f[i] = e.f, tab[i] = e.tab;
+      add(br[i + 1]);
+      if (br[i + 1] == 0.0) k0 = ng - 1;
+      // Inside a piece D is one closed-form expression — a quadratic in v_p where both changes hold ±a_max — so
+      // f may turn and cross zero twice between two samples. Sample its turning point too: the vertex of the
+      // parabola through the three samples around the least |f| (exact for a quadratic piece).
+      const int last = ng - 1;
+      if (last - first < 2) continue;
+      int im = first;
+      for (int k = first; k <= last; ++k)
+        if (std::abs(f[k]) < std::abs(f[im])) im = k;
+      const int c = std::clamp(im, first + 1, last - 1);
+      const double x0 = vp[c - 1], x1 = vp[c], x2 = vp[c + 1];
+      const double d1 = (f[c] - f[c - 1]) / (x1 - x0), d2 = (f[c + 1] - f[c]) / (x2 - x1);
+      const double cc = (d2 - d1) / (x2 - x0);
+      if (cc == 0.0) continue;
+      const double xv = 0.5 * (x0 + x1) - d1 / (2.0 * cc);
+      if (!(xv > vp[first] && xv < vp[last])) continue;
+      int pos = first + 1;  // insert xv in order
+      while (pos <= last && vp[pos] < xv) ++pos;
+      if (xv == vp[pos - 1] || (pos <= last && xv == vp[pos])) continue;
+      const Eval e = eval(xv);
+      for (int k = ng; k > pos; --k) vp[k] = vp[k - 1], f[k] = f[k - 1], tab[k] = tab[k - 1];
+      vp[pos] = xv, f[pos] = e.f, tab[pos] = e.tab, ++ng;
+      if (k0 >= pos && vp[k0 + 1] == 0.0) ++k0;
     }
   }
 
@@ -264,8 +289,13 @@ struct Dof {
       const Eval e = eval(v);
       return duration_of(v, e) - T;
     };
-    for (int i = 0; i < m; ++i)
+    for (int i = 0; i < m; ++i) {
+      if (std::abs(ds[i] - T) <= 1e-13 * (1.0 + T)) {  // a sample of exactly this duration (e.g. a raised T)
+        build(xs[i], std::max(0.0, T - ts[i]), out);
+        return true;
+      }
       if (ds[i] < kInf && ds[i] > T) next = std::min(next, ds[i] + brake_t);
+    }
     for (int i = 0; i + 1 < m; ++i) {
       const double d0 = ds[i], d1 = ds[i + 1];
       const bool f0 = d0 < kInf, f1 = d1 < kInf;
@@ -273,21 +303,6 @@ struct Dof {
       bool found = false;
       if (f0 && f1 && ((d0 - T <= 0.0) != (d1 - T <= 0.0))) {
         lo = xs[i], hi = xs[i + 1], glo = d0 - T, ghi = d1 - T, found = true;
-      } else if ((f0 && d0 <= T && xs[i + 1] == 0.0) || (f1 && d1 <= T && xs[i] == 0.0)) {
-        // Towards v_p = 0 on the side where t_c > 0 the duration grows without bound: halve until above T.
-        const double x0 = f0 ? xs[i] : xs[i + 1];
-        double x = x0, gx = (f0 ? d0 : d1) - T, y = x0;
-        for (int it = 0; it < 1100; ++it) {
-          y = 0.5 * x;
-          if (y == 0.0) break;
-          const double gy = g(y);
-          if (!(gy < kInf)) break;  // lost feasibility: no bracket on this side
-          if (gy > 0.0) {
-            lo = x, glo = gx, hi = y, ghi = gy, found = true;
-            break;
-          }
-          x = y, gx = gy;
-        }
       }
       if (!found) continue;
       const double v = solve(g, lo, glo, hi, ghi, 1e-16 * V);
@@ -298,7 +313,74 @@ struct Dof {
       build(v, tc, out);
       return true;
     }
-    return false;
+    return near_zero(T, out);
+  }
+
+  /// The branch at v_p → 0 on the side sgn = sign f(0), where t_c = f/v_p > 0 and the duration grows without
+  /// bound: from the estimate T ≈ T_AB(0) + f(0)/v_p, bracket T(v_p) = T (g ≤ 0 further out, g > 0 nearer 0)
+  /// with no infeasible point between, then Illinois. T here excludes the brake.
+  bool near_zero(double T, OtgProfile& out) const noexcept {
+    const double f0 = f[k0], excess = T - tab[k0];
+    if (zero_at_rest() || !(excess > 0.0)) return false;
+    const double sgn = f0 > 0.0 ? 1.0 : -1.0;
+    auto g = [this, T](double v) { return duration_of(v, eval(v)) - T; };
+    auto fv = [this](double v) { return eval(v).f; };
+    auto boundary = [&](double a, double b) {  // the root of f between a feasible a and an infeasible b
+      return solve(fv, a, fv(a), b, fv(b), 1e-16 * V);
+    };
+    double y = sgn * std::min(V, std::abs(f0) / excess);
+    double gy = g(y);
+    double lo = 0, glo = 0, hi = 0, ghi = 0;
+    bool found = false;
+    if (gy < kInf && gy > 0.0) {  // outward until g ≤ 0
+      hi = y, ghi = gy;
+      for (int it = 0; it < 64 && !found; ++it) {
+        const double z = std::abs(2.0 * hi) >= V ? sgn * V : 2.0 * hi;
+        const double gz = g(z);
+        if (!(gz < kInf)) {
+          const double r = boundary(hi, z);
+          const double gr = g(r) < kInf ? g(r) : eval(r).tab - T;
+          if (gr <= 0.0) lo = r, glo = gr, found = true;
+          break;
+        }
+        if (gz <= 0.0) {
+          lo = z, glo = gz, found = true;
+        } else {
+          hi = z, ghi = gz;
+          if (z == sgn * V) break;
+        }
+      }
+    } else {  // inward (halving) until g > 0, restarting the g ≤ 0 end after an infeasible stretch
+      bool have_lo = gy < kInf;
+      double prev = y;
+      if (have_lo) lo = y, glo = gy;
+      for (int it = 0; it < 1100 && !found; ++it) {
+        const double z = 0.5 * prev;
+        if (z == 0.0) break;
+        const double gz = g(z);
+        if (!(gz < kInf)) {
+          have_lo = false;
+        } else if (gz <= 0.0) {
+          lo = z, glo = gz, have_lo = true;
+        } else {
+          if (!have_lo) {  // entered the feasible set from an infeasible stretch: its boundary is the g ≤ 0 end
+            const double r = boundary(z, prev);
+            const double gr = eval(r).tab - T;
+            if (!(gr <= 0.0)) break;
+            lo = r, glo = gr;
+          }
+          hi = z, ghi = gz, found = true;
+        }
+        prev = z;
+      }
+    }
+    if (!found) return false;
+    const double v = solve(g, lo, glo, hi, ghi, 1e-16 * V);
+    const Eval e = eval(v);
+    const double tc = T - e.tab;
+    if (v == 0.0 || !(tc >= 0.0) || std::abs(e.f / v - tc) > 1e-9 * (1.0 + T)) return false;
+    build(v, tc, out);
+    return true;
   }
 };
 

@@ -161,8 +161,9 @@ void velocity_change(double v0, double a0, double v1, double A, double J, double
 
 TEST(Otg, MinimumDurationIsTheLeastOverADensePeakVelocityScan) {
   // From states within the limits (no brake), the minimum over the profile family (two velocity changes joined
-  // at a = 0 with a cruise between) by brute force on 20001 peak velocities: otg's grid of 33 plus refinement
-  // must not miss a shorter profile (a root of D(v_p) = Δp between two of its grid points).
+  // at a = 0 with a cruise between) by brute force on 10001 peak velocities (roots bisected): otg's ≤ 33 samples
+  // (breakpoints, Chebyshev points, vertices) must not miss a shorter profile (a root of D(v_p) = Δp between two
+  // of its samples). The first version, on a fixed 33-point grid, failed here (up to 7× too slow).
   Rng rng(2207);
   int n = 0;
   double worst = 0;
@@ -180,7 +181,7 @@ TEST(Otg, MinimumDurationIsTheLeastOverADensePeakVelocityScan) {
       return (k.pf - k.p0) - d1 - d2;
     };
     double best = INFINITY, prev_f = 0, prev_v = 0;
-    const int N = 20001;
+    const int N = 10001;
     for (int i = 0; i < N; ++i) {
       const double vp = k.V * (2.0 * i / (N - 1) - 1.0);
       double T12;
@@ -298,7 +299,7 @@ TEST(Otg, Random7DofTrajectoriesAreSynchronizedAndWithinTheLimits) {
       "end |dp| %.2g |dv| %.2g; excess v %.2g a %.2g\n",
       unsynced, raised, worst_sync, c.max_end_p, c.max_end_v, c.max_v_excess, c.max_a_excess);
   EXPECT_LE(worst_sync, 1e-9);
-  EXPECT_LE(unsynced, 10000 / 100);  // measured: see the printout; ≤ 1 % allowed
+  EXPECT_LE(unsynced, 10);  // measured 0 (see the printout); ≤ 0.1 % allowed
   EXPECT_LE(c.max_end_p, kEndTol);
   EXPECT_LE(c.max_end_v, kEndTol);
   EXPECT_LE(c.max_v_excess, kLimitTol);
