@@ -28,24 +28,28 @@
 //     UDUD shapes: both velocity changes down/up or one each). With D(v_p) the displacement of the two changes,
 //     t_c = (Δp − D(v_p)) / v_p must be ≥ 0.
 //  3. Minimum duration: the least duration among v_p = ±v_max with t_c ≥ 0 and the roots of D(v_p) = Δp (no
-//     cruise). D is smooth between its breakpoints (v_p = v_stop and v_p = v_f, where a change switches
-//     direction, and the v_p beyond which a change reaches ±a_max); the roots are bracketed on those
-//     breakpoints, 0, ±v_max and 2 Chebyshev points inside each piece (≤ 25 values), and refined by the Illinois
-//     method to machine precision. Rest-to-rest this is the closed-form time-optimal move (tested to 1e-9 s
-//     relative); from a general state it is the optimum over this family, which holds every profile whose
-//     acceleration passes through zero at the velocity peak, tested against a brute-force scan of 20001 peak
-//     velocities. Two roots inside one piece, between two sample points, would be missed (none seen in 20000
-//     random states; not proven impossible).
+//     cruise). D is one closed-form expression between its breakpoints (v_p = v_stop and v_p = v_f, where a
+//     change switches direction, and the v_p beyond which a change reaches ±a_max) — a quadratic where both
+//     changes hold ±a_max, so Δp − D can cross zero twice inside a piece. The roots are bracketed on the
+//     breakpoints, 0, ±v_max, 2 Chebyshev points and the vertex of a parabola through three samples in each
+//     piece (≤ 33 samples; exact turning point for a quadratic piece), and refined by the Illinois method to
+//     machine precision. Rest-to-rest this is the closed-form time-optimal move (tested to 1e-9 s relative);
+//     from a general state it is the optimum over this family, which holds every profile whose acceleration
+//     passes through zero at the velocity peak, tested against a brute-force scan of 10001 peak velocities
+//     with bisected roots (worst 6e-15 relative over 20000 random states). Two roots between two samples of a
+//     non-quadratic piece would still be missed (not seen; not proven impossible).
 //  4. Time synchronisation (default): every joint is given the slowest joint's duration T. A joint finds a
-//     profile of duration T by solving T_AB(v_p) + t_c(v_p) = T for v_p on the branches of the feasible set (a
-//     slower cruise: as v_p → 0 on the side where t_c > 0, the duration grows without bound), bracketed on the
-//     same samples. The set of durations a joint can take may have gaps (Ruckig's "blocked intervals"): when T
-//     lies in one (no bracket found), T is raised to the least sampled duration above it that the joint can
-//     take, and every joint is solved again (≤ 2·dof + 2 rounds). If that fails, the joints move
-//     unsynchronised, each time-optimal (OtgOutput::synchronized = false). Blocked intervals are thus handled,
-//     but the new T is taken from the sampled durations, so it may exceed the true lower edge of the next
-//     interval. No phase synchronisation (straight lines in joint space), no position limits, no target
-//     acceleration ≠ 0, no velocity control interface, no minimum limits distinct from the maximum ones.
+//     profile of duration T by solving T_AB(v_p) + t_c(v_p) = T for v_p: between two samples whose durations
+//     straddle T, or on the slow branch v_p → 0 on the side where t_c > 0 (the duration grows without bound
+//     there; bracketed from the asymptote T ≈ T_AB(0) + (Δp − D(0))/v_p). The set of durations a joint can
+//     take may have gaps (Ruckig's "blocked intervals": a joint that must reverse is either quick or slow, not
+//     in between): when T lies in one (no bracket found), T is raised to the least sampled duration above it
+//     that the joint can take — the largest such raise over the joints — and every joint is solved again
+//     (≤ 2·dof + 2 rounds). If that fails, the joints move unsynchronised, each time-optimal
+//     (OtgOutput::synchronized = false; 0 in 10000 random 7-DOF inputs). Blocked intervals are thus handled,
+//     but the raised T is a sampled duration, so it may exceed the true lower edge of the next interval. No
+//     phase synchronisation (straight lines in joint space), no position limits, no target acceleration ≠ 0, no
+//     velocity control interface, no minimum limits distinct from the maximum ones.
 //
 // Bad input (validate_input(): size mismatch, NaN/Inf anywhere, a limit ≤ 0, |v_f| > v_max): kError with the
 // reason, and a safe hold: if a valid trajectory was running, a jerk-limited stop from the last output state
