@@ -6,13 +6,13 @@
 // (p, v, a) to its target (p_f, v_f, a_f = 0) with |v| ≤ v_max, |a| ≤ a_max, |j| ≤ j_max per joint — from the
 // moment the state is within those limits (an initial state beyond them is first braked back into them, see
 // below). The trajectory is recomputed whenever the input differs from the last one (a new target every 20 ms
-// of the seed's admittance + IK loop, seed 004 §4.3 L178–200, §6 L293–340 at Δt = 20 ms); otherwise it is
+// of the seed's admittance + IK loop, seed 004 §4.3 L178–200, §6 L293–340, Δt = 20 ms at L385); otherwise it is
 // followed. Pass the output back (`output.pass_to_input(input)`) as Ruckig's users do, or feed the measured state.
 // Result: kWorking while the trajectory runs, kFinished once its duration is reached (the state then stays
 // on the target, moving at v_f), kError with a reason (validate_input()) for a bad input — then the output is a
 // safe hold, stated below.
 //
-// The paper (seed 004) streamed its joint reference through Reflexxes; neither Reflexxes nor Ruckig is in
+// The paper streamed its joint reference q* through Reflexxes (seed 004 L385); neither Reflexxes nor Ruckig is in
 // Debian, so this is written here, after the problem statement of Berscheid & Kröger, "Jerk-limited Real-time
 // Trajectory Generation with Arbitrary Target States", RSS 2021 (Ruckig): no code of theirs is used.
 //
@@ -145,6 +145,7 @@ bool otg_profile_with_duration(double p0, double v0, double a0, double pf, doubl
 
 class Otg {
  public:
+  /// dof is clamped to [1, kMaxDof], a dt ≤ 0 taken as 1 ms.
   Otg(int dof, double dt);
   int dof() const noexcept { return dof_; }
   double dt() const noexcept { return dt_; }

@@ -307,6 +307,35 @@ TEST(Otg, Random7DofTrajectoriesAreSynchronizedAndWithinTheLimits) {
   EXPECT_EQ(c.max_j_excess, 0.0);
 }
 
+TEST(Otg, SynchronizationChoiceAndAJointAtItsTarget) {
+  Otg otg(3, 1e-3);
+  OtgInput in = OtgInput::make(3, 1.0, 2.0, 20.0);
+  in.target_position << 2.0, 0.5, 0.0;  // joint 2 already at its target, at rest
+  OtgTrajectory sync, free;
+  ASSERT_EQ(otg.calculate(in, sync), OtgError::kNone);
+  in.synchronization = OtgSynchronization::kNone;
+  ASSERT_EQ(otg.calculate(in, free), OtgError::kNone);
+  EXPECT_TRUE(sync.synchronized);
+  EXPECT_FALSE(free.synchronized);
+  const double T = closed_form_duration(2.0, 1.0, 2.0, 20.0);
+  EXPECT_NEAR(sync.duration, T, 1e-9 * T);
+  EXPECT_NEAR(free.profiles[1].duration, closed_form_duration(0.5, 1.0, 2.0, 20.0), 1e-9);
+  EXPECT_EQ(free.profiles[2].duration, 0.0);
+  for (int d = 0; d < 3; ++d) EXPECT_NEAR(sync.profiles[size_t(d)].duration, T, 1e-9);
+  // The joint at its target stays there; the slower joint 1 moves monotonically.
+  double prev1 = 0;
+  for (double t = 0; t <= T; t += 1e-3) {
+    double p, v, a;
+    sync.profiles[2].at_time(t, p, v, a);
+    EXPECT_EQ(p, 0.0);
+    EXPECT_EQ(v, 0.0);
+    sync.profiles[1].at_time(t, p, v, a);
+    EXPECT_GE(p, prev1 - 1e-15);
+    prev1 = p;
+  }
+  EXPECT_NEAR(prev1, 0.5, 1e-6);
+}
+
 TEST(Otg, StatesBeyondTheLimitsAreBrakedBackIntoThem) {
   // a0 > a_max and a velocity that a0 would carry past v_max.
   OtgProfile pr;
@@ -326,7 +355,8 @@ TEST(Otg, StatesBeyondTheLimitsAreBrakedBackIntoThem) {
 }
 
 TEST(Otg, OnlineTargetEvery20msStaysWithinLimitsAndConverges) {
-  // seed 004 §6: the admittance + IK produce a new joint target every Δt = 20 ms; the OTG runs at 1 ms.
+  // seed 004 L385: the controller (admittance + IK, §6) makes a new q* every Δt = 20 ms, smoothed by the OTG
+  // (Reflexxes in the paper) before the joints; here the OTG runs at 1 ms.
   const int n = 7;
   Otg otg(n, 1e-3);
   OtgInput in = OtgInput::make(n, 1.0, 5.0, 50.0);
