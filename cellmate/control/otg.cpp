@@ -506,7 +506,7 @@ OtgError Otg::calculate(const OtgInput& in, OtgTrajectory& traj) const noexcept 
   if (err != OtgError::kNone) return err;
   traj.dof = dof_;
   double T = 0.0;
-  Dof dofs[kMaxDof];  // ~2.4 kB each, on the stack
+  Dof dofs[kMaxDof];  // 2.7 kB each: with `synced` below, ~35 kB of stack for kMaxDof = 12
   for (int i = 0; i < dof_; ++i) {
     OtgProfile& pr = traj.profiles[size_t(i)];
     dofs[i].prepare(in.current_position[i], in.current_velocity[i], in.current_acceleration[i], in.target_position[i],

@@ -151,7 +151,8 @@ class Otg {
   double dt() const noexcept { return dt_; }
   /// Offline: the whole trajectory for `in` (validated). Allocation-free.
   OtgError calculate(const OtgInput& in, OtgTrajectory& traj) const noexcept;
-  /// Online: one servo period. Allocation-free, exception-free.
+  /// Online: one servo period. Allocation-free, exception-free; a recalculation uses ~35 kB of stack (per-joint
+  /// samples for kMaxDof joints), so a real-time thread needs a stack above that.
   OtgResult update(const OtgInput& in, OtgOutput& out) noexcept;
   void reset() noexcept;
 
