@@ -370,9 +370,11 @@ TEST(Otg, OnlineTargetEvery20msStaysWithinLimitsAndConverges) {
   for (int k = 0; k < 6000; ++k) {  // 6 s of changing targets
     if (k % 20 == 0) {
       for (int d = 0; d < n; ++d) {
-        base[d] += rng.uniform(-0.05, 0.05);  // a slowly wandering reference plus jitter
+        const double step = rng.uniform(-0.05, 0.05);
+        base[d] += step;  // a slowly wandering reference plus jitter
         in.target_position[d] = base[d] + rng.uniform(-0.01, 0.01);
-        in.target_velocity[d] = 0.0;
+        // The second half streams a target velocity too (the reference's rate), as a cell may.
+        in.target_velocity[d] = k < 3000 ? 0.0 : std::clamp(step / 0.02, -0.5, 0.5) * in.max_velocity[d];
       }
     }
     ASSERT_NE(otg.update(in, out), OtgResult::kError);
@@ -388,7 +390,8 @@ TEST(Otg, OnlineTargetEvery20msStaysWithinLimitsAndConverges) {
   EXPECT_LE(v_ex, kLimitTol);
   EXPECT_LE(a_ex, kLimitTol);
   EXPECT_LE(j_ex, 1e-6);  // finite difference of a over one step
-  // The target then stays: the generator finishes on it.
+  // The target then stays, at rest: the generator finishes on it.
+  in.target_velocity.setZero();
   OtgResult r = OtgResult::kWorking;
   for (int k = 0; k < 10000 && r != OtgResult::kFinished; ++k) {
     r = otg.update(in, out);
