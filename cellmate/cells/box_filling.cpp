@@ -2079,6 +2079,7 @@ std::vector<hal::Cell::Metric> BoxFillingCell::metrics() const {
     m.push_back({"min_separation_true", people_min_true_m_ < 1e8 ? people_min_true_m_ : -1.0, "m"});
     m.push_back(
         {"min_separation_true_moving", people_min_true_moving_m_ < 1e8 ? people_min_true_moving_m_ : -1.0, "m"});
+    m.push_back({"ssm_violation_frames", double(people_violation_frames_), ""});  // d_true < S, driven, not yielding
   }
   for (int i = 0; i < std::min(s_.metrics.placed, int(s_.metrics.cycles.size())); ++i)
     m.push_back({"cycle_time_item_" + std::to_string(i + 1), s_.metrics.cycles[std::size_t(i)], "s"});

@@ -604,6 +604,7 @@ class BoxFillingCell final : public hal::Cell, public SsmSampleSource {
   double reduced_s_ = 0.0;          ///< time at a speed scale in (0, 1) (both people sources)
   double people_min_true_m_ = 1e9;  ///< the true avatar–arm distance, least over the people frames (evaluation)
   double people_min_true_moving_m_ = 1e9;  ///< the same while the arm's reference moves (evaluation)
+  long people_violation_frames_ = 0;       ///< frames with d_true < S while driven, not yielding (evaluation)
   /// perceive(): the people component on a new frame, and whether a person's points are at the box.
   void people_perceive(const hal::CellInputs& in);
   /// separation() with perceived people: k(d) of the SsmMonitor, the stop and its events.

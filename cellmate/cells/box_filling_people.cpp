@@ -43,8 +43,13 @@ void BoxFillingCell::people_perceive(const hal::CellInputs& in) {
   people_hand_near_box_ = near;
   if (have_truth && std::isfinite(truth_buf_.distance_m)) {
     people_min_true_m_ = std::min(people_min_true_m_, truth_buf_.distance_m);
-    if (s_.fsm.ref.twist.head<3>().norm() > 1e-3)
+    if (s_.fsm.ref.twist.head<3>().norm() > 1e-3) {
       people_min_true_moving_m_ = std::min(people_min_true_moving_m_, truth_buf_.distance_m);
+      // Seed 001's criterion on the truth: the arm driven (k > 0, not yielding) while d_true < S as the cell used it.
+      if (s_.safety.speed_scale > 0.0 && active() != Phase::kYield && s_.safety.protective_m > 0.0 &&
+          truth_buf_.distance_m < s_.safety.protective_m)
+        ++people_violation_frames_;
+    }
   }
 }
 

@@ -590,6 +590,8 @@ ParamTable<SsmCycleParams> make_ssm_cycle() {
   t.number("person_min_temperature", "°C",
            "a cluster colder than this (mean) is not a person: P08's 30 °C (seed 001 L2134); below 40 °C",
            CM_FIELD(person_min_C), between(0.0, 39.9));
+  t.number("min_speed_factor", "", "a speed factor k below this is 0: no creeping (0: off; not in the seed)",
+           CM_FIELD(min_speed_factor), between(0.0, 0.99));
   t.number("kp", "1/s²", "position gain of the computed torque, through the mass matrix (torque mode)", CM_FIELD(kp),
            non_negative());
   t.number("kd", "1/s", "velocity gain of the computed torque, through the mass matrix (torque mode)", CM_FIELD(kd),

@@ -28,6 +28,7 @@ Result<std::unique_ptr<SsmCycleCell>> SsmCycleCell::create(const robot::RobotMod
   pp.box_pad_px = 3.0;
   pp.ssm.adaptive = p.adaptive;
   pp.rated_speed_m_per_s = p.rated_speed_m_per_s;  // the constant S's v_R (eq. (1), L2043)
+  pp.ssm.ssm.min_speed_factor = p.min_speed_factor;
   pp.ssm.ssm.sensor_uncertainty_m = p.sensor_uncertainty_m;
   pp.ssm.max_points_age_s = p.max_frame_age_s;
   auto ps = PeopleSafety::create(pp, {model});

@@ -69,6 +69,7 @@ struct SsmCycleParams {
   bool simulated_detector = true;
   double sensor_uncertainty_m = 0.1067;  ///< Z_S of eq. (1) — seed 001 L1011 (P03 Table 3)
   double person_min_C = 30.0;            ///< the thermal check's lower bound — seed 001 L2134 (P08: 30–40 °C)
+  double min_speed_factor = 0.0;         ///< a k below this is 0 (safety/ssm.hpp SsmParams; 0: off)
   double kp = 900.0;  ///< 1/s², torque mode: τ = ID(q, q̇, q̈_d + kp (q_d − q) + kd (q̇_d − q̇)) (ω_n = 30 rad/s)
   double kd = 60.0;                                         ///< 1/s (critically damped with kp)
   std::string depth_sensor, depth2_sensor, thermal_sensor;  ///< bound roles

@@ -33,6 +33,7 @@ Status validate(const SsmParams& p) {
     return bad("unknown human speed rule");
   if (!(p.nu > 1.0) || !std::isfinite(p.nu)) return bad("nu must be finite and > 1 (seed 001 L2269)");
   if (p.blend != SpeedBlend::kCubic && p.blend != SpeedBlend::kQuintic) return bad("unknown blend");
+  if (!(p.min_speed_factor >= 0.0 && p.min_speed_factor < 1.0)) return bad("min_speed_factor must be in [0, 1)");
   return {};
 }
 
@@ -519,7 +520,8 @@ SsmStatus SsmMonitor::step(const Input& in, Output& out) noexcept {
     }
     const double S = ro.protective.total_m;
     ro.warning_distance_m = p_.ssm.nu * S;
-    const double k = speed_factor(ro.pair.distance_m, S, ro.warning_distance_m, p_.ssm.blend);
+    double k = speed_factor(ro.pair.distance_m, S, ro.warning_distance_m, p_.ssm.blend);
+    if (k < p_.ssm.min_speed_factor) k = 0.0;  // no creeping
     ro.own_speed_factor = k_own[std::size_t(r)] = k;
     dist[std::size_t(r)] = ro.pair.distance_m;
     ro.reason = k < 1.0 ? SsmReason::kProtectiveDistance : SsmReason::kNone;

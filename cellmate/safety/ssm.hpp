@@ -102,6 +102,10 @@ struct SsmParams {
   HumanSpeedRule human_speed_rule = HumanSpeedRule::kIso13855;  ///< a choice: P08 L2042 calls it an option
   double nu = 2.0;                                              ///< ν: warning distance νS — seed 001 L2351
   SpeedBlend blend = SpeedBlend::kCubic;                        ///< a choice (L2274: order ≥ 3)
+  /// A k(d) below this is 0: no creeping at a few per cent of the speed (a choice, not in the seed; 0: off). The
+  /// adaptive S(t)'s violations of the 50-seed campaign were the robot creeping at k ≈ 0.05–0.23 beside a co-worker
+  /// standing still whom the pipeline saw 0.1–0.4 m too far (docs/safety_ssm.md).
+  double min_speed_factor = 0.0;
 };
 Status validate(const SsmParams& p);
 
