@@ -30,6 +30,9 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d aruco objdetect) 
 find_package(apriltag REQUIRED)
 # planning: OMPL (sampling-based planners; cellmate_deps::ompl from cellmateDependencies) and FCL (collision).
 find_package(fcl 0.7 REQUIRED)
+# planning: Ceres Solver, the nonlinear least squares of the taught-arc identification (seed 004 eq. (7);
+# cellmate/planning/arc_identification.hpp says why). Only cellmate::planning links it.
+find_package(Ceres 2 REQUIRED)
 
 # --- warnings / sanitizers ------------------------------------------------------------------------
 add_library(cellmate_warnings INTERFACE)
@@ -121,6 +124,7 @@ if(CELLMATE_ik_SOURCES)
 endif()
 if(CELLMATE_planning_SOURCES)
   cellmate_layer(planning SOURCES ${CELLMATE_planning_SOURCES} DEPS cellmate::robot cellmate_deps::ompl fcl)
+  target_link_libraries(cellmate_planning PRIVATE Ceres::ceres)  # arc_identification.cpp only; not in its headers
   list(APPEND CELLMATE_ALGORITHM_LAYERS cellmate::planning)
 endif()
 if(CELLMATE_safety_SOURCES)

@@ -19,6 +19,8 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev libapriltag-dev
   # planning: sampling-based planners and collision checking
   libompl-dev libfcl-dev
+  # planning: nonlinear least squares of the taught-arc identification (seed 004 eq. (7))
+  libceres-dev
   # safety: Mamdani inference of the SSM risk factor (seed 001 P03/P08)
   libfuzzylite-dev
   # the k-d tree peer of the closest-pair benchmark (bench/bench_safety.cpp; header-only)
