@@ -366,6 +366,11 @@ WaySequence make_way_sequence(const ArcIdentification& a, const ArcFitOptions& o
 
 ArcTeaching simulate_teaching(const TeachingSimulation& s) {
   ArcTeaching t;
+  t.B_t_P_teach = s.B_t_S;
+  if (!(s.mean_speed_m_s > 0) || !(s.sample_rate_hz > 0) || s.passes < 1 || !(s.psi_max > s.psi_min) ||
+      !(s.radius_m > 0) || !(std::abs(s.speed_variation) < 1) || !s.B_t_S.allFinite() || !(s.plane_normal.norm() > 0) ||
+      !std::isfinite(s.wobble_rad + s.tremor_amplitude_m + s.noise_sigma_m))
+    return t;  // no points: identify_arc refuses it (kTooFewPoints)
   Rng rng(s.seed);
   const Vec3 n = s.plane_normal.normalized();
   const Vec3 u = (s.p_direction - n * n.dot(s.p_direction)).normalized();  // S→P
@@ -378,7 +383,8 @@ ArcTeaching simulate_teaching(const TeachingSimulation& s) {
   // Start at P (ψ = 0): the first pass runs 0 → psi_max, then back and forth; each pass follows a raised cosine in
   // its progress σ ∈ [0, 1], σ advanced at a modulated rate.
   double t_s = 0.0;
-  const double sigma0 = std::acos(1.0 - 2.0 * (0.0 - s.psi_min) / (s.psi_max - s.psi_min)) / 3.141592653589793;
+  const double prog0 = std::clamp((0.0 - s.psi_min) / (s.psi_max - s.psi_min), 0.0, 1.0);
+  const double sigma0 = std::acos(1.0 - 2.0 * prog0) / 3.141592653589793;
   double sigma = sigma0;  // progress within the current pass
   int pass = 0;
   bool up = true;

@@ -1,4 +1,4 @@
-// cellmate/planning/arc_identification.hpp — identification of the taught arc of seed 004 §5.2 (L231–270):
+// cellmate/planning/arc_identification.hpp — identification of the taught arc of seed 004 §5.2 (L235–261):
 // sphere fit of eq. (7), plane through its centre of eq. (8), the support frame F_S, the arc of eq. (9), the way
 // poses I, P, O, C and the sequence of eq. (10); plus a generator of synthetic taught points (tremor, speed
 // variation, off-plane wobble) for the tests and for the rzeppa_teach scenario.
@@ -10,7 +10,7 @@
 // collinearity) and can be called alone. Offline code: it allocates (Ceres, the point list); not for a step().
 //
 // Choices the seed leaves open (seed 004 lines):
-//  - Solver of eq. (7) (L243–247, "lsqnonlin"): Ceres Solver (Debian libceres-dev), the field's library for
+//  - Solver of eq. (7) (L245–247, "lsqnonlin"): Ceres Solver (Debian libceres-dev), the field's library for
 //    nonlinear least squares (bundle adjustment, SLAM, calibration): automatic derivatives, Levenberg–Marquardt
 //    with a trust region, robust and tested; our own 4-parameter LM would be ~60 lines but untested against
 //    anything. Initial guess: the algebraic (linear, Kåsa) sphere fit |x|² = 2 x·c + k, R² = k + |c|². Note that
@@ -28,24 +28,24 @@
 //    looks determined and is not); or whose predicted centre
 //    standard deviation σ̂·sqrt(diag((JᵀJ)⁻¹)) (Gauss–Newton covariance at the solution) exceeds
 //    `max_centre_std_m`.
-//  - Plane of eq. (8) (L249–255): as printed, Σ(a·x − 1)² subject to a·S = 1 equals Σ d_i² / (n·S)² (d_i the
+//  - Plane of eq. (8) (L249–253): as printed, Σ(a·x − 1)² subject to a·S = 1 equals Σ d_i² / (n·S)² (d_i the
 //    distances to the plane, n·S its distance from B), so it prefers planes far from B's origin and cannot
 //    represent one through it. Default PlaneFit::kOrthogonal: the plane through S minimising Σ d_i² (smallest
 //    eigenvector of Σ(x−S)(x−S)ᵀ); PlaneFit::kSeedAlgebraic solves eq. (8) literally (its KKT system). Both are
 //    reported (plane_abc is eq. (8)'s parameters of the chosen plane).
-//  - P (L257–259): P_teach projected on the sphere, then on the plane, then pushed back to distance R from S (the
+//  - P (L253): P_teach projected on the sphere, then on the plane, then pushed back to distance R from S (the
 //    plane projection leaves the sphere; P must be on the circle for eq. (9) to pass through it).
-//  - F_S (L259–261): Z along SP towards S; X = ± the plane normal "pointing to the right of the operator":
+//  - F_S (L253): Z along SP towards S; X = ± the plane normal "pointing to the right of the operator":
 //    `operator_right_hint` (B frame) fixes the sign (X·hint > 0); with a zero hint, the normal's largest
 //    component is made positive. Y = Z × X. Q = S + R·Y.
-//  - ψ_m, ψ_M (L268–269, "manually tuned according to the setup"): options psi_open_rad (O) and psi_close_rad
+//  - ψ_m, ψ_M (L257, "manually tuned according to the setup"): options psi_open_rad (O) and psi_close_rad
 //    (C); NaN takes the taught extremes (min ψ for O, max ψ for C). 0 (P) must lie between them.
 //  - Eq. (9): p(ψ) = S + (P − S) cos ψ + (Q − S) sin ψ with the vectors in B (the printed ^S X_P are components
 //    of S→P in B; with F_S's components eq. (9) would not pass through P).
-//  - Orientation (L276–278): Z_E through S, Y_E tangent (direction of increasing ψ): B_R_E(ψ) = B_R_S · Rx(ψ), so
+//  - Orientation (L261): Z_E through S, Y_E tangent (direction of increasing ψ): B_R_E(ψ) = B_R_S · Rx(ψ), so
 //    E coincides with F_S's orientation at P.
-//  - I (L269–271): P − connect_length_m · Z_S (away from S, "decreasing ^S Z"), orientation of P.
-//  - Sampling of eq. (10) (L271, "a desired sampling interval on ψ"): arc_step_rad on the arcs, line_step_m on
+//  - I (L257): P − connect_length_m · Z_S (away from S, "decreasing ^S Z"), orientation of P.
+//  - Sampling of eq. (10) (L257, "a desired sampling interval on ψ"): arc_step_rad on the arcs, line_step_m on
 //    the segments I–P.
 #pragma once
 
@@ -107,7 +107,7 @@ struct ArcFitOptions {
 
 struct ArcTeaching {
   std::vector<Vec3> B_t_E;  ///< eq. (6): taught end-effector positions, B frame, m
-  Vec3 B_t_P_teach;         ///< the hand-guided start pose of step 2 (L235–237)
+  Vec3 B_t_P_teach;         ///< the hand-guided start pose of step 2 (L239)
   ArcFitOptions options;
 };
 
@@ -143,7 +143,7 @@ ArcIdentification identify_arc(const ArcTeaching& teaching);
 
 /// Eq. (9): the point of the identified arc at ψ (B frame).
 Vec3 arc_point(const ArcIdentification& arc, double psi);
-/// The end-effector pose at ψ: position of eq. (9), Z_E through S, Y_E tangent (L276–278).
+/// The end-effector pose at ψ: position of eq. (9), Z_E through S, Y_E tangent (L261).
 Iso3 arc_pose(const ArcIdentification& arc, double psi);
 
 /// Eq. (10): I … P … O … P … C … P … I, with marks[k] the index of the k-th named way pose (I, P, O, P, C, P, I).
@@ -166,8 +166,8 @@ WaySequence make_way_sequence(const ArcIdentification& arc, const ArcFitOptions&
 ///  - white noise σ = noise_sigma_m per axis (measurement).
 /// Same parameters and seed, same points.
 struct TeachingSimulation {
-  Vec3 B_t_S = Vec3(-0.432, -0.421, 0.448);  ///< seed 004 L449 (§8.1)
-  double radius_m = 0.241;                   ///< seed 004 L449
+  Vec3 B_t_S = Vec3(-0.432, -0.421, 0.448);  ///< seed 004 L393 (§8.1)
+  double radius_m = 0.241;                   ///< seed 004 L393
   Vec3 plane_normal = Vec3::UnitX();
   Vec3 p_direction = Vec3::UnitZ();  ///< S→P unit (made orthogonal to the normal)
   double psi_min = -0.85, psi_max = 0.85;
@@ -181,7 +181,8 @@ struct TeachingSimulation {
   double noise_sigma_m = 0.0005;
   std::uint64_t seed = 1;
 };
-/// The taught points and the (noisy) P_teach; teaching.options is left at its defaults.
+/// The taught points and the (noisy) P_teach; teaching.options is left at its defaults. Parameters out of range
+/// (non-positive speed, rate, passes or radius, psi_max <= psi_min, |speed_variation| >= 1, NaN) give no points.
 ArcTeaching simulate_teaching(const TeachingSimulation& sim);
 
 }  // namespace cellmate::planning

@@ -1,5 +1,5 @@
-// cellmate/planning/clik.hpp — the closed-loop inverse kinematics (CLIK) of seed 004 eq. (2) (§4.2, L158–178) with
-// the joint-limit secondary task of eq. (21) (L391–395), and the tracker of §5.3 (L283–289) that turns the way poses
+// cellmate/planning/clik.hpp — the closed-loop inverse kinematics (CLIK) of seed 004 eq. (2) (§4.2, L151–176) with
+// the joint-limit secondary task of eq. (21) (L387–389), and the tracker of §5.3 (L271–275) that turns the way poses
 // of eq. (10) into the joint values of eq. (11).
 //
 // Contract (model/data split, Ruckig-style result codes):
@@ -16,13 +16,14 @@
 // Choices the seed leaves open:
 //  - e = [t* − t; θu of R* Rᵀ] in B (core/se3.hpp pose_error), with the geometric Jacobian in B: eq. (2) writes
 //    "p* − p" of a [t, θu] pose; for the rotation this is the usual axis–angle error of the CLIK literature (its
-//    [38]). The stop test uses ‖u sin θ‖ as L285 does.
-//  - Discrete time: explicit Euler with Δt = dt_s (default the controller's 20 ms, L380). Λ = I6 (L450) is in 1/s.
-//  - Sign: eq. (2) prints "+ ∇g" while saying g is minimised (L175); we descend the gradient, −k_g ∇g. The gain k_g
+//    [38]). The stop test uses ‖u sin θ‖ as L271 does.
+//  - Discrete time: explicit Euler with Δt = dt_s (default the controller's 20 ms, L385). Λ = I6 (L393) is in 1/s.
+//  - Sign: eq. (2) prints "+ ∇g" while saying g is minimised (L161, L170); we descend the gradient, −k_g ∇g. The gain
+//  k_g
 //    is not given; default 2 (docs/rzeppa_identification.md shows its effect on the margins).
-//  - J⁺: J is assumed full row rank (L166–168); J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ with λ = pinv_damping (default 0: the exact
+//  - J⁺: J is assumed full row rank (L165–167); J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ with λ = pinv_damping (default 0: the exact
 //    right pseudo-inverse).
-//  - Ranges of eq. (21): "the available range for joint k" (L395); default the model's limits, settable per joint
+//  - Ranges of eq. (21): "the available range for joint k" (L389); default the model's limits, settable per joint
 //    (the assembly narrows the last joint's range by the pivot shifts of eq. (5), see rzeppa_trajectory.hpp).
 //  - A step's joint motion is clamped to max_joint_step_rad per joint (scaled uniformly, the direction kept) so
 //    that a far first target does not produce a wild step; not in the seed, off with a huge value.
@@ -40,10 +41,10 @@
 namespace cellmate::planning {
 
 struct ClikParams {
-  Vec6 gain = Vec6::Ones();              ///< diagonal of Λ, 1/s (seed 004 L450: Λ = I6)
-  double dt_s = 0.02;                    ///< integration step (seed 004 L380: Δt = 20 ms)
-  double eps_t_m = 0.02;                 ///< ε_t (seed 004 L450)
-  double eps_r = 0.005;                  ///< ε_r on ‖u sin θ‖ (seed 004 L450)
+  Vec6 gain = Vec6::Ones();              ///< diagonal of Λ, 1/s (seed 004 L393: Λ = I6)
+  double dt_s = 0.02;                    ///< integration step (seed 004 L385: Δt = 20 ms)
+  double eps_t_m = 0.02;                 ///< ε_t (seed 004 L393)
+  double eps_r = 0.005;                  ///< ε_r on ‖u sin θ‖ (seed 004 L393)
   bool joint_limit_task = true;          ///< the secondary task of eq. (21)
   double joint_limit_gain = 2.0;         ///< k_g
   JointVector range_lower, range_upper;  ///< [q_m, q_M] of eq. (21); empty: the model's limits
@@ -95,7 +96,7 @@ struct TrackedPath {
 TrackedPath track_way_poses(const ClikModel& model, const JointVector& q_start, const std::vector<Iso3>& poses,
                             int max_iterations_per_pose = 5000);
 
-/// "First, we position the robot in the initial pose" (L284): CLIK from each start in turn to `target`; returns the
+/// "First, we position the robot in the initial pose" (L271): CLIK from each start in turn to `target`; returns the
 /// reached q whose smallest distance to the model's limits is largest among the runs that stayed within the limits
 /// all the way, or kNoSolution. Offline.
 Result<JointVector> reach_pose(const ClikModel& model, const Iso3& target, const std::vector<JointVector>& starts,

@@ -12,15 +12,15 @@
 // the first drop their first sample, which equals the previous segment's last (the union of eq. (14)). Offline.
 //
 // Choices the seed leaves open:
-//  - Ball numbering: ball I is in the pre-assembled joint (L211–213 list five insertions II…VI); eq. (13)'s
-//    Δq^I = 0 (L317) makes ball II's primitives the identified ones. The shifts are eq. (5) (L219–221); their sum
+//  - Ball numbering: ball I is in the pre-assembled joint (L214–218: five insertions II…VI); eq. (13)'s
+//    Δq^I = 0 (L285) makes ball II's primitives the identified ones. The shifts are eq. (5) (L220–222); their sum
 //    is 0, so T3 is unshifted and the joint ends where it began.
-//  - The pivot of step 2(d) is "the linear interpolation" of eq. (13) (L318–320); its number of samples is not
+//  - The pivot of step 2(d) is "the linear interpolation" of eq. (13) (L285); its number of samples is not
 //    given (default 50, i.e. 1 s at 20 ms per way point: the paper's 2.5 s per ball include the controller's
-//    smoothing, L466).
+//    smoothing, L455).
 //  - last_joint_shift_range(): the cumulative shifts span [−π, +π/3] (−2π/3, −π, −π/3, +π/3, 0). To keep every
 //    shifted primitive within the last joint's limits [l, u], the identified primitives must keep q_j within
-//    [l − min s, u − max s]: that is "the available range for joint k" of eq. (21) (L395) that the CLIK of the
+//    [l − min s, u − max s]: that is "the available range for joint k" of eq. (21) (L389) that the CLIK of the
 //    identification should use for the last joint (available_last_joint_range()).
 #pragma once
 
@@ -39,7 +39,7 @@ struct RzeppaPrimitives {
 };
 Result<RzeppaPrimitives> split_primitives(const std::vector<JointVector>& q, const std::array<int, 7>& marks);
 
-/// Eq. (5): Δq_j after balls II … VI (seed 004 L219–221).
+/// Eq. (5): Δq_j after balls II … VI (seed 004 L220–222).
 inline constexpr std::array<double, 5> kRzeppaPivotShifts = {
     -2.0943951023931957, -1.0471975511965976, 2.0943951023931957, 2.0943951023931957, -1.0471975511965976};
 

@@ -26,7 +26,7 @@ using namespace cellmate::planning;
 
 namespace {
 
-// Seed 004 L449 (§8.1): R = 0.241 m, B_t_S = [−0.432 −0.421 0.448] m, amplitude ψ_M − ψ_m = 1.70 rad.
+// Seed 004 L393 (§8.1): R = 0.241 m, B_t_S = [−0.432 −0.421 0.448] m, amplitude ψ_M − ψ_m = 1.70 rad.
 constexpr double kPaperRadius = 0.241;
 const Vec3 kPaperCentre(-0.432, -0.421, 0.448);
 constexpr double kPaperAmplitude = 1.70;
@@ -337,5 +337,23 @@ TEST(ArcIdentification, WayPosesFollowEq9And10) {
   for (double psi = -0.8; psi <= 0.9; psi += 0.1) {
     EXPECT_NEAR((arc_point(a, psi) - S).norm(), a.radius_m, 1e-12);
     EXPECT_NEAR((arc_point(a, psi) - S).dot(a.plane_normal), 0.0, 1e-12);
+  }
+}
+
+TEST(ArcIdentification, SyntheticTeachingIsDeterministicAndRefusesBadParameters) {
+  const TeachingSimulation s = paper_teaching(0.001, 8);
+  const ArcTeaching a = simulate_teaching(s), b = simulate_teaching(s);
+  ASSERT_EQ(a.B_t_E.size(), b.B_t_E.size());
+  for (std::size_t i = 0; i < a.B_t_E.size(); ++i) EXPECT_EQ(a.B_t_E[i], b.B_t_E[i]);
+  TeachingSimulation c = s;
+  c.seed = 9;
+  EXPECT_NE(simulate_teaching(c).B_t_E[10], a.B_t_E[10]);
+  for (int k = 0; k < 4; ++k) {
+    TeachingSimulation bad = s;
+    if (k == 0) bad.mean_speed_m_s = 0;
+    if (k == 1) bad.psi_max = bad.psi_min;
+    if (k == 2) bad.speed_variation = 1.5;
+    if (k == 3) bad.noise_sigma_m = std::nan("");
+    EXPECT_TRUE(simulate_teaching(bad).B_t_E.empty()) << k;
   }
 }

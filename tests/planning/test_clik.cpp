@@ -48,7 +48,7 @@ double limit_margin(const std::vector<JointVector>& qs, int* worst = nullptr) {
   return m;
 }
 
-// The cell of seed 004 §8.1 as we place it (L447–450 give only S in B, R and the amplitude): the lwr4's base is B;
+// The cell of seed 004 §8.1 as we place it (L393 gives only S in B, R and the amplitude): the lwr4's base is B;
 // S = [−0.432 −0.421 0.448] m; P lies on the sphere towards the robot, 60° above the horizontal through S (P above
 // S, 90°, puts the arc at the edge of the LWR's reach: its wrist centre 0.757 m from the shoulder of 0.79 m, and
 // the CLIK runs into singularities or out of reach on the outer half; 0° and 30° leave the limits); the arc's plane
@@ -61,14 +61,14 @@ struct PaperCell {
 };
 PaperCell paper_cell() {
   TeachingSimulation s;
-  s.B_t_S = Vec3(-0.432, -0.421, 0.448);  // seed 004 L449
-  s.radius_m = 0.241;                     // seed 004 L449
+  s.B_t_S = Vec3(-0.432, -0.421, 0.448);  // seed 004 L393
+  s.radius_m = 0.241;                     // seed 004 L393
   const Vec3 h = Vec3(-s.B_t_S.x(), -s.B_t_S.y(), 0).normalized();
   const Vec3 across(-h.y(), h.x(), 0);
   const double elevation = 60.0 * 3.141592653589793 / 180;
   s.p_direction = std::cos(elevation) * h + std::sin(elevation) * Vec3::UnitZ();
   s.plane_normal = s.p_direction.cross(across).normalized();
-  s.psi_min = -0.85;  // amplitude 1.70 rad, seed 004 L449
+  s.psi_min = -0.85;  // amplitude 1.70 rad, seed 004 L393
   s.psi_max = 0.85;
   s.noise_sigma_m = 0.0005;
   s.seed = 3;
@@ -83,7 +83,7 @@ PaperCell paper_cell() {
   return c;
 }
 
-// The CLIK of the identification: seed 004 L450 (Λ = I6, ε_t = 0.02, ε_r = 0.005), the joint-limit task of
+// The CLIK of the identification: seed 004 L393 (Λ = I6, ε_t = 0.02, ε_r = 0.005), the joint-limit task of
 // eq. (21) with the last joint's range narrowed by the pivot shifts (rzeppa_trajectory.hpp), k_g = 10.
 ClikModel paper_clik(bool joint_limit_task) {
   ClikParams p;
@@ -227,7 +227,7 @@ TEST(Clik, ReplayOfThePaperArcStaysInsideTheJointLimitsWithTheSecondaryTask) {
     ASSERT_TRUE(tr.ok) << tr.reason;
     for (std::size_t i = 0; i < cell.way.poses.size(); ++i) {
       const Vec6 e = pose_error(cell.way.poses[i], robot::tool_pose(lwr4(), tr.q[i]));
-      EXPECT_LT(e.head<3>().norm(), 0.02) << i;  // seed 004 L450: ε_t
+      EXPECT_LT(e.head<3>().norm(), 0.02) << i;  // seed 004 L393: ε_t
       EXPECT_LT(std::sin(e.tail<3>().norm()), 0.005) << i;
     }
     const RzeppaPrimitives prim = *split_primitives(tr.q, cell.way.marks);

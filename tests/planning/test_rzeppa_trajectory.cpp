@@ -34,7 +34,7 @@ std::vector<JointVector> recorded(int n) {
 }  // namespace
 
 TEST(RzeppaTrajectory, ShiftsOfEq5) {
-  // Seed 004 L219–221: −2π/3, −π/3, 2π/3, 2π/3, −π/3; their sum is 0 (L223: back to the initial configuration).
+  // Seed 004 L220–222: −2π/3, −π/3, 2π/3, 2π/3, −π/3; their sum is 0 (L224: back to the initial configuration).
   double sum = 0;
   for (double d : kRzeppaPivotShifts) sum += d;
   EXPECT_NEAR(sum, 0.0, 1e-15);
