@@ -2,9 +2,9 @@
 // on the paper's arc, and one CLIK step of eq. (2) with the joint-limit task of eq. (21) on the lwr4
 // (cellmate/planning/clik.hpp), with KDL's velocity solvers as the peer of the step.
 // Names: "<Operation>/<robot or data>/<implementation>" (apps/cellmate/cmd_bench.cpp).
-//   ArcFit/paper_2067pts/ceres_geometric   identify_arc, default options (Ceres, geometric residual): 2067 taught
+//   ArcFit/paper/ceres_geometric   identify_arc, default options (Ceres, geometric residual): 2039 taught
 //                                          points (3 passes at 100 Hz, 0.5 mm noise, 0.5 mm tremor, 0.1 rad wobble)
-//   ArcFit/paper_2067pts/ceres_eq7         the same with eq. (7) as printed (SphereCost::kAlgebraic)
+//   ArcFit/paper/ceres_eq7         the same with eq. (7) as printed (SphereCost::kAlgebraic)
 //   ClikStep/lwr4/cellmate                 clik_step: FK, Jacobian, J⁺ via LDLT of JJᵀ, the null-space term
 //   ClikStep/lwr4/KDL_pinv                 KDL FK (ChainFkSolverPos_recursive) + ChainIkSolverVel_pinv (SVD), no
 //                                          secondary task: the same pose error, q̇, Euler step
@@ -118,11 +118,9 @@ void clik_kdl(benchmark::State& st, bool nso) {
 }
 
 BENCHMARK_CAPTURE(arc_fit, geometric, SphereCost::kGeometric)
-    ->Name("ArcFit/paper_2067pts/ceres_geometric")
+    ->Name("ArcFit/paper/ceres_geometric")
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(arc_fit, eq7, SphereCost::kAlgebraic)
-    ->Name("ArcFit/paper_2067pts/ceres_eq7")
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(arc_fit, eq7, SphereCost::kAlgebraic)->Name("ArcFit/paper/ceres_eq7")->Unit(benchmark::kMillisecond);
 BENCHMARK(clik_cellmate)->Name("ClikStep/lwr4/cellmate");
 BENCHMARK_CAPTURE(clik_kdl, pinv, false)->Name("ClikStep/lwr4/KDL_pinv");
 BENCHMARK_CAPTURE(clik_kdl, pinv_nso, true)->Name("ClikStep/lwr4/KDL_pinv_nso");
