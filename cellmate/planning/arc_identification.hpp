@@ -7,7 +7,8 @@
 // (eq. (6), B frame, m) and the hand-guided start P_teach; it returns an ArcIdentification whose `result` is kOk or
 // says why the teaching was refused (`reason`: one line with the measured figure against its threshold). It never
 // throws and never returns NaN in a kOk result. validate_input() is its first stage (count, finite, spread,
-// collinearity) and can be called alone. Offline code: it allocates (Ceres, the point list); not for a step().
+// collinearity, planarity) and can be called alone. Offline code: it allocates (Ceres, the point list); not for a
+// step().
 //
 // Choices the seed leaves open (seed 004 lines):
 //  - Solver of eq. (7) (L245–247, "lsqnonlin"): Ceres Solver (Debian libceres-dev), the field's library for
@@ -25,9 +26,8 @@
 //    principal RMS spread (the points' own best plane) is below min_offplane_sigmas × noise_sigma_m: then only the
 //    noise places the centre along the circle's axis (measured: 2067 points of the paper's arc with σ = 0.5 mm and
 //    no wobble give a centre 0.115 m off and R = 0.267 m, with a Gauss–Newton centre std of only 6 mm, which
-//    looks determined and is not); or whose predicted centre
-//    standard deviation σ̂·sqrt(diag((JᵀJ)⁻¹)) (Gauss–Newton covariance at the solution) exceeds
-//    `max_centre_std_m`.
+//    looks determined and is not); or whose predicted centre standard deviation σ̂·sqrt(diag((JᵀJ)⁻¹))
+//    (Gauss–Newton covariance at the solution) exceeds `max_centre_std_m`.
 //  - Plane of eq. (8) (L249–253): as printed, Σ(a·x − 1)² subject to a·S = 1 equals Σ d_i² / (n·S)² (d_i the
 //    distances to the plane, n·S its distance from B), so it prefers planes far from B's origin and cannot
 //    represent one through it. Default PlaneFit::kOrthogonal: the plane through S minimising Σ d_i² (smallest

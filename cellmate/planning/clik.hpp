@@ -18,9 +18,9 @@
 //    "p* − p" of a [t, θu] pose; for the rotation this is the usual axis–angle error of the CLIK literature (its
 //    [38]). The stop test uses ‖u sin θ‖ as L271 does.
 //  - Discrete time: explicit Euler with Δt = dt_s (default the controller's 20 ms, L385). Λ = I6 (L393) is in 1/s.
-//  - Sign: eq. (2) prints "+ ∇g" while saying g is minimised (L161, L170); we descend the gradient, −k_g ∇g. The gain
-//  k_g
-//    is not given; default 2 (docs/rzeppa_identification.md shows its effect on the margins).
+//  - Sign: eq. (2) prints "+ ∇g" while saying g is minimised (L161, L170); we descend the gradient, −k_g ∇g.
+//    The gain k_g is not given; default 10: on the paper's arc k_g = 1 or 2 leave the limits, 5 to 40 keep a
+//    0.15 rad margin (docs/rzeppa_identification.md).
 //  - J⁺: J is assumed full row rank (L165–167); J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ with λ = pinv_damping (default 0: the exact
 //    right pseudo-inverse).
 //  - Ranges of eq. (21): "the available range for joint k" (L389); default the model's limits, settable per joint
@@ -46,7 +46,7 @@ struct ClikParams {
   double eps_t_m = 0.02;                 ///< ε_t (seed 004 L393)
   double eps_r = 0.005;                  ///< ε_r on ‖u sin θ‖ (seed 004 L393)
   bool joint_limit_task = true;          ///< the secondary task of eq. (21)
-  double joint_limit_gain = 2.0;         ///< k_g
+  double joint_limit_gain = 10.0;        ///< k_g
   JointVector range_lower, range_upper;  ///< [q_m, q_M] of eq. (21); empty: the model's limits
   double pinv_damping = 0.0;             ///< λ of J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹
   double singular_threshold = 1e-10;     ///< smallest eigenvalue of JJᵀ accepted
