@@ -51,14 +51,14 @@
 //
 // K and B of eq. (22), L399: printed as k_{1,2} = 250 N/mm, k_3 = 500 N/mm, k_{4,5,6} = 170 N·m/mrad, b_{1,2} =
 // 0.005 N·s/m, b_3 = 0.01 N·s/m, b_{4,5,6} = 0.003 N·m·s/rad. Taken literally they do not fit §8.3: k = 2.5·10⁵ N/m
-// gives 0.28 mm at τ_s's 70 N, and 1.7·10⁵ N·m/rad 1.5·10⁻⁵ rad at 25 N·m, far below the ~0.02 rad joint variations of
-// Fig. 11 (L447); hand-guiding the inner race onto the tool (L297, step 1) would be impossible; and b/k = 2·10⁻⁸ s
-// is no "response time" to tune (L337). Reading the "/mm" and "/mrad" of the first line as the prefixes of the
-// second (the two lines' units swapped) gives k = 250, 250, 500 N/m, 170 N·m/rad and b = 5, 5, 10 N·s/m,
-// 3 N·m·s/rad: then b/k = 20 ms for every force axis and 17.6 ms for the moments — one controller period Δt (L385),
-// a natural "desired response time" — and 8 N above the deadband moves the tool 32 mm (x, y) or 16 mm (z), 1 N·m
-// turns it 5.9 mrad: the order of Fig. 11's 0.02 rad, and compliant enough to guide by hand. Those are the
-// defaults (docs/rzeppa_safety.md has the derivation).
+// gives 0.25 mm at τ_s's 70 N (62 N past the deadband), 1.7·10⁵ N·m/rad 1.3·10⁻⁴ rad at 25 N·m, far below the ~0.02 rad
+// joint variations of Fig. 11 (L447); hand-guiding the inner race onto the tool (L297, step 1) would be impossible; and
+// b/k = 2·10⁻⁸ s is no "response time" to tune (L337). Reading the "/mm" and "/mrad" of the first line as the prefixes
+// of the second (the two lines' units swapped) gives k = 250, 250, 500 N/m, 170 N·m/rad and b = 5, 5, 10 N·s/m, 3
+// N·m·s/rad: then b/k = 20 ms for every force axis and 17.6 ms for the moments — one controller period Δt (L385), a
+// natural "desired response time" — and 8 N above the deadband moves the tool 32 mm (x, y) or 16 mm (z), 1 N·m turns
+// it 5.9 mrad: the order of Fig. 11's 0.02 rad, and compliant enough to guide by hand. Those are the defaults
+// (docs/rzeppa_safety.md has the derivation).
 #pragma once
 
 #include <array>

@@ -193,14 +193,20 @@ TEST(Admittance, Eq22ReadingGivesSection83sOrderOfMagnitude) {
   EXPECT_NEAR(8.0 / p.stiffness[0], 0.032, 1e-12);
   EXPECT_NEAR(8.0 / p.stiffness[2], 0.016, 1e-12);
   EXPECT_NEAR(1.0 / p.stiffness[3], 0.00588, 1e-5);
-  // The literal units (k = 2.5e5 N/m, b = 0.005 N·s/m): 70 N (τ_s, L420) would move the tool 0.25 mm — no visible
+  // The literal units (k = 2.5e5 N/m, b = 0.005 N·s/m): 70 N (τ_s, L420) moves the tool 0.25 mm — no visible
   // correction; the pole b/(Δt k + b) ≈ 1e-6: pure spring, no "response time" to tune (L337).
   SupportAdmittance literal(
       Iso3::Identity(),
       AdmittanceParams{0.02, p.deadband, (Vec6() << 2.5e5, 2.5e5, 5e5, 1.7e5, 1.7e5, 1.7e5).finished(),
                        (Vec6() << 0.005, 0.005, 0.01, 0.003, 0.003, 0.003).finished(), 0.05, 0.2});
   EXPECT_LT(literal.poles().maxCoeff(), 1e-5);
-  EXPECT_LT((70.0 - 8.0) / 2.5e5, 3e-4);
+  // … and its response to 70 N along x (62 N past the deadband): 0.25 mm.
+  SupportAdmittance::Input in;
+  in.B_T_E = pose(Vec3(0.3, 0.0, 0.0), Vec3::Zero());
+  in.E_h_E[0] = 70.0;
+  SupportAdmittance::Output out;
+  for (int k = 0; k < 5; ++k) literal.step(in, out);
+  EXPECT_NEAR(out.S_dp[0], 62.0 / 2.5e5, 1e-9);
 }
 
 TEST(Admittance, DiscretisationIsStableAloneAndAgainstADelayedSpringBelowItsBound) {
