@@ -39,7 +39,10 @@ void hand_detection(benchmark::State& st, int threads, bool opencv_labelling) {
   if (threads > 0) cv::setNumThreads(threads);
   static const cv::Mat img = hand_frame();
   perception::HandDetectionParams p;
-  if (opencv_labelling) p.labeling = perception::HandDetectionParams::Labeling::kOpenCv;
+  if (opencv_labelling) {  // the reference pipeline: OpenCV's filters and connectedComponentsWithStats
+    p.labeling = perception::HandDetectionParams::Labeling::kOpenCv;
+    p.filters = perception::HandDetectionParams::Filters::kOpenCv;
+  }
   perception::HandDetection det(p);
   perception::HandDetection::Input in;
   in.data = img.ptr<std::uint8_t>();
@@ -130,18 +133,19 @@ void tcp_limit(benchmark::State& st) {
 
 }  // namespace
 
-// cellmate: OpenCV filters + cellmate's run labelling (the default); opencv_ccl: cv::connectedComponentsWithStats.
+// cellmate: the default (own filters and run labelling, no allocation); opencv: OpenCV's GaussianBlur, threshold,
+// erode, dilate and connectedComponentsWithStats (the reference).
 BENCHMARK_CAPTURE(hand_detection, one_thread, 1, false)
     ->Name("HandDetection/1024x768_1thread/cellmate")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(hand_detection, one_thread_cv, 1, true)
-    ->Name("HandDetection/1024x768_1thread/opencv_ccl")
+    ->Name("HandDetection/1024x768_1thread/opencv")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(hand_detection, default_threads, 0, false)
     ->Name("HandDetection/1024x768_opencv_pool/cellmate")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(hand_detection, default_threads_cv, 0, true)
-    ->Name("HandDetection/1024x768_opencv_pool/opencv_ccl")
+    ->Name("HandDetection/1024x768_opencv_pool/opencv")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(wrench_estimate)->Name("WrenchFromTorques/lwr4/cellmate");
 BENCHMARK(admittance_step)->Name("AdmittanceStep/lwr4/cellmate");

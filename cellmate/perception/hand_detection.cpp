@@ -2,6 +2,7 @@
 #include "cellmate/perception/hand_detection.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <exception>
 
@@ -62,6 +63,18 @@ HandDetection::HandDetection(const HandDetectionParams& params) : p_(params), pa
     }
   }
   morph_kernel_ = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(p_.morph_kernel_px, p_.morph_kernel_px));
+  tmp16_.create(h, w, CV_16U);
+  acc_.assign(static_cast<std::size_t>(w), 0);
+  {
+    const cv::Mat g = cv::getGaussianKernel(p_.gaussian_kernel_px, p_.gaussian_sigma_px, CV_64F);
+    gauss_w_.assign(static_cast<std::size_t>(p_.gaussian_kernel_px), 0);
+    std::uint32_t sum = 0;
+    for (int i = 0; i < p_.gaussian_kernel_px; ++i) {
+      gauss_w_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(std::lround(g.at<double>(i) * 256.0));
+      sum += gauss_w_[static_cast<std::size_t>(i)];
+    }
+    gauss_w_[static_cast<std::size_t>(p_.gaussian_kernel_px / 2)] += 256 - sum;  // exactly 2⁸
+  }
   const std::size_t max_runs = static_cast<std::size_t>(h) * static_cast<std::size_t>(w / 2 + 1);
   runs_.resize(max_runs);
   parent_.resize(max_runs);
@@ -111,16 +124,183 @@ void HandDetection::step(const Input& in, Output& out) noexcept {
 }
 
 void HandDetection::run(const cv::Mat& src, Output& out) {
-  const int k = p_.gaussian_kernel_px;
-  cv::GaussianBlur(src, blur_, cv::Size(k, k), p_.gaussian_sigma_px, p_.gaussian_sigma_px, cv::BORDER_REPLICATE);
-  cv::threshold(blur_, binary_, p_.threshold, 255, cv::THRESH_BINARY);
-  cv::erode(binary_, scratch_, morph_kernel_, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::dilate(scratch_, binary_, morph_kernel_, cv::Point(-1, -1), 2, cv::BORDER_CONSTANT, cv::Scalar(0));
+  if (p_.filters == HandDetectionParams::Filters::kOwn) {
+    filter_own(src);
+  } else {
+    const int k = p_.gaussian_kernel_px;
+    cv::GaussianBlur(src, blur_, cv::Size(k, k), p_.gaussian_sigma_px, p_.gaussian_sigma_px, cv::BORDER_REPLICATE);
+    cv::threshold(blur_, binary_, p_.threshold, 255, cv::THRESH_BINARY);
+    cv::erode(binary_, scratch_, morph_kernel_, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::dilate(scratch_, binary_, morph_kernel_, cv::Point(-1, -1), 2, cv::BORDER_CONSTANT, cv::Scalar(0));
+  }
   cv::bitwise_and(binary_, annulus_, binary_);
   if (p_.labeling == HandDetectionParams::Labeling::kOpenCv)
     label_opencv(out);
   else
     label_runs(out);
+}
+
+namespace {
+
+/// Horizontal min (erode) or max (dilate) over x − R … x + R of each row, outside the row = 0 (black). R is a
+/// template parameter for the common sizes so that the interior loop vectorises; kDynamic uses r.
+constexpr int kDynamic = -1;
+template <bool kMin, int R>
+void row_extremum(const cv::Mat& in, cv::Mat& out, int r_dyn) noexcept {
+  const int r = R == kDynamic ? r_dyn : R;
+  const int w = in.cols;
+  for (int y = 0; y < in.rows; ++y) {
+    const std::uint8_t* __restrict a = in.ptr<std::uint8_t>(y);
+    std::uint8_t* __restrict o = out.ptr<std::uint8_t>(y);
+    for (int x = 0; x < std::min(r, w); ++x) {  // borders: the outside is black
+      std::uint8_t v = kMin ? 0 : a[x];
+      if (!kMin)
+        for (int i = -r; i <= r; ++i)
+          if (x + i >= 0 && x + i < w) v = std::max(v, a[x + i]);
+      o[x] = v;
+    }
+    for (int x = std::max(w - r, r); x < w; ++x) {
+      std::uint8_t v = kMin ? 0 : a[x];
+      if (!kMin)
+        for (int i = -r; i <= r; ++i)
+          if (x + i >= 0 && x + i < w) v = std::max(v, a[x + i]);
+      o[x] = v;
+    }
+    for (int x = r; x < w - r; ++x) {
+      std::uint8_t v = a[x - r];
+      for (int i = -r + 1; i <= r; ++i) v = kMin ? std::min(v, a[x + i]) : std::max(v, a[x + i]);
+      o[x] = v;
+    }
+  }
+}
+
+template <bool kMin>
+void row_extremum_any(const cv::Mat& in, cv::Mat& out, int r) noexcept {
+  switch (r) {
+    case 1:
+      row_extremum<kMin, 1>(in, out, r);
+      break;
+    case 2:
+      row_extremum<kMin, 2>(in, out, r);
+      break;
+    case 4:
+      row_extremum<kMin, 4>(in, out, r);
+      break;
+    default:
+      row_extremum<kMin, kDynamic>(in, out, r);
+      break;
+  }
+}
+
+/// Vertical min or max over y − r … y + r, outside the image = 0 (black).
+template <bool kMin>
+void col_extremum(const cv::Mat& in, cv::Mat& out, int r) noexcept {
+  const int w = in.cols, h = in.rows;
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* __restrict o = out.ptr<std::uint8_t>(y);
+    if (kMin && (y < r || y >= h - r)) {  // erosion next to the border: black
+      std::memset(o, 0, static_cast<std::size_t>(w));
+      continue;
+    }
+    const int y0 = std::max(y - r, 0), y1 = std::min(y + r, h - 1);
+    std::memcpy(o, in.ptr<std::uint8_t>(y0), static_cast<std::size_t>(w));
+    for (int yi = y0 + 1; yi <= y1; ++yi) {
+      const std::uint8_t* __restrict a = in.ptr<std::uint8_t>(yi);
+      for (int x = 0; x < w; ++x) o[x] = kMin ? std::min(o[x], a[x]) : std::max(o[x], a[x]);
+    }
+  }
+}
+
+/// Horizontal Gaussian pass with K taps (8 fractional bits: Σ w = 256, so ≤ 255 · 256 fits 16 bits), replicated
+/// border.
+template <int K>
+void gaussian_rows(const cv::Mat& src, cv::Mat& tmp, const std::uint32_t* wt, int k_dyn) noexcept {
+  const int k = K == kDynamic ? k_dyn : K, r = k / 2, w = src.cols;
+  std::array<std::uint16_t, 31> wl{};
+  for (int i = 0; i < k; ++i) wl[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(wt[i]);
+  for (int y = 0; y < src.rows; ++y) {
+    const std::uint8_t* __restrict a = src.ptr<std::uint8_t>(y);
+    std::uint16_t* __restrict t = tmp.ptr<std::uint16_t>(y);
+    for (int x = 0; x < w; ++x) {
+      if (x == r && w - r > r) x = w - r;  // the interior below
+      if (x >= w) break;
+      std::uint32_t acc = 0;
+      for (int i = 0; i < k; ++i) acc += wl[static_cast<std::size_t>(i)] * a[std::clamp(x + i - r, 0, w - 1)];
+      t[x] = static_cast<std::uint16_t>(acc);
+    }
+    for (int x = r; x < w - r; ++x) {
+      std::uint16_t acc = 0;
+      for (int i = 0; i < k; ++i)
+        acc = static_cast<std::uint16_t>(acc + wl[static_cast<std::size_t>(i)] * a[x + i - r]);
+      t[x] = acc;
+    }
+  }
+}
+
+}  // namespace
+
+void HandDetection::filter_own(const cv::Mat& src) noexcept {
+  const int w = src.cols, h = src.rows, k = p_.gaussian_kernel_px, r = k / 2;
+  const std::uint32_t* wt = gauss_w_.data();
+  // 1a. Horizontal Gaussian pass.
+  switch (k) {
+    case 3:
+      gaussian_rows<3>(src, tmp16_, wt, k);
+      break;
+    case 5:
+      gaussian_rows<5>(src, tmp16_, wt, k);
+      break;
+    case 7:
+      gaussian_rows<7>(src, tmp16_, wt, k);
+      break;
+    default:
+      gaussian_rows<kDynamic>(src, tmp16_, wt, k);
+      break;
+  }
+  // 1b + 2. Vertical pass (replicated border) into a 32-bit row, then round to 8 bits and threshold in one test:
+  // round(acc / 2¹⁶) > thr ⟺ acc + 2¹⁵ ≥ (thr + 1) · 2¹⁶.
+  const std::uint32_t limit = ((static_cast<std::uint32_t>(p_.threshold) + 1u) << 16) - 32768u;
+  if (k == 5) {
+    // The default, in one pass per row with the five rows in registers. In float: every partial sum is an integer
+    // ≤ 2⁸ · 255 · 2⁸ < 2²⁴, so float arithmetic is exact, and SSE2 multiplies floats in one instruction where a
+    // 32-bit integer product takes several (docs/rzeppa_safety.md: 0.96 → 0.77 ms per frame).
+    const float w0 = float(wt[0]), w1 = float(wt[1]), w2 = float(wt[2]);
+    const float limit_f = float(limit);
+    for (int y = 0; y < h; ++y) {
+      const std::uint16_t* __restrict t0 = tmp16_.ptr<std::uint16_t>(std::clamp(y - 2, 0, h - 1));
+      const std::uint16_t* __restrict t1 = tmp16_.ptr<std::uint16_t>(std::clamp(y - 1, 0, h - 1));
+      const std::uint16_t* __restrict t2 = tmp16_.ptr<std::uint16_t>(y);
+      const std::uint16_t* __restrict t3 = tmp16_.ptr<std::uint16_t>(std::clamp(y + 1, 0, h - 1));
+      const std::uint16_t* __restrict t4 = tmp16_.ptr<std::uint16_t>(std::clamp(y + 2, 0, h - 1));
+      std::uint8_t* __restrict b = binary_.ptr<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x) {
+        const float a = w0 * (float(t0[x]) + float(t4[x])) + w1 * (float(t1[x]) + float(t3[x])) + w2 * float(t2[x]);
+        b[x] = a >= limit_f ? 255 : 0;
+      }
+    }
+  } else {
+    std::uint32_t* __restrict acc = acc_.data();
+    for (int y = 0; y < h; ++y) {
+      {
+        const std::uint16_t* __restrict t0 = tmp16_.ptr<std::uint16_t>(std::clamp(y - r, 0, h - 1));
+        const std::uint32_t w0 = wt[0];
+        for (int x = 0; x < w; ++x) acc[x] = w0 * t0[x];
+      }
+      for (int i = 1; i < k; ++i) {
+        const std::uint16_t* __restrict ti = tmp16_.ptr<std::uint16_t>(std::clamp(y + i - r, 0, h - 1));
+        const std::uint32_t wi = wt[i];
+        for (int x = 0; x < w; ++x) acc[x] += wi * ti[x];
+      }
+      std::uint8_t* __restrict b = binary_.ptr<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x) b[x] = acc[x] >= limit ? 255 : 0;
+    }
+  }
+  // 3. One erosion (outside black, as cv::erode with BORDER_CONSTANT 0), then the two dilations as one wider max.
+  const int m = p_.morph_kernel_px / 2;
+  row_extremum_any<true>(binary_, scratch_, m);
+  col_extremum<true>(scratch_, binary_, m);
+  row_extremum_any<false>(binary_, scratch_, 2 * m);
+  col_extremum<false>(scratch_, binary_, 2 * m);
 }
 
 void HandDetection::label_opencv(Output& out) {

@@ -6,7 +6,7 @@
 // caught and reported as kInternalError). Bad input (no data, wrong size, valid == false) → status kInvalidInput,
 // d_h undefined and stop = true (a camera that does not see cannot say the hand is away).
 //
-// The pipeline, L369–373, all with OpenCV on preallocated cv::Mat buffers:
+// The pipeline, L369–373 (how steps 1–3 and 5 are computed: below the list):
 //   1. Gaussian filter, kernel gaussian_kernel_px² (default 5×5), σ = gaussian_sigma_px (default 0: OpenCV's
 //      0.3((k − 1)/2 − 1) + 0.8 = 1.1 px for k = 5). Seed silent on both (L369): the smallest kernel that
 //      averages out the single-pixel sensor noise without blurring the glove's outline by more than 2 px.
@@ -28,10 +28,15 @@
 //      is large enough. stop = hand && d_h < d_m, d_m = stop_distance_px = 300 px (L375, L424).
 // A is the tool-axis point in the image (L365: predefined from the camera–tool pose), default the image centre.
 //
-// Allocation: the buffers are members sized at construction and reused (OpenCV's create() is a no-op for the same
-// size and type); OpenCV's GaussianBlur, erode and dilate still allocate their own scratch inside every call
-// (kernels, filter engines), and so does connectedComponentsWithStats with kOpenCv. Measured in
-// tests/perception/test_hand_detection.cpp and docs/rzeppa_safety.md: this per-frame call is NOT allocation-free.
+// Steps 1–3 by default (Filters::kOwn) are cellmate's loops, not OpenCV's functions: OpenCV's GaussianBlur, erode and
+// dilate allocate their kernels and filter engines inside every call (27 operator new per frame, measured). The own
+// ones: the separable Gaussian with OpenCV's taps (cv::getGaussianKernel, at construction) in 8 fractional bits
+// per pass — OpenCV's own fixed point for 8-bit images, so the result is the same — with the threshold fused into
+// its second pass; the erosion with a (2m + 1)² square (outside = black, as cv::erode with BORDER_CONSTANT 0); the
+// two dilations as one (4m + 1)² max (equal to two (2m + 1)² ones: the square is convex), all separable. The tests
+// check them against OpenCV's functions (Filters::kOpenCv, kept as the reference): the binary images are equal pixel
+// for pixel (kernels 3, 5, 7; blobs on every border). With kOwn and kRuns the per-frame call allocates nothing
+// (tested); the cv::Mat buffers are members sized at construction.
 // Cost: bench/bench_rzeppa_safety.cpp (target ≤ 1 ms per frame on one core; the paper's 5 ms, L424).
 #pragma once
 
@@ -61,6 +66,8 @@ struct HandDetectionParams {
   int min_blob_area_px = 1500;          ///< "sufficiently large" (L373, seed silent)
   enum class Labeling : std::uint8_t { kRuns, kOpenCv };
   Labeling labeling = Labeling::kRuns;  ///< blob labelling (step 5)
+  enum class Filters : std::uint8_t { kOwn, kOpenCv };
+  Filters filters = Filters::kOwn;  ///< steps 1–3: cellmate's allocation-free loops, or OpenCV's functions
 };
 
 enum class HandStatus : std::uint8_t { kNoHand, kHandAway, kHandNear, kInvalidInput, kInternalError };
@@ -100,6 +107,7 @@ class HandDetection {
 
  private:
   void run(const cv::Mat& src, Output& out);
+  void filter_own(const cv::Mat& src) noexcept;
   void label_opencv(Output& out);
   void label_runs(Output& out) noexcept;
   int find(int i) noexcept;
@@ -108,10 +116,12 @@ class HandDetection {
   };
   HandDetectionParams p_;
   bool params_ok_ = false;
-  cv::Mat blur_, binary_, scratch_, annulus_, labels_, stats_, centroids_, morph_kernel_;
-  std::vector<Run> runs_;    // capacity h (w/2 + 1): every possible run
-  std::vector<int> parent_;  // union–find over runs
-  std::vector<long> area_;   // per root
+  cv::Mat blur_, binary_, scratch_, annulus_, labels_, stats_, centroids_, morph_kernel_, tmp16_;
+  std::vector<std::uint32_t> gauss_w_;  // fixed-point Gaussian taps, Σ = 2⁸ per pass
+  std::vector<std::uint32_t> acc_;      // one row of the vertical pass
+  std::vector<Run> runs_;               // capacity h (w/2 + 1): every possible run
+  std::vector<int> parent_;             // union–find over runs
+  std::vector<long> area_;              // per root
 };
 
 /// §7.2's last sentence (L375): "as soon as the hand exits the dangerous area, the ball is considered inserted".

@@ -253,12 +253,68 @@ TEST(HandDetection, RunLabellingAgreesWithConnectedComponentsWithStats) {
   }
 }
 
-TEST(HandDetection, AllocationsPerFrameMeasured) {
-  // The buffers are members; OpenCV's GaussianBlur, erode/dilate and connectedComponentsWithStats allocate their own
-  // scratch inside each call (hand_detection.hpp). Measured here, operator new only (OpenCV's fastMalloc for Mat
-  // data goes to malloc and is not counted). Measured 2026-12-25 on OpenCV 4.6: blur 8–9, erode 9, dilate 10,
-  // connectedComponentsWithStats 2 (one thread) or 18 (OpenCV's parallel labelling): 29 to 46 per frame.
+TEST(HandDetection, OwnFiltersMatchOpenCvsGaussianThresholdErodeDilate) {
+  // Steps 1–3 by cellmate's loops (the default) against cv::GaussianBlur, cv::threshold, cv::erode, cv::dilate on the
+  // same frames: the binary images must be equal pixel for pixel, for the default 5×5 / 3×3 and for a 7×7 / 5×5.
+  Rng rng(5);
+  for (const auto& [gk, mk] : {std::pair{5, 3}, std::pair{7, 5}, std::pair{3, 3}}) {
+    HandDetectionParams own_p, cv_p;
+    own_p.gaussian_kernel_px = cv_p.gaussian_kernel_px = gk;
+    own_p.morph_kernel_px = cv_p.morph_kernel_px = mk;
+    cv_p.filters = HandDetectionParams::Filters::kOpenCv;
+    HandDetection own(own_p), ocv(cv_p);
+    HandDetection::Output a, b;
+    for (int trial = 0; trial < 3; ++trial) {
+      cv::Mat img = floor_image(200 + trial);
+      for (int k = 0; k < 60; ++k) {
+        const int size = 1 + int(rng.uniform(0, 30));
+        cv::rectangle(img, cv::Rect(int(rng.uniform(0, kW - 31)), int(rng.uniform(0, kH - 31)), size, size),
+                      cv::Scalar(int(rng.uniform(100, 255))), cv::FILLED);
+      }
+      // Blobs touching every border: the border handling counts.
+      cv::circle(img, cv::Point(0, 300), 60, cv::Scalar(230), cv::FILLED);
+      cv::circle(img, cv::Point(kW - 1, 500), 60, cv::Scalar(230), cv::FILLED);
+      cv::circle(img, cv::Point(700, 0), 60, cv::Scalar(230), cv::FILLED);
+      cv::circle(img, cv::Point(300, kH - 1), 60, cv::Scalar(230), cv::FILLED);
+      own.step(input_of(img), a);
+      ocv.step(input_of(img), b);
+      cv::Mat diff;
+      cv::compare(own.binary(), ocv.binary(), diff, cv::CMP_NE);
+      EXPECT_EQ(cv::countNonZero(diff), 0) << "gaussian " << gk << " morph " << mk << " trial " << trial;
+      EXPECT_EQ(a.blobs, b.blobs);
+      EXPECT_EQ(a.largest_area_px, b.largest_area_px);
+    }
+  }
+}
+
+TEST(HandDetection, DefaultPipelineAllocatesNothingPerFrame) {
   HandDetection det;
+  HandDetection::Output out;
+  cv::Mat img = floor_image();
+  draw_glove(img, kA + Vec2(0, 300), 45.0);
+  Rng rng(9);
+  for (int k = 0; k < 300; ++k)
+    cv::rectangle(img, cv::Rect(int(rng.uniform(0, kW - 13)), int(rng.uniform(0, kH - 13)), 12, 12), cv::Scalar(255),
+                  cv::FILLED);
+  const HandDetection::Input in = input_of(img);
+  det.step(in, out);
+  ASSERT_TRUE(out.hand);
+  const long before = allocation_count();
+  for (int k = 0; k < 20; ++k) det.step(in, out);
+  EXPECT_EQ(allocation_count() - before, 0);
+  EXPECT_TRUE(out.hand);
+}
+
+TEST(HandDetection, OpenCvPipelineAllocationsPerFrameMeasured) {
+  // The reference pipeline (Filters::kOpenCv, Labeling::kOpenCv): OpenCV's GaussianBlur, erode/dilate and
+  // connectedComponentsWithStats allocate their own scratch inside each call (hand_detection.hpp). Measured here,
+  // operator new only (OpenCV's fastMalloc for Mat data goes to malloc and is not counted). Measured 2026-12-25 on
+  // OpenCV 4.6: blur 8–9, erode 9, dilate 10, connectedComponentsWithStats 2 (one thread) or 18 (OpenCV's parallel
+  // labelling): 29 to 46 per frame.
+  HandDetectionParams p;
+  p.filters = HandDetectionParams::Filters::kOpenCv;
+  p.labeling = HandDetectionParams::Labeling::kOpenCv;
+  HandDetection det(p);
   HandDetection::Output out;
   cv::Mat img = floor_image();
   draw_glove(img, kA + Vec2(0, 300), 45.0);
