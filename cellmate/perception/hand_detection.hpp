@@ -95,6 +95,11 @@ class HandDetection {
   };
 
   explicit HandDetection(const HandDetectionParams& params = {});
+  // Not copyable: a copied cv::Mat shares its pixels, so two copies would write the same buffers.
+  HandDetection(const HandDetection&) = delete;
+  HandDetection& operator=(const HandDetection&) = delete;
+  HandDetection(HandDetection&&) noexcept = default;
+  HandDetection& operator=(HandDetection&&) noexcept = default;
   static Status validate_params(const HandDetectionParams& params);
   HandStatus validate_input(const Input& in) const noexcept;
   void step(const Input& in, Output& out) noexcept;
