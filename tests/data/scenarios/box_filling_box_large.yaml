@@ -7,3 +7,6 @@ human:
   randomize: false
   script:
     - {action: stand, duration: 1.0}
+
+params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)

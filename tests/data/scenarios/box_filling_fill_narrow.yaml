@@ -20,6 +20,7 @@ human:
   script:
     - {action: stand, duration: 1.0}
 params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)
   item_diameter: 0.05
   # no grasp_offset: the factory takes the pick point from the conveyor's drawing (pick_point_on_conveyor: the hold
   # zone stops every shell's centre 0.083 m before the marker, whatever its radius)

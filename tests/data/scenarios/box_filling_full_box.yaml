@@ -15,3 +15,6 @@ objects:
   - {id: full_2_1, kind: item, shape: cylinder, pose: {xyz: [0.4365, 0.3775, 0.781]}, radius: 0.03, height: 0.05, mass: 0.15, friction: 0.6}
   - {id: full_2_2, kind: item, shape: cylinder, pose: {xyz: [0.4975, 0.3775, 0.781]}, radius: 0.03, height: 0.05, mass: 0.15, friction: 0.6}
   - {id: full_2_3, kind: item, shape: cylinder, pose: {xyz: [0.5585, 0.3775, 0.781]}, radius: 0.03, height: 0.05, mass: 0.15, friction: 0.6}
+
+params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)

@@ -16,3 +16,6 @@ human:
     - {action: pick_place, object: sheet, target: [0.0, 0.0, 0.012], relative_to: box, duration: 3.0}
     - {action: leave_zone, zone: bench_front}
     - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}
+
+params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)

@@ -7,3 +7,6 @@ objects:
   - {id: spare4, remove: true}
   - {id: spare5, remove: true}
   - {id: spare6, remove: true}
+
+params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)

@@ -12,3 +12,6 @@ human:
     - {action: remove_item, object: full_2_2, target: [0.70, 0.55, 0.78], duration: 2.0}
     - {action: leave_zone, zone: bench_front}
     - {action: walk_to, target: [0.45, 1.8, 0.0], speed: 1.0}
+
+params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)

@@ -9,3 +9,6 @@ human:
   script:
     - {action: remove_item, at: 6.5, object: shell1, duration: 1.0}
     - {action: walk_to, target: [0.30, -1.6, 0.0], speed: 1.0}
+
+params:
+  people_source: oracle   # seed 000's reactions at pinned phases: the skeleton (the perceived co-worker slows the cycle; box_filling_short tests that path)
