@@ -135,3 +135,8 @@ params:
   # 1–8), and the robot moved with d < S in 6 of 8 seeds (adaptive S) and 5 of 8 (constant S) with P03's value.
   # 0.45 m covers the largest p99.9 measured on seeds 1–8; seeds 9–50 of the campaign were not used to choose it.
   sensor_uncertainty: 0.45
+  # No creeping: a speed factor k below 0.4 stops the robot (safety/ssm.hpp min_speed_factor; not in the seed). With
+  # the adaptive S(t) the robot crept at k = 0.05–0.23 beside a co-worker standing still whom the pipeline saw
+  # 0.1–0.4 m too far: 16 of 50 runs with d < S while moving without the limit, 2 of 50 with 0.25, 0 of 50 with 0.4
+  # (seeds 1–50), and 0 of 50 with 0.4 on seeds 51–100, which played no part in choosing it (docs/safety_ssm.md).
+  min_speed_factor: 0.4
