@@ -162,6 +162,11 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
     stopped_s_ += dt;
   else if (so_.k < 1.0)
     reduced_s_ += dt;
+  // Resumes: k back above 0 after a stop that followed a moving phase (the stop of the start, while the background
+  // is learned, is not counted).
+  if (so_.k > 0.0 && last_k_ <= 0.0 && ran_) ++resumes_;
+  if (so_.k <= 0.0 && last_k_ > 0.0) ran_ = true;
+  last_k_ = so_.k;
   // The robot's speed from the measured q over kSpeedWindow steps (not the velocity reading: a joint oscillating at
   // the sampling rate in place reads a speed without going anywhere).
   double qd_max = 0.0;
@@ -252,6 +257,7 @@ std::vector<hal::Cell::Metric> SsmCycleCell::metrics() const {
   m.push_back({"time_stopped", stopped_s_, "s"});
   m.push_back({"time_reduced", reduced_s_, "s"});
   m.push_back({"time_moving", moving_s_, "s"});
+  m.push_back({"resumes", double(resumes_), ""});  // k back above 0 after a stop (the start's learning stop apart)
   m.push_back({"time_unsafe_input", unsafe_input_s_, "s"});
   m.push_back({"time_pushed_while_stopped", pushed_s_, "s"});
   m.push_back({"min_d_minus_S", std::isfinite(min_margin_) ? min_margin_ : nan, "m"});

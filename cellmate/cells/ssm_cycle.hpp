@@ -21,7 +21,8 @@
 //
 // Evaluation (metrics) — against GROUND TRUTH, never used for control: the factory (app/cell_factory.cpp) hands the
 // cell a TruthSource from the simulator (the true avatar–robot capsule distance, the avatar's skeleton). Metrics:
-//   cycles, cycle_time (mean, s), time_stopped (k applied = 0), time_reduced (0 < k < 1), time_moving;
+//   cycles, cycle_time (mean, s), time_stopped (k applied = 0), time_reduced (0 < k < 1), time_moving, resumes
+//     (k back above 0 after a stop; the start's stop while the background is learned apart);
 //   min_d_minus_S: min over the steps where the robot moves of d_true − S (S as the cell used it); moving: the
 //     largest joint speed over the last 50 ms of measured q above standstill_joint_speed while the robot is driven
 //     (k > 0, or k = 0 for less than T_S: its stop); ssm_violation_steps / ssm_violations: steps / episodes with
@@ -112,7 +113,9 @@ class SsmCycleCell final : public hal::Cell, public SsmSampleSource {
   double cycle_start_ = 0.0, last_S_ = 0.0, last_warn_ = 0.0;
   bool started_ = false;
   // metrics
-  long cycles_ = 0;
+  long cycles_ = 0, resumes_ = 0;
+  double last_k_ = 0.0;
+  bool ran_ = false;  ///< k was above 0 and fell to 0 once (resumes count after that)
   double cycle_time_sum_ = 0.0;
   double stopped_s_ = 0.0, reduced_s_ = 0.0, moving_s_ = 0.0, unsafe_input_s_ = 0.0;
   double min_margin_ = std::numeric_limits<double>::infinity();

@@ -3,7 +3,7 @@
 # (cell ssm_cycle, adaptive S(t), the people seen only through two depth cameras, a thermal camera and P08's pipeline)
 # at seed 1, 32 s simulated (~5–10 s wall in Release). From DIR/summary.json:
 #   - the closed loop works: the robot slowed and stopped while the co-worker was near (time reduced and stopped),
-#     and resumed (a full cycle done, time moving);
+#     and resumed (k back above 0 after a stop, time moving);
 #   - no step with the ground-truth distance d < S while the robot moved (measured at seed 1 with the scenario's
 #     Z_S = 0.45 m: 0 moments, min d − S 0.10 m; docs/results/ssm_campaign_50seeds.md);
 #   - the cold mannequin and the 28 °C case never passed the checks as a person (props_taken_as_person 0), and the
@@ -14,7 +14,7 @@
 #     on average; no command refused.
 # Then once more with --supervisor: the supervisor gets the cell's SSM samples (SupervisedCell reads a
 # cells::SsmSampleSource): a protective stop on the SSM input fault while the background is learned, then an
-# "ssm stop (d … <= S …)" stop, and the robot resumes (a cycle done).
+# "ssm stop (d … <= S …)" stop, and the robot resumes (k back above 0 after a stop).
 #   bash ssm_cycle.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"
 lib_init ssm_cycle "$@"
@@ -26,7 +26,8 @@ note("stopped {m['time_stopped']:.2f} s, reduced {m['time_reduced']:.2f} s, movi
      "{m['closest_error_mean']:.3f} m; thermal rejections {m['thermal_rejected_clusters']:.0f}, props as person "
      "{m['props_taken_as_person']:.0f} (unchecked: {m['props_unchecked_as_person']:.0f}); latency {m['latency_mean']:.3f} s")
 expect(m["time_stopped"] > 0.5 and m["time_reduced"] > 0.5, "slowed and stopped for the co-worker")
-expect(m["cycles"] >= 1 and m["time_moving"] > 3.0, "resumed: {m['cycles']:.0f} cycles, {m['time_moving']:.1f} s moving")
+expect(m["resumes"] >= 1 and m["time_moving"] > 3.0,
+       "resumed: {m['resumes']:.0f} resumes, {m['cycles']:.0f} cycles, {m['time_moving']:.1f} s moving")
 expect(m["ssm_violations"] == 0 and m["ssm_violation_steps"] == 0 and m["min_d_minus_S"] > 0,
        "no d < S while moving (min d - S {m['min_d_minus_S']:.3f} m)")
 expect(m["props_taken_as_person"] == 0, "the mannequin and the warm case never passed the checks as a person")
@@ -43,6 +44,6 @@ note("supervisor: {m['supervisor_arm_stops']:.0f} stops, {m['supervisor_arm_time
      "first events: {se[:3]}")
 expect(se and "protective stop: ssm input fault" in se[0], "stopped on the SSM input fault at the start")
 expect(any("protective stop: ssm stop (d " in t for t in se), "an SSM stop (d <= S) from the cell's samples")
-expect(m["cycles"] >= 1, "resumed behind the supervisor: {m['cycles']:.0f} cycles")
+expect(m["resumes"] >= 1, "resumed behind the supervisor: {m['resumes']:.0f} resumes, {m['cycles']:.0f} cycles")
 PY
 lib_finish
