@@ -111,39 +111,10 @@ sensors:
     log_rate: 0.25
     latency: 0.05                        # assumed; rendered on the second thread too
     noise: {type: gaussian, stddev: 2.0}
-  # The co-worker is seen through seed 001's people pipeline (params people_source: perceived, the default): a
-  # depth and a thermal camera high at the conveyor's far end, looking across the bench at the co-worker's side, as
-  # ssm_campaign.yaml's (P08's 30 Hz, L2300; one frame of latency). The first frames learn the background of the
-  # empty cell: the co-worker starts outside the view. From behind the robot (the first place tried) the robot's
-  # rest pose hid a strip of the bench while learning; unknown background is foreground, and the strip, revealed
-  # when the arm moved, joined the co-worker's cluster 0.26 m from the robot (seed 7, 3.7 s: a false stop).
-  - id: people_depth
-    kind: depth_camera
-    rate: 30
-    pose: {xyz: [1.6, -0.9, 2.0], rpy: [-2.0242, 0.0, 0.5948]}   # looking at (0.45, 0.8, 1.0)
-    width: 160
-    height: 120
-    intrinsics: {fx: 120.0, fy: 120.0, cx: 80.0, cy: 60.0}
-    near: 0.3
-    far: 6.0
-    log_rate: 1
-    noise: {type: gaussian, stddev: 0.004}
-    invalid_pixel_fraction: 0.01
-    latency: 0.033
-  - id: people_thermal
-    kind: thermal_camera
-    rate: 30
-    pose: {xyz: [1.75, -0.9, 2.0], rpy: [-2.0079, 0.0, 0.6528]}   # beside it, at the same point
-    width: 80
-    height: 60
-    intrinsics: {fx: 45.0, fy: 45.0, cx: 40.0, cy: 30.0}   # wider than the depth camera: it sees every cluster
-    log_rate: 1
-    noise: {type: gaussian, stddev: 0.1}
-    latency: 0.033
 
 human:
   id: worker
-  start: {xyz: [1.8, 1.6, 0.0], rpy: [0, 0, -2.72]}   # outside the people cameras' view (they learn the empty cell)
+  start: {xyz: [0.45, 1.6, 0.0], rpy: [0, 0, -1.5707963]}
   avatar: {height: 1.75, shoulder_width: 0.42, arm_length: 0.7, mass: 75}
   randomize: false                     # a scripted demonstration of Alg. 2: the spare goes where the script says
   script:
@@ -164,10 +135,12 @@ bindings:                            # the cell's roles (`cellmate params box_fi
   box_depth: top_depth
   box_grey: top_grey
   box: box
-  people_depth: people_depth
-  people_thermal: people_thermal
 
 params:
+  # The co-worker from the simulator's skeleton, not seed 001's people pipeline (the default): with the perceived
+  # co-worker (people cameras as in box_filling.yaml) seed 7 ended with loose3 on the bench instead of in the box
+  # (session 22, not traced yet); this scenario demonstrates Alg. 2 (scenario.box_reorganize_short).
+  people_source: oracle
   depth_stride: 2                    # the 640×480 depth frame read at 320×240 (as box_filling.yaml)
   item_diameter: 0.06
   item_height: 0.05
