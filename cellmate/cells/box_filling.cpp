@@ -20,9 +20,6 @@ int find_image(const hal::CellInputs& in, const std::string& id) {
   return -1;
 }
 
-double inner_length(const BoxFillingParams& p) { return p.box_length_m - 2 * p.box_wall_m; }
-double inner_width(const BoxFillingParams& p) { return p.box_width_m - 2 * p.box_wall_m; }
-
 // The finger closing axis (world, horizontal) of the lowest pad cost over 12 axes every 15° in the grid plane
 // (cost(phi), phi from the grid's x axis); among near-equals (±0.05) the least wrist turn from `current_axis`, and
 // the sign kept within ±90° of it (an axis and its opposite are one grasp). `cost_out`: the chosen axis' cost.
@@ -1260,12 +1257,9 @@ BoxFillingCell::Tick BoxFillingCell::read_inputs(const hal::CellInputs& in) noex
   if (!people_ && in.human.valid && per.box_seen)  // the box's last pose: the arm in it hides it from the camera
     for (const Vec3& w : in.human.wrist) {
       const Vec3 local = per.world_T_grid.inverse() * w;
-      const auto within = [&](double m) {
-        return local.x() > -m && local.x() < inner_length(p_) + m && local.y() > -m &&
-               local.y() < inner_width(p_) + m && local.z() < p_.box_height_m + 0.40;
-      };
-      k.hand_in_box = k.hand_in_box || within(p_.hand_margin_m);
-      k.hand_near_box = k.hand_near_box || within(std::max(p_.hand_margin_m, p_.hand_approach_margin_m));
+      k.hand_in_box = k.hand_in_box || near_box_footprint(p_, local, p_.hand_margin_m);
+      k.hand_near_box =
+          k.hand_near_box || near_box_footprint(p_, local, std::max(p_.hand_margin_m, p_.hand_approach_margin_m));
     }
   double& clear_since = s_.safety.hand_clear_since;
   if (k.hand_near_box)

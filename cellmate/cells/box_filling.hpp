@@ -427,6 +427,17 @@ struct BoxFillingState {
   Overlay overlay;
 };
 
+/// The box's inside (m), from its outer size and wall.
+inline double inner_length(const BoxFillingParams& p) { return p.box_length_m - 2 * p.box_wall_m; }
+inline double inner_width(const BoxFillingParams& p) { return p.box_width_m - 2 * p.box_wall_m; }
+/// "A hand at the box": a point in the grid frame (inner bottom corner) within `margin_m` of the box's inside
+/// footprint and at most 40 cm above the rim (the wrists of the oracle, the person points when perceived).
+inline bool near_box_footprint(const BoxFillingParams& p, const Vec3& grid_point, double margin_m) {
+  const Vec3& l = grid_point;
+  return l.x() > -margin_m && l.x() < inner_length(p) + margin_m && l.y() > -margin_m &&
+         l.y() < inner_width(p) + margin_m && l.z() < p.box_height_m + 0.40;
+}
+
 class BoxFillingCell final : public hal::Cell, public SsmSampleSource {
  public:
   /// `model`: the arm with its base (world_T_base); the TCP and payload from `params` are added here.

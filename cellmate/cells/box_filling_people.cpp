@@ -7,11 +7,6 @@
 
 namespace cellmate::cells {
 
-namespace {
-double inner_len(const BoxFillingParams& p) { return p.box_length_m - 2.0 * p.box_wall_m; }
-double inner_wid(const BoxFillingParams& p) { return p.box_width_m - 2.0 * p.box_wall_m; }
-}  // namespace
-
 void BoxFillingCell::people_perceive(const hal::CellInputs& in) {
   FrameTruth ft;
   const bool have_truth = truth_ && truth_(truth_buf_) && truth_buf_.valid;
@@ -29,13 +24,10 @@ void BoxFillingCell::people_perceive(const hal::CellInputs& in) {
   if (per.box_seen) {
     const Iso3 grid_T_world = per.world_T_grid.inverse();
     const double m_in = p_.hand_margin_m, m_near = std::max(p_.hand_margin_m, p_.people_hand_approach_margin_m);
-    const double L = inner_len(p_), W = inner_wid(p_), top = p_.box_height_m + 0.40;
     for (const Vec3& w : people_->cloud()) {
       const Vec3 l = grid_T_world * w;
-      if (l.z() > top) continue;
-      const auto within = [&](double m) { return l.x() > -m && l.x() < L + m && l.y() > -m && l.y() < W + m; };
-      near = near || within(m_near);
-      in_box = in_box || within(m_in);
+      near = near || near_box_footprint(p_, l, m_near);
+      in_box = in_box || near_box_footprint(p_, l, m_in);
       if (in_box) break;  // in the box is near it too
     }
   }
