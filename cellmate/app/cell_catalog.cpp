@@ -1,6 +1,9 @@
 // cellmate/app/cell_catalog.cpp — see cell_catalog.hpp.
 #include "cellmate/app/cell_catalog.hpp"
 
+#include <filesystem>
+#include <fstream>
+
 #include <algorithm>
 
 #include "cellmate/cells/cell_params.hpp"
@@ -117,11 +120,39 @@ void team_carry_rules(const io::Scenario& s, const std::map<std::string, std::st
                                           "(the computed-torque inner loop)"));
 }
 
+// seed 004: one position-controlled arm; a stored teaching names a file that exists.
+void rzeppa_rules(const io::Scenario& s, const std::map<std::string, std::string>& bound,
+                  std::vector<io::Diagnostic>& out) {
+  if (s.robots.size() != 1)
+    out.push_back(io::diagnostic_at(s, "cell",
+                                    "cell rzeppa_assembly needs exactly one robot (the arm holding the "
+                                    "joint); the scenario has " +
+                                        std::to_string(s.robots.size())));
+  if (const auto a = bound.find("arm"); a != bound.end())
+    for (const io::RobotSpec& r : s.robots)
+      if (r.id == a->second && r.control_mode != io::ControlMode::kPosition)
+        out.push_back(io::diagnostic_at(s, s.bindings.count("arm") ? "bindings.arm=" : "cell",
+                                        "rzeppa_assembly's arm '" + r.id +
+                                            "' needs control_mode: position (seed 004: a position-controlled robot)"));
+  const auto tm = s.params.find("teaching");
+  const bool file = tm != s.params.end() && std::holds_alternative<std::string>(tm->second) &&
+                    std::get<std::string>(tm->second) == "file";
+  const auto tp = s.params.find("taught_points");
+  if (file && tp == s.params.end())
+    out.push_back(io::diagnostic_at(s, "params.teaching=", "teaching: file needs params: taught_points (a CSV)"));
+  if (file && tp != s.params.end() && std::holds_alternative<std::string>(tp->second)) {
+    const std::string path = resolve_scenario_path(s, std::get<std::string>(tp->second));
+    if (!std::ifstream(path))
+      out.push_back(io::diagnostic_at(s, "params.taught_points=", "taught points file '" + path + "' not found"));
+  }
+}
+
 using Rules = void (*)(const io::Scenario&, const std::map<std::string, std::string>&, std::vector<io::Diagnostic>&);
 Rules rules_of(io::CellType t) {
   if (t == io::CellType::kBoxFilling) return box_filling_rules;
   if (t == io::CellType::kOcclusionPick) return occlusion_pick_rules;
   if (t == io::CellType::kTeamCarry) return team_carry_rules;
+  if (t == io::CellType::kRzeppaAssembly) return rzeppa_rules;
   return nullptr;
 }
 
@@ -141,10 +172,20 @@ const std::vector<CellDeclaration>& implemented_cells() {
       {io::CellType::kSsmCycle, "ssm_cycle",
        "seed 001: a robot on a cyclic path slowed and stopped by the people it perceives (P08 SSM, eqs. (1)-(2))",
        &cells::ssm_cycle_params().params(), &cells::ssm_cycle_params().roles()},
+      {io::CellType::kRzeppaAssembly, "rzeppa_assembly",
+       "seed 004: a position-controlled LWR opens, closes and pivots a Rzeppa joint's cage while the operator "
+       "inserts the balls (taught arc, CLIK, admittance, wrench and vision stops)",
+       &cells::rzeppa_assembly_params().params(), &cells::rzeppa_assembly_params().roles()},
       {io::CellType::kDemo, "demo", "every robot swings through waypoints, slowing and stopping for the co-worker",
        &cells::demo_params().params(), &cells::demo_params().roles()},
   };
   return cells;
+}
+
+std::string resolve_scenario_path(const io::Scenario& s, const std::string& path) {
+  const std::filesystem::path p(path);
+  if (p.is_absolute() || s.source.empty()) return path;
+  return (std::filesystem::path(s.source).parent_path() / p).lexically_normal().string();
 }
 
 const CellDeclaration* find_cell(io::CellType type) {

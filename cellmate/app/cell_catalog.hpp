@@ -25,6 +25,9 @@ const std::vector<CellDeclaration>& implemented_cells();
 /// nullptr when `type` has no implementation yet.
 const CellDeclaration* find_cell(io::CellType type);
 
+/// A path a scenario's parameter names, relative to the scenario file's directory (absolute paths unchanged).
+std::string resolve_scenario_path(const io::Scenario& s, const std::string& path);
+
 /// Every problem of `s` against its cell's declaration, each at its position in the file: a cell without an
 /// implementation, an unknown parameter (with "did you mean"), a value of the wrong type or out of range, a missing
 /// required parameter, an unknown role, a binding to a missing id or to an entity of the wrong kind, a required role

@@ -146,6 +146,26 @@ Result<std::unique_ptr<hal::Cell>> make_ssm_cycle(const io::Scenario& s, const s
   return std::unique_ptr<hal::Cell>(std::move(*cell));
 }
 
+// seed 004's Rzeppa assembly: the parameters, the camera's size, the stored teaching's path, and the evaluation's
+// truth from the simulated rig (never control).
+Result<std::unique_ptr<hal::Cell>> make_rzeppa_assembly(const io::Scenario& s, const sim::Simulation& sim) {
+  cells::RzeppaAssemblyParams p;
+  const auto& table = cells::rzeppa_assembly_params();
+  const std::map<std::string, std::string> bound = resolve_roles(s, table.roles());
+  if (std::string why = table.apply(p, s.params, bound); !why.empty())
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell rzeppa_assembly: " + why);
+  if (sim.robot_models().size() != 1)
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell rzeppa_assembly needs exactly one robot");
+  for (const io::SensorSpec& sn : s.sensors)
+    if (sn.id == p.camera_sensor) p.image_width = sn.camera.width, p.image_height = sn.camera.height;
+  if (!p.taught_points.empty()) p.taught_points = resolve_scenario_path(s, p.taught_points);
+  if (!p.save_taught_points.empty()) p.save_taught_points = resolve_scenario_path(s, p.save_taught_points);
+  auto cell = cells::RzeppaAssemblyCell::create(sim.robot_models().front(), p);
+  if (!cell)
+    return make_error(ErrorCode::kInvalidArgument, s.source + ": cell rzeppa_assembly: " + cell.error().message);
+  return std::unique_ptr<hal::Cell>(std::move(*cell));
+}
+
 }  // namespace
 
 Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::Simulation& sim) {
@@ -166,6 +186,7 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
     return std::unique_ptr<hal::Cell>(std::make_unique<cells::TeamCarryCell>(sim.robot_models(), p));
   }
   if (s.cell == io::CellType::kSsmCycle) return make_ssm_cycle(s, sim);
+  if (s.cell == io::CellType::kRzeppaAssembly) return make_rzeppa_assembly(s, sim);
   if (s.cell == io::CellType::kOcclusionPick) {
     try {
       return make_occlusion_pick(s, sim);
@@ -173,9 +194,10 @@ Result<std::unique_ptr<hal::Cell>> make_cell(const io::Scenario& s, const sim::S
       return make_error(ErrorCode::kInvalidArgument, e.message);
     }
   }
-  return make_error(ErrorCode::kInvalidArgument, s.source + ": cell '" + io::to_string(s.cell) +
-                                                     "' has no implementation yet (implemented: demo, box_filling, "
-                                                     "occlusion_pick, team_carry, ssm_cycle); see the issue tracker");
+  return make_error(ErrorCode::kInvalidArgument,
+                    s.source + ": cell '" + io::to_string(s.cell) +
+                        "' has no implementation yet (implemented: demo, box_filling, "
+                        "occlusion_pick, team_carry, ssm_cycle, rzeppa_assembly); see the issue tracker");
 }
 
 }  // namespace cellmate::app

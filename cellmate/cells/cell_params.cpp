@@ -599,6 +599,98 @@ ParamTable<SsmCycleParams> make_ssm_cycle() {
   return t;
 }
 
+ParamTable<RzeppaAssemblyParams> make_rzeppa_assembly() {
+  using P = RzeppaAssemblyParams;
+  ParamTable<P> t;
+  t.role({"arm",
+          RoleKind::kRobot,
+          {},
+          "the 7-DOF arm in position mode holding the joint (seed 004: KUKA LWR IV)",
+          true,
+          ""},
+         [](P&, const std::string&) {});
+  t.role({"camera",
+          RoleKind::kSensor,
+          {"intensity_camera"},
+          "grey camera looking down at the insertion tool (seed 004 §7.2: 1024 x 768)",
+          true,
+          ""},
+         [](P& p, const std::string& id) { p.camera_sensor = id; });
+  t.choice(
+      "teaching", "live: the operator teaches the arc first (§5.2); file: the points of an earlier teaching",
+      {"live", "file"}, [](const P& p) { return std::string(to_string(p.teaching)); },
+      [](P& p, const std::string& s) { p.teaching = s == "file" ? RzeppaTeaching::kFile : RzeppaTeaching::kLive; });
+  t.text("taught_points",
+         "teaching: file — CSV of taught points (p_teach,x,y,z then x,y,z lines; relative to the "
+         "scenario)",
+         CM_FIELD(taught_points));
+  t.text("save_taught_points", "teaching: live — write the taught points to this CSV (relative to the scenario)",
+         CM_FIELD(save_taught_points));
+  t.number("teach_noise", "m", "sigma of a taught point the arc fit expects (tremor + measurement)",
+           CM_FIELD(teach_noise_m), between(1e-5, 0.05));
+  t.optional_number("psi_open", "rad", "psi_m of eq. (9), the open cage O (default: the taught extreme)",
+                    CM_FIELD(psi_open_opt), between(-3.14, 0.0));
+  t.optional_number("psi_close", "rad", "psi_M of eq. (9), the closed cage C (default: the taught extreme)",
+                    CM_FIELD(psi_close_opt), between(0.0, 3.14));
+  t.number("connect_length", "m", "|IP|: the connecting segment of steps 1 and 3", CM_FIELD(connect_length_m),
+           between(0.005, 0.5));
+  t.number("arc_step", "rad", "psi sampling of the way poses of eq. (10)", CM_FIELD(arc_step_rad), between(1e-4, 0.2));
+  t.number("line_step", "m", "sampling of the segments I-P", CM_FIELD(line_step_m), between(1e-4, 0.05));
+  t.vec("operator_right", "", "world direction to the operator's right: X of F_S (L253); zero: the normal's sign rule",
+        CM_FIELD(operator_right));
+  t.number("teach_idle", "s", "the wrench inside the deadband this long ends a live teaching", CM_FIELD(teach_idle_s),
+           positive());
+  t.integer("teach_min_points", "", "taught points (50 Hz) before a live teaching may end", CM_FIELD(teach_min_points),
+            between(4, 1e6));
+  t.number("teach_max", "s", "a live teaching longer than this fails", CM_FIELD(teach_max_s), positive());
+  t.vec("teach_damping", "N s/m, N m s/rad", "the hand-guiding damper of the live teaching", CM_FIELD(teach_damping),
+        positive());
+  t.number("clik_eps_t", "m", "epsilon_t of the CLIK tracking (seed 004 L393: 0.02)", CM_FIELD(clik_eps_t_m),
+           positive());
+  t.number("clik_eps_r", "", "epsilon_r on |u sin theta| (seed 004 L393: 0.005)", CM_FIELD(clik_eps_r), positive());
+  t.number("joint_limit_gain", "1/s", "k_g of the joint-limit task of eq. (21)", CM_FIELD(joint_limit_gain),
+           non_negative());
+  t.integer("pivot_samples", "", "waypoints of the linear pivot of step 2(d)", CM_FIELD(pivot_samples),
+            between(1, 10000));
+  t.number("approach_step", "rad", "largest joint step per waypoint of the approach to q_I",
+           CM_FIELD(approach_step_rad), between(1e-4, 0.2));
+  t.flag("admittance", "the admittance of eqs. (17)-(19); false: rzeppa_no_admittance", CM_FIELD(admittance));
+  t.vec("stiffness", "N/m, N m/rad", "K of eq. (18) (eq. (22) read, control/admittance.hpp)", CM_FIELD(stiffness),
+        positive());
+  t.vec("damping", "N s/m, N m s/rad", "B of eq. (18)", CM_FIELD(damping), non_negative());
+  t.vec("deadband", "N, N m", "h_m of eq. (17) (seed 004 L397: 8 8 8 3 3 3)", CM_FIELD(deadband), non_negative());
+  t.number("delta", "rad", "delta of the waypoint sequencing (§4.3)", CM_FIELD(delta_rad), positive());
+  t.number("tau_1z", "N", "tau_1,z of eq. (20): P reached (seed 004 L410: 40)", CM_FIELD(tau_1z_N), positive());
+  t.vec("tau_2b", "N, N m", "tau_2b of eq. (23): closure complete (L414)", CM_FIELD(tau_2b), positive());
+  t.vec("tau_s", "N, N m", "tau_s of eq. (24): safety stop (L420)", CM_FIELD(tau_s), positive());
+  t.number("release_ratio", "", "a safety stop ends below this fraction of tau_s (1: the seed's rule)",
+           CM_FIELD(release_ratio), unit_open_closed());
+  t.integer("threshold", "", "grey level of the binarisation (§7.2 step 2)", CM_FIELD(threshold), between(0, 254));
+  t.integer("min_blob_area", "px", "smallest blob taken for the hand (§7.2 step 5)", CM_FIELD(min_blob_area_px),
+            between(1, 1e7));
+  t.number("stop_distance", "px", "d_m (seed 004 L424: 300)", CM_FIELD(stop_distance_px), positive());
+  t.number("annulus_min", "px", "inner radius of the watched annulus (L424: 180)", CM_FIELD(annulus_min_px),
+           non_negative());
+  t.number("annulus_max", "px", "outer radius (L424: 750)", CM_FIELD(annulus_max_px), positive());
+  t.optional_vec("axis_point", "px", "A, the tool axis in the image (default: the image centre)", 2,
+                 CM_FIELD(axis_point_px));
+  t.number("max_frame_age", "s", "a hand report older than this stops the arm", CM_FIELD(max_frame_age_s), positive());
+  t.number("tcp_speed", "m/s", "the reference's TCP speed (the paper ran at 40 % of 0.25, L451)",
+           CM_FIELD(tcp_speed_m_per_s), positive());
+  t.number("tcp_speed_limit", "m/s", "the measured TCP speed never above this (requirement 4, L114)",
+           CM_FIELD(tcp_speed_limit_m_per_s), positive());
+  t.number("otg_max_velocity", "rad/s", "the trajectory generator's joint velocity limit", CM_FIELD(otg_max_velocity),
+           positive());
+  t.number("otg_max_acceleration", "rad/s^2", "its acceleration limit", CM_FIELD(otg_max_acceleration), positive());
+  t.number("otg_max_jerk", "rad/s^3", "its jerk limit", CM_FIELD(otg_max_jerk), positive());
+  t.number("max_joint_age", "s", "a joint reading older than this holds the arm", CM_FIELD(max_joint_age_s),
+           positive());
+  t.number("payload_mass", "kg", "the load the flange carries (gripper + joint): the LWR's load data",
+           CM_FIELD(payload_mass_kg), non_negative());
+  t.vec("payload_com", "m", "its centre of mass in the flange frame", CM_FIELD(payload_com));
+  return t;
+}
+
 #undef CM_FIELD
 
 }  // namespace
@@ -621,6 +713,10 @@ const ParamTable<DemoCellParams>& demo_params() {
 }
 const ParamTable<SsmCycleParams>& ssm_cycle_params() {
   static const ParamTable<SsmCycleParams> t = make_ssm_cycle();
+  return t;
+}
+const ParamTable<RzeppaAssemblyParams>& rzeppa_assembly_params() {
+  static const ParamTable<RzeppaAssemblyParams> t = make_rzeppa_assembly();
   return t;
 }
 

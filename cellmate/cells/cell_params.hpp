@@ -9,6 +9,7 @@
 #include "cellmate/cells/box_filling.hpp"
 #include "cellmate/cells/demo_cell.hpp"
 #include "cellmate/cells/occlusion_pick.hpp"
+#include "cellmate/cells/rzeppa_assembly.hpp"
 #include "cellmate/cells/ssm_cycle.hpp"
 #include "cellmate/cells/team_carry.hpp"
 #include "cellmate/core/params.hpp"
@@ -25,5 +26,7 @@ const ParamTable<TeamCarryCellParams>& team_carry_params();
 const ParamTable<DemoCellParams>& demo_params();
 /// Seed 001's SSM cycle (roles: arm, depth, depth2, thermal).
 const ParamTable<SsmCycleParams>& ssm_cycle_params();
+/// Seed 004's Rzeppa joint assembly (roles: arm, camera).
+const ParamTable<RzeppaAssemblyParams>& rzeppa_assembly_params();
 
 }  // namespace cellmate::cells

@@ -68,6 +68,8 @@ std::string type_text(const ParamInfo& p) {
       if (p.size < 0) return "list of " + what + " (a multiple of " + std::to_string(-p.size) + ")";
       return "list of " + what;
     }
+    case ParamType::kText:
+      return "text";
   }
   return "?";
 }
@@ -131,6 +133,13 @@ std::string check_value(const ParamInfo& p, const ParamValue& v) {
         if (p.whole && x != std::floor(x)) return "must hold whole numbers, got " + num(x);
         if (!in_range(p.range, x)) return "each " + range_error(x);
       }
+      return {};
+    }
+    case ParamType::kText: {
+      const std::string* s = std::get_if<std::string>(&v);
+      if (!s) return std::string("must be text, not ") + kind_of(v);
+      if (s->empty()) return "must not be empty";
+      if (s->find_first_of("\r\n") != std::string::npos) return "must be one line";
       return {};
     }
   }

@@ -29,6 +29,7 @@ enum class ParamType : std::uint8_t {
   kBool,
   kChoice,  ///< one of `choices`
   kVector,  ///< a list of numbers: `size` of them (0: any count ≥ 1; negative: a multiple of −size)
+  kText,    ///< a non-empty string without a line break (e.g. a file path, which the factory resolves)
 };
 
 /// Inclusive bounds unless marked exclusive; every element of a vector is checked.
@@ -147,6 +148,12 @@ class ParamTable {
     return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = std::get<std::vector<double>>(v); });
   }
   /// One of `choices`; `get` names the default's choice, `set` stores a checked choice.
+  template <class F>  // F: P& -> std::string&
+  ParamTable& text(std::string name, std::string doc, F field) {
+    ParamInfo i{std::move(name), ParamType::kText, "", std::move(doc), {}, 0, {}, {}};
+    if (!field(defaults_).empty()) i.default_value.emplace(std::in_place_type<std::string>, field(defaults_));
+    return add(std::move(i), [field](P& p, const ParamValue& v) { field(p) = std::get<std::string>(v); });
+  }
   ParamTable& choice(std::string name, std::string doc, std::vector<std::string> choices,
                      std::function<std::string(const P&)> get, std::function<void(P&, const std::string&)> set) {
     ParamInfo i{std::move(name), ParamType::kChoice, "", std::move(doc), {}, 0, std::move(choices), {}};

@@ -58,7 +58,7 @@ const io::Diagnostic* find(const std::vector<io::Diagnostic>& ds, const std::str
 }
 
 TEST(CellCatalog, EveryDeclarationIsCompleteAndItsDefaultsPassItsOwnCheck) {
-  ASSERT_EQ(app::implemented_cells().size(), 5u);
+  ASSERT_EQ(app::implemented_cells().size(), 6u);
   for (const app::CellDeclaration& c : app::implemented_cells()) {
     std::set<std::string> names;
     EXPECT_FALSE(c.params->empty()) << c.name;
@@ -72,7 +72,7 @@ TEST(CellCatalog, EveryDeclarationIsCompleteAndItsDefaultsPassItsOwnCheck) {
     }
     for (const RoleInfo& r : *c.roles) EXPECT_FALSE(r.doc.empty()) << c.name << "." << r.name;
   }
-  EXPECT_EQ(app::find_cell(io::CellType::kRzeppaAssembly), nullptr);
+  EXPECT_NE(app::find_cell(io::CellType::kRzeppaAssembly), nullptr);
   EXPECT_EQ(app::find_cell(io::CellType::kLaborFuselage), nullptr);
 }
 
@@ -172,11 +172,12 @@ TEST(CellCatalog, ABoxFillingScenarioWithoutRobotObjectsOrSensorsIsRefused) {
 }
 
 TEST(CellCatalog, ACellWithoutImplementationIsRefusedAtItsName) {
-  const auto ds = check_text("name: r\ncell: rzeppa_assembly\nduration: 10\n");
+  const auto ds = check_text("name: r\ncell: labor_fuselage\nduration: 10\n");
   ASSERT_EQ(ds.size(), 1u) << all(ds);
-  EXPECT_NE(ds[0].message.find(
-                "has no implementation yet; implemented: box_filling, occlusion_pick, team_carry, ssm_cycle, demo"),
-            std::string::npos)
+  EXPECT_NE(
+      ds[0].message.find("has no implementation yet; implemented: box_filling, occlusion_pick, team_carry, ssm_cycle, "
+                         "rzeppa_assembly, demo"),
+      std::string::npos)
       << ds[0].message;
   EXPECT_EQ(ds[0].line, 2);
   EXPECT_EQ(ds[0].column, 7);

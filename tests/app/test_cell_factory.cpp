@@ -108,7 +108,7 @@ TEST(CellFactory, RefusesACellWithoutImplementationOrWorld) {
   sc.duration_s = 0.1;
   auto sim = sim::Simulation::create(sc, sim::SimulationOptions{});
   ASSERT_TRUE(sim);
-  sc.cell = io::CellType::kRzeppaAssembly;
+  sc.cell = io::CellType::kLaborFuselage;
   auto none = app::make_cell(sc, **sim);
   ASSERT_FALSE(none);
   EXPECT_NE(none.error().message.find("no implementation"), std::string::npos) << none.error().message;

@@ -12,7 +12,7 @@ pass() { echo "ok: $1"; }
 fail() { echo "FAIL: $1"; fails=$((fails + 1)); }
 
 cells=$("$cellmate" params --json | python3 -c 'import json,sys; print(" ".join(c["cell"] for c in json.load(sys.stdin)))')
-[ "$cells" = "box_filling occlusion_pick team_carry ssm_cycle demo" ] && pass "params --json lists the cells" || fail "cells: $cells"
+[ "$cells" = "box_filling occlusion_pick team_carry ssm_cycle rzeppa_assembly demo" ] && pass "params --json lists the cells" || fail "cells: $cells"
 for c in $cells; do
   if "$cellmate" params "$c" --markdown | diff -u "$root/docs/params/$c.md" - > "$work/diff"; then
     pass "docs/params/$c.md is current"
@@ -42,9 +42,9 @@ line=$(grep -n "k_hihg" "$work/typo.yaml" | cut -d: -f1)
   "$work/err" && grep -q "parameter 'k_low' must be a number" "$work/err" && pass "check: typo and type" \
   || { fail "check typo (rc $rc)"; cat "$work/err"; }
 # A cell that is not implemented yet.
-printf 'name: r\ncell: rzeppa_assembly\nduration: 5\n' > "$work/rz.yaml"
+printf 'name: r\ncell: labor_fuselage\nduration: 5\n' > "$work/rz.yaml"
 "$cellmate" check "$work/rz.yaml" 2> "$work/err"; rc=$?
-[ $rc -eq 2 ] && grep -q "rz.yaml:2:7: cell 'rzeppa_assembly' has no implementation yet" "$work/err" \
+[ $rc -eq 2 ] && grep -q "rz.yaml:2:7: cell 'labor_fuselage' has no implementation yet" "$work/err" \
   && pass "check: unimplemented cell" || { fail "unimplemented cell (rc $rc)"; cat "$work/err"; }
 # A renamed camera with a dangling binding.
 sed -e 's/id: top_depth/id: cam_depth/' -e 's/synced_with: top_depth/synced_with: cam_depth/' \

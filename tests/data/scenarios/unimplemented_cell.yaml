@@ -1,4 +1,4 @@
 # A cell the loader knows but cellmate does not implement yet: check and run refuse it.
 name: unimplemented
-cell: rzeppa_assembly
+cell: labor_fuselage
 duration: 1
