@@ -638,6 +638,8 @@ ParamTable<RzeppaAssemblyParams> make_rzeppa_assembly() {
   t.number("line_step", "m", "sampling of the segments I-P", CM_FIELD(line_step_m), between(1e-4, 0.05));
   t.vec("operator_right", "", "world direction to the operator's right: X of F_S (L253); zero: the normal's sign rule",
         CM_FIELD(operator_right));
+  t.number("teach_pivot", "m", "live teaching: the nominal flange -> joint-centre distance the damper turns about",
+           CM_FIELD(teach_pivot_m), between(0.0, 1.0));
   t.number("teach_idle", "s", "the wrench inside the deadband this long ends a live teaching", CM_FIELD(teach_idle_s),
            positive());
   t.integer("teach_min_points", "", "taught points (50 Hz) before a live teaching may end", CM_FIELD(teach_min_points),

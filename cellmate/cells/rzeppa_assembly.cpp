@@ -137,7 +137,7 @@ const char* to_string(RzeppaPhase p) noexcept {
 // ---- offline ----------------------------------------------------------------------------------------------------
 
 Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::ArcTeaching& teaching,
-                               const JointVector& q_start, const RzeppaAssemblyParams& p) {
+                               const JointVector& q_start, const RzeppaAssemblyParams& p, bool keep_start) {
   planning::ArcTeaching t = teaching;
   t.options.noise_sigma_m = p.teach_noise_m;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -167,7 +167,8 @@ Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::A
     for (int j = 0; j < n; ++j) q[j] = 0.7 * rng.uniform(cp.range_lower[j], cp.range_upper[j]);
     starts.push_back(q);
   }
-  auto qI = planning::reach_pose(*clik, plan.way.poses.front(), starts);
+  Result<JointVector> qI =
+      keep_start ? Result<JointVector>(q_start) : planning::reach_pose(*clik, plan.way.poses.front(), starts);
   if (!qI)
     return make_error(ErrorCode::kNoSolution, "no posture reaches I within the joint limits: " + qI.error().message);
   // ε_t = 2 cm is the tracking's threshold (L275); the start itself is refined to 0.1 mm, 1e-4 (the tool must enter
@@ -310,28 +311,60 @@ Result<std::unique_ptr<RzeppaAssemblyCell>> RzeppaAssemblyCell::create(const rob
 
 Status RzeppaAssemblyCell::build_run(const JointVector& q_start) {
   const planning::ArcTeaching& teaching = stored_;
-  auto plan = plan_rzeppa(model_, teaching, q_start, p_);
+  std::vector<JointVector> way_out;
+  JointVector q_plan = q_start;
+  if (p_.teaching == RzeppaTeaching::kLive) {
+    // After a live teaching the arm is engaged where the operator let go, near P: along the identified arc to P, then
+    // out along the axis to I (a CLIK on poses every arc_step / line_step, to 1 mm and 0.002: the housing leaves the
+    // tool the way it came in), and the CLIK of §5.3 starts from the posture it arrives in.
+    auto first = plan_rzeppa(model_, teaching, q_start, p_);
+    if (!first) return first.error();
+    const planning::ArcIdentification& a = first->arc;
+    robot::forward_kinematics(model_, q_start, kin_);
+    const Vec3 d = a.B_T_S.inverse() * kin_.world_T_tool.translation();  // E in the identified F_S
+    const double psi = std::atan2(d.y(), -d.z());
+    // The turn about the flange axis the operator left is kept (free in the tool; turning it to the arc's Y tangent
+    // between two recorded postures would move the housing off the centre): the poses are the arc's turned by φ0.
+    const Mat3 R_rel = planning::arc_pose(a, psi).linear().transpose() * kin_.world_T_tool.linear();
+    const Iso3 turn(Eigen::AngleAxisd(std::atan2(R_rel(1, 0), R_rel(0, 0)), Vec3::UnitZ()));
+    std::vector<Iso3> line;
+    const int na = std::max(1, int(std::ceil(std::abs(psi) / p_.arc_step_rad)));
+    for (int k = 1; k <= na; ++k) line.push_back(planning::arc_pose(a, psi * (1.0 - double(k) / na)) * turn);
+    const Iso3 from = line.back(), to = first->way.poses.front() * turn;
+    const int m = std::max(1, int(std::ceil((to.translation() - from.translation()).norm() / p_.line_step_m)));
+    for (int k = 1; k <= m; ++k) line.push_back(interpolate(from, to, double(k) / m));
+    planning::ClikParams fp = clik_params(model_, p_);
+    fp.eps_t_m = 0.001, fp.eps_r = 0.002;
+    fp.joint_limit_task = false;  // no null-space drift between two recorded postures
+    auto clik = planning::make_clik(model_, fp);
+    if (!clik) return clik.error();
+    const planning::TrackedPath out = planning::track_way_poses(*clik, q_start, line);
+    if (!out.ok) return make_error(ErrorCode::kNoSolution, "the way out of the tool to I: " + out.reason);
+    way_out = out.q;
+    q_plan = out.q.back();
+  }
+  auto plan = plan_rzeppa(model_, teaching, q_plan, p_, p_.teaching == RzeppaTeaching::kLive);
+  if (!plan && p_.teaching == RzeppaTeaching::kLive) {
+    // From the posture the arm is in at I the assembly leaves the joint limits: the plan's own posture at I, reached
+    // by a self-motion (the flange held at I).
+    auto other = plan_rzeppa(model_, teaching, q_plan, p_);
+    if (!other) return other.error();
+    const std::vector<JointVector> sm = self_motion(model_, q_plan, other->trajectory.q.front(), p_.approach_step_rad);
+    if ((sm.back() - other->trajectory.q.front()).norm() > 1e-3)
+      return make_error(ErrorCode::kNoSolution, plan.error().message +
+                                                    "; and the plan's posture at I is not reachable by a self-motion "
+                                                    "from the arm's (another branch of the redundancy)");
+    way_out.insert(way_out.end(), sm.begin(), sm.end());
+    plan = std::move(other);
+  }
   if (!plan) return plan.error();
   plan_.emplace(std::move(*plan));
   const planning::RzeppaTrajectory& T = plan_->trajectory;
   waypoints_.clear();
   segments_.clear();
   JointVector q_from = q_start;
-  if (p_.teaching == RzeppaTeaching::kLive) {
-    // After a live teaching the arm is engaged (at P): out along a straight line to I first (the CLIK on poses every
-    // line_step), so that the housing leaves the tool along its axis.
-    robot::forward_kinematics(model_, q_start, kin_);
-    const Iso3 from = kin_.world_T_tool, to = plan_->way.poses.front();
-    const int m = std::max(1, int(std::ceil((to.translation() - from.translation()).norm() / p_.line_step_m)));
-    std::vector<Iso3> line;
-    for (int k = 1; k <= m; ++k) line.push_back(interpolate(from, to, double(k) / m));
-    auto clik = planning::make_clik(model_, clik_params(model_, p_));
-    if (!clik) return clik.error();
-    const planning::TrackedPath out = planning::track_way_poses(*clik, q_start, line);
-    if (!out.ok) return make_error(ErrorCode::kNoSolution, "the way out of the tool to I: " + out.reason);
-    for (const JointVector& q : out.q) waypoints_.push_back(q);
-    q_from = out.q.back();
-  }
+  for (const JointVector& q : way_out) waypoints_.push_back(q);
+  if (!way_out.empty()) q_from = way_out.back();
   // Then joint-linear to the q_I the plan chose (free space).
   const JointVector& qI = T.q.front();
   const double far = (qI - q_from).cwiseAbs().maxCoeff();
@@ -518,8 +551,10 @@ void RzeppaAssemblyCell::control_cycle(const hal::CellInputs& in, hal::CellOutpu
 void RzeppaAssemblyCell::teach_cycle(hal::CellOutputs& out, double t) noexcept {
   robot::forward_kinematics(model_, q_meas_, kin_);
   const Iso3 B_T_E = kin_.world_T_tool;
-  // A pure damper about E: F_S = F_E this cycle, the state reset (Δp = Δt/b · h_adm).
-  adm_->set_support_pose(B_T_E);
+  // A pure damper about the nominal joint centre on the flange axis (see the header), the state reset each cycle.
+  Iso3 B_T_S = B_T_E;
+  B_T_S.translation() += p_.teach_pivot_m * B_T_E.linear().col(2);
+  adm_->set_support_pose(B_T_S);
   adm_->reset();
   control::SupportAdmittance::Input ai;
   ai.valid = wrench_ok_;

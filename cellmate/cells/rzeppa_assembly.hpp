@@ -38,8 +38,12 @@
 //    compensation); the external torque is τ_model − τ_J with τ_model = g(q) + C(q, q̇)q̇ of the arm plus the payload
 //    it carries (`payload_mass`, `payload_com`: the LWR's load data) — the wrench the environment and the operator
 //    apply to E (a push on E moves it along the push under the admittance).
-//  - Teaching (live): the admittance as a pure damper about E (the support frame not known yet: F_S = F_E each
-//    cycle; K tiny, the state reset every cycle, so Δp = Δt/b · h_adm), the reference integrating Δp. The teaching
+//  - Teaching (live): the admittance as a pure damper (K tiny, the state reset every cycle, so Δp = Δt/b · h_adm), the
+//    reference integrating Δp. S is not known yet: F_S is put at the joint centre's nominal place on the flange axis
+//    (teach_pivot, the gripper drawing's flange → centre distance; the identification then measures it), moving with
+//    E. About E itself the engaged housing couples every rotation to a translation (its centre is R away): the damper
+//    limit-cycled 1.7–5 mm off the centre after the operator let go, and followed the hand's off-plane wobble too
+//    little for eq. (7) (kinematic test world); about the nominal centre the two decouple. The teaching
 //    ends when the wrench has stayed inside the deadband for teach_idle_s after at least teach_min_points points
 //    (the operator let go; the paper does not say how the end is signalled). The arm is then where the operator left
 //    it (at P, engaged); the CLIK of §5.3 starts from there (q_start = the measured q), so the recorded primitives are
@@ -97,11 +101,12 @@ struct RzeppaAssemblyParams {
   double arc_step_rad = 0.01;           ///< ψ sampling of eq. (10)
   double line_step_m = 0.005;           ///< sampling of I–P
   Vec3 operator_right = Vec3::Zero();   ///< world direction to the operator's right (X of F_S, L253)
+  double teach_pivot_m = 0.24;          ///< nominal flange → joint-centre distance along the flange z (a drawing's)
   double teach_idle_s = 1.5;            ///< wrench inside the deadband this long ends the teaching
   int teach_min_points = 300;           ///< taught points before the teaching may end
   double teach_max_s = 300.0;           ///< a teaching longer than this fails
-  /// N·s/m, N·m·s/rad: the hand-guiding damper; the translations as `damping` (the engaged housing's 20 kN/m), the
-  /// rotations about E 25 (the engagement seen from E: k_e R² ≈ 1160 N·m/rad, stable below 2b/Δt = 2500).
+  /// N·s/m, N·m·s/rad: the hand-guiding damper; the translations as `damping` (the engaged housing's 20 kN/m); the
+  /// rotations 25: 30 N at the flange, 0.24 m from the centre, turn it at 0.17 rad/s (the hand's 4 cm/s).
   Vec6 teach_damping = (Vec6() << 400, 400, 400, 25, 25, 25).finished();
   // CLIK (§4.2, §8.1).
   double clik_eps_t_m = 0.02;       ///< seed 004 L393
@@ -170,8 +175,10 @@ struct RzeppaPlan {
   planning::TrackedPath tracked;
   planning::RzeppaTrajectory trajectory;
 };
+/// `keep_start`: q_start is already at I (after a live teaching): the CLIK of §5.3 starts from it; otherwise from the
+/// posture reach_pose finds from q_start and 48 fixed starts.
 Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::ArcTeaching& teaching,
-                               const JointVector& q_start, const RzeppaAssemblyParams& p);
+                               const JointVector& q_start, const RzeppaAssemblyParams& p, bool keep_start = false);
 
 /// Taught points as CSV: a first line "p_teach,x,y,z", then one "x,y,z" per point (m, B frame). Errors name the
 /// file and line.
@@ -212,6 +219,8 @@ class RzeppaAssemblyCell final : public hal::Cell {
   const std::optional<RzeppaPlan>& plan() const noexcept { return plan_; }
   const std::vector<Vec3>& taught() const noexcept { return taught_; }
   int balls_inserted() const noexcept { return balls_; }
+  /// The joint waypoints the sequencer follows (approach, then eq. (14) with the pivots' self-motions).
+  const std::vector<JointVector>& waypoints() const noexcept { return waypoints_; }
 
  private:
   struct Segment {

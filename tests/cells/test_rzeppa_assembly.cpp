@@ -65,6 +65,9 @@ struct World {
   std::vector<std::uint8_t> image = std::vector<std::uint8_t>(1024 * 768, 10);
   bool hand = false;
   Vec6 F_H = Vec6::Zero();  // force on the housing at H, moment 0, world
+  bool guiding = false;     // the operator's hand pulls E towards hand_target (a 1500 N/m spring, ≤ 60 N)
+  Vec3 hand_target = Vec3::Zero();
+  double hand_work = 0.0;
   double peak_force = 0.0;
 
   hal::CellInputs inputs() {
@@ -107,6 +110,11 @@ struct World {
     peak_force = std::max(peak_force, f.norm());
     Vec6 w;
     w << f, (H - E.translation()).cross(f);
+    if (guiding) {
+      Vec3 fh = 1500.0 * (hand_target - E.translation());
+      if (fh.norm() > 60.0) fh *= 60.0 / fh.norm();
+      w.head<3>() += fh;
+    }
     const Jacobian J = robot::tool_jacobian(lwr4(), kin);
     return robot::gravity_torques(lwr4(), q) + robot::coriolis_torques(lwr4(), q, dq) - J.transpose() * w;
   }
@@ -249,4 +257,90 @@ TEST(RzeppaAssemblyCell, AssemblesFiveBallsInTheKinematicWorld) {
   EXPECT_LT(w.peak_force, 30.0);
   std::printf("kinematic world: %.1f s assembly, peak TCP %.3f m/s, peak engagement force %.1f N\n", time, peak,
               w.peak_force);
+}
+
+// Seed 004 §5.2 live: the operator back-drives the arm along the arc three times (a spring from the hand on the true
+// arc, with an off-plane wobble the CV joint allows), lets go at P; the cell identifies the arc from what it recorded,
+// leaves the tool along its axis and assembles the joint.
+TEST(RzeppaAssemblyCell, LiveTeachingIdentifiesTheArcAndAssembles) {
+  World w;
+  const Truth& tr = w.tr;
+  RzeppaAssemblyParams p;
+  p.camera_sensor = "cam";
+  p.teaching = RzeppaTeaching::kLive;
+  p.teach_noise_m = 0.001;
+  p.psi_open_opt = -0.8;
+  p.psi_close_opt = 0.8;
+  auto cell = RzeppaAssemblyCell::create(lwr4(), p);
+  ASSERT_TRUE(cell) << cell.error().message;
+  // Start engaged at P: the plan's P posture of the stored arc (where an operator would have guided the arm).
+  auto plan = plan_rzeppa(lwr4(), teaching(tr), JointVector::Zero(7), file_params("x"));
+  ASSERT_TRUE(plan);
+  for (const planning::RzeppaSegment& s : plan->trajectory.segments)
+    if (s.step == planning::RzeppaStep::k1) w.q = plan->trajectory.q[std::size_t(s.end - 1)];
+  {  // exactly at the true P
+    planning::ClikParams cp;
+    cp.eps_t_m = 1e-5, cp.eps_r = 1e-5;
+    const planning::ClikModel m = *planning::make_clik(lwr4(), cp);
+    planning::ClikData d = planning::make_clik_data(m, w.q);
+    Iso3 P = robot::tool_pose(lwr4(), w.q);  // its turn about the flange axis kept, its axis on the true one
+    P.linear() = Eigen::Quaterniond::FromTwoVectors(P.linear().col(2), tr.z).toRotationMatrix() * P.linear();
+    P.translation() = tr.S - tr.R * tr.z;
+    for (int k = 0; k < 3000 && planning::clik_step(m, P, d) == planning::ClikStatus::kMoved; ++k) {
+    }
+    w.q = d.q;
+  }
+  w.dq = JointVector::Zero(7);
+  w.latched = true;
+  hal::CellInputs in = w.inputs();
+  hal::CellOutputs out;
+  (*cell)->start(in, out);
+  // The hand: ψ(t) from 0 to −0.85, +0.85, −0.85, 0 at 0.04 m/s along the arc, β(t) = 0.1 sin(2π 0.23 t).
+  const double speed = 0.04 / tr.R;  // rad/s
+  const double legs[4][2] = {{0, -0.85}, {-0.85, 0.85}, {0.85, -0.85}, {-0.85, 0}};
+  double leg_t0 = 1.0, last_frame = -1, insert_since = -1;
+  int leg = 0, steps = 0;
+  long allocations = 0;
+  for (; steps < 400000 && !(*cell)->done(); ++steps) {
+    w.t = steps * 0.001;
+    double psi = 0, beta = 0;
+    w.guiding = false;
+    if (leg < 4 && w.t >= 1.0) {
+      const double T = std::abs(legs[leg][1] - legs[leg][0]) / speed;
+      const double a = std::min(1.0, (w.t - leg_t0) / T);
+      psi = legs[leg][0] + (legs[leg][1] - legs[leg][0]) * 0.5 * (1 - std::cos(M_PI * a));
+      beta = 0.1 * std::sin(2 * M_PI * 0.23 * w.t) * (leg == 3 ? 1 - a : 1.0);
+      w.hand_target = tr.S + tr.R * (-std::cos(psi) * std::cos(beta) * tr.z + std::sin(psi) * std::cos(beta) * tr.y +
+                                     std::sin(beta) * tr.x);
+      w.guiding = true;
+      if (a >= 1.0) ++leg, leg_t0 = w.t;
+    }
+    in = w.inputs();
+    if (in.images[0].stamp_s != last_frame) {
+      last_frame = in.images[0].stamp_s;
+      (*cell)->perceive(in, out);
+    }
+    const long before = test::allocation_count();
+    (*cell)->step(in, out);
+    allocations += test::allocation_count() - before;
+    const JointVector q_prev = w.q;
+    w.q = out.commands[0].q_d;
+    w.dq = (w.q - q_prev) / 0.001;
+    const bool inserting = (*cell)->phase() == RzeppaPhase::kInsert;
+    if (inserting && insert_since < 0) insert_since = w.t;
+    if (!inserting) insert_since = -1;
+    w.draw_hand(inserting && w.t - insert_since > 0.4 && w.t - insert_since < 1.0);
+  }
+  ASSERT_TRUE((*cell)->plan().has_value())
+      << to_string((*cell)->phase()) << " " << ((*cell)->failure() ? (*cell)->failure() : "");
+  const planning::ArcIdentification& a = (*cell)->plan()->arc;
+  std::printf(
+      "live teaching: %d points, R %.4f m (true %.3f), centre error %.2f mm, normal error %.1f mrad; %s at %.1f s\n",
+      a.points, a.radius_m, tr.R, 1e3 * (a.B_t_S - tr.S).norm(),
+      1e3 * std::acos(std::min(1.0, std::abs(a.plane_normal.dot(tr.x)))), to_string((*cell)->phase()), w.t);
+  EXPECT_NEAR(a.radius_m, tr.R, 0.003);
+  EXPECT_LT((a.B_t_S - tr.S).norm(), 0.003);
+  EXPECT_TRUE((*cell)->done()) << ((*cell)->failure() ? (*cell)->failure() : "");
+  EXPECT_EQ((*cell)->balls_inserted(), 5);
+  EXPECT_EQ(allocations, 0);
 }
