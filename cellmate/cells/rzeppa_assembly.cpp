@@ -381,7 +381,9 @@ Status RzeppaAssemblyCell::build_run(const JointVector& q_start) {
   for (const planning::RzeppaSegment& s : T.segments)
     if (s.step == planning::RzeppaStep::k1) q_P1 = T.q[std::size_t(s.end - 1)];
   segments_.back().end = int(waypoints_.size());
+  planning::RzeppaSegment two_b;  // the last T2b seen (its T2c follows it)
   for (const planning::RzeppaSegment& s : T.segments) {
+    if (s.step == planning::RzeppaStep::k2b) two_b = s;
     const int begin = int(waypoints_.size());
     const int first = s.step == planning::RzeppaStep::k1 ? s.begin + 1 : s.begin;  // T.q[0] ends the approach
     if (s.step == planning::RzeppaStep::k2d) {
@@ -394,6 +396,13 @@ Status RzeppaAssemblyCell::build_run(const JointVector& q_start) {
         q[n - 1] = T.q[std::size_t(i)][n - 1];
         waypoints_.push_back(q);
       }
+    } else if (s.step == planning::RzeppaStep::k2c && two_b.end > two_b.begin) {
+      // T2c = T2b's second half (P … C) reversed: the closure event may come anywhere in T2b, and the arm must
+      // reverse on the path it is on (the CLIK's own C → P record is another set of postures, up to ε_t and some
+      // null space away: jumping into it moved the housing centre 4 mm off the centre in the jam test).
+      const int p_in_2b = two_b.begin - 1 + (plan_->way.marks[3] - plan_->way.marks[2]);
+      for (int i = two_b.end - 2; i >= p_in_2b; --i) waypoints_.push_back(T.q[std::size_t(i)]);
+      segments_.back().mid = segments_.back().begin + (p_in_2b - two_b.begin);  // the 2b just added
     } else {
       if (s.step == planning::RzeppaStep::k3)  // back from the first posture at P to the third, where T3 starts
         for (const JointVector& q :
@@ -459,6 +468,17 @@ void RzeppaAssemblyCell::set_phase(RzeppaPhase p, hal::CellOutputs& out, double 
     out.emit(hal::EventKind::kTaskState, "%s (ball %s)", to_string(p), roman(current_ball_));
   else
     out.emit(hal::EventKind::kTaskState, "%s", to_string(p));
+}
+
+bool RzeppaAssemblyCell::map_to(const Iso3& target) noexcept {
+  // Newton steps of eq. (2) (Λ Δt = 1): one step is first order, and a large correction (0.15 rad about S against a
+  // jam) left the housing centre 2.6 mm off (R δθ²/2); a few more make it exact. No allocation.
+  for (int k = 0; k < 6; ++k) {
+    const planning::ClikStatus s = planning::clik_step(*map_, target, map_data_);
+    if (s == planning::ClikStatus::kReached) return true;
+    if (s != planning::ClikStatus::kMoved) return k > 0;
+  }
+  return true;
 }
 
 void RzeppaAssemblyCell::hold() noexcept {
@@ -569,7 +589,7 @@ void RzeppaAssemblyCell::teach_cycle(hal::CellOutputs& out, double t) noexcept {
   const Iso3 target = displaced(kin_.world_T_tool, aout_.B_dp_E);
   map_data_.q = q_ref_;
   JointVector q_next = q_ref_;
-  if (planning::clik_step(*map_, target, map_data_) == planning::ClikStatus::kMoved) q_next = map_data_.q;
+  if (map_to(target)) q_next = map_data_.q;
   control::limit_tcp_speed(model_, q_ref_, q_next, kCycle_s, p_.tcp_speed_m_per_s, kin_, tcp_);
   if (tcp_.valid) q_ref_ = tcp_.q;
   holding_ = false;
@@ -643,9 +663,22 @@ void RzeppaAssemblyCell::run_cycle(const hal::CellInputs&, hal::CellOutputs& out
     ++closure_events_;
     for (const Segment& s : segments_)
       if (s.phase == RzeppaPhase::kBack && s.ball == seg.ball) {
+        // "Reverse the motion to return towards P" (L353). Past P (in T2b's second half, the usual case near C): T2c
+        // from its waypoint nearest the arm (T2c retraces that half). Before P (a jammed cage completes the closure
+        // anywhere): on along T2b to P, then to the pivot.
         out.emit(hal::EventKind::kInfo, "closure complete (%s %.1f, eq. (23))",
                  wout_.axis >= 0 ? kAxis[wout_.axis] : "?", wout_.axis >= 0 ? S_h_E_[wout_.axis] : 0.0);
-        seq_->jump_to(s.begin);
+        if (seg.mid >= 0 && idx < seg.mid) {
+          jump_at_ = seg.mid, jump_to_ = s.end;
+          break;
+        }
+        int best = s.begin;
+        double d_best = std::numeric_limits<double>::infinity();
+        for (int k = s.begin; k < s.end; ++k) {
+          const double d = (waypoints_[std::size_t(k)] - q_meas_).squaredNorm();
+          if (d < d_best) d_best = d, best = k;
+        }
+        seq_->jump_to(best);
         break;
       }
   }
@@ -696,12 +729,25 @@ void RzeppaAssemblyCell::run_cycle(const hal::CellInputs&, hal::CellOutputs& out
   adm_->step(ai, aout_);
   const int i = seq_->index();
   const JointVector& qi = waypoints_[std::size_t(i)];
+  // The correction's rate limited in S (tcp_speed: 2 mm and 2 mm / R per cycle), so that every reference is an exact
+  // posture of the displaced path: a 0.15 rad correction undone at once after a jam was freed, its joint step scaled
+  // by the TCP limit, left the housing centre 3 mm off the joint centre (kinematic test world).
+  const Vec6 want = p_.admittance && aout_.status == control::AdmittanceStatus::kOk ? aout_.S_dp : Vec6::Zero();
+  Vec6 d = want - dp_applied_;
+  const double lim_t = p_.tcp_speed_m_per_s * kCycle_s, lim_r = lim_t / std::max(plan_->arc.radius_m, 0.05);
+  if (d.head<3>().norm() > lim_t) d.head<3>() *= lim_t / d.head<3>().norm();
+  if (d.tail<3>().norm() > lim_r) d.tail<3>() *= lim_r / d.tail<3>().norm();
+  dp_applied_ += d;
   dq_corr_.setZero(model_.dof());
-  if (p_.admittance && aout_.status == control::AdmittanceStatus::kOk) {
+  if (dp_applied_.cwiseAbs().maxCoeff() > 0.0) {
+    // The displacement of the waypoint's own pose (the lever from S to it, not to the measured E: with a 0.18 rad
+    // correction against a jam the two levers' 1 cm difference put the housing centre 2 mm off the centre).
     robot::forward_kinematics(model_, qi, kin_);
-    const Iso3 target = displaced(kin_.world_T_tool, aout_.B_dp_E);
+    const Iso3 Ti = kin_.world_T_tool;
+    const Iso3 target = displaced(
+        Ti, control::support_to_base_displacement(plan_->arc.B_T_S, plan_->arc.B_T_S.inverse() * Ti, dp_applied_));
     map_data_.q = qi;
-    if (planning::clik_step(*map_, target, map_data_) == planning::ClikStatus::kMoved) dq_corr_ = map_data_.q - qi;
+    if (map_to(target)) dq_corr_ = map_data_.q - qi;
   }
   max_dq_corr_ = std::max(max_dq_corr_, dq_corr_.cwiseAbs().maxCoeff());
 
@@ -713,6 +759,10 @@ void RzeppaAssemblyCell::run_cycle(const hal::CellInputs&, hal::CellOutputs& out
     si.q_measured = q_meas_;
     si.dq = dq_corr_;
     seq_->step(si, sout_);
+    if (jump_at_ >= 0 && seq_->index() > jump_at_) {
+      seq_->jump_to(jump_to_);
+      jump_at_ = jump_to_ = -1;
+    }
     q_next = sout_.q_ref;
     if (sout_.finished) {
       set_phase(RzeppaPhase::kDone, out, t);

@@ -50,10 +50,12 @@
 //    in the same redundancy branch as the arm.
 //  - Stored teaching (`teaching: file`): the points of an earlier live teaching (save_taught_points writes them) are
 //    read at create(); the CLIK starts from the arm's initial posture.
-//  - Δp → Δq (Fig. 4, "mapped by the inverse kinematics controller"): one step of eq. (2) with Λ Δt = 1 from the
-//    current waypoint q_i towards its pose displaced by ^B Δp_E (no secondary task): Δq = J⁺(q_i) e.
+//  - Δp → Δq (Fig. 4, "mapped by the inverse kinematics controller"): Newton steps of eq. (2) with Λ Δt = 1 (no
+//    secondary task, at most 6) from the current waypoint q_i to its pose displaced by ^B Δp_E.
 //  - Stops hold the OTG at its state (a jerk-limited stop); the admittance is not integrated while stopped.
-//  - τ_1 / τ_2b events jump the sequencer to the next trajectory's start (L349): P reached → T2a; closure → T2c.
+//  - τ_1 / τ_2b events jump the sequencer (L349): P reached → T2a's start; closure → the waypoint of T2c nearest the
+//    arm (T2c retraces T2b's second half; "the start of the next trajectory" is C, a 1.7 rad joint-linear jump when a
+//    jammed cage completes the closure near O).
 //  - Speed: the reference step is limited to tcp_speed (default 0.1 m/s, the 40 % of 0.25 m/s the paper ran at,
 //    L451); the measured TCP speed ‖J_v q̇‖ is checked against tcp_speed_limit (0.25 m/s, L114) every cycle and an
 //    excess stops the arm (reason "tcp speed").
@@ -122,7 +124,7 @@ struct RzeppaAssemblyParams {
   /// (the simulated rig's 20 kN/m): b = 400 N·s/m keeps it stable to 40 kN/m (b = Δt·k_e is the deadbeat gain
   /// at k_e = 20 kN/m); the rotations' 6 N·m·s/rad, stable to 770 N·m/rad, cover the cage's stops and a jam
   /// (docs/rzeppa_assembly.md).
-  Vec6 damping = (Vec6() << 400, 400, 400, 6, 6, 6).finished();
+  Vec6 damping = (Vec6() << 400, 400, 400, 40, 40, 40).finished();
   Vec6 deadband = control::AdmittanceParams{}.deadband;
   double delta_rad = 0.01;  ///< δ of the waypoint sequencing
   // Wrench tests (§7.1, §8.2).
@@ -227,6 +229,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
     RzeppaPhase phase = RzeppaPhase::kApproach;
     int ball = 0;
     int begin = 0, end = 0;  ///< waypoint indices [begin, end)
+    int mid = -1;            ///< T2b: the waypoint of P inside it
   };
   explicit RzeppaAssemblyCell(const robot::RobotModel& m, const robot::RobotModel& dyn) : model_(m), dyn_(dyn) {}
   Status build_run(const JointVector& q_start);  // plan + waypoints + sequencer (allocates)
@@ -234,6 +237,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   void teach_cycle(hal::CellOutputs& out, double t) noexcept;
   void run_cycle(const hal::CellInputs& in, hal::CellOutputs& out, double t) noexcept;
   void hold() noexcept;
+  bool map_to(const Iso3& target) noexcept;  // Δp → Δq: map_data_.q from its value to `target`'s posture
   int segment_of(int index) const noexcept;
   void set_phase(RzeppaPhase p, hal::CellOutputs& out, double t) noexcept;
   void publish(hal::CellOutputs& out, double t) noexcept;
@@ -272,6 +276,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   control::OtgOutput oout_;
   JointVector q_ref_, q_meas_, dq_meas_, dq_corr_;
   Vec6 S_h_E_ = Vec6::Zero();
+  Vec6 dp_applied_ = Vec6::Zero();  ///< the admittance's ^S Δp after the rate limit
   bool joints_ok_ = false, wrench_ok_ = false, stopped_ = false, holding_ = false;
   double wrench_stamp_ = -1.0;
   // hand (written by perceive, read by step)
@@ -286,6 +291,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   // run bookkeeping
   int balls_ = 0, current_ball_ = 0;
   int O_index_ = -1;
+  int jump_at_ = -1, jump_to_ = -1;  ///< a closure completed before P: at waypoint jump_at_, go on at jump_to_
   double insert_since_ = -1.0, tcp_over_since_ = -1.0;
   // metrics
   double assembly_start_ = -1.0, assembly_end_ = -1.0;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "../support/alloc_counter.hpp"
@@ -65,7 +66,9 @@ struct World {
   std::vector<std::uint8_t> image = std::vector<std::uint8_t>(1024 * 768, 10);
   bool hand = false;
   Vec6 F_H = Vec6::Zero();  // force on the housing at H, moment 0, world
-  bool guiding = false;     // the operator's hand pulls E towards hand_target (a 1500 N/m spring, ≤ 60 N)
+  bool jammed = false;      // the cage locked at psi_lock (a misplaced ball, seed 004 L469): 600 N·m/rad about x
+  double psi_lock = 0.0, peak_moment = 0.0;
+  bool guiding = false;  // the operator's hand pulls E towards hand_target (a 1500 N/m spring, ≤ 60 N)
   Vec3 hand_target = Vec3::Zero();
   double hand_work = 0.0;
   double peak_force = 0.0;
@@ -110,6 +113,13 @@ struct World {
     peak_force = std::max(peak_force, f.norm());
     Vec6 w;
     w << f, (H - E.translation()).cross(f);
+    if (jammed) {
+      const Vec3 e = E.translation() - tr.S;
+      const double psi = std::atan2(e.dot(tr.y), -e.dot(tr.z));
+      const double m = -600.0 * (psi - psi_lock);
+      peak_moment = std::max(peak_moment, std::abs(m));
+      w.tail<3>() += m * tr.x;
+    }
     if (guiding) {
       Vec3 fh = 1500.0 * (hand_target - E.translation());
       if (fh.norm() > 60.0) fh *= 60.0 / fh.norm();
@@ -343,4 +353,65 @@ TEST(RzeppaAssemblyCell, LiveTeachingIdentifiesTheArcAndAssembles) {
   EXPECT_TRUE((*cell)->done()) << ((*cell)->failure() ? (*cell)->failure() : "");
   EXPECT_EQ((*cell)->balls_inserted(), 5);
   EXPECT_EQ(allocations, 0);
+}
+
+// Seed 004 L467–469, the paper's second experiment: a misplaced ball jams the cage after the close of ball III; the
+// arm pushes into the jam, τ_s (eq. (24)) stops it; the operator frees the cage with their hand at the joint (the
+// hammer); the arm resumes only once the wrench is back under τ_s and the hand has left (L375), and finishes.
+TEST(RzeppaAssemblyCell, AJamStopsTheArmUntilTheOperatorFreesItAndTheHandLeaves) {
+  World w;
+  RzeppaAssemblyParams jp = file_params(temp_csv(teaching(w.tr)));
+  auto cell = RzeppaAssemblyCell::create(lwr4(), jp);
+  ASSERT_TRUE(cell);
+  w.q = start_posture(w.tr);
+  w.dq = JointVector::Zero(7);
+  hal::CellInputs in = w.inputs();
+  hal::CellOutputs out;
+  (*cell)->start(in, out);
+  double insert_since = -1, last_frame = -1, stop_at = -1, freed_at = -1, resumed_at = -1;
+  bool jam_done = false;
+  for (int steps = 0; steps < 200000 && !(*cell)->done(); ++steps) {
+    w.t = steps * 0.001;
+    in = w.inputs();
+    if (in.images[0].stamp_s != last_frame) {
+      last_frame = in.images[0].stamp_s;
+      (*cell)->perceive(in, out);
+    }
+    (*cell)->step(in, out);
+    for (int e = 0; e < out.event_count; ++e) {
+      const std::string text = out.events[std::size_t(e)].text.data();
+      if (text.rfind("safety stop (tau_s", 0) == 0 && stop_at < 0) stop_at = w.t;
+      if (text.rfind("resume", 0) == 0 && freed_at > 0 && resumed_at < 0) resumed_at = w.t;
+    }
+    out.event_count = 0;
+    const JointVector q_prev = w.q;
+    w.q = out.commands[0].q_d;
+    w.dq = (w.q - q_prev) / 0.001;
+    // The jam: locked when ball III is in and the cage starts closing.
+    if (!jam_done && !w.jammed && (*cell)->balls_inserted() == 2 && (*cell)->phase() == RzeppaPhase::kClose) {
+      const Vec3 e = robot::tool_pose(lwr4(), w.q).translation() - w.tr.S;
+      w.psi_lock = std::atan2(e.dot(w.tr.y), -e.dot(w.tr.z));
+      w.jammed = true;
+    }
+    // The operator: 1 s after the stop, the hand at the joint for 1.5 s (the jam freed after 1 s of it), then away.
+    const bool hammering = stop_at > 0 && w.t > stop_at + 1.0 && w.t < stop_at + 2.5;
+    if (w.jammed && stop_at > 0 && w.t > stop_at + 2.0) w.jammed = false, jam_done = true, freed_at = w.t;
+    const bool inserting = (*cell)->phase() == RzeppaPhase::kInsert;
+    if (inserting && insert_since < 0) insert_since = w.t;
+    if (!inserting) insert_since = -1;
+    w.draw_hand(hammering || (inserting && w.t - insert_since > 0.4 && w.t - insert_since < 1.0));
+  }
+  EXPECT_GT(stop_at, 0.0);
+  EXPECT_GT(resumed_at, stop_at + 2.5);  // not before the hand left
+  EXPECT_TRUE((*cell)->done());
+  EXPECT_EQ((*cell)->balls_inserted(), 5);
+  double stops = 0, mx = 0;
+  for (const auto& m : (*cell)->metrics()) {
+    if (m.name == "safety_stops") stops = m.value;
+    if (m.name == "max_wrench_mx") mx = m.value;
+  }
+  EXPECT_GE(stops, 1);
+  EXPECT_GT(mx, 25.0);  // τ_s's moment (seed 004 L420) was exceeded
+  std::printf("jam: stopped at %.2f s, freed at %.2f s, resumed at %.2f s, peak moment %.1f N m (estimate %.1f)\n",
+              stop_at, freed_at, resumed_at, w.peak_moment, mx);
 }
