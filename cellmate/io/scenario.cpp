@@ -375,9 +375,12 @@ class ScenarioReader {
   void robot(const YAML::Node& n) {
     RobotSpec rb;
     const auto es = section(n, Section::kRobot);
-    std::optional<YAML::Node> q_node, model_node, finger_node;
+    std::optional<YAML::Node> q_node, model_node, finger_node, servo_node;
     for (const Entry& e : es) {
       if (e.key == "id") r_.string_to(e.value, "robot id", rb.id);
+      if (e.key == "servo") servo_node = e.value;
+      if (e.key == "albedo")
+        if (auto v = r_.number_in(e.value, "albedo", 0.0, 1.0)) rb.albedo = *v;
       if (e.key == "model") model_node = e.value;
       if (e.key == "urdf")
         if (auto f = r_.file(e.value, "urdf")) rb.urdf = *f;
@@ -428,6 +431,12 @@ class ScenarioReader {
     } else if (n.IsMap() && !has_urdf_key) {
       r_.error(n, "missing required key 'model' (a built-in robot name) or 'urdf' in a robot");
     }
+    if (servo_node) {
+      if (rb.control_mode != ControlMode::kPosition)
+        r_.error(*servo_node, "servo applies to a robot in control_mode position, robot '" + rb.id + "' is torque");
+      else
+        servo(*servo_node, rb.servo, model_known ? rb.dof : -1);
+    }
     if (q_node) {
       if (auto q = r_.numbers(*q_node, "initial_q", -1)) {
         if (model_known && static_cast<int>(q->size()) != rb.dof)
@@ -443,8 +452,87 @@ class ScenarioReader {
     }
   }
 
+  /// A number or a list of 1 or `dof` numbers (dof < 0: unknown), each >= lo (> lo when lo_open).
+  void gains(const YAML::Node& n, std::string_view what, std::vector<double>& out, double lo, bool lo_open, int dof) {
+    std::vector<double> v;
+    if (n.IsScalar()) {
+      if (auto x = r_.number_in(n, what, lo, INFINITY, lo_open)) v.push_back(*x);
+      if (v.empty()) return;
+    } else if (auto xs = r_.numbers(n, what, -1)) {
+      for (size_t i = 0; i < xs->size(); ++i)
+        if (!r_.number_in(n[i], std::string(what) + "[" + std::to_string(i) + "]", lo, INFINITY, lo_open)) return;
+      v = *xs;
+    } else {
+      return;
+    }
+    if (v.size() != 1 && dof >= 0 && static_cast<int>(v.size()) != dof) {
+      r_.error(n, std::string(what) + " has " + std::to_string(v.size()) + " values, need 1 or " + std::to_string(dof) +
+                      " (one per joint)");
+      return;
+    }
+    out = v;
+  }
+
+  void servo(const YAML::Node& n, ServoSpec& sv, int dof) {
+    for (const Entry& e : section(n, Section::kServo)) {
+      if (e.key == "kp") gains(e.value, "servo kp", sv.kp, 0.0, true, dof);
+      if (e.key == "kv") gains(e.value, "servo kv", sv.kv, 0.0, false, dof);
+      if (e.key == "armature") gains(e.value, "servo armature", sv.armature, 0.0, false, dof);
+      if (e.key == "gravity_compensation") r_.boolean(e.value, "gravity_compensation", sv.gravity_compensation);
+    }
+  }
+
+  void rzeppa(const YAML::Node& n, RzeppaSpec& z) {
+    std::optional<YAML::Node> jam_node;
+    for (const Entry& e : section(n, Section::kRzeppa)) {
+      const YAML::Node& v = e.value;
+      if (e.key == "radius") r_.positive(v, "rzeppa radius", z.radius);
+      if (e.key == "housing_radius") r_.positive(v, "housing_radius", z.housing_radius);
+      if (e.key == "tool_radius") r_.positive(v, "tool_radius", z.tool_radius);
+      if (e.key == "tool_length") r_.positive(v, "tool_length", z.tool_length);
+      if (e.key == "stiffness") r_.positive(v, "stiffness", z.stiffness);
+      if (e.key == "damping") r_.non_negative(v, "damping", z.damping);
+      if (e.key == "clearance") r_.non_negative(v, "clearance", z.clearance);
+      if (e.key == "insert_depth") r_.positive(v, "insert_depth", z.insert_depth);
+      if (e.key == "open_stop")
+        if (auto x = r_.number_in(v, "open_stop", -1.5, 0.0, false, true)) z.open_stop = *x;
+      if (e.key == "close_stop")
+        if (auto x = r_.number_in(v, "close_stop", 0.0, 1.5, true, false)) z.close_stop = *x;
+      if (e.key == "stop_stiffness") r_.non_negative(v, "stop_stiffness", z.stop_stiffness);
+      if (e.key == "balls" && r_.sequence(v, "balls"))
+        for (size_t i = 0; i < v.size(); ++i)
+          if (auto id = r_.string(v[i], "balls")) {
+            if (std::find(z.balls.begin(), z.balls.end(), *id) != z.balls.end())
+              r_.error(v[i], "ball '" + *id + "' is listed twice");
+            else
+              z.balls.push_back(*id), ball_nodes_.push_back(v[i]);
+          }
+      if (e.key == "opening") r_.vec3(v, "opening", z.opening);
+      if (e.key == "capture_distance") r_.positive(v, "capture_distance", z.capture_distance);
+      if (e.key == "jam_ball") jam_node = v;
+      if (e.key == "jam_stiffness") r_.non_negative(v, "jam_stiffness", z.jam_stiffness);
+      if (e.key == "unblock_time") r_.positive(v, "unblock_time", z.unblock_time);
+      if (e.key == "unblock_distance") r_.positive(v, "unblock_distance", z.unblock_distance);
+      if (e.key == "hand_stiffness") r_.non_negative(v, "hand_stiffness", z.hand_stiffness);
+      if (e.key == "hand_damping") r_.non_negative(v, "hand_damping", z.hand_damping);
+      if (e.key == "hand_force_limit") r_.positive(v, "hand_force_limit", z.hand_force_limit);
+      if (e.key == "grip") r_.vec3(v, "grip", z.grip);
+    }
+    if (jam_node)
+      if (auto k = r_.number_in(*jam_node, "jam_ball", 0.0, 1e6)) {
+        if (*k != std::floor(*k))
+          r_.error(*jam_node, "jam_ball must be an integer");
+        else if (*k > static_cast<double>(z.balls.size()))
+          r_.error(*jam_node,
+                   "jam_ball is " + Reader::num(*k) + ", but the rig has " + std::to_string(z.balls.size()) + " balls");
+        else
+          z.jam_ball = static_cast<int>(*k);
+      }
+  }
+
   void object(const YAML::Node& n) {
     ObjectSpec o;
+    held_by_count_ = -1;
     const auto es = section(n, Section::kObject);
     bool kind_ok = false;
     std::vector<std::string_view> given;
@@ -471,12 +559,16 @@ class ScenarioReader {
       if (e.key == "mesh")
         if (auto f = r_.file(e.value, "mesh")) o.mesh = *f;
       if (e.key == "mass") r_.positive(e.value, "mass", o.mass);
+      if (e.key == "albedo")
+        if (auto v = r_.number_in(e.value, "albedo", 0.0, 1.0)) o.albedo = *v;
+      if (e.key == "rzeppa") rzeppa(e.value, o.rzeppa);
       if (e.key == "fixed") r_.boolean(e.value, "fixed", o.fixed);
       if (e.key == "friction") r_.non_negative(e.value, "friction", o.friction);
       if (e.key == "temperature_C")
         if (auto t = r_.number_in(e.value, "temperature_C", -273.15, 1000.0)) o.temperature_C = *t;
       if (e.key == "dictionary")
         if (auto d = r_.choice(e.value, "dictionary", dictionary_names())) o.dictionary = MarkerDictionary(*d);
+      if (e.key == "held_by") held_by_count_ = e.value.IsSequence() ? static_cast<int>(e.value.size()) : -1;
       if (e.key == "held_by" && r_.sequence(e.value, "held_by"))
         for (size_t i = 0; i < e.value.size(); ++i)
           if (auto id = r_.string(e.value[i], "held_by")) {
@@ -511,19 +603,39 @@ class ScenarioReader {
       if (has(k)) r_.error(n, "key '" + std::string(k) + "' does not apply to a " + kind);
     };
     const bool cylinder = o.kind == ObjectKind::kItem && o.shape == ItemShape::kCylinder;
+    const bool sphere = o.kind == ObjectKind::kItem && o.shape == ItemShape::kSphere;
+    const bool rig = o.kind == ObjectKind::kRzeppaRig;
     if (cylinder) {
       need("radius"), need("height"), refuse("size");
+    } else if (sphere) {
+      need("radius"), refuse("size");
+    } else if (rig) {
+      refuse("size");
     } else {
       need("size");
+    }
+    if (!rig) refuse("rzeppa");
+    if (rig) {
+      need("held_by");
+      if (held_by_count_ >= 0 && held_by_count_ != 1)
+        r_.error(n, "a rzeppa_rig is held by exactly one robot, not " + std::to_string(held_by_count_));
+      if (has("fixed")) r_.error(n, "key 'fixed' does not apply to a rzeppa_rig (its support is welded to the world)");
+      if (has("parent")) r_.error(n, "key 'parent' does not apply to a rzeppa_rig (its pose is in the world)");
+      if (rig_node_)
+        r_.error(n, "a second rzeppa_rig (the first at line " + std::to_string(rig_node_->Mark().line + 1) +
+                        "): at most one per scenario");
+      else
+        rig_node_ = n;
+      o.fixed = true;
     }
     if (o.kind != ObjectKind::kBox) refuse("wall_thickness");
     if (o.kind != ObjectKind::kConveyor) refuse("belt_speed"), refuse("hold_zone");
     if (o.kind != ObjectKind::kItem) refuse("shape");
-    if (o.kind != ObjectKind::kPanel && !cylinder) refuse("radius");
+    if (o.kind != ObjectKind::kPanel && !cylinder && !sphere) refuse("radius");
     if (!cylinder) refuse("height");
     if (o.kind != ObjectKind::kPanel) refuse("jig_speed");
     if (o.kind != ObjectKind::kFixture) refuse("mesh");
-    if (o.kind != ObjectKind::kItem) refuse("held_by");
+    if (o.kind != ObjectKind::kItem && !rig) refuse("held_by");
     if (has("held_by") && has("fixed") && o.fixed) r_.error(n, "a held item must be free (fixed: false)");
     if (o.kind == ObjectKind::kPanel) need("radius");
     if (o.kind != ObjectKind::kMarker) refuse("dictionary"), refuse("marker_id");
@@ -541,6 +653,15 @@ class ScenarioReader {
     for (const YAML::Node& p : parent_nodes_) {
       if (!p.IsScalar()) continue;
       if (!find_object(p.Scalar())) unknown_ref(p, "parent object", p.Scalar(), object_ids_);
+    }
+    // A rig's balls: free sphere items defined anywhere in the list.
+    for (const YAML::Node& b : ball_nodes_) {
+      if (!b.IsScalar()) continue;
+      const ObjectSpec* o = find_object(b.Scalar());
+      if (!o)
+        unknown_ref(b, "ball item", b.Scalar(), object_ids_);
+      else if (o->kind != ObjectKind::kItem || o->shape != ItemShape::kSphere || o->fixed)
+        r_.error(b, "ball '" + b.Scalar() + "' must be a free sphere item (kind: item, shape: sphere, not fixed)");
     }
   }
 
@@ -735,6 +856,8 @@ class ScenarioReader {
           if (a.key == "shoulder_width") r_.positive(a.value, "shoulder_width", h.avatar.shoulder_width);
           if (a.key == "arm_length") r_.positive(a.value, "arm_length", h.avatar.arm_length);
           if (a.key == "mass") r_.positive(a.value, "avatar mass", h.avatar.mass);
+          if (a.key == "glove_albedo")
+            if (auto v = r_.number_in(a.value, "glove_albedo", 0.0, 1.0)) h.avatar.glove_albedo = *v;
         }
       if (e.key == "script" && r_.sequence(e.value, "script"))
         for (size_t i = 0; i < e.value.size(); ++i) action(e.value[i], h);
@@ -782,6 +905,15 @@ class ScenarioReader {
       if (e.key == "angle") r_.any_number(e.value, "angle", a.angle);
       if (e.key == "distance") r_.non_negative(e.value, "distance", a.distance);
       if (e.key == "timeout") r_.positive(e.value, "timeout", a.timeout_s);
+      if (e.key == "from") r_.any_number(e.value, "from", a.from);
+      if (e.key == "to") r_.any_number(e.value, "to", a.to);
+      if (e.key == "passes")
+        if (auto v = r_.number_in(e.value, "passes", 1.0, 20.0)) {
+          if (*v != std::floor(*v))
+            r_.error(e.value, "passes must be an integer");
+          else
+            a.passes = static_cast<int>(*v);
+        }
       if (e.key == "object") object_node = e.value;
       if (e.key == "zone") zone_node = e.value;
       if (e.key == "hand")
@@ -835,6 +967,18 @@ class ScenarioReader {
     // wait_clear watches an object's box or a point, exactly one of them.
     if (a.type == ActionType::kWaitClear && has("object") == has("target"))
       r_.error(n, "action wait_clear needs an object or a target to watch (one of them, not both)");
+    if (a.type != ActionType::kGuide)
+      for (std::string_view k : {"from", "to", "passes"})
+        if (has(k)) r_.error(n, "key '" + std::string(k) + "' applies to action guide only, not " + type);
+    if (a.type == ActionType::kGuide && !(a.from < 0.0 && a.to > 0.0))
+      r_.error(n, "action guide sweeps through ψ = 0: needs from < 0 < to, has from " + Reader::num(a.from) + ", to " +
+                      Reader::num(a.to));
+    if (a.type == ActionType::kGuide)
+      if (const ObjectSpec* o = a.object.empty() ? nullptr : find_object(a.object);
+          o && o->kind == ObjectKind::kRzeppaRig && (a.from < o->rzeppa.open_stop || a.to > o->rzeppa.close_stop))
+        r_.error(n, "action guide sweeps [" + Reader::num(a.from) + ", " + Reader::num(a.to) +
+                        "] rad beyond the rig's stops [" + Reader::num(o->rzeppa.open_stop) + ", " +
+                        Reader::num(o->rzeppa.close_stop) + "]");
     // An object an action handles must be of a kind it can handle.
     if (const ObjectSpec* o = a.object.empty() ? nullptr : find_object(a.object)) {
       const bool box_action = a.type == ActionType::kPushBox || a.type == ActionType::kRotateBox;
@@ -844,6 +988,8 @@ class ScenarioReader {
         r_.error(n, "action " + type + " needs a box, '" + a.object + "' is of kind " + to_string(o->kind));
       if (item_action && o->kind != ObjectKind::kItem)
         r_.error(n, "action " + type + " needs an item, '" + a.object + "' is of kind " + to_string(o->kind));
+      if (a.type == ActionType::kGuide && o->kind != ObjectKind::kRzeppaRig)
+        r_.error(n, "action guide needs a rzeppa_rig, '" + a.object + "' is of kind " + to_string(o->kind));
     }
   }
 
@@ -1052,6 +1198,9 @@ class ScenarioReader {
   Scenario& s_;
   std::vector<Ref> robot_ids_, object_ids_, sensor_ids_, zone_ids_;
   std::vector<YAML::Node> parent_nodes_;
+  std::vector<YAML::Node> ball_nodes_;  // a rzeppa_rig's balls, checked once every object is read
+  std::optional<YAML::Node> rig_node_;  // the (only) rzeppa_rig
+  int held_by_count_ = -1;              // the object being read: entries of its held_by list, −1 none
   std::vector<std::pair<std::string, YAML::Node>> synced_nodes_;  // camera id, its synced_with value
   std::map<std::string, std::vector<std::string>> link_names_;
   std::string human_id_;
@@ -1116,17 +1265,20 @@ void emit_object(YAML::Emitter& out, const ObjectSpec& o) {
   emit_pose(out, "pose", o.pose);
   if (!o.parent.empty()) emit(out, "parent", o.parent);
   const bool cylinder = o.kind == ObjectKind::kItem && o.shape == ItemShape::kCylinder;
-  if (!cylinder) emit_vec3(out, "size", o.size);
+  const bool sphere = o.kind == ObjectKind::kItem && o.shape == ItemShape::kSphere;
+  const bool rig = o.kind == ObjectKind::kRzeppaRig;
+  if (!cylinder && !sphere && !rig) emit_vec3(out, "size", o.size);
   if (o.kind == ObjectKind::kBox) emit(out, "wall_thickness", o.wall_thickness);
   if (o.kind == ObjectKind::kConveyor) emit(out, "belt_speed", o.belt_speed);
   if (o.kind == ObjectKind::kConveyor && o.hold_zone > 0) emit(out, "hold_zone", o.hold_zone);
-  if (o.kind == ObjectKind::kItem) emit(out, "shape", cylinder ? "cylinder" : "box");
-  if (cylinder || o.kind == ObjectKind::kPanel) emit(out, "radius", o.radius);
+  if (o.kind == ObjectKind::kItem) emit(out, "shape", item_shape_names()[static_cast<size_t>(o.shape)].data());
+  if (cylinder || sphere || o.kind == ObjectKind::kPanel) emit(out, "radius", o.radius);
   if (cylinder) emit(out, "height", o.height);
   if (o.kind == ObjectKind::kPanel) emit(out, "jig_speed", o.jig_speed);
   if (o.kind == ObjectKind::kFixture && !o.mesh.empty()) emit(out, "mesh", o.mesh);
   emit(out, "mass", o.mass);
-  emit(out, "fixed", o.fixed);
+  if (!rig) emit(out, "fixed", o.fixed);
+  if (o.albedo >= 0) emit(out, "albedo", o.albedo);
   emit(out, "friction", o.friction);
   emit(out, "temperature_C", o.temperature_C);
   if (!o.held_by.empty()) {
@@ -1137,6 +1289,37 @@ void emit_object(YAML::Emitter& out, const ObjectSpec& o) {
   if (o.kind == ObjectKind::kMarker) {
     emit(out, "dictionary", to_string(o.dictionary));
     emit(out, "marker_id", o.marker_id);
+  }
+  if (rig) {
+    const RzeppaSpec& z = o.rzeppa;
+    out << YAML::Key << "rzeppa" << YAML::Value << YAML::BeginMap;
+    emit(out, "radius", z.radius);
+    emit(out, "housing_radius", z.housing_radius);
+    emit(out, "tool_radius", z.tool_radius);
+    emit(out, "tool_length", z.tool_length);
+    emit(out, "stiffness", z.stiffness);
+    emit(out, "damping", z.damping);
+    emit(out, "clearance", z.clearance);
+    emit(out, "insert_depth", z.insert_depth);
+    emit(out, "open_stop", z.open_stop);
+    emit(out, "close_stop", z.close_stop);
+    emit(out, "stop_stiffness", z.stop_stiffness);
+    if (!z.balls.empty()) {
+      out << YAML::Key << "balls" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (const std::string& b : z.balls) out << b;
+      out << YAML::EndSeq;
+    }
+    emit_vec3(out, "opening", z.opening);
+    emit(out, "capture_distance", z.capture_distance);
+    emit(out, "jam_ball", z.jam_ball);
+    emit(out, "jam_stiffness", z.jam_stiffness);
+    emit(out, "unblock_time", z.unblock_time);
+    emit(out, "unblock_distance", z.unblock_distance);
+    emit(out, "hand_stiffness", z.hand_stiffness);
+    emit(out, "hand_damping", z.hand_damping);
+    emit(out, "hand_force_limit", z.hand_force_limit);
+    emit_vec3(out, "grip", z.grip);
+    out << YAML::EndMap;
   }
   out << YAML::EndMap;
 }
@@ -1191,7 +1374,12 @@ void emit_action(YAML::Emitter& out, const HumanAction& a) {
   emit_vec3(out, "displacement", a.displacement);
   emit(out, "angle", a.angle);
   emit(out, "distance", a.distance);
-  if (a.type == ActionType::kWaitClear) emit(out, "timeout", a.timeout_s);
+  if (a.type == ActionType::kWaitClear || a.type == ActionType::kWaitStill) emit(out, "timeout", a.timeout_s);
+  if (a.type == ActionType::kGuide) {
+    emit(out, "from", a.from);
+    emit(out, "to", a.to);
+    emit(out, "passes", a.passes);
+  }
   if (!a.object.empty()) emit(out, "object", a.object);
   if (!a.zone.empty()) emit(out, "zone", a.zone);
   emit(out, "hand", a.hand);
@@ -1233,6 +1421,16 @@ std::string to_yaml(const Scenario& s) {
     emit(out, "control_mode", rb.control_mode == ControlMode::kTorque ? "torque" : "position");
     emit(out, "gripper", rb.gripper);
     if (rb.gripper) emit(out, "finger_length", rb.finger_length);
+    if (rb.control_mode == ControlMode::kPosition) {
+      out << YAML::Key << "servo" << YAML::Value << YAML::Flow << YAML::BeginMap;
+      emit_vec(out, "kp", rb.servo.kp.data(), static_cast<int>(rb.servo.kp.size()));
+      emit_vec(out, "kv", rb.servo.kv.data(), static_cast<int>(rb.servo.kv.size()));
+      if (!rb.servo.armature.empty())
+        emit_vec(out, "armature", rb.servo.armature.data(), static_cast<int>(rb.servo.armature.size()));
+      emit(out, "gravity_compensation", rb.servo.gravity_compensation);
+      out << YAML::EndMap;
+    }
+    emit(out, "albedo", rb.albedo);
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
@@ -1261,6 +1459,7 @@ std::string to_yaml(const Scenario& s) {
     emit(out, "shoulder_width", h.avatar.shoulder_width);
     emit(out, "arm_length", h.avatar.arm_length);
     emit(out, "mass", h.avatar.mass);
+    emit(out, "glove_albedo", h.avatar.glove_albedo);
     out << YAML::EndMap;
     out << YAML::Key << "script" << YAML::Value << YAML::BeginSeq;
     for (const HumanAction& a : h.script) emit_action(out, a);

@@ -33,6 +33,17 @@ struct PoseSpec {
 
 enum class ControlMode { kTorque, kPosition };
 
+/// A position-mode robot's joint servo (robots[].servo): τ = kp (q_d − q) − kv q̇ per joint, plus, with
+/// gravity_compensation, the true gravity + Coriolis torques (MuJoCo's qfrc_bias of the robot's dofs) added each
+/// physics step — what the KUKA LWR's own drive does in position mode. Armature: each joint's reflected motor
+/// inertia (kg·m², MuJoCo's `armature`), which is what makes a stiff servo stable at a 1 ms explicit step.
+struct ServoSpec {
+  std::vector<double> kp{100.0};   ///< N·m/rad, one value for every joint or one per joint
+  std::vector<double> kv{10.0};    ///< N·m·s/rad, one value or one per joint
+  std::vector<double> armature{};  ///< kg·m², empty (none), one value or one per joint
+  bool gravity_compensation = false;
+};
+
 struct RobotSpec {
   std::string id;     ///< unique among robots; sensors and faults refer to it
   std::string model;  ///< built-in robot name (cellmate::robot::builtin_robot_names()), or the URDF's name
@@ -45,13 +56,44 @@ struct RobotSpec {
   /// m, the gripper's pads from the palm's face to their tips (Franka Hand: 0.054). Longer fingers keep the palm
   /// above a box's rim while the pads hold an item on its floor (seed 000 §4: "modified with longer fingers").
   double finger_length = 0.054;
-  int dof = 0;  ///< filled in by the loader from the model
+  ServoSpec servo;       ///< position mode only
+  double albedo = 0.85;  ///< [0, 1], the links' (and gripper palm's) grey for intensity cameras
+  int dof = 0;           ///< filled in by the loader from the model
 };
 
-enum class ObjectKind { kTable, kBox, kConveyor, kItem, kFixture, kPanel, kMarker };
+enum class ObjectKind { kTable, kBox, kConveyor, kItem, kFixture, kPanel, kMarker, kRzeppaRig };
 /// Fiducial dictionaries a `marker` object can carry (OpenCV ArUco predefined dictionaries, AprilTag 36h11).
 enum class MarkerDictionary { kAruco4x4_50, kAruco5x5_100, kAruco6x6_250, kAprilTag36h11 };
-enum class ItemShape { kBox, kCylinder };
+enum class ItemShape { kBox, kCylinder, kSphere };
+
+/// The simulated Rzeppa assembly rig of seed 004 (object kind rzeppa_rig, cellmate/sim/rzeppa_rig.hpp): the
+/// robot (held_by) carries the housing at its flange, the insertion tool is fixed to the world. The object's pose
+/// is the support frame F_S: origin S (the joint centre when engaged), x the cage's inclination axis, z the tool
+/// axis (from the robot's side into the joint; the tool extends from S along +z), y = z × x. Rig frame = F_S.
+struct RzeppaSpec {
+  double radius = 0.241;                  ///< m, flange origin → joint centre along the flange z (seed 004 L393)
+  double housing_radius = 0.045;          ///< m, visual cylinder flange → H + housing_radius
+  double tool_radius = 0.012;             ///< m, visual shaft from S along +z
+  double tool_length = 0.12;              ///< m
+  double stiffness = 20000.0;             ///< N/m, engagement spring on H − S
+  double damping = 50.0;                  ///< N·s/m, on the velocity of H while sprung
+  double clearance = 0.0005;              ///< m, dead zone of the spring (backlash, seed L230)
+  double insert_depth = 0.03;             ///< m, free while (H − S)·z < −insert_depth (and not latched)
+  double open_stop = -0.90;               ///< rad, cage end stop on ψ (open side)
+  double close_stop = 0.80;               ///< rad, cage end stop on ψ (closed side)
+  double stop_stiffness = 300.0;          ///< N·m/rad beyond a stop
+  std::vector<std::string> balls;         ///< item ids (free spheres) the operator inserts
+  Vec3 opening = Vec3(0.0, -0.04, 0.05);  ///< m, the open cage's ball opening, rig frame
+  double capture_distance = 0.03;         ///< m
+  int jam_ball = 0;                       ///< 0: none; k: the k-th captured ball jams the cage
+  double jam_stiffness = 600.0;           ///< N·m/rad, the jammed cage's lock on ψ
+  double unblock_time = 1.5;              ///< s, a hand this long near S frees the jam
+  double unblock_distance = 0.12;         ///< m
+  double hand_stiffness = 1500.0;         ///< N/m, the guiding hand's spring to the grasp point G
+  double hand_damping = 30.0;             ///< N·s/m
+  double hand_force_limit = 60.0;         ///< N, clamp of the guiding force
+  Vec3 grip = Vec3(0.05, 0.0, -0.06);     ///< m, G − H in the flange frame (the operator's grip)
+};
 
 struct ObjectSpec {
   std::string id;
@@ -82,6 +124,9 @@ struct ObjectSpec {
   /// with a connect (ball-joint) equality at the start pose, so that together they hold it rigidly (seed 001 P01's
   /// carried load). Empty: a loose item.
   std::vector<std::string> held_by;
+  /// [0, 1] grey of every geom of the object for intensity cameras; < 0: the kind's default (rzeppa_rig: 0.1).
+  double albedo = -1.0;
+  RzeppaSpec rzeppa;  ///< rzeppa_rig only
 };
 
 enum class SensorKind { kJointState, kWrench, kFtSensor, kDepthCamera, kIntensityCamera, kThermalCamera };
@@ -162,7 +207,9 @@ enum class ActionType {
   kEnterZone,
   kLeaveZone,
   kStand,
-  kWaitClear  ///< wait until the robots keep `distance` from an object or a target (or `timeout` passes)
+  kWaitClear,  ///< wait until the robots keep `distance` from an object or a target (or `timeout` passes)
+  kWaitStill,  ///< wait until an object's origin moved less than `distance` over `duration` (or `timeout` passes)
+  kGuide       ///< hand-guide a rzeppa_rig's housing along its arc (seed 004 §5.2 teaching)
 };
 
 /// Seeded randomization of one action for validation campaigns.
@@ -187,7 +234,10 @@ struct HumanAction {
   double angle = 0.0;                ///< rad, rotate_box about z
   double distance = 0.1;             ///< m, hand_near: distance kept from the object; wait_clear: the clearance
                                      ///< every robot link must keep from the object (or target)
-  double timeout_s = 0.0;            ///< s, wait_clear: give up waiting after this long (> 0, required)
+  double timeout_s = 0.0;            ///< s, wait_clear, wait_still: give up waiting after this long (> 0, required)
+  double from = -0.8;                ///< rad, guide: one end of the sweep of ψ
+  double to = 0.7;                   ///< rad, guide: the other end
+  int passes = 3;                    ///< guide: traversals from → to or to → from
   std::string object;          ///< object id (pick_place, remove_item, push_box, rotate_box, insert_ball, hand_near,
                                ///< wait_clear)
   std::string zone;            ///< zone id (enter_zone, leave_zone)
@@ -221,6 +271,7 @@ struct AvatarDims {
   double shoulder_width = 0.42;  ///< m
   double arm_length = 0.70;      ///< m, shoulder to wrist
   double mass = 75.0;            ///< kg
+  double glove_albedo = 0.45;    ///< [0, 1], the hands' grey for intensity cameras (white gloves, seed 004 L363)
 };
 
 struct HumanSpec {

@@ -13,7 +13,8 @@ const std::vector<std::string_view>& cell_names() {
   return v;
 }
 const std::vector<std::string_view>& object_kind_names() {
-  static const std::vector<std::string_view> v = {"table", "box", "conveyor", "item", "fixture", "panel", "marker"};
+  static const std::vector<std::string_view> v = {"table",   "box",   "conveyor", "item",
+                                                  "fixture", "panel", "marker",   "rzeppa_rig"};
   return v;
 }
 const std::vector<std::string_view>& dictionary_names() {
@@ -26,9 +27,9 @@ const std::vector<std::string_view>& sensor_kind_names() {
   return v;
 }
 const std::vector<std::string_view>& action_names() {
-  static const std::vector<std::string_view> v = {"walk_to",    "reach",      "pick_place",  "remove_item",
-                                                  "push_box",   "rotate_box", "insert_ball", "hand_near",
-                                                  "enter_zone", "leave_zone", "stand",       "wait_clear"};
+  static const std::vector<std::string_view> v = {
+      "walk_to",   "reach",      "pick_place", "remove_item", "push_box",   "rotate_box", "insert_ball",
+      "hand_near", "enter_zone", "leave_zone", "stand",       "wait_clear", "wait_still", "guide"};
   return v;
 }
 const std::vector<std::string_view>& fault_kind_names() {
@@ -46,7 +47,7 @@ const std::vector<std::string_view>& control_mode_names() {
   return v;
 }
 const std::vector<std::string_view>& item_shape_names() {
-  static const std::vector<std::string_view> v = {"box", "cylinder"};
+  static const std::vector<std::string_view> v = {"box", "cylinder", "sphere"};
   return v;
 }
 const std::vector<std::string_view>& camera_renderer_names() {
@@ -162,7 +163,22 @@ std::vector<SectionSpec> build() {
        choice("control_mode", control_mode_names(), "torque", "what the controller commands"),
        key("gripper", "bool", "", boolean(rb.gripper), "two-finger parallel gripper on the flange"),
        only("gripper: true", key("finger_length", "number in [0.03, 0.15]", "m", num(rb.finger_length),
-                                 "the gripper's pads from the palm's face to their tips (Franka Hand: 0.054)"))}));
+                                 "the gripper's pads from the palm's face to their tips (Franka Hand: 0.054)")),
+       only("control_mode: position", key("servo", "servo", "", "kp 100, kv 10, no gravity compensation",
+                                          "the position servo of every joint, see [servo](#servo)")),
+       key("albedo", "number in [0, 1]", "", num(rb.albedo), "the links' grey for intensity cameras")}));
+  const ServoSpec sv{};
+  out.push_back(section(
+      Section::kServo, "servo", "servo", "robots[].servo",
+      "A position-mode robot's joint servo: τ = kp (q_d − q) − kv q̇, plus with gravity_compensation the true "
+      "gravity + Coriolis torques each physics step (the KUKA LWR's own drive); joint_state's tau_J is then the "
+      "drive's whole torque. Refused on a torque-mode robot. Gain lists have 1 value or one per joint.",
+      {key("kp", "number > 0 or list of numbers > 0", "N·m/rad", num(sv.kp[0]), "stiffness"),
+       key("kv", "number >= 0 or list of numbers >= 0", "N·m·s/rad", num(sv.kv[0]), "damping"),
+       key("armature", "number >= 0 or list of numbers >= 0", "kg·m²", "0",
+           "reflected motor inertia per joint (MuJoCo armature): what keeps a stiff servo stable at 1 ms"),
+       key("gravity_compensation", "bool", "", boolean(sv.gravity_compensation),
+           "add the true gravity + Coriolis torques (qfrc_bias) to the servo's")}));
   out.push_back(section(
       Section::kObject, "object", "an object", "objects[]",
       "A body of the cell: furniture, a box, a conveyor, an item, a fixture, a curved panel or a fiducial marker.",
@@ -181,17 +197,23 @@ std::vector<SectionSpec> build() {
        only("conveyor",
             key("hold_zone", "number >= 0", "m", num(ob.hold_zone),
                 "the belt stops while an item's centre is this close to its downstream end; 0: never stops")),
-       only("item", choice("shape", item_shape_names(), "box", "an item's shape")),
-       only("item", key("held_by", "list of robot ids", "", "[]",
-                        "robots whose tools hold the item from the start: one connect constraint per robot, at the "
-                        "start pose (a load carried by a team)")),
-       only("cylinder item, panel (required)",
-            key("radius", "number > 0", "m", "", "cylinder item radius, or panel curvature radius")),
+       only("item", choice("shape", item_shape_names(), "box", "an item's shape (sphere: `radius`)")),
+       only("item, rzeppa_rig (required, one robot)",
+            key("held_by", "list of robot ids", "", "[]",
+                "robots whose tools hold the item from the start: one connect constraint per robot, at the "
+                "start pose (a load carried by a team); rzeppa_rig: the robot carrying the housing")),
+       only("cylinder or sphere item, panel (required)",
+            key("radius", "number > 0", "m", "", "cylinder or sphere item radius, or panel curvature radius")),
        only("cylinder item (required)", key("height", "number > 0", "m", "", "cylinder item height")),
        only("panel",
             key("jig_speed", "number", "rad/s", num(ob.jig_speed), "rotation of a panel's jig about its z axis")),
        only("fixture", key("mesh", "file path", "", "", "mesh file, relative to the scenario's directory")),
-       key("mass", "number > 0", "kg", num(ob.mass), "the body's mass"),
+       key("mass", "number > 0", "kg", num(ob.mass),
+           "the body's mass (rzeppa_rig: what the robot carries: gripper + housing + cage + inner race + ball I)"),
+       key("albedo", "number in [0, 1]", "", "the kind's grey (rzeppa_rig: 0.1)",
+           "grey of every geom of the object for intensity cameras"),
+       only("rzeppa_rig", key("rzeppa", "rzeppa", "", "the defaults in [rzeppa](#rzeppa)",
+                              "the rig's geometry, engagement, stops, balls and jam, see [rzeppa](#rzeppa)")),
        key("fixed", "bool", "", "false for box and item, else true", "static (welded) or free body"),
        key("friction", "number >= 0", "", num(ob.friction), "sliding friction coefficient"),
        key("temperature_C", "number in [-273.15, 1000]", "°C", num(ob.temperature_C),
@@ -199,6 +221,40 @@ std::vector<SectionSpec> build() {
        only("marker (required)", choice("dictionary", dictionary_names(), "", "the fiducial's dictionary")),
        only("marker (required)",
             key("marker_id", "integer in [0, dictionary size)", "", "", "index in the dictionary"))}));
+  const RzeppaSpec rz{};
+  out.push_back(section(
+      Section::kRzeppa, "rzeppa", "rzeppa", "objects[].rzeppa",
+      "The simulated Rzeppa rig (object kind `rzeppa_rig`, docs/rzeppa_rig.md): the robot in `held_by` carries the "
+      "housing at its flange; the insertion tool is fixed at the object's pose F_S (origin S the joint centre, x "
+      "the cage's inclination axis, z the tool axis from the robot's side into the joint, y = z × x). Vectors are "
+      "in the rig frame F_S.",
+      {key("radius", "number > 0", "m", num(rz.radius), "flange origin → joint centre along the flange z (L393)"),
+       key("housing_radius", "number > 0", "m", num(rz.housing_radius), "the housing's visual cylinder"),
+       key("tool_radius", "number > 0", "m", num(rz.tool_radius), "the tool shaft's radius (visual)"),
+       key("tool_length", "number > 0", "m", num(rz.tool_length), "the tool shaft from S along +z (visual)"),
+       key("stiffness", "number > 0", "N/m", num(rz.stiffness), "engagement spring on the housing centre H − S"),
+       key("damping", "number >= 0", "N·s/m", num(rz.damping), "on the velocity of H while sprung"),
+       key("clearance", "number >= 0", "m", num(rz.clearance), "dead zone of the spring (backlash, L230)"),
+       key("insert_depth", "number > 0", "m", num(rz.insert_depth),
+           "free while (H − S)·z < −insert_depth and not latched; inserting beyond"),
+       key("open_stop", "number in [-1.5, 0)", "rad", num(rz.open_stop), "the cage's end stop on ψ, open side"),
+       key("close_stop", "number in (0, 1.5]", "rad", num(rz.close_stop), "the cage's end stop on ψ, closed side"),
+       key("stop_stiffness", "number >= 0", "N·m/rad", num(rz.stop_stiffness), "moment about x beyond a stop"),
+       key("balls", "list of item ids", "", "[]", "free sphere items the operator inserts (balls II…VI, L214)"),
+       key("opening", "[x, y, z]", "m", vec(rz.opening),
+           "the open cage's ball opening, rig frame (at the housing's mouth, on the tool side)"),
+       key("capture_distance", "number > 0", "m", num(rz.capture_distance),
+           "a released ball this close to the opening while the cage is open is captured"),
+       key("jam_ball", "integer in [0, len(balls)]", "", std::to_string(rz.jam_ball),
+           "the k-th captured ball jams the cage (L469); 0: none"),
+       key("jam_stiffness", "number >= 0", "N·m/rad", num(rz.jam_stiffness), "the jammed cage's lock on ψ"),
+       key("unblock_time", "number > 0", "s", num(rz.unblock_time),
+           "a hand within unblock_distance of S this long in total frees the jam (the hammer's taps)"),
+       key("unblock_distance", "number > 0", "m", num(rz.unblock_distance), "see unblock_time"),
+       key("hand_stiffness", "number >= 0", "N/m", num(rz.hand_stiffness), "guide: the hand's spring to G"),
+       key("hand_damping", "number >= 0", "N·s/m", num(rz.hand_damping), "guide: the hand's damping"),
+       key("hand_force_limit", "number > 0", "N", num(rz.hand_force_limit), "guide: the hand's force clamp"),
+       key("grip", "[x, y, z]", "m", vec(rz.grip), "guide: the grasp point G − H in the flange frame")}));
   out.push_back(section(Section::kZone, "zone", "a zone", "zones[]",
                         "An axis-aligned box region of the floor plan that the human enters and leaves.",
                         {required(key("id", "string", "", "", "unique among zones")),
@@ -306,7 +362,9 @@ std::vector<SectionSpec> build() {
                         {key("height", "number in [0.5, 2.5]", "m", num(hu.avatar.height), "standing height"),
                          key("shoulder_width", "number > 0", "m", num(hu.avatar.shoulder_width), "shoulder width"),
                          key("arm_length", "number > 0", "m", num(hu.avatar.arm_length), "shoulder to wrist"),
-                         key("mass", "number > 0", "kg", num(hu.avatar.mass), "body mass")}));
+                         key("mass", "number > 0", "kg", num(hu.avatar.mass), "body mass"),
+                         key("glove_albedo", "number in [0, 1]", "", num(hu.avatar.glove_albedo),
+                             "the hands' grey for intensity cameras (white gloves: seed 004 L363)")}));
   out.push_back(section(
       Section::kAction, "action", "an action", "human.script[]",
       "One step of the human's script; which keys each action type needs is in [action types](#action-types).",
@@ -324,8 +382,13 @@ std::vector<SectionSpec> build() {
        key("displacement", "[x, y, z]", "m", vec(ac.displacement), "push_box: how far the box is pushed"),
        key("angle", "number", "rad", num(ac.angle), "rotate_box: rotation about z"),
        key("distance", "number >= 0", "m", num(ac.distance),
-           "hand_near: distance kept from the object; wait_clear: the clearance every robot link must keep"),
-       key("timeout", "number > 0", "s", "", "wait_clear: give up waiting after this long"),
+           "hand_near: distance kept from the object; wait_clear: the clearance every robot link must keep; "
+           "wait_still: how far the object may move over `duration`"),
+       key("timeout", "number > 0", "s", "", "wait_clear, wait_still: give up waiting after this long"),
+       only("guide", key("from", "number", "rad", num(ac.from), "one end of the sweep of the cage angle ψ")),
+       only("guide", key("to", "number > from", "rad", num(ac.to), "the other end")),
+       only("guide", key("passes", "integer in [1, 20]", "", std::to_string(ac.passes),
+                         "traversals from → to or back; the sweep starts and ends at ψ = 0")),
        key("object", "object id", "", "",
            "the object acted on (a box for push/rotate, an item for pick/remove/insert)"),
        key("zone", "zone id", "", "", "enter_zone, leave_zone: the zone"),
@@ -401,7 +464,15 @@ const std::vector<ActionTypeSpec>& action_type_specs() {
       {"stand", {"duration"}, "stand still for `duration`"},
       {"wait_clear",
        {"distance", "timeout"},
-       "wait until every robot link keeps `distance` from `object` or `target` (exactly one), or `timeout` passes"}};
+       "wait until every robot link keeps `distance` from `object` or `target` (exactly one), or `timeout` passes"},
+      {"wait_still",
+       {"object", "distance", "timeout"},
+       "arms stowed, wait until `object`'s origin moved less than `distance` over the last `duration` s (default 1), "
+       "or `timeout` passes"},
+      {"guide",
+       {"object"},
+       "hand-guide the rzeppa_rig `object`'s housing along its true arc: ψ 0 → from, `passes` × between from and "
+       "to, → 0, at `speed` (flange speed along the arc); hold 0.5 s, release"}};
   return v;
 }
 

@@ -201,8 +201,10 @@ struct ObjectGen {
 
   std::vector<Texture> textures;  // marker textures, indexed by GeomAppearance::texture
 
-  void geom(const std::string& name, const std::string& attrs, const GeomAppearance& a) {
+  float albedo_override = -1.0f;  // the object being emitted's `albedo`, < 0: the kind's
+  void geom(const std::string& name, const std::string& attrs, GeomAppearance a) {
     bodies << "<geom name=\"" << esc(name) << "\" " << attrs << "/>\n";
+    if (albedo_override >= 0) a.albedo = albedo_override;
     by_geom[name] = a;
   }
 
@@ -217,6 +219,7 @@ struct ObjectGen {
     const std::string id = esc(o.id);
     const float temp = static_cast<float>(o.temperature_C);
     const Vec3 h = 0.5 * o.size;
+    albedo_override = static_cast<float>(o.albedo);
     switch (o.kind) {
       case ObjectKind::kTable:
         bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
@@ -274,6 +277,8 @@ struct ObjectGen {
         std::string attrs;
         if (o.shape == io::ItemShape::kCylinder)
           attrs = "type=\"cylinder\" size=\"" + num(o.radius) + " " + num(0.5 * o.height) + "\" ";
+        else if (o.shape == io::ItemShape::kSphere)
+          attrs = "type=\"sphere\" size=\"" + num(o.radius) + "\" ";
         else
           attrs = "type=\"box\" size=\"" + vec(h) + "\" ";
         attrs += "friction=\"" + num(o.friction) + " 0.005 0.001\" " + std::string(kItemSurface) + " mass=\"" +
@@ -311,6 +316,20 @@ struct ObjectGen {
                    "\" " + friction_attr(o.friction) + " mass=\"" + num(o.mass / n) + "\"",
                app(0.6f, temp));
         }
+        break;
+      }
+      case ObjectKind::kRzeppaRig: {
+        // The support frame F_S: the tool shaft from S along +z and the support block at its end (visual only).
+        const io::RzeppaSpec& z = o.rzeppa;
+        bodies << "<body name=\"" << id << "\" " << pose_attrs(local) << ">\n";
+        geom(o.id + "_tool",
+             "type=\"cylinder\" size=\"" + num(z.tool_radius) + " " + num(0.5 * z.tool_length) + "\" pos=\"" +
+                 vec(0, 0, 0.5 * z.tool_length) + "\" contype=\"0\" conaffinity=\"0\" mass=\"0.1\"",
+             app(0.1f, temp));
+        geom(o.id + "_support",
+             "type=\"box\" size=\"" + vec(0.05, 0.05, 0.02) + "\" pos=\"" + vec(0, 0, z.tool_length + 0.02) +
+                 "\" contype=\"0\" conaffinity=\"0\" mass=\"1\"",
+             app(0.1f, temp));
         break;
       }
       case ObjectKind::kMarker: {
@@ -377,8 +396,12 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
     RobotMjcfOptions opt;
     opt.prefix = spec.id + "/";
     opt.actuation = spec.control_mode == io::ControlMode::kTorque ? Actuation::kMotor : Actuation::kPosition;
-    opt.kp = ex.position_kp;
-    opt.kv = ex.position_kv;
+    opt.kp = spec.servo.kp;  // the scenario's position servo (io::ServoSpec; kp 100, kv 10 by default)
+    opt.kv = spec.servo.kv;
+    if (spec.control_mode == io::ControlMode::kPosition) opt.armature = spec.servo.armature;
+    if (!opt.armature.empty() && opt.armature.size() != 1 && opt.armature.size() != static_cast<size_t>(model.dof()))
+      return make_error(ErrorCode::kInvalidArgument, "cell: robot '" + spec.id + "': servo armature needs 1 or " +
+                                                         std::to_string(model.dof()) + " values");
     for (const auto* gains : {&opt.kp, &opt.kv})
       if (gains->size() != 1 && gains->size() != static_cast<size_t>(model.dof()))
         return make_error(ErrorCode::kInvalidArgument, "cell: robot '" + spec.id + "': servo gains need 1 or " +
@@ -402,6 +425,22 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
     mount.flange_T_mount = model.tool() * plan.flange_T_mount;
     RobotMjcfOptions with_mount = opt;
     with_mount.tool_children = mount_mjcf(mount);
+    for (const ObjectSpec& o : sc.objects)  // a rzeppa_rig's housing, welded to the flange of the robot holding it
+      if (o.kind == ObjectKind::kRzeppaRig && !o.held_by.empty() && o.held_by.front() == spec.id) {
+        const io::RzeppaSpec& z = o.rzeppa;
+        const double len = z.radius + z.housing_radius, rad = z.housing_radius;
+        const double ixx = o.mass * (3 * rad * rad + len * len) / 12.0, izz = 0.5 * o.mass * rad * rad;
+        std::ostringstream hb;
+        hb << "<body name=\"" << esc(o.id) << "_housing\" " << pose_attrs(model.tool()) << ">\n";
+        hb << "<inertial pos=\"" << vec(0, 0, 0.5 * len) << "\" mass=\"" << num(o.mass) << "\" diaginertia=\""
+           << vec(ixx, ixx, izz) << "\"/>\n";
+        hb << "<geom name=\"" << esc(o.id) << "_housing\" type=\"cylinder\" size=\"" << num(rad) << " "
+           << num(0.5 * len) << "\" pos=\"" << vec(0, 0, 0.5 * len) << "\" contype=\"0\" conaffinity=\"0\"/>\n";
+        hb << "</body>\n";
+        with_mount.tool_children += hb.str();
+        GeomAppearance ha = app(o.albedo >= 0 ? static_cast<float>(o.albedo) : 0.6f, kRobotTemperature);
+        g.by_geom[o.id + "_housing"] = ha;
+      }
     robot_bodies << robot_mjcf(model, with_mount);
     contact << robot_contact_mjcf(model, opt);
     actuators << robot_actuators_mjcf(model, opt);
@@ -419,7 +458,8 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
       for (const char* part : {"gripper", "finger_left", "finger_right"})
         for (const robot::Link& l : model.links()) contact << mjcf_text::exclude(p + part, p + l.name);
       contact << mjcf_text::exclude(p + "finger_left", p + "finger_right");
-      GeomAppearance palm = app(0.85f, kRobotTemperature), pad = app(0.15f, kRobotTemperature);
+      GeomAppearance palm = app(static_cast<float>(spec.albedo), kRobotTemperature),
+                     pad = app(0.15f, kRobotTemperature);
       g.by_geom[opt.prefix + "palm"] = palm;
       g.by_geom[opt.prefix + "pad_left"] = pad;
       g.by_geom[opt.prefix + "pad_right"] = pad;
@@ -429,7 +469,8 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
       sensors << "<force name=\"" << esc(plan.ft_id) << "_force\" site=\"" << site_name << "\"/>\n";
       sensors << "<torque name=\"" << esc(plan.ft_id) << "_torque\" site=\"" << site_name << "\"/>\n";
     }
-    for (const robot::Link& l : model.links()) g.by_body[opt.prefix + l.name] = app(0.85f, kRobotTemperature);
+    for (const robot::Link& l : model.links())
+      g.by_body[opt.prefix + l.name] = app(static_cast<float>(spec.albedo), kRobotTemperature);
     g.robots.push_back(std::move(plan));
   }
 
@@ -450,12 +491,13 @@ Result<Generated> generate(const io::Scenario& sc, const CellMjcfExtras& ex) {
   // between the item and the robots holding it.
   for (const ObjectSpec& o : sc.objects)
     for (const std::string& rid : o.held_by)
-      for (const RobotPlan& r : g.robots) {
-        if (r.id != rid) continue;
-        equality << "<connect name=\"" << esc(o.id + "/grip/" + rid) << "\" body1=\"" << esc(o.id) << "\" body2=\""
-                 << esc(r.prefix + r.model.link(r.model.dof()).name) << "\" anchor=\"0 0 0\"/>\n";
-        for (const robot::Link& l : r.model.links()) contact << mjcf_text::exclude(o.id, r.prefix + l.name);
-      }
+      if (o.kind == ObjectKind::kItem)  // a rzeppa_rig's held_by names the robot carrying its housing
+        for (const RobotPlan& r : g.robots) {
+          if (r.id != rid) continue;
+          equality << "<connect name=\"" << esc(o.id + "/grip/" + rid) << "\" body1=\"" << esc(o.id) << "\" body2=\""
+                   << esc(r.prefix + r.model.link(r.model.dof()).name) << "\" anchor=\"0 0 0\"/>\n";
+          for (const robot::Link& l : r.model.links()) contact << mjcf_text::exclude(o.id, r.prefix + l.name);
+        }
 
   WorldMjcfOptions wo;
   wo.name = sc.name.empty() ? "cell" : sc.name;
@@ -632,14 +674,15 @@ Result<CellWorld> CellWorld::build(const io::Scenario& sc, const CellMjcfExtras&
 
   for (const ObjectSpec& o : sc.objects)
     for (const std::string& rid : o.held_by)
-      for (size_t r = 0; r < cw.robots_.size(); ++r) {
-        if (cw.robots_[r].id != rid) continue;
-        HeldGrip hg{o.id, int(r), id_of(m, mjOBJ_EQUALITY, o.id + "/grip/" + rid), id_of(m, mjOBJ_BODY, o.id),
-                    cw.robots_[r].binding.body_id.back()};
-        if (hg.eq_id < 0 || hg.object_body < 0 || hg.link_body < 0)
-          return make_error(ErrorCode::kInternal, "cell: grip of '" + o.id + "' by '" + rid + "' not found");
-        cw.grips_.push_back(hg);
-      }
+      if (o.kind == ObjectKind::kItem)  // a rzeppa_rig's held_by names the robot carrying its housing
+        for (size_t r = 0; r < cw.robots_.size(); ++r) {
+          if (cw.robots_[r].id != rid) continue;
+          HeldGrip hg{o.id, int(r), id_of(m, mjOBJ_EQUALITY, o.id + "/grip/" + rid), id_of(m, mjOBJ_BODY, o.id),
+                      cw.robots_[r].binding.body_id.back()};
+          if (hg.eq_id < 0 || hg.object_body < 0 || hg.link_body < 0)
+            return make_error(ErrorCode::kInternal, "cell: grip of '" + o.id + "' by '" + rid + "' not found");
+          cw.grips_.push_back(hg);
+        }
   std::vector<int> free_bodies;
   for (const CellObject& o : cw.objects_) {
     const bool held = std::any_of(cw.grips_.begin(), cw.grips_.end(),

@@ -56,6 +56,13 @@
 // through a 5 mm box wall; nconmax/njmax/nstack sized from the number of items and boxes
 // (CellMjcfExtras::nconmax_extra reserves more, e.g. for the avatar).
 //
+// Rzeppa rig (kind rzeppa_rig, cellmate/sim/rzeppa_rig.hpp): a static support body "<id>" at the rig's pose
+// (F_S) holding the tool shaft "<id>_tool" (cylinder from S along +z) and the support block "<id>_support"; and
+// a body "<id>_housing" welded to the holding robot's last link at the flange: a cylinder "<id>_housing" from the
+// flange along its z to H + housing_radius carrying the object's `mass` (solid-cylinder inertia about its own
+// centre). Every rig geom is visual only (contype = conaffinity = 0): the engagement is RzeppaRig's spring.
+// Albedo: the object's, else tool and support 0.1, housing 0.6. Sphere items: a free sphere of `radius`.
+//
 // Objects with a pose relative to a robot link are not supported (parents are objects). Only one ft_sensor per
 // robot, on the flange (it carries the gripper).
 #pragma once
@@ -98,9 +105,6 @@ struct CellMjcfExtras {
   std::string sensors;              ///< children of <sensor>
   /// Appearance of geoms of the extra bodies: the first entry whose prefix starts the geom's body name wins.
   std::vector<std::pair<std::string, GeomAppearance>> appearance_by_body_prefix;
-  /// Position-servo gains of robots in control_mode position (one value, or one per joint).
-  std::vector<double> position_kp{100.0};
-  std::vector<double> position_kv{10.0};
   std::string integrator = "Euler";
   /// Free objects at rest sleep until something moving comes near (sleep.hpp); enabled by default.
   SleepOptions sleep;

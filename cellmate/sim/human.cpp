@@ -397,7 +397,7 @@ Result<HumanBinding> bind_human(const mjModel* m, const std::string& prefix) {
   return b;
 }
 
-void human_appearance(const mjModel* m, const HumanBinding& b, SceneAppearance& app) {
+void human_appearance(const mjModel* m, const HumanBinding& b, SceneAppearance& app, float glove_albedo) {
   if (m == nullptr) return;
   if (app.geoms.size() < static_cast<std::size_t>(m->ngeom)) app.geoms.resize(static_cast<std::size_t>(m->ngeom));
   for (int i = 0; i < kHumanSegmentCount; ++i) {
@@ -415,6 +415,8 @@ void human_appearance(const mjModel* m, const HumanBinding& b, SceneAppearance& 
         a.temperature_C = 30.0f, a.albedo = 0.25f;
         break;  // workwear over skin
     }
+    if (i == static_cast<int>(HumanSegment::kHandL) || i == static_cast<int>(HumanSegment::kHandR))
+      a.albedo = glove_albedo;
     a.visible = true;
   }
 }
@@ -432,6 +434,8 @@ bool needs_object(ActionType a) {
     case ActionType::kRotateBox:
     case ActionType::kInsertBall:
     case ActionType::kHandNear:
+    case ActionType::kWaitStill:
+    case ActionType::kGuide:
       return true;
     default:
       return false;
@@ -552,10 +556,25 @@ Result<HumanBehaviour> HumanBehaviour::create(const io::HumanSpec& spec, const i
       if (!(a.timeout_s > 0) || !std::isfinite(a.timeout_s)) return bad(where + "timeout must be finite and > 0");
     }
 
+    if (a.type == ActionType::kWaitStill && (!(a.timeout_s > 0) || !std::isfinite(a.timeout_s)))
+      return bad(where + "timeout must be finite and > 0");
+    if (a.type == ActionType::kGuide) {
+      const io::ObjectSpec* rig = nullptr;
+      for (const io::ObjectSpec& o : scenario.objects)
+        if (o.id == a.object && o.kind == io::ObjectKind::kRzeppaRig) rig = &o;
+      if (rig == nullptr) return bad(where + "needs a rzeppa_rig object");
+      if (!(a.from < 0 && a.to > 0) || a.passes < 1 || a.passes > kGuideMaxLegs - 2)
+        return bad(where + "needs from < 0 < to and 1 <= passes <= 20");
+      h.has_rig_ = true;
+      h.rig_W_T_S_ = pose_from_xyz_rpy(rig->pose.xyz, rig->pose.rpy);
+      h.rig_R_ = rig->rzeppa.radius;
+      h.rig_grip_ = rig->rzeppa.grip;
+    }
     int obj = -1, zone = -1;
     if (needs_object(a.type) || (a.type == ActionType::kWaitClear && !a.object.empty())) {
       if (a.object.empty()) return bad(where + "needs an object");
-      const bool free = a.type != ActionType::kHandNear && a.type != ActionType::kWaitClear;
+      const bool free = a.type != ActionType::kHandNear && a.type != ActionType::kWaitClear &&
+                        a.type != ActionType::kWaitStill && a.type != ActionType::kGuide;
       obj = object_index(a.object, free);
       if (obj < 0) return bad(where + "object '" + a.object + "' is not in the scenario");
       h.objects_[static_cast<std::size_t>(obj)].used = true;
@@ -623,6 +642,11 @@ Result<HumanBehaviour> HumanBehaviour::create(const io::HumanSpec& spec, const i
     for (std::size_t i : picks)
       h.labels_[i] = std::string("pick_place ") + h.objects_[static_cast<std::size_t>(h.action_object_[i])].id;
   }
+  // guide: wobble and tremor phases from their own fork (the draws above stay as they were without a guide).
+  Rng gr = Rng(seed).fork(2);
+  for (std::size_t i = 0; i < n; ++i)
+    if (spec.script[i].type == ActionType::kGuide)
+      for (double& ph : h.timeline_[i].guide_phase) ph = gr.uniform(0.0, 2.0 * kPi);
   h.actual_start_.assign(n, kNaN);
   h.actual_end_.assign(n, kNaN);
 
@@ -645,6 +669,8 @@ Status HumanBehaviour::bind(const mjModel* m, const std::string& prefix) {
   binding_ = *hb;
   for (ObjectRef& o : objects_) {
     o.body = mj_name2id(m, mjOBJ_BODY, o.id.c_str());
+    if (o.kind == io::ObjectKind::kRzeppaRig)  // watched by its housing, the part the robot moves
+      o.body = mj_name2id(m, mjOBJ_BODY, (o.id + "_housing").c_str());
     if (o.body < 0) {
       if (!o.used && (o.kind == io::ObjectKind::kBox || o.kind == io::ObjectKind::kItem))
         continue;  // container list or free_spot occupancy only
@@ -1233,6 +1259,56 @@ bool HumanBehaviour::plan_stage() {
       push(ph);
       return true;
     }
+    case ActionType::kWaitStill: {
+      if (stage > 0) return false;
+      push_stow("stowing arms");
+      Phase ph;
+      ph.kind = PhaseKind::kWaitStill;
+      ph.dur = a.timeout_s;  // the longest wait; poll_still() ends it earlier once the object is still
+      ph.label = "waiting for the object to stop";
+      push(ph);
+      return true;
+    }
+    case ActionType::kGuide: {
+      if (stage == 0) {  // the hand to G(0), the grasp point with the rig at P
+        const Vec3 g0 = rig_W_T_S_ * rig_grip_;
+        push_go_hand(arm, g0, 0.0, std::min(e.speed * 4.0, 0.5), -1, nullptr, PhaseEnd::kNone, -1);
+        return true;
+      }
+      if (stage == 1) {  // the sweep: 0 → from, passes × between from and to, → 0, then 0.5 s at P
+        guide_legs_ = 0;
+        guide_psi_[0] = 0.0, guide_t_[0] = 0.0;
+        const double v = std::max(1e-3, e.speed);
+        auto leg = [&](double to) {
+          const double from = guide_psi_[static_cast<std::size_t>(guide_legs_)];
+          guide_psi_[static_cast<std::size_t>(guide_legs_ + 1)] = to;
+          guide_t_[static_cast<std::size_t>(guide_legs_ + 1)] =
+              guide_t_[static_cast<std::size_t>(guide_legs_)] + std::abs(to - from) * rig_R_ / v;
+          ++guide_legs_;
+        };
+        leg(a.from);
+        for (int p = 0; p < a.passes; ++p) leg(p % 2 == 0 ? a.to : a.from);
+        leg(0.0);
+        guide_phase_ = e.guide_phase;
+        Phase ph;
+        ph.kind = PhaseKind::kGuide;
+        ph.dur = guide_t_[static_cast<std::size_t>(guide_legs_)] + 0.5;
+        ph.end_arm = arm;
+        ph.label = "guiding the housing";
+        push(ph);
+        return true;
+      }
+      if (stage == 2) {  // let go: the hand 0.3 m back towards the body (horizontally)
+        Skeleton sk;
+        compute_skeleton(plan_, sk);
+        Vec3 back = sk[HumanJoint::kPelvis] - sk[kHand[arm]];
+        back.z() = 0.0;
+        back = back.norm() > 1e-6 ? Vec3(back.normalized()) : Vec3(-1, 0, 0);
+        push_hand(arm, sk[kHand[arm]] + 0.3 * back, 0.0, 0.5, -1, PhaseEnd::kNone, -1, "letting go", plan_.lean);
+        return true;
+      }
+      return false;
+    }
     case ActionType::kReach:
       if (stage > 0) return false;
       push_go_hand(arm, *e.target, e.duration_s, e.speed, -1, nullptr, PhaseEnd::kNone, -1);
@@ -1449,7 +1525,14 @@ void HumanBehaviour::evaluate(const Phase& ph, double t, const mjData* d, BodySt
   switch (ph.kind) {
     case PhaseKind::kHold:
     case PhaseKind::kWaitClear:
+    case PhaseKind::kWaitStill:
       break;
+    case PhaseKind::kGuide: {
+      ArmState& arm = s.arm[static_cast<std::size_t>(ph.end_arm)];
+      arm.mode = ArmMode::kWorld;
+      arm.p = guide_point(t);
+      break;
+    }
     case PhaseKind::kTurn:
       s.heading = ph.psi0 + (ph.psi1 - ph.psi0) * min_jerk(tau);
       break;
@@ -1496,6 +1579,7 @@ void HumanBehaviour::activate(double t0) {
   ph_start_ = st_;
   phase_active_ = true;
   if (cur_.kind == PhaseKind::kWaitClear) clear_since_ = -1.0, wait_over_ = false;
+  if (cur_.kind == PhaseKind::kWaitStill) still_n_ = 0, still_head_ = 0, still_next_t_ = t0, wait_over_ = false;
   set_state_text(cur_.label);
 }
 
@@ -1591,6 +1675,70 @@ void HumanBehaviour::poll_wait(double t, const mjData* d) {
   }
 }
 
+// wait_still: samples the object's origin and ends the phase once every sample of the last `duration` s lies within
+// `distance` of the newest, the wait having lasted that long; or at the timeout.
+void HumanBehaviour::poll_still(double t, const mjData* d) {
+  const auto i = static_cast<std::size_t>(current_);
+  const io::HumanAction& a = spec_.script[i];
+  const double window = timeline_[i].duration_s > 0 ? timeline_[i].duration_s : 1.0;
+  const double period = std::max(0.01, window / 200.0);
+  const double te = cur_.t0 + cur_.dur;
+  char what[96];
+  if (t + 1e-12 >= still_next_t_) {
+    const Vec3 p = object_pos(action_object_[i], d);
+    still_head_ = (still_head_ + 1) % kStillRing;
+    still_ring_[static_cast<std::size_t>(still_head_)] = {t, p.x(), p.y(), p.z()};
+    still_n_ = std::min(still_n_ + 1, kStillRing);
+    still_next_t_ = t + period;
+    if (t - cur_.t0 >= window) {
+      double worst = 0.0;
+      for (int k = 0; k < still_n_; ++k) {
+        const auto& smp = still_ring_[static_cast<std::size_t>((still_head_ - k + kStillRing) % kStillRing)];
+        if (smp[0] < t - window - 1e-9) break;
+        worst = std::max(worst, (Vec3(smp[1], smp[2], smp[3]) - p).norm());
+      }
+      if (worst < a.distance && t <= te) {
+        cur_.dur = t - cur_.t0;
+        wait_over_ = true;
+        std::snprintf(what, sizeof what, "object still after %.1f s: ", cur_.dur);
+        add_event(t, what, labels_[i].c_str());
+        return;
+      }
+    }
+  }
+  if (t >= te) {
+    wait_over_ = true;
+    ++still_timeouts_;
+    add_event(te, "wait_still timed out: ", labels_[i].c_str());
+  }
+}
+
+double HumanBehaviour::guide_psi(double t) const noexcept {
+  const double tau = t - cur_.t0;
+  for (int k = 0; k < guide_legs_; ++k) {
+    const double t0 = guide_t_[static_cast<std::size_t>(k)], t1 = guide_t_[static_cast<std::size_t>(k + 1)];
+    if (tau < t1) {
+      const double u = t1 > t0 ? std::clamp((tau - t0) / (t1 - t0), 0.0, 1.0) : 1.0;
+      const double p0 = guide_psi_[static_cast<std::size_t>(k)], p1 = guide_psi_[static_cast<std::size_t>(k + 1)];
+      return p0 + (p1 - p0) * 0.5 * (1.0 - std::cos(kPi * u));  // raised cosine: slow at the turn-arounds
+    }
+  }
+  return guide_legs_ > 0 ? guide_psi_[static_cast<std::size_t>(guide_legs_)] : 0.0;
+}
+
+Vec3 HumanBehaviour::guide_point(double t) const noexcept {
+  const double tau = t - cur_.t0;
+  const double psi = guide_psi(t);
+  const auto& ph = guide_phase_;
+  const double beta =
+      0.1 * (0.6 * std::sin(2 * kPi * 0.23 * tau + ph[0]) + 0.4 * std::sin(2 * kPi * 0.61 * tau + ph[1]));
+  const Mat3 R = rig_W_T_S_.linear() * AngleAxis(psi, Vec3::UnitX()).toRotationMatrix() *
+                 AngleAxis(beta, Vec3::UnitY()).toRotationMatrix();
+  Vec3 g = rig_W_T_S_.translation() + R * rig_grip_;
+  for (int k = 0; k < 3; ++k) g[k] += 0.0005 * std::sin(2 * kPi * 9.0 * tau + ph[std::size_t(2 + k)]);
+  return g;
+}
+
 bool HumanBehaviour::update(double t, const mjModel* m, mjData* d) {
   if (!bound_ || m != model_ || d == nullptr) return false;
   if (!(t >= t_)) t = t_;  // monotone; also catches NaN
@@ -1599,6 +1747,7 @@ bool HumanBehaviour::update(double t, const mjModel* m, mjData* d) {
   for (int guard = 0; guard < 1024; ++guard) {
     if (phase_active_) {
       if (cur_.kind == PhaseKind::kWaitClear && !wait_over_) poll_wait(t, d);
+      if (cur_.kind == PhaseKind::kWaitStill && !wait_over_) poll_still(t, d);
       const double te = cur_.t0 + cur_.dur;
       if (t < te) break;
       finish_phase(d);

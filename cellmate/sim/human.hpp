@@ -62,6 +62,17 @@
 //    wait keeps the hands at the sides, away from the region: a cell that yields to a hand at the box is not
 //    prompted by the waiting co-worker, so the wait ends when the robot leaves by itself (box_filling: when it
 //    goes to the conveyor), else at the timeout — after which the co-worker's reach is the robot's cue to yield.
+//  wait_still: arms stowed, wait until the object's origin (a rzeppa_rig's: its housing body, the part the robot
+//    moves) has stayed within `distance` of where it is now over the last `duration` s (1 s when not given),
+//    sampled every max(10 ms, duration / 200), or until `timeout` s (event "wait_still timed out …").
+//  guide (seed 004 §5.2 teaching): the hand goes to the rig's grasp point G at ψ = 0 on its TRUE arc (G(ψ) = S +
+//    W_R_S Rx(ψ) Ry(β) grip, RzeppaSpec::grip, the flange's arc pose of seed L261), then sweeps ψ 0 → from, then
+//    `passes` traversals between from and to, then → 0, each leg a raised cosine in time at the mean flange speed
+//    `speed` along the arc (ψ̇ = speed / R on average), with the off-plane wobble β(t) = 0.1 (0.6 sin(2π 0.23 t +
+//    φ1) + 0.4 sin(2π 0.61 t + φ2)) rad and a 0.5 mm, 9 Hz tremor per axis (random phases from the seed), as
+//    planning::simulate_teaching; holds G(0) for 0.5 s, then lets go (guiding() false) and draws the hand 0.3 m
+//    back towards the body. The force on the housing is the rig's (rzeppa_rig.hpp: a spring from the hand to G
+//    while guiding()): the hand is kinematic, the robot follows only through its own control.
 #pragma once
 
 #include <array>
@@ -186,8 +197,10 @@ Result<HumanBinding> bind_human(const mjModel_* model, const std::string& prefix
 
 /// Skin (head, forearms, hands: 34 °C, albedo 0.45) and clothing (30 °C, albedo 0.25; shoes 28 °C, 0.1):
 /// forearms are bare because sleeves are rolled up at assembly work; clothing reads ~4 K below skin on
-/// thermal imagers. Resizes appearance.geoms to model->ngeom if it is smaller.
-void human_appearance(const mjModel_* model, const HumanBinding& binding, SceneAppearance& appearance);
+/// thermal imagers. The hands' albedo is `glove_albedo` (io::AvatarDims::glove_albedo; 0.45 = bare skin, white
+/// gloves ~0.9, seed 004 L363). Resizes appearance.geoms to model->ngeom if it is smaller.
+void human_appearance(const mjModel_* model, const HumanBinding& binding, SceneAppearance& appearance,
+                      float glove_albedo = 0.45f);
 
 /// A region the co-worker watches (wait_clear): an oriented box, world frame; half = 0 is a point.
 struct WatchRegion {
@@ -225,11 +238,12 @@ struct TimelineEntry {
   std::optional<Vec3> target;  ///< jittered target (or zone centre) in a cube of ±position_jitter_m
   int target_frame = -1;       ///< pick_place: index into objects_ whose pose `target` is given in, or −1 (world)
   double duration_s = 0.0;     ///< the action's duration × the human.randomize factor
-  Vec3 displacement = Vec3::Zero();  ///< push_box, × the factor
-  double angle = 0.0;                ///< rotate_box, × the factor
-  bool skipped = false;              ///< pick_place left out (human.randomize skip_probability)
-  Vec2 place_jitter = Vec2::Zero();  ///< pick_place: xy offset of the place point (m, target's frame)
-  double place_u = 0.0;              ///< free_spot: uniform in [0, 1), which of the nearest free places
+  Vec3 displacement = Vec3::Zero();     ///< push_box, × the factor
+  double angle = 0.0;                   ///< rotate_box, × the factor
+  bool skipped = false;                 ///< pick_place left out (human.randomize skip_probability)
+  Vec2 place_jitter = Vec2::Zero();     ///< pick_place: xy offset of the place point (m, target's frame)
+  double place_u = 0.0;                 ///< free_spot: uniform in [0, 1), which of the nearest free places
+  std::array<double, 5> guide_phase{};  ///< guide: wobble φ1, φ2 and tremor phases x y z (rad), from a fork
 };
 
 /// free_spot placement (pick_place with `place: free_spot`, `relative_to: BOX`), decided from the simulator's ground
@@ -282,6 +296,16 @@ class HumanBehaviour {
   int wait_timeouts() const noexcept { return wait_timeouts_; }
   /// The robots' distance to the region of the running wait_clear at the last update (m); NaN outside a wait.
   double wait_distance() const noexcept { return wait_distance_; }
+  /// wait_still actions that ended at their timeout.
+  int still_timeouts() const noexcept { return still_timeouts_; }
+  /// A guide action's hand holds the rig's housing now (the rig applies the hand's spring).
+  bool guiding() const noexcept { return phase_active_ && cur_.kind == PhaseKind::kGuide; }
+  int guide_hand() const noexcept { return guiding() ? cur_.end_arm : kRight; }
+  /// The guide path's hand target at time t of the running guide phase (world, m); the true-arc point G(ψ(t)) with
+  /// wobble and tremor. Public for tests.
+  Vec3 guide_point(double t) const noexcept;
+  /// ψ of the guide path at time t of the running guide phase (rad).
+  double guide_psi(double t) const noexcept;
 
   /// Fault injection (human_speed_override): v > 0 replaces the 2 m/s cap and makes every motion started from
   /// now on run at v (walks at v, hand moves at peak speed v). v ≤ 0 or NaN restores normal behaviour.
@@ -336,7 +360,7 @@ class HumanBehaviour {
   };
 
   // Public for the implementation's helper types; not meant for callers.
-  enum class PhaseKind : std::uint8_t { kHold, kTurn, kWalk, kHand, kWaitClear };
+  enum class PhaseKind : std::uint8_t { kHold, kTurn, kWalk, kHand, kWaitClear, kWaitStill, kGuide };
   enum class PhaseEnd : std::uint8_t { kNone, kGrasp, kRelease };
   struct ArmMove {
     bool active = false;
@@ -397,6 +421,7 @@ class HumanBehaviour {
   void add_event(double t, const char* a, const char* b);
   void set_state_text(const char* phase_label);
   void poll_wait(double t, const mjData_* d);
+  void poll_still(double t, const mjData_* d);
 
   io::HumanSpec spec_;
   AvatarGeometry geo_;
@@ -460,6 +485,22 @@ class HumanBehaviour {
   bool wait_over_ = false;     ///< wait_clear: the running wait phase has ended (clear or timed out)
   int wait_timeouts_ = 0;
   double wait_distance_ = std::numeric_limits<double>::quiet_NaN();
+  // wait_still: samples (t, x, y, z) of the watched origin in a ring.
+  static constexpr int kStillRing = 256;
+  std::array<std::array<double, 4>, kStillRing> still_ring_{};
+  int still_n_ = 0, still_head_ = 0;
+  double still_next_t_ = 0.0;
+  int still_timeouts_ = 0;
+  // guide: the scenario's rzeppa_rig (its true frame, radius and grip) and the running sweep.
+  bool has_rig_ = false;
+  Iso3 rig_W_T_S_ = Iso3::Identity();
+  double rig_R_ = 0.241;
+  Vec3 rig_grip_ = Vec3::Zero();
+  static constexpr int kGuideMaxLegs = 24;
+  std::array<double, kGuideMaxLegs + 1> guide_psi_{};  ///< ψ waypoints
+  std::array<double, kGuideMaxLegs + 1> guide_t_{};    ///< s from the phase start at each waypoint
+  int guide_legs_ = 0;
+  std::array<double, 5> guide_phase_{};
 };
 
 }  // namespace cellmate::sim

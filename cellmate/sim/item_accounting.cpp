@@ -167,8 +167,7 @@ nlohmann::json item_accounting(const Simulation& sim, const NeighbourPushMonitor
     (human ? by_human : others) += 1;
     for (const io::ObjectSpec& it : sc.objects)
       if (it.id == id) {
-        const double area =
-            it.shape == io::ItemShape::kCylinder ? M_PI * it.radius * it.radius : it.size.x() * it.size.y();
+        const double area = it.shape != io::ItemShape::kBox ? M_PI * it.radius * it.radius : it.size.x() * it.size.y();
         const std::string box = where.substr(7);
         fill[box] = fill.value(box, 0.0) + area;
       }

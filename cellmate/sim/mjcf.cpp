@@ -95,7 +95,8 @@ std::string robot_mjcf(const RobotModel& model, const RobotMjcfOptions& o) {
     else
       out << " limited=\"false\"";
     // Explicit zeros: MuJoCo's defaults today, but M and the bias forces must match cellmate's dynamics.
-    out << " armature=\"0\" damping=\"0\" frictionloss=\"0\" stiffness=\"0\"/>\n";
+    const double armature = o.armature.empty() ? 0.0 : o.armature[o.armature.size() == 1 ? 0 : size_t(j)];
+    out << " armature=\"" << num(armature) << "\" damping=\"0\" frictionloss=\"0\" stiffness=\"0\"/>\n";
     out << ind << "  " << inertial_mjcf(link.inertial) << "\n";
     write_geoms(out, link, o, ind + "  ");
   }
@@ -178,6 +179,9 @@ Result<std::string> world_mjcf(const std::vector<WorldRobot>& robots, const Worl
       return make_error(ErrorCode::kInvalidArgument,
                         "world_mjcf: name prefix '" + r.options.prefix + "' used twice (robot " + r.model.name() + ")");
     const size_t n = static_cast<size_t>(r.model.dof());
+    if (!r.options.armature.empty() && r.options.armature.size() != 1 && r.options.armature.size() != n)
+      return make_error(ErrorCode::kInvalidArgument,
+                        "world_mjcf: " + r.model.name() + ": armature needs 1 or " + std::to_string(n) + " values");
     for (const auto* g : {&r.options.kp, &r.options.kv})
       if (g->size() != 1 && g->size() != n)
         return make_error(ErrorCode::kInvalidArgument,

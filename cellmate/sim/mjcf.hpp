@@ -17,7 +17,8 @@
 //   offsets, arbitrary pre/post/axes, prismatic joints, tilted bases and odd gravity: poses, mj_fullM and
 //   qfrc_bias agree with forward_kinematics, mass_matrix and C(q, q̇)q̇ + g(q) to ~1e-15 (tested at 1e-12).
 //
-// What the generated model leaves at MuJoCo's defaults on purpose: joint armature, damping and frictionloss
+// What the generated model leaves at MuJoCo's defaults on purpose: joint armature (unless
+// RobotMjcfOptions::armature sets it: a position servo's reflected motor inertia), damping and frictionloss
 // are zero (MuJoCo's default), so mj_fullM == M(q) and qfrc_bias == C(q, q̇)q̇ + g(q) exactly; add them in a
 // scenario if a real robot's friction is wanted, knowing the algorithms' models do not contain them.
 //
@@ -64,6 +65,9 @@ struct RobotMjcfOptions {
   /// Position-servo gains (Actuation::kPosition): one value for every joint, or one per joint. N·m/rad, N·m·s/rad.
   std::vector<double> kp{100.0};
   std::vector<double> kv{10.0};
+  /// Joint armature (reflected motor inertia, kg·m² or kg): empty (0), one value for every joint, or one per joint.
+  /// Non-zero armature makes mj_fullM = M(q) + diag(armature), no longer the algorithms' M(q).
+  std::vector<double> armature;
   /// Collisions between the robot's own links. Adjacent links never collide, and the links the mount carries
   /// (link 1 and any behind prismatic joints only) never touch the world body's geoms (the floor): their
   /// collision envelopes overlap the surface they stand on.

@@ -18,6 +18,7 @@
 #include "cellmate/sim/human.hpp"
 #include "cellmate/sim/raster.hpp"
 #include "cellmate/sim/render_worker.hpp"
+#include "cellmate/sim/rzeppa_rig.hpp"
 
 namespace cellmate::sim {
 namespace {
@@ -184,6 +185,12 @@ struct Simulation::Impl {
   bool new_image = false;      // a camera frame arrived since the cell's last perceive()
   SceneAppearance appearance;  // the world's, plus the co-worker's skin and clothes
   HumanBinding human_binding;
+  std::optional<RzeppaRig> rig;  // the scenario's rzeppa_rig, if any
+  // Position servos with gravity_compensation: per robot 1/0, and the compensation torques applied at the last
+  // step (N·m, per joint), which joint_state adds to qfrc_actuator for tau_J.
+  std::vector<char> gravity_comp;
+  std::vector<JointVector> gc_torque;
+  bool split_step = false;  // mj_step1 + (compensation, rig) + mj_step2 instead of mj_step
   double speed_cap = -1.0;
   std::size_t human_events_seen = 0;
 
@@ -205,6 +212,18 @@ struct Simulation::Impl {
   }
 
   Status setup(const SimulationOptions& options);
+  /// The operator as the rig sees it (hand points, carried ball, guiding).
+  RigHands rig_hands() const noexcept {
+    RigHands h;
+    if (!human || !rig) return h;
+    h.valid = true;
+    h.hand[0] = human->skeleton()[HumanJoint::kHandL];
+    h.hand[1] = human->skeleton()[HumanJoint::kHandR];
+    h.carried_ball = human->carrying() ? rig->ball_index(human->carried_id()) : -1;
+    h.guiding = human->guiding();
+    h.guide_hand = human->guide_hand();
+    return h;
+  }
   void sample_robot_sensor(SensorRt& s, double t);
   void sample_camera(SensorRt& s, double t);
   /// The host camera h renders its partner's frame too at this step: both capture now and neither drops it.
@@ -274,9 +293,25 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
     auto hbind = bind_human(m(), kHumanPrefix);
     if (!hbind) return hbind.error();
     human_binding = *hbind;
-    human_appearance(m(), human_binding, appearance);
+    human_appearance(m(), human_binding, appearance, static_cast<float>(scenario.human->avatar.glove_albedo));
     tracker_rng = root.fork(1001);
   }
+
+  gravity_comp.assign(std::size_t(nrob), 0);
+  gc_torque.assign(std::size_t(nrob), JointVector());
+  for (int r = 0; r < nrob; ++r) {
+    const io::RobotSpec& rs = scenario.robots[std::size_t(r)];
+    gravity_comp[std::size_t(r)] = rs.control_mode == io::ControlMode::kPosition && rs.servo.gravity_compensation;
+    gc_torque[std::size_t(r)] = JointVector::Zero(models[std::size_t(r)].dof());
+    if (gravity_comp[std::size_t(r)]) split_step = true;
+  }
+  for (const io::ObjectSpec& o : scenario.objects)
+    if (o.kind == io::ObjectKind::kRzeppaRig) {
+      auto r = RzeppaRig::create(*world, o);
+      if (!r) return r.error();
+      rig.emplace(std::move(*r));
+      split_step = true;
+    }
 
   // Ownership of bodies: the end-effector subtree (last link and below) and any link of each robot.
   ee_owner.assign(std::size_t(m()->nbody), -1);
@@ -484,7 +519,8 @@ void Simulation::Impl::sample_robot_sensor(SensorRt& s, double t) {
     for (int j = 0; j < b.dof; ++j) {
       smp.q[j] = noisy(d()->qpos[b.qpos_adr[std::size_t(j)]]);
       smp.dq[j] = noisy(d()->qvel[b.dof_adr[std::size_t(j)]]);
-      smp.tau[j] = noisy(d()->qfrc_actuator[b.dof_adr[std::size_t(j)]]);
+      // The drive's whole torque: the servo's plus the gravity compensation it added (position mode with it).
+      smp.tau[j] = noisy(d()->qfrc_actuator[b.dof_adr[std::size_t(j)]] + gc_torque[std::size_t(s.robot)][j]);
     }
     if (fx.nan)
       for (int j = 0; j < b.dof; ++j)
@@ -892,7 +928,28 @@ bool Simulation::step() {
   g_time = t;
   mju_user_warning = record_warning;
   const auto t_physics = Clock::now();
-  mj_step(x.m(), x.d());
+  if (x.split_step) {
+    // Positions and velocities of this step first, so that the compensation and the rig see the exact state.
+    mj_step1(x.m(), x.d());
+    for (std::size_t r = 0; r < x.gravity_comp.size(); ++r) {
+      if (!x.gravity_comp[r]) continue;
+      const RobotBinding& b = x.world->robots()[r].binding;
+      for (int j = 0; j < b.dof; ++j) {
+        const int dof = b.dof_adr[std::size_t(j)];
+        x.gc_torque[r][j] = x.d()->qfrc_bias[dof];
+        x.d()->qfrc_applied[dof] = x.d()->qfrc_bias[dof];
+      }
+    }
+    if (x.rig) {
+      x.rig->pre_step(x.m(), x.d(), t, x.rig_hands());
+      for (int i = 0; i < x.rig->event_count(); ++i)
+        x.events.push_back(RunEvent{x.rig->event(i).t_s, hal::EventKind::kInfo, "rig", x.rig->event(i).text.data()});
+      x.rig->clear_events();
+    }
+    mj_step2(x.m(), x.d());
+  } else {
+    mj_step(x.m(), x.d());
+  }
   x.costs.physics_s += since(t_physics);
   g_events = nullptr;
   ++x.k;
@@ -925,6 +982,7 @@ CellWorld& Simulation::world() noexcept { return *impl_->world; }
 const CellWorld& Simulation::world() const noexcept { return *impl_->world; }
 HumanBehaviour* Simulation::human() noexcept { return impl_->human.get(); }
 const HumanBehaviour* Simulation::human() const noexcept { return impl_->human.get(); }
+const RzeppaRig* Simulation::rzeppa_rig() const noexcept { return impl_->rig ? &*impl_->rig : nullptr; }
 double Simulation::robot_distance(const WatchRegion& region) const noexcept { return impl_->robot_distance(region); }
 
 std::vector<FaultReport> Simulation::fault_reports() const {

@@ -10,14 +10,19 @@
 //   5. if the control period has elapsed, the cell's step() runs and its commands are latched (zero-order hold);
 //   6. the latched commands go to the actuators: a non-finite command is refused like a real robot's driver
 //      would (a "reflex": the joints are braked by a damped gravity-compensating hold) and recorded;
-//   7. mj_step.
+//   7. mj_step — split into mj_step1, then the position servos' gravity compensation (qfrc_applied = qfrc_bias of the
+//      robot's dofs at this step's state) and the rzeppa_rig's wrench (rzeppa_rig.hpp, xfrc_applied), then
+//      mj_step2, when the scenario has either (the same Euler step; RK4 would fall back to Euler there).
 // Rates are integer numbers of physics steps (a sensor at 30 Hz on a 1 kHz physics runs every 33 steps, i.e.
 // 30.3 Hz; the actual period is reported). Everything random is drawn from Rng streams forked from the seed, one
 // per sensor and one for the co-worker, and MuJoCo runs single-threaded: the same scenario and seed give the
 // same episode bit for bit (tested).
 //
 // Sensors (what each publishes into hal::CellInputs):
-//   joint_state    robots[r].q, dq (noise in rad, rad/s), tau_J (actuator torque, noise in N·m)
+//   joint_state    robots[r].q, dq (noise in rad, rad/s), tau_J (the drive's torque, noise in N·m): the
+//                  actuator's qfrc_actuator, plus — position servo with gravity_compensation — the gravity +
+//                  Coriolis torques (qfrc_bias) the drive adds each physics step through qfrc_applied; a cell
+//                  estimates τ_ext = g(q) + C q̇ − τ_J with its own model (payload included)
 //   wrench         robots[r].O_F_ext: the sum of the contact forces the environment exerts on the robot's last
 //                  link and everything it carries (gripper, grasped part), as a wrench at the end effector (tool
 //                  frame origin), world frame — what a torque-sensing arm's estimate reports, from contacts
@@ -44,6 +49,7 @@ namespace cellmate::sim {
 
 class CellWorld;
 class HumanBehaviour;
+class RzeppaRig;
 struct WatchRegion;
 
 struct SimulationOptions {
@@ -163,6 +169,8 @@ class Simulation {
   /// The co-worker; nullptr without one.
   HumanBehaviour* human() noexcept;
   const HumanBehaviour* human() const noexcept;
+  /// The scenario's rzeppa_rig and its ground truth (evaluation only); nullptr without one.
+  const RzeppaRig* rzeppa_rig() const noexcept;
 
  private:
   Simulation();

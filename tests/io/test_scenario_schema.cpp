@@ -35,9 +35,21 @@ robots:
     finger_length: 0.06
   - id: rrp
     urdf: rrp_arm.urdf
+  - {id: lwr, model: lwr4, control_mode: position, albedo: 0.7,
+     servo: {kp: 1000, kv: [1, 1, 1, 1, 1, 1, 1], armature: 0.1, gravity_compensation: true}}
 objects:
   - {id: table, kind: table, pose: {xyz: [0.5, 0, 0.2]}, size: [1, 1, 0.4], mass: 20, fixed: true, friction: 0.8,
-     temperature_C: 25}
+     temperature_C: 25, albedo: 0.8}
+  - {id: ball, kind: item, shape: sphere, radius: 0.011}
+  - id: rig
+    kind: rzeppa_rig
+    held_by: [lwr]
+    mass: 2
+    rzeppa: {radius: 0.24, housing_radius: 0.04, tool_radius: 0.01, tool_length: 0.1, stiffness: 10000, damping: 20,
+             clearance: 0.001, insert_depth: 0.02, open_stop: -0.8, close_stop: 0.7, stop_stiffness: 200,
+             balls: [ball], opening: [0, -0.04, 0.05], capture_distance: 0.02, jam_ball: 1, jam_stiffness: 500,
+             unblock_time: 1, unblock_distance: 0.1, hand_stiffness: 1000, hand_damping: 20, hand_force_limit: 50,
+             grip: [0.05, 0, -0.06]}
   - {id: box, kind: box, parent: table, size: [0.3, 0.2, 0.1], wall_thickness: 0.01}
   - {id: belt, kind: conveyor, size: [1, 0.3, 0.1], belt_speed: 0.1, hold_zone: 0.05}
   - {id: can, kind: item, shape: cylinder, radius: 0.03, height: 0.1}
@@ -72,7 +84,7 @@ sensors:
 human:
   id: worker
   start: {xyz: [1, 0, 0]}
-  avatar: {height: 1.8, shoulder_width: 0.4, arm_length: 0.7, mass: 80}
+  avatar: {height: 1.8, shoulder_width: 0.4, arm_length: 0.7, mass: 80, glove_albedo: 0.9}
   script:
     - {action: walk_to, at: 1, speed: 1, target: [1, 0.5, 0], randomize: {start_jitter: 0.1, position_jitter: 0.05,
        speed_range: [0.5, 1.0]}}
@@ -82,6 +94,8 @@ human:
     - {action: hand_near, object: table, duration: 1, distance: 0.2}
     - {action: enter_zone, zone: bench}
     - {action: wait_clear, object: table, distance: 0.3, timeout: 2}
+    - {action: wait_still, object: rig, distance: 0.002, duration: 0.5, timeout: 2}
+    - {action: guide, object: rig, from: -0.5, to: 0.5, passes: 2, speed: 0.05}
   randomize: {enabled: true, at_jitter: 2, duration_jitter: 0.1, skip_probability: 0.2, shuffle_items: false,
               place_jitter: 0.02, place_choices: 3, push_jitter: 0.2, rotate_jitter: 0.1}
   place_slide: false
@@ -133,10 +147,10 @@ std::vector<MapAt> maps_of(const YAML::Node& root) {
             list("sensors", Section::kSensor), sub("human", Section::kHuman), list("faults", Section::kFault);
             break;
           case Section::kRobot:
-            sub("base", Section::kPose);
+            sub("base", Section::kPose), sub("servo", Section::kServo);
             break;
           case Section::kObject:
-            sub("pose", Section::kPose);
+            sub("pose", Section::kPose), sub("rzeppa", Section::kRzeppa);
             break;
           case Section::kSensor:
             sub("pose", Section::kPose), sub("noise", Section::kNoise), sub("intrinsics", Section::kIntrinsics);

@@ -586,10 +586,10 @@ TEST(CellWorld, RobotsFromBuiltinAndUrdfWithPositionServos) {
   b.control_mode = io::ControlMode::kPosition;
   b.initial_q = {0.3, -0.2, 0.05};
   b.gripper = true;
+  b.servo.kp = {2000.0};
+  b.servo.kv = {5.0};
   s.robots = {a, b};
   CellMjcfExtras ex;
-  ex.position_kp = {2000.0};
-  ex.position_kv = {5.0};
   auto built = CellWorld::build(s, ex);
   ASSERT_TRUE(built.ok()) << built.error().message;
   CellWorld& w = *built;
