@@ -335,19 +335,20 @@ Vec3 displacement_under_push(const std::string& text, double force) {
 }
 
 // The arm's stiffness at H with the recommended servo (docs/rzeppa_rig.md): a real LWR in position mode moves < 1 mm
-// under 20 N; latched, the engagement spring adds its 20 kN/m in parallel (beyond the 0.5 mm clearance).
+// under 20 N; latched, the engagement spring adds its 20 kN/m in parallel beyond the 0.5 mm clearance (60 N pushes).
 TEST(RzeppaRig, StiffnessAtTheHousingCentre) {
-  const Vec3 free = displacement_under_push(scenario_text(support_at(0.0, Vec3(0, 0, -0.05))), 20.0);
-  const Vec3 latched = displacement_under_push(scenario_text(support_at(0.0)), 20.0);
+  const Vec3 free = displacement_under_push(scenario_text(support_at(0.0, Vec3(0, 0, -0.05)), "", "", 5.0), 20.0);
+  const Vec3 free60 = displacement_under_push(scenario_text(support_at(0.0, Vec3(0, 0, -0.05)), "", "", 5.0), 60.0);
+  const Vec3 latched = displacement_under_push(scenario_text(support_at(0.0), "", "", 5.0), 60.0);
   std::printf(
-      "rig stiffness at H, 20 N pushes along rig x y z: arm alone %.0f %.0f %.0f N/m (%.3f %.3f %.3f mm); "
-      "arm + engagement %.0f %.0f %.0f N/m (%.3f %.3f %.3f mm)\n",
-      20 / free.x(), 20 / free.y(), 20 / free.z(), 1e3 * free.x(), 1e3 * free.y(), 1e3 * free.z(), 20 / latched.x(),
-      20 / latched.y(), 20 / latched.z(), 1e3 * latched.x(), 1e3 * latched.y(), 1e3 * latched.z());
+      "rig stiffness at H along rig x y z: arm alone, 20 N: %.0f %.0f %.0f N/m (%.3f %.3f %.3f mm); 60 N: %.3f "
+      "%.3f %.3f mm; arm + engagement, 60 N: %.3f %.3f %.3f mm\n",
+      20 / free.x(), 20 / free.y(), 20 / free.z(), 1e3 * free.x(), 1e3 * free.y(), 1e3 * free.z(), 1e3 * free60.x(),
+      1e3 * free60.y(), 1e3 * free60.z(), 1e3 * latched.x(), 1e3 * latched.y(), 1e3 * latched.z());
   for (int i = 0; i < 3; ++i) {
     EXPECT_GT(free[i], 0.0) << i;
-    EXPECT_LT(free[i], 1e-3) << i;        // < 1 mm under 20 N
-    EXPECT_LT(latched[i], free[i]) << i;  // the engagement stiffens it
+    EXPECT_LT(free[i], 1e-3) << i;          // < 1 mm under 20 N
+    EXPECT_LT(latched[i], free60[i]) << i;  // the engagement stiffens it
   }
 }
 
