@@ -27,7 +27,7 @@ Mat3 m3(const mjtNum* p) {
   return r;
 }
 
-/// The dead-zone spring and its damping on the components of v (and of its rate w) that `mask` selects.
+/// The dead-zone spring on v (the sprung part of d) with damping on its rate w, both zero inside the clearance c.
 Vec3 spring(const Vec3& v, const Vec3& w, double k, double b, double c) {
   const double n = v.norm();
   if (!(n > c)) return Vec3::Zero();
