@@ -194,6 +194,41 @@ TEST(RzeppaRigSchema, BadKeysAreRefusedWithPositions) {
   EXPECT_NE(albedo.find("albedo is 1.5, must be in [0, 1]"), std::string::npos) << albedo;
 }
 
+// The appearance keys reach the cameras' per-geom table: robot albedo, the rig's dark tool (0.1) and its housing
+// (0.6), an object's albedo override, and the operator's gloves.
+TEST(RzeppaRigSchema, AlbedoKeysReachTheSceneAppearance) {
+  std::string text = scenario_text(support_at(0.0), "", ball_item("b2", Vec3(1, 1, 0.5)));
+  const std::size_t at = text.find("control_mode: position");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at, "albedo: 0.3, ");
+  text.append("human:\n  start: {xyz: [2, 2, 0]}\n  avatar: {glove_albedo: 0.95}\n");
+  io::Scenario s = load(text);
+  s.objects[1].albedo = 0.9;  // the ball
+  CellMjcfExtras ex;
+  ex.bodies.push_back(human_mjcf(*s.human));
+  auto w = CellWorld::build(s, ex);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  const mjModel* m = w->world().model();
+  const auto albedo = [&](const char* geom) {
+    const int g = mj_name2id(m, mjOBJ_GEOM, geom);
+    EXPECT_GE(g, 0) << geom;
+    return g < 0 ? -1.0f : w->appearance().geoms[std::size_t(g)].albedo;
+  };
+  EXPECT_FLOAT_EQ(albedo("rig_tool"), 0.1f);
+  EXPECT_FLOAT_EQ(albedo("rig_support"), 0.1f);
+  EXPECT_FLOAT_EQ(albedo("rig_housing"), 0.6f);
+  EXPECT_FLOAT_EQ(albedo("b2_geom"), 0.9f);
+  const int link_geom = m->body_geomadr[w->robots()[0].binding.body_id[3]];
+  ASSERT_GE(link_geom, 0);
+  EXPECT_FLOAT_EQ(w->appearance().geoms[std::size_t(link_geom)].albedo, 0.3f);
+  auto hb = bind_human(m);
+  ASSERT_TRUE(hb.ok());
+  SceneAppearance app = w->appearance();
+  human_appearance(m, *hb, app, static_cast<float>(s.human->avatar.glove_albedo));
+  EXPECT_FLOAT_EQ(app.geoms[std::size_t(hb->geom[std::size_t(HumanSegment::kHandR)])].albedo, 0.95f);
+  EXPECT_FLOAT_EQ(app.geoms[std::size_t(hb->geom[std::size_t(HumanSegment::kForearmR)])].albedo, 0.45f);
+}
+
 // ---- statics -----------------------------------------------------------------------------------------------
 
 TEST(RzeppaRig, OnTheArcNoWrenchAndTwoMillimetresGiveKTimesOnePointFive) {
