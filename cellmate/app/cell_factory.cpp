@@ -15,6 +15,7 @@
 #include "cellmate/perception/conveyor.hpp"
 #include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/human.hpp"
+#include "cellmate/sim/rzeppa_rig.hpp"
 
 namespace cellmate::app {
 
@@ -163,6 +164,25 @@ Result<std::unique_ptr<hal::Cell>> make_rzeppa_assembly(const io::Scenario& s, c
   auto cell = cells::RzeppaAssemblyCell::create(sim.robot_models().front(), p);
   if (!cell)
     return make_error(ErrorCode::kInvalidArgument, s.source + ": cell rzeppa_assembly: " + cell.error().message);
+  const sim::Simulation* simp = &sim;
+  (*cell)->set_truth_source([simp](cells::RzeppaTruth& t) {
+    const sim::RzeppaRig* rig = simp->rzeppa_rig();
+    t.valid = rig != nullptr;
+    if (!rig) return false;
+    const sim::RzeppaRigTruth& r = rig->truth();
+    t.B_t_S = r.W_T_S.translation();
+    t.radius_m = r.radius_m;
+    t.plane_normal = r.W_T_S.linear().col(0);
+    t.psi = r.psi_rad;
+    t.balls_captured = int(r.captured.size());
+    t.balls_dropped = int(r.dropped.size());
+    t.jammed = r.jammed;
+    t.operator_work_J = r.guide_force_distance_J + r.ball_lift_work_J;
+    t.guide_work_J = r.guide_force_distance_J;
+    t.rig_work_J = r.rig_work_J + r.lift_work_J;
+    t.rig_wrench << r.S_f_H, r.S_m_H;
+    return true;
+  });
   return std::unique_ptr<hal::Cell>(std::move(*cell));
 }
 

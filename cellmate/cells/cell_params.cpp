@@ -644,6 +644,10 @@ ParamTable<RzeppaAssemblyParams> make_rzeppa_assembly() {
            positive());
   t.integer("teach_min_points", "", "taught points (50 Hz) before a live teaching may end", CM_FIELD(teach_min_points),
             between(4, 1e6));
+  t.number("teach_min_path", "m", "and a path of the flange this long (a few passes)", CM_FIELD(teach_min_path_m),
+           non_negative());
+  t.vec("teach_deadband", "N, N m", "the hand-guiding deadband of the live teaching", CM_FIELD(teach_deadband),
+        non_negative());
   t.number("teach_max", "s", "a live teaching longer than this fails", CM_FIELD(teach_max_s), positive());
   t.vec("teach_damping", "N s/m, N m s/rad", "the hand-guiding damper of the live teaching", CM_FIELD(teach_damping),
         positive());
@@ -687,6 +691,8 @@ ParamTable<RzeppaAssemblyParams> make_rzeppa_assembly() {
   t.number("otg_max_jerk", "rad/s^3", "its jerk limit", CM_FIELD(otg_max_jerk), positive());
   t.number("max_joint_age", "s", "a joint reading older than this holds the arm", CM_FIELD(max_joint_age_s),
            positive());
+  t.numbers("rotor_inertia", "kg m^2", "the drives' rotor inertias at the joints (the wrench estimate's M q'' term)", 0,
+            CM_FIELD(rotor_inertia), non_negative());
   t.number("payload_mass", "kg", "the load the flange carries (gripper + joint): the LWR's load data",
            CM_FIELD(payload_mass_kg), non_negative());
   t.vec("payload_com", "m", "its centre of mass in the flange frame", CM_FIELD(payload_com));

@@ -260,6 +260,8 @@ Result<std::unique_ptr<RzeppaAssemblyCell>> RzeppaAssemblyCell::create(const rob
     return make_error(ErrorCode::kInvalidArgument, "rzeppa_assembly: " + m);
   };
   if (model.dof() < 6) return bad("needs an arm of at least 6 joints (seed 004 §4.1)");
+  if (!p.rotor_inertia.empty() && int(p.rotor_inertia.size()) != model.dof())
+    return bad("rotor_inertia needs one value per joint (" + std::to_string(model.dof()) + ")");
   if (p.camera_sensor.empty()) return bad("no camera bound (role 'camera', the grey camera over the tool)");
   if (p.teaching == RzeppaTeaching::kFile && p.taught_points.empty())
     return bad("teaching: file needs taught_points (a CSV from an earlier live teaching)");
@@ -293,6 +295,10 @@ Result<std::unique_ptr<RzeppaAssemblyCell>> RzeppaAssemblyCell::create(const rob
   }
   c->est_.emplace(dyn);
   c->adm_.emplace(Iso3::Identity(), ap);
+  control::AdmittanceParams tp = ap;  // the live teaching's damper: K ≈ 0, its own B and deadband
+  tp.stiffness = Vec6::Constant(1e-6), tp.damping = p.teach_damping, tp.deadband = p.teach_deadband;
+  if (Status s = control::SupportAdmittance::validate_params(tp); !s) return bad("teach: " + s.error().message);
+  c->teach_adm_.emplace(Iso3::Identity(), tp);
   c->wt_.emplace(wp);
   c->hd_.emplace(hp);
   c->otg_.emplace(model.dof(), 0.001);
@@ -453,7 +459,6 @@ void RzeppaAssemblyCell::start(const hal::CellInputs& in, hal::CellOutputs& out)
     phase_ = RzeppaPhase::kApproach;
   } else {
     phase_ = RzeppaPhase::kTeach;
-    adm_->set_gains(Vec6::Constant(1e-6), p_.teach_damping);
   }
 }
 
@@ -508,7 +513,10 @@ void RzeppaAssemblyCell::step(const hal::CellInputs& in, hal::CellOutputs& out) 
     ein_.valid = joints_ok_;
     if (joints_ok_) {
       ein_.q = rs->q, ein_.dq = rs->dq;
-      ein_.tau_model = -(robot::gravity_torques(dyn_, rs->q) + robot::coriolis_torques(dyn_, rs->q, rs->dq));
+      JointVector inertial = robot::mass_matrix(dyn_, rs->q) * oout_.new_acceleration;
+      for (int j = 0; j < n && j < int(p_.rotor_inertia.size()); ++j)
+        inertial[j] += p_.rotor_inertia[std::size_t(j)] * oout_.new_acceleration[j];
+      ein_.tau_model = -(robot::gravity_torques(dyn_, rs->q) + robot::coriolis_torques(dyn_, rs->q, rs->dq) + inertial);
       ein_.tau_measured = -rs->tau_J;
     }
     est_->step(ein_, eout_);
@@ -574,13 +582,13 @@ void RzeppaAssemblyCell::teach_cycle(hal::CellOutputs& out, double t) noexcept {
   // A pure damper about the nominal joint centre on the flange axis (see the header), the state reset each cycle.
   Iso3 B_T_S = B_T_E;
   B_T_S.translation() += p_.teach_pivot_m * B_T_E.linear().col(2);
-  adm_->set_support_pose(B_T_S);
-  adm_->reset();
+  teach_adm_->set_support_pose(B_T_S);
+  teach_adm_->reset();
   control::SupportAdmittance::Input ai;
   ai.valid = wrench_ok_;
   ai.B_T_E = B_T_E;
   ai.E_h_E = eout_.E_h_E;
-  adm_->step(ai, aout_);
+  teach_adm_->step(ai, aout_);
   const bool pushed = aout_.h_adm.cwiseAbs().maxCoeff() > 0.0;
   if (pushed) guided_ = true, idle_since_ = -1.0;
   if (!pushed && idle_since_ < 0) idle_since_ = t;
@@ -593,11 +601,14 @@ void RzeppaAssemblyCell::teach_cycle(hal::CellOutputs& out, double t) noexcept {
   control::limit_tcp_speed(model_, q_ref_, q_next, kCycle_s, p_.tcp_speed_m_per_s, kin_, tcp_);
   if (tcp_.valid) q_ref_ = tcp_.q;
   holding_ = false;
+  if (!taught_.empty()) teach_path_ += (B_T_E.translation() - taught_.back()).norm();
   if (taught_.size() < taught_.capacity()) taught_.push_back(B_T_E.translation());
-  if (guided_ && int(taught_.size()) >= p_.teach_min_points && idle_since_ >= 0 && t - idle_since_ >= p_.teach_idle_s) {
+  if (guided_ && int(taught_.size()) >= p_.teach_min_points && teach_path_ >= p_.teach_min_path_m && idle_since_ >= 0 &&
+      t - idle_since_ >= p_.teach_idle_s) {
     P_teach_ = B_T_E.translation();
     plan_requested_ = true;
-    out.emit(hal::EventKind::kTaskState, "teaching ended: %zu points; identifying", taught_.size());
+    out.emit(hal::EventKind::kTaskState, "teaching ended: %zu points, %.2f m of path; identifying", taught_.size(),
+             teach_path_);
     set_phase(RzeppaPhase::kPlanning, out, t);
     hold();
   } else if (t - teach_start_ > p_.teach_max_s) {
@@ -835,7 +846,21 @@ const char* RzeppaAssemblyCell::failure() const noexcept {
   if (phase_ == RzeppaPhase::kDone) return nullptr;
   if (wt_ && wt_->state() == safety::WrenchState::kSafetyStop)
     return "rzeppa_assembly: blocked — a safety stop (tau_s, seed 004 eq. (24)) was never released";
-  return nullptr;
+  // Read at the end of a run: an assembly not finished is no success.
+  static constexpr const char* kUnfinished[] = {"rzeppa_assembly: the run ended during the teaching",
+                                                "rzeppa_assembly: the run ended while planning",
+                                                "rzeppa_assembly: the run ended before the assembly began",
+                                                "rzeppa_assembly: the run ended with the assembly unfinished"};
+  switch (phase_) {
+    case RzeppaPhase::kTeach:
+      return kUnfinished[0];
+    case RzeppaPhase::kPlanning:
+      return kUnfinished[1];
+    case RzeppaPhase::kApproach:
+      return kUnfinished[2];
+    default:
+      return kUnfinished[3];
+  }
 }
 
 std::vector<hal::Cell::Metric> RzeppaAssemblyCell::metrics() const {
@@ -882,11 +907,15 @@ std::vector<hal::Cell::Metric> RzeppaAssemblyCell::metrics() const {
     m.push_back({"balls_captured", double(truth_now_.balls_captured), ""});
     m.push_back({"balls_dropped", double(truth_now_.balls_dropped), ""});
     m.push_back({"operator_work", truth_now_.operator_work_J, "J"});
-    // The manual baseline (stated): the same joint, the same motions, the operator supplying what the arm supplied
-    // to the joint (its work on the cage and housing) besides their own.
-    const double manual = truth_now_.operator_work_J + truth_now_.rig_work_J;
+    m.push_back({"operator_guide_work", truth_now_.guide_work_J, "J"});
+    m.push_back({"arm_work_on_joint", truth_now_.rig_work_J, "J"});
+    // The manual baseline (stated in docs/rzeppa_assembly.md): the same joint, the same motions, the operator doing
+    // what the arm did to the joint (lifting it, working against the tool and the cage) besides inserting the balls;
+    // a teaching's guiding is not part of an assembly.
+    const double assembly_op = truth_now_.operator_work_J - truth_now_.guide_work_J;
+    const double manual = assembly_op + truth_now_.rig_work_J;
     m.push_back({"manual_baseline_work", manual, "J"});
-    m.push_back({"operator_load_reduction", manual > 0 ? 1.0 - truth_now_.operator_work_J / manual : nan, ""});
+    m.push_back({"operator_load_reduction", manual > 0 ? 1.0 - assembly_op / manual : nan, ""});
   }
   return m;
 }

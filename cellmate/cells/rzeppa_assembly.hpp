@@ -106,7 +106,11 @@ struct RzeppaAssemblyParams {
   double teach_pivot_m = 0.24;          ///< nominal flange → joint-centre distance along the flange z (a drawing's)
   double teach_idle_s = 1.5;            ///< wrench inside the deadband this long ends the teaching
   int teach_min_points = 300;           ///< taught points before the teaching may end
-  double teach_max_s = 300.0;           ///< a teaching longer than this fails
+  double teach_min_path_m = 0.5;        ///< and a path of E this long (a few passes along the arc)
+  /// The hand-guiding deadband (N, N·m): the assembly's 3 N·m (L397) left a hand at the gripper, 0.2 m from the
+  /// centre, turning the joint only above 15 N.
+  Vec6 teach_deadband = (Vec6() << 3, 3, 3, 0.5, 0.5, 0.5).finished();
+  double teach_max_s = 300.0;  ///< a teaching longer than this fails
   /// N·s/m, N·m·s/rad: the hand-guiding damper; the translations as `damping` (the engaged housing's 20 kN/m); the
   /// rotations 25: 30 N at the flange, 0.24 m from the centre, turn it at 0.17 rad/s (the hand's 4 cm/s).
   Vec6 teach_damping = (Vec6() << 400, 400, 400, 25, 25, 25).finished();
@@ -150,8 +154,13 @@ struct RzeppaAssemblyParams {
   double otg_max_acceleration = 10.0;  ///< rad/s²
   double otg_max_jerk = 500.0;         ///< rad/s³
   double max_joint_age_s = 0.01;       ///< a joint reading older than this holds the arm
-  double payload_mass_kg = 0.0;        ///< what the flange carries (gripper + joint): the LWR's load data
-  Vec3 payload_com = Vec3::Zero();     ///< its centre of mass, flange frame, m
+  /// The drives' rotor inertias reflected to the joints (kg·m²; the LWR's are ~0.1–1 through its 160:1 gears): the
+  /// external torque is τ_model − τ_J with τ_model = g + C q̇ + (M(q) + diag(rotor)) q̈_cmd, q̈_cmd the generator's
+  /// acceleration. Without the inertial term the arm's own accelerations read as a wrench (tens of N under the OTG's
+  /// 10 rad/s²), which the admittance followed: the live teaching in the simulator oscillated with 30–300 N.
+  std::vector<double> rotor_inertia;  ///< empty: zero
+  double payload_mass_kg = 0.0;       ///< what the flange carries (gripper + joint): the LWR's load data
+  Vec3 payload_com = Vec3::Zero();    ///< its centre of mass, flange frame, m
 };
 
 /// Ground truth of the simulated rig for the evaluation (cellmate/sim's RzeppaRig), never for control.
@@ -164,8 +173,9 @@ struct RzeppaTruth {
   int balls_captured = 0;            ///< balls the rig holds (inserted for real)
   int balls_dropped = 0;
   bool jammed = false;
-  double operator_work_J = 0.0;    ///< ∫|F|·|dx| at the operator's hand (guiding and ball carries)
-  double rig_work_J = 0.0;         ///< ∫|h · twist| the arm did on the joint (what a manual operator would do)
+  double operator_work_J = 0.0;    ///< ∫|F|·|dx| at the operator's hand (guiding and ball carries), J
+  double guide_work_J = 0.0;       ///< the part of it spent guiding the arm (a live teaching), J
+  double rig_work_J = 0.0;         ///< the arm's work on the joint: against the tool and the cage, and lifting it, J
   Vec6 rig_wrench = Vec6::Zero();  ///< on the housing, rig frame, at S (N, N·m)
 };
 using RzeppaTruthSource = std::function<bool(RzeppaTruth&)>;
@@ -246,7 +256,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   robot::RobotModel model_, dyn_;
   planning::ArcTeaching stored_;  ///< kFile
   std::optional<control::WrenchEstimator> est_;
-  std::optional<control::SupportAdmittance> adm_;
+  std::optional<control::SupportAdmittance> adm_, teach_adm_;
   std::optional<safety::WrenchTests> wt_;
   std::optional<perception::HandDetection> hd_;
   perception::BallInsertionDetector bid_;
@@ -286,7 +296,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   // teaching
   std::vector<Vec3> taught_;
   Vec3 P_teach_ = Vec3::Zero();
-  double idle_since_ = -1.0, teach_start_ = 0.0;
+  double idle_since_ = -1.0, teach_start_ = 0.0, teach_path_ = 0.0;
   bool guided_ = false;
   // run bookkeeping
   int balls_ = 0, current_ball_ = 0;

@@ -19,6 +19,14 @@ constexpr double kDropBelow = 0.2;
 constexpr double kOpenWindow = 0.1;
 // Unlatching: the articulation must be this small (rad) ...
 constexpr double kUnlatchAngle = 0.05;
+// Pulled this far beyond the clearance out along the axis (at ψ ≈ 0) the cage lets the housing go: 2 mm, 40 N
+// through the axial spring — more than a servo's settling, less than τ_s's 70 N (the disconnect of step 3).
+constexpr double kUnlatchPull = 0.002;  // m
+// The bore's lead-in (a chamfer): the housing enters the inserting state only with its centre within clearance +
+// kLeadIn of the tool axis, and the lateral clearance narrows linearly from clearance + kLeadIn at s = −insert_depth
+// to clearance at s = 0, so that an entry a few millimetres off the axis is guided in instead of meeting a step; a
+// housing passing by farther off the axis is not engaged at all.
+constexpr double kLeadIn = 0.004;  // m
 
 Vec3 v3(const mjtNum* p) { return Vec3(p[0], p[1], p[2]); }
 Mat3 m3(const mjtNum* p) {
@@ -134,7 +142,8 @@ void RzeppaRig::pre_step(mjModel_* m, mjData_* d, double t, const RigHands& hand
 
   // States.
   char buf[96];
-  if (tr.state == RigState::kFree && s >= -z.insert_depth) {
+  const double lateral = std::hypot(dS.x(), dS.y());
+  if (tr.state == RigState::kFree && s >= -z.insert_depth && lateral < z.clearance + kLeadIn) {
     tr.state = RigState::kInserting;
     if (tr.engaged_s < 0) tr.engaged_s = t;
     add_event(t, "rig: engaged");
@@ -145,11 +154,11 @@ void RzeppaRig::pre_step(mjModel_* m, mjData_* d, double t, const RigHands& hand
     add_event(t, "rig: latched");
   }
   if (tr.state == RigState::kLatched && std::abs(tr.psi_rad) < kUnlatchAngle && std::abs(tr.beta_rad) < kUnlatchAngle &&
-      s < -2 * z.clearance) {
+      s < -(z.clearance + kUnlatchPull)) {
     tr.state = RigState::kInserting;
     add_event(t, "rig: unlatched");
   }
-  if (tr.state == RigState::kInserting && s < -z.insert_depth) {
+  if (tr.state == RigState::kInserting && (s < -z.insert_depth || (s < 0 && lateral > z.clearance + kLeadIn + 0.01))) {
     tr.state = RigState::kFree;
     add_event(t, "rig: disengaged");
   }
@@ -158,9 +167,15 @@ void RzeppaRig::pre_step(mjModel_* m, mjData_* d, double t, const RigHands& hand
   Vec3 F = Vec3::Zero();
   if (tr.state != RigState::kFree) {
     const Vec3 vS = RS.transpose() * vH;
-    Vec3 sel(1, 1, 1);
-    if (tr.state == RigState::kInserting) sel.z() = s > 0 ? 1.0 : 0.0;
-    const Vec3 fS = spring(dS.cwiseProduct(sel), vS.cwiseProduct(sel), z.stiffness, z.damping, z.clearance);
+    Vec3 fS;
+    if (tr.state == RigState::kInserting) {
+      // Across the axis with the lead-in's clearance; along it only once the tool bottoms (s > 0).
+      const double c_lat = z.clearance + kLeadIn * std::clamp(-s / z.insert_depth, 0.0, 1.0);
+      fS = spring(Vec3(dS.x(), dS.y(), 0), Vec3(vS.x(), vS.y(), 0), z.stiffness, z.damping, c_lat);
+      if (s > 0) fS += spring(Vec3(0, 0, dS.z()), Vec3(0, 0, vS.z()), z.stiffness, z.damping, z.clearance);
+    } else {
+      fS = spring(dS, vS, z.stiffness, z.damping, z.clearance);
+    }
     F = RS * fS;
   }
   // Stops and the jam: moments about x (latched only).
@@ -219,6 +234,11 @@ void RzeppaRig::pre_step(mjModel_* m, mjData_* d, double t, const RigHands& hand
     d->xfrc_applied[6 * link_body_ + i] = f_tot[i], d->xfrc_applied[6 * link_body_ + 3 + i] = m_com[i];
   tr.W_f_H = f_tot;
   tr.W_m_H = (G - H).cross(Fh) + M;
+  // The arm's work on the joint (for a manual baseline: what an operator would do instead): against the rig's
+  // engagement, stops and jam (not the hand), and lifting the joint's weight (its centre's rises).
+  tr.rig_work_J += (std::abs(F.dot(vH)) + std::abs(M.dot(w))) * dt;
+  if (have_last_H_ && H.z() > last_H_z_) tr.lift_work_J += mass_ * 9.81 * (H.z() - last_H_z_);
+  last_H_z_ = H.z(), have_last_H_ = true;
   tr.S_f_H = RS.transpose() * tr.W_f_H;
   tr.S_m_H = RS.transpose() * tr.W_m_H;
   tr.peak_force_N = std::max(tr.peak_force_N, tr.W_f_H.norm());

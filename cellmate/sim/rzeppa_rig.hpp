@@ -96,6 +96,8 @@ struct RzeppaRigTruth {
   double guide_force_distance_J = 0.0;     ///< ∫|F| |dx_hand| over guide actions
   double guide_time_s = 0.0;               ///< s spent guiding
   double ball_lift_work_J = 0.0;           ///< Σ m g Δz⁺ of carried balls (the operator lifting them)
+  double rig_work_J = 0.0;   ///< ∫(|F·v_H| + |M·ω|) dt: the arm's work against the engagement, stops and jam
+  double lift_work_J = 0.0;  ///< Σ mass · g · Δz⁺ of the housing centre: the arm lifting the joint
 };
 
 /// One event, fixed-size text ("rig: latched").
@@ -154,6 +156,8 @@ class RzeppaRig {
   io::RzeppaSpec spec_;
   std::string id_;
   double mass_ = 0.0;
+  double last_H_z_ = 0.0;
+  bool have_last_H_ = false;
   int robot_ = -1, link_body_ = -1, tool_site_ = -1;
   std::vector<Ball> balls_;
   RzeppaRigTruth truth_;

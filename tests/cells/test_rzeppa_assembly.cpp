@@ -61,7 +61,7 @@ struct World {
   Truth tr;
   double k = 20000.0, clearance = 0.0005;
   bool latched = false;
-  JointVector q, dq;
+  JointVector q, dq, ddq = JointVector::Zero(7);
   double t = 0.0;
   std::vector<std::uint8_t> image = std::vector<std::uint8_t>(1024 * 768, 10);
   bool hand = false;
@@ -126,7 +126,8 @@ struct World {
       w.head<3>() += fh;
     }
     const Jacobian J = robot::tool_jacobian(lwr4(), kin);
-    return robot::gravity_torques(lwr4(), q) + robot::coriolis_torques(lwr4(), q, dq) - J.transpose() * w;
+    // The drive's torque: the arm's inverse dynamics (q̈ from the last two velocities) minus what the world applies.
+    return robot::inverse_dynamics(lwr4(), q, dq, ddq) - J.transpose() * w;
   }
   void draw_hand(bool on) {
     if (on == hand) return;
@@ -226,7 +227,7 @@ TEST(RzeppaAssemblyCell, AssemblesFiveBallsInTheKinematicWorld) {
   hal::CellInputs in = w.inputs();
   hal::CellOutputs out;
   (*cell)->start(in, out);
-  ASSERT_EQ((*cell)->failure(), nullptr) << (*cell)->failure();
+  ASSERT_EQ((*cell)->phase(), RzeppaPhase::kApproach) << to_string((*cell)->phase());
   double insert_since = -1, last_frame = -1;
   long allocations = 0;
   int steps = 0;
@@ -242,7 +243,9 @@ TEST(RzeppaAssemblyCell, AssemblesFiveBallsInTheKinematicWorld) {
     allocations += test::allocation_count() - before;
     const JointVector q_prev = w.q;
     w.q = out.commands[0].q_d;
+    const JointVector dq_prev = w.dq;
     w.dq = (w.q - q_prev) / 0.001;
+    w.ddq = (w.dq - dq_prev) / 0.001;
     // The operator: 0.4 s after the cage is open, the hand comes in for 0.6 s, then leaves.
     const bool inserting = (*cell)->phase() == RzeppaPhase::kInsert;
     if (inserting && insert_since < 0) insert_since = w.t;
@@ -335,7 +338,9 @@ TEST(RzeppaAssemblyCell, LiveTeachingIdentifiesTheArcAndAssembles) {
     allocations += test::allocation_count() - before;
     const JointVector q_prev = w.q;
     w.q = out.commands[0].q_d;
+    const JointVector dq_prev = w.dq;
     w.dq = (w.q - q_prev) / 0.001;
+    w.ddq = (w.dq - dq_prev) / 0.001;
     const bool inserting = (*cell)->phase() == RzeppaPhase::kInsert;
     if (inserting && insert_since < 0) insert_since = w.t;
     if (!inserting) insert_since = -1;
@@ -386,7 +391,9 @@ TEST(RzeppaAssemblyCell, AJamStopsTheArmUntilTheOperatorFreesItAndTheHandLeaves)
     out.event_count = 0;
     const JointVector q_prev = w.q;
     w.q = out.commands[0].q_d;
+    const JointVector dq_prev = w.dq;
     w.dq = (w.q - q_prev) / 0.001;
+    w.ddq = (w.dq - dq_prev) / 0.001;
     // The jam: locked when ball III is in and the cage starts closing.
     if (!jam_done && !w.jammed && (*cell)->balls_inserted() == 2 && (*cell)->phase() == RzeppaPhase::kClose) {
       const Vec3 e = robot::tool_pose(lwr4(), w.q).translation() - w.tr.S;

@@ -264,13 +264,21 @@ TEST(RzeppaRig, OnTheArcNoWrenchAndTwoMillimetresGiveKTimesOnePointFive) {
     EXPECT_NEAR(t.S_m_H.y(), 0.0, 1e-9);
     EXPECT_LT(t.W_f_H.norm(), 1e-9);
   }
-  {  // inserting (s < 0, not yet latched): the axial part is not sprung
+  {  // inserting (s < 0, not yet latched): the axial part is not sprung; across the axis the lead-in's clearance,
+     // 0.5 mm + 4 mm · (1 cm / 3 cm) at s = −1 cm: −k (2 − 1.833) mm = −3.33 N (± 1 %)
     RigWorld w(load(scenario_text(support_at(0.0, Vec3(0.002, 0, 0), -0.01))));
     w.rig->pre_step(w.m(), w.d(), 0.0, {});
     const RzeppaRigTruth& t = w.rig->truth();
     EXPECT_EQ(t.state, RigState::kInserting);
-    EXPECT_NEAR(t.S_f_H.x(), -30.0, 0.3);
+    const double c_lat = 0.0005 + 0.004 * (0.01 / 0.03);
+    EXPECT_NEAR(t.S_f_H.x(), -20000.0 * (0.002 - c_lat), 0.034);
     EXPECT_NEAR(t.S_f_H.z(), 0.0, 1e-9);
+  }
+  {  // passing by 2 cm off the axis within the insert depth: not engaged (beyond the 4.5 mm lead-in)
+    RigWorld w(load(scenario_text(support_at(0.0, Vec3(0.02, 0, 0), -0.01))));
+    w.rig->pre_step(w.m(), w.d(), 0.0, {});
+    EXPECT_EQ(w.rig->truth().state, RigState::kFree);
+    EXPECT_LT(w.rig->truth().W_f_H.norm(), 1e-12);
   }
   {  // free: 5 cm before the tool
     RigWorld w(load(scenario_text(support_at(0.0, Vec3(0.002, 0, 0), -0.05))));
