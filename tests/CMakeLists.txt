@@ -31,6 +31,7 @@ set(CELLMATE_TEST_COSTS
   scenario.box_filling_slip 104
   scenario.box_filling_short 140
   scenario.box_filling_snatched 82
+  scenario.rzeppa 60
   report.browser 59
   scenario.box_filling_stiff_short 54
   CellFactory.BoxFillingStepAllocatesNothingOverARun 53
@@ -288,6 +289,14 @@ endif()
 # Seed 001's SSM in a closed loop: the perceived co-worker slows and stops the robot, no d < S while it moves (32 s).
 if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(ssm_cycle ssm_cycle.sh)
+endif()
+
+# Seed 004's Rzeppa assembly in the simulated rig: five balls, the TCP under 0.25 m/s (~40 s); the jam and the run
+# without the admittance are campaign runs (~40 s each).
+if(NOT CELLMATE_SANITIZE)
+  cellmate_scenario_test(rzeppa rzeppa.sh)
+  cellmate_scenario_test(rzeppa_jam rzeppa_jam.sh CAMPAIGN)
+  cellmate_scenario_test(rzeppa_no_admittance rzeppa_no_admittance.sh CAMPAIGN)
 endif()
 
 # app: cells built from scenario files exactly as `cellmate run` builds them, run in the simulator; under the

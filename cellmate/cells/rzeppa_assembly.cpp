@@ -181,7 +181,37 @@ Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::A
   for (int k = 0;
        k < 5000 && planning::clik_step(*fine_clik, plan.way.poses.front(), fd) == planning::ClikStatus::kMoved; ++k) {
   }
-  plan.tracked = planning::track_way_poses(*clik, fd.q, plan.way.poses, 20000);
+  // Eq. (10) tracked in three pieces: the connecting segments I–P (steps 1 and 3) to 1 mm and 0.002 (their poses
+  // differ only in translation, so ε_t = 2 cm would record q_P up to 2 cm short of P along the tool axis: the tool
+  // 2 cm out of the inner race when the cage opens, the rig unlatched at every pivot in the simulator), the arcs
+  // with the seed's ε_t, ε_r (L393).
+  planning::ClikParams line = cp;
+  line.eps_t_m = 0.001, line.eps_r = 0.002;
+  auto line_clik = planning::make_clik(model, line);
+  if (!line_clik) return make_error(line_clik.error().code, "CLIK: " + line_clik.error().message);
+  const std::array<int, 7>& mk = plan.way.marks;
+  const auto piece = [&](const planning::ClikModel& m, const JointVector& from, int a, int b) {
+    return planning::track_way_poses(m, from, std::vector<Iso3>(plan.way.poses.begin() + a, plan.way.poses.begin() + b),
+                                     20000);
+  };
+  const int n_poses = int(plan.way.poses.size());
+  planning::TrackedPath t1 = piece(*line_clik, fd.q, 0, mk[1] + 1);
+  planning::TrackedPath t2 = t1.ok ? piece(*clik, t1.q.back(), mk[1] + 1, mk[5] + 1) : planning::TrackedPath{};
+  planning::TrackedPath t3 = t2.ok ? piece(*line_clik, t2.q.back(), mk[5] + 1, n_poses) : planning::TrackedPath{};
+  plan.tracked = t1;
+  plan.tracked.ok = t1.ok && t2.ok && t3.ok;
+  plan.tracked.reason = !t1.ok   ? "I-P: " + t1.reason
+                        : !t2.ok ? "the arcs: " + t2.reason
+                        : !t3.ok ? "P-I: " + t3.reason
+                                 : "";
+  for (const planning::TrackedPath* t : {&t2, &t3}) {
+    plan.tracked.q.insert(plan.tracked.q.end(), t->q.begin(), t->q.end());
+    plan.tracked.iterations += t->iterations;
+    plan.tracked.max_error_t_m = std::max(plan.tracked.max_error_t_m, t->max_error_t_m);
+    plan.tracked.max_error_r = std::max(plan.tracked.max_error_r, t->max_error_r);
+    if (t->ok && t->min_limit_margin_rad < plan.tracked.min_limit_margin_rad)
+      plan.tracked.min_limit_margin_rad = t->min_limit_margin_rad, plan.tracked.worst_joint = t->worst_joint;
+  }
   if (!plan.tracked.ok) return make_error(ErrorCode::kNoSolution, "CLIK tracking of eq. (10): " + plan.tracked.reason);
   auto prim = planning::split_primitives(plan.tracked.q, plan.way.marks);
   if (!prim) return make_error(prim.error().code, prim.error().message);
