@@ -136,8 +136,10 @@ const char* to_string(RzeppaPhase p) noexcept {
 
 // ---- offline ----------------------------------------------------------------------------------------------------
 
-Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::ArcTeaching& teaching,
-                               const JointVector& q_start, const RzeppaAssemblyParams& p, bool keep_start) {
+namespace {
+
+// Eqs. (7)–(10): the identification and the way poses, with the cell's options.
+Result<RzeppaPlan> identify(const planning::ArcTeaching& teaching, const RzeppaAssemblyParams& p) {
   planning::ArcTeaching t = teaching;
   t.options.noise_sigma_m = p.teach_noise_m;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -154,6 +156,16 @@ Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::A
                                                        std::string(planning::to_string(plan.arc.result)) +
                                                        "): " + plan.arc.reason);
   plan.way = planning::make_way_sequence(plan.arc, t.options);
+  return plan;
+}
+
+}  // namespace
+
+Result<RzeppaPlan> plan_rzeppa(const robot::RobotModel& model, const planning::ArcTeaching& teaching,
+                               const JointVector& q_start, const RzeppaAssemblyParams& p, bool keep_start) {
+  auto identified = identify(teaching, p);
+  if (!identified) return identified.error();
+  RzeppaPlan plan = std::move(*identified);
   const planning::ClikParams cp = clik_params(model, p);
   const int n = model.dof();
   auto clik = planning::make_clik(model, cp);
@@ -353,7 +365,7 @@ Status RzeppaAssemblyCell::build_run(const JointVector& q_start) {
     // After a live teaching the arm is engaged where the operator let go, near P: along the identified arc to P, then
     // out along the axis to I (a CLIK on poses every arc_step / line_step, to 1 mm and 0.002: the housing leaves the
     // tool the way it came in), and the CLIK of §5.3 starts from the posture it arrives in.
-    auto first = plan_rzeppa(model_, teaching, q_start, p_);
+    auto first = identify(teaching, p_);  // the arc and I, for the way out (the CLIK of §5.3 comes after it)
     if (!first) return first.error();
     const planning::ArcIdentification& a = first->arc;
     robot::forward_kinematics(model_, q_start, kin_);
@@ -475,10 +487,8 @@ void RzeppaAssemblyCell::start(const hal::CellInputs& in, hal::CellOutputs& out)
   out.commands[0].mode = hal::CommandMode::kPosition;
   out.commands[0].q_d = q0;
   out.commands[0].tau = JointVector::Zero(n);
-  dt_ = in.period_s > 0 ? in.period_s : 0.001;
   next_cycle_ = next_wrench_ = next_panel_ = in.time_s;
   teach_start_ = in.time_s;
-  started_ = true;
   if (p_.teaching == RzeppaTeaching::kFile) {
     if (Status s = build_run(q0); !s) {
       failure_ = "rzeppa_assembly: " + s.error().message;
@@ -852,7 +862,6 @@ void RzeppaAssemblyCell::perceive(const hal::CellInputs& in, hal::CellOutputs&) 
     hand_valid_ =
         ho.status != perception::HandStatus::kInvalidInput && ho.status != perception::HandStatus::kInternalError;
     hand_near_ = ho.stop;
-    hand_seen_ = hand_seen_ || ho.hand;
     hand_d_px_ = ho.d_h_px;
     hand_stamp_ = im.stamp_s;
     if (bid_.step(ho)) ++inserted_events_;

@@ -273,9 +273,8 @@ class RzeppaAssemblyCell final : public hal::Cell {
 
   // state
   RzeppaPhase phase_ = RzeppaPhase::kTeach;
-  bool started_ = false, plan_requested_ = false, plan_ready_ = false;
-  long step_count_ = 0;
-  double next_cycle_ = 0.0, next_wrench_ = 0.0, dt_ = 0.001;
+  bool plan_requested_ = false, plan_ready_ = false;
+  double next_cycle_ = 0.0, next_wrench_ = 0.0;
   control::WrenchEstimator::Input ein_;
   control::WrenchEstimator::Output eout_;
   control::SupportAdmittance::Output aout_;
@@ -287,10 +286,10 @@ class RzeppaAssemblyCell final : public hal::Cell {
   JointVector q_ref_, q_meas_, dq_meas_, dq_corr_;
   Vec6 S_h_E_ = Vec6::Zero();
   Vec6 dp_applied_ = Vec6::Zero();  ///< the admittance's ^S Δp after the rate limit
-  bool joints_ok_ = false, wrench_ok_ = false, stopped_ = false, holding_ = false;
+  bool joints_ok_ = false, wrench_ok_ = false, holding_ = false;
   double wrench_stamp_ = -1.0;
   // hand (written by perceive, read by step)
-  bool hand_valid_ = false, hand_near_ = false, hand_seen_ = false;
+  bool hand_valid_ = false, hand_near_ = false;
   double hand_stamp_ = -1.0, hand_d_px_ = std::numeric_limits<double>::quiet_NaN();
   int inserted_events_ = 0, inserted_used_ = 0;
   // teaching
@@ -300,9 +299,8 @@ class RzeppaAssemblyCell final : public hal::Cell {
   bool guided_ = false;
   // run bookkeeping
   int balls_ = 0, current_ball_ = 0;
-  int O_index_ = -1;
   int jump_at_ = -1, jump_to_ = -1;  ///< a closure completed before P: at waypoint jump_at_, go on at jump_to_
-  double insert_since_ = -1.0, tcp_over_since_ = -1.0;
+  double tcp_over_since_ = -1.0;
   // metrics
   double assembly_start_ = -1.0, assembly_end_ = -1.0;
   Vec6 max_abs_S_h_ = Vec6::Zero();
