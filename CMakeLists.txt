@@ -22,6 +22,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 # The libraries' own dependencies are found as cmake/cellmateConfig.cmake.in finds them for a consumer.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 include(cellmateDependencies)  # orocos-kdl, urdfdom and OMPL as imported targets; MuJoCo's include fix
+include(cellmateUnity)  # CELLMATE_UNITY, cellmate_unity(TARGET): unity builds (asan preset)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -58,6 +59,7 @@ function(cellmate_layer name)
                                                        $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     # Warnings are the build's, never a consumer's: BUILD_INTERFACE keeps them out of the export.
     target_link_libraries(cellmate_${name} PUBLIC ${L_DEPS} PRIVATE $<BUILD_INTERFACE:cellmate_warnings>)
+    cellmate_unity(cellmate_${name})
   else()
     add_library(cellmate_${name} INTERFACE)
     target_include_directories(cellmate_${name} INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
@@ -172,6 +174,7 @@ if(CELLMATE_IO_SOURCES)
     DEPENDS cellmate_embed ${CELLMATE_WEB}/template.html ${CELLMATE_WEB}/report.css ${CELLMATE_WEB_BUNDLE}
     COMMENT "report front end: embedding")
   target_sources(cellmate_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp)
+  set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 
 file(GLOB CELLMATE_CELLS_SOURCES CONFIGURE_DEPENDS cellmate/cells/*.cpp)

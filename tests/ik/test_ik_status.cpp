@@ -173,7 +173,12 @@ TEST(IkStatus, RandomUnreachablePosesAreUnreachable) {
   np.respect_limits = false;
   int unreachable = 0, complete = 0;
   std::vector<IkSolution> sols, num;
-  for (int i = 0; i < 300; ++i) {
+#if defined(__SANITIZE_ADDRESS__)
+  const int trials = 100;  // sanitizers: 300 took 11.8 s (0.6 s in Release, which runs all 300)
+#else
+  const int trials = 300;
+#endif
+  for (int i = 0; i < trials; ++i) {
     const Vec3 p(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.5, 1.5));
     const Iso3 T = pose_from_xyz_rpy(p, {rng.uniform(-M_PI, M_PI), rng.uniform(-1.5, 1.5), rng.uniform(-M_PI, M_PI)});
     IkOutcome o;
@@ -188,8 +193,8 @@ TEST(IkStatus, RandomUnreachablePosesAreUnreachable) {
       ++complete;
     }
   }
-  EXPECT_GT(unreachable, 100);
-  EXPECT_GT(complete, 20);
+  EXPECT_GT(unreachable, trials / 3);
+  EXPECT_GT(complete, trials / 15);
 }
 
 // --- A Gen3 lite from a URDF (tests/data): recognised by its geometry.

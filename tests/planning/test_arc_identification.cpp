@@ -128,15 +128,20 @@ TEST(ArcIdentification, TremorAndSpeedVariationStayWithinTheirEffectiveNoiseBoun
 }
 
 TEST(ArcIdentification, RandomArcCampaign) {
-  // 1000 random arcs: centre in a 1 m box, R in [0.15, 0.5] m, any plane, span in [1.0, 2.5] rad, wobble in
-  // [0.05, 0.15] rad, speed variation in [0, 0.5], 50 Hz; white noise σ uniform in [0.2 mm, σ_max] with σ_max the
-  // least of 3 mm, R·wobble/20 (the off-plane spread stays above 3σ, else the teaching is refused as planar) and the
-  // half-arc's sagitta / 10 (else it is refused as collinear). Tolerance as above (5 std + 2σ²/R) on the centre and
-  // R; the largest ratio error / std is printed.
+  // 1000 random arcs (200 under the sanitizers): centre in a 1 m box, R in [0.15, 0.5] m, any plane, span in [1.0, 2.5]
+  // rad, wobble in [0.05, 0.15] rad, speed variation in [0, 0.5], 50 Hz; white noise σ uniform in [0.2 mm, σ_max] with
+  // σ_max the least of 3 mm, R·wobble/20 (the off-plane spread stays above 3σ, else the teaching is refused as planar)
+  // and the half-arc's sagitta / 10 (else it is refused as collinear). Tolerance as above (5 std + 2σ²/R) on the centre
+  // and R; the largest ratio error / std is printed.
   Rng rng(2026);
+#if defined(__SANITIZE_ADDRESS__)
+  const int trials = 200;  // sanitizers: 1000 took 17.7 s (2.1 s in Release, which runs all 1000)
+#else
+  const int trials = 1000;
+#endif
   int ok = 0;
   double worst = 0.0;
-  for (int trial = 0; trial < 1000; ++trial) {
+  for (int trial = 0; trial < trials; ++trial) {
     TeachingSimulation s;
     s.B_t_S = Vec3(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(0.0, 1.0));
     s.radius_m = rng.uniform(0.15, 0.5);
@@ -169,7 +174,8 @@ TEST(ArcIdentification, RandomArcCampaign) {
     EXPECT_TRUE(good) << "trial " << trial;
     ok += good;
   }
-  std::printf("random arcs: %d of 1000 within 5 std + 2 sigma^2/R; largest (error - bias) / std %.2f\n", ok, worst);
+  std::printf("random arcs: %d of %d within 5 std + 2 sigma^2/R; largest (error - bias) / std %.2f\n", ok, trials,
+              worst);
 }
 
 TEST(ArcIdentification, Eq7AsPrintedIsTheLinearFit) {

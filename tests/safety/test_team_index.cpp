@@ -174,7 +174,12 @@ TEST(TeamIndexIntegrals, GaussLegendreErrorWithinTheStatedBound) {
   const TeamSafetyIndex idx = make_index();
   Rng rng(11);
   double eF = 0, e1 = 0, e2 = 0;
-  for (int k = 0; k < 300; ++k) {
+#if defined(__SANITIZE_ADDRESS__)
+  const int cases = 60;  // sanitizers: 300 took 14.0 s (1.1 s in Release, which runs all 300)
+#else
+  const int cases = 300;
+#endif
+  for (int k = 0; k < cases; ++k) {
     const HumanPoint h = human_at(rand_vec(rng, -1, 1), rng.uniform(0, 1) * rand_dir(rng), rand_vec(rng, -1, 1));
     const LinkSegment s = random_segment(rng, h, 0.1, 1.5, 1.0);
     const SegmentIndex got = idx.segment(s, h);

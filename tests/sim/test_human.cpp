@@ -961,12 +961,18 @@ TEST(Human, PickPlaceRelativeToAMovedObject) {
 }
 
 // Random scripts of walks, reaches (some out of reach) and stands for random avatars: always finite, always
-// finished, never over 2 m/s at the pelvis or either hand (checked with 300 scripts once; 24 kept for speed).
+// finished, never over 2 m/s at the pelvis or either hand (checked with 300 scripts once; 24 kept for speed, 6 under
+// the sanitizers).
 TEST(Human, RandomScriptsKeepTheSpeedCap) {
   Rng rng(2024);
   io::Scenario sc;
   double worst_all = 0;
-  for (int trial = 0; trial < 24; ++trial) {
+#if defined(__SANITIZE_ADDRESS__)
+  const int trials = 6;  // sanitizers: 24 took 15.0 s (1.2 s in Release, which runs all 24)
+#else
+  const int trials = 24;
+#endif
+  for (int trial = 0; trial < trials; ++trial) {
     io::HumanSpec spec = make_spec(Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 0), rng.uniform(-kPi, kPi));
     spec.avatar.height = rng.uniform(1.5, 1.95);
     spec.avatar.shoulder_width = rng.uniform(0.21, 0.26) * spec.avatar.height;
