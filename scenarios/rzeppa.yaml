@@ -77,22 +77,22 @@ human:
   avatar: {glove_albedo: 0.95}
   randomize: {at_jitter: 0.2, duration_jitter: 0.1, skip_probability: 0.0, shuffle_items: false}
   script:
-    - {action: wait_still, object: rig, distance: 0.002, duration: 8.0, timeout: 200}   # longer than a pivot (the flange still, turning)
+    - {action: wait_still, object: rig, distance: 0.002, duration: 1.5, timeout: 200}   # the cage stands open
     - {action: insert_ball, object: ball2, target: [-0.422, -0.467, 1.105], speed: 0.6}
     - {action: reach, target: [-0.80, -0.80, 1.0], speed: 0.8}
-    - {action: wait_still, object: rig, distance: 0.002, duration: 8.0, timeout: 200}   # longer than a pivot (the flange still, turning)
+    - {action: wait_still, object: rig, distance: 0.002, duration: 1.5, timeout: 200}   # the cage stands open
     - {action: insert_ball, object: ball3, target: [-0.422, -0.467, 1.105], speed: 0.6}
     - {action: reach, target: [-0.80, -0.80, 1.0], speed: 0.8}
-    - {action: wait_still, object: rig, distance: 0.002, duration: 8.0, timeout: 200}   # longer than a pivot (the flange still, turning)
+    - {action: wait_still, object: rig, distance: 0.002, duration: 1.5, timeout: 200}   # the cage stands open
     - {action: insert_ball, object: ball4, target: [-0.422, -0.467, 1.105], speed: 0.6}
     - {action: reach, target: [-0.80, -0.80, 1.0], speed: 0.8}
-    - {action: wait_still, object: rig, distance: 0.002, duration: 8.0, timeout: 200}   # longer than a pivot (the flange still, turning)
+    - {action: wait_still, object: rig, distance: 0.002, duration: 1.5, timeout: 200}   # the cage stands open
     - {action: insert_ball, object: ball5, target: [-0.422, -0.467, 1.105], speed: 0.6}
     - {action: reach, target: [-0.80, -0.80, 1.0], speed: 0.8}
-    - {action: wait_still, object: rig, distance: 0.002, duration: 8.0, timeout: 200}   # longer than a pivot (the flange still, turning)
+    - {action: wait_still, object: rig, distance: 0.002, duration: 1.5, timeout: 200}   # the cage stands open
     - {action: insert_ball, object: ball6, target: [-0.422, -0.467, 1.105], speed: 0.6}
     - {action: reach, target: [-0.80, -0.80, 1.0], speed: 0.8}
-    - {action: wait_still, object: rig, distance: 0.002, duration: 8.0, timeout: 200}   # the spare, if one fell
+    - {action: wait_still, object: rig, distance: 0.002, duration: 1.5, timeout: 200}   # the spare, if one fell
     - {action: insert_ball, object: ball7, target: [-0.422, -0.467, 1.105], speed: 0.6}
     - {action: reach, target: [-0.80, -0.80, 1.0], speed: 0.8}
 

@@ -194,7 +194,7 @@ if(TARGET cellmate_io AND CELLMATE_REPORT_FRONTEND AND NOT CELLMATE_SANITIZE)
   add_test(NAME report.browser
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/run.sh $<TARGET_FILE:cellmate>
                    ${CMAKE_SOURCE_DIR}/scenarios/demo.yaml ${CMAKE_CURRENT_BINARY_DIR}/report_browser
-                   ${CMAKE_SOURCE_DIR}/scenarios/box_filling.yaml)
+                   ${CMAKE_SOURCE_DIR}/scenarios/box_filling.yaml ${CMAKE_SOURCE_DIR}/scenarios/rzeppa.yaml)
   set_tests_properties(report.browser PROPERTIES TIMEOUT 600 LABELS browser)
 endif()
 

@@ -465,7 +465,59 @@ Status RzeppaAssemblyCell::build_run(const JointVector& q_start) {
   seq_.emplace(std::move(*seq));
   adm_->set_support_pose(plan_->arc.B_T_S);
   adm_->reset();
+  make_fig6_panels();
   return {};
+}
+
+// Seed 004 Fig. 6 as two report panels (kind "xy", hal::PanelView): left, the taught points and the identified arc in
+// the identified plane (F_S's y, z; X is the normal), with I, P, O, C; right, the waypoints' joints as a fraction of
+// their ranges (0 and 1: the limits), which the replay must stay inside (§5.3).
+void RzeppaAssemblyCell::make_fig6_panels() {
+  const planning::ArcIdentification& a = plan_->arc;
+  const Iso3 S_T_B = a.B_T_S.inverse();
+  std::string js;
+  char b[96];
+  const auto pt = [&](const Vec3& B_p, bool first) {
+    const Vec3 q = S_T_B * B_p;
+    std::snprintf(b, sizeof b, "%s[%.4f,%.4f]", first ? "" : ",", q.y(), q.z());
+    js += b;
+  };
+  std::snprintf(b, sizeof b, "R %.4f m, plane RMS %.2f mm", a.radius_m, a.plane_rms_m * 1e3);
+  js = "{\"id\": \"fig6_arc\", \"kind\": \"xy\", \"title\": \"identified arc and taught points in the arc's plane "
+       "(seed 004 Fig. 6 left; ";
+  js += b;
+  js += ")\", \"x_label\": \"y_S (m)\", \"y_label\": \"z_S (m)\", \"equal\": true, \"series\": [";
+  js += "{\"name\": \"taught points\", \"style\": \"points\", \"color\": \"#9e9e9e\", \"points\": [";
+  const std::size_t m = stored_.B_t_E.size(), every = std::max<std::size_t>(1, m / 1500);
+  for (std::size_t i = 0; i < m; i += every) pt(stored_.B_t_E[i], i == 0);
+  js += "]}, {\"name\": \"identified arc O-C\", \"style\": \"line\", \"color\": \"#1565c0\", \"points\": [";
+  for (int k = 0; k <= 200; ++k) pt(planning::arc_point(a, a.psi_open + a.amplitude_rad() * k / 200.0), k == 0);
+  js +=
+      "]}, {\"name\": \"S, I, P, O, C\", \"style\": \"marks\", \"color\": \"#c62828\", \"labels\": [\"S\", \"I\", "
+      "\"P\", \"O\", \"C\"], \"points\": [";
+  pt(a.B_t_S, true), pt(a.B_t_I, false), pt(a.B_t_P, false), pt(planning::arc_point(a, a.psi_open), false),
+      pt(planning::arc_point(a, a.psi_close), false);
+  js += "]}]}";
+  fig6_arc_json_ = std::move(js);
+
+  const JointVector lo = model_.lower_limits(), hi = model_.upper_limits();
+  js = "{\"id\": \"fig6_joints\", \"kind\": \"xy\", \"title\": \"the nominal trajectory's joints within their limits "
+       "(seed 004 Fig. 6 right)\", \"x_label\": \"waypoint\", \"y_label\": \"(q - q_min) / (q_max - q_min)\", "
+       "\"y_range\": [0, 1], \"series\": [";
+  const std::size_t w = waypoints_.size(), step = std::max<std::size_t>(1, w / 600);
+  for (int j = 0; j < model_.dof(); ++j) {
+    std::snprintf(b, sizeof b, "%s{\"name\": \"q%d\", \"style\": \"line\", \"points\": [", j ? ", " : "", j + 1);
+    js += b;
+    for (std::size_t i = 0; i < w; i += step) {
+      const double f = (waypoints_[i][j] - lo[j]) / (hi[j] - lo[j]);
+      std::snprintf(b, sizeof b, "%s[%zu,%.4f]", i ? "," : "", i, f);
+      js += b;
+    }
+    js += "]}";
+  }
+  js += "]}";
+  fig6_joints_json_ = std::move(js);
+  ++fig6_version_;
 }
 
 // ---- start / step ---------------------------------------------------------------------------------------------
@@ -815,6 +867,12 @@ void RzeppaAssemblyCell::run_cycle(const hal::CellInputs&, hal::CellOutputs& out
       jump_at_ = jump_to_ = -1;
     }
     q_next = sout_.q_ref;
+    // The sequencer never leaves O by itself (L209): its test uses this cycle's Δq, the insert test above the last
+    // cycle's, and once (seed 1, ball V) it passed O into the closing between the two.
+    if (phase_ == RzeppaPhase::kOpen && seg.phase == RzeppaPhase::kOpen && seq_->index() > seg.end - 1) {
+      seq_->jump_to(seg.end - 1);
+      q_next = waypoints_[std::size_t(seg.end - 1)] + dq_corr_;
+    }
     if (sout_.finished) {
       set_phase(RzeppaPhase::kDone, out, t);
       out.emit(hal::EventKind::kTaskState, "assembly complete: %d balls in %.1f s", balls_, t - assembly_start_);
@@ -849,6 +907,10 @@ void RzeppaAssemblyCell::publish(hal::CellOutputs& out, double t) noexcept {
                 dj(0), dj(1), dj(2), dj(3), dj(4), dj(5), dj(6));
   out.telemetry.panels[0] = {std::string_view(wrench_json_.data()), panel_version_};
   out.telemetry.panels[1] = {std::string_view(dq_json_.data()), panel_version_};
+  if (fig6_version_ > 0) {  // once per plan: the recorder logs a version once
+    out.telemetry.panels[2] = {std::string_view(fig6_arc_json_), fig6_version_};
+    out.telemetry.panels[3] = {std::string_view(fig6_joints_json_), fig6_version_};
+  }
   if (truth_) (void)truth_(truth_now_);
 }
 

@@ -243,6 +243,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   };
   explicit RzeppaAssemblyCell(const robot::RobotModel& m, const robot::RobotModel& dyn) : model_(m), dyn_(dyn) {}
   Status build_run(const JointVector& q_start);  // plan + waypoints + sequencer (allocates)
+  void make_fig6_panels();                       // seed 004 Fig. 6 as two report panels (allocates)
   void control_cycle(const hal::CellInputs& in, hal::CellOutputs& out, double t) noexcept;
   void teach_cycle(hal::CellOutputs& out, double t) noexcept;
   void run_cycle(const hal::CellInputs& in, hal::CellOutputs& out, double t) noexcept;
@@ -311,6 +312,8 @@ class RzeppaAssemblyCell final : public hal::Cell {
   RzeppaTruth truth_now_;
   // panels
   std::array<char, 512> wrench_json_{}, dq_json_{};
+  std::string fig6_arc_json_, fig6_joints_json_;  // built with the plan (make_fig6_panels)
+  std::uint64_t fig6_version_ = 0;
   std::uint64_t panel_version_ = 0;
   double next_panel_ = 0.0;
 };

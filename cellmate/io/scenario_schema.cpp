@@ -383,7 +383,7 @@ std::vector<SectionSpec> build() {
        key("angle", "number", "rad", num(ac.angle), "rotate_box: rotation about z"),
        key("distance", "number >= 0", "m", num(ac.distance),
            "hand_near: distance kept from the object; wait_clear: the clearance every robot link must keep; "
-           "wait_still: how far the object may move over `duration`"),
+           "wait_still: how far the object may move (its origin, and its turn at 0.1 m from it) over `duration`"),
        key("timeout", "number > 0", "s", "", "wait_clear, wait_still: give up waiting after this long"),
        only("guide", key("from", "number", "rad", num(ac.from), "one end of the sweep of the cage angle ψ")),
        only("guide", key("to", "number > from", "rad", num(ac.to), "the other end")),
@@ -467,8 +467,9 @@ const std::vector<ActionTypeSpec>& action_type_specs() {
        "wait until every robot link keeps `distance` from `object` or `target` (exactly one), or `timeout` passes"},
       {"wait_still",
        {"object", "distance", "timeout"},
-       "arms stowed, wait until `object`'s origin moved less than `distance` over the last `duration` s (default 1), "
-       "or `timeout` passes"},
+       "arms stowed, wait until `object`'s origin moved less than `distance` and it turned less than `distance` / 0.1 "
+       "m "
+       "rad over the last `duration` s (default 1), or `timeout` passes"},
       {"guide",
        {"object"},
        "hand-guide the rzeppa_rig `object`'s housing along its true arc: ψ 0 → from, `passes` × between from and "

@@ -1675,9 +1675,12 @@ void HumanBehaviour::poll_wait(double t, const mjData* d) {
   }
 }
 
-// wait_still: samples the object's origin and ends the phase once every sample of the last `duration` s lies within
-// `distance` of the newest, the wait having lasted that long; or at the timeout.
+// wait_still: samples the object's pose and ends the phase once, over the last `duration` s, no sample's origin lies
+// farther than `distance` from the newest and no sample's orientation differs from it by more than `distance` at
+// kStillLever_m from the origin (an object turning in place — a cage pivoting about its flange — is not still), the
+// wait having lasted that long; or at the timeout.
 void HumanBehaviour::poll_still(double t, const mjData* d) {
+  constexpr double kStillLever_m = 0.1;  // a hand's width: a turn by angle a moves such a point by a * 0.1 m
   const auto i = static_cast<std::size_t>(current_);
   const io::HumanAction& a = spec_.script[i];
   const double window = timeline_[i].duration_s > 0 ? timeline_[i].duration_s : 1.0;
@@ -1686,8 +1689,9 @@ void HumanBehaviour::poll_still(double t, const mjData* d) {
   char what[96];
   if (t + 1e-12 >= still_next_t_) {
     const Vec3 p = object_pos(action_object_[i], d);
+    const Quat q(object_rot(action_object_[i], d));
     still_head_ = (still_head_ + 1) % kStillRing;
-    still_ring_[static_cast<std::size_t>(still_head_)] = {t, p.x(), p.y(), p.z()};
+    still_ring_[static_cast<std::size_t>(still_head_)] = {t, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()};
     still_n_ = std::min(still_n_ + 1, kStillRing);
     still_next_t_ = t + period;
     if (t - cur_.t0 >= window) {
@@ -1695,7 +1699,8 @@ void HumanBehaviour::poll_still(double t, const mjData* d) {
       for (int k = 0; k < still_n_; ++k) {
         const auto& smp = still_ring_[static_cast<std::size_t>((still_head_ - k + kStillRing) % kStillRing)];
         if (smp[0] < t - window - 1e-9) break;
-        worst = std::max(worst, (Vec3(smp[1], smp[2], smp[3]) - p).norm());
+        const double turn = Quat(smp[4], smp[5], smp[6], smp[7]).angularDistance(q);
+        worst = std::max({worst, (Vec3(smp[1], smp[2], smp[3]) - p).norm(), turn * kStillLever_m});
       }
       if (worst < a.distance && t <= te) {
         cur_.dur = t - cur_.t0;

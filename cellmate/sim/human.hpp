@@ -487,7 +487,7 @@ class HumanBehaviour {
   double wait_distance_ = std::numeric_limits<double>::quiet_NaN();
   // wait_still: samples (t, x, y, z) of the watched origin in a ring.
   static constexpr int kStillRing = 256;
-  std::array<std::array<double, 4>, kStillRing> still_ring_{};
+  std::array<std::array<double, 8>, kStillRing> still_ring_{};  // t, origin, orientation (w x y z)
   int still_n_ = 0, still_head_ = 0;
   double still_next_t_ = 0.0;
   int still_timeouts_ = 0;

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # rzeppa.sh — scenario test of seed 004's Rzeppa joint assembly (ctest scenario.rzeppa): scenarios/rzeppa.yaml (cell
 # rzeppa_assembly, the LWR IV in position mode, the simulated rig of cellmate/sim/rzeppa_rig.hpp) at seed 1, ~180 s
-# simulated (~40 s wall in Release). From DIR/summary.json:
+# simulated at most (~40 s wall in Release). From DIR/summary.json:
 #   - the assembly completed: five balls inserted as the camera saw them (the hand came and went, L375) and five
 #     captured by the rig (the ground truth), the cage closed five times with tau_2b (eq. (23));
 #   - the TCP never above 0.25 m/s (requirement 4, L114), measured every cycle;
 #   - the identified arc against the rig's truth: R within 1 mm, S within 1 mm, the plane within 0.05 rad;
 #   - no command refused; the admittance's correction of the order of Fig. 11's 0.02 rad (< 0.05 rad).
-# Measured at seed 1 (docs/rzeppa_assembly.md): 175.5 s, 5 balls, peak TCP 0.162 m/s, max |f_y| 78.5 N, 3 brief
+# Measured at seed 1 (docs/rzeppa_assembly.md): 140.4 s, 5 balls, peak TCP 0.162 m/s, max |f_y| 83.0 N, 4 brief
 # tau_s stops at the starts of the openings.
 #   bash rzeppa.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"

@@ -2,7 +2,7 @@
 # rzeppa_jam.sh — seed 004's second experiment (L467–469) in the simulator (ctest scenario.rzeppa_jam, campaign):
 # scenarios/rzeppa_jam.yaml — ball III jams the cage; tau_s (eq. (24)) stops the arm; the operator's hand at the joint
 # frees it; the arm resumes only once the wrench is back and the hand has left (L375), and the assembly completes.
-# Measured at seed 1: jammed at 62.7 s, stopped 64.7 s (m_x −25.2 N m), freed 80.1 s, resumed 83.6 s, 191.5 s in all.
+# Measured at seed 1: jammed at 48.6 s, stopped 50.5 s (m_x −25.0 N m), freed 66.0 s, resumed 69.5 s, 159.5 s in all.
 #   bash rzeppa_jam.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"
 lib_init rzeppa_jam "$@"

@@ -5,7 +5,7 @@
 # millimetres of the true arc, and the stiff arm follows it (docs/rzeppa_assembly.md, "No blockage without the
 # admittance"). This test records that finding: the assembly completes, no tau_s stop, the largest support-frame
 # force below tau_s — if a change to the rig or the plan makes the blockage appear, it fails and says so.
-# Measured at seed 1: 210.7 s, 5 balls, max |f_y| 31.7 N, 0 stops (with the admittance: 78.5 N, 3 stops).
+# Measured at seed 1: 176.0 s, 5 balls, max |f_y| 31.7 N, 0 stops (with the admittance: 83.0 N, 4 stops).
 #   bash rzeppa_no_admittance.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"
 lib_init rzeppa_no_admittance "$@"

@@ -7,10 +7,11 @@
 //   - position, external force and stiffness plots have one series per axis (x, y, z; seed 000 Fig. 9/10)
 //     and the task-state bands exist when the log has task states;
 //   - "Placing iterations": one drawn grid per iteration in the data, the goal's green on it, a click moves the
-//     page's time to the iteration's; "Comparison": one row per row in the data, one column per run;
+//     page's time to the iteration's; "Comparison": one row per row in the data, one column per run; every "xy"
+//     cell panel (seed 004 Fig. 6) drawn with its points;
 // and saves a screenshot next to the report.
 //   node check_report.mjs REPORT.html SCREENSHOT.png [min_plots] [require]
-// require: comma-separated sections that must be present ("iterations", "comparison").
+// require: comma-separated sections that must be present ("iterations", "comparison", "xy").
 import { chromium } from 'playwright-core';
 
 const [report, shot, minPlotsArg, requireArg] = process.argv.slice(2);
@@ -129,6 +130,20 @@ try {
     const tNow = await page.evaluate(() => window.cellmateReport.time);
     if (!(Math.abs(tNow - its.t[last]) < 1e-6)) fail(`clicking iteration ${last + 1} set the time to ${tNow}, not ${its.t[last]}`);
   }
+
+  // Cell figures of kind "xy" (seed 004 Fig. 6): every one logged has a canvas with its points drawn.
+  const xy = await page.evaluate(() => {
+    const d = window.cellmateReport.data;
+    const ids = [...new Set((d.panels || []).filter((p) => p.panel.kind === 'xy').map((p) => p.panel.id))];
+    const drawn = ids.filter((id) => {
+      const c = document.querySelector(`.cell-panel[data-panel="${id}"] canvas.xy-panel`);
+      return c && c.width > 0 && Number(c.dataset.points) > 0;
+    });
+    return { ids, drawn };
+  });
+  if (required.has('xy') && !xy.ids.length) fail('the log has no xy panel');
+  if (xy.drawn.length !== xy.ids.length)
+    fail(`xy panels drawn ${xy.drawn.length} of ${xy.ids.length} (${xy.ids.filter((i) => !xy.drawn.includes(i))})`);
 
   // Comparison of runs.
   const cmp = await page.evaluate(() => {

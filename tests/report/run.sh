@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # run.sh — the report.browser test: a short demo run with cellmate, its report.html opened in headless Chromium.
-#   bash run.sh <path/to/cellmate> <scenario.yaml> <workdir> [<box_filling.yaml>]
+#   bash run.sh <path/to/cellmate> <scenario.yaml> <workdir> [<box_filling.yaml> [<rzeppa.yaml>]]
 # With the box_filling scenario, also a run long enough for its first placing iteration (the overlay comes at
-# about 10 s), its page remade with --compare against the first run: iteration panels and the comparison.
+# about 10 s), its page remade with --compare against the first run: iteration panels and the comparison. With the
+# rzeppa scenario, a 2 s run whose page has the cell's "xy" figures (seed 004 Fig. 6) and safety marks.
 # playwright-core is installed with `npm ci` (package-lock.json) into <workdir>, never into the source tree; the
 # browser is Debian's chromium (scripts/setup.sh installs it), never one playwright downloads.
 set -euo pipefail
@@ -10,6 +11,7 @@ cellmate=$1
 scenario=$2
 work=$3
 box_scenario=${4:-}
+xy_scenario=${5:-}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 for tool in node npm; do
@@ -40,4 +42,13 @@ if [ -n "$box_scenario" ]; then
   "$cellmate" run "$box_scenario" --out "$work/box" --duration 11 --quiet --no-report
   "$cellmate" report "$work/box" --compare "$work/run" >/dev/null
   node "$work/check_report.mjs" "$work/box/report.html" "$work/report_screenshot_box.png" 3 iterations,comparison
+fi
+
+if [ -n "$xy_scenario" ]; then
+  rm -rf "$work/xy"
+  # 2 s of a 140 s assembly: the run reports the cell could not do its job (exit 3) and still writes its report.
+  rc=0
+  "$cellmate" run "$xy_scenario" --out "$work/xy" --duration 2 --quiet 2>/dev/null || rc=$?
+  [ "$rc" -eq 0 ] || [ "$rc" -eq 3 ] || { echo "report.browser: FAIL: cellmate run $xy_scenario exited $rc" >&2; exit 1; }
+  node "$work/check_report.mjs" "$work/xy/report.html" "$work/report_screenshot_xy.png" 3 xy
 fi

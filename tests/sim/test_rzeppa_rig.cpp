@@ -1,7 +1,7 @@
 // The Rzeppa rig (cellmate/sim/rzeppa_rig.hpp) and the scenario keys it came with: schema checks, the engagement
 // statics against k (|d| − c), the stops and the jam's moments, the LWR's position servo with gravity compensation
-// and what its tau_J carries, ball capture and drop, wait_still, the guiding hand, determinism and pre_step's
-// allocations. Every tolerance is stated where it is checked.
+// and what its tau_J carries, ball capture and drop, wait_still (a housing turning in place is not still), the guiding
+// hand, determinism and pre_step's allocations. Every tolerance is stated where it is checked.
 #include <mujoco/mujoco.h>
 
 #include <charconv>
@@ -489,6 +489,64 @@ TEST(RzeppaRig, WaitStillEndsWhenTheObjectStopsAndTimesOutOtherwise) {
       EXPECT_GE(h->action_end(0) - h->action_start(0), 0.5);
     } else {
       EXPECT_EQ(h->still_timeouts(), 1);  // carried along at 0.1 m/s: 5 cm per 0.5 s
+      EXPECT_NEAR(h->action_end(0) - h->action_start(0), 2.5, 0.01);
+    }
+  }
+}
+
+/// Position mode: q0 with the last joint turning at `rate` rad/s (the housing turns about the flange axis, its origin
+/// at the flange stays put — a pivot, step 2(d)).
+class TurnLastJoint final : public hal::Cell {
+ public:
+  explicit TurnLastJoint(double rate) : rate_(rate) {}
+  void start(const hal::CellInputs&, hal::CellOutputs& out) override {
+    out.commands.resize(1);
+    out.commands[0].mode = hal::CommandMode::kPosition;
+    out.commands[0].q_d = q0();
+  }
+  void step(const hal::CellInputs& in, hal::CellOutputs& out) noexcept override {
+    out.commands[0].q_d = q0();
+    out.commands[0].q_d[6] += rate_ * in.time_s;
+  }
+  std::vector<Metric> metrics() const override { return {}; }
+
+ private:
+  double rate_;
+};
+
+TEST(RzeppaRig, WaitStillSeesTheHousingTurnInPlace) {
+  // wait_still's orientation test (docs/rzeppa_rig.md): the housing turning about the flange at 0.3 rad/s moves a point
+  // 0.1 m from its origin 15 mm per 0.5 s, so the 2 mm wait times out, while its origin (on the axis) moves < 2 mm;
+  // standing, the wait ends after its 0.5 s.
+  for (const double rate : {0.0, 0.3}) {
+    const std::string human =
+        "sensors:\n  - {id: joints, kind: joint_state, robot: lwr, rate: 1000}\n"
+        "human:\n  start: {xyz: [1.2, 1.2, 0], rpy: [0, 0, 0]}\n  randomize: false\n  script:\n"
+        "    - {action: wait_still, object: rig, distance: 0.002, duration: 0.5, timeout: 2.5}\n";
+    auto sim = Simulation::create(load(scenario_text(support_at(0.0), "", human, 3.0)));
+    ASSERT_TRUE(sim.ok()) << sim.error().message;
+    TurnLastJoint cell(rate);
+    (*sim)->attach(&cell);
+    const robot::RobotModel m =
+        robot::builtin_robot("lwr4")->with_base(pose_from_xyz_rpy(Vec3(0, 0, 0.7), Vec3::Zero()));
+    const Iso3 F0 = robot::tool_pose(m, q0());
+    double origin_moved = 0.0, turned = 0.0;
+    for (int k = 0; k < 2800 && (*sim)->step(); ++k) {
+      const JointVector& q = (*sim)->inputs().robots[0].q;
+      ASSERT_EQ(q.size(), 7);
+      const Iso3 F = robot::tool_pose(m, q);  // the flange, where the housing body's origin is
+      origin_moved = std::max(origin_moved, (F.translation() - F0.translation()).norm());
+      turned = std::max(turned, Eigen::AngleAxisd(F0.linear().transpose() * F.linear()).angle());
+    }
+    const HumanBehaviour* h = (*sim)->human();
+    ASSERT_TRUE(h->finished());
+    if (rate == 0.0) {
+      EXPECT_EQ(h->still_timeouts(), 0);
+      EXPECT_LT(h->action_end(0) - h->action_start(0), 1.5);
+    } else {
+      EXPECT_LT(origin_moved, 0.002) << "the housing's origin must stay put for this test to mean anything";
+      EXPECT_GT(turned, 0.5);
+      EXPECT_EQ(h->still_timeouts(), 1);
       EXPECT_NEAR(h->action_end(0) - h->action_start(0), 2.5, 0.01);
     }
   }

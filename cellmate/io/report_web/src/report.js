@@ -111,6 +111,15 @@ function bandsLegend() {
     item.appendChild(document.createTextNode(state));
     box.appendChild(item);
   }
+  if ((data.events || []).some((e) => e.kind === 'safety')) {
+    const item = el('span');
+    const sw = el('span', { class: 'sw' });
+    sw.style.background = '#c62828';
+    sw.style.width = '2px';
+    item.appendChild(sw);
+    item.appendChild(document.createTextNode('safety event (stop, resume, vision stop)'));
+    box.appendChild(item);
+  }
 }
 
 function stateAt(t) {
@@ -123,6 +132,7 @@ function stateAt(t) {
 const axisColor = ['#d32f2f', '#388e3c', '#1976d2'];
 const otherColors = ['#6d4c41', '#7b1fa2', '#00838f', '#f9a825', '#5d4037', '#c2185b', '#455a64', '#827717'];
 
+const safetyEvents = (data.events || []).filter((e) => e.kind === 'safety');
 function bandsPlugin() {
   return {
     hooks: {
@@ -139,6 +149,18 @@ function bandsPlugin() {
             const l = Math.max(x0, u.bbox.left);
             const r = Math.min(x1, u.bbox.left + u.bbox.width);
             ctx.fillRect(l, top, r - l, height);
+          }
+          // Safety events (stops, resumes, vision stops: seed 004 Fig. 10's marks) as thin red lines with a tick.
+          ctx.strokeStyle = ctx.fillStyle = '#c62828a0';
+          ctx.lineWidth = 1;
+          for (const e of safetyEvents) {
+            const x = u.valToPos(e.t, 'x', true);
+            if (x < u.bbox.left || x > u.bbox.left + u.bbox.width) continue;
+            ctx.beginPath();
+            ctx.moveTo(x, top);
+            ctx.lineTo(x, top + height);
+            ctx.stroke();
+            ctx.fillRect(x - 2, top, 4, 6);
           }
           ctx.restore();
         },
@@ -392,7 +414,7 @@ function cellPanels() {
   for (const id of panelIds) {
     const first = panels.find((p) => p.panel.id === id).panel;
     if (first.kind === 'grid_overlay') continue;
-    const div = el('div', { class: 'cell-panel', 'data-panel': id });
+    const div = el('div', { class: 'cell-panel', 'data-panel': id, 'data-kind': first.kind || '' });
     div.appendChild(el('h3', {}, first.title || id));
     div.appendChild(el('div', { class: 'body' }));
     box.appendChild(div);
@@ -401,7 +423,8 @@ function cellPanels() {
 }
 function drawPanels(t) {
   for (const [id, div] of panelBoxes) {
-    const p = panelAt(id, t);
+    // A figure a cell draws once (kind "xy", e.g. its plan) stays in view before its time, with its time in the title.
+    const p = panelAt(id, t) || (div.dataset.kind === 'xy' ? panels.find((x) => x.panel.id === id) : null);
     if (panelShown.get(id) === p) continue;
     panelShown.set(id, p);
     const body = div.querySelector('.body');
@@ -418,8 +441,143 @@ function drawPanels(t) {
         q.columns || [],
         (q.rows || []).map((r) => ({ cells: r.map((c) => (typeof c === 'number' ? Number(c.toPrecision(6)) : c)) })),
       );
+    else if (q.kind === 'xy') drawXY(body, q);
     else body.textContent = JSON.stringify(q);
   }
+}
+// An "xy" panel (hal::PanelView): series of points, lines or labelled marks on one canvas, with ticks and a legend;
+// `equal` keeps one metre a metre on both axes, `y_range` fixes the y axis (e.g. [0, 1] drawn as limits).
+const xyPalette = ['#1565c0', '#2e7d32', '#c62828', '#6a1b9a', '#ef6c00', '#00838f', '#5d4037', '#455a64'];
+function niceTicks(lo, hi, n = 5) {
+  const span = hi - lo || 1;
+  const raw = span / n;
+  const mag = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw) || raw;
+  const ticks = [];
+  for (let k = Math.ceil(lo / step); k * step <= hi + 1e-12; ++k) ticks.push(Number((k * step).toPrecision(10)) || 0);
+  return ticks;
+}
+function drawXY(body, q) {
+  const series = q.series || [];
+  const W = Math.max(320, Math.min(600, body.clientWidth || 600));
+  const H = Math.round(W * 0.62);
+  const m = { l: 60, r: 12, t: 10, b: 42 };
+  const canvas = el('canvas', { class: 'xy-panel', 'data-points': '0' });
+  const dpr = window.devicePixelRatio || 1;
+  canvas.width = W * dpr;
+  canvas.height = H * dpr;
+  canvas.style.width = `${W}px`;
+  canvas.style.height = `${H}px`;
+  body.appendChild(canvas);
+  const ctx = canvas.getContext('2d');
+  ctx.scale(dpr, dpr);
+  let x0 = Infinity;
+  let x1 = -Infinity;
+  let y0 = Infinity;
+  let y1 = -Infinity;
+  let count = 0;
+  for (const s of series)
+    for (const [x, y] of s.points || []) {
+      if (!Number.isFinite(x) || !Number.isFinite(y)) continue;
+      x0 = Math.min(x0, x);
+      x1 = Math.max(x1, x);
+      y0 = Math.min(y0, y);
+      y1 = Math.max(y1, y);
+      ++count;
+    }
+  canvas.dataset.points = String(count);
+  if (!count) return;
+  if (q.y_range) [y0, y1] = [Math.min(y0, q.y_range[0]), Math.max(y1, q.y_range[1])];
+  const padX = (x1 - x0) * 0.05 || 0.5;
+  const padY = (y1 - y0) * 0.05 || 0.5;
+  x0 -= padX;
+  x1 += padX;
+  y0 -= padY;
+  y1 += padY;
+  const pw = W - m.l - m.r;
+  const ph = H - m.t - m.b;
+  if (q.equal) {
+    // one unit the same length on both axes: widen the axis that is too short
+    const k = Math.max((x1 - x0) / pw, (y1 - y0) / ph);
+    const cx = (x0 + x1) / 2;
+    const cy = (y0 + y1) / 2;
+    [x0, x1, y0, y1] = [cx - (k * pw) / 2, cx + (k * pw) / 2, cy - (k * ph) / 2, cy + (k * ph) / 2];
+  }
+  const X = (x) => m.l + ((x - x0) / (x1 - x0)) * pw;
+  const Y = (y) => m.t + (1 - (y - y0) / (y1 - y0)) * ph;
+  ctx.font = '11px sans-serif';
+  ctx.strokeStyle = '#ddd';
+  ctx.fillStyle = '#444';
+  ctx.lineWidth = 1;
+  ctx.textAlign = 'center';
+  for (const v of niceTicks(x0, x1)) {
+    ctx.beginPath();
+    ctx.moveTo(X(v), m.t);
+    ctx.lineTo(X(v), m.t + ph);
+    ctx.stroke();
+    ctx.fillText(String(v), X(v), m.t + ph + 14);
+  }
+  ctx.textAlign = 'right';
+  for (const v of niceTicks(y0, y1)) {
+    ctx.beginPath();
+    ctx.moveTo(m.l, Y(v));
+    ctx.lineTo(m.l + pw, Y(v));
+    ctx.stroke();
+    ctx.fillText(String(v), m.l - 4, Y(v) + 4);
+  }
+  if (q.y_range) {
+    ctx.save();
+    ctx.strokeStyle = '#c62828';
+    ctx.setLineDash([6, 4]);
+    for (const v of q.y_range) {
+      ctx.beginPath();
+      ctx.moveTo(m.l, Y(v));
+      ctx.lineTo(m.l + pw, Y(v));
+      ctx.stroke();
+    }
+    ctx.restore();
+  }
+  ctx.strokeStyle = '#888';
+  ctx.strokeRect(m.l, m.t, pw, ph);
+  ctx.textAlign = 'center';
+  ctx.fillText(q.x_label || '', m.l + pw / 2, H - 8);
+  ctx.save();
+  ctx.translate(14, m.t + ph / 2);
+  ctx.rotate(-Math.PI / 2);
+  ctx.fillText(q.y_label || '', 0, 0);
+  ctx.restore();
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(m.l, m.t, pw, ph);
+  ctx.clip();
+  const legend = el('div', { class: 'legend' });
+  series.forEach((s, i) => {
+    const color = s.color || xyPalette[i % xyPalette.length];
+    const pts = (s.points || []).filter(([x, y]) => Number.isFinite(x) && Number.isFinite(y));
+    ctx.strokeStyle = ctx.fillStyle = color;
+    if (s.style === 'line') {
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      pts.forEach(([x, y], k) => (k ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
+      ctx.stroke();
+    } else {
+      const r = s.style === 'marks' ? 3.5 : 1.3;
+      pts.forEach(([x, y], k) => {
+        ctx.beginPath();
+        ctx.arc(X(x), Y(y), r, 0, 2 * Math.PI);
+        ctx.fill();
+        if (s.labels && s.labels[k]) ctx.fillText(s.labels[k], X(x) + 9, Y(y) - 5);
+      });
+    }
+    const item = el('span');
+    const sw = el('span', { class: 'sw' });
+    sw.style.background = color;
+    item.appendChild(sw);
+    item.appendChild(document.createTextNode(`${s.name || ''}  `));
+    legend.appendChild(item);
+  });
+  ctx.restore();
+  body.appendChild(legend);
 }
 function drawOverlay(ctx, g, px, panel) {
   const toX = (x) => (x / g.resolution) * px;
