@@ -31,6 +31,7 @@ COLS = [  # key (cell metric or derived), header, format
     ("closest_error_p999", "d_perc − d_true p99.9 m", "{:.2f}"),
     ("latency_mean", "latency s", "{:.3f}"),
     ("latency_max", "latency max s", "{:.3f}"),
+    ("perception_delay", "perception delay s", "{:.3f}"),
     ("min_true_distance", "min true d m", "{:.3f}"),
     ("thermal_rejected_clusters", "thermal rejections", "{:.0f}"),
     ("far_people_frames", "frames with a person > 1 m off", "{:.0f}"),

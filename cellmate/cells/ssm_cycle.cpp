@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 namespace cellmate::cells {
 
@@ -39,7 +41,48 @@ Result<std::unique_ptr<SsmCycleCell>> SsmCycleCell::create(const robot::RobotMod
   return c;
 }
 
+std::pair<double, double> best_delay(const std::vector<std::array<float, 2>>& s, int ia, int ib, double period,
+                                     double max_lag) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const int n = int(s.size()), h = std::max(1, int(std::lround(0.025 / period)));
+  std::vector<double> da(std::size_t(n), kNaN), db(std::size_t(n), kNaN);
+  for (int i = h; i + h < n; ++i) {
+    const auto d = [&](int c) {
+      const double v = (double(s[std::size_t(i + h)][std::size_t(c)]) - double(s[std::size_t(i - h)][std::size_t(c)])) /
+                       (2 * h * period);
+      return std::isfinite(v) ? v : kNaN;
+    };
+    da[std::size_t(i)] = d(ia), db[std::size_t(i)] = d(ib);
+  }
+  const int kmax = int(std::lround(max_lag / period));
+  std::vector<double> c(std::size_t(kmax + 1), kNaN);
+  for (int k = 0; k <= kmax; ++k) {
+    double sab = 0, saa = 0, sbb = 0;
+    long m = 0;
+    for (int i = k; i < n; ++i) {
+      const double a = da[std::size_t(i - k)], b = db[std::size_t(i)];
+      if (!std::isfinite(a) || !std::isfinite(b)) continue;
+      sab += a * b, saa += a * a, sbb += b * b, ++m;
+    }
+    if (m > 200 && saa > 0 && sbb > 0) c[std::size_t(k)] = sab / std::sqrt(saa * sbb);
+  }
+  int best = -1;
+  for (int k = 0; k <= kmax; ++k)
+    if (std::isfinite(c[std::size_t(k)]) && (best < 0 || c[std::size_t(k)] > c[std::size_t(best)])) best = k;
+  if (best < 0) return {kNaN, kNaN};
+  double frac = 0.0;  // parabola through the peak and its neighbours
+  if (best > 0 && best < kmax && std::isfinite(c[std::size_t(best - 1)]) && std::isfinite(c[std::size_t(best + 1)])) {
+    const double y0 = c[std::size_t(best - 1)], y1 = c[std::size_t(best)], y2 = c[std::size_t(best + 1)];
+    const double den = y0 - 2 * y1 + y2;
+    if (den < 0) frac = std::clamp(0.5 * (y0 - y2) / den, -0.5, 0.5);
+  }
+  return {(best + frac) * period, c[std::size_t(best)]};
+}
+
 void SsmCycleCell::start(const hal::CellInputs& in, hal::CellOutputs& out) {
+  lag_.clear();
+  lag_.reserve(kLagSamples);
+  lag_next_t_ = in.time_s;
   out.commands.resize(1);
   out.telemetry.robots.resize(1);
   const int n = model_.dof();
@@ -191,7 +234,15 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
   const bool moving = qd_max > p_.standstill_joint_speed && driven;
   if (moving) moving_s_ += dt;
   if (qd_max > p_.standstill_joint_speed && !driven) pushed_s_ += dt;
-  if (!truth_ || !truth_(t_) || !t_.valid || !std::isfinite(t_.distance_m)) return;
+  const bool truth_ok = truth_ && truth_(t_) && t_.valid && std::isfinite(t_.distance_m);
+  if (in.time_s + 1e-9 >= lag_next_t_ && lag_.size() < lag_.capacity()) {
+    lag_next_t_ += kLagPeriod_s;
+    constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+    const bool near = truth_ok && t_.distance_m < 2.5;
+    const bool perc = near && rr.reason == PeopleSafetyReason::kNone && rr.ssm.pair.found;
+    lag_.push_back({near ? float(t_.distance_m) : kNaNf, perc ? float(rr.ssm.pair.distance_m) : kNaNf});
+  }
+  if (!truth_ok) return;
   const double d = t_.distance_m;
   min_true_d_ = std::min(min_true_d_, d);
   if (moving && last_S_ > 0) {
@@ -288,6 +339,9 @@ std::vector<hal::Cell::Metric> SsmCycleCell::metrics() const {
     }
     m.push_back({q == 0.99 ? "closest_error_p99" : "closest_error_p999", v, "m"});
   }
+  const auto [pd, pc] = best_delay(lag_, 0, 1, kLagPeriod_s, 0.5);
+  m.push_back({"perception_delay", pd, "s"});
+  m.push_back({"perception_delay_corr", pc, ""});
   m.push_back({"latency_mean", lat_n_ ? lat_sum_ / double(lat_n_) : nan, "s"});
   m.push_back({"latency_max", lat_n_ ? lat_max_ : nan, "s"});
   m.push_back({"latency_approaches", double(lat_n_), ""});

@@ -39,14 +39,21 @@
 //   closest_error_mean / closest_error_max: |d_perceived − d_true| over the steps with the person within 2 m
 //     (d_perceived: eq. (8), surface points to the covering spheres; d_true: avatar capsules to link capsules — the
 //     two bodies are modelled differently, so this is the error of the distance as the cell sees it);
+//   perception_delay / perception_delay_corr: the delay τ that best aligns ḋ_perceived(t) with ḋ_true(t − τ) (peak of
+//     their normalised cross-correlation over τ ∈ [0, 0.5] s, 5 ms samples refined by a parabola; ḋ by central
+//     differences over ±25 ms; only samples within 2.5 m): the time from a person's move to its effect on the distance
+//     the cell acts on, free of the distance's bias (which `latency_mean` below includes); k(d) follows d in the same
+//     step.
 //   latency_mean / latency_max: per approach, the time from the true k (the same k(d) curve on d_true, S, νS)
 //     leaving 1 to the perceived k leaving 1 (negative: the perceived one first — the covering spheres are larger
 //     than the link capsules).
 #pragma once
 
+#include <array>
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cellmate/cells/people_safety.hpp"
@@ -78,6 +85,13 @@ struct SsmCycleParams {
 
 using SsmTruth = PeopleTruth;  ///< cells/people_safety.hpp
 using TruthSource = PeopleTruthSource;
+
+/// The delay τ ∈ [0, max_lag] (s) that maximises the normalised cross-correlation of ḃ(t) with ȧ(t − τ), a = s[i][ia],
+/// b = s[i][ib] sampled every `period` s (NaN: unknown), derivatives by central differences over ±25 ms, refined by a
+/// parabola through the peak; with the peak's correlation. {NaN, NaN} when fewer than 200 sample pairs overlap.
+/// (SsmCycleCell's perception_delay; tested on series with a known delay.)
+std::pair<double, double> best_delay(const std::vector<std::array<float, 2>>& s, int ia, int ib, double period,
+                                     double max_lag);
 
 class SsmCycleCell final : public hal::Cell, public SsmSampleSource {
  public:
@@ -132,6 +146,12 @@ class SsmCycleCell final : public hal::Cell, public SsmSampleSource {
   double lat_sum_ = 0.0, lat_max_ = -1e9;
   long lat_n_ = 0;
   double min_true_d_ = std::numeric_limits<double>::infinity();
+  // Every kLagPeriod_s: d_true, d_perceived (NaN where unknown); reserved in start() for kLagSamples (no allocation in
+  // step()), for the delay estimate of metrics().
+  static constexpr double kLagPeriod_s = 0.005;
+  static constexpr std::size_t kLagSamples = 240000;  // 20 min
+  std::vector<std::array<float, 2>> lag_;
+  double lag_next_t_ = 0.0;
   double k0_since_ = -1.0, pushed_s_ = 0.0;
   static constexpr int kSpeedWindow = 50;  ///< steps (50 ms at 1 kHz) over which the robot's speed is measured
   std::array<JointVector, kSpeedWindow> q_hist_{};

@@ -6,7 +6,11 @@
 // the per-frame path once the background is learned.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <random>
 #include <vector>
 
 #include "../support/alloc_counter.hpp"
@@ -219,6 +223,48 @@ TEST(SsmCycle, StepAndThePerFramePathDoNotAllocate) {
   EXPECT_EQ(cellmate::test::allocation_count() - before, 0);
   EXPECT_EQ(rig.r().k, 0.0);  // NaN joints: the monitor's reason, k = 0
   EXPECT_TRUE(rig.out.commands[0].tau.allFinite());
+}
+
+}  // namespace
+}  // namespace cellmate::cells
+
+namespace cellmate::cells {
+namespace {
+
+// best_delay on a person's distance d(t) (a random walk at walking speeds, 5 ms samples) against d seen by a camera:
+// sampled every 1/30 s, `latency` s old on arrival, held until the next frame, plus a bias and 2 cm noise per frame.
+// The estimate should be the latency plus half the frame period (the held frame's mean age), within 10 ms.
+TEST(SsmCycle, BestDelayFindsACamerasLatencyPlusHalfAFrame) {
+  for (const double latency : {0.0, 0.033, 0.1}) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> acc(0.0, 1.0), noise(0.0, 0.02);
+    const double period = 0.005, frame = 1.0 / 30.0;
+    const int n = 12000;  // 60 s
+    std::vector<double> d(static_cast<std::size_t>(n));
+    double v = 0.0, x = 1.5;
+    for (int i = 0; i < n; ++i) {
+      v = std::clamp(0.98 * v + 0.08 * acc(rng), -1.6, 1.6);
+      x = std::clamp(x + v * period, 0.3, 2.4);
+      d[std::size_t(i)] = x;
+    }
+    std::vector<std::array<float, 2>> s(static_cast<std::size_t>(n));
+    double held = std::numeric_limits<double>::quiet_NaN(), next_frame = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double t = i * period;
+      if (t + 1e-9 >= next_frame + latency) {  // the frame captured at next_frame arrives now
+        const int k = std::clamp(int(std::lround(next_frame / period)), 0, n - 1);
+        held = d[std::size_t(k)] + 0.1 + noise(rng);
+        next_frame += frame;
+      }
+      s[std::size_t(i)] = {float(d[std::size_t(i)]), float(held)};
+    }
+    const auto [tau, corr] = best_delay(s, 0, 1, period, 0.5);
+    EXPECT_NEAR(tau, latency + frame / 2, 0.010) << "latency " << latency;
+    EXPECT_GT(corr, 0.5);
+  }
+  // Too little overlap: no estimate.
+  std::vector<std::array<float, 2>> few(50, {1.0f, 1.0f});
+  EXPECT_TRUE(std::isnan(best_delay(few, 0, 1, 0.005, 0.5).first));
 }
 
 }  // namespace
