@@ -198,6 +198,7 @@ void SsmCycleCell::step(const hal::CellInputs& in, hal::CellOutputs& out) noexce
   hal::RobotTelemetry& tel = out.telemetry.robots[0];
   tel.separation_m = rr.reason == PeopleSafetyReason::kNone ? rr.ssm.pair.distance_m : hal::RobotTelemetry::kNaN;
   tel.protective_distance_m = last_S_;
+  tel.warning_distance_m = last_warn_ > 0 ? last_warn_ : hal::RobotTelemetry::kNaN;
   tel.speed_scale = so_.k;
 
   // ---- evaluation against ground truth (metrics only) ----------------------------------------------------------

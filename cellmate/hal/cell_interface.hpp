@@ -129,6 +129,7 @@ struct RobotTelemetry {
   Vec6 D_diag = Vec6::Zero();           ///< N·s/m, N·m·s/rad: diagonal of the Cartesian damping in world axes
   double separation_m = kNaN;           ///< the cell's own measure of the human–robot separation (m)
   double protective_distance_m = kNaN;  ///< the separation below which it stops (m)
+  double warning_distance_m = kNaN;     ///< the separation below which it slows down (m; SSM's νS)
   double speed_scale = kNaN;            ///< 0…1, the path speed factor it applies
 
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

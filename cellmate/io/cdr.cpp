@@ -8,6 +8,7 @@
 
 #include <bit>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -245,7 +246,7 @@ const std::map<std::string, Def>& defs() {
       {"rosgraph_msgs/Clock", {"builtin_interfaces/Time clock\n", {"builtin_interfaces/Time"}}},
       {"cellmate_msgs/ControlState",
        {"std_msgs/Header header\nfloat64[] stiffness\nfloat64[] damping\nfloat64 separation\n"
-        "float64 protective_distance\nfloat64 speed_scale\nfloat64 separation_true\n",
+        "float64 protective_distance\nfloat64 speed_scale\nfloat64 separation_true\nfloat64 warning_distance\n",
         {"std_msgs/Header"}}},
       {"cellmate_msgs/TaskState",
        {"builtin_interfaces/Time stamp\nstring state\nstring previous\n", {"builtin_interfaces/Time"}}},
@@ -612,6 +613,7 @@ void write_cdr(CdrWriter& w, const msg::ControlState& m) {
   w.f64(m.protective_distance);
   w.f64(m.speed_scale);
   w.f64(m.separation_true);
+  w.f64(m.warning_distance);
 }
 void write_cdr(CdrWriter& w, const msg::CameraInfo& m) {
   write_cdr(w, m.header);
@@ -675,6 +677,7 @@ void read_cdr(CdrReader& r, msg::ControlState& m) {
   m.protective_distance = r.f64();
   m.speed_scale = r.f64();
   m.separation_true = r.f64();
+  m.warning_distance = r.remaining() >= 8 ? r.f64() : std::numeric_limits<double>::quiet_NaN();  // older logs: none
 }
 
 }  // namespace cellmate::io

@@ -78,6 +78,8 @@ class CdrReader {
   std::vector<std::string> str_seq();
   /// Reads a sequence length and checks that `count * min_elem_size` bytes can still follow.
   uint32_t seq_len(std::size_t min_elem_size);
+  /// Bytes left after the current position (a field appended to a message type is read only when present).
+  std::size_t remaining() const noexcept { return pos_ < d_.size() ? d_.size() - pos_ : 0; }
 
  private:
   bool get(void* p, std::size_t n);
@@ -267,6 +269,7 @@ struct ControlState {  // cellmate_msgs/ControlState: what a cell's controller d
   double protective_distance = 0;  // m (NaN: none)
   double speed_scale = 0;          // 0…1 (NaN: none)
   double separation_true = 0;      // m, ground truth from the simulator (NaN: no co-worker)
+  double warning_distance = 0;     // m, νS: below it the speed is reduced (NaN: none; logs before 2026-12-25 lack it)
 };
 
 }  // namespace msg

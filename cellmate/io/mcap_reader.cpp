@@ -622,7 +622,8 @@ Result<json> decode_any(const std::string& type, std::span<const uint8_t> d) {
                   {"separation", num(m.separation)},
                   {"protective_distance", num(m.protective_distance)},
                   {"speed_scale", num(m.speed_scale)},
-                  {"separation_true", num(m.separation_true)}};
+                  {"separation_true", num(m.separation_true)},
+                  {"warning_distance", num(m.warning_distance)}};
     });
   }
   // Grids and images: the metadata and a summary, not the cells or pixels (a line per message stays readable).

@@ -714,9 +714,10 @@ void Builder::add(const McapChannel& ch, const McapSchema* sc, std::uint64_t log
         r.separation.add("separation (cell)");
         r.separation.add("separation (true, capsules)");
         r.separation.add("protective distance", -1, true);
+        r.separation.add("warning distance (νS)", -1, true);
         r.speed.add("speed scale");
       }
-      push(r.separation, ts, {s->separation, s->separation_true, s->protective_distance});
+      push(r.separation, ts, {s->separation, s->separation_true, s->protective_distance, s->warning_distance});
       push(r.speed, ts, {s->speed_scale});
     }
   }

@@ -370,6 +370,7 @@ Status EpisodeRecorder::record(Simulation& sim) {
       }
       cs.separation = tm.separation_m;
       cs.protective_distance = tm.protective_distance_m;
+      cs.warning_distance = tm.warning_distance_m;
       cs.speed_scale = tm.speed_scale;
       const double truth = sim.human_robot_distance();
       cs.separation_true = std::isfinite(truth) ? truth : std::numeric_limits<double>::quiet_NaN();

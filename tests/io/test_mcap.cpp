@@ -493,12 +493,22 @@ TEST(Mcap, JsonLinesForPosesTransformsControlAndGrids) {
   cs.stiffness = {1400, 200, 200, 50, 50, 50};
   cs.separation = std::numeric_limits<double>::quiet_NaN();  // "none": JSON has no NaN
   cs.speed_scale = 0.5;
+  cs.warning_distance = 1.25;
   Result<std::string> c = cdr_to_json("cellmate_msgs/msg/ControlState", serialize(cs));
   ASSERT_TRUE(c.ok());
   const auto jc = nlohmann::json::parse(*c);
   EXPECT_EQ(jc["stiffness"][0], 1400.0);
   EXPECT_TRUE(jc["separation"].is_null());
   EXPECT_EQ(jc["speed_scale"], 0.5);
+  EXPECT_EQ(jc["warning_distance"], 1.25);
+  {  // a log written before warning_distance existed: the message 8 bytes shorter reads with it "none"
+    std::vector<uint8_t> old = serialize(cs);
+    old.resize(old.size() - 8);
+    const Result<msg::ControlState> back = deserialize<msg::ControlState>(old);
+    ASSERT_TRUE(back.ok());
+    EXPECT_EQ(back->speed_scale, 0.5);
+    EXPECT_TRUE(std::isnan(back->warning_distance));
+  }
 
   msg::OccupancyGrid g;
   g.header = header(4, "box");
