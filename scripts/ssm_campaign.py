@@ -23,6 +23,8 @@ COLS = [  # key (cell metric or derived), header, format
     ("cycle_time", "cycle time s", "{:.2f}"),
     ("cycles", "cycles", "{:.0f}"),
     ("touches", "touches", "{:.0f}"),
+    ("pfl_checks", "PFL contact samples", "{:.0f}"),
+    ("pfl_violations", "PFL violations", "{:.0f}"),
     ("time_pushed_while_stopped", "pushed while stopped s", "{:.2f}"),
     ("detection_precision", "precision", "{:.3f}"),
     ("detection_recall", "recall", "{:.3f}"),
@@ -50,6 +52,12 @@ def record(m, seed):
     for k, _, _ in COLS:
         if k in mt:
             r[k] = mt[k]
+    # The runner's PFL check of the human-robot contacts (summary.json "pfl", cellmate/sim/pfl_contacts.hpp): absent
+    # without a co-worker (then "—").
+    pfl = j.get("pfl")
+    if pfl is not None:
+        r["pfl_checks"], r["pfl_violations"] = pfl.get("checks"), pfl.get("violations")
+        r["pfl_worst_region"] = pfl.get("worst_region")
     return r
 
 

@@ -10,8 +10,9 @@
 # each run's summary.json is under DIR/runs/). Per run, from the cell's metrics (cellmate/cells/ssm_cycle.hpp):
 #   min(d − S) while the robot moves (d: the ground-truth avatar–robot distance), the moments (episodes) and steps with
 #   d < S while it moves, time stopped / reduced, cycle time and cycles, the co-worker's touches (the runner's
-#   human–robot contacts; no PFL check is made yet), detection precision / recall per frame, the closest-distance
-#   error, and the latency from the true k leaving 1 to the perceived k leaving 1.
+#   human–robot contacts), the PFL contact samples and violations (the runner's ISO/TS 15066 Table A.2 check of those
+#   contacts: summary.json "pfl", cellmate/sim/pfl_contacts.hpp), detection precision / recall per frame, the
+#   closest-distance error, and the latency from the true k leaving 1 to the perceived k leaving 1.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cellmate="$root/build/release/cellmate"

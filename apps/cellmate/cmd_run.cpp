@@ -30,6 +30,7 @@
 #include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/episode_recorder.hpp"
 #include "cellmate/sim/item_accounting.hpp"
+#include "cellmate/sim/pfl_contacts.hpp"
 #include "cellmate/sim/simulation.hpp"
 #include "cli_common.hpp"
 
@@ -98,6 +99,8 @@ json summary_json(const sim::Simulation& sim, const hal::Cell& cell, double wall
   j["safety_events"] = safety;
   j["items"] = sim::item_accounting(sim, &pushes);
   j["held_items"] = grips.to_json(sim);  // items held by robots' tools (held_by): largest grip opening, dropped
+  // ISO/TS 15066 PFL over the run's human–robot contacts (ground truth, sim/pfl_contacts.hpp); no co-worker: no block.
+  if (const sim::PflContactSampler* pfl = sim.pfl()) j["pfl"] = sim::pfl_summary_json(*pfl);
   json faults = json::array();
   for (const sim::FaultReport& f : sim.fault_reports())
     faults.push_back({{"kind", io::to_string(f.spec.kind)},

@@ -16,6 +16,7 @@
 #include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/faults.hpp"
 #include "cellmate/sim/human.hpp"
+#include "cellmate/sim/pfl_contacts.hpp"
 #include "cellmate/sim/raster.hpp"
 #include "cellmate/sim/render_worker.hpp"
 #include "cellmate/sim/rzeppa_rig.hpp"
@@ -181,6 +182,7 @@ struct Simulation::Impl {
   std::vector<int> robot_of_body;  // any link of robot r (for the separation metric)
   StepCosts costs;
   std::vector<std::uint8_t> human_geom;  // 1 for the co-worker's geoms (contacts with the robots' non-capsule geoms)
+  PflContactSampler pfl;                 // PFL samples of the human–robot contacts (with a co-worker only)
   bool done = false;
   bool new_image = false;      // a camera frame arrived since the cell's last perceive()
   SceneAppearance appearance;  // the world's, plus the co-worker's skin and clothes
@@ -332,6 +334,7 @@ Status Simulation::Impl::setup(const SimulationOptions& options) {
   if (human)
     for (int hg : human_binding.geom)
       if (hg >= 0 && hg < m()->ngeom) human_geom[std::size_t(hg)] = 1;
+  if (human) pfl.setup(m(), human_binding, robot_of_body);
   clearance.x = this;
   if (human) human->set_robot_clearance(&clearance);
   pad_scale.assign(std::size_t(nrob), 1.0);
@@ -793,6 +796,7 @@ void Simulation::Impl::separation() {
   }
   if (now) contacts.time_s += 10 * dt;
   touching = now;
+  pfl.sample(mm, dd, k * dt);  // the PFL check of this check's contacts (pfl_contacts.hpp)
 }
 
 double Simulation::Impl::robot_distance(const WatchRegion& region) const noexcept {
@@ -974,6 +978,7 @@ const hal::CellInputs& Simulation::inputs() const noexcept { return impl_->in; }
 const std::vector<RunEvent>& Simulation::events() const noexcept { return impl_->events; }
 double Simulation::min_human_robot_distance() const noexcept { return impl_->min_distance; }
 HumanRobotContacts Simulation::human_robot_contacts() const noexcept { return impl_->contacts; }
+const PflContactSampler* Simulation::pfl() const noexcept { return impl_->pfl.bound() ? &impl_->pfl : nullptr; }
 double Simulation::human_robot_distance() const noexcept { return impl_->distance_now; }
 const hal::CellOutputs& Simulation::outputs() const noexcept { return impl_->out; }
 std::int64_t Simulation::refused_commands() const noexcept { return impl_->refused; }

@@ -49,6 +49,7 @@ namespace cellmate::sim {
 
 class CellWorld;
 class HumanBehaviour;
+class PflContactSampler;
 class RzeppaRig;
 struct WatchRegion;
 
@@ -149,6 +150,9 @@ class Simulation {
   /// Contacts between the co-worker and a robot, checked every 10 physics steps: the avatar's capsules interpenetrating
   /// the links' capsules, or a MuJoCo contact (penetration) of an avatar geom with any other robot geom (the gripper).
   HumanRobotContacts human_robot_contacts() const noexcept;
+  /// The PFL samples of those checks (ISO/TS 15066 Table A.2 per body region, pfl_contacts.hpp) and their report over
+  /// the run: ground truth for validation, never a cell input. nullptr without a co-worker.
+  const PflContactSampler* pfl() const noexcept;
   /// The same distance at the current step (ground truth, m); +inf without a co-worker.
   double human_robot_distance() const noexcept;
   /// Smallest distance (m) between the robots' geometry (every geom of every link, gripper included) and a region

@@ -17,6 +17,7 @@
 #include "cellmate/robot/kinematics.hpp"
 #include "cellmate/sim/cell_world.hpp"
 #include "cellmate/sim/human.hpp"
+#include "cellmate/sim/pfl_contacts.hpp"
 #include "cellmate/sim/simulation.hpp"
 
 namespace cellmate::sim {
@@ -491,6 +492,102 @@ TEST(Simulation, GraspSlipLetsAHeldItemFall) {
   EXPECT_NEAR(slipped.friction_during, 0.0, 1e-12);
   EXPECT_NEAR(slipped.friction_after, 1.2, 1e-12);  // the pads' friction (cell_world.cpp) restored
   EXPECT_NEAR(plain.friction_during, 1.2, 1e-12);
+}
+
+}  // namespace
+}  // namespace cellmate::sim
+
+namespace cellmate::sim {
+namespace {
+
+// PFL (pfl_contacts.hpp) in the runner: the Panda, its flange pointing down, raised so that its last link rests 1 mm
+// above the head of a co-worker standing still under it, presses down with F. MuJoCo's contact force on the head
+// is F once the arm has settled; the head is the face region (65 N quasi-static, no transient contact permissible):
+// the first 0.5 s of the contact are transient (violations whatever F), then quasi-static (40 N passes, 90 N does
+// not).
+TEST(Simulation, PflSamplesTheForceOfALinkPressingOnTheHead) {
+  const std::string human_at = "human:\n  randomize: false\n  start: {xyz: [";
+  Vec3 tool0, head_offset;
+  double head_radius = 0.0;
+  {
+    auto probe = make(kRobot + kSensors + human_at + "1.0, 0.0, 0]}\n");
+    ASSERT_TRUE(probe);
+    probe->attach(nullptr);
+    robot::KinematicsData kd;
+    robot::forward_kinematics(probe->robot_models()[0], probe->inputs().robots[0].q, kd);
+    tool0 = kd.world_T_tool.translation();
+    ASSERT_NE(probe->human(), nullptr);
+    head_offset = probe->human()->skeleton()[HumanJoint::kHead] - Vec3(1.0, 0.0, 0.0);
+    const mjModel* m = probe->world().world().model();
+    head_radius = m->geom_size[3 * mj_name2id(m, mjOBJ_GEOM, "human_head_geom")];
+  }
+  // Link 7's capsule ends 13 mm beyond the flange (panda.cpp: z7 from −0.06 to 0.08, radius 0.04; flange at 0.107).
+  const double base_z = head_offset.z() + head_radius + 0.013 + 0.001 - tool0.z();
+  const Vec3 start(tool0.x() - head_offset.x(), tool0.y() - head_offset.y(), 0.0);
+  const std::string robot = "robots:\n  - {id: arm, model: panda, base: {xyz: [0, 0, " + std::to_string(base_z) +
+                            "]}, initial_q: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}\n";
+  const std::string human = human_at + std::to_string(start.x()) + ", " + std::to_string(start.y()) + ", 0]}\n";
+  for (const double F : {40.0, 90.0}) {
+    SCOPED_TRACE(F);
+    auto sim = make(robot + kSensors + human, 1.6);
+    ASSERT_TRUE(sim);
+    Vec6 push = Vec6::Zero();
+    push[2] = -F;
+    PushCell cell(sim->robot_models()[0], push);
+    sim->attach(&cell);
+    ASSERT_NE(sim->pfl(), nullptr);
+    long seen = 0, transient = 0, quasi = 0;
+    double qs_min = 1e9, qs_max = 0.0;
+    while (sim->step()) {
+      const PflContactSampler& p = *sim->pfl();
+      if (p.counts().samples == seen) continue;
+      seen = p.counts().samples;
+      for (const PflSample& s : p.last()) {
+        EXPECT_EQ(s.part, safety::AvatarPart::kHead);
+        EXPECT_EQ(s.contact.region, safety::BodyRegion::kFace);
+        EXPECT_EQ(s.robot, 0);
+        if (s.contact.kind == safety::ContactKind::kTransient) {
+          ++transient;
+          EXPECT_LE(s.duration_s, kQuasiStaticAfter_s);
+          if (s.contact.force_N > 0.0) {
+            EXPECT_EQ(s.check.reason, safety::PflReason::kNotPermissible);
+          }
+        } else {
+          ++quasi;
+          EXPECT_GT(s.duration_s, kQuasiStaticAfter_s);
+          EXPECT_FALSE(s.pinned);
+          EXPECT_EQ(s.source, PflForceSource::kMuJoCo);
+          qs_min = std::min(qs_min, s.contact.force_N), qs_max = std::max(qs_max, s.contact.force_N);
+          EXPECT_EQ(s.check.status, F > 65.0 ? safety::PflStatus::kViolation : safety::PflStatus::kOk)
+              << s.contact.force_N << " N at " << sim->time_s() << " s";
+        }
+      }
+    }
+    // Contact from the first checks on; 0.5 s transient, then quasi-static until 1.6 s, one sample per 10 ms.
+    EXPECT_GE(transient, 45);
+    EXPECT_GE(quasi, 90);
+    EXPECT_NEAR(qs_min, F, 0.05 * F);  // measured: 39.9–40.0 N, 89.8–89.9 N
+    EXPECT_NEAR(qs_max, F, 0.05 * F);
+    const safety::PflReport& r = sim->pfl()->report();
+    EXPECT_EQ(r.checks(), r.region(safety::BodyRegion::kFace).checks);
+    EXPECT_EQ(r.checks(), transient + quasi);
+    EXPECT_GE(r.violations(), F > 65.0 ? transient + quasi - 5 : 1);
+    EXPECT_LE(r.violations(), F > 65.0 ? transient + quasi : transient);
+  }
+}
+
+TEST(Simulation, PflWithoutAContactChecksNothingAndWithoutACoWorkerIsAbsent) {
+  auto far = make(kRobot + kSensors + "human:\n  randomize: false\n  start: {xyz: [2.0, 0.0, 0]}\n", 0.5);
+  ASSERT_TRUE(far);
+  PushCell cell(far->robot_models()[0], Vec6::Zero());
+  far->attach(&cell);
+  far->run();
+  ASSERT_NE(far->pfl(), nullptr);
+  EXPECT_EQ(far->pfl()->report().checks(), 0);
+  EXPECT_EQ(far->human_robot_contacts().episodes, 0);
+  auto alone = make(kRobot + kSensors, 0.1);
+  ASSERT_TRUE(alone);
+  EXPECT_EQ(alone->pfl(), nullptr);
 }
 
 }  // namespace

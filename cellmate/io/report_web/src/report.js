@@ -286,6 +286,39 @@ function tables() {
   );
 }
 
+// --- PFL: the runner's check of the human–robot contacts per body region (summary.pfl, sim/pfl_contacts.hpp) -----
+function pfl() {
+  const p = data.summary && data.summary.pfl;
+  if (!p || !p.checks) return;  // no co-worker, or no contact: no table
+  $('pfl-section').hidden = false;
+  const src = p.force_source || {};
+  $('pfl-summary').textContent =
+    `${p.checks} contact samples, ${p.violations} violations (${p.transient} transient, ${p.quasi_static} ` +
+    `quasi-static, ${p.pinned} pinned; force from MuJoCo ${src.mujoco || 0}, spring model ${src.spring_model || 0}, ` +
+    `impact model ${src.impact_model || 0}); pressure not checked. Simulator ground truth, not a certified ` +
+    'safety function.';
+  const ratio = (r) => (r === 'inf' ? '∞ (not permissible)' : typeof r === 'number' ? Number(r.toFixed(3)) : '—');
+  table(
+    $('pfl'),
+    ['body region', 'checks', 'violations', 'max force [N]', 'max ratio', 'worst reason', 'first [s]', 'last [s]'],
+    (p.regions || []).map((r) => ({
+      cls: r.violations ? 'kind-safety' : '',
+      t: typeof r.first_violation_s === 'number' ? r.first_violation_s : undefined,
+      cells: [
+        r.region,
+        r.checks,
+        r.violations,
+        Number(r.max_force_N.toFixed(1)),
+        ratio(r.max_ratio),
+        r.worst_reason || '',
+        fmt(r.first_violation_s, 2),
+        fmt(r.last_violation_s, 2),
+      ],
+    })),
+    (r) => r.t !== undefined && R.setTime(r.t),
+  );
+}
+
 // --- comparison of runs (cellmate compare; seed 000 Fig. 10 adaptive vs stiff) -------------------------------
 function comparison() {
   const c = data.comparison;
@@ -691,6 +724,7 @@ header();
 bandsLegend();
 plots();
 tables();
+pfl();
 gridPanel();
 iterationPanels();
 comparison();
