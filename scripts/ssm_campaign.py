@@ -25,6 +25,7 @@ COLS = [  # key (cell metric or derived), header, format
     ("touches", "touches", "{:.0f}"),
     ("pfl_checks", "PFL contact samples", "{:.0f}"),
     ("pfl_violations", "PFL violations", "{:.0f}"),
+    ("pfl_violations_robot_approaching", "of them robot approaching", "{:.0f}"),
     ("time_pushed_while_stopped", "pushed while stopped s", "{:.2f}"),
     ("detection_precision", "precision", "{:.3f}"),
     ("detection_recall", "recall", "{:.3f}"),
@@ -57,6 +58,7 @@ def record(m, seed):
     pfl = j.get("pfl")
     if pfl is not None:
         r["pfl_checks"], r["pfl_violations"] = pfl.get("checks"), pfl.get("violations")
+        r["pfl_violations_robot_approaching"] = (pfl.get("robot_approaching") or {}).get("violations")
         r["pfl_worst_region"] = pfl.get("worst_region")
     return r
 

@@ -122,6 +122,8 @@ void PflContactSampler::setup(const mjModel* m, const HumanBinding& human, const
   n_samples_ = 0;
   report_.reset();
   counts_ = PflSampleCounts{};
+  worst_ = PflSample{};
+  worst_t_ = kNaN;
   bound_ = true;
 }
 
@@ -225,6 +227,8 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
         v_h = (a.point - p_then) / dt_prev;
       }
       s.approach_speed_mps = std::max(0.0, (v_r - v_h).dot(a.normal));
+      s.robot_speed_mps = v_r.dot(a.normal);
+      s.robot_approaching = s.robot_speed_mps > kRobotApproach_mps;
       s.robot = a.robot_body >= 0 ? robot_of_geom_[std::size_t(m->body_geomadr[a.robot_body])] : -1;
       // Pinned: the part also touches a geom of neither a robot nor the avatar (a sleeping object's contype is 0
       // while it rests, sleep.hpp: it is tested all the same, env_geoms_ is the list as built).
@@ -262,7 +266,11 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
       else
         ++counts_.transient;
       if (s.pinned) ++counts_.pinned;
+      if (s.robot_approaching) ++counts_.robot_approaching;
+      if (s.robot_approaching && s.check.status == safety::PflStatus::kViolation)
+        ++counts_.violations_robot_approaching;
       if (std::isfinite(force)) counts_.max_force_N = std::max(counts_.max_force_N, force);
+      if (std::isnan(worst_t_) || s.check.ratio > worst_.check.ratio) worst_ = s, worst_t_ = t;
     }
     prev_pos_[k] = c_now;
     prev_rot_[k] = R_now;
@@ -291,24 +299,49 @@ nlohmann::json pfl_summary_json(const PflContactSampler& sampler) {
                        {"last_violation_s", number(s.last_violation_s)}});
   }
   const std::optional<BodyRegion> worst = r.worst_region();
-  return {{"checks", r.checks()},
-          {"violations", r.violations()},
-          {"invalid", r.invalid()},
-          {"force_source", {{"mujoco", c.mujoco}, {"spring_model", c.spring}, {"impact_model", c.impact}}},
-          {"transient", c.transient},
-          {"quasi_static", c.quasi_static},
-          {"pinned", c.pinned},
-          {"max_force_N", c.max_force_N},
-          {"worst_region", worst ? json(safety::to_string(*worst)) : json(nullptr)},
-          {"regions", regions},
-          {"pressure_checked", false},
-          {"model",
-           "one sample per avatar part touching a robot, every 10 physics steps; force: MuJoCo's normal contact force, "
-           "or K_region x penetration where only the capsules overlap (ISO/TS 15066 Table A.3); transient: at least "
-           "v_rel x sqrt(m_H K); quasi-static when pinned against a non-robot geom or in contact > 0.5 s; no contact "
-           "area, pressure not checked (cellmate/sim/pfl_contacts.hpp)"},
-          {"not_a_safety_certification",
-           "a validation aid from the simulator's ground truth; not a certified safety function (ISO 13849)"}};
+  json worst_sample = nullptr;
+  if (std::isfinite(sampler.worst_time_s())) {
+    const PflSample& w = sampler.worst();
+    worst_sample = {{"t", sampler.worst_time_s()},
+                    {"part", safety::to_string(w.part)},
+                    {"region", safety::to_string(w.contact.region)},
+                    {"kind", safety::to_string(w.contact.kind)},
+                    {"force_N", w.contact.force_N},
+                    {"ratio", number(w.check.ratio)},
+                    {"status", safety::to_string(w.check.status)},
+                    {"source", to_string(w.source)},
+                    {"mujoco_force_N", w.mujoco_force_N},
+                    {"spring_force_N", w.spring_force_N},
+                    {"impact_force_N", w.impact_force_N},
+                    {"pinned", w.pinned},
+                    {"approach_speed_mps", w.approach_speed_mps},
+                    {"robot_speed_mps", w.robot_speed_mps},
+                    {"penetration_m", w.penetration_m},
+                    {"duration_s", w.duration_s},
+                    {"robot", w.robot}};
+  }
+  return {
+      {"checks", r.checks()},
+      {"violations", r.violations()},
+      {"invalid", r.invalid()},
+      {"force_source", {{"mujoco", c.mujoco}, {"spring_model", c.spring}, {"impact_model", c.impact}}},
+      {"transient", c.transient},
+      {"quasi_static", c.quasi_static},
+      {"pinned", c.pinned},
+      {"robot_approaching", {{"samples", c.robot_approaching}, {"violations", c.violations_robot_approaching}}},
+      {"max_force_N", c.max_force_N},
+      {"worst_region", worst ? json(safety::to_string(*worst)) : json(nullptr)},
+      {"regions", regions},
+      {"worst_sample", worst_sample},
+      {"pressure_checked", false},
+      {"model",
+       "one sample per avatar part touching a robot, every 10 physics steps; force: MuJoCo's normal contact force, "
+       "or K_region x penetration where only the capsules overlap (ISO/TS 15066 Table A.3); transient: at least "
+       "v_rel x sqrt(m_H K); quasi-static when pinned against a non-robot geom or in contact > 0.5 s; "
+       "robot_approaching: the robot's contact point moving towards the part faster than 0.01 m/s (the kinematic "
+       "avatar may push a stopped robot away); no contact area, pressure not checked (cellmate/sim/pfl_contacts.hpp)"},
+      {"not_a_safety_certification",
+       "a validation aid from the simulator's ground truth; not a certified safety function (ISO 13849)"}};
 }
 
 }  // namespace cellmate::sim

@@ -33,6 +33,11 @@
 //    check it also touches (within kPinMargin_m) a geom that is neither a robot's nor the avatar's: a table, a
 //    fixture, an item, the floor — or when the part's contact has lasted longer than kQuasiStaticAfter_s (0.5 s)
 //    without a break between checks; transient otherwise (the part could recoil).
+//  - Robot approaching (reported apart, not judged): the robot's contact point moves towards the part along the
+//    contact normal faster than kRobotApproach_mps (0.01 m/s). The avatar is kinematic and infinitely strong: a
+//    scripted hand driven into a stopped robot pushes the link away while MuJoCo pushes back with whatever the
+//    robot's controller and the soft contact give (hundreds of N are possible) — a force that measures the script,
+//    not the robot; such samples are not "approaching". Neither is a robot pressing at rest (clamping).
 //  - Pressure: not checked (PressureInput::kNone): MuJoCo's point contacts give no contact area, and a Hertz-type area
 //    would need tissue and surface moduli this model does not have. The report's pressure columns stay unchecked.
 //  - Robot geoms that are not capsules or spheres (gripper boxes) count only through MuJoCo's contacts; pinning is
@@ -41,6 +46,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -64,6 +70,9 @@ std::span<const BodyModelRow, safety::kBodyRegionCount> body_model_table() noexc
 
 inline constexpr double kQuasiStaticAfter_s = 0.5;  ///< a contact longer than this (s) is quasi-static
 inline constexpr double kPinMargin_m = 0.002;       ///< a part within 2 mm of a non-robot geom is pinned
+/// A robot contact point moving towards the part faster than this (m/s, along the contact normal) approaches it;
+/// otherwise the contact is the avatar's doing (a scripted, kinematic hand pushing a robot away) or a press at rest.
+inline constexpr double kRobotApproach_mps = 0.01;
 
 enum class PflForceSource : std::uint8_t {
   kMuJoCo,       ///< mj_contactForce's normal force
@@ -82,6 +91,8 @@ struct PflSample {
   double impact_force_N = 0.0;      ///< v_rel · √(m_H K), N (used only for a transient sample)
   double penetration_m = 0.0;       ///< deepest penetration among the part's robot contacts, m
   double approach_speed_mps = 0.0;  ///< v_rel, m/s
+  double robot_speed_mps = 0.0;     ///< the robot contact point's speed towards the part (normal component), m/s
+  bool robot_approaching = false;   ///< robot_speed_mps > kRobotApproach_mps
   double duration_s = 0.0;          ///< since the part's contact began (0 at its first check), s
   bool pinned = false;              ///< the part touches a non-robot geom too
   safety::PflContact contact;       ///< what was checked (region, kind, force, no pressure)
@@ -91,6 +102,7 @@ struct PflSample {
 /// Counts over the run (the samples by force source and by kind).
 struct PflSampleCounts {
   long samples = 0, mujoco = 0, spring = 0, impact = 0, transient = 0, quasi_static = 0, pinned = 0;
+  long robot_approaching = 0, violations_robot_approaching = 0;  ///< samples (violations) with the robot approaching
   double max_force_N = 0.0;
 };
 
@@ -106,6 +118,10 @@ class PflContactSampler {
   std::span<const PflSample> last() const noexcept { return {samples_.data(), std::size_t(n_samples_)}; }
   const safety::PflReport& report() const noexcept { return report_; }
   const PflSampleCounts& counts() const noexcept { return counts_; }
+  /// The sample of the run with the largest check ratio (a not-permissible one counts as +inf; the first of equals)
+  /// and its time (s); NaN time: no sample yet.
+  const PflSample& worst() const noexcept { return worst_; }
+  double worst_time_s() const noexcept { return worst_t_; }
   bool bound() const noexcept { return bound_; }
 
  private:
@@ -124,11 +140,14 @@ class PflContactSampler {
   int n_samples_ = 0;
   safety::PflReport report_;
   PflSampleCounts counts_;
+  PflSample worst_;
+  double worst_t_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The run summary's `pfl` block (cellmate run's summary.json): checks, violations, samples by force source and kind,
-/// per body region with checks: checks, violations, max force, max ratio ("inf" for a transient contact where none is
-/// permissible), the worst reason, first/last violation time; the worst region; the model in one line.
+/// samples and violations with the robot approaching (kRobotApproach_mps), per body region with checks: checks,
+/// violations, max force, max ratio ("inf" for a transient contact where none is permissible), the worst reason,
+/// first/last violation time; the worst region; the model in one line.
 nlohmann::json pfl_summary_json(const PflContactSampler& sampler);
 
 }  // namespace cellmate::sim

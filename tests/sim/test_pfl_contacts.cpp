@@ -119,6 +119,7 @@ TEST(PflContacts, SpringModelOnTheAbdomenTransientThenQuasiStatic) {
       EXPECT_NEAR(x.contact.force_N, 10e3 * depth, 1e-6);  // K_abdomen = 10 N/mm
       EXPECT_NEAR(x.duration_s, t, 1e-12);
       EXPECT_FALSE(x.pinned);
+      EXPECT_FALSE(x.robot_approaching);
       EXPECT_EQ(x.robot, 0);
       const bool qs = t > kQuasiStaticAfter_s;
       EXPECT_EQ(x.contact.kind, qs ? ContactKind::kQuasiStatic : ContactKind::kTransient) << t;
@@ -139,12 +140,18 @@ TEST(PflContacts, SpringModelOnTheAbdomenTransientThenQuasiStatic) {
     EXPECT_NEAR(r.region(BodyRegion::kAbdomen).max_force_N, 10e3 * depth, 1e-6);
     EXPECT_EQ(s.sampler.counts().spring, 101);
     EXPECT_EQ(s.sampler.counts().transient, 51);
+    EXPECT_EQ(s.sampler.counts().robot_approaching, 0);
     const nlohmann::json j = pfl_summary_json(s.sampler);
     EXPECT_EQ(j["checks"], 101);
     EXPECT_EQ(j["violations"], depth > 0.015 ? 50 : 0);
     ASSERT_EQ(j["regions"].size(), 1u);
     EXPECT_EQ(j["regions"][0]["region"], "abdomen");
     EXPECT_EQ(j["worst_region"], depth > 0.015 ? nlohmann::json("abdomen") : nlohmann::json(nullptr));
+    // The worst sample: the first quasi-static one (ratio F/110 N against F/220 N before).
+    EXPECT_EQ(j["worst_sample"]["part"], "torso");
+    EXPECT_NEAR(j["worst_sample"]["t"].get<double>(), 0.51, 1e-9);
+    EXPECT_EQ(j["worst_sample"]["kind"], "quasi-static");
+    EXPECT_NEAR(j["worst_sample"]["ratio"].get<double>(), 10e3 * depth / 110.0, 1e-9);
   }
 }
 
@@ -195,6 +202,8 @@ TEST(PflContacts, AMovingLinkGivesMuJoCosContactAndTheImpactEstimate) {
     EXPECT_GT(x.mujoco_force_N, 0.0);
     EXPECT_EQ(x.spring_force_N, 0.0);
     EXPECT_NEAR(x.approach_speed_mps, v, 1e-3 * v);
+    EXPECT_NEAR(x.robot_speed_mps, v, 1e-3 * v);
+    EXPECT_TRUE(x.robot_approaching);
     EXPECT_NEAR(x.impact_force_N, 300.0 * v, 0.5);
     EXPECT_EQ(x.contact.kind, ContactKind::kTransient);
     EXPECT_GE(x.contact.force_N, x.impact_force_N);
@@ -214,6 +223,7 @@ TEST(PflContacts, NoContactNoCheck) {
   EXPECT_EQ(j["checks"], 0);
   EXPECT_TRUE(j["regions"].empty());
   EXPECT_TRUE(j["worst_region"].is_null());
+  EXPECT_TRUE(j["worst_sample"].is_null());
 }
 
 TEST(PflContacts, SamplingAllocatesNothing) {

@@ -556,6 +556,7 @@ TEST(Simulation, PflSamplesTheForceOfALinkPressingOnTheHead) {
           ++quasi;
           EXPECT_GT(s.duration_s, kQuasiStaticAfter_s);
           EXPECT_FALSE(s.pinned);
+          EXPECT_FALSE(s.robot_approaching) << s.robot_speed_mps;  // pressing at rest
           EXPECT_EQ(s.source, PflForceSource::kMuJoCo);
           qs_min = std::min(qs_min, s.contact.force_N), qs_max = std::max(qs_max, s.contact.force_N);
           EXPECT_EQ(s.check.status, F > 65.0 ? safety::PflStatus::kViolation : safety::PflStatus::kOk)
