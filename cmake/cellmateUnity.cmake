@@ -34,7 +34,7 @@ set(CELLMATE_UNITY_SKIP
   tests/perception/test_items_detection.cpp tests/perception/test_layer.cpp tests/perception/test_occupancy_grid.cpp
   tests/sim/test_box_measurement_sim.cpp tests/sim/test_camera.cpp tests/sim/test_episode_recorder.cpp
   tests/sim/test_human.cpp tests/sim/test_people_sim.cpp tests/sim/test_perception_sim.cpp tests/sim/test_raster.cpp
-  tests/sim/test_scenario_marker.cpp)
+  tests/sim/test_scenario_marker.cpp tests/sim/test_pfl_contacts.cpp)
 # Test binaries whose files define the same names almost everywhere (kNaN, Rig, kScenarios): no unity build.
 set(CELLMATE_UNITY_OFF test_cells test_app test_safety)
 

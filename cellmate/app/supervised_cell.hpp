@@ -16,8 +16,8 @@
 // (Supervisor::Input::ssm: k, d, S, its stamp — watched for staleness by the supervisor). The perception is not run
 // twice: the decorator reads the cell's sample of this step. Not yet: an SsmMonitor owned by this decorator for cells
 // that do not compute SSM themselves (demo, box_filling: their scenarios' cameras are not set up for people), and
-// PFL samples (a PFL check per human–robot contact, which the runner knows — sim::Simulation::human_robot_contacts —
-// but a cell must not; Supervisor::Input::pfl stays "not present").
+// PFL samples (a PFL check per human–robot contact, which the runner makes — sim::Simulation::pfl(), summary.json
+// "pfl" — but a cell must not see; Supervisor::Input::pfl stays "not present").
 #pragma once
 
 #include <memory>

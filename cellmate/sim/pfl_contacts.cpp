@@ -16,7 +16,7 @@ using safety::AvatarPart;
 using safety::BodyRegion;
 using safety::ContactKind;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPflNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ISO/TS 15066:2016 Annex A, Table A.3 (body model for the transfer of energy): effective spring constant K (N/mm,
 // stored in N/m) and effective mass m_H (kg) per body region, in safety::BodyRegion order. The standard is not free.
@@ -42,8 +42,8 @@ constexpr std::array<BodyModelRow, safety::kBodyRegionCount> kBodyModel{{
     {60e3, 75.0},  // lower legs
 }};
 
-Vec3 vec3(const mjtNum* p) { return {p[0], p[1], p[2]}; }
-Mat3 mat3(const mjtNum* r) {  // MuJoCo's row-major 3×3
+Vec3 pfl_vec(const mjtNum* p) { return {p[0], p[1], p[2]}; }
+Mat3 pfl_mat(const mjtNum* r) {  // MuJoCo's row-major 3×3
   Mat3 R;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R(i, j) = r[3 * i + j];
@@ -51,28 +51,28 @@ Mat3 mat3(const mjtNum* r) {  // MuJoCo's row-major 3×3
 }
 
 // A capsule or sphere geom as its axis segment a → b (+z of the geom) and radius.
-void segment_of(const mjModel* m, const mjData* d, int g, Vec3& a, Vec3& b, double& r) {
-  const Vec3 c = vec3(d->geom_xpos + 3 * g);
+void pfl_axis(const mjModel* m, const mjData* d, int g, Vec3& a, Vec3& b, double& r) {
+  const Vec3 c = pfl_vec(d->geom_xpos + 3 * g);
   const Vec3 z(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]);
   const double half = m->geom_type[g] == mjGEOM_CAPSULE ? m->geom_size[3 * g + 1] : 0.0;
   a = c - half * z, b = c + half * z, r = m->geom_size[3 * g];
 }
 
 // Velocity (world, m/s) of the world point p carried by body `body`.
-Vec3 body_point_velocity(const mjModel* m, const mjData* d, int body, const Vec3& p) {
+Vec3 pfl_point_velocity(const mjModel* m, const mjData* d, int body, const Vec3& p) {
   mjtNum v6[6];
   mj_objectVelocity(m, d, mjOBJ_XBODY, body, v6, 0);  // [ω; v] at the body frame's origin, world axes
   const Vec3 w(v6[0], v6[1], v6[2]), v(v6[3], v6[4], v6[5]);
-  return v + w.cross(p - vec3(d->xpos + 3 * body));
+  return v + w.cross(p - pfl_vec(d->xpos + 3 * body));
 }
 
-bool pinning_type(int type) {
+bool pfl_pins(int type) {
   return type == mjGEOM_PLANE || type == mjGEOM_SPHERE || type == mjGEOM_CAPSULE || type == mjGEOM_ELLIPSOID ||
          type == mjGEOM_CYLINDER || type == mjGEOM_BOX;
 }
 
 // Per part, what this check found.
-struct PartAcc {
+struct PflPartAcc {
   double mujoco = 0.0, spring = 0.0, best = -1.0, depth = 0.0;
   Vec3 point = Vec3::Zero(), normal = Vec3::Zero();  // of the largest contribution; normal from robot to part
   int robot_body = -1;
@@ -113,24 +113,24 @@ void PflContactSampler::setup(const mjModel* m, const HumanBinding& human, const
     if (r >= 0) {
       if (m->geom_type[g] == mjGEOM_CAPSULE || m->geom_type[g] == mjGEOM_SPHERE) robot_capsules_.push_back(g);
     } else if (part_of_geom_[std::size_t(g)] < 0 && (m->geom_contype[g] != 0 || m->geom_conaffinity[g] != 0) &&
-               pinning_type(m->geom_type[g])) {
+               pfl_pins(m->geom_type[g])) {
       env_geoms_.push_back(g);  // as built: a sleeping object's contype is 0 only while it sleeps (sleep.hpp)
     }
   }
-  contact_since_.fill(kNaN);
+  contact_since_.fill(kPflNaN);
   prev_t_ = -1.0;
   n_samples_ = 0;
   report_.reset();
   counts_ = PflSampleCounts{};
   worst_ = PflSample{};
-  worst_t_ = kNaN;
+  worst_t_ = kPflNaN;
   bound_ = true;
 }
 
 int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexcept {
   n_samples_ = 0;
   if (!bound_) return 0;
-  std::array<PartAcc, kHumanSegmentCount> acc{};
+  std::array<PflPartAcc, kHumanSegmentCount> acc{};
   // 1. MuJoCo's contacts of an avatar geom with a robot geom.
   for (int i = 0; i < d->ncon; ++i) {
     const mjContact& c = d->contact[i];
@@ -143,13 +143,13 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
     mjtNum f[6];
     mj_contactForce(m, d, i, f);  // contact frame: f[0] along the normal, geom1 → geom2
     const double fn = std::max(0.0, double(f[0]));
-    PartAcc& a = acc[std::size_t(part)];
+    PflPartAcc& a = acc[std::size_t(part)];
     a.mujoco += fn;
     a.depth = std::max(a.depth, -double(c.dist));
     if (fn > a.best) {
       a.best = fn;
-      a.point = vec3(c.pos);
-      const Vec3 n = vec3(c.frame);
+      a.point = pfl_vec(c.pos);
+      const Vec3 n = pfl_vec(c.frame);
       a.normal = p2 >= 0 ? n : Vec3(-n);  // from the robot geom to the part
       a.robot_body = m->geom_bodyid[other];
     }
@@ -160,16 +160,16 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
     if (hg < 0 || (m->geom_type[hg] != mjGEOM_CAPSULE && m->geom_type[hg] != mjGEOM_SPHERE)) continue;
     Vec3 h0, h1;
     double hr;
-    segment_of(m, d, hg, h0, h1, hr);
+    pfl_axis(m, d, hg, h0, h1, hr);
     for (int g : robot_capsules_) {
       if (seen_[std::size_t(g)] & (1u << part)) continue;
       Vec3 r0, r1;
       double rr;
-      segment_of(m, d, g, r0, r1, rr);
+      pfl_axis(m, d, g, r0, r1, rr);
       const SegmentDistance sd = segment_distance(h0, h1, r0, r1);
       const double depth = hr + rr - sd.distance;
       if (!(depth > 0.0)) continue;
-      PartAcc& a = acc[std::size_t(part)];
+      PflPartAcc& a = acc[std::size_t(part)];
       // K of the part's region at the contact point (the torso's two regions differ: 10 vs 25 N/mm).
       const double K = kBodyModel[std::size_t(safety::region_of(AvatarPart(part), sd.s))].spring_N_per_m;
       const double f = K * depth;
@@ -197,11 +197,11 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
     const std::size_t k = std::size_t(part);
     const int hg = part_geom_[k];
     if (hg < 0) continue;
-    const Vec3 c_now = vec3(d->geom_xpos + 3 * hg);
-    const Mat3 R_now = mat3(d->geom_xmat + 9 * hg);
-    const PartAcc& a = acc[k];
+    const Vec3 c_now = pfl_vec(d->geom_xpos + 3 * hg);
+    const Mat3 R_now = pfl_mat(d->geom_xmat + 9 * hg);
+    const PflPartAcc& a = acc[k];
     if (a.best < 0.0) {
-      contact_since_[k] = kNaN;
+      contact_since_[k] = kPflNaN;
     } else {
       if (std::isnan(contact_since_[k])) contact_since_[k] = t;
       PflSample& s = samples_[std::size_t(n_samples_++)];
@@ -220,7 +220,7 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
       }
       const BodyRegion region = safety::region_of(s.part, along);
       // Approach speed: robot point minus avatar point (the part's motion since the last check), along the normal.
-      Vec3 v_r = a.robot_body >= 0 ? body_point_velocity(m, d, a.robot_body, a.point) : Vec3::Zero();
+      Vec3 v_r = a.robot_body >= 0 ? pfl_point_velocity(m, d, a.robot_body, a.point) : Vec3::Zero();
       Vec3 v_h = Vec3::Zero();
       if (dt_prev > 0.0) {
         const Vec3 p_then = prev_pos_[k] + prev_rot_[k] * (R_now.transpose() * (a.point - c_now));
@@ -236,7 +236,7 @@ int PflContactSampler::sample(const mjModel* m, const mjData* d, double t) noexc
       const double rb_h = m->geom_rbound[hg];
       for (int g : env_geoms_) {
         if (m->geom_type[g] != mjGEOM_PLANE &&
-            (vec3(d->geom_xpos + 3 * g) - c_now).norm() > rb_h + m->geom_rbound[g] + kPinMargin_m)
+            (pfl_vec(d->geom_xpos + 3 * g) - c_now).norm() > rb_h + m->geom_rbound[g] + kPinMargin_m)
           continue;
         const int t1 = m->geom_type[g] <= m->geom_type[hg] ? g : hg, t2 = t1 == g ? hg : g;
         const mjfCollision fn = mjCOLLISIONFUNC[m->geom_type[t1]][m->geom_type[t2]];

@@ -292,17 +292,18 @@ function pfl() {
   if (!p || !p.checks) return;  // no co-worker, or no contact: no table
   $('pfl-section').hidden = false;
   const src = p.force_source || {};
+  const appr = p.robot_approaching || {};
   $('pfl-summary').textContent =
     `${p.checks} contact samples, ${p.violations} violations (${p.transient} transient, ${p.quasi_static} ` +
     `quasi-static, ${p.pinned} pinned; force from MuJoCo ${src.mujoco || 0}, spring model ${src.spring_model || 0}, ` +
-    `impact model ${src.impact_model || 0}); pressure not checked. Simulator ground truth, not a certified ` +
+    `impact model ${src.impact_model || 0}; robot approaching in ${appr.samples || 0}, of them ` +
+    `${appr.violations || 0} violations); pressure not checked. Simulator ground truth, not a certified ` +
     'safety function.';
   const ratio = (r) => (r === 'inf' ? '∞ (not permissible)' : typeof r === 'number' ? Number(r.toFixed(3)) : '—');
   table(
     $('pfl'),
     ['body region', 'checks', 'violations', 'max force [N]', 'max ratio', 'worst reason', 'first [s]', 'last [s]'],
     (p.regions || []).map((r) => ({
-      cls: r.violations ? 'kind-safety' : '',
       t: typeof r.first_violation_s === 'number' ? r.first_violation_s : undefined,
       cells: [
         r.region,
