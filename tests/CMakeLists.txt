@@ -298,6 +298,7 @@ if(NOT CELLMATE_SANITIZE)
   cellmate_scenario_test(rzeppa rzeppa.sh)
   cellmate_scenario_test(rzeppa_jam rzeppa_jam.sh CAMPAIGN)
   cellmate_scenario_test(rzeppa_no_admittance rzeppa_no_admittance.sh CAMPAIGN)
+  cellmate_scenario_test(rzeppa_teach rzeppa_teach.sh CAMPAIGN)
 endif()
 
 # app: cells built from scenario files exactly as `cellmate run` builds them, run in the simulator; under the

@@ -405,7 +405,11 @@ Status RzeppaAssemblyCell::build_run(const JointVector& q_start) {
     way_out.insert(way_out.end(), sm.begin(), sm.end());
     plan = std::move(other);
   }
-  if (!plan) return plan.error();
+  if (!plan) {
+    // The identification's figures stay reportable when the plan after it fails (metrics(): the arc against the truth).
+    if (auto id = identify(teaching, p_)) unplanned_arc_ = std::move(id->arc);
+    return plan.error();
+  }
   plan_.emplace(std::move(*plan));
   const planning::RzeppaTrajectory& T = plan_->trajectory;
   waypoints_.clear();
@@ -986,17 +990,20 @@ std::vector<hal::Cell::Metric> RzeppaAssemblyCell::metrics() const {
   m.push_back({"time_inserting", insert_s_, "s"});
   m.push_back({"peak_tcp_speed", peak_tcp_, "m/s"});
   m.push_back({"max_dq_correction", max_dq_corr_, "rad"});
-  m.push_back({"taught_points", double(plan_ ? plan_->arc.points : int(taught_.size())), ""});
-  if (plan_) {
-    const planning::ArcIdentification& a = plan_->arc;
+  const planning::ArcIdentification* arc = plan_ ? &plan_->arc : unplanned_arc_ ? &*unplanned_arc_ : nullptr;
+  m.push_back({"taught_points", double(arc ? arc->points : int(taught_.size())), ""});
+  if (arc) {
+    const planning::ArcIdentification& a = *arc;
     m.push_back({"identified_radius", a.radius_m, "m"});
     m.push_back({"identified_centre_x", a.B_t_S.x(), "m"});
     m.push_back({"identified_centre_y", a.B_t_S.y(), "m"});
     m.push_back({"identified_centre_z", a.B_t_S.z(), "m"});
     m.push_back({"identified_amplitude", a.amplitude_rad(), "rad"});
     m.push_back({"fit_radial_rms", a.radial_rms_m, "m"});
-    m.push_back({"trajectory_waypoints", double(plan_->trajectory.q.size()), ""});
-    m.push_back({"clik_limit_margin", plan_->tracked.min_limit_margin_rad, "rad"});
+    if (plan_) {
+      m.push_back({"trajectory_waypoints", double(plan_->trajectory.q.size()), ""});
+      m.push_back({"clik_limit_margin", plan_->tracked.min_limit_margin_rad, "rad"});
+    }
     if (truth_now_.valid) {
       m.push_back({"radius_error", a.radius_m - truth_now_.radius_m, "m"});
       m.push_back({"centre_error", (a.B_t_S - truth_now_.B_t_S).norm(), "m"});

@@ -267,6 +267,7 @@ class RzeppaAssemblyCell final : public hal::Cell {
   planning::ClikData map_data_;
   robot::KinematicsData kin_;
   std::optional<RzeppaPlan> plan_;
+  std::optional<planning::ArcIdentification> unplanned_arc_;  // an identification whose plan failed (metrics only)
   std::vector<JointVector> waypoints_;
   std::vector<Segment> segments_;
   RzeppaTruthSource truth_;
