@@ -1,6 +1,9 @@
 # rzeppa_no_admittance.yaml — rzeppa.yaml with the admittance of seed 004 §6 switched off (admittance: false): the
-# nominal trajectory alone, replayed by the position-controlled arm. The paper reports blockage as systematic then
-# (L442); here the outcome is what the simulated rig gives (docs/rzeppa_assembly.md).
+# nominal trajectory alone, replayed by the position-controlled arm, on the arc identified from a live teaching in
+# the simulator (data/rzeppa_taught_live.csv: rzeppa_teach.yaml's operator, seed 1; its centre 5.3 mm off the rig's).
+# The paper reports blockage as systematic then (L442): here τ_s stops the arm at the first opening and it stays
+# blocked. With the admittance, the same taught points assemble five balls (docs/rzeppa_assembly.md); with the
+# synthetic teaching of rzeppa.yaml (0.2 mm off) the run without it does not block.
 # Validate with: cellmate check scenarios/rzeppa_no_admittance.yaml
 name: rzeppa_no_admittance
 cell: rzeppa_assembly
@@ -98,7 +101,7 @@ bindings: {arm: lwr, camera: cam}
 params:
   admittance: false
   teaching: file
-  taught_points: data/rzeppa_taught.csv
+  taught_points: data/rzeppa_taught_live.csv
   damping: [2000, 2000, 2000, 20, 20, 20]   # B of eq. (18) against the simulated arm + tool (docs/rzeppa_assembly.md)
   operator_right: [-0.62, -0.604, 0.5]   # roughly: X of F_S to the operator's right (L253)
   psi_open: -0.85

@@ -1,19 +1,26 @@
 #!/usr/bin/env bash
 # rzeppa_no_admittance.sh — scenarios/rzeppa_no_admittance.yaml (ctest scenario.rzeppa_no_admittance, campaign): the
-# nominal trajectory alone. The paper reports a systematic blockage without the admittance (L442); the simulated rig
-# does NOT reproduce it: the identified, CLIK-replayed path stays within the engagement's 0.5 mm clearance plus a few
-# millimetres of the true arc, and the stiff arm follows it (docs/rzeppa_assembly.md, "No blockage without the
-# admittance"). This test records that finding: the assembly completes, no tau_s stop, the largest support-frame
-# force below tau_s — if a change to the rig or the plan makes the blockage appear, it fails and says so.
-# Measured at seed 1: 176.0 s, 5 balls, max |f_y| 31.7 N, 0 stops (with the admittance: 83.0 N, 4 stops).
+# nominal trajectory alone (admittance: false) on the arc identified from a live teaching in the simulator
+# (data/rzeppa_taught_live.csv, the centre 5.3 mm off the rig's). The paper: blockage "systematically occurs" without
+# the admittance (L442). This test checks it: a tau_s stop (eq. (24)) that is never released, the run reported as not
+# done ("blocked", exit 3: the cell could not do its job), no ball captured. (With the admittance the same taught
+# points assemble five balls; with rzeppa.yaml's synthetic teaching, 0.2 mm off, the run without it does not block:
+# docs/rzeppa_assembly.md.)
+# Measured at seed 1: at the first opening tau_s stops the arm at 4.90 s (f_x 71.0 N), it resumes and at 4.94 s
+# (f_x 78.0 N) stays blocked to the end (230 s).
 #   bash rzeppa_no_admittance.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"
 lib_init rzeppa_no_admittance "$@"
-run_scenario "$root/scenarios/rzeppa_no_admittance.yaml" "$work/run" --seed 1 --no-log --no-report
+rc=0
+"$cellmate" run "$root/scenarios/rzeppa_no_admittance.yaml" --out "$work/run" --quiet --seed 1 --no-log --no-report \
+  2>/dev/null || rc=$?
+[ "$rc" = 3 ] || lib_die "cellmate run scenarios/rzeppa_no_admittance.yaml exited $rc, not 3 (blocked: the cell could not do its job)"
 summary_check "$work/run" <<'PY'
-fmax = max(m["max_wrench_fx"], m["max_wrench_fy"], m["max_wrench_fz"])
-note(f"{m['assembly_time']:.1f} s, {m['balls_inserted']:.0f} balls, max |f| {fmax:.1f} N, {m['safety_stops']:.0f} stops")
-expect(o["completed"] and m["balls_inserted"] == 5, "completed without the admittance (no blockage in this rig)")
-expect(m["safety_stops"] == 0 and fmax < 70.0, f"no tau_s stop, max |f| {fmax:.1f} N < 70 N")
+stops = [(e["t"], e["text"]) for e in j["events"] if e["text"].startswith("safety stop (tau_s")]
+note(f"{len(stops)} tau_s stops, the first at {stops[0][0] if stops else float('nan'):.2f} s: "
+     f"{stops[0][1] if stops else ''}; failure: {o['failure']}")
+expect(not o["completed"] or m["completed"] == 0, "the assembly did not complete without the admittance")
+expect(o["failure"] is not None and "blocked" in o["failure"], "blocked by a tau_s stop never released: {o['failure']}")
+expect(len(stops) >= 1 and m["balls_captured"] == 0, "stopped by tau_s before any ball went in")
 PY
 lib_finish
