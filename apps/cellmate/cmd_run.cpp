@@ -230,7 +230,7 @@ void run(const RunArgs& a) {
   if (!made) throw BadInput{made.error().message};
   std::unique_ptr<hal::Cell> cell = std::move(*made);
   if (a.supervisor) {
-    auto supervised = app::supervise(std::move(cell), sim);
+    auto supervised = app::supervise(std::move(cell), sim, app::supervisor_params_for(scenario));
     if (!supervised) throw BadInput{supervised.error().message};
     cell = std::move(*supervised);
   }

@@ -64,6 +64,12 @@ std::vector<hal::Cell::Metric> SupervisedCell::metrics() const {
   return m;
 }
 
+safety::SupervisorParams supervisor_params_for(const io::Scenario& scenario) {
+  safety::SupervisorParams p;
+  if (scenario.cell == io::CellType::kRzeppaAssembly) p.running_tcp_speed_m_per_s = 0.25;  // seed 004 L114
+  return p;
+}
+
 Result<std::unique_ptr<hal::Cell>> supervise(std::unique_ptr<hal::Cell> cell, const sim::Simulation& sim,
                                              const safety::SupervisorParams& params) {
   std::vector<std::string> ids;

@@ -69,6 +69,10 @@ class SupervisedCell final : public hal::Cell {
   const cells::SsmSampleSource* ssm_source_ = nullptr;  ///< the inner cell's SSM samples, when it computes them
 };
 
+/// The supervisor's limits a cell type states for itself (`cellmate run --supervisor`): rzeppa_assembly's running TCP
+/// ceiling is seed 004's requirement 4 (L114: the TCP never above 0.25 m/s); every other cell the defaults.
+safety::SupervisorParams supervisor_params_for(const io::Scenario& scenario);
+
 /// `cell` behind one supervisor per robot of `sim` (its models, command modes and the scenario's robot ids).
 Result<std::unique_ptr<hal::Cell>> supervise(std::unique_ptr<hal::Cell> cell, const sim::Simulation& sim,
                                              const safety::SupervisorParams& params = {});

@@ -216,5 +216,15 @@ TEST(SupervisedCell, PositionJumpIsRefusedAndARunawayRampIsChasedAtTheSpeedLimit
   }
 }
 
+TEST(SupervisedCell, ACellTypeStatesItsSupervisorLimits) {
+  // seed 004's requirement 4 (L114): the supervisor's running TCP ceiling for rzeppa_assembly is 0.25 m/s; others none.
+  const io::ScenarioResult rz = io::load_scenario_file(kScenarios + "rzeppa.yaml");
+  ASSERT_TRUE(rz.ok());
+  EXPECT_DOUBLE_EQ(app::supervisor_params_for(*rz).running_tcp_speed_m_per_s, 0.25);
+  const io::ScenarioResult demo = io::load_scenario_file(kScenarios + "demo.yaml");
+  ASSERT_TRUE(demo.ok());
+  EXPECT_TRUE(std::isinf(app::supervisor_params_for(*demo).running_tcp_speed_m_per_s));
+}
+
 }  // namespace
 }  // namespace cellmate

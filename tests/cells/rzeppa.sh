@@ -4,7 +4,8 @@
 # simulated at most (~40 s wall in Release). From DIR/summary.json:
 #   - the assembly completed: five balls inserted as the camera saw them (the hand came and went, L375) and five
 #     captured by the rig (the ground truth), the cage closed five times with tau_2b (eq. (23));
-#   - the TCP never above 0.25 m/s (requirement 4, L114), measured every cycle;
+#   - the TCP never above 0.25 m/s (requirement 4, L114), measured every cycle, the run behind the supervisor with that
+#     running TCP ceiling (app::supervisor_params_for): no stop, no refused command;
 #   - the identified arc against the rig's truth: R within 1 mm, S within 1 mm, the plane within 0.05 rad;
 #   - no command refused; the admittance's correction of the order of Fig. 11's 0.02 rad (< 0.05 rad).
 # Measured at seed 1 (docs/rzeppa_assembly.md): 140.4 s, 5 balls, peak TCP 0.162 m/s, max |f_y| 83.0 N, 4 brief
@@ -12,7 +13,7 @@
 #   bash rzeppa.sh <path/to/cellmate> <repo root> <workdir>
 . "$(dirname "$0")/lib.sh"
 lib_init rzeppa "$@"
-run_scenario "$root/scenarios/rzeppa.yaml" "$work/run" --seed 1 --no-log --no-report
+run_scenario "$root/scenarios/rzeppa.yaml" "$work/run" --seed 1 --supervisor --no-log --no-report
 summary_check "$work/run" <<'PY'
 note("assembly {m['assembly_time']:.1f} s, {m['balls_inserted']:.0f} balls inserted, {m['balls_captured']:.0f} captured; "
      "peak TCP {m['peak_tcp_speed']:.3f} m/s; max |S_h_E| f {m['max_wrench_fx']:.1f} {m['max_wrench_fy']:.1f} "
@@ -30,5 +31,9 @@ expect(abs(m["radius_error"]) < 0.001 and m["centre_error"] < 0.001 and m["plane
        "identified arc within 1 mm / 0.05 rad of the rig")
 expect(m["max_dq_correction"] < 0.05, "admittance correction {m['max_dq_correction']:.3f} rad")
 expect(o["refused_commands"] == 0, "no command refused")
+note("behind the supervisor (running TCP ceiling 0.25 m/s, L114): {m['supervisor_lwr_limited_cycles']:.0f} limited, "
+     "{m['supervisor_lwr_refused_cycles']:.0f} refused cycles, {m['supervisor_lwr_stops']:.0f} stops")
+expect(m["supervisor_lwr_stops"] == 0 and m["supervisor_lwr_refused_cycles"] == 0,
+       "the supervisor never stopped the arm nor refused a command")
 PY
 lib_finish
