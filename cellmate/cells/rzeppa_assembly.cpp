@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "cellmate/core/rng.hpp"
@@ -494,6 +495,14 @@ void RzeppaAssemblyCell::make_fig6_panels() {
   js += "{\"name\": \"taught points\", \"style\": \"points\", \"color\": \"#9e9e9e\", \"points\": [";
   const std::size_t m = stored_.B_t_E.size(), every = std::max<std::size_t>(1, m / 1500);
   for (std::size_t i = 0; i < m; i += every) pt(stored_.B_t_E[i], i == 0);
+  js +=
+      "]}, {\"name\": \"identified sphere (R) in the plane\", \"style\": \"line\", \"dash\": true, \"color\": "
+      "\"#90caf9\", \"points\": [";
+  for (int k = 0; k <= 120; ++k) {
+    const double th = 2.0 * std::numbers::pi * k / 120.0;
+    std::snprintf(b, sizeof b, "%s[%.4f,%.4f]", k ? "," : "", a.radius_m * std::sin(th), -a.radius_m * std::cos(th));
+    js += b;
+  }
   js += "]}, {\"name\": \"identified arc O-C\", \"style\": \"line\", \"color\": \"#1565c0\", \"points\": [";
   for (int k = 0; k <= 200; ++k) pt(planning::arc_point(a, a.psi_open + a.amplitude_rad() * k / 200.0), k == 0);
   js +=

@@ -154,11 +154,11 @@ struct GridView {
 ///    "color": "#rrggbb", "dash": bool}], "arrows": [{"x": m, "y": m, "dx": m, "dy": m}]}  (grid frame, m)
 ///   {"id": "...", "kind": "scalars", "title": "...", "unit": "...", "values": {"name": number, ...}}: a sample of
 ///    time series; the report plots one chart per id (group "team"), a series per name (cellmate/io/report.cpp)
-///   {"id": "...", "kind": "xy", "title": "...", "x_label": "...", "y_label": "...", "equal": bool, "y_range": [lo,
-///   hi],
-///    "series": [{"name": "...", "style": "points" | "line" | "marks", "color": "#rrggbb", "labels": ["..."],
-///    "points": [[x, y], ...]}]}: a figure (e.g. a plan, seed 004 Fig. 6), shown also before its time; `equal` keeps
-///    the axes' scales equal, `y_range` draws its bounds as dashed limits, `labels` name the "marks"
+///   {"id": "...", "kind": "xy", "title": "...", "x_label": "...", "y_label": "...", "equal": bool,
+///    "y_range": [lo, hi], "series": [{"name": "...", "style": "points" | "line" | "marks", "dash": bool,
+///    "color": "#rrggbb", "labels": ["..."], "points": [[x, y], ...]}]}: a figure (e.g. a plan, seed 004 Fig. 6), shown
+///    also before its time; `equal` keeps the axes' scales equal, `y_range` draws its bounds as dashed limits,
+///    `labels` name the "marks"
 struct PanelView {
   std::string_view json;      ///< empty: none
   std::uint64_t version = 0;  ///< bump it when the content changes

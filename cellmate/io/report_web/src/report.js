@@ -591,9 +591,11 @@ function drawXY(body, q) {
     ctx.strokeStyle = ctx.fillStyle = color;
     if (s.style === 'line') {
       ctx.lineWidth = 1.5;
+      ctx.setLineDash(s.dash ? [5, 4] : []);
       ctx.beginPath();
       pts.forEach(([x, y], k) => (k ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
       ctx.stroke();
+      ctx.setLineDash([]);
     } else {
       const r = s.style === 'marks' ? 3.5 : 1.3;
       pts.forEach(([x, y], k) => {
