@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
+#include <span>
 #include <vector>
 
 #include <lz4frame.h>
@@ -502,9 +503,10 @@ TEST(Mcap, JsonLinesForPosesTransformsControlAndGrids) {
   EXPECT_EQ(jc["speed_scale"], 0.5);
   EXPECT_EQ(jc["warning_distance"], 1.25);
   {  // a log written before warning_distance existed: the message 8 bytes shorter reads with it "none"
-    std::vector<uint8_t> old = serialize(cs);
-    old.resize(old.size() - 8);
-    const Result<msg::ControlState> back = deserialize<msg::ControlState>(old);
+    const std::vector<uint8_t> full = serialize(cs);
+    ASSERT_GT(full.size(), 8U);
+    const Result<msg::ControlState> back =
+        deserialize<msg::ControlState>(std::span<const uint8_t>(full.data(), full.size() - 8));
     ASSERT_TRUE(back.ok());
     EXPECT_EQ(back->speed_scale, 0.5);
     EXPECT_TRUE(std::isnan(back->warning_distance));
