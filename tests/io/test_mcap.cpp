@@ -13,8 +13,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <string>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <lz4frame.h>
